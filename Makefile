@@ -5,17 +5,21 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 OUT    ?= out
+# The editable install maps lmict.symbolic and lmict.codegen onto symbolic/ and codegen/ with an import
+# hook; setuptools announces that with an informational "Editable installation." notice, which is
+# silenced by its text (nothing else is filtered).
+EDITABLE_NOTICE := ignore:Editable installation
 
 .PHONY: demo test bench generate lint clean
 
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	PYTHONWARNINGS='$(EDITABLE_NOTICE)' $(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/lmict demo --out $(OUT)
+	$(VENV)/bin/lmict demo --out $(OUT) --force
 
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 tests
@@ -24,10 +28,10 @@ bench: $(STAMP)
 	$(PY) bench/run_all.py --out bench/results
 
 generate: $(STAMP)
-	$(VENV)/bin/lmict generate cartpole --out generated/cartpole
+	$(VENV)/bin/lmict generate cartpole --out generated/cartpole --force
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check symbolic codegen tests bench
+	$(VENV)/bin/ruff check src symbolic codegen tests bench
 
 clean:
 	rm -rf build $(OUT) bench/results .pytest_cache

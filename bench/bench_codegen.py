@@ -6,13 +6,10 @@ Writes DIR/codegen.json (see :func:`codegen.run_bench`) and prints a table.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # this checkout first
-
-from codegen.bench import format_bench, run_bench  # noqa: E402
-from symbolic.pipeline import build_controller  # noqa: E402
+from lmict.codegen.bench import format_bench, run_bench
+from lmict.symbolic import controller_for, plants
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -21,8 +18,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plant", default="cartpole")
     ap.add_argument("--calls", type=int, default=1_000_000)
     args = ap.parse_args(argv)
-    ctrl = build_controller(args.plant)
-    res = run_bench(ctrl, n_calls=args.calls, json_path=args.out / "codegen.json")
+    ctrl = controller_for(plants.problem(args.plant))
+    # the hand-written reference is the paper's cart-pole law (the harness checks that it matches)
+    res = run_bench(ctrl, n_calls=args.calls, json_path=args.out / "codegen.json",
+                    reference=plants.SUGGESTED[args.plant] is plants.PAPER)
     print(format_bench(res))
     print(f"wrote {args.out / 'codegen.json'}")
     return 0

@@ -11,17 +11,15 @@ import argparse
 import json
 import platform
 import statistics
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from symbolic import plants  # noqa: E402
-from symbolic.design import synthesize  # noqa: E402
-from symbolic.errors import LmictError  # noqa: E402
-from symbolic.pipeline import default_spec, sector_model  # noqa: E402
-from symbolic.polytope import bound, polytope  # noqa: E402
+from lmict.symbolic import plants
+from lmict.symbolic.bounds import bound_sector
+from lmict.symbolic.design import synthesize
+from lmict.symbolic.errors import LmictError
+from lmict.symbolic.pipeline import sector_model
+from lmict.symbolic.polytope import build_polytope
 
 
 def _median_time(fn, runs: int):
@@ -40,21 +38,22 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res: dict = {"plants": {}, "machine": {"python": platform.python_version(), "platform": platform.platform()}}
     # warm the imports and cvxpy's first-call overhead
-    warm = sector_model(plants.cartpole())
-    synthesize(polytope(warm, bound(warm)), default_spec(plants.cartpole()))
+    warm_problem = plants.problem("cartpole")
+    warm = sector_model(warm_problem)
+    synthesize(build_polytope(warm, bound_sector(warm)), warm_problem.spec)
     print(f"{'plant':16s} {'p':>2s} {'factorize s':>11s} {'bound s':>8s} {'residual':>9s} {'design s':>9s} "
           f"{'LMIs':>5s} {'sizes':>10s} certified")
     for name in sorted(plants.LIBRARY):
-        plant = plants.get(name)
-        t_f, sm = _median_time(lambda plant=plant: sector_model(plant), args.runs)
-        t_b, b = _median_time(lambda sm=sm: bound(sm), args.runs)
-        poly = polytope(sm, b)
+        problem = plants.problem(name)
+        t_f, sm = _median_time(lambda problem=problem: sector_model(problem), args.runs)
+        t_b, b = _median_time(lambda sm=sm: bound_sector(sm), args.runs)
+        poly = build_polytope(sm, b)
         row = {"p": sm.p, "factorize_s": t_f, "bound_s": t_b, "factorize_and_bound_s": t_f + t_b,
                "exactness_residual": poly.max_residual,
                "max_enclosure_overestimate": max((z.overestimate for z in b.z), default=0.0)}
         if sm.p <= 6:
             try:
-                t_d, d = _median_time(lambda poly=poly, plant=plant: synthesize(poly, default_spec(plant)), args.runs)
+                t_d, d = _median_time(lambda poly=poly, problem=problem: synthesize(poly, problem.spec), args.runs)
                 row.update(design_s=t_d, n_lmis=d.n_lmis, lmi_sizes=sorted(set(d.lmi_sizes)),
                            certified=d.certificate.certified, mu=list(d.mu) if d.mu else None)
             except LmictError as err:

@@ -38,8 +38,8 @@ import numpy as np
 import sympy as sp
 from sympy.physics import mechanics as me
 
-from symbolic import plants
-from symbolic.plant import Plant, coriolis
+from lmict.symbolic import plants
+from lmict.symbolic.plant import Plant, coriolis
 
 
 def _median_time(fn: Callable[[], Any], runs: int) -> tuple[float, Any]:

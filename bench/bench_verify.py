@@ -12,9 +12,9 @@ import platform
 import time
 from pathlib import Path
 
-from symbolic.montecarlo import monte_carlo
-from symbolic.pipeline import build_controller
-from symbolic.simulate import motor_static_gain
+from lmict.symbolic import controller_for, plants
+from lmict.symbolic.montecarlo import monte_carlo
+from lmict.symbolic.simulation import motor_static_gain
 
 log = logging.getLogger("bench_verify")
 
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
               "motor_static_gain": vars(motor_static_gain()) | {"poles": list(motor_static_gain().poles)}}
     for mode in ("certified", "paper"):
         t0 = time.perf_counter()
-        ctrl = build_controller("cartpole", mode)
+        ctrl = controller_for(plants.problem("cartpole", mode))
         t_build = time.perf_counter() - t0
         rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, dt=args.dt)
         log.info("%s\n", rep)

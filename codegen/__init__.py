@@ -1,21 +1,20 @@
 """Stage 6: C code for the control law, its build, a ctypes wrapper and a benchmark.
 
-``symbolic`` never imports ``codegen``.
+``lmict.symbolic`` never imports ``lmict.codegen``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from symbolic.errors import CodegenError
+from ..symbolic.errors import CodegenError
+from .sources import API, GENERATOR_VERSION, SINGLE_RTOL, CSpec, c_identifier, make_spec, render, write_tree
 
-from .render import API, GENERATOR_VERSION, SINGLE_RTOL, CSpec, c_identifier, make_spec, render, write_tree
 
-
-def generate(ctrl, out_dir: str | Path, precision: str = "double", name: str | None = None,
-             sha256: str | None = None) -> list[Path]:
+def generate(ctrl, out_dir, precision: str = "double", name: str | None = None,
+             sha256: str | None = None, *, force: bool = False) -> list[Path]:
     """Render and write ``<plant>.c``, ``<plant>.h`` and ``README.md`` under ``out_dir``."""
-    return write_tree(render(make_spec(ctrl, precision, name, sha256)), out_dir)
+    return write_tree(render(make_spec(ctrl, precision, name, sha256)), out_dir, force=force)
 
 
 from .bench import run_bench  # noqa: E402

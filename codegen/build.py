@@ -1,4 +1,4 @@
-"""Compile the generated C and load it through ctypes (signatures from :data:`codegen.render.API`)."""
+"""Compile the generated C and load it through ctypes (signatures from :data:`codegen.sources.API`)."""
 
 from __future__ import annotations
 
@@ -13,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolic.errors import CodegenError
-
-from .render import API, ApiFunction
+from ..symbolic.errors import CodegenError, InputArrayError
+from .sources import API, ApiFunction
 
 CFLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
@@ -159,7 +158,7 @@ class ControllerLib:
             except (AttributeError, ValueError, TypeError):
                 x = np.asarray(x, dtype=dtype)
                 if x.shape != xshape:
-                    raise ValueError(f"x must have shape ({nx},), not {x.shape}") from None
+                    raise InputArrayError(f"x must have shape ({nx},), not {x.shape}") from None
                 xb[...] = x
             st = fast(ax, at)
             return tb.copy(), st
@@ -174,7 +173,7 @@ class ControllerLib:
         """
         X = np.ascontiguousarray(X, dtype=self.dtype)
         if X.ndim != 2 or X.shape[1] != self.nx:
-            raise ValueError(f"X must have shape (k, {self.nx}), not {X.shape}")
+            raise InputArrayError(f"X must have shape (k, {self.nx}), not {X.shape}")
         k = X.shape[0]
         if out is None:
             T = np.empty((k, self.nu), self.dtype)
@@ -183,7 +182,7 @@ class ControllerLib:
             T, S = out
             if (T.shape != (k, self.nu) or T.dtype != self.dtype or not T.flags.c_contiguous
                     or S.shape != (k,) or S.dtype != np.intc or not S.flags.c_contiguous):
-                raise ValueError(f"out must be C-contiguous arrays of shapes ({k}, {self.nu}) {self.dtype} and "
+                raise InputArrayError(f"out must be C-contiguous arrays of shapes ({k}, {self.nu}) {self.dtype} and "
                                  f"({k},) intc")
         self._batch(k, X.ctypes.data, T.ctypes.data, S.ctypes.data)
         return T, S

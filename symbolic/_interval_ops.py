@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from symbolic.errors import IntervalDomainError
+from .errors import IntervalDomainError
 
 logger = logging.getLogger(__name__)
 
@@ -556,7 +556,7 @@ def _arb_truth(c: Any, op: str) -> bool:
         return False
     if not c.contains(0):
         return True
-    raise ValueError(f"{op}: cannot decide the truth of the ball {c} at this precision")
+    raise IntervalDomainError(f"{op}: cannot decide the truth of the ball {c} at this precision")
 
 
 def _arb_cmp(op: str, x: Any, y: Any) -> Any:
@@ -575,7 +575,7 @@ def _arb_cmp(op: str, x: Any, y: Any) -> Any:
             return flint.arb(1)
         if (x >= y) if strict else (x > y):
             return flint.arb(0)
-    raise ValueError(f"{op}: cannot decide {x} vs {y} at this precision")
+    raise IntervalDomainError(f"{op}: cannot decide {x} vs {y} at this precision")
 
 
 def _arb_pow(x: Any, p: Any) -> Any:

@@ -21,7 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from symbolic._interval_ops import (
+from ._interval_ops import (
     FLOAT_BINARY,
     FLOAT_UNARY,
     INTERVAL_BINARY,
@@ -35,7 +35,7 @@ from symbolic._interval_ops import (
     i_constpow,
     op_name,
 )
-from symbolic.errors import BoxError, IntervalDomainError
+from .errors import BoxError, IntervalDomainError
 
 logger = logging.getLogger(__name__)
 

@@ -21,7 +21,7 @@ from scipy.linalg import solve_continuous_are
 from .controller import Controller
 from .errors import BaselineError  # noqa: F401  (re-exported)
 from .montecarlo import integrate_batch
-from .simulate import Trajectory, dynamics_function, paper_scenario
+from .simulation import Scenario, Trajectory, default_scenario, run_scenario
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +53,7 @@ class LQR:
 
 def linearize(ctrl: Controller) -> tuple[np.ndarray, np.ndarray]:
     """:math:`A = \\partial f/\\partial x`, :math:`B = \\partial f/\\partial\\tau` at x = 0, tau = 0."""
-    f = dynamics_function(ctrl.plant)
+    f = ctrl.dynamics
     x = ca.SX.sym("x", ctrl.nx)
     t = ca.SX.sym("t", ctrl.nu)
     y = f(x, t)
@@ -63,12 +63,12 @@ def linearize(ctrl: Controller) -> tuple[np.ndarray, np.ndarray]:
 
 
 def lqr(ctrl: Controller, *, Q: np.ndarray | None = None, R: float | np.ndarray | None = None,
-        match_peak: float | None = None, x0: np.ndarray | None = None) -> LQR:
+        match_peak: float | None = None, scenario: Scenario | None = None) -> LQR:
     """LQR on the true plant's linearization.
 
     ``R`` given: used as is (scalar means :math:`\\rho I`).  Otherwise :math:`\\rho` is bisected (log
     scale, 1e-6..1e6) so that :math:`\\|Kx_0\\|_\\infty` = ``match_peak`` (default: peak |tau| of the PDC
-    on the paper scenario, x0 its initial state).
+    on ``scenario`` (default :func:`~lmict.symbolic.simulation.default_scenario`), x0 its initial state).
     """
     A, B = linearize(ctrl)
     Pi = ctrl.inversion.Pi
@@ -87,11 +87,10 @@ def lqr(ctrl: Controller, *, Q: np.ndarray | None = None, R: float | np.ndarray 
         if Rm.size == 1:
             Rm = float(Rm) * np.eye(ctrl.nu)
     else:
-        if x0 is None:
-            e0 = ctrl.design.spec.x0 if ctrl.design.spec.x0 is not None else (-0.1, 0.1, 0.0, 0.0)
-            x0 = ctrl.inversion.x_of_e(np.asarray(e0, float))
+        scen = scenario or default_scenario(ctrl)
+        x0 = ctrl.inversion.x_of_e(np.asarray(scen.e0, float))
         if match_peak is None:
-            match_peak = float(np.max(np.abs(paper_scenario(ctrl, t_final=1.0).tau)))
+            match_peak = float(np.max(np.abs(run_scenario(ctrl, scen, t_final=1.0).tau)))
         lo, hi = -6.0, 6.0
         for _ in range(60):
             mid = 0.5 * (lo + hi)
@@ -120,18 +119,21 @@ def _settle(t: np.ndarray, y: np.ndarray, band: float, t0: float, t1: float) -> 
     return float(ts[out[-1] + 1])
 
 
-def scenario_metrics(traj: Trajectory, ctrl: Controller, *, band_fraction: float = 0.02,
-                     t_dist: tuple[float, float] = (8.0, 8.3)) -> dict:
-    """Settling time (2 % band of the commanded coordinate's initial value), peak |tau|, recovery time."""
+def scenario_metrics(traj: Trajectory, ctrl: Controller, *, band_fraction: float = 0.02) -> dict:
+    """Settling time (2 % band of the first commanded coordinate's initial value), peak |tau|, and the
+    recovery time after the disturbance (measured from its end; nan without a disturbance)."""
     k = ctrl.inversion.cols_c[0]
     y = traj.x[:, k]
     band = band_fraction * abs(y[0]) if y[0] != 0 else band_fraction
-    ts = _settle(traj.t, y, band, 0.0, t_dist[0])
-    tr = _settle(traj.t, y, band, t_dist[1], traj.t[-1])
+    bps = sorted(traj.breakpoints)
+    t_on, t_off = (bps[0], bps[-1]) if bps else (traj.t[-1], traj.t[-1])
+    ts = _settle(traj.t, y, band, 0.0, t_on)
+    tr = _settle(traj.t, y, band, t_off, traj.t[-1]) if bps else math.nan
     return {"settling_time_s": ts, "peak_tau": float(np.max(np.abs(traj.tau))),
             "peak_tau_applied": float(np.max(np.abs(traj.tau_applied))),
-            "recovery_time_s": tr - t_dist[1] if math.isfinite(tr) else math.nan,
-            "band": band, "final_norm": float(np.linalg.norm(traj.x[-1]))}
+            "recovery_time_s": tr - t_off if math.isfinite(tr) else math.nan,
+            "band": band, "coordinate": ctrl.plant.names[k], "disturbance_end": t_off if bps else None,
+            "final_norm": float(np.linalg.norm(traj.x[-1]))}
 
 
 def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, t_final: float = 10.0,
@@ -149,13 +151,15 @@ def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, 
     return float(np.mean(alive & (fin <= tol)))
 
 
-def compare(ctrl: Controller, *, baseline: LQR | None = None, n_region: int = 300, region_t: float = 10.0,
-            region_scale: float = 0.5, **scenario_kw) -> dict:
-    """PDC vs LQR on the paper scenario (voltage interface, saturation, pulse) and on a box sample."""
-    base = baseline or lqr(ctrl)
+def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR | None = None,
+            n_region: int = 300, region_t: float = 10.0, region_scale: float = 0.5, **scenario_kw) -> dict:
+    """PDC vs LQR on a scenario (default :func:`~lmict.symbolic.simulation.default_scenario`) and on a box
+    sample."""
+    scen = scenario or default_scenario(ctrl)
+    base = baseline or lqr(ctrl, scenario=scen)
     rows = {}
     for name, law, fun in (("PDC", None, None), ("LQR", base.law, base.function())):
-        tr = paper_scenario(ctrl, law=law, **scenario_kw)
+        tr = run_scenario(ctrl, scen, law=law, **scenario_kw)
         m = scenario_metrics(tr, ctrl)
         if n_region:
             m["region_fraction"] = region_fraction(ctrl, fun, n=n_region, t_final=region_t,
@@ -163,7 +167,7 @@ def compare(ctrl: Controller, *, baseline: LQR | None = None, n_region: int = 30
         rows[name] = m
     return {"rows": rows, "lqr": {"R": base.R.tolist(), "K": base.K.tolist(),
                                   "poles": [[p.real, p.imag] for p in base.closed_loop_poles]},
-            "n_region": n_region, "region_t": region_t, "region_scale": region_scale}
+            "scenario": scen.label, "n_region": n_region, "region_t": region_t, "region_scale": region_scale}
 
 
 def format_comparison(cmp: dict) -> str:
@@ -179,9 +183,12 @@ def format_comparison(cmp: dict) -> str:
             blank = v is None or (isinstance(v, float) and math.isnan(v))
             cells.append(f"{'-' if blank else fmt.format(v):>15}")
         out.append(f"{name:<6}" + "".join(cells))
-    out.append(f"LQR: Q = I on ebar, R = {np.ravel(cmp['lqr']['R'])[0]:.4g} "
+    pdc = cmp["rows"]["PDC"]
+    rec = (f"recovery measured from the end of the disturbance (t = {pdc['disturbance_end']:g} s)"
+           if pdc.get("disturbance_end") is not None else "no disturbance, so no recovery time")
+    out.append(f"Scenario: {cmp.get('scenario', '')}. LQR: Q = I on ebar, R = {np.ravel(cmp['lqr']['R'])[0]:.4g} "
                "(|K x0| matched to the PDC peak); "
-               f"2 % band of the pole angle; recovery measured from t = 8.3 s; region: {cmp['n_region']} "
+               f"settling: 2 % band of {pdc['coordinate']}; {rec}; 'box converges': {cmp['n_region']} "
                f"states uniform in {cmp['region_scale']:g} x the box, saturation on, "
                f"|x({cmp['region_t']:g} s)|inf <= 1e-3")
     return "\n".join(out)

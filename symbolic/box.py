@@ -10,10 +10,17 @@ import numpy as np
 
 from .errors import BoxError
 
+#: largest finite box bound accepted (larger ones are not physical and break the scaling of the LMIs)
+MAX_HALF_WIDTH = 1e6
+
 
 @dataclass(frozen=True)
 class Box:
-    """Per-coordinate bounds ``lower[k] <= ebar[k] <= upper[k]`` (infinite where unbounded)."""
+    """Per-coordinate bounds ``lower[k] <= ebar[k] <= upper[k]``, in error-state order.
+
+    A coordinate left out of the user's box has infinite bounds here: nothing in the sector model may
+    depend on it (the enclosures refuse), and only the certified ellipsoid bounds it.
+    """
 
     names: tuple[str, ...]
     lower: tuple[float, ...]
@@ -29,10 +36,15 @@ class Box:
                 raise BoxError(f"box of {nm!r} has lower {lo} > upper {hi}")
             if not lo <= 0.0 <= hi:
                 raise BoxError(f"box of {nm!r} = [{lo}, {hi}] must contain 0 (the equilibrium)")
+            if math.isfinite(lo) != math.isfinite(hi):
+                raise BoxError(f"box of {nm!r} = [{lo}, {hi}] is bounded on one side only; bound both sides "
+                               "or leave the coordinate out")
+            if math.isfinite(lo) and max(-lo, hi) > MAX_HALF_WIDTH:
+                raise BoxError(f"box of {nm!r} = [{lo:g}, {hi:g}] exceeds {MAX_HALF_WIDTH:g}")
 
     @classmethod
-    def from_mapping(cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float] | float]) -> Box:
-        """Build from ``{"e_theta": (-0.2, 0.2), "de_x": 10, ...}``; a scalar b means [-b, b]."""
+    def from_mapping(cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float]]) -> Box:
+        """Build from ``{"e_theta": (-0.2, 0.2), ...}`` (pairs, as normalized by the problem)."""
         names = tuple(names)
         unknown = set(bounds) - set(names)
         if unknown:
@@ -41,36 +53,11 @@ class Box:
         hi = [math.inf] * len(names)
         for k, nm in enumerate(names):
             if nm in bounds:
-                b = bounds[nm]
                 try:
-                    if isinstance(b, (int, float)):
-                        lo[k], hi[k] = -abs(float(b)), abs(float(b))
-                    else:
-                        lo[k], hi[k] = float(b[0]), float(b[1])
-                except (TypeError, ValueError, IndexError):
-                    raise BoxError(f"box entry {nm!r} = {b!r}: give (lower, upper) or a half-width") from None
+                    lo[k], hi[k] = (float(v) for v in bounds[nm])
+                except (TypeError, ValueError):
+                    raise BoxError(f"box entry {nm!r} = {bounds[nm]!r}: give (lower, upper)") from None
         return cls(names, tuple(lo), tuple(hi))
-
-    @classmethod
-    def parse(cls, names: Sequence[str], specs: Sequence[str], base: Box | None = None) -> Box:
-        """Parse CLI specs ``name:half`` or ``name:lo:hi`` on top of ``base``."""
-        d: dict[str, tuple[float, float]] = {}
-        if base is not None:
-            d.update({n: (lo, hi) for n, lo, hi in zip(base.names, base.lower, base.upper, strict=True)
-                      if math.isfinite(lo) or math.isfinite(hi)})
-        for s in specs:
-            parts = s.split(":")
-            try:
-                if len(parts) == 2:
-                    h = abs(float(parts[1]))
-                    d[parts[0]] = (-h, h)
-                elif len(parts) == 3:
-                    d[parts[0]] = (float(parts[1]), float(parts[2]))
-                else:
-                    raise ValueError
-            except ValueError:
-                raise BoxError(f"box spec {s!r}: write NAME:HALFWIDTH or NAME:LOWER:UPPER") from None
-        return cls.from_mapping(names, d)
 
     @property
     def lo(self) -> np.ndarray:
@@ -82,8 +69,14 @@ class Box:
 
     @property
     def bounded(self) -> np.ndarray:
-        """Mask of coordinates with finite bounds on both sides."""
+        """Mask of coordinates with finite bounds."""
         return np.isfinite(self.lo) & np.isfinite(self.hi)
+
+    def half_widths(self) -> list[tuple[int, float]]:
+        """Symmetric half-widths :math:`b_k = \\min(|lo_k|, hi_k)` of the bounded coordinates: the ellipsoid
+        :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box when :math:`X_{kk} \\le b_k^2` for each of them."""
+        return [(k, min(-lo, hi)) for k, (lo, hi) in enumerate(zip(self.lower, self.upper, strict=True))
+                if math.isfinite(lo)]
 
     def sample(self, rng: np.random.Generator, k: int, unbounded_scale: float = 1.0) -> np.ndarray:
         """k uniform points; unbounded coordinates drawn from [-scale, scale]."""
@@ -96,14 +89,10 @@ class Box:
         e = np.asarray(ebar, float)
         return np.all((e >= self.lo) & (e <= self.hi), axis=-1)
 
-    def to_dict(self) -> dict[str, list[float | None]]:
-        return {n: [lo if math.isfinite(lo) else None, hi if math.isfinite(hi) else None]
-                for n, lo, hi in zip(self.names, self.lower, self.upper, strict=True)}
-
-    @classmethod
-    def from_dict(cls, names: Sequence[str], d: Mapping[str, Sequence[float | None]]) -> Box:
-        return cls.from_mapping(names, {k: (-math.inf if v[0] is None else v[0], math.inf if v[1] is None else v[1])
-                                        for k, v in d.items()})
+    def to_dict(self) -> dict[str, list[float]]:
+        """The bounded coordinates as ``{name: [lo, hi]}``."""
+        return {n: [lo, hi] for n, lo, hi in zip(self.names, self.lower, self.upper, strict=True)
+                if math.isfinite(lo)}
 
     def __str__(self) -> str:
         return "  ".join(f"{n} in [{lo:g}, {hi:g}]" for n, lo, hi in zip(self.names, self.lower, self.upper,

@@ -12,12 +12,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .design import Design
-from .plant import _fmt_matrix
+from .fmt import format_matrix
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,47 +49,54 @@ class Controller:
 
     @property
     def nu(self) -> int:
-        return self.plant.m
+        return self.inversion.m
 
     @property
     def ellipsoid_bit(self) -> int:
         return 2 * self.nx
 
+    @cached_property
     def expressions(self) -> dict[str, ca.SX]:
         """Symbolic law in the plant state x: ebar, z, h, u, tau, V, status."""
-        cache = self.__dict__.setdefault("_expr", {})
-        if not cache:
-            inv = self.inversion
-            x = inv.x
-            e = -ca.mtimes(ca.DM(inv.Pi), x)
-            zf = self.sector.functions()["z"]
-            z = zf(e) if self.sector.p else ca.SX(0, 1)
-            h = self.polytope.membership_expr(z)
-            u = ca.SX.zeros(self.nu, 1)
-            for i, F in enumerate(self.design.F):
-                u = u + h[i] * ca.mtimes(ca.DM(F), e)
-            tau = ca.mtimes(inv.gain, u) + inv.offset
-            V = ca.mtimes([e.T, ca.DM(self.design.P), e])
-            box = self.sector.box
-            status = ca.SX(0)
-            for k in range(self.nx):
-                if np.isfinite(box.lower[k]):
-                    status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
-                if np.isfinite(box.upper[k]):
-                    status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
-            status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
-            cache.update(x=x, ebar=e, z=z, h=h, u=u, tau=tau, V=V, status=status)
-        return cache
+        inv = self.inversion
+        x = inv.x
+        e = -ca.mtimes(ca.DM(inv.Pi), x)
+        zf = self.sector.functions["z"]
+        z = zf(e) if self.sector.p else ca.SX(0, 1)
+        h = self.polytope.membership_expr(z)
+        u = ca.SX.zeros(self.nu, 1)
+        for i, F in enumerate(self.design.F):
+            u = u + h[i] * ca.mtimes(ca.DM(F), e)
+        tau = ca.mtimes(inv.gain, u) + inv.offset
+        V = ca.mtimes([e.T, ca.DM(self.design.P), e])
+        box = self.sector.box
+        status = ca.SX(0)
+        for k in range(self.nx):
+            if np.isfinite(box.lower[k]):
+                status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
+            if np.isfinite(box.upper[k]):
+                status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
+        status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
+        return {"x": x, "ebar": e, "z": z, "h": h, "u": u, "tau": tau, "V": V, "status": status}
 
+    @cached_property
     def function(self) -> ca.Function:
         """``law(x) -> (tau, u, h, z, V, status)``."""
-        cache = self.__dict__.setdefault("_fun", {})
-        if "law" not in cache:
-            ex = self.expressions()
-            cache["law"] = ca.Function(f"{self.plant.name}_law", [ex["x"]],
-                                       [ex["tau"], ex["u"], ex["h"], ex["z"], ex["V"], ex["status"]],
-                                       ["x"], ["tau", "u", "h", "z", "V", "status"])
-        return cache["law"]
+        ex = self.expressions
+        return ca.Function(f"{self.plant.name}_law", [ex["x"]],
+                           [ex["tau"], ex["u"], ex["h"], ex["z"], ex["V"], ex["status"]],
+                           ["x"], ["tau", "u", "h", "z", "V", "status"])
+
+    @cached_property
+    def tau_function(self) -> ca.Function:
+        """``tau(x)`` alone (the fast path of the simulations)."""
+        ex = self.expressions
+        return ca.Function("tau_of_x", [ex["x"]], [ex["tau"]], ["x"], ["tau"])
+
+    @property
+    def dynamics(self) -> ca.Function:
+        """``f(x, tau) -> xdot`` of the true plant with the torques on the split's rows."""
+        return self.inversion.dynamics
 
     def evaluate(self, X: np.ndarray) -> dict[str, np.ndarray]:
         """Evaluate the law at states (k, 2n) (or one state); non-finite rows get tau = 0, status = -1."""
@@ -98,7 +106,7 @@ class Controller:
         k = X2.shape[0]
         finite = np.all(np.isfinite(X2), axis=1)
         Xs = np.where(finite[:, None], X2, 0.0)
-        outs = self.function().map(k)(Xs.T)
+        outs = self.function.map(k)(Xs.T)
         names = ["tau", "u", "h", "z", "V", "status"]
         res = {nm: np.array(o, dtype=float).T for nm, o in zip(names, outs, strict=True)}
         res["status"] = res["status"].ravel().astype(int)
@@ -128,5 +136,5 @@ class Controller:
         out = [f"Controller for {self.plant.name!r}: x = {list(self.plant.names)} + velocities, "
                f"r = {self.polytope.r} PDC gains, certified = {d.certificate.certified}"]
         for i, F in enumerate(d.F, start=1):
-            out.append(_fmt_matrix(f"F_{i}", F, 8))
+            out.append(format_matrix(f"F_{i}", F, 8))
         return "\n".join(out)

@@ -69,10 +69,6 @@ class ProblemSizeError(LmictError, ValueError):
     """The LMI problem is too large to set up (too many polytope vertices)."""
 
 
-class VerificationError(LmictError, ArithmeticError):
-    """A solver's answer failed the independent eigenvalue re-check."""
-
-
 class DesignFileError(LmictError, ValueError):
     """A saved design (JSON) is malformed or does not match the plant."""
 
@@ -91,3 +87,23 @@ class MonteCarloError(LmictError, ValueError):
 
 class BaselineError(LmictError, ValueError):
     """The LQR could not be formed (unstabilizable linearization, bad weights)."""
+
+
+class MembershipError(LmictError, ArithmeticError):
+    """The memberships h_i left [0, 1] or do not sum to 1 inside the box."""
+
+
+class OutputPathError(LmictError, ValueError):
+    """An output path cannot or may not be written (a link, a device, a file lmict did not write ...)."""
+
+
+class CommandLineError(LmictError, ValueError):
+    """A command-line option has a value out of its range or of the wrong form."""
+
+
+class UncertifiedDesignError(LmictError, ValueError):
+    """An uncertified design was asked for where only a certified one is accepted (generate)."""
+
+
+class InputArrayError(LmictError, ValueError):
+    """An array passed to the compiled controller has the wrong shape, type or memory layout."""

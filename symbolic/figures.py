@@ -14,6 +14,7 @@ Figures (PNG, matplotlib Agg backend), generic in the plant (coordinate names fr
 
 from __future__ import annotations
 
+import io
 import logging
 import re
 from pathlib import Path
@@ -21,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from .controller import Controller
-from .simulate import VOLTAGE_GAIN, Trajectory
+from .output import OutputDir
+from .simulation import VOLTAGE_GAIN, Trajectory
 
 log = logging.getLogger(__name__)
 
@@ -72,11 +74,18 @@ def _coordinate_bounds(ctrl: Controller) -> dict[int, float]:
     return out
 
 
-def paper_figures(traj: Trajectory, ctrl: Controller, out_dir: str | Path, *, dpi: int = 120) -> list[Path]:
+def save_figure(fig, out: OutputDir, name: str, dpi: int = 120) -> Path:
+    """Render a matplotlib figure in memory and write it through the output folder's checks."""
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format=name.rsplit(".", 1)[-1])
+    return out.write(name, buf.getvalue())
+
+
+def paper_figures(traj: Trajectory, ctrl: Controller, out_dir: str | Path | OutputDir, *,
+                  dpi: int = 120) -> list[Path]:
     """Write the paper's Figs 2-6 (one PNG each) plus V(t) and ellipsoid projections; return the paths."""
     plt = _plt()
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
     names = list(traj.names)
     state_names = names + [f"d{n}" for n in names]
     nx = len(state_names)
@@ -90,10 +99,8 @@ def paper_figures(traj: Trajectory, ctrl: Controller, out_dir: str | Path, *, dp
         if time_axis:
             ax.set_xlabel("t [s]")
         fig.tight_layout()
-        p = out / name
-        fig.savefig(p, dpi=dpi)
+        paths.append(save_figure(fig, out, name, dpi))
         plt.close(fig)
-        paths.append(p)
 
     for k in range(nx):
         nm = state_names[k]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from symbolic._interval_ops import (
+from ._interval_ops import (
     BASIC_ULPS,
     LIBM_ULPS,
     SMOOTH_OPS,
@@ -41,7 +41,7 @@ from symbolic._interval_ops import (
     op_name,
     up,
 )
-from symbolic.errors import BoxError, IntervalDomainError
+from .errors import BoxError, IntervalDomainError
 
 __all__ = [
     "BASIC_ULPS",
@@ -54,7 +54,7 @@ __all__ = [
     "point_eval_arb",
 ]
 
-from symbolic._interval_program import IntervalProgram, interval_eval, point_eval_arb  # noqa: E402
+from ._interval_program import IntervalProgram, interval_eval, point_eval_arb  # noqa: E402
 
 logger = logging.getLogger(__name__)
 

@@ -26,12 +26,15 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .errors import CouplingSingularError, EquilibriumError
-from .plant import Plant, _fmt_matrix
+from .fmt import format_matrix
+from .plant import Plant
+from .problem import Split
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +78,7 @@ class Inversion:
     """
 
     plant: Plant
+    split: Split
     rows_a: tuple[int, ...]
     rows_u: tuple[int, ...]
     cols_c: tuple[int, ...]
@@ -101,7 +105,13 @@ class Inversion:
 
     @property
     def m(self) -> int:
-        return self.plant.m
+        """Number of actuated rows used by the split."""
+        return len(self.rows_a)
+
+    @property
+    def torque_names(self) -> tuple[str, ...]:
+        """Names of the coordinates the torques tau act on (the actuated rows, in order)."""
+        return tuple(self.plant.names[i] for i in self.rows_a)
 
     @property
     def collocated(self) -> bool:
@@ -142,26 +152,29 @@ class Inversion:
         n, m = self.n, self.m
         return ca.vertcat(ca.SX.zeros(n, m), ca.SX.eye(m), self.B4)
 
+    @cached_property
     def functions(self) -> dict[str, ca.Function]:
-        """CasADi functions: ``tau(x, u)`` (9), ``ebar_dot(ebar, u)`` (10), ``gain(x)``, ``offset(x)``."""
-        cache = self.__dict__.setdefault("_funs", {})
-        if not cache:
-            tau = ca.mtimes(self.gain, self.u) + self.offset
-            cache["tau"] = ca.Function("tau", [self.x, self.u], [tau], ["x", "u"], ["tau"])
-            edot = self.drift + ca.mtimes(self.input_map, self.u)
-            cache["ebar_dot"] = ca.Function("ebar_dot", [self.ebar, self.u], [edot], ["ebar", "u"], ["ebar_dot"])
-            cache["gain"] = ca.Function("gain", [self.x], [self.gain], ["x"], ["gain"])
-            cache["offset"] = ca.Function("offset", [self.x], [self.offset], ["x"], ["offset"])
-            cache["M22"] = ca.Function("M22", [self.x], [self.M22], ["x"], ["M22"])
-        return cache
+        """CasADi functions: ``tau(x, u)`` (9), ``ebar_dot(ebar, u)`` (10), ``gain(x)``, ``offset(x)``, ``M22(x)``."""
+        tau = ca.mtimes(self.gain, self.u) + self.offset
+        edot = self.drift + ca.mtimes(self.input_map, self.u)
+        return {"tau": ca.Function("tau", [self.x, self.u], [tau], ["x", "u"], ["tau"]),
+                "ebar_dot": ca.Function("ebar_dot", [self.ebar, self.u], [edot], ["ebar", "u"], ["ebar_dot"]),
+                "gain": ca.Function("gain", [self.x], [self.gain], ["x"], ["gain"]),
+                "offset": ca.Function("offset", [self.x], [self.offset], ["x"], ["offset"]),
+                "M22": ca.Function("M22", [self.x], [self.M22], ["x"], ["M22"])}
+
+    @property
+    def dynamics(self) -> ca.Function:
+        """``f(x, tau) -> xdot`` of the true plant, torques on the split's actuated rows."""
+        return self.plant.dynamics_function(self.rows_a)
 
     def tau(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Evaluate (9): the torque that makes :math:`\\ddot e_1 = u`."""
-        return np.array(self.functions()["tau"](np.asarray(x, float), np.asarray(u, float)), dtype=float).ravel()
+        return np.array(self.functions["tau"](np.asarray(x, float), np.asarray(u, float)), dtype=float).ravel()
 
     def ebar_dot(self, ebar: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Evaluate the error dynamics (10)."""
-        return np.array(self.functions()["ebar_dot"](np.asarray(ebar, float), np.asarray(u, float)),
+        return np.array(self.functions["ebar_dot"](np.asarray(ebar, float), np.asarray(u, float)),
                         dtype=float).ravel()
 
     def __str__(self) -> str:
@@ -172,18 +185,25 @@ class Inversion:
                f"  commanded q1 = {[nm[i] for i in self.cols_c]}, rest q2 = {[nm[i] for i in self.cols_r]}",
                f"  error state ebar = {list(self.state_names)}  (ebar = -Pi x)"]
         for name in ("M11", "M12", "M21", "M22", "N1", "N2"):
-            out.append(_fmt_matrix(name, ca.simplify(getattr(self, name))))
+            out.append(format_matrix(name, getattr(self, name)))
         out.append("(9)  tau = gain(x) u + offset(x) with")
-        out.append(_fmt_matrix("gain = M12 M22^-1 M21 - M11", ca.simplify(self.gain)))
-        out.append(_fmt_matrix("offset = N1 - M12 M22^-1 N2", ca.simplify(self.offset)))
+        out.append(format_matrix("gain = M12 M22^-1 M21 - M11", self.gain))
+        out.append(format_matrix("offset = N1 - M12 M22^-1 N2", self.offset))
         out.append("(10) d/dt ebar = f(ebar) + g(ebar) u with")
-        out.append(_fmt_matrix("f", ca.simplify(self.drift)))
-        out.append(_fmt_matrix("g", ca.simplify(self.input_map)))
+        out.append(format_matrix("f", self.drift))
+        out.append(format_matrix("g", self.input_map))
         return "\n".join(out)
 
 
-def partial_inversion(plant: Plant) -> Inversion:
+def partial_inversion(plant: Plant, split: Split) -> Inversion:
     """Split (5) into (8) and form the torque map (9) and the error system (10).
+
+    Parameters
+    ----------
+    plant : Plant
+        The model (5).
+    split : Split
+        The actuated rows used and the commanded coordinates q1.
 
     Raises
     ------
@@ -193,9 +213,8 @@ def partial_inversion(plant: Plant) -> Inversion:
         :math:`M_{22}^{-1}N_2` does not vanish at the origin: the origin is not an equilibrium.
     """
     n = plant.n
-    a = plant.actuated
+    a, c = split.rows(plant)
     u_rows = tuple(i for i in range(n) if i not in a)
-    c = plant.commanded
     r = tuple(j for j in range(n) if j not in c)
     x = ca.vertcat(plant.q, plant.dq)
     M = plant.numeric(plant.M_expr)
@@ -209,7 +228,7 @@ def partial_inversion(plant: Plant) -> Inversion:
     perm = tuple(list(c) + list(r) + [n + j for j in c] + [n + j for j in r])
     names = tuple([f"e_{plant.names[j]}" for j in perm[:n]] + [f"de_{plant.names[j - n]}" for j in perm[n:]])
     ebar = ca.vertcat(*[ca.SX.sym(s) for s in names])
-    u = ca.SX.sym("u", plant.m)
+    u = ca.SX.sym("u", len(a))
 
     M22_0 = np.array(ca.Function("M22", [x], [M22])(np.zeros(2 * n)), dtype=float)
     if abs(np.linalg.det(M22_0)) <= 1e-12 * max(1.0, np.abs(M22_0).max()) ** M22_0.shape[0]:
@@ -233,7 +252,7 @@ def partial_inversion(plant: Plant) -> Inversion:
             f"M22^-1 N2 of {plant.name!r} is {phi0.tolist()} at the origin, not 0: q = 0 is not an equilibrium "
             "of the unactuated rows. Shift the coordinates so the target posture is q = 0."
         )
-    inv = Inversion(plant=plant, rows_a=a, rows_u=u_rows, cols_c=c, cols_r=r, x=x, ebar=ebar, u=u,
+    inv = Inversion(plant=plant, split=split, rows_a=a, rows_u=u_rows, cols_c=c, cols_r=r, x=x, ebar=ebar, u=u,
                     state_names=names, perm=perm, M11=M11, M12=M12, M21=M21, M22=M22, N1=N1, N2=N2,
                     gain=gain, offset=offset, phi=phi, B4=B4)
     log.debug("partial inversion of %s: a=%s c=%s", plant.name, a, c)

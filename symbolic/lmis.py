@@ -21,19 +21,37 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from fractions import Fraction
 from typing import Any
 
 import numpy as np
 
-RELAXATIONS = ("tuan", "wang")
+from .errors import DesignSpecError
+
+
+class ConstraintGroup(StrEnum):
+    """The groups of LMIs of a design: shared by the builder, the diagnosis of infeasibility and the report."""
+
+    POSITIVITY = "X > 0"
+    STABILITY = "stability (12)"
+    INPUT = "input (13)"
+    INITIAL = "initial condition (13)"
+    OUTPUT = "output (13)"
+    IN_BOX = "ellipsoid in box"
+    #: not a group of LMIs but a term of STABILITY (2 alpha X): dropped to diagnose an infeasible design
+    DECAY = "decay rate"
+
+#: groups that a diagnosis may drop one at a time to find what makes a design infeasible
+RELAXABLE = (ConstraintGroup.DECAY, ConstraintGroup.INPUT, ConstraintGroup.INITIAL, ConstraintGroup.OUTPUT,
+             ConstraintGroup.IN_BOX)
 
 
 @dataclass(frozen=True)
 class LMI:
     """One matrix inequality ``matrix >= 0`` (strict when ``strict``), with its group and name."""
 
-    group: str
+    group: ConstraintGroup
     name: str
     matrix: Any
     strict: bool
@@ -68,32 +86,6 @@ def cvxpy_algebra() -> Algebra:
     return Algebra(bmat=cp.bmat, num=float, const=lambda a: np.asarray(a, float))
 
 
-def is_positive_definite_exact(S: np.ndarray, shift: Fraction = Fraction(0)) -> bool:
-    """Exact test of :math:`S - \\mathrm{shift}\\,I \\succ 0` for a symmetric rational matrix.
-
-    Gaussian elimination without pivoting in exact rational arithmetic: a symmetric matrix is positive
-    definite if and only if every pivot is positive (Sylvester's criterion in LDL' form).
-    """
-    k = S.shape[0]
-    A = [[Fraction(S[i, j]) - (shift if i == j else 0) for j in range(k)] for i in range(k)]
-    for i in range(k):
-        for j in range(i + 1, k):
-            if A[i][j] != A[j][i]:
-                return False
-    for p in range(k):
-        piv = A[p][p]
-        if piv <= 0:
-            return False
-        for i in range(p + 1, k):
-            f = A[i][p] / piv
-            if f:
-                row_p = A[p]
-                row_i = A[i]
-                for j in range(p + 1, k):
-                    row_i[j] -= f * row_p[j]
-    return True
-
-
 def build_lmis(
     alg: Algebra,
     A: Sequence[np.ndarray],
@@ -112,7 +104,7 @@ def build_lmis(
     r = len(A)
     nx = A[0].shape[0]
     m = B[0].shape[1]
-    out = [LMI("X > 0", "X", X, True)]
+    out = [LMI(ConstraintGroup.POSITIVITY, "X", X, True)]
     A = [alg.const(a) for a in A]
     B = [alg.const(b) for b in B]
     two_alpha = 2 * alg.num(alpha)
@@ -123,40 +115,40 @@ def build_lmis(
 
     if relaxation == "tuan":
         if r == 1:
-            out.append(LMI("stability (12)", "-Gamma_11", -gamma(0, 0), True))
+            out.append(LMI(ConstraintGroup.STABILITY, "-Gamma_11", -gamma(0, 0), True))
         else:
             c = alg.num(2.0) / (r - 1)
             for i in range(r):
                 gii = gamma(i, i)
                 for j in range(r):
                     S = c * gii + gamma(i, j) + gamma(j, i)
-                    out.append(LMI("stability (12)", f"-(2/(r-1) G{i + 1}{i + 1} + G{i + 1}{j + 1} + G{j + 1}{i + 1})",
-                                   -S, True))
+                    name = f"-(2/(r-1) G{i + 1}{i + 1} + G{i + 1}{j + 1} + G{j + 1}{i + 1})"
+                    out.append(LMI(ConstraintGroup.STABILITY, name, -S, True))
     elif relaxation == "wang":
         for i in range(r):
-            out.append(LMI("stability (12)", f"-G{i + 1}{i + 1}", -gamma(i, i), True))
+            out.append(LMI(ConstraintGroup.STABILITY, f"-G{i + 1}{i + 1}", -gamma(i, i), True))
             for j in range(i + 1, r):
-                out.append(LMI("stability (12)", f"-(G{i + 1}{j + 1} + G{j + 1}{i + 1})",
+                out.append(LMI(ConstraintGroup.STABILITY, f"-(G{i + 1}{j + 1} + G{j + 1}{i + 1})",
                                -(gamma(i, j) + gamma(j, i)), True))
     else:
-        raise ValueError(f"unknown relaxation {relaxation!r}; use one of {RELAXATIONS}")
+        raise DesignSpecError(f"unknown relaxation {relaxation!r}; use 'tuan' or 'wang'")
     if mu is not None:
         for j in range(r):
             for k in range(m):
                 row = M[j][k:k + 1, :]
-                out.append(LMI("input (13)", f"[X, M{j + 1}[{k}]'; M{j + 1}[{k}], mu{k}^2]",
+                out.append(LMI(ConstraintGroup.INPUT, f"[X, M{j + 1}[{k}]'; M{j + 1}[{k}], mu{k}^2]",
                                alg.bmat([[X, row.T], [row, alg.const([[1.0]]) * alg.num(mu[k]) ** 2]]), False))
     if x0 is not None:
         x0c = alg.const(np.asarray(x0, float).reshape(nx, 1))
-        out.append(LMI("initial condition (13)", "[1, x0'; x0, X]",
+        out.append(LMI(ConstraintGroup.INITIAL, "[1, x0'; x0, X]",
                        alg.bmat([[alg.const(np.ones((1, 1))), x0c.T], [x0c, X]]), False))
     for k, (C, lam) in enumerate(outputs):
         C = np.atleast_2d(np.asarray(C, float))
         for row in range(C.shape[0]):
             c = alg.const(C[row:row + 1, :])
-            out.append(LMI("output (13)", f"[X, X C{k}[{row}]'; C X, lambda{k}^2]",
+            out.append(LMI(ConstraintGroup.OUTPUT, f"[X, X C{k}[{row}]'; C X, lambda{k}^2]",
                            alg.bmat([[X, X @ c.T], [c @ X, alg.const([[1.0]]) * alg.num(lam) ** 2]]), False))
     for k, b in box_halfwidths:
         bk2 = alg.const([[1.0]]) * alg.num(b) ** 2
-        out.append(LMI("ellipsoid in box", f"b{k}^2 - X[{k},{k}]", bk2 - X[k:k + 1, k:k + 1], False))
+        out.append(LMI(ConstraintGroup.IN_BOX, f"b{k}^2 - X[{k},{k}]", bk2 - X[k:k + 1, k:k + 1], False))
     return out

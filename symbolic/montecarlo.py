@@ -30,7 +30,8 @@ import numpy as np
 
 from .controller import Controller
 from .errors import MonteCarloError  # noqa: F401  (re-exported)
-from .simulate import _tau_max, dynamics_function
+from .output import OutputDir
+from .simulation import _tau_max
 
 log = logging.getLogger(__name__)
 
@@ -45,11 +46,11 @@ def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = N
 
     The law is evaluated at every RK4 stage (a continuous-time law); ``tau``, ``V`` and ``status``
     are those at the start of the step.  ``law`` is a CasADi function whose first output is tau
-    (default: ``ctrl.function()``); V and status always come from ``ctrl`` (the certificate).
+    (default: ``ctrl.function``); V and status always come from ``ctrl`` (the certificate).
     """
-    lawf = law if law is not None else ctrl.function()
-    f = dynamics_function(ctrl.plant)
-    ex = ctrl.expressions()
+    lawf = law if law is not None else ctrl.function
+    f = ctrl.dynamics
+    ex = ctrl.expressions
     x = ex["x"]
     tmax = _tau_max(ctrl)
 
@@ -106,9 +107,9 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
     alive = np.ones(k, bool)
     numpy_law = law is not None and not isinstance(law, ca.Function)
     if numpy_law:
-        f = dynamics_function(ctrl.plant).map(k)
-        aux = ca.Function("aux", [ctrl.expressions()["x"]], [ctrl.expressions()["V"],
-                                                             ctrl.expressions()["status"]]).map(k)
+        f = ctrl.dynamics.map(k)
+        aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"],
+                                                             ctrl.expressions["status"]]).map(k)
         tmax = _tau_max(ctrl)
 
         def tau_of(Y):
@@ -419,14 +420,15 @@ def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] =
                   t_final=t_final, saturate=saturate)
 
 
-def plot_region(region: Region, ctrl: Controller, path: str | Path, *, title: str | None = None) -> Path:
+def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str = "region.png", *,
+                title: str | None = None) -> Path:
     """Converged grid points beside the certified ellipsoid's projection onto the plane."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .figures import ellipse_points
+    from .figures import ellipse_points, save_figure
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
     A, B = np.meshgrid(region.a, region.b, indexing="ij")
@@ -440,9 +442,7 @@ def plot_region(region: Region, ctrl: Controller, path: str | Path, *, title: st
                           f"{region.t_final:g} s")
     ax.legend(loc="upper right", fontsize=7)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
+    path = save_figure(fig, out, name)
     plt.close(fig)
     return path
 

@@ -1,152 +1,162 @@
-"""The whole method in one place: plant -> controller with a certificate.
+"""The whole method in one place: a design problem -> a certified design -> the controller.
 
 .. code-block:: python
 
-    inv = partial_inversion(plant)                   # (8)-(10)
-    sector = factorize(inv, box, mode=...)           # A(z(e)) e + B(z(e)) u, exact
-    bounds = bound(sector)                           # rigorous enclosure of each z_j and of (9)
-    poly = polytope(sector, bounds)                  # 2^p vertices, memberships h_i
-    design = synthesize(poly, spec)                  # LMIs (12)-(13), verified
+    inv = partial_inversion(problem.plant, problem.split)   # (8)-(10)
+    sector = factorize(inv, problem.box_for(inv))           # A(z(e)) e + B(z(e)) u, exact
+    bounds = bound_sector(sector)                           # rigorous enclosure of each z_j and of (9)
+    poly = build_polytope(sector, bounds)                   # 2^p vertices, memberships h_i
+    design = synthesize(poly, problem.spec)                 # LMIs (12)-(13), verified
     return Controller(design)
+
+Also here: :func:`resolve`, which turns what a user types (a library name or ``file.py:function``)
+into a :class:`~lmict.symbolic.problem.DesignProblem`, and :func:`load_user_object`, the one place
+that runs a user's Python file — only when the user names it, never because a data file says so.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import logging
-from collections.abc import Mapping
-from dataclasses import replace
+import sys
 from pathlib import Path
+from typing import Any
 
 from . import plants as library
-from .box import Box
+from .bounds import bound_sector
 from .controller import Controller
-from .design import Design, DesignSpec, OutputSpec, synthesize
+from .design import Design, synthesize
 from .errors import FactorizationError, LmictError, PlantDefinitionError
 from .inversion import Inversion, partial_inversion
-from .paper import PAPER_ALPHA, PAPER_LAMBDA, PAPER_MU, PAPER_TAU_MAX, PAPER_X0, cartpole_paper_factorization
+from .paper import cartpole_paper_factorization
 from .plant import Plant
-from .polytope import Polytope, bound, polytope
-from .sector import SectorModel, factorize
+from .polytope import Polytope, build_polytope
+from .problem import DesignProblem, Split
+from .sector import SectorModel, UserFactorization, factorize
 
 log = logging.getLogger(__name__)
 
-FACTORIZATIONS = ("auto", "paper")
 
-#: default decay rate and actuator limit of the library plants' designs (certified on their default boxes)
-LIBRARY_DESIGN: dict[str, tuple[float, tuple[float, ...]]] = {
-    "acrobot": (0.5, (50.0,)),          # N m at the elbow
-    "pendubot": (0.5, (1.0,)),          # N m at the shoulder
-    "furuta": (0.5, (0.5,)),            # N m at the arm
-    "reaction_wheel": (0.5, (0.5,)),    # N m on the wheel
-    "double_cartpole": (0.5, (100.0,)),  # N on the cart (p = 9: too many vertices for (12), see README)
-}
+def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorization | None:
+    """The problem's factorization evaluated on the inversion: None for ``auto``."""
+    f = problem.factorization
+    if f == "auto":
+        return None
+    fn = cartpole_paper_factorization if f == "paper" else f
+    try:
+        out = fn(inv)
+    except LmictError:
+        raise
+    except Exception as err:  # user code: any error is reported as the factorization's, with its cause
+        raise FactorizationError(f"the factorization {problem.factorization_ref} raised {type(err).__name__}: "
+                                 f"{err}") from err
+    if not isinstance(out, UserFactorization):
+        raise FactorizationError(f"the factorization {problem.factorization_ref} returned {type(out).__name__}, "
+                                 "not a UserFactorization")
+    return out
 
 
-def load_plant(ref: str | Plant) -> Plant:
-    """A library name (``cartpole``) or ``path/to/file.py:function`` returning a :class:`Plant`."""
-    if isinstance(ref, Plant):
-        return ref
-    if ":" in ref and ref.split(":", 1)[0].endswith(".py"):
-        path_s, func = ref.rsplit(":", 1)
-        path = Path(path_s)
-        if not path.is_file():
-            raise PlantDefinitionError(f"plant file {path} does not exist (from {ref!r})")
-        spec = importlib.util.spec_from_file_location(f"lmict_user_{path.stem}", path)
-        if spec is None or spec.loader is None:
-            raise PlantDefinitionError(f"cannot import {path} as a Python module")
-        mod = importlib.util.module_from_spec(spec)
-        try:
-            spec.loader.exec_module(mod)
-        except Exception as err:  # user code: any error is reported as the file's, with its cause
-            raise PlantDefinitionError(f"importing {path} failed: {type(err).__name__}: {err}") from err
+def sector_model(problem: DesignProblem) -> SectorModel:
+    """Stages 2-3a: partial inversion (8)-(10) and the exact factorization over the box."""
+    inv = partial_inversion(problem.plant, problem.split)
+    return factorize(inv, problem.box_for(inv), user_factorization(problem, inv))
+
+
+def polytope_of(problem: DesignProblem) -> Polytope:
+    """Stages 2-3: inversion, factorization, rigorous bounds, the polytope."""
+    sm = sector_model(problem)
+    return build_polytope(sm, bound_sector(sm))
+
+
+def solve(problem: DesignProblem) -> Design:
+    """Stages 1-4: the certified (or paper-mode) design of a problem."""
+    return synthesize(polytope_of(problem), problem.spec)
+
+
+def controller_for(problem: DesignProblem) -> Controller:
+    """The controller of a problem: memberships, PDC (11) and computed torque (9)."""
+    return Controller(solve(problem))
+
+
+# ------------------------------------------------------------------------------------------ user input
+def load_user_object(ref: str, what: str) -> Any:
+    """Run ``path/to/file.py`` and call ``function()`` in it, for ``ref = "path/to/file.py:function"``.
+
+    The user asked for this file by name (a command-line argument or an API call); data files never
+    lead here.  Any error in the user's code, ``SystemExit`` included, is a named lmict error.
+    """
+    path_s, sep, func = ref.rpartition(":")
+    if not sep or not path_s.endswith(".py") or not func.isidentifier():
+        raise PlantDefinitionError(f"{what} {ref!r}: write path/to/file.py:function")
+    path = Path(path_s)
+    if not path.is_file():
+        raise PlantDefinitionError(f"{what} file {path} does not exist (from {ref!r})")
+    spec = importlib.util.spec_from_file_location(f"lmict_user_{abs(hash(str(path.resolve())))}", path)
+    if spec is None or spec.loader is None:
+        raise PlantDefinitionError(f"cannot import {path} as a Python module")
+    mod = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(mod)
         fn = getattr(mod, func, None)
         if not callable(fn):
-            raise PlantDefinitionError(f"{path} has no function {func!r}; write `def {func}() -> Plant`")
-        try:
-            plant = fn()
-        except LmictError:
-            raise
-        except Exception as err:  # user code, as above
-            raise PlantDefinitionError(f"{ref}() raised {type(err).__name__}: {err}") from err
-        if not isinstance(plant, Plant):
-            raise PlantDefinitionError(f"{ref} returned {type(plant).__name__}, not a symbolic.Plant")
-        return plant
-    return library.get(ref)
+            raise PlantDefinitionError(f"{path} has no function {func!r}; write `def {func}(): ...`")
+        return fn
+    except LmictError:
+        raise
+    except (Exception, SystemExit) as err:  # user code: report it as the file's, with its cause
+        raise PlantDefinitionError(f"importing {path} failed: {type(err).__name__}: {err}") from err
+    finally:
+        sys.modules.pop(spec.name, None)
 
 
-def default_box(plant: Plant, inv: Inversion, overrides: Mapping[str, tuple[float, float]] | None = None) -> Box:
-    """The plant's default box, updated by ``overrides``."""
-    d = dict(plant.box)
-    d.update(overrides or {})
-    return Box.from_mapping(inv.state_names, d)
+def _call_user(fn, ref: str, *args) -> Any:
+    try:
+        return fn(*args)
+    except LmictError:
+        raise
+    except (Exception, SystemExit) as err:  # user code, as above
+        raise PlantDefinitionError(f"{ref}() raised {type(err).__name__}: {err}") from err
 
 
-def sector_model(plant: Plant, *, box: Box | Mapping | None = None, factorization: str = "auto") -> SectorModel:
-    """Stages 2-3a: inversion and exact factorization over the box."""
-    inv = partial_inversion(plant)
-    b = box if isinstance(box, Box) else default_box(plant, inv, box)
-    if factorization == "paper":
-        return factorize(inv, b, mode="user", user=cartpole_paper_factorization(inv))
-    if factorization == "auto":
-        return factorize(inv, b, mode="auto")
-    raise FactorizationError(f"unknown factorization {factorization!r}; use one of {FACTORIZATIONS}")
+def resolve(ref: str | Plant | DesignProblem, mode: str = "certified") -> DesignProblem:
+    """What the user names -> a design problem.
 
-
-def build_polytope(plant: Plant, *, box: Box | Mapping | None = None, factorization: str = "auto") -> Polytope:
-    """Stages 2-3: inversion, factorization, rigorous bounds, polytope."""
-    sm = sector_model(plant, box=box, factorization=factorization)
-    return polytope(sm, bound(sm))
-
-
-def default_spec(plant: Plant, mode: str = "certified") -> DesignSpec:
-    """The design the demo runs: the paper's specification for the cart-pole, a generic one otherwise.
-
-    Paper mode uses the printed :math:`\\mu = 21.6009`; certified mode derives :math:`\\mu` from
-    :math:`\\tau_{max}` (20 N for the cart-pole).
+    * a :class:`DesignProblem`: as is;
+    * a library name (``cartpole``): the library plant with its suggested problem
+      (:data:`~lmict.symbolic.plants.SUGGESTED`) in ``mode``;
+    * ``path/to/file.py:function`` returning a :class:`DesignProblem`, or a :class:`Plant` (then the
+      collocated split, no box: give one on the command line with ``--box``);
+    * a :class:`Plant`: the same generic defaults.
     """
-    inv = partial_inversion(plant)
-    names = inv.state_names
-    if plant.name == "cartpole":
-        C = tuple(tuple(1.0 if nm == "e_x" else 0.0 for nm in names) for _ in range(1))
-        return DesignSpec(mode=mode, alpha=PAPER_ALPHA, tau_max=(PAPER_TAU_MAX,),
-                          mu=PAPER_MU if mode == "paper" else None, x0=PAPER_X0,
-                          outputs=(OutputSpec(C, PAPER_LAMBDA),), scale=mode != "paper")
-    alpha, tau = LIBRARY_DESIGN.get(plant.name, (0.5, (50.0,) * plant.m))
-    return DesignSpec(mode=mode, alpha=alpha, tau_max=tau, objective="feasibility")
+    if isinstance(ref, DesignProblem):
+        return ref
+    if isinstance(ref, Plant):
+        return DesignProblem(ref, Split.collocated(ref), {})
+    if not isinstance(ref, str):
+        raise PlantDefinitionError(f"a plant reference must be a library name or file.py:function, got {ref!r}")
+    if ":" in ref and ref.rpartition(":")[0].endswith(".py"):
+        obj = _call_user(load_user_object(ref, "plant"), ref)
+        if isinstance(obj, DesignProblem):
+            return obj
+        if isinstance(obj, Plant):
+            return DesignProblem(obj, Split.collocated(obj), {})
+        raise PlantDefinitionError(f"{ref} returned {type(obj).__name__}, not an lmict Plant or DesignProblem")
+    if ref not in library.LIBRARY:
+        raise PlantDefinitionError(f"no plant {ref!r} in the library; available: {sorted(library.LIBRARY)} "
+                                   "(or give path/to/file.py:function)")
+    return library.problem(ref, mode)
 
 
-def design(plant: Plant | str, spec: DesignSpec | None = None, *, box: Box | Mapping | None = None,
-           factorization: str = "auto") -> Design:
-    """Stages 1-4 for a plant (library name, file reference or Plant)."""
-    plant = load_plant(plant)
-    spec = spec or default_spec(plant)
-    poly = build_polytope(plant, box=box, factorization=factorization)
-    return synthesize(poly, spec)
+def load_factorization(ref: str):
+    """``path/to/file.py:function`` with ``function(inversion) -> UserFactorization`` (the user's own)."""
+    fn = load_user_object(ref, "factorization")
+
+    def call(inv: Inversion) -> UserFactorization:
+        return _call_user(fn, ref, inv)
+
+    call.__qualname__ = ref
+    return call
 
 
-def build_controller(plant: Plant | str, mode: str = "certified", *, spec: DesignSpec | None = None,
-                     box: Box | Mapping | None = None, factorization: str | None = None) -> Controller:
-    """Plant -> certified (or paper-mode) :class:`Controller` in one call.
-
-    ``factorization`` defaults to ``"paper"`` for the cart-pole in paper mode and ``"auto"`` otherwise.
-    """
-    plant = load_plant(plant)
-    if factorization is None:
-        factorization = "paper" if (mode == "paper" and plant.name == "cartpole") else "auto"
-    spec = spec or default_spec(plant, mode)
-    if spec.mode != mode:
-        spec = replace(spec, mode=mode)
-    return Controller(design(plant, spec, box=box, factorization=factorization))
-
-
-def ebar_from_x(inv: Inversion, x) -> list[float]:
-    return [float(v) for v in inv.e_of_x(x)]
-
-
-def x_from_ebar(inv: Inversion, e) -> list[float]:
-    return [float(v) for v in inv.x_of_e(e)]
-
-
-__all__ = ["FACTORIZATIONS", "build_controller", "build_polytope", "default_box", "default_spec", "design",
-           "load_plant", "sector_model"]
+__all__ = ["controller_for", "load_factorization", "load_user_object", "polytope_of", "resolve", "sector_model",
+           "solve", "user_factorization"]

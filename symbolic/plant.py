@@ -16,7 +16,11 @@ take the form (1)/(5) of the paper, :math:`M(q)\\ddot q + N(q, \\dot q) = \\bar 
     N = \\frac{\\partial (M \\dot q)}{\\partial q}\\dot q - \\frac{\\partial T}{\\partial q}
         + \\frac{\\partial V}{\\partial q} + \\frac{\\partial D}{\\partial \\dot q}.
 
-Parameters stay CasADi symbols in the expressions, so one derivation serves any values.
+A :class:`Plant` is the machine only: coordinates, their names and units, parameters, M, N and the
+rows that carry an actuator (:math:`\\bar E`).  Which coordinates a design commands, over which box and
+with which specification, is a design choice (:mod:`lmict.symbolic.problem`).  Parameters stay CasADi
+symbols in the expressions, so one derivation serves any values; coordinates are renamed to the
+user's names (velocities ``d<name>``), so every printout speaks the user's language.
 """
 
 from __future__ import annotations
@@ -25,24 +29,24 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .errors import InertiaError, KineticEnergyError, PlantDefinitionError, SplitError
+from .fmt import format_matrix
+from .units import UnitTable
 
 log = logging.getLogger(__name__)
 
 Index = int | str
 
 
-def _is_symbol_column(v: object) -> bool:
-    return isinstance(v, ca.SX) and v.is_column() and v.numel() > 0 and all(
-        v[i].is_symbolic() for i in range(v.numel())
-    )
-
-
-def _resolve(idx: Sequence[Index], names: Sequence[str], what: str) -> tuple[int, ...]:
+def resolve_coordinates(idx: Sequence[Index] | None, names: Sequence[str], what: str) -> tuple[int, ...]:
+    """Coordinate indices from names or indices; each named once, all known (:class:`SplitError` else)."""
+    if idx is None or isinstance(idx, (str, bytes)) or not isinstance(idx, Sequence):
+        raise SplitError(f"{what}: give a list of coordinate names from {list(names)}, got {idx!r}")
     out: list[int] = []
     for k in idx:
         if isinstance(k, str):
@@ -60,41 +64,30 @@ def _resolve(idx: Sequence[Index], names: Sequence[str], what: str) -> tuple[int
     return tuple(out)
 
 
-def _fmt_matrix(name: str, a: np.ndarray | ca.SX, digits: int = 4) -> str:
-    if isinstance(a, ca.SX):
-        rows = [["0" if a[i, j].is_zero() else str(a[i, j]) for j in range(a.size2())] for i in range(a.size1())]
-    else:
-        a = np.atleast_2d(np.asarray(a, dtype=float))
-        rows = [[f"{v:.{digits}g}" for v in row] for row in a]
-    width = max((len(s) for row in rows for s in row), default=1)
-    body = "\n".join("    " + "  ".join(s.rjust(width) for s in row) for row in rows)
-    return f"{name} =\n{body}"
-
-
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """An n-DOF manipulator :math:`M(q)\\ddot q + N(q,\\dot q) = \\bar E\\bar\\tau` with m < n actuators.
+    """An n-DOF manipulator :math:`M(q)\\ddot q + N(q,\\dot q) = \\bar E\\bar\\tau`, equation (5).
 
     Attributes
     ----------
     name : str
-        A short name (also the C identifier prefix after sanitizing).
+        A short name (an identifier; also the default C prefix).
     q, dq : casadi.SX
-        Generalized coordinates and velocities, n x 1 symbol columns.
+        Generalized coordinates and velocities, n x 1 symbol columns named ``names`` and ``d<name>``.
     M_expr, N_expr : casadi.SX
-        Inertia matrix (n x n, symmetric) and N (n x 1), symbolic in q, dq and parameters.
+        Inertia matrix (n x n, symmetric) and N (n x 1), symbolic in q, dq and the parameters.
     actuated : tuple of int
-        Rows of (5) that carry a torque (the diagonal of :math:`\\bar E`).
-    commanded : tuple of int
-        Coordinates q1 whose accelerations the new input u commands, equation (8).
+        Rows of (5) that carry an actuator: the diagonal of :math:`\\bar E`.
     names : tuple of str
         Coordinate names, in coordinate order.
     params : dict
-        Parameter name -> value; ``param_syms`` holds the matching SX symbols.
+        Parameter name -> value; ``param_syms`` holds the matching SX symbols (sorted by name).
     T, V, D : casadi.SX or None
         Energies, when the plant came from a Lagrangian (used for energy checks).
-    box : dict
-        Default design box on the error state, ``{"e_theta": (-0.2, 0.2), ...}``.
+    H : casadi.SX or None
+        The energy (Jacobi integral) :math:`\\tfrac12\\dot q^TM\\dot q - c(q) + V` of such a plant.
+    units : UnitTable
+        Units of the coordinates, velocities and generalized forces (may be empty strings).
     """
 
     name: str
@@ -103,34 +96,22 @@ class Plant:
     M_expr: ca.SX
     N_expr: ca.SX
     actuated: tuple[int, ...]
-    commanded: tuple[int, ...]
     names: tuple[str, ...]
     params: Mapping[str, float]
     param_syms: ca.SX
     T: ca.SX | None = None
     V: ca.SX | None = None
     D: ca.SX | None = None
-    box: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    H: ca.SX | None = None
+    units: UnitTable = field(default_factory=UnitTable)
     source: str = ""
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_lagrangian(
-        cls,
-        q: ca.SX,
-        dq: ca.SX,
-        T: ca.SX,
-        V: ca.SX,
-        *,
-        dissipation: ca.SX | None = None,
-        actuated: Sequence[Index],
-        commanded: Sequence[Index],
-        params: Mapping[str, float] | None = None,
-        names: Sequence[str] | None = None,
-        name: str = "plant",
-        box: Mapping[str, tuple[float, float]] | None = None,
-        source: str = "",
-    ) -> Plant:
+    def from_lagrangian(cls, q: ca.SX, dq: ca.SX, T: ca.SX, V: ca.SX, *, actuated: Sequence[Index],
+                        dissipation: ca.SX | None = None, params: Mapping[str, float] | None = None,
+                        names: Sequence[str] | None = None, name: str = "plant",
+                        units: Mapping[str, str] | None = None, source: str = "") -> Plant:
         """Derive M and N from T, V and the dissipation D (equations (1), (5)).
 
         Raises
@@ -145,43 +126,37 @@ class Plant:
             if expr is not None and not (isinstance(expr, ca.SX) and expr.is_scalar()):
                 raise PlantDefinitionError(f"{label} must be a scalar casadi.SX expression, got {type(expr).__name__}")
         D = dissipation if dissipation is not None else ca.SX(0)
-        psyms, pvals = _collect_params(params, (T, V, D), q, dq)
+        psyms, pvals = _collect_params(params, (T, V, D), q, dq, names_t)
         M = ca.hessian(T, dq)[0]
         if ca.depends_on(M, dq):
             raise KineticEnergyError(
                 f"T of {name!r} is not quadratic in the velocities: d2T/ddq2 depends on dq. "
-                "Write T = 1/2 dq' M(q) dq."
-            )
-        # M does not depend on dq, so T = 1/2 dq' M dq + b' dq + c: T is a quadratic form iff b = c = 0.
-        # Structurally zero b and c prove it; otherwise decide numerically.
+                "Write T = 1/2 dq' M(q) dq.")
+        # M does not depend on dq, so T = 1/2 dq' M dq + b(q)' dq + c(q) exactly, and the Euler-Lagrange
+        # terms of b and c are (J_b - J_b') dq - grad c (gyroscopic and q-only terms).  They are kept as
+        # derived, never dropped on the strength of samples; for the usual T they fold to 0 structurally.
         zero = ca.SX.zeros(dq.numel())
-        if not (ca.substitute(T, dq, zero).is_zero() and ca.substitute(ca.gradient(T, dq), dq, zero).is_zero()):
-            resid = T - 0.5 * ca.mtimes([dq.T, M, dq])
-            _check_zero_at_random(resid, q, dq, psyms, pvals, f"T - 1/2 dq' M dq of {name!r}", KineticEnergyError,
-                                  hint="T must be a homogeneous quadratic form in dq (no linear or constant terms)",
-                                  scale_expr=T)
+        b = ca.substitute(ca.gradient(T, dq), dq, zero)
+        c = ca.substitute(T, dq, zero)
         if ca.depends_on(V, dq):
             raise PlantDefinitionError(f"V of {name!r} depends on the velocities; V must be a function of q only")
+        if ca.depends_on(D, q) and not ca.depends_on(D, dq):
+            raise PlantDefinitionError(f"the dissipation D of {name!r} does not depend on dq; D is a Rayleigh "
+                                       "function of the velocities (1/2 dq' B dq)")
         N = coriolis(M, q, dq) + ca.gradient(V, q) + ca.gradient(D, dq)
-        return cls._build(name, q, dq, M, N, actuated, commanded, names_t, psyms, pvals, T, V,
-                          dissipation, box, source)
+        if not b.is_zero():
+            Jb = ca.jacobian(b, q)
+            N = N + ca.mtimes(Jb - Jb.T, dq)
+        if not c.is_zero():
+            N = N - ca.gradient(c, q)
+        H = 0.5 * ca.mtimes([dq.T, M, dq]) - c + V          # the Jacobi integral (energy) of L = T - V
+        return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (T, V, dissipation, H), units,
+                          source)
 
     @classmethod
-    def from_equations(
-        cls,
-        q: ca.SX,
-        dq: ca.SX,
-        M: ca.SX,
-        N: ca.SX,
-        *,
-        actuated: Sequence[Index],
-        commanded: Sequence[Index],
-        params: Mapping[str, float] | None = None,
-        names: Sequence[str] | None = None,
-        name: str = "plant",
-        box: Mapping[str, tuple[float, float]] | None = None,
-        source: str = "",
-    ) -> Plant:
+    def from_equations(cls, q: ca.SX, dq: ca.SX, M: ca.SX, N: ca.SX, *, actuated: Sequence[Index],
+                       params: Mapping[str, float] | None = None, names: Sequence[str] | None = None,
+                       name: str = "plant", units: Mapping[str, str] | None = None, source: str = "") -> Plant:
         """Build a plant from given :math:`M(q)` and :math:`N(q, \\dot q)` of (1).
 
         Raises
@@ -190,8 +165,11 @@ class Plant:
             M is not n x n, not symmetric, depends on dq, or is not positive definite at a sampled point.
         """
         q, dq, names_t = _check_coordinates(q, dq, names)
-        M = ca.SX(M)
-        N = ca.SX(N)
+        try:
+            M = ca.SX(M)
+            N = ca.SX(N)
+        except (NotImplementedError, TypeError, RuntimeError) as err:
+            raise PlantDefinitionError(f"M and N of {name!r} must be casadi.SX expressions ({err})") from None
         n = q.numel()
         if M.shape != (n, n):
             raise InertiaError(f"M of {name!r} has shape {M.shape}; it must be square {n} x {n}")
@@ -200,32 +178,36 @@ class Plant:
         N = ca.reshape(N, n, 1)
         if ca.depends_on(M, dq):
             raise InertiaError(f"M of {name!r} depends on the velocities dq; M must be a function of q only")
-        psyms, pvals = _collect_params(params, (M, N), q, dq)
-        _check_zero_at_random(M - M.T, q, dq, psyms, pvals, f"M - M' of {name!r}", InertiaError,
-                              hint="M must be symmetric (write the rows of the Lagrangian, not a permuted form)",
-                              scale_expr=M)
-        return cls._build(name, q, dq, M, N, actuated, commanded, names_t, psyms, pvals, None, None, None,
-                          box, source)
+        psyms, pvals = _collect_params(params, (M, N), q, dq, names_t)
+        _refuse_asymmetric(M, q, psyms, pvals, name)
+        return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (None, None, None, None), units, source)
 
     @classmethod
-    def _build(cls, name, q, dq, M, N, actuated, commanded, names_t, psyms, pvals, T, V, D, box, source):
-        n = q.numel()
-        a = _resolve(actuated, names_t, "actuated")
-        c = _resolve(commanded, names_t, "commanded")
-        if not 1 <= len(a) < n:
-            raise SplitError(f"actuated has {len(a)} coordinates; an underactuated plant needs 1 <= m < n = {n}")
-        if len(c) != len(a):
-            raise SplitError(
-                f"commanded has {len(c)} coordinates but there are m = {len(a)} actuators; "
-                "u commands exactly m accelerations (equation (9))"
-            )
-        if not name.isidentifier():
+    def _build(cls, name, q, dq, M, N, actuated, names_t, psyms, pvals, energies, units, source) -> Plant:
+        if not isinstance(name, str) or not name.isidentifier():
             raise PlantDefinitionError(f"plant name {name!r} must be an identifier (letters, digits, _)")
-        plant = cls(name=name, q=q, dq=dq, M_expr=M, N_expr=N, actuated=a, commanded=c, names=names_t,
-                    box=_normalize_box(box, names_t),
-                    params=dict(zip([str(s) for s in ca.vertsplit(psyms)], pvals, strict=True)) if psyms.numel()
-                    else {},
-                    param_syms=psyms, T=T, V=V, D=D, source=source)
+        if not isinstance(source, str):
+            raise PlantDefinitionError(f"source of {name!r} must be a string, got {type(source).__name__}")
+        a = resolve_coordinates(actuated, names_t, "actuated")
+        if not a:
+            raise SplitError(f"actuated of {name!r} is empty; at least one row must carry an actuator")
+        # rename the coordinates to the user's names (velocities d<name>): every printout uses them
+        n = q.numel()
+        q_new = ca.vertcat(*[ca.SX.sym(nm) for nm in names_t])
+        dq_new = ca.vertcat(*[ca.SX.sym(f"d{nm}") for nm in names_t])
+        old, new = ca.vertcat(q, dq), ca.vertcat(q_new, dq_new)
+
+        def ren(e):
+            return None if e is None else ca.substitute(ca.SX(e), old, new)
+
+        T, V, D, H = energies
+        plant = cls(name=name, q=q_new, dq=dq_new, M_expr=ren(M), N_expr=ren(N), actuated=a, names=names_t,
+                    params=dict(zip([str(s) for s in ca.vertsplit(psyms)], pvals, strict=True))
+                    if psyms.numel() else {},
+                    param_syms=psyms, T=ren(T), V=ren(V), D=ren(D), H=ren(H),
+                    units=UnitTable.for_plant(names_t, units), source=source)
+        if n != len(names_t):
+            raise PlantDefinitionError(f"{n} coordinates but {len(names_t)} names")
         plant._check_inertia()
         return plant
 
@@ -237,8 +219,18 @@ class Plant:
 
     @property
     def m(self) -> int:
-        """Number of actuators."""
+        """Number of actuated rows."""
         return len(self.actuated)
+
+    @property
+    def x(self) -> ca.SX:
+        """Plant state :math:`x = [q; \\dot q]`."""
+        return ca.vertcat(self.q, self.dq)
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """Names of the plant state x = [q; dq]."""
+        return (*self.names, *(f"d{nm}" for nm in self.names))
 
     @property
     def E(self) -> np.ndarray:
@@ -259,33 +251,58 @@ class Plant:
             return expr
         return ca.substitute(expr, self.param_syms, ca.DM(list(self.params.values())))
 
-    def _fun(self, key: str) -> ca.Function:
-        cache = self.__dict__.setdefault("_cache", {})
-        if key not in cache:
-            if key == "M":
-                cache[key] = ca.Function("M", [self.q], [self.numeric(self.M_expr)])
-            elif key == "N":
-                cache[key] = ca.Function("N", [self.q, self.dq], [self.numeric(self.N_expr)])
-            elif key == "E_energy":
-                T = self.T if self.T is not None else 0.5 * ca.mtimes([self.dq.T, self.M_expr, self.dq])
-                V = self.V if self.V is not None else ca.SX(0)
-                cache[key] = ca.Function("energy", [self.q, self.dq], [self.numeric(T + V)])
-            elif key == "D":
-                D = self.D if self.D is not None else ca.SX(0)
-                cache[key] = ca.Function("dissipation", [self.q, self.dq], [self.numeric(D)])
-        return cache[key]
+    @cached_property
+    def M_function(self) -> ca.Function:
+        """``M(q)`` with the parameter values."""
+        return ca.Function("M", [self.q], [self.numeric(self.M_expr)], ["q"], ["M"])
+
+    @cached_property
+    def N_function(self) -> ca.Function:
+        """``N(q, dq)`` with the parameter values."""
+        return ca.Function("N", [self.q, self.dq], [self.numeric(self.N_expr)], ["q", "dq"], ["N"])
+
+    @cached_property
+    def energy_function(self) -> ca.Function:
+        """The energy H (1/2 dq' M dq when the plant came from equations: then no potential is known)."""
+        H = self.H if self.H is not None else 0.5 * ca.mtimes([self.dq.T, self.M_expr, self.dq])
+        return ca.Function("energy", [self.q, self.dq], [self.numeric(H)])
+
+    @cached_property
+    def dissipation_function(self) -> ca.Function:
+        """The Rayleigh function D(q, dq) (0 when none was given)."""
+        D = self.D if self.D is not None else ca.SX(0)
+        return ca.Function("dissipation", [self.q, self.dq], [self.numeric(D)])
+
+    def dynamics_function(self, actuated: Sequence[int] | None = None) -> ca.Function:
+        """``f(x, tau) -> xdot`` of (5): :math:`[\\dot q;\\ M^{-1}(B\\tau - N)]`, torques on ``actuated`` rows."""
+        rows = tuple(self.actuated if actuated is None else actuated)
+        return self._dynamics_functions(rows)
+
+    def _dynamics_functions(self, rows: tuple[int, ...]) -> ca.Function:
+        cache = self._dynamics_cache
+        if rows not in cache:
+            tau = ca.SX.sym("tau", len(rows))
+            B = np.eye(self.n)[:, list(rows)]
+            ddq = ca.solve(self.numeric(self.M_expr), ca.mtimes(ca.DM(B), tau) - self.numeric(self.N_expr))
+            cache[rows] = ca.Function(f"{self.name}_fd", [self.x, tau], [ca.vertcat(self.dq, ddq)], ["x", "tau"],
+                                      ["xdot"])
+        return cache[rows]
+
+    @cached_property
+    def _dynamics_cache(self) -> dict:
+        return {}
 
     def M(self, q: Sequence[float]) -> np.ndarray:
         """Inertia matrix at ``q``: numpy (n, n), symmetric, coordinate order."""
-        return np.array(self._fun("M")(np.asarray(q, float)), dtype=float)
+        return np.array(self.M_function(np.asarray(q, float)), dtype=float)
 
     def N(self, q: Sequence[float], dq: Sequence[float]) -> np.ndarray:
         """Coriolis + gravity + dissipation vector at (q, dq): numpy (n,)."""
-        return np.array(self._fun("N")(np.asarray(q, float), np.asarray(dq, float)), dtype=float).ravel()
+        return np.array(self.N_function(np.asarray(q, float), np.asarray(dq, float)), dtype=float).ravel()
 
     def energy(self, q: Sequence[float], dq: Sequence[float]) -> float:
-        """Total energy T + V."""
-        return float(self._fun("E_energy")(np.asarray(q, float), np.asarray(dq, float)))
+        """Total energy (the Jacobi integral; T + V for the usual quadratic T)."""
+        return float(self.energy_function(np.asarray(q, float), np.asarray(dq, float)))
 
     def forward_dynamics(self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> np.ndarray:
         """Solve (5) for the accelerations: :math:`\\ddot q = M^{-1}(B_a\\tau - N)`."""
@@ -297,36 +314,27 @@ class Plant:
         unknown = set(values) - set(self.params)
         if unknown:
             raise PlantDefinitionError(f"unknown parameters {sorted(unknown)}; {self.name!r} has {list(self.params)}")
-        new = {**self.params, **{k: float(v) for k, v in values.items()}}
+        new = {**self.params, **values}
         _check_values(new)
         plant = Plant(name=self.name, q=self.q, dq=self.dq, M_expr=self.M_expr, N_expr=self.N_expr,
-                     actuated=self.actuated, commanded=self.commanded, names=self.names, params=new,
-                      param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, box=self.box, source=self.source)
+                      actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
+                      param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
+                      source=self.source)
         plant._check_inertia()
         return plant
 
-    def with_split(self, actuated: Sequence[Index], commanded: Sequence[Index]) -> Plant:
-        """A copy with another actuated / commanded split (e.g. collocated)."""
-        return Plant._build(self.name, self.q, self.dq, self.M_expr, self.N_expr, actuated, commanded, self.names,
-                            self.param_syms, list(self.params.values()), self.T, self.V, self.D, self.box,
-                            self.source)
-
-    def sample_q(self, rng: np.random.Generator, k: int) -> np.ndarray:
-        """k coordinate samples from the default box (e = -q) or [-pi, pi] where unbounded."""
-        lo = np.full(self.n, -math.pi)
-        hi = np.full(self.n, math.pi)
-        for i, nm in enumerate(self.names):
-            b = self.box.get(f"e_{nm}")
-            if b is not None and np.isfinite(b).all():
-                lo[i], hi[i] = -b[1], -b[0]
-        return rng.uniform(lo, hi, size=(k, self.n))
+    def fingerprint(self) -> str:
+        """A text that changes when the model changes: names, actuated rows, parameters, M and N."""
+        return "\n".join([self.name, repr(self.names), repr(self.actuated), repr(sorted(self.params.items())),
+                          str(self.M_expr), str(self.N_expr)])
 
     def _check_inertia(self) -> None:
-        """M finite and positive definite at the origin and 64 sampled points (one vectorized call)."""
+        """M finite and positive definite at the origin and 64 points of [-pi, pi]^n (a sanity check of the
+        model's signs and masses; the certificate relies on rigorous enclosures of det M22 instead)."""
         rng = np.random.default_rng(12345)
-        pts = np.vstack([np.zeros((1, self.n)), self.sample_q(rng, 64)])
+        pts = np.vstack([np.zeros((1, self.n)), rng.uniform(-math.pi, math.pi, (64, self.n))])
         k = pts.shape[0]
-        Ms = np.array(self._fun("M").map(k)(pts.T), dtype=float).reshape(self.n, k, self.n).transpose(1, 0, 2)
+        Ms = np.array(self.M_function.map(k)(pts.T), dtype=float).reshape(self.n, k, self.n).transpose(1, 0, 2)
         bad = ~np.all(np.isfinite(Ms), axis=(1, 2))
         if bad.any():
             raise InertiaError(f"M of {self.name!r} is not finite at q = {pts[np.argmax(bad)].tolist()}")
@@ -335,20 +343,20 @@ class Plant:
             i = int(np.argmin(w))
             raise InertiaError(
                 f"M of {self.name!r} is not positive definite at q = {np.round(pts[i], 6).tolist()} "
-                f"(smallest eigenvalue {w[i]:.3e}); check the signs and masses in T"
-            )
+                f"(smallest eigenvalue {w[i]:.3e}); check the signs and masses in T")
 
     # ------------------------------------------------------------------ printing
     def __str__(self) -> str:
+        u = self.units
         lines = [f"Plant {self.name!r}: n = {self.n}, m = {self.m}",
-                 f"  coordinates q = {list(self.names)}",
-                 f"  actuated rows = {[self.names[i] for i in self.actuated]}, "
-                 f"commanded q1 = {[self.names[i] for i in self.commanded]}",
+                 "  coordinates q = " + ", ".join(u.label(nm) for nm in self.names),
+                 "  actuated rows = " + ", ".join(f"{self.names[i]} (force in {u.force(self.names[i]) or '-'})"
+                                                  for i in self.actuated),
                  f"  parameters = {dict(self.params)}"]
-        Ms = ca.simplify(self.M_expr)
-        Ns = ca.simplify(self.N_expr)
-        lines.append(_fmt_matrix("M(q)", Ms))
-        lines.append(_fmt_matrix("N(q, dq)", Ns))
+        if self.source:
+            lines.append(f"  source: {self.source}")
+        lines.append(format_matrix("M(q)", self.M_expr))
+        lines.append(format_matrix("N(q, dq)", self.N_expr))
         return "\n".join(lines)
 
 
@@ -374,35 +382,15 @@ def coriolis(M: ca.SX, q: ca.SX, dq: ca.SX) -> ca.SX:
     def d(k: int, j: int, i: int) -> ca.SX:
         return el[k + n * j][i]
 
-    def combine(terms: list[tuple[float, ca.SX]]) -> ca.SX | None:
-        """sum of coef * entry over structurally non-zero entries; identical entries merged first."""
-        kept: list[list] = []
-        for coef, e in terms:
-            if e.is_zero():
-                continue
-            for slot in kept:
-                if ca.is_equal(slot[1], e, 2):
-                    slot[0] += coef
-                    break
-            else:
-                kept.append([coef, e])
-        out = None
-        for coef, e in kept:
-            if coef == 0.0:
-                continue
-            t = e if coef == 1.0 else coef * e
-            out = t if out is None else out + t
-        return out
-
     c = []
     for k in range(n):
         ck = None
         for i in range(n):
             for j in range(i, n):
                 if i == j:   # Gamma_kii = dM_ki/dq_i - 1/2 dM_ii/dq_k
-                    g = combine([(1.0, d(k, i, i)), (-0.5, d(i, i, k))])
+                    g = _combine([(1.0, d(k, i, i)), (-0.5, d(i, i, k))])
                 else:        # Gamma_kij + Gamma_kji = dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k
-                    g = combine([(1.0, d(k, j, i)), (1.0, d(k, i, j)), (-1.0, d(i, j, k))])
+                    g = _combine([(1.0, d(k, j, i)), (1.0, d(k, i, j)), (-1.0, d(i, j, k))])
                 if g is not None:
                     t = g * dqs[i] * dqs[j]
                     ck = t if ck is None else ck + t
@@ -410,7 +398,33 @@ def coriolis(M: ca.SX, q: ca.SX, dq: ca.SX) -> ca.SX:
     return ca.vertcat(*c)
 
 
+def _combine(terms: list[tuple[float, ca.SX]]) -> ca.SX | None:
+    """sum of coef * entry over structurally non-zero entries; structurally identical entries merged first."""
+    kept: list[list] = []
+    for coef, e in terms:
+        if e.is_zero():
+            continue
+        for slot in kept:
+            if ca.is_equal(slot[1], e, 8):
+                slot[0] += coef
+                break
+        else:
+            kept.append([coef, e])
+    out = None
+    for coef, e in kept:
+        if coef == 0.0:
+            continue
+        t = e if coef == 1.0 else coef * e
+        out = t if out is None else out + t
+    return out
+
+
 # ---------------------------------------------------------------------- validation helpers
+def _is_symbol_column(v: object) -> bool:
+    return isinstance(v, ca.SX) and v.is_column() and v.numel() > 0 and all(
+        v[i].is_symbolic() for i in range(v.numel()))
+
+
 def _check_coordinates(q: ca.SX, dq: ca.SX, names: Sequence[str] | None) -> tuple[ca.SX, ca.SX, tuple[str, ...]]:
     if not _is_symbol_column(q):
         raise PlantDefinitionError("q must be a column casadi.SX of symbols, e.g. ca.SX.sym('q', 2)")
@@ -421,36 +435,32 @@ def _check_coordinates(q: ca.SX, dq: ca.SX, names: Sequence[str] | None) -> tupl
     n = q.numel()
     if n < 2:
         raise PlantDefinitionError("an underactuated manipulator needs n >= 2 coordinates")
+    hashes = [s.element_hash() for s in ca.vertsplit(ca.vertcat(q, dq))]
+    if len(set(hashes)) != 2 * n:
+        raise PlantDefinitionError("q and dq must be 2n distinct symbols (a symbol appears twice)")
     if names is None:
         names = [str(q[i]) for i in range(n)]
-    names_t = tuple(str(s) for s in names)
+    if isinstance(names, (str, bytes)) or not isinstance(names, Sequence):
+        raise PlantDefinitionError(f"names must be a list of {n} strings, got {names!r}")
+    if not all(isinstance(s, str) for s in names):
+        raise PlantDefinitionError(f"names must be strings, got {list(names)!r}")
+    names_t = tuple(names)
     if len(names_t) != n or len(set(names_t)) != n:
         raise PlantDefinitionError(f"names must be {n} distinct strings, got {list(names_t)}")
     for nm in names_t:
-        if not nm.isidentifier():
-            raise PlantDefinitionError(f"coordinate name {nm!r} must be an identifier")
+        if not nm.isidentifier() or not nm.isascii():
+            raise PlantDefinitionError(f"coordinate name {nm!r} must be an ASCII identifier")
+    clash = {f"d{nm}" for nm in names_t} & set(names_t)
+    if clash:
+        raise PlantDefinitionError(f"coordinate names {sorted(clash)} collide with the velocity names d<name>; "
+                                   "rename them")
     return q, dq, names_t
-
-
-def _normalize_box(box: Mapping | None, names: Sequence[str]) -> dict[str, tuple[float, float]]:
-    """``{"e_theta": 0.2, "de_x": (-10, 10)}`` -> pairs; keys must be e_<name> or de_<name>."""
-    allowed = {f"e_{n}" for n in names} | {f"de_{n}" for n in names}
-    out: dict[str, tuple[float, float]] = {}
-    for k, v in (box or {}).items():
-        if k not in allowed:
-            raise PlantDefinitionError(f"box key {k!r} is not an error coordinate; use {sorted(allowed)}")
-        try:
-            pair = (-abs(float(v)), abs(float(v))) if isinstance(v, (int, float)) else (float(v[0]), float(v[1]))
-        except (TypeError, ValueError, IndexError):
-            raise PlantDefinitionError(f"box entry {k!r} = {v!r}: give a half-width or (lower, upper)") from None
-        if math.isnan(pair[0]) or math.isnan(pair[1]) or not pair[0] <= 0 <= pair[1]:
-            raise PlantDefinitionError(f"box entry {k!r} = {v!r} must be an interval containing 0")
-        out[k] = pair
-    return out
 
 
 def _check_values(values: Mapping[str, float]) -> None:
     for k, v in values.items():
+        if isinstance(v, bool):
+            raise PlantDefinitionError(f"parameter {k!r} has value {v!r}; it must be a real number")
         try:
             fv = float(v)
         except (TypeError, ValueError):
@@ -459,8 +469,17 @@ def _check_values(values: Mapping[str, float]) -> None:
             raise PlantDefinitionError(f"parameter {k!r} = {v!r} is not finite; give a real value")
 
 
-def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.SX) -> tuple[ca.SX, list[float]]:
+def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.SX,
+                    names: Sequence[str]) -> tuple[ca.SX, list[float]]:
+    if params is not None and not isinstance(params, Mapping):
+        raise PlantDefinitionError(f"params must be a mapping name -> value, got {type(params).__name__}")
     params = dict(params or {})
+    if not all(isinstance(k, str) and k.isidentifier() for k in params):
+        raise PlantDefinitionError(f"parameter names must be identifiers, got {sorted(map(repr, params))}")
+    reserved = set(names) | {f"d{nm}" for nm in names}
+    if reserved & set(params):
+        raise PlantDefinitionError(f"parameters {sorted(reserved & set(params))} are named like a coordinate or "
+                                   "velocity; rename them")
     _check_values(params)
     coord = {s.element_hash() for s in ca.vertsplit(q)} | {s.element_hash() for s in ca.vertsplit(dq)}
     found: dict[str, ca.SX] = {}
@@ -472,8 +491,7 @@ def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.
         if nm not in params:
             raise PlantDefinitionError(
                 f"symbol {nm!r} appears in the model but is neither a coordinate nor a declared parameter; "
-                f"add it to params={{'{nm}': value}} (or use the coordinate symbols q, dq themselves)"
-            )
+                f"add it to params={{'{nm}': value}} (or use the coordinate symbols q, dq themselves)")
         if nm in found and found[nm].element_hash() != s.element_hash():
             raise PlantDefinitionError(
                 f"two different CasADi symbols are both named {nm!r}; create each parameter symbol once")
@@ -481,24 +499,26 @@ def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.
     unused = set(params) - set(found)
     if unused:
         log.info("declared parameters not used by the model: %s", sorted(unused))
-    names = sorted(found)
-    syms = ca.vertcat(*[found[k] for k in names]) if names else ca.SX(0, 1)
-    return syms, [float(params[k]) for k in names]
+    keys = sorted(found)
+    syms = ca.vertcat(*[found[k] for k in keys]) if keys else ca.SX(0, 1)
+    return syms, [float(params[k]) for k in keys]
 
 
-def _check_zero_at_random(expr, q, dq, psyms, pvals, what, exc, hint, scale_expr=None):
-    """Raise ``exc`` unless ``expr`` vanishes (relative to the size of ``scale_expr``) at 16 random points."""
-    k = 16
-    scale_expr = expr if scale_expr is None else scale_expr
-    f = ca.Function("chk", [q, dq, psyms], [ca.vec(expr), ca.vec(scale_expr)]).map(k)
-    rng = np.random.default_rng(7)
-    Q = rng.uniform(-math.pi, math.pi, (k, q.numel()))
-    D = rng.uniform(-3, 3, (k, dq.numel()))
+def _sample(expr: ca.SX, q: ca.SX, psyms: ca.SX, pvals: list[float], k: int = 16) -> np.ndarray:
+    f = ca.Function("chk", [q, psyms], [ca.vec(expr)]).map(k)
+    Q = np.random.default_rng(7).uniform(-math.pi, math.pi, (k, q.numel()))
     P = np.tile(np.asarray(pvals, float).reshape(-1, 1), (1, k)) if len(pvals) else np.zeros((0, k))
-    r, s = (np.abs(np.array(v, dtype=float)) for v in f(Q.T, D.T, P))
-    scale = max(1e-300, float(s.max(initial=0.0)))
-    rel = r.max(axis=0) / scale if r.size else np.zeros(k)
-    if not np.all(np.isfinite(rel)) or rel.max(initial=0.0) > 1e-9:
-        i = int(np.nanargmax(np.where(np.isfinite(rel), rel, np.inf)))
-        raise exc(f"{what} is {r[:, i].max():.3e} (relative {rel[i]:.1e}) at q = {np.round(Q[i], 4).tolist()}, "
-                  f"dq = {np.round(D[i], 4).tolist()}; {hint}")
+    return np.abs(np.array(f(Q.T, P), dtype=float))
+
+
+def _refuse_asymmetric(M: ca.SX, q: ca.SX, psyms: ca.SX, pvals: list[float], name: str) -> None:
+    """Refuse M when samples find M - M' != 0 (a counterexample; M = M' is a sanity check of the model,
+    nothing downstream relies on it)."""
+    diff = M - M.T
+    if diff.is_zero():
+        return
+    d = _sample(diff, q, psyms, pvals)
+    s = _sample(M, q, psyms, pvals)
+    if np.nanmax(d, initial=0.0) > 1e-9 * max(1e-300, float(np.nanmax(s, initial=0.0))) or np.isnan(d).any():
+        raise InertiaError(f"M - M' of {name!r} is {float(np.nanmax(d)):.3e} at a sampled q; M must be symmetric "
+                           "(write the rows of the Lagrangian, not a permuted form)")

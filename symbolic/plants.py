@@ -1,7 +1,9 @@
 """The plant library: standard underactuated benchmarks with cited parameter values.
 
-Every entry returns a :class:`~symbolic.plant.Plant` derived from its Lagrangian, with a default
-actuated / commanded split and a default design box on the error state.
+Every entry returns a :class:`~lmict.symbolic.plant.Plant` derived from its Lagrangian.  Separately,
+:data:`SUGGESTED` holds, per library entry, a design problem known to certify: the commanded coordinates,
+a box on the error state, a decay rate and an actuator limit (for the cart-pole, the paper's own
+problem).  Library plants are looked up by the name the user typed, never by a plant's ``name``.
 """
 
 from __future__ import annotations
@@ -13,11 +15,15 @@ from typing import Any, Protocol
 
 import casadi as ca
 
+from .errors import PlantDefinitionError
+from .paper import PAPER, PaperCase
 from .plant import Plant
+from .problem import DesignProblem, Split
+from .spec import DesignSpec
 
 __all__ = [
-    "LIBRARY", "SPECS", "LagrangianSpec", "acrobot", "cartpole", "double_cartpole", "furuta", "get",
-    "pendubot", "reaction_wheel",
+    "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "double_cartpole",
+    "furuta", "get", "pendubot", "problem", "reaction_wheel",
 ]
 
 
@@ -33,23 +39,10 @@ def cartpole() -> Plant:
             + \\tfrac12 (I + m_p l^2)\\dot\\theta^2,\\quad V = m_p g l\\cos\\theta,\\quad
         D = \\tfrac12 b\\dot x^2 + \\tfrac12 d\\dot\\theta^2.
 
-    The cart row is actuated and the pole angle is commanded (non-collocated), as in (14).
-    Default box: |e1| <= 0.2 (Table 2), |e2| <= 0.4 (rail), |de1|, |de2| <= 10 (the velocity box of (9)).
+    The cart row carries the actuator.  The suggested problem is the paper's: the pole angle commanded
+    (non-collocated), as in (14), on |e1| <= 0.2 (Table 2), |e2| <= 0.4 (rail), |de1|, |de2| <= 10.
     """
-    th, x = ca.SX.sym("theta"), ca.SX.sym("x")
-    dth, dx = ca.SX.sym("dtheta"), ca.SX.sym("dx")
-    q, dq = ca.vertcat(th, x), ca.vertcat(dth, dx)
-    g, l, mc, mp, I, b, d = (ca.SX.sym(s) for s in ("g", "l", "m_c", "m_p", "I", "b", "d"))
-    T = 0.5 * (mc + mp) * dx**2 + mp * l * ca.cos(th) * dx * dth + 0.5 * (I + mp * l**2) * dth**2
-    V = mp * g * l * ca.cos(th)
-    D = 0.5 * b * dx**2 + 0.5 * d * dth**2
-    return Plant.from_lagrangian(
-        q, dq, T, V, dissipation=D, actuated=["x"], commanded=["theta"],
-        params={"g": 9.81, "l": 0.36, "m_c": 2.3, "m_p": 0.2, "I": 0.0099, "b": 0.00005, "d": 0.005},
-        names=["theta", "x"], name="cartpole",
-        box={"e_theta": (-0.2, 0.2), "e_x": (-0.4, 0.4), "de_theta": (-10.0, 10.0), "de_x": (-10.0, 10.0)},
-        source="paper Table 1 (Feedback Instruments 2015)",
-    )
+    return SPECS["cartpole"].build()
 
 
 # ---------------------------------------------------------------------- Lagrangian specifications
@@ -84,10 +77,10 @@ class LagrangianSpec:
         ``energies(q, dq, p, ops) -> (T, V, D)`` with ``ops`` a namespace providing ``cos`` and
         ``sin`` (the ``casadi`` or ``sympy`` module) and ``p`` a mapping name -> symbol.
         ``D`` is the Rayleigh dissipation function (0 when there is none).
-    actuated, commanded : tuple of str
-        Default split of (5) and (8).
-    box : dict
-        Default design box on the error state.
+    actuated : tuple of str
+        Rows of (5) that carry an actuator.
+    units : dict
+        Unit of each coordinate.
     source : str
         The reference the model and the values follow.
     """
@@ -97,8 +90,7 @@ class LagrangianSpec:
     params: Mapping[str, float]
     energies: Energies
     actuated: tuple[str, ...]
-    commanded: tuple[str, ...]
-    box: Mapping[str, tuple[float, float]]
+    units: Mapping[str, str]
     source: str
 
     def velocity_names(self) -> tuple[str, ...]:
@@ -113,10 +105,9 @@ class LagrangianSpec:
         T, V, D = self.energies(q, dq, p, ca)
         diss = None if (isinstance(D, (int, float)) and D == 0) else D
         return Plant.from_lagrangian(
-            ca.vertcat(*q), ca.vertcat(*dq), T, V, dissipation=diss,
-            actuated=list(self.actuated), commanded=list(self.commanded), params=dict(self.params),
-            names=list(self.coords), name=self.name, box=dict(self.box), source=self.source,
-        )
+            ca.vertcat(*q), ca.vertcat(*dq), T, V, dissipation=diss, actuated=list(self.actuated),
+            params=dict(self.params), names=list(self.coords), name=self.name, units=dict(self.units),
+            source=self.source)
 
 
 def _cartpole_energies(q, dq, p, ops):
@@ -201,26 +192,21 @@ SPECS: dict[str, LagrangianSpec] = {
     "cartpole": LagrangianSpec(
         name="cartpole", coords=("theta", "x"),
         params={"g": 9.81, "l": 0.36, "m_c": 2.3, "m_p": 0.2, "I": 0.0099, "b": 0.00005, "d": 0.005},
-        energies=_cartpole_energies, actuated=("x",), commanded=("theta",),
-        box={"e_theta": (-0.2, 0.2), "e_x": (-0.4, 0.4), "de_theta": (-10.0, 10.0), "de_x": (-10.0, 10.0)},
+        energies=_cartpole_energies, actuated=("x",), units={"theta": "rad", "x": "m"},
         source="paper Table 1 (Feedback Instruments 2015)",
     ),
     "acrobot": LagrangianSpec(
         name="acrobot", coords=("theta1", "theta2"),
         params={"m_1": 1.0, "m_2": 1.0, "l_1": 1.0, "l_c1": 0.5, "l_c2": 1.0, "I_1": 0.083, "I_2": 0.33,
                 "g": 9.8},
-        energies=_acrobot_energies, actuated=("theta2",), commanded=("theta2",),
-        box={"e_theta1": (-0.2, 0.2), "e_theta2": (-0.3, 0.3),
-             "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)},
+        energies=_acrobot_energies, actuated=("theta2",), units={"theta1": "rad", "theta2": "rad"},
         source='M. W. Spong, "The swing up control problem for the Acrobot", IEEE Control Systems '
                "Magazine 15(1):49-55, 1995 (model eqs. (1)-(4), parameters of the simulations)",
     ),
     "pendubot": LagrangianSpec(
         name="pendubot", coords=("theta1", "theta2"),
         params={"p_1": 0.0308, "p_2": 0.0106, "p_3": 0.0095, "p_4": 0.2086, "p_5": 0.0630, "g": 9.81},
-        energies=_pendubot_energies, actuated=("theta1",), commanded=("theta1",),
-        box={"e_theta1": (-0.2, 0.2), "e_theta2": (-0.2, 0.2),
-             "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)},
+        energies=_pendubot_energies, actuated=("theta1",), units={"theta1": "rad", "theta2": "rad"},
         source='D. J. Block, "Mechanical design and control of the Pendubot", M.S. thesis, UIUC, 1996; '
                'D. J. Block and M. W. Spong, "Mechanical design and control of the Pendubot", '
                "SAE Earthmoving "
@@ -230,18 +216,14 @@ SPECS: dict[str, LagrangianSpec] = {
         name="furuta", coords=("phi", "alpha"),
         params={"m_1": 0.300, "m_2": 0.075, "L_1": 0.278, "l_1": 0.150, "l_2": 0.148, "J_1": 2.48e-2,
                 "J_2": 3.86e-3, "b_1": 1.0e-4, "b_2": 2.8e-4, "g": 9.81},
-        energies=_furuta_energies, actuated=("phi",), commanded=("alpha",),
-        box={"e_phi": (-0.5, 0.5), "e_alpha": (-0.2, 0.2),
-             "de_phi": (-3.0, 3.0), "de_alpha": (-3.0, 3.0)},
+        energies=_furuta_energies, actuated=("phi",), units={"phi": "rad", "alpha": "rad"},
         source='B. S. Cazzolato and Z. Prime, "On the dynamics of the Furuta pendulum", J. Control Science '
                "and Engineering 2011, 528341 (simplified model eq. (33), parameter table of the example)",
     ),
     "double_cartpole": LagrangianSpec(
         name="double_cartpole", coords=("x", "theta1", "theta2"),
         params={"m_0": 1.5, "m_1": 0.5, "m_2": 0.75, "L_1": 0.5, "L_2": 0.75, "g": 9.8},
-        energies=_double_cartpole_energies, actuated=("x",), commanded=("theta1",),
-        box={"e_x": (-0.5, 0.5), "e_theta1": (-0.2, 0.2), "e_theta2": (-0.2, 0.2),
-             "de_x": (-5.0, 5.0), "de_theta1": (-10.0, 10.0), "de_theta2": (-10.0, 10.0)},
+        energies=_double_cartpole_energies, actuated=("x",), units={"x": "m", "theta1": "rad", "theta2": "rad"},
         source='A. Bogdanov, "Optimal control of a double inverted pendulum on a cart", Tech. Rep. '
                "CSE-04-006, OGI School of Science and Engineering, OHSU, 2004 (eqs. (2)-(5), Table 1)",
     ),
@@ -249,9 +231,7 @@ SPECS: dict[str, LagrangianSpec] = {
         name="reaction_wheel", coords=("theta", "phi"),
         params={"m_1": 0.1, "m_2": 0.2, "l_1": 0.2, "l_c1": 0.1, "I_1": 3.33e-4, "I_2": 2.5e-4,
                 "b_1": 1.0e-4, "b_2": 2.0e-5, "g": 9.81},
-        energies=_reaction_wheel_energies, actuated=("phi",), commanded=("phi",),
-        box={"e_theta": (-0.2, 0.2), "e_phi": (-math.pi, math.pi),
-             "de_theta": (-5.0, 5.0), "de_phi": (-10.0, 10.0)},
+        energies=_reaction_wheel_energies, actuated=("phi",), units={"theta": "rad", "phi": "rad"},
         source='K. J. Astrom, D. J. Block and M. W. Spong, "The Reaction Wheel Pendulum", Morgan & Claypool, '
                "2007, ch. 2 (model); values representative of a bench-top unit of that size, not the book's "
                "identified numbers",
@@ -393,8 +373,49 @@ LIBRARY: dict[str, Callable[[], Plant]] = {
 
 def get(name: str) -> Plant:
     """Build a library plant by name."""
-    from .errors import PlantDefinitionError
-
-    if name not in LIBRARY:
+    if not isinstance(name, str) or name not in LIBRARY:
         raise PlantDefinitionError(f"no plant {name!r} in the library; available: {sorted(LIBRARY)}")
     return LIBRARY[name]()
+
+
+@dataclass(frozen=True)
+class Suggestion:
+    """A design problem a library plant certifies with: split, box, decay rate and actuator limit."""
+
+    commanded: tuple[str, ...]
+    box: Mapping[str, tuple[float, float]]
+    alpha: float
+    tau_max: tuple[float, ...]
+    note: str = ""
+
+    def problem(self, plant: Plant, mode: str = "certified") -> DesignProblem:
+        spec = DesignSpec(mode=mode, alpha=self.alpha, tau_max=self.tau_max, objective="feasibility")
+        return DesignProblem(plant, Split(self.commanded), dict(self.box), spec)
+
+
+#: the suggested problems; the cart-pole's is the paper's own (in paper mode exactly as printed: the
+#: Table 2 factorization and mu = 21.6009 included)
+SUGGESTED: dict[str, Suggestion | PaperCase] = {
+    "cartpole": PAPER,
+    "acrobot": Suggestion(("theta2",), {"e_theta1": (-0.2, 0.2), "e_theta2": (-0.3, 0.3),
+                                        "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)}, 0.5, (50.0,),
+                          "collocated (Spong's partial feedback linearization); N m at the elbow"),
+    "pendubot": Suggestion(("theta1",), {"e_theta1": (-0.2, 0.2), "e_theta2": (-0.2, 0.2),
+                                         "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)}, 0.5, (1.0,),
+                           "collocated; N m at the shoulder"),
+    "furuta": Suggestion(("alpha",), {"e_phi": (-0.5, 0.5), "e_alpha": (-0.2, 0.2),
+                                      "de_phi": (-3.0, 3.0), "de_alpha": (-3.0, 3.0)}, 0.5, (0.5,),
+                         "non-collocated, like the cart-pole; N m at the arm"),
+    "double_cartpole": Suggestion(("theta1",), {"e_x": (-0.5, 0.5), "e_theta1": (-0.2, 0.2),
+                                                "e_theta2": (-0.2, 0.2), "de_x": (-5.0, 5.0),
+                                                "de_theta1": (-10.0, 10.0), "de_theta2": (-10.0, 10.0)},
+                                  0.5, (100.0,), "non-collocated; N on the cart"),
+    "reaction_wheel": Suggestion(("phi",), {"e_theta": (-0.2, 0.2), "e_phi": (-math.pi, math.pi),
+                                            "de_theta": (-5.0, 5.0), "de_phi": (-10.0, 10.0)}, 0.5, (0.5,),
+                                 "collocated; N m on the wheel"),
+}
+
+
+def problem(name: str, mode: str = "certified") -> DesignProblem:
+    """The suggested design problem of library entry ``name`` (see :data:`SUGGESTED`)."""
+    return SUGGESTED[name].problem(get(name), mode)

@@ -23,14 +23,15 @@ import logging
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
 from .box import Box
 from .errors import FactorizationError
+from .fmt import format_matrix
 from .inversion import Inversion
-from .plant import _fmt_matrix
 
 log = logging.getLogger(__name__)
 
@@ -108,34 +109,38 @@ class SectorModel:
     def p(self) -> int:
         return len(self.z)
 
+    @cached_property
     def functions(self) -> dict[str, ca.Function]:
-        cache = self.__dict__.setdefault("_funs", {})
-        if not cache:
-            e = self.inversion.ebar
-            zexpr = ca.vertcat(*[zj.expr for zj in self.z]) if self.z else ca.SX(0, 1)
-            cache["z"] = ca.Function("z", [e], [zexpr], ["ebar"], ["z"])
-            cache["AB_z"] = ca.Function("AB_z", [self.zsym], [self.A_of_z, self.B_of_z], ["z"], ["A", "B"])
-            A_e = ca.substitute(self.A_of_z, self.zsym, zexpr) if self.z else self.A_of_z
-            B_e = ca.substitute(self.B_of_z, self.zsym, zexpr) if self.z else self.B_of_z
-            cache["AB"] = ca.Function("AB", [e], [A_e, B_e], ["ebar"], ["A", "B"])
-        return cache
+        """``z(ebar)``, ``AB_z(z) -> (A, B)`` and ``AB(ebar) -> (A(z(ebar)), B(z(ebar)))``."""
+        e = self.inversion.ebar
+        zexpr = self.z_expr
+        A_e = ca.substitute(self.A_of_z, self.zsym, zexpr) if self.z else self.A_of_z
+        B_e = ca.substitute(self.B_of_z, self.zsym, zexpr) if self.z else self.B_of_z
+        return {"z": ca.Function("z", [e], [zexpr], ["ebar"], ["z"]),
+                "AB_z": ca.Function("AB_z", [self.zsym], [self.A_of_z, self.B_of_z], ["z"], ["A", "B"]),
+                "AB": ca.Function("AB", [e], [A_e, B_e], ["ebar"], ["A", "B"])}
+
+    @property
+    def z_expr(self) -> ca.SX:
+        """The column of the z_j (safe forms) as expressions of ebar."""
+        return ca.vertcat(*[zj.expr for zj in self.z]) if self.z else ca.SX(0, 1)
 
     def z_values(self, ebar: np.ndarray) -> np.ndarray:
         """z at points (k, 2n) -> (k, p)."""
         E = np.atleast_2d(np.asarray(ebar, float))
-        f = self.functions()["z"].map(E.shape[0])
+        f = self.functions["z"].map(E.shape[0])
         return np.array(f(E.T), dtype=float).T.reshape(E.shape[0], self.p)
 
     def A_B(self, z: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """A(z), B(z) at one z."""
-        A, B = self.functions()["AB_z"](np.asarray(z, float))
+        A, B = self.functions["AB_z"](np.asarray(z, float))
         return np.array(A, dtype=float), np.array(B, dtype=float)
 
     def __str__(self) -> str:
         out = [f"Sector model of {self.inversion.plant.name!r} ({self.mode} factorization, p = {self.p}):"]
         out += [f"  {zj}" for zj in self.z]
-        out.append(_fmt_matrix("A(z)", ca.simplify(self.A_of_z)))
-        out.append(_fmt_matrix("B(z)", ca.simplify(self.B_of_z)))
+        out.append(format_matrix("A(z)", self.A_of_z))
+        out.append(format_matrix("B(z)", self.B_of_z))
         out.append(f"  exactness residual over the box: {self.max_residual:.2e}")
         return "\n".join(out)
 
@@ -192,7 +197,7 @@ def _sample_points(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
     return pts
 
 
-def factorize(inv: Inversion, box: Box, *, mode: str = "auto", user: UserFactorization | None = None,
+def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *,
               check_points: int = 10_000, tol: float = 1e-10) -> SectorModel:
     """Factorize (10) exactly into :math:`A(z(\\bar e))\\bar e + B(z(\\bar e))u` over ``box``.
 
@@ -202,8 +207,8 @@ def factorize(inv: Inversion, box: Box, *, mode: str = "auto", user: UserFactori
         The partial inversion (10).
     box : Box
         Where the model must hold (used to merge nonlinearities and to check exactness).
-    mode : {"auto", "user"}
-        ``"user"`` takes ``user`` (the paper's choice for the cart-pole, or your own).
+    user : UserFactorization, optional
+        A given sector model (the paper's (15) for the cart-pole, or your own); automatic when None.
     check_points : int
         Random points (plus points with coordinates exactly 0 and 1e-9 away from 0) at which
         :math:`\\|A(z)\\bar e + B(z)u - \\dot{\\bar e}\\|/(1 + \\|\\dot{\\bar e}\\|)` must stay below ``tol``.
@@ -213,14 +218,12 @@ def factorize(inv: Inversion, box: Box, *, mode: str = "auto", user: UserFactori
     FactorizationError
         The factorization does not reproduce the error dynamics.
     """
-    if mode == "user":
-        if user is None:
-            raise FactorizationError("mode='user' needs a UserFactorization (z list, A(z), B(z))")
+    if user is not None:
+        if not isinstance(user, UserFactorization):
+            raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
         sm = SectorModel(inv, box, tuple(user.z), user.zsym, ca.SX(user.A_of_z), ca.SX(user.B_of_z), user.mode, 0.0)
-    elif mode == "auto":
-        sm = _auto(inv, box)
     else:
-        raise FactorizationError(f"unknown factorization mode {mode!r}; use 'auto' or 'user' (e.g. 'paper')")
+        sm = _auto(inv, box)
     res = exactness_residual(sm, box, check_points)
     if not res <= tol:
         raise FactorizationError(
@@ -335,12 +338,12 @@ def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int = 1
     rng = np.random.default_rng(seed)
     E = check_points_for(box, rng, k)
     U = rng.uniform(-10, 10, size=(k, inv.m))
-    AB = sm.functions()["AB"].map(k)
+    AB = sm.functions["AB"].map(k)
     A, B = AB(E.T)
     A = np.array(A, dtype=float).reshape(2 * inv.n, k, 2 * inv.n)
     B = np.array(B, dtype=float).reshape(2 * inv.n, k, inv.m)
     model = np.einsum("ikj,kj->ki", A, E) + np.einsum("ikj,kj->ki", B, U)
-    true = np.array(inv.functions()["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
+    true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
     err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
     if not np.all(np.isfinite(err)):
         return math.inf

@@ -7,10 +7,12 @@ from pathlib import Path
 
 import pytest
 
+DATA = Path(__file__).resolve().parent / "data"
+
 
 def pytest_collection_modifyitems(config, items):
     """Tests marked ``needs_cc`` are skipped, with the reason, on a machine without a C compiler."""
-    from codegen.build import have_compiler
+    from lmict.codegen.build import have_compiler
 
     if have_compiler():
         return
@@ -20,25 +22,21 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(skip)
 
 
-PAPER_VALUES = Path(__file__).resolve().parents[2] / "shared" / "paper" / "paper-values.json"
-
-
 @pytest.fixture(scope="session")
 def paper_values() -> dict:
-    if not PAPER_VALUES.is_file():
-        pytest.skip(f"paper values not found at {PAPER_VALUES}")
-    return json.loads(PAPER_VALUES.read_text())
+    """The paper's printed numbers (a copy of the transcription, kept with the tests)."""
+    return json.loads((DATA / "paper-values.json").read_text())
 
 
 @pytest.fixture(scope="session")
 def cartpole_certified():
-    from symbolic.pipeline import build_controller
+    from lmict.symbolic import controller_for, plants
 
-    return build_controller("cartpole", "certified")
+    return controller_for(plants.problem("cartpole"))
 
 
 @pytest.fixture(scope="session")
 def cartpole_paper():
-    from symbolic.pipeline import build_controller
+    from lmict.symbolic import controller_for, plants
 
-    return build_controller("cartpole", "paper")
+    return controller_for(plants.problem("cartpole", "paper"))

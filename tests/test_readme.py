@@ -24,10 +24,11 @@ def test_pipeline_example_runs_and_certifies(tmp_path, capsys):
 
 
 def test_new_plant_example_builds_a_certified_design(tmp_path):
-    from symbolic.pipeline import build_controller, load_plant
+    from lmict import controller_for, resolve
 
     f = tmp_path / "myplant.py"
     f.write_text(_block("## A new plant, worked example"))
-    plant = load_plant(f"{f}:plant")
-    assert plant.name == "mypole" and plant.m == 1
-    assert build_controller(plant).design.certificate.certified
+    problem = resolve(f"{f}:problem")
+    assert problem.plant.name == "mypole" and problem.plant.m == 1
+    assert problem.plant.units.of("de_s") == "m/s" and problem.plant.units.force("s") == "N"
+    assert controller_for(problem).design.certificate.certified

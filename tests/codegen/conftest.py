@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-import codegen
-from symbolic.pipeline import build_controller
+from lmict import codegen
+from lmict.symbolic import controller_for, plants
 
 
 @pytest.fixture(scope="module")
 def ctrl():
-    return build_controller("cartpole")
+    return controller_for(plants.problem("cartpole"))
 
 
 @pytest.fixture(scope="module")

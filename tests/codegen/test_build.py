@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import codegen
-from codegen.bench import box_states, numpy_cartpole_law
-from symbolic.errors import CodegenError
-from symbolic.pipeline import build_controller
+from lmict import codegen
+from lmict.codegen.bench import box_states
+from lmict.symbolic import controller_for, plants
+from lmict.symbolic.errors import CodegenError
 
 pytestmark = pytest.mark.needs_cc
 
@@ -126,7 +126,7 @@ def test_single_precision_within_documented_tolerance(ctrl, tmp_path):
 
 
 def test_two_plants_link_into_one_library(ctrl, tmp_path):
-    paper = build_controller("cartpole", mode="paper")
+    paper = controller_for(plants.problem("cartpole", "paper"))
     codegen.generate(ctrl, tmp_path / "a")
     codegen.generate(paper, tmp_path / "b", name="cartpole_paper")
     srcs = [tmp_path / "a" / "cartpole.c", tmp_path / "b" / "cartpole_paper.c"]
@@ -140,14 +140,6 @@ def test_two_plants_link_into_one_library(ctrl, tmp_path):
         np.testing.assert_array_equal(S, ref["status"])
     assert not np.allclose(codegen.load(so, "cartpole").control_batch(X)[0],
                            codegen.load(so, "cartpole_paper").control_batch(X)[0])
-
-
-def test_hand_written_baselines_agree(ctrl, spec, tmp_path):
-    X = box_states(ctrl, 20_000, seed=9)
-    tau, st = numpy_cartpole_law(spec, X)
-    ref = ctrl.evaluate(X)
-    np.testing.assert_allclose(tau, ref["tau"], rtol=1e-9, atol=1e-9)
-    np.testing.assert_array_equal(st, ref["status"])
 
 
 def test_compiler_errors_are_codegen_errors(tmp_path, ctrl):

@@ -8,8 +8,8 @@ import subprocess
 
 import pytest
 
-import codegen
-from codegen.build import build_executable
+from lmict import codegen
+from lmict.codegen.build import build_executable
 
 REQUIRED_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
@@ -60,7 +60,7 @@ def test_memcheck_clean(ctrl, tmp_path):
 @pytest.mark.needs_cc
 def test_run_bench_json(ctrl, tmp_path):
     res = codegen.run_bench(ctrl, n_calls=20_000, json_path=tmp_path / "codegen.json",
-                            build_dir=tmp_path / "b", python_batch=2000)
+                            build_dir=tmp_path / "b", python_batch=2000, reference=True)
     saved = json.loads((tmp_path / "codegen.json").read_text())
     assert saved["c_step_ns"] == res["c_step_ns"]
     for key in ("c_step_ns", "reference_c_step_ns"):
@@ -69,8 +69,11 @@ def test_run_bench_json(ctrl, tmp_path):
         assert 0 < s["min"] <= s["median"] <= s["p90"] <= s["p99"] <= s["p999"] <= s["max"]
     assert res["n_calls"] >= 20_000
     for key in ("c_batch_ns_per_state", "ctypes_single_ns", "ctypes_batch_ns_per_state", "casadi_call_ns",
-                "casadi_map_ns_per_state", "numpy_ns"):
+                "casadi_map_ns_per_state"):
         assert res[key] > 0, key
     assert res["machine"]["cflags"] == list(codegen.CFLAGS) and res["machine"]["cpu"]
     assert res["nonfinite_selftest_ok"] is True and res["reference_max_rel_diff"] < 1e-9
     assert res["design_sha256"] == codegen.make_spec(ctrl).sha256
+    assert res["goals"]["c_within_1.1x_reference"] is not None
+    bare = codegen.run_bench(ctrl, n_calls=2000, build_dir=tmp_path / "c", python_batch=100, large_batch=100)
+    assert bare["goals"]["c_within_1.1x_reference"] is None       # no baseline: n/a, not a pass

@@ -7,7 +7,7 @@ import textwrap
 
 import pytest
 
-from codegen.cli import main
+from lmict.cli import main
 
 
 def test_plants_lists_the_library(capsys):
@@ -70,16 +70,17 @@ def test_design_options(tmp_path):
     (["design", "cartpole", "--alpha", "40"], "InfeasibleDesignError"),
     (["design", "cartpole", "--x0", "1,2"], "x0 has 2 entries"),
     (["sector", "cartpole", "--box", "e_theta:2.0"], "CouplingSingularError"),
-    (["sector", "cartpole", "--box", "e_theta:-inf:inf"], "UnboundedNonlinearityError"),
-    (["sector", "cartpole", "--box", "bogus:1"], "not error-state coordinates"),
+    (["sector", "cartpole", "--box", "e_theta:-inf:inf"], "BoxError: box entry 'e_theta' = (-inf, inf) is not finite"),
+    (["sector", "cartpole", "--box", "bogus:1"], "is not an error-state coordinate"),
     (["design", "cartpole", "--output", "e_q:1"], "not an error-state coordinate"),
     (["model", "missing.py:plant"], "does not exist"),
-    (["design", "cartpole", "--mu=-100"], "DesignSpecError"),
-    (["design", "cartpole", "--mu=0"], "DesignSpecError"),
-    (["design", "cartpole", "--x0=nan,0,0,0"], "DesignSpecError"),
+    (["design", "cartpole", "--mu=-100"], "--mu = -100 must be > 0"),
+    (["design", "cartpole", "--mu=0"], "--mu = 0 must be > 0"),
+    (["design", "cartpole", "--x0=nan,0,0,0"], "--x0 'nan,0,0,0' has non-finite entries"),
     (["design", "cartpole", "--output", "e_x:inf"], "DesignSpecError"),
     (["design", "cartpole", "--tau-max", "20", "20"], "1 or one per actuator"),
-    (["design", "cartpole", "--box", "de_theta:1e300"], "UnboundedNonlinearityError"),
+    (["design", "cartpole", "--box", "de_theta:1e300"], "BoxError"),
+    (["design", "cartpole", "--box", "e_theta:-0.1"], "the half-width must be positive"),
 ])
 def test_bad_input_is_one_clear_line(argv, phrase, capsys):
     assert main(argv) == 2
@@ -91,15 +92,15 @@ def test_user_plant_from_a_file(tmp_path, capsys):
     f = tmp_path / "myplant.py"
     f.write_text(textwrap.dedent('''
         import casadi as ca
-        from symbolic import Plant
+        from lmict import DesignProblem, Plant, Split
 
         def plant():
             q = ca.SX.sym("q", 2); dq = ca.SX.sym("dq", 2)
             m, l, M, g = 0.1, 0.5, 1.0, 9.81
             T = 0.5 * (M + m) * dq[1]**2 + m * l * ca.cos(q[0]) * dq[1] * dq[0] + 0.5 * m * l**2 * dq[0]**2
             V = m * g * l * ca.cos(q[0])
-            return Plant.from_lagrangian(q, dq, T, V, actuated=[1], commanded=[0], names=["phi", "s"],
-                                         name="mypole", box={"e_phi": 0.15, "e_s": 0.5, "de_phi": 3, "de_s": 3})
+            p = Plant.from_lagrangian(q, dq, T, V, actuated=[1], names=["phi", "s"], name="mypole")
+            return DesignProblem(p, Split(["phi"]), {"e_phi": 0.15, "e_s": 0.5, "de_phi": 3, "de_s": 3})
     '''))
     assert main(["model", f"{f}:plant"]) == 0
     assert "mypole" in capsys.readouterr().out
@@ -109,10 +110,10 @@ def test_user_plant_from_a_file(tmp_path, capsys):
 
 
 def test_simulate_and_verify_commands(tmp_path, capsys):
-    from symbolic.pipeline import build_controller
-    from symbolic.report import save_design
+    from lmict.symbolic import controller_for, plants
+    from lmict.symbolic.designfile import save_design
 
-    d = save_design(build_controller("cartpole").design, tmp_path / "d.json")
+    d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     sim = tmp_path / "sim.json"
     assert main(["simulate", "cartpole", "--design", str(d), "--json", str(sim), "--sample-rate", "1000"]) == 0
     traj = json.loads(sim.read_text())

@@ -8,12 +8,19 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from symbolic import plants
-from symbolic.design import DesignSpec, OutputSpec, certified_mu, synthesize, verify
-from symbolic.errors import DesignFileError, InfeasibleDesignError
-from symbolic.paper import PAPER_MU
-from symbolic.pipeline import build_polytope, default_spec
-from symbolic.report import design_to_dict, load_controller, load_design
+from lmict.symbolic import controller_for, plants
+from lmict.symbolic.certificate import certified_mu, verify
+from lmict.symbolic.design import synthesize
+from lmict.symbolic.designfile import design_to_dict, load_controller, load_design
+from lmict.symbolic.errors import DesignFileError, InfeasibleDesignError
+from lmict.symbolic.lmis import ConstraintGroup
+from lmict.symbolic.paper import PAPER
+from lmict.symbolic.pipeline import polytope_of
+from lmict.symbolic.spec import DesignSpec, OutputSpec
+
+PAPER_MU = PAPER.mu
+CARTPOLE = plants.problem("cartpole")
+G = ConstraintGroup
 
 
 def test_paper_mode_is_feasible_verified_and_flags_the_papers_gaps(cartpole_paper):
@@ -35,8 +42,8 @@ def test_papers_printed_P_and_F_satisfy_the_paper_mode_lmis(paper_values, cartpo
     checks = verify(poly, spec, np.linalg.inv(P), F, (PAPER_MU,), [])
     assert all(ch.ok for ch in checks), [ch for ch in checks if not ch.ok]
     groups = {ch.group for ch in checks}
-    assert {"stability (12)", "input (13)", "initial condition (13)", "output (13)"} <= groups
-    assert sum(ch.group == "stability (12)" for ch in checks) == 16      # Tuan, all i, j
+    assert {G.STABILITY, G.INPUT, G.INITIAL, G.OUTPUT} <= groups
+    assert sum(ch.group == G.STABILITY for ch in checks) == 16      # Tuan, all i, j
 
 
 def test_certified_mode_holds_every_claim(cartpole_certified):
@@ -68,18 +75,18 @@ def test_certified_mu_implies_the_torque_limit(cartpole_certified):
     inv0 = d.polytope.sector.inversion
     E0 = d.polytope.sector.box.sample(np.random.default_rng(7), 100_000)
     X0 = inv0.x_of_e(E0)
-    G0 = np.abs(np.array(inv0.functions()["gain"].map(len(E0))(X0.T), dtype=float)).max()
-    O0 = np.abs(np.array(inv0.functions()["offset"].map(len(E0))(X0.T), dtype=float)).max()
+    G0 = np.abs(np.array(inv0.functions["gain"].map(len(E0))(X0.T), dtype=float)).max()
+    O0 = np.abs(np.array(inv0.functions["offset"].map(len(E0))(X0.T), dtype=float)).max()
     assert 0.99 * (20 - O0) / G0 <= mu <= (20 - O0) / G0
     inv = d.polytope.sector.inversion
     rng = np.random.default_rng(0)
     E = d.polytope.sector.box.sample(rng, 200_000)
     X = inv.x_of_e(E)
     U = np.where(rng.random(E.shape[0]) < 0.5, -mu, mu)[None, :]
-    T = np.array(inv.functions()["tau"].map(E.shape[0])(X.T, U), dtype=float).ravel()
+    T = np.array(inv.functions["tau"].map(E.shape[0])(X.T, U), dtype=float).ravel()
     assert np.abs(T).max() <= 20.0
     # the paper's mu does not: some box state needs more than 20 N for |u| = 21.6009
-    Tp = np.array(inv.functions()["tau"].map(E.shape[0])(X.T, U / mu * PAPER_MU), dtype=float).ravel()
+    Tp = np.array(inv.functions["tau"].map(E.shape[0])(X.T, U / mu * PAPER_MU), dtype=float).ravel()
     assert np.abs(Tp).max() > 20.0
 
 
@@ -99,29 +106,29 @@ def test_ellipsoid_lies_in_the_box(cartpole_certified):
 def test_verification_catches_a_wrong_solution(cartpole_certified):
     d = cartpole_certified.design
     bad_F = [F * 0.2 for F in d.F]
-    checks = verify(d.polytope, d.spec, d.X, bad_F, d.mu, d.box_halfwidths)
+    checks = verify(d.polytope, d.spec, d.X, bad_F, d.mu, d.polytope.sector.box.half_widths())
     assert not all(ch.ok for ch in checks)
-    assert any(not ch.ok for ch in checks if ch.group == "stability (12)")
+    assert any(not ch.ok for ch in checks if ch.group == G.STABILITY)
     # a larger ellipsoid (X scaled up) keeps (12) but leaves the box: exactly the box group must fail
-    checks = verify(d.polytope, d.spec, 4.0 * d.X, d.F, d.mu, d.box_halfwidths)
+    checks = verify(d.polytope, d.spec, 4.0 * d.X, d.F, d.mu, d.polytope.sector.box.half_widths())
     failed = {ch.group for ch in checks if not ch.ok}
-    assert "ellipsoid in box" in failed and "stability (12)" not in failed
+    assert G.IN_BOX in failed and G.STABILITY not in failed
     # a symmetric perturbation along the slowest closed-loop direction breaks the stability LMIs
     w, V = np.linalg.eigh(d.X)
     bad = d.X - 0.999 * w[0] * np.outer(V[:, 0], V[:, 0]) + 5.0 * w[-1] * np.outer(V[:, 1], V[:, 1])
-    checks = verify(d.polytope, d.spec, bad, d.F, d.mu, d.box_halfwidths)
+    checks = verify(d.polytope, d.spec, bad, d.F, d.mu, d.polytope.sector.box.half_widths())
     assert not all(ch.ok for ch in checks)
 
 
 def test_infeasible_design_names_the_group():
-    poly = build_polytope(plants.cartpole())
-    spec = replace(default_spec(plants.cartpole()), alpha=25.0)
+    poly = polytope_of(CARTPOLE)
+    spec = replace(CARTPOLE.spec, alpha=25.0)
     with pytest.raises(InfeasibleDesignError, match="decay rate"):
         synthesize(poly, spec)
 
 
 def test_tau_max_below_offset_is_a_clear_error():
-    poly = build_polytope(plants.cartpole())
+    poly = polytope_of(CARTPOLE)
     with pytest.raises(InfeasibleDesignError, match="cannot even cover the offset"):
         certified_mu(poly, (3.0,))
 
@@ -129,17 +136,17 @@ def test_tau_max_below_offset_is_a_clear_error():
 @pytest.mark.parametrize("relaxation,objective", [("wang", "feasibility"), ("tuan", "logdet"),
                                                   ("tuan", "trace"), ("tuan", "gains")])
 def test_relaxations_and_objectives(relaxation, objective):
-    poly = build_polytope(plants.cartpole())
-    spec = replace(default_spec(plants.cartpole()), relaxation=relaxation, objective=objective)
+    poly = polytope_of(CARTPOLE)
+    spec = replace(CARTPOLE.spec, relaxation=relaxation, objective=objective)
     d = synthesize(poly, spec)
     assert d.certificate.certified
     if relaxation == "wang":
-        assert sum(ch.group == "stability (12)" for ch in d.certificate.checks) == 4 + 6
+        assert sum(ch.group == G.STABILITY for ch in d.certificate.checks) == 4 + 6
 
 
 def test_logdet_gives_a_larger_certified_region():
-    poly = build_polytope(plants.cartpole())
-    base = default_spec(plants.cartpole())
+    poly = polytope_of(CARTPOLE)
+    base = CARTPOLE.spec
     d0 = synthesize(poly, base)
     d1 = synthesize(poly, replace(base, objective="logdet"))
     assert np.linalg.slogdet(d1.X)[1] > np.linalg.slogdet(d0.X)[1]
@@ -157,17 +164,17 @@ def test_lyapunov_decrease_on_the_true_error_dynamics(cartpole_certified):
     E = np.linalg.solve(L.T, V.T).T
     X = inv.x_of_e(E)
     U = ctrl.evaluate(X)["u"]
-    Ed = np.array(inv.functions()["ebar_dot"].map(E.shape[0])(E.T, U.T), dtype=float).T
+    Ed = np.array(inv.functions["ebar_dot"].map(E.shape[0])(E.T, U.T), dtype=float).T
     Vv = np.einsum("ki,ij,kj->k", E, d.P, E)
     Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Ed)
     assert (Vdot <= -2 * d.spec.alpha * Vv + 1e-12).all()
 
 
 def test_design_json_round_trip(tmp_path, cartpole_certified):
-    from symbolic.report import save_design
+    from lmict.symbolic.designfile import save_design
 
     path = save_design(cartpole_certified.design, tmp_path / "d.json")
-    c2 = load_controller(path)
+    c2 = load_controller(path, plants.cartpole())
     assert np.array_equal(c2.design.P, cartpole_certified.design.P)
     assert all(np.array_equal(a, b) for a, b in zip(c2.design.F, cartpole_certified.design.F, strict=True))
     assert c2.design.certificate.certified
@@ -185,21 +192,27 @@ def test_tampered_design_file_is_refused(tmp_path, cartpole_certified):
     d = design_to_dict(cartpole_certified.design)
     d["vertices"][0]["A"][3][0] += 0.5
     with pytest.raises(DesignFileError, match="vertex 1 differs"):
-        load_design(d)
+        load_design(d, plants.cartpole())
     d = design_to_dict(cartpole_certified.design)
     d["mu"] = [30.0]
     with pytest.raises(DesignFileError, match="exceeds the certified"):
-        load_design(d)
+        load_design(d, plants.cartpole())
+    with pytest.raises(DesignFileError, match="another model"):
+        load_design({"format": "lmict-design/2", "plant": {"ref": "cartpole"}}, plants.cartpole())
+    d = design_to_dict(cartpole_certified.design)
+    del d["split"]
     with pytest.raises(DesignFileError, match="malformed"):
-        load_design({"format": "lmict-design/1", "plant": {"ref": "cartpole"}})
+        load_design(d, plants.cartpole())
+    with pytest.raises(DesignFileError, match="another model"):
+        load_design(design_to_dict(cartpole_certified.design), plants.cartpole().with_params(m_p=0.25))
     bad = tmp_path / "x.json"
     bad.write_text("{not json")
-    with pytest.raises(DesignFileError, match="cannot read"):
-        load_design(bad)
+    with pytest.raises(DesignFileError, match="not a valid design file"):
+        load_design(bad, plants.cartpole())
     # a tampered gain fails verification and is reported as NOT certified
     d = design_to_dict(cartpole_certified.design)
     d["F"][0] = [[0.0, 0.0, 0.0, 0.0]]
-    assert not load_design(d).certificate.certified
+    assert not load_design(d, plants.cartpole()).certificate.certified
 
 
 def test_controller_law_matches_its_definition(cartpole_certified):
@@ -212,7 +225,7 @@ def test_controller_law_matches_its_definition(cartpole_certified):
     H = ctrl.polytope.memberships(E)
     U = np.einsum("kr,rij,kj->ki", H, np.stack(ctrl.design.F), E)
     assert np.allclose(out["u"], U, rtol=1e-13, atol=1e-12)
-    T = np.array(inv.functions()["tau"].map(500)(X.T, U.T), dtype=float).T
+    T = np.array(inv.functions["tau"].map(500)(X.T, U.T), dtype=float).T
     assert np.allclose(out["tau"], T, rtol=1e-13, atol=1e-12)
     # status: 0 inside the certified ellipsoid, bits outside
     in_box, in_ell = ctrl.inside(X)
@@ -225,13 +238,17 @@ def test_controller_law_matches_its_definition(cartpole_certified):
 
 
 def test_spec_validation():
-    from symbolic.errors import DesignSpecError
+    from lmict.symbolic.errors import DesignSpecError
 
     for bad in (dict(mu=-100.0), dict(mu=0.0), dict(mu=float("nan")), dict(x0=(float("nan"), 0, 0, 0)),
-                dict(outputs=(OutputSpec(((0, 1, 0, 0),), float("inf")),)), dict(tau_max=()),
-                dict(alpha=float("inf"))):
+                dict(tau_max=()), dict(alpha=float("inf")), dict(alpha=1e308), dict(tau_max=(1e308,)),
+                dict(x0="0,0,0,0"), dict(margin=0.0)):
         with pytest.raises(DesignSpecError):
             DesignSpec(**bad)
+    for C, bound in ((((0, 1, 0, 0),), float("inf")), (((0, 0, 0, 0),), 1.0), (((0, 1), (1, 0, 0)), 1.0),
+                     ((), 1.0), ("abc", 1.0), (((0, float("nan")),), 1.0)):
+        with pytest.raises(DesignSpecError):
+            OutputSpec(C, bound)
     with pytest.raises(DesignSpecError, match="1 or one per actuator"):
         DesignSpec(tau_max=(20.0, 20.0)).tau_limits(1)
     with pytest.raises(ValueError, match="mode"):
@@ -241,13 +258,13 @@ def test_spec_validation():
     with pytest.raises(ValueError, match="tau_max"):
         DesignSpec(tau_max=(0.0,))
     with pytest.raises(ValueError, match="output bound"):
-        DesignSpec(outputs=(OutputSpec(((0, 1, 0, 0),), -1.0),))
+        OutputSpec(((0, 1, 0, 0),), -1.0)
 
 
-def test_half_infinite_box_confines_the_ellipsoid():
-    """A one-sided bound e_x <= 0.05 confines the (symmetric) certified ellipsoid to |e_x| <= 0.05."""
-    poly = build_polytope(plants.cartpole(), box={"e_x": (-np.inf, 0.05)})
-    d = synthesize(poly, replace(default_spec(plants.cartpole()), outputs=(), x0=None))
+def test_asymmetric_box_confines_the_ellipsoid_to_the_nearer_face():
+    """A bound -0.3 <= e_x <= 0.05 confines the (symmetric) certified ellipsoid to |e_x| <= 0.05."""
+    pr = CARTPOLE.replace(box={**CARTPOLE.box, "e_x": (-0.3, 0.05)}, spec={"outputs": (), "x0": None})
+    d = synthesize(polytope_of(pr), pr.spec)
     assert d.certificate.certified
     assert np.sqrt(d.X[1, 1]) <= 0.05
 
@@ -256,16 +273,14 @@ def test_negative_mu_in_a_design_file_is_refused(cartpole_certified):
     d = design_to_dict(cartpole_certified.design)
     d["mu"] = [-100.0]
     with pytest.raises(DesignFileError, match="positive"):
-        load_design(d)
+        load_design(d, plants.cartpole())
 
 
 @pytest.mark.parametrize("name", ["acrobot", "pendubot", "furuta", "reaction_wheel"])
 def test_library_designs_hold_their_claims_on_the_true_system(name):
     """Each library plant's default design is certified, and the claims hold at sampled states of the
     ellipsoid on the TRUE error dynamics (10): V decays at 2 alpha, |tau| <= tau_max, ellipsoid in the box."""
-    from symbolic.pipeline import build_controller
-
-    ctrl = build_controller(name)
+    ctrl = controller_for(plants.problem(name))
     d = ctrl.design
     assert d.certificate.certified, d.certificate.notes
     inv = ctrl.inversion
@@ -277,7 +292,7 @@ def test_library_designs_hold_their_claims_on_the_true_system(name):
     assert ctrl.sector.box.contains(E).all()
     X = inv.x_of_e(E)
     out = ctrl.evaluate(X)
-    Ed = np.array(inv.functions()["ebar_dot"].map(len(E))(E.T, out["u"].T), dtype=float).T
+    Ed = np.array(inv.functions["ebar_dot"].map(len(E))(E.T, out["u"].T), dtype=float).T
     Vv = np.einsum("ki,ij,kj->k", E, d.P, E)
     Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Ed)
     assert (Vdot <= -2 * d.spec.alpha * Vv + 1e-12).all()

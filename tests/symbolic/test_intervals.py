@@ -13,9 +13,9 @@ import flint
 import numpy as np
 import pytest
 
-from symbolic import _interval_ops as ops
-from symbolic.errors import IntervalDomainError
-from symbolic.intervals import (
+from lmict.symbolic import _interval_ops as ops
+from lmict.symbolic.errors import IntervalDomainError
+from lmict.symbolic.intervals import (
     LIBM_ULPS,
     Enclosure,
     IntervalProgram,
@@ -464,7 +464,7 @@ def test_enclose_budget_exhausted_still_rigorous(caplog: pytest.LogCaptureFixtur
     (x,) = _syms("x")
     expr = ca.sin(x) * ca.cos(x) - 0.5 * ca.sin(2 * x)  # == 0, not simplified by CasADi
     assert not expr.is_constant()
-    with caplog.at_level(logging.WARNING, logger="symbolic.intervals"):
+    with caplog.at_level(logging.WARNING, logger="lmict.symbolic.intervals"):
         enc = enclose(expr, ca.vertcat(x), [-1.0], [1.0], max_boxes=500)
     assert enc.lower <= 0.0 <= enc.upper and enc.upper - enc.lower > 1e-12
     assert enc.boxes <= 500

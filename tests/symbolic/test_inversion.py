@@ -6,40 +6,34 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symbolic import Inversion, partial_inversion, plants
-from symbolic.plant import Plant
+from lmict.symbolic import Inversion, Split, partial_inversion, plants
 
 NAMES = sorted(plants.LIBRARY)
-
-
-def _splits(plant: Plant) -> list[tuple[str, Plant]]:
-    a = [plant.names[i] for i in plant.actuated]
-    return [("default", plant), ("collocated", plant.with_split(a, a))]
-
-
 CASES = [(nm, kind) for nm in NAMES for kind in ("default", "collocated")]
 
 
 @pytest.fixture(scope="module")
-def inversions() -> dict[tuple[str, str], Inversion]:
+def inversions() -> dict[tuple[str, str], tuple[Inversion, dict]]:
     out = {}
     for nm in NAMES:
-        for kind, p in _splits(plants.get(nm)):
-            out[(nm, kind)] = partial_inversion(p)
+        pr = plants.problem(nm)
+        out[(nm, "default")] = (partial_inversion(pr.plant, pr.split), pr.box)
+        out[(nm, "collocated")] = (partial_inversion(pr.plant, Split.collocated(pr.plant)), pr.box)
     return out
 
 
-def _states(plant: Plant, rng: np.random.Generator, k: int) -> np.ndarray:
-    """States x = [q; dq] whose error -x lies in the default box."""
-    keys = [f"e_{nm}" for nm in plant.names] + [f"de_{nm}" for nm in plant.names]
-    lo = np.array([-plant.box[s][1] for s in keys])
-    hi = np.array([-plant.box[s][0] for s in keys])
-    return rng.uniform(lo, hi, (k, 2 * plant.n))
+def _states(inv: Inversion, box: dict, rng: np.random.Generator, k: int) -> np.ndarray:
+    """States x = [q; dq] whose error -x lies in the suggested box."""
+    p = inv.plant
+    keys = [f"e_{nm}" for nm in p.names] + [f"de_{nm}" for nm in p.names]
+    lo = np.array([-box[s][1] for s in keys])
+    hi = np.array([-box[s][0] for s in keys])
+    return rng.uniform(lo, hi, (k, 2 * p.n))
 
 
 @pytest.mark.parametrize(("name", "kind"), CASES)
 def test_permutation(inversions, name, kind) -> None:
-    inv = inversions[(name, kind)]
+    inv, box = inversions[(name, kind)]
     p, n = inv.plant, inv.n
     P = inv.Pi
     np.testing.assert_array_equal(P @ P.T, np.eye(2 * n))
@@ -63,11 +57,11 @@ def test_permutation(inversions, name, kind) -> None:
 
 @pytest.mark.parametrize(("name", "kind"), CASES)
 def test_blocks_are_slices_of_M_and_N(inversions, name, kind) -> None:
-    inv = inversions[(name, kind)]
+    inv, box = inversions[(name, kind)]
     p, n = inv.plant, inv.n
     a = list(p.actuated)
     u = [i for i in range(n) if i not in a]
-    c = list(p.commanded)
+    c = list(inv.cols_c)
     r = [j for j in range(n) if j not in c]
     assert (inv.rows_a, inv.rows_u, inv.cols_c, inv.cols_r) == (tuple(a), tuple(u), tuple(c), tuple(r))
     assert inv.collocated == (kind == "collocated" or set(a) == set(c))
@@ -84,13 +78,13 @@ def test_blocks_are_slices_of_M_and_N(inversions, name, kind) -> None:
 @pytest.mark.parametrize(("name", "kind"), CASES)
 def test_error_system_10_is_the_true_error_acceleration(inversions, name, kind) -> None:
     """Solve the plant for (dd q, tau) with dd q1 = -u imposed, independently of (9), and compare."""
-    inv = inversions[(name, kind)]
+    inv, box = inversions[(name, kind)]
     p, n, m = inv.plant, inv.n, inv.m
     c, r = list(inv.cols_c), list(inv.cols_r)
     B = p.input_matrix
     S = np.eye(n)[c]
     rng = np.random.default_rng(2)
-    for x in _states(p, rng, 50):
+    for x in _states(inv, box, rng, 50):
         uu = rng.uniform(-3, 3, m)
         q, dq = x[:n], x[n:]
         K = np.block([[p.M(q), -B], [S, np.zeros((m, m))]])
@@ -105,5 +99,5 @@ def test_error_system_10_is_the_true_error_acceleration(inversions, name, kind) 
 
 @pytest.mark.parametrize(("name", "kind"), CASES)
 def test_origin_is_an_equilibrium_of_10(inversions, name, kind) -> None:
-    inv = inversions[(name, kind)]
+    inv, box = inversions[(name, kind)]
     np.testing.assert_allclose(inv.ebar_dot(np.zeros(2 * inv.n), np.zeros(inv.m)), 0.0, atol=1e-14)

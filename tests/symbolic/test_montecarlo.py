@@ -5,18 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from symbolic import montecarlo as mc
-from symbolic.pipeline import build_controller
+from lmict.symbolic import controller_for, plants
+from lmict.symbolic import montecarlo as mc
+from lmict.symbolic.output import OutputDir
 
 
 @pytest.fixture(scope="module")
 def ctrl():
-    return build_controller("cartpole")
+    return controller_for(plants.problem("cartpole"))
 
 
 @pytest.fixture(scope="module")
 def paper_ctrl():
-    return build_controller("cartpole", "paper")
+    return controller_for(plants.problem("cartpole", "paper"))
 
 
 def test_sample_ellipsoid_inside_and_on_boundary(ctrl):
@@ -88,7 +89,7 @@ def test_stabilized_region_contains_the_certified_ellipsoid(ctrl, tmp_path):
     assert reg.converged.shape == (9, 9)
     assert np.all(reg.converged[reg.in_ellipsoid])
     assert reg.in_ellipsoid.any()
-    p = mc.plot_region(reg, ctrl, tmp_path / "region.png")
+    p = mc.plot_region(reg, ctrl, OutputDir(tmp_path))
     assert p.stat().st_size > 5000
     with pytest.raises(ValueError):
         mc.stabilized_region(ctrl, grid=3, plane=(1, 1))

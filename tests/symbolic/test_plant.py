@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from symbolic import partial_inversion, plants
-from symbolic.errors import (
+from lmict.symbolic import Split, partial_inversion, plants
+from lmict.symbolic.errors import (
     CouplingSingularError,
     EquilibriumError,
     InertiaError,
@@ -22,7 +22,7 @@ from symbolic.errors import (
     PlantDefinitionError,
     SplitError,
 )
-from symbolic.plant import Plant
+from lmict.symbolic.plant import Plant
 
 NAMES = sorted(plants.LIBRARY)
 
@@ -51,8 +51,7 @@ def _christoffel_matrix(dM: np.ndarray, dq: np.ndarray) -> np.ndarray:
 
 
 def _rayleigh(plant: Plant) -> ca.Function:
-    D = plant.D if plant.D is not None else ca.SX(0)
-    return ca.Function("D", [plant.q, plant.dq], [plant.numeric(D)])
+    return plant.dissipation_function
 
 
 # ---------------------------------------------------------------------- identities
@@ -115,10 +114,8 @@ def test_energy_balance_along_a_trajectory(plant: Plant) -> None:
 
 
 def test_collocated_split(plant: Plant) -> None:
-    a = [plant.names[i] for i in plant.actuated]
-    col = plant.with_split(a, commanded=a)
-    assert col.actuated == col.commanded == plant.actuated
-    inv = partial_inversion(col)
+    inv = partial_inversion(plant, Split.collocated(plant))
+    assert inv.rows_a == inv.cols_c == plant.actuated
     assert inv.collocated
     u = [i for i in range(plant.n) if i not in plant.actuated]
     assert inv.rows_u == inv.cols_r == tuple(u)
@@ -144,36 +141,40 @@ def _cartpole_parts(**overrides):
     return ca.vertcat(th, x), ca.vertcat(dth, dx), T, V, params, syms
 
 
-def _lag(parts=None, T=None, V=None, params=None, actuated=("x",), commanded=("theta",), **over) -> Plant:
+def _lag(parts=None, T=None, V=None, params=None, actuated=("x",), **over) -> Plant:
     q, dq, T0, V0, p0, _ = parts if parts is not None else _cartpole_parts(**over)
     return Plant.from_lagrangian(q, dq, T0 if T is None else T, V0 if V is None else V,
-                                 actuated=list(actuated), commanded=list(commanded),
-                                 params=p0 if params is None else params, names=["theta", "x"], name="cp")
+                                 actuated=actuated if actuated is None or isinstance(actuated, str)
+                                 else list(actuated), params=p0 if params is None else params,
+                                 names=["theta", "x"], name="cp")
+
+
+NONCOLLOCATED = Split(("theta",))
 
 
 def test_reference_cartpole_builds() -> None:
     p = _lag()
     assert p.n == 2 and p.m == 1
-    partial_inversion(p)
+    partial_inversion(p, NONCOLLOCATED)
 
 
 def test_from_equations_non_square_M() -> None:
     q, dq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2)
     with pytest.raises(InertiaError, match="square 2 x 2"):
-        Plant.from_equations(q, dq, ca.SX.ones(2, 3), ca.SX.zeros(2, 1), actuated=[1], commanded=[0])
+        Plant.from_equations(q, dq, ca.SX.ones(2, 3), ca.SX.zeros(2, 1), actuated=[1])
 
 
 def test_from_equations_non_symmetric_M() -> None:
     q, dq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2)
     M = ca.vertcat(ca.horzcat(2, 0.1 * ca.cos(q[0])), ca.horzcat(0, 2))
     with pytest.raises(InertiaError, match="symmetric"):
-        Plant.from_equations(q, dq, M, ca.SX.zeros(2, 1), actuated=[1], commanded=[0])
+        Plant.from_equations(q, dq, M, ca.SX.zeros(2, 1), actuated=[1])
 
 
 def test_from_equations_good_input_builds() -> None:
     q, dq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2)
     M = ca.vertcat(ca.horzcat(2, 0.1 * ca.cos(q[0])), ca.horzcat(0.1 * ca.cos(q[0]), 2))
-    p = Plant.from_equations(q, dq, M, ca.vertcat(-ca.sin(q[0]), 0), actuated=[1], commanded=[0])
+    p = Plant.from_equations(q, dq, M, ca.vertcat(-ca.sin(q[0]), 0), actuated=[1])
     np.testing.assert_allclose(p.M([0.3, 0.0]), [[2, 0.1 * math.cos(0.3)], [0.1 * math.cos(0.3), 2]])
 
 
@@ -183,10 +184,23 @@ def test_negative_mass_is_not_positive_definite() -> None:
     assert "smallest eigenvalue" in str(ei.value)
 
 
-def test_kinetic_energy_linear_in_dq() -> None:
+def test_kinetic_energy_with_linear_terms_gets_its_gyroscopic_terms() -> None:
+    """T = 1/2 dq' M dq + b(q)' dq + c(q): N gains (J_b - J_b') dq - grad c, exactly as Euler-Lagrange says.
+
+    A constant b changes nothing; b = (0, k sin(theta)) adds k cos(theta) dtheta to the x row and
+    -k cos(theta) dx to the theta row; c = -V' acts like the potential V'.
+    """
     parts = q, dq, T, V, p, syms = _cartpole_parts()
-    with pytest.raises(KineticEnergyError, match="homogeneous quadratic"):
-        _lag(parts, T=T + syms["m_p"] * dq[1])
+    base = _lag(parts)
+    same = _lag(parts, T=T + syms["m_p"] * dq[1])
+    rng = np.random.default_rng(5)
+    k = 0.7
+    gyro = _lag(parts, T=T + k * ca.sin(q[0]) * dq[1] + 0.3 * ca.cos(q[0]))
+    for qq, dd in zip(rng.uniform(-1, 1, (8, 2)), rng.uniform(-2, 2, (8, 2)), strict=True):
+        np.testing.assert_allclose(same.N(qq, dd), base.N(qq, dd), rtol=1e-13, atol=1e-13)
+        want = base.N(qq, dd) + np.array([-k * math.cos(qq[0]) * dd[1], k * math.cos(qq[0]) * dd[0]]) \
+            + np.array([0.3 * math.sin(qq[0]), 0.0])
+        np.testing.assert_allclose(gyro.N(qq, dd), want, rtol=1e-12, atol=1e-12)
 
 
 def test_kinetic_energy_cubic_in_dq() -> None:
@@ -199,20 +213,32 @@ def test_kinetic_energy_cubic_in_dq() -> None:
     ("actuated", "commanded", "phrase"),
     [
         (["x"], ["theta", "x"], "commanded has 2 coordinates but there are m = 1"),
-        (["theta", "x"], ["theta", "x"], "underactuated plant needs 1 <= m < n"),
-        ([], [], "underactuated plant needs 1 <= m < n"),
+        (["theta", "x"], ["theta", "x"], "underactuated design needs 1 <= m < n"),
         (["x", "x"], ["theta"], "names a coordinate twice"),
         (["x"], ["y"], "unknown coordinate name 'y'"),
-        ([5], [0], "index 5 is out of range"),
-        ([1], [-1], "index -1 is out of range"),
-        ([1.0], [0], "must be coordinate indices or names"),
     ],
 )
 def test_bad_split(actuated, commanded, phrase) -> None:
+    full = _lag(actuated=["theta", "x"])          # a fully actuated model: any split of its rows
     with pytest.raises(SplitError, match=phrase):
-        _lag(actuated=actuated, commanded=commanded)
+        partial_inversion(full, Split(tuple(commanded), tuple(actuated)))
+
+
+@pytest.mark.parametrize(("actuated", "phrase"), [
+    ([], "empty"), (["x", "x"], "names a coordinate twice"), ([5], "index 5 is out of range"),
+    ([1], None), ([-1], "index -1 is out of range"), ([1.0], "must be coordinate indices or names"),
+    (None, "give a list"), ("x", "give a list")])
+def test_bad_actuated_rows(actuated, phrase) -> None:
+    if phrase is None:
+        assert _lag(actuated=actuated).actuated == (1,)
+        return
     with pytest.raises(SplitError, match=phrase):
-        plants.cartpole().with_split(actuated, commanded)
+        _lag(actuated=actuated)
+
+
+def test_a_split_row_without_actuator_is_refused() -> None:
+    with pytest.raises(SplitError, match="no actuator"):
+        partial_inversion(plants.cartpole(), Split(("x",), ("theta",)))
 
 
 def test_undeclared_symbol_is_named() -> None:
@@ -237,13 +263,13 @@ def test_singular_M22_at_origin() -> None:
          + 0.5 * (s["I"] + s["m_p"] * s["l"] ** 2) * dq[0] ** 2)
     plant = _lag((q, dq, T, V, p, s), T=T)
     with pytest.raises(CouplingSingularError, match="singular at the origin"):
-        partial_inversion(plant)
+        partial_inversion(plant, NONCOLLOCATED)
     # the collocated split of the same plant has M22 = M[theta, theta] > 0 and works
-    partial_inversion(plant.with_split(["x"], ["x"]))
+    partial_inversion(plant, Split(("x",)))
 
 
 def test_origin_not_an_equilibrium() -> None:
     q, dq, T, V, p, s = _cartpole_parts()
     plant = _lag((q, dq, T, V, p, s), V=s["m_p"] * s["g"] * s["l"] * ca.sin(q[0]))
     with pytest.raises(EquilibriumError, match="not an equilibrium"):
-        partial_inversion(plant)
+        partial_inversion(plant, NONCOLLOCATED)

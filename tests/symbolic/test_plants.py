@@ -14,8 +14,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symbolic import partial_inversion, plants
-from symbolic.plant import Plant
+from lmict.symbolic import partial_inversion, plants
+from lmict.symbolic.plant import Plant
 
 N_POINTS = 64
 RTOL = 1e-10
@@ -145,10 +145,11 @@ def _points(n: int, k: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _box_state(plant: Plant, rng: np.random.Generator, k: int) -> np.ndarray:
-    """k plant states x = [q; dq] with e = -x inside the default box."""
+    """k plant states x = [q; dq] with e = -x inside the suggested box."""
+    box = plants.problem(plant.name).box
     inv_names = [f"e_{nm}" for nm in plant.names] + [f"de_{nm}" for nm in plant.names]
-    lo = np.array([-plant.box[s][1] for s in inv_names])
-    hi = np.array([-plant.box[s][0] for s in inv_names])
+    lo = np.array([-box[s][1] for s in inv_names])
+    hi = np.array([-box[s][0] for s in inv_names])
     return rng.uniform(lo, hi, (k, 2 * plant.n))
 
 
@@ -176,17 +177,26 @@ def test_upright_is_zero_and_an_equilibrium(plant: Plant) -> None:
     np.testing.assert_allclose(N0[unact], 0.0, atol=1e-14)
 
 
-def test_box_has_every_coordinate(plant: Plant) -> None:
+def test_suggested_box_has_every_coordinate(plant: Plant) -> None:
+    box = plants.problem(plant.name).box
     want = {f"e_{nm}" for nm in plant.names} | {f"de_{nm}" for nm in plant.names}
-    assert set(plant.box) == want
-    for lo, hi in plant.box.values():
+    assert set(box) == want
+    for lo, hi in box.values():
         assert lo < 0.0 < hi
 
 
+def test_the_plant_is_the_model_only(plant: Plant) -> None:
+    """No design choice lives in the plant: the split and box come with a DesignProblem."""
+    for attr in ("commanded", "box", "spec"):
+        assert not hasattr(plant, attr)
+    assert all(plant.units.of(nm) for nm in plant.names)      # library plants carry their units
+
+
 def test_cartpole_blocks_are_paper_eq14() -> None:
-    p = plants.cartpole()
-    inv = partial_inversion(p)
-    assert (p.names, p.actuated, p.commanded) == (("theta", "x"), (1,), (0,))
+    pr = plants.problem("cartpole")
+    p = pr.plant
+    inv = partial_inversion(p, pr.split)
+    assert (p.names, p.actuated, inv.cols_c) == (("theta", "x"), (1,), (0,))
     g, l, mc, mp, I, b, d = (CITED["cartpole"][k] for k in ("g", "l", "m_c", "m_p", "I", "b", "d"))
     f = ca.Function("blocks", [inv.x], [inv.M11, inv.M12, inv.M21, inv.M22, inv.N1, inv.N2])
     rng = np.random.default_rng(14)
@@ -204,8 +214,7 @@ def test_cartpole_blocks_are_paper_eq14() -> None:
 def test_cartpole_spec_matches_cartpole_function() -> None:
     """The backend-neutral spec (used by the benchmark) derives the same model as ``cartpole()``."""
     a, b = plants.cartpole(), plants.SPECS["cartpole"].build()
-    assert (a.names, a.actuated, a.commanded, dict(a.params), dict(a.box)) == \
-        (b.names, b.actuated, b.commanded, dict(b.params), dict(b.box))
+    assert (a.names, a.actuated, dict(a.params), a.units) == (b.names, b.actuated, dict(b.params), b.units)
     Q, DQ = _points(2, 16, seed=3)
     for q, dq in zip(Q, DQ, strict=True):
         np.testing.assert_allclose(a.M(q), b.M(q), rtol=1e-14)
@@ -213,7 +222,7 @@ def test_cartpole_spec_matches_cartpole_function() -> None:
 
 
 def test_get_unknown_plant_names_the_library() -> None:
-    from symbolic.errors import PlantDefinitionError
+    from lmict.symbolic.errors import PlantDefinitionError
 
     with pytest.raises(PlantDefinitionError, match="no plant 'nope'.*acrobot"):
         plants.get("nope")
@@ -221,7 +230,7 @@ def test_get_unknown_plant_names_the_library() -> None:
 
 def test_torque_map_9_and_error_system_10(plant: Plant) -> None:
     """tau of (9) makes dd q1 = -u in the true plant, and (10) is the true dd e2."""
-    inv = partial_inversion(plant)
+    inv = partial_inversion(plant, plants.problem(plant.name).split)
     n, m = plant.n, plant.m
     c, r = list(inv.cols_c), list(inv.cols_r)
     rng = np.random.default_rng(9)

@@ -6,17 +6,17 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symbolic import plants
-from symbolic.errors import UnboundedNonlinearityError
-from symbolic.pipeline import build_polytope
-from symbolic.polytope import polytope_residual
+from lmict.symbolic import plants
+from lmict.symbolic.errors import UnboundedNonlinearityError
+from lmict.symbolic.pipeline import polytope_of
+from lmict.symbolic.polytope import polytope_residual
 
 LIBRARY_SMALL = ["cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel"]
 
 
 @pytest.fixture(scope="module")
 def polys():
-    return {name: build_polytope(plants.get(name)) for name in LIBRARY_SMALL}
+    return {name: polytope_of(plants.problem(name)) for name in LIBRARY_SMALL}
 
 
 def _samples(box, rng, k):
@@ -40,8 +40,8 @@ def test_enclosures_contain_samples_and_are_tight(polys, name):
         assert (b.upper - b.lower) <= 1.01 * inner + 1e-12, (b.name, b.overestimate)
     inv = sm.inversion
     X = inv.x_of_e(E)
-    G = np.array(inv.functions()["gain"].map(E.shape[0])(X.T), dtype=float).reshape(inv.m, -1, inv.m)
-    O = np.array(inv.functions()["offset"].map(E.shape[0])(X.T), dtype=float)
+    G = np.array(inv.functions["gain"].map(E.shape[0])(X.T), dtype=float).reshape(inv.m, -1, inv.m)
+    O = np.array(inv.functions["offset"].map(E.shape[0])(X.T), dtype=float)
     assert (G.transpose(1, 0, 2) >= poly.bounds.gain_lower).all()
     assert (G.transpose(1, 0, 2) <= poly.bounds.gain_upper).all()
     assert (O.T >= poly.bounds.offset_lower).all() and (O.T <= poly.bounds.offset_upper).all()
@@ -53,7 +53,7 @@ def test_paper_offset_bound_is_not_an_enclosure(polys, paper_values):
     printed_hi = paper_values["input_map_bounds_printed"]["offset_N1_minus_M12_M22inv_N2"][1]
     inv = poly.sector.inversion
     e = np.array([-0.2, 0.0, 6.19, -10.0])          # inside |e1| <= 0.2, |de| <= 10
-    off = float(inv.functions()["offset"](inv.x_of_e(e)))
+    off = float(inv.functions["offset"](inv.x_of_e(e)))
     assert off > printed_hi + 0.2
     assert poly.bounds.offset_upper[0] >= off
 
@@ -69,7 +69,7 @@ def test_memberships_and_vertices_reproduce_the_dynamics(polys, name):
 
 
 def test_membership_order_is_the_papers(polys):
-    poly = build_polytope(plants.cartpole(), factorization="paper")
+    poly = polytope_of(plants.problem("cartpole", "paper"))
     lo, hi = poly.z_lower, poly.z_upper
     # at z = (lower, upper): h2 = w0^1 w1^2 = 1
     z = ca.SX.sym("z", 2)
@@ -81,32 +81,28 @@ def test_membership_order_is_the_papers(polys):
 def test_unbounded_nonlinearity_names_the_face():
     import casadi as ca
 
-    from symbolic import Plant
+    from lmict.symbolic import DesignProblem, Plant, Split
 
     q, dq = ca.SX.sym("q", 2), ca.SX.sym("dq", 2)
     M = ca.SX(ca.DM([[2.0, 0.3], [0.3, 1.0]]))            # constant M22 = 0.3: no coupling singularity
     N = ca.vertcat(-3.0 * ca.tan(q[0]), 0)                # but tan(a)/a blows up at |a| = pi/2
-    p = Plant.from_equations(q, dq, M, N, actuated=[1], commanded=[0], names=["a", "b"], name="tanplant",
-                             box={"e_a": (-1.6, 1.0), "e_b": 1, "de_a": 1, "de_b": 1})
+    p = Plant.from_equations(q, dq, M, N, actuated=[1], names=["a", "b"], name="tanplant")
+    pr = DesignProblem(p, Split(("a",)), {"e_a": (-1.6, 1.0), "e_b": 1, "de_a": 1, "de_b": 1})
     with pytest.raises(UnboundedNonlinearityError, match=r"e_a = -1.6 \(lower face\)") as info:
-        build_polytope(p)
+        polytope_of(pr)
     assert "upper face" not in str(info.value)
 
 
 def test_singular_coupling_over_the_box_names_a_point():
-    from symbolic.errors import CouplingSingularError
+    from lmict.symbolic.errors import CouplingSingularError
 
     with pytest.raises(CouplingSingularError, match="det M22") as info:
-        build_polytope(plants.cartpole(), box={"e_theta": (-1.6, 1.6)})
+        pr = plants.problem("cartpole")
+        polytope_of(pr.replace(box={**pr.box, "e_theta": (-1.6, 1.6)}))
     assert "ebar = [" in str(info.value) and "other commanded coordinates" in str(info.value)
 
 
 def test_nonlinearity_on_unbounded_coordinate_is_refused():
-    from symbolic.box import Box
-    from symbolic.inversion import partial_inversion
-
-    p = plants.cartpole()
-    inv = partial_inversion(p)
-    box = Box.from_mapping(inv.state_names, {"e_x": 0.4, "de_theta": 10, "de_x": 10})
+    pr = plants.problem("cartpole").replace(box={"e_x": 0.4, "de_theta": 10, "de_x": 10})
     with pytest.raises(UnboundedNonlinearityError, match="e_theta"):
-        build_polytope(p, box=box)
+        polytope_of(pr)

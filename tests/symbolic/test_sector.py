@@ -6,18 +6,17 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from symbolic import plants
-from symbolic.box import Box
-from symbolic.errors import FactorizationError
-from symbolic.inversion import partial_inversion
-from symbolic.paper import cartpole_paper_factorization
-from symbolic.pipeline import sector_model
-from symbolic.sector import SAFE_DELTA, UserFactorization, exactness_residual, factorize, quotient
+from lmict.symbolic import plants
+from lmict.symbolic.errors import FactorizationError
+from lmict.symbolic.inversion import partial_inversion
+from lmict.symbolic.paper import cartpole_paper_factorization
+from lmict.symbolic.pipeline import polytope_of, sector_model
+from lmict.symbolic.sector import SAFE_DELTA, UserFactorization, exactness_residual, factorize, quotient
 
 
 @pytest.mark.parametrize("name", sorted(plants.LIBRARY))
 def test_auto_factorization_is_exact_for_every_library_plant(name):
-    sm = sector_model(plants.get(name), factorization="auto")
+    sm = sector_model(plants.problem(name))
     # a fresh set of 10^4 points (zeros and 1e-9 values included) other than the one factorize used
     assert exactness_residual(sm, sm.box, 10_000, seed=99) <= 1e-10
     assert sm.max_residual <= 1e-10
@@ -30,7 +29,7 @@ def test_auto_factorization_is_exact_for_every_library_plant(name):
 
 
 def test_cartpole_auto_finds_two_nonlinearities():
-    sm = sector_model(plants.cartpole(), factorization="auto")
+    sm = sector_model(plants.problem("cartpole"))
     assert sm.p == 2
     e = np.array([[0.13, 0.0, 0.0, 0.0]])
     z = sm.z_values(e)[0]
@@ -39,9 +38,8 @@ def test_cartpole_auto_finds_two_nonlinearities():
 
 
 def test_paper_mode_reproduces_the_printed_vertices(paper_values):
-    from symbolic.pipeline import build_polytope
-
-    poly = build_polytope(plants.cartpole(), factorization="paper")
+    poly = polytope_of(plants.problem("cartpole", "paper"))
+    assert poly.sector.mode == "paper"
     v = paper_values["vertices_printed"]
     for i in range(4):
         A, B = poly.A[i], poly.B[i]
@@ -59,16 +57,17 @@ def test_paper_mode_reproduces_the_printed_vertices(paper_values):
 
 
 def test_wrong_user_factorization_is_refused():
-    inv = partial_inversion(plants.cartpole())
-    box = Box.from_mapping(inv.state_names, plants.cartpole().box)
+    pr = plants.problem("cartpole")
+    inv = partial_inversion(pr.plant, pr.split)
+    box = pr.box_for(inv)
     good = cartpole_paper_factorization(inv)
     A = ca.SX(good.A_of_z)
     A[3, 0] = 9.0 * good.zsym[0] * good.zsym[1]     # g replaced by 9: no longer the dynamics
     bad = UserFactorization(good.z, good.zsym, A, good.B_of_z, "user")
     with pytest.raises(FactorizationError, match="misses the error dynamics"):
-        factorize(inv, box, mode="user", user=bad)
-    with pytest.raises(FactorizationError, match="unknown factorization mode"):
-        factorize(inv, box, mode="magic")
+        factorize(inv, box, bad)
+    with pytest.raises(FactorizationError, match="must be a UserFactorization"):
+        factorize(inv, box, "magic")
 
 
 def test_safe_quotient_is_continuous_and_exact_at_zero():
@@ -82,6 +81,21 @@ def test_safe_quotient_is_continuous_and_exact_at_zero():
 
 
 def test_paper_factorization_refuses_other_plants():
-    inv = partial_inversion(plants.get("acrobot"))
+    pr = plants.problem("acrobot")
     with pytest.raises(FactorizationError, match="paper factorization"):
-        cartpole_paper_factorization(inv)
+        cartpole_paper_factorization(partial_inversion(pr.plant, pr.split))
+
+
+def test_a_plant_named_cartpole_gets_no_special_treatment():
+    """The paper's case is used only when asked for: a user plant called 'cartpole' resolves to the generic
+    problem (collocated, no box), and the library's 'cartpole' to the paper's."""
+    from lmict.symbolic import Plant, resolve
+
+    p = plants.cartpole()
+    mine = Plant.from_equations(p.q, p.dq, p.M_expr, p.N_expr, actuated=["x"], params=dict(p.params),
+                                names=list(p.names), name="cartpole")
+    pr = resolve(mine)
+    assert pr.split.commanded == ("x",) and pr.box == {} and pr.spec.x0 is None and not pr.spec.outputs
+    assert pr.factorization == "auto" and pr.spec.tau_max is None
+    lib = resolve("cartpole")
+    assert lib.split.commanded == ("theta",) and lib.spec.x0 == (-0.1, 0.1, 0.0, 0.0)

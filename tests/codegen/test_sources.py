@@ -8,10 +8,10 @@ import re
 import jinja2
 import pytest
 
-import codegen
-from codegen.render import ENV, c_float, c_identifier
-from symbolic.errors import CodegenError
-from symbolic.pipeline import build_controller
+from lmict import codegen
+from lmict.codegen.sources import ENV, c_float, c_identifier
+from lmict.symbolic import controller_for, plants
+from lmict.symbolic.errors import CodegenError
 
 GOLDEN_INDEX_BLOCK = """\
  * State x = [q; dq], CARTPOLE_NX = 4, in the plant's coordinate order:
@@ -86,7 +86,7 @@ def test_regeneration_is_byte_identical(ctrl, spec, tmp_path):
     assert [p.name for p in a] == ["cartpole.c", "cartpole.h", "README.md"]
     for pa, pb in zip(a, b, strict=True):
         assert pa.read_bytes() == pb.read_bytes()
-    fresh = codegen.render(codegen.make_spec(build_controller("cartpole")))  # a new design run, same design
+    fresh = codegen.render(codegen.make_spec(controller_for(plants.problem("cartpole"))))  # a new run, same design
     assert fresh == codegen.render(spec)
     assert {p.name: p.read_text() for p in a} == fresh
 

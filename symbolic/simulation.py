@@ -25,6 +25,7 @@ for one period and integrates in between with RK4 substeps (a CasADi function).
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 from collections.abc import Callable, Sequence
@@ -42,6 +43,8 @@ log = logging.getLogger(__name__)
 
 Law = Callable[[np.ndarray], np.ndarray]
 ACTUATORS = ("ideal", "voltage", "motor")
+#: longest simulated horizon accepted [s]
+MAX_T_FINAL = 1e5
 #: the paper's interface gain, v = -tau / 9.6
 VOLTAGE_GAIN = 9.6
 
@@ -51,7 +54,7 @@ VOLTAGE_GAIN = 9.6
 class Pulse:
     """Rectangular disturbance :math:`w(t) = a\\,(\\mathcal U(t - t_{on}) - \\mathcal U(t - t_{off}))`.
 
-    The paper's one is ``Pulse(5/6, 8.0, 8.3)`` volts added to :math:`v`.
+    The paper's one is ``Pulse(5/6, 8.0, 8.3)`` volts added to :math:`v` (:data:`lmict.symbolic.paper.PAPER`).
     """
 
     amplitude: float
@@ -64,9 +67,6 @@ class Pulse:
 
     def __call__(self, t: float) -> float:
         return self.amplitude if self.t_on <= t < self.t_off else 0.0
-
-
-PAPER_PULSE = Pulse(5.0 / 6.0, 8.0, 8.3)
 
 
 # ----------------------------------------------------------------------------- motor
@@ -104,7 +104,7 @@ class MotorModel:
 
     def __post_init__(self) -> None:
         if self.coupling not in ("free", "cart"):
-            raise ValueError(f"motor coupling {self.coupling!r}: use 'free' or 'cart'")
+            raise SimulationError(f"motor coupling {self.coupling!r}: use 'free' or 'cart'")
 
     @property
     def n_states(self) -> int:
@@ -159,22 +159,9 @@ def motor_static_gain(motor: MotorModel | None = None) -> MotorGain:
 
 
 # ----------------------------------------------------------------------------- CasADi pieces
-def _cache(obj) -> dict:
-    return obj.__dict__.setdefault("_lmict_sim", {})
-
-
 def dynamics_function(plant: Plant) -> ca.Function:
     """``f(x, tau) -> xdot`` of the true plant: :math:`[\\dot q;\\ M^{-1}(B_a\\tau - N)]` (``ca.solve``)."""
-    c = _cache(plant)
-    if "f" not in c:
-        x = ca.vertcat(plant.q, plant.dq)
-        tau = ca.SX.sym("tau", plant.m)
-        M = plant.numeric(plant.M_expr)
-        N = plant.numeric(plant.N_expr)
-        ddq = ca.solve(M, ca.mtimes(ca.DM(plant.input_matrix), tau) - N)
-        c["f"] = ca.Function(f"{plant.name}_fd", [x, tau], [ca.vertcat(plant.dq, ddq)], ["x", "tau"],
-                             ["xdot"])
-    return c["f"]
+    return plant.dynamics_function()
 
 
 def _tau_max(ctrl: Controller) -> np.ndarray | None:
@@ -182,15 +169,12 @@ def _tau_max(ctrl: Controller) -> np.ndarray | None:
     return None if tm is None else np.asarray(tm, float)
 
 
+@functools.lru_cache(maxsize=32)
 def _actuator_function(ctrl: Controller, actuator: str, saturate: bool, motor: MotorModel,
                        voltage_gain: float) -> ca.Function:
     """``act(xa, tau_cmd, w) -> (xa_dot, tau_applied, v)`` with xa = [x; motor states]."""
     plant = ctrl.plant
-    key = ("act", actuator, saturate, motor, voltage_gain)
-    c = _cache(ctrl)
-    if key in c:
-        return c[key]
-    nx, m = 2 * plant.n, plant.m
+    nx, m = 2 * plant.n, ctrl.nu
     nm = motor.n_states * m if actuator == "motor" else 0
     xa = ca.SX.sym("xa", nx + nm)
     tc = ca.SX.sym("tau_cmd", m)
@@ -221,23 +205,17 @@ def _actuator_function(ctrl: Controller, actuator: str, saturate: bool, motor: M
                 mdot = ca.vec(ca.horzcat(d1, d2).T)
             else:
                 x2 = xm
-                x1 = mt.speed_ratio * x[[plant.n + i for i in plant.actuated]]
+                x1 = mt.speed_ratio * x[[plant.n + i for i in ctrl.inversion.rows_a]]
                 mdot = -mt.K_b / mt.L_m * x1 - mt.R / mt.L_m * x2 - mt.input_gain / mt.L_m * vin
             ta = mt.torque_gain * mt.K_t * x2
-    xdot = dynamics_function(plant)(x, ta)
-    f = ca.Function("closed_act", [xa, tc, w], [ca.vertcat(xdot, mdot), ta, v], ["xa", "tau_cmd", "w"],
-                    ["xa_dot", "tau_applied", "v"])
-    c[key] = f
-    return f
+    xdot = ctrl.dynamics(x, ta)
+    return ca.Function("closed_act", [xa, tc, w], [ca.vertcat(xdot, mdot), ta, v], ["xa", "tau_cmd", "w"],
+                       ["xa_dot", "tau_applied", "v"])
 
 
 def _default_law(ctrl: Controller) -> Law:
     """The Python reference law ``ctrl.evaluate(x)["tau"]`` as a fast single-state callable."""
-    c = _cache(ctrl)
-    if "tau_fun" not in c:
-        ex = ctrl.expressions()
-        c["tau_fun"] = ca.Function("tau_of_x", [ex["x"]], [ex["tau"]])
-    fun = c["tau_fun"]
+    fun = ctrl.tau_function
 
     def law(x: np.ndarray) -> np.ndarray:
         return np.asarray(fun(x), float).ravel()
@@ -289,6 +267,7 @@ class Trajectory:
     V: np.ndarray
     status: np.ndarray
     names: tuple[str, ...]
+    torque_rows: tuple[int, ...] = ()
     actuator: str = "ideal"
     mode: str = "continuous"
     motor: np.ndarray | None = None
@@ -358,7 +337,7 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
     if actuator not in ACTUATORS:
         raise SimulationError(f"unknown actuator {actuator!r}; use one of {ACTUATORS}")
     plant = ctrl.plant
-    nx, m = 2 * plant.n, plant.m
+    nx, m = 2 * plant.n, ctrl.nu
     x0 = np.asarray(x0, float).ravel()
     if x0.shape != (nx,) or not np.all(np.isfinite(x0)):
         raise SimulationError(f"x0 must be {nx} finite numbers [q; dq] in order {list(plant.names)}; "
@@ -392,7 +371,8 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
     X = XA[:, :nx]
     ref = ctrl.evaluate(X)
     return Trajectory(t=T, x=X, tau=TAU, tau_applied=TA, v=None if actuator == "ideal" else VV, u=ref["u"],
-                      V=ref["V"], status=ref["status"], names=tuple(plant.names), actuator=actuator,
+                      V=ref["V"], status=ref["status"], names=tuple(plant.names),
+                      torque_rows=tuple(ctrl.inversion.rows_a), actuator=actuator,
                       mode=mode,
                       motor=XA[:, nx:] if nm else None,
                       breakpoints=tuple(getattr(disturbance, "breakpoints", ())),
@@ -453,17 +433,53 @@ def _sampled(act, tau_of, w_of, xa0, nx, t_final, rate, substeps):
 
 
 # ----------------------------------------------------------------------------- scenario, residual
-def paper_scenario(ctrl: Controller, **kw) -> Trajectory:
-    """Section 4's run: :math:`\\bar e(0) = [-0.1, 0.1, 0, 0]` (:math:`x = -\\Pi^T\\bar e`), 15 s,
-    :math:`w(t) = \\tfrac56(\\mathcal U(t-8) - \\mathcal U(t-8.3))` V added to :math:`v = -\\tau/9.6`,
-    saturation at :math:`\\pm\\tau_{max}/9.6` V.  Keyword arguments go to :func:`simulate`."""
-    e0 = np.zeros(ctrl.nx)
-    x0_spec = ctrl.design.spec.x0
-    e0[:] = x0_spec if x0_spec is not None else (-0.1, 0.1, 0.0, 0.0)[: ctrl.nx]
-    x0 = ctrl.inversion.x_of_e(e0)
-    opts = {"actuator": "voltage", "disturbance": PAPER_PULSE, "saturate": True}
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop run: initial error state, horizon, actuator model, disturbance, saturation.
+
+    ``e0`` is an error state :math:`\\bar e(0)` in the inversion's order (commanded coordinates
+    first, :math:`\\bar e = -\\Pi x`); the plant starts at :math:`x(0) = -\\Pi^T\\bar e(0)`.
+    """
+
+    e0: tuple[float, ...]
+    t_final: float = 10.0
+    actuator: str = "ideal"
+    disturbance: Pulse | None = None
+    saturate: bool = True
+    label: str = ""
+
+    def __post_init__(self) -> None:
+        if self.actuator not in ACTUATORS:
+            raise SimulationError(f"unknown actuator {self.actuator!r}; use one of {ACTUATORS}")
+        if not all(math.isfinite(float(v)) for v in self.e0):
+            raise SimulationError(f"e0 = {self.e0} must be finite")
+        if not (math.isfinite(self.t_final) and 0 < self.t_final <= MAX_T_FINAL):
+            raise SimulationError(f"t_final = {self.t_final} must be in (0, {MAX_T_FINAL:g}] s")
+
+
+def default_scenario(ctrl: Controller, t_final: float = 10.0) -> Scenario:
+    """The design's x0 when it has one, else 90 % of the way to the certified ellipsoid's boundary along
+    the first error coordinate; ideal actuator, no disturbance."""
+    if ctrl.design.spec.x0 is not None:
+        e0 = tuple(float(v) for v in ctrl.design.spec.x0)
+        label = "from the design's x0"
+    else:
+        e = np.zeros(ctrl.nx)
+        e[0] = 0.9 / math.sqrt(ctrl.design.P[0, 0])
+        e0 = tuple(float(v) for v in e)
+        label = f"from 90 % of the certified ellipsoid along {ctrl.inversion.state_names[0]}"
+    return Scenario(e0=e0, t_final=t_final, label=label)
+
+
+def run_scenario(ctrl: Controller, scenario: Scenario, **kw) -> Trajectory:
+    """Simulate ``scenario``; keyword arguments go to :func:`simulate` (they override the scenario's)."""
+    e0 = np.asarray(scenario.e0, float)
+    if e0.shape != (ctrl.nx,):
+        raise SimulationError(f"the scenario's e0 has {e0.size} entries; the error state "
+                              f"{list(ctrl.inversion.state_names)} has {ctrl.nx}")
+    opts = {"actuator": scenario.actuator, "disturbance": scenario.disturbance, "saturate": scenario.saturate}
     opts.update(kw)
-    return simulate(ctrl, x0, opts.pop("t_final", 15.0), **opts)
+    return simulate(ctrl, ctrl.inversion.x_of_e(e0), opts.pop("t_final", scenario.t_final), **opts)
 
 
 def dynamics_residual(plant: Plant, traj: Trajectory, *,
@@ -491,18 +507,19 @@ def dynamics_residual(plant: Plant, traj: Trajectory, *,
     for b in traj.breakpoints:
         keep &= np.abs(t[idx] - b) > guard
     idx, ddq = idx[keep], ddq[keep]
-    Mf, Nf = plant._fun("M"), plant._fun("N")
+    Mf, Nf = plant.M_function, plant.N_function
     k = idx.size
     n = plant.n
     Mq = np.asarray(Mf.map(k)(q[idx].T), float).reshape(n, k, n).transpose(1, 0, 2)
     Nq = np.asarray(Nf.map(k)(q[idx].T, dq[idx].T), float).T
-    Bt = traj.tau_applied[idx] @ plant.input_matrix.T
+    rows = list(traj.torque_rows or plant.actuated)
+    Bt = traj.tau_applied[idx] @ np.eye(n)[:, rows].T
     lhs = np.einsum("kij,kj->ki", Mq, ddq)
     res = np.max(np.abs(lhs + Nq - Bt), axis=1)
     scale = np.max(np.abs(lhs), axis=1) + np.max(np.abs(Nq), axis=1) + np.max(np.abs(Bt), axis=1)
     return t[idx], res / np.maximum(scale, 1e-300)
 
 
-__all__ = ["ACTUATORS", "PAPER_PULSE", "VOLTAGE_GAIN", "MotorGain", "MotorModel", "Pulse", "SimulationError",
-           "Trajectory", "dynamics_function", "dynamics_residual", "motor_static_gain", "paper_scenario",
-           "simulate"]
+__all__ = ["ACTUATORS", "VOLTAGE_GAIN", "MotorGain", "MotorModel", "Pulse", "Scenario",
+           "SimulationError", "Trajectory", "default_scenario", "dynamics_function", "dynamics_residual",
+           "motor_static_gain", "run_scenario", "simulate"]

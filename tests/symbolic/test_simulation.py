@@ -7,28 +7,31 @@ import math
 import numpy as np
 import pytest
 
-from symbolic import baseline, figures, simulate
-from symbolic.pipeline import build_controller
+from lmict.symbolic import PAPER, baseline, controller_for, figures, plants, simulation
 
 
 @pytest.fixture(scope="module")
 def ctrl():
-    return build_controller("cartpole")
+    return controller_for(plants.problem("cartpole"))
+
+
+def paper_scenario(ctrl, **kw):
+    return simulation.run_scenario(ctrl, PAPER.scenario(), **kw)
 
 
 @pytest.fixture(scope="module")
 def scenario(ctrl):
-    return simulate.paper_scenario(ctrl)
+    return paper_scenario(ctrl)
 
 
 def test_dynamics_residual_along_trajectory(ctrl, scenario):
     """M(q) q'' + N(q, q') - E tau_applied ~ 0 with q'' from finite differences of the solver's dq."""
-    t, r = simulate.dynamics_residual(ctrl.plant, scenario)
+    t, r = simulation.dynamics_residual(ctrl.plant, scenario)
     assert t.size > 10000
     assert np.max(r) < 1e-6
     # the residual helper does detect a wrong model: inflate the pole mass
     wrong = ctrl.plant.with_params(m_p=0.25)
-    _, r_wrong = simulate.dynamics_residual(wrong, scenario)
+    _, r_wrong = simulation.dynamics_residual(wrong, scenario)
     assert np.max(r_wrong) > 1e-3
 
 
@@ -53,7 +56,7 @@ def test_paper_scenario_certified_design(ctrl, scenario):
 
 
 def test_sampled_data_matches_continuous(ctrl, scenario):
-    ts = simulate.paper_scenario(ctrl, sample_rate=1000.0)
+    ts = paper_scenario(ctrl, sample_rate=1000.0)
     assert ts.t.shape == scenario.t.shape
     np.testing.assert_allclose(ts.t, scenario.t, atol=1e-12)
     dq_scale = np.max(np.abs(scenario.x[:, 2:]))
@@ -70,19 +73,19 @@ def test_pluggable_law_and_saturation(ctrl):
         calls.append(1)
         return 3.0 * ctrl.evaluate(x)["tau"]   # too aggressive: saturates
 
-    tr = simulate.simulate(ctrl, x0, 0.2, law=law, actuator="ideal")
+    tr = simulation.simulate(ctrl, x0, 0.2, law=law, actuator="ideal")
     assert calls
     np.testing.assert_allclose(tr.tau, 3.0 * ctrl.evaluate(tr.x)["tau"], rtol=1e-12)
     assert np.max(np.abs(tr.tau)) > 20.0
     assert np.max(np.abs(tr.tau_applied)) <= 20.0 + 1e-12
-    with pytest.raises(simulate.SimulationError):
-        simulate.simulate(ctrl, x0, 1.0, actuator="hydraulic")
-    with pytest.raises(simulate.SimulationError, match="x0 must be 4"):
-        simulate.simulate(ctrl, x0[:3], 1.0)
+    with pytest.raises(simulation.SimulationError):
+        simulation.simulate(ctrl, x0, 1.0, actuator="hydraulic")
+    with pytest.raises(simulation.SimulationError, match="x0 must be 4"):
+        simulation.simulate(ctrl, x0[:3], 1.0)
 
 
 def test_motor_static_gain():
-    g = simulate.motor_static_gain()
+    g = simulation.motor_static_gain()
     assert math.isfinite(g.free_running) and math.isfinite(g.stall)
     # documented: free-running -600 Kt 9.6 / (R + Kb Kt / d_m), stalled -600 Kt 9.6 / R = 12 x (-9.6)
     assert g.free_running == pytest.approx(-30 * 9.6 / (2.5 + 0.05 * 0.05 / 1e-6), rel=1e-12)
@@ -94,18 +97,18 @@ def test_motor_static_gain():
 
 def test_motor_actuator_runs(ctrl):
     x0 = ctrl.inversion.x_of_e(np.array([-0.01, 0.0, 0.0, 0.0]))
-    tr = simulate.simulate(ctrl, x0, 0.05, actuator="motor", sample_rate=10000.0, substeps=2)
+    tr = simulation.simulate(ctrl, x0, 0.05, actuator="motor", sample_rate=10000.0, substeps=2)
     assert tr.motor is not None and tr.motor.shape == (tr.t.size, 2)
     np.testing.assert_allclose(tr.tau_applied[:, 0], 30.0 * tr.motor[:, 1], rtol=1e-12)
-    cart = simulate.MotorModel(coupling="cart", speed_ratio=10.0)
-    tc = simulate.simulate(ctrl, x0, 0.02, actuator="motor", motor=cart, sample_rate=10000.0, substeps=2)
+    cart = simulation.MotorModel(coupling="cart", speed_ratio=10.0)
+    tc = simulation.simulate(ctrl, x0, 0.02, actuator="motor", motor=cart, sample_rate=10000.0, substeps=2)
     assert tc.motor.shape == (tc.t.size, 1) and np.all(np.isfinite(tc.x))
 
 
 def test_lqr_baseline_stabilizes_paper_scenario(ctrl, scenario):
-    b = baseline.lqr(ctrl)
+    b = baseline.lqr(ctrl, scenario=PAPER.scenario())
     assert np.all(b.closed_loop_poles.real < 0)
-    tr = simulate.paper_scenario(ctrl, law=b.law)
+    tr = paper_scenario(ctrl, law=b.law)
     assert np.max(np.abs(tr.x[-1])) < 1e-3
     assert np.max(np.abs(tr.x[:, 0])) < 0.2
     m_pdc = baseline.scenario_metrics(scenario, ctrl)
@@ -113,8 +116,9 @@ def test_lqr_baseline_stabilizes_paper_scenario(ctrl, scenario):
     assert m_lqr["peak_tau"] == pytest.approx(m_pdc["peak_tau"], rel=0.05)   # R chosen to match
     assert math.isfinite(m_lqr["settling_time_s"]) and math.isfinite(m_lqr["recovery_time_s"])
     table = baseline.format_comparison({"rows": {"PDC": m_pdc, "LQR": m_lqr}, "lqr": {"R": b.R.tolist()},
-                                        "n_region": 0, "region_t": 0.0, "region_scale": 0.0})
-    assert "PDC" in table and "LQR" in table
+                                        "n_region": 0, "region_t": 0.0, "region_scale": 0.0,
+                                        "scenario": "paper"})
+    assert "PDC" in table and "LQR" in table and "t = 8.3 s" in table
 
 
 def test_paper_figures(ctrl, scenario, tmp_path):
@@ -135,7 +139,7 @@ def test_ellipse_projection_is_the_shadow():
     ex, ey = figures.ellipse_points(P, (0, 2))
     S = np.linalg.inv(P)[np.ix_([0, 2], [0, 2])]
     np.testing.assert_allclose(np.max(ex), math.sqrt(S[0, 0]), rtol=1e-4)
-    from symbolic.montecarlo import sample_ellipsoid
+    from lmict.symbolic.montecarlo import sample_ellipsoid
     E, _ = sample_ellipsoid(P, 2000, rng, boundary_fraction=1.0)
     Y = E[:, [0, 2]]
     assert np.all(np.einsum("ki,ij,kj->k", Y, np.linalg.inv(S), Y) <= 1.0 + 1e-9)

@@ -11,8 +11,6 @@ and :func:`write_tree` is the only one that writes files.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -23,7 +21,9 @@ import casadi as ca
 import jinja2
 import numpy as np
 
-from symbolic.errors import CodegenError
+from ..symbolic.designfile import design_hash
+from ..symbolic.errors import CodegenError
+from ..symbolic.output import OutputDir
 
 GENERATOR_VERSION = "lmict-codegen 0.1.0"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
@@ -170,7 +170,7 @@ def _top_level_items(src: str) -> list[tuple[str, str]]:
 
 def casadi_kernel(ctrl, prefix: str, real: str) -> Kernel:
     """CasADi C for ``x -> (tau, status)`` with CSE, renamed with ``prefix``."""
-    ex = ctrl.expressions()
+    ex = ctrl.expressions
     f = ca.Function(f"{prefix}_law", [ex["x"]], [ex["tau"], ex["status"]], ["x"], ["tau", "status"],
                     {"cse": True})
     cg = ca.CodeGenerator(f"{prefix}_law.c", {"with_header": False, "casadi_real": real, "casadi_int": "long",
@@ -262,24 +262,8 @@ class CSpec:
 
 
 def design_sha256(ctrl) -> str:
-    """sha256 of the design: ``symbolic.report.design_hash`` when available, else a canonical JSON of
-    (plant name, P, F, box, z bounds, tau_max) with sorted keys and repr floats."""
-    try:
-        from symbolic.report import design_hash
-    except ImportError:
-        design_hash = None
-    if design_hash is not None:
-        return design_hash(ctrl.design)
-    d = ctrl.design
-    box = ctrl.sector.box
-    doc = {"plant": ctrl.plant.name, "P": [[repr(float(v)) for v in row] for row in np.asarray(d.P)],
-           "F": [[[repr(float(v)) for v in row] for row in np.asarray(F)] for F in d.F],
-           "box": {"names": list(box.names), "lower": [repr(float(v)) for v in box.lower],
-                   "upper": [repr(float(v)) for v in box.upper]},
-           "z": [{"name": b.name, "expression": str(b.expression), "lower": repr(float(b.lower)),
-                  "upper": repr(float(b.upper))} for b in ctrl.polytope.bounds.z],
-           "tau_max": None if d.spec.tau_max is None else [repr(float(t)) for t in d.spec.tau_max]}
-    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.designfile.design_hash`)."""
+    return design_hash(ctrl.design)
 
 
 def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None) -> CSpec:
@@ -347,33 +331,28 @@ def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict
     """Render the controller files ``{"<plant>.c", "<plant>.h", "README.md"}`` (pure function of spec).
 
     ``bench=True`` adds ``bench.c`` (the timing harness) and ``reference=True`` the hand-written
-    cart-pole law ``<plant>_reference.c`` used as the benchmark's baseline.
+    cart-pole law ``<plant>_reference.c`` used as the benchmark's baseline (the harness checks that it
+    computes the same torques as the generated law, so a plant it does not describe is caught).
     """
     ctx = _context(spec)
     out = {fname: ENV.get_template(t).render(ctx) for t, fname in file_names(spec).items()}
     if reference:
-        if spec.plant != "cartpole" or spec.nx != 4 or spec.nu != 1:
-            raise CodegenError("the hand-written reference law exists for the cart-pole only, "
-                               f"not {spec.plant!r}")
+        if spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2:
+            raise CodegenError("the hand-written reference law is the paper's cart-pole law (4 states, 1 input, "
+                               f"2 nonlinearities); {spec.plant!r} does not have that shape")
         out[f"{spec.name}_reference.c"] = ENV.get_template("reference.c.j2").render(ctx)
     if bench:
         out["bench.c"] = ENV.get_template("bench.c.j2").render(_context(spec, with_reference=reference))
     return out
 
 
-def write_tree(files: dict[str, str], out_dir: str | Path) -> list[Path]:
-    """Write ``{name: text}`` under ``out_dir`` (created), byte for byte; returns the paths in order."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for fname, text in files.items():
-        if Path(fname).name != fname:
-            raise CodegenError(f"refusing to write {fname!r} outside {out}")
-        p = out / fname
-        with open(p, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        paths.append(p)
-    return paths
+def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:
+    """Write ``{name: text}`` under ``out_dir`` byte for byte, through :class:`~lmict.symbolic.output.OutputDir`
+    (created if missing; never through a link; only over files lmict wrote, unless ``force``).  Every
+    target is checked before the first byte is written."""
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, force=force)
+    out.check_all(list(files))
+    return [out.write(fname, text) for fname, text in files.items()]
 
 
 def spec_summary(spec: CSpec) -> dict:

@@ -1,0 +1,220 @@
+"""The subcommands of ``lmict``: each validates its outputs first, then does the work."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..symbolic.controller import Controller
+from ..symbolic.designfile import canonical_json, design_to_dict, jsonable, load_controller, sector_to_dict
+from ..symbolic.errors import CommandLineError, UncertifiedDesignError
+from ..symbolic.inversion import partial_inversion
+from ..symbolic.output import OutputDir, check_output_file, write_file
+from ..symbolic.pipeline import controller_for, load_factorization, polytope_of, resolve
+from ..symbolic.problem import DesignProblem
+from .options import apply_problem_options, parse_vector
+
+log = logging.getLogger(__name__)
+
+
+def problem_of(args: argparse.Namespace) -> DesignProblem:
+    """The design problem named on the command line, with its options applied."""
+    return apply_problem_options(resolve(args.plant, getattr(args, "mode", "certified") or "certified"), args)
+
+
+def controller_of(args: argparse.Namespace) -> tuple[Controller, DesignProblem]:
+    """Load ``--design FILE`` for the named plant, or design now."""
+    problem = problem_of(args)
+    if getattr(args, "design", None):
+        fact = None
+        if getattr(args, "factorization", None) not in (None, "auto", "paper"):
+            fact = load_factorization(args.factorization)
+        return load_controller(args.design, problem.plant, fact), problem
+    return controller_for(problem), problem
+
+
+def _json_target(args: argparse.Namespace, attr: str = "json") -> Path | None:
+    v = getattr(args, attr, None)
+    return None if v is None else check_output_file(v, force=getattr(args, "force", False), what=f"--{attr}")
+
+
+def _write_json(path: Path | None, data: dict, fmt: str, force: bool) -> None:
+    if path is not None:
+        write_file(path, json.dumps({"format": fmt, **jsonable(data)}, indent=1, sort_keys=True) + "\n",
+                   force=force, what="--json")
+        print(f"wrote {path}")
+
+
+def _plot_dir(args: argparse.Namespace) -> OutputDir | None:
+    v = getattr(args, "plot", None)
+    return None if v is None else OutputDir(v, force=getattr(args, "force", False), what="--plot")
+
+
+# ------------------------------------------------------------------------------------------ commands
+def cmd_plants(args: argparse.Namespace) -> int:
+    from ..symbolic import plants
+
+    print(f"{'name':16s} {'n':>2s} {'m':>2s}  {'actuated':18s} {'commanded (suggested)':22s} source")
+    for name in sorted(plants.LIBRARY):
+        pr = plants.problem(name)
+        p = pr.plant
+        print(f"{name:16s} {p.n:2d} {p.m:2d}  {','.join(p.names[i] for i in p.actuated):18s} "
+              f"{','.join(pr.split.commanded):22s} {p.source}")
+    return 0
+
+
+def cmd_model(args: argparse.Namespace) -> int:
+    problem = problem_of(args)
+    print(problem.plant)
+    print()
+    print(partial_inversion(problem.plant, problem.split))
+    return 0
+
+
+def cmd_sector(args: argparse.Namespace) -> int:
+    target = _json_target(args)
+    problem = problem_of(args)
+    poly = polytope_of(problem)
+    print(poly.sector)
+    print(poly)
+    _write_json(target, sector_to_dict(poly, args.plant), "lmict-design/2", args.force)
+    return 0
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    target = _json_target(args)
+    problem = problem_of(args)
+    ctrl = controller_for(problem)
+    print(ctrl.polytope)
+    print()
+    print(ctrl.design)
+    if target is not None:
+        write_file(target, canonical_json(design_to_dict(ctrl.design, args.plant, problem.factorization_ref)),
+                   force=args.force, what="--json")
+        print(f"wrote {target}")
+    if problem.spec.mode == "certified" and not ctrl.design.certificate.certified:
+        print("lmict: the design is NOT certified (see the notes above)", file=sys.stderr)
+        return 3
+    return 0
+
+
+def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem):
+    """--x0 / --x0-plant, else the library's suggested scenario (the paper's for the cart-pole), else the
+    default one (the design's x0 or 90 % of the ellipsoid along the first coordinate)."""
+    from dataclasses import replace
+
+    from ..symbolic import plants
+    from ..symbolic.simulation import default_scenario
+
+    suggested = plants.SUGGESTED.get(args.plant) if isinstance(args.plant, str) else None
+    scen = suggested.scenario() if suggested is not None and hasattr(suggested, "scenario") else None
+    if args.scenario == "default" or scen is None:
+        scen = default_scenario(ctrl, t_final=args.t_final or 10.0)
+    if args.x0 is not None and args.x0_plant is not None:
+        raise CommandLineError("give --x0 (error state) or --x0-plant (plant state), not both")
+    if args.x0 is not None:
+        e0 = parse_vector(args.x0, ctrl.inversion.state_names, "--x0")
+        scen = replace(scen, e0=e0, label="from --x0")
+    elif args.x0_plant is not None:
+        x0 = np.array(parse_vector(args.x0_plant, ctrl.plant.state_names, "--x0-plant"))
+        scen = replace(scen, e0=tuple(float(v) for v in ctrl.inversion.e_of_x(x0)), label="from --x0-plant")
+    if args.t_final is not None:
+        scen = replace(scen, t_final=args.t_final)
+    return scen
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from ..symbolic.simulation import run_scenario
+
+    target = _json_target(args)
+    plots = _plot_dir(args)
+    ctrl, problem = controller_of(args)
+    scen = _scenario(args, ctrl, problem)
+    opts: dict = {"sample_rate": args.sample_rate}
+    if args.actuator:
+        opts["actuator"] = args.actuator
+    if args.no_saturation:
+        opts["saturate"] = False
+    e0 = np.asarray(scen.e0, float)
+    V0 = float(e0 @ ctrl.design.P @ e0)
+    print(f"initial error state ebar(0) = {np.round(e0, 6).tolist()} ({list(ctrl.inversion.state_names)}), "
+          f"{scen.label}; V(0) = e'Pe = {V0:.4g}")
+    if V0 > 1.0:
+        print(f"lmict: warning: the start lies OUTSIDE the certified ellipsoid (V(0) = {V0:.4g} > 1): the "
+              "certificate says nothing about this run", file=sys.stderr)
+    traj = run_scenario(ctrl, scen, **opts)
+    print(traj)
+    if plots is not None:
+        from ..symbolic.figures import paper_figures
+
+        for p in paper_figures(traj, ctrl, plots):
+            print(f"wrote {p}")
+    _write_json(target, traj.to_dict(), "lmict-trajectory/1", args.force)
+    return 0
+
+
+def _c_law(ctrl: Controller, tmp: Path):
+    from ..codegen import build_shared, generate, load
+
+    generate(ctrl, tmp / "src")
+    lib = load(build_shared(tmp / "src", tmp / "build"))
+    print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256[:12]}...)")
+    return lambda X: lib.control_batch(np.ascontiguousarray(X))[0]
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from ..symbolic.montecarlo import monte_carlo, plot_region, stabilized_region
+
+    target = _json_target(args)
+    plots = _plot_dir(args)
+    ctrl, _ = controller_of(args)
+    with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
+        law = _c_law(ctrl, Path(tmpdir)) if args.c else None
+        rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law)
+    print(rep)
+    if plots is not None:
+        region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
+        print(f"wrote {plot_region(region, ctrl, plots)}")
+    _write_json(target, rep.to_dict(), "lmict-montecarlo/1", args.force)
+    return 0 if rep.n_violations == 0 else 4
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    """Design (or load) a controller, save its JSON and write the C files (certified designs only, unless
+    --allow-uncertified)."""
+    from ..codegen.tree import generate_tree
+
+    out = OutputDir(args.out, force=args.force, what="--out")
+    ctrl, problem = controller_of(args)
+    if not ctrl.design.certificate.certified:
+        if not args.allow_uncertified:
+            raise UncertifiedDesignError(
+                f"the design of {ctrl.plant.name!r} is NOT certified ({'; '.join(ctrl.design.certificate.notes)}); "
+                "generate refuses it. Fix the design, or pass --allow-uncertified to generate code that claims "
+                "no guarantee")
+        print(f"lmict: warning: generating the UNCERTIFIED design of {ctrl.plant.name!r}; the files claim no "
+              "guarantee", file=sys.stderr)
+    fact = problem.factorization if callable(problem.factorization) else None
+    for p in generate_tree(ctrl, out, args.plant, precision=args.precision, factorization=fact):
+        print(f"wrote {p}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from ..codegen.bench import format_bench, run_bench
+    from ..symbolic import plants
+
+    target = _json_target(args)
+    ctrl, _ = controller_of(args)
+    # the hand-written reference is the paper's cart-pole law; the harness checks it matches
+    reference = isinstance(args.plant, str) and plants.SUGGESTED.get(args.plant) is plants.PAPER
+    res = run_bench(ctrl, n_calls=args.calls, reference=reference)
+    print(format_bench(res))
+    _write_json(target, res, "lmict-bench/1", args.force)
+    return 0

@@ -1,0 +1,94 @@
+"""``lmict demo``: the paper's cart-pole end to end."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from ..symbolic import plants
+from ..symbolic.designfile import canonical_json, design_to_dict, jsonable
+from ..symbolic.inversion import partial_inversion
+from ..symbolic.output import OutputDir
+from ..symbolic.paper import PAPER
+from ..symbolic.pipeline import controller_for
+
+
+def _section(title: str) -> None:
+    print("\n" + "=" * 100 + f"\n{title}\n" + "=" * 100)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Model, sector model, the paper's problem vs the certified one, simulation and figures, Monte-Carlo
+    check, LQR baseline, C code generated, compiled and closed in the loop, latency."""
+    from ..codegen import build_shared, generate, load
+    from ..codegen.bench import format_bench, run_bench
+    from ..symbolic.baseline import compare, format_comparison
+    from ..symbolic.figures import paper_figures
+    from ..symbolic.montecarlo import monte_carlo, plot_region, stabilized_region
+    from ..symbolic.simulation import run_scenario
+
+    out = OutputDir(args.out, force=args.force, what="--out")
+    figs_dir = OutputDir(out.root / "figures", force=args.force)
+    paper_dir = OutputDir(out.root / "figures_paper_mode", force=args.force)
+    c_dir = OutputDir(out.root / "c", force=args.force)
+    out.check_all(["design_paper.json", "design_certified.json", "trajectory_certified.json", "bench.json"])
+    certified_problem = plants.problem("cartpole", "certified")
+    paper_problem = plants.problem("cartpole", "paper")
+    plant = certified_problem.plant
+
+    _section("1. Model (1) and partial inversion (8)-(10)")
+    print(plant)
+    print(partial_inversion(plant, certified_problem.split))
+
+    _section("2. The paper's own problem (paper mode: Table 2 nonlinearities, mu = 21.6009, no ellipsoid-in-box)")
+    paper = controller_for(paper_problem)
+    print(paper.polytope)
+    print(paper.design)
+    print()
+    print(PAPER.check_printed_design(paper.polytope, paper.design.spec))
+    out.write("design_paper.json", canonical_json(design_to_dict(paper.design, "cartpole")))
+
+    _section("3. Certified design (automatic factorization, mu derived from tau_max, ellipsoid held in the box)")
+    ctrl = controller_for(certified_problem)
+    print(ctrl.polytope)
+    print(ctrl.design)
+    out.write("design_certified.json", canonical_json(design_to_dict(ctrl.design, "cartpole")))
+
+    _section("4. Simulation of the true plant, the paper's scenario (Figs 2-6)")
+    scen = PAPER.scenario()
+    traj = run_scenario(ctrl, scen)
+    print(traj)
+    figs = paper_figures(traj, ctrl, figs_dir)
+    out.write("trajectory_certified.json", json.dumps({"format": "lmict-trajectory/1",
+                                                       **jsonable(traj.to_dict())}) + "\n")
+    paper_figures(run_scenario(paper, scen), paper, paper_dir)
+
+    _section("5. Monte-Carlo check of the certificate")
+    for name, c in (("certified", ctrl), ("paper mode", paper)):
+        rep = monte_carlo(c, n=args.mc, t_final=5.0, seed=0)
+        print(f"--- {name} design")
+        print(rep)
+    region = stabilized_region(ctrl, grid=args.grid, plane=(0, 1), extent=2.0)
+    region_png = plot_region(region, ctrl, figs_dir, "region_e_theta_e_x.png")
+    print(f"wrote {region_png} (initial states that converge, beside the certified ellipsoid)")
+
+    _section("6. Baseline: LQR on the linearization")
+    print(format_comparison(compare(ctrl, scen)))
+
+    _section("7. C code: generate, compile, close the loop with it")
+    for p in generate(ctrl, c_dir):
+        print(f"wrote {p}")
+    lib = load(build_shared(c_dir.root, out.root / "build"))
+    traj_c = run_scenario(ctrl, scen, law=lambda x: lib.control(np.asarray(x, float))[0])
+    dx = float(np.abs(traj_c.x - traj.x).max())
+    print(f"C controller in the loop vs Python reference, paper scenario: max |x_C - x_py| = {dx:.3e}")
+
+    _section("8. Latency")
+    res = run_bench(ctrl, n_calls=args.calls, reference=True)
+    print(format_bench(res))
+    out.write("bench.json", json.dumps({"format": "lmict-bench/1", **res}, indent=1, sort_keys=True) + "\n")
+    print(f"(all figures in {out.root / 'bench.json'})")
+    print(f"\nEverything is in {out.root.resolve()}: figures in {figs_dir.root.resolve()} ({len(figs) + 1} files)")
+    return 0

@@ -1,0 +1,191 @@
+"""Command-line options: checked value types, and the design problem they describe.
+
+Every option is validated at parse time or before any long work starts: a value out of range is a
+:class:`~lmict.symbolic.errors.CommandLineError` naming the option, its value and what to give instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable, Sequence
+
+from ..symbolic.errors import BoxError, CommandLineError
+from ..symbolic.inversion import Inversion, partial_inversion
+from ..symbolic.problem import DesignProblem, Split
+from ..symbolic.spec import MODES, OBJECTIVES, RELAXATIONS, OutputSpec
+
+#: limits of the options (beyond them a run would not end, or nothing physical is meant)
+MAX_TRAJECTORIES = 100_000
+MAX_GRID = 401
+MAX_T_FINAL = 1e4
+SAMPLE_RATE_RANGE = (1.0, 1e6)
+MAX_CALLS = 10**9
+
+
+class _Checked:
+    """An argparse ``type`` that checks a number's range and says so by name."""
+
+    def __init__(self, kind: Callable, what: str, lo: float | None = None, hi: float | None = None,
+                 lo_open: bool = False) -> None:
+        self.kind, self.what, self.lo, self.hi, self.lo_open = kind, what, lo, hi, lo_open
+        self.__name__ = what
+
+    def __call__(self, text: str):
+        try:
+            v = self.kind(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{self.what} must be {'an integer' if self.kind is int else 'a number'}, "
+                                             f"not {text!r}") from None
+        if isinstance(v, float) and not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{self.what} = {text!r} must be finite")
+        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
+            raise argparse.ArgumentTypeError(f"{self.what} = {text} must be {'>' if self.lo_open else '>='} "
+                                             f"{self.lo:g}")
+        if self.hi is not None and v > self.hi:
+            raise argparse.ArgumentTypeError(f"{self.what} = {text} must be <= {self.hi:g}")
+        return v
+
+
+def checked(kind: Callable, what: str, lo: float | None = None, hi: float | None = None,
+            lo_open: bool = False) -> _Checked:
+    return _Checked(kind, what, lo, hi, lo_open)
+
+
+# ------------------------------------------------------------------------------------------ parsing
+PAPER_BLOCKS = ("e1", "e2", "de1", "de2")
+
+
+def state_name(name: str, names: Sequence[str]) -> str:
+    """Accept the paper's block names e1, e2, de1, de2 for a 2-DOF plant's error coordinates."""
+    if name not in names and len(names) == 4 and name in PAPER_BLOCKS:
+        return names[PAPER_BLOCKS.index(name)]
+    return name
+
+
+def parse_box(specs: Sequence[str], names: Sequence[str]) -> dict[str, tuple[float, float]]:
+    """``NAME:HALF`` (half-width > 0) or ``NAME:LO:HI`` -> {name: (lo, hi)}; names checked."""
+    out: dict[str, tuple[float, float]] = {}
+    for s in specs:
+        parts = s.split(":")
+        try:
+            vals = [float(v) for v in parts[1:]]
+        except ValueError:
+            vals = []
+        if len(parts) not in (2, 3) or len(vals) != len(parts) - 1:
+            raise BoxError(f"box spec {s!r}: write NAME:HALFWIDTH or NAME:LOWER:UPPER")
+        if len(vals) == 1:
+            if not vals[0] > 0:
+                raise BoxError(f"box spec {s!r}: the half-width must be positive (write NAME:LO:HI for an "
+                               "asymmetric box)")
+            pair = (-vals[0], vals[0])
+        else:
+            pair = (vals[0], vals[1])
+        nm = state_name(parts[0], names)
+        if nm not in names:
+            raise BoxError(f"box spec {s!r}: {parts[0]!r} is not an error-state coordinate; use {list(names)}")
+        out[nm] = pair
+    return out
+
+
+def parse_outputs(specs: Sequence[str], names: Sequence[str]) -> tuple[OutputSpec, ...]:
+    outs = []
+    for s in specs:
+        try:
+            nm, val = s.rsplit(":", 1)
+            bound = float(val)
+        except ValueError:
+            raise CommandLineError(f"--output {s!r}: write NAME:BOUND, e.g. e_x:0.4") from None
+        nm = state_name(nm, names)
+        if nm not in names:
+            raise CommandLineError(f"--output {s!r}: {nm!r} is not an error-state coordinate {list(names)}")
+        outs.append(OutputSpec((tuple(1.0 if n == nm else 0.0 for n in names),), bound))
+    return tuple(outs)
+
+
+def parse_vector(text: str, names: Sequence[str], option: str) -> tuple[float, ...]:
+    """``a,b,c,d`` -> finite floats, one per name."""
+    try:
+        v = tuple(float(s) for s in text.split(","))
+    except ValueError:
+        raise CommandLineError(f"{option} {text!r}: give {len(names)} comma-separated numbers in the order "
+                               f"{list(names)} (write {option}=-0.1,0.1,... for a leading minus)") from None
+    if len(v) != len(names):
+        raise CommandLineError(f"{option} has {len(v)} entries; give {len(names)} in the order {list(names)}")
+    if not all(math.isfinite(x) for x in v):
+        raise CommandLineError(f"{option} {text!r} has non-finite entries")
+    return v
+
+
+def add_problem_options(p: argparse.ArgumentParser) -> None:
+    """Options that change the design problem (shared by every command that designs)."""
+    g = p.add_argument_group("design problem")
+    g.add_argument("--mode", choices=MODES, default="certified",
+                   help="certified: mu derived from tau_max and the ellipsoid held in the box (default); "
+                        "paper: the paper's LMI problem as printed (for the cart-pole: Table 2 and mu = 21.6009)")
+    g.add_argument("--commanded", action="append", metavar="COORD",
+                   help="a commanded coordinate q1 (repeatable; default: the library's choice, or collocated)")
+    g.add_argument("--actuated", action="append", metavar="COORD",
+                   help="an actuated row used by the design (repeatable; default: every actuated row)")
+    g.add_argument("--box", action="append", metavar="NAME:HALF|NAME:LO:HI",
+                   help="box entry on the error state, e.g. e_theta:0.2 or de_x:-5:5 (repeatable; merged over "
+                        "the default box)")
+    g.add_argument("--factorization", metavar="auto|paper|FILE.py:FUNC",
+                   help="the sector model: automatic (default), the paper's Table 2 (its cart-pole split only), "
+                        "or your function(inversion) -> UserFactorization")
+    g.add_argument("--alpha", type=checked(float, "--alpha", 0.0, 1e4), help="decay rate alpha (Remark 3), 1/s")
+    g.add_argument("--tau-max", type=checked(float, "--tau-max", 0.0, 1e9, lo_open=True), nargs="+", dest="tau_max",
+                   metavar="TAU", help="actuator limit, one for all or one per actuator (N or N m)")
+    g.add_argument("--mu", type=checked(float, "--mu", 0.0, 1e9, lo_open=True),
+                   help="bound on u: used as is in paper mode; in certified mode only a smaller one than derived")
+    g.add_argument("--x0", metavar="E1,E2,...",
+                   help="initial error state the certified ellipsoid must contain, in the error-state order "
+                        "(commanded coordinates first; ebar = -Pi x), or 'none'; write --x0=-0.1,0.1,0,0")
+    g.add_argument("--output", action="append", metavar="NAME:BOUND",
+                   help="constrained output |e_NAME| <= BOUND, e.g. e_x:0.4 (repeatable)")
+    g.add_argument("--objective", choices=OBJECTIVES, help="what the LMI solve optimizes (default feasibility)")
+    g.add_argument("--relaxation", choices=RELAXATIONS, help="relaxation of the PDC stability condition (12)")
+
+
+def state_names_of(problem: DesignProblem) -> tuple[str, ...]:
+    """The error-state names of a problem, in order (commanded coordinates first)."""
+    return inversion_of(problem).state_names
+
+
+def inversion_of(problem: DesignProblem) -> Inversion:
+    return partial_inversion(problem.plant, problem.split)
+
+
+def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> DesignProblem:
+    """The problem with the command-line changes applied (split first: it fixes the state order)."""
+    from ..symbolic.pipeline import load_factorization
+
+    if getattr(args, "commanded", None) or getattr(args, "actuated", None):
+        split = Split(tuple(args.commanded) if args.commanded else problem.split.commanded,
+                      tuple(args.actuated) if args.actuated else problem.split.actuated)
+        problem = problem.replace(split=split)
+    names = state_names_of(problem)
+    changes: dict = {}
+    if getattr(args, "box", None):
+        changes["box"] = {**problem.box, **parse_box(args.box, names)}
+    fact = getattr(args, "factorization", None)
+    if fact:
+        if fact in ("auto", "paper"):
+            changes.update(factorization=fact, factorization_ref="")
+        else:
+            changes.update(factorization=load_factorization(fact), factorization_ref=fact)
+    spec: dict = {}
+    if getattr(args, "mode", None) and args.mode != problem.spec.mode:
+        spec["mode"] = args.mode
+    for key in ("alpha", "mu", "objective", "relaxation"):
+        if getattr(args, key, None) is not None:
+            spec[key] = getattr(args, key)
+    if getattr(args, "tau_max", None):
+        spec["tau_max"] = tuple(args.tau_max)
+    if getattr(args, "x0", None) is not None:
+        spec["x0"] = None if args.x0 == "none" else parse_vector(args.x0, names, "--x0")
+    if getattr(args, "output", None):
+        spec["outputs"] = parse_outputs(args.output, names)
+    if spec:
+        changes["spec"] = spec
+    return problem.replace(**changes) if changes else problem

@@ -1,0 +1,268 @@
+"""Design files: the JSON of a sector model and of a design, and loading a saved design back.
+
+A saved design holds the problem it solved (split, box, factorization, specification), X and the gains
+F, and, for comparison, the vertices and the certificate.  Loading never runs code named in the file:
+the caller supplies the plant (and a user factorization, if the design used one).  The polytope is
+re-derived from that plant, the file is refused if its vertices differ from the saved ones, and every
+claim is re-certified with the saved X and F (no solver involved); a ``certified`` flag in the file is
+never trusted.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .controller import Controller
+from .design import Design, assemble
+from .errors import DesignFileError, LmictError
+from .plant import Plant
+from .polytope import Polytope
+from .problem import DesignProblem, Split
+from .spec import DesignSpec, OutputSpec
+
+FORMAT = "lmict-design/2"
+#: a design file larger than this is refused before it is parsed
+MAX_BYTES = 20_000_000
+
+
+def _l(a: np.ndarray) -> list:
+    return np.asarray(a, float).tolist()
+
+
+def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, Any]:
+    """The sector report: nonlinearities with both bounds, vertices in h order, input-map bounds."""
+    sm = poly.sector
+    inv = sm.inversion
+    b = poly.bounds
+    p = inv.plant
+    return {
+        "format": FORMAT,
+        "plant": {"name": p.name, "ref": plant_ref or p.name, "coordinates": list(p.names),
+                  "units": p.units.to_dict(), "params": dict(p.params),
+                  "actuated": [p.names[i] for i in p.actuated],
+                  "model_sha256": hashlib.sha256(p.fingerprint().encode()).hexdigest()},
+        "split": {"actuated": list(inv.torque_names), "commanded": [p.names[i] for i in inv.cols_c]},
+        "factorization": sm.mode,
+        "state_order": list(inv.state_names),
+        "box": sm.box.to_dict(),
+        "nonlinearities": [zb.to_dict() for zb in b.z],
+        "vertices": [{"A": _l(A), "B": _l(B)} for A, B in zip(poly.A, poly.B, strict=True)],
+        "input_map": {"gain": {"lower": _l(b.gain_lower), "upper": _l(b.gain_upper)},
+                      "offset": {"lower": _l(b.offset_lower), "upper": _l(b.offset_upper)}},
+        "det_M22": {"lower": b.det_M22.lower, "upper": b.det_M22.upper},
+        "exactness_residual": poly.max_residual,
+    }
+
+
+def design_to_dict(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> dict:
+    """The design report (extends :func:`sector_to_dict`)."""
+    d = sector_to_dict(design.polytope, plant_ref)
+    s = design.spec
+    if factorization_ref is not None:
+        d["factorization"] = factorization_ref
+    d.update({
+        "mode": s.mode, "alpha": s.alpha, "relaxation": s.relaxation, "objective": s.objective, "scale": s.scale,
+        "mu": None if design.mu is None else list(design.mu), "mu_derivation": design.mu_derivation,
+        "tau_max": None if s.tau_max is None else list(s.tau_max), "user_mu": s.mu,
+        "x0": None if s.x0 is None else list(s.x0),
+        "outputs": [o.to_dict() for o in s.outputs],
+        "P": _l(design.P), "F": [_l(F) for F in design.F], "X": _l(design.X),
+        "certificate": {**design.certificate.to_dict(), "checks": [c.to_dict() for c in design.certificate.checks]},
+        "lmis": {"count": design.n_lmis, "sizes": list(design.lmi_sizes), "solve_time_s": design.solve_time},
+    })
+    return d
+
+
+def canonical_json(d: Mapping[str, Any]) -> str:
+    """Deterministic JSON text (sorted keys, repr floats); timing fields are dropped."""
+    clean = json.loads(json.dumps(d))
+    clean.get("lmis", {}).pop("solve_time_s", None)
+    return json.dumps(clean, sort_keys=True, indent=1) + "\n"
+
+
+def design_hash_of_text(text: str) -> str:
+    """sha256 of a design file's text (what generated C quotes)."""
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def design_hash(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> str:
+    """sha256 of the canonical design JSON."""
+    return design_hash_of_text(canonical_json(design_to_dict(design, plant_ref, factorization_ref)))
+
+
+def save_design(design: Design, path: str | Path, plant_ref: str | None = None,
+                factorization_ref: str | None = None) -> Path:
+    """Write the canonical JSON of a design (the caller validates the path)."""
+    path = Path(path)
+    path.write_text(canonical_json(design_to_dict(design, plant_ref, factorization_ref)))
+    return path
+
+
+def _reject_constant(name: str) -> None:
+    raise DesignFileError(f"non-finite number {name} in the design file")
+
+
+def read_design_text(source: str | Path) -> tuple[dict, str]:
+    """Parse a design file strictly: size limit, UTF-8, no NaN/Infinity, no deep nesting, an object."""
+    where = str(source)
+    try:
+        p = Path(source)
+        if p.stat().st_size > MAX_BYTES:
+            raise DesignFileError(f"{where} is larger than {MAX_BYTES} bytes; not a design file")
+        text = p.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise DesignFileError(f"cannot read design file {where}: {type(err).__name__}: {err}") from None
+    return parse_design_text(text, where), text
+
+
+def parse_design_text(text: str, where: str = "design text") -> dict:
+    try:
+        d = json.loads(text, parse_constant=_reject_constant)
+    except (json.JSONDecodeError, ValueError, RecursionError) as err:
+        raise DesignFileError(f"{where} is not a valid design file: {type(err).__name__}: {str(err)[:200]}") from None
+    if not isinstance(d, dict):
+        raise DesignFileError(f"{where}: a design file holds a JSON object, not {type(d).__name__}")
+    return d
+
+
+def _matrix(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    try:
+        a = np.array(v, dtype=float)
+    except (TypeError, ValueError):
+        raise DesignFileError(f"{what} is not a numeric array") from None
+    if a.shape != shape:
+        raise DesignFileError(f"{what} has shape {a.shape}; expected {shape}")
+    if not np.all(np.isfinite(a)):
+        raise DesignFileError(f"{what} has non-finite entries")
+    return a
+
+
+def problem_from_dict(d: Mapping[str, Any], plant: Plant,
+                      factorization: Callable | None = None) -> DesignProblem:
+    """The design problem a saved design solved, for the plant the caller supplies."""
+    fact = d["factorization"]
+    if fact not in ("auto", "paper"):
+        if factorization is None:
+            raise DesignFileError(f"the design used the user factorization {fact!r}; pass it "
+                                  "(--factorization FILE.py:FUNC): lmict never runs code named in a data file")
+        fact_arg: Any = factorization
+    else:
+        fact_arg = fact
+    spec = DesignSpec(mode=d["mode"], alpha=d["alpha"], tau_max=d["tau_max"], mu=d.get("user_mu"),
+                      x0=d["x0"], outputs=tuple(OutputSpec(tuple(tuple(r) for r in o["C"]), o["bound"])
+                                                for o in d["outputs"]),
+                      relaxation=d["relaxation"], objective=d["objective"], scale=bool(d.get("scale", True)))
+    sp = d["split"]
+    box = {k: tuple(v) for k, v in d["box"].items()}
+    return DesignProblem(plant, Split(tuple(sp["commanded"]), tuple(sp["actuated"])), box, spec, fact_arg,
+                         factorization_ref=fact if fact_arg is factorization else "")
+
+
+def _check_vertices(d: Mapping[str, Any], poly: Polytope, where: str) -> None:
+    """The saved state order and vertices must be the plant's (else the model changed since)."""
+    n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], poly.r
+    if list(d["state_order"]) != list(poly.sector.box.names):
+        raise DesignFileError(f"{where}: state order {d['state_order']} differs from the plant's "
+                              f"{list(poly.sector.box.names)}")
+    saved = d["vertices"]
+    if not isinstance(saved, list) or len(saved) != r:
+        raise DesignFileError(f"{where}: {len(saved) if isinstance(saved, list) else '?'} saved vertices but "
+                              f"the plant's polytope has {r}")
+    for i, (A, B) in enumerate(zip(poly.A, poly.B, strict=True)):
+        As = _matrix(saved[i]["A"], (n2, n2), f"{where}: vertex A_{i + 1}")
+        Bs = _matrix(saved[i]["B"], (n2, m), f"{where}: vertex B_{i + 1}")
+        if not (np.allclose(A, As, rtol=1e-9, atol=1e-12) and np.allclose(B, Bs, rtol=1e-9, atol=1e-12)):
+            raise DesignFileError(f"{where}: vertex {i + 1} differs from the plant's polytope; the plant or its "
+                                  "parameters changed since the design was saved. Re-run the design.")
+
+
+def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str):
+    """X, the gains F_j and mu of a saved design, checked for shape, finiteness and the certified mu."""
+    n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], poly.r
+    X = _matrix(d["X"], (n2, n2), f"{where}: X")
+    if not isinstance(d["F"], list) or len(d["F"]) != r:
+        raise DesignFileError(f"{where}: {len(d['F']) if isinstance(d['F'], list) else '?'} gains F for "
+                              f"{r} vertices")
+    F = [_matrix(f, (m, n2), f"{where}: F_{j + 1}") for j, f in enumerate(d["F"])]
+    if not np.all(np.linalg.eigvalsh(0.5 * (X + X.T)) > 0):
+        raise DesignFileError(f"{where}: X is not positive definite")
+    mu = None if d["mu"] is None else tuple(float(v) for v in _matrix(d["mu"], (m,), f"{where}: mu"))
+    if mu is not None and not all(v > 0 for v in mu):
+        raise DesignFileError(f"{where}: saved mu {mu} must be positive")
+    if spec.mode == "certified" and spec.tau_max is not None and mu is not None:
+        from .certificate import certified_mu
+
+        mu_c, _ = certified_mu(poly, spec.tau_max)
+        if any(a > b for a, b in zip(mu, mu_c, strict=True)):
+            raise DesignFileError(f"{where}: saved mu {mu} exceeds the certified bound {mu_c}")
+    return X, F, mu
+
+
+def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
+                factorization: Callable | None = None) -> Design:
+    """Rebuild a :class:`Design` from its JSON (path, text or dict) for ``plant``; re-derives and re-certifies.
+
+    Raises
+    ------
+    DesignFileError
+        The file is malformed, or the plant's polytope no longer matches the saved vertices.
+    """
+    from .pipeline import polytope_of
+
+    if isinstance(source, Mapping):
+        d, where = dict(source), "design dict"
+    else:
+        d, _ = read_design_text(source)
+        where = str(source)
+    if isinstance(plant, DesignProblem):
+        plant = plant.plant
+    if not isinstance(plant, Plant):
+        raise DesignFileError(f"load_design needs the plant (a Plant), got {type(plant).__name__}")
+    try:
+        if d.get("format") != FORMAT:
+            raise DesignFileError(f"{where}: format {d.get('format')!r} is not {FORMAT!r}; re-run the design")
+        saved_model = d["plant"].get("model_sha256")
+        if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
+            raise DesignFileError(f"{where}: the design was made for another model than {plant.name!r} (its "
+                                  "model hash differs: names, parameters, M or N changed). Re-run the design.")
+        problem = problem_from_dict(d, plant, factorization)
+        poly = polytope_of(problem)
+        _check_vertices(d, poly, where)
+        X, F, mu = _solution(d, poly, problem.spec, where)
+        text = d.get("mu_derivation", "")
+        mu_text = text if isinstance(text, str) else ""
+    except DesignFileError:
+        raise
+    except LmictError as err:
+        raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
+        raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
+    return assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
+
+
+def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
+                    factorization: Callable | None = None) -> Controller:
+    return Controller(load_design(source, plant, factorization))
+
+
+def jsonable(x: Any) -> Any:
+    """Convert numpy scalars/arrays and non-finite floats for JSON output."""
+    if isinstance(x, dict):
+        return {k: jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        f = float(x)
+        return f if math.isfinite(f) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

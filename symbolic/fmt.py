@@ -1,0 +1,158 @@
+"""Readable printing of matrices: numbers, and CasADi expressions in the user's symbol names.
+
+CasADi prints a shared subexpression as ``@1=...`` walls.  :func:`format_expressions` walks the
+expression graph instead and writes infix text with minimal parentheses, naming a subexpression
+``w1, w2, ...`` once when it is used more than once and is not short, so that a 3-DOF inertia matrix
+reads like a textbook.  Printing only: nothing here changes an expression.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import casadi as ca
+import numpy as np
+
+_BIN = {"OP_ADD": ("+", 1), "OP_SUB": ("-", 1), "OP_MUL": ("*", 2), "OP_DIV": ("/", 2)}
+_FUN = {"OP_SIN": "sin", "OP_COS": "cos", "OP_TAN": "tan", "OP_EXP": "exp", "OP_LOG": "log", "OP_SQRT": "sqrt",
+        "OP_ATAN": "atan", "OP_ASIN": "asin", "OP_ACOS": "acos", "OP_TANH": "tanh", "OP_SINH": "sinh",
+        "OP_COSH": "cosh", "OP_FABS": "abs", "OP_SIGN": "sign", "OP_FLOOR": "floor", "OP_CEIL": "ceil",
+        "OP_EXPM1": "expm1", "OP_LOG1P": "log1p", "OP_ASINH": "asinh", "OP_ACOSH": "acosh", "OP_ATANH": "atanh",
+        "OP_ERF": "erf", "OP_ERFINV": "erfinv"}
+_FUN2 = {"OP_FMIN": "fmin", "OP_FMAX": "fmax", "OP_ATAN2": "atan2", "OP_HYPOT": "hypot", "OP_FMOD": "fmod",
+         "OP_REMAINDER": "remainder", "OP_COPYSIGN": "copysign"}
+_CMP = {"OP_LT": "<", "OP_LE": "<=", "OP_EQ": "==", "OP_NE": "!=", "OP_AND": "&&", "OP_OR": "||"}
+_NAMES = {int(getattr(ca, k)): k for k in dir(ca) if k.startswith("OP_")}
+#: a repeated subexpression longer than this many characters gets a name
+NAME_ABOVE = 24
+
+
+def _num(v: float) -> str:
+    if v == int(v) and abs(v) < 1e15:
+        return str(int(v))
+    return f"{v:.6g}"
+
+
+class _Printer:
+    def __init__(self, exprs: Sequence[ca.SX]) -> None:
+        self.uses: dict[int, int] = {}
+        self.nodes: dict[int, ca.SX] = {}
+        self.order: list[int] = []
+        for e in exprs:
+            self._count(e)
+        self.text: dict[int, tuple[str, int]] = {}
+        self.named: dict[int, str] = {}
+        self.defs: list[tuple[str, str]] = []
+
+    def _count(self, e: ca.SX) -> None:
+        stack = [e]
+        while stack:
+            x = stack.pop()
+            h = x.element_hash()
+            self.uses[h] = self.uses.get(h, 0) + 1
+            if h in self.nodes:
+                continue
+            self.nodes[h] = x
+            if not (x.is_symbolic() or x.is_constant()):
+                stack.extend(x.dep(i) for i in range(x.n_dep()))
+
+    def render(self, e: ca.SX) -> str:
+        return self._text(e)[0]
+
+    def _text(self, e: ca.SX) -> tuple[str, int]:
+        h = e.element_hash()
+        if h in self.named:
+            return self.named[h], 9
+        if h in self.text:
+            return self.text[h]
+        # post-order without recursion limits: render the children first
+        stack = [(e, False)]
+        while stack:
+            x, done = stack.pop()
+            hx = x.element_hash()
+            if hx in self.text or hx in self.named:
+                continue
+            if done or x.is_symbolic() or x.is_constant():
+                self.text[hx] = self._node(x)
+                self._maybe_name(x)
+            else:
+                stack.append((x, True))
+                stack.extend((x.dep(i), False) for i in range(x.n_dep()))
+        return self.named.get(h) and (self.named[h], 9) or self.text[h]
+
+    def _maybe_name(self, x: ca.SX) -> None:
+        h = x.element_hash()
+        s, _ = self.text[h]
+        if self.uses.get(h, 0) > 1 and len(s) > NAME_ABOVE and not (x.is_symbolic() or x.is_constant()):
+            nm = f"w{len(self.defs) + 1}"
+            self.defs.append((nm, s))
+            self.named[h] = nm
+
+    def _child(self, x: ca.SX, prec: int, right: bool = False) -> str:
+        s, p = self._text(x)
+        return f"({s})" if p < prec or (right and p == prec) else s
+
+    def _node(self, x: ca.SX) -> tuple[str, int]:
+        if x.is_symbolic():
+            return x.name(), 9
+        if x.is_constant():
+            v = float(x)
+            return (_num(v), 9) if v >= 0 else (_num(v), 3)
+        op = _NAMES.get(x.op(), f"op{x.op()}")
+        d = [x.dep(i) for i in range(x.n_dep())]
+        if op in _BIN:
+            sym, p = _BIN[op]
+            return f"{self._child(d[0], p)} {sym} {self._child(d[1], p, right=sym in '-/')}", p
+        if op == "OP_NEG":
+            return f"-{self._child(d[0], 3)}", 3
+        if op == "OP_TWICE":
+            return f"2*{self._child(d[0], 2, right=True)}", 2
+        if op == "OP_INV":
+            return f"1/{self._child(d[0], 2, right=True)}", 2
+        if op == "OP_SQ":
+            return f"{self._child(d[0], 5)}^2", 4
+        if op in ("OP_CONSTPOW", "OP_POW"):
+            return f"{self._child(d[0], 5)}^{self._child(d[1], 5)}", 4
+        if op in _FUN:
+            return f"{_FUN[op]}({self._text(d[0])[0]})", 9
+        if op in _FUN2:
+            return f"{_FUN2[op]}({self._text(d[0])[0]}, {self._text(d[1])[0]})", 9
+        if op in _CMP:
+            return f"{self._child(d[0], 1)} {_CMP[op]} {self._child(d[1], 1)}", 0
+        if op == "OP_NOT":
+            return f"!{self._child(d[0], 5)}", 3
+        if op == "OP_IF_ELSE_ZERO":
+            return f"({self._text(d[0])[0]} ? {self._text(d[1])[0]} : 0)", 9
+        return f"{op.lower()[3:]}({', '.join(self._text(c)[0] for c in d)})", 9
+
+
+def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[str, str]]]:
+    """Infix text of scalar SX expressions sharing named intermediates: (texts, [(name, definition)])."""
+    pr = _Printer(exprs)
+    texts = [pr.render(e) for e in exprs]
+    return texts, pr.defs
+
+
+def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4) -> str:
+    """``name =`` and the rows of a numeric or symbolic matrix, columns aligned.
+
+    Symbolic matrices print with the symbols' own names; repeated long subexpressions are defined once
+    below the matrix as ``where w1 = ...``.
+    """
+    defs: list[tuple[str, str]] = []
+    if isinstance(a, ca.SX):
+        cells = [a[i, j] for i in range(a.size1()) for j in range(a.size2())]
+        texts, defs = format_expressions(cells)
+        rows = [texts[i * a.size2():(i + 1) * a.size2()] for i in range(a.size1())]
+    else:
+        arr = np.atleast_2d(np.asarray(a, dtype=float))
+        rows = [[f"{v:.{digits}g}" for v in row] for row in arr]
+    width = [max((len(r[j]) for r in rows), default=1) for j in range(len(rows[0]) if rows else 0)]
+    if sum(width) > 100:          # long entries: one per line
+        body = "\n".join(f"    [{i},{j}] {s}" for i, r in enumerate(rows) for j, s in enumerate(r))
+    else:
+        body = "\n".join("    " + "  ".join(s.rjust(w) for s, w in zip(r, width, strict=True)) for r in rows)
+    out = f"{name} =\n{body}"
+    if defs:
+        out += "\n  where\n" + "\n".join(f"    {nm} = {s}" for nm, s in defs)
+    return out
