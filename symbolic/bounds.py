@@ -62,6 +62,11 @@ class SectorBounds:
     offset_lower: np.ndarray
     offset_upper: np.ndarray
     det_M22: ScalarBound
+    #: rigorous bounds of |Delta A|, |Delta B| per entry (:mod:`lmict.symbolic.errorbudget`)
+    entry_error_A: np.ndarray | None = None
+    entry_error_B: np.ndarray | None = None
+    #: how far the implemented z_t may be from the exact one
+    z_error: tuple[float, ...] = ()
 
     def __str__(self) -> str:
         out = ["Nonlinearities (Table 2): rigorous enclosure [lower, upper], attained [inner]"]
@@ -73,6 +78,10 @@ class SectorBounds:
         out.append(format_matrix("offset of (9), lower", self.offset_lower[:, None], 8))
         out.append(format_matrix("offset of (9), upper", self.offset_upper[:, None], 8))
         out.append(f"det M22 in [{self.det_M22.lower:.8g}, {self.det_M22.upper:.8g}]")
+        if self.entry_error_A is not None:
+            out.append(f"error budget covered by the LMI shift: max |Delta A| {float(self.entry_error_A.max()):.2e}, "
+                       f"max |Delta B| {float(self.entry_error_B.max()):.2e}, max z perturbation "
+                       f"{max(self.z_error, default=0.0):.2e}")
         return "\n".join(out)
 
 
@@ -161,7 +170,10 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
             f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
             "Choose another split or a smaller box.")
-    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb)
+    from .errorbudget import entry_errors
+
+    eA, eB, eps = entry_errors(sector, zb)
+    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
 
 
 def _singular_point(det: ca.SX, e: ca.SX, box: Box) -> str:

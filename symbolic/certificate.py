@@ -27,8 +27,6 @@ from .lmis import EXACT, NUMPY, ConstraintGroup, build_lmis
 from .polytope import Polytope
 from .spec import DesignSpec
 
-EPS = float(np.finfo(float).eps)
-
 
 @dataclass(frozen=True)
 class LMICheck:
@@ -159,20 +157,27 @@ def half_widths_for(poly: Polytope, spec: DesignSpec) -> list[tuple[int, float]]
 
 
 def stability_shift(poly: Polytope, spec: DesignSpec, X: np.ndarray, M: Sequence[np.ndarray]) -> float:
-    """The shift :math:`\\delta` the stability LMIs must exceed: it covers the rounding of the vertex
-    matrices :math:`A_i, B_i` (each entry a few float operations on the outward-rounded z bounds, so
-    :math:`|\\Delta A| \\le 8\\epsilon|A|`), plus twice the deviation of entries the factorization
-    replaced (``entry_error_A``, ``entry_error_B``):
-    :math:`\\delta = (c + 2)\\,2(\\|\\Delta A\\|_F\\|X\\|_F + \\|\\Delta B\\|_F\\|M\\|_F)`, c the Tuan coefficient."""
+    """The shift :math:`\\delta` the stability LMIs must exceed in exact arithmetic.
+
+    At any state the true error dynamics under the implemented law are those of the polytope with every
+    vertex perturbed by :math:`\\Delta A_i, \\Delta B_i` (elementwise bounds from
+    :meth:`~lmict.symbolic.polytope.Polytope.perturbation`: vertex rounding, coefficient rounding, a user
+    factorization's residual, the safe form and the floating-point budget of z) and the gains by a
+    relative :math:`\\rho` = ``IMPLEMENTATION_REL_ERROR``.  Each :math:`\\Gamma_{ij}` then moves by at most
+    :math:`2(\\|\\Delta A\\|_F\\|X\\|_F + \\|\\Delta B\\|_F\\|M\\|_F + \\rho\\|B\\|_F\\|M\\|_F)`, and a
+    condition of (12) combines at most c + 2 of them (c the Tuan coefficient), so
+    :math:`\\delta = (c + 2)\\cdot 2(\\ldots)` keeps every perturbed condition negative definite.
+    """
+    from .errorbudget import IMPLEMENTATION_REL_ERROR
+
     r = poly.r
     c = 2.0 / (r - 1) if (spec.relaxation == "tuan" and r > 1) else 0.0
-    eA = poly.sector.entry_error_A if poly.sector.entry_error_A is not None else 0.0
-    eB = poly.sector.entry_error_B if poly.sector.entry_error_B is not None else 0.0
-    dA = max(float(np.linalg.norm(8 * EPS * np.abs(A) + 2 * eA + 1e-300)) for A in poly.A)
-    dB = max(float(np.linalg.norm(8 * EPS * np.abs(B) + 2 * eB + 1e-300)) for B in poly.B)
+    dA = max(float(np.linalg.norm(poly.perturbation(i)[0])) for i in range(r))
+    dB = max(float(np.linalg.norm(poly.perturbation(i)[1])) for i in range(r))
+    nB = max(float(np.linalg.norm(B)) for B in poly.B)
     nX = float(np.linalg.norm(X))
     nM = max(float(np.linalg.norm(Mj)) for Mj in M)
-    return (c + 2.0) * 2.0 * (dA * nX + dB * nM) * (1 + 1e-6)
+    return (c + 2.0) * 2.0 * (dA * nX + (dB + IMPLEMENTATION_REL_ERROR * nB) * nM) * (1 + 1e-6) + 1e-300
 
 
 def verify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,

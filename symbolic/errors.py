@@ -107,3 +107,11 @@ class UncertifiedDesignError(LmictError, ValueError):
 
 class InputArrayError(LmictError, ValueError):
     """An array passed to the compiled controller has the wrong shape, type or memory layout."""
+
+
+class UnsupportedOperationError(LmictError, ValueError):
+    """The model uses an operation lmict cannot bound rigorously (erf, fmod, ...)."""
+
+
+class NonSmoothPlantError(FactorizationError):
+    """A term of the model that must be divided by a coordinate is not smooth (fabs, sign, if_else ...)."""

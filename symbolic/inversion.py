@@ -195,6 +195,25 @@ class Inversion:
         return "\n".join(out)
 
 
+def _check_equilibrium(plant: Plant, phi: ca.SX, ebar: ca.SX) -> None:
+    """:math:`M_{22}^{-1}N_2` must vanish at the origin *exactly*: the factorization of (10) has no constant
+    term.  Decided by constant folding, else by a 256-bit ball evaluation (which either proves 0 is
+    excluded, or is exact)."""
+    from .intervals import IntervalProgram
+
+    phi0 = ca.substitute(phi, ebar, ca.SX.zeros(ebar.numel()))
+    if all(phi0[i].is_zero() for i in range(phi0.numel())):
+        return
+    balls = IntervalProgram.from_function(ca.Function("phi0", [ca.SX.sym("none", 0)], [phi0])).evaluate_arb([])
+    bad = [(i, b) for i, b in enumerate(balls) if not (b.is_exact() and b.is_zero())]
+    if bad:
+        i, b = bad[0]
+        verdict = "is not 0" if not b.contains(0) else "cannot be shown to be exactly 0"
+        raise EquilibriumError(
+            f"M22^-1 N2 of {plant.name!r} at the origin (row {i}) {verdict} ({b}): q = 0 is not an exact "
+            "equilibrium of the unactuated rows. Shift the coordinates so the target posture is q = 0.")
+
+
 def partial_inversion(plant: Plant, split: Split) -> Inversion:
     """Split (5) into (8) and form the torque map (9) and the error system (10).
 
@@ -246,12 +265,7 @@ def partial_inversion(plant: Plant, split: Split) -> Inversion:
     x_of_e = -ca.mtimes(ca.DM(P.T), ebar)
     phi = ca.substitute(ca.mtimes(M22i, N2), x, x_of_e)
     B4 = ca.substitute(-ca.mtimes(M22i, M21), x, x_of_e)
-    phi0 = np.array(ca.Function("phi", [ebar], [phi])(np.zeros(2 * n)), dtype=float).ravel()
-    if not np.all(np.abs(phi0) <= 1e-12):
-        raise EquilibriumError(
-            f"M22^-1 N2 of {plant.name!r} is {phi0.tolist()} at the origin, not 0: q = 0 is not an equilibrium "
-            "of the unactuated rows. Shift the coordinates so the target posture is q = 0."
-        )
+    _check_equilibrium(plant, phi, ebar)
     inv = Inversion(plant=plant, split=split, rows_a=a, rows_u=u_rows, cols_c=c, cols_r=r, x=x, ebar=ebar, u=u,
                     state_names=names, perm=perm, M11=M11, M12=M12, M21=M21, M22=M22, N1=N1, N2=N2,
                     gain=gain, offset=offset, phi=phi, B4=B4)

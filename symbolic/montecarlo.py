@@ -243,15 +243,16 @@ class MCReport:
     def __str__(self) -> str:
         c, w = self.counts, self.worst
         rows = [
-            ("converged (|e(T)|inf <= tol)", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} "
-                                                           f"(tol {self.converge_tol:.3g})"),
+            ("|e(T)| within the decay radius", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} (radius "
+                                                              f"{self.converge_tol:.3g} implied by the decay rate)"),
             ("V non-increasing", c["monotone"], f"max V(k+1)/V(k) = {w['monotone_ratio']:.8f}"),
             ("V <= V0 e^{-2 alpha t}", c["decay"], f"max ratio = {w['decay_ratio']:.8f}"),
-            ("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f}"
-                                            + (f" (limit {max(self.tau_max):g})" if self.tau_max else "")),
-            ("|C e| <= lambda", c["output"], f"max |Ce|/lambda = {w['max_output']:.4f}"),
-            ("status == 0 throughout", c["status"], f"{w['status_steps']} steps with status != 0"),
         ]
+        if self.tau_max:
+            rows.append(("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f} (limit {max(self.tau_max):g})"))
+        if self.output_bounds:
+            rows.append(("|C e| <= lambda", c["output"], f"max |Ce|/lambda = {w['max_output']:.4f}"))
+        rows.append(("status == 0 throughout", c["status"], f"{w['status_steps']} steps with status != 0"))
         out = [f"Monte Carlo ({self.mode} design, certified = {self.certified}): {self.n} initial states in "
                f"e'Pe <= 1 ({self.n_boundary} on the boundary), {self.t_final:g} s at dt = {self.dt:g} s, "
                f"RK4, no saturation, {self.wall_time:.1f} s wall",
@@ -278,9 +279,10 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
     * monotone: :math:`V_{k+1} \\le V_k(1 + \\text{decay\\_tol}) + \\text{v\\_floor}`
       (stays in the ellipsoid);
     * :math:`|\\tau_k| \\le \\tau_{max}` (recorded max), :math:`|C\\bar e_k| \\le \\lambda`, status 0;
-    * converged: :math:`\\|\\bar e(T)\\|_\\infty \\le
-      \\max(10^{-3}, 1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})`,
-      the larger of 1e-3 and the radius the decay guarantee gives at T for any start in the ellipsoid.
+    * decay radius: :math:`\\|\\bar e(T)\\|_\\infty \\le
+      \\max(10^{-3}, 1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})`, the radius the decay guarantee gives at
+      T for any start in the ellipsoid (a consequence of the certificate, not "convergence"; with a short T
+      or a small alpha it can exceed the box).
     """
     if n < 1:
         raise MonteCarloError(f"n = {n} must be >= 1")
@@ -330,7 +332,7 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                           if tmax is not None else True),
           "output": alive & (st["out"] <= 1 + 1e-12),
           "status": alive & (st["status"] == 0)}
-    labels = {"converged": "not converged", "monotone": "V increased", "decay": "decay bound broken",
+    labels = {"converged": "outside the decay radius at T", "monotone": "V increased", "decay": "decay bound broken",
               "tau": "|tau| > tau_max", "output": "|Ce| > lambda", "status": "status != 0"}
     viol = []
     for j in range(n):

@@ -26,6 +26,7 @@ import numpy as np
 from .bounds import SectorBounds
 from .errors import MembershipError
 from .fmt import format_matrix
+from .intervals import IntervalProgram
 from .sector import SectorModel, check_points_for, exactness_residual
 
 log = logging.getLogger(__name__)
@@ -40,6 +41,18 @@ class Polytope:
     A: tuple[np.ndarray, ...]
     B: tuple[np.ndarray, ...]
     max_residual: float
+    #: rigorous bounds of |A_i - A(z at corner i)| from the float evaluation of the vertices
+    vertex_error_A: tuple[np.ndarray, ...] = ()
+    vertex_error_B: tuple[np.ndarray, ...] = ()
+
+    def perturbation(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Elementwise bounds of how far the true dynamics may be from vertex i's matrices: vertex rounding
+        plus the entry error budget of the bounds."""
+        eA = self.bounds.entry_error_A if self.bounds.entry_error_A is not None else 0.0
+        eB = self.bounds.entry_error_B if self.bounds.entry_error_B is not None else 0.0
+        vA = self.vertex_error_A[i] if self.vertex_error_A else 0.0
+        vB = self.vertex_error_B[i] if self.vertex_error_B else 0.0
+        return np.zeros_like(self.A[i]) + vA + eA, np.zeros_like(self.B[i]) + vB + eB
 
     @property
     def r(self) -> int:
@@ -97,19 +110,42 @@ def _h_names(p: int) -> list[str]:
 
 
 def build_polytope(sector: SectorModel, bounds: SectorBounds, check_points: int = 10_000) -> Polytope:
-    """Vertices :math:`A_i, B_i` at the :math:`2^p` corners of the z-box, in the paper's h order."""
+    """Vertices :math:`A_i, B_i` at the :math:`2^p` corners of the z-box, in the paper's h order.
+
+    The vertices are evaluated in floats and, alongside, in interval arithmetic (outward rounded) at the
+    same corners: the difference bounds their rounding, which the certificate covers.  A sampled search
+    for counterexamples (memberships outside [0, 1], or the polytope missing (10)) raises.
+    """
     p = sector.p
     lo = [b.lower for b in bounds.z]
     hi = [b.upper for b in bounds.z]
-    As, Bs = [], []
-    for bits in itertools.product((0, 1), repeat=p):
-        zv = [lo[j] if b == 0 else hi[j] for j, b in enumerate(bits)]
+    corners = np.array([[lo[j] if b == 0 else hi[j] for j, b in enumerate(bits)]
+                        for bits in itertools.product((0, 1), repeat=p)]).reshape(-1, p)
+    As, Bs, eAs, eBs = [], [], [], []
+    prog = IntervalProgram.from_function(sector.functions["AB_z"])
+    n2, m = sector.A_of_z.shape[0], sector.B_of_z.shape[1]
+    olo, ohi, _ = prog.evaluate(corners, corners)
+    sA, sB = sector.A_of_z.sparsity(), sector.B_of_z.sparsity()
+    for k, zv in enumerate(corners):
         A, B = sector.A_B(zv)
+        A_lo, A_hi = _dense(olo[k, :sA.nnz()], sA, (n2, n2)), _dense(ohi[k, :sA.nnz()], sA, (n2, n2))
+        B_lo, B_hi = _dense(olo[k, sA.nnz():], sB, (n2, m)), _dense(ohi[k, sA.nnz():], sB, (n2, m))
         As.append(A)
         Bs.append(B)
-    poly = Polytope(sector, bounds, tuple(As), tuple(Bs), 0.0)
+        eAs.append(np.maximum(A_hi - A, A - A_lo))
+        eBs.append(np.maximum(B_hi - B, B - B_lo))
+    poly = Polytope(sector, bounds, tuple(As), tuple(Bs), 0.0, tuple(eAs), tuple(eBs))
     res = polytope_residual(poly, check_points)
-    return Polytope(sector, bounds, tuple(As), tuple(Bs), res)
+    if not res <= 1e-10:
+        raise MembershipError(f"the polytope of {sector.inversion.plant.name!r} misses the error dynamics (10) by "
+                              f"{res:.3e} (relative) at sampled points: a bug, please report it")
+    return Polytope(sector, bounds, tuple(As), tuple(Bs), res, tuple(eAs), tuple(eBs))
+
+
+def _dense(vals: np.ndarray, sp_, shape: tuple[int, int]) -> np.ndarray:
+    out = np.zeros(shape[0] * shape[1])
+    out[sp_.find()] = vals
+    return out.reshape(shape, order="F")
 
 
 def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
@@ -128,4 +164,4 @@ def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
     model = np.einsum("kr,rij,kj->ki", H, Av, E) + np.einsum("kr,rij,kj->ki", H, Bv, U)
     true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
     err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
-    return float(max(err.max(), exactness_residual(sm, sm.box, 1000)))
+    return float(max(err.max(), exactness_residual(sm, sm.box, 1000)[0]))

@@ -1,7 +1,8 @@
 """Stage 3a: exact factorization of the error system (10) as :math:`A(z(\\bar e))\\bar e + B(z(\\bar e))u`.
 
-The nonlinear part of (10) is :math:`\\phi(\\bar e) = M_{22}^{-1}N_2` with :math:`\\phi(0) = 0`.
-Automatic mode writes it as a sum of telescoping differences, one per coordinate,
+The nonlinear part of (10) is :math:`\\phi(\\bar e) = M_{22}^{-1}N_2` with :math:`\\phi(0) = 0` (proved
+in :func:`~lmict.symbolic.inversion.partial_inversion`).  Automatic mode writes it as a sum of
+telescoping differences, one per coordinate,
 
 .. math::
 
@@ -11,10 +12,21 @@ Automatic mode writes it as a sum of telescoping differences, one per coordinate
 each of which vanishes at :math:`\\bar e_j = 0` and so factors as :math:`D_j = a_j(\\bar e)\\,\\bar e_j`
 (Taniguchi et al. 2001).  When :math:`D_j` is a polynomial in :math:`\\bar e_j` (velocities in
 Lagrangian mechanics) the division is exact symbolic; otherwise :math:`a_j = D_j/\\bar e_j` is a
-removable singularity, evaluated in a safe form (a Taylor polynomial for
-:math:`|\\bar e_j| < \\delta`) and bounded by the mean-value theorem.  Every non-constant entry of
-A and of :math:`B_4 = -M_{22}^{-1}M_{21}` is a candidate nonlinearity; candidates equal up to an
-affine map share one :math:`z_j`, so each entry is :math:`\\alpha z_j + \\beta`.
+removable singularity, evaluated in a safe form (a Taylor polynomial for :math:`|\\bar e_j| < \\delta`)
+and bounded by the mean-value theorem.  A difference that does not depend on its coordinate in the
+graph is identically zero and dropped; nothing else is dropped.
+
+Every entry of A and of :math:`B_4 = -M_{22}^{-1}M_{21}` is then written exactly as
+:math:`\\beta + \\sum_t c_t z_t` over *atoms* z_t (:mod:`lmict.symbolic.atoms`: structural identity,
+exact rational coefficients), so an entry is constant, or shares a nonlinearity with another entry,
+only when the expression graph proves it.  The float rounding of the coefficients is bounded in
+:mod:`lmict.symbolic.bounds` and covered by the LMI shift.
+
+A user factorization (the paper's (15), or your own) must be multilinear in z (checked structurally)
+and exact (proved symbolically, :mod:`lmict.symbolic.proofs`, with the model's float constants as
+exact rationals; what those constants leave, of order 1e-16, is bounded rigorously per entry and also
+covered by the LMI shift).  Samples only ever *refute* a factorization (a counterexample), never
+establish one.
 """
 
 from __future__ import annotations
@@ -22,15 +34,18 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from fractions import Fraction
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
+from ._interval_ops import INTERVAL_BINARY, INTERVAL_UNARY, SMOOTH_OPS, op_name
+from .atoms import Interner, LinearForm, linear_form, operations
 from .box import Box
-from .errors import FactorizationError
-from .fmt import format_matrix
+from .errors import FactorizationError, NonSmoothPlantError, UnsupportedOperationError
+from .fmt import format_expressions, format_matrix
 from .inversion import Inversion
 
 log = logging.getLogger(__name__)
@@ -39,6 +54,8 @@ log = logging.getLogger(__name__)
 SAFE_DELTA = 1e-4
 #: Taylor order of the safe form (terms x^0 .. x^SAFE_ORDER)
 SAFE_ORDER = 4
+#: a sampled counterexample larger than this (relative) refutes a factorization
+SAMPLE_TOL = 1e-10
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +72,11 @@ class Nonlinearity:
     numerator: ca.SX | None = None
     var: int | None = None
 
+    @property
+    def exact(self) -> ca.SX:
+        """The mathematical definition (numerator / e_var for a quotient, else ``expr``); not for evaluation."""
+        return self.expr if self.numerator is None else self.numerator
+
     def __str__(self) -> str:
         return f"{self.name} = {self.label}"
 
@@ -68,8 +90,8 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
         \\qquad c_k = \\frac{1}{(k+1)!}\\frac{\\partial^{k+1}\\mathrm{num}}{\\partial x^{k+1}}\\Big|_{x=0}
 
     with :math:`\\delta` = ``SAFE_DELTA`` and K = ``SAFE_ORDER``; both branches are evaluated and a
-    select picks one (no data-dependent branch, no 0/0).  The truncation error is
-    :math:`|c_{K+1}|\\delta^{K+1} \\approx 10^{-20} |c_{K+1}|`.
+    select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
+    rigorously in :mod:`lmict.symbolic.bounds` and covered by the certificate.
     """
     x = ebar[var]
     taylor = ca.SX(0)
@@ -84,12 +106,34 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
     return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var)
 
 
+@dataclass(frozen=True)
+class EntryForm:
+    """An entry :math:`\\beta + \\sum_t c_t z_t` with exact coefficients (automatic factorization)."""
+
+    beta: Fraction
+    terms: tuple[tuple[int, Fraction], ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class UserFactorization:
+    """A user-given sector model: nonlinearities z(ebar) and A(z), B(z) in the symbols ``zsym``."""
+
+    z: tuple[Nonlinearity, ...]
+    zsym: ca.SX
+    A_of_z: ca.SX
+    B_of_z: ca.SX
+    mode: str = "user"
+
+
 @dataclass(frozen=True, eq=False)
 class SectorModel:
     """:math:`\\dot{\\bar e} = A(z)\\bar e + B(z)u` with :math:`z = z(\\bar e)`, exact on ``box``.
 
-    ``A_of_z`` (2n x 2n) and ``B_of_z`` (2n x m) are CasADi expressions in ``zsym`` that are affine
-    in each :math:`z_j` (multilinear), so the tensor-product memberships of the polytope reproduce them.
+    ``A_of_z`` (2n x 2n) and ``B_of_z`` (2n x m) are multilinear in the symbols ``zsym`` (checked), so the
+    tensor-product memberships of the polytope reproduce them.  ``forms`` holds the exact form of each
+    entry of an automatic factorization ({("A"|"B", row, col): EntryForm}); ``deviation_A``,
+    ``deviation_B`` the rigorous per-entry bounds of what a user factorization leaves of (10) (0 where
+    the identity is exact); ``proof`` says how exactness was established.
     """
 
     inversion: Inversion
@@ -99,11 +143,11 @@ class SectorModel:
     A_of_z: ca.SX
     B_of_z: ca.SX
     mode: str
-    max_residual: float
-    #: sampled max deviation of each entry of A, B from the true coefficient it replaces (merging an entry
-    #: into alpha z_j + beta, or a nearly constant entry into a constant); used as a shift in the LMI check
-    entry_error_A: np.ndarray | None = None
-    entry_error_B: np.ndarray | None = None
+    proof: str
+    forms: dict = field(default_factory=dict)
+    deviation_A: np.ndarray | None = None
+    deviation_B: np.ndarray | None = None
+    max_residual: float = 0.0
 
     @property
     def p(self) -> int:
@@ -141,7 +185,8 @@ class SectorModel:
         out += [f"  {zj}" for zj in self.z]
         out.append(format_matrix("A(z)", self.A_of_z))
         out.append(format_matrix("B(z)", self.B_of_z))
-        out.append(f"  exactness residual over the box: {self.max_residual:.2e}")
+        out.append(f"  exactness: {self.proof}")
+        out.append(f"  sampled residual (a search for counterexamples): {self.max_residual:.2e}")
         return "\n".join(out)
 
 
@@ -161,8 +206,14 @@ def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
     return None
 
 
-def _telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str) -> list[tuple[ca.SX, Nonlinearity | None]]:
-    """Row coefficients a_j with phi_k = sum_j a_j ebar_j; each either an exact SX or a quotient."""
+def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str) -> list[tuple[ca.SX, Nonlinearity | None]]:
+    """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
+
+    Raises
+    ------
+    NonSmoothPlantError
+        A difference D_j that must be divided by e_j uses a non-smooth operation.
+    """
     n2 = ebar.numel()
     F = [None] * n2
     for j in range(n2):
@@ -174,31 +225,163 @@ def _telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str) -> list[tuple[ca.SX, N
         x = ebar[j]
         D = F[j] - prev
         prev = F[j]
-        if not ca.depends_on(D, x):
+        if not ca.depends_on(D, x):          # F_j does not depend on e_j: D_j is identically 0
             out.append((ca.SX(0), None))
             continue
         a = _divide_by(D, x)
         if a is not None:
             out.append((a, None))
         else:
-            q = quotient(f"{name_base}_{j}", D, ebar, j, label=f"[{ca.simplify(D)}]/{x}")
+            rough = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(D) - SMOOTH_OPS)
+            if rough:
+                raise NonSmoothPlantError(
+                    f"{name_base}: the part that must be divided by {x} uses {', '.join(rough)}, which "
+                    f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
+                    "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
+                    "abs/sign/if_else, or move its kink away from the equilibrium)")
+            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}")
             out.append((q.expr, q))
     return out
 
 
-def _sample_fn(expr: ca.SX, ebar: ca.SX, pts: np.ndarray) -> np.ndarray:
-    f = ca.Function("s", [ebar], [expr]).map(pts.shape[0])
-    return np.array(f(pts.T), dtype=float).ravel()
+def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
+    """The pivot entry w as a nonlinearity z = s w with z(0) = 1 when w(0) != 0 (s = fl(1/w(0)), a float
+    constant of the graph, so the relation is exact); s = 1 otherwise."""
+    q = pivot.quotient
+    w = q.expr if q is not None else pivot.expr
+    w0 = float(ca.Function("w0", [e], [w])(np.zeros(e.numel())))
+    s = 1.0 / w0 if (math.isfinite(w0) and w0 != 0.0 and math.isfinite(1.0 / w0)) else 1.0
+    if q is not None:
+        num = q.numerator * s if s != 1.0 else q.numerator
+        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}")
+    else:
+        expr = pivot.expr * s if s != 1.0 else pivot.expr
+        nl = Nonlinearity(name, expr, format_expressions([expr])[0][0])
+    return nl, Fraction(s)
 
 
-def _sample_points(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
-    pts = box.sample(rng, k)
-    pts[0] = 0.0
-    return pts
+def check_operations(inv: Inversion) -> None:
+    """Every operation of (9)-(10) must be one the interval arithmetic bounds rigorously."""
+    supported = set(INTERVAL_UNARY) | set(INTERVAL_BINARY) | {int(ca.OP_CONSTPOW)}
+    expr = ca.vertcat(ca.vec(inv.phi), ca.vec(inv.B4), ca.vec(inv.gain), ca.vec(inv.offset))
+    bad = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(expr) - supported)
+    if bad:
+        raise UnsupportedOperationError(
+            f"the model of {inv.plant.name!r} uses {', '.join(bad)}, which lmict's interval arithmetic does not "
+            "bound rigorously, so no certificate can be formed; rewrite the model with +, -, *, /, powers, sqrt, "
+            "exp, log, trigonometric and hyperbolic functions")
 
 
+def _auto(inv: Inversion, box: Box) -> SectorModel:
+    """Telescoping entries, their exact linear forms over atoms, proven merges, then one nonlinearity per
+    pivot of the rank factorization (:mod:`lmict.symbolic.merge`)."""
+    from .merge import Entry, merge_atoms, rank_factorization
+
+    check_operations(inv)
+    n, m = inv.n, inv.m
+    n2 = 2 * n
+    e = inv.ebar
+    interner = Interner()
+    entries: list[Entry] = []
+    quotient_of: dict[int, Nonlinearity] = {}
+    for k in range(n - m):
+        row = n + m + k
+        for j, (a, q) in enumerate(telescope(inv.phi[k], e, f"row {row} of (10)")):
+            if q is not None:
+                aid = interner._table.setdefault(("quotient", interner.id(q.numerator), j), len(interner._table))
+                quotient_of[aid] = q
+                entries.append(Entry("A", row, j, q.expr, q, LinearForm(Fraction(0), {aid: (q.expr, Fraction(1))})))
+            else:
+                entries.append(Entry("A", row, j, a, None, linear_form(a, interner)))
+        for j in range(m):
+            entries.append(Entry("B", row, j, inv.B4[k, j], None, linear_form(inv.B4[k, j], interner)))
+    entries = merge_atoms(entries, box, e, quotient_of)
+    pivots, forms_list = rank_factorization(entries)
+    zsyms = [ca.SX.sym(f"z{i + 1}") for i in range(len(pivots))]
+    zs, scales = [], []
+    for i, pv in enumerate(pivots):
+        nl, s = _normalized(f"z{i + 1}", pv, e)
+        zs.append(nl)
+        scales.append(s)
+    # z_i = s_i w_i exactly (s_i a float constant of the graph), so w_i = z_i / s_i: exact coefficients
+    forms_list = [(g, {t: c / scales[t] for t, c in L.items()}) for g, L in forms_list]
+    A = ca.SX.zeros(n2, n2)
+    A[0:n, n:n2] = ca.SX.eye(n)
+    B = ca.SX.zeros(n2, m)
+    B[n:n + m, :] = ca.SX.eye(m)
+    forms: dict[tuple[str, int, int], EntryForm] = {}
+    for en, (gamma, L) in zip(entries, forms_list, strict=True):
+        terms = tuple(sorted(L.items()))
+        expr = ca.SX(float(gamma))
+        for t, c in terms:
+            expr = expr + (zsyms[t] if c == 1 else float(c) * zsyms[t])
+        (A if en.which == "A" else B)[en.row, en.col] = expr
+        forms[(en.which, en.row, en.col)] = EntryForm(gamma, terms)
+    zsym = ca.vertcat(*zsyms) if zsyms else ca.SX(0, 1)
+    log.info("auto factorization of %s: p = %d", inv.plant.name, len(zs))
+    return SectorModel(inv, box, tuple(zs), zsym, A, B, "auto",
+                       "by construction: telescoping differences, exact division or quotients, exact linear forms "
+                       "over structurally shared atoms, affine relations proved symbolically, one nonlinearity per "
+                       "pivot of the exact rank factorization (coefficient rounding bounded in the certificate)",
+                       forms)
+
+
+# ------------------------------------------------------------------ user factorizations
+def check_multilinear(zsym: ca.SX, A: ca.SX, B: ca.SX, what: str) -> None:
+    """Every entry affine in each z_j separately: the second derivative in z_j is structurally zero."""
+    for j in range(zsym.numel()):
+        for name, M in (("A", A), ("B", B)):
+            H = ca.jacobian(ca.jacobian(ca.vec(M), zsym[j]), zsym[j])
+            if not H.is_zero():
+                k = next(i for i in range(H.numel()) if not H[i].is_zero())
+                row, col = k % M.size1(), k // M.size1()
+                raise FactorizationError(
+                    f"{what}: {name}[{row},{col}] = {format_expressions([M[row, col]])[0][0]} is not affine in "
+                    f"{zsym[j]} (d^2/d{zsym[j]}^2 = {format_expressions([H[k]])[0][0]}); the polytope of (11) "
+                    "reproduces only multilinear A(z), B(z): make every entry affine in each z_j separately")
+
+
+def _check_structure(inv: Inversion, A: ca.SX, B: ca.SX, what: str) -> None:
+    """The rows of (10) that carry no nonlinearity: A = [0 I; 0 0; .], B = [0; I; .] exactly."""
+    n, m = inv.n, inv.m
+    for i in range(n + m):
+        for j in range(2 * n):
+            want = 1.0 if (i < n and j == n + i) else 0.0
+            if not (A[i, j].is_constant() and float(A[i, j]) == want):
+                raise FactorizationError(f"{what}: A[{i},{j}] must be {want:g} (the kinematic rows of (10))")
+        for j in range(m):
+            want = 1.0 if i == n + j else 0.0
+            if not (B[i, j].is_constant() and float(B[i, j]) == want):
+                raise FactorizationError(f"{what}: B[{i},{j}] must be {want:g} (u commands e1'' = u, (10))")
+
+
+def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
+    from .exactness import prove_user_factorization
+
+    what = f"the {user.mode} factorization of {inv.plant.name!r}"
+    if not isinstance(user, UserFactorization):
+        raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
+    zsym = ca.SX(user.zsym)
+    if zsym.numel() != len(user.z) or not (zsym.numel() == 0 or zsym.is_symbolic()):
+        raise FactorizationError(f"{what}: zsym must be {len(user.z)} symbols, one per nonlinearity")
+    A, B = ca.SX(user.A_of_z), ca.SX(user.B_of_z)
+    n2, m = 2 * inv.n, inv.m
+    if A.shape != (n2, n2) or B.shape != (n2, m):
+        raise FactorizationError(f"{what}: A(z) must be {n2} x {n2} and B(z) {n2} x {m}, got {A.shape}, {B.shape}")
+    if ca.depends_on(ca.vertcat(ca.vec(A), ca.vec(B)), inv.ebar):
+        raise FactorizationError(f"{what}: A(z), B(z) must depend on the error state only through z")
+    for zj in user.z:
+        if ca.depends_on(zj.exact, zsym):
+            raise FactorizationError(f"{what}: the definition of {zj.name} refers to the z symbols")
+    check_multilinear(zsym, A, B, what)
+    _check_structure(inv, A, B, what)
+    dev_A, dev_B, proof = prove_user_factorization(inv, box, user, A, B, what)
+    return SectorModel(inv, box, tuple(user.z), zsym, A, B, user.mode, proof, {}, dev_A, dev_B)
+
+
+# ------------------------------------------------------------------ entry point
 def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *,
-              check_points: int = 10_000, tol: float = 1e-10) -> SectorModel:
+              check_points: int = 10_000) -> SectorModel:
     """Factorize (10) exactly into :math:`A(z(\\bar e))\\bar e + B(z(\\bar e))u` over ``box``.
 
     Parameters
@@ -206,116 +389,31 @@ def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *
     inv : Inversion
         The partial inversion (10).
     box : Box
-        Where the model must hold (used to merge nonlinearities and to check exactness).
+        Where the model must hold.
     user : UserFactorization, optional
         A given sector model (the paper's (15) for the cart-pole, or your own); automatic when None.
     check_points : int
-        Random points (plus points with coordinates exactly 0 and 1e-9 away from 0) at which
-        :math:`\\|A(z)\\bar e + B(z)u - \\dot{\\bar e}\\|/(1 + \\|\\dot{\\bar e}\\|)` must stay below ``tol``.
+        Random points (plus points with coordinates exactly 0 and 1e-9 from 0) searched for a
+        counterexample; one larger than ``SAMPLE_TOL`` (relative) refutes the factorization.
 
     Raises
     ------
     FactorizationError
-        The factorization does not reproduce the error dynamics.
+        The factorization is not multilinear, not exact, or refuted by a counterexample.
     """
-    if user is not None:
-        if not isinstance(user, UserFactorization):
-            raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
-        sm = SectorModel(inv, box, tuple(user.z), user.zsym, ca.SX(user.A_of_z), ca.SX(user.B_of_z), user.mode, 0.0)
-    else:
-        sm = _auto(inv, box)
-    res = exactness_residual(sm, box, check_points)
-    if not res <= tol:
+    if user is not None and not isinstance(user, UserFactorization):
+        raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
+    check_operations(inv)
+    sm = _auto(inv, box) if user is None else _user(inv, box, user)
+    res, where = exactness_residual(sm, box, check_points)
+    if not res <= SAMPLE_TOL:
         raise FactorizationError(
             f"the {sm.mode} factorization of {inv.plant.name!r} misses the error dynamics (10) by {res:.3e} "
-            f"(relative) somewhere in the box {box}; check the user-given A(z), B(z) and z definitions"
-        )
-    return SectorModel(inv, box, sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode, res, sm.entry_error_A,
-                       sm.entry_error_B)
-
-
-def _auto(inv: Inversion, box: Box) -> SectorModel:
-    n, m = inv.n, inv.m
-    n2 = 2 * n
-    e = inv.ebar
-    rng = np.random.default_rng(2024)
-    pts = _sample_points(box, rng, 256)
-    # candidate entries: (row, col, which, expr, quotient-or-None)
-    cands: list[tuple[str, int, int, ca.SX, Nonlinearity | None]] = []
-    for k in range(n - m):
-        row = n + m + k
-        for j, (a, q) in enumerate(_telescope(inv.phi[k], e, f"a{row}")):
-            cands.append(("A", row, j, a, q))
-        for j in range(m):
-            cands.append(("B", row, j, inv.B4[k, j], None))
-    A = ca.SX.zeros(n2, n2)
-    A[0:n, n:n2] = ca.SX.eye(n)
-    B = ca.SX.zeros(n2, m)
-    B[n:n + m, :] = ca.SX.eye(m)
-    zs: list[Nonlinearity] = []
-    zvals: list[np.ndarray] = []
-    zsyms: list[ca.SX] = []
-    errA = np.zeros((n2, n2))
-    errB = np.zeros((n2, m))
-    for which, row, col, expr, q in cands:
-        dev = 0.0
-        vals = _sample_fn(expr, e, pts)
-        if not np.all(np.isfinite(vals)):
-            raise FactorizationError(
-                f"entry {which}[{row},{col}] = {expr} is not finite at a sampled point of the box {box}; "
-                "shrink the box away from singularities of M22")
-        scale = 1.0 + np.abs(vals).max()
-        entry: ca.SX
-        if not ca.depends_on(expr, e) or np.ptp(vals) <= 1e-13 * scale:
-            entry = ca.SX(float(vals[0]))           # constant (vals[0] is the origin)
-            dev = float(np.abs(vals - vals[0]).max())
-        else:
-            entry = None
-            for zsym, zv in zip(zsyms, zvals, strict=True):
-                Amat = np.column_stack([zv, np.ones_like(zv)])
-                coef, *_ = np.linalg.lstsq(Amat, vals, rcond=None)
-                if np.abs(Amat @ coef - vals).max() <= 1e-12 * scale:
-                    slope, off = float(coef[0]), float(coef[1])
-                    off = 0.0 if abs(off) <= 1e-12 * scale else off
-                    entry = slope * zsym + off if off else slope * zsym
-                    dev = float(np.abs(slope * zv + off - vals).max())
-                    break
-            if entry is None:
-                c0 = float(vals[0])
-                norm = c0 if abs(c0) > 1e-12 * scale else 1.0
-                name = f"z{len(zs) + 1}"
-                zsym = ca.SX.sym(name)
-                inv_norm = 1.0 / norm          # a product, not a division, in the evaluated (and C) form
-                zexpr = expr * inv_norm
-                if q is not None:
-                    nl = quotient(name, q.numerator * inv_norm, e, q.var,
-                                  label=f"[{ca.simplify(q.numerator * inv_norm)}]/{e[q.var]}")
-                else:
-                    nl = Nonlinearity(name, zexpr, str(ca.simplify(zexpr)))
-                zs.append(nl)
-                zsyms.append(zsym)
-                zvals.append(vals * inv_norm)
-                entry = norm * zsym
-        if which == "A":
-            A[row, col] = entry
-            errA[row, col] = dev
-        else:
-            B[row, col] = entry
-            errB[row, col] = dev
-    zsym = ca.vertcat(*zsyms) if zsyms else ca.SX(0, 1)
-    log.info("auto factorization of %s: p = %d", inv.plant.name, len(zs))
-    return SectorModel(inv, box, tuple(zs), zsym, A, B, "auto", 0.0, errA, errB)
-
-
-@dataclass(frozen=True, eq=False)
-class UserFactorization:
-    """A user-given sector model: nonlinearities z(ebar) and A(z), B(z) in the symbols ``zsym``."""
-
-    z: tuple[Nonlinearity, ...]
-    zsym: ca.SX
-    A_of_z: ca.SX
-    B_of_z: ca.SX
-    mode: str = "user"
+            f"(relative) at ebar = {np.round(where, 6).tolist()} in the box {box}"
+            + ("; check the user-given A(z), B(z) and z definitions" if user is not None else
+               "; this is a bug of lmict's automatic factorization, please report it"))
+    return SectorModel(inv, box, sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode, sm.proof, sm.forms,
+                       sm.deviation_A, sm.deviation_B, res)
 
 
 def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
@@ -329,8 +427,10 @@ def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
     return np.clip(pts, box.lo, box.hi)       # the near-zero probes stay inside thin boxes
 
 
-def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int = 1) -> float:
-    """Max relative error of the factorization at random box points (zeros and near-zeros included).
+def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | None = None
+                       ) -> tuple[float, np.ndarray]:
+    """A search for counterexamples: the largest relative error of the factorization at random box points
+    (zeros and near-zeros included) and where.  ``seed=None`` draws fresh points each call.
 
     .. math:: \\max_k \\|A(z)\\bar e + B(z)u - \\dot{\\bar e}\\|_\\infty / (1 + \\|\\dot{\\bar e}\\|_\\infty)
     """
@@ -338,13 +438,12 @@ def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int = 1
     rng = np.random.default_rng(seed)
     E = check_points_for(box, rng, k)
     U = rng.uniform(-10, 10, size=(k, inv.m))
-    AB = sm.functions["AB"].map(k)
-    A, B = AB(E.T)
+    A, B = sm.functions["AB"].map(k)(E.T)
     A = np.array(A, dtype=float).reshape(2 * inv.n, k, 2 * inv.n)
     B = np.array(B, dtype=float).reshape(2 * inv.n, k, inv.m)
     model = np.einsum("ikj,kj->ki", A, E) + np.einsum("ikj,kj->ki", B, U)
     true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
     err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
-    if not np.all(np.isfinite(err)):
-        return math.inf
-    return float(err.max())
+    err = np.where(np.isfinite(err), err, np.inf)
+    i = int(np.argmax(err))
+    return float(err[i]), E[i]

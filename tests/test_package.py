@@ -118,3 +118,12 @@ def test_no_function_shadows_a_module_of_its_package():
         for info in pkgutil.iter_modules(pkg.__path__):
             importlib.import_module(f"{pkg_name}.{info.name}")
             assert isinstance(getattr(pkg, info.name), types.ModuleType), f"{pkg_name}.{info.name} is shadowed"
+
+
+def test_sources_compile_without_warnings():
+    import warnings
+
+    for f in SOURCES:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            compile(f.read_text(), str(f), "exec")

@@ -69,8 +69,10 @@ def test_paper_design_violations_are_reported_consistently(paper_ctrl):
         e0 = np.asarray(v.e0)
         assert e0 @ P @ e0 <= 1.0 + 1e-9
         assert e0 @ P @ e0 == pytest.approx(v.V0, rel=1e-9)
-    if rep.n_violations:
-        assert f"violations: {rep.n_violations}" in str(rep)
+    # the paper's problem is not certified and the check does find it out: its ellipsoid leaves the box
+    # where the polytope holds and |u| <= 21.6 allows more than 20 N (README: 672 of 1000 at 5 s)
+    assert rep.n_violations > 0 and failing["tau"] > 0 and failing["status"] > 0
+    assert f"violations: {rep.n_violations}" in str(rep)
 
 
 def test_numpy_batched_law_agrees_with_casadi_law(ctrl):

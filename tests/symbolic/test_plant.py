@@ -271,5 +271,5 @@ def test_singular_M22_at_origin() -> None:
 def test_origin_not_an_equilibrium() -> None:
     q, dq, T, V, p, s = _cartpole_parts()
     plant = _lag((q, dq, T, V, p, s), V=s["m_p"] * s["g"] * s["l"] * ca.sin(q[0]))
-    with pytest.raises(EquilibriumError, match="not an equilibrium"):
+    with pytest.raises(EquilibriumError, match="not an exact equilibrium"):
         partial_inversion(plant, NONCOLLOCATED)

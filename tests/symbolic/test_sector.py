@@ -18,7 +18,7 @@ from lmict.symbolic.sector import SAFE_DELTA, UserFactorization, exactness_resid
 def test_auto_factorization_is_exact_for_every_library_plant(name):
     sm = sector_model(plants.problem(name))
     # a fresh set of 10^4 points (zeros and 1e-9 values included) other than the one factorize used
-    assert exactness_residual(sm, sm.box, 10_000, seed=99) <= 1e-10
+    assert exactness_residual(sm, sm.box, 10_000, seed=99)[0] <= 1e-10
     assert sm.max_residual <= 1e-10
     # every entry of A(z), B(z) is affine in each z_j: second derivatives in one z vanish
     for j in range(sm.p):
@@ -64,7 +64,7 @@ def test_wrong_user_factorization_is_refused():
     A = ca.SX(good.A_of_z)
     A[3, 0] = 9.0 * good.zsym[0] * good.zsym[1]     # g replaced by 9: no longer the dynamics
     bad = UserFactorization(good.z, good.zsym, A, good.B_of_z, "user")
-    with pytest.raises(FactorizationError, match="misses the error dynamics"):
+    with pytest.raises(FactorizationError, match=r"A\[3,0\] does not reproduce the dynamics \(10\)"):
         factorize(inv, box, bad)
     with pytest.raises(FactorizationError, match="must be a UserFactorization"):
         factorize(inv, box, "magic")
