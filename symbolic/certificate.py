@@ -3,8 +3,8 @@
 Given X and the gains F_j actually used, every claim of a design is re-checked here:
 
 1. every LMI of (12)–(13) (and the ellipsoid-in-box inequalities), rebuilt with :math:`M_j = F_jX`, is
-   positive definite in **exact rational arithmetic** (:func:`is_positive_definite_exact`, the signs of the
-   LDL' pivots), with a shift that covers the rounding of the vertex matrices;
+   positive definite in **exact arithmetic** (:mod:`lmict.symbolic.exactcheck`: integers, fraction-free
+   elimination), with a shift that covers every error of the polytope (:mod:`lmict.symbolic.errorbudget`);
 2. the ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box where the sector model holds;
 3. :math:`|u| \\le \\mu` implies :math:`|\\tau| \\le \\tau_{max}` over the box (:func:`certified_mu`,
    :func:`tau_bound_for`, exact rational arithmetic on rigorous enclosures);
@@ -23,7 +23,8 @@ from fractions import Fraction
 import numpy as np
 
 from .errors import DesignSpecError, InfeasibleDesignError
-from .lmis import EXACT, NUMPY, ConstraintGroup, build_lmis
+from .formulation import Formulation, b_premises, formulation_for
+from .lmis import ConstraintGroup
 from .polytope import Polytope
 from .spec import DesignSpec
 
@@ -41,7 +42,9 @@ class LMICheck:
 
     def to_dict(self) -> dict:
         return {"group": str(self.group), "name": self.name, "min_eig": self.min_eig, "shift": self.error_bound,
-                "size": self.size, "ok": self.ok, "method": "exact rational LDL' pivots"}
+                "size": self.size, "ok": self.ok,
+                "method": "exact integer fraction-free elimination (Sylvester), shift covering the error budget"
+                if self.group == ConstraintGroup.STABILITY else "exact rational fraction-free elimination"}
 
 
 @dataclass(frozen=True)
@@ -71,32 +74,6 @@ class Certificate:
                 "ellipsoid_in_box": self.ellipsoid_in_box, "input_limit_asked": self.input_limit_asked,
                 "input_limit_guaranteed": self.input_limit_guaranteed, "x0_level": self.x0_level,
                 "certified": self.certified, "notes": list(self.notes)}
-
-
-def is_positive_definite_exact(S: np.ndarray, shift: Fraction = Fraction(0)) -> bool:
-    """Exact test of :math:`S - \\mathrm{shift}\\,I \\succ 0` for a symmetric rational matrix.
-
-    Gaussian elimination without pivoting in exact rational arithmetic: a symmetric matrix is positive
-    definite if and only if every pivot is positive (Sylvester's criterion in LDL' form).
-    """
-    k = S.shape[0]
-    A = [[Fraction(S[i, j]) - (shift if i == j else 0) for j in range(k)] for i in range(k)]
-    for i in range(k):
-        for j in range(i + 1, k):
-            if A[i][j] != A[j][i]:
-                return False
-    for p in range(k):
-        piv = A[p][p]
-        if piv <= 0:
-            return False
-        for i in range(p + 1, k):
-            f = A[i][p] / piv
-            if f:
-                row_p = A[p]
-                row_i = A[i]
-                for j in range(p + 1, k):
-                    row_i[j] -= f * row_p[j]
-    return True
 
 
 def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float, ...], str]:
@@ -156,68 +133,140 @@ def half_widths_for(poly: Polytope, spec: DesignSpec) -> list[tuple[int, float]]
     return poly.sector.box.half_widths() if spec.mode == "certified" else []
 
 
-def stability_shift(poly: Polytope, spec: DesignSpec, X: np.ndarray, M: Sequence[np.ndarray]) -> float:
-    """The shift :math:`\\delta` the stability LMIs must exceed in exact arithmetic.
-
-    At any state the true error dynamics under the implemented law are those of the polytope with every
-    vertex perturbed by :math:`\\Delta A_i, \\Delta B_i` (elementwise bounds from
-    :meth:`~lmict.symbolic.polytope.Polytope.perturbation`: vertex rounding, coefficient rounding, a user
-    factorization's residual, the safe form and the floating-point budget of z) and the gains by a
-    relative :math:`\\rho` = ``IMPLEMENTATION_REL_ERROR``.  Each :math:`\\Gamma_{ij}` then moves by at most
-    :math:`2(\\|\\Delta A\\|_F\\|X\\|_F + \\|\\Delta B\\|_F\\|M\\|_F + \\rho\\|B\\|_F\\|M\\|_F)`, and a
-    condition of (12) combines at most c + 2 of them (c the Tuan coefficient), so
-    :math:`\\delta = (c + 2)\\cdot 2(\\ldots)` keeps every perturbed condition negative definite.
-    """
+def perturbation_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray]) -> float:
+    """:math:`2(\\|\\Delta A\\|_F\\|X\\|_F + (\\|\\Delta B\\|_F + \\rho\\|B\\|_F)\\|M\\|_F)`: how far one
+    :math:`\\Gamma_{kl}` of the true closed loop may be from the polytope's (see :func:`stability_shift`)."""
     from .errorbudget import IMPLEMENTATION_REL_ERROR
 
     r = poly.r
-    c = 2.0 / (r - 1) if (spec.relaxation == "tuan" and r > 1) else 0.0
     dA = max(float(np.linalg.norm(poly.perturbation(i)[0])) for i in range(r))
     dB = max(float(np.linalg.norm(poly.perturbation(i)[1])) for i in range(r))
     nB = max(float(np.linalg.norm(B)) for B in poly.B)
     nX = float(np.linalg.norm(X))
     nM = max(float(np.linalg.norm(Mj)) for Mj in M)
-    return (c + 2.0) * 2.0 * (dA * nX + (dB + IMPLEMENTATION_REL_ERROR * nB) * nM) * (1 + 1e-6) + 1e-300
+    return 2.0 * (dA * nX + (dB + IMPLEMENTATION_REL_ERROR * nB) * nM) * (1 + 1e-6) + 1e-300
+
+
+def stability_shift(poly: Polytope, spec: DesignSpec, X: np.ndarray, M: Sequence[np.ndarray],
+                    formulation: Formulation | None = None) -> np.ndarray:
+    """The shift :math:`\\delta_n` each stability LMI must exceed in exact arithmetic.
+
+    At any state the true error dynamics under the implemented law are those of the polytope with every
+    vertex perturbed by :math:`\\Delta A_i, \\Delta B_i` (elementwise bounds from
+    :meth:`~lmict.symbolic.polytope.Polytope.perturbation`: vertex rounding, coefficient rounding, a user
+    factorization's residual, the safe form and the floating-point budget of z) and the gains by a
+    relative :math:`\\rho` = ``IMPLEMENTATION_REL_ERROR``.  Each :math:`\\Gamma_{kl}` then moves by at most
+    :func:`perturbation_base`, and LMI n combines :math:`\\kappa_n` of them (the sum of its coefficients:
+    c + 2 for Tuan's, 1 or 2 for Wang's, 1 for a common gain), so :math:`\\delta_n = \\kappa_n\\,`base keeps
+    every perturbed condition negative definite, pointwise in the state.
+    """
+    f = formulation or formulation_of(poly, spec)
+    return f.stability.kappa * perturbation_base(poly, X, M)
+
+
+def formulation_of(poly: Polytope, spec: DesignSpec) -> Formulation:
+    """The formulation a spec asks for on this polytope (``auto`` chooses by size)."""
+    sm = poly.sector
+    return formulation_for(spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), sm.inversion.plant.name)
+
+
+def _stability_float(poly: Polytope, st, X: np.ndarray, M: Sequence[np.ndarray], alpha: float) -> np.ndarray:
+    """The stability LMI matrices S_n in floats, batched: (N, n2, n2)."""
+    A = np.stack(poly.A)
+    B = np.stack(poly.B)
+    AX = A @ X
+    SAX = AX + AX.transpose(0, 2, 1)
+    S = np.einsum("nt,ntij->nij", st.ax_c.astype(float), SAX[st.ax_v])
+    Mst = np.stack(M)
+    for t in range(3):
+        c = st.bm_c[:, t].astype(float)
+        BM = np.einsum("nij,njk->nik", B[st.bm_v[:, t]], Mst[st.bm_l[:, t]])
+        S += c[:, None, None] * (BM + BM.transpose(0, 2, 1))
+    S += (st.x_c * alpha)[:, None, None] * X[None]
+    return S / st.scale[:, None, None]
+
+
+def _fr(a) -> list[list[Fraction]]:
+    return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(np.asarray(a, float))]
+
+
+def _exact_other_lmis(poly: Polytope, spec: DesignSpec, Xs: np.ndarray, F: Sequence[np.ndarray], mu, hw
+                      ) -> list[tuple[ConstraintGroup, str, list[list[Fraction]], np.ndarray]]:
+    """The non-stability LMIs as exact rational matrices (and their float values)."""
+    n2 = Xs.shape[0]
+    Xq = _fr(Xs)
+    out = [(ConstraintGroup.POSITIVITY, "X", Xq, Xs)]
+    if mu is not None:
+        for j, Fj in enumerate(F):
+            Fq = _fr(Fj)
+            Mq = [[sum((Fq[k][p] * Xq[p][c] for p in range(n2)), Fraction(0)) for c in range(n2)]
+                  for k in range(len(Fq))]
+            for k in range(len(Fq)):
+                mk = Fraction(float(mu[k])) ** 2
+                S = [row + [Mq[k][i]] for i, row in enumerate(Xq)] + [Mq[k] + [mk]]
+                Sf = np.block([[Xs, (Fj @ Xs)[k:k + 1].T], [(Fj @ Xs)[k:k + 1], np.array([[float(mu[k]) ** 2]])]])
+                out.append((ConstraintGroup.INPUT, f"[X, M{j + 1}[{k}]'; M{j + 1}[{k}], mu{k}^2]", S, Sf))
+    if spec.x0 is not None:
+        x0 = [Fraction(float(v)) for v in spec.x0]
+        S = [[Fraction(1)] + x0] + [[x0[i]] + Xq[i] for i in range(n2)]
+        x0f = np.asarray(spec.x0, float)[:, None]
+        out.append((ConstraintGroup.INITIAL, "[1, x0'; x0, X]", S, np.block([[np.ones((1, 1)), x0f.T], [x0f, Xs]])))
+    for k, o in enumerate(spec.outputs):
+        for row in range(len(o.C)):
+            c = [Fraction(v) for v in o.C[row]]
+            cX = [sum((c[p] * Xq[p][j] for p in range(n2)), Fraction(0)) for j in range(n2)]
+            lam2 = Fraction(o.bound) ** 2
+            S = [Xq[i] + [cX[i]] for i in range(n2)] + [cX + [lam2]]
+            cf = np.asarray(o.C[row], float)[None, :]
+            Sf = np.block([[Xs, Xs @ cf.T], [cf @ Xs, np.array([[o.bound ** 2]])]])
+            out.append((ConstraintGroup.OUTPUT, f"[X, X C{k}[{row}]'; C X, lambda{k}^2]", S, Sf))
+    for k, b in hw:
+        S = [[Fraction(b) ** 2 - Xq[k][k]]]
+        out.append((ConstraintGroup.IN_BOX, f"b{k}^2 - X[{k},{k}]", S, np.array([[b * b - Xs[k, k]]])))
+    return out
 
 
 def verify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,
-           hw: Sequence[tuple[int, float]]) -> list[LMICheck]:
+           hw: Sequence[tuple[int, float]], formulation: Formulation | None = None) -> list[LMICheck]:
     """Re-check every LMI with the gains actually used (:math:`M_j = F_jX`), independently of the solver.
 
-    Each LMI matrix S is formed twice from the same builder: in floating point, for the reported
-    smallest eigenvalue, and in **exact rational arithmetic** (every float input converted exactly),
-    where :math:`S - \\delta I \\succ 0` is decided by the signs of the LDL' pivots
-    (:func:`stability_shift` gives :math:`\\delta` for the stability LMIs; the others involve no vertex
-    data and need no shift).
+    The stability LMIs of the formulation are formed in floats (batched, for the reported smallest
+    eigenvalue) and in exact integers (:class:`~lmict.symbolic.exactcheck.ExactStability`), where
+    :math:`S_n - \\delta_n I \\succ 0` is decided by fraction-free elimination (:func:`stability_shift`
+    gives :math:`\\delta_n`); the other LMIs involve no vertex data, need no shift and are decided in
+    exact rationals the same way.
     """
+    from .exactcheck import ExactStability, is_pd_fractions
+
+    f = formulation or formulation_of(poly, spec)
+    if len(F) != f.r_gains:
+        raise DesignSpecError(f"{len(F)} gains for a formulation with {f.r_gains} ({f.describe()})")
     Xs = 0.5 * (X + X.T)
     M = [Fj @ Xs for Fj in F]
-    kw = dict(alpha=spec.alpha, relaxation=spec.relaxation, mu=mu,
-              x0=np.asarray(spec.x0) if spec.x0 is not None else None,
-              outputs=[(np.array(o.C), o.bound) for o in spec.outputs], box_halfwidths=hw)
-    lmis = build_lmis(NUMPY, poly.A, poly.B, Xs, M, **kw)
-    Xq = EXACT.const(Xs)
-    Mq = [EXACT.const(Fj) @ Xq for Fj in F]
-    exact = build_lmis(EXACT, poly.A, poly.B, Xq, Mq, **kw)
-    shift_stab = stability_shift(poly, spec, Xs, M)
+    st = f.stability
+    shifts = stability_shift(poly, spec, Xs, M, f)
+    S = _stability_float(poly, st, Xs, M, spec.alpha)
+    lam = np.linalg.eigvalsh(0.5 * (S + S.transpose(0, 2, 1)))[:, 0]
+    exact = ExactStability(poly.A, poly.B, Xs, F, spec.alpha)
     checks = []
-    for L, Lq in zip(lmis, exact, strict=True):
-        S = np.atleast_2d(np.asarray(L.matrix, float))
-        lam = float(np.linalg.eigvalsh(0.5 * (S + S.T))[0])
-        shift = shift_stab if L.group == ConstraintGroup.STABILITY else 0.0
-        ok = lam > shift and is_positive_definite_exact(np.atleast_2d(Lq.matrix), Fraction(shift))
-        checks.append(LMICheck(L.group, L.name, lam, shift, S.shape[0], ok))
+    for n in range(st.count):
+        ok = bool(lam[n] > shifts[n]) and exact.is_pd(st, n, float(shifts[n]))
+        checks.append(LMICheck(ConstraintGroup.STABILITY, st.names[n], float(lam[n]), float(shifts[n]),
+                               poly.A[0].shape[0], ok))
+    for group, name, Sq, Sf in _exact_other_lmis(poly, spec, Xs, F, mu, hw):
+        lam_o = float(np.linalg.eigvalsh(0.5 * (Sf + Sf.T))[0])
+        checks.append(LMICheck(group, name, lam_o, 0.0, len(Sq), bool(lam_o > 0) and is_pd_fractions(Sq)))
     return checks
 
 
 def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,
-            checks: Sequence[LMICheck] | None = None) -> Certificate:
+            checks: Sequence[LMICheck] | None = None, formulation: Formulation | None = None) -> Certificate:
     """Check every claim of a solution (X, F) independently of the solver (see the module docstring)."""
     m = poly.B[0].shape[1]
     Xs = 0.5 * (X + X.T)
     hw = half_widths_for(poly, spec)
     if checks is None:
-        checks = verify(poly, spec, Xs, F, mu, hw)
+        checks = verify(poly, spec, Xs, F, mu, hw, formulation)
     P = np.linalg.inv(Xs)
     P = 0.5 * (P + P.T)
     hw_all = poly.sector.box.half_widths()

@@ -63,7 +63,8 @@ class Controller:
         e = -ca.mtimes(ca.DM(inv.Pi), x)
         zf = self.sector.functions["z"]
         z = zf(e) if self.sector.p else ca.SX(0, 1)
-        h = self.polytope.membership_expr(z)
+        f = self.design.formulation
+        h = self.polytope.membership_expr(z, None if f is None else f.premises)
         u = ca.SX.zeros(self.nu, 1)
         for i, F in enumerate(self.design.F):
             u = u + h[i] * ca.mtimes(ca.DM(F), e)

@@ -1,9 +1,11 @@
-"""Stage 4: parallel distributed compensation by LMIs (11)–(13), solved with cvxpy + clarabel.
+"""Stage 4: parallel distributed compensation by LMIs (11)–(13), solved with clarabel.
 
-:func:`synthesize` forms the LMIs of :mod:`lmict.symbolic.lmis` in coordinates scaled by the box (a
-congruence, so feasibility is unchanged), solves them (:func:`solve_lmis`, a typed
-:class:`SolveResult`), and hands the solution to :mod:`lmict.symbolic.certificate`, which re-checks
-every claim in exact arithmetic.  A solution that fails the re-check is solved again with a larger
+:func:`synthesize` chooses the formulation (:mod:`lmict.symbolic.formulation`: the relaxation of (12)
+and the premises the gains are scheduled on), assembles its LMIs in coordinates scaled by the box (a
+congruence, so feasibility is unchanged) straight into clarabel's conic form (:mod:`lmict.symbolic.sdp`),
+solves them (:func:`solve_lmis`, a typed :class:`SolveResult` with construction and solve times), and
+hands the solution to :mod:`lmict.symbolic.certificate`, which re-checks every claim in exact
+arithmetic.  A solution that fails the re-check is solved again with a larger
 margin (:func:`margin_schedule`); an infeasible problem is diagnosed by dropping one
 :class:`~lmict.symbolic.lmis.ConstraintGroup` at a time.
 """
@@ -19,17 +21,17 @@ from enum import StrEnum
 
 import numpy as np
 
-from .certificate import Certificate, LMICheck, certified_mu, certify, half_widths_for, verify
-from .errors import DesignSpecError, InfeasibleDesignError, ProblemSizeError, SolverFailedError
+from .certificate import Certificate, LMICheck, certified_mu, certify, formulation_of, half_widths_for, verify
+from .errors import DesignSpecError, InfeasibleDesignError, SolverFailedError
 from .fmt import format_matrix
-from .lmis import LMI, RELAXABLE, ConstraintGroup, build_lmis, cvxpy_algebra
+from .formulation import Formulation
+from .lmis import RELAXABLE, ConstraintGroup
 from .polytope import Polytope
+from .sdp import ScaledProblem, solve_conic, unsvec_x
 from .spec import DesignSpec
 
 log = logging.getLogger(__name__)
 
-#: above this many stability LMIs (r^2 for Tuan's relaxation) the design is refused as too large
-MAX_STABILITY_LMIS = 4096
 #: how many times a solution that fails the exact re-check is solved again, each with 10x the margin
 RETRIES = 4
 
@@ -50,9 +52,15 @@ class SolveResult:
     status: SolveStatus
     X: np.ndarray | None
     M: tuple[np.ndarray, ...] | None
-    lmis: tuple[LMI, ...]
+    n_lmis: int
+    lmi_sizes: tuple[int, ...]
     solver_status: str
-    seconds: float
+    construct_s: float
+    solve_s: float
+
+    @property
+    def seconds(self) -> float:
+        return self.construct_s + self.solve_s
 
     @property
     def gains(self) -> tuple[np.ndarray, ...]:
@@ -76,9 +84,11 @@ class Design:
     mu: tuple[float, ...] | None
     mu_derivation: str
     certificate: Certificate
+    formulation: Formulation | None = None
     solve_time: float = 0.0
     n_lmis: int = 0
     lmi_sizes: tuple[int, ...] = ()
+    timings: dict = field(default_factory=dict)
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     @property
@@ -88,8 +98,9 @@ class Design:
     def __str__(self) -> str:
         c = self.certificate
         s = self.spec
-        out = [f"PDC design of {self.plant.name!r} ({s.mode} mode, {s.relaxation} relaxation, alpha = {s.alpha}, "
-               f"objective {s.objective})",
+        f = self.formulation
+        out = [f"PDC design of {self.plant.name!r} ({s.mode} mode, alpha = {s.alpha}, objective {s.objective})",
+               f"  {f.describe() if f is not None else s.relaxation}",
                f"  {self.n_lmis} LMIs of sizes {sorted(set(self.lmi_sizes))}, solved in {self.solve_time:.3f} s",
                f"  input bound mu: {self.mu_derivation}"]
         out.append(format_matrix("P = X^-1", self.P, 8))
@@ -127,94 +138,47 @@ def margin_schedule(spec: DesignSpec) -> Iterator[float]:
         yield spec.margin * 10 ** attempt
 
 
-def _build_scaled(poly: Polytope, spec: DesignSpec, mu, hw, off: frozenset[ConstraintGroup], d, su):
-    import cvxpy as cp
-
-    n2 = poly.A[0].shape[0]
-    m = poly.B[0].shape[1]
-    Di = np.diag(1.0 / d)
-    As = [Di @ A @ np.diag(d) for A in poly.A]
-    Bs = [Di @ B @ np.diag(su) for B in poly.B]
-    X = cp.Variable((n2, n2), symmetric=True, name="X")
-    M = [cp.Variable((m, n2), name=f"M{j + 1}") for j in range(poly.r)]
+def _scaled_problem(poly: Polytope, spec: DesignSpec, f: Formulation, mu, hw, off: frozenset, d, su
+                    ) -> ScaledProblem:
     G = ConstraintGroup
-    lmis = build_lmis(
-        cvxpy_algebra(), As, Bs, X, M, alpha=0.0 if G.DECAY in off else spec.alpha, relaxation=spec.relaxation,
-        mu=None if (G.INPUT in off or mu is None) else list(np.array(mu, float) / su),
-        x0=None if G.INITIAL in off or spec.x0 is None else np.asarray(spec.x0, float) / d,
-        outputs=[] if G.OUTPUT in off else [(np.array(o.C, float) * d[None, :], o.bound) for o in spec.outputs],
-        box_halfwidths=[] if G.IN_BOX in off else [(k, b / d[k]) for k, b in hw])
-    return X, M, lmis
-
-
-def _objective(spec: DesignSpec, X, M, d, su, cons: list):
-    import cvxpy as cp
-
-    if spec.objective == "logdet":
-        return cp.Maximize(cp.log_det(X))
-    if spec.objective == "trace":
-        return cp.Maximize(cp.sum(cp.multiply(d ** 2, cp.diag(X))))
-    if spec.objective == "gains":
-        kappa = cp.Variable(nonneg=True)
-        m = su.size
-        for Mj in M:
-            SM = np.diag(su) @ Mj
-            cons.append(cp.bmat([[X, SM.T], [SM, kappa * np.eye(m)]]) >> 0)
-        return cp.Minimize(kappa)
-    return cp.Minimize(0)
+    Di = np.diag(1.0 / d)
+    As = np.stack([Di @ A @ np.diag(d) for A in poly.A])
+    Bs = np.stack([Di @ B @ np.diag(su) for B in poly.B])
+    return ScaledProblem(
+        As, Bs, f, 0.0 if G.DECAY in off else float(spec.alpha),
+        None if (G.INPUT in off or mu is None) else np.array(mu, float) / su,
+        None if G.INITIAL in off or spec.x0 is None else np.asarray(spec.x0, float) / d,
+        [] if G.OUTPUT in off else [(np.array(o.C, float) * d[None, :], o.bound) for o in spec.outputs],
+        [] if G.IN_BOX in off else [(k, b / d[k]) for k, b in hw])
 
 
 def solve_lmis(poly: Polytope, spec: DesignSpec, mu, hw, *, off: frozenset[ConstraintGroup] = frozenset(),
-               margin: float | None = None) -> SolveResult:
+               margin: float | None = None, formulation: Formulation | None = None) -> SolveResult:
     """Solve the LMIs in scaled coordinates (a congruence, so feasibility is unchanged) and map back:
 
     .. math:: \\tilde A_i = D^{-1}A_iD,\\ \\tilde B_i = D^{-1}B_iS_u,\\ X = D\\tilde XD,\\ M_j = S_u\\tilde M_jD.
 
     ``off`` drops constraint groups (for the diagnosis of an infeasible problem).
     """
-    import cvxpy as cp
-
-    t0 = time.perf_counter()
+    f = formulation or formulation_of(poly, spec)
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
     d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))
-    X, M, lmis = _build_scaled(poly, spec, mu, hw, off, d, su)
+    pr = _scaled_problem(poly, spec, f, mu, hw, off, d, su)
     eps = spec.margin if margin is None else margin
-    cons = []
-    for L in lmis:
-        k = L.matrix.shape[0]
-        e = eps if L.strict else eps * 1e-3
-        cons.append(L.matrix >> e * np.eye(k) if k > 1 else L.matrix >= e)
-    prob = cp.Problem(_objective(spec, X, M, d, su, cons), cons)
-    try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            prob.solve(solver=spec.solver, **dict(spec.solver_options))
-        for w in caught:
-            log.info("solver: %s", w.message)
-    except (cp.error.SolverError, ValueError, ArithmeticError) as err:
-        log.info("solver error: %s", err)
-        return SolveResult(SolveStatus.SOLVER_ERROR, None, None, tuple(lmis), str(err), time.perf_counter() - t0)
-    if prob.status not in ("optimal", "optimal_inaccurate") or X.value is None:
-        return SolveResult(SolveStatus.INFEASIBLE, None, None, tuple(lmis), str(prob.status),
-                           time.perf_counter() - t0)
-    Xv = np.diag(d) @ X.value @ np.diag(d)
-    Mv = tuple(np.diag(su) @ Mj.value @ np.diag(d) for Mj in M)
-    return SolveResult(SolveStatus.SOLVED, Xv, Mv, tuple(lmis), str(prob.status), time.perf_counter() - t0)
-
-
-def stability_lmi_count(r: int, relaxation: str) -> int:
-    """Number of stability LMIs (12) for r vertices."""
-    return r ** 2 if relaxation == "tuan" else r * (r + 1) // 2
-
-
-def check_size(poly: Polytope, spec: DesignSpec) -> None:
-    """Refuse a problem too large to set up, naming what can be done."""
-    n_stab = stability_lmi_count(poly.r, spec.relaxation)
-    if n_stab > MAX_STABILITY_LMIS:
-        raise ProblemSizeError(
-            f"the polytope of {poly.sector.inversion.plant.name!r} has r = 2^{poly.sector.p} = {poly.r} vertices, "
-            f"so (12) has {n_stab} LMIs with relaxation {spec.relaxation!r} (limit {MAX_STABILITY_LMIS}); reduce "
-            "the number of nonlinearities p (a user factorization with fewer z_j, or fewer coordinates in the box)")
+    sol = solve_conic(pr, off, eps, spec.objective, d, su, dict(spec.solver_options))
+    n_other = 1 + (0 if pr.mu is None else f.r_gains * m) + (pr.x0 is not None) + sum(
+        len(np.atleast_2d(C)) for C, _ in pr.outputs) + len(pr.in_box)
+    n_lmis = f.n_stability() + n_other
+    sizes = (n2, *([n2 + 1] if (pr.mu is not None or pr.x0 is not None or pr.outputs) else []),
+             *([1] if pr.in_box else []))
+    if sol.status != "solved":
+        status = SolveStatus.INFEASIBLE if sol.status == "infeasible" else SolveStatus.SOLVER_ERROR
+        return SolveResult(status, None, None, n_lmis, sizes, sol.status, sol.seconds_construct, sol.seconds_solve)
+    Xt = unsvec_x(sol.x[:pr.nX], n2)
+    Xv = np.diag(d) @ Xt @ np.diag(d)
+    Mv = tuple(np.diag(su) @ sol.x[pr.gain_cols(l)].reshape(m, n2) @ np.diag(d) for l in range(f.r_gains))
+    return SolveResult(SolveStatus.SOLVED, Xv, Mv, n_lmis, sizes, sol.status, sol.seconds_construct,
+                       sol.seconds_solve)
 
 
 def input_bound(poly: Polytope, spec: DesignSpec) -> tuple[tuple[float, ...] | None, str]:
@@ -238,86 +202,101 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
     Raises
     ------
     ProblemSizeError
-        Too many vertices for the relaxation.
+        Too many vertices for the relaxation (the message names the relaxations that fit).
     InfeasibleDesignError
         No solution; the message says which constraint groups, when dropped, restore feasibility.
     SolverFailedError
         The solver failed numerically (not a proof of infeasibility).
     """
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
-    check_size(poly, spec)
+    f = formulation_of(poly, spec)
+    log.info("%s", f.describe())
     spec.check_sizes(n2, m)
     mu, mu_text = input_bound(poly, spec)
     hw = half_widths_for(poly, spec)
     t0 = time.perf_counter()
-    notes: list[str] = []
+    notes: list[str] = [f.reason] if f.reason else []
     best: tuple[SolveResult, list[LMICheck]] | None = None
     last = None
     run_spec = spec
+    timings = {"construct_s": 0.0, "solve_s": 0.0, "verify_s": 0.0}
     for margin in margin_schedule(spec):
-        res = solve_lmis(poly, run_spec, mu, hw, margin=margin)
+        res = solve_lmis(poly, run_spec, mu, hw, margin=margin, formulation=f)
         if res.status != SolveStatus.SOLVED and best is None and run_spec.objective != "feasibility":
             # the objective, not the constraints, may be what the solver cannot handle
             alt = replace(run_spec, objective="feasibility")
-            res_f = solve_lmis(poly, alt, mu, hw, margin=margin)
+            res_f = solve_lmis(poly, alt, mu, hw, margin=margin, formulation=f)
             if res_f.status == SolveStatus.SOLVED:
                 notes.append(f"objective {run_spec.objective!r} could not be solved (solver status "
                              f"{res.solver_status!r}); this is the feasibility solution of the same constraints")
                 log.warning(notes[-1])
                 run_spec, res = alt, res_f
+        timings["construct_s"] += res.construct_s
+        timings["solve_s"] += res.solve_s
         last = res
         if res.status != SolveStatus.SOLVED:
             break
-        checks = verify(poly, spec, 0.5 * (res.X + res.X.T), res.gains, mu, hw)
+        tv = time.perf_counter()
+        checks = verify(poly, spec, 0.5 * (res.X + res.X.T), res.gains, mu, hw, f)
+        timings["verify_s"] += time.perf_counter() - tv
         best = (res, checks)
         if all(c.ok for c in checks):
             break
         log.info("exact re-check failed with margin %g; retrying with a larger margin", margin)
     solve_time = time.perf_counter() - t0
     if best is None:
-        if last is not None and last.status == SolveStatus.SOLVER_ERROR:
+        if last is not None and last.status == SolveStatus.SOLVER_ERROR and not _relaxable_to_feasible(
+                poly, spec, mu, hw, f):
             raise SolverFailedError(
-                f"the SDP solver {spec.solver} failed numerically on the LMIs of {poly.sector.inversion.plant.name!r} "
+                f"the SDP solver clarabel failed numerically on the LMIs of {poly.sector.inversion.plant.name!r} "
                 f"({last.solver_status}; this is not a proof of infeasibility): check for extreme values (tau_max, "
                 "alpha, box) or try another objective")
-        raise InfeasibleDesignError(diagnose(poly, spec, mu, hw, last.solver_status if last else "not solved"))
+        raise InfeasibleDesignError(diagnose(poly, spec, mu, hw, last.solver_status if last else "not solved", f))
     res, checks = best
     d = assemble(poly, spec, res.X, res.gains, mu, mu_text, checks=checks, solve_time=solve_time,
-                 lmis=res.lmis)
-    return replace(d, notes=tuple(notes)) if notes else d
+                 n_lmis=res.n_lmis, lmi_sizes=res.lmi_sizes, formulation=f)
+    return replace(d, notes=tuple(notes), timings=timings)
 
 
 def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu, mu_text: str, *,
-             checks: Sequence[LMICheck] | None = None, solve_time: float = 0.0,
-             lmis: Sequence[LMI] = ()) -> Design:
+             checks: Sequence[LMICheck] | None = None, solve_time: float = 0.0, n_lmis: int = 0,
+             lmi_sizes: tuple[int, ...] = (), formulation: Formulation | None = None) -> Design:
     """A :class:`Design` from X and the gains, certified by :func:`~lmict.symbolic.certificate.certify`."""
+    f = formulation or formulation_of(poly, spec)
     Xs = 0.5 * (X + X.T)
     F = tuple(np.asarray(Fj, float) for Fj in F)
-    if len(F) != poly.r:
-        raise DesignSpecError(f"{len(F)} gains for a polytope of {poly.r} vertices")
-    cert = certify(poly, spec, Xs, F, mu, checks=checks)
+    if len(F) != f.r_gains:
+        raise DesignSpecError(f"{len(F)} gains for {f.describe()}")
+    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f)
     P = np.linalg.inv(Xs)
     P = 0.5 * (P + P.T)
-    sizes = tuple(int(L.matrix.shape[0]) if len(L.matrix.shape) else 1 for L in lmis) if lmis else tuple(
-        c.size for c in cert.checks)
-    return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, solve_time,
-                  len(lmis) or len(cert.checks), sizes)
+    sizes = lmi_sizes or tuple(c.size for c in cert.checks)
+    return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
+                  n_lmis or len(cert.checks), sizes)
 
 
-def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str) -> str:
+def _relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> bool:
+    """A numerical failure of the solver is read as infeasibility when dropping every relaxable group makes
+    the problem solvable (interior-point solvers often stall instead of certifying infeasibility)."""
+    groups = frozenset(g for g in RELAXABLE)
+    return solve_lmis(poly, spec, mu, hw, off=groups, formulation=f).status == SolveStatus.SOLVED
+
+
+def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulation | None = None) -> str:
     """Which constraint group, dropped alone, makes the LMIs feasible (the message of an infeasible design)."""
     G = ConstraintGroup
     present = {G.DECAY: spec.alpha > 0, G.INPUT: mu is not None, G.INITIAL: spec.x0 is not None,
                G.OUTPUT: bool(spec.outputs), G.IN_BOX: bool(hw)}
     groups = [g for g in RELAXABLE if present[g]]
-    fixes = [g for g in groups if solve_lmis(poly, spec, mu, hw, off=frozenset({g})).status == SolveStatus.SOLVED]
+    fixes = [g for g in groups if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
     base = f"the LMIs of {poly.sector.inversion.plant.name!r} are infeasible (solver status {status!r}). "
     if fixes:
         return base + ("Dropping any one of these constraint groups makes them feasible: "
                        + ", ".join(map(str, fixes)) + ". Relax it: a smaller alpha, a larger tau_max or output "
                        "bound, an x0 nearer 0, or a larger box.")
-    if groups and solve_lmis(poly, spec, mu, hw, off=frozenset(groups)).status == SolveStatus.SOLVED:
+    if groups and solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f).status == SolveStatus.SOLVED:
         return base + ("No single group is to blame; only dropping all of " + ", ".join(map(str, groups))
                        + " gives a solution. Relax several of them.")
     return base + ("Even the stability LMIs (12) alone are infeasible: the polytope is too wide for a common "
-                   "quadratic Lyapunov function. Shrink the box, or try relaxation 'tuan' vs 'wang'.")
+                   "quadratic Lyapunov function. Shrink the box, or try another --relaxation (tuan schedules the "
+                   "gains on every premise and is the least conservative).")

@@ -73,6 +73,7 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
         "tau_max": None if s.tau_max is None else list(s.tau_max), "user_mu": s.mu,
         "x0": None if s.x0 is None else list(s.x0),
         "outputs": [o.to_dict() for o in s.outputs],
+        "formulation": design.formulation.to_dict() if design.formulation is not None else None,
         "P": _l(design.P), "F": [_l(F) for F in design.F], "X": _l(design.X),
         "certificate": {**design.certificate.to_dict(), "checks": [c.to_dict() for c in design.certificate.checks]},
         "lmis": {"count": design.n_lmis, "sizes": list(design.lmi_sizes), "solve_time_s": design.solve_time},
@@ -185,11 +186,18 @@ def _check_vertices(d: Mapping[str, Any], poly: Polytope, where: str) -> None:
 
 def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str):
     """X, the gains F_j and mu of a saved design, checked for shape, finiteness and the certified mu."""
-    n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], poly.r
+    from .certificate import formulation_of
+
+    f = formulation_of(poly, spec)
+    saved_f = d.get("formulation") or {}
+    if list(saved_f.get("gain_premises", f.premises)) != list(f.premises) or saved_f.get("relaxation", f.kind) != f.kind:
+        raise DesignFileError(f"{where}: the saved formulation {saved_f} is not the one the plant's problem gives "
+                              f"({f.describe()}); re-run the design")
+    n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], f.r_gains
     X = _matrix(d["X"], (n2, n2), f"{where}: X")
     if not isinstance(d["F"], list) or len(d["F"]) != r:
         raise DesignFileError(f"{where}: {len(d['F']) if isinstance(d['F'], list) else '?'} gains F for "
-                              f"{r} vertices")
+                              f"{r} gains of the formulation")
     F = [_matrix(f, (m, n2), f"{where}: F_{j + 1}") for j, f in enumerate(d["F"])]
     if not np.all(np.linalg.eigvalsh(0.5 * (X + X.T)) > 0):
         raise DesignFileError(f"{where}: X is not positive definite")

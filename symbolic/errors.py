@@ -115,3 +115,7 @@ class UnsupportedOperationError(LmictError, ValueError):
 
 class NonSmoothPlantError(FactorizationError):
     """A term of the model that must be divided by a coordinate is not smooth (fabs, sign, if_else ...)."""
+
+
+class VerificationError(LmictError, ArithmeticError):
+    """A matrix handed to the exact check is not a finite float matrix (NaN or infinite entries)."""

@@ -1,8 +1,11 @@
-"""The LMIs (12)–(13) and the box constraints, written once for cvxpy and for numpy.
+"""The constraint groups of a design, and the LMIs (12)–(13) written directly as cvxpy expressions.
 
-Every LMI is stated as :math:`S \\succ 0` with S assembled from symmetric blocks, by one builder
-that takes either cvxpy expressions (to solve) or numpy arrays (to verify), so the matrices that
-are verified are exactly the ones that were solved.
+:class:`ConstraintGroup` names the groups for the builder, the diagnosis and the report.
+
+:func:`build_lmis` states the paper's LMIs literally, block by block, for cvxpy expressions or numpy
+arrays.  lmict solves its designs through the vectorized conic assembly of :mod:`lmict.symbolic.sdp`
+(thousands of LMIs in milliseconds); this builder is the independent, textbook form that the tests
+use to cross-check that assembly (same optimum on the same problem).
 
 With :math:`\\Gamma_{ij} = A_iX + B_iM_j + (A_iX + B_iM_j)^T + 2\\alpha X` (decay rate, Remark 3):
 
@@ -22,7 +25,6 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -66,18 +68,7 @@ class Algebra:
     const: Callable[[np.ndarray], Any]
 
 
-def _rational_array(a: np.ndarray) -> np.ndarray:
-    a = np.asarray(a, dtype=float)
-    out = np.empty(a.shape, dtype=object)
-    for idx, v in np.ndenumerate(a):
-        out[idx] = Fraction(v)
-    return out
-
-
 NUMPY = Algebra(bmat=np.block, num=float, const=lambda a: np.asarray(a, float))
-#: exact rational arithmetic: every float input is converted exactly, so S is computed without rounding
-EXACT = Algebra(bmat=lambda rows: np.block([[np.asarray(b, dtype=object) for b in r] for r in rows]),
-                num=Fraction, const=_rational_array)
 
 
 def cvxpy_algebra() -> Algebra:

@@ -27,6 +27,7 @@ from .bounds import bound_sector
 from .controller import Controller
 from .design import Design, synthesize
 from .errors import FactorizationError, LmictError, PlantDefinitionError
+from .formulation import b_premises, formulation_for
 from .inversion import Inversion, partial_inversion
 from .paper import cartpole_paper_factorization
 from .plant import Plant
@@ -63,8 +64,13 @@ def sector_model(problem: DesignProblem) -> SectorModel:
 
 
 def polytope_of(problem: DesignProblem) -> Polytope:
-    """Stages 2-3: inversion, factorization, rigorous bounds, the polytope."""
+    """Stages 2-3: inversion, factorization, rigorous bounds, the polytope.
+
+    The size of the design (the vertices and the LMIs of the relaxation asked for) is checked right after
+    the factorization, before the bounding, which is the expensive part.
+    """
     sm = sector_model(problem)
+    formulation_for(problem.spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), problem.plant.name)
     return build_polytope(sm, bound_sector(sm))
 
 

@@ -66,18 +66,18 @@ class Polytope:
     def z_upper(self) -> np.ndarray:
         return np.array([b.upper for b in self.bounds.z])
 
-    def membership_expr(self, z: ca.SX) -> ca.SX:
-        """:math:`h(z)` as an SX column (memberships clamped to [0, 1] outside the box)."""
-        p = self.sector.p
-        if p == 0:
+    def membership_expr(self, z: ca.SX, premises: tuple[int, ...] | None = None) -> ca.SX:
+        """:math:`h(z)` as an SX column (memberships clamped to [0, 1] outside the box), over the premises
+        ``premises`` (default all; the tensor product in their order, first the most significant)."""
+        prem = tuple(range(self.sector.p)) if premises is None else tuple(premises)
+        if not prem:
             return ca.SX.ones(1, 1)
         lo, hi = self.z_lower, self.z_upper
-        inv_w = [1.0 / (hi[j] - lo[j]) for j in range(p)]          # products in the evaluated (and C) form
-        w0 = [ca.fmin(ca.fmax((hi[j] - z[j]) * inv_w[j], 0.0), 1.0) for j in range(p)]
+        w0 = {j: ca.fmin(ca.fmax((hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])), 0.0), 1.0) for j in prem}
         hs = []
-        for bits in itertools.product((0, 1), repeat=p):
+        for bits in itertools.product((0, 1), repeat=len(prem)):
             h = ca.SX(1)
-            for j, b in enumerate(bits):
+            for j, b in zip(prem, bits, strict=True):
                 h = h * (w0[j] if b == 0 else 1 - w0[j])
             hs.append(h)
         return ca.vertcat(*hs)

@@ -22,7 +22,7 @@ from .errors import DesignSpecError
 MODES = ("certified", "paper")
 OBJECTIVES = ("feasibility", "logdet", "trace", "gains")
 #: LMI relaxations of the PDC stability condition (12); "auto" chooses by problem size
-RELAXATIONS = ("tuan", "wang")
+RELAXATIONS = ("auto", "tuan", "wang", "input", "common")
 #: bounds on the magnitudes of the specification's numbers (beyond them nothing physical is meant, and
 #: the LMIs lose all conditioning)
 MAX_ALPHA = 1e4
@@ -96,7 +96,7 @@ class DesignSpec:
     mu: float | None = None
     x0: tuple[float, ...] | None = None
     outputs: tuple[OutputSpec, ...] = ()
-    relaxation: str = "tuan"
+    relaxation: str = "auto"
     objective: str = "feasibility"
     margin: float = 1e-6
     solver: str = "CLARABEL"

@@ -195,7 +195,7 @@ def test_a_tampered_certified_flag_is_not_trusted(cartpole_certified):
     assert not load_design(d, plants.cartpole()).certificate.certified
     d = design_to_dict(cartpole_certified.design)
     d["F"].append(d["F"][0])
-    with pytest.raises(LmictError, match="5 gains F for 4 vertices"):
+    with pytest.raises(LmictError, match="5 gains F for 4 gains of the formulation"):
         load_design(d, plants.cartpole())
 
 
@@ -205,7 +205,8 @@ def test_certified_designs_cover_their_error_budget(cartpole_certified):
     from lmict.symbolic.lmis import ConstraintGroup
 
     d = cartpole_certified.design
-    shift = stability_shift(d.polytope, d.spec, d.X, d.M)
+    shift = stability_shift(d.polytope, d.spec, d.X, d.M, d.formulation)
     stab = [c for c in d.certificate.checks if c.group == ConstraintGroup.STABILITY]
-    assert shift > 0 and all(c.error_bound == shift and c.min_eig > shift and c.ok for c in stab)
+    assert len(stab) == len(shift) == 16 and (shift > 0).all()
+    assert all(c.error_bound == s and c.min_eig > s and c.ok for c, s in zip(stab, shift, strict=True))
     assert controller_for(plants.problem("cartpole")).design.certificate.certified
