@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import logging
 import time
-import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
@@ -288,7 +287,8 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
     present = {G.DECAY: spec.alpha > 0, G.INPUT: mu is not None, G.INITIAL: spec.x0 is not None,
                G.OUTPUT: bool(spec.outputs), G.IN_BOX: bool(hw)}
     groups = [g for g in RELAXABLE if present[g]]
-    fixes = [g for g in groups if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
+    fixes = [g for g in groups
+             if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
     base = f"the LMIs of {poly.sector.inversion.plant.name!r} are infeasible (solver status {status!r}). "
     if fixes:
         return base + ("Dropping any one of these constraint groups makes them feasible: "

@@ -190,7 +190,8 @@ def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str
 
     f = formulation_of(poly, spec)
     saved_f = d.get("formulation") or {}
-    if list(saved_f.get("gain_premises", f.premises)) != list(f.premises) or saved_f.get("relaxation", f.kind) != f.kind:
+    if (list(saved_f.get("gain_premises", f.premises)) != list(f.premises)
+            or saved_f.get("relaxation", f.kind) != f.kind):
         raise DesignFileError(f"{where}: the saved formulation {saved_f} is not the one the plant's problem gives "
                               f"({f.describe()}); re-run the design")
     n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], f.r_gains

@@ -55,9 +55,9 @@ def is_pd_int(S) -> bool:
 
 def is_pd_fractions(S: Sequence[Sequence[Fraction]]) -> bool:
     """Exact positive definiteness of a symmetric rational matrix (cleared to integers, then fflu)."""
-    import flint
-
     import math
+
+    import flint
 
     den = 1
     for row in S:

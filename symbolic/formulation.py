@@ -12,14 +12,11 @@ with the tensor-product memberships :math:`g_l` of the premises in S.  Writing a
 
 and any relaxation of the inner double sum, applied for every a, proves :math:`\\dot V < -2\\alpha V`:
 
-=========  =================================  ===========================================  =============
-name       premises S                         conditions                                    LMIs
-=========  =================================  ===========================================  =============
-tuan       all (the paper's (12))             :math:`\\tfrac{2}{r_S-1}\\Gamma_{kk} + \\Gamma_{kl} + \\Gamma_{lk} \\prec 0`  :math:`r^2`
-wang       all                                :math:`\\Gamma_{kk} \\prec 0,\\ \\Gamma_{kl} + \\Gamma_{lk} \\prec 0`         :math:`r(r+1)/2`
-input      the premises of B(z)               Tuan over k, l for every a                    :math:`r\\,r_S`
-common     none (one gain)                    :math:`\\Gamma^a \\prec 0` for every vertex       :math:`r`
-=========  =================================  ===========================================  =============
+* ``tuan``: S = all premises (the paper's (12)),
+  :math:`\\tfrac{2}{r_S-1}\\Gamma_{kk} + \\Gamma_{kl} + \\Gamma_{lk} \\prec 0` for all k, l: :math:`r^2` LMIs;
+* ``wang``: S = all, :math:`\\Gamma_{kk} \\prec 0`, :math:`\\Gamma_{kl} + \\Gamma_{lk} \\prec 0`: r(r+1)/2 LMIs;
+* ``input``: S = the premises of B(z), Tuan's conditions over k, l for every a: :math:`r\\,r_S` LMIs;
+* ``common``: S empty (one gain), :math:`\\Gamma^a \\prec 0` for every vertex: r LMIs.
 
 ``auto`` takes Tuan's relaxation up to :data:`AUTO_MAX_LMIS` stability LMIs, else 'input' up to
 :data:`AUTO_INPUT_MAX`, else 'common', and says why (the choice and the reason are recorded in the
