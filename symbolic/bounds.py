@@ -23,7 +23,20 @@ from .sector import Nonlinearity, SectorModel
 
 log = logging.getLogger(__name__)
 
+#: relative tolerance (over the attained range) of the enclosures of the scheduling variables z_j: their
+#: width sets the size of the polytope, so they are made tight
 REL_TOL = 1e-5
+#: ... and of the input map of (9) and the determinants (they enter mu and a sign test)
+MAP_REL_TOL = 1e-5
+#: slack relative to the magnitude (z_j and the map of (9) to 1e-6 of their size)
+MAG_TOL = 1e-6
+MAP_MAG_TOL = 1e-6
+#: the map of (9) gets a smaller budget: where it is spent mu comes out slightly smaller than the tightest
+#: bound would give (never larger than is safe)
+MAP_MAX_BOXES = 8_000
+#: budget of sub-boxes per enclosure (when it is spent the bound is rigorous but looser than the tolerance;
+#: the over-estimate is reported with the bound)
+MAX_BOXES = 40_000
 
 
 @dataclass(frozen=True)
@@ -87,8 +100,9 @@ class SectorBounds:
 
 def _enclose_nl(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
     if nl.numerator is not None and nl.var is not None:
-        return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL)
-    return enclose(nl.expr, e, lower, upper, rel_tol=REL_TOL)
+        return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES,
+                                mag_tol=MAG_TOL)
+    return enclose(nl.expr, e, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES, mag_tol=MAG_TOL)
 
 
 def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
@@ -111,7 +125,8 @@ def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
 
 def _scalar(name: str, expr: ca.SX, e: ca.SX, box: Box) -> ScalarBound:
     try:
-        enc = enclose(expr, e, box.lower, box.upper, rel_tol=REL_TOL)
+        enc = enclose(expr, e, box.lower, box.upper, rel_tol=MAP_REL_TOL, max_boxes=MAP_MAX_BOXES,
+                      mag_tol=MAP_MAG_TOL)
     except IntervalDomainError as err:
         raise UnboundedNonlinearityError(f"{name} = {expr} has no finite bound over the box {box}: {err}") from None
     if not (math.isfinite(enc.lower) and math.isfinite(enc.upper)):

@@ -37,6 +37,7 @@ from ._interval_ops import (
     Interval,
     down,
     i_add,
+    i_div,
     i_mul,
     op_name,
     up,
@@ -98,17 +99,51 @@ class _Bounder:
     """Natural interval extension of a scalar program intersected with its mean-value form."""
 
     def __init__(self, expr: ca.SX, x: ca.SX) -> None:
-        self.prog = IntervalProgram.from_function(ca.Function("g", [x], [expr]))
+        # common subexpressions eliminated: each sin/cos of a coordinate is evaluated once per box; the
+        # gradient dense, so that output j is the derivative in x_j even where it is a structural zero
+        self.prog = IntervalProgram.from_function(ca.Function("g", [x], [ca.densify(expr)], {"cse": True}))
         self.grad: IntervalProgram | None = None
         if self.prog.is_smooth() and x.numel() > 0:
             self.grad = IntervalProgram.from_function(
-                ca.Function("dg", [x], [ca.jacobian(expr, x).T]))
+                ca.Function("dg", [x], [ca.densify(ca.jacobian(expr, x).T)], {"cse": True}))
 
-    def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray]:
+    def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(lower, upper, split score) over each box.
+
+        The natural extension is intersected with the mean-value form, and each side with the same bound
+        over the box reduced by the monotonicity test: where the gradient enclosure is >= 0 in x_j, the
+        box's maximum lies on the face x_j = hi_j and its minimum on x_j = lo_j (and conversely), so the
+        upper bound may be taken over the face.  The score of coordinate j is how much of the width it
+        explains, :math:`\\max|\\partial f/\\partial x_j|\\,(hi_j - lo_j)` (the width itself without a gradient).
+        """
+        f_lo, f_hi, g_lo, g_hi, ok = self._mean_value(lo, hi)
+        if self.grad is None:
+            return f_lo, f_hi, hi - lo
+        up_ = g_lo >= 0
+        dn_ = g_hi <= 0
+        ok2 = ok[:, None]
+        mono = ok2 & (up_ | dn_)
+        if np.any(mono):
+            rows = np.flatnonzero(np.any(mono, axis=1))
+            l, h = lo[rows], hi[rows]
+            u_, d_ = (up_ & ok2)[rows], (dn_ & ok2)[rows]
+            # face of the maximum: x_j = hi_j where increasing, lo_j where decreasing
+            top = np.where(u_, h, np.where(d_, l, l)), np.where(u_, h, np.where(d_, l, h))
+            bot = np.where(u_, l, np.where(d_, h, l)), np.where(u_, l, np.where(d_, h, h))
+            _, t_hi, *_ = self._mean_value(*top)
+            b_lo, *_ = self._mean_value(*bot)
+            f_hi[rows] = np.minimum(f_hi[rows], t_hi)
+            f_lo[rows] = np.maximum(f_lo[rows], b_lo)
+        with np.errstate(all="ignore"):
+            score = np.maximum(np.abs(g_lo), np.abs(g_hi)) * (hi - lo)
+        score = np.where(np.isfinite(score) & ok2, score, hi - lo)
+        return f_lo, f_hi, score
+
+    def _mean_value(self, lo: np.ndarray, hi: np.ndarray):
         f_lo, f_hi, _ = self.prog.evaluate(lo, hi)
         f_lo, f_hi = f_lo[:, 0], f_hi[:, 0]
         if self.grad is None:
-            return f_lo, f_hi
+            return f_lo, f_hi, None, None, None
         mid = lo + 0.5 * (hi - lo)
         mid = np.clip(mid, lo, hi)
         g_lo, g_hi, bad = self.grad.evaluate(lo, hi, strict=False)
@@ -122,7 +157,7 @@ class _Bounder:
         ok = ~(bad | bad_m)
         lo_out = np.where(ok, np.maximum(f_lo, c[0]), f_lo)
         hi_out = np.where(ok, np.minimum(f_hi, c[1]), f_hi)
-        return lo_out, hi_out
+        return lo_out, hi_out, g_lo, g_hi, ok
 
 
 def _prepare_box(
@@ -199,6 +234,7 @@ def _branch_and_bound(
     max_boxes: int,
     abs_tol: float | None,
     extra_samples: np.ndarray | None = None,
+    mag_tol: float = 0.0,
 ) -> Enclosure:
     """Branch and bound on the max and min of a scalar function over a box."""
     d = lo0.size
@@ -224,7 +260,7 @@ def _branch_and_bound(
 
     L = lo0[None, :].copy()
     U = hi0[None, :].copy()
-    f_lo, f_hi = bound(L, U)
+    f_lo, f_hi, S = bound(L, U)
     n_boxes = 1
     need_max = np.ones(1, dtype=bool)
     need_min = np.ones(1, dtype=bool)
@@ -234,7 +270,7 @@ def _branch_and_bound(
 
     def tols() -> tuple[float, float]:
         mag = max(abs(best_max), abs(best_min), 1.0) if np.isfinite(best_max) else 1.0
-        atol = abs_tol if abs_tol is not None else 1e-12 * mag
+        atol = max(abs_tol if abs_tol is not None else 0.0, mag_tol * mag, 1e-12 * mag)
         rng_in = best_max - best_min if np.isfinite(best_max - best_min) else 0.0
         return 0.45 * rel_tol * rng_in + 0.45 * atol, atol
 
@@ -249,7 +285,7 @@ def _branch_and_bound(
         need_max &= ~drop_max
         need_min &= ~drop_min
         keep = need_max | need_min
-        L, U, f_lo, f_hi = L[keep], U[keep], f_lo[keep], f_hi[keep]
+        L, U, f_lo, f_hi, S = L[keep], U[keep], f_lo[keep], f_hi[keep], S[keep]
         need_max, need_min = need_max[keep], need_min[keep]
         upper = max(done_hi, float(np.max(f_hi[need_max], initial=-np.inf)))
         lower = min(done_lo, float(np.min(f_lo[need_min], initial=np.inf)))
@@ -270,8 +306,11 @@ def _branch_and_bound(
         else:
             sel = np.ones(L.shape[0], dtype=bool)
         Ls, Us = L[sel], U[sel]
+        Ss = S[sel] / scale
         rel = (Us - Ls) / scale
-        j = np.argmax(rel, axis=1)
+        # split the coordinate that explains most of the width; never one that is already negligibly thin
+        Ss = np.where(rel > 1e-9, Ss, -1.0)
+        j = np.where(np.max(Ss, axis=1) > 0, np.argmax(Ss, axis=1), np.argmax(rel, axis=1))
         rows = np.arange(Ls.shape[0])
         mid = Ls[rows, j] + 0.5 * (Us[rows, j] - Ls[rows, j])
         U_left = Us.copy()
@@ -280,7 +319,7 @@ def _branch_and_bound(
         L_right[rows, j] = mid
         CL = np.vstack([Ls, L_right])
         CU = np.vstack([U_left, Us])
-        c_lo, c_hi = bound(CL, CU)
+        c_lo, c_hi, c_s = bound(CL, CU)
         p_lo = np.concatenate([f_lo[sel], f_lo[sel]])
         p_hi = np.concatenate([f_hi[sel], f_hi[sel]])
         c_lo, c_hi = np.maximum(c_lo, p_lo), np.minimum(c_hi, p_hi)
@@ -298,11 +337,12 @@ def _branch_and_bound(
         U = np.vstack([U[~sel], CU])
         f_lo = np.concatenate([f_lo[~sel], c_lo])
         f_hi = np.concatenate([f_hi[~sel], c_hi])
+        S = np.vstack([S[~sel], c_s])
         need_max = np.concatenate([need_max[~sel], nm])
         need_min = np.concatenate([need_min[~sel], nn])
 
     if budget_hit:
-        logger.warning(
+        logger.info(
             "enclosure stopped at max_boxes=%d with bounds [%g, %g] vs inner range [%g, %g]; "
             "the bounds are rigorous but looser than rel_tol=%g", max_boxes, lower, upper,
             best_min, best_max, rel_tol)
@@ -327,6 +367,7 @@ def enclose(
     rel_tol: float = 0.005,
     max_boxes: int = 200_000,
     abs_tol: float | None = None,
+    mag_tol: float = 0.0,
 ) -> Enclosure:
     """Rigorous range of a scalar SX expression over a box, by branch and bound.
 
@@ -345,6 +386,9 @@ def enclose(
         returned and a warning is logged.
     abs_tol
         Absolute slack of the stopping rule; default ``1e-12 * max(1, |f|)``.
+    mag_tol
+        Slack relative to the magnitude ``max(1, |f|)`` (for a bound whose use needs relative accuracy
+        in the value, not in the range).
 
     Returns
     -------
@@ -370,14 +414,70 @@ def enclose(
     x = ca.vertcat(*[syms[i] for i in active]) if active else ca.SX(0, 1)
     bounder = _Bounder(expr, x)
     if not active:
-        lo, hi = bounder(np.zeros((1, 0)), np.zeros((1, 0)))
+        lo, hi, _ = bounder(np.zeros((1, 0)), np.zeros((1, 0)))
         v = float(bounder.prog.evaluate_float(np.zeros((1, 0)))[0, 0])
         return Enclosure(float(lo[0]), float(hi[0]), v, v, 1)
 
     def sample(pts: np.ndarray) -> FloatArray:
         return bounder.prog.evaluate_float(pts)[:, 0]
 
-    return _branch_and_bound(bounder, sample, lo0, hi0, rel_tol, max_boxes, abs_tol)
+    return _branch_and_bound(bounder, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol)
+
+
+class _TaylorAtZero:
+    """Taylor form of :math:`n(x)/x_v` about the hyperplane :math:`x_v = 0`, free of the division.
+
+    With :math:`n = 0` on the hyperplane, Taylor's theorem in :math:`x_v` with the Lagrange remainder gives,
+    with :math:`a_k(x') = \\partial_v^k n(x', 0)` and some :math:`\\xi` between 0 and :math:`x_v`,
+
+    .. math:: \\frac{n(x)}{x_v} = \\underbrace{\\sum_{k=1}^{K} \\frac{a_k(x')\\,x_v^{k-1}}{k!}}_{P(x)}
+              + \\frac{x_v^{K}}{(K+1)!}\\,\\partial_v^{K+1} n(x', \\xi).
+
+    P is a smooth expression without the division, bounded by the natural extension intersected with the
+    mean-value form (second order in the box width, with moderate coefficients), and the remainder by one
+    natural evaluation over the box widened in :math:`x_v` to contain 0.  The quotient's own extensions
+    suffer cancellation near the hyperplane (:math:`\\nabla(n/x_v)` contains :math:`n/x_v^2`); this form
+    does not.  The factorials divide (outward-rounded): 1/k! is never a rounded constant.  Where the
+    remainder has no finite enclosure the result is +-inf (ignored by the caller).
+    """
+
+    ORDER = 3
+
+    def __init__(self, numerator: ca.SX, x: ca.SX, jv: int) -> None:
+        xv = x[jv]
+        self.jv = jv
+        d = numerator
+        poly = ca.SX(0)
+        for k in range(1, self.ORDER + 1):
+            d = ca.jacobian(d, xv)
+            a_k = ca.substitute(d, xv, ca.SX(0))
+            poly = poly + (a_k * xv ** (k - 1) if k > 1 else a_k) / float(math.factorial(k))
+        self.poly = _Bounder(poly, x)
+        self.rem = IntervalProgram.from_function(
+            ca.Function("rem", [x], [ca.densify(ca.jacobian(d, xv))], {"cse": True}))
+        self.rem_den = float(math.factorial(self.ORDER + 1))
+
+    def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(lower, upper, split score); +-inf where the form does not apply."""
+        jv = self.jv
+        p_lo, p_hi, score = self.poly(lo, hi)
+        hlo, hhi = lo.copy(), hi.copy()                 # xi lies between 0 and x_v
+        hlo[:, jv] = np.minimum(lo[:, jv], 0.0)
+        hhi[:, jv] = np.maximum(hi[:, jv], 0.0)
+        r_lo, r_hi, bad = self.rem.evaluate(hlo, hhi, strict=False)
+        ctx = EvalContext(lo.shape[0], strict=False)
+        with np.errstate(all="ignore"):
+            xv: Interval = (lo[:, jv], hi[:, jv])
+            pw = xv
+            for _ in range(self.ORDER - 1):
+                pw = i_mul(ctx, pw, xv)
+            den = np.full(lo.shape[0], self.rem_den)
+            r = i_div(ctx, i_mul(ctx, pw, (r_lo[:, 0], r_hi[:, 0])), (den, den))
+            t_lo, t_hi = i_add(ctx, (p_lo, p_hi), r)
+            score = score + np.where(np.arange(lo.shape[1]) == jv, 1.0, 0.0)[None, :] * (r[1] - r[0])[:, None]
+        ok = ~bad & np.isfinite(t_lo) & np.isfinite(t_hi)
+        score = np.where(ok[:, None] & np.isfinite(score), score, hi - lo)
+        return np.where(ok, t_lo, -np.inf), np.where(ok, t_hi, np.inf), score
 
 
 def enclose_quotient(
@@ -390,6 +490,7 @@ def enclose_quotient(
     rel_tol: float = 0.005,
     max_boxes: int = 200_000,
     abs_tol: float | None = None,
+    mag_tol: float = 0.0,
 ) -> Enclosure:
     """Rigorous range of ``numerator / syms[var]`` where the numerator vanishes at ``syms[var] = 0``.
 
@@ -416,15 +517,14 @@ def enclose_quotient(
     Raises
     ------
     IntervalDomainError
-        If the numerator does not vanish at ``syms[var] = 0`` (checked symbolically, else
-        numerically at sample points), uses a non-smooth operation (fabs, fmin, if_else,
+        If the numerator cannot be proved to vanish at ``syms[var] = 0`` (see
+        :func:`_check_vanishes`), uses a non-smooth operation (fabs, fmin, if_else,
         ...), depends on an unbounded symbol, or on a domain failure.
 
     Notes
     -----
     The rigour of the bound on sub-boxes containing ``syms[var] = 0`` rests on the
-    numerator vanishing on that whole hyperplane.  When CasADi cannot simplify
-    ``numerator(syms[var] = 0)`` to a structural zero, this is only checked numerically.
+    numerator vanishing on that whole hyperplane, which is proved symbolically.
     """
     numerator = ca.SX(numerator)
     syms = _column(syms)
@@ -454,16 +554,27 @@ def enclose_quotient(
     _check_vanishes(numerator, x, jv, lo0, hi0, xv.name())
     q_bound = _Bounder(quot, x)
     d_bound = _Bounder(deriv, x)
+    taylor = _TaylorAtZero(numerator, x, jv)
 
-    def bound(lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray]:
+    def bound(lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
         at0 = (lo[:, jv] <= 0) & (hi[:, jv] >= 0)
         out_lo = np.empty(lo.shape[0])
         out_hi = np.empty(lo.shape[0])
-        if np.any(at0):
-            out_lo[at0], out_hi[at0] = d_bound(lo[at0], hi[at0])
-        if np.any(~at0):
-            out_lo[~at0], out_hi[~at0] = q_bound(lo[~at0], hi[~at0])
-        return out_lo, out_hi
+        score = np.empty(lo.shape)
+        # near the hyperplane the quotient's own extensions suffer cancellation: the Taylor form holds for
+        # every x_v (with xi between 0 and x_v), so it is intersected everywhere; the split score is that of
+        # the tighter form
+        for rows, other in ((at0, d_bound), (~at0, q_bound)):
+            if not np.any(rows):
+                continue
+            o_lo, o_hi, o_s = other(lo[rows], hi[rows])
+            t_lo, t_hi, t_s = taylor(lo[rows], hi[rows])
+            out_lo[rows] = np.maximum(o_lo, t_lo)
+            out_hi[rows] = np.minimum(o_hi, t_hi)
+            with np.errstate(invalid="ignore"):
+                tighter = (t_hi - t_lo) < (o_hi - o_lo)
+            score[rows] = np.where(tighter[:, None], t_s, o_s)
+        return out_lo, out_hi, score
 
     def sample(pts: np.ndarray) -> FloatArray:
         vals = q_bound.prog.evaluate_float(pts)[:, 0]
@@ -472,18 +583,44 @@ def enclose_quotient(
             vals[zero] = d_bound.prog.evaluate_float(pts[zero])[:, 0]
         return vals
 
-    return _branch_and_bound(bound, sample, lo0, hi0, rel_tol, max_boxes, abs_tol)
+    return _branch_and_bound(bound, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol)
+
+
+def sp_symbol(i: int):
+    """The sympy symbol standing for input i in the proofs of :func:`_check_vanishes`."""
+    import sympy as sp
+
+    return sp.Symbol(f"x{i}", real=True)
 
 
 def _check_vanishes(
     numerator: ca.SX, x: ca.SX, jv: int, lo0: np.ndarray, hi0: np.ndarray, name: str
 ) -> None:
-    """Raise unless ``numerator`` vanishes on the hyperplane ``x[jv] = 0`` of the box."""
+    """Raise unless ``numerator`` provably vanishes on the hyperplane ``x[jv] = 0`` of the box.
+
+    The proof is, in order: CasADi's structural zero; an exact linear form over structurally shared atoms
+    that is identically zero (``3 X - 3 X`` with two copies of the same X); the canonical form of the
+    sympy image modulo :math:`\\sin^2 + \\cos^2 = 1` being 0.  Samples only look for a counterexample to
+    name (a genuine pole); they never stand in for the proof.
+    """
+    from .atoms import Interner, linear_form
+    from .proofs import NotSymbolicError, is_identically_zero, to_sympy
+
     if not (lo0[jv] <= 0 <= hi0[jv]):
         return  # the singular hyperplane is outside the box: plain quotient bounds apply
     at0 = ca.substitute(numerator, x[jv], ca.SX(0))
     if at0.is_zero():
         return
+    form = linear_form(at0, Interner())
+    if form.is_constant and form.beta == 0:
+        return
+    syms = {x[i].element_hash(): sp_symbol(i) for i in range(x.numel())}
+    try:
+        if is_identically_zero(to_sympy(at0, syms)):
+            return
+        why = "its value there has a nonzero canonical form"
+    except NotSymbolicError as err:
+        why = f"no symbolic proof applies ({err})"
     prog = IntervalProgram.from_function(ca.Function("n", [x], [numerator]))
     rng = np.random.default_rng(7)
     pts = lo0 + rng.random((64, lo0.size)) * (hi0 - lo0)
@@ -498,3 +635,7 @@ def _check_vanishes(
             f"(value {vals[k]!r} at {pts[k].tolist()}), so numerator/{name} has a genuine "
             f"pole there, not a removable singularity"
         )
+    raise IntervalDomainError(
+        f"enclose_quotient: cannot prove that the numerator vanishes at {name} = 0 ({why}); a removable "
+        f"singularity must be proved, not sampled. Write the numerator so that it is exactly zero there "
+        f"(e.g. f(x) - f(x with {name} = 0)) or bound the quotient without the division")

@@ -464,7 +464,7 @@ def test_enclose_budget_exhausted_still_rigorous(caplog: pytest.LogCaptureFixtur
     (x,) = _syms("x")
     expr = ca.sin(x) * ca.cos(x) - 0.5 * ca.sin(2 * x)  # == 0, not simplified by CasADi
     assert not expr.is_constant()
-    with caplog.at_level(logging.WARNING, logger="lmict.symbolic.intervals"):
+    with caplog.at_level(logging.INFO, logger="lmict.symbolic.intervals"):
         enc = enclose(expr, ca.vertcat(x), [-1.0], [1.0], max_boxes=500)
     assert enc.lower <= 0.0 <= enc.upper and enc.upper - enc.lower > 1e-12
     assert enc.boxes <= 500
@@ -517,6 +517,45 @@ def test_quotient_rejects_non_vanishing_numerator() -> None:
     (x,) = _syms("x")
     with pytest.raises(IntervalDomainError, match="does not vanish at x = 0"):
         enclose_quotient(ca.cos(x), ca.vertcat(x), 0, [-0.2], [0.2])
+
+
+def test_quotient_removable_singularity_is_proved_not_sampled() -> None:
+    """A numerator that is 1e-13 sin(y) at x = 0 passes every sampled tolerance but has a genuine pole."""
+    x, y = _syms("x", "y")
+    s = ca.vertcat(x, y)
+    with pytest.raises(IntervalDomainError, match="cannot prove that the numerator vanishes at x = 0"):
+        enclose_quotient(ca.sin(x) * ca.cos(y) + 1e-13 * ca.sin(y), s, 0, [-0.2, -0.2], [0.2, 0.2])
+    # the same expression built twice (no shared node, so no structural zero): proved by the exact linear
+    # form; and a trigonometric identity, proved symbolically
+    twice = 3 * (ca.sin(y) * ca.cos(x)) - 3 * (ca.sin(y) * ca.cos(x)) + x * ca.cos(y)
+    assert not ca.substitute(twice, x, ca.SX(0)).is_zero()
+    enc = enclose_quotient(twice, s, 0, [-0.2, -0.2], [0.2, 0.2])
+    assert enc.lower <= math.cos(0.2) and enc.upper >= 1.0
+    ident = ca.sin(y) ** 2 + ca.cos(y) ** 2 - 1 + x * ca.cos(y)
+    enc = enclose_quotient(ident, s, 0, [-0.2, -0.2], [0.2, 0.2])
+    assert enc.lower <= math.cos(0.2) and enc.upper >= 1.0
+
+
+def test_quotient_derivative_independent_of_a_coordinate() -> None:
+    """d numerator / dx does not depend on x: the gradient programs stay aligned (dense)."""
+    x, y = _syms("x", "y")
+    enc = enclose_quotient(x * (y + 1), ca.vertcat(x, y), 0, [-0.5, 1.0], [0.5, 2.0], rel_tol=1e-6)
+    assert enc.lower <= 2.0 and enc.upper >= 3.0
+    assert enc.upper - enc.lower <= 1.0 + 1e-5
+
+
+@pytest.mark.parametrize("off", [0.0, 0.03, -0.11])
+def test_quotient_tight_off_the_hyperplane(off: float) -> None:
+    """The Taylor form about x = 0 keeps boxes beside the hyperplane tight (the quotient's own extension
+    cancels there): a two-variable sinc-like function is enclosed to the tolerance in few boxes."""
+    x, y = _syms("x", "y")
+    num = ca.sin(x) * ca.cos(y + off) - ca.sin(y + off) * (1 - ca.cos(x))
+    enc = enclose_quotient(num, ca.vertcat(x, y), 0, [-0.2, -0.2], [0.2, 0.2], rel_tol=1e-5, mag_tol=1e-6)
+    pts = np.random.default_rng(4).random((50_000, 2)) * 0.4 - 0.2
+    q = np.array(ca.Function("q", [ca.vertcat(x, y)], [num / x])(pts.T)).ravel()
+    assert np.all(q >= enc.lower) and np.all(q <= enc.upper)
+    assert enc.upper - enc.inner_upper <= 2e-6 and enc.inner_lower - enc.lower <= 2e-6
+    assert enc.boxes < 20_000
 
 
 def test_quotient_rejects_non_smooth_numerator() -> None:
