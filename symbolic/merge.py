@@ -150,8 +150,11 @@ def merge_atoms(entries: list[Entry], box: Box, ebar: ca.SX, quotient_of: dict, 
         return exact[aid]
 
     subst: dict[int, tuple[int | None, Fraction, Fraction]] = {}     # t -> (s, alpha, beta): a_t = alpha a_s + beta
+    finite = np.all(np.isfinite(vals), axis=0) if vals.size else np.zeros(0, bool)
     for ti, t in enumerate(ids):
         v = vals[:, ti]
+        if not finite[ti]:
+            continue                                  # no proposal from non-finite samples
         scale = 1.0 + float(np.abs(v).max())
         if np.ptp(v) <= PROPOSE_TOL * scale and sym(t) is not None:     # proposal: a constant atom
             c = _constant(sym(t), E)
@@ -160,7 +163,7 @@ def merge_atoms(entries: list[Entry], box: Box, ebar: ca.SX, quotient_of: dict, 
                 continue
         for si in range(ti):
             s = ids[si]
-            if s in subst:
+            if s in subst or not finite[si]:
                 continue
             X = np.column_stack([vals[:, si], np.ones(len(v))])
             coef, *_ = np.linalg.lstsq(X, v, rcond=None)

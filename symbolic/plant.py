@@ -36,6 +36,7 @@ import numpy as np
 
 from .errors import InertiaError, KineticEnergyError, PlantDefinitionError, SplitError
 from .fmt import format_matrix
+from .trig import normalize as trig_normalize
 from .units import UnitTable
 
 log = logging.getLogger(__name__)
@@ -111,8 +112,12 @@ class Plant:
     def from_lagrangian(cls, q: ca.SX, dq: ca.SX, T: ca.SX, V: ca.SX, *, actuated: Sequence[Index],
                         dissipation: ca.SX | None = None, params: Mapping[str, float] | None = None,
                         names: Sequence[str] | None = None, name: str = "plant",
-                        units: Mapping[str, str] | None = None, source: str = "") -> Plant:
+                        units: Mapping[str, str] | None = None, source: str = "", normalize: bool = True) -> Plant:
         """Derive M and N from T, V and the dissipation D (equations (1), (5)).
+
+        With ``normalize`` (default) T, V, D, M and N are brought to the canonical trigonometric form of
+        :mod:`lmict.symbolic.trig` (exact), so that equal models written differently — centre-of-mass
+        velocities or the textbook closed form — give the same M, N and sector model.
 
         Raises
         ------
@@ -127,6 +132,8 @@ class Plant:
                 raise PlantDefinitionError(f"{label} must be a scalar casadi.SX expression, got {type(expr).__name__}")
         D = dissipation if dissipation is not None else ca.SX(0)
         psyms, pvals = _collect_params(params, (T, V, D), q, dq, names_t)
+        if normalize:
+            T, V, D = (trig_normalize(e) for e in (T, V, D))
         M = ca.hessian(T, dq)[0]
         if ca.depends_on(M, dq):
             raise KineticEnergyError(
@@ -149,6 +156,8 @@ class Plant:
             N = N + ca.mtimes(Jb - Jb.T, dq)
         if not c.is_zero():
             N = N - ca.gradient(c, q)
+        if normalize:
+            M, N = trig_normalize(M), trig_normalize(N)
         H = 0.5 * ca.mtimes([dq.T, M, dq]) - c + V          # the Jacobi integral (energy) of L = T - V
         return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (T, V, dissipation, H), units,
                           source)
@@ -156,7 +165,8 @@ class Plant:
     @classmethod
     def from_equations(cls, q: ca.SX, dq: ca.SX, M: ca.SX, N: ca.SX, *, actuated: Sequence[Index],
                        params: Mapping[str, float] | None = None, names: Sequence[str] | None = None,
-                       name: str = "plant", units: Mapping[str, str] | None = None, source: str = "") -> Plant:
+                       name: str = "plant", units: Mapping[str, str] | None = None, source: str = "",
+                       normalize: bool = True) -> Plant:
         """Build a plant from given :math:`M(q)` and :math:`N(q, \\dot q)` of (1).
 
         Raises
@@ -179,6 +189,8 @@ class Plant:
         if ca.depends_on(M, dq):
             raise InertiaError(f"M of {name!r} depends on the velocities dq; M must be a function of q only")
         psyms, pvals = _collect_params(params, (M, N), q, dq, names_t)
+        if normalize:
+            M, N = trig_normalize(M), trig_normalize(N)
         _refuse_asymmetric(M, q, psyms, pvals, name)
         return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (None, None, None, None), units, source)
 

@@ -188,6 +188,34 @@ def _reaction_wheel_energies(q, dq, p, ops):
     return T, V, D
 
 
+def _arm3_energies(q, dq, p, ops):
+    # a planar 3-link arm in a vertical plane, relative joint angles from the upright; T written, as most
+    # people do, from the centre-of-mass velocities (the normalization of lmict.symbolic.trig reduces it)
+    a1, a2, a3 = q[0], q[0] + q[1], q[0] + q[1] + q[2]
+    w1, w2, w3 = dq[0], dq[0] + dq[1], dq[0] + dq[1] + dq[2]
+    l1, l2 = p["l_1"], p["l_2"]
+    lc = (p["l_c1"], p["l_c2"], p["l_c3"])
+    vx = [lc[0] * ops.cos(a1) * w1, l1 * ops.cos(a1) * w1 + lc[1] * ops.cos(a2) * w2,
+          l1 * ops.cos(a1) * w1 + l2 * ops.cos(a2) * w2 + lc[2] * ops.cos(a3) * w3]
+    vy = [-lc[0] * ops.sin(a1) * w1, -l1 * ops.sin(a1) * w1 - lc[1] * ops.sin(a2) * w2,
+          -l1 * ops.sin(a1) * w1 - l2 * ops.sin(a2) * w2 - lc[2] * ops.sin(a3) * w3]
+    yc = [lc[0] * ops.cos(a1), l1 * ops.cos(a1) + lc[1] * ops.cos(a2),
+          l1 * ops.cos(a1) + l2 * ops.cos(a2) + lc[2] * ops.cos(a3)]
+    m = (p["m_1"], p["m_2"], p["m_3"])
+    inertia = (p["I_1"], p["I_2"], p["I_3"])
+    w = (w1, w2, w3)
+    T = sum(0.5 * m[k] * (vx[k] ** 2 + vy[k] ** 2) + 0.5 * inertia[k] * w[k] ** 2 for k in range(3))
+    V = p["g"] * sum(m[k] * yc[k] for k in range(3))
+    return T, V, 0
+
+
+#: uniform slender rods of 1 kg and 1 m (centre of mass at mid-length, I = m L^2 / 12)
+ARM3_PARAMS = {"m_1": 1.0, "m_2": 1.0, "m_3": 1.0, "l_1": 1.0, "l_2": 1.0, "l_c1": 0.5, "l_c2": 0.5, "l_c3": 0.5,
+               "I_1": 1.0 / 12.0, "I_2": 1.0 / 12.0, "I_3": 1.0 / 12.0, "g": 9.81}
+ARM3_SOURCE = ("planar n-link arm with relative joint angles, M. W. Spong, S. Hutchinson and M. Vidyasagar, Robot "
+               "Modeling and Control, Wiley 2006, sec. 7.4 (the two-link case, extended to three links); uniform "
+               "rods of 1 kg, 1 m (representative values, not an identified robot)")
+
 SPECS: dict[str, LagrangianSpec] = {
     "cartpole": LagrangianSpec(
         name="cartpole", coords=("theta", "x"),
@@ -226,6 +254,14 @@ SPECS: dict[str, LagrangianSpec] = {
         energies=_double_cartpole_energies, actuated=("x",), units={"x": "m", "theta1": "rad", "theta2": "rad"},
         source='A. Bogdanov, "Optimal control of a double inverted pendulum on a cart", Tech. Rep. '
                "CSE-04-006, OGI School of Science and Engineering, OHSU, 2004 (eqs. (2)-(5), Table 1)",
+    ),
+    "arm3_paa": LagrangianSpec(
+        name="arm3_paa", coords=("q1", "q2", "q3"), params=ARM3_PARAMS, energies=_arm3_energies,
+        actuated=("q2", "q3"), units={"q1": "rad", "q2": "rad", "q3": "rad"}, source=ARM3_SOURCE,
+    ),
+    "arm3_aap": LagrangianSpec(
+        name="arm3_aap", coords=("q1", "q2", "q3"), params=ARM3_PARAMS, energies=_arm3_energies,
+        actuated=("q1", "q2"), units={"q1": "rad", "q2": "rad", "q3": "rad"}, source=ARM3_SOURCE,
     ),
     "reaction_wheel": LagrangianSpec(
         name="reaction_wheel", coords=("theta", "phi"),
@@ -361,6 +397,19 @@ def reaction_wheel() -> Plant:
     return SPECS["reaction_wheel"].build()
 
 
+def arm3_paa() -> Plant:
+    """Planar 3-link arm in a vertical plane, the first joint passive (PAA), q = (q1, q2, q3) relative
+    angles from the upright; uniform rods of 1 kg and 1 m (:data:`ARM3_PARAMS`).  The shoulder is free,
+    the elbow and the wrist are driven."""
+    return SPECS["arm3_paa"].build()
+
+
+def arm3_aap() -> Plant:
+    """Planar 3-link arm in a vertical plane, the last joint passive (AAP): shoulder and elbow driven,
+    the wrist free; otherwise as :func:`arm3_paa`."""
+    return SPECS["arm3_aap"].build()
+
+
 LIBRARY: dict[str, Callable[[], Plant]] = {
     "cartpole": cartpole,
     "acrobot": acrobot,
@@ -368,6 +417,8 @@ LIBRARY: dict[str, Callable[[], Plant]] = {
     "furuta": furuta,
     "double_cartpole": double_cartpole,
     "reaction_wheel": reaction_wheel,
+    "arm3_paa": arm3_paa,
+    "arm3_aap": arm3_aap,
 }
 
 
@@ -406,10 +457,18 @@ SUGGESTED: dict[str, Suggestion | PaperCase] = {
     "furuta": Suggestion(("alpha",), {"e_phi": (-0.5, 0.5), "e_alpha": (-0.2, 0.2),
                                       "de_phi": (-3.0, 3.0), "de_alpha": (-3.0, 3.0)}, 0.5, (0.5,),
                          "non-collocated, like the cart-pole; N m at the arm"),
-    "double_cartpole": Suggestion(("theta1",), {"e_x": (-0.5, 0.5), "e_theta1": (-0.2, 0.2),
-                                                "e_theta2": (-0.2, 0.2), "de_x": (-5.0, 5.0),
-                                                "de_theta1": (-10.0, 10.0), "de_theta2": (-10.0, 10.0)},
-                                  0.5, (100.0,), "non-collocated; N on the cart"),
+    "double_cartpole": Suggestion(("theta1",), {"e_x": (-0.5, 0.5), "e_theta1": (-0.1, 0.1),
+                                                "e_theta2": (-0.1, 0.1), "de_x": (-1.0, 1.0),
+                                                "de_theta1": (-2.0, 2.0), "de_theta2": (-2.0, 2.0)},
+                                  0.1, (100.0,), "non-collocated; N on the cart; p = 9 (512 vertices): the "
+                                  "'input' relaxation (on the default 'auto'); with |dtheta_i| <= 10 not even "
+                                  "alpha = 0 is feasible"),
+    "arm3_aap": Suggestion(("q1", "q2"), {**{f"e_q{k}": (-0.1, 0.1) for k in (1, 2, 3)},
+                                           **{f"de_q{k}": (-0.5, 0.5) for k in (1, 2, 3)}}, 0.3, (20.0,),
+                           "collocated, the wrist free; N m at shoulder and elbow; p = 7"),
+    "arm3_paa": Suggestion(("q2", "q3"), {**{f"e_q{k}": (-0.1, 0.1) for k in (1, 2, 3)},
+                                           **{f"de_q{k}": (-0.5, 0.5) for k in (1, 2, 3)}}, 0.3, (5.0,),
+                           "collocated, the shoulder free; N m at elbow and wrist; p = 8"),
     "reaction_wheel": Suggestion(("phi",), {"e_theta": (-0.2, 0.2), "e_phi": (-math.pi, math.pi),
                                             "de_theta": (-5.0, 5.0), "de_phi": (-10.0, 10.0)}, 0.5, (0.5,),
                                  "collocated; N m on the wheel"),

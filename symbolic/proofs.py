@@ -101,8 +101,8 @@ def canonical(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     e = expr.replace(sp.tan, lambda t: sp.sin(t) / sp.cos(t))
     e = sp.expand_trig(e)
     num, den = sp.fraction(sp.together(e))
-    num = sp.expand(num)
-    den = sp.expand(den)
+    num = sp.expand(num, power_exp=False, power_base=False, log=False)
+    den = sp.expand(den, power_exp=False, power_base=False, log=False)
     trig = sorted({f.args[0] for f in (num.atoms(sp.sin) | num.atoms(sp.cos) | den.atoms(sp.sin) | den.atoms(sp.cos))},
                   key=sp.default_sort_key)
     if trig:
@@ -116,11 +116,14 @@ def _reduce(p: sp.Expr, rules: list[sp.Expr], gens: list[sp.Expr]) -> sp.Expr:
     """Remainder of p modulo the trig identities (s_k^2 -> 1 - c_k^2: the leading terms s_k^2 are coprime,
     so the rules form a Groebner basis and the remainder is unique)."""
     others = sorted(p.free_symbols, key=sp.default_sort_key)
-    poly = sp.Poly(p, *gens, *others) if (gens or others) else None
+    try:
+        poly = sp.Poly(p, *gens, *others) if (gens or others) else None
+    except sp.PolynomialError as err:      # other transcendental factors: no canonical form, no proof
+        raise NotSymbolicError(f"no canonical form for {sp.sstr(p)[:120]}: {err}") from None
     if poly is None:
         return p
     _, rem = sp.reduced(poly.as_expr(), rules, *gens, *others, order="lex")
-    return sp.expand(rem)
+    return sp.expand(rem, power_exp=False, power_base=False, log=False)
 
 
 def is_identically_zero(expr: sp.Expr) -> bool:

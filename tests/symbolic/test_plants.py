@@ -21,7 +21,11 @@ N_POINTS = 64
 RTOL = 1e-10
 
 # Cited values (see the docstrings of symbolic/plants.py); the test pins them.
+ARM3 = {"m_1": 1.0, "m_2": 1.0, "m_3": 1.0, "l_1": 1.0, "l_2": 1.0, "l_c1": 0.5, "l_c2": 0.5, "l_c3": 0.5,
+        "I_1": 1 / 12, "I_2": 1 / 12, "I_3": 1 / 12, "g": 9.81}
 CITED = {
+    "arm3_paa": ARM3,
+    "arm3_aap": ARM3,
     "cartpole": {"g": 9.81, "l": 0.36, "m_c": 2.3, "m_p": 0.2, "I": 0.0099, "b": 5e-5, "d": 0.005},
     "acrobot": {"m_1": 1.0, "m_2": 1.0, "l_1": 1.0, "l_c1": 0.5, "l_c2": 1.0, "I_1": 0.083, "I_2": 0.33,
                 "g": 9.8},
@@ -122,6 +126,43 @@ def reaction_wheel_MN(p, q, dq):
     return M, N
 
 
+def _arm3_M_G(p, q):
+    """Textbook closed form of a planar 3-link arm, relative angles from the upright (Spong, Hutchinson &
+    Vidyasagar sec. 7.4, three links): M(q) and the gravity vector dV/dq."""
+    m1, m2, m3, l1, l2, lc1, lc2, lc3, I1, I2, I3, g = (p[k] for k in (
+        "m_1", "m_2", "m_3", "l_1", "l_2", "l_c1", "l_c2", "l_c3", "I_1", "I_2", "I_3", "g"))
+    q1, q2, q3 = q
+    c2, c3, c23 = np.cos(q2), np.cos(q3), np.cos(q2 + q3)
+    M11 = I1 + I2 + I3 + m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2) + m3 * (
+        l1**2 + l2**2 + lc3**2 + 2 * l1 * l2 * c2 + 2 * l1 * lc3 * c23 + 2 * l2 * lc3 * c3)
+    M12 = I2 + I3 + m2 * (lc2**2 + l1 * lc2 * c2) + m3 * (l2**2 + lc3**2 + l1 * l2 * c2 + l1 * lc3 * c23
+                                                         + 2 * l2 * lc3 * c3)
+    M13 = I3 + m3 * (lc3**2 + l1 * lc3 * c23 + l2 * lc3 * c3)
+    M22 = I2 + I3 + m2 * lc2**2 + m3 * (l2**2 + lc3**2 + 2 * l2 * lc3 * c3)
+    M23 = I3 + m3 * (lc3**2 + l2 * lc3 * c3)
+    M33 = I3 + m3 * lc3**2
+    M = np.array([[M11, M12, M13], [M12, M22, M23], [M13, M23, M33]])
+    s1, s12, s123 = np.sin(q1), np.sin(q1 + q2), np.sin(q1 + q2 + q3)
+    G = -g * np.array([(m1 * lc1 + m2 * l1 + m3 * l1) * s1 + (m2 * lc2 + m3 * l2) * s12 + m3 * lc3 * s123,
+                       (m2 * lc2 + m3 * l2) * s12 + m3 * lc3 * s123, m3 * lc3 * s123])
+    return M, G
+
+
+def arm3_MN(p, q, dq, h=1e-5):
+    """The textbook M and N = C(q, dq) dq + G(q), the Christoffel symbols of the hand M by central
+    differences (no CasADi, no Lagrangian)."""
+    M, G = _arm3_M_G(p, q)
+    dM = np.empty((3, 3, 3))
+    for i in range(3):
+        e = np.zeros(3)
+        e[i] = h
+        dM[i] = (-_arm3_M_G(p, q + 2 * e)[0] + 8 * _arm3_M_G(p, q + e)[0] - 8 * _arm3_M_G(p, q - e)[0]
+                 + _arm3_M_G(p, q - 2 * e)[0]) / (12 * h)
+    gam = 0.5 * (np.einsum("ikj->kij", dM) + np.einsum("jki->kij", dM) - np.einsum("kij->kij", dM))
+    C = np.einsum("kij,i->kj", gam, dq)
+    return M, C @ np.asarray(dq) + G
+
+
 HAND: dict[str, Callable] = {
     "cartpole": cartpole_MN,
     "acrobot": acrobot_MN,
@@ -129,6 +170,8 @@ HAND: dict[str, Callable] = {
     "furuta": furuta_MN,
     "double_cartpole": double_cartpole_MN,
     "reaction_wheel": reaction_wheel_MN,
+    "arm3_paa": arm3_MN,
+    "arm3_aap": arm3_MN,
 }
 
 NAMES = sorted(plants.LIBRARY)
@@ -166,8 +209,9 @@ def test_M_and_N_match_textbook(plant: Plant) -> None:
     Q, DQ = _points(plant.n, N_POINTS, seed=zlib.crc32(plant.name.encode()))
     for q, dq in zip(Q, DQ, strict=True):
         M_ref, N_ref = HAND[plant.name](plant.params, q, dq)
+        tol = RTOL if plant.n < 3 else 1e-8          # the 3-link reference differentiates M numerically
         np.testing.assert_allclose(plant.M(q), M_ref, rtol=RTOL, atol=RTOL * np.abs(M_ref).max())
-        np.testing.assert_allclose(plant.N(q, dq), N_ref, rtol=RTOL, atol=RTOL * np.abs(N_ref).max())
+        np.testing.assert_allclose(plant.N(q, dq), N_ref, rtol=tol, atol=tol * np.abs(N_ref).max())
 
 
 def test_upright_is_zero_and_an_equilibrium(plant: Plant) -> None:
@@ -244,3 +288,47 @@ def test_torque_map_9_and_error_system_10(plant: Plant) -> None:
         np.testing.assert_allclose(ed[:n], ebar[n:], rtol=0, atol=1e-14)
         np.testing.assert_allclose(ed[n:n + m], u, rtol=0, atol=1e-14)
         np.testing.assert_allclose(ed[n + m:], -ddq[r], rtol=1e-9, atol=1e-9 * max(1.0, np.abs(ddq).max()))
+
+
+def test_centre_of_mass_and_textbook_forms_give_the_same_sector_model():
+    """The library arm writes T from centre-of-mass velocities; the same arm from the textbook closed form
+    (relative angles, cos q2, cos q3, cos(q2 + q3)) gives identical M, N after the trigonometric
+    normalization, hence the same sector model, nonlinearity by nonlinearity, and the same bounds."""
+    from lmict.symbolic import DesignProblem, Split, polytope_of
+
+    lib = plants.get("arm3_aap")
+    q = [ca.SX.sym(f"q{k}") for k in (1, 2, 3)]
+    dq = [ca.SX.sym(f"dq{k}") for k in (1, 2, 3)]
+    ps = {k: ca.SX.sym(k) for k in ARM3}
+
+    p = ps
+    c2, c3, c23 = ca.cos(q[1]), ca.cos(q[2]), ca.cos(q[1] + q[2])
+    M11 = p["I_1"] + p["I_2"] + p["I_3"] + p["m_1"] * p["l_c1"] ** 2 + p["m_2"] * (
+        p["l_1"] ** 2 + p["l_c2"] ** 2 + 2 * p["l_1"] * p["l_c2"] * c2) + p["m_3"] * (
+        p["l_1"] ** 2 + p["l_2"] ** 2 + p["l_c3"] ** 2 + 2 * p["l_1"] * p["l_2"] * c2
+        + 2 * p["l_1"] * p["l_c3"] * c23 + 2 * p["l_2"] * p["l_c3"] * c3)
+    M12 = p["I_2"] + p["I_3"] + p["m_2"] * (p["l_c2"] ** 2 + p["l_1"] * p["l_c2"] * c2) + p["m_3"] * (
+        p["l_2"] ** 2 + p["l_c3"] ** 2 + p["l_1"] * p["l_2"] * c2 + p["l_1"] * p["l_c3"] * c23
+        + 2 * p["l_2"] * p["l_c3"] * c3)
+    M13 = p["I_3"] + p["m_3"] * (p["l_c3"] ** 2 + p["l_1"] * p["l_c3"] * c23 + p["l_2"] * p["l_c3"] * c3)
+    M22 = p["I_2"] + p["I_3"] + p["m_2"] * p["l_c2"] ** 2 + p["m_3"] * (
+        p["l_2"] ** 2 + p["l_c3"] ** 2 + 2 * p["l_2"] * p["l_c3"] * c3)
+    M23 = p["I_3"] + p["m_3"] * (p["l_c3"] ** 2 + p["l_2"] * p["l_c3"] * c3)
+    M33 = p["I_3"] + p["m_3"] * p["l_c3"] ** 2
+    M = ca.blockcat([[M11, M12, M13], [M12, M22, M23], [M13, M23, M33]])
+    dqv = ca.vertcat(*dq)
+    T = 0.5 * ca.mtimes([dqv.T, M, dqv])
+    a1, a2, a3 = q[0], q[0] + q[1], q[0] + q[1] + q[2]
+    V = p["g"] * (p["m_1"] * p["l_c1"] * ca.cos(a1) + p["m_2"] * (p["l_1"] * ca.cos(a1) + p["l_c2"] * ca.cos(a2))
+                  + p["m_3"] * (p["l_1"] * ca.cos(a1) + p["l_2"] * ca.cos(a2) + p["l_c3"] * ca.cos(a3)))
+    text = Plant.from_lagrangian(ca.vertcat(*q), dqv, T, V, actuated=["q1", "q2"], params=dict(ARM3),
+                                 names=["q1", "q2", "q3"], name="arm3_textbook")
+    for qq in np.random.default_rng(0).uniform(-1, 1, (5, 3)):
+        np.testing.assert_allclose(text.M(qq), lib.M(qq), rtol=1e-14, atol=1e-15)
+    box = {f"e_q{k}": 0.1 for k in (1, 2, 3)} | {f"de_q{k}": 0.5 for k in (1, 2, 3)}
+    pa = polytope_of(DesignProblem(lib, Split(("q1", "q2")), box))
+    pb = polytope_of(DesignProblem(text, Split(("q1", "q2")), box))
+    assert pa.sector.p == pb.sector.p == 7
+    assert [z.label for z in pa.sector.z] == [z.label for z in pb.sector.z]
+    for za, zb in zip(pa.bounds.z, pb.bounds.z, strict=True):
+        assert abs(za.lower - zb.lower) <= 1e-6 and abs(za.upper - zb.upper) <= 1e-6

@@ -45,9 +45,9 @@ def _cartpole_with(extra_N=None, extra_row: int = 0) -> Plant:
 
 
 def _bump(c: float, w: float, a: float):
-    """A smooth bump of width w at theta = c, shifted so that it vanishes at the equilibrium theta = 0."""
+    """A smooth bump of width w at theta = c, times theta so that it vanishes exactly at the equilibrium."""
     def f(th):
-        return a * (ca.exp(-((th - c) / w) ** 2) - float(np.exp(-(c / w) ** 2)))
+        return a * th * ca.exp(-((th - c) / w) ** 2)
     return f
 
 
