@@ -277,23 +277,9 @@ def test_negative_mu_in_a_design_file_is_refused(cartpole_certified):
 
 
 @pytest.mark.parametrize("name", ["acrobot", "pendubot", "furuta", "reaction_wheel"])
-def test_library_designs_hold_their_claims_on_the_true_system(name):
+def test_library_designs_hold_their_claims_on_the_true_system(name, claims_hold):
     """Each library plant's default design is certified, and the claims hold at sampled states of the
     ellipsoid on the TRUE error dynamics (10): V decays at 2 alpha, |tau| <= tau_max, ellipsoid in the box."""
     ctrl = controller_for(plants.problem(name))
-    d = ctrl.design
-    assert d.certificate.certified, d.certificate.notes
-    inv = ctrl.inversion
-    rng = np.random.default_rng(4)
-    L = np.linalg.cholesky(d.P)
-    V = rng.standard_normal((5000, inv.n * 2))
-    V *= (rng.random((5000, 1)) ** (1 / V.shape[1])) / np.linalg.norm(V, axis=1, keepdims=True)
-    E = np.linalg.solve(L.T, V.T).T
-    assert ctrl.sector.box.contains(E).all()
-    X = inv.x_of_e(E)
-    out = ctrl.evaluate(X)
-    Ed = np.array(inv.functions["ebar_dot"].map(len(E))(E.T, out["u"].T), dtype=float).T
-    Vv = np.einsum("ki,ij,kj->k", E, d.P, E)
-    Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Ed)
-    assert (Vdot <= -2 * d.spec.alpha * Vv + 1e-12).all()
-    assert np.abs(out["tau"]).max() <= d.spec.tau_limits(inv.m)[0]
+    assert ctrl.design.certificate.certified, ctrl.design.certificate.notes
+    claims_hold(ctrl, k=5000, seed=4)
