@@ -90,7 +90,8 @@ def _deviation(d: sp.Expr, entry: sp.Expr, E: list[sp.Symbol], box: Box, where: 
     scale = 1.0 + _sampled_size(num, den, E, lo, hi)
     bound = sup_abs(P, Q, E, lo, hi, target=MAX_DEVIATION * 1e-3 * scale)
     if not bound <= MAX_DEVIATION * scale:
-        raise FactorizationError(f"{where} does not reproduce the dynamics (10): it differs by {sp.sstr(P / Q)[:300]} "
+        gap = sp.sstr(sp.N(P / Q, 6))[:300]
+        raise FactorizationError(f"{where} does not reproduce the dynamics (10): it differs by {gap} "
                                  f"(up to {_sampled_size(P, Q, E, lo, hi):.3e} at sampled points of the box)")
     return bound
 

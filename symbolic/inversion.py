@@ -31,7 +31,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from .errors import CouplingSingularError, EquilibriumError
+from .errors import CouplingSingularError, EquilibriumError, SplitError
 from .fmt import format_matrix
 from .plant import Plant
 from .problem import Split
@@ -125,6 +125,14 @@ class Inversion:
         for k, j in enumerate(self.perm):
             P[k, j] = 1.0
         return P
+
+    def e(self, name: str) -> ca.SX:
+        """The error coordinate called ``name`` (one of :attr:`state_names`, e.g. ``"e_theta"``,
+        ``"de_theta"``): how a user factorization refers to the coordinates by the plant's names."""
+        if name not in self.state_names:
+            raise SplitError(f"no error coordinate {name!r} in {self.plant.name!r}; the coordinates are "
+                             f"{', '.join(self.state_names)}")
+        return self.ebar[self.state_names.index(name)]
 
     def x_of_e(self, ebar: ca.SX | np.ndarray):
         """Plant state from the error state: :math:`x = -\\Pi^T\\bar e`."""

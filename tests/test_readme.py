@@ -32,3 +32,32 @@ def test_new_plant_example_builds_a_certified_design(tmp_path):
     assert problem.plant.name == "mypole" and problem.plant.m == 1
     assert problem.plant.units.of("de_s") == "m/s" and problem.plant.units.force("s") == "N"
     assert controller_for(problem).design.certificate.certified
+
+
+def test_user_factorization_example_certifies_from_the_cli(tmp_path, capsys):
+    """The README's Table-2 factorization, passed as --factorization FILE.py:FUNC, certifies; the same file
+    with the damping term dropped, or with z1 squared, is refused by name (exit 2, one line)."""
+    import json
+
+    from lmict.cli import main
+
+    src = _block("## Your own factorization, worked example")
+    f = tmp_path / "table2.py"
+    f.write_text(src)
+    out = tmp_path / "d.json"
+    assert main(["design", "cartpole", "--factorization", f"{f}:table2", "--json", str(out)]) == 0
+    saved = json.loads(out.read_text())
+    assert saved["certificate"]["certified"] is True
+    assert saved["factorization"].endswith("table2.py:table2")
+    for name, edit, pattern in [
+        ("nodamping", ("    A[3, 2] = -d / (mp * l) * z[0]\n", ""), "FactorizationError: .*A\\[3,2\\]"),
+        ("squared", ("A[3, 0] = g * z[0] * z[1]", "A[3, 0] = g * z[0] ** 2 * z[1]"),
+         "FactorizationError: .*not affine in z_0|FactorizationError: .*not affine"),
+    ]:
+        bad = tmp_path / f"{name}.py"
+        assert edit[0] in src
+        bad.write_text(src.replace(*edit))
+        capsys.readouterr()
+        assert main(["design", "cartpole", "--factorization", f"{bad}:table2"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and re.search(pattern, err), err
