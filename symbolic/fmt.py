@@ -133,16 +133,25 @@ def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[st
     return texts, pr.defs
 
 
-def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4) -> str:
+def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4,
+                  velocities: Sequence[ca.SX] | None = None) -> str:
     """``name =`` and the rows of a numeric or symbolic matrix, columns aligned.
 
     Symbolic matrices print with the symbols' own names; repeated long subexpressions are defined once
-    below the matrix as ``where w1 = ...``.
+    below the matrix as ``where w1 = ...``.  With ``velocities`` the entries print in textbook form
+    (angle sums recombined, grouped by velocity monomial; :func:`lmict.symbolic.display.readable`, each
+    rewriting proved equal) when that succeeds.
     """
     defs: list[tuple[str, str]] = []
     if isinstance(a, ca.SX):
         cells = [a[i, j] for i in range(a.size1()) for j in range(a.size2())]
-        texts, defs = format_expressions(cells)
+        texts = None
+        if velocities is not None:
+            from .display import readable
+
+            texts = readable(cells, velocities)
+        if texts is None:
+            texts, defs = format_expressions(cells)
         rows = [texts[i * a.size2():(i + 1) * a.size2()] for i in range(a.size1())]
     else:
         arr = np.atleast_2d(np.asarray(a, dtype=float))

@@ -192,14 +192,16 @@ class Inversion:
                f"  actuated rows a = {[nm[i] for i in self.rows_a]}, unactuated rows = {[nm[i] for i in self.rows_u]}",
                f"  commanded q1 = {[nm[i] for i in self.cols_c]}, rest q2 = {[nm[i] for i in self.cols_r]}",
                f"  error state ebar = {list(self.state_names)}  (ebar = -Pi x)"]
+        dq = [p.dq[i] for i in range(p.n)]
         for name in ("M11", "M12", "M21", "M22", "N1", "N2"):
-            out.append(format_matrix(name, getattr(self, name)))
+            out.append(format_matrix(name, getattr(self, name), velocities=dq))
         out.append("(9)  tau = gain(x) u + offset(x) with")
-        out.append(format_matrix("gain = M12 M22^-1 M21 - M11", self.gain))
-        out.append(format_matrix("offset = N1 - M12 M22^-1 N2", self.offset))
+        out.append(format_matrix("gain = M12 M22^-1 M21 - M11", self.gain, velocities=dq))
+        out.append(format_matrix("offset = N1 - M12 M22^-1 N2", self.offset, velocities=dq))
         out.append("(10) d/dt ebar = f(ebar) + g(ebar) u with")
-        out.append(format_matrix("f", self.drift))
-        out.append(format_matrix("g", self.input_map))
+        de = [self.ebar[i] for i in range(self.n, 2 * self.n)]
+        out.append(format_matrix("f", self.drift, velocities=de))
+        out.append(format_matrix("g", self.input_map, velocities=de))
         return "\n".join(out)
 
 

@@ -367,8 +367,9 @@ class Plant:
                  f"  parameters = {dict(self.params)}"]
         if self.source:
             lines.append(f"  source: {self.source}")
-        lines.append(format_matrix("M(q)", self.M_expr))
-        lines.append(format_matrix("N(q, dq)", self.N_expr))
+        dq = [self.dq[i] for i in range(self.n)]
+        lines.append(format_matrix("M(q)", self.M_expr, velocities=dq))
+        lines.append(format_matrix("N(q, dq)", self.N_expr, velocities=dq))
         return "\n".join(lines)
 
 
