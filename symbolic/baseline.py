@@ -137,7 +137,8 @@ def scenario_metrics(traj: Trajectory, ctrl: Controller, *, band_fraction: float
 
 
 def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, t_final: float = 10.0,
-                    scale: float = 0.5, seed: int = 1, tol: float = 1e-3, dt: float = 1e-3) -> float:
+                    scale: float = 0.5, seed: int = 1, tol: float = 1e-3, dt: float = 1e-3,
+                    what: str = "box sample") -> float:
     """Fraction of ``n`` error states uniform in ``scale`` x the box that reach
     :math:`|x(T)|_\\infty \\le` ``tol`` (saturation on, same sample for every law)."""
     box = ctrl.sector.box
@@ -146,7 +147,7 @@ def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, 
         raise BaselineError("region_fraction needs a bounded box")
     E0 = np.random.default_rng(seed).uniform(scale * lo, scale * hi, (n, ctrl.nx))
     Xf, alive = integrate_batch(ctrl, ctrl.inversion.x_of_e(E0), t_final, dt, law=law, saturate=True,
-                                what="region sample")
+                                what=what)
     fin = np.max(np.abs(Xf), axis=1)
     return float(np.mean(alive & (fin <= tol)))
 
@@ -163,7 +164,7 @@ def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR
         m = scenario_metrics(tr, ctrl)
         if n_region:
             m["region_fraction"] = region_fraction(ctrl, fun, n=n_region, t_final=region_t,
-                                                  scale=region_scale)
+                                                  scale=region_scale, what=f"{name} box sample {n_region}")
         rows[name] = m
     return {"rows": rows, "lqr": {"R": base.R.tolist(), "K": base.K.tolist(),
                                   "poles": [[p.real, p.imag] for p in base.closed_loop_poles]},

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import logging
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -31,6 +30,7 @@ import numpy as np
 from .controller import Controller
 from .errors import MonteCarloError  # noqa: F401  (re-exported)
 from .output import OutputDir
+from .progress import bar
 from .simulation import _tau_max
 
 log = logging.getLogger(__name__)
@@ -71,25 +71,6 @@ def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = N
                        ["x_next", "tau", "V", "status"])
 
 
-class _Progress:
-    def __init__(self, total: int, what: str) -> None:
-        self.total, self.what = total, what
-        self.on = sys.stderr.isatty()
-        self.last = -1
-
-    def __call__(self, i: int) -> None:
-        if not self.on:
-            return
-        pct = int(100 * i / max(self.total, 1))
-        if pct != self.last:
-            self.last = pct
-            bar = "#" * (pct // 4)
-            sys.stderr.write(f"\r{self.what} [{bar:<25}] {pct:3d}%")
-            if i >= self.total:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
-
-
 def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float, *,
                     law: ca.Function | BatchLaw | None = None, saturate: bool = False,
                     observe: Callable[[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
@@ -120,40 +101,41 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
             return np.asarray(f(Y.T, T.T), float).T
     else:
         step = closed_loop_step(ctrl, dt, law=law, saturate=saturate).map(k)
-    prog = _Progress(n_steps, what)
-    for i in range(n_steps + 1):
-        if numpy_law:
-            T0 = tau_of(X)
-            Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
-            if i < n_steps:
-                k1 = fx(X, T0)
-                y = X + dt / 2 * k1
-                k2 = fx(y, tau_of(y))
-                y = X + dt / 2 * k2
-                k3 = fx(y, tau_of(y))
-                y = X + dt * k3
-                k4 = fx(y, tau_of(y))
-                Xn = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        else:
-            out = step(X.T)
-            Xn = np.asarray(out[0], float).T
-            T0 = np.asarray(out[1], float).T
-            Vs = np.asarray(out[2], float).ravel()
-            St = np.asarray(out[3], float).ravel()
-        if observe is not None:
-            observe(i, X, T0, Vs, St.astype(int), alive)
-        if i == n_steps:
-            break
-        big = np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1) > DIVERGED
-        bad = ~np.all(np.isfinite(Xn), axis=1) | big
-        newly = bad & alive
-        if np.any(newly):
-            log.debug("step %d: %d trajectories diverged", i, int(newly.sum()))
-        alive &= ~bad
-        Xn[~alive] = 0.0
-        X = Xn
-        prog(i + 1)
-    prog(n_steps)
+    with bar(n_steps, what, unit="step") as prog:
+        for i in range(n_steps + 1):
+            if numpy_law:
+                T0 = tau_of(X)
+                Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
+                if i < n_steps:
+                    k1 = fx(X, T0)
+                    y = X + dt / 2 * k1
+                    k2 = fx(y, tau_of(y))
+                    y = X + dt / 2 * k2
+                    k3 = fx(y, tau_of(y))
+                    y = X + dt * k3
+                    k4 = fx(y, tau_of(y))
+                    Xn = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            else:
+                out = step(X.T)
+                Xn = np.asarray(out[0], float).T
+                T0 = np.asarray(out[1], float).T
+                Vs = np.asarray(out[2], float).ravel()
+                St = np.asarray(out[3], float).ravel()
+            if observe is not None:
+                observe(i, X, T0, Vs, St.astype(int), alive)
+            if i == n_steps:
+                break
+            big = np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1) > DIVERGED
+            bad = ~np.all(np.isfinite(Xn), axis=1) | big
+            newly = bad & alive
+            if np.any(newly):
+                log.debug("step %d: %d trajectories diverged", i, int(newly.sum()))
+            alive &= ~bad
+            if np.any(newly):
+                prog.set_postfix_str(f"{int(np.sum(~alive))} diverged", refresh=False)
+            Xn[~alive] = 0.0
+            X = Xn
+            prog.update()
     return X, alive
 
 

@@ -1,0 +1,63 @@
+"""Progress bars for long work (Monte Carlo, region scans, baselines; later interval bounding, large designs).
+
+One function, :func:`bar`, makes a ``tqdm`` bar on stderr.  A bar is shown only when the stream is a
+terminal and progress is not switched off, so logs, pipes, CI and tests never see control characters::
+
+    from .progress import bar
+    with bar(n_steps, "Monte Carlo 1000 x 5 s", unit="step") as pb:
+        for i in range(n_steps):
+            ...
+            pb.update()
+
+Switching off: :func:`set_quiet` (the command line's ``--quiet`` calls it) or the ``quiet`` argument of
+one call.  A disabled bar is a real ``tqdm`` object with ``disable=True``: ``update``, ``set_postfix``
+and ``close`` cost nothing and print nothing.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import TextIO
+
+from tqdm import tqdm
+
+_QUIET = False
+
+
+def set_quiet(quiet: bool) -> None:
+    """Switch every later bar off (``True``) or back to the terminal rule (``False``)."""
+    global _QUIET
+    _QUIET = bool(quiet)
+
+
+def is_quiet() -> bool:
+    """Whether :func:`set_quiet` switched the bars off."""
+    return _QUIET
+
+
+def enabled(stream: TextIO | None = None, quiet: bool | None = None) -> bool:
+    """A bar would be drawn on ``stream`` (default stderr): not quiet, and the stream is a terminal."""
+    s = sys.stderr if stream is None else stream
+    if _QUIET if quiet is None else quiet:
+        return False
+    isatty = getattr(s, "isatty", None)
+    try:
+        return bool(isatty and isatty())
+    except (OSError, ValueError):      # a closed or detached stream
+        return False
+
+
+def bar(total: int | None, desc: str, *, unit: str = "it", quiet: bool | None = None,
+        stream: TextIO | None = None, leave: bool = False) -> tqdm:
+    """A progress bar of ``total`` steps labelled ``desc`` on stderr (or ``stream``).
+
+    Shown only when :func:`enabled` (a terminal, not quiet); ``quiet`` overrides the global setting
+    for this bar.  The bar is removed when done unless ``leave``; use it as a context manager or call
+    ``close()``.
+    """
+    s = sys.stderr if stream is None else stream
+    return tqdm(total=total, desc=desc, unit=unit, file=s, disable=not enabled(s, quiet), leave=leave,
+                dynamic_ncols=True, mininterval=0.2, smoothing=0.1)
+
+
+__all__ = ["bar", "enabled", "is_quiet", "set_quiet"]

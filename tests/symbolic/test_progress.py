@@ -1,0 +1,65 @@
+"""Progress bars: on stderr only when it is a terminal and progress is not switched off."""
+
+from __future__ import annotations
+
+import io
+import sys
+
+import pytest
+
+from lmict.symbolic import progress
+
+
+class FakeTerminal(io.StringIO):
+    """A text stream that says it is a terminal (and, closed, raises like a real one)."""
+
+    def isatty(self) -> bool:
+        if self.closed:
+            raise ValueError("I/O operation on closed file")
+        return True
+
+
+@pytest.fixture(autouse=True)
+def _restore_quiet():
+    before = progress.is_quiet()
+    yield
+    progress.set_quiet(before)
+
+
+def test_a_bar_draws_on_a_terminal_and_only_there():
+    tty, pipe = FakeTerminal(), io.StringIO()
+    with progress.bar(10, "scanning things", stream=tty) as b:
+        b.update(10)
+    with progress.bar(10, "scanning things", stream=pipe) as b:
+        b.update(10)
+    assert "scanning things" in tty.getvalue()
+    assert pipe.getvalue() == ""
+
+
+def test_quiet_switches_every_bar_off():
+    tty = FakeTerminal()
+    progress.set_quiet(True)
+    assert not progress.enabled(tty)
+    with progress.bar(5, "quiet work", stream=tty) as b:
+        b.update(5)
+    assert tty.getvalue() == ""
+    # one call may still ask for its bar, or refuse it while the rule would draw it
+    assert progress.enabled(tty, quiet=False)
+    progress.set_quiet(False)
+    assert not progress.enabled(tty, quiet=True)
+
+
+def test_a_closed_stream_is_not_a_terminal():
+    s = FakeTerminal()
+    s.close()
+    assert not progress.enabled(s)
+
+
+def test_monte_carlo_shows_its_bar_on_a_terminal(cartpole_certified, monkeypatch):
+    from lmict.symbolic.montecarlo import monte_carlo
+
+    tty = FakeTerminal()
+    monkeypatch.setattr(sys, "stderr", tty)
+    rep = monte_carlo(cartpole_certified, n=4, t_final=0.05, seed=0)
+    assert rep.n_violations == 0
+    assert "Monte Carlo 4 x 0.05 s" in tty.getvalue()
