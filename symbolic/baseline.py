@@ -20,7 +20,7 @@ from scipy.linalg import solve_continuous_are
 
 from .controller import Controller
 from .errors import BaselineError  # noqa: F401  (re-exported)
-from .montecarlo import integrate_batch
+from .montecarlo import integrate_batch, tau_unit
 from .simulation import Scenario, Trajectory, default_scenario, run_scenario
 
 log = logging.getLogger(__name__)
@@ -153,14 +153,16 @@ def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, 
 
 
 def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR | None = None,
-            n_region: int = 300, region_t: float = 10.0, region_scale: float = 0.5, **scenario_kw) -> dict:
+            n_region: int = 300, region_t: float = 10.0, region_scale: float = 0.5, pdc: Trajectory | None = None,
+            **scenario_kw) -> dict:
     """PDC vs LQR on a scenario (default :func:`~lmict.symbolic.simulation.default_scenario`) and on a box
-    sample."""
+    sample.  ``pdc``: the PDC's run of the same scenario with the same options, if already simulated."""
     scen = scenario or default_scenario(ctrl)
-    base = baseline or lqr(ctrl, scenario=scen)
+    base = baseline or lqr(ctrl, scenario=scen,
+                           match_peak=float(np.max(np.abs(pdc.tau[pdc.t <= 1.0]))) if pdc is not None else None)
     rows = {}
     for name, law, fun in (("PDC", None, None), ("LQR", base.law, base.function())):
-        tr = run_scenario(ctrl, scen, law=law, **scenario_kw)
+        tr = pdc if (name == "PDC" and pdc is not None) else run_scenario(ctrl, scen, law=law, **scenario_kw)
         m = scenario_metrics(tr, ctrl)
         if n_region:
             m["region_fraction"] = region_fraction(ctrl, fun, n=n_region, t_final=region_t,
@@ -168,12 +170,14 @@ def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR
         rows[name] = m
     return {"rows": rows, "lqr": {"R": base.R.tolist(), "K": base.K.tolist(),
                                   "poles": [[p.real, p.imag] for p in base.closed_loop_poles]},
-            "scenario": scen.label, "n_region": n_region, "region_t": region_t, "region_scale": region_scale}
+            "scenario": scen.label, "n_region": n_region, "region_t": region_t, "region_scale": region_scale,
+            "tau_unit": tau_unit(ctrl)}
 
 
 def format_comparison(cmp: dict) -> str:
     """A readable table of :func:`compare`'s result."""
-    cols = [("settling_time_s", "settling [s]", "{:.3f}"), ("peak_tau", "peak |tau|", "{:.3f}"),
+    unit = f" [{cmp['tau_unit']}]" if cmp.get("tau_unit") else ""
+    cols = [("settling_time_s", "settling [s]", "{:.3f}"), ("peak_tau", f"peak |tau|{unit}", "{:.3f}"),
             ("recovery_time_s", "recovery [s]", "{:.3f}"), ("region_fraction", "box converges", "{:.1%}")]
     head = f"{'law':<6}" + "".join(f"{c[1]:>15}" for c in cols)
     out = [head, "-" * len(head)]
@@ -184,16 +188,22 @@ def format_comparison(cmp: dict) -> str:
             blank = v is None or (isinstance(v, float) and math.isnan(v))
             cells.append(f"{'-' if blank else fmt.format(v):>15}")
         out.append(f"{name:<6}" + "".join(cells))
-    pdc = cmp["rows"]["PDC"]
-    rec = (f"recovery measured from the end of the disturbance (t = {pdc['disturbance_end']:g} s)"
-           if pdc.get("disturbance_end") is not None else "no disturbance, so no recovery time")
-    out.append(f"Scenario: {cmp.get('scenario', '')}. LQR: Q = I on ebar, R = {np.ravel(cmp['lqr']['R'])[0]:.4g} "
-               "(|K x0| matched to the PDC peak); "
-               f"settling: 2 % band of {pdc['coordinate']}; {rec}; 'box converges': {cmp['n_region']} "
-               f"states uniform in {cmp['region_scale']:g} x the box, saturation on, "
-               f"|x({cmp['region_t']:g} s)|inf <= 1e-3")
+    out.append(comparison_notes(cmp))
     return "\n".join(out)
 
 
-__all__ = ["LQR", "BaselineError", "compare", "format_comparison", "linearize", "lqr", "region_fraction",
-           "scenario_metrics"]
+def comparison_notes(cmp: dict) -> str:
+    """What each column of :func:`format_comparison` measures."""
+    pdc = cmp["rows"]["PDC"]
+    rec = (f"recovery measured from the end of the disturbance (t = {pdc['disturbance_end']:g} s)"
+           if pdc.get("disturbance_end") is not None else "no disturbance, so no recovery time")
+    unit = f" [{cmp['tau_unit']}]" if cmp.get("tau_unit") else ""
+    return (f"Scenario: {cmp.get('scenario', '')}. LQR: Q = I on ebar, R = {np.ravel(cmp['lqr']['R'])[0]:.4g} "
+            f"(|K x0| matched to the PDC peak); peak |tau|{unit} on the scenario; "
+            f"settling: 2 % band of {pdc['coordinate']}; {rec}; 'box converges': the fraction of {cmp['n_region']} "
+            f"error states drawn uniformly in {cmp['region_scale']:g} x the box (every coordinate), saturation on, "
+            f"with |x({cmp['region_t']:g} s)|inf <= 1e-3 (a different measure from the stabilized-region grid)")
+
+
+__all__ = ["LQR", "BaselineError", "compare", "comparison_notes", "format_comparison", "linearize", "lqr",
+           "region_fraction", "scenario_metrics"]

@@ -139,6 +139,13 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
     return X, alive
 
 
+def tau_unit(ctrl: Controller) -> str:
+    """The unit of tau when every actuator shares one (else empty)."""
+    p = ctrl.plant
+    us = {p.units.force(p.names[r]) for r in ctrl.inversion.rows_a}
+    return us.pop() if len(us) == 1 else ""
+
+
 # ----------------------------------------------------------------------------- sampling
 def sample_ellipsoid(P: np.ndarray, n: int, rng: np.random.Generator, *, boundary_fraction: float = 0.5,
                      level: float = 1.0 - 1e-9) -> tuple[np.ndarray, np.ndarray]:
@@ -204,6 +211,7 @@ class MCReport:
     violations: tuple[Violation, ...]
     wall_time: float
     mode: str = ""
+    tau_unit: str = ""
 
     @property
     def n_violations(self) -> int:
@@ -220,31 +228,38 @@ class MCReport:
                                 "max_output": v.max_output,
                                 "status_steps": v.status_steps, "final_norm": v.final_norm}
                                for v in self.violations],
-                "wall_time_s": self.wall_time}
+                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit}
 
-    def __str__(self) -> str:
+    def rows(self) -> list[tuple[str, int, str]]:
+        """(check, trajectories that passed it, the worst value seen), one per claim checked."""
         c, w = self.counts, self.worst
-        rows = [
+        u = f" {self.tau_unit}" if self.tau_unit else ""
+        return [
             ("converged (|e(T)|inf <= tol)", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} "
                                                            f"(tol {self.converge_tol:.3g})"),
             ("V non-increasing", c["monotone"], f"max V(k+1)/V(k) = {w['monotone_ratio']:.8f}"),
             ("V <= V0 e^{-2 alpha t}", c["decay"], f"max ratio = {w['decay_ratio']:.8f}"),
-            ("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f}"
-                                            + (f" (limit {max(self.tau_max):g})" if self.tau_max else "")),
+            ("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f}{u}"
+                                            + (f" (limit {max(self.tau_max):g}{u})" if self.tau_max else "")),
             ("|C e| <= lambda", c["output"], f"max |Ce|/lambda = {w['max_output']:.4f}"),
             ("status == 0 throughout", c["status"], f"{w['status_steps']} steps with status != 0"),
         ]
-        out = [f"Monte Carlo ({self.mode} design, certified = {self.certified}): {self.n} initial states in "
+
+    def __str__(self) -> str:
+        what = "certified" if self.certified else "NOT certified"
+        out = [f"Monte Carlo ({self.mode} mode, {what} design): {self.n} initial states in "
                f"e'Pe <= 1 ({self.n_boundary} on the boundary), {self.t_final:g} s at dt = {self.dt:g} s, "
                f"RK4, no saturation, {self.wall_time:.1f} s wall",
                f"  {'check':<32}{'passed':>10}   worst"]
-        for name, k, s in rows:
+        for name, k, s in self.rows():
             out.append(f"  {name:<32}{f'{k}/{self.n}':>10}   {s}")
         out.append(f"  violations: {self.n_violations}")
         for v in self.violations[:20]:
             out.append(f"    {v}")
         if self.n_violations > 20:
             out.append(f"    ... {self.n_violations - 20} more (see to_dict())")
+        out.append("  (a sample can only find a counterexample; what holds for every start is what the "
+                   "certificate proves)")
         return "\n".join(out)
 
 
@@ -334,7 +349,7 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                    tau_max=tuple(tmax.tolist()) if tmax is not None else None, output_bounds=tuple(lams),
                    converge_tol=tol, certified=bool(d.certificate.certified),
                    counts={k: int(np.sum(v)) for k, v in ok.items()}, worst=worst, violations=tuple(viol),
-                   wall_time=wall, mode=d.spec.mode)
+                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl))
     log.info("Monte Carlo: %d trajectories in %.1f s, %d violations", n, wall, len(viol))
     return rep
 
@@ -356,13 +371,21 @@ class Region:
 
     @property
     def fraction(self) -> float:
+        """Fraction of the grid points that converge."""
         return float(np.mean(self.converged))
 
+    def measure(self) -> str:
+        """What :attr:`fraction` counts, in words."""
+        g = self.converged.shape
+        ext = self.info.get("extent", 1.0)
+        tol = self.info.get("tol", 1e-3)
+        return (f"a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({self.names[0]}, {self.names[1]}) plane, "
+                f"other coordinates 0; a point converges when |ebar({self.t_final:g} s)|inf <= {tol:g} "
+                f"(saturation {'on' if self.saturate else 'off'})")
+
     def __str__(self) -> str:
-        return (f"stabilized region in ({self.names[0]}, {self.names[1]}): {self.fraction:.1%} of "
-                f"{self.converged.size} grid points converge in {self.t_final:g} s "
-                f"(saturation {'on' if self.saturate else 'off'}); certified ellipsoid covers "
-                f"{np.mean(self.in_ellipsoid):.1%}; converged outside it: "
+        return (f"stabilized region: {self.fraction:.1%} of the points converge, on {self.measure()}; the certified "
+                f"ellipsoid covers {np.mean(self.in_ellipsoid):.1%} of them; converged outside it: "
                 f"{int(np.sum(self.converged & ~self.in_ellipsoid))}; not converged inside it: "
                 f"{int(np.sum(~self.converged & self.in_ellipsoid))}")
 
@@ -399,35 +422,66 @@ def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] =
     V = np.einsum("ki,ij,kj->k", E0, ctrl.design.P, E0).reshape(A.shape)
     names = ctrl.inversion.state_names
     return Region(plane=(i, j), names=(names[i], names[j]), a=a, b=b, converged=conv, in_ellipsoid=V <= 1.0,
-                  t_final=t_final, saturate=saturate)
+                  t_final=t_final, saturate=saturate, info={"extent": extent, "tol": tol, "grid": grid})
 
 
-def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str = "region.png", *,
+def region_figure(region: Region, ctrl: Controller, *, title: str | None = None):
+    """Converged grid points beside the certified ellipsoid's projection onto the plane (a
+    :class:`~lmict.symbolic.figures.Built`; render or save it, then close it)."""
+    from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
+    from .notation import axis_label, plain, tex
+
+    plant = ctrl.plant
+    coords = plant.names
+    tol = region.info.get("tol", 1e-3)
+    ext = region.info.get("extent", 1.0)
+    n0, n1 = region.names
+    which = "certified" if ctrl.design.certificate.certified else "NOT certified"
+    with style():
+        fig, ax = new_figure((5.6, 5.4))
+        A, B = np.meshgrid(region.a, region.b, indexing="ij")
+        conv = f"converges: $\\|\\bar{{e}}({region.t_final:g}\\,\\mathrm{{s}})\\|_\\infty \\leq$ {tol:g}"
+        ax.scatter(A[region.converged], B[region.converged], s=7, c="tab:green", label=conv)
+        ax.scatter(A[~region.converged], B[~region.converged], s=9, c="tab:red", marker="x",
+                   label="does not converge (or diverges)")
+        ex, ey = ellipse_points(ctrl.design.P, region.plane)
+        ax.plot(ex, ey, "k-", lw=1.5, label=f"projection of $\\bar{{e}}^TP\\bar{{e}} \\leq 1$ ({which})")
+        box_edges(ax, ctrl, region.plane)
+        ax.set_xlabel(axis_label(n0, plant.units, coords))
+        ax.set_ylabel(axis_label(n1, plant.units, coords))
+        g = region.converged.shape
+        ax.set_title(title or f"stabilized region on ({tex(n0, coords)}, {tex(n1, coords)}):\n"
+                              f"{region.fraction:.0%} of a {g[0]}x{g[1]} grid over {ext:g}x the box converges")
+        tidy_axes(ax)
+        outside_legend(fig, ax)
+    cap = (f"Initial error states on a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({plain(n0, coords)}, "
+           f"{plain(n1, coords)}) plane, the other coordinates 0, simulated for {region.t_final:g} s on the true "
+           f"plant (saturation {'on' if region.saturate else 'off'}). Green: |ē(T)|∞ ≤ {tol:g}; red crosses: not. "
+           f"{region.fraction:.1%} of the grid points converge. Black: the {which} ellipsoid projected onto the "
+           "plane (its slice, where the other coordinates are 0, lies inside it). Dashed: the box edges.")
+    return Built(f"region_{slug(n0)}_{slug(n1)}", fig, cap)
+
+
+def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str = "png") -> str:
+    """The default file name of the region plot on ``plane`` (``region_<i>_<j>.<fmt>``)."""
+    from .figures import check_format, slug
+
+    names = ctrl.inversion.state_names
+    return f"region_{slug(names[plane[0]])}_{slug(names[plane[1]])}.{check_format(fmt)}"
+
+
+def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | None = None, *, fmt: str = "png",
                 title: str | None = None) -> Path:
-    """Converged grid points beside the certified ellipsoid's projection onto the plane."""
-    import matplotlib
+    """Write :func:`region_figure` as ``name`` (default ``region_<i>_<j>.<fmt>``) into ``out``."""
+    from .figures import check_format, close, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .figures import ellipse_points, save_figure
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    A, B = np.meshgrid(region.a, region.b, indexing="ij")
-    ax.scatter(A[region.converged], B[region.converged], s=6, c="tab:green", label="converges")
-    ax.scatter(A[~region.converged], B[~region.converged], s=6, c="tab:red", marker="x", label="does not")
-    ex, ey = ellipse_points(ctrl.design.P, region.plane)
-    ax.plot(ex, ey, "k-", lw=1.5, label="certified e'Pe <= 1 (projection)")
-    ax.set_xlabel(region.names[0])
-    ax.set_ylabel(region.names[1])
-    ax.set_title(title or f"stabilized region, {region.fraction:.0%} of grid converges in "
-                          f"{region.t_final:g} s")
-    ax.legend(loc="upper right", fontsize=7)
-    fig.tight_layout()
-    path = save_figure(fig, out, name)
-    plt.close(fig)
-    return path
+    check_format(fmt)
+    built = region_figure(region, ctrl, title=title)
+    try:
+        return save_figure(built.fig, out, name or region_file_name(ctrl, region.plane, fmt))
+    finally:
+        close(built)
 
 
 __all__ = ["MCReport", "MonteCarloError", "Region", "Violation", "closed_loop_step", "integrate_batch",
-           "monte_carlo", "plot_region", "sample_ellipsoid", "stabilized_region"]
+           "monte_carlo", "plot_region", "region_figure", "region_file_name", "sample_ellipsoid", "stabilized_region"]

@@ -108,6 +108,17 @@ class PaperCase:
         return Scenario(e0=self.x0, t_final=self.t_final, actuator="voltage", disturbance=self.pulse,
                         saturate=True, label="the paper's scenario (Section 4)")
 
+    @property
+    def figure_captions(self) -> dict[str, tuple[str, str]]:
+        """Figs 2-6 of Section 4: figure key (a state of q = (theta, x), or the input) -> (file stem, wording).
+
+        For :func:`lmict.symbolic.figures.build_figures` when it draws the paper's own run."""
+        return {"theta": ("fig2_pole_angle", "Fig. 2: pole angle"),
+                "x": ("fig3_cart_position", "Fig. 3: cart position"),
+                "dtheta": ("fig4_pole_angular_velocity", "Fig. 4: pole angular velocity"),
+                "dx": ("fig5_cart_speed", "Fig. 5: cart speed"), "input_voltage": ("fig6_voltage", "Fig. 6: voltage"),
+                "input_torque": ("fig6_torque", "Fig. 6: torque")}
+
     def check_printed_design(self, poly: Polytope, spec: DesignSpec) -> str:
         """Re-check the printed P and F_j against lmict's paper-mode LMIs and the box (a readable report)."""
         from .certificate import tau_bound_for, verify

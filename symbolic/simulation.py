@@ -273,6 +273,7 @@ class Trajectory:
     motor: np.ndarray | None = None
     breakpoints: tuple[float, ...] = ()
     info: dict = field(default_factory=dict)
+    force_units: tuple[str, ...] = ()
 
     @property
     def q(self) -> np.ndarray:
@@ -294,14 +295,26 @@ class Trajectory:
         d.update({k: v for k, v in self.info.items() if isinstance(v, (int, float, str, bool, list))})
         return d
 
+    def outside(self) -> str:
+        """Where the run left the certified set (the box or the ellipsoid), in words; empty if never."""
+        out = np.flatnonzero(self.status != 0)
+        if out.size == 0:
+            return ""
+        ret = f", inside for good from t = {self.t[out[-1] + 1]:g} s" if out[-1] + 1 < len(self.t) else ""
+        return (f"outside the certified set (box or ellipsoid e'Pe <= 1) at {out.size} of {len(self.t)} samples, "
+                f"first at t = {self.t[out[0]]:g} s{ret}")
+
     def __str__(self) -> str:
         xf = self.x[-1]
+        us = set(self.force_units)
+        u = f" {us.pop()}" if len(us) == 1 and "" not in us else ""
         vmax = "" if self.v is None else f", max|v| = {np.nanmax(np.abs(self.v)):.4g} V"
+        where = self.outside() or "inside the certified set (box and ellipsoid) at every sample"
         return (f"Trajectory ({self.mode}, {self.actuator} actuator) t in [{self.t[0]:g}, {self.t[-1]:g}] s, "
-                f"{len(self.t)} samples: max|tau| = {np.max(np.abs(self.tau)):.4g}, "
-                f"max|tau_applied| = {np.max(np.abs(self.tau_applied)):.4g}{vmax}, "
-                f"V(0) = {self.V[0]:.4g}, V(end) = {self.V[-1]:.3g}, |x(end)| = {np.linalg.norm(xf):.3g}, "
-                f"status != 0 at {int(np.count_nonzero(self.status))} samples")
+                f"{len(self.t)} samples: max|tau| = {np.max(np.abs(self.tau)):.4g}{u}, "
+                f"max|tau_applied| = {np.max(np.abs(self.tau_applied)):.4g}{u}{vmax}, "
+                f"V(0) = {self.V[0]:.4g}, V(end) = {self.V[-1]:.3g}, |x(end)| = {np.linalg.norm(xf):.3g}; "
+                f"{where}")
 
 
 # ----------------------------------------------------------------------------- simulation
@@ -376,7 +389,8 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
                       mode=mode,
                       motor=XA[:, nx:] if nm else None,
                       breakpoints=tuple(getattr(disturbance, "breakpoints", ())),
-                      info={"rtol": rtol, "atol": atol, "saturate": saturate})
+                      info={"rtol": rtol, "atol": atol, "saturate": saturate},
+                      force_units=tuple(plant.units.force(plant.names[r]) for r in ctrl.inversion.rows_a))
 
 
 def _continuous(act, tau_of, w_of, xa0, t_final, nx, dt_out, rtol, atol, max_step, method, breaks):

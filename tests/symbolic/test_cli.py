@@ -124,7 +124,7 @@ def test_simulate_and_verify_commands(tmp_path, capsys):
                  "--plot", str(tmp_path / "fig"), "--grid", "7"]) == 0
     mc = json.loads(rep.read_text())
     assert mc["n_violations"] == 0 and mc["violations"] == [] and mc["n"] == 24
-    assert (tmp_path / "fig" / "region.png").stat().st_size > 1000
+    assert (tmp_path / "fig" / "region_e_theta_e_x.png").stat().st_size > 1000
 
 
 @pytest.mark.parametrize("body,phrase", [

@@ -122,13 +122,19 @@ def test_lqr_baseline_stabilizes_paper_scenario(ctrl, scenario):
 
 
 def test_paper_figures(ctrl, scenario, tmp_path):
-    paths = figures.paper_figures(scenario, ctrl, tmp_path)
+    """The paper's numbering only when asked for with the paper's captions; by coordinate otherwise."""
+    paths = figures.paper_figures(scenario, ctrl, tmp_path / "paper", captions=PAPER.figure_captions)
     names = {p.name for p in paths}
     for nm in ("fig2_pole_angle.png", "fig3_cart_position.png", "fig4_pole_angular_velocity.png",
                "fig5_cart_speed.png", "fig6_voltage.png", "lyapunov.png"):
         assert nm in names
     assert sum(nm.startswith("ellipsoid_") for nm in names) == 2
     assert all(p.stat().st_size > 5000 for p in paths)
+    assert [p.name for p in paths] == figures.figure_names(ctrl, voltage=True, captions=PAPER.figure_captions)
+    generic = [p.name for p in figures.paper_figures(scenario, ctrl, tmp_path / "generic", fmt="svg")]
+    assert generic == ["state_theta.svg", "state_x.svg", "state_dtheta.svg", "state_dx.svg", "input_voltage.svg",
+                       "lyapunov.svg", "ellipsoid_e_theta_e_x.svg", "ellipsoid_e_theta_de_theta.svg"]
+    assert not any("pole" in n or "cart" in n or n.startswith("fig") for n in generic)
 
 
 def test_ellipse_projection_is_the_shadow():
