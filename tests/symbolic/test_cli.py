@@ -152,3 +152,117 @@ def test_verify_with_the_compiled_c_controller(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "compiled C controller" in out
     assert json.loads(rep.read_text())["n_violations"] == 0
+
+
+# ------------------------------------------------------------------------------------------ help and conventions
+def _subparsers():
+    import argparse
+
+    from lmict.cli import build_parser
+
+    parser = build_parser()
+    yield "lmict", parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            yield from action.choices.items()
+
+
+def test_every_option_of_every_command_has_help():
+    import argparse
+
+    seen = 0
+    for name, p in _subparsers():
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                continue
+            text = (a.help or "").strip()
+            assert text and text != argparse.SUPPRESS, f"{name} {a.option_strings or a.dest} has no help"
+            assert len(text) >= 12, f"{name} {a.option_strings or a.dest}: help {text!r} says too little"
+            seen += 1
+    assert seen > 100
+
+
+def test_every_command_states_the_conventions_in_its_help(capsys):
+    names = [n for n, _ in _subparsers() if n != "lmict"]
+    assert {"model", "sector", "design", "simulate", "verify", "generate", "bench", "demo"} <= set(names)
+    for name in ["--help", *[f"{n} --help" for n in names]]:
+        assert main(name.split()) == 0
+        out = capsys.readouterr().out
+        for phrase in ("ebar = -Pi x", "commanded coordinates first", "sign flipped", "--x0-plant",
+                       "plant's own coordinate order", "units"):
+            assert phrase in out, f"lmict {name} does not state {phrase!r}"
+
+
+def test_simulate_states_its_default_start(capsys):
+    assert main(["simulate", "--help"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert "90% of the way to the certified ellipsoid's boundary" in out and "--x0-plant" in out
+
+
+@pytest.fixture(scope="module")
+def saved_design(tmp_path_factory):
+    from lmict.symbolic import controller_for, plants
+    from lmict.symbolic.designfile import save_design
+
+    return save_design(controller_for(plants.problem("cartpole")).design,
+                       tmp_path_factory.mktemp("design") / "d.json")
+
+
+def test_a_start_outside_the_certified_set_is_warned_about_in_both_coordinates(saved_design, capsys):
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--x0-plant=0.15,-0.3,0,0",
+                 "--t-final", "1"]) == 0
+    cap = capsys.readouterr()
+    assert "plant state x(0) = [theta = 0.15 rad, x = -0.3 m, dtheta = 0 rad/s, dx = 0 m/s]" in cap.out
+    assert "error state ebar(0) = [e_theta = -0.15 rad, e_x = 0.3 m" in cap.out
+    assert "the start lies outside the certified ellipsoid (V(0) = e'Pe =" in cap.err
+    assert "the certificate says nothing about this run" in cap.err
+    assert "outside the certified set (box or ellipsoid e'Pe <= 1) at" in cap.out and "first at t = 0 s" in cap.out
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--x0-plant=0.5,0,0,0",
+                 "--t-final", "0.2"]) == 0
+    err = capsys.readouterr().err
+    assert "outside the box where the sector model holds (e_theta = -0.5 outside [-0.2, 0.2])" in err
+
+
+def test_a_start_inside_is_not_warned_about(saved_design, capsys):
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--x0=-0.05,0.05,0,0", "--t-final", "1"]) == 0
+    cap = capsys.readouterr()
+    assert "warning" not in cap.err and "inside the certified set (box and ellipsoid) at every sample" in cap.out
+
+
+def test_simulate_plot_format_and_names_by_coordinate(saved_design, tmp_path, capsys):
+    figs = tmp_path / "figs"
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--scenario", "default", "--t-final", "1",
+                 "--plot", str(figs), "--format", "svg"]) == 0
+    out = capsys.readouterr().out
+    files = sorted(p.name for p in figs.iterdir() if not p.name.startswith("."))
+    assert files == sorted(["state_theta.svg", "state_x.svg", "state_dtheta.svg", "state_dx.svg", "input_torque.svg",
+                            "lyapunov.svg", "ellipsoid_e_theta_e_x.svg", "ellipsoid_e_theta_de_theta.svg"])
+    assert f"{len(files)} figures in {figs}" in out
+    # the library cart-pole's own (paper) run keeps the paper's numbering
+    paper = tmp_path / "paper"
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--t-final", "1", "--plot", str(paper)]) == 0
+    assert (paper / "fig2_pole_angle.png").is_file() and (paper / "fig6_voltage.png").is_file()
+
+
+def test_figures_are_checked_before_the_run(saved_design, tmp_path, capsys):
+    figs = tmp_path / "figs"
+    figs.mkdir()
+    (figs / "lyapunov.png").write_text("mine")
+    assert main(["simulate", "cartpole", "--design", str(saved_design), "--scenario", "default",
+                 "--plot", str(figs)]) == 2
+    cap = capsys.readouterr()
+    assert "OutputPathError" in cap.err and "lyapunov.png exists" in cap.err and "Trajectory" not in cap.out
+    assert (figs / "lyapunov.png").read_text() == "mine"
+
+
+@pytest.mark.needs_cc
+def test_demo_counts_the_figures_it_writes(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["-q", "demo", "--out", str(out), "--mc", "4", "--grid", "3", "--calls", "1000", "--lqr-n", "4",
+                 "--format", "svg"]) == 0
+    text = capsys.readouterr().out
+    figs = [p for p in (out / "figures").iterdir() if p.suffix == ".svg"]
+    paper = [p for p in (out / "figures_paper_mode").iterdir() if p.suffix == ".svg"]
+    assert not [p for p in (out / "figures").iterdir() if not p.name.startswith(".") and p.suffix != ".svg"]
+    assert f"{len(figs)} SVG figures of the certified design" in text and f"{len(paper)} of the paper-mode" in text
+    assert len(figs) == len(paper) + 1 == 9          # the region plot is the certified design's only

@@ -22,6 +22,7 @@ class FakeTerminal(io.StringIO):
 @pytest.fixture(autouse=True)
 def _restore_quiet():
     before = progress.is_quiet()
+    progress.set_quiet(False)
     yield
     progress.set_quiet(before)
 
@@ -62,4 +63,18 @@ def test_monte_carlo_shows_its_bar_on_a_terminal(cartpole_certified, monkeypatch
     monkeypatch.setattr(sys, "stderr", tty)
     rep = monte_carlo(cartpole_certified, n=4, t_final=0.05, seed=0)
     assert rep.n_violations == 0
+    assert "Monte Carlo 4 x 0.05 s" in tty.getvalue()
+
+
+def test_the_cli_quiet_flag_silences_the_bars(monkeypatch, tmp_path, capsys):
+    from lmict.cli import main
+    from lmict.symbolic import controller_for, plants
+    from lmict.symbolic.designfile import save_design
+
+    d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
+    tty = FakeTerminal()
+    monkeypatch.setattr(sys, "stderr", tty)
+    assert main(["-q", "verify", "cartpole", "--design", str(d), "-n", "4", "--t-final", "0.05"]) == 0
+    assert "Monte Carlo" not in tty.getvalue()
+    assert main(["verify", "cartpole", "--design", str(d), "-n", "4", "--t-final", "0.05"]) == 0
     assert "Monte Carlo 4 x 0.05 s" in tty.getvalue()

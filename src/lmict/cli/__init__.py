@@ -18,18 +18,34 @@ import logging
 import sys
 from collections.abc import Sequence
 
+from ..symbolic import progress
 from ..symbolic.errors import LmictError
+from ..symbolic.figures import FORMATS
 from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate, cmd_verify
 from .demo import cmd_demo
-from .options import MAX_CALLS, MAX_GRID, MAX_T_FINAL, MAX_TRAJECTORIES, SAMPLE_RATE_RANGE, add_problem_options, checked
+from .options import (
+    MAX_CALLS,
+    MAX_GRID,
+    MAX_T_FINAL,
+    MAX_TRAJECTORIES,
+    add_problem_options,
+    add_scenario_options,
+    checked,
+)
 
 CONVENTIONS = """conventions:
-  PLANT       a library name (see 'lmict plants') or path/to/file.py:function returning a Plant or a
-              DesignProblem
-  error state ebar = -Pi x: the commanded coordinates first, then the others, then the velocities in
-              the same order, sign flipped (ebar = q_d - q with q_d = 0); names e_<q> and de_<q>
-  --x0, --box, --output speak of ebar; --x0-plant and the generated C use x = [q; dq] in the plant's
-              own coordinate order
+  PLANT        a library name (see 'lmict plants') or path/to/file.py:function returning a Plant or a
+               DesignProblem
+  plant state  x = [q; dq] in the plant's own coordinate order (names <q> and d<q>): --x0-plant, the
+               trajectory JSON and the generated C use it
+  error state  ebar = -Pi x: the commanded coordinates first, then the others, then the velocities in
+               the same order, sign flipped (ebar = q_d - q with the target q_d = 0); names e_<q> and
+               de_<q>: --x0, --box and --output use it (e.g. --box e_theta:0.2 --x0=-0.1,0.1,0,0)
+  units        the plant's own (Plant(..., units={"x": "m", "theta": "rad"})); velocities per second;
+               generalized forces N on a coordinate in m, N·m on one in rad; times in s
+  CERTIFIED    printed only when every check of the certificate passed after the solver returned (exact
+               rational arithmetic, rigorous enclosures); a sample (verify) only finds
+               counterexamples
 exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified, 4 Monte-Carlo
   violations, 130 interrupted"""
 
@@ -53,12 +69,23 @@ def _json(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument("--json", metavar="FILE", help=f"write {what} as JSON to FILE")
 
 
+def _format(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--format", choices=FORMATS, default="png", help="file format of the figures (default png)")
+
+
+def _command(sub, name: str, help: str, description: str | None = None) -> argparse.ArgumentParser:
+    """A subcommand whose --help states its purpose and the conventions."""
+    return sub.add_parser(name, help=help, description=description or help, epilog=CONVENTIONS,
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="lmict", formatter_class=argparse.RawDescriptionHelpFormatter,
                      description="LMI computed-torque control of underactuated manipulators: model, certified "
                                  "design, simulation, C code.", epilog=CONVENTIONS)
     parser.add_argument("-v", "--verbose", action="store_true", help="log what each stage does")
-    parser.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="no progress bars (drawn on stderr, and only when stderr is a terminal)")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     _model_commands(sub)
     _simulation_commands(sub)
@@ -66,20 +93,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _model_commands(sub) -> None:
-    sub.add_parser("plants", help="list the plant library and the problems it suggests")
+def _design_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--design", metavar="FILE",
+                   help="a saved design JSON for PLANT (from 'lmict design --json'); without it, designed now")
 
-    p = sub.add_parser("model", help="print M, N, the blocks of (8) and the maps (9)-(10)")
+
+def _model_commands(sub) -> None:
+    _command(sub, "plants", "list the plant library and the problems it suggests")
+
+    p = _command(sub, "model", "print M, N, the blocks of (8) and the maps (9)-(10)",
+                 "Print the plant (coordinates with units, actuated rows, parameters, M(q), N(q, dq)) and its "
+                 "partial inversion for the chosen split: the blocks M11 .. N2 of (8), tau = gain u + offset "
+                 "(9) and the error dynamics (10).")
     _plant_arg(p)
     add_problem_options(p)
 
-    p = sub.add_parser("sector", help="sector model, rigorous bounds and polytope")
+    p = _command(sub, "sector", "sector model, rigorous bounds and polytope",
+                 "Factor the error dynamics exactly as A(z(e)) e + B(z(e)) u, enclose every z_j and the input map "
+                 "of (9) rigorously over the box, and print the polytope's vertices A_i, B_i.")
     _plant_arg(p)
     add_problem_options(p)
     _json(p, "the sector model, its bounds and vertices")
     _force(p)
 
-    p = sub.add_parser("design", help="certified PDC design by LMIs (12)-(13)")
+    p = _command(sub, "design", "certified PDC design by LMIs (12)-(13)",
+                 "Solve the LMIs (12)-(13) for P and the gains F_i, then re-check every claim independently of the "
+                 "solver; exits 3 when the design is not certified.")
     _plant_arg(p)
     add_problem_options(p)
     _json(p, "the design (the file that simulate/verify/generate --design read)")
@@ -87,74 +126,79 @@ def _model_commands(sub) -> None:
 
 
 def _simulation_commands(sub) -> None:
-
-    p = sub.add_parser("simulate", help="closed-loop simulation of the true plant")
+    p = _command(sub, "simulate", "closed-loop simulation of the true plant",
+                 "Simulate the true nonlinear plant under the controller. The start is, in this order: --x0 "
+                 "(error state) or --x0-plant (plant state); else, with --scenario suggested, the library's run "
+                 "(the paper's Section 4 for the cart-pole); else the design's x0; else 90%% of the way to the "
+                 "certified ellipsoid's boundary along the first error coordinate. The start is printed in both "
+                 "coordinates, with a warning when it lies outside the certified set.")
     _plant_arg(p)
-    p.add_argument("--design", metavar="FILE", help="a saved design JSON for PLANT (else designed now)")
+    _design_arg(p)
     add_problem_options(p)
-    p.add_argument("--scenario", choices=["suggested", "default"], default="suggested",
-                   help="suggested: the library's run (the paper's Section 4 for the cart-pole); default: from "
-                        "the design's x0, or 90%% of the certified ellipsoid along the first coordinate")
-    p.add_argument("--x0-plant", dest="x0_plant", metavar="Q1,...,DQ1,...",
-                   help="start from this plant state x = [q; dq] (the plant's coordinate order)")
-    p.add_argument("--t-final", type=checked(float, "--t-final", 0.0, MAX_T_FINAL, lo_open=True), dest="t_final",
-                   help="simulated time [s] (default: the scenario's)")
-    p.add_argument("--sample-rate", type=checked(float, "--sample-rate", *SAMPLE_RATE_RANGE), dest="sample_rate",
-                   help="zero-order hold at this rate [Hz] (sampled-data loop); default continuous time")
-    p.add_argument("--actuator", choices=["ideal", "voltage", "motor"],
-                   help="ideal torque, the paper's v = -tau/9.6 interface, or the paper's DC motor")
-    p.add_argument("--no-saturation", action="store_true", dest="no_saturation",
-                   help="do not clip the torque at tau_max")
-    p.add_argument("--plot", metavar="DIR", help="folder for the figures (Figs 2-6, V(t), ellipsoid)")
+    add_scenario_options(p)
+    p.add_argument("--plot", metavar="DIR", help="folder for the figures (each state, the input, V(t), the "
+                                                 "ellipsoid's projections)")
+    _format(p)
     _json(p, "the trajectory")
     _force(p)
 
-    p = sub.add_parser("verify", help="Monte-Carlo check of the certificate on the true plant")
+    p = _command(sub, "verify", "Monte-Carlo check of the certificate on the true plant",
+                 "Sample initial states in the certified ellipsoid (half on its boundary), integrate all of them "
+                 "on the true plant and check every claim at every step; exits 4 on a violation. A sample can "
+                 "only find a counterexample: the proof is the certificate.")
     _plant_arg(p)
-    p.add_argument("--design", metavar="FILE", help="a saved design JSON for PLANT (else designed now)")
+    _design_arg(p)
     add_problem_options(p)
     p.add_argument("-n", type=checked(int, "-n", 1, MAX_TRAJECTORIES), default=1000,
-                   help="number of trajectories (half start on the ellipsoid's boundary)")
+                   help="number of trajectories (half start on the ellipsoid's boundary; default 1000)")
     p.add_argument("--t-final", type=checked(float, "--t-final", 0.0, MAX_T_FINAL, lo_open=True), default=5.0,
-                   dest="t_final", help="simulated time per trajectory [s]")
-    p.add_argument("--seed", type=checked(int, "--seed", 0, 2**32 - 1), default=0, help="random seed (>= 0)")
-    p.add_argument("--plot", metavar="DIR", help="folder for the stabilized-region plot")
+                   dest="t_final", help="simulated time per trajectory [s] (default 5)")
+    p.add_argument("--seed", type=checked(int, "--seed", 0, 2**32 - 1), default=0,
+                   help="random seed of the sample (>= 0, default 0)")
+    p.add_argument("--plot", metavar="DIR", help="folder for the stabilized-region plot (a grid over 2x the box)")
     p.add_argument("--grid", type=checked(int, "--grid", 2, MAX_GRID), default=41,
-                   help="grid size of the stabilized-region estimate (with --plot)")
+                   help="points per axis of the stabilized-region grid (with --plot; default 41)")
+    _format(p)
     p.add_argument("--c", action="store_true", help="close the loop with the generated C controller (compiled now)")
     _json(p, "the Monte-Carlo report")
     _force(p)
 
 
 def _code_commands(sub) -> None:
-
-    p = sub.add_parser("generate", help="generate the C controller and its design JSON")
+    p = _command(sub, "generate", "generate the C controller and its design JSON",
+                 "Write the C controller (static memory, reentrant; x = [q; dq] in the plant's order) with its "
+                 "header, README and design JSON into --out. Refuses an uncertified design unless "
+                 "--allow-uncertified.")
     _plant_arg(p)
-    p.add_argument("--design", metavar="FILE", help="a saved design JSON for PLANT (else designed now)")
+    _design_arg(p)
     add_problem_options(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created; lmict writes only there)")
-    p.add_argument("--precision", choices=["double", "single"], default="double", help="floating type of the C")
+    p.add_argument("--precision", choices=["double", "single"], default="double",
+                   help="floating type of the C (default double)")
     p.add_argument("--allow-uncertified", action="store_true", dest="allow_uncertified",
                    help="generate an uncertified design (the files then claim no guarantee)")
     _force(p)
 
-    p = sub.add_parser("bench", help="latency of the generated C against baselines")
+    p = _command(sub, "bench", "latency of the generated C against baselines")
     _plant_arg(p)
-    p.add_argument("--design", metavar="FILE", help="a saved design JSON for PLANT (else designed now)")
+    _design_arg(p)
     add_problem_options(p)
     p.add_argument("--calls", type=checked(int, "--calls", 1000, MAX_CALLS), default=1_000_000,
-                   help="number of timed calls")
+                   help="number of timed calls of the C step (default 1e6)")
     _json(p, "the benchmark result")
     _force(p)
 
-    p = sub.add_parser("demo", help="the paper's cart-pole end to end (everything in --out)")
-    p.add_argument("--out", default="out", metavar="DIR", help="output folder")
+    p = _command(sub, "demo", "the paper's cart-pole end to end (everything in --out)")
+    p.add_argument("--out", default="out", metavar="DIR", help="output folder (default ./out)")
     p.add_argument("--mc", type=checked(int, "--mc", 1, MAX_TRAJECTORIES), default=300,
-                   help="Monte-Carlo trajectories")
+                   help="Monte-Carlo trajectories per design (default 300)")
     p.add_argument("--calls", type=checked(int, "--calls", 1000, MAX_CALLS), default=1_000_000,
-                   help="timed calls of the C benchmark")
+                   help="timed calls of the C benchmark (default 1e6)")
     p.add_argument("--grid", type=checked(int, "--grid", 2, MAX_GRID), default=21,
-                   help="grid size of the stabilized-region estimate")
+                   help="points per axis of the stabilized-region grid (default 21)")
+    p.add_argument("--lqr-n", dest="lqr_n", type=checked(int, "--lqr-n", 0, MAX_TRAJECTORIES), default=300,
+                   help="states of the LQR comparison's box sample (0: skip the sample; default 300)")
+    _format(p)
     _force(p)
 
 
@@ -171,6 +215,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(done.code or 0) if not isinstance(done.code, str) else 2
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    was_quiet = progress.is_quiet()
+    progress.set_quiet(args.quiet or was_quiet)
     try:
         return HANDLERS[args.command](args)
     except LmictError as err:
@@ -179,6 +225,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("lmict: interrupted", file=sys.stderr)
         return 130
+    finally:
+        progress.set_quiet(was_quiet)
 
 
 __all__ = ["CONVENTIONS", "build_parser", "main"]

@@ -106,27 +106,68 @@ def cmd_design(args: argparse.Namespace) -> int:
 
 def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem):
     """--x0 / --x0-plant, else the library's suggested scenario (the paper's for the cart-pole), else the
-    default one (the design's x0 or 90 % of the ellipsoid along the first coordinate)."""
+    default one (the design's x0 or 90 % of the ellipsoid along the first coordinate).
+
+    Returns (scenario, captions): the paper's figure wording when the run is the paper's own scenario (the
+    library entry's suggestion is the :class:`~lmict.symbolic.paper.PaperCase`), else None."""
     from dataclasses import replace
 
     from ..symbolic import plants
+    from ..symbolic.paper import PaperCase
     from ..symbolic.simulation import default_scenario
 
     suggested = plants.SUGGESTED.get(args.plant) if isinstance(args.plant, str) else None
     scen = suggested.scenario() if suggested is not None and hasattr(suggested, "scenario") else None
     if args.scenario == "default" or scen is None:
         scen = default_scenario(ctrl, t_final=args.t_final or 10.0)
-    if args.x0 is not None and args.x0_plant is not None:
+        suggested = None
+    if args.x0 not in (None, "none") and args.x0_plant is not None:
         raise CommandLineError("give --x0 (error state) or --x0-plant (plant state), not both")
-    if args.x0 is not None:
+    if args.x0 is not None and args.x0 != "none":
         e0 = parse_vector(args.x0, ctrl.inversion.state_names, "--x0")
         scen = replace(scen, e0=e0, label="from --x0")
+        suggested = None
     elif args.x0_plant is not None:
         x0 = np.array(parse_vector(args.x0_plant, ctrl.plant.state_names, "--x0-plant"))
         scen = replace(scen, e0=tuple(float(v) for v in ctrl.inversion.e_of_x(x0)), label="from --x0-plant")
+        suggested = None
     if args.t_final is not None:
         scen = replace(scen, t_final=args.t_final)
-    return scen
+    captions = suggested.figure_captions if isinstance(suggested, PaperCase) else None
+    return scen, captions
+
+
+def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str | None]:
+    """The start of a run in both coordinates, and a warning when it lies outside the certified set."""
+    inv = ctrl.inversion
+    x0 = inv.x_of_e(e0)
+    V0 = float(e0 @ ctrl.design.P @ e0)
+    units = ctrl.plant.units
+
+    def show(names, vals):
+        return ", ".join(f"{n} = {v + 0.0:.6g}{' ' + units.of(n) if units.of(n) else ''}"
+                         for n, v in zip(names, vals, strict=True))
+
+    line = (f"start ({label}): error state ebar(0) = [{show(inv.state_names, e0)}]; plant state x(0) = "
+            f"[{show(ctrl.plant.state_names, x0)}]; V(0) = e'Pe = {V0:.4g}")
+    box = ctrl.sector.box
+    faces = [f"{n} = {v:.4g} outside [{lo:g}, {hi:g}]" for n, v, lo, hi in
+             zip(box.names, e0, box.lower, box.upper, strict=True) if not lo <= v <= hi]
+    cert = ctrl.design.certificate
+    problems = []
+    if V0 > 1.0:
+        problems.append(f"outside the certified ellipsoid (V(0) = e'Pe = {V0:.4g} > 1)")
+    if faces:
+        problems.append("outside the box where the sector model holds (" + "; ".join(faces) + ")")
+    if problems:
+        warn = ("lmict: warning: the start lies " + " and ".join(problems) + ": the certificate says nothing "
+                "about this run (no guaranteed decay, torque bound or output bound); start inside, e.g. with "
+                "--x0 scaled down, for a certified run")
+    elif not cert.certified:
+        warn = "lmict: warning: the design is NOT certified: nothing is guaranteed about this run"
+    else:
+        warn = None
+    return line, warn
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
@@ -135,26 +176,30 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     target = _json_target(args)
     plots = _plot_dir(args)
     ctrl, problem = controller_of(args)
-    scen = _scenario(args, ctrl, problem)
+    scen, captions = _scenario(args, ctrl, problem)
     opts: dict = {"sample_rate": args.sample_rate}
     if args.actuator:
         opts["actuator"] = args.actuator
     if args.no_saturation:
         opts["saturate"] = False
-    e0 = np.asarray(scen.e0, float)
-    V0 = float(e0 @ ctrl.design.P @ e0)
-    print(f"initial error state ebar(0) = {np.round(e0, 6).tolist()} ({list(ctrl.inversion.state_names)}), "
-          f"{scen.label}; V(0) = e'Pe = {V0:.4g}")
-    if V0 > 1.0:
-        print(f"lmict: warning: the start lies OUTSIDE the certified ellipsoid (V(0) = {V0:.4g} > 1): the "
-              "certificate says nothing about this run", file=sys.stderr)
+    if plots is not None:
+        from ..symbolic.figures import figure_names
+
+        plots.check_all(figure_names(ctrl, args.format, captions=captions,
+                                     voltage=(args.actuator or scen.actuator) != "ideal"))
+    line, warn = start_report(ctrl, np.asarray(scen.e0, float), scen.label)
+    print(line)
+    if warn:
+        print(warn, file=sys.stderr)
     traj = run_scenario(ctrl, scen, **opts)
     print(traj)
     if plots is not None:
         from ..symbolic.figures import paper_figures
 
-        for p in paper_figures(traj, ctrl, plots):
+        paths = paper_figures(traj, ctrl, plots, fmt=args.format, captions=captions)
+        for p in paths:
             print(f"wrote {p}")
+        print(f"{len(paths)} figures in {plots.root}")
     _write_json(target, traj.to_dict(), "lmict-trajectory/1", args.force)
     return 0
 
@@ -169,18 +214,21 @@ def _c_law(ctrl: Controller, tmp: Path):
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    from ..symbolic.montecarlo import monte_carlo, plot_region, stabilized_region
+    from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
 
     target = _json_target(args)
     plots = _plot_dir(args)
     ctrl, _ = controller_of(args)
+    if plots is not None:
+        plots.check(region_file_name(ctrl, fmt=args.format))
     with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
         law = _c_law(ctrl, Path(tmpdir)) if args.c else None
         rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law)
     print(rep)
     if plots is not None:
         region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
-        print(f"wrote {plot_region(region, ctrl, plots)}")
+        print(region)
+        print(f"wrote {plot_region(region, ctrl, plots, fmt=args.format)}")
     _write_json(target, rep.to_dict(), "lmict-montecarlo/1", args.force)
     return 0 if rep.n_violations == 0 else 4
 

@@ -25,8 +25,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..codegen import build_shared, generate, load
     from ..codegen.bench import format_bench, run_bench
     from ..symbolic.baseline import compare, format_comparison
-    from ..symbolic.figures import paper_figures
-    from ..symbolic.montecarlo import monte_carlo, plot_region, stabilized_region
+    from ..symbolic.figures import figure_names, paper_figures
+    from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
     from ..symbolic.simulation import run_scenario
 
     out = OutputDir(args.out, force=args.force, what="--out")
@@ -55,15 +55,22 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(ctrl.polytope)
     print(ctrl.design)
     out.write("design_certified.json", canonical_json(design_to_dict(ctrl.design, "cartpole")))
+    scen = PAPER.scenario()
+    figs_dir.check_all([*figure_names(ctrl, args.format, voltage=scen.actuator != "ideal",
+                                      captions=PAPER.figure_captions), region_file_name(ctrl, fmt=args.format)])
+    paper_dir.check_all(figure_names(paper, args.format, voltage=scen.actuator != "ideal",
+                                     captions=PAPER.figure_captions))
 
     _section("4. Simulation of the true plant, the paper's scenario (Figs 2-6)")
-    scen = PAPER.scenario()
     traj = run_scenario(ctrl, scen)
     print(traj)
-    figs = paper_figures(traj, ctrl, figs_dir)
+    figs = paper_figures(traj, ctrl, figs_dir, fmt=args.format, captions=PAPER.figure_captions)
     out.write("trajectory_certified.json", json.dumps({"format": "lmict-trajectory/1",
                                                        **jsonable(traj.to_dict())}) + "\n")
-    paper_figures(run_scenario(paper, scen), paper, paper_dir)
+    paper_figs = paper_figures(run_scenario(paper, scen), paper, paper_dir, fmt=args.format,
+                               captions=PAPER.figure_captions)
+    print(f"wrote {len(figs)} figures of the certified design to {figs_dir.root} and {len(paper_figs)} of the "
+          f"paper-mode design to {paper_dir.root}")
 
     _section("5. Monte-Carlo check of the certificate")
     for name, c in (("certified", ctrl), ("paper mode", paper)):
@@ -71,11 +78,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
         print(f"--- {name} design")
         print(rep)
     region = stabilized_region(ctrl, grid=args.grid, plane=(0, 1), extent=2.0)
-    region_png = plot_region(region, ctrl, figs_dir, "region_e_theta_e_x.png")
-    print(f"wrote {region_png} (initial states that converge, beside the certified ellipsoid)")
+    print(region)
+    figs.append(plot_region(region, ctrl, figs_dir, fmt=args.format))
+    print(f"wrote {figs[-1]} (initial states that converge, beside the certified ellipsoid)")
 
     _section("6. Baseline: LQR on the linearization")
-    print(format_comparison(compare(ctrl, scen)))
+    print(format_comparison(compare(ctrl, scen, n_region=args.lqr_n, pdc=traj)))
 
     _section("7. C code: generate, compile, close the loop with it")
     for p in generate(ctrl, c_dir):
@@ -89,6 +97,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     res = run_bench(ctrl, n_calls=args.calls, reference=True)
     print(format_bench(res))
     out.write("bench.json", json.dumps({"format": "lmict-bench/1", **res}, indent=1, sort_keys=True) + "\n")
-    print(f"(all figures in {out.root / 'bench.json'})")
-    print(f"\nEverything is in {out.root.resolve()}: figures in {figs_dir.root.resolve()} ({len(figs) + 1} files)")
+    print(f"(all numbers in {out.root / 'bench.json'})")
+    print(f"\nEverything is in {out.root.resolve()}: {len(figs)} {args.format.upper()} figures of the certified "
+          f"design in {figs_dir.root.resolve()}, {len(paper_figs)} of the paper-mode design in "
+          f"{paper_dir.root.resolve()}")
     return 0

@@ -140,11 +140,32 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
                    help="bound on u: used as is in paper mode; in certified mode only a smaller one than derived")
     g.add_argument("--x0", metavar="E1,E2,...",
                    help="initial error state the certified ellipsoid must contain, in the error-state order "
-                        "(commanded coordinates first; ebar = -Pi x), or 'none'; write --x0=-0.1,0.1,0,0")
+                        "(commanded coordinates first; ebar = -Pi x), or 'none'; write --x0=-0.1,0.1,0,0 "
+                        "(simulate and report also start the run there)")
     g.add_argument("--output", action="append", metavar="NAME:BOUND",
                    help="constrained output |e_NAME| <= BOUND, e.g. e_x:0.4 (repeatable)")
     g.add_argument("--objective", choices=OBJECTIVES, help="what the LMI solve optimizes (default feasibility)")
     g.add_argument("--relaxation", choices=RELAXATIONS, help="relaxation of the PDC stability condition (12)")
+
+
+def add_scenario_options(p: argparse.ArgumentParser) -> None:
+    """The simulated run: its start, horizon, sampling and actuator (simulate, report)."""
+    p.add_argument("--scenario", choices=["suggested", "default"], default="suggested",
+                   help="suggested: the library's run (the paper's Section 4 for the cart-pole); default: from "
+                        "the design's x0, else 90%% of the way to the certified ellipsoid's boundary along the "
+                        "first error coordinate (--x0 / --x0-plant override both)")
+    p.add_argument("--x0-plant", dest="x0_plant", metavar="Q1,...,DQ1,...",
+                   help="start from this plant state x = [q; dq] in the plant's coordinate order and units "
+                        "(write --x0-plant=-0.1,... for a leading minus); --x0 gives the start as an error state")
+    p.add_argument("--t-final", type=checked(float, "--t-final", 0.0, MAX_T_FINAL, lo_open=True), dest="t_final",
+                   help="simulated time [s] (default: the scenario's; 10 s for the default scenario)")
+    p.add_argument("--sample-rate", type=checked(float, "--sample-rate", *SAMPLE_RATE_RANGE), dest="sample_rate",
+                   help="zero-order hold at this rate [Hz] (sampled-data loop); default continuous time")
+    p.add_argument("--actuator", choices=["ideal", "voltage", "motor"],
+                   help="ideal torque, the paper's v = -tau/9.6 interface, or the paper's DC motor (default: the "
+                        "scenario's)")
+    p.add_argument("--no-saturation", action="store_true", dest="no_saturation",
+                   help="do not clip the torque at tau_max")
 
 
 def state_names_of(problem: DesignProblem) -> tuple[str, ...]:
