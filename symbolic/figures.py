@@ -76,6 +76,7 @@ class Built:
     stem: str
     fig: object
     caption: str
+    title: str = ""
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,7 @@ class Rendered:
     ylabel: str
     legend: tuple[str, ...]
     caption: str
+    heading: str = ""
 
     @property
     def mime(self) -> str:
@@ -151,7 +153,7 @@ def rendered(built: Built, fmt: str, dpi: int = DPI) -> Rendered:
     legends = [t.get_text() for lg in fig.legends for t in lg.get_texts()]
     data = render(fig, fmt, dpi)
     return Rendered(f"{built.stem}.{fmt}", data, fmt, ax.get_title(), ax.get_xlabel(), ax.get_ylabel(),
-                    tuple(legends), built.caption)
+                    tuple(legends), built.caption, built.title)
 
 
 def close(built: Built) -> None:
@@ -247,11 +249,13 @@ def _state_figures(traj: Trajectory, ctrl: Controller, captions: Mapping) -> lis
         ax.set_ylabel(axis_label(nm, units, coords))
         if nm in captions:
             ax.set_title(f"{captions[nm][1]} {tex(nm, coords)} ({_run_words(traj)})")
+            title = f"{captions[nm][1]} {plain(nm, coords)}"
         else:
             ax.set_title(f"{tex(nm, coords)}(t) ({_run_words(traj)})")
+            title = f"{plain(nm, coords)}(t)"
         tidy_axes(ax)
         outside_legend(fig, ax)
-        out.append(Built("", fig, cap))
+        out.append(Built("", fig, cap, title))
     return out
 
 
@@ -301,7 +305,7 @@ def _input_figure(traj: Trajectory, ctrl: Controller, captions: Mapping) -> Buil
     ax.set_title(f"{words} ({_run_words(traj)})")
     tidy_axes(ax)
     outside_legend(fig, ax)
-    return Built("", fig, cap)
+    return Built("", fig, cap, words)
 
 
 def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
@@ -338,7 +342,7 @@ def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
            f"V = 1, {level}.")
     if traj.breakpoints:
         cap += f" Dotted grey: the disturbance is switched on and off at t = {_fmt_times(traj.breakpoints)}."
-    return Built("", fig, cap)
+    return Built("", fig, cap, "Lyapunov function V = ēᵀPē")
 
 
 def box_edges(ax, ctrl: Controller, plane: tuple[int, int]) -> list[float]:
@@ -377,7 +381,7 @@ def _ellipsoid_figure(traj: Trajectory, ctrl: Controller, plane: tuple[int, int]
     cap = (f"The {which} ellipsoid ēᵀPē ≤ 1 projected onto ({plain(enames[i], coords)}, "
            f"{plain(enames[j], coords)}) with the run's error trajectory (start: green dot). Dashed: the "
            "box edges, inside which the sector model and the bounds of (9) hold.")
-    return Built("", fig, cap)
+    return Built("", fig, cap, f"ellipsoid on ({plain(enames[i], coords)}, {plain(enames[j], coords)})")
 
 
 def build_figures(traj: Trajectory, ctrl: Controller, *, captions: Mapping | None = None) -> list[Built]:
@@ -389,7 +393,7 @@ def build_figures(traj: Trajectory, ctrl: Controller, *, captions: Mapping | Non
         out.append(_input_figure(traj, ctrl, caps))
         out.append(_lyapunov_figure(traj, ctrl))
         out += [_ellipsoid_figure(traj, ctrl, plane) for plane in _planes(ctrl.plant.n)]
-    return [Built(nm.rsplit(".", 1)[0], b.fig, b.caption) for nm, b in zip(names, out, strict=True)]
+    return [Built(nm.rsplit(".", 1)[0], b.fig, b.caption, b.title) for nm, b in zip(names, out, strict=True)]
 
 
 def render_figures(traj: Trajectory, ctrl: Controller, *, fmt: str = "svg",

@@ -459,7 +459,8 @@ def region_figure(region: Region, ctrl: Controller, *, title: str | None = None)
            f"plant (saturation {'on' if region.saturate else 'off'}). Green: |ē(T)|∞ ≤ {tol:g}; red crosses: not. "
            f"{region.fraction:.1%} of the grid points converge. Black: the {which} ellipsoid projected onto the "
            "plane (its slice, where the other coordinates are 0, lies inside it). Dashed: the box edges.")
-    return Built(f"region_{slug(n0)}_{slug(n1)}", fig, cap)
+    return Built(f"region_{slug(n0)}_{slug(n1)}", fig, cap,
+                 f"stabilized region on ({plain(n0, coords)}, {plain(n1, coords)})")
 
 
 def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str = "png") -> str:

@@ -118,12 +118,12 @@ def html_symbol(name: str, coordinates: Sequence[str] = ()) -> str:
             return f"<i>{base}{_DOT}</i>{sub_html}"
         return f"d{base}{sub_html}/dt"
     inner = f"<i>{base}</i>{sub_html}" if len(base) == 1 else f"{base}{sub_html}"
-    e = "ē" if kind == "e" else f"ē{_DOT}"
-    return f"<i>{e}</i><sub>{inner}</sub>"
+    return f"<i>ē</i><sub>{inner}</sub>" if kind == "e" else f"d<i>ē</i><sub>{inner}</sub>/dt"
 
 
 def plain(name: str, coordinates: Sequence[str] = ()) -> str:
-    """Unicode text of a name for titles and printouts: ``theta`` -> ``θ``, ``de_x`` -> ``ē̇_x``."""
+    """Unicode text of a name for titles and printouts: ``theta`` -> ``θ``, ``dtheta`` -> ``θ̇``,
+    ``de_x`` -> ``dē_x/dt``."""
     kind, q = _split_state(name, coordinates)
     base, subs = _parts(q)
     b = _uni_word(base)
@@ -132,7 +132,7 @@ def plain(name: str, coordinates: Sequence[str] = ()) -> str:
         return b + sub
     if kind == "dq":
         return f"{b}{_DOT}{sub}" if len(b) == 1 else f"d{b}{sub}/dt"
-    return ("ē" if kind == "e" else f"ē{_DOT}") + f"_{b}{sub}"
+    return f"ē_{b}{sub}" if kind == "e" else f"dē_{b}{sub}/dt"
 
 
 __all__ = ["GREEK_TEX", "axis_label", "html_symbol", "plain", "tex", "tex_force"]
