@@ -184,7 +184,7 @@ def test_every_option_of_every_command_has_help():
 
 def test_every_command_states_the_conventions_in_its_help(capsys):
     names = [n for n, _ in _subparsers() if n != "lmict"]
-    assert {"model", "sector", "design", "simulate", "verify", "generate", "bench", "demo"} <= set(names)
+    assert {"model", "sector", "design", "simulate", "verify", "generate", "bench", "demo", "report"} <= set(names)
     for name in ["--help", *[f"{n} --help" for n in names]]:
         assert main(name.split()) == 0
         out = capsys.readouterr().out

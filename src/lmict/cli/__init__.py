@@ -32,6 +32,7 @@ from .options import (
     add_scenario_options,
     checked,
 )
+from .report import REPORT_DESCRIPTION, add_report_command, cmd_report
 
 CONVENTIONS = """conventions:
   PLANT        a library name (see 'lmict plants') or path/to/file.py:function returning a Plant or a
@@ -44,7 +45,7 @@ CONVENTIONS = """conventions:
   units        the plant's own (Plant(..., units={"x": "m", "theta": "rad"})); velocities per second;
                generalized forces N on a coordinate in m, N·m on one in rad; times in s
   CERTIFIED    printed only when every check of the certificate passed after the solver returned (exact
-               rational arithmetic, rigorous enclosures); a sample (verify) only finds
+               rational arithmetic, rigorous enclosures); a sample (verify, report) only finds
                counterexamples
 exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified, 4 Monte-Carlo
   violations, 130 interrupted"""
@@ -121,7 +122,7 @@ def _model_commands(sub) -> None:
                  "solver; exits 3 when the design is not certified.")
     _plant_arg(p)
     add_problem_options(p)
-    _json(p, "the design (the file that simulate/verify/generate --design read)")
+    _json(p, "the design (the file that simulate/verify/generate/report --design read)")
     _force(p)
 
 
@@ -201,10 +202,13 @@ def _code_commands(sub) -> None:
     _format(p)
     _force(p)
 
+    add_report_command(_command(sub, "report", "one self-contained HTML page: model, design, proof, runs, C latency",
+                                REPORT_DESCRIPTION), _plant_arg, _design_arg, _force)
+
 
 HANDLERS = {"plants": cmd_plants, "model": cmd_model, "sector": cmd_sector, "design": cmd_design,
             "simulate": cmd_simulate, "verify": cmd_verify, "generate": cmd_generate, "bench": cmd_bench,
-            "demo": cmd_demo}
+            "demo": cmd_demo, "report": cmd_report}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
