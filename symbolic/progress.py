@@ -16,6 +16,7 @@ and ``close`` cost nothing and print nothing.
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import TextIO
 
@@ -56,8 +57,20 @@ def bar(total: int | None, desc: str, *, unit: str = "it", quiet: bool | None = 
     ``close()``.
     """
     s = sys.stderr if stream is None else stream
-    return tqdm(total=total, desc=desc, unit=unit, file=s, disable=not enabled(s, quiet), leave=leave,
-                dynamic_ncols=True, mininterval=0.2, smoothing=0.1)
+    on = enabled(s, quiet)
+    # follow the terminal's size; one that reports none (a bare pty: 0 x 0, where tqdm would hide the bar)
+    # gets 80 x 24
+    sized = on and min(_size(s)) > 0
+    return tqdm(total=total, desc=desc, unit=unit, file=s, disable=not on, leave=leave, dynamic_ncols=sized,
+                ncols=None if sized else 80, nrows=None if sized else 24, mininterval=0.2, smoothing=0.1)
+
+
+def _size(stream: TextIO) -> tuple[int, int]:
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):
+        return (0, 0)
+    return (size.columns, size.lines)
 
 
 __all__ = ["bar", "enabled", "is_quiet", "set_quiet"]

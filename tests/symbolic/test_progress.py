@@ -78,3 +78,23 @@ def test_the_cli_quiet_flag_silences_the_bars(monkeypatch, tmp_path, capsys):
     assert "Monte Carlo" not in tty.getvalue()
     assert main(["verify", "cartpole", "--design", str(d), "-n", "4", "--t-final", "0.05"]) == 0
     assert "Monte Carlo 4 x 0.05 s" in tty.getvalue()
+
+
+def test_a_bar_shows_on_a_pseudo_terminal_that_reports_no_size():
+    """A bare pty says 0 x 0; tqdm would hide the bar there (nrows -1), so bar() gives it 80 x 24."""
+    import os
+    import select
+
+    master, slave = os.openpty()
+    try:
+        with os.fdopen(slave, "w", closefd=False) as tty:
+            with progress.bar(3, "on a pty", stream=tty) as b:
+                b.update(3)
+            tty.flush()
+        got = b""
+        while b"on a pty" not in got and select.select([master], [], [], 10.0)[0]:   # a guard, not a timing check
+            got += os.read(master, 4096)
+        assert b"on a pty" in got
+    finally:
+        os.close(master)
+        os.close(slave)
