@@ -127,8 +127,9 @@ def outside_legend(fig, ax) -> None:
     """The legend below the axes (never on the data, the bounds or the box lines)."""
     handles, labels = ax.get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="outside lower center", ncols=min(2, len(handles)), frameon=False,
-                   fontsize=8)
+        wide = max(len(lb) for lb in labels) > 60        # two such entries side by side would not fit
+        fig.legend(handles, labels, loc="outside lower center", ncols=1 if wide else min(2, len(handles)),
+                   frameon=False, fontsize=8)
 
 
 def render(fig, fmt: str, dpi: int = DPI) -> bytes:
@@ -312,7 +313,9 @@ def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
     cert = ctrl.design.certificate
     alpha = float(ctrl.design.spec.alpha)
     V0 = float(traj.V[0])
-    covered = cert.certified and V0 <= 1.0 and traj.mode == "continuous"
+    # the certificate covers a continuous-time loop with the torque applied as commanded (the voltage
+    # interface is that torque scaled), from inside the ellipsoid, up to the first disturbance
+    covered = cert.certified and V0 <= 1.0 and traj.mode == "continuous" and traj.actuator != "motor"
     fig, ax = new_figure((6.4, 3.6))
     V = np.maximum(traj.V, 1e-300)
     ax.semilogy(traj.t, V, lw=1.2, label="$V = \\bar{e}^TP\\bar{e}$ along the run")
@@ -321,11 +324,13 @@ def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
     if covered:
         why = "certified decay"
     elif not cert.certified:
-        why = "aimed-at decay, NOT certified: the design's certificate fails"
+        why = "aimed at, NOT certified"
     elif V0 > 1.0:
-        why = "not guaranteed: the start lies outside the certified ellipsoid"
+        why = "not guaranteed: the start lies outside the ellipsoid"
+    elif traj.actuator == "motor":
+        why = "not covered: torque applied through the motor"
     else:
-        why = "continuous-time bound; this run is sampled, so it is not covered"
+        why = "not covered: this run is sampled"
     ax.semilogy(traj.t[sel], V0 * np.exp(-2 * alpha * traj.t[sel]), "k--", lw=0.9,
                 label=f"$V(0)e^{{-2\\alpha t}}$, $\\alpha$ = {alpha:g} 1/s ({why})")
     level = "boundary of the certified ellipsoid" if cert.certified else "the design's ellipsoid (not certified)"

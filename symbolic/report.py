@@ -71,6 +71,7 @@ def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plan
     opts = dict(sim_options or {})
     times: dict[str, float] = {}
     t0 = time.perf_counter()
+    log.info("report: simulating %s", scenario.label or "the run")
     traj = run_scenario(ctrl, scenario, **opts)
     figs = tuple(render_figures(traj, ctrl, fmt=fmt, captions=captions))
     times["simulation and figures"] = time.perf_counter() - t0
@@ -98,6 +99,7 @@ def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plan
     except BaselineError as err:
         cmp_err = f"n/a: the LQR baseline could not be formed ({err})"
     times["LQR comparison"] = time.perf_counter() - t0
+    log.info("report: %s", ", ".join(f"{k} {v:.1f} s" for k, v in times.items()))
     return ReportData(ctrl=ctrl, problem=problem, plant_ref=plant_ref, design_source=design_source,
                       scenario=scenario, start=start, start_warning=start_warning, trajectory=traj, figures=figs,
                       mc=mc, region=region, region_figure=region_fig, comparison=cmp, comparison_error=cmp_err,

@@ -187,6 +187,26 @@ def test_an_uncertified_design_never_calls_its_ellipsoid_certified(cartpole_pape
             figures.close(b)
 
 
+@pytest.mark.parametrize("opts,why", [({"sample_rate": 200.0}, "this run is sampled"),
+                                      ({"actuator": "motor"}, "through the motor"),
+                                      ({"e0": (-0.3, 0.3, 0.0, 0.0)}, "the start lies outside")])
+def test_the_decay_bound_is_called_certified_only_for_runs_the_certificate_covers(cartpole_certified, opts, why):
+    from dataclasses import replace
+
+    scen = replace(simulation.default_scenario(cartpole_certified, t_final=1.0), **{k: v for k, v in opts.items()
+                                                                                   if k == "e0"})
+    traj = simulation.run_scenario(cartpole_certified, scen, **{k: v for k, v in opts.items() if k != "e0"})
+    built = _built(traj, cartpole_certified)
+    try:
+        b = next(x for x in built if x.stem == "lyapunov")
+        legend = " ".join(t.get_text() for lg in b.fig.legends for t in lg.get_texts())
+        assert why in legend and "certified decay" not in legend
+        assert_clean_layout(b.fig)
+    finally:
+        for x in built:
+            figures.close(x)
+
+
 def test_region_plot_states_its_measure(cartpole_certified):
     reg = stabilized_region(cartpole_certified, grid=5, t_final=1.0, extent=2.0)
     b = region_figure(reg, cartpole_certified)
