@@ -111,6 +111,8 @@ def _settle(t: np.ndarray, y: np.ndarray, band: float, t0: float, t1: float) -> 
     """First time in [t0, t1] after which |y| stays <= band up to t1 (nan if never)."""
     sel = (t >= t0) & (t <= t1)
     ts, ys = t[sel], np.abs(y[sel])
+    if ts.size == 0:
+        return math.nan
     out = np.flatnonzero(ys > band)
     if out.size == 0:
         return float(ts[0])

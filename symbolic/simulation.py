@@ -388,7 +388,7 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
                       torque_rows=tuple(ctrl.inversion.rows_a), actuator=actuator,
                       mode=mode,
                       motor=XA[:, nx:] if nm else None,
-                      breakpoints=tuple(getattr(disturbance, "breakpoints", ())),
+                      breakpoints=tuple(b for b in getattr(disturbance, "breakpoints", ()) if 0.0 < b < t_final),
                       info={"rtol": rtol, "atol": atol, "saturate": saturate},
                       force_units=tuple(plant.units.force(plant.names[r]) for r in ctrl.inversion.rows_a))
 

@@ -149,3 +149,12 @@ def test_ellipse_projection_is_the_shadow():
     E, _ = sample_ellipsoid(P, 2000, rng, boundary_fraction=1.0)
     Y = E[:, [0, 2]]
     assert np.all(np.einsum("ki,ij,kj->k", Y, np.linalg.inv(S), Y) <= 1.0 + 1e-9)
+
+
+def test_a_run_that_ends_before_the_disturbance_has_no_disturbance_edges(ctrl):
+    """The paper's pulse starts at 8 s: a 3 s run has no edges to draw and no recovery time, and compares."""
+    tr = paper_scenario(ctrl, t_final=3.0)
+    assert tr.breakpoints == ()
+    m = baseline.scenario_metrics(tr, ctrl)
+    assert math.isnan(m["recovery_time_s"]) and m["disturbance_end"] is None
+    assert math.isfinite(m["settling_time_s"])
