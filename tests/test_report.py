@@ -58,7 +58,7 @@ def check_in_browser(page: Path, name: str, n_figures: int) -> str:
 
 def test_report_cartpole_is_one_self_contained_page_that_renders(tmp_path, capsys):
     out = tmp_path / "rep"
-    assert main(["-q", "report", "cartpole", "--out", str(out), *FAST]) == 0
+    assert main(["-q", "report", "cartpole", "--out", str(out), *FAST, "--t-final", "9"]) == 0   # pulse at 8 s
     printed = capsys.readouterr().out
     page = out / "report.html"
     html = page.read_text(encoding="utf-8")
@@ -77,7 +77,7 @@ def test_report_cartpole_is_one_self_contained_page_that_renders(tmp_path, capsy
 def test_an_uncertified_design_says_so_and_claims_nothing(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["-q", "report", "cartpole", "--mode", "paper", "--out", str(out), "--no-bench", "--mc", "40",
-                 "--mc-t-final", "2", "--grid", "0", "--lqr-n", "0"]) == 0
+                 "--mc-t-final", "2", "--grid", "0", "--lqr-n", "0", "--t-final", "3"]) == 0
     assert "design NOT CERTIFIED" in capsys.readouterr().out
     html = (out / "report.html").read_text(encoding="utf-8")
     check_self_contained(html)
