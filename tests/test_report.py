@@ -99,6 +99,14 @@ def test_report_refuses_to_overwrite_before_any_work(tmp_path, capsys):
     assert (out / "report.html").read_text() == "mine" and not (out / "design.json").exists()
 
 
+def test_a_malformed_start_is_refused_before_the_design(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["report", "cartpole", "--out", str(out), "--x0-plant=1,2,3"]) == 2
+    err = capsys.readouterr().err
+    assert "CommandLineError: --x0-plant has 3 entries; give 4 in the order ['theta', 'x', 'dtheta', 'dx']" in err
+    assert not (out / "design.json").exists()
+
+
 def test_report_without_a_compiler_says_na(tmp_path, monkeypatch, capsys):
     from lmict.codegen import build
 

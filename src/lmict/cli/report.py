@@ -64,19 +64,22 @@ def cmd_report(args: argparse.Namespace) -> int:
     from .. import __version__
     from ..symbolic.designfile import canonical_json, design_to_dict
     from ..symbolic.report import gather, render_html
-    from .commands import _scenario, controller_of, start_report
+    from .commands import _scenario, controller_of, problem_of, start_report
+    from .options import parse_vector
 
     out = OutputDir(args.out, force=args.force, what="--out")
     out.check_all(["report.html"] + ([] if args.design else ["design.json"]))
+    if args.x0_plant is not None:          # the start's form is checked before the design is made
+        parse_vector(args.x0_plant, problem_of(args).plant.state_names, "--x0-plant")
     t0 = time.perf_counter()
     ctrl, problem = controller_of(args)
     t_design = time.perf_counter() - t0
+    scen, captions = _scenario(args, ctrl, problem)
     if args.design:
         source = f"loaded from {args.design} and re-certified"
     else:
         out.write("design.json", canonical_json(design_to_dict(ctrl.design, args.plant, problem.factorization_ref)))
         source = f"made now in {t_design:.1f} s (saved as {out.root / 'design.json'})"
-    scen, captions = _scenario(args, ctrl, problem)
     opts: dict = {"sample_rate": args.sample_rate}
     if args.actuator:
         opts["actuator"] = args.actuator
