@@ -213,7 +213,7 @@ def certificate_items(ctrl: Controller) -> list[dict]:
     if spec.x0 is not None:
         items.append({"what": f"x(0) in the ellipsoid (ē(0) = {list(spec.x0)})", "ok": c.x0_level <= 1.0,
                       "margin": f"ē(0)ᵀPē(0) = {c.x0_level:.6f} ({1 - c.x0_level:+.4g} to spare)",
-                      "how": "ē(0)ᵀPē(0) ≤ 1 in floating point; the LMI [1, ē(0)ᵀ; ē(0), X] ⪰ 0 of (13) is among "
+                      "how": "ē(0)ᵀPē(0) ≤ 1 in floating point; the LMI [1, ē(0)ᵀ; ē(0), X] ≻ 0 of (13) is among "
                              "the exact LMI checks"})
     return items
 
