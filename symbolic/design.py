@@ -17,6 +17,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from typing import Any
 
 import numpy as np
 
@@ -89,6 +90,8 @@ class Design:
     lmi_sizes: tuple[int, ...] = ()
     timings: dict = field(default_factory=dict)
     notes: tuple[str, ...] = field(default_factory=tuple)
+    #: the sampled-data certificate (:class:`~lmict.symbolic.sampled.SampledCertificate`) when one was asked for
+    sampled: Any = None
 
     @property
     def plant(self):
@@ -118,6 +121,8 @@ class Design:
             out.append(f"  x0' P x0 = {c.x0_level:.6f} ({'inside' if c.x0_level <= 1 else 'OUTSIDE'} the ellipsoid)")
         out.append(f"  CERTIFIED: {c.certified}")
         out += [f"  note: {t}" for t in (*c.notes, *self.notes)]
+        if self.sampled is not None:
+            out.append(str(self.sampled))
         return "\n".join(out)
 
 

@@ -78,6 +78,8 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
         "certificate": {**design.certificate.to_dict(), "checks": [c.to_dict() for c in design.certificate.checks]},
         "lmis": {"count": design.n_lmis, "sizes": list(design.lmi_sizes), "solve_time_s": design.solve_time},
     })
+    if design.sampled is not None:
+        d["sampled"] = design.sampled.to_dict()
     return d
 
 
@@ -253,7 +255,34 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
-    return assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
+    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
+    if "sampled" in d:
+        design = _recheck_sampled(d["sampled"], design, where)
+    return design
+
+
+def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
+    """A saved sampled-data claim is recomputed, never trusted: it must agree with the file's own claim."""
+    from dataclasses import replace
+
+    from .sampled import certify_sampled
+
+    if not isinstance(saved, Mapping):
+        raise DesignFileError(f"{where}: 'sampled' must be an object")
+    h = saved.get("sample_period")
+    if h is not None and not (isinstance(h, (int, float)) and not isinstance(h, bool) and math.isfinite(h)
+                              and 0 < h <= 10):
+        raise DesignFileError(f"{where}: sampled.sample_period {h!r} is not a period in (0, 10] s")
+    try:
+        cert = certify_sampled(Controller(design), None if h is None else float(h))
+    except LmictError as err:
+        raise DesignFileError(f"{where}: the sampled-data claim cannot be re-checked: {err}") from None
+    if saved.get("certified") is not cert.certified or not (
+            isinstance(saved.get("h_star"), (int, float)) and abs(saved["h_star"] - cert.h_star) <= 1e-9 * cert.h_star):
+        raise DesignFileError(f"{where}: the sampled-data claim (h* = {saved.get('h_star')!r}, certified = "
+                              f"{saved.get('certified')!r}) differs from the re-check (h* = {cert.h_star!r}, certified "
+                              f"= {cert.certified}); the file was edited or the plant changed. Re-run the design.")
+    return replace(design, sampled=cert)
 
 
 def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,

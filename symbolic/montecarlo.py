@@ -71,21 +71,38 @@ def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = N
                        ["x_next", "tau", "V", "status"])
 
 
+def _zoh_step(ctrl: Controller, dt: float) -> ca.Function:
+    """``step(x, tau) -> x_next``: one RK4 step of :math:`\\dot x = f(x, \\tau)` with tau held."""
+    f = ctrl.dynamics
+    x = ctrl.expressions["x"]
+    tau = ca.SX.sym("tau", ctrl.nu)
+    k1 = f(x, tau)
+    k2 = f(x + dt / 2 * k1, tau)
+    k3 = f(x + dt / 2 * k2, tau)
+    k4 = f(x + dt * k3, tau)
+    return ca.Function("zoh_step", [x, tau], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "tau"], ["x_next"])
+
+
 def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float, *,
                     law: ca.Function | BatchLaw | None = None, saturate: bool = False,
                     observe: Callable[[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
-                    | None = None, what: str = "simulating") -> tuple[np.ndarray, np.ndarray]:
+                    | None = None, what: str = "simulating", hold: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Integrate k closed loops at once by RK4 at ``dt``; returns (final states (k, 2n), alive mask).
 
     ``law`` is a CasADi function (mapped with the plant into one step function) or a batched
     numpy callable ``(k, 2n) -> (k, m)`` (RK4 in numpy around the mapped plant).  ``observe(i, X,
     tau, V, status, alive)`` is called before step i (and once at the end) with the current
     batch.  Trajectories that leave :math:`|x| < 10^6` or become non-finite are frozen (alive False).
+    With ``hold`` > 0 the loop is sampled: the law is evaluated every ``hold`` steps (at
+    :math:`t_k = k\\,\\mathrm{hold}\\,dt`) and its torque held in between (zero-order hold; RK4 on the
+    plant with constant tau).
     """
     X = np.array(X0, float, copy=True)
     k, nx = X.shape
     n_steps = int(round(t_final / dt))
     alive = np.ones(k, bool)
+    if hold:
+        return _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what)
     numpy_law = law is not None and not isinstance(law, ca.Function)
     if numpy_law:
         f = ctrl.dynamics.map(k)
@@ -133,6 +150,45 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
             alive &= ~bad
             if np.any(newly):
                 prog.set_postfix_str(f"{int(np.sum(~alive))} diverged", refresh=False)
+            Xn[~alive] = 0.0
+            X = Xn
+            prog.update()
+    return X, alive
+
+
+def _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what):
+    k = X.shape[0]
+    alive = np.ones(k, bool)
+    tmax = _tau_max(ctrl)
+    step = _zoh_step(ctrl, dt).map(k)
+    aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"], ctrl.expressions["status"]]).map(k)
+    if law is None or isinstance(law, ca.Function):
+        lawf = (law if law is not None else ctrl.tau_function).map(k)
+
+        def tau_of(Y):
+            t = lawf(Y.T)
+            t = t[0] if isinstance(t, (list, tuple)) else t
+            return np.asarray(t, float).T
+    else:
+        def tau_of(Y):
+            return np.asarray(law(Y), float).reshape(k, -1)
+    held = None
+    with bar(n_steps, what, unit="step") as prog:
+        for i in range(n_steps + 1):
+            if i % hold == 0:
+                held = tau_of(X)
+                if saturate and tmax is not None:
+                    held = np.clip(held, -tmax, tmax)
+                held = np.where(np.isfinite(held), held, 0.0)
+            Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
+            if observe is not None:
+                observe(i, X, held, Vs, St.astype(int), alive)
+            if i == n_steps:
+                break
+            Xn = np.asarray(step(X.T, held.T), float).T
+            bad = ~np.all(np.isfinite(Xn), axis=1) | (np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1)
+                                                     > DIVERGED)
+            alive &= ~bad
             Xn[~alive] = 0.0
             X = Xn
             prog.update()
@@ -212,6 +268,8 @@ class MCReport:
     wall_time: float
     mode: str = ""
     tau_unit: str = ""
+    #: the zero-order-hold period of a sampled-data check (None: continuous time)
+    sample_period: float | None = None
 
     @property
     def n_violations(self) -> int:
@@ -228,7 +286,7 @@ class MCReport:
                                 "max_output": v.max_output,
                                 "status_steps": v.status_steps, "final_norm": v.final_norm}
                                for v in self.violations],
-                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit}
+                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit, "sample_period": self.sample_period}
 
     def rows(self) -> list[tuple[str, int, str]]:
         """(check, trajectories that passed it, the worst value seen), one per claim checked."""
@@ -240,6 +298,10 @@ class MCReport:
             ("V non-increasing", c["monotone"], f"max V(k+1)/V(k) = {w['monotone_ratio']:.8f}"),
             ("V <= V0 e^{-2 alpha t}", c["decay"], f"max ratio = {w['decay_ratio']:.8f}"),
         ]
+        if self.sample_period is not None:
+            rows[1] = ("V(t) <= V(t_k) between samples", c["monotone"],
+                       f"max V(t)/V(t_k) = {w['monotone_ratio']:.8f}")
+            rows[2] = ("V(t_k) <= gamma^2k V(0)", c["decay"], f"max ratio = {w['decay_ratio']:.8f}")
         if self.tau_max:
             rows.append(("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f}{u} "
                                                         f"(limit {max(self.tau_max):g}{u})"))
@@ -252,7 +314,8 @@ class MCReport:
         what = "certified" if self.certified else "NOT certified"
         out = [f"Monte Carlo ({self.mode} mode, {what} design): {self.n} initial states in "
                f"e'Pe <= 1 ({self.n_boundary} on the boundary), {self.t_final:g} s at dt = {self.dt:g} s, "
-               f"RK4, no saturation, {self.wall_time:.1f} s wall",
+               "RK4, " + (f"zero-order hold of tau at h = {self.sample_period * 1e3:.4g} ms, "
+                          if self.sample_period is not None else "") + f"no saturation, {self.wall_time:.1f} s wall",
                f"  {'check':<32}{'passed':>10}   worst"]
         for name, k, s in self.rows():
             out.append(f"  {name:<32}{f'{k}/{self.n}':>10}   {s}")
@@ -269,8 +332,14 @@ class MCReport:
 def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int = 0,
                 boundary_fraction: float = 0.5, dt: float = 1e-3,
                 law: ca.Function | BatchLaw | None = None, *,
-                decay_tol: float = 1e-6, v_floor: float = 1e-13) -> MCReport:
+                decay_tol: float = 1e-6, v_floor: float = 1e-13,
+                sample_period: float | None = None, gamma: float | None = None) -> MCReport:
     """Check the certificate on ``n`` initial error states in :math:`\\{\\bar e^TP\\bar e \\le 1\\}`.
+
+    With ``sample_period`` h the loop is sampled (zero-order hold of tau, RK4 at ``dt`` = h / N between
+    samples) and the checks are those of the sampled-data certificate (:mod:`lmict.symbolic.sampled`):
+    :math:`V(t) \\le V(t_k)` between samples ("monotone"), :math:`V(t_k) \\le \\gamma^{2k}V_0` at the samples
+    ("decay", with the certificate's ``gamma``; 1 when none is given: the ellipsoid's invariance only).
 
     Checks per trajectory, at every RK4 step :math:`t_k = k\\,dt` (ideal actuator, no saturation):
 
@@ -289,6 +358,14 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
     d = ctrl.design
     P = np.asarray(d.P, float)
     alpha = float(d.spec.alpha)
+    hold = 0
+    if sample_period is not None:
+        if not (math.isfinite(sample_period) and sample_period > 0):
+            raise MonteCarloError(f"sample period {sample_period!r} must be a positive number of seconds")
+        hold = max(1, int(math.ceil(sample_period / dt - 1e-9)))
+        dt = sample_period / hold
+        g2 = 1.0 if gamma is None else float(gamma) ** 2
+        alpha = -math.log(g2) / (2 * sample_period) if g2 < 1 else 0.0
     rng = np.random.default_rng(seed)
     E0, on = sample_ellipsoid(P, n, rng, boundary_fraction=boundary_fraction)
     X0 = ctrl.inversion.x_of_e(E0)
@@ -304,8 +381,13 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
             st["V0"] = V.copy()
             st["Vprev"] = V.copy()
         V0 = st["V0"]
-        ratio = (V - v_floor) / (V0 * math.exp(-2 * alpha * t))
-        mono = (V - v_floor) / np.maximum(st["Vprev"], 1e-300)
+        if hold:
+            ks = i // hold                     # the last sample; the certificate bounds V by V(t_k)
+            ratio = (V - v_floor) / (V0 * g2 ** ks) if i % hold == 0 else np.zeros_like(V)
+            mono = (V - v_floor) / np.maximum(st["Vprev"], 1e-300)
+        else:
+            ratio = (V - v_floor) / (V0 * math.exp(-2 * alpha * t))
+            mono = (V - v_floor) / np.maximum(st["Vprev"], 1e-300)
         a = alive if i > 0 else np.zeros_like(alive)
         st["decay"][a] = np.maximum(st["decay"][a], ratio[a])
         st["mono"][a] = np.maximum(st["mono"][a], mono[a])
@@ -317,10 +399,11 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                                         for C, lam in zip(Cs, lams, strict=True)]), axis=1)
             st["out"][a] = np.maximum(st["out"][a], r[a])
         st["status"][a] += (S[a] != 0)
-        st["Vprev"] = V.copy()
+        if not hold or i % hold == 0:
+            st["Vprev"] = V.copy()
 
     Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
-                                what=f"Monte Carlo {n} x {t_final:g} s")
+                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
     lam_min = float(np.linalg.eigvalsh(P)[0])
     tol = max(1e-3, 1.01 * math.sqrt(math.exp(-2 * alpha * t_final) / lam_min)) if alpha > 0 else 1e-3
     fin = np.where(alive, np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1), np.inf)
@@ -353,7 +436,7 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                    tau_max=tuple(tmax.tolist()) if tmax is not None else None, output_bounds=tuple(lams),
                    converge_tol=tol, certified=bool(d.certificate.certified),
                    counts={k: int(np.sum(v)) for k, v in ok.items()}, worst=worst, violations=tuple(viol),
-                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl))
+                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl), sample_period=sample_period)
     log.info("Monte Carlo: %d trajectories in %.1f s, %d violations", n, wall, len(viol))
     return rep
 

@@ -66,7 +66,8 @@ def test_report_cartpole_is_one_self_contained_page_that_renders(tmp_path, capsy
     assert f"wrote {page}" in printed and "design CERTIFIED" in printed and (out / "design.json").is_file()
     check_self_contained(html)
     assert html.count("<img ") == 9
-    for phrase in ("CERTIFIED.", "exact integer fraction-free elimination", "rigorous interval enclosures", "LMIs stability (12)",
+    for phrase in ("CERTIFIED.", "exact integer fraction-free elimination", "rigorous interval enclosures",
+                   "LMIs stability (12)",
                    "V = ēᵀPē decays at least as e^(−2αt) with α = 1 1/s", "|τ| ≤ τ_max = 20 N", "|e_x| ≤ 0.4 m",
                    "M(q) =", "N(q, dq) =", "0 violations", "peak |τ| [N]", "Fig. 2: pole angle"):
         assert phrase in plain, phrase

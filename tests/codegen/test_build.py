@@ -153,3 +153,26 @@ def test_compiler_errors_are_codegen_errors(tmp_path, ctrl):
         codegen.build_shared(tmp_path / "empty_dir_missing", tmp_path / "build")
     with pytest.raises(CodegenError, match="cannot load"):
         codegen.load(bad, name="bad")
+
+
+@pytest.mark.needs_cc
+def test_zero_order_hold_loop_with_the_c_in_it_matches_python(lib, ctrl):
+    """The sampled loop (torque held for h, RK4 between samples) closed around the compiled C follows the
+    one closed around the Python law to 1e-12 (issue 13)."""
+    from lmict.symbolic.montecarlo import integrate_batch, sample_ellipsoid
+
+    E0, _ = sample_ellipsoid(ctrl.design.P, 40, np.random.default_rng(2), boundary_fraction=0.5)
+    X0 = ctrl.inversion.x_of_e(E0)
+    h, dt = 1e-3, 2.5e-4
+    runs = []
+    for law in (None, lambda X: lib.control_batch(np.ascontiguousarray(X))[0]):
+        seen = []
+        xf, alive = integrate_batch(ctrl, X0, 1.0, dt, law=law, hold=4,
+                                    observe=lambda i, X, T, V, S, a: seen.append(np.array(T, copy=True)))
+        assert alive.all()
+        runs.append((xf, np.array(seen)))
+    (x_py, t_py), (x_c, t_c) = runs
+    assert np.max(np.abs(x_c - x_py)) <= 1e-12 * max(1.0, np.max(np.abs(x_py)))
+    assert np.max(np.abs(t_c - t_py)) <= 1e-12 * max(1.0, np.max(np.abs(t_py)))
+    assert np.all(t_py[1:4] == t_py[0]) and not np.all(t_py[4] == t_py[0])      # held, then the next sample
+    assert h == 4 * dt

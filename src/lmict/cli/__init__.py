@@ -122,6 +122,12 @@ def _model_commands(sub) -> None:
                  "solver; exits 3 when the design is not certified.")
     _plant_arg(p)
     add_problem_options(p)
+    g = p.add_argument_group("sampled-data loop (zero-order hold of tau, as the generated C runs)")
+    g.add_argument("--sample-period", type=checked(float, "--sample-period", 0.0, 10.0, lo_open=True),
+                   dest="sample_period", metavar="H",
+                   help="also certify the sampled loop at period H [s]; exits 3 when it is not certified")
+    g.add_argument("--max-sample-period", action="store_true", dest="max_sample_period",
+                   help="also find the largest certified sample period h* (bisection on the certificate)")
     _json(p, "the design (the file that simulate/verify/generate/report --design read)")
     _force(p)
 
@@ -161,6 +167,10 @@ def _simulation_commands(sub) -> None:
                    help="points per axis of the stabilized-region grid (with --plot; default 41)")
     _format(p)
     p.add_argument("--c", action="store_true", help="close the loop with the generated C controller (compiled now)")
+    p.add_argument("--sample-period", type=checked(float, "--sample-period", 0.0, 10.0, lo_open=True),
+                   dest="sample_period", metavar="H",
+                   help="sampled loop: the torque held for H [s] (RK4 between samples), checked against the "
+                        "sampled-data certificate at H")
     _json(p, "the Monte-Carlo report")
     _force(p)
 

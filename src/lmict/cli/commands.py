@@ -87,10 +87,22 @@ def cmd_sector(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_sampled(ctrl: Controller, h: float | None) -> Controller:
+    """The controller with its sampled-data certificate at ``h`` (h* only when None)."""
+    from dataclasses import replace
+
+    from ..symbolic.sampled import certify_sampled
+
+    return Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, h)))
+
+
 def cmd_design(args: argparse.Namespace) -> int:
     target = _json_target(args)
     problem = problem_of(args)
     ctrl = controller_for(problem)
+    sampled = args.sample_period is not None or args.max_sample_period
+    if sampled and ctrl.design.certificate.certified:
+        ctrl = _with_sampled(ctrl, args.sample_period)
     print(ctrl.polytope)
     print()
     print(ctrl.design)
@@ -100,6 +112,14 @@ def cmd_design(args: argparse.Namespace) -> int:
         print(f"wrote {target}")
     if problem.spec.mode == "certified" and not ctrl.design.certificate.certified:
         print("lmict: the design is NOT certified (see the notes above)", file=sys.stderr)
+        return 3
+    if sampled and not ctrl.design.certificate.certified:
+        print("lmict: no sampled-data certificate: the continuous design is not certified", file=sys.stderr)
+        return 3
+    s = ctrl.design.sampled
+    if args.sample_period is not None and not s.certified:
+        print(f"lmict: the sampled loop at h = {args.sample_period:g} s is NOT certified (h* = {s.h_star:.4g} s)",
+              file=sys.stderr)
         return 3
     return 0
 
@@ -221,9 +241,24 @@ def cmd_verify(args: argparse.Namespace) -> int:
     ctrl, _ = controller_of(args)
     if plots is not None:
         plots.check(region_file_name(ctrl, fmt=args.format))
+    gamma = None
+    if args.sample_period is not None:
+        if not ctrl.design.certificate.certified:
+            print("lmict: warning: the design is not certified; the sampled loop is checked against the "
+                  "invariance of its ellipsoid only", file=sys.stderr)
+        else:
+            ctrl = _with_sampled(ctrl, args.sample_period)
+            print(ctrl.design.sampled)
+            if ctrl.design.sampled.certified:
+                gamma = ctrl.design.sampled.gamma
+            else:
+                print(f"lmict: warning: h = {args.sample_period:g} s is above the certified h*; the run checks the "
+                      "ellipsoid's invariance (what a certificate would claim)", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
         law = _c_law(ctrl, Path(tmpdir)) if args.c else None
-        rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law)
+        dt = 1e-3 if args.sample_period is None else min(1e-3, args.sample_period / 2)
+        rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law, dt=dt,
+                          sample_period=args.sample_period, gamma=gamma)
     print(rep)
     if plots is not None:
         region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
