@@ -12,6 +12,7 @@ BENCHES = [
     ("model", ["bench_model.py"]),          # derivation of M, N: lmict vs sympy LagrangesMethod
     ("design", ["bench_design.py"]),        # factorize, bound, design per library plant
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
+    ("sampled", ["bench_sampled.py"]),      # h* per plant, Monte Carlo at h*, h* against alpha and tau_max
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
 ]
 

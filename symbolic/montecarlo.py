@@ -293,8 +293,9 @@ class MCReport:
         c, w = self.counts, self.worst
         u = f" {self.tau_unit}" if self.tau_unit else ""
         rows = [
-            ("|e(T)| within the decay radius", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} (radius "
-                                                              f"{self.converge_tol:.3g} implied by the decay rate)"),
+            ("|e(T)| within the decay radius", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} " + (
+                f"(radius {self.converge_tol:.3g} implied by the decay rate)" if math.isfinite(self.converge_tol)
+                else "(no decay rate claimed: no radius)")),
             ("V non-increasing", c["monotone"], f"max V(k+1)/V(k) = {w['monotone_ratio']:.8f}"),
             ("V <= V0 e^{-2 alpha t}", c["decay"], f"max ratio = {w['decay_ratio']:.8f}"),
         ]
@@ -405,7 +406,8 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
     Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
                                 what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
     lam_min = float(np.linalg.eigvalsh(P)[0])
-    tol = max(1e-3, 1.01 * math.sqrt(math.exp(-2 * alpha * t_final) / lam_min)) if alpha > 0 else 1e-3
+    # no decay rate claimed (alpha = 0): no radius is claimed either
+    tol = max(1e-3, 1.01 * math.sqrt(math.exp(-2 * alpha * t_final) / lam_min)) if alpha > 0 else math.inf
     fin = np.where(alive, np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1), np.inf)
     ok = {"converged": alive & (fin <= tol),
           "monotone": alive & (st["mono"] <= 1 + decay_tol),
