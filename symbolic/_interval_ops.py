@@ -76,6 +76,8 @@ def up(x: FloatArray, n: int = BASIC_ULPS) -> FloatArray:
 
 def fix_nan(lo: FloatArray, hi: FloatArray) -> Interval:
     """Replace NaN bounds by the conservative infinite bound."""
+    if not (np.isnan(lo).any() or np.isnan(hi).any()):
+        return lo, hi
     return np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
 
 
@@ -126,17 +128,18 @@ def i_sub(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     return fix_nan(down(x[0] - y[1]), up(x[1] - y[0]))
 
 
-def _products(pairs: list[tuple[FloatArray, FloatArray]]) -> list[FloatArray]:
-    out = []
-    for a, b in pairs:
-        p = a * b
-        out.append(np.where(np.isnan(p) & ~np.isnan(a) & ~np.isnan(b), 0.0, p))  # 0*inf = 0
-    return out
+def _products(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Elementwise a * b with 0 * inf = 0 (NaN only where an operand is NaN)."""
+    p = a * b
+    if np.isnan(p).any():
+        p = np.where(np.isnan(p) & ~np.isnan(a) & ~np.isnan(b), 0.0, p)
+    return p
 
 
 def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     """Interval product: hull of the four endpoint products (``0 * inf = 0``)."""
-    p = _products([(x[0], y[0]), (x[0], y[1]), (x[1], y[0]), (x[1], y[1])])
+    x0, x1, y0, y1 = np.broadcast_arrays(x[0], x[1], y[0], y[1])
+    p = _products(np.stack((x0, x0, x1, x1)), np.stack((y0, y1, y0, y1)))
     return fix_nan(down(np.minimum.reduce(p)), up(np.maximum.reduce(p)))
 
 

@@ -27,10 +27,10 @@ log = logging.getLogger(__name__)
 #: width sets the size of the polytope, so they are made tight
 REL_TOL = 1e-5
 #: ... and of the input map of (9) and the determinants (they enter mu and a sign test)
-MAP_REL_TOL = 1e-5
+MAP_REL_TOL = 1e-4
 #: slack relative to the magnitude (z_j and the map of (9) to 1e-6 of their size)
 MAG_TOL = 1e-6
-MAP_MAG_TOL = 1e-6
+MAP_MAG_TOL = 1e-5
 #: the map of (9) gets a smaller budget: where it is spent mu comes out slightly smaller than the tightest
 #: bound would give (never larger than is safe)
 MAP_MAX_BOXES = 8_000

@@ -106,7 +106,7 @@ class Design:
         for i, F in enumerate(self.F, start=1):
             out.append(format_matrix(f"F_{i}", F, 8))
         out.append("Certificate (re-checked by lmict after the solver returned):")
-        out.append(f"  LMIs hold in exact rational arithmetic (LDL' pivots): {c.verified} (largest eigenvalue of the "
+        out.append(f"  LMIs hold in exact integer arithmetic (fraction-free elimination): {c.verified} (largest eigenvalue of the "
                    f"negative-definite forms {c.lmi_max_eig:.3e}, smallest margin over the shift {c.margin:.3e})")
         out.append(f"  ellipsoid inside the box: {c.ellipsoid_in_box}")
         if c.input_limit_asked:

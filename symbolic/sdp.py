@@ -314,6 +314,13 @@ def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d
     except (RuntimeError, ValueError, TypeError) as err:
         log.info("clarabel failed: %s", err)
         return ConicSolution(f"error: {err}", None, t1 - t0, time.perf_counter() - t1, 0)
+    except BaseException as err:
+        # a Rust panic inside clarabel arrives as pyo3's PanicException, a BaseException: a solver failure,
+        # reported as such; everything else (KeyboardInterrupt, SystemExit ...) propagates
+        if type(err).__name__ != "PanicException":
+            raise
+        log.info("clarabel panicked: %s", err)
+        return ConicSolution(f"error: solver panic ({err})", None, t1 - t0, time.perf_counter() - t1, 0)
     t2 = time.perf_counter()
     status = str(sol.status)
     log.info("clarabel: %s in %d iterations (construct %.3f s, solve %.3f s, %d rows)", status, sol.iterations,
