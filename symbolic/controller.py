@@ -6,7 +6,18 @@
     u = \\sum_{i=1}^r h_i F_i\\bar e,\\quad \\tau = G(x)u + o(x).
 
 ``status`` is 0 inside the certified region; otherwise a bit mask: bit 2k (2k+1) when
-:math:`\\bar e_k` is below (above) the box, bit 2·2n when :math:`\\bar e^TP\\bar e > 1`.
+:math:`\\bar e_k` is below (above) the box, bit 2·2n when :math:`\\bar e^TP\\bar e > 1`.  It is computed
+in integers (``int64``, exact for every plant lmict generates C for: 2·2n <= 62).  A negative status means
+that nothing was computed that may be used, and then tau = 0:
+
+* :data:`STATUS_NONFINITE_INPUT` (-1): an entry of x is NaN or infinite;
+* :data:`STATUS_NONFINITE_LAW` (-2): x is finite, but tau, V or an (unclamped) membership w_j is not — a
+  finite but huge state (say 1e308) overflows inside the law.  Every other value of the law reaches one
+  of these through operations that keep NaN and infinity (only the clamps of the memberships and the
+  selects of the removable singularities drop values), so tau is finite whenever the status is >= 0.
+
+The generated C implements the same contract (``lmict.codegen`` checks the second claim on its
+instruction list).
 """
 
 from __future__ import annotations
@@ -18,7 +29,28 @@ import casadi as ca
 import numpy as np
 
 from .design import Design
+from .errors import ProblemSizeError
 from .fmt import format_matrix
+
+#: status of a state with a NaN or infinite entry (tau = 0)
+STATUS_NONFINITE_INPUT = -1
+#: status of a finite state for which tau, V or a membership is not finite inside the law (tau = 0)
+STATUS_NONFINITE_LAW = -2
+#: the status is an int64: the ellipsoid bit 2 * (2n) must stay below 63
+MAX_STATUS_BIT = 62
+
+
+def quadratic_form(P: np.ndarray, e: ca.SX) -> ca.SX:
+    """:math:`\\bar e^TP\\bar e` of a symmetric P as :math:`\\sum_i e_i (P_{ii} e_i + \\sum_{j>i} 2P_{ij} e_j)`:
+    n(n+1)/2 + n products instead of 2n², the form the generated C evaluates too."""
+    n = P.shape[0]
+    V = ca.SX(0)
+    for i in range(n):
+        row = float(P[i, i]) * e[i]
+        for j in range(i + 1, n):
+            row = row + (2.0 * float(P[i, j])) * e[j]
+        V = V + e[i] * row if i else e[i] * row
+    return V
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,11 +96,13 @@ class Controller:
         zf = self.sector.functions["z"]
         z = zf(e) if self.sector.p else ca.SX(0, 1)
         h = self.polytope.membership_expr(z)
+        w = self.memberships_unclamped(z)
         u = ca.SX.zeros(self.nu, 1)
         for i, F in enumerate(self.design.F):
             u = u + h[i] * ca.mtimes(ca.DM(F), e)
         tau = ca.mtimes(inv.gain, u) + inv.offset
-        V = ca.mtimes([e.T, ca.DM(self.design.P), e])
+        P = np.asarray(self.design.P, float)
+        V = quadratic_form(0.5 * (P + P.T), e)
         box = self.sector.box
         status = ca.SX(0)
         for k in range(self.nx):
@@ -77,15 +111,24 @@ class Controller:
             if np.isfinite(box.upper[k]):
                 status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
         status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
-        return {"x": x, "ebar": e, "z": z, "h": h, "u": u, "tau": tau, "V": V, "status": status}
+        return {"x": x, "ebar": e, "z": z, "w": w, "h": h, "u": u, "tau": tau, "V": V, "status": status}
+
+    def memberships_unclamped(self, z: ca.SX) -> ca.SX:
+        """:math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` before the clamp to [0, 1], in the product form of
+        :meth:`~lmict.symbolic.polytope.Polytope.membership_expr` (the same nodes after CSE)."""
+        p = self.sector.p
+        if p == 0:
+            return ca.SX(0, 1)
+        lo, hi = self.polytope.z_lower, self.polytope.z_upper
+        return ca.vertcat(*[(hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])) for j in range(p)])
 
     @cached_property
     def function(self) -> ca.Function:
-        """``law(x) -> (tau, u, h, z, V, status)``."""
+        """``law(x) -> (tau, u, h, z, V, status, w)`` (tau first: the closed loops use that output)."""
         ex = self.expressions
         return ca.Function(f"{self.plant.name}_law", [ex["x"]],
-                           [ex["tau"], ex["u"], ex["h"], ex["z"], ex["V"], ex["status"]],
-                           ["x"], ["tau", "u", "h", "z", "V", "status"])
+                           [ex["tau"], ex["u"], ex["h"], ex["z"], ex["V"], ex["status"], ex["w"]],
+                           ["x"], ["tau", "u", "h", "z", "V", "status", "w"])
 
     @cached_property
     def tau_function(self) -> ca.Function:
@@ -99,23 +142,46 @@ class Controller:
         return self.inversion.dynamics
 
     def evaluate(self, X: np.ndarray) -> dict[str, np.ndarray]:
-        """Evaluate the law at states (k, 2n) (or one state); non-finite rows get tau = 0, status = -1."""
+        """Evaluate the law at states (k, 2n) (or one state).
+
+        Returns tau, u, h, z, w, V and the integer status (module docstring).  Rows with a non-finite
+        entry get status -1, rows where tau, V or a w_j is not finite status -2; both get tau = 0.
+        """
         X = np.asarray(X, float)
         single = X.ndim == 1
         X2 = np.atleast_2d(X)
         k = X2.shape[0]
         finite = np.all(np.isfinite(X2), axis=1)
         Xs = np.where(finite[:, None], X2, 0.0)
-        outs = self.function.map(k)(Xs.T)
-        names = ["tau", "u", "h", "z", "V", "status"]
+        with np.errstate(all="ignore"):
+            outs = self.function.map(k)(Xs.T)
+        names = ["tau", "u", "h", "z", "V", "status", "w"]
         res = {nm: np.array(o, dtype=float).T for nm, o in zip(names, outs, strict=True)}
-        res["status"] = res["status"].ravel().astype(int)
         res["V"] = res["V"].ravel()
-        res["tau"][~finite] = 0.0
-        res["status"][~finite] = -1
+        law_ok = (np.all(np.isfinite(res["tau"]), axis=1) & np.isfinite(res["V"])
+                  & np.all(np.isfinite(res["w"]), axis=1))
+        res["status"] = self.status_of(Xs, res["V"])
+        res["status"][~law_ok] = STATUS_NONFINITE_LAW
+        res["status"][~finite] = STATUS_NONFINITE_INPUT
+        res["tau"][~(finite & law_ok)] = 0.0
         if single:
             return {kk: v[0] for kk, v in res.items()}
         return res
+
+    def status_of(self, X: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """The status bits (int64) of finite states X (k, 2n) with :math:`V = \\bar e^TP\\bar e`: bit 2k (2k+1)
+        when :math:`\\bar e_k` is below (above) the box, bit 2·2n when V > 1."""
+        if self.ellipsoid_bit > MAX_STATUS_BIT:
+            raise ProblemSizeError(f"{self.nx} states need status bit {self.ellipsoid_bit}; the status is an int64 "
+                             f"(at most bit {MAX_STATUS_BIT}, 2n <= 31)")
+        E = self.inversion.e_of_x(X)
+        box = self.sector.box
+        st = np.zeros(len(E), np.int64)
+        for k in range(self.nx):
+            st |= (E[:, k] < box.lower[k]).astype(np.int64) << (2 * k)
+            st |= (E[:, k] > box.upper[k]).astype(np.int64) << (2 * k + 1)
+        st |= (np.asarray(V) > 1.0).astype(np.int64) << self.ellipsoid_bit
+        return st
 
     def tau(self, x: np.ndarray) -> np.ndarray:
         """Computed torque (9) with the PDC u (11) at state(s) x."""
