@@ -19,9 +19,9 @@ import numpy as np
 
 from ..symbolic.errors import CodegenError
 from .build import CFLAGS, build_executable, build_shared, compiler, compiler_version, load
-from .sources import make_spec, render, write_tree
+from .sources import BENCH_FILE, REFERENCE_FILE, make_spec, render, write_tree
 
-GOALS = {"c_vs_reference_max": 1.1, "p999_over_median_max": 3.0, "ctypes_single_ns_max": 1000.0,
+GOALS = {"c_vs_reference_max": 1.0, "p999_over_median_max": 3.0, "ctypes_single_ns_max": 1000.0,
          "ctypes_batch_ns_per_state_max": 40.0}
 
 
@@ -77,9 +77,9 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
         src = root / "src"
         files = render(spec, bench=True, reference=with_ref)
         write_tree(files, src)
-        sources = [src / "bench.c", src / f"{spec.name}.c"]
+        sources = [src / BENCH_FILE, src / f"{spec.name}.c"]
         if with_ref:
-            sources.append(src / f"{spec.name}_reference.c")
+            sources.append(src / REFERENCE_FILE)
         exe = build_executable(sources, root / "bench", cc)
         proc = subprocess.run([str(exe), str(int(n_calls))], check=False, capture_output=True, text=True)
         if proc.returncode != 0:
@@ -100,7 +100,7 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
         res["ctypes_single_ns_best"] = float(min(reps))
         lib.control_batch(X)
         # same batch size as the C harness's batch (apples to apples), output buffers reused
-        out = (np.empty((len(X), ctrl.nu)), np.empty(len(X), np.intc))
+        out = (np.empty((len(X), ctrl.nu), lib.dtype), np.empty(len(X), lib.status_dtype))
         res["ctypes_batch_ns_per_state"] = _median_ns(lambda: lib.control_batch(X, out=out), 50) / len(X)
         res["ctypes_batch_alloc_ns_per_state"] = _median_ns(lambda: lib.control_batch(X), 50) / len(X)
         XL = box_states(ctrl, large_batch, seed=3)
@@ -125,7 +125,7 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
         ratios["c_over_reference"] = med / res["reference_c_step_ns"]["median"]
     res["ratios"] = ratios
     res["goals"] = {
-        "c_within_1.1x_reference": (ratios["c_over_reference"] <= GOALS["c_vs_reference_max"]
+        "c_le_1.0x_reference": (ratios["c_over_reference"] <= GOALS["c_vs_reference_max"]
                                     if "c_over_reference" in ratios else None),
         "p999_le_3x_median": ratios["p999_over_median"] <= GOALS["p999_over_median_max"],
         "ctypes_single_le_1us": res["ctypes_single_ns"] <= GOALS["ctypes_single_ns_max"],

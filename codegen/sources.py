@@ -1,18 +1,26 @@
-"""Controller -> C sources: a pure :func:`render` of a :class:`CSpec` through one Jinja environment.
+"""Controller -> the generated folder: a pure :func:`render` of a :class:`CSpec` through one Jinja environment.
 
-The expression kernel (``tau`` and ``status`` as functions of ``x``) is CasADi's generated C text,
-renamed with the plant prefix (``casadi_f0`` -> ``<plant>_kernel``, ``casadi_fabs`` -> ``<plant>_k_fabs``,
-``casadi_real`` -> ``<plant>_real``) so that any number of plants link (or even ``#include``) together.
-Everything else (API, constants, documentation) comes from the templates in ``codegen/templates``.
+:func:`make_spec` is the only step that touches CasADi: it reads the law ``x -> (tau, V, w)`` into a
+straight-line program (:mod:`lmict.codegen.kernel`), checks the program's non-finite contract and
+emits its C statements.  :func:`render` is a pure function of the spec (templates in
+``codegen/templates``, named after the files they make) and :func:`write_tree` is the only one that
+writes files.
 
-:func:`make_spec` is the only place that touches CasADi; :func:`render` is a pure function of the spec
-and :func:`write_tree` is the only one that writes files.
+The files, for a plant ``<name>``:
+
+* ``<name>.c``, ``<name>.h`` - the law and its API (the API table :data:`API`);
+* ``<name>.py`` - a ctypes wrapper needing only numpy and a C compiler, bound from the same table;
+* ``Makefile`` - static and shared library with strict warnings;
+* ``README.md`` - index tables in the user's names and units, the certified region, what is claimed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import keyword
 import math
 import re
+import sys
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,23 +32,33 @@ import numpy as np
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
 from ..symbolic.output import OutputDir
+from .kernel import CText, Program, build_program, c_real, emit_c, single_program
+from .precision import trig_error
+from .trig import CONSTANTS, horner_c
 
-GENERATOR_VERSION = "lmict-codegen 0.1.0"
+GENERATOR_VERSION = "lmict-codegen 0.2.0"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
 PRECISIONS = {"double": "double", "single": "float"}
-#: Documented agreement of ``precision="single"`` with the double-precision law, on the box:
-#: ``|tau_f - tau_d| <= SINGLE_RTOL * max(1, |tau_d|)`` (checked by tests/codegen on 10^4 states).
-SINGLE_RTOL = 1e-4
+#: harness files carry a '-', which no plant prefix (a C identifier) contains: no name collides with them
+BENCH_FILE = "lmict-bench.c"
+REFERENCE_FILE = "lmict-reference.c"
+#: the status type by the highest status bit it must hold (2 * NX): int up to bit 30, long long up to 62
+STATUS_TYPES = ((30, "int", 4), (62, "long long", 8))
+#: the warnings the generated Makefile and lmict's own builds use
+STRICT_WARNINGS = ("-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wstrict-prototypes",
+                   "-Wmissing-prototypes", "-Wundef", "-Wdouble-promotion", "-Wfloat-conversion")
 
 C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float
 for goto if inline int long register restrict return short signed sizeof static struct switch typedef union
 unsigned void volatile while _Bool _Complex _Imaginary""".split())
+#: names a generated ``<name>.py`` may not have: it would shadow a module that it (or numpy) imports
+PY_RESERVED = frozenset(sys.stdlib_module_names) | {"numpy", "lmict", "casadi"}
 
 
 # --------------------------------------------------------------------------------------- the API table
 @dataclass(frozen=True)
 class Arg:
-    """One C argument; ``kind`` is ``long``, ``real_in``, ``real_out``, ``int_out`` or ``int_array_out``."""
+    """One C argument; ``kind`` is ``long``, ``real_in``, ``real_out`` or ``status_out``."""
 
     name: str
     kind: str
@@ -53,42 +71,49 @@ class ApiFunction:
     """One exported function: rendered into the header and bound by the ctypes wrapper."""
 
     name: str  # without the plant prefix
-    ret: str  # ``int``, ``void`` or ``const char *``
+    ret: str  # ``status``, ``void``, ``int`` or ``const char *``
     args: tuple[Arg, ...]
     doc: str
 
 
 API: tuple[ApiFunction, ...] = (
-    ApiFunction("control", "int", (Arg("x", "real_in", "NX", "plant state [q; dq]"),
-                                   Arg("tau", "real_out", "NU",
-                                       "generalized forces on the actuated coordinates")),
-                "One control step. Returns 0 inside the certified region (box and ellipsoid), a positive\n"
-                "status bit mask outside (tau still computed, memberships clamped), and -1 when x has a\n"
-                "NaN or infinite entry (then tau = 0). Reentrant: no heap, no globals, no branches on x."),
+    ApiFunction("control", "status", (Arg("x", "real_in", "NX", "plant state [q; dq]"),
+                                      Arg("tau", "real_out", "NU",
+                                          "generalized forces on the actuated coordinates")),
+                "One control step: the status (see the top of this file) and tau. Reentrant: no heap, no\n"
+                "mutable global, no branch on x in the C."),
     ApiFunction("control_batch", "void", (Arg("n", "long", None, "number of states"),
                                           Arg("x", "real_in", None, "n x NX states, row-major"),
                                           Arg("tau", "real_out", None, "n x NU torques, row-major"),
-                                          Arg("status", "int_out", None, "n status codes (may be NULL)")),
+                                          Arg("status", "status_out", None, "n statuses (may be NULL)")),
                 "control() on n states stored row by row."),
     ApiFunction("design_sha256", "const char *", (), "sha256 of the design this code was generated from."),
     ApiFunction("real_size", "int", (), "sizeof the floating type of the API (8 double, 4 single)."),
+    ApiFunction("status_size", "int", (), "sizeof the status type (4 int, 8 long long)."),
     ApiFunction("nx", "int", (), "Number of states NX."),
     ApiFunction("nu", "int", (), "Number of inputs NU."),
 )
 
 
 def c_declaration(fn: ApiFunction, prefix: str, real: str) -> str:
-    """``int cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])`` (no semicolon)."""
+    """``cartpole_status cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])``."""
     macro = prefix.upper()
+    status = f"{prefix}_status"
     parts = []
     for a in fn.args:
         if a.kind == "long":
             parts.append(f"long {a.name}")
             continue
-        base = {"real_in": f"const {real}", "real_out": real, "int_out": "int"}[a.kind]
+        base = {"real_in": f"const {real}", "real_out": real, "status_out": status}[a.kind]
         parts.append(f"{base} {a.name}[{macro}_{a.size}]" if a.size else f"{base} *{a.name}")
-    sep = "" if fn.ret.endswith("*") else " "
-    return f"{fn.ret}{sep}{prefix}_{fn.name}({', '.join(parts) or 'void'})"
+    ret = status if fn.ret == "status" else fn.ret
+    sep = "" if ret.endswith("*") else " "
+    return f"{ret}{sep}{prefix}_{fn.name}({', '.join(parts) or 'void'})"
+
+
+def api_table() -> list[dict]:
+    """The API as plain data (the ctypes wrapper binds from this rendering of :data:`API`)."""
+    return [{"name": f.name, "ret": f.ret, "args": [(a.name, a.kind) for a in f.args]} for f in API]
 
 
 # ------------------------------------------------------------------------------------------ identifiers
@@ -104,25 +129,26 @@ def c_identifier(name: str) -> str:
                            f"only, not starting with a digit (e.g. {hint!r})")
     if s in C_KEYWORDS or s.upper() in C_KEYWORDS:
         raise CodegenError(f"plant name {name!r} is a C keyword; rename the plant")
-    if s.startswith("_") or s.lower().startswith("casadi"):
-        raise CodegenError(f"plant name {name!r}: identifiers starting with '_' or 'casadi' are reserved; "
+    if s.startswith("_") or s.lower().startswith("casadi") or s.lower().startswith("lmict"):
+        raise CodegenError(f"plant name {name!r}: identifiers starting with '_', 'casadi' or 'lmict' are reserved; "
                            "rename the plant")
     if len(s) > 40:
         raise CodegenError(f"plant name {name!r} is longer than 40 characters; use a shorter name")
+    if keyword.iskeyword(s) or s in PY_RESERVED:
+        raise CodegenError(f"plant name {name!r}: the generated wrapper {s}.py would shadow the Python module "
+                           f"{s!r} (or be a keyword); rename the plant (e.g. {s + '_plant'!r})")
     return s
 
 
 def c_float(v: float) -> str:
-    """A C literal that round-trips exactly (``repr``, 17 significant digits at most)."""
+    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities)."""
     v = float(v)
     if math.isnan(v):
         raise CodegenError("NaN constant in the design; refusing to generate C")
     if math.isinf(v):
         return "HUGE_VAL" if v > 0 else "(-HUGE_VAL)"
     r = repr(v)
-    if "e" not in r and "." not in r:
-        r += ".0"
-    return r
+    return r + ".0" if "e" not in r and "." not in r else r
 
 
 def c_comment(text: str) -> str:
@@ -130,100 +156,26 @@ def c_comment(text: str) -> str:
     return str(text).replace("*/", "* /").replace("/*", "/ *")
 
 
-# ----------------------------------------------------------------------------------------- the kernel
-@dataclass(frozen=True)
-class Kernel:
-    """CasADi's generated kernel, split into pieces the template places."""
-
-    items: tuple[tuple[str, str], ...]  # (CasADi helper name, prefixed text); the template makes them static
-    body: str  # body of the kernel function (between the braces)
-    sz_w: int
-    sz_iw: int
-    n_instructions: int
-
-
-_FUNC_START = re.compile(r"^(static )?(const )?[A-Za-z_][\w ]*[ *]+(\w+)\(.*\)\s*\{")
-
-
-def _top_level_items(src: str) -> list[tuple[str, str]]:
-    """Split C text into (kind, text) top-level items: ``func:<name>`` or ``line``."""
-    lines = src.splitlines()
-    out: list[tuple[str, str]] = []
-    i = 0
-    while i < len(lines):
-        m = _FUNC_START.match(lines[i])
-        if m:
-            depth, j, buf = 0, i, []
-            while True:
-                buf.append(lines[j])
-                depth += lines[j].count("{") - lines[j].count("}")
-                j += 1
-                if depth == 0 or j >= len(lines):
-                    break
-            out.append((f"func:{m.group(3)}", "\n".join(buf)))
-            i = j
-        else:
-            out.append(("line", lines[i]))
-            i += 1
-    return out
-
-
-def casadi_kernel(ctrl, prefix: str, real: str) -> Kernel:
-    """CasADi C for ``x -> (tau, status)`` with CSE, renamed with ``prefix``."""
-    ex = ctrl.expressions
-    f = ca.Function(f"{prefix}_law", [ex["x"]], [ex["tau"], ex["status"]], ["x"], ["tau", "status"],
-                    {"cse": True})
-    cg = ca.CodeGenerator(f"{prefix}_law.c", {"with_header": False, "casadi_real": real, "casadi_int": "long",
-                                              "with_export": False, "verbose": False})
-    cg.add(f)
-    src = cg.dump()  # the text only: nothing is written, no directory changes
-    renames = dict(re.findall(r"^#define (casadi_\w+) CASADI_PREFIX\((\w+)\)\s*$", src, re.M))
-    if "casadi_f0" not in renames:
-        raise CodegenError("CasADi's generated code has no kernel casadi_f0; unsupported CasADi version "
-                           f"{ca.__version__}")
-    if any(re.fullmatch(r"casadi_f[1-9]\d*", k) for k in renames):
-        raise CodegenError("the control law calls other CasADi functions; only a flat SX law is supported")
-
-    def rename(text: str) -> str:
-        def sub(m: re.Match) -> str:
-            ident = m.group(0)
-            if ident == "casadi_f0":
-                return f"{prefix}_kernel"
-            if ident in ("casadi_real", "casadi_int"):
-                return f"{prefix}_{ident[7:]}"
-            if ident in renames:
-                return f"{prefix}_k_{renames[ident]}"
-            raise CodegenError(f"unexpected CasADi identifier {ident!r} in the generated kernel")
-        return re.sub(r"\bcasadi_\w+\b", sub, text)
-
-    items: list[tuple[str, str]] = []
-    body = None
-    for kind, text in _top_level_items(src):
-        if kind == "line":
-            s = text.strip()
-            if s.startswith("static const casadi_real casadi_"):  # numeric constant tables
-                items.append(("const", rename(s[len("static "):])))
-            continue
-        name = kind[5:]
-        if name == "casadi_f0":
-            head, _, rest = text.partition("{")
-            expected = "const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem"
-            if expected not in head:
-                raise CodegenError(f"unexpected kernel signature from CasADi {ca.__version__}: "
-                                   f"{head.strip()}")
-            body = rename(rest.rsplit("}", 1)[0]).strip("\n")
-        elif name in renames and not re.fullmatch(r"casadi_s\d+", name):
-            items.append((renames[name], rename(text)))
-        # everything else: CasADi's public API for the function, version queries, sparsity tables
-    if body is None:
-        raise CodegenError("could not find the kernel body in CasADi's generated code")
-    for t in (*(text for _, text in items), body):
-        if "casadi" in t.lower():
-            raise CodegenError("a CasADi identifier survived the renaming; cannot generate a prefixed kernel")
-    return Kernel(tuple(items), body, int(f.sz_w()), int(f.sz_iw()), int(f.n_instructions()))
+def _round_dir(v: float, up: bool) -> float:
+    """The float32 nearest to v on the side ``up`` (v itself when it is a float)."""
+    f = np.float32(v)
+    if float(f) == v or math.isinf(v):
+        return float(f)
+    if (float(f) < v) == up:
+        f = np.nextafter(f, np.float32(np.inf if up else -np.inf))
+    return float(f)
 
 
 # ------------------------------------------------------------------------------------------- the spec
+@dataclass(frozen=True)
+class StatusBit:
+    """One status bit and the branch-free C test of it on the plant state."""
+
+    bit: int
+    what: str  # for the documentation
+    c: str  # C expression of 0 or 1 (a *_bits value)
+
+
 @dataclass(frozen=True)
 class CSpec:
     """Everything the templates need, as plain data (the input of :func:`render`)."""
@@ -237,8 +189,11 @@ class CSpec:
     nu: int
     r: int
     x_names: tuple[str, ...]
+    x_units: tuple[str, ...]
     tau_names: tuple[str, ...]
+    tau_units: tuple[str, ...]
     ebar_names: tuple[str, ...]
+    ebar_units: tuple[str, ...]
     perm: tuple[int, ...]
     lower: tuple[float, ...]
     upper: tuple[float, ...]
@@ -246,14 +201,24 @@ class CSpec:
     F: tuple[tuple[tuple[float, ...], ...], ...]
     z: tuple[dict, ...]  # name, expression, lower, upper
     tau_max: tuple[float, ...] | None
+    tau_limit_guaranteed: bool
     mode: str
     certified: bool
+    notes: tuple[str, ...]
     ellipsoid_bit: int
+    status_type: str
+    status_size: int
+    status_bits: tuple[StatusBit, ...]
     sha256: str
     generator: str
     casadi_version: str
-    kernel: Kernel
+    body: CText
+    watched: tuple[str, ...]
+    op_counts: dict
+    trig: dict
     params: tuple[tuple[str, float], ...] = ()
+    precision_bound: dict | None = None
+    timing: dict | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -266,11 +231,93 @@ def design_sha256(ctrl) -> str:
     return design_hash(ctrl.design)
 
 
-def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None) -> CSpec:
-    """Collect the controller's data and CasADi's kernel text (the only step that calls CasADi).
+def law_program(ctrl) -> Program:
+    """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.codegen.kernel.Program` (contract checked)."""
+    ex = ctrl.expressions
+    f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
+    prog = build_program(f, ("tau", "V", "w"))
+    prog.check_nonfinite_contract()
+    return prog
+
+
+def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
+    """The rigorous bound of :func:`lmict.codegen.precision.single_precision_bound` and, beside it, the
+    largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
+    from .bench import box_states
+    from .precision import single_precision_bound
+
+    out = single_precision_bound(prog, ctrl)
+    X = box_states(ctrl, n, seed=seed).astype(np.float32)
+    with np.errstate(all="ignore"):
+        tf = single_program(prog).evaluate(X, "single")
+        td = prog.evaluate(X.astype(np.float64), "double")
+    out["measured_tau"] = [float(v) for v in np.max(np.abs(tf["tau"].astype(float) - td["tau"]), axis=0)]
+    out["measured_V"] = float(np.max(np.abs(tf["V"].astype(float) - td["V"])))
+    out["measured_n"] = n
+    return out
+
+
+def double_agreement(ctrl, prog: Program, n: int = 20_000, seed: int = 0) -> dict:
+    """The largest |tau_C - tau_Python| / max(1, |tau|) at ``n`` states of the box (fixed seed), the C
+    being replayed operation by operation in numpy (the compiled C equals the replay bit for bit: tests)."""
+    from .bench import box_states
+
+    X = box_states(ctrl, n, seed=seed)
+    with np.errstate(all="ignore"):
+        t_c = prog.evaluate(X, "double")["tau"]
+    ref = ctrl.evaluate(X)
+    rel = np.abs(t_c - ref["tau"]) / np.maximum(1.0, np.abs(ref["tau"]))
+    return {"python_rel": float(rel.max()), "measured_n": n}
+
+
+def _status_type(ellipsoid_bit: int) -> tuple[str, int]:
+    for top, ctype, size in STATUS_TYPES:
+        if ellipsoid_bit <= top:
+            return ctype, size
+    raise CodegenError(f"the status needs bit {ellipsoid_bit} (2 x {ellipsoid_bit // 2} states); lmict's C status is "
+                       f"at most a long long (bit {STATUS_TYPES[-1][0]}, 31 states)")
+
+
+def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: str) -> tuple[StatusBit, ...]:
+    """The status bits as branch-free C on x (ebar = -Pi x), exact comparisons of x with the box:
+
+    * ebar_k < lower_k  <=>  x_p > -lower_k  <=>  the sign of (-lower_k - x_p);
+    * ebar_k > upper_k  <=>  x_p < -upper_k  <=>  the sign of (x_p + upper_k).
+
+    In single precision the bound is rounded outward to a float (the largest float <= -lower, the
+    smallest >= -upper): for a float x the comparison then equals the one with the double bound.
+    """
+    width = 64 if precision == "double" else 32
+    shift = width - 1
+    bits_of = f"{prefix}_bits_of"
+    out = []
+    for k, p in enumerate(perm):
+        lo, hi = float(lower[k]), float(upper[k])
+        if math.isfinite(lo):
+            a = -lo
+            a = _round_dir(a, up=False) if precision == "single" else a
+            a = 0.0 if a == 0 else a
+            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}",
+                                 f"{bits_of}({c_real(a, precision)} - x[{p}]) >> {shift}"))
+        if math.isfinite(hi):
+            b = -hi
+            b = _round_dir(b, up=True) if precision == "single" else b
+            b = 0.0 if b == 0 else b
+            d = f"x[{p}] - {c_real(b, precision)}" if b != 0 else f"x[{p}] + {c_real(0.0, precision)}"
+            out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}", f"{bits_of}({d}) >> {shift}"))
+    out.append(StatusBit(ebit, "ebar' P ebar > 1", f"{bits_of}({c_real(1.0, precision)} - {V}) >> {shift}"))
+    return tuple(out)
+
+
+def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
+              timing: dict | None = None, precision_bound: dict | None = None) -> CSpec:
+    """Collect the controller's data and the law's C (the only step that calls CasADi).
 
     ``name`` overrides the C prefix (default: the plant name); ``sha256`` the quoted design hash
-    (default: :func:`design_sha256`, e.g. pass the hash of the saved design file).
+    (default: :func:`design_sha256`, e.g. pass the hash of the saved design file).  ``timing`` is an
+    embedded benchmark of this very code (:mod:`lmict.codegen.embedded`), quoted in the header when
+    its design and source hashes match; ``precision_bound`` the single-precision error bound
+    (:func:`lmict.codegen.precision.single_precision_bound`).
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
@@ -279,26 +326,58 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     inv = ctrl.inversion
     d = ctrl.design
     box = ctrl.sector.box
-    x_names = tuple(str(inv.x[i]) for i in range(ctrl.nx))
-    tau_names = tuple(ctrl.plant.names[i] for i in inv.rows_a)
+    plant = ctrl.plant
+    units = plant.units
+    x_names = tuple(plant.state_names)
+    tau_names = tuple(plant.names[i] for i in inv.rows_a)
+    ebar_names = tuple(inv.state_names)
+    prog = law_program(ctrl)
+    if precision == "single":
+        if precision_bound is None:
+            precision_bound = single_precision_report(ctrl, prog)
+        prog = single_program(prog)
+    elif precision_bound is None:
+        precision_bound = double_agreement(ctrl, prog)
+    body = emit_c(prog, prefix, precision)
+    watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w")
+                                  for j in range(len(body.outputs[nm]))))
+    watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
+    ebit = ctrl.ellipsoid_bit
+    stype, ssize = _status_type(ebit)
+    cert = d.certificate
+    tau_ok = bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
+    tk = CONSTANTS[precision]
     return CSpec(
-        name=prefix, plant=ctrl.plant.name, precision=precision, real=real, nq=ctrl.plant.n, nx=ctrl.nx,
-        nu=ctrl.nu, r=len(d.F), x_names=x_names, tau_names=tau_names, ebar_names=tuple(inv.state_names),
+        name=prefix, plant=plant.name, precision=precision, real=real, nq=plant.n, nx=ctrl.nx,
+        nu=ctrl.nu, r=len(d.F), x_names=x_names, x_units=tuple(units.of(n) for n in x_names),
+        tau_names=tau_names, tau_units=tuple(units.force(n) for n in tau_names),
+        ebar_names=ebar_names, ebar_units=tuple(units.of(n) for n in ebar_names),
         perm=tuple(int(p) for p in inv.perm), lower=tuple(float(v) for v in box.lower),
         upper=tuple(float(v) for v in box.upper),
         P=tuple(tuple(float(v) for v in row) for row in np.asarray(d.P)),
         F=tuple(tuple(tuple(float(v) for v in row) for row in np.asarray(F)) for F in d.F),
         z=tuple({"name": b.name, "expression": str(b.expression), "lower": float(b.lower),
                  "upper": float(b.upper)} for b in ctrl.polytope.bounds.z),
-        tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_max),
-        mode=d.spec.mode, certified=bool(d.certificate.certified), ellipsoid_bit=ctrl.ellipsoid_bit,
+        tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(ctrl.nu)),
+        tau_limit_guaranteed=tau_ok, mode=d.spec.mode, certified=bool(cert.certified),
+        notes=tuple(str(n) for n in cert.notes), ellipsoid_bit=ebit, status_type=stype, status_size=ssize,
+        status_bits=_status_bits(prefix, precision, inv.perm, box.lower, box.upper, ebit, body.outputs["V"][0]),
         sha256=sha256 or design_sha256(ctrl), generator=GENERATOR_VERSION, casadi_version=ca.__version__,
-        kernel=casadi_kernel(ctrl, prefix, real),
-        params=tuple(sorted((k, float(v)) for k, v in ctrl.plant.params.items())),
+        body=body, watched=watched, op_counts=prog.count(),
+        trig={"range": tk.accurate_range, "sin_degree": tk.sin_degree, "cos_degree": tk.cos_degree,
+              "error": float(max(trig_error(precision, tk.accurate_range)))},
+        params=tuple(sorted((k, float(v)) for k, v in plant.params.items())),
+        precision_bound=precision_bound, timing=timing,
     )
 
 
 # ------------------------------------------------------------------------------------------ rendering
+@jinja2.pass_context
+def _real_literal_filter(ctx, v: float) -> str:
+    """A literal of the spec's floating type (rounded to float in single precision)."""
+    return ctx["rl"](v)
+
+
 def _env() -> jinja2.Environment:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
                              undefined=jinja2.StrictUndefined, keep_trailing_newline=True, trim_blocks=True,
@@ -306,7 +385,12 @@ def _env() -> jinja2.Environment:
     env.filters["c"] = c_float
     env.filters["cmt"] = c_comment
     env.filters["g"] = lambda v: f"{float(v):.6g}"
+    env.filters["g3"] = lambda v: f"{float(v):.3g}"
+    env.filters["unit"] = lambda u: f" [{u}]" if u else ""
+    env.filters["py"] = repr
+    env.filters["rl"] = _real_literal_filter
     env.globals["declaration"] = c_declaration
+    env.globals["real_literal"] = c_real
     return env
 
 
@@ -315,35 +399,77 @@ ENV = _env()
 
 def _context(spec: CSpec, **extra: Any) -> dict[str, Any]:
     ctx = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
-    ctx.update(macro=spec.macro, api=API, fn={f.name: f for f in API}, sz_w=max(1, spec.kernel.sz_w),
-               sz_iw=max(1, spec.kernel.sz_iw),
-               single_rtol=SINGLE_RTOL, nz=len(spec.z), **extra)
+    ctx.update(macro=spec.macro, api=API, api_table=api_table(), fn={f.name: f for f in API}, nz=len(spec.z),
+               bench_file=BENCH_FILE, reference_file=REFERENCE_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
+               bits_type="uint64_t" if spec.precision == "double" else "uint32_t",
+               sign_shift=63 if spec.precision == "double" else 31,
+               uses_math_h=bool(spec.body.libm)
+               or any("fabs" in s or "sqrt" in s for s in spec.body.statements),
+               rl=lambda v: c_real(float(v) if spec.precision == "double" else float(np.float32(v)), spec.precision),
+               trig_c=CONSTANTS[spec.precision], trig_text=_trig_text(spec.precision), **extra)
     return ctx
+
+
+def _trig_text(precision: str) -> dict:
+    """The two polynomials of :func:`lmict.codegen.trig.sincos` as C text."""
+    k = CONSTANTS[precision]
+    def lit(c: float) -> str:
+        return c_real(c, precision)
+
+    return {"sin": horner_c(k.sin_coeffs, lit), "cos": horner_c(k.cos_coeffs, lit)}
 
 
 def file_names(spec: CSpec) -> dict[str, str]:
     """Template -> output file name."""
     return {"controller.c.j2": f"{spec.name}.c", "controller.h.j2": f"{spec.name}.h",
-            "README.md.j2": "README.md"}
+            "wrapper.py.j2": f"{spec.name}.py", "Makefile.j2": "Makefile", "README.md.j2": "README.md"}
+
+
+def source_sha256(files: dict[str, str], spec: CSpec) -> str:
+    """sha256 of the law's C source (what an embedded benchmark measured)."""
+    return hashlib.sha256(files[f"{spec.name}.c"].encode()).hexdigest()
 
 
 def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict[str, str]:
-    """Render the controller files ``{"<plant>.c", "<plant>.h", "README.md"}`` (pure function of spec).
+    """Render the generated folder ``{name: text}`` (pure function of the spec).
 
-    ``bench=True`` adds ``bench.c`` (the timing harness) and ``reference=True`` the hand-written
-    cart-pole law ``<plant>_reference.c`` used as the benchmark's baseline (the harness checks that it
-    computes the same torques as the generated law, so a plant it does not describe is caught).
+    ``bench=True`` adds :data:`BENCH_FILE` (the host timing harness) and ``reference=True``
+    :data:`REFERENCE_FILE`, the hand-written cart-pole law that is the benchmarks' baseline (the
+    harness checks that it computes the same torques, so a plant it does not describe is caught).
     """
-    ctx = _context(spec)
-    out = {fname: ENV.get_template(t).render(ctx) for t, fname in file_names(spec).items()}
+    c_text = ENV.get_template("controller.c.j2").render(_context(spec))
+    timing = spec.timing
+    if timing is not None and (timing.get("c_sha256") != hashlib.sha256(c_text.encode()).hexdigest()
+                               or timing.get("design_sha256") != spec.sha256):
+        timing = None  # measured on other code: not quoted
+    ctx = _context(spec, timing=timing)
+    out = {}
+    for t, fname in file_names(spec).items():
+        out[fname] = c_text if t == "controller.c.j2" else ENV.get_template(t).render(ctx)
     if reference:
-        if spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2:
-            raise CodegenError("the hand-written reference law is the paper's cart-pole law (4 states, 1 input, "
-                               f"2 nonlinearities); {spec.plant!r} does not have that shape")
-        out[f"{spec.name}_reference.c"] = ENV.get_template("reference.c.j2").render(ctx)
+        out[REFERENCE_FILE] = ENV.get_template("reference.c.j2").render(reference_context(spec))
     if bench:
-        out["bench.c"] = ENV.get_template("bench.c.j2").render(_context(spec, with_reference=reference))
+        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(_context(spec, with_reference=reference))
     return out
+
+
+#: parameters of the hand-written reference: the paper's cart-pole (Table 1)
+REFERENCE_PARAMS = ("I", "b", "d", "g", "l", "m_c", "m_p")
+
+
+def reference_context(spec: CSpec) -> dict[str, Any]:
+    """The template context of the hand-written cart-pole law (refused for another shape of plant)."""
+    params = dict(spec.params)
+    missing = [p for p in REFERENCE_PARAMS if p not in params]
+    if spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or missing or spec.perm != (0, 1, 2, 3):
+        raise CodegenError("the hand-written reference law is the paper's cart-pole law (4 states, 1 input, 2 "
+                           f"nonlinearities, parameters {', '.join(REFERENCE_PARAMS)}); {spec.plant!r} does not "
+                           "have that shape")
+    lit = (lambda v: c_real(float(np.float32(v)), "single")) if spec.precision == "single" else c_float
+    ctx = _context(spec)
+    ctx.update(p={k: lit(params[k]) for k in REFERENCE_PARAMS}, lit=lit,
+               fn_suffix="f" if spec.precision == "single" else "")
+    return ctx
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:
@@ -356,7 +482,7 @@ def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force:
 
 
 def spec_summary(spec: CSpec) -> dict:
-    """The spec without the kernel text (for reports)."""
+    """The spec without the C text (for reports)."""
     d = asdict(spec)
-    d.pop("kernel")
+    d.pop("body")
     return d

@@ -22,7 +22,9 @@ instruction list).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
+from fractions import Fraction
 from functools import cached_property
 
 import casadi as ca
@@ -97,9 +99,7 @@ class Controller:
         z = zf(e) if self.sector.p else ca.SX(0, 1)
         h = self.polytope.membership_expr(z)
         w = self.memberships_unclamped(z)
-        u = ca.SX.zeros(self.nu, 1)
-        for i, F in enumerate(self.design.F):
-            u = u + h[i] * ca.mtimes(ca.DM(F), e)
+        u = self._pdc(e, w)
         tau = ca.mtimes(inv.gain, u) + inv.offset
         P = np.asarray(self.design.P, float)
         V = quadratic_form(0.5 * (P + P.T), e)
@@ -112,6 +112,40 @@ class Controller:
                 status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
         status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
         return {"x": x, "ebar": e, "z": z, "w": w, "h": h, "u": u, "tau": tau, "V": V, "status": status}
+
+    def _pdc(self, e: ca.SX, w: ca.SX) -> ca.SX:
+        """(11) :math:`u = \\sum_i h_i F_i\\bar e` in its multilinear form: with the clamped memberships
+        :math:`v_j` and :math:`h_i = \\prod_j (v_j \\text{ or } 1 - v_j)`,
+
+        .. math::  u = \\sum_{S \\subseteq \\{1..p\\}} \\Big(\\prod_{j\\in S} v_j\\Big) G_S\\bar e,\\qquad
+                   G_S = \\sum_i c_{iS} F_i,\\ c_{iS} \\in \\{0, \\pm 1\\},
+
+        evaluated by Horner in each v_j: the same 2^p products :math:`G_S\\bar e` as the vertex form, without
+        the 2^p (p - 1) products that form the h_i.  Equal to the vertex form up to rounding (the G_S are
+        the exact integer combinations of the F_i, rounded once)."""
+        p = self.sector.p
+        F = [np.asarray(Fi, float) for Fi in self.design.F]
+        if p == 0:
+            return ca.mtimes(ca.DM(F[0]), e)
+        v = [ca.fmin(ca.fmax(w[j], 0.0), 1.0) for j in range(p)]
+        G = {}
+        for S in itertools.product((0, 1), repeat=p):  # S[j] = 1: v_j in the monomial
+            acc = [[Fraction(0)] * F[0].shape[1] for _ in range(F[0].shape[0])]
+            for i, bits in enumerate(itertools.product((0, 1), repeat=p)):
+                if any(b == 0 and not s_ for b, s_ in zip(bits, S, strict=True)):
+                    continue
+                sign = (-1) ** sum(1 for b, s_ in zip(bits, S, strict=True) if s_ and b)
+                for r in range(F[i].shape[0]):
+                    for c in range(F[i].shape[1]):
+                        acc[r][c] += sign * Fraction(float(F[i][r, c]))
+            G[S] = np.array([[float(x) for x in row] for row in acc])
+
+        def horner(j: int, S: tuple[int, ...]) -> ca.SX:
+            if j == p:
+                return ca.mtimes(ca.DM(G[S]), e)
+            return horner(j + 1, (*S, 0)) + v[j] * horner(j + 1, (*S, 1))
+
+        return horner(0, ())
 
     def memberships_unclamped(self, z: ca.SX) -> ca.SX:
         """:math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` before the clamp to [0, 1], in the product form of

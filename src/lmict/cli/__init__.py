@@ -136,6 +136,9 @@ def _code_commands(sub) -> None:
     p.add_argument("--precision", choices=["double", "single"], default="double", help="floating type of the C")
     p.add_argument("--allow-uncertified", action="store_true", dest="allow_uncertified",
                    help="generate an uncertified design (the files then claim no guarantee)")
+    p.add_argument("--embedded", action="store_true",
+                   help="measure the law on QEMU's Cortex-M4F and M7 boards and quote the worst case in the header "
+                        "(needs arm-none-eabi-gcc, newlib, qemu-system-arm)")
     _force(p)
 
     p = sub.add_parser("bench", help="latency of the generated C against baselines")
@@ -143,7 +146,12 @@ def _code_commands(sub) -> None:
     p.add_argument("--design", metavar="FILE", help="a saved design JSON for PLANT (else designed now)")
     add_problem_options(p)
     p.add_argument("--calls", type=checked(int, "--calls", 1000, MAX_CALLS), default=1_000_000,
-                   help="number of timed calls")
+                   help="number of timed calls (host benchmark)")
+    p.add_argument("--target", choices=["cortex-m4f", "cortex-m7", "all"],
+                   help="instead of the host: instructions per call on QEMU's MPS2 board for this Cortex-M "
+                        "(needs arm-none-eabi-gcc, newlib, qemu-system-arm)")
+    p.add_argument("--precision", choices=["double", "single"],
+                   help="with --target: the floating type (default: single on the M4F, double on the M7)")
     _json(p, "the benchmark result")
     _force(p)
 

@@ -159,12 +159,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _c_law(ctrl: Controller, tmp: Path):
-    from ..codegen import build_shared, generate, load
+def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: DesignProblem):
+    """The C law generated exactly as ``lmict generate`` would (same design text, same sha256), compiled."""
+    from ..codegen import build_shared, load, make_spec, render, write_tree
+    from ..codegen.tree import design_text
+    from ..symbolic.designfile import design_hash_of_text
 
-    generate(ctrl, tmp / "src")
+    sha = design_hash_of_text(design_text(ctrl, args.plant, problem.factorization_ref))
+    write_tree(render(make_spec(ctrl, sha256=sha)), tmp / "src")
     lib = load(build_shared(tmp / "src", tmp / "build"))
-    print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256[:12]}...)")
+    print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256})")
     return lambda X: lib.control_batch(np.ascontiguousarray(X))[0]
 
 
@@ -173,9 +177,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
     target = _json_target(args)
     plots = _plot_dir(args)
-    ctrl, _ = controller_of(args)
+    ctrl, problem = controller_of(args)
     with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
-        law = _c_law(ctrl, Path(tmpdir)) if args.c else None
+        law = _c_law(ctrl, Path(tmpdir), args, problem) if args.c else None
         rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law)
     print(rep)
     if plots is not None:
@@ -201,7 +205,8 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"lmict: warning: generating the UNCERTIFIED design of {ctrl.plant.name!r}; the files claim no "
               "guarantee", file=sys.stderr)
     fact = problem.factorization if callable(problem.factorization) else None
-    for p in generate_tree(ctrl, out, args.plant, precision=args.precision, factorization=fact):
+    for p in generate_tree(ctrl, out, args.plant, precision=args.precision, factorization=fact,
+                           factorization_ref=problem.factorization_ref, embedded=args.embedded):
         print(f"wrote {p}")
     return 0
 
@@ -211,9 +216,24 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from ..symbolic import plants
 
     target = _json_target(args)
+    if args.target is None and args.precision is not None:
+        raise CommandLineError("--precision applies to --target (the host benchmark runs the double law)")
+    if args.target is not None:
+        from ..codegen.embedded import TARGETS, require_tools
+
+        require_tools()  # before the design: a missing tool is known at once
     ctrl, _ = controller_of(args)
     # the hand-written reference is the paper's cart-pole law; the harness checks it matches
     reference = isinstance(args.plant, str) and plants.SUGGESTED.get(args.plant) is plants.PAPER
+    if args.target is not None:
+        from ..codegen.embedded import format_embedded, run_embedded
+
+        targets = tuple(TARGETS) if args.target == "all" else (args.target,)
+        prec = {t: args.precision for t in targets} if args.precision else None
+        res = run_embedded(ctrl, targets, prec, reference=reference)
+        print(format_embedded(res))
+        _write_json(target, res, "lmict-embedded/1", args.force)
+        return 0
     res = run_bench(ctrl, n_calls=args.calls, reference=reference)
     print(format_bench(res))
     _write_json(target, res, "lmict-bench/1", args.force)

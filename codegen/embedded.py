@@ -1,0 +1,485 @@
+"""Embedded benchmark: the law cross-compiled for Cortex-M4F / M7, run bare-metal on QEMU's MPS2 boards.
+
+For one controller, precision and target, :func:`run_target` builds two firmwares (the generated law
+and the hand-written reference, when the plant is the paper's cart-pole) with ``arm-none-eabi-gcc`` and
+newlib, runs each on ``qemu-system-arm`` (``mps2-an386`` for the M4F, ``mps2-an500`` for the M7) with
+semihosting, and counts the instructions of every call with a small TCG plugin
+(``templates/insncount.c.j2``, built here with the host compiler).  The states are
+:func:`embedded_states`: >= 1000 in the box, the faces and just outside them, zeros, subnormals, far
+outside (up to 1e308) and NaN / infinity in each slot.  Every status and tau is compared with the same
+harness built for the host: bit for bit for the generated law (it is IEEE arithmetic and integer
+operations only), to a tolerance for the reference (newlib's and glibc's sin/cos may differ in the last
+place).  Reported per law: min / median / max instructions and the number of distinct counts (in the
+box; outside the box and non-finite), the painted-stack high-water mark, and the code size of the law
+and of the library code (libm, soft-float, libc) the linker pulled in for it.
+
+QEMU counts instructions, not cycles (it has no timing model): an instruction count is the honest
+figure, a division counts as one instruction like an addition.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import shutil
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..symbolic.errors import CodegenError
+from .build import run_cc
+from .sources import ENV, GENERATOR_VERSION, REFERENCE_FILE, STRICT_WARNINGS, make_spec, reference_context, render
+
+
+@dataclass(frozen=True)
+class Target:
+    """A Cortex-M target: the gcc flags and the QEMU board."""
+
+    name: str
+    machine: str
+    cpu: str
+    flags: tuple[str, ...]
+    fpu: str
+
+
+TARGETS = {
+    "cortex-m4f": Target("cortex-m4f", "mps2-an386", "cortex-m4",
+                         ("-mthumb", "-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"),
+                         "single-precision FPU (double in software)"),
+    "cortex-m7": Target("cortex-m7", "mps2-an500", "cortex-m7",
+                        ("-mthumb", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard"),
+                        "double-precision FPU"),
+}
+#: the default precision per target (the one its FPU runs in hardware)
+DEFAULT_PRECISION = {"cortex-m4f": "single", "cortex-m7": "double"}
+CROSS_CC = "arm-none-eabi-gcc"
+QEMU = "qemu-system-arm"
+#: the flags of the law and the reference on the targets (IEEE, sections for --gc-sections)
+ARM_CFLAGS = ("-std=c99", "-O2", "-ffp-contract=off", "-ffunction-sections", "-fdata-sections")
+QEMU_TIMEOUT_S = 120
+
+
+def missing_tools(cc: str | None = None) -> list[str]:
+    """The tools an embedded benchmark needs that are not on the PATH (empty: all there)."""
+    need = [CROSS_CC, QEMU, "arm-none-eabi-nm"]
+    out = [t for t in need if shutil.which(t) is None]
+    if shutil.which(cc or "cc") is None and shutil.which("gcc") is None:
+        out.append("cc (host compiler, for the QEMU plugin)")
+    if shutil.which(CROSS_CC) is not None:
+        probe = subprocess.run([CROSS_CC, "-print-file-name=libm.a", "-mthumb", "-mcpu=cortex-m4",
+                                "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"], capture_output=True, text=True, check=False)
+        if probe.returncode != 0 or not Path(probe.stdout.strip()).is_file():
+            out.append("newlib (libnewlib-arm-none-eabi)")
+    return out
+
+
+def require_tools() -> None:
+    miss = missing_tools()
+    if miss:
+        raise CodegenError(f"the embedded benchmark needs {', '.join(miss)}; on Debian: apt-get install "
+                           "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")
+
+
+# --------------------------------------------------------------------------------------------- states
+def embedded_states(ctrl, n_box: int = 1000, seed: int = 0) -> tuple[np.ndarray, list[str]]:
+    """States x (k, nx) and a label per state: ``box`` (uniform in the box), ``edge`` (faces, zeros,
+    subnormals, the Taylor switch at 1e-4, just outside the faces), ``outside`` (1.5x the faces up to
+    +-1e308) and ``nonfinite`` (NaN, +-inf in each slot).  Whether a state is in the box is decided
+    afterwards from its status."""
+    rng = np.random.default_rng(seed)
+    box = ctrl.sector.box
+    lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
+    hi = np.where(np.isfinite(box.hi), box.hi, 1.0)
+    nx = ctrl.nx
+    perm = list(ctrl.inversion.perm)
+    rows, labels = [], []
+
+    def add(E, label):  # x[perm[k]] = -ebar[k], by indexing (a matrix product would spread an inf as NaN)
+        E = np.atleast_2d(E)
+        X = np.empty_like(E)
+        X[:, perm] = -E
+        rows.append(X)
+        labels.extend([label] * len(E))
+
+    add(rng.uniform(lo, hi, size=(n_box, nx)), "box")
+    add(np.zeros(nx), "edge")
+    for k in range(nx):
+        for v in (lo[k], hi[k], 0.0, -0.0, 1e-9, -1e-9, 1e-4, -1e-4, 5e-324, 1e-300, lo[k] * (1 - 1e-12),
+                  hi[k] * (1 - 1e-12), lo[k] * (1 + 1e-9), hi[k] * (1 + 1e-9)):
+            E = rng.uniform(lo, hi, size=nx)
+            E[k] = v
+            add(E, "edge")
+        for v in (1.5 * lo[k], 1.5 * hi[k], 1e3, -1e3, 1e22, -1e22, 1e308, -1e308):
+            E = rng.uniform(lo, hi, size=nx)
+            E[k] = v
+            add(E, "outside")
+        for v in (np.nan, np.inf, -np.inf):
+            E = rng.uniform(lo, hi, size=nx)
+            E[k] = v
+            add(E, "nonfinite")
+    return np.vstack(rows), labels
+
+
+def _c_literal(v: float, precision: str) -> str:
+    if math.isnan(v):
+        return "NAN" if precision == "single" else "(double)NAN"
+    if math.isinf(v):
+        return ("INFINITY" if v > 0 else "-INFINITY") if precision == "single" else (
+            "(double)INFINITY" if v > 0 else "-(double)INFINITY")
+    return float(v).hex() + ("f" if precision == "single" else "")
+
+
+# ---------------------------------------------------------------------------------------------- build
+def _law_members(map_text: str, law_objects: tuple[str, ...]) -> set[str]:
+    """Archive members the linker pulled in for the law (directly or through other such members), from the
+    map's "Archive member included to satisfy reference by file (symbol)" section."""
+    head = map_text.split("Discarded input sections", 1)[0]
+    pairs = [(_member_key(m), _member_key(by) or by)
+             for m, by in re.findall(r"^(\S+\.a\([^)]+\))\s+(\S+) \(", head, re.M)]
+    law: set[str] = set()
+    changed = True
+    while changed:
+        changed = False
+        for member, by in pairs:
+            if member not in law and (any(by.endswith("/" + o) or by == o for o in law_objects) or by in law):
+                law.add(member)
+                changed = True
+    return law
+
+
+def _member_key(path: str) -> str | None:
+    """``libm.a(lib_a-sf_sin.o)`` of an archive member's path (None for a plain object)."""
+    m = re.search(r"(lib[\w+-]+\.a\([^)]+\))", path)
+    return m.group(1) if m else None
+
+
+def _map_sizes(map_text: str, law_objects: tuple[str, ...]) -> dict:
+    """Bytes of the kept input sections of the linker map, by origin: the law, the libm / libgcc / libc
+    members pulled in for the law, and the rest (harness, start-up and what they pull in)."""
+    pulled = _law_members(map_text, law_objects)
+    body = map_text.split("Linker script and memory map", 1)[-1]
+    sizes = {"law": 0, "libm": 0, "libgcc": 0, "libc": 0, "harness": 0}
+    members: dict[str, int] = {}
+    pending = None
+    for line in body.splitlines():
+        m = re.match(r"^ (\.[\w.$-]+)\s*$", line)
+        if m:
+            pending = m.group(1)
+            continue
+        m = re.match(r"^ (\.[\w.$-]+)\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line)
+        m2 = None if m else re.match(r"^\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line) if pending else None
+        if m:
+            sec, size, origin = m.group(1), int(m.group(3), 16), m.group(4)
+        elif m2:
+            sec, size, origin = pending, int(m2.group(2), 16), m2.group(3)
+        else:
+            pending = None
+            continue
+        pending = None
+        if not sec.startswith((".text", ".rodata", ".data")) or size == 0:
+            continue
+        origin = origin.strip()
+        if any(origin.endswith(o) for o in law_objects):
+            sizes["law"] += size
+            continue
+        arch = re.search(r"lib(m|gcc|c|c_nano|m_nano)\.a\(([^)]+)\)", origin)
+        if arch and _member_key(origin) in pulled:
+            lib = {"m": "libm", "m_nano": "libm", "gcc": "libgcc", "c": "libc", "c_nano": "libc"}[arch.group(1)]
+            sizes[lib] += size
+            key = f"{lib}:{arch.group(2)}"
+            members[key] = members.get(key, 0) + size
+        else:
+            sizes["harness"] += size
+    sizes["members"] = dict(sorted(members.items()))
+    return sizes
+
+
+def _symbol(elf: Path, name: str) -> int:
+    proc = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=False)
+    for line in proc.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[2] == name:
+            return int(parts[0], 16) & ~1
+    raise CodegenError(f"symbol {name} not found in {elf}")
+
+
+
+
+def build_plugin(build_dir: Path, cc: str | None = None) -> Path:
+    """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``."""
+    build_dir.mkdir(parents=True, exist_ok=True)
+    src = build_dir / "lmict-insncount.c"
+    src.write_text(ENV.get_template("insncount.c.j2").render(generator=GENERATOR_VERSION))
+    so = build_dir / "lmict-insncount.so"
+    run_cc(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-o", str(so), str(src)], cc)
+    return so
+
+
+def _parse_output(text: str, n: int, nu: int) -> tuple[list[str], list[list[str]], int | None]:
+    statuses, taus, stack = [], [], None
+    for line in text.splitlines():
+        parts = line.split()
+        if parts[:1] == ["s"]:
+            statuses.append(parts[1])
+            taus.append(parts[2:])
+        elif parts[:1] == ["stack"]:
+            stack = int(parts[1], 16)
+    if len(statuses) != n or any(len(t) != nu for t in taus):
+        raise CodegenError(f"the harness printed {len(statuses)} results for {n} states:\n{text[-2000:]}")
+    return statuses, taus, stack
+
+
+def _decode(statuses, taus, precision: str, status_size: int):
+    sbits = 8 * status_size
+    st = np.array([int(s, 16) - (1 << sbits) if int(s, 16) >> (sbits - 1) else int(s, 16) for s in statuses],
+                  np.int64)
+    dt, bt = (np.float64, np.uint64) if precision == "double" else (np.float32, np.uint32)
+    T = np.array([[int(h, 16) for h in row] for row in taus], dtype=bt).view(dt)
+    return st, T
+
+
+@dataclass(frozen=True)
+class LawBuild:
+    """The sources of one law in a work folder."""
+
+    folder: Path
+    law_source: str
+    law_symbol: str
+    objects: tuple[str, ...]
+
+
+def _write_sources(spec, folder: Path, states: np.ndarray, which: str) -> LawBuild:
+    folder.mkdir(parents=True, exist_ok=True)
+    files = render(spec, reference=which == "reference")
+    keep = {f"{spec.name}.c", f"{spec.name}.h"} | ({REFERENCE_FILE} if which == "reference" else set())
+    for fname, text in files.items():
+        if fname in keep:
+            (folder / fname).write_text(text)
+    law_src = REFERENCE_FILE if which == "reference" else f"{spec.name}.c"
+    symbol = f"{spec.name}_reference_control" if which == "reference" else f"{spec.name}_control"
+    lits = [[_c_literal(float(v), spec.precision) for v in row] for row in states]
+    ctx = {"generator": GENERATOR_VERSION, "name": spec.name, "macro": spec.macro, "real": spec.real,
+           "precision": spec.precision, "law": symbol, "states": lits}
+    (folder / "lmict-harness.c").write_text(ENV.get_template("harness.c.j2").render(ctx))
+    (folder / "lmict-startup.c").write_text(ENV.get_template("startup.c.j2").render(ctx))
+    (folder / "lmict-call.S").write_text(ENV.get_template("lmict-call.S.j2").render(ctx))
+    (folder / "lmict-mps2.ld").write_text(ENV.get_template("mps2.ld.j2").render(ctx))
+    return LawBuild(folder, law_src, symbol, (Path(law_src).with_suffix(".o").name,))
+
+
+def _run(cmd: list[str], what: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise CodegenError(f"{what} did not finish within {timeout:g} s ({' '.join(cmd)})") from None
+    if proc.returncode != 0:
+        raise CodegenError(f"{what} failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr.strip()[-3000:]}")
+    return proc
+
+
+def _firmware(lb: LawBuild, target: Target) -> tuple[Path, dict]:
+    f = lb.folder
+    warn = (*STRICT_WARNINGS,)
+    objs = []
+    for src, flags in ((lb.law_source, (*ARM_CFLAGS, *warn)),
+                       ("lmict-harness.c", (*ARM_CFLAGS, "-fno-tree-loop-distribute-patterns", "-Wall", "-Wextra",
+                                            "-Werror")),
+                       ("lmict-startup.c", ("-std=gnu99", "-O2", "-fno-tree-loop-distribute-patterns", "-Wall",
+                                            "-Wextra", "-Werror")),
+                       ("lmict-call.S", ())):
+        obj = f / Path(src).with_suffix(".o").name
+        _run([CROSS_CC, *target.flags, *flags, "-c", str(f / src), "-o", str(obj)], f"{CROSS_CC} {src}")
+        objs.append(str(obj))
+    elf = f / "firmware.elf"
+    mp = f / "firmware.map"
+    _run([CROSS_CC, *target.flags, "-nostartfiles", "-T", str(f / "lmict-mps2.ld"), "-Wl,--gc-sections",
+          f"-Wl,-Map={mp}", *objs, "-lm", "-lc", "-lgcc", "-o", str(elf)], f"{CROSS_CC} link")
+    return elf, _map_sizes(mp.read_text(), lb.objects)
+
+
+def _host(lb: LawBuild, cc: str | None) -> str:
+    f = lb.folder
+    exe = f / "host-harness"
+    run_cc(["-std=c99", "-O2", "-ffp-contract=off", "-DLMICT_HOST", "-o", str(exe), str(f / "lmict-harness.c"),
+            str(f / lb.law_source), "-lm"], cc)
+    return _run([str(exe)], "the host harness", 120).stdout
+
+
+def _qemu(elf: Path, target: Target, plugin: Path, counts: Path) -> str:
+    call, ret = _symbol(elf, "lmict_call_site"), _symbol(elf, "lmict_call_return")
+    cmd = [QEMU, "-M", target.machine, "-cpu", target.cpu, "-nographic", "-monitor", "none", "-serial", "none",
+           "-semihosting-config", "enable=on,target=native",
+           "-plugin", f"{plugin},call={call:#x},ret={ret:#x},out={counts}", "-kernel", str(elf)]
+    proc = _run(cmd, f"QEMU {target.machine}", QEMU_TIMEOUT_S)
+    return proc.stdout + proc.stderr
+
+
+def _stats(counts: np.ndarray) -> dict:
+    if len(counts) == 0:
+        return {"n": 0, "min": None, "median": None, "max": None, "distinct": 0}
+    return {"n": int(len(counts)), "min": int(counts.min()), "median": float(np.median(counts)),
+            "max": int(counts.max()), "distinct": int(len(np.unique(counts)))}
+
+
+def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, plugin: Path,
+            cc: str | None = None, in_box: np.ndarray | None = None) -> dict:
+    """Build and run one law on one target; compare with the host build; return its figures.  ``in_box``
+    (default: from this law's host statuses) says which states count as in the box."""
+    lb = _write_sources(spec, work / f"{target.name}-{spec.precision}-{which}", states, which)
+    elf, sizes = _firmware(lb, target)
+    counts_file = lb.folder / "counts.txt"
+    out = _qemu(elf, target, plugin, counts_file)
+    n, nu = len(states), spec.nu
+    st_t, tau_t, stack = _parse_output(out, n, nu)
+    st_h, tau_h, _ = _parse_output(_host(lb, cc), n, nu)
+    lines = counts_file.read_text().split()
+    counts = np.array([int(v) for v in lines if v.isdigit()][:n], np.int64)
+    if len(counts) != n:
+        raise CodegenError(f"the QEMU plugin counted {len(counts)} calls for {n} states")
+    S_t, T_t = _decode(st_t, tau_t, spec.precision, spec.status_size)
+    S_h, T_h = _decode(st_h, tau_h, spec.precision, spec.status_size)
+    if which == "generated":
+        same = np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)
+        tau_diff = 0.0 if same else float("nan")
+        if not same:
+            bad = np.flatnonzero((S_t != S_h) | np.any(T_t.view(np.uint8).reshape(n, -1)
+                                                       != T_h.view(np.uint8).reshape(n, -1), axis=1))
+            raise CodegenError(f"{target.name}: the generated law differs from the host build at {len(bad)} states "
+                               f"(first: state {bad[0]}, status {S_t[bad[0]]} vs {S_h[bad[0]]}, tau {T_t[bad[0]]} vs "
+                               f"{T_h[bad[0]]})")
+    else:
+        with np.errstate(invalid="ignore"):
+            d = np.abs(T_t.astype(float) - T_h.astype(float)) / np.maximum(1.0, np.abs(T_h.astype(float)))
+        d = np.where(np.isfinite(T_h) & np.isfinite(T_t), d, np.where(
+            (np.isnan(T_h) & np.isnan(T_t)) | (T_h == T_t), 0.0, np.inf))
+        tau_diff = float(d.max())
+        tol = 1e-9 if spec.precision == "double" else 1e-4
+        if tau_diff > tol or not np.array_equal(S_t, S_h):
+            raise CodegenError(f"{target.name}: the reference law on the target differs from its host build "
+                               f"(tau {tau_diff:.3g} > {tol:g} relative, or a status)")
+    if in_box is None:
+        box_mask = (1 << (2 * spec.nx)) - 1
+        in_box = (S_h >= 0) & ((S_h & box_mask) == 0)
+    return {"law": which, "counts": counts.tolist(), "box": _stats(counts[in_box]),
+            "outside": _stats(counts[~in_box]), "all": _stats(counts), "stack_bytes": int(stack),
+            "code": {"law": sizes["law"], "libm": sizes["libm"], "libgcc": sizes["libgcc"], "libc": sizes["libc"],
+                     "support": sizes["libm"] + sizes["libgcc"] + sizes["libc"], "members": sizes["members"]},
+            "host_match": "bit-identical" if which == "generated" else f"tau within {tau_diff:.3g} relative",
+            "statuses": S_h.tolist()}
+
+
+def _toolchain() -> dict:
+    def first(cmd):
+        p = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        return (p.stdout or p.stderr).splitlines()[0] if (p.stdout or p.stderr) else "unknown"
+    return {"compiler": first([CROSS_CC, "--version"]), "qemu": first([QEMU, "--version"])}
+
+
+def run_embedded(ctrl, targets=("cortex-m4f", "cortex-m7"), precisions: dict | None = None, *,
+                 reference: bool = False, n_box: int = 1000, seed: int = 0, build_dir: str | Path | None = None,
+                 sha256: str | None = None, cc: str | None = None) -> dict:
+    """The embedded benchmark of ``ctrl`` on ``targets`` (precision per target: :data:`DEFAULT_PRECISION`
+    unless given); ``reference`` adds the hand-written cart-pole law.  Returns the JSON-ready result."""
+    require_tools()
+    for t in targets:
+        if t not in TARGETS:
+            raise CodegenError(f"unknown target {t!r}; use one of {', '.join(TARGETS)}")
+    precisions = {t: (precisions or {}).get(t, DEFAULT_PRECISION[t]) for t in targets}
+    X, labels = embedded_states(ctrl, n_box, seed)
+    tool = _toolchain()
+    results = []
+    with tempfile.TemporaryDirectory(prefix="lmict-embedded-") as tmp:
+        work = Path(build_dir) if build_dir is not None else Path(tmp)
+        plugin = build_plugin(work / "plugin", cc)
+        for t in targets:
+            target, prec = TARGETS[t], precisions[t]
+            spec = make_spec(ctrl, prec, sha256=sha256)
+            with np.errstate(over="ignore", invalid="ignore"):
+                states = X.astype(np.float32) if prec == "single" else X
+            c_sha = hashlib.sha256(render(spec)[f"{spec.name}.c"].encode()).hexdigest()
+            entry = {"target": t, "machine": target.machine, "fpu": target.fpu, "precision": prec,
+                     "c_sha256": c_sha, "generated": run_law(spec, "generated", target, states, work, plugin, cc)}
+            if reference:
+                reference_context(spec)  # refuses a plant that is not the cart-pole
+                g_st = np.array(entry["generated"]["statuses"])
+                in_box = (g_st >= 0) & ((g_st & ((1 << (2 * spec.nx)) - 1)) == 0)
+                entry["reference"] = run_law(spec, "reference", target, states, work, plugin, cc, in_box)
+                g, r = entry["generated"]["box"], entry["reference"]["box"]
+                entry["ratio_max_box"] = g["max"] / r["max"]
+                entry["ratio_median_box"] = g["median"] / r["median"]
+            else:
+                entry["reference"] = None
+                entry["ratio_max_box"] = entry["ratio_median_box"] = None
+            results.append(entry)
+    spec0 = make_spec(ctrl, "double", sha256=sha256)
+    return {"plant": ctrl.plant.name, "design_sha256": spec0.sha256, "generator": GENERATOR_VERSION,
+            "states": {"n": len(X), **{lab: labels.count(lab) for lab in sorted(set(labels))}, "seed": seed},
+            "cflags": " ".join(ARM_CFLAGS), **tool, "targets": results,
+            "method": "QEMU TCG plugin: guest instructions from the call to the return of the law (IT-block "
+                      "instructions counted whether or not they execute); 'box' = states whose host status "
+                      "is >= 0 with no box bit; stack = painted-stack high-water mark below the call"}
+
+
+def header_timing(result: dict, precision: str) -> dict:
+    """The part of an embedded result the header quotes: per target of this precision, the worst case."""
+    rows = []
+    for e in result["targets"]:
+        if e["precision"] != precision:
+            continue
+        g = e["generated"]
+        members = sorted({k.split(":")[0] for k in g["code"]["members"]})
+        rows.append({"target": e["target"], "box": g["box"], "outside": g["outside"], "stack_bytes": g["stack_bytes"],
+                     "code": {"law": g["code"]["law"], "support": g["code"]["support"],
+                              "support_what": ", ".join(members)}})
+    shas = {e["c_sha256"] for e in result["targets"] if e["precision"] == precision}
+    return {"design_sha256": result["design_sha256"], "c_sha256": shas.pop() if len(shas) == 1 else None,
+            "compiler": result["compiler"], "cflags": result["cflags"], "targets": rows}
+
+
+def format_embedded(res: dict) -> str:
+    """The result as a table: instructions per call (box and outside), code, stack."""
+    out = [f"{res['plant']}: {res['states']['n']} states ({res['states'].get('box', 0)} drawn in the box); "
+           f"{res['compiler']}; {res['qemu']}"]
+    head = (f"{'target':11s} {'prec':6s} {'law':9s} {'box min':>7s} {'median':>7s} {'max':>6s} {'distinct':>8s}  "
+            f"{'out max':>7s} {'distinct':>8s}  {'stack':>6s} {'code':>6s} {'libs':>6s}  host")
+    out.append(head)
+    for e in res["targets"]:
+        for which in ("generated", "reference"):
+            r = e.get(which)
+            lead = f"{e['target']:11s} {e['precision']:6s} {which:9s}"
+            if r is None:
+                out.append(f"{lead} n/a (no hand-written law for this plant)")
+                continue
+            b, o = r["box"], r["outside"]
+            out.append(f"{lead} {b['min']:7d} {b['median']:7.0f} {b['max']:6d} {b['distinct']:8d}  {o['max'] or 0:7d} "
+                       f"{o['distinct']:8d}  {r['stack_bytes']:6d} {r['code']['law']:6d} {r['code']['support']:6d}  "
+                       f"{r['host_match']}")
+        if e.get("ratio_max_box") is not None:
+            out.append(f"{'':11s} {'':6s} generated / reference in the box: max {e['ratio_max_box']:.3f}, median "
+                       f"{e['ratio_median_box']:.3f}")
+    return "\n".join(out)
+
+
+def save_text(res: dict, *, counts: bool = False) -> str:
+    """The result as deterministic JSON text; without the per-state counts and statuses unless ``counts``."""
+    slim = json.loads(json.dumps(res))
+    for e in slim["targets"]:
+        for which in ("generated", "reference"):
+            if e.get(which):
+                e[which].pop("statuses", None)
+                if not counts:
+                    e[which].pop("counts", None)
+    return json.dumps({"format": "lmict-embedded/1", **slim}, indent=1, sort_keys=True) + "\n"
+
+
+def save(res: dict, path: str | Path, *, counts: bool = True) -> Path:
+    """Write the result (with the per-state instruction counts) to ``path``."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.write_text(save_text(res, counts=counts))
+    return p

@@ -1,0 +1,323 @@
+"""A rigorous bound on the difference between the single- and the double-precision law over the box.
+
+For every state x of the box (every double, so every float), both laws evaluate the same program
+(:mod:`lmict.codegen.kernel`) in their precision.  A running error analysis in interval arithmetic
+bounds, per value v of the program and over each sub-box of a grid,
+
+* an enclosure V of the exact value (the program in real arithmetic with the double constants and the
+  true sin and cos), rounded outward (:mod:`lmict.symbolic._interval_ops`), and
+* E >= |v_computed - v_exact| for the single law and D >= |.| for the double law, by the rules of IEEE
+  arithmetic (every + - * / of the precision returns the exact result times (1 + d), |d| <= u = 2^-24
+  or 2^-53, plus at most eta for underflow):
+
+  ====================  ==========================================================================
+  constant              |c_float - c| (0 in double)
+  a +- b                Ea + Eb + u (|V| + Ea + Eb) + eta
+  a * b                 |a| Eb + |b| Ea + Ea Eb + u (|V| + ...) + eta
+  a / b                 (Ea + |a/b| Eb) / (min|b| - Eb) + u (...) + eta    (needs min|b| > Eb)
+  -a, |a|, clamp01(a)   Ea  (exact, 1-Lipschitz)
+  select(m, a, b)       Ea or Eb: the grid splits the state at every comparison of an input with a
+                        constant (outward-rounded in single precision, so both laws decide alike);
+                        other comparisons must be decided on the sub-box with their errors
+  sin a, cos a          Ea + the bound of :func:`trig_error` (the lmict routine vs the true function)
+  ====================  ==========================================================================
+
+The bound on |tau_single - tau_double| is E + D of tau, the largest over the sub-boxes; the same for V.
+It covers rounding completely (no first-order approximation); it is as loose as interval arithmetic
+makes it, and a test checks it against the compiled C on states drawn afresh each run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from decimal import localcontext
+from fractions import Fraction
+
+import numpy as np
+
+from ..symbolic._interval_ops import EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
+from .kernel import Program, single_program
+from .trig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
+
+UNIT = {"double": 2.0**-53, "single": 2.0**-24}
+#: the largest absolute error of one rounding below the normal range (half the smallest subnormal)
+ETA = {"double": 2.0**-1075, "single": 2.0**-150}
+#: at most this many sub-boxes in the grid
+MAX_BOXES = 8192
+
+
+def _up(x):
+    return np.nextafter(np.asarray(x, float), np.inf)
+
+
+def _mag(v):
+    return np.maximum(np.abs(v[0]), np.abs(v[1]))
+
+
+def trig_error(precision: str, x_mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Upper bounds of |lmict sin(x) - sin(x)| and |lmict cos(x) - cos(x)| for |x| <= x_mag, by the same
+    error rules on the routine of :mod:`lmict.codegen.trig`: the reduction (k = nearest(x 16/pi)), the
+    Taylor polynomials with their Lagrange remainders, the rounded table entries and the addition
+    theorems.  Where k is certainly 0 (|x| 16/pi < 1/2) the table entries are exactly 0 and 1 and r = x
+    exactly, so the bound of sin is relative to |x|."""
+    k = CONSTANTS[precision]
+    u, eta = UNIT[precision], ETA[precision]
+    x_mag = np.asarray(x_mag, float)
+    kmax = np.ceil(x_mag * 16 / math.pi * (1 + 4 * u) + 0.5)
+    small = x_mag * 16 / math.pi * (1 + 4 * u) < 0.5
+    with localcontext() as ctx:
+        ctx.prec = 80
+        step = PI_60 / (N_TABLE // 2)
+        resid = abs(float(Fraction(step) - Fraction(k.p1) - Fraction(k.p2) - Fraction(k.p3)))
+        tab_err = 0.0
+        for j in range(N_TABLE):
+            s, c = _sin_cos_decimal(step * j)
+            tab_err = max(tab_err, abs(float(Fraction(k.sin_table[j]) - Fraction(s))),
+                          abs(float(Fraction(k.cos_table[j]) - Fraction(c))))
+    tab_err = float(_up(tab_err + 1e-60))
+    rmax = np.where(small, x_mag, 1.001 * math.pi / N_TABLE)
+    # r = ((x - k P1) - k P2) - k P3: x - k P1 and k P2 exact; two roundings, k P3 rounded, the split residual
+    kk = np.where(small, 0.0, kmax)
+    kp3 = kk * abs(k.p3)
+    r1 = rmax + kp3 + kk * resid
+    Er = np.where(small, 0.0, _up(u * (r1 + kp3 + rmax) * (1 + 4 * u) + kk * _up(resid) + 3 * eta))
+
+    def mul(a, Ea, b, Eb):  # magnitudes and errors of a product
+        e = a * Eb + b * Ea + Ea * Eb
+        return a * b, _up(e + u * (a * b + e) + eta)
+
+    def add(a, Ea, b, Eb):
+        e = Ea + Eb
+        return a + b, _up(e + u * (a + b + e) + eta)
+
+    r = rmax
+    r2, Er2 = mul(r, Er, r, Er)
+
+    def horner(coeffs, start):  # P(r2) by Horner with the rounded coefficients
+        p, Ep = abs(coeffs[-1]), _coef_err(coeffs[-1], len(coeffs) - 1, start)
+        for i in range(len(coeffs) - 2, -1, -1):
+            t, Et = mul(r2, Er2, p, Ep)
+            p, Ep = add(abs(coeffs[i]), _coef_err(coeffs[i], i, start), t, Et)
+        return p, Ep
+
+    ps, Eps = horner(k.sin_coeffs, 1)
+    r3, Er3 = mul(r, Er, r2, Er2)
+    t, Et = mul(r3, Er3, ps, Eps)
+    sr, Esr = add(r, Er, t, Et)
+    Esr = _up(Esr + k.truncation[0] * r)  # Lagrange remainder of sin r
+    pc, Epc = horner(k.cos_coeffs, 0)
+    cm, Ecm = mul(r2, Er2, pc, Epc)
+    Ecm = _up(Ecm + k.truncation[1])
+    # s = sa + (sa cm + ca sr), c = ca + (ca cm - sa sr), |sa|, |ca| <= 1 (exactly 0 and 1 when k = 0)
+    a, Ea = mul(1.0, tab_err, cm, Ecm)
+    b, Eb = mul(1.0, tab_err, sr, Esr)
+    m, Em = add(a, Ea, b, Eb)
+    _, E = add(1.0, tab_err, m, Em)
+    _, Ec0 = add(1.0, 0.0, cm, Ecm)  # k = 0: c = 1 + cm
+    return np.where(small, Esr, E), np.where(small, Ec0, E)
+
+
+def _coef_err(c: float, i: int, start: int) -> float:
+    """|c - (-1)^(i+1) / (2(i+1) + start)!|: the rounding of a Taylor coefficient."""
+    n = 2 * (i + 1) + start
+    exact = Fraction((-1) ** (i + 1), math.factorial(n))
+    return float(_up(abs(float(Fraction(c) - exact)) + 1e-300))
+
+
+def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-boxes (K, n): each input split at its comparisons with constants (so those are decided on every
+    sub-box) and then uniformly, up to ``max_boxes`` in all."""
+    n = len(lo)
+    cuts: list[set[float]] = [set() for _ in range(n)]
+    V = prog.values
+    directed = dict(prog.directed)
+
+    def root(i):  # the input behind an exact chain (input, -, |.|)
+        v = V[i]
+        if v.op == "input":
+            return int(v.const)
+        if v.op in ("neg", "abs", "copy"):
+            return root(v.args[0])
+        return None
+
+    for v in V:
+        if v.op != "lt":
+            continue
+        for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
+            if V[c].op != "const":
+                continue
+            j = root(other)
+            if j is None:
+                continue
+            cval = directed.get(c, V[c].const)
+            for t in {cval, -cval}:
+                if lo[j] < t < hi[j]:
+                    cuts[j].add(float(t))
+    pieces = []
+    for j in range(n):
+        # every threshold t becomes a piece of its own, [t, t], between the doubles below and above it:
+        # then the comparison is decided on every piece, whatever side t belongs to
+        segs, a = [], lo[j]
+        for t in sorted(cuts[j]):
+            segs.append((a, float(np.nextafter(t, -np.inf))))
+            segs.append((t, t))
+            a = float(np.nextafter(t, np.inf))
+        segs.append((a, hi[j]))
+        pieces.append(segs)
+    # uniform subdivision of the widest pieces within the budget
+    per = max(1, int(math.floor((max_boxes / math.prod(len(p) for p in pieces)) ** (1.0 / n))))
+    axes = []
+    for j, segs in enumerate(pieces):
+        ax = []
+        for a, b in segs:
+            if a == b:
+                ax.append((a, b))
+                continue
+            if cuts[j] and (a > 0 and b / a > 4 or b < 0 and a / b > 4):
+                # a piece between a threshold near 0 and the box face: geometric (ratio 2), so that a value
+                # divided by this coordinate keeps its relative error on every sub-box
+                lo_abs, hi_abs = sorted((abs(a), abs(b)))
+                m = int(math.ceil(math.log2(hi_abs / lo_abs)))
+                edges = np.sort(np.geomspace(lo_abs, hi_abs, m + 1) * np.sign(a))
+                edges[0], edges[-1] = a, b
+            else:
+                m = per if b - a > 1e-3 * (hi[j] - lo[j]) else 1
+                edges = np.linspace(a, b, m + 1)
+            ax.extend((float(edges[i]), float(edges[i + 1])) for i in range(len(edges) - 1))
+        axes.append(ax)
+    grid = np.array(np.meshgrid(*[np.arange(len(a)) for a in axes], indexing="ij")).reshape(n, -1).T
+    L = np.array([[axes[j][g[j]][0] for j in range(n)] for g in grid])
+    H = np.array([[axes[j][g[j]][1] for j in range(n)] for g in grid])
+    return L, H
+
+
+def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact: Program):
+    """Per value: the exact enclosure (from ``exact``, the double program) and the error bound of ``prog``
+    evaluated in ``precision``; returns (V, E) lists of arrays over the K sub-boxes."""
+    u, eta = UNIT[precision], ETA[precision]
+    K = L.shape[0]
+    ctx = EvalContext(K, strict=False)
+    V: list = []
+    E: list = []
+    directed = dict(prog.directed)
+    inf = np.full(K, np.inf)
+    zero = np.zeros(K)
+    for i, (v, ve) in enumerate(zip(prog.values, exact.values, strict=True)):
+        a = [V[j] for j in v.args]
+        ea = [E[j] for j in v.args]
+        op = v.op
+        if op == "const":
+            c = directed.get(i, ve.const)
+            V.append((np.full(K, c), np.full(K, c)))
+            err = 0.0 if i in directed else abs(float(Fraction(v.const) - Fraction(ve.const)))
+            E.append(np.full(K, float(_up(err)) if err else 0.0))
+            continue
+        if op == "input":
+            j = int(v.const)
+            V.append((L[:, j].copy(), H[:, j].copy()))
+            E.append(zero)
+            continue
+        if v.kind == "mask":  # (certainly all ones, certainly zero) over each sub-box, for the computed law
+            if op == "lt":
+                x, y = a
+                ex, ey = ea
+                V.append((x[1] + ex < y[0] - ey, x[0] - ex >= y[1] + ey))
+            elif op == "not":
+                V.append((a[0][1], a[0][0]))
+            elif op == "and":
+                V.append((a[0][0] & a[1][0], a[0][1] | a[1][1]))
+            elif op == "or":
+                V.append((a[0][0] | a[1][0], a[0][1] & a[1][1]))
+            else:  # ne, tomask: undecided
+                V.append((np.zeros(K, bool), np.zeros(K, bool)))
+            E.append(zero)
+            continue
+        if op in ("add", "sub"):
+            val = (i_add if op == "add" else i_sub)(ctx, a[0], a[1])
+            e = ea[0] + ea[1]
+            err = e + u * (_mag(val) + e) + eta
+        elif op == "mul":
+            val = i_mul(ctx, a[0], a[1])
+            e = _mag(a[0]) * ea[1] + _mag(a[1]) * ea[0] + ea[0] * ea[1]
+            err = e + u * (_mag(val) + e) + eta
+        elif op == "sq":
+            val = i_sq(ctx, a[0])
+            e = 2 * _mag(a[0]) * ea[0] + ea[0] ** 2
+            err = e + u * (_mag(val) + e) + eta
+        elif op == "twice":
+            val = i_add(ctx, a[0], a[0])
+            err = 2 * ea[0]
+        elif op in ("div", "inv"):
+            num = a[0] if op == "div" else (np.ones(K), np.ones(K))
+            en = ea[0] if op == "div" else zero
+            den, ed = a[-1], ea[-1]
+            ok = (den[0] > 0) | (den[1] < 0)
+            val = i_div(ctx, num, (np.where(ok, den[0], 1.0), np.where(ok, den[1], 1.0)))
+            mind = np.where(ok, np.minimum(np.abs(den[0]), np.abs(den[1])), 0.0)
+            d = mind - ed
+            e = np.where(ok & (d > 0), (en + _mag(val) * ed) / np.where(d > 0, d, 1.0), np.inf)
+            err = e + u * (_mag(val) + e) + eta
+            val = (np.where(ok, val[0], -np.inf), np.where(ok, val[1], np.inf))
+        elif op in ("neg", "copy"):
+            val = i_neg(ctx, a[0]) if op == "neg" else a[0]
+            err = ea[0]
+        elif op == "abs":
+            val = i_fabs(ctx, a[0])
+            err = ea[0]
+        elif op == "clamp01":
+            val = (np.clip(a[0][0], 0.0, 1.0), np.clip(a[0][1], 0.0, 1.0))
+            err = ea[0]
+        elif op == "select":
+            m, x, y = a
+            t, f = m  # certainly x (the exact and the computed law both), certainly y
+            val = (np.where(t, x[0], np.where(f, y[0], np.minimum(x[0], y[0]))),
+                   np.where(t, x[1], np.where(f, y[1], np.maximum(x[1], y[1]))))
+            err = np.where(t, ea[1], np.where(f, ea[2], np.inf))
+        elif op == "toreal":
+            val = (np.where(a[0][0], 1.0, 0.0), np.where(a[0][1], 0.0, 1.0))
+            err = zero
+        elif op in ("sin", "cos"):
+            val = (i_sin if op == "sin" else i_cos)(ctx, a[0])
+            es, ec = trig_error(precision, _up(_mag(a[0]) + ea[0]))
+            err = ea[0] + (es if op == "sin" else ec)
+        else:  # libm functions, sqrt: not analysed
+            val = (np.full(K, -np.inf), np.full(K, np.inf))
+            err = inf
+        V.append(val)
+        E.append(np.where(np.isfinite(err), _up(err), np.inf))
+    return V, E
+
+
+def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_boxes: int = MAX_BOXES) -> dict:
+    """``{"tau": [bound per actuator], "V": bound, "boxes": K, "method": text}`` for the single-precision
+    law vs the double-precision law over the box (plant-state bounds lo, hi, or those of ``ctrl``).
+    ``prog`` is the double-precision program (:func:`lmict.codegen.sources.law_program`)."""
+    if lo is None:
+        box = ctrl.sector.box
+        perm = list(ctrl.inversion.perm)
+        lo = np.empty(ctrl.nx)
+        hi = np.empty(ctrl.nx)
+        lo[perm] = -np.asarray(box.hi, float)
+        hi[perm] = -np.asarray(box.lo, float)
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return {"tau": None, "V": None, "boxes": 0, "method": "not bounded: the box is unbounded"}
+    sp = single_program(prog)
+    # the same program with the double constants (the directed comparison constants first, standing for the
+    # double constants they replace): the double law, and the exact reference of both
+    directed = dict(sp.directed)
+    n_extra = len(sp.values) - len(prog.values)
+    dp = Program(tuple(replace(v, const=directed[i] if i in directed else prog.values[i - n_extra].const)
+                       if v.op == "const" else v for i, v in enumerate(sp.values)), sp.outputs, sp.n_in)
+    L, H = _grid(sp, lo, hi, max_boxes)
+    with np.errstate(all="ignore"):
+        _, Ef = _analyse(sp, "single", L, H, dp)
+        _, Ed = _analyse(dp, "double", L, H, dp)
+    tau = [float(_up(np.max(Ef[i] + Ed[i]))) for i in sp.outputs["tau"]]
+    Vb = float(_up(np.max(Ef[sp.outputs["V"][0]] + Ed[sp.outputs["V"][0]])))
+    ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)
+    return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]),
+            "method": f"rigorous running error analysis of both laws in interval arithmetic over {L.shape[0]} "
+                      "sub-boxes of the box (lmict.codegen.precision)" if ok else
+                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}
