@@ -10,7 +10,7 @@ OUT    ?= out
 # silenced by its text (nothing else is filtered).
 EDITABLE_NOTICE := ignore:Editable installation
 
-.PHONY: demo test bench generate lint clean
+.PHONY: demo test bench embedded generate lint clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -27,8 +27,15 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/run_all.py --out bench/results
 
+# with the ARM tools (gcc-arm-none-eabi, libnewlib-arm-none-eabi, qemu-system-arm) the header also quotes
+# the worst case measured on QEMU's Cortex-M boards (generated/cartpole/embedded.json)
+EMBEDDED_FLAG = $(if $(and $(shell command -v arm-none-eabi-gcc),$(shell command -v qemu-system-arm)),--embedded,)
+
 generate: $(STAMP)
-	$(VENV)/bin/lmict generate cartpole --out generated/cartpole --force
+	$(VENV)/bin/lmict generate cartpole --out generated/cartpole --force $(EMBEDDED_FLAG)
+
+embedded: $(STAMP)
+	$(PY) bench/bench_embedded.py --out bench/results
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src symbolic codegen tests bench

@@ -13,6 +13,7 @@ BENCHES = [
     ("design", ["bench_design.py"]),        # factorize, bound, design per library plant
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
+    ("embedded", ["bench_embedded.py"]),    # instructions per call on QEMU's Cortex-M4F / M7 (skips without the tools)
 ]
 
 

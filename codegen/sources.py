@@ -372,6 +372,16 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
 
 
 # ------------------------------------------------------------------------------------------ rendering
+def _py_tuple(values) -> str:
+    """A tuple as Python source, one item per line when it would not fit in 100 characters."""
+    if values is None:
+        return "None"
+    text = repr(tuple(values))
+    if len(text) <= 100:
+        return text
+    return "(\n" + "".join(f"    {v!r},\n" for v in values) + ")"
+
+
 @jinja2.pass_context
 def _real_literal_filter(ctx, v: float) -> str:
     """A literal of the spec's floating type (rounded to float in single precision)."""
@@ -388,6 +398,7 @@ def _env() -> jinja2.Environment:
     env.filters["g3"] = lambda v: f"{float(v):.3g}"
     env.filters["unit"] = lambda u: f" [{u}]" if u else ""
     env.filters["py"] = repr
+    env.filters["pytuple"] = _py_tuple
     env.filters["rl"] = _real_literal_filter
     env.globals["declaration"] = c_declaration
     env.globals["real_literal"] = c_real

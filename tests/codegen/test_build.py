@@ -1,4 +1,4 @@
-"""Compiled C vs the Python reference, status codes, batch, single precision, linking, errors."""
+"""Compiled C vs the Python reference and vs its numpy replay, status codes, batch, single precision, linking."""
 
 from __future__ import annotations
 
@@ -7,10 +7,16 @@ import pytest
 
 from lmict import codegen
 from lmict.codegen.bench import box_states
+from lmict.codegen.kernel import single_program
+from lmict.codegen.precision import single_precision_bound
+from lmict.codegen.sources import law_program
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
 
 pytestmark = pytest.mark.needs_cc
+
+#: the documented agreement of the double law with the Python reference (its sin/cos are libm's)
+PYTHON_RTOL = 1e-12
 
 
 def _edge_states(ctrl, rng) -> np.ndarray:
@@ -37,10 +43,14 @@ def _edge_states(ctrl, rng) -> np.ndarray:
 
 
 def _assert_matches(lib, ctrl, X):
+    """C vs Python to the documented tolerance, statuses equal, and C = its numpy replay bit for bit."""
     T, S = lib.control_batch(X)
     ref = ctrl.evaluate(X)
-    np.testing.assert_allclose(T, ref["tau"], rtol=1e-12, atol=0)
+    err = np.abs(T - ref["tau"]) / np.maximum(1.0, np.abs(ref["tau"]))
+    assert err.max() <= PYTHON_RTOL, err.max()
     np.testing.assert_array_equal(S, ref["status"])
+    replay = law_program(ctrl).evaluate(X, "double")["tau"]
+    assert np.array_equal(T.view(np.uint64), replay.view(np.uint64))
     return S
 
 
@@ -59,7 +69,7 @@ def test_edges_outside_and_singular_coordinates(lib, ctrl):
     for k in range(ctrl.nx):  # the status bits of a face are set exactly when the coordinate leaves it
         np.testing.assert_array_equal((S >> (2 * k)) & 1, E[:, k] < box.lo[k])
         np.testing.assert_array_equal((S >> (2 * k + 1)) & 1, E[:, k] > box.hi[k])
-    V = np.einsum("ki,ij,kj->k", E, ctrl.design.P, E)
+    V = ctrl.evaluate(X)["V"]
     np.testing.assert_array_equal((S >> ctrl.ellipsoid_bit) & 1, V > 1.0)
     tiny = np.abs(E[:, 0]) < 1e-8
     assert tiny.sum() > 1000 and np.all(np.isfinite(lib.control_batch(X[tiny])[0]))
@@ -68,7 +78,7 @@ def test_edges_outside_and_singular_coordinates(lib, ctrl):
 def test_status_codes_outside_and_nonfinite(lib, ctrl):
     box = ctrl.sector.box
     e = np.zeros(ctrl.nx)
-    assert lib.control(ctrl.inversion.x_of_e(e)) [1] == 0
+    assert lib.control(ctrl.inversion.x_of_e(e))[1] == 0
     for k in range(ctrl.nx):
         for bit, v in ((2 * k, box.lo[k] * 1.01), (2 * k + 1, box.hi[k] * 1.01)):
             e = np.zeros(ctrl.nx)
@@ -76,7 +86,8 @@ def test_status_codes_outside_and_nonfinite(lib, ctrl):
             tau, st = lib.control(ctrl.inversion.x_of_e(e))
             assert st & (1 << bit) and st > 0
             assert st & ~((1 << bit) | (1 << ctrl.ellipsoid_bit)) == 0
-            np.testing.assert_allclose(tau, ctrl.evaluate(ctrl.inversion.x_of_e(e))["tau"], rtol=1e-12)
+            ref = ctrl.evaluate(ctrl.inversion.x_of_e(e))["tau"]
+            assert np.all(np.abs(tau - ref) <= PYTHON_RTOL * np.maximum(1, np.abs(ref)))
     x0 = box_states(ctrl, 1, seed=3)[0]
     for k in range(ctrl.nx):
         for bad in (np.nan, np.inf, -np.inf):
@@ -89,8 +100,24 @@ def test_status_codes_outside_and_nonfinite(lib, ctrl):
     T, S = lib.control_batch(X)
     np.testing.assert_array_equal(S, [ctrl.evaluate(x0)["status"], -1] * 3)
     assert np.all(T[[1, 3, 5]] == 0) and np.all(T[[0, 2, 4]] == T[0])
+    np.testing.assert_array_equal(S, ctrl.evaluate(X)["status"])
+
+
+def test_finite_but_huge_states_never_give_a_nonfinite_tau(lib, ctrl):
+    """Issue 10.3: a finite x whose V or tau overflows gets status -2 and tau = 0, in C and in Python."""
+    X = np.array([[-0.1, -1e308, 0, 0], [1e308, 0, 0, 0], [0, 0, 1e200, 0], [0, 0, 0, -1e160], [0, 1e155, 0, 0]])
+    T, S = lib.control_batch(X)
     ref = ctrl.evaluate(X)
+    assert np.all(S == -2) and np.all(T == 0)
     np.testing.assert_array_equal(S, ref["status"])
+    assert np.all(ref["tau"] == 0)
+    rng = np.random.default_rng()
+    big = rng.choice([-1, 1], (20_000, 4)) * 10.0 ** rng.uniform(-320, 308, (20_000, 4))
+    T, S = lib.control_batch(big)
+    ok = S >= 0
+    assert np.all(np.isfinite(T[ok])) and np.all(T[~ok] == 0) and not np.any(S == -1)
+    ref = ctrl.evaluate(big)
+    assert np.all(np.isfinite(ref["tau"])) and np.all(ref["tau"][ref["status"] < 0] == 0)
 
 
 def test_batch_equals_single_calls(lib, ctrl):
@@ -108,21 +135,34 @@ def test_batch_equals_single_calls(lib, ctrl):
     assert T0.shape == (0, ctrl.nu) and S0.shape == (0,)
 
 
-def test_single_precision_within_documented_tolerance(ctrl, tmp_path):
+def test_single_precision_within_its_proved_bound(ctrl, tmp_path):
+    """The single law: bit for bit its float32 replay; |tau_f - tau_d| within the proved bound at states drawn
+    afresh each run; the box bits of the status exactly those of the double law; the ellipsoid bit differs only
+    where |V_d - 1| is within the proved bound of V."""
     codegen.generate(ctrl, tmp_path / "src", precision="single")
     lib = codegen.load(codegen.build_shared(tmp_path / "src", tmp_path / "build"))
     assert lib.dtype == np.float32
-    X = box_states(ctrl, 10_000, seed=8)
-    X32 = X.astype(np.float32)
+    prog = law_program(ctrl)
+    bound = single_precision_bound(prog, ctrl)
+    rng = np.random.default_rng()
+    X32 = np.vstack([box_states(ctrl, 50_000, seed=int(rng.integers(2**31))),
+                     _edge_states(ctrl, rng)]).astype(np.float32)
+    inside = ctrl.sector.box.contains(ctrl.inversion.e_of_x(X32.astype(float)))
     T, S = lib.control_batch(X32)
-    ref = ctrl.evaluate(X32.astype(float))
-    err = np.abs(T - ref["tau"]) / np.maximum(1.0, np.abs(ref["tau"]))
-    assert err.max() <= codegen.SINGLE_RTOL
-    assert err.max() > 1e-9  # it really is single precision
-    agree = S == ref["status"]
-    assert agree.mean() > 0.999  # only states within float rounding of a boundary may differ
+    assert np.array_equal(T.view(np.uint32), single_program(prog).evaluate(X32, "single")["tau"].view(np.uint32))
+    double = prog.evaluate(X32.astype(float), "double")  # the double law (= the compiled double C)
+    Td, Vd = double["tau"], double["V"][:, 0]
+    Sd = ctrl.evaluate(X32.astype(float))["status"]
+    diff = np.abs(T.astype(float) - Td)[inside]
+    assert np.all(diff <= np.array(bound["tau"])), (diff.max(axis=0), bound)
+    assert diff.max() > 1e-9  # it really is single precision
+    box_bits = (1 << (2 * ctrl.nx)) - 1
+    np.testing.assert_array_equal(S & box_bits, Sd & box_bits)  # exact status logic
+    ell = ((S >> ctrl.ellipsoid_bit) & 1) != ((Sd >> ctrl.ellipsoid_bit) & 1)
+    assert np.all(np.abs(Vd[ell] - 1) <= bound["V"])
     t, s = lib.control(np.array([np.nan, 0, 0, 0]))
     assert s == -1 and t[0] == 0
+    assert lib.control(np.array([1e39, 0, 0, 0]))[1] == -1  # beyond the float range: not finite in float
 
 
 def test_two_plants_link_into_one_library(ctrl, tmp_path):
@@ -136,7 +176,7 @@ def test_two_plants_link_into_one_library(ctrl, tmp_path):
         lib = codegen.load(so, name=name)
         T, S = lib.control_batch(X)
         ref = c.evaluate(X)
-        np.testing.assert_allclose(T, ref["tau"], rtol=1e-12, atol=0)
+        assert np.all(np.abs(T - ref["tau"]) <= PYTHON_RTOL * np.maximum(1, np.abs(ref["tau"])))
         np.testing.assert_array_equal(S, ref["status"])
     assert not np.allclose(codegen.load(so, "cartpole").control_batch(X)[0],
                            codegen.load(so, "cartpole_paper").control_batch(X)[0])

@@ -1,39 +1,116 @@
-"""Warning flags, memcheck (valgrind, or ASan/UBSan without it) and the benchmark's JSON."""
+"""Warning flags, the object code (no branch, no call, no undefined symbol), memcheck, the benchmark's JSON."""
 
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 
+import numpy as np
 import pytest
 
 from lmict import codegen
 from lmict.codegen.build import build_executable
+from lmict.codegen.sources import BENCH_FILE, REFERENCE_FILE, STRICT_WARNINGS
 
-REQUIRED_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
+BASE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
 
 
 @pytest.mark.needs_cc
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_builds_with_strict_warnings(ctrl, tmp_path, precision):
-    assert codegen.CFLAGS == REQUIRED_FLAGS
-    files = codegen.render(codegen.make_spec(ctrl, precision), bench=True, reference=precision == "double")
+    assert codegen.CFLAGS == (*BASE_FLAGS, *STRICT_WARNINGS)
+    assert {"-Wdouble-promotion", "-Wfloat-conversion", "-Werror", "-pedantic"} <= set(STRICT_WARNINGS)
+    files = codegen.render(codegen.make_spec(ctrl, precision), bench=True, reference=True)
     paths = codegen.write_tree(files, tmp_path)
-    extra = ("-Wshadow", "-Wstrict-prototypes", "-Wmissing-prototypes", "-Wundef")
     for p in paths:
-        if p.suffix == ".c":  # every translation unit, including the harness and the reference law
-            build_executable([p], tmp_path / f"{p.stem}.o", flags=(*REQUIRED_FLAGS, *extra), extra=("-c",))
-    proc = subprocess.run([codegen.build.compiler(), "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
-                           "-fsyntax-only", "-x", "c", str(tmp_path / "cartpole.h")],
-                          capture_output=True, text=True, check=False)
+        if p.suffix == ".c":  # every translation unit: the law, the harness and the reference law
+            build_executable([p], tmp_path / f"{p.stem}.o", flags=codegen.CFLAGS, extra=("-c",))
+    proc = subprocess.run([codegen.build.compiler(), *BASE_FLAGS, *STRICT_WARNINGS, "-fsyntax-only", "-x", "c",
+                           str(tmp_path / "cartpole.h")], capture_output=True, text=True, check=False)
     assert proc.returncode == 0, proc.stderr  # the header stands alone
+    if shutil.which("nm"):  # the law's object calls nothing: no undefined symbol at all
+        nm = subprocess.run(["nm", "-u", str(tmp_path / "cartpole.o")], capture_output=True, text=True, check=True)
+        assert nm.stdout.strip() == "", nm.stdout
+
+
+def _disassembly(obj, objdump: str = "objdump") -> dict[str, list[str]]:
+    """Instructions of every function of an object file."""
+    out = subprocess.run([objdump, "-dr", "--no-show-raw-insn", str(obj)], capture_output=True, text=True,
+                         check=True).stdout
+    funcs: dict[str, list[str]] = {}
+    cur = None
+    for line in out.splitlines():
+        m = re.match(r"^[0-9a-f]+ <(.+)>:$", line)
+        if m:
+            cur = funcs.setdefault(m.group(1), [])
+            continue
+        reloc = re.match(r"^\s+[0-9a-f]+:\s+R_\w+\s+(\S+)", line)
+        if cur is not None and reloc and cur and cur[-1].split()[0] in ("call", "bl", "blx"):
+            cur[-1] = f"{cur[-1].split()[0]} <{reloc.group(1).split('-')[0].split('+')[0]}>"  # the real target
+            continue
+        if cur is not None and re.match(r"^\s+[0-9a-f]+:\s", line) and not reloc:
+            ins = line.split(":", 1)[1].strip()
+            if ins and not ins.startswith("."):
+                cur.append(ins)
+    return funcs
+
+
+def _branches_and_calls(funcs: dict[str, list[str]], symbol: str) -> tuple[list[str], set[str], int]:
+    """Conditional branches in ``symbol`` and in the functions of the object it calls; the external symbols
+    it calls; the number of instructions."""
+    bad, external, seen, todo, n = [], set(), set(), [symbol], 0
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        for ins in funcs[f]:
+            n += 1
+            op = ins.split()[0]
+            if re.match(r"j(?!mp\b)[a-z]+$|loop", op) or re.match(
+                    r"(b(eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?|cbn?z)$", op):
+                bad.append(f"{f}: {ins}")
+            if op in ("call", "bl", "blx"):
+                target = re.search(r"<([^>+]+)", ins)
+                name = target.group(1) if target else ins
+                (todo.append(name) if name in funcs and name != f else external.add(name))
+    return bad, external, n
+
+
+@pytest.mark.needs_cc
+@pytest.mark.parametrize("plant", [pytest.param(p, marks=pytest.mark.xdist_group(p))
+                                   for p in ("cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel")])
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_law_object_code_has_no_conditional_branch(library_controllers, tmp_path, plant, precision):
+    """'No branch on the state' is a property of the x86-64 object code (and of the Cortex-M code when the
+    cross compiler is there): the disassembly of <plant>_control has no conditional branch and no call."""
+    ctrl = library_controllers[plant]
+    codegen.write_tree(codegen.render(codegen.make_spec(ctrl, precision)), tmp_path)
+    obj = tmp_path / f"{plant}.o"
+    build_executable([tmp_path / f"{plant}.c"], obj, flags=codegen.CFLAGS, extra=("-c",))
+    bad, external, n = _branches_and_calls(_disassembly(obj), f"{plant}_control")
+    assert n > 50 and bad == [] and external == set(), (bad, external)
+    if shutil.which("arm-none-eabi-gcc") and shutil.which("arm-none-eabi-objdump"):
+        from lmict.codegen.embedded import ARM_CFLAGS, TARGETS
+
+        for t in TARGETS.values():
+            aobj = tmp_path / f"{plant}-{t.name}.o"
+            subprocess.run(["arm-none-eabi-gcc", *t.flags, *ARM_CFLAGS, "-c", str(tmp_path / f"{plant}.c"), "-o",
+                            str(aobj)], check=True)
+            bad, external, n = _branches_and_calls(_disassembly(aobj, "arm-none-eabi-objdump"), f"{plant}_control")
+            assert n > 50 and bad == [], (t.name, bad)
+            # double on the single-precision FPU of the M4F is software floating point (libgcc's __aeabi_d*,
+            # which do branch on the data); otherwise nothing outside the object is called
+            soft = t.name == "cortex-m4f" and precision == "double"
+            assert all(e.startswith("__aeabi_d") for e in external) if soft else external == set(), external
 
 
 def _harness(ctrl, tmp_path, flags, extra=()):
     files = codegen.render(codegen.make_spec(ctrl), bench=True, reference=True)
     codegen.write_tree(files, tmp_path / "src")
-    srcs = [tmp_path / "src" / n for n in ("bench.c", "cartpole.c", "cartpole_reference.c")]
+    srcs = [tmp_path / "src" / n for n in (BENCH_FILE, "cartpole.c", REFERENCE_FILE)]
     return build_executable(srcs, tmp_path / "harness", flags=flags, extra=extra)
 
 
@@ -74,6 +151,7 @@ def test_run_bench_json(ctrl, tmp_path):
     assert res["machine"]["cflags"] == list(codegen.CFLAGS) and res["machine"]["cpu"]
     assert res["nonfinite_selftest_ok"] is True and res["reference_max_rel_diff"] < 1e-9
     assert res["design_sha256"] == codegen.make_spec(ctrl).sha256
-    assert res["goals"]["c_within_1.1x_reference"] is not None
+    assert res["goals"]["c_le_1.0x_reference"] is not None
     bare = codegen.run_bench(ctrl, n_calls=2000, build_dir=tmp_path / "c", python_batch=100, large_batch=100)
-    assert bare["goals"]["c_within_1.1x_reference"] is None       # no baseline: n/a, not a pass
+    assert bare["goals"]["c_le_1.0x_reference"] is None       # no baseline: n/a, not a pass
+    assert np.isfinite(bare["c_step_ns"]["median"])
