@@ -21,21 +21,26 @@ GOALS = {"m7_double_vs_reference_max": 1.0, "m4f_single_vs_reference_max": 1.0, 
 
 
 def goals(results: dict) -> dict:
-    out = {}
-    cp = results["cartpole"]
-    for t in cp:
-        key = f"{t['target']}_{t['precision']}"
-        g = t["generated"]["box"]
-        out[f"{key}_deterministic"] = g["distinct"] == 1
-        if t["reference"] is not None:
-            out[f"{key}_generated_le_1.0x_reference_max"] = t["ratio_max_box"] <= 1.0
-            out[f"{key}_generated_le_1.0x_reference_median"] = t["ratio_median_box"] <= 1.0
-    m4 = next(t for t in cp if t["target"] == "cortex-m4f" and t["precision"] == "single")
-    out["cartpole_m4f_single_le_400"] = m4["generated"]["box"]["max"] <= GOALS["cartpole_m4f_single_max"]
+    """The goals of issue 12 (True / False, None where no baseline exists) and, beside them, the other
+    ratios as plain figures (software double on the M4F is no goal)."""
+    cp = {(t["target"], t["precision"]): t for t in results["cartpole"]}
+    m7, m4 = cp[("cortex-m7", "double")], cp[("cortex-m4f", "single")]
+    out = {
+        "m7_double_generated_le_1.0x_reference": m7["ratio_max_box"] <= GOALS["m7_double_vs_reference_max"],
+        "m4f_single_generated_le_1.0x_reference": m4["ratio_max_box"] <= GOALS["m4f_single_vs_reference_max"],
+        "cartpole_m4f_single_le_400": m4["generated"]["box"]["max"] <= GOALS["cartpole_m4f_single_max"],
+        "m7_one_count_in_the_box": all(t["generated"]["box"]["distinct"] == 1
+                                       for rows in results.values() for t in rows if t["target"] == "cortex-m7"),
+    }
     for name in results:
         if name != "cartpole":
-            out[f"{name}_vs_reference"] = None  # no hand-written law of that plant: n/a
+            out[f"{name}_vs_hand_written"] = None  # no hand-written law of that plant: n/a
     return out
+
+
+def ratios(results: dict) -> dict:
+    """generated / hand-written (max over the box) for every target and precision: figures, not goals."""
+    return {f"{t['target']}_{t['precision']}": t["ratio_max_box"] for t in results["cartpole"]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,12 +63,14 @@ def main(argv: list[str] | None = None) -> int:
             print(embedded.format_embedded(res))
             rows.extend(json.loads(embedded.save_text(res))["targets"])
         results[plant] = rows
-    out = {"format": "lmict-embedded-bench/1", "plants": results, "goals": goals(results), "toolchain": {
+    out = {"format": "lmict-embedded-bench/1", "plants": results, "goals": goals(results), "ratios": ratios(results),
+           "toolchain": {
         "compiler": res["compiler"], "qemu": res["qemu"], "cflags": res["cflags"]}, "method": res["method"]}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "embedded.json").write_text(json.dumps(out, indent=1, sort_keys=True) + "\n")
     marks = {k: "n/a" if v is None else "ok" if v else "MISSED" for k, v in out["goals"].items()}
     print("goals:", ", ".join(f"{k} {v}" for k, v in marks.items()))
+    print("generated / hand-written (max in the box):", ", ".join(f"{k} {v:.3f}" for k, v in out["ratios"].items()))
     print(f"wrote {args.out / 'embedded.json'}")
     return 0
 

@@ -159,7 +159,7 @@ class Library:
         between the copies and the call, so each thread gets its own input and output arrays)."""
         tls = threading.local()
         fast, nx, nu, dtype = self._control_fast, self.nx, self.nu, self.dtype
-        xshape, ndarray = (nx,), np.ndarray
+        xshape, ndarray, f64, f32 = (nx,), np.ndarray, np.dtype(np.float64), np.dtype(np.float32)
 
         def buffers():
             xb, tb = np.empty(nx, dtype), np.empty(nu, dtype)
@@ -172,8 +172,8 @@ class Library:
                 xb, tb, ax, at = tls.buf
             except AttributeError:
                 xb, tb, ax, at = buffers()
-            if type(x) is ndarray and x.shape == xshape and x.dtype.kind == "f":
-                xb[...] = x  # the fast path: a plain real array of the right shape
+            if type(x) is ndarray and (x.dtype is f64 or x.dtype is f32) and x.shape == xshape:
+                xb[...] = x  # the fast path: a plain float array of the right shape (checks by identity)
             else:
                 a = _real_input(x, dtype, "x")
                 if a.shape != xshape:
