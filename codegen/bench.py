@@ -1,6 +1,6 @@
 """Benchmark of the generated C against a hand-written C law, the ctypes wrapper and CasADi.
 
-C timing (``bench.c``, rendered from ``templates/bench.c.j2``): ``clock_gettime(CLOCK_MONOTONIC)``
+C timing (``lmict-bench.c``, rendered from ``templates/bench.c.j2``): ``clock_gettime(CLOCK_MONOTONIC)``
 around groups of 16 consecutive calls on different states drawn uniformly from the box, divided by
 16; percentiles are over the groups (>= 10^6 calls).  Python-side timings are medians of repeats.
 """

@@ -415,7 +415,7 @@ def _context(spec: CSpec, **extra: Any) -> dict[str, Any]:
                bits_type="uint64_t" if spec.precision == "double" else "uint32_t",
                sign_shift=63 if spec.precision == "double" else 31,
                uses_math_h=bool(spec.body.libm)
-               or any("fabs" in s or "sqrt" in s for s in spec.body.statements),
+               or any(f in s for s in spec.body.statements for f in ("fabs", "sqrt", "HUGE_VAL")),
                rl=lambda v: c_real(float(v) if spec.precision == "double" else float(np.float32(v)), spec.precision),
                trig_c=CONSTANTS[spec.precision], trig_text=_trig_text(spec.precision), **extra)
     return ctx
