@@ -50,7 +50,7 @@ class Target:
 TARGETS = {
     "cortex-m4f": Target("cortex-m4f", "mps2-an386", "cortex-m4",
                          ("-mthumb", "-mcpu=cortex-m4", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard"),
-                         "single-precision FPU (double in software)"),
+                         "single-precision FPU; double in software"),
     "cortex-m7": Target("cortex-m7", "mps2-an500", "cortex-m7",
                         ("-mthumb", "-mcpu=cortex-m7", "-mfpu=fpv5-d16", "-mfloat-abi=hard"),
                         "double-precision FPU"),
@@ -433,7 +433,8 @@ def header_timing(result: dict, precision: str) -> dict:
             continue
         g = e["generated"]
         members = sorted({k.split(":")[0] for k in g["code"]["members"]})
-        rows.append({"target": e["target"], "box": g["box"], "outside": g["outside"], "stack_bytes": g["stack_bytes"],
+        rows.append({"target": e["target"], "fpu": e["fpu"], "box": g["box"], "outside": g["outside"],
+                     "stack_bytes": g["stack_bytes"],
                      "code": {"law": g["code"]["law"], "support": g["code"]["support"],
                               "support_what": ", ".join(members)}})
     shas = {e["c_sha256"] for e in result["targets"] if e["precision"] == precision}

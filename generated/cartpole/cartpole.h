@@ -49,10 +49,12 @@
  *
  * Embedded timing (lmict bench --target, QEMU instruction counts of one cartpole_control call,
  * arm-none-eabi-gcc (15:12.2.rel1-1) 12.2.1 20221205, -std=c99 -O2 -ffp-contract=off -ffunction-sections -fdata-sections):
- *   cortex-m4f: at most 14239 instructions over 1049 states in the box (490 distinct counts),
+ *   cortex-m4f (single-precision FPU; double in software):
+ *     at most 14239 instructions over 1049 states in the box (490 distinct counts),
  *     outside the box / non-finite: at most 11039; stack 248 bytes;
  *     code 3296 bytes + 1948 bytes of libgcc.
- *   cortex-m7: at most 294 instructions over 1049 states in the box (1 distinct count),
+ *   cortex-m7 (double-precision FPU):
+ *     at most 294 instructions over 1049 states in the box (1 distinct count),
  *     outside the box / non-finite: at most 294; stack 248 bytes;
  *     code 2104 bytes.
  */

@@ -162,7 +162,8 @@ def test_single_precision_within_its_proved_bound(ctrl, tmp_path):
     assert np.all(np.abs(Vd[ell] - 1) <= bound["V"])
     t, s = lib.control(np.array([np.nan, 0, 0, 0]))
     assert s == -1 and t[0] == 0
-    assert lib.control(np.array([1e39, 0, 0, 0]))[1] == -1  # beyond the float range: not finite in float
+    with np.errstate(over="ignore"):  # 1e39 is beyond the float range: not finite in float
+        assert lib.control(np.array([1e39, 0, 0, 0]))[1] == -1
 
 
 def test_two_plants_link_into_one_library(ctrl, tmp_path):

@@ -56,7 +56,7 @@ def test_header_quotes_the_worst_case_of_its_own_code(ctrl, tmp_path):
     h = (tmp_path / "g" / "cartpole.h").read_text()
     for e in res["targets"]:
         g = e["generated"]
-        assert f"{e['target']}: at most {g['box']['max']} instructions" in h
+        assert f"{e['target']} ({e['fpu']}):" in h and f"at most {g['box']['max']} instructions" in h
         assert f"stack {g['stack_bytes']} bytes" in h
     # quoted only for the code measured: another precision is not quoted with these numbers
     timing = embedded.header_timing(res, "single")
