@@ -59,5 +59,6 @@ def test_header_quotes_the_embedded_benchmark_of_this_code():
         assert e["c_sha256"] == c_sha and e["precision"] == "double"
         g = e["generated"]
         assert g["host_match"] == "bit-identical" and g["box"]["n"] >= 1000
+        assert f"{name} ({e['fpu']}):" in h
         assert f"at most {g['box']['max']} instructions over {g['box']['n']} states in the box" in h
     assert targets["cortex-m7"]["generated"]["box"]["distinct"] == 1  # deterministic on the M7
