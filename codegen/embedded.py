@@ -337,8 +337,7 @@ def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, pl
     n, nu = len(states), spec.nu
     st_t, tau_t, stack = _parse_output(out, n, nu)
     st_h, tau_h, _ = _parse_output(_host(lb, cc), n, nu)
-    lines = counts_file.read_text().split()
-    counts = np.array([int(v) for v in lines if v.isdigit()][:n], np.int64)
+    counts = np.array([int(v) for v in counts_file.read_text().splitlines() if v.strip().isdigit()], np.int64)
     if len(counts) != n:
         raise CodegenError(f"the QEMU plugin counted {len(counts)} calls for {n} states")
     S_t, T_t = _decode(st_t, tau_t, spec.precision, spec.status_size)
