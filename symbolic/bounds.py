@@ -23,7 +23,20 @@ from .sector import Nonlinearity, SectorModel
 
 log = logging.getLogger(__name__)
 
+#: relative tolerance (over the attained range) of the enclosures of the scheduling variables z_j: their
+#: width sets the size of the polytope, so they are made tight
 REL_TOL = 1e-5
+#: ... and of the input map of (9) and the determinants (they enter mu and a sign test)
+MAP_REL_TOL = 1e-5
+#: slack relative to the magnitude (z_j and the map of (9) to 1e-6 of their size)
+MAG_TOL = 1e-6
+MAP_MAG_TOL = 1e-6
+#: the map of (9) gets a smaller budget: where it is spent mu comes out slightly smaller than the tightest
+#: bound would give (never larger than is safe)
+MAP_MAX_BOXES = 8_000
+#: budget of sub-boxes per enclosure (when it is spent the bound is rigorous but looser than the tolerance;
+#: the over-estimate is reported with the bound)
+MAX_BOXES = 40_000
 
 
 @dataclass(frozen=True)
@@ -62,6 +75,11 @@ class SectorBounds:
     offset_lower: np.ndarray
     offset_upper: np.ndarray
     det_M22: ScalarBound
+    #: rigorous bounds of |Delta A|, |Delta B| per entry (:mod:`lmict.symbolic.errorbudget`)
+    entry_error_A: np.ndarray | None = None
+    entry_error_B: np.ndarray | None = None
+    #: how far the implemented z_t may be from the exact one
+    z_error: tuple[float, ...] = ()
 
     def __str__(self) -> str:
         out = ["Nonlinearities (Table 2): rigorous enclosure [lower, upper], attained [inner]"]
@@ -73,13 +91,18 @@ class SectorBounds:
         out.append(format_matrix("offset of (9), lower", self.offset_lower[:, None], 8))
         out.append(format_matrix("offset of (9), upper", self.offset_upper[:, None], 8))
         out.append(f"det M22 in [{self.det_M22.lower:.8g}, {self.det_M22.upper:.8g}]")
+        if self.entry_error_A is not None:
+            out.append(f"error budget covered by the LMI shift: max |Delta A| {float(self.entry_error_A.max()):.2e}, "
+                       f"max |Delta B| {float(self.entry_error_B.max()):.2e}, max z perturbation "
+                       f"{max(self.z_error, default=0.0):.2e}")
         return "\n".join(out)
 
 
 def _enclose_nl(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
     if nl.numerator is not None and nl.var is not None:
-        return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL)
-    return enclose(nl.expr, e, lower, upper, rel_tol=REL_TOL)
+        return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES,
+                                mag_tol=MAG_TOL)
+    return enclose(nl.expr, e, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES, mag_tol=MAG_TOL)
 
 
 def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
@@ -102,7 +125,8 @@ def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
 
 def _scalar(name: str, expr: ca.SX, e: ca.SX, box: Box) -> ScalarBound:
     try:
-        enc = enclose(expr, e, box.lower, box.upper, rel_tol=REL_TOL)
+        enc = enclose(expr, e, box.lower, box.upper, rel_tol=MAP_REL_TOL, max_boxes=MAP_MAX_BOXES,
+                      mag_tol=MAP_MAG_TOL)
     except IntervalDomainError as err:
         raise UnboundedNonlinearityError(f"{name} = {expr} has no finite bound over the box {box}: {err}") from None
     if not (math.isfinite(enc.lower) and math.isfinite(enc.upper)):
@@ -161,7 +185,10 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
             f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
             "Choose another split or a smaller box.")
-    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb)
+    from .errorbudget import entry_errors
+
+    eA, eB, eps = entry_errors(sector, zb)
+    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
 
 
 def _singular_point(det: ca.SX, e: ca.SX, box: Box) -> str:

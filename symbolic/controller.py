@@ -97,7 +97,7 @@ class Controller:
         e = -ca.mtimes(ca.DM(inv.Pi), x)
         zf = self.sector.functions["z"]
         z = zf(e) if self.sector.p else ca.SX(0, 1)
-        h = self.polytope.membership_expr(z)
+        h = self.polytope.membership_expr(z, self.premises)
         w = self.memberships_unclamped(z)
         u = self._pdc(e, w)
         tau = ca.mtimes(inv.gain, u) + inv.offset
@@ -113,6 +113,12 @@ class Controller:
         status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
         return {"x": x, "ebar": e, "z": z, "w": w, "h": h, "u": u, "tau": tau, "V": V, "status": status}
 
+    @property
+    def premises(self) -> tuple[int, ...]:
+        """The nonlinearities the memberships are formed over (the design's formulation; default all)."""
+        f = self.design.formulation
+        return tuple(range(self.sector.p)) if f is None else tuple(f.premises)
+
     def _pdc(self, e: ca.SX, w: ca.SX) -> ca.SX:
         """(11) :math:`u = \\sum_i h_i F_i\\bar e` in its multilinear form: with the clamped memberships
         :math:`v_j` and :math:`h_i = \\prod_j (v_j \\text{ or } 1 - v_j)`,
@@ -123,7 +129,7 @@ class Controller:
         evaluated by Horner in each v_j: the same 2^p products :math:`G_S\\bar e` as the vertex form, without
         the 2^p (p - 1) products that form the h_i.  Equal to the vertex form up to rounding (the G_S are
         the exact integer combinations of the F_i, rounded once)."""
-        p = self.sector.p
+        p = len(self.premises)
         F = [np.asarray(Fi, float) for Fi in self.design.F]
         if p == 0:
             return ca.mtimes(ca.DM(F[0]), e)
@@ -148,13 +154,13 @@ class Controller:
         return horner(0, ())
 
     def memberships_unclamped(self, z: ca.SX) -> ca.SX:
-        """:math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` before the clamp to [0, 1], in the product form of
-        :meth:`~lmict.symbolic.polytope.Polytope.membership_expr` (the same nodes after CSE)."""
-        p = self.sector.p
-        if p == 0:
+        """:math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` of the premises before the clamp to [0, 1], in the
+        product form of :meth:`~lmict.symbolic.polytope.Polytope.membership_expr` (the same nodes after CSE)."""
+        prem = self.premises
+        if not prem:
             return ca.SX(0, 1)
         lo, hi = self.polytope.z_lower, self.polytope.z_upper
-        return ca.vertcat(*[(hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])) for j in range(p)])
+        return ca.vertcat(*[(hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])) for j in prem])
 
     @cached_property
     def function(self) -> ca.Function:

@@ -31,7 +31,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from .errors import CouplingSingularError, EquilibriumError
+from .errors import CouplingSingularError, EquilibriumError, SplitError
 from .fmt import format_matrix
 from .plant import Plant
 from .problem import Split
@@ -126,6 +126,14 @@ class Inversion:
             P[k, j] = 1.0
         return P
 
+    def e(self, name: str) -> ca.SX:
+        """The error coordinate called ``name`` (one of :attr:`state_names`, e.g. ``"e_theta"``,
+        ``"de_theta"``): how a user factorization refers to the coordinates by the plant's names."""
+        if name not in self.state_names:
+            raise SplitError(f"no error coordinate {name!r} in {self.plant.name!r}; the coordinates are "
+                             f"{', '.join(self.state_names)}")
+        return self.ebar[self.state_names.index(name)]
+
     def x_of_e(self, ebar: ca.SX | np.ndarray):
         """Plant state from the error state: :math:`x = -\\Pi^T\\bar e`."""
         if isinstance(ebar, ca.SX):
@@ -184,15 +192,36 @@ class Inversion:
                f"  actuated rows a = {[nm[i] for i in self.rows_a]}, unactuated rows = {[nm[i] for i in self.rows_u]}",
                f"  commanded q1 = {[nm[i] for i in self.cols_c]}, rest q2 = {[nm[i] for i in self.cols_r]}",
                f"  error state ebar = {list(self.state_names)}  (ebar = -Pi x)"]
+        dq = [p.dq[i] for i in range(p.n)]
         for name in ("M11", "M12", "M21", "M22", "N1", "N2"):
-            out.append(format_matrix(name, getattr(self, name)))
+            out.append(format_matrix(name, getattr(self, name), velocities=dq))
         out.append("(9)  tau = gain(x) u + offset(x) with")
-        out.append(format_matrix("gain = M12 M22^-1 M21 - M11", self.gain))
-        out.append(format_matrix("offset = N1 - M12 M22^-1 N2", self.offset))
+        out.append(format_matrix("gain = M12 M22^-1 M21 - M11", self.gain, velocities=dq))
+        out.append(format_matrix("offset = N1 - M12 M22^-1 N2", self.offset, velocities=dq))
         out.append("(10) d/dt ebar = f(ebar) + g(ebar) u with")
-        out.append(format_matrix("f", self.drift))
-        out.append(format_matrix("g", self.input_map))
+        de = [self.ebar[i] for i in range(self.n, 2 * self.n)]
+        out.append(format_matrix("f", self.drift, velocities=de))
+        out.append(format_matrix("g", self.input_map, velocities=de))
         return "\n".join(out)
+
+
+def _check_equilibrium(plant: Plant, phi: ca.SX, ebar: ca.SX) -> None:
+    """:math:`M_{22}^{-1}N_2` must vanish at the origin *exactly*: the factorization of (10) has no constant
+    term.  Decided by constant folding, else by a 256-bit ball evaluation (which either proves 0 is
+    excluded, or is exact)."""
+    from .intervals import IntervalProgram
+
+    phi0 = ca.substitute(phi, ebar, ca.SX.zeros(ebar.numel()))
+    if all(phi0[i].is_zero() for i in range(phi0.numel())):
+        return
+    balls = IntervalProgram.from_function(ca.Function("phi0", [ca.SX.sym("none", 0)], [phi0])).evaluate_arb([])
+    bad = [(i, b) for i, b in enumerate(balls) if not (b.is_exact() and b.is_zero())]
+    if bad:
+        i, b = bad[0]
+        verdict = "is not 0" if not b.contains(0) else "cannot be shown to be exactly 0"
+        raise EquilibriumError(
+            f"M22^-1 N2 of {plant.name!r} at the origin (row {i}) {verdict} ({b}): q = 0 is not an exact "
+            "equilibrium of the unactuated rows. Shift the coordinates so the target posture is q = 0.")
 
 
 def partial_inversion(plant: Plant, split: Split) -> Inversion:
@@ -246,12 +275,7 @@ def partial_inversion(plant: Plant, split: Split) -> Inversion:
     x_of_e = -ca.mtimes(ca.DM(P.T), ebar)
     phi = ca.substitute(ca.mtimes(M22i, N2), x, x_of_e)
     B4 = ca.substitute(-ca.mtimes(M22i, M21), x, x_of_e)
-    phi0 = np.array(ca.Function("phi", [ebar], [phi])(np.zeros(2 * n)), dtype=float).ravel()
-    if not np.all(np.abs(phi0) <= 1e-12):
-        raise EquilibriumError(
-            f"M22^-1 N2 of {plant.name!r} is {phi0.tolist()} at the origin, not 0: q = 0 is not an equilibrium "
-            "of the unactuated rows. Shift the coordinates so the target posture is q = 0."
-        )
+    _check_equilibrium(plant, phi, ebar)
     inv = Inversion(plant=plant, split=split, rows_a=a, rows_u=u_rows, cols_c=c, cols_r=r, x=x, ebar=ebar, u=u,
                     state_names=names, perm=perm, M11=M11, M12=M12, M21=M21, M22=M22, N1=N1, N2=N2,
                     gain=gain, offset=offset, phi=phi, B4=B4)

@@ -10,6 +10,7 @@ import pytest
 
 from lmict import codegen
 from lmict.codegen.build import build_executable
+from lmict.symbolic import plants
 
 pytestmark = pytest.mark.needs_cc
 
@@ -67,7 +68,7 @@ int main(int argc, char **argv) {
 }
 """
 
-PLANTS = ["cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel", "double_cartpole", "chain8"]
+PLANTS = [*sorted(plants.LIBRARY), "chain8"]  # every library plant and the 8-DOF chain of tests/plant8.py
 
 
 @pytest.mark.parametrize("precision", ["double", "single"])
@@ -88,5 +89,5 @@ def test_fuzzed_law_keeps_its_contract(library_controllers, tmp_path, plant, pre
     assert (bad_tau, bad_zero, bad_code) == (0, 0, 0)
     # every branch of the contract was exercised
     assert n_input > 1000 and n_law > 100 and n_outside > 1000, proc.stdout
-    if plant != "chain8":  # the chain's ellipsoid is thin in 16 dimensions: random box states miss it
+    if ctrl.nx <= 6:  # in more dimensions the ellipsoid is a sliver of the box: random box states miss it
         assert n_inside > 0, proc.stdout

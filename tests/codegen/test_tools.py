@@ -13,6 +13,7 @@ import pytest
 from lmict import codegen
 from lmict.codegen.build import build_executable
 from lmict.codegen.sources import BENCH_FILE, REFERENCE_FILE, STRICT_WARNINGS
+from lmict.symbolic import plants
 
 BASE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
 
@@ -80,8 +81,7 @@ def _branches_and_calls(funcs: dict[str, list[str]], symbol: str) -> tuple[list[
 
 
 @pytest.mark.needs_cc
-@pytest.mark.parametrize("plant", [pytest.param(p, marks=pytest.mark.xdist_group(p))
-                                   for p in ("cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel")])
+@pytest.mark.parametrize("plant", [pytest.param(p, marks=pytest.mark.xdist_group(p)) for p in sorted(plants.LIBRARY)])
 @pytest.mark.parametrize("precision", ["double", "single"])
 def test_law_object_code_has_no_conditional_branch(library_controllers, tmp_path, plant, precision):
     """'No branch on the state' is a property of the x86-64 object code (and of the Cortex-M code when the
