@@ -109,8 +109,9 @@ class Design:
         for i, F in enumerate(self.F, start=1):
             out.append(format_matrix(f"F_{i}", F, 8))
         out.append("Certificate (re-checked by lmict after the solver returned):")
-        out.append(f"  LMIs hold in exact integer arithmetic (fraction-free elimination): {c.verified} (largest eigenvalue of the "
-                   f"negative-definite forms {c.lmi_max_eig:.3e}, smallest margin over the shift {c.margin:.3e})")
+        out.append(f"  LMIs hold in exact integer arithmetic (fraction-free elimination): {c.verified} (largest "
+                   f"eigenvalue of the negative-definite forms {c.lmi_max_eig:.3e}, smallest margin over the shift "
+                   f"{c.margin:.3e})")
         out.append(f"  ellipsoid inside the box: {c.ellipsoid_in_box}")
         if c.input_limit_asked:
             out.append(f"  |u| <= mu implies |tau| <= tau_max (interval enclosures, exact arithmetic): "

@@ -207,9 +207,12 @@ def test_zero_order_hold_loop_with_the_c_in_it_matches_python(lib, ctrl):
     h, dt = 1e-3, 2.5e-4
     runs = []
     for law in (None, lambda X: lib.control_batch(np.ascontiguousarray(X))[0]):
-        seen = []
-        xf, alive = integrate_batch(ctrl, X0, 1.0, dt, law=law, hold=4,
-                                    observe=lambda i, X, T, V, S, a: seen.append(np.array(T, copy=True)))
+        seen: list = []
+
+        def record(i, X, T, V, S, a, seen=seen):
+            seen.append(np.array(T, copy=True))
+
+        xf, alive = integrate_batch(ctrl, X0, 1.0, dt, law=law, hold=4, observe=record)
         assert alive.all()
         runs.append((xf, np.array(seen)))
     (x_py, t_py), (x_c, t_c) = runs
