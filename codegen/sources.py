@@ -219,6 +219,8 @@ class CSpec:
     params: tuple[tuple[str, float], ...] = ()
     precision_bound: dict | None = None
     timing: dict | None = None
+    #: the sampled-data certificate of the design (h_star [s], sample_period, gamma, certified), if any
+    sampled: dict | None = None
     extra: dict = field(default_factory=dict)
 
     @property
@@ -368,6 +370,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
               "error": float(max(trig_error(precision, tk.accurate_range)))},
         params=tuple(sorted((k, float(v)) for k, v in plant.params.items())),
         precision_bound=precision_bound, timing=timing,
+        sampled=None if d.sampled is None else {k: d.sampled.to_dict()[k] for k in ("h_star", "sample_period",
+                                                                                     "gamma", "certified")},
     )
 
 

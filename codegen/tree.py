@@ -9,6 +9,7 @@ CasADi and lmict versions, whatever the LMI solver would return there.  With an 
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
 from ..symbolic.controller import Controller
@@ -24,13 +25,33 @@ from ..symbolic.output import OutputDir
 from ..symbolic.plant import Plant
 from .sources import make_spec, render, write_tree
 
+log = logging.getLogger(__name__)
+
 EMBEDDED_FILE = "embedded.json"
 
 
 def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_ref: str | None = None) -> str:
     """The canonical design JSON that ``generate`` writes and whose sha256 the C quotes (``verify --c``
-    prints the same hash)."""
-    return canonical_json(design_to_dict(ctrl.design, plant_ref, factorization_ref))
+    prints the same hash); it carries the sampled-data certificate (h*) of a certified design."""
+    return canonical_json(design_to_dict(with_sample_period(ctrl).design, plant_ref, factorization_ref))
+
+
+def with_sample_period(ctrl: Controller) -> Controller:
+    """The controller with its largest certified sample period h* (the sampled-data certificate of
+    :mod:`lmict.symbolic.sampled`), computed when the design is certified and not yet carrying one."""
+    from dataclasses import replace
+
+    from ..symbolic.errors import LmictError
+    from ..symbolic.sampled import certify_sampled
+
+    d = ctrl.design
+    if d.sampled is not None or not d.certificate.certified or not d.spec.alpha > 0:
+        return ctrl
+    try:
+        return Controller(replace(d, sampled=certify_sampled(ctrl)))
+    except LmictError as err:
+        log.warning("no sampled-data certificate for %r: %s", ctrl.plant.name, err)
+        return ctrl
 
 
 def generate_tree(ctrl: Controller, out_dir: str | Path, plant_ref: str | None = None,
@@ -42,6 +63,7 @@ def generate_tree(ctrl: Controller, out_dir: str | Path, plant_ref: str | None =
     precision), writes it to ``embedded.json`` and quotes its worst case in the header.
     """
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
+    ctrl = with_sample_period(ctrl)
     text = design_text(ctrl, plant_ref, factorization_ref)
     embedded_text = None
     if embedded:

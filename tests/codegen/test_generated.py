@@ -62,3 +62,18 @@ def test_header_quotes_the_embedded_benchmark_of_this_code():
         assert f"{name} ({e['fpu']}):" in h
         assert f"at most {g['box']['max']} instructions over {g['box']['n']} states in the box" in h
     assert targets["cortex-m7"]["generated"]["box"]["distinct"] == 1  # deterministic on the M7
+
+
+def test_header_and_readme_quote_the_certified_sample_period():
+    """h* of the committed design, recomputed from it (issue 13), is the header's MAX_SAMPLE_PERIOD and the
+    README's figure; loading the design re-checks the saved claim."""
+    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.sampled import certify_sampled
+
+    d = load_design(GENERATED / "design.json", plants.cartpole())
+    assert d.sampled is not None and d.sampled.h_star >= 1e-3
+    h_star = certify_sampled(Controller(d)).h_star
+    assert h_star == d.sampled.h_star
+    m = re.search(r"#define CARTPOLE_MAX_SAMPLE_PERIOD (\S+)", (GENERATED / "cartpole.h").read_text())
+    assert m and float(m.group(1)) == h_star
+    assert f"h* = {h_star * 1000:.6g} ms" in (GENERATED / "README.md").read_text()
