@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import subprocess
 
+import numpy as np
+
 import pytest
 
 from lmict import codegen
@@ -91,3 +93,20 @@ def test_fuzzed_law_keeps_its_contract(library_controllers, tmp_path, plant, pre
     assert n_input > 1000 and n_law > 100 and n_outside > 1000, proc.stdout
     if ctrl.nx <= 6:  # in more dimensions the ellipsoid is a sliver of the box: random box states miss it
         assert n_inside > 0, proc.stdout
+
+
+@pytest.mark.needs_cc
+@pytest.mark.parametrize("plant", [pytest.param(p, marks=pytest.mark.xdist_group(p)) for p in sorted(plants.LIBRARY)])
+def test_every_library_plant_compiled_matches_the_python_law(library_controllers, tmp_path, plant):
+    """Each library plant's certified design, compiled at -O2, equals the Python law to 1e-12 max(1, |tau|)
+    at box states (issue 11: every new design's C checked against the Python reference)."""
+    from lmict.codegen.bench import box_states
+
+    ctrl = library_controllers[plant]
+    codegen.generate(ctrl, tmp_path / "src")
+    lib = codegen.load(codegen.build_shared(tmp_path / "src", tmp_path / "build"))
+    X = box_states(ctrl, 2000, seed=3)
+    tau, status = lib.control_batch(np.ascontiguousarray(X))[:2]
+    ref = ctrl.evaluate(X)
+    assert np.all(np.abs(tau - ref["tau"]) <= 1e-12 * np.maximum(1.0, np.abs(ref["tau"])))
+    assert np.array_equal(np.asarray(status).ravel(), ref["status"])
