@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 import numpy as np
 
@@ -25,8 +26,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..codegen import build_shared, generate, load
     from ..codegen.bench import format_bench, run_bench
     from ..symbolic.baseline import compare, format_comparison
+    from ..symbolic.controller import Controller
     from ..symbolic.figures import figure_names, paper_figures
     from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
+    from ..symbolic.sampled import certify_sampled
     from ..symbolic.simulation import run_scenario
 
     out = OutputDir(args.out, force=args.force, what="--out")
@@ -53,6 +56,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     _section("3. Certified design (automatic factorization, mu derived from tau_max, ellipsoid held in the box)")
     ctrl = controller_for(certified_problem)
     print(ctrl.polytope)
+    # the sampled loop the C runs: the largest certified period h* and the claim at 1 kHz
+    ctrl = Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, 1e-3)))
     print(ctrl.design)
     out.write("design_certified.json", canonical_json(design_to_dict(ctrl.design, "cartpole")))
     scen = PAPER.scenario()
@@ -77,6 +82,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
         rep = monte_carlo(c, n=args.mc, t_final=5.0, seed=0)
         print(f"--- {name} design")
         print(rep)
+    s = ctrl.design.sampled
+    rep = monte_carlo(ctrl, n=args.mc, t_final=5.0, seed=0, dt=5e-4, sample_period=s.h, gamma=s.gamma)
+    print(f"--- certified design, sampled at 1 kHz (torque held; certified: {s.certified})")
+    print(rep)
     region = stabilized_region(ctrl, grid=args.grid, plane=(0, 1), extent=2.0)
     print(region)
     figs.append(plot_region(region, ctrl, figs_dir, fmt=args.format))
