@@ -32,8 +32,10 @@
  * tau until t_k + h. For every h <= h* = 1.70231 ms the certified ellipsoid stays
  * invariant between samples and V(t_k+1) < V(t_k), with the claims above (tau applied at t_k, the law
  * computed exactly).
- *   cortex-m4f: h* = 170231 cycles at 100 MHz against at most 14294 instructions in the box.
- *   cortex-m7: h* = 170231 cycles at 100 MHz against at most 291 instructions in the box.
+ *   cortex-m4f: h* = 170231 cycles at 100 MHz against at most 14294 instructions in the box
+ *     (h* / worst case = 12 at one instruction per cycle; QEMU counts instructions, not cycles).
+ *   cortex-m7: h* = 170231 cycles at 100 MHz against at most 291 instructions in the box
+ *     (h* / worst case = 585 at one instruction per cycle; QEMU counts instructions, not cycles).
  *
  * Status (cartpole_status, an int):
  *   0   inside the box and the ellipsoid (the certified region);
