@@ -81,6 +81,9 @@ def test_design_options(tmp_path):
     (["design", "cartpole", "--tau-max", "20", "20"], "1 or one per actuator"),
     (["design", "cartpole", "--box", "de_theta:1e300"], "BoxError"),
     (["design", "cartpole", "--box", "e_theta:-0.1"], "the half-width must be positive"),
+    # an abbreviation is refused, not taken for the option it prefixes (--out would be --output)
+    (["design", "cartpole", "--out", "d.json"], "unrecognized arguments: --out d.json"),
+    (["simulate", "cartpole", "--t-fin", "1"], "unrecognized arguments: --t-fin 1"),
 ])
 def test_bad_input_is_one_clear_line(argv, phrase, capsys):
     assert main(argv) == 2

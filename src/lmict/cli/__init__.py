@@ -52,7 +52,13 @@ exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certifie
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse whose usage errors are one line and exit code 2 (as argparse), with the program's name."""
+    """argparse whose usage errors are one line and exit code 2 (as argparse), with the program's name.
+
+    Abbreviated options are refused: ``--out`` would otherwise be taken silently for ``--output``."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D102
         self.exit(2, f"lmict: error: CommandLineError: {message} (see '{self.prog} --help')\n")
