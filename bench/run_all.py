@@ -11,6 +11,7 @@ HERE = Path(__file__).resolve().parent
 BENCHES = [
     ("model", ["bench_model.py"]),          # derivation of M, N: lmict vs sympy LagrangesMethod
     ("design", ["bench_design.py"]),        # factorize, bound, design per library plant
+    ("analysis", ["bench_analysis.py"]),    # certificate check of given gains up to p = 12 (4,096 vertices)
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
     ("sampled", ["bench_sampled.py"]),      # h* per plant, Monte Carlo at h*, h* against alpha and tau_max
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines

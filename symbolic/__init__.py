@@ -15,6 +15,7 @@ The pipeline (each stage a pure function returning a frozen dataclass)::
 """
 
 from . import plants
+from .analysis import analyze, compose
 from .bounds import ScalarBound, SectorBounds, bound_sector
 from .box import Box
 from .certificate import Certificate, LMICheck, certify, verify
@@ -35,7 +36,7 @@ from .spec import DesignSpec, OutputSpec
 
 __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem", "DesignSpec", "Inversion",
            "LMICheck", "Nonlinearity", "OutputSpec", "PaperCase", "Plant", "Polytope", "ScalarBound", "Scenario",
-           "SectorBounds", "SectorModel", "Split", "Trajectory", "UserFactorization", "bound_sector",
-           "build_polytope", "certify", "controller_for", "factorize", "format_matrix", "load_controller",
+           "SectorBounds", "SectorModel", "Split", "Trajectory", "UserFactorization", "analyze", "bound_sector",
+           "build_polytope", "certify", "compose", "controller_for", "factorize", "format_matrix", "load_controller",
            "load_design", "partial_inversion", "plants", "polytope_of", "quotient", "resolve", "run_scenario",
            "save_design", "sector_model", "simulate", "solve", "synthesize", "verify"]

@@ -22,12 +22,12 @@ from typing import Any
 import numpy as np
 
 from .certificate import Certificate, LMICheck, certified_mu, certify, formulation_of, half_widths_for, verify
-from .errors import DesignSpecError, InfeasibleDesignError, SolverFailedError
+from .errors import DesignSpecError, InfeasibleDesignError, ProblemSizeError, SolverFailedError
 from .fmt import format_matrix
 from .formulation import Formulation
 from .lmis import RELAXABLE, ConstraintGroup
 from .polytope import Polytope
-from .sdp import ScaledProblem, solve_conic, unsvec_x
+from .sdp import MAX_CONSTRUCTION_BYTES, ScaledProblem, construction_bytes, solve_conic, unsvec_x
 from .spec import DesignSpec
 
 log = logging.getLogger(__name__)
@@ -217,6 +217,14 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
     f = formulation_of(poly, spec)
     log.info("%s", f.describe())
     spec.check_sizes(n2, m)
+    need = construction_bytes(f, n2, m)
+    if need > MAX_CONSTRUCTION_BYTES:
+        raise ProblemSizeError(
+            f"{poly.sector.inversion.plant.name!r}: the {f.kind} relaxation's {f.n_stability()} LMIs of size {n2} "
+            f"(r = {f.r} vertices) would take about {need / 2 ** 30:.1f} GiB to assemble (limit "
+            f"{MAX_CONSTRUCTION_BYTES / 2 ** 30:.0f} GiB); reduce p or the state, use a relaxation with fewer LMIs "
+            "(--relaxation common), or certify gains found otherwise without a solver (lmict.analyze; "
+            "lmict.compose places subsystem designs block-diagonally)")
     mu, mu_text = input_bound(poly, spec)
     hw = half_widths_for(poly, spec)
     t0 = time.perf_counter()

@@ -22,7 +22,8 @@ from .problem import DesignProblem, Split
 from .spec import DesignSpec
 
 __all__ = [
-    "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "double_cartpole",
+    "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "cartpole_chain",
+    "chain_problem", "double_cartpole",
     "furuta", "get", "pendubot", "problem", "reaction_wheel",
 ]
 
@@ -420,6 +421,59 @@ LIBRARY: dict[str, Callable[[], Plant]] = {
     "arm3_paa": arm3_paa,
     "arm3_aap": arm3_aap,
 }
+
+
+#: spring constant between neighbouring carts of :func:`cartpole_chain`, N/m
+CHAIN_SPRING = 5.0
+
+
+def cartpole_chain(k: int = 6) -> Plant:
+    """``k`` copies of the paper's cart-pole on one rail, neighbouring carts joined by springs.
+
+    A benchmark of scale, not a library entry with a suggested design: every cart is actuated, every
+    pole free, q = (theta_1, x_1, ..., theta_k, x_k), and
+
+    .. math::
+
+        T = \\sum_i T_{cp}(\\theta_i, x_i),\\quad V = \\sum_i V_{cp}(\\theta_i)
+        + \\tfrac12 \\kappa\\sum_{i>1}(x_i - x_{i-1})^2,\\quad D = \\sum_i D_{cp}
+
+    with the cart-pole's T, V, D (Table 1) and :math:`\\kappa` = :data:`CHAIN_SPRING`.  The springs act on
+    the actuated rows only, so the computed torque (9) cancels them: the error system (10) is k copies of
+    the cart-pole's, with p = 2k nonlinearities (p = 12, 4,096 vertices, for k = 6), and a cart-pole
+    design placed block-diagonally is a candidate for the whole chain (:func:`lmict.symbolic.design.analyze`).
+    """
+    if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 8:
+        raise PlantDefinitionError(f"cartpole_chain: k = {k!r} must be an integer from 1 to 8")
+    spec = SPECS["cartpole"]
+    coords = [f"{c}{i + 1}" for i in range(k) for c in spec.coords]
+    q = [ca.SX.sym(c) for c in coords]
+    dq = [ca.SX.sym(f"d{c}") for c in coords]
+    p = {key: ca.SX.sym(key) for key in (*spec.params, "kappa")}
+    T = V = D = 0
+    for i in range(k):
+        Ti, Vi, Di = _cartpole_energies(q[2 * i:2 * i + 2], dq[2 * i:2 * i + 2], p, ca)
+        T, V, D = T + Ti, V + Vi, D + Di
+        if i:
+            V = V + 0.5 * p["kappa"] * (q[2 * i + 1] - q[2 * i - 1]) ** 2
+    return Plant.from_lagrangian(
+        ca.vertcat(*q), ca.vertcat(*dq), T, V, dissipation=D, actuated=[f"x{i + 1}" for i in range(k)],
+        params={**spec.params, "kappa": CHAIN_SPRING}, names=coords, name=f"cartpole_chain{k}",
+        units={c: ("m" if c.startswith("x") else "rad") for c in coords},
+        source=f"{k} x the paper's cart-pole (Table 1), carts joined by springs of {CHAIN_SPRING:g} N/m (lmict "
+               "benchmark plant)")
+
+
+#: box of every cart-pole of the chain: the paper's |e_theta| <= 0.2, |e_x| <= 0.4, velocities up to 1
+CHAIN_BOX = {"e_theta": 0.2, "e_x": 0.4, "de_theta": 1.0, "de_x": 1.0}
+
+
+def chain_problem(k: int = 6, alpha: float = 0.1, tau_max: float = 20.0) -> DesignProblem:
+    """The design problem of :func:`cartpole_chain`: every pole commanded through its cart, the common
+    gain ('common' relaxation: one LMI per vertex), the box :data:`CHAIN_BOX` on every copy."""
+    box = {f"{c}{i + 1}": (-h, h) for i in range(k) for c, h in CHAIN_BOX.items()}
+    spec = DesignSpec(alpha=alpha, tau_max=(tau_max,) * k, objective="feasibility", relaxation="common")
+    return DesignProblem(cartpole_chain(k), Split(tuple(f"theta{i + 1}" for i in range(k))), box, spec)
 
 
 def get(name: str) -> Plant:

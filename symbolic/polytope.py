@@ -156,12 +156,19 @@ def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
     rng = np.random.default_rng(seed)
     E = check_points_for(sm.box, rng, k)
     U = rng.uniform(-10, 10, size=(k, inv.m))
-    H = poly.memberships(E)
-    if np.abs(H.sum(axis=1) - 1).max() > 1e-12 or H.min() < 0 or H.max() > 1:
-        raise MembershipError("memberships left [0, 1] or do not sum to 1 inside the box")
-    Av = np.stack(poly.A)      # (r, 2n, 2n)
-    Bv = np.stack(poly.B)
-    model = np.einsum("kr,rij,kj->ki", H, Av, E) + np.einsum("kr,rij,kj->ki", H, Bv, U)
+    r, n2, m = poly.r, poly.A[0].shape[0], inv.m
+    Av = np.stack(poly.A).reshape(r, n2 * n2)
+    Bv = np.stack(poly.B).reshape(r, n2 * m)
     true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
-    err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
+    err = np.zeros(k)
+    chunk = max(1, min(k, 2 ** 22 // max(r, 1)))      # H of a chunk: at most 2^22 floats (32 MB)
+    for s in range(0, k, chunk):
+        sl = slice(s, min(k, s + chunk))
+        H = poly.memberships(E[sl])
+        if np.abs(H.sum(axis=1) - 1).max() > 1e-12 or H.min() < 0 or H.max() > 1:
+            raise MembershipError("memberships left [0, 1] or do not sum to 1 inside the box")
+        Az = (H @ Av).reshape(-1, n2, n2)                 # sum_i h_i A_i at each point
+        Bz = (H @ Bv).reshape(-1, n2, m)
+        model = np.einsum("kij,kj->ki", Az, E[sl]) + np.einsum("kij,kj->ki", Bz, U[sl])
+        err[sl] = np.abs(model - true[sl]).max(axis=1) / (1.0 + np.abs(true[sl]).max(axis=1))
     return float(max(err.max(), exactness_residual(sm, sm.box, 1000)[0]))

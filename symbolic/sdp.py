@@ -127,6 +127,19 @@ class ScaledProblem:
         return self.nX + self.formulation.r_gains * self.m * self.n2
 
 
+#: the largest conic assembly a design builds (bytes, estimated by :func:`construction_bytes`)
+MAX_CONSTRUCTION_BYTES = 2 * 2 ** 30
+
+
+def construction_bytes(f: Formulation, n2: int, m: int) -> int:
+    """Peak bytes of the stability assembly (:func:`_maps`, :func:`_add_stability`): the dense images of
+    the X basis at every vertex (twice: products and svec), the stacked blocks and their triplets."""
+    ns = n2 * (n2 + 1) // 2
+    per_vertex = 2 * ns * n2 * n2 + 2 * m * n2 * n2 * n2
+    stacked = f.n_stability() * ns * (ns + 3 * m * n2) * 3          # values, rows, cols
+    return 8 * (f.r * per_vertex + stacked)
+
+
 def _maps(pr: ScaledProblem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """svec images of the basis: T_AX (r, ns, nX), T_BM (r, ns, m n2), T_X (ns, nX)."""
     n2, m = pr.n2, pr.m

@@ -7,7 +7,6 @@ from __future__ import annotations
 import subprocess
 
 import numpy as np
-
 import pytest
 
 from lmict import codegen
