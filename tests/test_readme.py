@@ -61,3 +61,15 @@ def test_user_factorization_example_certifies_from_the_cli(tmp_path, capsys):
         assert main(["design", "cartpole", "--factorization", f"{bad}:table2"]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and re.search(pattern, err), err
+
+
+def test_analysis_example_runs_and_certifies(tmp_path, capsys):
+    """The README's p = 12 analysis example, run on a chain of 2 (p = 4) to keep the test short: the same
+    text with the chain length changed (the benchmark runs k = 6)."""
+    text = _block("## Checking gains found elsewhere")
+    assert text.count("chain_problem(6)") == 1 and text.count("range(6)") == 1
+    script = tmp_path / "analysis.py"
+    script.write_text(text.replace("chain_problem(6)", "chain_problem(2)").replace("range(6)", "range(2)"))
+    ns = runpy.run_path(str(script))
+    assert ns["poly"].r == 16
+    assert capsys.readouterr().out.strip().endswith("True")
