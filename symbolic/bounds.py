@@ -145,7 +145,7 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
     CouplingSingularError
         det M22 (or det of the gain of (9)) can vanish in the box.
     """
-    inv, box, e = sector.inversion, sector.box, sector.inversion.ebar
+    inv, box, e = sector.inversion, sector.box, sector.inversion.variables
     M22e = inv.to_e(inv.M22)
     det = ca.det(M22e) if M22e.size1() > 1 else M22e
     detb = _scalar("det M22", det, e, box)

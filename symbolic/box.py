@@ -25,10 +25,15 @@ class Box:
     names: tuple[str, ...]
     lower: tuple[float, ...]
     upper: tuple[float, ...]
+    #: how many leading coordinates are the error state (the rest, when tracking, are reference ranges:
+    #: the sector model holds on them, the ellipsoid does not have to lie in them); None: all
+    n_state: int | None = None
 
     def __post_init__(self) -> None:
         if not (len(self.names) == len(self.lower) == len(self.upper)):
             raise BoxError("box names, lower and upper must have the same length")
+        if self.n_state is not None and not 0 <= self.n_state <= len(self.names):
+            raise BoxError(f"box n_state = {self.n_state} outside 0..{len(self.names)}")
         for nm, lo, hi in zip(self.names, self.lower, self.upper, strict=True):
             if math.isnan(lo) or math.isnan(hi):
                 raise BoxError(f"box bound of {nm!r} is NaN")
@@ -43,7 +48,8 @@ class Box:
                 raise BoxError(f"box of {nm!r} = [{lo:g}, {hi:g}] exceeds {MAX_HALF_WIDTH:g}")
 
     @classmethod
-    def from_mapping(cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float]]) -> Box:
+    def from_mapping(cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float]],
+                     n_state: int | None = None) -> Box:
         """Build from ``{"e_theta": (-0.2, 0.2), ...}`` (pairs, as normalized by the problem)."""
         names = tuple(names)
         unknown = set(bounds) - set(names)
@@ -57,7 +63,7 @@ class Box:
                     lo[k], hi[k] = (float(v) for v in bounds[nm])
                 except (TypeError, ValueError):
                     raise BoxError(f"box entry {nm!r} = {bounds[nm]!r}: give (lower, upper)") from None
-        return cls(names, tuple(lo), tuple(hi))
+        return cls(names, tuple(lo), tuple(hi), n_state)
 
     @property
     def lo(self) -> np.ndarray:
@@ -75,8 +81,9 @@ class Box:
     def half_widths(self) -> list[tuple[int, float]]:
         """Symmetric half-widths :math:`b_k = \\min(|lo_k|, hi_k)` of the bounded coordinates: the ellipsoid
         :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box when :math:`X_{kk} \\le b_k^2` for each of them."""
+        k_state = len(self.names) if self.n_state is None else self.n_state
         return [(k, min(-lo, hi)) for k, (lo, hi) in enumerate(zip(self.lower, self.upper, strict=True))
-                if math.isfinite(lo)]
+                if math.isfinite(lo) and k < k_state]
 
     def sample(self, rng: np.random.Generator, k: int, unbounded_scale: float = 1.0) -> np.ndarray:
         """k uniform points; unbounded coordinates drawn from [-scale, scale]."""

@@ -129,7 +129,7 @@ class Design:
 
 def scaling(poly: Polytope, mu: Sequence[float] | None) -> tuple[np.ndarray, np.ndarray]:
     """Diagonal scalings :math:`\\bar e = D\\tilde e`, :math:`u = S_u\\tilde u` (box half-widths and mu)."""
-    d = np.ones(len(poly.sector.box.names))
+    d = np.ones(poly.A[0].shape[0])
     for k, b in poly.sector.box.half_widths():
         d[k] = b
     m = poly.B[0].shape[1]

@@ -89,7 +89,7 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
 
 def z_perturbations(sector, z_bounds) -> list[float]:
     """eps_t: how far the implemented z_t may be from the exact one (safe form + float budget)."""
-    e, box = sector.inversion.ebar, sector.box
+    e, box = sector.inversion.variables, sector.box
     out = []
     for nl, b in zip(sector.z, z_bounds, strict=True):
         taylor = taylor_remainder(nl, e, box.lower, box.upper)

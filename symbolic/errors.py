@@ -119,3 +119,8 @@ class NonSmoothPlantError(FactorizationError):
 
 class VerificationError(LmictError, ArithmeticError):
     """A matrix handed to the exact check is not a finite float matrix (NaN or infinite entries)."""
+
+
+class InfeasibleReferenceError(LmictError, ValueError):
+    """A reference the plant cannot follow (its unactuated rows do not hold), that leaves its declared class,
+    or that no planner found."""

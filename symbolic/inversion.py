@@ -25,7 +25,7 @@ principal block of M) are both allowed.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import casadi as ca
@@ -98,6 +98,24 @@ class Inversion:
     offset: ca.SX
     phi: ca.SX
     B4: ca.SX
+    #: tracking (:mod:`lmict.symbolic.tracking`): the reference symbols :math:`\rho = [q_d; \dot q_d;
+    #: \ddot q_{1d}]` the error system also depends on (empty for stabilization, :math:`q_d \equiv 0`)
+    ref: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
+    ref_names: tuple[str, ...] = ()
+
+    @property
+    def tracking(self) -> bool:
+        """True when the error system depends on a reference (:attr:`ref` not empty)."""
+        return self.ref.numel() > 0
+
+    @property
+    def variables(self) -> ca.SX:
+        """What the sector model depends on: :math:`\bar e`, then the reference :math:`\rho` when tracking."""
+        return ca.vertcat(self.ebar, self.ref) if self.tracking else self.ebar
+
+    @property
+    def variable_names(self) -> tuple[str, ...]:
+        return self.state_names + self.ref_names
 
     @property
     def n(self) -> int:
@@ -135,9 +153,11 @@ class Inversion:
         return self.ebar[self.state_names.index(name)]
 
     def x_of_e(self, ebar: ca.SX | np.ndarray):
-        """Plant state from the error state: :math:`x = -\\Pi^T\\bar e`."""
+        """Plant state from the error state: :math:`x = -\\Pi^T\\bar e` (:math:`x = x_d - \\Pi^T\\bar e`
+        in symbols when tracking, with :math:`x_d` the first 2n reference symbols)."""
         if isinstance(ebar, ca.SX):
-            return -ca.mtimes(ca.DM(self.Pi.T), ebar)
+            x = -ca.mtimes(ca.DM(self.Pi.T), ebar)
+            return self.ref[:2 * self.n] + x if self.tracking else x
         return -(np.asarray(ebar, float) @ self.Pi)
 
     def e_of_x(self, x: np.ndarray) -> np.ndarray:
@@ -165,6 +185,13 @@ class Inversion:
         """CasADi functions: ``tau(x, u)`` (9), ``ebar_dot(ebar, u)`` (10), ``gain(x)``, ``offset(x)``, ``M22(x)``."""
         tau = ca.mtimes(self.gain, self.u) + self.offset
         edot = self.drift + ca.mtimes(self.input_map, self.u)
+        if self.tracking:       # the torque also reads the reference (its feed-forward part is in the offset)
+            return {"tau": ca.Function("tau", [self.x, self.u, self.ref], [tau], ["x", "u", "ref"], ["tau"]),
+                    "ebar_dot": ca.Function("ebar_dot", [self.variables, self.u], [edot], ["ebar", "u"],
+                                            ["ebar_dot"]),
+                    "gain": ca.Function("gain", [self.x], [self.gain], ["x"], ["gain"]),
+                    "offset": ca.Function("offset", [self.x, self.ref], [self.offset], ["x", "ref"], ["offset"]),
+                    "M22": ca.Function("M22", [self.x], [self.M22], ["x"], ["M22"])}
         return {"tau": ca.Function("tau", [self.x, self.u], [tau], ["x", "u"], ["tau"]),
                 "ebar_dot": ca.Function("ebar_dot", [self.ebar, self.u], [edot], ["ebar", "u"], ["ebar_dot"]),
                 "gain": ca.Function("gain", [self.x], [self.gain], ["x"], ["gain"]),

@@ -85,7 +85,7 @@ class Polytope:
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
         """``h(ebar)``: the memberships of (11) at error states."""
-        e = self.sector.inversion.ebar
+        e = self.sector.inversion.variables
         z = self.sector.functions["z"](e)
         return {"h": ca.Function("h", [e], [self.membership_expr(z)], ["ebar"], ["h"])}
 
@@ -169,6 +169,6 @@ def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
             raise MembershipError("memberships left [0, 1] or do not sum to 1 inside the box")
         Az = (H @ Av).reshape(-1, n2, n2)                 # sum_i h_i A_i at each point
         Bz = (H @ Bv).reshape(-1, n2, m)
-        model = np.einsum("kij,kj->ki", Az, E[sl]) + np.einsum("kij,kj->ki", Bz, U[sl])
+        model = np.einsum("kij,kj->ki", Az, E[sl, :n2]) + np.einsum("kij,kj->ki", Bz, U[sl])
         err[sl] = np.abs(model - true[sl]).max(axis=1) / (1.0 + np.abs(true[sl]).max(axis=1))
     return float(max(err.max(), exactness_residual(sm, sm.box, 1000)[0]))

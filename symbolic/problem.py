@@ -100,11 +100,12 @@ def normalize_box(box: Mapping[str, Any] | None, plant: Plant) -> dict[str, tupl
     for k, v in box.items():
         if k not in allowed:
             raise BoxError(f"box key {k!r} is not an error coordinate of {plant.name!r}; use {allowed}")
-        out[k] = _pair(k, v)
+        out[k] = parse_range(k, v)
     return out
 
 
-def _pair(k: str, v: Any) -> tuple[float, float]:
+def parse_range(k: str, v: Any) -> tuple[float, float]:
+    """A box or range entry ``k``: a positive half-width b (meaning [-b, b]) or a finite pair containing 0."""
     try:
         if isinstance(v, bool):
             raise TypeError

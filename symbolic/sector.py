@@ -156,7 +156,7 @@ class SectorModel:
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
         """``z(ebar)``, ``AB_z(z) -> (A, B)`` and ``AB(ebar) -> (A(z(ebar)), B(z(ebar)))``."""
-        e = self.inversion.ebar
+        e = self.inversion.variables
         zexpr = self.z_expr
         A_e = ca.substitute(self.A_of_z, self.zsym, zexpr) if self.z else self.A_of_z
         B_e = ca.substitute(self.B_of_z, self.zsym, zexpr) if self.z else self.B_of_z
@@ -280,13 +280,13 @@ def _auto(inv: Inversion, box: Box) -> SectorModel:
     check_operations(inv)
     n, m = inv.n, inv.m
     n2 = 2 * n
-    e = inv.ebar
+    e = inv.variables         # the error state, then (tracking) the reference: what z may depend on
     interner = Interner()
     entries: list[Entry] = []
     quotient_of: dict[int, Nonlinearity] = {}
     for k in range(n - m):
         row = n + m + k
-        for j, (a, q) in enumerate(telescope(inv.phi[k], e, f"row {row} of (10)")):
+        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)")):
             if q is not None:
                 aid = interner._table.setdefault(("quotient", interner.id(q.numerator), j), len(interner._table))
                 quotient_of[aid] = q
@@ -368,7 +368,7 @@ def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
     n2, m = 2 * inv.n, inv.m
     if A.shape != (n2, n2) or B.shape != (n2, m):
         raise FactorizationError(f"{what}: A(z) must be {n2} x {n2} and B(z) {n2} x {m}, got {A.shape}, {B.shape}")
-    if ca.depends_on(ca.vertcat(ca.vec(A), ca.vec(B)), inv.ebar):
+    if ca.depends_on(ca.vertcat(ca.vec(A), ca.vec(B)), inv.variables):
         raise FactorizationError(f"{what}: A(z), B(z) must depend on the error state only through z")
     for zj in user.z:
         if ca.depends_on(zj.exact, zsym):
@@ -441,7 +441,7 @@ def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | N
     A, B = sm.functions["AB"].map(k)(E.T)
     A = np.array(A, dtype=float).reshape(2 * inv.n, k, 2 * inv.n)
     B = np.array(B, dtype=float).reshape(2 * inv.n, k, inv.m)
-    model = np.einsum("ikj,kj->ki", A, E) + np.einsum("ikj,kj->ki", B, U)
+    model = np.einsum("ikj,kj->ki", A, E[:, :2 * inv.n]) + np.einsum("ikj,kj->ki", B, U)
     true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
     err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
     err = np.where(np.isfinite(err), err, np.inf)

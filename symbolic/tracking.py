@@ -1,0 +1,350 @@
+"""Trajectory tracking, the paper's future work: certified tracking of feasible references.
+
+A **reference** is a full-state trajectory :math:`(q_d, \\dot q_d, \\ddot q_d)(t)` the plant can follow: the
+unactuated rows of (8) hold along it,
+
+.. math::  M_{21}(q_d)\\ddot q_{1d} + M_{22}(q_d)\\ddot q_{2d} + N_2(q_d, \\dot q_d) = 0,
+           \\quad\\text{i.e.}\\quad \\ddot q_{2d} = -G(x_d, \\ddot q_{1d}),
+
+with :math:`G(x, a) = M_{22}^{-1}(M_{21}a + N_2)(x)`.
+
+With the tracking error :math:`e = q_d - q` (:math:`\\bar e = \\Pi(x_d - x)`) and the commanded acceleration
+:math:`\\ddot q_1 = \\ddot q_{1d} - u`, (9) and (10) become
+
+.. math::
+
+    \\tau = \\mathrm{gain}(x)\\,(u - \\ddot q_{1d}) + \\mathrm{offset}(x)
+
+    \\ddot e_1 = u,\\qquad \\ddot e_2 = G(x, \\ddot q_{1d}) - G(x_d, \\ddot q_{1d}) - M_{22}^{-1}M_{21}(x)\\,u,
+    \\qquad x = x_d - \\Pi^T\\bar e,
+
+which is (10) with the reference :math:`\\rho = (x_d, \\ddot q_{1d})` as parameters, and the origin
+:math:`\\bar e = 0` an equilibrium for every :math:`\\rho` (proved structurally, :func:`tracking_inversion`).
+The sector model factors the error dynamics in :math:`\\bar e` only, its nonlinearities
+:math:`z_j(\\bar e, \\rho)` are enclosed over the error box times the reference **class** (a range for
+every reference symbol the model uses), and the PDC design and its exact certificate are those of
+stabilization (:func:`~lmict.symbolic.design.synthesize`).  What is proved, for every reference of the
+class (:math:`\\rho(t)` in its ranges for all t, and feasible) and every :math:`\\bar e(0)` in the
+ellipsoid :math:`\\bar e^TP\\bar e \\le 1`: the error stays in the ellipsoid (hence in the box),
+:math:`V = \\bar e^TP\\bar e` decays at least as :math:`e^{-2\\alpha t}`, and :math:`|\\tau| \\le \\tau_{max}`
+*including the feed-forward part* (the offset above contains :math:`-\\mathrm{gain}\\,\\ddot q_{1d}`, and
+:math:`\\mu` is derived from its enclosure over the class).  The convex combination argument of (12) holds
+pointwise in time, so the references may vary arbitrarily fast within the class.
+
+References are built by :mod:`lmict.symbolic.reference`.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from .atoms import Interner, linear_form
+from .box import Box
+from .controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, quadratic_form
+from .design import Design, synthesize
+from .errors import EquilibriumError
+from .inversion import Inversion, partial_inversion, sym_inverse
+from .polytope import Polytope
+from .problem import DesignProblem, parse_range
+
+log = logging.getLogger(__name__)
+
+
+def reference_names(plant, cols_c) -> tuple[str, ...]:
+    """Names of the reference symbols: ``qd_<q>``, ``dqd_<q>`` (plant order), then ``ddqd_<q1>``."""
+    return (tuple(f"qd_{nm}" for nm in plant.names) + tuple(f"dqd_{nm}" for nm in plant.names)
+            + tuple(f"ddqd_{plant.names[j]}" for j in cols_c))
+
+
+def tracking_inversion(plant, split) -> Inversion:
+    """The partial inversion for tracking (module docstring): (9) and (10) with the reference as parameters.
+
+    Raises
+    ------
+    EquilibriumError
+        The error dynamics do not provably vanish at :math:`\\bar e = 0` for every reference (a bug).
+    CouplingSingularError, SplitError
+        As :func:`~lmict.symbolic.inversion.partial_inversion`.
+    """
+    base = partial_inversion(plant, split)
+    n = base.n
+    names = reference_names(plant, base.cols_c)
+    ref = ca.vertcat(*[ca.SX.sym(s) for s in names])
+    xd, dd1 = ref[:2 * n], ref[2 * n:]
+    x = base.x
+    M22i = sym_inverse(base.M22)
+    G = ca.mtimes(M22i, ca.mtimes(base.M21, dd1) + base.N2)
+    x_of_e = xd - ca.mtimes(ca.DM(base.Pi.T), base.ebar)
+    phi = ca.substitute(G, x, x_of_e) - ca.substitute(G, x, xd)
+    B4 = ca.substitute(-ca.mtimes(M22i, base.M21), x, x_of_e)
+    offset = base.offset - ca.mtimes(base.gain, dd1)
+    at0 = ca.substitute(phi, base.ebar, ca.SX.zeros(2 * n))
+    for i in range(at0.numel()):
+        form = linear_form(at0[i], Interner())
+        if not (at0[i].is_zero() or (form.is_constant and form.beta == 0)):
+            raise EquilibriumError(f"the tracking error dynamics of {plant.name!r} (row {i}) could not be shown to "
+                                   "vanish at zero error for every reference; please report this")
+    return replace(base, phi=phi, B4=B4, offset=offset, ref=ref, ref_names=names)
+
+
+@dataclass(frozen=True)
+class TrackingProblem:
+    """A stabilization problem plus the reference class: a range for reference symbols.
+
+    ``ranges`` maps reference names (:func:`reference_names`: ``qd_theta``, ``dqd_x``, ``ddqd_theta``...)
+    to (lower, upper); a symbol the model does not use needs none (an unbounded symbol the sector model
+    or (9) uses is refused by the enclosures, naming it).  Each range must contain 0, so that the
+    stabilization problem (:math:`q_d \\equiv 0`) is a member of the class.
+    """
+
+    problem: DesignProblem
+    ranges: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        inv_names = reference_names(self.problem.plant, self.problem.split.rows(self.problem.plant)[1])
+        unknown = sorted(set(self.ranges) - set(inv_names))
+        if unknown:
+            from .errors import BoxError
+
+            raise BoxError(f"reference ranges {unknown} are not reference symbols; use {list(inv_names)}")
+        object.__setattr__(self, "ranges", {k: parse_range(k, v) for k, v in self.ranges.items()})
+
+    @cached_property
+    def inversion(self) -> Inversion:
+        return tracking_inversion(self.problem.plant, self.problem.split)
+
+    def box(self) -> Box:
+        """The error box times the reference ranges (the sector model holds on it)."""
+        inv = self.inversion
+        return Box.from_mapping(inv.variable_names, {**self.problem.box, **self.ranges}, n_state=2 * inv.n)
+
+
+def tracking_polytope(tp: TrackingProblem) -> Polytope:
+    """Factorize, bound and build the polytope of the tracking error system over error box x class."""
+    from .bounds import bound_sector
+    from .polytope import build_polytope
+    from .sector import factorize
+
+    sm = factorize(tp.inversion, tp.box())
+    return build_polytope(sm, bound_sector(sm))
+
+
+def design_tracking(tp: TrackingProblem) -> Design:
+    """The certified tracking design: the LMIs (12)–(13) of the tracking polytope, checked exactly."""
+    return synthesize(tracking_polytope(tp), tp.problem.spec)
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingController:
+    """The tracking law :math:`\\tau(x, x_d, \\ddot q_{1d})`: memberships of :math:`z(\\bar e, \\rho)`, PDC on
+    :math:`\\bar e = \\Pi(x_d - x)`, computed torque with feed-forward.
+
+    ``status`` as :class:`~lmict.symbolic.controller.Controller`: bits 2k/2k+1 for :math:`\\bar e_k` below /
+    above the box, bit 2·2n for :math:`V > 1`, and bit 2·2n + 1 when the reference leaves its class (a
+    reference symbol the model uses outside its range); negative for non-finite input or law, tau = 0.
+    """
+
+    design: Design
+
+    def __post_init__(self) -> None:
+        if not self.inversion.tracking:
+            raise EquilibriumError("TrackingController needs a tracking design (design_tracking)")
+
+    @property
+    def inversion(self) -> Inversion:
+        return self.design.polytope.sector.inversion
+
+    @property
+    def plant(self):
+        return self.inversion.plant
+
+    @property
+    def nx(self) -> int:
+        return 2 * self.plant.n
+
+    @property
+    def nref(self) -> int:
+        return self.inversion.ref.numel()
+
+    @cached_property
+    def _pdc(self) -> Controller:
+        return Controller(self.design)
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """``law(x, ref) -> (tau, u, V, status)`` with ``ref = [x_d; ddq1_d]``."""
+        inv, sm = self.inversion, self.design.polytope.sector
+        x, ref = inv.x, inv.ref
+        e = ca.mtimes(ca.DM(inv.Pi), ref[:self.nx] - x)
+        w_all = ca.vertcat(e, ref)
+        z = sm.functions["z"](w_all) if sm.p else ca.SX(0, 1)
+        w = self._pdc.memberships_unclamped(z)
+        u = self._pdc._pdc(e, w)
+        tau = ca.mtimes(inv.gain, u) + ca.substitute(inv.offset, inv.ref, ref)
+        P = np.asarray(self.design.P, float)
+        V = quadratic_form(0.5 * (P + P.T), e)
+        box = sm.box
+        status = ca.SX(0)
+        for k in range(self.nx):
+            if np.isfinite(box.lower[k]):
+                status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
+            if np.isfinite(box.upper[k]):
+                status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
+        status = status + (2 ** (2 * self.nx)) * (V > 1.0)
+        outside = ca.SX(0)
+        for k in range(self.nref):
+            lo, hi = box.lower[self.nx + k], box.upper[self.nx + k]
+            if np.isfinite(lo):
+                outside = ca.fmax(outside, (ref[k] < lo) + (ref[k] > hi))
+        status = status + (2 ** (2 * self.nx + 1)) * outside
+        return ca.Function(f"{self.plant.name}_track", [x, ref], [tau, u, V, status, w],
+                           ["x", "ref"], ["tau", "u", "V", "status", "w"])
+
+    def evaluate(self, X: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
+        """The law at states X (k, 2n) with references R (k, nref); one row each, or one state."""
+        X, R = np.asarray(X, float), np.asarray(R, float)
+        single = X.ndim == 1
+        X2, R2 = np.atleast_2d(X), np.atleast_2d(R)
+        if X2.shape[1] != self.nx or R2.shape[1] != self.nref or X2.shape[0] != R2.shape[0]:
+            from .errors import DesignSpecError
+
+            raise DesignSpecError(f"tracking law: x must be (k, {self.nx}) and ref (k, {self.nref}) with the same k; "
+                                  f"got {X2.shape} and {R2.shape}")
+        k = X2.shape[0]
+        finite = np.all(np.isfinite(X2), axis=1) & np.all(np.isfinite(R2), axis=1)
+        Xs, Rs = np.where(finite[:, None], X2, 0.0), np.where(finite[:, None], R2, 0.0)
+        with np.errstate(all="ignore"):
+            outs = self.function.map(k)(Xs.T, Rs.T)
+        res = {nm: np.array(o, dtype=float).T for nm, o in zip(("tau", "u", "V", "status", "w"), outs, strict=True)}
+        res["V"] = res["V"].ravel()
+        ok = np.all(np.isfinite(res["tau"]), axis=1) & np.isfinite(res["V"]) & np.all(np.isfinite(res["w"]), axis=1)
+        st = res["status"].ravel().astype(np.int64)
+        st[~ok] = STATUS_NONFINITE_LAW
+        st[~finite] = STATUS_NONFINITE_INPUT
+        res["status"] = st
+        res["tau"][~(finite & ok)] = 0.0
+        if single:
+            return {kk: v[0] for kk, v in res.items()}
+        return res
+
+    def tau(self, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        return self.evaluate(x, ref)["tau"]
+
+
+# ------------------------------------------------------------------ the closed loop on the true plant
+@dataclass(frozen=True)
+class TrackingRun:
+    """Closed-loop runs of the true plant along references: times (K,), states x (B, K, 2n), errors ē, V,
+    tau, status, and per run the claims that held."""
+
+    t: np.ndarray
+    x: np.ndarray
+    ebar: np.ndarray
+    V: np.ndarray
+    tau: np.ndarray
+    status: np.ndarray
+    violations: np.ndarray          # (B,) True where a claim failed
+    worst: dict
+
+    @property
+    def n_violations(self) -> int:
+        return int(self.violations.sum())
+
+
+def _closed_loop(ctrl: TrackingController) -> ca.Function:
+    inv = ctrl.inversion
+    law = ctrl.function
+    tau, _u, V, status, _w = law(inv.x, inv.ref)
+    xdot = inv.dynamics(inv.x, tau)
+    return ca.Function("cl", [inv.x, inv.ref], [xdot, tau, V, status])
+
+
+def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, which: np.ndarray | None = None,
+                      *, tol: float = 1e-6) -> TrackingRun:
+    """RK4 on the true plant, the law evaluated at every stage with the reference at the stage's time.
+
+    ``refs`` are :class:`~lmict.symbolic.reference.Reference` s of one step dt and one length; the integration
+    step is 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
+    reference of each run (default 0).  A run violates the certificate when its status is ever nonzero
+    (error outside the box or the ellipsoid, reference outside the class, non-finite), when
+    :math:`V(t) > V(0)e^{-2\\alpha t}(1 + tol) + tol^2`, or when :math:`|\\tau| > \\tau_{max}`.
+    """
+    inv, d = ctrl.inversion, ctrl.design
+    e0 = np.atleast_2d(np.asarray(e0, float))
+    B = e0.shape[0]
+    which = np.zeros(B, int) if which is None else np.asarray(which, int)
+    if len({r.t.size for r in refs}) != 1 or len({round(r.dt, 15) for r in refs}) != 1:
+        raise EquilibriumError("simulate_tracking: the references must share their step and length (use hold)")
+    R = np.stack([r.rho(inv) for r in refs])                            # (n_ref, K, nref)
+    K = R.shape[1]
+    steps = (K - 1) // 2
+    h = 2 * refs[0].dt
+    f = _closed_loop(ctrl).map(B)
+    X = np.zeros((B, steps + 1, ctrl.nx))
+    X[:, 0] = R[which, 0, :ctrl.nx] - e0 @ inv.Pi                       # x = x_d - Pi^T ebar
+    Vs, taus, sts = np.zeros((B, steps + 1)), np.zeros((B, steps + 1, inv.m)), np.zeros((B, steps + 1), np.int64)
+
+    def ev(x, k):
+        out = f(x.T, R[which, k].T)
+        return [np.array(o, dtype=float).T for o in out]
+
+    for s in range(steps):
+        k = 2 * s
+        x = X[:, s]
+        k1, tau1, V1, st1 = ev(x, k)
+        Vs[:, s], taus[:, s], sts[:, s] = V1.ravel(), tau1, st1.ravel().astype(np.int64)
+        k2 = ev(x + h / 2 * k1, k + 1)[0]
+        k3 = ev(x + h / 2 * k2, k + 1)[0]
+        k4 = ev(x + h * k3, k + 2)[0]
+        X[:, s + 1] = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    _, tauN, VN, stN = ev(X[:, steps], 2 * steps)
+    Vs[:, steps], taus[:, steps], sts[:, steps] = VN.ravel(), tauN, stN.ravel().astype(np.int64)
+    t = h * np.arange(steps + 1)
+    E = np.einsum("ij,bkj->bki", inv.Pi, R[which][:, ::2, :ctrl.nx] - X)
+    bound = Vs[:, :1] * np.exp(-2 * d.spec.alpha * t)[None, :] * (1 + tol) + tol ** 2
+    decay_bad = np.any(Vs > bound, axis=1)
+    status_bad = np.any(sts != 0, axis=1)
+    tau_lim = np.asarray(d.spec.tau_limits(inv.m), float) if d.spec.tau_max is not None else np.full(inv.m, np.inf)
+    tau_bad = np.any(np.abs(taus) > tau_lim, axis=(1, 2))
+    worst = {"max_V_over_bound": float(np.max(Vs / bound)), "max_abs_tau": np.abs(taus).max(axis=(0, 1)).tolist(),
+             "status_nonzero_runs": int(status_bad.sum()), "decay_violations": int(decay_bad.sum()),
+             "tau_violations": int(tau_bad.sum())}
+    return TrackingRun(t, X, E, Vs, taus, sts, decay_bad | status_bad | tau_bad, worst)
+
+
+def ellipsoid_starts(P: np.ndarray, n: int, rng: np.random.Generator, boundary: float = 0.5) -> np.ndarray:
+    """n points of :math:`\\bar e^TP\\bar e \\le 1`, a fraction ``boundary`` on its surface (scaled by 1 - 1e-9)."""
+    n2 = P.shape[0]
+    L = np.linalg.cholesky(P)
+    v = rng.standard_normal((n, n2))
+    radius = rng.random((n, 1)) ** (1 / n2)
+    radius[: int(boundary * n)] = 1.0 - 1e-9
+    v *= radius / np.linalg.norm(v, axis=1, keepdims=True)
+    return np.linalg.solve(L.T, v.T).T
+
+
+def claims_at(ctrl: TrackingController, E: np.ndarray, Rho: np.ndarray) -> dict[str, float]:
+    """An independent check of the tracking certificate on the TRUE dynamics at error states E (k, 2n) and
+    reference symbols Rho (k, nref): with :math:`\\dot x_d = [\\dot q_d; \\ddot q_d]`, the non-commanded
+    reference acceleration from the unactuated rows, and :math:`\\dot x = f(x, \\tau)` of the plant,
+    :math:`\\dot V = 2\\bar e^TP\\,\\Pi(\\dot x_d - \\dot x)`.  Returns max(dV/dt + 2αV) and max |τ|."""
+    from .reference import reference_dynamics
+
+    inv, d = ctrl.inversion, ctrl.design
+    k = E.shape[0]
+    Xd = Rho[:, :ctrl.nx]
+    X = Xd - E @ inv.Pi
+    out = ctrl.evaluate(X, Rho)
+    xdot = np.array(inv.dynamics.map(k)(X.T, out["tau"].T), dtype=float).T
+    xd_dot = np.array(reference_dynamics(inv).map(k)(Xd.T, Rho[:, ctrl.nx:].T)[0], dtype=float).T
+    Edot = (xd_dot - xdot) @ inv.Pi.T
+    V = np.einsum("ki,ij,kj->k", E, d.P, E)
+    Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Edot)
+    return {"max_dV_plus_2alphaV": float(np.max(Vdot + 2 * d.spec.alpha * V)),
+            "max_abs_tau": float(np.abs(out["tau"]).max()), "max_status": int(out["status"].max())}

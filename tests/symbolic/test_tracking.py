@@ -1,0 +1,140 @@
+"""Tracking (issue 15): the reference machinery and the certified tracking design of the cart-pole."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from lmict.symbolic import plants
+from lmict.symbolic.errors import BoxError, InfeasibleReferenceError
+from lmict.symbolic.inversion import partial_inversion
+from lmict.symbolic.reference import Reference, check_reference, plan_move
+from lmict.symbolic.tracking import (
+    TrackingController,
+    TrackingProblem,
+    claims_at,
+    design_tracking,
+    ellipsoid_starts,
+    simulate_tracking,
+)
+
+#: the cart-pole's reference class: pole angle, its rate and acceleration, the cart's speed (friction)
+RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
+
+
+@pytest.fixture(scope="module")
+def cartpole():
+    tp = TrackingProblem(plants.problem("cartpole"), RANGES)
+    d = design_tracking(tp)
+    return tp, d, TrackingController(d)
+
+
+@pytest.fixture(scope="module")
+def move(cartpole):
+    """The README's move: the cart 0.3 m in 2 s and back, then 1 s at rest."""
+    tp, *_ = cartpole
+    inv = tp.inversion
+    there = plan_move(inv, [0, 0, 0, 0], [0, 0.3, 0, 0], 2.0, ranges=tp.ranges, tau_max=[10.0])
+    back = plan_move(inv, [0, 0.3, 0, 0], [0, 0, 0, 0], 2.0, ranges=tp.ranges, tau_max=[10.0])
+    return there.then(back).hold(1.0)
+
+
+def test_zero_reference_gives_the_stabilization_error_system(cartpole):
+    """With rho = 0 the tracking error dynamics and torque are (9)-(10) of stabilization."""
+    tp, d, _ = cartpole
+    inv_t, inv_s = tp.inversion, partial_inversion(tp.problem.plant, tp.problem.split)
+    rng = np.random.default_rng(0)
+    E = tp.box().sample(rng, 500)[:, :4]
+    U = rng.uniform(-5, 5, (500, 1))
+    W = np.hstack([E, np.zeros((500, inv_t.ref.numel()))])
+    ft = np.array(inv_t.functions["ebar_dot"].map(500)(W.T, U.T), dtype=float)
+    fs = np.array(inv_s.functions["ebar_dot"].map(500)(E.T, U.T), dtype=float)
+    assert np.max(np.abs(ft - fs)) <= 1e-12 * (1 + np.abs(fs).max())
+    X = inv_s.x_of_e(E)
+    tt = np.array(inv_t.functions["tau"].map(500)(X.T, U.T, np.zeros((inv_t.ref.numel(), 500))), dtype=float)
+    ts = np.array(inv_s.functions["tau"].map(500)(X.T, U.T), dtype=float)
+    assert np.max(np.abs(tt - ts)) <= 1e-12 * (1 + np.abs(ts).max())
+
+
+def test_the_tracking_design_is_certified_and_its_claims_hold_on_the_true_plant(cartpole):
+    """Independent of the certificate: at 20,000 states of the ellipsoid (half on its surface) times
+    references of the class, the true error dynamics give dV/dt <= -2 alpha V and |tau| <= tau_max."""
+    tp, d, ctrl = cartpole
+    cert = d.certificate
+    assert cert.certified and cert.ellipsoid_in_box and cert.input_limit_guaranteed
+    rng = np.random.default_rng(1)
+    E = ellipsoid_starts(d.P, 20_000, rng)
+    box = tp.box()
+    lo, hi = box.lo[4:], box.hi[4:]
+    Rho = rng.uniform(np.where(np.isfinite(lo), lo, -1.0), np.where(np.isfinite(hi), hi, 1.0), (20_000, lo.size))
+    Rho[:2000] = np.where(rng.random((2000, lo.size)) < 0.5, np.where(np.isfinite(lo), lo, 0), np.where(
+        np.isfinite(hi), hi, 0))                                   # corners of the class too
+    got = claims_at(ctrl, E, Rho)
+    assert got["max_dV_plus_2alphaV"] <= 1e-12
+    assert got["max_abs_tau"] <= 20.0 and got["max_status"] == 0
+
+
+def test_planned_move_is_feasible_in_the_class_and_tracked(cartpole, move):
+    tp, d, ctrl = cartpole
+    chk = check_reference(tp.inversion, move, tp.ranges)
+    assert chk.feasibility <= 1e-12 and chk.consistency <= 1e-7
+    assert abs(move.q[2000, 1] - 0.3) <= 1e-9 and abs(move.q[-1, 1]) <= 1e-9       # there, and back
+    rng = np.random.default_rng(2)
+    run = simulate_tracking(ctrl, [move], ellipsoid_starts(d.P, 24, rng))
+    assert run.n_violations == 0, run.worst
+    assert run.worst["max_V_over_bound"] <= 1.0 + 1e-6
+
+
+def test_an_infeasible_reference_is_refused_with_where_and_how_much(cartpole, move):
+    tp, *_ = cartpole
+    ddq = move.ddq.copy()
+    ddq[1500, 1] += 0.05                                  # the cart's acceleration no longer the pole's row
+    bad = Reference(move.t, move.q, move.dq, ddq)
+    with pytest.raises(InfeasibleReferenceError, match=r"unactuated row 'theta'.*t = 1\.5 s"):
+        check_reference(tp.inversion, bad)
+
+
+def test_inconsistent_or_out_of_class_references_are_refused(cartpole, move):
+    tp, *_ = cartpole
+    dq = move.dq.copy()
+    dq[700:, 1] += 1e-3                                   # velocity samples not the derivative of q
+    with pytest.raises(InfeasibleReferenceError, match="not one trajectory"):
+        check_reference(tp.inversion, Reference(move.t, move.q, dq, move.ddq), feasibility_tol=np.inf)
+    with pytest.raises(InfeasibleReferenceError, match="leaves its class: qd_theta"):
+        check_reference(tp.inversion, move, {**tp.ranges, "qd_theta": (-0.01, 0.01)})
+    with pytest.raises(InfeasibleReferenceError, match="NaN or infinite"):
+        Reference(move.t, np.where(move.q == move.q[5, 0], np.nan, move.q), move.dq, move.ddq)
+    with pytest.raises(BoxError, match="not reference symbols"):
+        TrackingProblem(plants.problem("cartpole"), {"qd_bogus": 1.0})
+
+
+def test_an_impossible_move_is_a_named_error(cartpole):
+    tp, *_ = cartpole
+    with pytest.raises(InfeasibleReferenceError, match="no feasible move"):
+        plan_move(tp.inversion, [0, 0, 0, 0], [0, 0.3, 0, 0], 0.2, ranges=tp.ranges, tau_max=[10.0], intervals=10)
+
+
+def test_the_law_flags_a_reference_outside_its_class_and_nonfinite_input(cartpole):
+    tp, d, ctrl = cartpole
+    rho = np.zeros(ctrl.nref)
+    assert ctrl.evaluate(np.zeros(4), rho)["status"] == 0
+    rho_out = rho.copy()
+    rho_out[tp.inversion.ref_names.index("ddqd_theta")] = 3.0
+    assert ctrl.evaluate(np.zeros(4), rho_out)["status"] & (1 << 9)
+    out = ctrl.evaluate(np.array([np.nan, 0, 0, 0]), rho)
+    assert out["status"] == -1 and np.all(out["tau"] == 0)
+    out = ctrl.evaluate(np.zeros(4), np.full(ctrl.nref, 1e308))
+    assert out["status"] < 0 and np.all(out["tau"] == 0)
+
+
+def test_the_feed_forward_is_in_the_certified_torque_bound(cartpole):
+    """The class's acceleration enters mu: the certified mu of tracking is below stabilization's."""
+    tp, d, _ = cartpole
+    from lmict.symbolic.pipeline import solve
+
+    reg = solve(tp.problem)
+    assert d.mu[0] < reg.mu[0]
+    wider = design_tracking(replace(tp, ranges={**RANGES, "ddqd_theta": 4.0}))
+    assert wider.mu[0] < d.mu[0]
