@@ -348,3 +348,25 @@ def claims_at(ctrl: TrackingController, E: np.ndarray, Rho: np.ndarray) -> dict[
     Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Edot)
     return {"max_dV_plus_2alphaV": float(np.max(Vdot + 2 * d.spec.alpha * V)),
             "max_abs_tau": float(np.abs(out["tau"]).max()), "max_status": int(out["status"].max())}
+
+
+@dataclass(frozen=True)
+class TrackingSuggestion:
+    """A library plant's reference class and the moves that exercise it (``lmict track NAME``)."""
+
+    ranges: Mapping[str, float | tuple[float, float]]
+    moves: tuple[tuple[Mapping[str, float], float], ...]
+    note: str = ""
+
+
+#: the reference classes and moves the library suggests (the cart-pole's is the issue's: 0.3 m in 2 s and back)
+SUGGESTED_TRACKING: dict[str, TrackingSuggestion] = {
+    "cartpole": TrackingSuggestion(
+        {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5},
+        (({"x": 0.3}, 2.0), ({"x": 0.0}, 2.0)),
+        "the cart 0.3 m in 2 s and back while the pole balances"),
+    "pendubot": TrackingSuggestion(
+        {"qd_theta1": 0.05, "qd_theta2": 0.05, "dqd_theta1": 0.3, "dqd_theta2": 0.3, "ddqd_theta1": 1.0},
+        (({"theta1": 0.04, "theta2": -0.04}, 2.0), ({"theta1": 0.0, "theta2": 0.0}, 2.0)),
+        "a swing of the actuated shoulder along the equilibria (theta1, -theta1), the elbow link upright"),
+}

@@ -138,3 +138,57 @@ def test_the_feed_forward_is_in_the_certified_torque_bound(cartpole):
     assert d.mu[0] < reg.mu[0]
     wider = design_tracking(replace(tp, ranges={**RANGES, "ddqd_theta": 4.0}))
     assert wider.mu[0] < d.mu[0]
+
+
+# ------------------------------------------------------------------ the command line
+def test_track_command_certifies_plans_checks_and_plots(tmp_path, capsys):
+    import json
+
+    from lmict.cli import main
+
+    out = tmp_path / "t.json"
+    rc = main(["track", "cartpole", "-n", "12", "--refs", "0", "--hold", "0.2", "--json", str(out),
+               "--plot", str(tmp_path / "fig"), "--format", "svg"])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert "CERTIFIED: True" in text and "0 violations" in text and "unactuated rows hold to" in text
+    d = json.loads(out.read_text())
+    assert d["certified"] and d["monte_carlo"]["violations"] == 0 and d["monte_carlo"]["n"] == 12
+    assert d["reference_check"]["feasibility"] <= 1e-12
+    svg = (tmp_path / "fig" / "tracking.svg").read_text()
+    assert svg.startswith("<?xml") and "<path" in svg
+
+
+@pytest.mark.parametrize("argv,phrase", [
+    (["--move", "x=abc:2"], "must be COORD=VALUE"),
+    (["--move", "bogus=1:2"], "must be COORD=VALUE"),
+    (["--move", "x=0.3"], "write Q=V"),
+    (["--move", "x=0.3:-1"], "write Q=V"),
+    (["--range", "qd_bogus:1"], "'qd_bogus' is not a reference symbol"),
+    (["--reference", "no_such.json"], "does not exist"),
+    (["--move", "x=0.3:2", "--reference", "r.json"], "not both"),
+])
+def test_track_bad_input_is_one_clear_line(argv, phrase, capsys, tmp_path, monkeypatch):
+    from lmict.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "r.json").write_text("{}")
+    assert main(["track", "cartpole", "-n", "0", *argv]) == 2
+    err = capsys.readouterr().err
+    assert phrase in err and "Traceback" not in err, err
+
+
+def test_track_refuses_a_reference_file_that_is_not_feasible(tmp_path, capsys, move):
+    import json
+
+    from lmict.cli import main
+
+    bad = {"t": move.t.tolist(), "q": move.q.tolist(), "dq": move.dq.tolist(),
+           "ddq": (move.ddq + np.array([0.0, 0.1])).tolist()}
+    f = tmp_path / "bad.json"
+    f.write_text(json.dumps(bad))
+    assert main(["track", "cartpole", "-n", "0", "--reference", str(f)]) == 2
+    assert "InfeasibleReferenceError: the reference is not feasible" in capsys.readouterr().err
+    f.write_text(json.dumps({**bad, "ddq": move.ddq.tolist(), "q": [[float("nan")] * 2] * len(move.t)}))
+    assert main(["track", "cartpole", "-n", "0", "--reference", str(f)]) == 2
+    assert "NaN or infinite" in capsys.readouterr().err

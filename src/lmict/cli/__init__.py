@@ -33,6 +33,7 @@ from .options import (
     checked,
 )
 from .report import REPORT_DESCRIPTION, add_report_command, cmd_report
+from .track import TRACK_DESCRIPTION, add_track_command, cmd_track
 
 CONVENTIONS = """conventions:
   PLANT        a library name (see 'lmict plants') or path/to/file.py:function returning a Plant or a
@@ -226,13 +227,15 @@ def _code_commands(sub) -> None:
     _format(p)
     _force(p)
 
+    add_track_command(_command(sub, "track", "certified tracking of a feasible reference (moves, Monte Carlo)",
+                               TRACK_DESCRIPTION), _plant_arg, _force)
     add_report_command(_command(sub, "report", "one self-contained HTML page: model, design, proof, runs, C latency",
                                 REPORT_DESCRIPTION), _plant_arg, _design_arg, _force)
 
 
 HANDLERS = {"plants": cmd_plants, "model": cmd_model, "sector": cmd_sector, "design": cmd_design,
             "simulate": cmd_simulate, "verify": cmd_verify, "generate": cmd_generate, "bench": cmd_bench,
-            "demo": cmd_demo, "report": cmd_report}
+            "demo": cmd_demo, "report": cmd_report, "track": cmd_track}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

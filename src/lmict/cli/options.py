@@ -63,7 +63,8 @@ def state_name(name: str, names: Sequence[str]) -> str:
     return name
 
 
-def parse_box(specs: Sequence[str], names: Sequence[str]) -> dict[str, tuple[float, float]]:
+def parse_box(specs: Sequence[str], names: Sequence[str], what: str = "box spec",
+              kind: str = "an error-state coordinate") -> dict[str, tuple[float, float]]:
     """``NAME:HALF`` (half-width > 0) or ``NAME:LO:HI`` -> {name: (lo, hi)}; names checked."""
     out: dict[str, tuple[float, float]] = {}
     for s in specs:
@@ -73,17 +74,17 @@ def parse_box(specs: Sequence[str], names: Sequence[str]) -> dict[str, tuple[flo
         except ValueError:
             vals = []
         if len(parts) not in (2, 3) or len(vals) != len(parts) - 1:
-            raise BoxError(f"box spec {s!r}: write NAME:HALFWIDTH or NAME:LOWER:UPPER")
+            raise BoxError(f"{what} {s!r}: write NAME:HALFWIDTH or NAME:LOWER:UPPER")
         if len(vals) == 1:
             if not vals[0] > 0:
-                raise BoxError(f"box spec {s!r}: the half-width must be positive (write NAME:LO:HI for an "
-                               "asymmetric box)")
+                raise BoxError(f"{what} {s!r}: the half-width must be positive (write NAME:LO:HI for an "
+                               "asymmetric one)")
             pair = (-vals[0], vals[0])
         else:
             pair = (vals[0], vals[1])
         nm = state_name(parts[0], names)
         if nm not in names:
-            raise BoxError(f"box spec {s!r}: {parts[0]!r} is not an error-state coordinate; use {list(names)}")
+            raise BoxError(f"{what} {s!r}: {parts[0]!r} is not {kind}; use {list(names)}")
         out[nm] = pair
     return out
 

@@ -1,0 +1,225 @@
+"""``lmict track``: certified tracking of a feasible reference (design, reference, Monte Carlo, figure)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ..symbolic.errors import CommandLineError, InfeasibleReferenceError, LmictError
+from ..symbolic.output import OutputDir, check_output_file, write_file
+from .options import MAX_TRAJECTORIES, add_problem_options, checked
+
+TRACK_DESCRIPTION = (
+    "Design a PDC controller that tracks every reference of a declared class (a range per reference symbol: "
+    "qd_<q>, dqd_<q>, ddqd_<commanded q>), certify it exactly (the error stays in its ellipsoid inside the box, "
+    "decays at rate alpha, |tau| <= tau_max including the feed-forward), make or read a reference and check it "
+    "(feasible: the unactuated rows hold; in the class), and run a Monte-Carlo check on the true plant over "
+    "initial errors in the ellipsoid and references of the class. Exits 3 when the design is not certified, 4 on "
+    "a Monte-Carlo violation.")
+MAX_REFS = 64
+MAX_REFERENCE_SAMPLES = 2_000_000
+
+
+def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
+    plant_arg(p)
+    add_problem_options(p)
+    g = p.add_argument_group("reference class and reference")
+    g.add_argument("--range", action="append", metavar="NAME:HALF|NAME:LO:HI", dest="ranges",
+                   help="range of a reference symbol, e.g. qd_theta:0.1 or ddqd_theta:-2:2 (repeatable; merged over "
+                        "the library's suggestion); every range contains 0")
+    g.add_argument("--move", action="append", metavar="Q=V[,Q=V...]:SECONDS", dest="moves",
+                   help="plan a move of the named coordinates to the values V (plant units) in SECONDS, from rest "
+                        "(repeatable: moves chain; e.g. --move x=0.3:2 --move x=0:2); the goal must be an "
+                        "equilibrium")
+    g.add_argument("--reference", metavar="FILE.json",
+                   help='a reference to check and track instead of --move: {"t": [...], "q": [[...]], "dq": '
+                        '[[...]], "ddq": [[...]]} in the plant\'s coordinate order, uniform t')
+    g.add_argument("--hold", type=checked(float, "--hold", 0.0, 1e3), default=1.0,
+                   help="seconds at rest after the last move (default 1)")
+    g.add_argument("--plan-tau", type=checked(float, "--plan-tau", 0.0, 1.0, lo_open=True), default=0.5,
+                   dest="plan_tau", help="planned moves use at most this fraction of tau_max (default 0.5)")
+    m = p.add_argument_group("Monte-Carlo check")
+    m.add_argument("-n", type=checked(int, "-n", 0, MAX_TRAJECTORIES), default=1000,
+                   help="runs (half start on the ellipsoid's boundary; default 1000; 0: skip)")
+    m.add_argument("--refs", type=checked(int, "--refs", 0, MAX_REFS), default=8,
+                   help="references drawn from the class besides the main one: the moves scaled by a random "
+                        "factor in [-1, 1] and slowed by up to 1.5x (default 8)")
+    m.add_argument("--seed", type=checked(int, "--seed", 0, 2**32 - 1), default=0,
+                   help="random seed (>= 0, default 0)")
+    p.add_argument("--plot", metavar="DIR", help="folder for the figure tracking.<format>")
+    p.add_argument("--format", choices=["png", "svg", "pdf"], default="png", help="figure format (default png)")
+    p.add_argument("--json", metavar="FILE", help="write the certificate summary, the reference check and the "
+                                                  "Monte-Carlo result as JSON to FILE")
+    force(p)
+
+
+def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str, float], float]]:
+    """``Q=V[,Q=V...]:SECONDS`` -> [({coordinate: value}, seconds)], every part checked."""
+    out = []
+    for s in specs:
+        body, sep, secs = s.rpartition(":")
+        try:
+            seconds = float(secs)
+        except ValueError:
+            seconds = math.nan
+        if not sep or not (math.isfinite(seconds) and 0 < seconds <= 1e3):
+            raise CommandLineError(f"--move {s!r}: write Q=V[,Q=V...]:SECONDS with 0 < SECONDS <= 1000, e.g. x=0.3:2")
+        goal: dict[str, float] = {}
+        for part in body.split(","):
+            k, eq, v = part.partition("=")
+            k = k.strip()
+            try:
+                val = float(v)
+            except ValueError:
+                val = math.nan
+            if not eq or k not in names or not (math.isfinite(val) and abs(val) <= 1e6) or k in goal:
+                raise CommandLineError(f"--move {s!r}: {part!r} must be COORD=VALUE with COORD one of "
+                                       f"{', '.join(names)} (once each) and a finite VALUE")
+            goal[k] = val
+        out.append((goal, seconds))
+    return out
+
+
+def read_reference(path: str):
+    """A reference from JSON (data only: parsed, never executed), shapes and values checked."""
+    from ..symbolic.reference import Reference
+
+    p = Path(path)
+    if not p.is_file():
+        raise InfeasibleReferenceError(f"--reference {path!r} does not exist or is not a file")
+    if p.stat().st_size > 200 * 2**20:
+        raise InfeasibleReferenceError(f"--reference {path!r} is larger than 200 MB")
+    try:
+        d = json.loads(p.read_text(), parse_constant=lambda c: float("nan"))
+        arrs = {k: np.asarray(d[k], dtype=float) for k in ("t", "q", "dq", "ddq")}
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+        raise InfeasibleReferenceError(
+            f"--reference {path!r}: not a reference JSON with t, q, dq, ddq ({err})") from None
+    if arrs["t"].size > MAX_REFERENCE_SAMPLES:
+        raise InfeasibleReferenceError(f"--reference {path!r}: more than {MAX_REFERENCE_SAMPLES} samples")
+    return Reference(arrs["t"], arrs["q"], arrs["dq"], arrs["ddq"])
+
+
+def _plan(inv, moves, ranges, tau, dt, scale: float = 1.0, slow: float = 1.0):
+    from ..symbolic.reference import plan_move
+
+    names = inv.plant.names
+    x = np.zeros(2 * inv.n)
+    ref = None
+    for goal, secs in moves:
+        target = x.copy()
+        for k, v in goal.items():
+            target[names.index(k)] = scale * v
+        T = max(dt * 40, round(secs * slow / (40 * dt)) * 40 * dt)
+        seg = plan_move(inv, x, target, T, ranges=ranges, tau_max=tau, dt=dt)
+        ref = seg if ref is None else ref.then(seg)
+        x = target
+    return ref
+
+
+def _pad(refs, seconds: float):
+    """Every reference held at rest so that all have the same number of samples (an odd count)."""
+    k = max(r.t.size for r in refs)
+    k = k + (1 - k % 2) + int(round(seconds / refs[0].dt)) // 2 * 2
+    return [r.hold((k - r.t.size) * r.dt) if k > r.t.size else r for r in refs]
+
+
+def cmd_track(args: argparse.Namespace) -> int:
+    from ..symbolic.reference import check_reference
+    from ..symbolic.tracking import (
+        SUGGESTED_TRACKING,
+        TrackingController,
+        TrackingProblem,
+        design_tracking,
+        ellipsoid_starts,
+        simulate_tracking,
+    )
+    from .commands import problem_of
+    from .options import parse_box
+
+    target = None if args.json is None else check_output_file(args.json, force=args.force, what="--json")
+    plots = None if args.plot is None else OutputDir(args.plot, force=args.force, what="--plot")
+    if plots is not None:
+        plots.check(f"tracking.{args.format}")
+    if args.moves and args.reference:
+        raise CommandLineError("give --move or --reference, not both")
+    problem = problem_of(args)
+    sugg = SUGGESTED_TRACKING.get(args.plant) if isinstance(args.plant, str) else None
+    inv_names = TrackingProblem(problem).inversion.ref_names
+    ranges = dict(sugg.ranges) if sugg else {}
+    if args.ranges:
+        ranges |= parse_box(args.ranges, inv_names, "--range", "a reference symbol")
+    if not ranges:
+        raise CommandLineError(f"no reference class: give --range for the reference symbols the model uses "
+                               f"({', '.join(inv_names)})")
+    tp = TrackingProblem(problem, ranges)
+    inv = tp.inversion
+    moves, ref = None, None
+    if args.reference:                           # every input is checked before the design's long work
+        ref = read_reference(args.reference)
+        chk = check_reference(inv, ref, tp.ranges)
+    else:
+        moves = parse_moves(args.moves, inv.plant.names) if args.moves else (list(sugg.moves) if sugg else None)
+        if not moves:
+            raise CommandLineError("no reference: give --move Q=V:SECONDS (repeatable) or --reference FILE.json")
+    t0 = time.perf_counter()
+    d = design_tracking(tp)
+    print(d)
+    print("Reference class: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in tp.ranges.items())
+          + f"  (designed and certified in {time.perf_counter() - t0:.2f} s)")
+    if not d.certificate.certified:
+        print("lmict: the tracking design is NOT certified (see the notes above)", file=sys.stderr)
+        return 3
+    ctrl = TrackingController(d)
+    tau = [args.plan_tau * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
+    dt = 1e-3
+    if ref is None:
+        ref = _plan(inv, moves, tp.ranges, tau, dt)
+        chk = check_reference(inv, ref, tp.ranges)
+    print(chk)
+    out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
+                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.__dict__}
+    rng = np.random.default_rng(args.seed)
+    refs = [ref]
+    if moves is not None:
+        for _ in range(args.refs):
+            try:
+                refs.append(_plan(inv, moves, tp.ranges, tau, dt, scale=float(rng.uniform(-1, 1)),
+                                  slow=float(rng.uniform(1.0, 1.5))))
+            except LmictError as err:       # a scaled goal that is no equilibrium, or no plan: say so, go on
+                print(f"lmict: note: a random reference was skipped ({str(err)[:100]})", file=sys.stderr)
+    refs = _pad(refs, args.hold)
+    for r in refs:
+        check_reference(inv, r, tp.ranges)
+    if args.n:
+        E0 = ellipsoid_starts(d.P, args.n, rng)
+        E0[0] = 0.0                                         # one run starts exactly on the reference
+        which = np.zeros(args.n, int)
+        which[args.n // 2:] = rng.integers(0, len(refs), args.n - args.n // 2)
+        t1 = time.perf_counter()
+        run = simulate_tracking(ctrl, refs, E0, which)
+        print(f"Monte Carlo: {args.n} runs of {refs[0].t[-1]:g} s on the true plant ({len(refs)} references of the "
+              f"class, errors from the ellipsoid, half on its boundary): {run.n_violations} violations "
+              f"({time.perf_counter() - t1:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
+              f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
+        out["monte_carlo"] = {"n": args.n, "references": len(refs), **run.worst, "violations": run.n_violations}
+        if plots is not None:
+            from ..symbolic.figures import close, render
+            from ..symbolic.tracking_figures import tracking_figure
+
+            main = np.flatnonzero(which == 0)
+            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]]) if main.size else run
+            built = tracking_figure(sub, refs[0], ctrl)
+            print(f"wrote {plots.write(f'tracking.{args.format}', render(built.fig, args.format))}")
+            close(built)
+    if target is not None:
+        write_file(target, json.dumps(out, indent=1, sort_keys=True, default=float) + "\n", force=args.force,
+                   what="--json")
+        print(f"wrote {target}")
+    return 0 if not args.n or run.n_violations == 0 else 4
