@@ -177,16 +177,15 @@ class TrackingController:
         return Controller(self.design)
 
     @cached_property
-    def function(self) -> ca.Function:
-        """``law(x, ref) -> (tau, u, V, status)`` with ``ref = [x_d; ddq1_d]``."""
+    def expressions(self) -> dict[str, ca.SX]:
+        """The law in symbols: x, ref, ebar, z, w (unclamped memberships), u, tau, V, status."""
         inv, sm = self.inversion, self.design.polytope.sector
         x, ref = inv.x, inv.ref
         e = ca.mtimes(ca.DM(inv.Pi), ref[:self.nx] - x)
-        w_all = ca.vertcat(e, ref)
-        z = sm.functions["z"](w_all) if sm.p else ca.SX(0, 1)
+        z = sm.functions["z"](ca.vertcat(e, ref)) if sm.p else ca.SX(0, 1)
         w = self._pdc.memberships_unclamped(z)
         u = self._pdc._pdc(e, w)
-        tau = ca.mtimes(inv.gain, u) + ca.substitute(inv.offset, inv.ref, ref)
+        tau = ca.mtimes(inv.gain, u) + inv.offset
         P = np.asarray(self.design.P, float)
         V = quadratic_form(0.5 * (P + P.T), e)
         box = sm.box
@@ -196,14 +195,35 @@ class TrackingController:
                 status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
             if np.isfinite(box.upper[k]):
                 status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
-        status = status + (2 ** (2 * self.nx)) * (V > 1.0)
+        status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
         outside = ca.SX(0)
-        for k in range(self.nref):
-            lo, hi = box.lower[self.nx + k], box.upper[self.nx + k]
+        for k, (lo, hi) in enumerate(self.ranges):
             if np.isfinite(lo):
                 outside = ca.fmax(outside, (ref[k] < lo) + (ref[k] > hi))
-        status = status + (2 ** (2 * self.nx + 1)) * outside
-        return ca.Function(f"{self.plant.name}_track", [x, ref], [tau, u, V, status, w],
+        status = status + (2 ** self.class_bit) * outside
+        return {"x": x, "ref": ref, "ebar": e, "z": z, "w": w, "u": u, "tau": tau, "V": V, "status": status}
+
+    @property
+    def ellipsoid_bit(self) -> int:
+        return 2 * self.nx
+
+    @property
+    def class_bit(self) -> int:
+        """The status bit of a reference outside its class."""
+        return 2 * self.nx + 1
+
+    @property
+    def ranges(self) -> tuple[tuple[float, float], ...]:
+        """The class: (lower, upper) of every reference symbol (infinite for a symbol the model does not use)."""
+        box = self.design.polytope.sector.box
+        return tuple((float(box.lower[self.nx + k]), float(box.upper[self.nx + k])) for k in range(self.nref))
+
+    @cached_property
+    def function(self) -> ca.Function:
+        """``law(x, ref) -> (tau, u, V, status, w)`` with ``ref = [x_d; ddq1_d]``."""
+        ex = self.expressions
+        return ca.Function(f"{self.plant.name}_track", [ex["x"], ex["ref"]],
+                           [ex["tau"], ex["u"], ex["V"], ex["status"], ex["w"]],
                            ["x", "ref"], ["tau", "u", "V", "status", "w"])
 
     def evaluate(self, X: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:

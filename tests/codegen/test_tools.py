@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import json
-import re
 import shutil
 import subprocess
 
 import numpy as np
 import pytest
+from objcode import branches_and_calls, disassembly  # tests/objcode.py (on the path: tests/codegen/conftest.py)
 
 from lmict import codegen
 from lmict.codegen.build import build_executable
@@ -36,50 +36,6 @@ def test_builds_with_strict_warnings(ctrl, tmp_path, precision):
         assert nm.stdout.strip() == "", nm.stdout
 
 
-def _disassembly(obj, objdump: str = "objdump") -> dict[str, list[str]]:
-    """Instructions of every function of an object file."""
-    out = subprocess.run([objdump, "-dr", "--no-show-raw-insn", str(obj)], capture_output=True, text=True,
-                         check=True).stdout
-    funcs: dict[str, list[str]] = {}
-    cur = None
-    for line in out.splitlines():
-        m = re.match(r"^[0-9a-f]+ <(.+)>:$", line)
-        if m:
-            cur = funcs.setdefault(m.group(1), [])
-            continue
-        reloc = re.match(r"^\s+[0-9a-f]+:\s+R_\w+\s+(\S+)", line)
-        if cur is not None and reloc and cur and cur[-1].split()[0] in ("call", "bl", "blx"):
-            cur[-1] = f"{cur[-1].split()[0]} <{reloc.group(1).split('-')[0].split('+')[0]}>"  # the real target
-            continue
-        if cur is not None and re.match(r"^\s+[0-9a-f]+:\s", line) and not reloc:
-            ins = line.split(":", 1)[1].strip()
-            if ins and not ins.startswith("."):
-                cur.append(ins)
-    return funcs
-
-
-def _branches_and_calls(funcs: dict[str, list[str]], symbol: str) -> tuple[list[str], set[str], int]:
-    """Conditional branches in ``symbol`` and in the functions of the object it calls; the external symbols
-    it calls; the number of instructions."""
-    bad, external, seen, todo, n = [], set(), set(), [symbol], 0
-    while todo:
-        f = todo.pop()
-        if f in seen:
-            continue
-        seen.add(f)
-        for ins in funcs[f]:
-            n += 1
-            op = ins.split()[0]
-            if re.match(r"j(?!mp\b)[a-z]+$|loop", op) or re.match(
-                    r"(b(eq|ne|cs|cc|hs|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?|cbn?z)$", op):
-                bad.append(f"{f}: {ins}")
-            if op in ("call", "bl", "blx"):
-                target = re.search(r"<([^>+]+)", ins)
-                name = target.group(1) if target else ins
-                (todo.append(name) if name in funcs and name != f else external.add(name))
-    return bad, external, n
-
-
 @pytest.mark.needs_cc
 @pytest.mark.parametrize("plant", [pytest.param(p, marks=pytest.mark.xdist_group(p)) for p in sorted(plants.LIBRARY)])
 @pytest.mark.parametrize("precision", ["double", "single"])
@@ -90,7 +46,7 @@ def test_law_object_code_has_no_conditional_branch(library_controllers, tmp_path
     codegen.write_tree(codegen.render(codegen.make_spec(ctrl, precision)), tmp_path)
     obj = tmp_path / f"{plant}.o"
     build_executable([tmp_path / f"{plant}.c"], obj, flags=codegen.CFLAGS, extra=("-c",))
-    bad, external, n = _branches_and_calls(_disassembly(obj), f"{plant}_control")
+    bad, external, n = branches_and_calls(disassembly(obj), f"{plant}_control")
     assert n > 50 and bad == [] and external == set(), (bad, external)
     if shutil.which("arm-none-eabi-gcc") and shutil.which("arm-none-eabi-objdump"):
         from lmict.codegen.embedded import ARM_CFLAGS, TARGETS
@@ -99,7 +55,7 @@ def test_law_object_code_has_no_conditional_branch(library_controllers, tmp_path
             aobj = tmp_path / f"{plant}-{t.name}.o"
             subprocess.run(["arm-none-eabi-gcc", *t.flags, *ARM_CFLAGS, "-c", str(tmp_path / f"{plant}.c"), "-o",
                             str(aobj)], check=True)
-            bad, external, n = _branches_and_calls(_disassembly(aobj, "arm-none-eabi-objdump"), f"{plant}_control")
+            bad, external, n = branches_and_calls(disassembly(aobj, "arm-none-eabi-objdump"), f"{plant}_control")
             assert n > 50 and bad == [], (t.name, bad)
             # double on the single-precision FPU of the M4F is software floating point (libgcc's __aeabi_d*,
             # which do branch on the data); otherwise nothing outside the object is called

@@ -1,0 +1,121 @@
+"""C for the tracking law (:mod:`lmict.symbolic.tracking`): ``<plant>_track(x, xd, ddqd, tau)``.
+
+The law is one straight-line kernel of :math:`y = [x;\\ x_d;\\ \\ddot q_{1d}]` emitted by the same
+generator as the stabilizing controller (:mod:`lmict.codegen.kernel`: masks instead of branches, own
+sin/cos, the non-finite contract checked on the instruction list), wrapped by an entry point that
+takes the reference sample with the state:
+
+.. code-block:: c
+
+    <plant>_track_status <plant>_track(const double x[NX], const double xd[NX], const double ddqd[NQ],
+                                       double tau[NU]);
+
+The status has the stabilizing controller's contract: bits 2k / 2k+1 for :math:`\\bar e_k = (\\Pi(x_d - x))_k`
+below / above the box, bit 2·NX for :math:`V > 1`, bit 2·NX + 1 for a reference outside its class, and a
+negative value (tau = 0) for a non-finite input (any entry of x, xd or ddqd, used or not) or law.
+Double precision only.  ``render_track`` is a pure function of the spec; writing is
+:func:`~lmict.codegen.sources.write_tree`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import casadi as ca
+import numpy as np
+
+from ..symbolic.designfile import design_hash
+from ..symbolic.errors import CodegenError
+from .kernel import build_program, c_real, emit_c
+from .precision import trig_error
+from .sources import ENV, GENERATOR_VERSION, CSpec, StatusBit, _context, _status_type, c_identifier
+from .trig import CONSTANTS
+
+
+def track_program(tctrl):
+    """The tracking law ``y -> (tau, V, w)`` as a kernel program (non-finite contract checked)."""
+    ex = tctrl.expressions
+    y = ca.vertcat(ex["x"], ex["ref"])
+    f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
+    prog = build_program(f, ("tau", "V", "w"))
+    prog.check_nonfinite_contract()
+    return prog
+
+
+def _track_bits(tctrl, V: str, prefix: str) -> tuple[StatusBit, ...]:
+    """Status bits on y in C: ebar_k = y[NX + p] - y[p]; (a - b) + 0 turns a -0 into +0 before the sign test."""
+    inv, nx = tctrl.inversion, tctrl.nx
+    box = tctrl.design.polytope.sector.box
+    bits_of = f"{prefix}_bits_of"
+    z = c_real(0.0, "double")
+    out = []
+    for k, p in enumerate(inv.perm):
+        e = f"(y[{nx + p}] - y[{p}])"
+        lo, hi = float(box.lower[k]), float(box.upper[k])
+        if math.isfinite(lo):
+            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}", f"{bits_of}(({e} - {c_real(lo, 'double')}) + {z}) >> 63"))
+        if math.isfinite(hi):
+            out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}",
+                                 f"{bits_of}(({c_real(hi, 'double')} - {e}) + {z}) >> 63"))
+    out.append(StatusBit(tctrl.ellipsoid_bit, "ebar' P ebar > 1", f"{bits_of}({c_real(1.0, 'double')} - {V}) >> 63"))
+    terms = []
+    for k, (lo, hi) in enumerate(tctrl.ranges):
+        if math.isfinite(lo):
+            r = f"y[{nx + k}]"
+            terms.append(f"(({bits_of}(({r} - {c_real(lo, 'double')}) + {z}) | "
+                         f"{bits_of}(({c_real(hi, 'double')} - {r}) + {z})) >> 63)")
+    if terms:
+        out.append(StatusBit(tctrl.class_bit, "the reference is outside its class", " | ".join(terms)))
+    return tuple(out)
+
+
+def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -> CSpec:
+    """The spec of the tracking law's C (prefix ``<plant>_track``)."""
+    inv, d, plant = tctrl.inversion, tctrl.design, tctrl.plant
+    prefix = c_identifier(f"{name if name is not None else plant.name}_track")
+    prog = track_program(tctrl)
+    body = emit_c(prog, prefix, "double", input_name="y")
+    watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w") for j in range(len(body.outputs[nm]))))
+    watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
+    stype, ssize = _status_type(tctrl.class_bit)
+    cert = d.certificate
+    box = d.polytope.sector.box
+    units = plant.units
+    x_names = tuple(plant.state_names)
+    tau_names = tuple(plant.names[i] for i in inv.rows_a)
+    tk = CONSTANTS["double"]
+    return CSpec(
+        name=prefix, plant=plant.name, precision="double", real="double", nq=plant.n, nx=tctrl.nx, nu=inv.m,
+        r=len(d.F), x_names=x_names, x_units=tuple(units.of(n) for n in x_names), tau_names=tau_names,
+        tau_units=tuple(units.force(n) for n in tau_names), ebar_names=tuple(inv.state_names),
+        ebar_units=tuple(units.of(n) for n in inv.state_names), perm=tuple(int(p) for p in inv.perm),
+        lower=tuple(float(v) for v in box.lower[:tctrl.nx]), upper=tuple(float(v) for v in box.upper[:tctrl.nx]),
+        P=tuple(tuple(float(v) for v in row) for row in np.asarray(d.P)),
+        F=tuple(tuple(tuple(float(v) for v in row) for row in np.asarray(F)) for F in d.F),
+        z=tuple({"name": b.name, "expression": str(b.expression), "lower": float(b.lower), "upper": float(b.upper)}
+                for b in d.polytope.bounds.z),
+        tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(inv.m)),
+        tau_limit_guaranteed=bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed),
+        mode=d.spec.mode, certified=bool(cert.certified), notes=tuple(str(n) for n in cert.notes),
+        ellipsoid_bit=tctrl.ellipsoid_bit, status_type=stype, status_size=ssize,
+        status_bits=_track_bits(tctrl, body.outputs["V"][0], prefix), sha256=sha256 or design_hash(d),
+        generator=GENERATOR_VERSION, casadi_version=ca.__version__, body=body, watched=watched,
+        op_counts=prog.count(),
+        trig={"range": tk.accurate_range, "sin_degree": tk.sin_degree, "cos_degree": tk.cos_degree,
+              "error": float(max(trig_error("double", tk.accurate_range)))},
+        params=tuple(sorted((k, float(v)) for k, v in plant.params.items())),
+        extra={"ref_names": tuple(inv.ref_names), "ranges": tctrl.ranges, "cols_c": tuple(inv.cols_c),
+               "classes": tuple((nm, lo, hi) for nm, (lo, hi) in zip(inv.ref_names, tctrl.ranges, strict=True)
+                                if math.isfinite(lo)),
+               "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha),
+               "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
+
+
+def render_track(spec: CSpec) -> dict[str, str]:
+    """``{<plant>_track.c, <plant>_track.h: text}`` (pure function of the spec)."""
+    if spec.precision != "double":
+        raise CodegenError("the tracking law is generated in double precision only")
+    ctx = _context(spec)
+    return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
+            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}
