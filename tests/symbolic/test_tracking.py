@@ -148,13 +148,15 @@ def test_track_command_certifies_plans_checks_and_plots(tmp_path, capsys):
 
     out = tmp_path / "t.json"
     rc = main(["track", "cartpole", "-n", "12", "--refs", "0", "--hold", "0.2", "--json", str(out),
-               "--plot", str(tmp_path / "fig"), "--format", "svg"])
+               "--plot", str(tmp_path / "fig"), "--format", "svg", "--c-out", str(tmp_path / "c")])
     text = capsys.readouterr().out
     assert rc == 0, text
     assert "CERTIFIED: True" in text and "0 violations" in text and "unactuated rows hold to" in text
     d = json.loads(out.read_text())
     assert d["certified"] and d["monte_carlo"]["violations"] == 0 and d["monte_carlo"]["n"] == 12
     assert d["reference_check"]["feasibility"] <= 1e-12
+    assert "cartpole_track(const double x[CARTPOLE_TRACK_NX]" in (tmp_path / "c" / "cartpole_track.h").read_text()
+    assert (tmp_path / "c" / "cartpole_track.c").stat().st_size > 10_000
     svg = (tmp_path / "fig" / "tracking.svg").read_text()
     assert svg.startswith("<?xml") and "<path" in svg
 

@@ -56,6 +56,9 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
     p.add_argument("--format", choices=["png", "svg", "pdf"], default="png", help="figure format (default png)")
     p.add_argument("--json", metavar="FILE", help="write the certificate summary, the reference check and the "
                                                   "Monte-Carlo result as JSON to FILE")
+    p.add_argument("--c-out", metavar="DIR", dest="c_out",
+                   help="write the C tracking law <plant>_track.c/.h to DIR (double precision; the status contract "
+                        "of the stabilizing controller plus a bit for a reference outside its class)")
     force(p)
 
 
@@ -147,6 +150,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     plots = None if args.plot is None else OutputDir(args.plot, force=args.force, what="--plot")
     if plots is not None:
         plots.check(f"tracking.{args.format}")
+    c_dir = None if args.c_out is None else OutputDir(args.c_out, force=args.force, what="--c-out")
     if args.moves and args.reference:
         raise CommandLineError("give --move or --reference, not both")
     problem = problem_of(args)
@@ -160,6 +164,11 @@ def cmd_track(args: argparse.Namespace) -> int:
                                f"({', '.join(inv_names)})")
     tp = TrackingProblem(problem, ranges)
     inv = tp.inversion
+    if c_dir is not None:
+        from ..codegen.sources import c_identifier
+
+        stem = c_identifier(f"{problem.plant.name}_track")
+        c_dir.check_all([f"{stem}.c", f"{stem}.h"])
     moves, ref = None, None
     if args.reference:                           # every input is checked before the design's long work
         ref = read_reference(args.reference)
@@ -218,6 +227,12 @@ def cmd_track(args: argparse.Namespace) -> int:
             built = tracking_figure(sub, refs[0], ctrl)
             print(f"wrote {plots.write(f'tracking.{args.format}', render(built.fig, args.format))}")
             close(built)
+    if c_dir is not None:
+        from ..codegen.sources import write_tree
+        from ..codegen.tracking import make_track_spec, render_track
+
+        for path in write_tree(render_track(make_track_spec(ctrl)), c_dir):
+            print(f"wrote {path}")
     if target is not None:
         write_file(target, json.dumps(out, indent=1, sort_keys=True, default=float) + "\n", force=args.force,
                    what="--json")
