@@ -33,6 +33,7 @@ EMBEDDED_FLAG = $(if $(and $(shell command -v arm-none-eabi-gcc),$(shell command
 
 generate: $(STAMP)
 	$(VENV)/bin/lmict generate cartpole --out generated/cartpole --force $(EMBEDDED_FLAG)
+	$(VENV)/bin/lmict track cartpole -n 40 --refs 0 --plot generated/figures --force > /dev/null
 
 embedded: $(STAMP)
 	$(PY) bench/bench_embedded.py --out bench/results

@@ -14,6 +14,7 @@ BENCHES = [
     ("analysis", ["bench_analysis.py"]),    # certificate check of given gains up to p = 12 (4,096 vertices)
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
     ("sampled", ["bench_sampled.py"]),      # h* per plant, Monte Carlo at h*, h* against alpha and tau_max
+    ("tracking", ["bench_tracking.py"]),    # certified tracking: moves, Monte Carlo, C vs Python, C latency
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
     ("embedded", ["bench_embedded.py"]),    # instructions per call on QEMU's Cortex-M4F / M7 (skips without the tools)
 ]

@@ -54,7 +54,8 @@ def _track_bits(tctrl, V: str, prefix: str) -> tuple[StatusBit, ...]:
         e = f"(y[{nx + p}] - y[{p}])"
         lo, hi = float(box.lower[k]), float(box.upper[k])
         if math.isfinite(lo):
-            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}", f"{bits_of}(({e} - {c_real(lo, 'double')}) + {z}) >> 63"))
+            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}",
+                                 f"{bits_of}(({e} - {c_real(lo, 'double')}) + {z}) >> 63"))
         if math.isfinite(hi):
             out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}",
                                  f"{bits_of}(({c_real(hi, 'double')} - {e}) + {z}) >> 63"))

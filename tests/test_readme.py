@@ -73,3 +73,11 @@ def test_analysis_example_runs_and_certifies(tmp_path, capsys):
     ns = runpy.run_path(str(script))
     assert ns["poly"].r == 16
     assert capsys.readouterr().out.strip().endswith("True")
+
+
+def test_tracking_example_runs(tmp_path, capsys):
+    script = tmp_path / "track.py"
+    script.write_text(_block("The law takes the reference with the state"))
+    ns = runpy.run_path(str(script))
+    assert ns["ctrl"].design.certificate.certified and int(ns["out"]["status"][0]) == 0
+    assert abs(float(ns["out"]["tau"][0, 0])) < 20.0

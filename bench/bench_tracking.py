@@ -1,0 +1,240 @@
+"""Benchmark of certified tracking (issue 15): per plant, the tracking design (p, mu, time), a planned move,
+the Monte-Carlo check on the true plant over errors in the ellipsoid and references of the class, and for
+the cart-pole the generated C against the Python law and its latency against the stabilizing controller's.
+
+Plants: the cart-pole (its cart 0.3 m in 2 s and back) and the pendubot (a swing of the actuated shoulder
+along its equilibria) with 1,000 runs; set-point changes along the family of equilibria of the Furuta
+pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart) and the acrobot
+(its one-parameter family) with 200 runs.  Each plant runs in its own process (time limit 900 s).
+Writes ``OUT/tracking.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+#: plant -> (ranges, moves, Monte-Carlo runs); the cart-pole's and the pendubot's are the library's
+CASES: dict[str, tuple[dict | None, list | None, int]] = {
+    "cartpole": (None, None, 1000),
+    "pendubot": (None, None, 1000),
+    "furuta": ({"qd_alpha": 0.05, "dqd_alpha": 0.5, "ddqd_alpha": 2.0, "dqd_phi": 0.5},
+               [({"phi": 0.3}, 2.0), ({"phi": 0.0}, 2.0)], 200),
+    "reaction_wheel": ({"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
+                       [({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)], 200),
+    "double_cartpole": ({"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1,
+                         "ddqd_theta1": 0.5}, [({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)], 200),
+    "acrobot": ({"qd_theta1": 0.05, "qd_theta2": 0.1, "dqd_theta1": 0.2, "dqd_theta2": 0.4, "ddqd_theta2": 1.0},
+                "family", 200),
+}
+
+
+def _acrobot_family(theta1: float) -> dict:
+    """The acrobot's equilibrium with the shoulder at theta1: zero gravity torque about the passive shoulder,
+    (m1 lc1 + m2 l1) sin theta1 + m2 lc2 sin(theta1 + theta2) = 0."""
+    from lmict.symbolic import plants
+
+    p = plants.SPECS["acrobot"].params
+    k = (p["m_1"] * p["l_c1"] + p["m_2"] * p["l_1"]) / (p["m_2"] * p["l_c2"])
+    return {"theta1": theta1, "theta2": math.asin(-k * math.sin(theta1)) - theta1}
+
+
+def _latency(ctrl, tctrl, tmp: Path) -> dict:
+    """Batch of 4,096 states through ctypes, best of 30: the tracking law against the stabilizing one."""
+    import ctypes
+
+    import numpy as np
+
+    from lmict import codegen
+    from lmict.codegen.build import build_shared, load
+    from lmict.codegen.sources import write_tree
+    from lmict.codegen.tracking import make_track_spec, render_track
+    from lmict.symbolic.tracking import ellipsoid_starts
+
+    write_tree(codegen.render(codegen.make_spec(ctrl)), tmp / "stab")
+    stab = load(build_shared(tmp / "stab", tmp / "stab" / "build"))
+    write_tree(render_track(make_track_spec(tctrl)), tmp / "trk")
+    lib = ctypes.CDLL(str(build_shared([tmp / "trk" / f"{tctrl.plant.name}_track.c"], tmp / "trk" / "build")))
+    fn = getattr(lib, f"{tctrl.plant.name}_track_batch")
+    dp = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
+    rng = np.random.default_rng(0)
+    n = 4096
+    inv = tctrl.inversion
+    E = ellipsoid_starts(tctrl.design.P, n, rng)
+    XD = np.zeros((n, tctrl.nx))
+    X = np.ascontiguousarray(XD - E @ inv.Pi)
+    DDQ = np.zeros((n, inv.n))
+    tau = np.zeros((n, inv.m))
+
+    def best(f) -> float:
+        ts = []
+        for _ in range(30):
+            t0 = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t0)
+        return min(ts) / n * 1e9
+
+    t_track = best(lambda: fn(n, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp),
+                              tau.ctypes.data_as(dp), None))
+    t_stab = best(lambda: stab.control_batch(X))
+    return {"tracking_batch_ns_per_state": t_track, "stabilizing_batch_ns_per_state": t_stab,
+            "ratio": t_track / t_stab, "states": n}
+
+
+def _one(name: str) -> dict:
+    import tempfile
+
+    import numpy as np
+
+    from lmict.cli.track import _pad, _plan
+    from lmict.codegen.tracking import make_track_spec, render_track  # noqa: F401 (import cost outside timing)
+    from lmict.symbolic import plants
+    from lmict.symbolic.pipeline import controller_for
+    from lmict.symbolic.reference import check_reference
+    from lmict.symbolic.tracking import (
+        SUGGESTED_TRACKING,
+        TrackingController,
+        TrackingProblem,
+        design_tracking,
+        ellipsoid_starts,
+        simulate_tracking,
+    )
+
+    ranges, moves, n = CASES[name]
+    sugg = SUGGESTED_TRACKING.get(name)
+    ranges = ranges if ranges is not None else dict(sugg.ranges)
+    if moves is None:
+        moves = list(sugg.moves)
+    elif moves == "family":
+        moves = [(_acrobot_family(0.05), 2.0), (_acrobot_family(0.0), 2.0)]
+    problem = plants.problem(name)
+    tp = TrackingProblem(problem, ranges)
+    row: dict = {"plant": name, "ranges": {k: list(v) for k, v in tp.ranges.items()},
+                 "moves": [[g, s] for g, s in moves]}
+    t0 = time.perf_counter()
+    d = design_tracking(tp)
+    row.update(design_s=time.perf_counter() - t0, p=d.polytope.sector.p, vertices=d.polytope.r,
+               certified=d.certificate.certified, mu=list(d.mu or ()), n_lmis=d.n_lmis)
+    if not d.certificate.certified:
+        row["notes"] = list(d.certificate.notes)
+        return row
+    ctrl = TrackingController(d)
+    inv = tp.inversion
+    tau = [0.5 * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
+    t0 = time.perf_counter()
+    ref = _plan(inv, moves, tp.ranges, tau, 1e-3)
+    row["plan_s"] = time.perf_counter() - t0
+    chk = check_reference(inv, ref, tp.ranges)
+    row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
+                        "duration_s": float(ref.t[-1])}
+    rng = np.random.default_rng(1)
+    refs = [ref]
+    for _ in range(8):
+        try:
+            refs.append(_plan(inv, [({k: v * s for k, v in g.items()}, sec) for (g, sec), s in
+                                    zip(moves, [float(rng.uniform(-1, 1))] * len(moves), strict=True)],
+                              tp.ranges, tau, 1e-3, slow=float(rng.uniform(1.0, 1.5))))
+        except Exception as err:  # noqa: BLE001 (recorded: a scaled goal that is no equilibrium)
+            row.setdefault("skipped_references", []).append(str(err)[:120])
+    refs = _pad(refs, 1.0)
+    E0 = ellipsoid_starts(d.P, n, rng)
+    which = np.zeros(n, int)
+    which[n // 2:] = rng.integers(0, len(refs), n - n // 2)
+    t0 = time.perf_counter()
+    run = simulate_tracking(ctrl, refs, E0, which)
+    row["monte_carlo"] = {"n": n, "references": len(refs), "t_final_s": float(refs[0].t[-1]),
+                          "violations": run.n_violations, "wall_s": time.perf_counter() - t0, **run.worst}
+    if name == "cartpole":
+        from lmict.codegen.build import build_shared
+
+        with tempfile.TemporaryDirectory() as tmp:
+            tmpd = Path(tmp)
+            from lmict.codegen.sources import write_tree
+
+            write_tree(render_track(make_track_spec(ctrl)), tmpd / "c")
+            build_shared([tmpd / "c" / "cartpole_track.c"], tmpd / "c" / "build")
+            row["c"] = _c_agreement(ctrl, tmpd / "c" / "build" / "libcartpole_track.so")
+            row["latency"] = _latency(controller_for(problem), ctrl, tmpd)
+    return row
+
+
+def _c_agreement(ctrl, so: Path) -> dict:
+    import ctypes
+
+    import numpy as np
+
+    from lmict.symbolic.tracking import ellipsoid_starts
+
+    lib = ctypes.CDLL(str(so))
+    fn = lib.cartpole_track_batch
+    dp = ctypes.POINTER(ctypes.c_double)
+    fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
+    rng = np.random.default_rng(2)
+    n = 20_000
+    box = ctrl.design.polytope.sector.box
+    lo, hi = box.lo[4:], box.hi[4:]
+    rho = rng.uniform(np.where(np.isfinite(lo), lo, -1), np.where(np.isfinite(hi), hi, 1), (n, lo.size))
+    E = ellipsoid_starts(ctrl.design.P, n, rng)
+    X = np.ascontiguousarray(rho[:, :4] - E @ ctrl.inversion.Pi)
+    XD = np.ascontiguousarray(rho[:, :4])
+    DDQ = np.ascontiguousarray(np.stack([rho[:, 4], np.zeros(n)], axis=1))
+    tau = np.zeros((n, 1))
+    fn(n, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp), tau.ctypes.data_as(dp), None)
+    ref = ctrl.evaluate(X, rho)["tau"]
+    return {"max_rel_vs_python": float((np.abs(tau - ref) / np.maximum(1, np.abs(ref))).max()), "states": n}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results")
+    ap.add_argument("--one", help=argparse.SUPPRESS)
+    ap.add_argument("--plants", nargs="*", default=list(CASES), help="subset of " + ", ".join(CASES))
+    args = ap.parse_args(argv)
+    if args.one:
+        print(json.dumps(_one(args.one), default=float))
+        return 0
+    rows = []
+    for name in args.plants:
+        t0 = time.perf_counter()
+        try:
+            run = subprocess.run([sys.executable, __file__, "--one", name], capture_output=True, text=True,
+                                 check=False, timeout=900)
+            ok = run.returncode == 0
+            row = json.loads(run.stdout.strip().splitlines()[-1]) if ok else {
+                "plant": name, "error": (run.stderr.strip().splitlines() or ["?"])[-1][:300]}
+        except subprocess.TimeoutExpired:
+            row = {"plant": name, "error": "timed out after 900 s"}
+        row["process_s"] = time.perf_counter() - t0
+        rows.append(row)
+        mc = row.get("monte_carlo", {})
+        print(f"{name}: " + (f"ERROR {row['error']}" if "error" in row else
+                             f"p = {row['p']}, certified {row['certified']}, mu {row['mu']}, design "
+                             f"{row['design_s']:.1f} s, MC {mc.get('n')} runs: {mc.get('violations')} violations"),
+              flush=True)
+    cp = next((r for r in rows if r["plant"] == "cartpole" and "monte_carlo" in r), None)
+    goals = {
+        "cart-pole: 0.3 m in 2 s and back, certified, 1,000 runs with 0 violations":
+            "n/a" if cp is None else ("ok" if cp["monte_carlo"]["violations"] == 0 and cp["monte_carlo"]["n"] >= 1000
+                                      and abs(cp["reference"]["ranges"]["qd_x"][1] - 0.3) < 0.05 else "MISSED"),
+        "cart-pole: C tracking law = Python to 1e-12":
+            "n/a" if cp is None or "c" not in cp else ("ok" if cp["c"]["max_rel_vs_python"] <= 1e-12 else "MISSED"),
+        "cart-pole: C tracking batch within 1.5x of the stabilizing controller's (same harness)":
+            "n/a" if cp is None or "latency" not in cp else ("ok" if cp["latency"]["ratio"] <= 1.5 else "MISSED"),
+    }
+    out = {"machine": platform.platform(), "python": platform.python_version(), "rows": rows, "goals": goals}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "tracking.json").write_text(json.dumps(out, indent=2, default=float) + "\n")
+    for k, v in goals.items():
+        print(f"goal: {k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
