@@ -55,6 +55,17 @@ def quadratic_form(P: np.ndarray, e: ca.SX) -> ca.SX:
     return V
 
 
+def box_status(e: ca.SX, box, n: int) -> ca.SX:
+    """The status bits of the box in symbols: bit 2k (2k+1) when :math:`\\bar e_k` is below (above) it, k < n."""
+    status = ca.SX(0)
+    for k in range(n):
+        if np.isfinite(box.lower[k]):
+            status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
+        if np.isfinite(box.upper[k]):
+            status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
+    return status
+
+
 @dataclass(frozen=True, eq=False)
 class Controller:
     """The certified computed-torque PDC controller that simulation and code generation consume."""
@@ -99,18 +110,11 @@ class Controller:
         z = zf(e) if self.sector.p else ca.SX(0, 1)
         h = self.polytope.membership_expr(z, self.premises)
         w = self.memberships_unclamped(z)
-        u = self._pdc(e, w)
+        u = self.pdc(e, w)
         tau = ca.mtimes(inv.gain, u) + inv.offset
         P = np.asarray(self.design.P, float)
         V = quadratic_form(0.5 * (P + P.T), e)
-        box = self.sector.box
-        status = ca.SX(0)
-        for k in range(self.nx):
-            if np.isfinite(box.lower[k]):
-                status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
-            if np.isfinite(box.upper[k]):
-                status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
-        status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
+        status = box_status(e, self.sector.box, self.nx) + (2 ** self.ellipsoid_bit) * (V > 1.0)
         return {"x": x, "ebar": e, "z": z, "w": w, "h": h, "u": u, "tau": tau, "V": V, "status": status}
 
     @property
@@ -119,7 +123,7 @@ class Controller:
         f = self.design.formulation
         return tuple(range(self.sector.p)) if f is None else tuple(f.premises)
 
-    def _pdc(self, e: ca.SX, w: ca.SX) -> ca.SX:
+    def pdc(self, e: ca.SX, w: ca.SX) -> ca.SX:
         """(11) :math:`u = \\sum_i h_i F_i\\bar e` in its multilinear form: with the clamped memberships
         :math:`v_j` and :math:`h_i = \\prod_j (v_j \\text{ or } 1 - v_j)`,
 

@@ -46,7 +46,7 @@ import numpy as np
 
 from .atoms import Interner, linear_form
 from .box import Box
-from .controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, quadratic_form
+from .controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, box_status, quadratic_form
 from .design import Design, synthesize
 from .errors import EquilibriumError
 from .inversion import Inversion, partial_inversion, sym_inverse
@@ -173,7 +173,7 @@ class TrackingController:
         return self.inversion.ref.numel()
 
     @cached_property
-    def _pdc(self) -> Controller:
+    def _law(self) -> Controller:
         return Controller(self.design)
 
     @cached_property
@@ -183,19 +183,12 @@ class TrackingController:
         x, ref = inv.x, inv.ref
         e = ca.mtimes(ca.DM(inv.Pi), ref[:self.nx] - x)
         z = sm.functions["z"](ca.vertcat(e, ref)) if sm.p else ca.SX(0, 1)
-        w = self._pdc.memberships_unclamped(z)
-        u = self._pdc._pdc(e, w)
+        w = self._law.memberships_unclamped(z)
+        u = self._law.pdc(e, w)
         tau = ca.mtimes(inv.gain, u) + inv.offset
         P = np.asarray(self.design.P, float)
         V = quadratic_form(0.5 * (P + P.T), e)
-        box = sm.box
-        status = ca.SX(0)
-        for k in range(self.nx):
-            if np.isfinite(box.lower[k]):
-                status = status + (2 ** (2 * k)) * (e[k] < box.lower[k])
-            if np.isfinite(box.upper[k]):
-                status = status + (2 ** (2 * k + 1)) * (e[k] > box.upper[k])
-        status = status + (2 ** self.ellipsoid_bit) * (V > 1.0)
+        status = box_status(e, sm.box, self.nx) + (2 ** self.ellipsoid_bit) * (V > 1.0)
         outside = ca.SX(0)
         for k, (lo, hi) in enumerate(self.ranges):
             if np.isfinite(lo):
