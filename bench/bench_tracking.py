@@ -20,18 +20,18 @@ import sys
 import time
 from pathlib import Path
 
-#: plant -> (ranges, moves, Monte-Carlo runs); the cart-pole's and the pendubot's are the library's
-CASES: dict[str, tuple[dict | None, list | None, int]] = {
+#: plant -> (ranges, moves, Monte-Carlo runs[, error box]); the cart-pole's and the pendubot's are the library's
+CASES: dict[str, tuple] = {
     "cartpole": (None, None, 1000),
     "pendubot": (None, None, 1000),
-    "furuta": ({"qd_alpha": 0.05, "dqd_alpha": 0.5, "ddqd_alpha": 2.0, "dqd_phi": 0.5},
-               [({"phi": 0.3}, 2.0), ({"phi": 0.0}, 2.0)], 200),
+    "furuta": ({"qd_alpha": 0.03, "dqd_alpha": 0.2, "ddqd_alpha": 0.5, "dqd_phi": 0.3},
+               [({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)], 200),
     "reaction_wheel": ({"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
                        [({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)], 200),
     "double_cartpole": ({"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1,
                          "ddqd_theta1": 0.5}, [({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)], 200),
     "acrobot": ({"qd_theta1": 0.05, "qd_theta2": 0.1, "dqd_theta1": 0.2, "dqd_theta2": 0.4, "ddqd_theta2": 1.0},
-                "family", 200),
+                "family", 200, {"de_theta1": 2.0, "de_theta2": 4.0}),
 }
 
 
@@ -107,7 +107,7 @@ def _one(name: str) -> dict:
         simulate_tracking,
     )
 
-    ranges, moves, n = CASES[name]
+    ranges, moves, n, *box = CASES[name]
     sugg = SUGGESTED_TRACKING.get(name)
     ranges = ranges if ranges is not None else dict(sugg.ranges)
     if moves is None:
@@ -115,6 +115,8 @@ def _one(name: str) -> dict:
     elif moves == "family":
         moves = [(_acrobot_family(0.05), 2.0), (_acrobot_family(0.0), 2.0)]
     problem = plants.problem(name)
+    if box:
+        problem = problem.replace(box={**problem.box, **box[0]})
     tp = TrackingProblem(problem, ranges)
     row: dict = {"plant": name, "ranges": {k: list(v) for k, v in tp.ranges.items()},
                  "moves": [[g, s] for g, s in moves]}
@@ -225,8 +227,9 @@ def main(argv: list[str] | None = None) -> int:
                                       and abs(cp["reference"]["ranges"]["qd_x"][1] - 0.3) < 0.05 else "MISSED"),
         "cart-pole: C tracking law = Python to 1e-12":
             "n/a" if cp is None or "c" not in cp else ("ok" if cp["c"]["max_rel_vs_python"] <= 1e-12 else "MISSED"),
-        "cart-pole: C tracking batch within 1.5x of the stabilizing controller's (same harness)":
-            "n/a" if cp is None or "latency" not in cp else ("ok" if cp["latency"]["ratio"] <= 1.5 else "MISSED"),
+        "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
+            "n/a" if cp is None or "latency" not in cp else (
+                "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),
     }
     out = {"machine": platform.platform(), "python": platform.python_version(), "rows": rows, "goals": goals}
     args.out.mkdir(parents=True, exist_ok=True)

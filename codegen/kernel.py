@@ -293,8 +293,9 @@ class _Builder:
         return self.add(Value("tomask", (i,), kind="mask")) if self.kind(i) == "real" else i
 
 
-def build_program(f: ca.Function, out_names: tuple[str, ...]) -> Program:
-    """Decode ``f`` (one input x, outputs named ``out_names``) into a rewritten :class:`Program`."""
+def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bool = RECIPROCALS) -> Program:
+    """Decode ``f`` (one input x, outputs named ``out_names``) into a rewritten :class:`Program`;
+    ``reciprocals``: several divisions by one value become one reciprocal and products."""
     if not f.is_a("SXFunction"):
         raise CodegenError(f"the control law must be an SX Function, not {f.class_name()}")
     b = _Builder()
@@ -350,7 +351,7 @@ def build_program(f: ca.Function, out_names: tuple[str, ...]) -> Program:
                                "(supported: arithmetic, sqrt, sin, cos, tan, exp, log, atan, asin, acos, tanh, "
                                "sinh, cosh, comparisons, if_else, fmin, fmax, fabs)")
     prog = Program(tuple(b.values), {nm: tuple(v) for nm, v in outs.items()}, int(f.nnz_in(0)))
-    for rewrite in (_merge_select_pairs, _clamps, *((_reciprocals,) if RECIPROCALS else ())):
+    for rewrite in (_merge_select_pairs, _clamps, *((_reciprocals,) if reciprocals else ())):
         prog = _dce(rewrite(prog))
     return prog
 

@@ -38,7 +38,7 @@ def track_program(tctrl):
     ex = tctrl.expressions
     y = ca.vertcat(ex["x"], ex["ref"])
     f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"))
+    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
     prog.check_nonfinite_contract()
     return prog
 

@@ -52,7 +52,7 @@ def _up(x: Fraction | float) -> float:
 
 def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
     """Rigorous bound of |safe form - exact quotient| over the box (0 when the box keeps |x| >= delta)."""
-    from .sector import SAFE_DELTA, SAFE_ORDER
+    from .sector import SAFE_DELTA
 
     if nl.numerator is None:
         return 0.0
@@ -62,7 +62,7 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
         return 0.0
     lo[k], hi[k] = max(lo[k], -SAFE_DELTA), min(hi[k], SAFE_DELTA)
     d = nl.numerator
-    for _ in range(SAFE_ORDER + 2):
+    for _ in range(nl.order + 2):
         d = ca.jacobian(d, ebar[k])
     # one natural interval evaluation over the thin slab |x| <= delta: crude, rigorous, and ample since the
     # remainder is multiplied by delta^(K+1)/(K+2)! ~ 1e-23; subdivided only when that is not finite
@@ -83,7 +83,7 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
             raise UnboundedNonlinearityError(f"the Taylor remainder of the safe form of {nl.name} cannot be "
                                              f"bounded near {ebar[k]} = 0: {err}") from None
         m = max(abs(enc.lower), abs(enc.upper))
-    rem = Fraction(m) * Fraction(SAFE_DELTA) ** (SAFE_ORDER + 1) / math.factorial(SAFE_ORDER + 2)
+    rem = Fraction(m) * Fraction(SAFE_DELTA) ** (nl.order + 1) / math.factorial(nl.order + 2)
     return _up(rem)
 
 

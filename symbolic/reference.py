@@ -217,14 +217,15 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
     and the reference symbols at the nodes kept inside ``margin`` x their ``ranges``,
     :math:`|\\tau_d| \\le` ``margin`` x ``tau_max`` at the nodes; minimal
     :math:`\\int \\ddot q_{1d}^2`.  The result is re-integrated on the grid ``dt`` and checked
-    (:func:`check_reference`) against the full ranges.
+    (:func:`check_reference`) against the full ranges; when it leaves them between the nodes, the move is
+    planned again with a smaller margin (0.8 x, at most three times).
 
     Raises
     ------
     InfeasibleReferenceError
         Bad arguments, or IPOPT found no such move (say which limits to relax).
     """
-    n2, m = 2 * inv.n, inv.m
+    n2 = 2 * inv.n
     start, goal = np.asarray(start, float).ravel(), np.asarray(goal, float).ravel()
     if start.shape != (n2,) or goal.shape != (n2,) or not (np.all(np.isfinite(start)) and np.all(np.isfinite(goal))):
         raise InfeasibleReferenceError(f"start and goal must be finite plant states of {n2} entries")
@@ -236,13 +237,34 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
         raise InfeasibleReferenceError(f"duration / intervals = {duration / intervals:g} s must be a multiple of "
                                        f"dt = {dt:g} s")
     f = reference_dynamics(inv)
+    for _ in range(3):
+        ref = _plan_once(inv, f, start, goal, duration, ranges, tau_max, intervals, dt, steps, margin)
+        try:
+            check_reference(inv, ref, ranges)
+            return ref
+        except InfeasibleReferenceError as err:
+            if "leaves its class" not in str(err):
+                raise
+            log.info("plan_move: %s; planning again with margin %.3g", err, 0.8 * margin)
+            margin *= 0.8
+    ref = _plan_once(inv, f, start, goal, duration, ranges, tau_max, intervals, dt, steps, margin)
+    check_reference(inv, ref, ranges)
+    return ref
+
+
+def _plan_once(inv: Inversion, f: ca.Function, start: np.ndarray, goal: np.ndarray, duration: float,
+               ranges, tau_max, intervals: int, dt: float, steps: int, margin: float) -> Reference:
+    n2, m = 2 * inv.n, inv.m
     opti = ca.Opti()
     X = opti.variable(n2, intervals + 1)
     A = opti.variable(m, intervals + 1)
     h = dt * steps
-    sub = max(1, steps // 10)
+    # one interval = `steps` RK4 steps of dt, the very steps the samples are integrated with afterwards
+    # (_integrate), so the re-integrated reference ends at the goal to IPOPT's tolerance
+    xs, a0s, a1s = ca.SX.sym("x", n2), ca.SX.sym("a0", m), ca.SX.sym("a1", m)
+    interval = ca.Function("interval", [xs, a0s, a1s], [_rk4(f, xs, a0s, a1s, steps, dt)])
     for k in range(intervals):
-        opti.subject_to(X[:, k + 1] == _rk4(f, X[:, k], A[:, k], A[:, k + 1], sub, h / sub))
+        opti.subject_to(X[:, k + 1] == interval(X[:, k], A[:, k], A[:, k + 1]))
     opti.subject_to(X[:, 0] == start)
     opti.subject_to(X[:, intervals] == goal)
     opti.subject_to(A[:, 0] == 0)
@@ -272,14 +294,12 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
             f"torque limit (IPOPT: {str(err).splitlines()[-1][:120]}); allow more time, wider ranges or more torque"
         ) from None
     a = np.array(sol.value(A), dtype=float).reshape(m, intervals + 1)
-    ref = _integrate(f, start, a, dt, steps)
-    check_reference(inv, ref, ranges)
-    return ref
+    return _integrate(f, start, a, dt, steps)
 
 
 def _integrate(f: ca.Function, x0: np.ndarray, a: np.ndarray, dt: float, steps: int) -> Reference:
     """Samples every ``dt`` of the reference driven by the piecewise-linear ``a`` (m, intervals + 1 nodes),
-    RK4 with 4 substeps per sample."""
+    one RK4 step per sample (as in the planner's intervals)."""
     intervals = a.shape[1] - 1
     K = intervals * steps + 1
     grid = np.linspace(0.0, 1.0, steps + 1)
@@ -287,7 +307,7 @@ def _integrate(f: ca.Function, x0: np.ndarray, a: np.ndarray, dt: float, steps: 
                     + [a[:, [-1]]])                                     # a at every sample (m, K)
     x = ca.SX.sym("x", x0.size)
     a0, a1 = ca.SX.sym("a0", a.shape[0]), ca.SX.sym("a1", a.shape[0])
-    step = ca.Function("rk4", [x, a0, a1], [_rk4(f, x, a0, a1, 4, dt / 4)])
+    step = ca.Function("rk4", [x, a0, a1], [_rk4(f, x, a0, a1, 1, dt)])
     X = np.zeros((K, x0.size))
     X[0] = x0
     for k in range(K - 1):

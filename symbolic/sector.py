@@ -54,6 +54,8 @@ log = logging.getLogger(__name__)
 SAFE_DELTA = 1e-4
 #: Taylor order of the safe form (terms x^0 .. x^SAFE_ORDER)
 SAFE_ORDER = 4
+#: the Taylor order of the safe forms of a tracking law
+TRACKING_SAFE_ORDER = 2
 #: a sampled counterexample larger than this (relative) refutes a factorization
 SAMPLE_TOL = 1e-10
 
@@ -71,6 +73,8 @@ class Nonlinearity:
     label: str
     numerator: ca.SX | None = None
     var: int | None = None
+    #: the Taylor order K of the safe form near e_var = 0 (its remainder is bounded and covered)
+    order: int = SAFE_ORDER
 
     @property
     def exact(self) -> ca.SX:
@@ -81,7 +85,8 @@ class Nonlinearity:
         return f"{self.name} = {self.label}"
 
 
-def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | None = None) -> Nonlinearity:
+def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | None = None,
+             order: int = SAFE_ORDER) -> Nonlinearity:
     """A nonlinearity :math:`z = \\mathrm{numerator}/\\bar e_{var}` with its removable singularity made safe.
 
     .. math::
@@ -89,21 +94,21 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
         z = \\begin{cases} \\sum_{k=0}^{K} c_k x^k, & |x| < \\delta \\\\ \\mathrm{num}/x & \\text{otherwise}\\end{cases}
         \\qquad c_k = \\frac{1}{(k+1)!}\\frac{\\partial^{k+1}\\mathrm{num}}{\\partial x^{k+1}}\\Big|_{x=0}
 
-    with :math:`\\delta` = ``SAFE_DELTA`` and K = ``SAFE_ORDER``; both branches are evaluated and a
-    select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
+    with :math:`\\delta` = ``SAFE_DELTA`` and K = ``order`` (default ``SAFE_ORDER``); both branches are
+    evaluated and a select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
     rigorously in :mod:`lmict.symbolic.bounds` and covered by the certificate.
     """
     x = ebar[var]
     taylor = ca.SX(0)
     d = numerator
-    for k in range(SAFE_ORDER + 1):
+    for k in range(order + 1):
         d = ca.jacobian(d, x)
         ck = ca.substitute(d, x, ca.SX(0)) / math.factorial(k + 1)
         taylor = taylor + ck * x**k
     small = ca.fabs(x) < SAFE_DELTA
     x_safe = ca.if_else(small, ca.SX(1), x)
     expr = ca.if_else(small, taylor, numerator / x_safe)
-    return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var)
+    return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var, order=order)
 
 
 @dataclass(frozen=True)
@@ -206,7 +211,8 @@ def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
     return None
 
 
-def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str) -> list[tuple[ca.SX, Nonlinearity | None]]:
+def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER
+              ) -> list[tuple[ca.SX, Nonlinearity | None]]:
     """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
 
     Raises
@@ -239,7 +245,7 @@ def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str) -> list[tuple[ca.SX, No
                     f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
                     "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
                     "abs/sign/if_else, or move its kink away from the equilibrium)")
-            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}")
+            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}", order=order)
             out.append((q.expr, q))
     return out
 
@@ -253,7 +259,7 @@ def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
     s = 1.0 / w0 if (math.isfinite(w0) and w0 != 0.0 and math.isfinite(1.0 / w0)) else 1.0
     if q is not None:
         num = q.numerator * s if s != 1.0 else q.numerator
-        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}")
+        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}", order=q.order)
     else:
         expr = pivot.expr * s if s != 1.0 else pivot.expr
         nl = Nonlinearity(name, expr, format_expressions([expr])[0][0])
@@ -280,13 +286,16 @@ def _auto(inv: Inversion, box: Box) -> SectorModel:
     check_operations(inv)
     n, m = inv.n, inv.m
     n2 = 2 * n
+    # tracking: the Taylor coefficients of the safe forms are functions of the reference, not constants,
+    # so a shorter form (its remainder, ~delta^3, is bounded and covered like any other) keeps the law small
+    order = TRACKING_SAFE_ORDER if inv.tracking else SAFE_ORDER
     e = inv.variables         # the error state, then (tracking) the reference: what z may depend on
     interner = Interner()
     entries: list[Entry] = []
     quotient_of: dict[int, Nonlinearity] = {}
     for k in range(n - m):
         row = n + m + k
-        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)")):
+        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)", order)):
             if q is not None:
                 aid = interner._table.setdefault(("quotient", interner.id(q.numerator), j), len(interner._table))
                 quotient_of[aid] = q
