@@ -25,7 +25,7 @@ CASES: dict[str, tuple] = {
     "cartpole": (None, None, 1000),
     "pendubot": (None, None, 1000),
     "furuta": ({"qd_alpha": 0.03, "dqd_alpha": 0.2, "ddqd_alpha": 0.5, "dqd_phi": 0.3},
-               [({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)], 200),
+               [({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)], 200, {"de_phi": 1.5, "de_alpha": 1.5}),
     "reaction_wheel": ({"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
                        [({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)], 200),
     "double_cartpole": ({"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1,
@@ -104,6 +104,7 @@ def _one(name: str) -> dict:
         TrackingProblem,
         design_tracking,
         ellipsoid_starts,
+        reference_step_for,
         simulate_tracking,
     )
 
@@ -130,8 +131,10 @@ def _one(name: str) -> dict:
     ctrl = TrackingController(d)
     inv = tp.inversion
     tau = [0.5 * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
+    dt = reference_step_for(ctrl)
+    row["reference_step_s"] = dt
     t0 = time.perf_counter()
-    ref = _plan(inv, moves, tp.ranges, tau, 1e-3)
+    ref = _plan(inv, moves, tp.ranges, tau, dt)
     row["plan_s"] = time.perf_counter() - t0
     chk = check_reference(inv, ref, tp.ranges)
     row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
@@ -142,7 +145,7 @@ def _one(name: str) -> dict:
         try:
             refs.append(_plan(inv, [({k: v * s for k, v in g.items()}, sec) for (g, sec), s in
                                     zip(moves, [float(rng.uniform(-1, 1))] * len(moves), strict=True)],
-                              tp.ranges, tau, 1e-3, slow=float(rng.uniform(1.0, 1.5))))
+                              tp.ranges, tau, dt, slow=float(rng.uniform(1.0, 1.5))))
         except Exception as err:  # noqa: BLE001 (recorded: a scaled goal that is no equilibrium)
             row.setdefault("skipped_references", []).append(str(err)[:120])
     refs = _pad(refs, 1.0)

@@ -37,6 +37,7 @@ References are built by :mod:`lmict.symbolic.reference`.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -278,56 +279,109 @@ def _closed_loop(ctrl: TrackingController) -> ca.Function:
     return ca.Function("cl", [inv.x, inv.ref], [xdot, tau, V, status])
 
 
+#: the integration step h of :func:`simulate_tracking` must keep h x (the closed loop's fastest mode) below this
+MAX_STEP_STIFFNESS = 0.5
+#: at most this many time points of each run are kept (every claim is checked at every step)
+KEPT_POINTS = 2000
+
+
+def fastest_mode(ctrl: TrackingController, rho: np.ndarray | None = None) -> float:
+    """The spectral radius (1/s) of the true closed loop's Jacobian at zero error for the reference ``rho``."""
+    inv = ctrl.inversion
+    rho = np.zeros(ctrl.nref) if rho is None else np.asarray(rho, float)
+    tau = ctrl.expressions["tau"]
+    J = ca.Function("J", [inv.x, inv.ref], [ca.jacobian(inv.dynamics(inv.x, tau), inv.x)])
+    x = rho[:ctrl.nx]
+    return float(np.abs(np.linalg.eigvals(np.array(J(x, rho), dtype=float))).max())
+
+
+def reference_step_for(ctrl: TrackingController, dt_max: float = 1e-3) -> float:
+    """The largest reference step dt <= dt_max (a power-of-two fraction of it) that
+    :func:`simulate_tracking` accepts: 2 dt x :func:`fastest_mode` <= :data:`MAX_STEP_STIFFNESS`."""
+    dt = dt_max
+    fast = fastest_mode(ctrl)
+    while 2 * dt * fast > MAX_STEP_STIFFNESS and dt > 1e-7:
+        dt /= 2
+    return dt
+
+
 def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, which: np.ndarray | None = None,
                       *, tol: float = 1e-6) -> TrackingRun:
     """RK4 on the true plant, the law evaluated at every stage with the reference at the stage's time.
 
     ``refs`` are :class:`~lmict.symbolic.reference.Reference` s of one step dt and one length; the integration
-    step is 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
+    step is h = 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
     reference of each run (default 0).  A run violates the certificate when its status is ever nonzero
     (error outside the box or the ellipsoid, reference outside the class, non-finite), when
-    :math:`V(t) > V(0)e^{-2\\alpha t}(1 + tol) + tol^2`, or when :math:`|\\tau| > \\tau_{max}`.
+    :math:`V(t) > V(0)e^{-2\\alpha t}(1 + tol) + tol^2`, or when :math:`|\\tau| > \\tau_{max}` — checked at
+    every step; at most :data:`KEPT_POINTS` time points of each run are kept.
+
+    Raises
+    ------
+    SimulationError
+        The step is too coarse for the closed loop (h x its fastest mode > :data:`MAX_STEP_STIFFNESS`):
+        RK4 would blow up and report violations that are the integrator's, not the controller's.
     """
+    from .errors import SimulationError
+
     inv, d = ctrl.inversion, ctrl.design
     e0 = np.atleast_2d(np.asarray(e0, float))
     B = e0.shape[0]
     which = np.zeros(B, int) if which is None else np.asarray(which, int)
     if len({r.t.size for r in refs}) != 1 or len({round(r.dt, 15) for r in refs}) != 1:
-        raise EquilibriumError("simulate_tracking: the references must share their step and length (use hold)")
+        raise SimulationError("simulate_tracking: the references must share their step and length (use hold)")
     R = np.stack([r.rho(inv) for r in refs])                            # (n_ref, K, nref)
     K = R.shape[1]
     steps = (K - 1) // 2
     h = 2 * refs[0].dt
+    fast = fastest_mode(ctrl, R[0, 0])
+    if h * fast > MAX_STEP_STIFFNESS:
+        raise SimulationError(
+            f"the references' step dt = {refs[0].dt:g} s is too coarse for this closed loop (fastest mode "
+            f"{fast:.4g} 1/s; RK4 at h = 2 dt needs h x {fast:.4g} <= {MAX_STEP_STIFFNESS}): sample the reference at "
+            f"dt <= {MAX_STEP_STIFFNESS / (2 * fast):.3g} s (reference_step_for gives one)")
+    keep = max(1, -(-steps // KEPT_POINTS))
+    kept = np.arange(0, steps + 1, keep)
     f = _closed_loop(ctrl).map(B)
-    X = np.zeros((B, steps + 1, ctrl.nx))
-    X[:, 0] = R[which, 0, :ctrl.nx] - e0 @ inv.Pi                       # x = x_d - Pi^T ebar
-    Vs, taus, sts = np.zeros((B, steps + 1)), np.zeros((B, steps + 1, inv.m)), np.zeros((B, steps + 1), np.int64)
+    nk = kept.size
+    X = np.zeros((B, nk, ctrl.nx))
+    Vs, taus, sts = np.zeros((B, nk)), np.zeros((B, nk, inv.m)), np.zeros((B, nk), np.int64)
+    tau_lim = np.asarray(d.spec.tau_limits(inv.m), float) if d.spec.tau_max is not None else np.full(inv.m, np.inf)
+    decay_bad, status_bad, tau_bad = np.zeros(B, bool), np.zeros(B, bool), np.zeros(B, bool)
+    worst_ratio, worst_tau = 0.0, np.zeros(inv.m)
+    x = R[which, 0, :ctrl.nx] - e0 @ inv.Pi                             # x = x_d - Pi^T ebar
+    V0 = None
 
     def ev(x, k):
         out = f(x.T, R[which, k].T)
         return [np.array(o, dtype=float).T for o in out]
 
-    for s in range(steps):
+    for s in range(steps + 1):
         k = 2 * s
-        x = X[:, s]
         k1, tau1, V1, st1 = ev(x, k)
-        Vs[:, s], taus[:, s], sts[:, s] = V1.ravel(), tau1, st1.ravel().astype(np.int64)
+        V1, st1 = V1.ravel(), st1.ravel().astype(np.int64)
+        V0 = V1.copy() if V0 is None else V0
+        bound = V0 * math.exp(-2 * d.spec.alpha * h * s) * (1 + tol) + tol ** 2
+        with np.errstate(invalid="ignore"):
+            decay_bad |= ~(V1 <= bound)
+            tau_bad |= ~np.all(np.abs(tau1) <= tau_lim, axis=1)
+            worst_ratio = max(worst_ratio, float(np.nanmax(V1 / bound, initial=0.0)))
+            worst_tau = np.fmax(worst_tau, np.nanmax(np.abs(tau1), axis=0))
+        status_bad |= st1 != 0
+        if s % keep == 0:
+            j = s // keep
+            X[:, j], Vs[:, j], taus[:, j], sts[:, j] = x, V1, tau1, st1
+        if s == steps:
+            break
         k2 = ev(x + h / 2 * k1, k + 1)[0]
         k3 = ev(x + h / 2 * k2, k + 1)[0]
         k4 = ev(x + h * k3, k + 2)[0]
-        X[:, s + 1] = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    _, tauN, VN, stN = ev(X[:, steps], 2 * steps)
-    Vs[:, steps], taus[:, steps], sts[:, steps] = VN.ravel(), tauN, stN.ravel().astype(np.int64)
-    t = h * np.arange(steps + 1)
-    E = np.einsum("ij,bkj->bki", inv.Pi, R[which][:, ::2, :ctrl.nx] - X)
-    bound = Vs[:, :1] * np.exp(-2 * d.spec.alpha * t)[None, :] * (1 + tol) + tol ** 2
-    decay_bad = np.any(Vs > bound, axis=1)
-    status_bad = np.any(sts != 0, axis=1)
-    tau_lim = np.asarray(d.spec.tau_limits(inv.m), float) if d.spec.tau_max is not None else np.full(inv.m, np.inf)
-    tau_bad = np.any(np.abs(taus) > tau_lim, axis=(1, 2))
-    worst = {"max_V_over_bound": float(np.max(Vs / bound)), "max_abs_tau": np.abs(taus).max(axis=(0, 1)).tolist(),
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    t = h * kept
+    E = np.einsum("ij,bkj->bki", inv.Pi, R[which][:, 2 * kept, :ctrl.nx] - X)
+    worst = {"max_V_over_bound": worst_ratio, "max_abs_tau": worst_tau.tolist(),
              "status_nonzero_runs": int(status_bad.sum()), "decay_violations": int(decay_bad.sum()),
-             "tau_violations": int(tau_bad.sum())}
+             "tau_violations": int(tau_bad.sum()), "step_s": h, "fastest_mode_per_s": fast}
     return TrackingRun(t, X, E, Vs, taus, sts, decay_bad | status_bad | tau_bad, worst)
 
 

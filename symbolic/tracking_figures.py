@@ -26,7 +26,8 @@ def tracking_figure(run: TrackingRun, ref: Reference, ctrl: TrackingController, 
     n, m = plant.n, inv.m
     coords = plant.names
     t = run.t
-    tr = ref.t[::2][: t.size]
+    idx = np.minimum(np.round(t / ref.dt).astype(int), ref.t.size - 1)     # the kept times on the reference
+    tr = ref.t[idx]
     with style():
         fig, axes = _plt().subplots(n + 2, 1, figsize=(6.4, 1.7 * (n + 2)), sharex=True, layout="constrained")
         drawn = range(min(DRAWN, run.x.shape[0]))
@@ -35,7 +36,7 @@ def tracking_figure(run: TrackingRun, ref: Reference, ctrl: TrackingController, 
                 ax.plot(t, run.x[b, :, i], color="C0", lw=0.5, alpha=0.35,
                         label="runs from the certified ellipsoid" if b == (1 if bold == 0 else 0) else None)
             ax.plot(t, run.x[bold, :, i], color="C0", lw=1.6, label="run from the reference's start")
-            ax.plot(tr, ref.q[::2][: t.size, i], "k--", lw=1.0, label="reference $q_d$")
+            ax.plot(tr, ref.q[idx, i], "k--", lw=1.0, label="reference $q_d$")
             u = plant.units.of(coords[i])
             ax.set_ylabel(f"{tex(coords[i], coords)}" + (f" [{u}]" if u else ""))
         ax = axes[n]

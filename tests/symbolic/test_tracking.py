@@ -194,3 +194,21 @@ def test_track_refuses_a_reference_file_that_is_not_feasible(tmp_path, capsys, m
     f.write_text(json.dumps({**bad, "ddq": move.ddq.tolist(), "q": [[float("nan")] * 2] * len(move.t)}))
     assert main(["track", "cartpole", "-n", "0", "--reference", str(f)]) == 2
     assert "NaN or infinite" in capsys.readouterr().err
+    for hostile in ("[" * 100_000, '{"t": "abc", "q": 1, "dq": 1, "ddq": 1}', "not json", '{"t": [0, 1]}'):
+        f.write_text(hostile)
+        assert main(["track", "cartpole", "-n", "0", "--reference", str(f)]) == 2
+        err = capsys.readouterr().err
+        assert "InfeasibleReferenceError" in err and "Traceback" not in err, err
+
+
+def test_a_step_too_coarse_for_the_closed_loop_is_refused_not_reported_as_violations(cartpole, move):
+    from lmict.symbolic.errors import SimulationError
+    from lmict.symbolic.tracking import fastest_mode, reference_step_for
+
+    tp, d, ctrl = cartpole
+    fast = fastest_mode(ctrl)
+    assert 1.0 < fast < 1e4
+    assert 2 * reference_step_for(ctrl) * fast <= 0.5
+    coarse = Reference(move.t[::100], move.q[::100], move.dq[::100], move.ddq[::100])      # dt = 0.1 s
+    with pytest.raises(SimulationError, match="too coarse"):
+        simulate_tracking(ctrl, [coarse], np.zeros((2, 4)))

@@ -101,7 +101,7 @@ def read_reference(path: str):
     try:
         d = json.loads(p.read_text(), parse_constant=lambda c: float("nan"))
         arrs = {k: np.asarray(d[k], dtype=float) for k in ("t", "q", "dq", "ddq")}
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError, RecursionError) as err:
         raise InfeasibleReferenceError(
             f"--reference {path!r}: not a reference JSON with t, q, dq, ddq ({err})") from None
     if arrs["t"].size > MAX_REFERENCE_SAMPLES:
@@ -141,6 +141,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         TrackingProblem,
         design_tracking,
         ellipsoid_starts,
+        reference_step_for,
         simulate_tracking,
     )
     from .commands import problem_of
@@ -187,7 +188,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         return 3
     ctrl = TrackingController(d)
     tau = [args.plan_tau * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
-    dt = 1e-3
+    dt = reference_step_for(ctrl)              # fine enough for RK4 on this closed loop (1 ms or less)
     if ref is None:
         ref = _plan(inv, moves, tp.ranges, tau, dt)
         chk = check_reference(inv, ref, tp.ranges)
