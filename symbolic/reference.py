@@ -294,24 +294,31 @@ def _plan_once(inv: Inversion, f: ca.Function, start: np.ndarray, goal: np.ndarr
             f"torque limit (IPOPT: {str(err).splitlines()[-1][:120]}); allow more time, wider ranges or more torque"
         ) from None
     a = np.array(sol.value(A), dtype=float).reshape(m, intervals + 1)
-    return _integrate(f, start, a, dt, steps)
+    nodes = np.array(sol.value(X), dtype=float).reshape(n2, intervals + 1)
+    nodes[:, 0], nodes[:, -1] = start, goal          # the equality constraints, exactly
+    return _integrate(f, nodes, a, dt, steps)
 
 
-def _integrate(f: ca.Function, x0: np.ndarray, a: np.ndarray, dt: float, steps: int) -> Reference:
+def _integrate(f: ca.Function, nodes: np.ndarray, a: np.ndarray, dt: float, steps: int) -> Reference:
     """Samples every ``dt`` of the reference driven by the piecewise-linear ``a`` (m, intervals + 1 nodes),
-    one RK4 step per sample (as in the planner's intervals)."""
+    one RK4 step per sample (as in the planner's intervals), each interval started from the planner's node
+    (n2, intervals + 1): the non-commanded part of a reference is often open-loop unstable (a free pole),
+    and one forward integration over the whole move would amplify rounding by e^(lambda T)."""
     intervals = a.shape[1] - 1
     K = intervals * steps + 1
     grid = np.linspace(0.0, 1.0, steps + 1)
     a_s = np.hstack([a[:, [i]] + (a[:, [i + 1]] - a[:, [i]]) * grid[None, :-1] for i in range(intervals)]
                     + [a[:, [-1]]])                                     # a at every sample (m, K)
-    x = ca.SX.sym("x", x0.size)
+    n2 = nodes.shape[0]
+    x = ca.SX.sym("x", n2)
     a0, a1 = ca.SX.sym("a0", a.shape[0]), ca.SX.sym("a1", a.shape[0])
     step = ca.Function("rk4", [x, a0, a1], [_rk4(f, x, a0, a1, 1, dt)])
-    X = np.zeros((K, x0.size))
-    X[0] = x0
-    for k in range(K - 1):
-        X[k + 1] = np.array(step(X[k], a_s[:, k], a_s[:, k + 1]), dtype=float).ravel()
+    X = np.zeros((K, n2))
+    for k in range(K):
+        if k % steps == 0:
+            X[k] = nodes[:, k // steps]
+        else:
+            X[k] = np.array(step(X[k - 1], a_s[:, k - 1], a_s[:, k]), dtype=float).ravel()
     ddq = np.array(f.map(K)(X.T, a_s)[1], dtype=float).T
-    n = x0.size // 2
+    n = n2 // 2
     return Reference(dt * np.arange(K), X[:, :n], X[:, n:], ddq)
