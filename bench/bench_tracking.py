@@ -30,8 +30,8 @@ CASES: dict[str, tuple] = {
                        [({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)], 200),
     "double_cartpole": ({"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1,
                          "ddqd_theta1": 0.5}, [({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)], 200),
-    "acrobot": ({"qd_theta1": 0.05, "qd_theta2": 0.1, "dqd_theta1": 0.2, "dqd_theta2": 0.4, "ddqd_theta2": 1.0},
-                "family", 200, {"de_theta1": 2.0, "de_theta2": 4.0}),
+    "acrobot": ({"qd_theta1": 0.02, "qd_theta2": 0.04, "dqd_theta1": 0.1, "dqd_theta2": 0.2, "ddqd_theta2": 0.5},
+                "family", 200),
 }
 
 
@@ -114,7 +114,7 @@ def _one(name: str) -> dict:
     if moves is None:
         moves = list(sugg.moves)
     elif moves == "family":
-        moves = [(_acrobot_family(0.05), 2.0), (_acrobot_family(0.0), 2.0)]
+        moves = [(_acrobot_family(0.015), 2.0), (_acrobot_family(0.0), 2.0)]
     problem = plants.problem(name)
     if box:
         problem = problem.replace(box={**problem.box, **box[0]})

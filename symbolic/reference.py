@@ -38,6 +38,8 @@ log = logging.getLogger(__name__)
 FEASIBILITY_TOL = 1e-8
 #: a consistency defect above this (relative to 1 + |q|) refuses a reference
 CONSISTENCY_TOL = 1e-7
+#: the planner's integration step (the samples are finer when the closed loop needs it)
+PLAN_STEP = 1e-3
 
 
 @dataclass(frozen=True)
@@ -259,10 +261,14 @@ def _plan_once(inv: Inversion, f: ca.Function, start: np.ndarray, goal: np.ndarr
     X = opti.variable(n2, intervals + 1)
     A = opti.variable(m, intervals + 1)
     h = dt * steps
-    # one interval = `steps` RK4 steps of dt, the very steps the samples are integrated with afterwards
-    # (_integrate), so the re-integrated reference ends at the goal to IPOPT's tolerance
+    # one interval = RK4 steps of at most PLAN_STEP (a whole number of samples dt each); the samples are
+    # integrated afterwards at dt from every node (_integrate), so they meet the next node to the RK4
+    # error of the planner's step over one interval
+    sub = max(1, int(round(PLAN_STEP / dt)))
+    while steps % sub:
+        sub -= 1
     xs, a0s, a1s = ca.SX.sym("x", n2), ca.SX.sym("a0", m), ca.SX.sym("a1", m)
-    interval = ca.Function("interval", [xs, a0s, a1s], [_rk4(f, xs, a0s, a1s, steps, dt)])
+    interval = ca.Function("interval", [xs, a0s, a1s], [_rk4(f, xs, a0s, a1s, steps // sub, dt * sub)])
     for k in range(intervals):
         opti.subject_to(X[:, k + 1] == interval(X[:, k], A[:, k], A[:, k + 1]))
     opti.subject_to(X[:, 0] == start)
