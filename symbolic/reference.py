@@ -291,7 +291,8 @@ def _plan_once(inv: Inversion, f: ca.Function, start: np.ndarray, goal: np.ndarr
     opti.minimize(ca.sumsqr(A) * h + 1e-2 * ca.sumsqr(dA))
     for k in range(intervals + 1):
         opti.set_initial(X[:, k], start + (goal - start) * k / intervals)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 500, "tol": 1e-10})
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes", "max_iter": 1000, "tol": 1e-10,
+                                                 "hessian_approximation": "limited-memory"})
     try:
         sol = opti.solve()
     except RuntimeError as err:
