@@ -104,7 +104,7 @@ def normalize_box(box: Mapping[str, Any] | None, plant: Plant) -> dict[str, tupl
     return out
 
 
-def parse_range(k: str, v: Any) -> tuple[float, float]:
+def parse_range(k: str, v: Any, what: str = "box entry") -> tuple[float, float]:
     """A box or range entry ``k``: a positive half-width b (meaning [-b, b]) or a finite pair containing 0."""
     try:
         if isinstance(v, bool):
@@ -112,21 +112,21 @@ def parse_range(k: str, v: Any) -> tuple[float, float]:
         if isinstance(v, (int, float)):
             b = float(v)
             if not b > 0:
-                raise BoxError(f"box entry {k!r} = {v!r}: a half-width must be positive")
+                raise BoxError(f"{what} {k!r} = {v!r}: a half-width must be positive")
             lo, hi = -b, b
         else:
             if isinstance(v, (str, bytes)) or len(v) != 2:
                 raise TypeError
             lo, hi = float(v[0]), float(v[1])
     except (TypeError, ValueError):
-        raise BoxError(f"box entry {k!r} = {v!r}: give a half-width or a pair (lower, upper)") from None
+        raise BoxError(f"{what} {k!r} = {v!r}: give a half-width or a pair (lower, upper)") from None
     if not (math.isfinite(lo) and math.isfinite(hi)):
-        raise BoxError(f"box entry {k!r} = {v!r} is not finite; leave a coordinate out of the box to leave it "
-                       "unbounded (nothing in the sector model may then depend on it)")
+        raise BoxError(f"{what} {k!r} = {v!r} is not finite; leave {k!r} out to leave it unbounded (nothing in "
+                       "the sector model may then depend on it)")
     if not lo <= 0.0 <= hi or lo == hi:
-        raise BoxError(f"box entry {k!r} = ({lo:g}, {hi:g}) must be an interval of positive width containing 0")
+        raise BoxError(f"{what} {k!r} = ({lo:g}, {hi:g}) must be an interval of positive width containing 0")
     if max(-lo, hi) > MAX_HALF_WIDTH:
-        raise BoxError(f"box entry {k!r} = ({lo:g}, {hi:g}) exceeds {MAX_HALF_WIDTH:g}; use a physically "
+        raise BoxError(f"{what} {k!r} = ({lo:g}, {hi:g}) exceeds {MAX_HALF_WIDTH:g}; use a physically "
                        "meaningful bound")
     return lo, hi
 

@@ -114,7 +114,7 @@ class TrackingProblem:
             from .errors import BoxError
 
             raise BoxError(f"reference ranges {unknown} are not reference symbols; use {list(inv_names)}")
-        object.__setattr__(self, "ranges", {k: parse_range(k, v) for k, v in self.ranges.items()})
+        object.__setattr__(self, "ranges", {k: parse_range(k, v, "reference range") for k, v in self.ranges.items()})
 
     @cached_property
     def inversion(self) -> Inversion:
