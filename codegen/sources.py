@@ -272,7 +272,8 @@ def double_agreement(ctrl, prog: Program, n: int = 20_000, seed: int = 0) -> dic
     return {"python_rel": float(rel.max()), "measured_n": n}
 
 
-def _status_type(ellipsoid_bit: int) -> tuple[str, int]:
+def status_type_for(ellipsoid_bit: int) -> tuple[str, int]:
+    """The C status type (and its size) that holds bits up to ``ellipsoid_bit``."""
     for top, ctype, size in STATUS_TYPES:
         if ellipsoid_bit <= top:
             return ctype, size
@@ -345,7 +346,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
                                   for j in range(len(body.outputs[nm]))))
     watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
     ebit = ctrl.ellipsoid_bit
-    stype, ssize = _status_type(ebit)
+    stype, ssize = status_type_for(ebit)
     cert = d.certificate
     tau_ok = bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
     tk = CONSTANTS[precision]
@@ -412,7 +413,8 @@ def _env() -> jinja2.Environment:
 ENV = _env()
 
 
-def _context(spec: CSpec, **extra: Any) -> dict[str, Any]:
+def template_context(spec: CSpec, **extra: Any) -> dict[str, Any]:
+    """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``."""
     ctx = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
     ctx.update(macro=spec.macro, api=API, api_table=api_table(), fn={f.name: f for f in API}, nz=len(spec.z),
                bench_file=BENCH_FILE, reference_file=REFERENCE_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
@@ -452,19 +454,19 @@ def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict
     :data:`REFERENCE_FILE`, the hand-written cart-pole law that is the benchmarks' baseline (the
     harness checks that it computes the same torques, so a plant it does not describe is caught).
     """
-    c_text = ENV.get_template("controller.c.j2").render(_context(spec))
+    c_text = ENV.get_template("controller.c.j2").render(template_context(spec))
     timing = spec.timing
     if timing is not None and (timing.get("c_sha256") != hashlib.sha256(c_text.encode()).hexdigest()
                                or timing.get("design_sha256") != spec.sha256):
         timing = None  # measured on other code: not quoted
-    ctx = _context(spec, timing=timing)
+    ctx = template_context(spec, timing=timing)
     out = {}
     for t, fname in file_names(spec).items():
         out[fname] = c_text if t == "controller.c.j2" else ENV.get_template(t).render(ctx)
     if reference:
         out[REFERENCE_FILE] = ENV.get_template("reference.c.j2").render(reference_context(spec))
     if bench:
-        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(_context(spec, with_reference=reference))
+        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(template_context(spec, with_reference=reference))
     return out
 
 
@@ -481,7 +483,7 @@ def reference_context(spec: CSpec) -> dict[str, Any]:
                            f"nonlinearities, parameters {', '.join(REFERENCE_PARAMS)}); {spec.plant!r} does not "
                            "have that shape")
     lit = (lambda v: c_real(float(np.float32(v)), "single")) if spec.precision == "single" else c_float
-    ctx = _context(spec)
+    ctx = template_context(spec)
     ctx.update(p={k: lit(params[k]) for k in REFERENCE_PARAMS}, lit=lit,
                fn_suffix="f" if spec.precision == "single" else "")
     return ctx

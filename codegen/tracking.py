@@ -29,7 +29,7 @@ from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
 from .kernel import build_program, c_real, emit_c
 from .precision import trig_error
-from .sources import ENV, GENERATOR_VERSION, CSpec, StatusBit, _context, _status_type, c_identifier
+from .sources import ENV, GENERATOR_VERSION, CSpec, StatusBit, c_identifier, status_type_for, template_context
 from .trig import CONSTANTS
 
 
@@ -79,7 +79,7 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -
     body = emit_c(prog, prefix, "double", input_name="y")
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w") for j in range(len(body.outputs[nm]))))
     watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
-    stype, ssize = _status_type(tctrl.class_bit)
+    stype, ssize = status_type_for(tctrl.class_bit)
     cert = d.certificate
     box = d.polytope.sector.box
     units = plant.units
@@ -117,6 +117,6 @@ def render_track(spec: CSpec) -> dict[str, str]:
     """``{<plant>_track.c, <plant>_track.h: text}`` (pure function of the spec)."""
     if spec.precision != "double":
         raise CodegenError("the tracking law is generated in double precision only")
-    ctx = _context(spec)
+    ctx = template_context(spec)
     return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
             f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}

@@ -256,6 +256,7 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
 
 def _plan_once(inv: Inversion, f: ca.Function, start: np.ndarray, goal: np.ndarray, duration: float,
                ranges, tau_max, intervals: int, dt: float, steps: int, margin: float) -> Reference:
+    """One multiple-shooting solve of :func:`plan_move` at ``margin``, re-integrated on the grid ``dt``."""
     n2, m = 2 * inv.n, inv.m
     opti = ca.Opti()
     X = opti.variable(n2, intervals + 1)
