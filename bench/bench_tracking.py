@@ -4,9 +4,10 @@ the cart-pole the generated C against the Python law and its latency against the
 
 Plants: the cart-pole (its cart 0.3 m in 2 s and back) and the pendubot (a swing of the actuated shoulder
 along its equilibria) with 1,000 runs; set-point changes along the family of equilibria of the Furuta
-pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart) and the acrobot
-(its one-parameter family) with 200 runs.  Each plant runs in its own process (time limit 900 s).
-Writes ``OUT/tracking.json``.
+pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart), the 3-link arm
+with a free wrist (links 1 and 2 anywhere with link 3 upright) and the acrobot (its one-parameter
+family) with 200 runs.  Each plant runs in its own process (time limit 900 s).  Writes
+``OUT/tracking.json`` (rows of plants not run this time are kept).
 """
 
 from __future__ import annotations
@@ -24,12 +25,10 @@ from pathlib import Path
 CASES: dict[str, tuple] = {
     "cartpole": (None, None, 1000),
     "pendubot": (None, None, 1000),
-    "furuta": ({"qd_alpha": 0.03, "dqd_alpha": 0.2, "ddqd_alpha": 0.5, "dqd_phi": 0.3},
-               [({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)], 200, {"de_phi": 1.5, "de_alpha": 1.5}),
-    "reaction_wheel": ({"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
-                       [({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)], 200),
-    "double_cartpole": ({"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1,
-                         "ddqd_theta1": 0.5}, [({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)], 200),
+    "furuta": (None, None, 200),
+    "reaction_wheel": (None, None, 200),
+    "double_cartpole": (None, None, 200),
+    "arm3_aap": (None, None, 200),
     "acrobot": ({"qd_theta1": 0.02, "qd_theta2": 0.04, "dqd_theta1": 0.1, "dqd_theta2": 0.2, "ddqd_theta2": 0.5},
                 "family", 200),
 }
@@ -116,8 +115,9 @@ def _one(name: str) -> dict:
     elif moves == "family":
         moves = [(_acrobot_family(0.015), 2.0), (_acrobot_family(0.0), 2.0)]
     problem = plants.problem(name)
+    box = box[0] if box else (dict(sugg.box) if sugg else {})
     if box:
-        problem = problem.replace(box={**problem.box, **box[0]})
+        problem = problem.replace(box={**problem.box, **box})
     tp = TrackingProblem(problem, ranges)
     row: dict = {"plant": name, "ranges": {k: list(v) for k, v in tp.ranges.items()},
                  "moves": [[g, s] for g, s in moves]}
@@ -223,6 +223,11 @@ def main(argv: list[str] | None = None) -> int:
                              f"p = {row['p']}, certified {row['certified']}, mu {row['mu']}, design "
                              f"{row['design_s']:.1f} s, MC {mc.get('n')} runs: {mc.get('violations')} violations"),
               flush=True)
+    old = args.out / "tracking.json"
+    if old.exists():                                # keep the rows of the plants not run this time
+        done = {r["plant"] for r in rows}
+        rows = [r for r in json.loads(old.read_text()).get("rows", []) if r.get("plant") not in done] + rows
+        rows.sort(key=lambda r: list(CASES).index(r["plant"]) if r.get("plant") in CASES else len(CASES))
     cp = next((r for r in rows if r["plant"] == "cartpole" and "monte_carlo" in r), None)
     goals = {
         "cart-pole: 0.3 m in 2 s and back, certified, 1,000 runs with 0 violations":

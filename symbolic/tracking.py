@@ -424,6 +424,9 @@ class TrackingSuggestion:
     ranges: Mapping[str, float | tuple[float, float]]
     moves: tuple[tuple[Mapping[str, float], float], ...]
     note: str = ""
+    #: entries of the error box that replace the stabilization problem's (a smaller one leaves room for the
+    #: feed-forward within tau_max)
+    box: Mapping[str, float] = field(default_factory=dict)
 
 
 #: the reference classes and moves the library suggests (the cart-pole's is the issue's: 0.3 m in 2 s and back)
@@ -436,4 +439,19 @@ SUGGESTED_TRACKING: dict[str, TrackingSuggestion] = {
         {"qd_theta1": 0.05, "qd_theta2": 0.05, "dqd_theta1": 0.3, "dqd_theta2": 0.3, "ddqd_theta1": 1.0},
         (({"theta1": 0.04, "theta2": -0.04}, 2.0), ({"theta1": 0.0, "theta2": 0.0}, 2.0)),
         "a swing of the actuated shoulder along the equilibria (theta1, -theta1), the elbow link upright"),
+    "furuta": TrackingSuggestion(
+        {"qd_alpha": 0.03, "dqd_alpha": 0.2, "ddqd_alpha": 0.5, "dqd_phi": 0.3},
+        (({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)),
+        "the arm turned 0.2 rad and back while the pendulum balances", {"de_phi": 1.5, "de_alpha": 1.5}),
+    "reaction_wheel": TrackingSuggestion(
+        {"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
+        (({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)), "the wheel turned 1 rad and back, the pendulum upright"),
+    "double_cartpole": TrackingSuggestion(
+        {"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1, "ddqd_theta1": 0.5},
+        (({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)), "the cart moved 0.1 m and back, both poles balanced"),
+    "arm3_aap": TrackingSuggestion(
+        {**{f"qd_q{k}": 0.02 for k in (1, 2, 3)}, **{f"dqd_q{k}": 0.1 for k in (1, 2, 3)},
+         "ddqd_q1": 0.3, "ddqd_q2": 0.3},
+        (({"q1": 0.015, "q2": -0.005, "q3": -0.01}, 2.0), ({"q1": 0.0, "q2": 0.0, "q3": 0.0}, 2.0)),
+        "shoulder and elbow moved along the equilibria q1 + q2 + q3 = 0, the free wrist's link upright"),
 }

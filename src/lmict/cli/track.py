@@ -156,6 +156,8 @@ def cmd_track(args: argparse.Namespace) -> int:
         raise CommandLineError("give --move or --reference, not both")
     problem = problem_of(args)
     sugg = SUGGESTED_TRACKING.get(args.plant) if isinstance(args.plant, str) else None
+    if sugg and sugg.box and not args.box:       # the suggestion's error box, unless the user gave one
+        problem = problem.replace(box={**problem.box, **sugg.box})
     inv_names = TrackingProblem(problem).inversion.ref_names
     ranges = dict(sugg.ranges) if sugg else {}
     if args.ranges:
