@@ -12,6 +12,7 @@ from lmict.symbolic.errors import BoxError, InfeasibleReferenceError
 from lmict.symbolic.inversion import partial_inversion
 from lmict.symbolic.reference import Reference, check_reference, plan_move
 from lmict.symbolic.tracking import (
+    SUGGESTED_TRACKING,
     TrackingController,
     TrackingProblem,
     claims_at,
@@ -212,3 +213,14 @@ def test_a_step_too_coarse_for_the_closed_loop_is_refused_not_reported_as_violat
     coarse = Reference(move.t[::100], move.q[::100], move.dq[::100], move.ddq[::100])      # dt = 0.1 s
     with pytest.raises(SimulationError, match="too coarse"):
         simulate_tracking(ctrl, [coarse], np.zeros((2, 4)))
+
+
+@pytest.mark.parametrize("name", sorted(SUGGESTED_TRACKING))
+def test_every_tracking_suggestion_names_real_symbols_and_ends_at_rest_at_the_start(name):
+    """The suggestions are data: their ranges are reference symbols of the plant, their moves name its
+    coordinates and come back to the origin (designs and Monte Carlo of every one: bench_tracking)."""
+    s = SUGGESTED_TRACKING[name]
+    tp = TrackingProblem(plants.problem(name).replace(box={**plants.problem(name).box, **s.box}), s.ranges)
+    assert set(tp.ranges) <= set(tp.inversion.ref_names)
+    assert all(set(goal) <= set(tp.problem.plant.names) for goal, _ in s.moves)
+    assert all(v == 0.0 for v in s.moves[-1][0].values()) and s.note
