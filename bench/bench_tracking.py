@@ -167,7 +167,23 @@ def _one(name: str) -> dict:
             build_shared([tmpd / "c" / "cartpole_track.c"], tmpd / "c" / "build")
             row["c"] = _c_agreement(ctrl, tmpd / "c" / "build" / "libcartpole_track.so")
             row["latency"] = _latency(controller_for(problem), ctrl, tmpd)
+        row["embedded"] = _embedded(controller_for(problem), ctrl)
     return row
+
+
+def _embedded(ctrl, tctrl) -> dict | None:
+    """Instructions per call on QEMU's Cortex-M7 (double FPU): the tracking law against the stabilizing one,
+    both generated, in the same harness (None without the ARM tools)."""
+    from lmict.codegen import embedded
+    from lmict.codegen.tracking import run_track_embedded
+
+    if embedded.missing_tools():
+        return None
+    trk = run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n=1000)
+    stab = embedded.run_embedded(ctrl, ("cortex-m7",), n_box=1000)
+    m7 = next(t for t in trk["targets"] if t["target"] == "cortex-m7")
+    s7 = stab["targets"][0]["generated"]["box"]
+    return {"tracking": trk["targets"], "stabilizing_m7_box": s7, "ratio_m7_max": m7["box"]["max"] / s7["max"]}
 
 
 def _c_agreement(ctrl, so: Path) -> dict:
@@ -235,6 +251,10 @@ def main(argv: list[str] | None = None) -> int:
                                       and abs(cp["reference"]["ranges"]["qd_x"][1] - 0.3) < 0.05 else "MISSED"),
         "cart-pole: C tracking law = Python to 1e-12":
             "n/a" if cp is None or "c" not in cp else ("ok" if cp["c"]["max_rel_vs_python"] <= 1e-12 else "MISSED"),
+        "cart-pole: C tracking law on the Cortex-M7 runs one instruction count in the certified set":
+            "n/a" if cp is None or not cp.get("embedded") else (
+                "ok" if next(t for t in cp["embedded"]["tracking"] if t["target"] == "cortex-m7")["box"]["distinct"]
+                == 1 else "MISSED"),
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),

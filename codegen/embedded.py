@@ -483,3 +483,41 @@ def save(res: dict, path: str | Path, *, counts: bool = True) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(save_text(res, counts=counts))
     return p
+
+
+def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.ndarray, in_box: np.ndarray,
+                     work: Path, plugin: Path, cc: str | None = None) -> dict:
+    """The tracking law ``<plant>_track`` on one target: called through a one-vector adapter
+    (``track-adapter.c.j2``: y = [x; xd; ddqd], a few instructions more than the law itself), compared bit
+    for bit with the host build, its instructions counted per call."""
+    name = "lmict_track_adapter"
+    folder = work / f"{target.name}-track"
+    folder.mkdir(parents=True, exist_ok=True)
+    for fname, text in files.items():
+        (folder / fname).write_text(text)
+    ctx = {"generator": GENERATOR_VERSION, "name": name, "macro": name.upper(), "real": "double",
+           "precision": "double", "law": f"{name}_control", "law_name": tspec.name, "law_macro": tspec.macro,
+           "states": [[_c_literal(float(v), "double") for v in row] for row in states]}
+    (folder / f"{name}.h").write_text(ENV.get_template("track-adapter.h.j2").render(ctx))
+    (folder / f"{name}.c").write_text(ENV.get_template("track-adapter.c.j2").render(ctx))
+    (folder / "lmict-harness.c").write_text(ENV.get_template("harness.c.j2").render(ctx))
+    (folder / "lmict-startup.c").write_text(ENV.get_template("startup.c.j2").render(ctx))
+    (folder / "lmict-call.S").write_text(ENV.get_template("lmict-call.S.j2").render(ctx))
+    (folder / "lmict-mps2.ld").write_text(ENV.get_template("mps2.ld.j2").render(ctx))
+    lb = LawBuild(folder, f"{name}.c", f"{name}_control", (f"{name}.o",))
+    elf, sizes = _firmware(lb, target)
+    counts_file = folder / "counts.txt"
+    out = _qemu(elf, target, plugin, counts_file)
+    n, nu = len(states), tspec.nu
+    st_t, tau_t, stack = _parse_output(out, n, nu)
+    st_h, tau_h, _ = _parse_output(_host(lb, cc), n, nu)
+    counts = np.array([int(v) for v in counts_file.read_text().splitlines() if v.strip().isdigit()], np.int64)
+    if len(counts) != n:
+        raise CodegenError(f"the QEMU plugin counted {len(counts)} calls for {n} states")
+    S_t, T_t = _decode(st_t, tau_t, "double", tspec.status_size)
+    S_h, T_h = _decode(st_h, tau_h, "double", tspec.status_size)
+    if not (np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)):
+        raise CodegenError(f"{target.name}: the tracking law differs from its host build")
+    return {"law": "tracking", "box": _stats(counts[in_box]), "outside": _stats(counts[~in_box]),
+            "all": _stats(counts), "stack_bytes": int(stack), "code_law_bytes": sizes["law"],
+            "host_match": "bit-identical", "statuses": S_h.tolist()}

@@ -120,3 +120,49 @@ def render_track(spec: CSpec) -> dict[str, str]:
     ctx = template_context(spec)
     return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
             f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}
+
+
+def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """States y = [x; xd; ddqd] for the embedded timing: n in the certified set (errors in the ellipsoid,
+    references in the class) and n / 4 outside it; with the mask of those whose Python status is 0."""
+    from ..symbolic.tracking import ellipsoid_starts
+
+    inv = tctrl.inversion
+    rng = np.random.default_rng(seed)
+    lo = np.array([r[0] for r in tctrl.ranges])
+    hi = np.array([r[1] for r in tctrl.ranges])
+    lo, hi = np.where(np.isfinite(lo), lo, -1.0), np.where(np.isfinite(hi), hi, 1.0)
+    k = n + n // 4
+    rho = rng.uniform(lo, hi, (k, lo.size))
+    E = ellipsoid_starts(tctrl.design.P, k, rng)
+    rho[n:] *= 1.5
+    E[n:] *= 1.5
+    X = rho[:, :tctrl.nx] - E @ inv.Pi
+    ddq = np.zeros((k, inv.n))
+    ddq[:, list(inv.cols_c)] = rho[:, tctrl.nx:]
+    Y = np.hstack([X, rho[:, :tctrl.nx], ddq])
+    return Y, tctrl.evaluate(X, rho)["status"] == 0
+
+
+def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000, seed: int = 0,
+                       cc: str | None = None) -> dict:
+    """Instructions per call of the C tracking law on QEMU's Cortex-M boards (double precision: the M7's
+    FPU has it, the M4F computes it in software), bit-identical to the host build."""
+    import tempfile
+    from pathlib import Path
+
+    from .embedded import TARGETS, build_plugin, require_tools, run_tracking_law
+
+    require_tools()
+    spec = make_track_spec(tctrl)
+    files = render_track(spec)
+    Y, in_box = tracking_states(tctrl, n, seed)
+    out = {"plant": tctrl.plant.name, "states": {"n": int(len(Y)), "certified_set": int(in_box.sum())},
+           "targets": []}
+    with tempfile.TemporaryDirectory(prefix="lmict-track-embedded-") as tmp:
+        plugin = build_plugin(Path(tmp) / "plugin", cc)
+        for t in targets:
+            res = run_tracking_law(spec, files, TARGETS[t], Y, in_box, Path(tmp), plugin, cc)
+            res.pop("statuses")
+            out["targets"].append({"target": t, **res})
+    return out

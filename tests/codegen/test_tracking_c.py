@@ -106,3 +106,19 @@ def test_tracking_c_is_strict_clean_regenerated_byte_for_byte_and_branch_free(tr
 
     bad, external, n = branches_and_calls(disassembly(obj), "cartpole_track")
     assert n > 50 and bad == [] and external == set(), (bad, external)
+
+
+def test_tracking_law_on_the_cortex_m7_is_bit_identical_and_branch_free(tracking):
+    """On QEMU's Cortex-M7 (double FPU): every status and tau equals the host build, and every state of the
+    certified set runs the same number of instructions (skipped, with the reason, without the ARM tools)."""
+    from lmict.codegen import embedded
+    from lmict.codegen.tracking import run_track_embedded
+
+    missing = embedded.missing_tools()
+    if missing:
+        pytest.skip("embedded timing needs " + ", ".join(missing))
+    tp, ctrl, files, d, call = tracking
+    res = run_track_embedded(ctrl, targets=("cortex-m7",), n=40)
+    m7 = res["targets"][0]
+    assert m7["host_match"] == "bit-identical" and m7["box"]["n"] >= 30
+    assert m7["all"]["distinct"] == 1 and 100 < m7["box"]["max"] < 5000
