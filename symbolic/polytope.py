@@ -171,4 +171,4 @@ def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
         Bz = (H @ Bv).reshape(-1, n2, m)
         model = np.einsum("kij,kj->ki", Az, E[sl, :n2]) + np.einsum("kij,kj->ki", Bz, U[sl])
         err[sl] = np.abs(model - true[sl]).max(axis=1) / (1.0 + np.abs(true[sl]).max(axis=1))
-    return float(max(err.max(), exactness_residual(sm, sm.box, 1000)[0]))
+    return float(max(err.max(), exactness_residual(sm, sm.box, 1000, seed=seed + 1)[0]))

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import logging
 import math
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -414,7 +415,10 @@ def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *
         raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
     check_operations(inv)
     sm = _auto(inv, box) if user is None else _user(inv, box, user)
-    res, where = exactness_residual(sm, box, check_points)
+    # the search's points depend on the problem (plant, split, box), not on the run: a design file made twice
+    # is the same file (the search is no proof either way; exactness is by construction or proved above)
+    seed = zlib.crc32(f"{inv.plant.name}|{inv.state_names}|{box}".encode())
+    res, where = exactness_residual(sm, box, check_points, seed=seed)
     if not res <= SAMPLE_TOL:
         raise FactorizationError(
             f"the {sm.mode} factorization of {inv.plant.name!r} misses the error dynamics (10) by {res:.3e} "
