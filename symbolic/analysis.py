@@ -61,14 +61,19 @@ def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
     f = formulation_of(poly, spec)
     spec.check_sizes(n2, m)
-    X = np.asarray(X, dtype=float)
-    if X.shape != (n2, n2) or not np.all(np.isfinite(X)):
-        raise DesignSpecError(f"analysis: X must be a finite {n2} x {n2} matrix (P^-1), got shape {X.shape}")
+    try:
+        X = np.asarray(X, dtype=float)
+        gains = tuple(np.asarray(Fj, dtype=float) for Fj in F)
+    except (TypeError, ValueError):
+        raise DesignSpecError("analysis: X and the gains must be arrays of numbers") from None
+    if X.shape != (n2, n2):
+        raise DesignSpecError(f"analysis: X (P^-1) must be {n2} x {n2}, got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise DesignSpecError("analysis: X has NaN or infinite entries")
     if not np.array_equal(X, X.T):
         raise DesignSpecError("analysis: X must be exactly symmetric (it is P^-1); symmetrize it first")
     if np.linalg.eigvalsh(X)[0] <= 0:
         raise DesignSpecError("analysis: X must be positive definite (it is P^-1)")
-    gains = tuple(np.asarray(Fj, dtype=float) for Fj in F)
     if len(gains) != f.r_gains or any(Fj.shape != (m, n2) or not np.all(np.isfinite(Fj)) for Fj in gains):
         raise DesignSpecError(f"analysis: {f.describe()} needs {f.r_gains} finite gain(s) of shape {m} x {n2}, "
                               f"got {[Fj.shape for Fj in gains]}")

@@ -55,12 +55,14 @@ def test_analysis_refuses_what_does_not_hold(chain):
 
 
 @pytest.mark.parametrize("mutate,phrase", [
-    (lambda X, F: (X[:-1, :-1], [F]), "finite 8 x 8"),
+    (lambda X, F: (X[:-1, :-1], [F]), r"must be 8 x 8, got shape \(7, 7\)"),
+    (lambda X, F: ("abc", [F]), "arrays of numbers"),
     (lambda X, F: (X + np.triu(np.full_like(X, 1e-9), 1), [F]), "exactly symmetric"),
     (lambda X, F: (-X, [F]), "positive definite"),
     (lambda X, F: (X, [F, F]), "needs 1 finite gain"),
     (lambda X, F: (X, [np.full_like(F, np.nan)]), "needs 1 finite gain"),
-    (lambda X, F: (np.where(X == X.max(), np.inf, X), [F]), "finite 8 x 8"),
+    (lambda X, F: (np.where(X == X.max(), np.inf, X), [F]), "NaN or infinite"),
+    (lambda X, F: (np.full_like(X, np.nan), [F]), "NaN or infinite"),
 ])
 def test_bad_candidates_are_named_errors(chain, mutate, phrase):
     whole, poly, sub, X, F, _ = chain
