@@ -137,8 +137,13 @@ def _one(name: str) -> dict:
     ref = _plan(inv, moves, tp.ranges, tau, dt)
     row["plan_s"] = time.perf_counter() - t0
     chk = check_reference(inv, ref, tp.ranges)
+    k1 = int(round(moves[0][1] / dt))                       # the first move's end: at its goal, at rest?
+    goal1 = np.zeros(2 * inv.n)
+    for c, v in moves[0][0].items():
+        goal1[inv.plant.names.index(c)] = v
     row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
-                        "duration_s": float(ref.t[-1])}
+                        "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
+                            np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
     rng = np.random.default_rng(1)
     refs = [ref]
     for _ in range(8):
@@ -248,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     goals = {
         "cart-pole: 0.3 m in 2 s and back, certified, 1,000 runs with 0 violations":
             "n/a" if cp is None else ("ok" if cp["monte_carlo"]["violations"] == 0 and cp["monte_carlo"]["n"] >= 1000
-                                      and abs(cp["reference"]["ranges"]["qd_x"][1] - 0.3) < 0.05 else "MISSED"),
+                                      and cp["reference"].get("first_goal_error", 1.0) <= 1e-6 else "MISSED"),
         "cart-pole: C tracking law = Python to 1e-12":
             "n/a" if cp is None or "c" not in cp else ("ok" if cp["c"]["max_rel_vs_python"] <= 1e-12 else "MISSED"),
         "cart-pole: C tracking law on the Cortex-M7 runs one instruction count in the certified set":

@@ -326,22 +326,31 @@ def _stats(counts: np.ndarray) -> dict:
             "max": int(counts.max()), "distinct": int(len(np.unique(counts)))}
 
 
-def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, plugin: Path,
-            cc: str | None = None, in_box: np.ndarray | None = None) -> dict:
-    """Build and run one law on one target; compare with the host build; return its figures.  ``in_box``
-    (default: from this law's host statuses) says which states count as in the box."""
-    lb = _write_sources(spec, work / f"{target.name}-{spec.precision}-{which}", states, which)
+def _run_counted(lb: LawBuild, target: Target, plugin: Path, n: int, nu: int, precision: str, status_size: int,
+                 cc: str | None):
+    """Build the firmware, run it on QEMU with the counting plugin and the harness on the host: the target's
+    and the host's statuses and taus, the instruction count per call, the stack and the code sizes."""
     elf, sizes = _firmware(lb, target)
     counts_file = lb.folder / "counts.txt"
     out = _qemu(elf, target, plugin, counts_file)
-    n, nu = len(states), spec.nu
     st_t, tau_t, stack = _parse_output(out, n, nu)
     st_h, tau_h, _ = _parse_output(_host(lb, cc), n, nu)
     counts = np.array([int(v) for v in counts_file.read_text().splitlines() if v.strip().isdigit()], np.int64)
     if len(counts) != n:
         raise CodegenError(f"the QEMU plugin counted {len(counts)} calls for {n} states")
-    S_t, T_t = _decode(st_t, tau_t, spec.precision, spec.status_size)
-    S_h, T_h = _decode(st_h, tau_h, spec.precision, spec.status_size)
+    S_t, T_t = _decode(st_t, tau_t, precision, status_size)
+    S_h, T_h = _decode(st_h, tau_h, precision, status_size)
+    return S_t, T_t, S_h, T_h, counts, stack, sizes
+
+
+def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, plugin: Path,
+            cc: str | None = None, in_box: np.ndarray | None = None) -> dict:
+    """Build and run one law on one target; compare with the host build; return its figures.  ``in_box``
+    (default: from this law's host statuses) says which states count as in the box."""
+    lb = _write_sources(spec, work / f"{target.name}-{spec.precision}-{which}", states, which)
+    n = len(states)
+    S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, n, spec.nu, spec.precision,
+                                                            spec.status_size, cc)
     if which == "generated":
         same = np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)
         tau_diff = 0.0 if same else float("nan")
@@ -505,17 +514,8 @@ def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.nd
     (folder / "lmict-call.S").write_text(ENV.get_template("lmict-call.S.j2").render(ctx))
     (folder / "lmict-mps2.ld").write_text(ENV.get_template("mps2.ld.j2").render(ctx))
     lb = LawBuild(folder, f"{name}.c", f"{name}_control", (f"{name}.o",))
-    elf, sizes = _firmware(lb, target)
-    counts_file = folder / "counts.txt"
-    out = _qemu(elf, target, plugin, counts_file)
-    n, nu = len(states), tspec.nu
-    st_t, tau_t, stack = _parse_output(out, n, nu)
-    st_h, tau_h, _ = _parse_output(_host(lb, cc), n, nu)
-    counts = np.array([int(v) for v in counts_file.read_text().splitlines() if v.strip().isdigit()], np.int64)
-    if len(counts) != n:
-        raise CodegenError(f"the QEMU plugin counted {len(counts)} calls for {n} states")
-    S_t, T_t = _decode(st_t, tau_t, "double", tspec.status_size)
-    S_h, T_h = _decode(st_h, tau_h, "double", tspec.status_size)
+    S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, len(states), tspec.nu, "double",
+                                                            tspec.status_size, cc)
     if not (np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)):
         raise CodegenError(f"{target.name}: the tracking law differs from its host build")
     return {"law": "tracking", "box": _stats(counts[in_box]), "outside": _stats(counts[~in_box]),
