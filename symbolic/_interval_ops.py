@@ -7,7 +7,8 @@ code:
   of shape ``(K,)``), rounded outward;
 * float kernels ``(x, y) -> value`` reproducing CasADi's double semantics (used to sample
   attained values);
-* arb kernels (python-flint balls) used as a rigorous high-precision reference.
+* arb kernels (python-flint balls) used as a rigorous high-precision reference, in
+  :mod:`symbolic._interval_arb`.
 
 Rounding model
 --------------
@@ -120,12 +121,18 @@ class EvalContext:
 
 def i_add(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     """Interval sum, rounded outward."""
-    return fix_nan(down(x[0] + y[0]), up(x[1] + y[1]))
+    lo, hi = x[0] + y[0], x[1] + y[1]
+    if np.isnan(lo + hi).any():                      # inf - inf somewhere (rare): the careful path
+        return fix_nan(down(lo), up(hi))
+    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
 
 
 def i_sub(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     """Interval difference, rounded outward."""
-    return fix_nan(down(x[0] - y[1]), up(x[1] - y[0]))
+    lo, hi = x[0] - y[1], x[1] - y[0]
+    if np.isnan(lo + hi).any():
+        return fix_nan(down(lo), up(hi))
+    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
 
 
 def _products(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -136,18 +143,49 @@ def _products(a: FloatArray, b: FloatArray) -> FloatArray:
     return p
 
 
-def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Interval product: hull of the four endpoint products (``0 * inf = 0``)."""
+def _i_mul_careful(x: Interval, y: Interval) -> Interval:
     x0, x1, y0, y1 = np.broadcast_arrays(x[0], x[1], y[0], y[1])
     p = _products(np.stack((x0, x0, x1, x1)), np.stack((y0, y1, y0, y1)))
     return fix_nan(down(np.minimum.reduce(p)), up(np.maximum.reduce(p)))
 
 
+def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
+    """Interval product: hull of the four endpoint products (``0 * inf = 0``).
+
+    The four products are formed once; np.minimum / np.maximum propagate NaN, so a single test on the hull
+    sends the rare rows with ``0 * inf`` (or a NaN operand) to the careful path.
+    """
+    a, b = x
+    c, d = y
+    p1, p2, p3, p4 = a * c, a * d, b * c, b * d
+    lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
+    hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
+    if np.isnan(lo + hi).any():
+        return _i_mul_careful(x, y)
+    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+
+
+def i_mul_const(x: Interval, c: float) -> Interval:
+    """``c * x`` for an exactly known float ``c`` (two products instead of four), rounded outward."""
+    p, q = c * x[0], c * x[1]
+    lo, hi = (p, q) if c >= 0 else (q, p)
+    if np.isnan(lo + hi).any():                      # 0 * inf, or a NaN: the careful path
+        k = np.full_like(x[0], c)
+        return _i_mul_careful(x, (k, k))
+    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+
+
 def i_div(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     """Interval quotient; the divisor must exclude 0."""
     ctx.fail("OP_DIV", (y[0] <= 0) & (y[1] >= 0), y, "division by an interval containing 0")
-    q = [x[0] / y[0], x[0] / y[1], x[1] / y[0], x[1] / y[1]]
-    return fix_nan(down(np.minimum.reduce(q)), up(np.maximum.reduce(q)))
+    a, b = x
+    c, d = y
+    q1, q2, q3, q4 = a / c, a / d, b / c, b / d
+    lo = np.minimum(np.minimum(q1, q2), np.minimum(q3, q4))
+    hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
+    if np.isnan(lo + hi).any():
+        return fix_nan(down(lo), up(hi))
+    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
 
 
 def i_inv(ctx: EvalContext, x: Interval) -> Interval:
@@ -550,85 +588,3 @@ FLOAT_BINARY: dict[int, Callable[[FloatArray, FloatArray], FloatArray]] = {
     _op("OP_OR"): lambda x, y: _b((x != 0) | (y != 0)),
     _op("OP_IF_ELSE_ZERO"): lambda c, x: np.where(c != 0, x, 0.0),
 }
-
-# -------------------------------------------------------------------------- arb kernels
-
-
-def _arb_truth(c: Any, op: str) -> bool:
-    if c.is_zero():
-        return False
-    if not c.contains(0):
-        return True
-    raise IntervalDomainError(f"{op}: cannot decide the truth of the ball {c} at this precision")
-
-
-def _arb_cmp(op: str, x: Any, y: Any) -> Any:
-    import flint
-
-    if op == "OP_EQ":
-        if x.is_exact() and y.is_exact():
-            return flint.arb(1 if x == y else 0)
-        if not x.overlaps(y):
-            return flint.arb(0)
-    elif op == "OP_NE":
-        return flint.arb(1) - _arb_cmp("OP_EQ", x, y)
-    else:
-        strict = op == "OP_LT"
-        if (x < y) if strict else (x <= y):
-            return flint.arb(1)
-        if (x >= y) if strict else (x > y):
-            return flint.arb(0)
-    raise IntervalDomainError(f"{op}: cannot decide {x} vs {y} at this precision")
-
-
-def _arb_pow(x: Any, p: Any) -> Any:
-    if p.is_exact() and p.is_integer():
-        return x ** int(p.unique_fmpz())
-    return x**p
-
-
-def arb_unary(op: int, x: Any) -> Any:
-    """Apply unary op ``op`` to the arb ball ``x``."""
-    import flint
-
-    name = op_name(op)
-    table: dict[str, Callable[[Any], Any]] = {
-        "OP_NEG": lambda t: -t, "OP_TWICE": lambda t: 2 * t, "OP_INV": lambda t: 1 / t,
-        "OP_SQ": lambda t: t * t, "OP_SQRT": lambda t: t.sqrt(), "OP_FABS": abs,
-        "OP_EXP": lambda t: t.exp(), "OP_EXPM1": lambda t: t.expm1(),
-        "OP_LOG": lambda t: t.log(), "OP_LOG1P": lambda t: t.log1p(),
-        "OP_SIN": lambda t: t.sin(), "OP_COS": lambda t: t.cos(), "OP_TAN": lambda t: t.tan(),
-        "OP_ATAN": lambda t: t.atan(), "OP_ASIN": lambda t: t.asin(),
-        "OP_ACOS": lambda t: t.acos(), "OP_TANH": lambda t: t.tanh(),
-        "OP_SINH": lambda t: t.sinh(), "OP_COSH": lambda t: t.cosh(),
-        "OP_ASINH": lambda t: t.asinh(), "OP_ACOSH": lambda t: t.acosh(),
-        "OP_ATANH": lambda t: t.atanh(), "OP_SIGN": lambda t: t.sgn(),
-        "OP_FLOOR": lambda t: t.floor(), "OP_CEIL": lambda t: t.ceil(),
-        "OP_NOT": lambda t: flint.arb(0 if _arb_truth(t, "OP_NOT") else 1),
-    }
-    if name not in table:
-        raise IntervalDomainError(f"{name}: unsupported operation in the arb point evaluator")
-    return table[name](x)
-
-
-def arb_binary(op: int, x: Any, y: Any) -> Any:
-    """Apply binary op ``op`` to the arb balls ``x`` and ``y``."""
-    import flint
-
-    name = op_name(op)
-    if name in ("OP_LT", "OP_LE", "OP_EQ", "OP_NE"):
-        return _arb_cmp(name, x, y)
-    table: dict[str, Callable[[Any, Any], Any]] = {
-        "OP_ADD": lambda a, b: a + b, "OP_SUB": lambda a, b: a - b,
-        "OP_MUL": lambda a, b: a * b, "OP_DIV": lambda a, b: a / b,
-        "OP_FMIN": lambda a, b: a.min(b), "OP_FMAX": lambda a, b: a.max(b),
-        "OP_POW": _arb_pow, "OP_CONSTPOW": _arb_pow,
-        "OP_HYPOT": lambda a, b: (a * a + b * b).sqrt(),
-        "OP_ATAN2": lambda a, b: flint.arb.atan2(a, b),
-        "OP_AND": lambda a, b: flint.arb(int(_arb_truth(a, name) and _arb_truth(b, name))),
-        "OP_OR": lambda a, b: flint.arb(int(_arb_truth(a, name) or _arb_truth(b, name))),
-        "OP_IF_ELSE_ZERO": lambda c, b: b if _arb_truth(c, name) else flint.arb(0),
-    }
-    if name not in table:
-        raise IntervalDomainError(f"{name}: unsupported operation in the arb point evaluator")
-    return table[name](x, y)

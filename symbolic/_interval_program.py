@@ -21,6 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ._interval_arb import arb_binary, arb_unary
 from ._interval_ops import (
     FLOAT_BINARY,
     FLOAT_UNARY,
@@ -30,9 +31,8 @@ from ._interval_ops import (
     EvalContext,
     FloatArray,
     Interval,
-    arb_binary,
-    arb_unary,
     i_constpow,
+    i_mul_const,
     op_name,
 )
 from .errors import BoxError, IntervalDomainError
@@ -44,6 +44,7 @@ _OP_OUTPUT = int(ca.OP_OUTPUT)
 _OP_CONST = int(ca.OP_CONST)
 _OP_CONSTPOW = int(ca.OP_CONSTPOW)
 _OP_POW = int(ca.OP_POW)
+_OP_MUL = int(ca.OP_MUL)
 
 
 @dataclass(frozen=True)
@@ -177,6 +178,10 @@ class IntervalProgram:
                     x = w[ins.inp[0]]
                     if op == _OP_CONSTPOW or (op == _OP_POW and ins.inp[1] in consts):
                         val = i_constpow(ctx, x, consts[ins.inp[1]])  # type: ignore[arg-type]
+                    elif op == _OP_MUL and ins.inp[1] in consts:
+                        val = i_mul_const(x, consts[ins.inp[1]])  # type: ignore[arg-type]
+                    elif op == _OP_MUL and ins.inp[0] in consts:
+                        val = i_mul_const(w[ins.inp[1]], consts[ins.inp[0]])  # type: ignore[arg-type]
                     elif op in INTERVAL_UNARY:
                         val = INTERVAL_UNARY[op](ctx, x)  # type: ignore[arg-type]
                     else:

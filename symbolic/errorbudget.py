@@ -66,7 +66,9 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
         d = ca.jacobian(d, ebar[k])
     # one natural interval evaluation over the thin slab |x| <= delta: crude, rigorous, and ample since the
     # remainder is multiplied by delta^(K+1)/(K+2)! ~ 1e-23; subdivided only when that is not finite
-    prog = IntervalProgram.from_function(ca.Function("d", [ebar], [ca.densify(d)]))
+    # common subexpressions shared (an exact rewrite of the same graph: 547 instead of 3,307 operations for the
+    # cart-pole's sixth derivative), so the one interval evaluation is cheap
+    prog = IntervalProgram.from_function(ca.Function("d", [ebar], [ca.densify(d)], {"cse": True}))
     lo_a, hi_a = np.array(lo, float), np.array(hi, float)
     used = sorted(prog.used_inputs())
     if any(not (math.isfinite(lo_a[i]) and math.isfinite(hi_a[i])) for i in used):

@@ -130,8 +130,9 @@ class _Bounder:
             # face of the maximum: x_j = hi_j where increasing, lo_j where decreasing
             top = np.where(u_, h, np.where(d_, l, l)), np.where(u_, h, np.where(d_, l, h))
             bot = np.where(u_, l, np.where(d_, h, l)), np.where(u_, l, np.where(d_, h, h))
-            _, t_hi, *_ = self._mean_value(*top)
-            b_lo, *_ = self._mean_value(*bot)
+            n_r = rows.size                    # both faces in one evaluation (the cost is per operation)
+            fb_lo, fb_hi, *_ = self._mean_value(np.vstack([top[0], bot[0]]), np.vstack([top[1], bot[1]]))
+            t_hi, b_lo = fb_hi[:n_r], fb_lo[n_r:]
             f_hi[rows] = np.minimum(f_hi[rows], t_hi)
             f_lo[rows] = np.maximum(f_lo[rows], b_lo)
         with np.errstate(all="ignore"):
@@ -140,14 +141,21 @@ class _Bounder:
         return f_lo, f_hi, score
 
     def _mean_value(self, lo: np.ndarray, hi: np.ndarray):
-        f_lo, f_hi, _ = self.prog.evaluate(lo, hi)
-        f_lo, f_hi = f_lo[:, 0], f_hi[:, 0]
         if self.grad is None:
-            return f_lo, f_hi, None, None, None
+            f_lo, f_hi, _ = self.prog.evaluate(lo, hi)
+            return f_lo[:, 0], f_hi[:, 0], None, None, None
+        k = lo.shape[0]
         mid = lo + 0.5 * (hi - lo)
         mid = np.clip(mid, lo, hi)
+        # the boxes and their midpoints in one evaluation; a domain failure on a box (not on a midpoint) is
+        # an error, raised by the strict evaluation of the failing boxes alone
+        a_lo, a_hi, a_bad = self.prog.evaluate(np.vstack([lo, mid]), np.vstack([hi, mid]), strict=False)
+        if np.any(a_bad[:k]):
+            bad_rows = np.flatnonzero(a_bad[:k])
+            self.prog.evaluate(lo[bad_rows], hi[bad_rows])
+        f_lo, f_hi = a_lo[:k, 0], a_hi[:k, 0]
+        m_lo, m_hi, bad_m = a_lo[k:], a_hi[k:], a_bad[k:]
         g_lo, g_hi, bad = self.grad.evaluate(lo, hi, strict=False)
-        m_lo, m_hi, bad_m = self.prog.evaluate(mid, mid, strict=False)
         c: Interval = (m_lo[:, 0], m_hi[:, 0])
         ctx = EvalContext(lo.shape[0], strict=False)
         with np.errstate(all="ignore"):

@@ -27,7 +27,7 @@ from .bounds import SectorBounds
 from .errors import MembershipError
 from .fmt import format_matrix
 from .intervals import IntervalProgram
-from .sector import SectorModel, check_points_for, exactness_residual
+from .sector import SectorModel, check_points_for, evaluate_points, exactness_residual
 
 log = logging.getLogger(__name__)
 
@@ -92,6 +92,8 @@ class Polytope:
     def memberships(self, ebar: np.ndarray) -> np.ndarray:
         """h at points (k, 2n) -> (k, r)."""
         E = np.atleast_2d(np.asarray(ebar, float))
+        if self.r <= 64:                      # few outputs: vectorized over the points
+            return evaluate_points(self.functions["h"], E)
         return np.array(self.functions["h"].map(E.shape[0])(E.T), dtype=float).T
 
     def __str__(self) -> str:
@@ -159,7 +161,7 @@ def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
     r, n2, m = poly.r, poly.A[0].shape[0], inv.m
     Av = np.stack(poly.A).reshape(r, n2 * n2)
     Bv = np.stack(poly.B).reshape(r, n2 * m)
-    true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
+    true = evaluate_points(inv.functions["ebar_dot"], E, U)
     err = np.zeros(k)
     chunk = max(1, min(k, 2 ** 22 // max(r, 1)))      # H of a chunk: at most 2^22 floats (32 MB)
     for s in range(0, k, chunk):

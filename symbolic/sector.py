@@ -43,9 +43,10 @@ import casadi as ca
 import numpy as np
 
 from ._interval_ops import INTERVAL_BINARY, INTERVAL_UNARY, SMOOTH_OPS, op_name
+from ._interval_program import IntervalProgram
 from .atoms import Interner, LinearForm, linear_form, operations
 from .box import Box
-from .errors import FactorizationError, NonSmoothPlantError, UnsupportedOperationError
+from .errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
 from .fmt import format_expressions, format_matrix
 from .inversion import Inversion
 
@@ -440,6 +441,28 @@ def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
     return np.clip(pts, box.lo, box.hi)       # the near-zero probes stay inside thin boxes
 
 
+def evaluate_points(f: ca.Function, *args: np.ndarray) -> np.ndarray:
+    """The (dense) outputs of the SX Function ``f`` at K points: ``args[i]`` has shape (K, nnz_in(i)), the
+    result (K, total nnz_out), each output's nonzeros in column-major order.
+
+    The vectorized numpy evaluator of ``f``'s own instruction list (a few numpy calls per operation, not a
+    CasADi ``map`` of K copies); CasADi's ``map`` where an operation has no vectorized form.
+    """
+    X = np.hstack([np.asarray(a, float).reshape(a.shape[0], -1) for a in args])
+    try:
+        return IntervalProgram.from_function(f).evaluate_float(X)
+    except IntervalDomainError:
+        k = X.shape[0]
+        outs = f.map(k)(*[np.asarray(a, float).T for a in args])
+        outs = list(outs) if isinstance(outs, (tuple, list)) else [outs]
+        cols = []
+        for j, o in enumerate(outs):                # o is (r, c k): point i's output is o[:, i c:(i + 1) c]
+            r, c = f.size_out(j)
+            full = np.array(ca.densify(o), float).reshape(r, k, c)
+            cols.append(full.transpose(1, 2, 0).reshape(k, c * r))
+        return np.hstack(cols)
+
+
 def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | None = None
                        ) -> tuple[float, np.ndarray]:
     """A search for counterexamples: the largest relative error of the factorization at random box points
@@ -451,11 +474,13 @@ def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | N
     rng = np.random.default_rng(seed)
     E = check_points_for(box, rng, k)
     U = rng.uniform(-10, 10, size=(k, inv.m))
-    A, B = sm.functions["AB"].map(k)(E.T)
-    A = np.array(A, dtype=float).reshape(2 * inv.n, k, 2 * inv.n)
-    B = np.array(B, dtype=float).reshape(2 * inv.n, k, inv.m)
-    model = np.einsum("ikj,kj->ki", A, E[:, :2 * inv.n]) + np.einsum("ikj,kj->ki", B, U)
-    true = np.array(inv.functions["ebar_dot"].map(k)(E.T, U.T), dtype=float).T
+    n2, m = 2 * inv.n, inv.m
+    A, B = sm.functions["AB"](inv.variables)
+    AB = evaluate_points(ca.Function("AB_dense", [inv.variables], [ca.densify(A), ca.densify(B)]), E)
+    A = AB[:, :n2 * n2].reshape(k, n2, n2, order="F")           # column-major nonzeros, point by point
+    B = AB[:, n2 * n2:].reshape(k, n2, m, order="F")
+    model = np.einsum("kij,kj->ki", A, E[:, :n2]) + np.einsum("kij,kj->ki", B, U)
+    true = evaluate_points(inv.functions["ebar_dot"], E, U)
     err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
     err = np.where(np.isfinite(err), err, np.inf)
     i = int(np.argmax(err))

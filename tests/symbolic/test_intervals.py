@@ -283,6 +283,44 @@ def test_multiplication_rounding_and_zero_times_inf() -> None:
     assert -1e-300 < lo[2, 0] <= 0.0 <= hi[2, 0] < 1e-300
 
 
+def _hostile_intervals(rng: np.random.Generator, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Endpoints drawn from 0, -0, +-inf, 1e308, subnormals and ordinary values, sorted per row."""
+    pool = np.array([0.0, -0.0, np.inf, -np.inf, 1e308, -1e308, 5e-324, -5e-324, 1.0, -2.5, 0.1, 3e-8])
+    a = np.where(rng.random((2, k)) < 0.5, rng.choice(pool, (2, k)), rng.normal(0, 10, (2, k)))
+    return np.minimum(a[0], a[1]), np.maximum(a[0], a[1])
+
+
+def test_fast_product_kernels_equal_the_careful_hull() -> None:
+    """i_mul's one-pass hull and i_mul_const give exactly the careful four-product hull (0 * inf = 0),
+    and i_div / i_add / i_sub agree with the careful NaN handling, on hostile endpoints."""
+    rng = np.random.default_rng(7)
+    ctx = ops.EvalContext(4000, strict=False)
+    x, y = _hostile_intervals(rng, 4000), _hostile_intervals(rng, 4000)
+    with np.errstate(all="ignore"):
+        fast = ops.i_mul(ctx, x, y)
+        careful = ops._i_mul_careful(x, y)
+        assert np.array_equal(fast[0], careful[0]) and np.array_equal(fast[1], careful[1])
+        for c in (0.0, -0.0, 2.5, -3.0, np.inf, -np.inf, 1e308):
+            kc = np.full(4000, c)
+            got = ops.i_mul_const(x, c)
+            want = ops._i_mul_careful(x, (kc, kc))
+            assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1]), c
+        for fn, lo_of, hi_of in ((ops.i_add, lambda: x[0] + y[0], lambda: x[1] + y[1]),
+                                 (ops.i_sub, lambda: x[0] - y[1], lambda: x[1] - y[0])):
+            lo, hi = fn(ctx, x, y)
+            w_lo, w_hi = ops.fix_nan(ops.down(lo_of()), ops.up(hi_of()))
+            assert np.array_equal(lo, w_lo) and np.array_equal(hi, w_hi)
+        lo, hi = ops.i_div(ctx, x, y)
+        assert not (np.isnan(lo).any() or np.isnan(hi).any())
+    # and every result encloses the products of sampled members (finite rows)
+    t, s = rng.random(4000), rng.random(4000)
+    with np.errstate(all="ignore"):
+        px = np.clip(x[0] + t * (x[1] - x[0]), x[0], x[1])
+        py = np.clip(y[0] + s * (y[1] - y[0]), y[0], y[1])
+        ok = np.isfinite(px) & np.isfinite(py) & np.isfinite(px * py)
+    assert ok.sum() > 1000 and np.all(fast[0][ok] <= px[ok] * py[ok]) and np.all(px[ok] * py[ok] <= fast[1][ok])
+
+
 def test_libm_widening_is_the_module_constant() -> None:
     assert LIBM_ULPS == ops.LIBM_ULPS == 4 and ops.BASIC_ULPS == 1
     f = ca.Function("f", [XY], [ca.exp(X)])
