@@ -283,7 +283,7 @@ def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.nda
     cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f)
     P = np.linalg.inv(Xs)
     P = 0.5 * (P + P.T)
-    sizes = lmi_sizes or tuple(c.size for c in cert.checks)
+    sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
     return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
                   n_lmis or len(cert.checks), sizes)
 

@@ -80,6 +80,9 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
     })
     if design.sampled is not None:
         d["sampled"] = design.sampled.to_dict()
+    inv = design.polytope.sector.inversion
+    if inv.tracking:            # the box then holds the error box and the reference class (ranges of these)
+        d["tracking"] = {"reference_names": list(inv.ref_names)}
     return d
 
 
@@ -163,17 +166,46 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
                                                 for o in d["outputs"]),
                       relaxation=d["relaxation"], objective=d["objective"], scale=bool(d.get("scale", True)))
     sp = d["split"]
-    box = {k: tuple(v) for k, v in d["box"].items()}
+    refs = set(_reference_names(d))
+    box = {k: tuple(v) for k, v in d["box"].items() if k not in refs}
     return DesignProblem(plant, Split(tuple(sp["commanded"]), tuple(sp["actuated"])), box, spec, fact_arg,
                          factorization_ref=fact if fact_arg is factorization else "")
+
+
+def _reference_names(d: Mapping[str, Any]) -> list[str]:
+    """The reference symbols of a tracking design file ([] for a stabilizing one)."""
+    t = d.get("tracking")
+    if t is None:
+        return []
+    names = t.get("reference_names") if isinstance(t, Mapping) else None
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        raise DesignFileError("the tracking section must list the reference names (strings)")
+    return names
+
+
+def _polytope(d: Mapping[str, Any], problem: DesignProblem, where: str) -> Polytope:
+    """The polytope the saved design was made on: of the problem, or of its tracking error system over the
+    error box times the saved reference class."""
+    from .pipeline import polytope_of
+
+    refs = _reference_names(d)
+    if not refs:
+        return polytope_of(problem)
+    from .tracking import TrackingProblem, reference_names, tracking_polytope
+
+    own = list(reference_names(problem.plant, problem.split.rows(problem.plant)[1]))
+    if refs != own:
+        raise DesignFileError(f"{where}: the reference symbols {refs} are not this plant's {own}")
+    ranges = {k: tuple(v) for k, v in d["box"].items() if k in refs}
+    return tracking_polytope(TrackingProblem(problem, ranges))
 
 
 def _check_vertices(d: Mapping[str, Any], poly: Polytope, where: str) -> None:
     """The saved state order and vertices must be the plant's (else the model changed since)."""
     n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], poly.r
-    if list(d["state_order"]) != list(poly.sector.box.names):
-        raise DesignFileError(f"{where}: state order {d['state_order']} differs from the plant's "
-                              f"{list(poly.sector.box.names)}")
+    own = list(poly.sector.inversion.state_names)
+    if list(d["state_order"]) != own:
+        raise DesignFileError(f"{where}: state order {d['state_order']} differs from the plant's {own}")
     saved = d["vertices"]
     if not isinstance(saved, list) or len(saved) != r:
         raise DesignFileError(f"{where}: {len(saved) if isinstance(saved, list) else '?'} saved vertices but "
@@ -220,13 +252,14 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
                 factorization: Callable | None = None) -> Design:
     """Rebuild a :class:`Design` from its JSON (path, text or dict) for ``plant``; re-derives and re-certifies.
 
+    A tracking design (the file has a ``tracking`` section) is rebuilt on the tracking polytope of the
+    saved error box and reference class; wrap it in :class:`~lmict.symbolic.tracking.TrackingController`.
+
     Raises
     ------
     DesignFileError
         The file is malformed, or the plant's polytope no longer matches the saved vertices.
     """
-    from .pipeline import polytope_of
-
     if isinstance(source, Mapping):
         d, where = dict(source), "design dict"
     else:
@@ -243,8 +276,16 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
             raise DesignFileError(f"{where}: the design was made for another model than {plant.name!r} (its "
                                   "model hash differs: names, parameters, M or N changed). Re-run the design.")
+        refs = _reference_names(d)
+        if refs:                  # before the problem is built from the box, which holds these names
+            from .tracking import reference_names
+
+            commanded = [plant.names.index(c) for c in d["split"]["commanded"] if c in plant.names]
+            own = list(reference_names(plant, commanded))
+            if refs != own:
+                raise DesignFileError(f"{where}: the reference symbols {refs} are not this plant's {own}")
         problem = problem_from_dict(d, plant, factorization)
-        poly = polytope_of(problem)
+        poly = _polytope(d, problem, where)
         _check_vertices(d, poly, where)
         X, F, mu = _solution(d, poly, problem.spec, where)
         text = d.get("mu_derivation", "")
@@ -287,7 +328,28 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
 
 def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
                     factorization: Callable | None = None) -> Controller:
-    return Controller(load_design(source, plant, factorization))
+    """The stabilizing :class:`Controller` of a saved design (a tracking design is refused: it needs the
+    reference, see :func:`load_tracking_controller`)."""
+    design = load_design(source, plant, factorization)
+    if design.polytope.sector.inversion.tracking:
+        raise DesignFileError(f"{source if not isinstance(source, Mapping) else 'design dict'} is a tracking "
+                              "design (its law reads a reference): use lmict track --design, or "
+                              "load_tracking_controller")
+    return Controller(design)
+
+
+def load_tracking_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
+                             factorization: Callable | None = None):
+    """The :class:`~lmict.symbolic.tracking.TrackingController` of a saved tracking design (re-derived on the
+    saved error box and reference class, and re-certified); a stabilizing design is refused."""
+    from .tracking import TrackingController
+
+    design = load_design(source, plant, factorization)
+    if not design.polytope.sector.inversion.tracking:
+        raise DesignFileError(f"{source if not isinstance(source, Mapping) else 'design dict'} is a stabilizing "
+                              "design, not a tracking one: use lmict simulate/generate --design, or "
+                              "load_controller")
+    return TrackingController(design)
 
 
 def jsonable(x: Any) -> Any:

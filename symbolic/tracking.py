@@ -183,7 +183,7 @@ class TrackingController:
         inv, sm = self.inversion, self.design.polytope.sector
         x, ref = inv.x, inv.ref
         e = ca.mtimes(ca.DM(inv.Pi), ref[:self.nx] - x)
-        z = sm.functions["z"](ca.vertcat(e, ref)) if sm.p else ca.SX(0, 1)
+        z = self._z_of_state(x, ref) if sm.p else ca.SX(0, 1)
         w = self._law.memberships_unclamped(z)
         u = self._law.pdc(e, w)
         tau = ca.mtimes(inv.gain, u) + inv.offset
@@ -196,6 +196,27 @@ class TrackingController:
                 outside = ca.fmax(outside, (ref[k] < lo) + (ref[k] > hi))
         status = status + (2 ** self.class_bit) * outside
         return {"x": x, "ref": ref, "ebar": e, "z": z, "w": w, "u": u, "tau": tau, "V": V, "status": status}
+
+    def _z_of_state(self, x: ca.SX, ref: ca.SX) -> ca.SX:
+        """z at :math:`\\bar e = \\Pi(x_d - x)`, with the plant's own coordinates where the model has
+        :math:`x_d - \\Pi^T\\bar e`.
+
+        Substituted naively, the model's :math:`q_d - \\bar e_q` becomes :math:`q_d - (q_d - q)`, and the law
+        evaluates the plant angle's sin and cos a second time.  In two exact steps instead: (1) the
+        reference as :math:`x_d = x + \\Pi^T\\bar e` (so :math:`x_d - \\Pi^T\\bar e` is built as ``x``), (2)
+        :math:`\\bar e = \\Pi(x_d - x)` (so :math:`x + \\Pi^T\\bar e` is built as :math:`x_d`).  Both are
+        identities in the reals; CasADi applies the cancellations ``(a + b) - b = a`` and
+        ``a + (b - a) = b`` as it builds.
+        """
+        inv, sm, nx = self.inversion, self.design.polytope.sector, self.nx
+        es = ca.SX.sym("ebar_law", nx)
+        back = [None] * nx                              # (Pi^T ebar)_j = ebar_k where perm[k] = j
+        for k, j in enumerate(inv.perm):
+            back[j] = es[k]
+        xd_of_e = ca.vertcat(*[x[j] + back[j] for j in range(nx)])
+        z1 = sm.functions["z"](ca.vertcat(es, xd_of_e, ref[nx:]))
+        e_of_x = ca.vertcat(*[ref[j] - x[j] for j in inv.perm])
+        return ca.substitute(z1, es, e_of_x)
 
     @property
     def ellipsoid_bit(self) -> int:

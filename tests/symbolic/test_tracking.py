@@ -224,3 +224,92 @@ def test_every_tracking_suggestion_names_real_symbols_and_ends_at_rest_at_the_st
     assert set(tp.ranges) <= set(tp.inversion.ref_names)
     assert all(set(goal) <= set(tp.problem.plant.names) for goal, _ in s.moves)
     assert all(v == 0.0 for v in s.moves[-1][0].values()) and s.note
+
+
+# ------------------------------------------------------------------ the design file
+def test_a_saved_tracking_design_loads_recertified_with_the_same_hash_and_law(cartpole, tmp_path):
+    from lmict.symbolic.designfile import design_hash, load_tracking_controller, save_design
+
+    tp, d, ctrl = cartpole
+    path = save_design(d, tmp_path / "track.json")
+    loaded = load_tracking_controller(path, tp.problem.plant)
+    assert loaded.design.certificate.certified and loaded.ranges == ctrl.ranges
+    assert design_hash(loaded.design) == design_hash(d)        # what the C quotes is the file's sha256
+    assert np.array_equal(loaded.design.P, d.P) and all(np.array_equal(a, b) for a, b in
+                                                        zip(loaded.design.F, d.F, strict=True))
+    rng = np.random.default_rng(4)
+    E = ellipsoid_starts(d.P, 200, rng)
+    R = rng.uniform(-1, 1, (200, ctrl.nref)) * np.array([0 if not np.isfinite(lo) else hi for lo, hi in ctrl.ranges])
+    X = R[:, :ctrl.nx] - E @ tp.inversion.Pi
+    a, b = ctrl.evaluate(X, R), loaded.evaluate(X, R)
+    assert np.array_equal(a["tau"], b["tau"]) and np.array_equal(a["status"], b["status"])
+
+
+def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole, tmp_path):
+    import json
+
+    from lmict.symbolic.designfile import load_controller, load_tracking_controller, save_design
+    from lmict.symbolic.errors import DesignFileError
+    from lmict.symbolic.pipeline import controller_for
+
+    tp, d, _ = cartpole
+    plant = tp.problem.plant
+    trk = save_design(d, tmp_path / "track.json")
+    stab_design = controller_for(tp.problem).design
+    stab = save_design(stab_design, tmp_path / "stab.json")
+    from lmict.symbolic.designfile import design_hash
+
+    assert design_hash(load_controller(stab, plant).design) == design_hash(stab_design)
+    with pytest.raises(DesignFileError, match="is a tracking design"):
+        load_controller(trk, plant)
+    with pytest.raises(DesignFileError, match="is a stabilizing design"):
+        load_tracking_controller(stab, plant)
+    raw = json.loads(trk.read_text())
+    wider = {**raw, "box": {**raw["box"], "ddqd_theta": [-4.0, 4.0]}}     # another class: other vertices
+    with pytest.raises(DesignFileError, match="differs from the plant's polytope"):
+        load_tracking_controller(wider, plant)
+    renamed = {**raw, "tracking": {"reference_names": ["qd_x", "qd_theta"]}}
+    with pytest.raises(DesignFileError, match="not this plant's"):
+        load_tracking_controller(renamed, plant)
+    for bad in ({**raw, "tracking": {"reference_names": "qd_theta"}}, {**raw, "tracking": [1]}):
+        with pytest.raises(DesignFileError, match="reference names"):
+            load_tracking_controller(bad, plant)
+    boosted = {**raw, "F": [[[10 * v for v in row] for row in F] for F in raw["F"]]}
+    assert not load_tracking_controller(boosted, plant).design.certificate.certified
+
+
+def test_track_command_saves_and_reloads_its_design(tmp_path, capsys):
+    from lmict.cli import main
+
+    f1, f2 = tmp_path / "d1.json", tmp_path / "d2.json"
+    assert main(["track", "cartpole", "-n", "0", "--refs", "0", "--save-design", str(f1)]) == 0
+    capsys.readouterr()
+    assert main(["track", "cartpole", "-n", "4", "--refs", "0", "--hold", "0.2", "--design", str(f1),
+                 "--save-design", str(f2), "--c-out", str(tmp_path / "c")]) == 0
+    text = capsys.readouterr().out
+    assert f"loaded from {f1}" in text and "0 violations" in text
+    assert f1.read_bytes() == f2.read_bytes()
+    import hashlib
+
+    assert hashlib.sha256(f1.read_bytes()).hexdigest() in (tmp_path / "c" / "cartpole_track.c").read_text()
+    assert main(["track", "cartpole", "-n", "0", "--design", str(f1), "--range", "qd_theta:0.2"]) == 2
+    assert "drop --range and --box" in capsys.readouterr().err
+
+
+def test_the_law_evaluates_each_angle_once(cartpole):
+    """x_d - (x_d - x) is built as x: the kernel has one sin/cos pair per distinct angle (the plant's and the
+    reference's), and the law still equals the error system's at random points."""
+    from lmict.codegen.tracking import track_program
+
+    tp, d, ctrl = cartpole
+    ops = track_program(ctrl).count()
+    assert ops["sin"] == 2 and ops["cos"] == 2, ops
+    sm = d.polytope.sector
+    rng = np.random.default_rng(9)
+    E = ellipsoid_starts(d.P, 300, rng)
+    R = rng.uniform(-1, 1, (300, ctrl.nref)) * np.array([0 if not np.isfinite(lo) else hi for lo, hi in ctrl.ranges])
+    X = R[:, :ctrl.nx] - E @ tp.inversion.Pi
+    z_law = np.array(__import__("casadi").Function("zl", [ctrl.expressions["x"], ctrl.expressions["ref"]],
+                                                  [ctrl.expressions["z"]]).map(300)(X.T, R.T)).T
+    z_model = np.array(sm.functions["z"].map(300)(np.hstack([E, R]).T)).T
+    assert np.abs(z_law - z_model).max() <= 1e-12 * (1 + np.abs(z_model).max())

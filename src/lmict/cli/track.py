@@ -56,6 +56,12 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
     p.add_argument("--format", choices=["png", "svg", "pdf"], default="png", help="figure format (default png)")
     p.add_argument("--json", metavar="FILE", help="write the certificate summary, the reference check and the "
                                                   "Monte-Carlo result as JSON to FILE")
+    d = p.add_argument_group("design file")
+    d.add_argument("--design", metavar="FILE.json",
+                   help="use the tracking design saved in FILE (re-derived for the plant and re-certified exactly; "
+                        "its error box and reference class replace --box and --range) instead of designing")
+    d.add_argument("--save-design", metavar="FILE.json", dest="save_design",
+                   help="write the tracking design (canonical JSON; the C law quotes its sha256) to FILE")
     p.add_argument("--c-out", metavar="DIR", dest="c_out",
                    help="write the C tracking law <plant>_track.c/.h to DIR (double precision; the status contract "
                         "of the stabilizing controller plus a bit for a reference outside its class)")
@@ -152,16 +158,36 @@ def cmd_track(args: argparse.Namespace) -> int:
     if plots is not None:
         plots.check(f"tracking.{args.format}")
     c_dir = None if args.c_out is None else OutputDir(args.c_out, force=args.force, what="--c-out")
+    save = None if args.save_design is None else check_output_file(args.save_design, force=args.force,
+                                                                    what="--save-design")
     if args.moves and args.reference:
         raise CommandLineError("give --move or --reference, not both")
+    if args.design and (args.ranges or args.box):
+        raise CommandLineError("--design brings its own error box and reference class: drop --range and --box")
     problem = problem_of(args)
     sugg = SUGGESTED_TRACKING.get(args.plant) if isinstance(args.plant, str) else None
     if sugg and sugg.box and not args.box:       # the suggestion's error box, unless the user gave one
         problem = problem.replace(box={**problem.box, **sugg.box})
     inv_names = TrackingProblem(problem).inversion.ref_names
-    ranges = dict(sugg.ranges) if sugg else {}
-    if args.ranges:
-        ranges |= parse_box(args.ranges, inv_names, "--range", "a reference symbol")
+    loaded, t0 = None, time.perf_counter()
+    if args.design:
+        from ..symbolic.designfile import load_tracking_controller
+
+        fact = None
+        if getattr(args, "factorization", None) not in (None, "auto", "paper"):
+            from ..symbolic.pipeline import load_factorization
+
+            fact = load_factorization(args.factorization)
+        loaded = load_tracking_controller(args.design, problem.plant, fact)
+        box = loaded.design.polytope.sector.box
+        ranges = {k: r for k, r in zip(inv_names, loaded.ranges, strict=True) if math.isfinite(r[0])}
+        k_state = box.n_state if box.n_state is not None else len(box.names)
+        problem = problem.replace(box={k: (lo, hi) for k, lo, hi in zip(box.names[:k_state], box.lower, box.upper,
+                                                                        strict=False) if math.isfinite(lo)})
+    else:
+        ranges = dict(sugg.ranges) if sugg else {}
+        if args.ranges:
+            ranges |= parse_box(args.ranges, inv_names, "--range", "a reference symbol")
     if not ranges:
         raise CommandLineError(f"no reference class: give --range for the reference symbols the model uses "
                                f"({', '.join(inv_names)})")
@@ -180,15 +206,22 @@ def cmd_track(args: argparse.Namespace) -> int:
         moves = parse_moves(args.moves, inv.plant.names) if args.moves else (list(sugg.moves) if sugg else None)
         if not moves:
             raise CommandLineError("no reference: give --move Q=V:SECONDS (repeatable) or --reference FILE.json")
-    t0 = time.perf_counter()
-    d = design_tracking(tp)
+    if loaded is None:
+        t0 = time.perf_counter()
+    d = design_tracking(tp) if loaded is None else loaded.design
     print(d)
     print("Reference class: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in tp.ranges.items())
-          + f"  (designed and certified in {time.perf_counter() - t0:.2f} s)")
+          + f"  ({'designed' if loaded is None else 'loaded from ' + args.design} and certified in "
+            f"{time.perf_counter() - t0:.2f} s)")
     if not d.certificate.certified:
         print("lmict: the tracking design is NOT certified (see the notes above)", file=sys.stderr)
         return 3
-    ctrl = TrackingController(d)
+    ctrl = TrackingController(d) if loaded is None else loaded
+    if save is not None:
+        from ..symbolic.designfile import canonical_json, design_to_dict
+
+        write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
+        print(f"wrote {save}")
     tau = [args.plan_tau * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
     dt = reference_step_for(ctrl)              # fine enough for RK4 on this closed loop (1 ms or less)
     if ref is None:
