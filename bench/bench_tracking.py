@@ -45,7 +45,9 @@ def _acrobot_family(theta1: float) -> dict:
 
 
 def _latency(ctrl, tctrl, tmp: Path) -> dict:
-    """Batch of 4,096 states through ctypes, best of 30: the tracking law against the stabilizing one."""
+    """Batch of 4,096 states through ctypes, best of 30, in one harness: the generated tracking law, the same
+    law written by hand (lmict-track-reference.c, libm sin/cos, the same status contract; checked to agree
+    first), and the stabilizing law."""
     import ctypes
 
     import numpy as np
@@ -53,24 +55,41 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
     from lmict import codegen
     from lmict.codegen.build import build_shared, load
     from lmict.codegen.sources import write_tree
-    from lmict.codegen.tracking import make_track_spec, render_track
+    from lmict.codegen.tracking import TRACK_REFERENCE_FILE, make_track_spec, render_track
     from lmict.symbolic.tracking import ellipsoid_starts
 
     write_tree(codegen.render(codegen.make_spec(ctrl)), tmp / "stab")
     stab = load(build_shared(tmp / "stab", tmp / "stab" / "build"))
-    write_tree(render_track(make_track_spec(tctrl)), tmp / "trk")
-    lib = ctypes.CDLL(str(build_shared([tmp / "trk" / f"{tctrl.plant.name}_track.c"], tmp / "trk" / "build")))
-    fn = getattr(lib, f"{tctrl.plant.name}_track_batch")
+    name = f"{tctrl.plant.name}_track"
+    write_tree(render_track(make_track_spec(tctrl), reference=True), tmp / "trk")
+    lib = ctypes.CDLL(str(build_shared([tmp / "trk" / f"{name}.c", tmp / "trk" / TRACK_REFERENCE_FILE],
+                                       tmp / "trk" / "build")))
     dp = ctypes.POINTER(ctypes.c_double)
-    fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
+    fn, ref_fn = getattr(lib, f"{name}_batch"), getattr(lib, f"{name}_reference_batch")
+    fn.argtypes = ref_fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
     rng = np.random.default_rng(0)
     n = 4096
     inv = tctrl.inversion
+    lo = np.array([r[0] if np.isfinite(r[0]) else 0.0 for r in tctrl.ranges])
+    hi = np.array([r[1] if np.isfinite(r[1]) else 0.0 for r in tctrl.ranges])
+    rho = rng.uniform(lo, hi, (n, lo.size))                    # references of the class, errors in the ellipsoid
     E = ellipsoid_starts(tctrl.design.P, n, rng)
-    XD = np.zeros((n, tctrl.nx))
+    XD = np.ascontiguousarray(rho[:, :tctrl.nx])
     X = np.ascontiguousarray(XD - E @ inv.Pi)
     DDQ = np.zeros((n, inv.n))
-    tau = np.zeros((n, inv.m))
+    DDQ[:, list(inv.cols_c)] = rho[:, tctrl.nx:]
+    tau, tau_ref = np.zeros((n, inv.m)), np.zeros((n, inv.m))
+    st = np.zeros(n, dtype=np.int32)
+
+    def args(t):
+        return n, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp), t.ctypes.data_as(dp)
+
+    fn(*args(tau), None)
+    ref_fn(*args(tau_ref), st.ctypes.data_as(ctypes.c_void_p))
+    want = tctrl.evaluate(X, rho)
+    agree = float(np.max(np.abs(tau_ref - tau) / np.maximum(1.0, np.abs(tau))))
+    if not (agree <= 1e-9 and np.array_equal(st, want["status"].astype(np.int32))):
+        raise RuntimeError(f"the hand-written tracking law disagrees with the generated one ({agree:.2e})")
 
     def best(f) -> float:
         ts = []
@@ -80,11 +99,12 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
             ts.append(time.perf_counter() - t0)
         return min(ts) / n * 1e9
 
-    t_track = best(lambda: fn(n, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp),
-                              tau.ctypes.data_as(dp), None))
+    t_track = best(lambda: fn(*args(tau), None))
+    t_ref = best(lambda: ref_fn(*args(tau_ref), None))
     t_stab = best(lambda: stab.control_batch(X))
-    return {"tracking_batch_ns_per_state": t_track, "stabilizing_batch_ns_per_state": t_stab,
-            "ratio": t_track / t_stab, "states": n}
+    return {"tracking_batch_ns_per_state": t_track, "hand_written_batch_ns_per_state": t_ref,
+            "stabilizing_batch_ns_per_state": t_stab, "ratio": t_track / t_stab,
+            "over_hand_written": t_track / t_ref, "hand_written_max_rel_diff": agree, "states": n}
 
 
 def _one(name: str) -> dict:
@@ -263,6 +283,9 @@ def main(argv: list[str] | None = None) -> int:
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),
+        "cart-pole: generated C tracking law no slower than the same law written by hand (same harness)":
+            "n/a" if cp is None or "hand_written_batch_ns_per_state" not in cp.get("latency", {}) else (
+                "ok" if cp["latency"]["over_hand_written"] <= 1.0 else "MISSED"),
     }
     out = {"machine": platform.platform(), "python": platform.python_version(), "rows": rows, "goals": goals}
     args.out.mkdir(parents=True, exist_ok=True)

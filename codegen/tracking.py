@@ -113,13 +113,40 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -
                "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
 
 
-def render_track(spec: CSpec) -> dict[str, str]:
-    """``{<plant>_track.c, <plant>_track.h: text}`` (pure function of the spec)."""
+#: the hand-written tracking law of the paper's cart-pole (the benchmarks' baseline)
+TRACK_REFERENCE_FILE = "lmict-track-reference.c"
+#: its reference class, in the order the hand-written file tests it
+_REFERENCE_CLASS = ("qd_theta", "dqd_theta", "dqd_x", "ddqd_theta")
+
+
+def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
+    """``{<plant>_track.c, <plant>_track.h: text}`` (pure function of the spec); ``reference=True`` adds
+    :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
     if spec.precision != "double":
         raise CodegenError("the tracking law is generated in double precision only")
     ctx = template_context(spec)
-    return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
-            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}
+    out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
+           f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}
+    if reference:
+        out[TRACK_REFERENCE_FILE] = ENV.get_template("track-reference.c.j2").render(_reference_context(spec, ctx))
+    return out
+
+
+def _reference_context(spec: CSpec, ctx: dict) -> dict:
+    from .sources import REFERENCE_PARAMS, c_float
+
+    params = dict(spec.params)
+    ranges = {nm: (lo, hi) for nm, lo, hi in spec.extra["classes"]}
+    if (spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or spec.perm != (0, 1, 2, 3)
+            or any(p not in params for p in REFERENCE_PARAMS) or set(ranges) != set(_REFERENCE_CLASS)):
+        raise CodegenError("the hand-written tracking law is the paper's cart-pole law (4 states, 1 input, 2 "
+                           f"nonlinearities, class {', '.join(_REFERENCE_CLASS)}); {spec.plant!r} does not have that "
+                           "shape")
+    zs = spec.z
+    return {**ctx, "p": {k: c_float(params[k]) for k in REFERENCE_PARAMS},
+            "class_lo": [ranges[k][0] for k in _REFERENCE_CLASS], "class_hi": [ranges[k][1] for k in _REFERENCE_CLASS],
+            "z_upper": [c_float(z["upper"]) for z in zs],
+            "z_scale": [c_float(1.0 / (z["upper"] - z["lower"])) for z in zs]}
 
 
 def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

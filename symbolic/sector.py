@@ -49,6 +49,7 @@ from .box import Box
 from .errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
 from .fmt import format_expressions, format_matrix
 from .inversion import Inversion
+from .series import taylor_coefficients
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +78,8 @@ class Nonlinearity:
     var: int | None = None
     #: the Taylor order K of the safe form near e_var = 0 (its remainder is bounded and covered)
     order: int = SAFE_ORDER
+    #: the Taylor coefficients were formed by series arithmetic (:mod:`lmict.symbolic.series`)
+    series: bool = False
 
     @property
     def exact(self) -> ca.SX:
@@ -88,7 +91,7 @@ class Nonlinearity:
 
 
 def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | None = None,
-             order: int = SAFE_ORDER) -> Nonlinearity:
+             order: int = SAFE_ORDER, series: bool = False) -> Nonlinearity:
     """A nonlinearity :math:`z = \\mathrm{numerator}/\\bar e_{var}` with its removable singularity made safe.
 
     .. math::
@@ -99,18 +102,31 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
     with :math:`\\delta` = ``SAFE_DELTA`` and K = ``order`` (default ``SAFE_ORDER``); both branches are
     evaluated and a select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
     rigorously in :mod:`lmict.symbolic.bounds` and covered by the certificate.
+
+    ``series=True`` forms the :math:`c_k` by truncated series arithmetic (:mod:`lmict.symbolic.series`: small
+    expressions where they depend on other symbols, e.g. a tracking law's reference) and evaluates the
+    polynomial by Horner's rule; by repeated differentiation otherwise, or when the numerator uses an operation
+    the series rules do not cover.
     """
     x = ebar[var]
-    taylor = ca.SX(0)
-    d = numerator
-    for k in range(order + 1):
-        d = ca.jacobian(d, x)
-        ck = ca.substitute(d, x, ca.SX(0)) / math.factorial(k + 1)
-        taylor = taylor + ck * x**k
+    coeffs = taylor_coefficients(numerator, x, order + 2) if series else None
+    if coeffs is not None:
+        taylor = coeffs[order + 1]
+        for k in range(order, 0, -1):
+            taylor = coeffs[k] + x * taylor
+    else:
+        series = False
+        taylor = ca.SX(0)
+        d = numerator
+        for k in range(order + 1):
+            d = ca.jacobian(d, x)
+            ck = ca.substitute(d, x, ca.SX(0)) / math.factorial(k + 1)
+            taylor = taylor + ck * x**k
     small = ca.fabs(x) < SAFE_DELTA
     x_safe = ca.if_else(small, ca.SX(1), x)
     expr = ca.if_else(small, taylor, numerator / x_safe)
-    return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var, order=order)
+    return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var, order=order,
+                        series=series)
 
 
 @dataclass(frozen=True)
@@ -213,7 +229,7 @@ def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
     return None
 
 
-def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER
+def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER, series: bool = False
               ) -> list[tuple[ca.SX, Nonlinearity | None]]:
     """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
 
@@ -247,7 +263,8 @@ def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER
                     f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
                     "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
                     "abs/sign/if_else, or move its kink away from the equilibrium)")
-            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}", order=order)
+            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}", order=order,
+                         series=series)
             out.append((q.expr, q))
     return out
 
@@ -261,7 +278,8 @@ def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
     s = 1.0 / w0 if (math.isfinite(w0) and w0 != 0.0 and math.isfinite(1.0 / w0)) else 1.0
     if q is not None:
         num = q.numerator * s if s != 1.0 else q.numerator
-        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}", order=q.order)
+        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}", order=q.order,
+                      series=q.series)
     else:
         expr = pivot.expr * s if s != 1.0 else pivot.expr
         nl = Nonlinearity(name, expr, format_expressions([expr])[0][0])
@@ -297,7 +315,8 @@ def _auto(inv: Inversion, box: Box) -> SectorModel:
     quotient_of: dict[int, Nonlinearity] = {}
     for k in range(n - m):
         row = n + m + k
-        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)", order)):
+        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)", order,
+                                             series=inv.tracking)):
             if q is not None:
                 aid = interner._table.setdefault(("quotient", interner.id(q.numerator), j), len(interner._table))
                 quotient_of[aid] = q
