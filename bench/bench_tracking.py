@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import platform
 import subprocess
 import sys
@@ -29,19 +28,9 @@ CASES: dict[str, tuple] = {
     "reaction_wheel": (None, None, 200),
     "double_cartpole": (None, None, 200),
     "arm3_aap": (None, None, 200),
-    "acrobot": ({"qd_theta1": 0.02, "qd_theta2": 0.04, "dqd_theta1": 0.1, "dqd_theta2": 0.2, "ddqd_theta2": 0.5},
-                "family", 200),
+    "arm3_paa": (None, None, 200),
+    "acrobot": (None, None, 200),
 }
-
-
-def _acrobot_family(theta1: float) -> dict:
-    """The acrobot's equilibrium with the shoulder at theta1: zero gravity torque about the passive shoulder,
-    (m1 lc1 + m2 l1) sin theta1 + m2 lc2 sin(theta1 + theta2) = 0."""
-    from lmict.symbolic import plants
-
-    p = plants.SPECS["acrobot"].params
-    k = (p["m_1"] * p["l_c1"] + p["m_2"] * p["l_1"]) / (p["m_2"] * p["l_c2"])
-    return {"theta1": theta1, "theta2": math.asin(-k * math.sin(theta1)) - theta1}
 
 
 def _latency(ctrl, tctrl, tmp: Path) -> dict:
@@ -132,8 +121,6 @@ def _one(name: str) -> dict:
     ranges = ranges if ranges is not None else dict(sugg.ranges)
     if moves is None:
         moves = list(sugg.moves)
-    elif moves == "family":
-        moves = [(_acrobot_family(0.015), 2.0), (_acrobot_family(0.0), 2.0)]
     problem = plants.problem(name)
     box = box[0] if box else (dict(sugg.box) if sugg else {})
     if box:

@@ -450,6 +450,29 @@ class TrackingSuggestion:
     box: Mapping[str, float] = field(default_factory=dict)
 
 
+def arm3_paa_equilibrium(q1: float) -> dict[str, float]:
+    r"""The equilibrium of the 3-link arm with a passive shoulder (:func:`~lmict.symbolic.plants.arm3_paa`) at
+    shoulder angle q1 with the last link upright: zero gravity torque about the shoulder,
+    :math:`(m_1 l_{c1} + (m_2 + m_3) l_1)\sin q_1 + (m_2 l_{c2} + m_3 l_2)\sin(q_1 + q_2) = 0`,
+    :math:`q_1 + q_2 + q_3 = 0`."""
+    from .plants import ARM3_PARAMS
+
+    p = ARM3_PARAMS
+    k = (p["m_1"] * p["l_c1"] + (p["m_2"] + p["m_3"]) * p["l_1"]) / (p["m_2"] * p["l_c2"] + p["m_3"] * p["l_2"])
+    q2 = math.asin(-k * math.sin(q1)) - q1
+    return {"q1": q1, "q2": q2, "q3": -(q1 + q2)}
+
+
+def acrobot_equilibrium(theta1: float) -> dict[str, float]:
+    r"""The acrobot's equilibrium (:func:`~lmict.symbolic.plants.acrobot`) with the passive shoulder at theta1: zero
+    gravity torque about it, :math:`(m_1 l_{c1} + m_2 l_1)\sin\theta_1 + m_2 l_{c2}\sin(\theta_1 + \theta_2) = 0`."""
+    from .plants import SPECS
+
+    p = SPECS["acrobot"].params
+    k = (p["m_1"] * p["l_c1"] + p["m_2"] * p["l_1"]) / (p["m_2"] * p["l_c2"])
+    return {"theta1": theta1, "theta2": math.asin(-k * math.sin(theta1)) - theta1}
+
+
 #: the reference classes and moves the library suggests (the cart-pole's is the issue's: 0.3 m in 2 s and back)
 SUGGESTED_TRACKING: dict[str, TrackingSuggestion] = {
     "cartpole": TrackingSuggestion(
@@ -475,4 +498,16 @@ SUGGESTED_TRACKING: dict[str, TrackingSuggestion] = {
          "ddqd_q1": 0.3, "ddqd_q2": 0.3},
         (({"q1": 0.015, "q2": -0.005, "q3": -0.01}, 2.0), ({"q1": 0.0, "q2": 0.0, "q3": 0.0}, 2.0)),
         "shoulder and elbow moved along the equilibria q1 + q2 + q3 = 0, the free wrist's link upright"),
+    "acrobot": TrackingSuggestion(
+        {"qd_theta1": 0.02, "qd_theta2": 0.04, "dqd_theta1": 0.1, "dqd_theta2": 0.2, "ddqd_theta2": 0.5},
+        ((acrobot_equilibrium(0.01), 3.0), ({"theta1": 0.0, "theta2": 0.0}, 3.0)),
+        "the free shoulder moved to 0.01 rad and back along its equilibria (the centre of mass above it); on a "
+        "smaller error box than stabilization's (on that one even the stability LMIs are infeasible over the class)",
+        {"e_theta1": 0.05, "e_theta2": 0.1, "de_theta1": 1.0, "de_theta2": 2.0}),
+    "arm3_paa": TrackingSuggestion(
+        {**{f"qd_q{k}": 0.02 for k in (1, 2, 3)}, **{f"dqd_q{k}": 0.1 for k in (1, 2, 3)},
+         "ddqd_q2": 0.3, "ddqd_q3": 0.3},
+        ((arm3_paa_equilibrium(0.006), 2.0), ({"q1": 0.0, "q2": 0.0, "q3": 0.0}, 2.0)),
+        "the free shoulder moved to 0.006 rad and back along its equilibria (the arm's centre of mass above it), "
+        "the last link upright"),
 }

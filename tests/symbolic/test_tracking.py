@@ -313,3 +313,41 @@ def test_the_law_evaluates_each_angle_once(cartpole):
                                                   [ctrl.expressions["z"]]).map(300)(X.T, R.T)).T
     z_model = np.array(sm.functions["z"].map(300)(np.hstack([E, R]).T)).T
     assert np.abs(z_law - z_model).max() <= 1e-12 * (1 + np.abs(z_model).max())
+
+
+@pytest.mark.parametrize("name", sorted(SUGGESTED_TRACKING))
+def test_every_suggested_goal_is_an_equilibrium_inside_the_class(name):
+    """Each move's goal is a set-point of the plant's family of equilibria: at rest there, the unactuated rows
+    of N (gravity) vanish; and it lies inside the declared ranges of q_d."""
+    s = SUGGESTED_TRACKING[name]
+    problem = plants.problem(name)
+    tp = TrackingProblem(problem.replace(box={**problem.box, **s.box}), s.ranges)
+    inv, plant = tp.inversion, problem.plant
+    import casadi as ca
+
+    N = ca.Function("N", [inv.x], [plant.numeric(plant.N_expr)])
+    for goal, _ in s.moves:
+        q = np.array([goal.get(c, 0.0) for c in plant.names])
+        n = np.array(N(np.concatenate([q, np.zeros(plant.n)]))).ravel()
+        assert np.abs(n[list(inv.rows_u)]).max() <= 1e-12, (goal, n)
+        for c, v in goal.items():
+            lo, hi = tp.ranges.get(f"qd_{c}", (-np.inf, np.inf))
+            assert lo <= v <= hi, (c, v, lo, hi)
+
+
+def test_the_acrobot_tracks_along_its_equilibria_with_a_certificate_that_holds():
+    """The acrobot's suggestion (a smaller error box than stabilization's): certified, and at 5,000 states of
+    the ellipsoid times the class the true dynamics give dV/dt <= -2 alpha V and |tau| <= tau_max."""
+    s = SUGGESTED_TRACKING["acrobot"]
+    problem = plants.problem("acrobot")
+    tp = TrackingProblem(problem.replace(box={**problem.box, **s.box}), s.ranges)
+    d = design_tracking(tp)
+    assert d.certificate.certified and d.certificate.ellipsoid_in_box
+    ctrl = TrackingController(d)
+    rng = np.random.default_rng(5)
+    E = ellipsoid_starts(d.P, 5000, rng)
+    lo, hi = (np.array([r[k] for r in ctrl.ranges]) for k in (0, 1))
+    Rho = rng.uniform(np.where(np.isfinite(lo), lo, 0.0), np.where(np.isfinite(hi), hi, 0.0), (5000, lo.size))
+    got = claims_at(ctrl, E, Rho)
+    assert got["max_dV_plus_2alphaV"] <= 1e-12 and got["max_status"] == 0
+    assert got["max_abs_tau"] <= max(d.spec.tau_limits(1))
