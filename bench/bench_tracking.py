@@ -1,12 +1,13 @@
 """Benchmark of certified tracking (issue 15): per plant, the tracking design (p, mu, time), a planned move,
 the Monte-Carlo check on the true plant over errors in the ellipsoid and references of the class, and for
-the cart-pole the generated C against the Python law and its latency against the stabilizing controller's.
+the cart-pole the generated C against the Python law and its latency against the same law written by hand
+and the stabilizing controller's.
 
 Plants: the cart-pole (its cart 0.3 m in 2 s and back) and the pendubot (a swing of the actuated shoulder
 along its equilibria) with 1,000 runs; set-point changes along the family of equilibria of the Furuta
 pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart), the 3-link arm
-with a free wrist (links 1 and 2 anywhere with link 3 upright) and the acrobot (its one-parameter
-family) with 200 runs.  Each plant runs in its own process (time limit 900 s).  Writes
+with a free wrist (links 1 and 2 anywhere with link 3 upright), the 3-link arm with a free shoulder and
+the acrobot (their free shoulder under the centre of mass) with 200 runs: the library's suggestions.  Each plant runs in its own process (time limit 900 s).  Writes
 ``OUT/tracking.json`` (rows of plants not run this time are kept).
 """
 
