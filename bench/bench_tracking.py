@@ -7,7 +7,8 @@ Plants: the cart-pole (its cart 0.3 m in 2 s and back) and the pendubot (a swing
 along its equilibria) with 1,000 runs; set-point changes along the family of equilibria of the Furuta
 pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart), the 3-link arm
 with a free wrist (links 1 and 2 anywhere with link 3 upright), the 3-link arm with a free shoulder and
-the acrobot (their free shoulder under the centre of mass) with 200 runs: the library's suggestions.  Each plant runs in its own process (time limit 900 s).  Writes
+the acrobot (their free shoulder under the centre of mass) with 200 runs: the library's suggestions.
+Each plant runs in its own process (time limit 900 s).  Writes
 ``OUT/tracking.json`` (rows of plants not run this time are kept).
 """
 
@@ -56,7 +57,8 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
                                        tmp / "trk" / "build")))
     dp = ctypes.POINTER(ctypes.c_double)
     fn, ref_fn = getattr(lib, f"{name}_batch"), getattr(lib, f"{name}_reference_batch")
-    fn.argtypes = ref_fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
+    ct_fn = getattr(lib, f"{name}_reference_ct_batch")
+    fn.argtypes = ref_fn.argtypes = ct_fn.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.c_void_p]
     rng = np.random.default_rng(0)
     n = 4096
     inv = tctrl.inversion
@@ -75,11 +77,14 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
         return n, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp), t.ctypes.data_as(dp)
 
     fn(*args(tau), None)
-    ref_fn(*args(tau_ref), st.ctypes.data_as(ctypes.c_void_p))
     want = tctrl.evaluate(X, rho)
-    agree = float(np.max(np.abs(tau_ref - tau) / np.maximum(1.0, np.abs(tau))))
-    if not (agree <= 1e-9 and np.array_equal(st, want["status"].astype(np.int32))):
-        raise RuntimeError(f"the hand-written tracking law disagrees with the generated one ({agree:.2e})")
+    agree = 0.0
+    for f in (ref_fn, ct_fn):
+        f(*args(tau_ref), st.ctypes.data_as(ctypes.c_void_p))
+        gap = float(np.max(np.abs(tau_ref - tau) / np.maximum(1.0, np.abs(tau))))
+        if not (gap <= 1e-9 and np.array_equal(st, want["status"].astype(np.int32))):
+            raise RuntimeError(f"the hand-written tracking law disagrees with the generated one ({gap:.2e})")
+        agree = max(agree, gap)
 
     def best(f) -> float:
         ts = []
@@ -91,10 +96,13 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
 
     t_track = best(lambda: fn(*args(tau), None))
     t_ref = best(lambda: ref_fn(*args(tau_ref), None))
+    t_ct = best(lambda: ct_fn(*args(tau_ref), None))
     t_stab = best(lambda: stab.control_batch(X))
     return {"tracking_batch_ns_per_state": t_track, "hand_written_batch_ns_per_state": t_ref,
+            "hand_written_both_branches_batch_ns_per_state": t_ct,
             "stabilizing_batch_ns_per_state": t_stab, "ratio": t_track / t_stab,
-            "over_hand_written": t_track / t_ref, "hand_written_max_rel_diff": agree, "states": n}
+            "over_hand_written": t_track / t_ref, "over_hand_written_both_branches": t_track / t_ct,
+            "hand_written_max_rel_diff": agree, "states": n}
 
 
 def _one(name: str) -> dict:

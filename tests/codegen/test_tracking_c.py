@@ -122,3 +122,32 @@ def test_tracking_law_on_the_cortex_m7_is_bit_identical_and_branch_free(tracking
     m7 = res["targets"][0]
     assert m7["host_match"] == "bit-identical" and m7["box"]["n"] >= 30
     assert m7["all"]["distinct"] == 1 and 100 < m7["box"]["max"] < 5000
+
+
+def test_the_hand_written_baseline_is_the_same_law(tracking, tmp_path):
+    """lmict-track-reference.c (the benchmark's baseline, both versions) compiles with the strict flags and
+    gives the generated law's torque (to 1e-9) and status at states in and around the certified set, the
+    safe form's thin slab |e_theta| < 1e-4 and non-finite inputs included."""
+    from lmict.codegen.tracking import TRACK_REFERENCE_FILE
+
+    tp, ctrl, _, _, call = tracking
+    files = render_track(make_track_spec(ctrl), reference=True)
+    write_tree(files, tmp_path)
+    lib = ctypes.CDLL(str(build_shared([tmp_path / "cartpole_track.c", tmp_path / TRACK_REFERENCE_FILE],
+                                       tmp_path / "build")))
+    rng = np.random.default_rng(21)
+    X, XD, DDQ, _ = _samples(tp, ctrl, 4000, rng)
+    X[:300, 0] = XD[:300, 0] - rng.uniform(-1e-4, 1e-4, 300)         # inside the safe form's slab
+    X[300, 0], XD[301, 2], DDQ[302, 0] = np.nan, np.inf, -np.inf
+    tau, st = call(X, XD, DDQ)
+    dp = ctypes.POINTER(ctypes.c_double)
+    for fname in ("cartpole_track_reference_batch", "cartpole_track_reference_ct_batch"):
+        f = getattr(lib, fname)
+        f.argtypes = [ctypes.c_long, dp, dp, dp, dp, ctypes.POINTER(ctypes.c_int)]
+        Xc, XDc, DDQc = (np.ascontiguousarray(a) for a in (X, XD, DDQ))
+        t2, s2 = np.zeros_like(tau), np.zeros(len(X), np.int32)
+        f(len(X), Xc.ctypes.data_as(dp), XDc.ctypes.data_as(dp), DDQc.ctypes.data_as(dp), t2.ctypes.data_as(dp),
+          s2.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+        assert np.array_equal(s2, st), fname
+        assert s2[300] == s2[301] == s2[302] == -1 and not t2[300:303].any()
+        assert np.max(np.abs(t2 - tau) / np.maximum(1.0, np.abs(tau))) <= 1e-9, fname
