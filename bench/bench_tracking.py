@@ -7,7 +7,7 @@ Plants: the cart-pole (its cart 0.3 m in 2 s and back) and the pendubot (a swing
 along its equilibria) with 1,000 runs; set-point changes along the family of equilibria of the Furuta
 pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart), the 3-link arm
 with a free wrist (links 1 and 2 anywhere with link 3 upright), the 3-link arm with a free shoulder and
-the acrobot (their free shoulder under the centre of mass) with 200 runs: the library's suggestions.
+the acrobot (the centre of mass above their free shoulder) with 200 runs: the library's suggestions.
 Each plant runs in its own process (time limit 900 s).  Writes
 ``OUT/tracking.json`` (rows of plants not run this time are kept).
 """
