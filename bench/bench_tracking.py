@@ -193,8 +193,8 @@ def _one(name: str) -> dict:
 
 
 def _embedded(ctrl, tctrl) -> dict | None:
-    """Instructions per call on QEMU's Cortex-M7 (double FPU): the tracking law against the stabilizing one,
-    both generated, in the same harness (None without the ARM tools)."""
+    """Instructions per call on QEMU's Cortex-M7 (double FPU) and M4F: the tracking law against the same law
+    written by hand and against the stabilizing one, in the same harness (None without the ARM tools)."""
     from lmict.codegen import embedded
     from lmict.codegen.tracking import run_track_embedded
 
@@ -276,6 +276,10 @@ def main(argv: list[str] | None = None) -> int:
             "n/a" if cp is None or not cp.get("embedded") else (
                 "ok" if next(t for t in cp["embedded"]["tracking"] if t["target"] == "cortex-m7")["box"]["distinct"]
                 == 1 else "MISSED"),
+        "cart-pole: C tracking law on the Cortex-M7 no more instructions than the hand-written law (worst case)":
+            "n/a" if cp is None or not cp.get("embedded") or "hand_written" not in cp["embedded"]["tracking"][0] else (
+                "ok" if next(t for t in cp["embedded"]["tracking"] if t["target"] == "cortex-m7")[
+                    "over_hand_written_max"] <= 1.0 else "MISSED"),
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),

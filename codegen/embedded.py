@@ -495,18 +495,20 @@ def save(res: dict, path: str | Path, *, counts: bool = True) -> Path:
 
 
 def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.ndarray, in_box: np.ndarray,
-                     work: Path, plugin: Path, cc: str | None = None) -> dict:
+                     work: Path, plugin: Path, cc: str | None = None, reference: str | None = None) -> dict:
     """The tracking law ``<plant>_track`` on one target: called through a one-vector adapter
     (``track-adapter.c.j2``: y = [x; xd; ddqd], a few instructions more than the law itself), compared bit
-    for bit with the host build, its instructions counted per call."""
+    for bit with the host build, its instructions counted per call.  ``reference`` names the file of the
+    hand-written law (in ``files``) to run instead; it calls the target's libm, so it is compared with its
+    host build to 1e-9 and equal statuses."""
     name = "lmict_track_adapter"
-    folder = work / f"{target.name}-track"
+    folder = work / f"{target.name}-track{'-reference' if reference else ''}"
     folder.mkdir(parents=True, exist_ok=True)
     for fname, text in files.items():
         (folder / fname).write_text(text)
     ctx = {"generator": GENERATOR_VERSION, "name": name, "macro": name.upper(), "real": "double",
            "precision": "double", "law": f"{name}_control", "law_name": tspec.name, "law_macro": tspec.macro,
-           "states": [[_c_literal(float(v), "double") for v in row] for row in states]}
+           "reference": reference or "", "states": [[_c_literal(float(v), "double") for v in row] for row in states]}
     (folder / f"{name}.h").write_text(ENV.get_template("track-adapter.h.j2").render(ctx))
     (folder / f"{name}.c").write_text(ENV.get_template("track-adapter.c.j2").render(ctx))
     (folder / "lmict-harness.c").write_text(ENV.get_template("harness.c.j2").render(ctx))
@@ -516,8 +518,18 @@ def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.nd
     lb = LawBuild(folder, f"{name}.c", f"{name}_control", (f"{name}.o",))
     S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, len(states), tspec.nu, "double",
                                                             tspec.status_size, cc)
-    if not (np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)):
+    if reference:
+        with np.errstate(invalid="ignore"):
+            d = np.abs(T_t - T_h) / np.maximum(1.0, np.abs(T_h))
+        gap = float(np.max(np.where(np.isfinite(d), d, 0.0)))
+        if gap > 1e-9 or not np.array_equal(S_t, S_h):
+            raise CodegenError(f"{target.name}: the hand-written tracking law differs from its host build "
+                               f"(tau {gap:.3g} relative, or a status)")
+        match = f"tau within {gap:.3g} relative"
+    elif not (np.array_equal(T_t.view(np.uint8), T_h.view(np.uint8)) and np.array_equal(S_t, S_h)):
         raise CodegenError(f"{target.name}: the tracking law differs from its host build")
-    return {"law": "tracking", "box": _stats(counts[in_box]), "outside": _stats(counts[~in_box]),
-            "all": _stats(counts), "stack_bytes": int(stack), "code_law_bytes": sizes["law"],
-            "host_match": "bit-identical", "statuses": S_h.tolist()}
+    else:
+        match = "bit-identical"
+    return {"law": "tracking-hand-written" if reference else "tracking", "box": _stats(counts[in_box]),
+            "outside": _stats(counts[~in_box]), "all": _stats(counts), "stack_bytes": int(stack),
+            "code_law_bytes": sizes["law"], "host_match": match, "statuses": S_h.tolist()}

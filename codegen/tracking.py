@@ -172,9 +172,10 @@ def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np
 
 
 def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000, seed: int = 0,
-                       cc: str | None = None) -> dict:
+                       cc: str | None = None, reference: bool = True) -> dict:
     """Instructions per call of the C tracking law on QEMU's Cortex-M boards (double precision: the M7's
-    FPU has it, the M4F computes it in software), bit-identical to the host build."""
+    FPU has it, the M4F computes it in software), bit-identical to the host build; with ``reference`` (and a
+    plant that has one: the cart-pole) the hand-written law's counts beside them."""
     import tempfile
     from pathlib import Path
 
@@ -182,7 +183,8 @@ def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000
 
     require_tools()
     spec = make_track_spec(tctrl)
-    files = render_track(spec)
+    reference = reference and _has_reference(spec)
+    files = render_track(spec, reference=reference)
     Y, in_box = tracking_states(tctrl, n, seed)
     out = {"plant": tctrl.plant.name, "states": {"n": int(len(Y)), "certified_set": int(in_box.sum())},
            "targets": []}
@@ -190,6 +192,23 @@ def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000
         plugin = build_plugin(Path(tmp) / "plugin", cc)
         for t in targets:
             res = run_tracking_law(spec, files, TARGETS[t], Y, in_box, Path(tmp), plugin, cc)
-            res.pop("statuses")
-            out["targets"].append({"target": t, **res})
+            statuses = res.pop("statuses")
+            entry = {"target": t, **res}
+            if reference:
+                ref = run_tracking_law(spec, files, TARGETS[t], Y, in_box, Path(tmp), plugin, cc,
+                                       reference=TRACK_REFERENCE_FILE)
+                if ref.pop("statuses") != statuses:
+                    raise CodegenError(f"{t}: the hand-written tracking law's statuses differ from the generated one's")
+                entry["hand_written"] = ref
+                entry["over_hand_written_max"] = res["box"]["max"] / ref["box"]["max"]
+            out["targets"].append(entry)
     return out
+
+
+def _has_reference(spec: CSpec) -> bool:
+    """Whether the hand-written tracking law exists for this spec (the paper's cart-pole only)."""
+    try:
+        _reference_context(spec, template_context(spec))
+    except CodegenError:
+        return False
+    return True

@@ -122,6 +122,9 @@ def test_tracking_law_on_the_cortex_m7_is_bit_identical_and_branch_free(tracking
     m7 = res["targets"][0]
     assert m7["host_match"] == "bit-identical" and m7["box"]["n"] >= 30
     assert m7["all"]["distinct"] == 1 and 100 < m7["box"]["max"] < 5000
+    hw = m7["hand_written"]                       # the hand-written law on the same states, same statuses
+    assert hw["box"]["n"] == m7["box"]["n"] and hw["host_match"].startswith("tau within")
+    assert m7["over_hand_written_max"] == m7["box"]["max"] / hw["box"]["max"]
 
 
 def test_the_hand_written_baseline_is_the_same_law(tracking, tmp_path):
