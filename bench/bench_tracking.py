@@ -188,6 +188,9 @@ def _one(name: str) -> dict:
             build_shared([tmpd / "c" / "cartpole_track.c"], tmpd / "c" / "build")
             row["c"] = _c_agreement(ctrl, tmpd / "c" / "build" / "libcartpole_track.so")
             row["latency"] = _latency(controller_for(problem), ctrl, tmpd)
+            from lmict.codegen.tracking import run_track_bench
+
+            row["c_step"] = run_track_bench(ctrl)
         row["embedded"] = _embedded(controller_for(problem), ctrl)
     return row
 
@@ -283,9 +286,12 @@ def main(argv: list[str] | None = None) -> int:
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),
-        "cart-pole: generated C tracking law no slower than the same law written by hand (same harness)":
-            "n/a" if cp is None or "hand_written_batch_ns_per_state" not in cp.get("latency", {}) else (
-                "ok" if cp["latency"]["over_hand_written"] <= 1.0 else "MISSED"),
+        "cart-pole: generated C tracking step no slower than the same law written by hand (median, one C harness)":
+            "n/a" if cp is None or "c_step" not in cp else (
+                "ok" if cp["c_step"]["ratios"]["over_hand_written"] <= 1.0 else "MISSED"),
+        "cart-pole: C tracking step p99.9 <= 3x its median (the stabilizing law's goal)":
+            "n/a" if cp is None or "c_step" not in cp else (
+                "ok" if cp["c_step"]["ratios"]["p999_over_median"] <= 3.0 else "MISSED"),
     }
     out = {"machine": platform.platform(), "python": platform.python_version(), "rows": rows, "goals": goals}
     args.out.mkdir(parents=True, exist_ok=True)

@@ -212,3 +212,52 @@ def _has_reference(spec: CSpec) -> bool:
     except CodegenError:
         return False
     return True
+
+
+#: the host timing harness of the tracking law (generated, hand-written, hand-written constant-time)
+TRACK_BENCH_FILE = "lmict-track-bench.c"
+
+
+def run_track_bench(tctrl, n_calls: int = 1_000_000, n_states: int = 1024, seed: int = 0,
+                    cc: str | None = None) -> dict:
+    """Per-call latency of the C tracking law against the same law written by hand, in one C harness
+    (``track-bench.c.j2``: groups of 16 calls timed together, the three laws alternating in blocks) on
+    states of the certified set; the cart-pole only (the plant with a hand-written law).
+
+    Returns the harness's JSON (min / median / p90 / p99 / p999 / max per law, in ns per call) with the
+    ratios of the medians.
+    """
+    import json
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    from .build import build_executable
+    from .sources import c_float, write_tree
+
+    if not (isinstance(n_calls, int) and 1000 <= n_calls <= 10**9):
+        raise CodegenError(f"the benchmark needs 1000 <= calls <= 1e9, got {n_calls!r}")
+    spec = make_track_spec(tctrl)
+    if not _has_reference(spec):
+        raise CodegenError(f"the tracking benchmark compares with the hand-written law, which exists for the "
+                           f"paper's cart-pole only, not {spec.plant!r}")
+    Y, in_set = tracking_states(tctrl, n_states, seed)
+    states = [[c_float(float(v)) for v in row] for row in Y[in_set]]
+    files = render_track(spec, reference=True)
+    files[TRACK_BENCH_FILE] = ENV.get_template("track-bench.c.j2").render(
+        template_context(spec) | {"states": states})
+    with tempfile.TemporaryDirectory(prefix="lmict-track-bench-") as tmp:
+        src = Path(tmp) / "src"
+        write_tree(files, src)
+        exe = build_executable([src / TRACK_BENCH_FILE, src / f"{spec.name}.c", src / TRACK_REFERENCE_FILE],
+                               Path(tmp) / "bench", cc)
+        proc = subprocess.run([str(exe), str(n_calls)], check=False, capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0:
+        raise CodegenError(f"the tracking benchmark harness failed ({proc.returncode}): {proc.stderr.strip()}")
+    res = json.loads(proc.stdout)
+    med = res["generated"]["median"]
+    res["ratios"] = {"over_hand_written": med / res["hand_written"]["median"],
+                     "over_hand_written_both_branches": med / res["hand_written_both_branches"]["median"],
+                     "p999_over_median": res["generated"]["p999"] / med}
+    res["states"] = len(states)
+    return res

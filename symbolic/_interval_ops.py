@@ -61,16 +61,16 @@ def op_name(op: int) -> str:
     return OP_NAMES.get(op, f"op#{op}")
 
 
-def down(x: FloatArray, n: int = BASIC_ULPS) -> FloatArray:
-    """Move every entry of ``x`` ``n`` floats towards ``-inf``."""
-    for _ in range(n):
+def down(x: FloatArray, n: int | None = None) -> FloatArray:
+    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``-inf``."""
+    for _ in range(BASIC_ULPS if n is None else n):
         x = np.nextafter(x, -np.inf)
     return x
 
 
-def up(x: FloatArray, n: int = BASIC_ULPS) -> FloatArray:
-    """Move every entry of ``x`` ``n`` floats towards ``+inf``."""
-    for _ in range(n):
+def up(x: FloatArray, n: int | None = None) -> FloatArray:
+    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``+inf``."""
+    for _ in range(BASIC_ULPS if n is None else n):
         x = np.nextafter(x, np.inf)
     return x
 
@@ -98,9 +98,13 @@ class EvalContext:
     size: int
     strict: bool = True
     invalid: NDArray[np.bool_] = field(init=False)
+    #: the multiple-of-pi/2 bookkeeping of an argument, shared by its sin and cos in one pass (keyed by the
+    #: identity of the endpoint arrays, which the entry keeps alive)
+    trig: dict = field(init=False)
 
     def __post_init__(self) -> None:
         self.invalid = np.zeros(self.size, dtype=bool)
+        self.trig = {}
 
     def fail(self, op: str, mask: NDArray[np.bool_], x: Interval, why: str) -> None:
         """Record (or raise for) a domain failure of ``op`` on the rows in ``mask``."""
@@ -124,7 +128,7 @@ def i_add(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     lo, hi = x[0] + y[0], x[1] + y[1]
     if np.isnan(lo + hi).any():                      # inf - inf somewhere (rare): the careful path
         return fix_nan(down(lo), up(hi))
-    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+    return (np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)) if BASIC_ULPS == 1 else (down(lo), up(hi))
 
 
 def i_sub(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
@@ -132,7 +136,7 @@ def i_sub(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     lo, hi = x[0] - y[1], x[1] - y[0]
     if np.isnan(lo + hi).any():
         return fix_nan(down(lo), up(hi))
-    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+    return (np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)) if BASIC_ULPS == 1 else (down(lo), up(hi))
 
 
 def _products(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -162,7 +166,7 @@ def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
     if np.isnan(lo + hi).any():
         return _i_mul_careful(x, y)
-    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+    return (np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)) if BASIC_ULPS == 1 else (down(lo), up(hi))
 
 
 def i_mul_const(x: Interval, c: float) -> Interval:
@@ -172,7 +176,7 @@ def i_mul_const(x: Interval, c: float) -> Interval:
     if np.isnan(lo + hi).any():                      # 0 * inf, or a NaN: the careful path
         k = np.full_like(x[0], c)
         return _i_mul_careful(x, (k, k))
-    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+    return (np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)) if BASIC_ULPS == 1 else (down(lo), up(hi))
 
 
 def i_div(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
@@ -185,7 +189,7 @@ def i_div(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     hi = np.maximum(np.maximum(q1, q2), np.maximum(q3, q4))
     if np.isnan(lo + hi).any():
         return fix_nan(down(lo), up(hi))
-    return np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)
+    return (np.nextafter(lo, -np.inf), np.nextafter(hi, np.inf)) if BASIC_ULPS == 1 else (down(lo), up(hi))
 
 
 def i_inv(ctx: EvalContext, x: Interval) -> Interval:
@@ -341,18 +345,33 @@ def _has_residue(k_lo: FloatArray, k_hi: FloatArray, r: int, m: int) -> NDArray[
     return first <= k_hi
 
 
-def _sin_cos(x: Interval, fn: Callable[[FloatArray], FloatArray], r_max: int) -> Interval:
+def _trig_args(ctx: EvalContext | None, x: Interval) -> tuple:
+    """(k_lo, k_hi, wide, a, b): the bookkeeping of :func:`_half_pi_multiples` and the endpoints to evaluate
+    (0 where too wide), computed once per argument and pass."""
+    key = (id(x[0]), id(x[1]))
+    hit = None if ctx is None else ctx.trig.get(key)
+    if hit is not None and hit[5] is x[0] and hit[6] is x[1]:
+        return hit[:5]
+    k_lo, k_hi, wide = _half_pi_multiples(x)
+    wide |= (x[1] - x[0]) >= TWO_PI_UP
+    entry = (k_lo, k_hi, wide, np.where(wide, 0.0, x[0]), np.where(wide, 0.0, x[1]), x[0], x[1])
+    if ctx is not None:
+        ctx.trig[key] = entry
+    return entry[:5]
+
+
+def _sin_cos(x: Interval, fn: Callable[[FloatArray], FloatArray], r_max: int,
+             ctx: EvalContext | None = None) -> Interval:
     """Enclosure of sin (``r_max = 1``) or cos (``r_max = 0``).
 
     Maxima sit at ``k pi/2`` with ``k = r_max (mod 4)``, minima at ``k = r_max + 2``.
     """
-    k_lo, k_hi, wide = _half_pi_multiples(x)
-    wide |= (x[1] - x[0]) >= TWO_PI_UP
+    k_lo, k_hi, wide, a, b = _trig_args(ctx, x)
     has_max = wide | _has_residue(k_lo, k_hi, r_max, 4)
     has_min = wide | _has_residue(k_lo, k_hi, r_max + 2, 4)
     with np.errstate(all="ignore"):
-        fa = fn(np.where(wide, 0.0, x[0]))
-        fb = fn(np.where(wide, 0.0, x[1]))
+        fa = fn(a)
+        fb = fn(b)
     lo = np.where(has_min, -1.0, down(np.minimum(fa, fb), LIBM_ULPS))
     hi = np.where(has_max, 1.0, up(np.maximum(fa, fb), LIBM_ULPS))
     lo, hi = fix_nan(lo, hi)
@@ -361,12 +380,12 @@ def _sin_cos(x: Interval, fn: Callable[[FloatArray], FloatArray], r_max: int) ->
 
 def i_sin(ctx: EvalContext, x: Interval) -> Interval:
     """Sine, tight: extrema at multiples of pi/2 inside the interval are detected."""
-    return _sin_cos(x, np.sin, 1)
+    return _sin_cos(x, np.sin, 1, ctx)
 
 
 def i_cos(ctx: EvalContext, x: Interval) -> Interval:
     """Cosine, tight: extrema at multiples of pi/2 inside the interval are detected."""
-    return _sin_cos(x, np.cos, 0)
+    return _sin_cos(x, np.cos, 0, ctx)
 
 
 def i_tan(ctx: EvalContext, x: Interval) -> Interval:

@@ -298,6 +298,8 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
     design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
     if "sampled" in d:
+        if design.polytope.sector.inversion.tracking:
+            raise DesignFileError(f"{where}: a tracking design has no sampled-data claim; remove 'sampled'")
         design = _recheck_sampled(d["sampled"], design, where)
     return design
 
@@ -316,8 +318,9 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
         raise DesignFileError(f"{where}: sampled.sample_period {h!r} is not a period in (0, 10] s")
     try:
         cert = certify_sampled(Controller(design), None if h is None else float(h))
-    except LmictError as err:
-        raise DesignFileError(f"{where}: the sampled-data claim cannot be re-checked: {err}") from None
+    except (LmictError, ValueError, TypeError) as err:
+        raise DesignFileError(f"{where}: the sampled-data claim cannot be re-checked: {type(err).__name__}: "
+                              f"{err}") from None
     if saved.get("certified") is not cert.certified or not (
             isinstance(saved.get("h_star"), (int, float)) and abs(saved["h_star"] - cert.h_star) <= 1e-9 * cert.h_star):
         raise DesignFileError(f"{where}: the sampled-data claim (h* = {saved.get('h_star')!r}, certified = "

@@ -150,9 +150,8 @@ class _Bounder:
         # the boxes and their midpoints in one evaluation; a domain failure on a box (not on a midpoint) is
         # an error, raised by the strict evaluation of the failing boxes alone
         a_lo, a_hi, a_bad = self.prog.evaluate(np.vstack([lo, mid]), np.vstack([hi, mid]), strict=False)
-        if np.any(a_bad[:k]):
-            bad_rows = np.flatnonzero(a_bad[:k])
-            self.prog.evaluate(lo[bad_rows], hi[bad_rows])
+        if np.any(a_bad[:k]):                   # raises, naming the failing box by its row in this batch
+            self.prog.evaluate(lo, hi)
         f_lo, f_hi = a_lo[:k, 0], a_hi[:k, 0]
         m_lo, m_hi, bad_m = a_lo[k:], a_hi[k:], a_bad[k:]
         g_lo, g_hi, bad = self.grad.evaluate(lo, hi, strict=False)

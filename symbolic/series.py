@@ -48,15 +48,15 @@ def _div(a: Series, b: Series) -> Series:
 def _sin_cos(a: Series) -> tuple[Series, Series]:
     s, c = [ca.sin(a[0])], [ca.cos(a[0])]
     for k in range(1, len(a)):
-        s.append(sum((j * a[j] * c[k - j] for j in range(1, k + 1)), ca.SX(0)) * (1.0 / k))
-        c.append(-sum((j * a[j] * s[k - j] for j in range(1, k + 1)), ca.SX(0)) * (1.0 / k))
+        s.append(sum((j * a[j] * c[k - j] for j in range(1, k + 1)), ca.SX(0)) / k)
+        c.append(-sum((j * a[j] * s[k - j] for j in range(1, k + 1)), ca.SX(0)) / k)
     return s, c
 
 
 def _exp(a: Series) -> Series:
     e = [ca.exp(a[0])]
     for k in range(1, len(a)):
-        e.append(sum((j * a[j] * e[k - j] for j in range(1, k + 1)), ca.SX(0)) * (1.0 / k))
+        e.append(sum((j * a[j] * e[k - j] for j in range(1, k + 1)), ca.SX(0)) / k)
     return e
 
 

@@ -154,3 +154,21 @@ def test_the_hand_written_baseline_is_the_same_law(tracking, tmp_path):
         assert np.array_equal(s2, st), fname
         assert s2[300] == s2[301] == s2[302] == -1 and not t2[300:303].any()
         assert np.max(np.abs(t2 - tau) / np.maximum(1.0, np.abs(tau))) <= 1e-9, fname
+
+
+def test_the_tracking_timing_harness_builds_and_runs_the_three_laws(tracking):
+    """The benchmark's C harness (no speed is asserted here: timings belong to make bench): it compiles with
+    the strict flags, runs the generated law and both hand-written ones on states of the certified set, and
+    refuses a call count out of range."""
+    from lmict.codegen.tracking import run_track_bench
+    from lmict.symbolic.errors import CodegenError
+
+    tp, ctrl, *_ = tracking
+    res = run_track_bench(ctrl, n_calls=2000, n_states=64)
+    for law in ("generated", "hand_written", "hand_written_both_branches"):
+        st = res[law]
+        assert st["samples"] == 125 and 0 < st["min"] <= st["median"] <= st["p999"] <= st["max"]
+    assert res["status_sum"] == 0 and res["states"] >= 60        # every state in the certified set: status 0
+    for bad in (10, 10**10, 2.5):
+        with pytest.raises(CodegenError, match="1000 <= calls"):
+            run_track_bench(ctrl, n_calls=bad)

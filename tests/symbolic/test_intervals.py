@@ -321,6 +321,20 @@ def test_fast_product_kernels_equal_the_careful_hull() -> None:
     assert ok.sum() > 1000 and np.all(fast[0][ok] <= px[ok] * py[ok]) and np.all(px[ok] * py[ok] <= fast[1][ok])
 
 
+def test_the_fast_kernels_honour_the_basic_widening_constant(monkeypatch) -> None:
+    """The one-pass kernels widen by BASIC_ULPS ulps, like the careful paths (not a hard-coded one)."""
+    ctx = ops.EvalContext(1)
+    x, y = (np.array([0.1]), np.array([0.3])), (np.array([0.7]), np.array([0.9]))
+    one = [ops.i_add(ctx, x, y), ops.i_sub(ctx, x, y), ops.i_mul(ctx, x, y), ops.i_div(ctx, x, y),
+           ops.i_mul_const(x, 3.0)]
+    monkeypatch.setattr(ops, "BASIC_ULPS", 3)
+    three = [ops.i_add(ctx, x, y), ops.i_sub(ctx, x, y), ops.i_mul(ctx, x, y), ops.i_div(ctx, x, y),
+             ops.i_mul_const(x, 3.0)]
+    for (lo1, hi1), (lo3, hi3) in zip(one, three, strict=True):
+        assert lo3[0] == ops.down(np.nextafter(lo1, np.inf), 3)[0]
+        assert hi3[0] == ops.up(np.nextafter(hi1, -np.inf), 3)[0]
+
+
 def test_libm_widening_is_the_module_constant() -> None:
     assert LIBM_ULPS == ops.LIBM_ULPS == 4 and ops.BASIC_ULPS == 1
     f = ca.Function("f", [XY], [ca.exp(X)])

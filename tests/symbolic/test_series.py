@@ -65,3 +65,25 @@ def test_the_safe_form_matches_the_quotient_on_both_sides_of_delta(series: bool)
         for x in (0.99 * SAFE_DELTA, -0.99 * SAFE_DELTA, 1.01 * SAFE_DELTA, 0.05):
             safe, exact = (float(v) for v in f(x, y, w))
             assert abs(safe - exact) <= 1e-9 * (1 + abs(exact)), (x, y, w, safe, exact)
+
+
+def test_the_coefficients_are_exact_in_the_reals_not_rounded_factorials() -> None:
+    """c_k of sin(y - x) is (-1)^.. sin or cos(y) / k! exactly: evaluated in 256-bit ball arithmetic on the
+    expression as built, the ball must contain the exact value (a rounded 1/k constant would miss it)."""
+    import flint
+
+    from lmict.symbolic._interval_program import IntervalProgram
+
+    co = taylor_coefficients(ca.sin(Y - X), X, 7)
+    prog = IntervalProgram.from_function(ca.Function("c", [Y], co[1:]))
+    y = flint.arb(0.3)
+    got = prog.evaluate_arb([y], prec=256)
+    old_prec = flint.ctx.prec
+    flint.ctx.prec = 256
+    try:
+        want = [-y.cos(), -y.sin() / 2, y.cos() / 6, y.sin() / 24, -y.cos() / 120, -y.sin() / 720]
+        for g, w in zip(got, want, strict=True):
+            d = g - w
+            assert d.contains(0) and float(d.rad()) < 1e-60, (g, w)
+    finally:
+        flint.ctx.prec = old_prec

@@ -274,6 +274,8 @@ def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole,
     for bad in ({**raw, "tracking": {"reference_names": "qd_theta"}}, {**raw, "tracking": [1]}):
         with pytest.raises(DesignFileError, match="reference names"):
             load_tracking_controller(bad, plant)
+    with pytest.raises(DesignFileError, match="no sampled-data claim"):
+        load_tracking_controller({**raw, "sampled": {"sample_period": 0.001}}, plant)
     boosted = {**raw, "F": [[[10 * v for v in row] for row in F] for F in raw["F"]]}
     assert not load_tracking_controller(boosted, plant).design.certificate.certified
 
