@@ -249,17 +249,20 @@ def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str
 
 
 def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
-                factorization: Callable | None = None) -> Design:
+                factorization: Callable | None = None, kind: str | None = None) -> Design:
     """Rebuild a :class:`Design` from its JSON (path, text or dict) for ``plant``; re-derives and re-certifies.
 
     A tracking design (the file has a ``tracking`` section) is rebuilt on the tracking polytope of the
     saved error box and reference class; wrap it in :class:`~lmict.symbolic.tracking.TrackingController`.
+    ``kind`` (``"stabilizing"`` or ``"tracking"``) refuses the other kind before any work is done.
 
     Raises
     ------
     DesignFileError
         The file is malformed, or the plant's polytope no longer matches the saved vertices.
     """
+    if kind not in (None, "stabilizing", "tracking"):
+        raise DesignFileError(f"load_design: kind must be None, 'stabilizing' or 'tracking', not {kind!r}")
     if isinstance(source, Mapping):
         d, where = dict(source), "design dict"
     else:
@@ -277,6 +280,14 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
             raise DesignFileError(f"{where}: the design was made for another model than {plant.name!r} (its "
                                   "model hash differs: names, parameters, M or N changed). Re-run the design.")
         refs = _reference_names(d)
+        if kind == "stabilizing" and refs:
+            raise DesignFileError(f"{where} is a tracking design (its law reads a reference): use lmict track "
+                                  "--design, or load_tracking_controller")
+        if kind == "tracking" and not refs:
+            raise DesignFileError(f"{where} is a stabilizing design, not a tracking one: use lmict "
+                                  "simulate/generate --design, or load_controller")
+        if refs and "sampled" in d:
+            raise DesignFileError(f"{where}: a tracking design has no sampled-data claim; remove 'sampled'")
         if refs:                  # before the problem is built from the box, which holds these names
             from .tracking import reference_names
 
@@ -298,8 +309,6 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
     design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
     if "sampled" in d:
-        if design.polytope.sector.inversion.tracking:
-            raise DesignFileError(f"{where}: a tracking design has no sampled-data claim; remove 'sampled'")
         design = _recheck_sampled(d["sampled"], design, where)
     return design
 
@@ -333,12 +342,7 @@ def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | Desig
                     factorization: Callable | None = None) -> Controller:
     """The stabilizing :class:`Controller` of a saved design (a tracking design is refused: it needs the
     reference, see :func:`load_tracking_controller`)."""
-    design = load_design(source, plant, factorization)
-    if design.polytope.sector.inversion.tracking:
-        raise DesignFileError(f"{source if not isinstance(source, Mapping) else 'design dict'} is a tracking "
-                              "design (its law reads a reference): use lmict track --design, or "
-                              "load_tracking_controller")
-    return Controller(design)
+    return Controller(load_design(source, plant, factorization, kind="stabilizing"))
 
 
 def load_tracking_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
@@ -347,12 +351,7 @@ def load_tracking_controller(source: str | Path | Mapping[str, Any], plant: Plan
     saved error box and reference class, and re-certified); a stabilizing design is refused."""
     from .tracking import TrackingController
 
-    design = load_design(source, plant, factorization)
-    if not design.polytope.sector.inversion.tracking:
-        raise DesignFileError(f"{source if not isinstance(source, Mapping) else 'design dict'} is a stabilizing "
-                              "design, not a tracking one: use lmict simulate/generate --design, or "
-                              "load_controller")
-    return TrackingController(design)
+    return TrackingController(load_design(source, plant, factorization, kind="tracking"))
 
 
 def jsonable(x: Any) -> Any:

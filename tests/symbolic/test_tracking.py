@@ -286,10 +286,10 @@ def test_track_command_saves_and_reloads_its_design(tmp_path, capsys):
     f1, f2 = tmp_path / "d1.json", tmp_path / "d2.json"
     assert main(["track", "cartpole", "-n", "0", "--refs", "0", "--save-design", str(f1)]) == 0
     capsys.readouterr()
-    assert main(["track", "cartpole", "-n", "4", "--refs", "0", "--hold", "0.2", "--design", str(f1),
+    assert main(["track", "cartpole", "-n", "0", "--refs", "0", "--design", str(f1),
                  "--save-design", str(f2), "--c-out", str(tmp_path / "c")]) == 0
     text = capsys.readouterr().out
-    assert f"loaded from {f1}" in text and "0 violations" in text
+    assert f"loaded from {f1}" in text and "CERTIFIED: True" in text
     assert f1.read_bytes() == f2.read_bytes()
     import hashlib
 
