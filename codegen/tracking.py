@@ -237,6 +237,8 @@ def run_track_bench(tctrl, n_calls: int = 1_000_000, n_states: int = 1024, seed:
 
     if not (isinstance(n_calls, int) and 1000 <= n_calls <= 10**9):
         raise CodegenError(f"the benchmark needs 1000 <= calls <= 1e9, got {n_calls!r}")
+    if not (isinstance(n_states, int) and 16 <= n_states <= 100_000):
+        raise CodegenError(f"the benchmark needs 16 <= states <= 100000, got {n_states!r}")
     spec = make_track_spec(tctrl)
     if not _has_reference(spec):
         raise CodegenError(f"the tracking benchmark compares with the hand-written law, which exists for the "

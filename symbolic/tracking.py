@@ -49,7 +49,7 @@ from .atoms import Interner, linear_form
 from .box import Box
 from .controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, box_status, quadratic_form
 from .design import Design, synthesize
-from .errors import EquilibriumError
+from .errors import EquilibriumError, InfeasibleReferenceError
 from .inversion import Inversion, partial_inversion, sym_inverse
 from .polytope import Polytope
 from .problem import DesignProblem, parse_range
@@ -459,7 +459,7 @@ def arm3_paa_equilibrium(q1: float) -> dict[str, float]:
 
     p = ARM3_PARAMS
     k = (p["m_1"] * p["l_c1"] + (p["m_2"] + p["m_3"]) * p["l_1"]) / (p["m_2"] * p["l_c2"] + p["m_3"] * p["l_2"])
-    q2 = math.asin(-k * math.sin(q1)) - q1
+    q2 = math.asin(_equilibrium_sine(-k * math.sin(q1), "arm3_paa", "q1", q1)) - q1
     return {"q1": q1, "q2": q2, "q3": -(q1 + q2)}
 
 
@@ -470,7 +470,16 @@ def acrobot_equilibrium(theta1: float) -> dict[str, float]:
 
     p = SPECS["acrobot"].params
     k = (p["m_1"] * p["l_c1"] + p["m_2"] * p["l_1"]) / (p["m_2"] * p["l_c2"])
-    return {"theta1": theta1, "theta2": math.asin(-k * math.sin(theta1)) - theta1}
+    return {"theta1": theta1,
+            "theta2": math.asin(_equilibrium_sine(-k * math.sin(theta1), "acrobot", "theta1", theta1)) - theta1}
+
+
+def _equilibrium_sine(v: float, plant: str, name: str, value: float) -> float:
+    """``v`` if it is a sine (the equilibrium exists), else a named error."""
+    if not (math.isfinite(v) and -1.0 <= v <= 1.0):
+        raise InfeasibleReferenceError(f"{plant} has no equilibrium with {name} = {value!r} (the rest of the arm "
+                                       "cannot bring the centre of mass above the free joint)")
+    return v
 
 
 #: the reference classes and moves the library suggests (the cart-pole's is the issue's: 0.3 m in 2 s and back)

@@ -172,3 +172,6 @@ def test_the_tracking_timing_harness_builds_and_runs_the_three_laws(tracking):
     for bad in (10, 10**10, 2.5):
         with pytest.raises(CodegenError, match="1000 <= calls"):
             run_track_bench(ctrl, n_calls=bad)
+    for bad in (0, -5, 10**6, 64.0):
+        with pytest.raises(CodegenError, match="16 <= states"):
+            run_track_bench(ctrl, n_states=bad)

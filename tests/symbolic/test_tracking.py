@@ -353,3 +353,13 @@ def test_the_acrobot_tracks_along_its_equilibria_with_a_certificate_that_holds()
     got = claims_at(ctrl, E, Rho)
     assert got["max_dV_plus_2alphaV"] <= 1e-12 and got["max_status"] == 0
     assert got["max_abs_tau"] <= max(d.spec.tau_limits(1))
+
+
+def test_an_equilibrium_that_does_not_exist_is_a_named_error():
+    from lmict.symbolic.tracking import acrobot_equilibrium, arm3_paa_equilibrium
+
+    for f, v in ((acrobot_equilibrium, 1.2), (arm3_paa_equilibrium, 1.0), (acrobot_equilibrium, float("nan"))):
+        with pytest.raises(InfeasibleReferenceError, match="has no equilibrium"):
+            f(v)
+    g = acrobot_equilibrium(0.01)
+    assert g["theta1"] == 0.01 and -0.03 < g["theta2"] < -0.02
