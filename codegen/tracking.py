@@ -120,13 +120,15 @@ _REFERENCE_CLASS = ("qd_theta", "dqd_theta", "dqd_x", "ddqd_theta")
 
 
 def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
-    """``{<plant>_track.c, <plant>_track.h: text}`` (pure function of the spec); ``reference=True`` adds
+    """``{<plant>_track.c, .h, .py: text}`` (pure function of the spec; the .py is a ctypes wrapper that needs
+    only numpy and a C compiler); ``reference=True`` adds
     :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
     if spec.precision != "double":
         raise CodegenError("the tracking law is generated in double precision only")
     ctx = template_context(spec)
     out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
-           f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx)}
+           f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
+           f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
     if reference:
         out[TRACK_REFERENCE_FILE] = ENV.get_template("track-reference.c.j2").render(_reference_context(spec, ctx))
     return out

@@ -175,3 +175,62 @@ def test_the_tracking_timing_harness_builds_and_runs_the_three_laws(tracking):
     for bad in (0, -5, 10**6, 64.0):
         with pytest.raises(CodegenError, match="16 <= states"):
             run_track_bench(ctrl, n_states=bad)
+
+
+def _load_wrapper(folder):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"cartpole_track_{abs(hash(str(folder)))}",
+                                                  folder / "cartpole_track.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_python_wrapper_is_the_law_and_checks_its_inputs(tracking, tmp_path):
+    """cartpole_track.py (written beside the C): builds the library, equals the Python law (1e-12, same
+    statuses) one sample at a time and in a batch, and refuses bad input with a named error."""
+    from lmict.symbolic.errors import CodegenError, InputArrayError
+
+    tp, ctrl, files, _, _ = tracking
+    write_tree(files, tmp_path)
+    m = _load_wrapper(tmp_path)
+    law = m.TrackingController(build_dir=tmp_path / "lib")
+    rng = np.random.default_rng(8)
+    X, XD, DDQ, rho = _samples(tp, ctrl, 2000, rng)
+    want = ctrl.evaluate(X, rho)
+    T, S = law.track_batch(X, XD, DDQ)
+    assert np.array_equal(S, want["status"]) and S.dtype == m.STATUS_DTYPE
+    assert np.max(np.abs(T - want["tau"]) / np.maximum(1.0, np.abs(want["tau"]))) <= 1e-12
+    for i in range(0, 2000, 250):
+        tau, st = law.track(X[i], XD[i], DDQ[i])
+        assert st == S[i] and np.array_equal(tau, T[i])
+    tau, st = law.track([np.nan, 0, 0, 0], np.zeros(4), np.zeros(2))
+    assert st == m.STATUS_NONFINITE_INPUT and not tau.any()
+    ro = np.zeros((4, 1))
+    ro.setflags(write=False)
+    z4, z2 = np.zeros((4, 4)), np.zeros((4, 2))
+    buf = np.zeros(8)                                   # T and S sharing memory
+    bad_calls = [
+        (lambda: law.track(np.zeros(3), np.zeros(4), np.zeros(2)), "must have shape"),
+        (lambda: law.track("abc", np.zeros(4), np.zeros(2)), "real numbers"),
+        (lambda: law.track(np.zeros(4) + 1j, np.zeros(4), np.zeros(2)), "complex"),
+        (lambda: law.track(np.ma.masked_array(np.zeros(4)), np.zeros(4), np.zeros(2)), "masked"),
+        (lambda: law.track_batch(z4, np.zeros((3, 4)), z2), "same k"),
+        (lambda: law.track_batch(np.zeros(4), np.zeros(4), np.zeros(2)), "shape"),
+        (lambda: law.track_batch(z4, z4, z2, out=(ro, np.zeros(4, m.STATUS_DTYPE))), "read-only"),
+        (lambda: law.track_batch(z4, z4, z2, out=(np.zeros((4, 1), np.float32), np.zeros(4, m.STATUS_DTYPE))),
+         "must be float64"),
+        (lambda: law.track_batch(z4, z4, z2, out=(buf[:4].reshape(4, 1), buf[2:2 + m.STATUS_DTYPE.itemsize // 2]
+                                                  .view(m.STATUS_DTYPE))), "overlap"),
+        (lambda: law.track_batch(z4, z4, z2, out=ro), "pair"),
+    ]
+    for call, phrase in bad_calls:
+        with pytest.raises(InputArrayError, match=phrase):
+            call()
+    # a library built from another design is refused by its hash
+    other = tmp_path / "other"
+    write_tree({**files, "cartpole_track.h": files["cartpole_track.h"].replace(m.DESIGN_SHA256, "0" * 64)}, other)
+    lib = build_shared([other / "cartpole_track.c"], other / "build")
+    with pytest.raises(CodegenError, match="another design"):
+        m.TrackingController(lib)

@@ -63,7 +63,8 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
     d.add_argument("--save-design", metavar="FILE.json", dest="save_design",
                    help="write the tracking design (canonical JSON; the C law quotes its sha256) to FILE")
     p.add_argument("--c-out", metavar="DIR", dest="c_out",
-                   help="write the C tracking law <plant>_track.c/.h to DIR (double precision; the status contract "
+                   help="write the C tracking law <plant>_track.c/.h and its ctypes wrapper <plant>_track.py to DIR "
+                        "(double precision; the status contract "
                         "of the stabilizing controller plus a bit for a reference outside its class)")
     force(p)
 
@@ -197,7 +198,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         from ..codegen.sources import c_identifier
 
         stem = c_identifier(f"{problem.plant.name}_track")
-        c_dir.check_all([f"{stem}.c", f"{stem}.h"])
+        c_dir.check_all([f"{stem}.c", f"{stem}.h", f"{stem}.py"])
     moves, ref = None, None
     if args.reference:                           # every input is checked before the design's long work
         ref = read_reference(args.reference)
