@@ -114,6 +114,7 @@ def _one(name: str) -> dict:
     from lmict.codegen.tracking import make_track_spec, render_track  # noqa: F401 (import cost outside timing)
     from lmict.symbolic import plants
     from lmict.symbolic.pipeline import controller_for
+    from lmict.symbolic.refcheck import reference_claim
     from lmict.symbolic.reference import check_reference
     from lmict.symbolic.tracking import (
         SUGGESTED_TRACKING,
@@ -152,12 +153,16 @@ def _one(name: str) -> dict:
     t0 = time.perf_counter()
     ref = _plan(inv, moves, tp.ranges, tau, dt)
     row["plan_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     chk = check_reference(inv, ref, tp.ranges)
+    row["reference_check_s"] = time.perf_counter() - t0
+    claim = reference_claim(inv, d.P, d.spec.alpha, chk.enclosure)
     k1 = int(round(moves[0][1] / dt))                       # the first move's end: at its goal, at rest?
     goal1 = np.zeros(2 * inv.n)
     for c, v in moves[0][0].items():
         goal1[inv.plant.names.index(c)] = v
     row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
+                        "between_samples": chk.enclosure.to_dict(), "claim": claim.to_dict(),
                         "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
                             np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
     rng = np.random.default_rng(1)
@@ -170,11 +175,15 @@ def _one(name: str) -> dict:
         except Exception as err:  # noqa: BLE001 (recorded: a scaled goal that is no equilibrium)
             row.setdefault("skipped_references", []).append(str(err)[:120])
     refs = _pad(refs, 1.0)
+    t0 = time.perf_counter()
+    ratio = max(reference_claim(inv, d.P, d.spec.alpha, check_reference(inv, r, tp.ranges).enclosure).ratio
+                for r in refs)
+    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": ratio, "wall_s": time.perf_counter() - t0}
     E0 = ellipsoid_starts(d.P, n, rng)
     which = np.zeros(n, int)
     which[n // 2:] = rng.integers(0, len(refs), n - n // 2)
     t0 = time.perf_counter()
-    run = simulate_tracking(ctrl, refs, E0, which)
+    run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratio)
     row["monte_carlo"] = {"n": n, "references": len(refs), "t_final_s": float(refs[0].t[-1]),
                           "violations": run.n_violations, "wall_s": time.perf_counter() - t0, **run.worst}
     if name == "cartpole":

@@ -124,6 +124,11 @@ def _call_user(fn, ref: str, *args) -> Any:
         raise PlantDefinitionError(f"{ref}() raised {type(err).__name__}: {err}") from err
 
 
+def call_user_function(ref: str, what: str, *args) -> Any:
+    """``function(*args)`` of ``path/to/file.py:function`` (:func:`load_user_object`), its errors named."""
+    return _call_user(load_user_object(ref, what), ref, *args)
+
+
 def resolve(ref: str | Plant | DesignProblem, mode: str = "certified") -> DesignProblem:
     """What the user names -> a design problem.
 

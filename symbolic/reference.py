@@ -31,6 +31,7 @@ import numpy as np
 
 from .errors import InfeasibleReferenceError
 from .inversion import Inversion, sym_inverse
+from .refcheck import ReferenceClassError, ReferenceEnclosure, enclose_reference
 
 log = logging.getLogger(__name__)
 
@@ -121,16 +122,30 @@ class ReferenceCheck:
     consistency: float
     consistency_at: float
     ranges: dict[str, tuple[float, float]]
+    enclosure: ReferenceEnclosure | None = None
 
     def __str__(self) -> str:
-        return (f"reference: unactuated rows hold to {self.feasibility:.2e} (worst at t = {self.feasibility_at:g} s), "
-                f"samples consistent to {self.consistency:.2e} (worst at t = {self.consistency_at:g} s)")
+        out = (f"reference: at the samples, unactuated rows hold to {self.feasibility:.2e} (worst at t = "
+               f"{self.feasibility_at:g} s), samples consistent to {self.consistency:.2e} (worst at t = "
+               f"{self.consistency_at:g} s)")
+        return out if self.enclosure is None else f"{out}\n  between them, {self.enclosure}"
+
+    def to_dict(self) -> dict:
+        return {"feasibility": self.feasibility, "feasibility_at": self.feasibility_at,
+                "consistency": self.consistency, "consistency_at": self.consistency_at,
+                "ranges": {k: list(v) for k, v in self.ranges.items()},
+                "enclosure": None if self.enclosure is None else self.enclosure.to_dict()}
 
 
 def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[float, float]] | None = None,
-                    *, feasibility_tol: float = FEASIBILITY_TOL, consistency_tol: float = CONSISTENCY_TOL
-                    ) -> ReferenceCheck:
+                    *, feasibility_tol: float = FEASIBILITY_TOL, consistency_tol: float = CONSISTENCY_TOL,
+                    rigorous: bool = True) -> ReferenceCheck:
     """Check that ``ref`` is feasible, consistent and (with ``ranges``) in the class; raise otherwise.
+
+    First at the samples (fast, and the clearest messages), then, with ``rigorous``, at every instant of
+    the samples' quintic Hermite interpolant (:func:`~lmict.symbolic.refcheck.enclose_reference`: a proof,
+    by interval arithmetic, that the residual stays below ``feasibility_tol`` and the reference inside
+    ``ranges`` between the samples too).
 
     Raises
     ------
@@ -139,6 +154,8 @@ def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[f
     """
     if ref.n != inv.n:
         raise InfeasibleReferenceError(f"the reference has {ref.n} coordinates, {inv.plant.name!r} has {inv.n}")
+    if not (isinstance(feasibility_tol, (int, float)) and feasibility_tol >= 0):
+        raise InfeasibleReferenceError(f"feasibility_tol must be a number >= 0, got {feasibility_tol!r}")
     K = ref.t.size
     X = np.hstack([ref.q, ref.dq])
     res, scale = _unactuated_residual(inv).map(K)(X.T, ref.ddq.T)
@@ -166,14 +183,17 @@ def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[f
     got = {nm: (float(rho[:, i].min()), float(rho[:, i].max())) for i, nm in enumerate(inv.ref_names)}
     for nm, (lo, hi) in (ranges or {}).items():
         if nm not in got:
-            raise InfeasibleReferenceError(f"{nm!r} is not a reference symbol; use {list(inv.ref_names)}")
+            raise ReferenceClassError(f"{nm!r} is not a reference symbol; use {list(inv.ref_names)}")
         i = inv.ref_names.index(nm)
         bad = np.flatnonzero((rho[:, i] < lo) | (rho[:, i] > hi))
         if bad.size:
-            raise InfeasibleReferenceError(
+            raise ReferenceClassError(
                 f"the reference leaves its class: {nm} = {rho[bad[0], i]:.6g} at t = {ref.t[bad[0]]:g} s is outside "
                 f"[{lo:g}, {hi:g}] (the certificate covers only references inside the declared ranges)")
-    return ReferenceCheck(feas, float(ref.t[k]), cons, float(ref.t[kc]), got)
+    enc = None
+    if rigorous:
+        enc = enclose_reference(inv, ref, ranges, feasibility_tol=feasibility_tol)
+    return ReferenceCheck(feas, float(ref.t[k]), cons, float(ref.t[kc]), got, enc)
 
 
 def reference_dynamics(inv: Inversion) -> ca.Function:
@@ -244,9 +264,7 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
         try:
             check_reference(inv, ref, ranges)
             return ref
-        except InfeasibleReferenceError as err:
-            if "leaves its class" not in str(err):
-                raise
+        except ReferenceClassError as err:
             log.info("plan_move: %s; planning again with margin %.3g", err, 0.8 * margin)
             margin *= 0.8
     ref = _plan_once(inv, f, start, goal, duration, ranges, tau_max, intervals, dt, steps, margin)

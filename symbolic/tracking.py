@@ -29,7 +29,10 @@ ellipsoid :math:`\\bar e^TP\\bar e \\le 1`: the error stays in the ellipsoid (he
 :math:`V = \\bar e^TP\\bar e` decays at least as :math:`e^{-2\\alpha t}`, and :math:`|\\tau| \\le \\tau_{max}`
 *including the feed-forward part* (the offset above contains :math:`-\\mathrm{gain}\\,\\ddot q_{1d}`, and
 :math:`\\mu` is derived from its enclosure over the class).  The convex combination argument of (12) holds
-pointwise in time, so the references may vary arbitrarily fast within the class.
+pointwise in time, so the references may vary arbitrarily fast within the class.  A reference that is
+feasible only to a residual (every sampled one, between its samples) perturbs these dynamics; what is then
+proved along it is :class:`~lmict.symbolic.refcheck.ReferenceClaim` (:math:`\\sqrt V` decays to within
+:math:`W/\\alpha`).
 
 References are built by :mod:`lmict.symbolic.reference`.
 """
@@ -327,14 +330,16 @@ def reference_step_for(ctrl: TrackingController, dt_max: float = 1e-3) -> float:
 
 
 def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, which: np.ndarray | None = None,
-                      *, tol: float = 1e-6) -> TrackingRun:
+                      *, tol: float = 1e-6, w_over_alpha: float = 0.0) -> TrackingRun:
     """RK4 on the true plant, the law evaluated at every stage with the reference at the stage's time.
 
     ``refs`` are :class:`~lmict.symbolic.reference.Reference` s of one step dt and one length; the integration
     step is h = 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
     reference of each run (default 0).  A run violates the certificate when its status is ever nonzero
     (error outside the box or the ellipsoid, reference outside the class, non-finite), when
-    :math:`V(t) > V(0)e^{-2\\alpha t}(1 + tol) + tol^2`, or when :math:`|\\tau| > \\tau_{max}` — checked at
+    :math:`V(t) > (\\sqrt{V(0)}e^{-\\alpha t} + c)^2(1 + tol) + tol^2` with ``c = w_over_alpha`` (the
+    references' :class:`~lmict.symbolic.refcheck.ReferenceClaim` ratio: 0 for exactly feasible ones), or when
+    :math:`|\\tau| > \\tau_{max}` — checked at
     every step; at most :data:`KEPT_POINTS` time points of each run are kept.
 
     Raises
@@ -346,6 +351,8 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
     from .errors import SimulationError
 
     inv, d = ctrl.inversion, ctrl.design
+    if not (isinstance(w_over_alpha, (int, float)) and 0 <= w_over_alpha <= 1):
+        raise SimulationError(f"w_over_alpha must be in [0, 1] (a ReferenceClaim's ratio), got {w_over_alpha!r}")
     e0 = np.atleast_2d(np.asarray(e0, float))
     B = e0.shape[0]
     which = np.zeros(B, int) if which is None else np.asarray(which, int)
@@ -382,7 +389,7 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
         k1, tau1, V1, st1 = ev(x, k)
         V1, st1 = V1.ravel(), st1.ravel().astype(np.int64)
         V0 = V1.copy() if V0 is None else V0
-        bound = V0 * math.exp(-2 * d.spec.alpha * h * s) * (1 + tol) + tol ** 2
+        bound = (np.sqrt(V0) * math.exp(-d.spec.alpha * h * s) + w_over_alpha) ** 2 * (1 + tol) + tol ** 2
         with np.errstate(invalid="ignore"):
             decay_bad |= ~(V1 <= bound)
             tau_bad |= ~np.all(np.abs(tau1) <= tau_lim, axis=1)

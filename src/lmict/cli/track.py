@@ -7,6 +7,7 @@ import json
 import math
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -37,9 +38,11 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
                    help="plan a move of the named coordinates to the values V (plant units) in SECONDS, from rest "
                         "(repeatable: moves chain; e.g. --move x=0.3:2 --move x=0:2); the goal must be an "
                         "equilibrium")
-    g.add_argument("--reference", metavar="FILE.json",
-                   help='a reference to check and track instead of --move: {"t": [...], "q": [[...]], "dq": '
-                        '[[...]], "ddq": [[...]]} in the plant\'s coordinate order, uniform t')
+    g.add_argument("--reference", metavar="FILE.json|FILE.py:FUNC",
+                   help='a reference to check and track instead of --move: samples {"t": [...], "q": [[...]], '
+                        '"dq": [[...]], "ddq": [[...]]} in the plant\'s coordinate order, uniform t (data: checked '
+                        'at every instant of their quintic Hermite interpolant), or a Python function returning '
+                        'an ExpressionReference (q_d(t) as CasADi expressions: checked exactly, at every t)')
     g.add_argument("--hold", type=checked(float, "--hold", 0.0, 1e3), default=1.0,
                    help="seconds at rest after the last move (default 1)")
     g.add_argument("--plan-tau", type=checked(float, "--plan-tau", 0.0, 1.0, lo_open=True), default=0.5,
@@ -97,9 +100,19 @@ def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str
 
 
 def read_reference(path: str):
-    """A reference from JSON (data only: parsed, never executed), shapes and values checked."""
+    """A reference from JSON (data only: parsed, never executed), shapes and values checked; or, for
+    ``FILE.py:FUNC`` (code the user named, as a plant file), the ExpressionReference ``FUNC()`` returns."""
     from ..symbolic.reference import Reference
 
+    if path.rpartition(":")[0].endswith(".py"):
+        from ..symbolic.pipeline import call_user_function
+        from ..symbolic.refcheck import ExpressionReference
+
+        got = call_user_function(path, "--reference")
+        if not isinstance(got, ExpressionReference):
+            raise InfeasibleReferenceError(f"--reference {path!r} returned {type(got).__name__}, not an "
+                                           "lmict.symbolic.refcheck.ExpressionReference")
+        return got
     p = Path(path)
     if not p.is_file():
         raise InfeasibleReferenceError(f"--reference {path!r} does not exist or is not a file")
@@ -141,7 +154,8 @@ def _pad(refs, seconds: float):
 
 
 def cmd_track(args: argparse.Namespace) -> int:
-    from ..symbolic.reference import check_reference
+    from ..symbolic.refcheck import ExpressionReference, enclose_reference, reference_claim
+    from ..symbolic.reference import Reference, check_reference
     from ..symbolic.tracking import (
         SUGGESTED_TRACKING,
         TrackingController,
@@ -200,9 +214,15 @@ def cmd_track(args: argparse.Namespace) -> int:
         stem = c_identifier(f"{problem.plant.name}_track")
         c_dir.check_all([f"{stem}.c", f"{stem}.h", f"{stem}.py"])
     moves, ref = None, None
+    expr = None
     if args.reference:                           # every input is checked before the design's long work
         ref = read_reference(args.reference)
-        chk = check_reference(inv, ref, tp.ranges)
+        if isinstance(ref, ExpressionReference):
+            expr, ref = ref, None
+            proved = enclose_reference(inv, expr, tp.ranges)
+            print(f"reference {args.reference}: {proved}")
+        else:
+            chk = check_reference(inv, ref, tp.ranges)
     else:
         moves = parse_moves(args.moves, inv.plant.names) if args.moves else (list(sugg.moves) if sugg else None)
         if not moves:
@@ -225,12 +245,18 @@ def cmd_track(args: argparse.Namespace) -> int:
         print(f"wrote {save}")
     tau = [args.plan_tau * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
     dt = reference_step_for(ctrl)              # fine enough for RK4 on this closed loop (1 ms or less)
-    if ref is None:
+    if expr is not None:                       # its samples drive the simulation; the claim is the expression's
+        ref = expr.samples(dt)
+        chk = replace(check_reference(inv, ref, tp.ranges), enclosure=proved)
+    elif ref is None:
         ref = _plan(inv, moves, tp.ranges, tau, dt)
         chk = check_reference(inv, ref, tp.ranges)
+    claim = reference_claim(inv, d.P, d.spec.alpha, chk.enclosure)
     print(chk)
+    print(claim)
     out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
-                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.__dict__}
+                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.to_dict(),
+                 "reference_claim": claim.to_dict()}
     rng = np.random.default_rng(args.seed)
     refs = [ref]
     if moves is not None:
@@ -240,16 +266,19 @@ def cmd_track(args: argparse.Namespace) -> int:
                                   slow=float(rng.uniform(1.0, 1.5))))
             except LmictError as err:       # a scaled goal that is no equilibrium, or no plan: say so, go on
                 print(f"lmict: note: a random reference was skipped ({str(err)[:100]})", file=sys.stderr)
-    refs = _pad(refs, args.hold)
-    for r in refs:
-        check_reference(inv, r, tp.ranges)
+    if expr is None or not (np.any(ref.dq[-1]) or np.any(ref.ddq[-1])):
+        refs = _pad(refs, args.hold)
+    elif ref.t.size % 2 == 0:                  # an expression that ends in motion is not held at rest
+        refs = [Reference(ref.t[:-1], ref.q[:-1], ref.dq[:-1], ref.ddq[:-1])]
+    ratio = max([claim.ratio] + [reference_claim(inv, d.P, d.spec.alpha, check_reference(
+        inv, r, tp.ranges).enclosure).ratio for r in refs])
     if args.n:
         E0 = ellipsoid_starts(d.P, args.n, rng)
         E0[0] = 0.0                                         # one run starts exactly on the reference
         which = np.zeros(args.n, int)
         which[args.n // 2:] = rng.integers(0, len(refs), args.n - args.n // 2)
         t1 = time.perf_counter()
-        run = simulate_tracking(ctrl, refs, E0, which)
+        run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratio)
         print(f"Monte Carlo: {args.n} runs of {refs[0].t[-1]:g} s on the true plant ({len(refs)} references of the "
               f"class, errors from the ellipsoid, half on its boundary): {run.n_violations} violations "
               f"({time.perf_counter() - t1:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
@@ -260,7 +289,7 @@ def cmd_track(args: argparse.Namespace) -> int:
             from ..symbolic.tracking_figures import tracking_figure
 
             main = np.flatnonzero(which == 0)
-            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]]) if main.size else run
+            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]], w_over_alpha=ratio) if main.size else run
             built = tracking_figure(sub, refs[0], ctrl)
             print(f"wrote {plots.write(f'tracking.{args.format}', render(built.fig, args.format))}")
             close(built)

@@ -1,0 +1,206 @@
+"""References checked at every instant (issue 15): the Hermite interpolant, its enclosures, expressions,
+and what the certificate claims along a reference with a residual."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from lmict.symbolic import plants
+from lmict.symbolic.errors import InfeasibleReferenceError, SimulationError
+from lmict.symbolic.refcheck import (
+    ExpressionReference,
+    ReferenceClassError,
+    ReferenceEnclosure,
+    _programs,
+    enclose_reference,
+    hermite_function,
+    reference_claim,
+)
+from lmict.symbolic.reference import Reference, check_reference, plan_move
+from lmict.symbolic.tracking import TrackingController, TrackingProblem, design_tracking, simulate_tracking
+
+RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
+
+
+@pytest.fixture(scope="module")
+def tp():
+    return TrackingProblem(plants.problem("cartpole"), RANGES)
+
+
+@pytest.fixture(scope="module")
+def move(tp):
+    return plan_move(tp.inversion, [0, 0, 0, 0], [0, 0.3, 0, 0], 2.0, ranges=tp.ranges, tau_max=[10.0])
+
+
+def test_the_hermite_piece_meets_its_samples_and_reproduces_quintics():
+    """At s = 0 and 1 the piece has the samples' q, dq, ddq; dq is q's derivative; a quintic is reproduced."""
+    f = hermite_function(3)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        h = float(rng.uniform(1e-4, 0.1))
+        c = rng.standard_normal((6, 3))                       # q(t) = sum c_j t^j on [0, h]
+
+        def poly(t, k=0, c=c):
+            out = np.zeros(3)
+            for j in range(k, 6):
+                out += c[j] * np.prod(np.arange(j, j - k, -1)) * t ** (j - k)
+            return out
+
+        ends = [poly(0, 0), poly(0, 1), poly(0, 2), poly(h, 0), poly(h, 1), poly(h, 2)]
+        for s in (0.0, 0.3, 0.71, 1.0):
+            got = [np.array(v, dtype=float).ravel() for v in f(s, h, *ends)]
+            want = [poly(s * h, k) for k in range(3)]
+            for g, w, k in zip(got, want, range(3), strict=True):
+                assert np.allclose(g, w, rtol=1e-9, atol=1e-9 * h ** -k), (s, k)
+    s, hh = ca.SX.sym("s"), ca.SX.sym("h")
+    syms = [ca.SX.sym(f"p{i}", 3) for i in range(6)]
+    q, dq, ddq = f(s, hh, *syms)
+    g = ca.Function("g", [s, hh, *syms], [ca.jacobian(q, s) / hh - dq, ca.jacobian(dq, s) / hh - ddq])
+    r1, r2 = (np.abs(np.array(v, dtype=float)).max() for v in g(0.37, 0.01, *[rng.standard_normal(3)
+                                                                             for _ in range(6)]))
+    assert r1 <= 1e-9 and r2 <= 1e-6
+
+
+def test_the_enclosures_contain_the_interpolant_at_dense_points(tp, move):
+    """Sound, not sampled: the residual, defect and every reference symbol of the interpolant at 64 points of
+    every piece lie inside what was proved for every t."""
+    inv = tp.inversion
+    enc = enclose_reference(inv, move, tp.ranges)
+    assert enc.pieces >= move.t.size - 1 and enc.residual_rel <= 1e-8
+    f = hermite_function(inv.n)
+    h = move.dt
+    s = np.linspace(0, 1, 64)
+    K = move.t.size - 1
+    S = np.tile(s, K)
+    idx = np.repeat(np.arange(K), s.size)
+    ends = [move.q[idx], move.dq[idx], move.ddq[idx], move.q[idx + 1], move.dq[idx + 1], move.ddq[idx + 1]]
+    Q, V, A = (np.array(v, dtype=float).T for v in f.map(S.size)(S[None, :], h, *[e.T for e in ends]))
+    from lmict.symbolic.reference import _unactuated_residual
+
+    r = np.array(_unactuated_residual(inv).map(S.size)(np.hstack([Q, V]).T, A.T)[0], dtype=float)
+    assert np.abs(r).max() <= enc.residual
+    rho = np.hstack([Q, V, A[:, list(inv.cols_c)]])
+    for i, nm in enumerate(inv.ref_names):
+        lo, hi = enc.ranges[nm]
+        assert lo <= rho[:, i].min() and rho[:, i].max() <= hi, nm
+    assert enc.ranges["qd_x"][1] >= 0.3 - 1e-12
+
+
+def test_a_reference_feasible_at_its_samples_but_not_between_them_is_refused(tp, move):
+    """Every 75th sample of a feasible move: feasible at the samples (and consistent to a loose tolerance), not
+    between them; every 50th is proved feasible between them too (the quintic interpolant is that good)."""
+    inv = tp.inversion
+    k = slice(0, None, 75)
+    coarse = Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k])
+    check_reference(inv, coarse, consistency_tol=0.1, rigorous=False)      # the samples alone pass
+    with pytest.raises(InfeasibleReferenceError, match="not feasible between its samples.*misses by at least"):
+        check_reference(inv, coarse, consistency_tol=0.1)
+    k = slice(0, None, 50)
+    enc = check_reference(inv, Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k]), consistency_tol=0.1
+                          ).enclosure
+    assert enc.residual_rel <= 1e-8 and enc.pieces > move.t[k].size       # some pieces needed splitting
+
+
+def test_a_reference_that_leaves_its_class_between_samples_is_refused(tp, move):
+    """The class's end at the samples' largest pole angle: the interpolant is not provably inside."""
+    inv = tp.inversion
+    top = float(move.q[:, 0].max())
+    check_reference(inv, move, {**tp.ranges, "qd_theta": (-0.1, top)}, rigorous=False)
+    with pytest.raises(ReferenceClassError, match="qd_theta"):
+        check_reference(inv, move, {**tp.ranges, "qd_theta": (-0.1, top)})
+
+
+def test_expression_references_are_checked_exactly(tp):
+    """The cart cruising with the pole upright is feasible exactly (residual 0 for every t); a cart
+    swinging sinusoidally is not, and the refusal is a proof (its midpoint value misses)."""
+    inv = tp.inversion
+    t = ca.SX.sym("t")
+    cruise = ExpressionReference(t, ca.vertcat(0 * t, 0.2 * t), 2.0)
+    enc = enclose_reference(inv, cruise, tp.ranges)
+    assert enc.residual == 0.0 and enc.accel == (0.0,) and enc.kind.startswith("CasADi")
+    assert enc.ranges["dqd_x"] == (0.2, 0.2)
+    ref = cruise.samples(1e-3)
+    assert ref.t.size == 2001 and np.allclose(ref.q[:, 1], 0.2 * ref.t) and np.all(ref.dq[:, 1] == 0.2)
+    check_reference(inv, ref, tp.ranges)
+    wobble = ExpressionReference(t, ca.vertcat(0 * t, 0.1 * ca.sin(3 * t)), 2.0)
+    with pytest.raises(InfeasibleReferenceError, match=r"misses by at least .* at t = "):
+        enclose_reference(inv, wobble)
+    fast = ExpressionReference(t, ca.vertcat(0 * t, 0.6 * t), 1.0)
+    with pytest.raises(ReferenceClassError, match="dqd_x"):
+        enclose_reference(inv, fast, tp.ranges)
+    y = ca.SX.sym("y")
+    with pytest.raises(InfeasibleReferenceError, match="depend on"):
+        ExpressionReference(t, ca.vertcat(y * t, t), 1.0)
+    for bad in (float("nan"), -1.0, 1e9):
+        with pytest.raises(InfeasibleReferenceError, match="duration"):
+            ExpressionReference(t, ca.vertcat(t, t), bad)
+    with pytest.raises(InfeasibleReferenceError, match="coordinates"):
+        enclose_reference(inv, ExpressionReference(t, t, 1.0))
+
+
+def test_the_plain_extension_is_used_for_non_smooth_functions():
+    """|s - 0.3| has no second derivative at 0.3: the Taylor form would be wrong there, so it is not used."""
+    s, p = ca.SX.sym("s"), ca.SX.sym("p")
+    progs = _programs(ca.fabs(s - 0.3) + p, p, s, p)
+    assert not progs.smooth
+    lo, hi, _ = progs.taylor.evaluate(np.array([[0.0, 0.5, 0.0]]), np.array([[1.0, 0.5, 0.0]]))
+    assert lo[0, 0] <= 0.0 and hi[0, 0] >= 0.7
+    smooth = _programs(ca.sin(s) + p, p, s, p)
+    assert smooth.smooth
+    lo, hi, _ = smooth.taylor.evaluate(np.array([[0.0, 0.5, 0.0]]), np.array([[1.0, 0.5, 0.0]]))
+    assert lo[0, 0] <= 0.0 and hi[0, 0] >= np.sin(1.0)
+
+
+def test_the_claim_bounds_the_perturbation_and_refuses_one_too_large(tp):
+    """W bounds ||P^(1/2) Pi [0; delta]|| over the defect's box (checked at its corners and inside), and a
+    defect the decay rate cannot absorb is refused; the simulation's bound takes W / alpha."""
+    inv = tp.inversion
+    d = design_tracking(tp)
+    enc = ReferenceEnclosure(1e-3, 1e-3, 0.0, (0.02,), {}, 1, "test")
+    claim = reference_claim(inv, d.P, d.spec.alpha, enc)
+    rng = np.random.default_rng(3)
+    L = np.linalg.cholesky(d.P)
+    for delta in np.concatenate([[[-0.02], [0.02]], rng.uniform(-0.02, 0.02, (100, 1))]):
+        w = np.zeros(2 * inv.n)
+        w[inv.n + inv.cols_r[0]] = delta[0]
+        assert np.linalg.norm(L.T @ (inv.Pi @ w)) <= claim.w
+    assert claim.ratio == claim.w / d.spec.alpha and "stays in it" in str(claim)
+    with pytest.raises(InfeasibleReferenceError, match="W / alpha"):
+        reference_claim(inv, d.P, d.spec.alpha, ReferenceEnclosure(1.0, 1.0, 0.0, (1e3,), {}, 1, "test"))
+    with pytest.raises(InfeasibleReferenceError, match="not finite"):
+        reference_claim(inv, d.P, d.spec.alpha, ReferenceEnclosure(1.0, 1.0, 0.0, (np.nan,), {}, 1, "test"))
+    ctrl = TrackingController(d)
+    ref = Reference(np.arange(5) * 1e-3, np.zeros((5, 2)), np.zeros((5, 2)), np.zeros((5, 2)))
+    for bad in (-1e-3, 2.0, float("nan")):
+        with pytest.raises(SimulationError, match="w_over_alpha"):
+            simulate_tracking(ctrl, [ref], np.zeros((1, 4)), w_over_alpha=bad)
+
+
+def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, capsys):
+    """`--reference FILE.py:FUNC`: checked exactly before the design, tracked, the claim in the JSON; a function
+    that returns something else, or raises, is one clear line."""
+    import json
+
+    from lmict.cli import main
+
+    (tmp_path / "refs.py").write_text(
+        "import casadi as ca\nfrom lmict.symbolic.refcheck import ExpressionReference\n\n"
+        "def cruise():\n    t = ca.SX.sym('t')\n    return ExpressionReference(t, ca.vertcat(0 * t, 0.2 * t), 1.0)\n\n"
+        "def wobble():\n    t = ca.SX.sym('t')\n"
+        "    return ExpressionReference(t, ca.vertcat(0 * t, 0.1 * ca.sin(3 * t)), 1.0)\n\n"
+        "def wrong():\n    return [1, 2]\n\n"
+        "def broken():\n    raise RuntimeError('oops')\n")
+    out = tmp_path / "o.json"
+    assert main(["track", "cartpole", "-n", "6", "--refs", "0", "--reference", f"{tmp_path / 'refs.py'}:cruise",
+                 "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "CasADi expressions of t" in text and "Monte Carlo: 6 runs" in text and "0 violations" in text
+    got = json.loads(out.read_text())
+    assert got["reference_claim"]["W"] == 0.0 and got["reference_check"]["enclosure"]["residual"] == 0.0
+    for func, phrase in (("wobble", "misses by at least"), ("wrong", "not an lmict.symbolic.refcheck"),
+                         ("broken", "RuntimeError: oops"), ("missing", "no function 'missing'")):
+        assert main(["track", "cartpole", "-n", "0", "--reference", f"{tmp_path / 'refs.py'}:{func}"]) == 2
+        err = capsys.readouterr().err
+        assert phrase in err and "Traceback" not in err, err
