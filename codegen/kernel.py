@@ -5,7 +5,8 @@ common-subexpression elimination on) into a :class:`Program` of SSA values, and 
 
 * ``(c ? a : 0) + (!c ? b : 0)`` (CasADi's ``if_else``) becomes one select ``c ? a : b``;
 * ``fmin(fmax(w, 0), 1)`` (the clamp of a membership) becomes one ``clamp01``;
-* several divisions by the same value become one reciprocal and products;
+* several divisions by the same value become one reciprocal and products, and a division by a power of
+  two a product by its reciprocal (the same real, so the same double);
 * ``sin(a)`` and ``cos(a)`` of the same ``a`` share one :mod:`~lmict.codegen.trig` reduction.
 
 Conditions are *masks* (an unsigned integer of the width of the floating type, all ones or all
@@ -315,7 +316,13 @@ def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bo
         elif op == int(ca.OP_OUTPUT):
             outs[out_names[o[0]]][o[1]] = b.real(reg[a[0]])
         elif op in _BINARY:
-            reg[o[0]] = b.add(Value(_BINARY[op], (b.real(reg[a[0]]), b.real(reg[a[1]]))))
+            x, y = b.real(reg[a[0]]), b.real(reg[a[1]])
+            c = b.values[y].const if b.values[y].op == "const" else None
+            if _BINARY[op] == "div" and c is not None and _exact_reciprocal(c):
+                # x / 2^k and x * 2^-k are the same real, so the same double: a product, not a division
+                reg[o[0]] = b.add(Value("mul", (x, b.add(Value("const", (), 1.0 / c)))))
+            else:
+                reg[o[0]] = b.add(Value(_BINARY[op], (x, y)))
         elif op in _UNARY:
             reg[o[0]] = b.add(Value(_UNARY[op], (b.real(reg[a[0]]),)))
         elif op in (int(ca.OP_SIN), int(ca.OP_COS)):
@@ -354,6 +361,15 @@ def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bo
     for rewrite in (_merge_select_pairs, _clamps, *((_reciprocals,) if reciprocals else ())):
         prog = _dce(rewrite(prog))
     return prog
+
+
+def _exact_reciprocal(c: float) -> bool:
+    """Whether ``c`` is a power of two whose reciprocal is a normal double and a normal float (so that
+    ``x / c == x * (1 / c)`` bit for bit in both precisions, for every x: one rounding of the same real)."""
+    if not math.isfinite(c) or c == 0.0:
+        return False
+    m, e = math.frexp(abs(c))
+    return m == 0.5 and -120 <= e - 1 <= 120
 
 
 def _exact_in_float(prog: Program, i: int) -> bool:

@@ -243,3 +243,28 @@ def test_the_nonfinite_contract_is_checked_on_the_program(ctrl):
     f = ca.Function("f", [x], [x[0] + sneaky, x[1], ca.SX(0, 1)], {"cse": True})
     with pytest.raises(CodegenError, match="non-finite contract"):
         build_program(f, ("tau", "V", "w")).check_nonfinite_contract()
+
+
+def test_a_division_by_a_power_of_two_is_a_product_bit_for_bit():
+    """x / 2^k becomes x * 2^-k (one rounding of the same real) when 2^-k is normal in both precisions;
+    other divisors stay divisions; the program equals CasADi's double evaluation bit for bit, specials too."""
+    import casadi as ca
+
+    from lmict.codegen.kernel import build_program
+
+    x = ca.SX.sym("x", 1)
+    outs = [x / 2.0, x / 0.25, x / -8.0, x / 3.0, x / 2.0 ** -130, x / 2.0 ** 200]
+    f = ca.Function("f", [x], [ca.vertcat(*outs), x, ca.SX(0, 1)])
+    prog = build_program(f, ("tau", "V", "w"))
+    ops = [prog.values[prog.values[i].args[0]].op if prog.values[i].op == "copy" else prog.values[i].op
+           for i in prog.outputs["tau"]]
+    assert ops[:3] == ["mul"] * 3 and ops[3:] == ["div"] * 3, ops
+    rng = np.random.default_rng(4)
+    X = np.concatenate([rng.standard_normal(200) * 10.0 ** rng.integers(-320, 308, 200),
+                        [0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -2.2e-308, 1.7976931348623157e308]])
+    got = prog.evaluate(X[:, None])["tau"]
+    want = np.array(f.map(X.size)(X[None, :])[0], dtype=float).T
+    assert got.shape == want.shape == (X.size, 6)
+    for k in range(6):
+        assert np.array_equal(got[:, k], want[:, k], equal_nan=True)
+        assert np.array_equal(np.signbit(got[:, k]), np.signbit(want[:, k]))
