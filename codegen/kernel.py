@@ -567,8 +567,14 @@ def c_real(v: float, precision: str) -> str:
     return f"({r})" if r.startswith("-") else r
 
 
-def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x") -> CText:
-    """C statements (``const`` SSA locals ``t<i>``, masks ``m<i>``) computing the program's outputs."""
+def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x", lanes: str | None = None) -> CText:
+    """C statements (``const`` SSA locals ``t<i>``, masks ``m<i>``) computing the program's outputs.
+
+    With ``lanes`` (the name of a C constant L), the same statements for L states at once: every local is
+    an array over the lanes filled by its own loop ``for (j = 0; j < L; ++j)`` (a loop of a constant count,
+    no branch on the data), the inputs are ``input_name[k][j]`` and the outputs' names carry ``[j]``.
+    Lane j computes exactly what the scalar statements compute for its state (same operations, same
+    order), while the compiler may interleave or vectorize the lanes."""
     real = "float" if precision == "single" else "double"
     bits = f"{prefix}_bits"
     V = prog.values
@@ -576,9 +582,17 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x")
     lines: list[str] = []
     helpers: set[str] = set()
     trig: dict[int, str] = {}
+    lane = "[j]" if lanes else ""
 
     def lit(i: int) -> str:
         return c_real(V[i].const, precision)
+
+    def define(ctype: str, nm: str, expr: str) -> None:
+        if lanes:
+            lines.append(f"{ctype} {nm}[{lanes}];")
+            lines.append(f"for (j = 0; j < {lanes}; ++j) {nm}[j] = {expr};")
+        else:
+            lines.append(f"const {ctype} {nm} = {expr};")
 
     for i, v in enumerate(V):
         a = [names[j] for j in v.args]
@@ -587,18 +601,22 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x")
             names[i] = lit(i)
             continue
         if op == "input":
-            names[i] = f"{input_name}[{int(v.const)}]"
+            names[i] = f"{input_name}[{int(v.const)}]{lane}"
             continue
         nm = f"m{i}" if v.kind == "mask" else f"t{i}"
-        names[i] = nm
+        names[i] = nm + lane
         if op in ("sin", "cos"):
             key = v.args[0]
             if key not in trig:
                 trig[key] = f"sc{i}"
-                lines.append(f"{real} sc{i}_s, sc{i}_c;")
-                lines.append(f"{prefix}_sincos({a[0]}, &sc{i}_s, &sc{i}_c);")
+                if lanes:
+                    lines.append(f"{real} sc{i}_s[{lanes}], sc{i}_c[{lanes}];")
+                    lines.append(f"for (j = 0; j < {lanes}; ++j) {prefix}_sincos({a[0]}, &sc{i}_s[j], &sc{i}_c[j]);")
+                else:
+                    lines.append(f"{real} sc{i}_s, sc{i}_c;")
+                    lines.append(f"{prefix}_sincos({a[0]}, &sc{i}_s, &sc{i}_c);")
                 helpers.add("sincos")
-            names[i] = f"{trig[key]}_{'s' if op == 'sin' else 'c'}"
+            names[i] = f"{trig[key]}_{'s' if op == 'sin' else 'c'}{lane}"
             continue
         if v.kind == "mask":
             if op == "lt":
@@ -621,12 +639,12 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x")
                 expr = f"{a[0]} | {a[1]}"
             else:  # pragma: no cover
                 raise CodegenError(f"no C form of mask operation {op}")
-            lines.append(f"const {bits} {nm} = {expr};")
+            define(bits, nm, expr)
             continue
         expr = _c_expr(op, a, precision, prefix)
         if expr is None and op in _LIBM.values():
             fn = op + ("f" if precision == "single" else "")
-            lines.append(f"const {real} {nm} = {fn}({a[0]});")
+            define(real, nm, f"{fn}({a[0]})")
             continue
         if expr is None:  # pragma: no cover
             raise CodegenError(f"no C form of {op}")
@@ -634,7 +652,7 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x")
             helpers.add("sel")
         if op == "clamp01":
             helpers.add("clamp01")
-        lines.append(f"const {real} {nm} = {expr};")
+        define(real, nm, expr)
     outs = {nm: tuple(names[i] for i in idx) for nm, idx in prog.outputs.items()}
     if helpers & {"sel", "signmask", "nonzero_mask", "clamp01", "sincos"}:
         helpers.add("bits")

@@ -43,15 +43,20 @@ def track_program(tctrl):
     return prog
 
 
-def _track_bits(tctrl, V: str, prefix: str) -> tuple[StatusBit, ...]:
-    """Status bits on y in C: ebar_k = y[NX + p] - y[p]; (a - b) + 0 turns a -0 into +0 before the sign test."""
+#: states per block of the batch function (a C macro <PLANT>_TRACK_LANES, overridable at compile time)
+TRACK_LANES = 4
+
+
+def _track_bits(tctrl, V: str, prefix: str, lane: str = "") -> tuple[StatusBit, ...]:
+    """Status bits on y in C: ebar_k = y[NX + p] - y[p]; (a - b) + 0 turns a -0 into +0 before the sign test.
+    ``lane`` (``"[j]"``) indexes the lanes of the batch's block."""
     inv, nx = tctrl.inversion, tctrl.nx
     box = tctrl.design.polytope.sector.box
     bits_of = f"{prefix}_bits_of"
     z = c_real(0.0, "double")
     out = []
     for k, p in enumerate(inv.perm):
-        e = f"(y[{nx + p}] - y[{p}])"
+        e = f"(y[{nx + p}]{lane} - y[{p}]{lane})"
         lo, hi = float(box.lower[k]), float(box.upper[k])
         if math.isfinite(lo):
             out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}",
@@ -63,7 +68,7 @@ def _track_bits(tctrl, V: str, prefix: str) -> tuple[StatusBit, ...]:
     terms = []
     for k, (lo, hi) in enumerate(tctrl.ranges):
         if math.isfinite(lo):
-            r = f"y[{nx + k}]"
+            r = f"y[{nx + k}]{lane}"
             terms.append(f"(({bits_of}(({r} - {c_real(lo, 'double')}) + {z}) | "
                          f"{bits_of}(({c_real(hi, 'double')} - {r}) + {z})) >> 63)")
     if terms:
@@ -79,6 +84,10 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -
     body = emit_c(prog, prefix, "double", input_name="y")
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w") for j in range(len(body.outputs[nm]))))
     watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
+    macro = prefix.upper()
+    lanes = emit_c(prog, prefix, "double", input_name="y", lanes=f"{macro}_LANES")
+    lanes_info = {"body": lanes, "watched": tuple(f"{w}[j]" for w in watched),
+                  "status_bits": _track_bits(tctrl, lanes.outputs["V"][0], prefix, "[j]"), "width": TRACK_LANES}
     stype, ssize = status_type_for(tctrl.class_bit)
     cert = d.certificate
     box = d.polytope.sector.box
@@ -109,7 +118,7 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -
         extra={"ref_names": tuple(inv.ref_names), "ranges": tctrl.ranges, "cols_c": tuple(inv.cols_c),
                "classes": tuple((nm, lo, hi) for nm, (lo, hi) in zip(inv.ref_names, tctrl.ranges, strict=True)
                                 if math.isfinite(lo)),
-               "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha),
+               "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha), "lanes": lanes_info,
                "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
 
 

@@ -96,6 +96,43 @@ def test_tracking_c_status_contract_on_non_finite_and_huge_input(tracking):
     assert st[0] == 0 and tau[0, 0] == 0.0
 
 
+@pytest.mark.parametrize("lanes", [1, 3, 4])
+def test_the_batch_in_blocks_of_lanes_is_the_single_call_bit_for_bit(tracking, tmp_path, lanes):
+    """<plant>_track_batch computes blocks of LANES states in lanes (and the rest one by one): for every n
+    and every block width, its tau and status are those of n calls of <plant>_track, bit for bit, with
+    non-finite, huge and out-of-class states inside the blocks."""
+    tp, ctrl, files, d, call = tracking
+    so = build_shared([d / "cartpole_track.c"], tmp_path / f"b{lanes}",
+                      flags=(*CFLAGS, f"-DCARTPOLE_TRACK_LANES={lanes}"))
+    lib = ctypes.CDLL(str(so))
+    dp, ip = ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_int)
+    lib.cartpole_track_batch.argtypes = [ctypes.c_long, dp, dp, dp, dp, ip]
+    lib.cartpole_track_batch.restype = None
+    lib.cartpole_track.argtypes = [dp, dp, dp, dp]
+    lib.cartpole_track.restype = ctypes.c_int
+    rng = np.random.default_rng(11)
+    X, XD, DDQ, _ = _samples(tp, ctrl, 64, rng)
+    X[5, 2], XD[9, 0], DDQ[14, 0], DDQ[20, 1], X[27, 1] = np.nan, np.inf, -np.inf, np.nan, 1e308
+    for n in (0, 1, 2, 3, 4, 5, 7, 8, 9, 31, 64):
+        Xn, XDn, Dn = (np.ascontiguousarray(a[:n]) for a in (X, XD, DDQ))
+        tau = np.full((n, 1), 7.0)
+        st = np.full(n, 99, np.int32)
+        lib.cartpole_track_batch(n, Xn.ctypes.data_as(dp), XDn.ctypes.data_as(dp), Dn.ctypes.data_as(dp),
+                                 tau.ctypes.data_as(dp), st.ctypes.data_as(ip))
+        for i in range(n):
+            t1 = np.zeros(1)
+            s1 = lib.cartpole_track(Xn[i].ctypes.data_as(dp), XDn[i].ctypes.data_as(dp), Dn[i].ctypes.data_as(dp),
+                                    t1.ctypes.data_as(dp))
+            assert s1 == st[i] and t1.view(np.uint64)[0] == tau[i].view(np.uint64)[0], (lanes, n, i)
+        tau2 = np.zeros((n, 1))
+        lib.cartpole_track_batch(n, Xn.ctypes.data_as(dp), XDn.ctypes.data_as(dp), Dn.ctypes.data_as(dp),
+                                 tau2.ctypes.data_as(dp), None)                     # no status array
+        assert np.array_equal(tau2.view(np.uint64), tau.view(np.uint64))
+    assert (st == -1).sum() >= 4 and (st == 0).any()
+    with pytest.raises(Exception, match="LANES"):
+        build_shared([d / "cartpole_track.c"], tmp_path / "b0", flags=(*CFLAGS, "-DCARTPOLE_TRACK_LANES=0"))
+
+
 def test_tracking_c_is_strict_clean_regenerated_byte_for_byte_and_branch_free(tracking, tmp_path):
     tp, ctrl, files, d, call = tracking
     assert render_track(make_track_spec(ctrl)) == files
