@@ -156,7 +156,7 @@ def _one(name: str) -> dict:
     t0 = time.perf_counter()
     chk = check_reference(inv, ref, tp.ranges)
     row["reference_check_s"] = time.perf_counter() - t0
-    claim = reference_claim(inv, d.P, d.spec.alpha, chk.enclosure)
+    claim = reference_claim(ctrl, chk.enclosure)
     k1 = int(round(moves[0][1] / dt))                       # the first move's end: at its goal, at rest?
     goal1 = np.zeros(2 * inv.n)
     for c, v in moves[0][0].items():
@@ -176,7 +176,7 @@ def _one(name: str) -> dict:
             row.setdefault("skipped_references", []).append(str(err)[:120])
     refs = _pad(refs, 1.0)
     t0 = time.perf_counter()
-    ratio = max(reference_claim(inv, d.P, d.spec.alpha, check_reference(inv, r, tp.ranges).enclosure).ratio
+    ratio = max(reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
                 for r in refs)
     row["references_proved"] = {"n": len(refs), "max_W_over_alpha": ratio, "wall_s": time.perf_counter() - t0}
     E0 = ellipsoid_starts(d.P, n, rng)

@@ -567,9 +567,8 @@ SMOOTH_OPS: frozenset[int] = frozenset(
         "OP_TWICE", "OP_INV", "OP_SQ", "OP_SQRT", "OP_EXP", "OP_EXPM1", "OP_LOG", "OP_LOG1P",
         "OP_SIN", "OP_COS", "OP_TAN", "OP_ATAN", "OP_ASIN", "OP_ACOS", "OP_TANH", "OP_SINH",
         "OP_COSH", "OP_ASINH", "OP_ACOSH", "OP_ATANH", "OP_CONSTPOW", "OP_POW", "OP_HYPOT",
-        "OP_ATAN2",
     )
-)
+)  # not atan2: its branch cut (x < 0, y = 0) is a jump its finite derivative does not see
 
 # ------------------------------------------------------------------------ float kernels
 

@@ -25,9 +25,12 @@ with Lagrange remainder, in outward-rounded interval arithmetic,
 
 .. math::  G(s) \\in G(m) + G'(m)\\,([a, b] - m) + \\tfrac12 G''([a, b])\\,([a, b] - m)^2,\\quad m = (a+b)/2,
 
-(the plain interval extension when G uses a non-smooth operation), and pieces whose enclosure is too wide
-to decide are split (4 ways, 3 times at most).  A reference is refused when a piece is proved to violate a
-condition (its midpoint value already does: "misses by") or cannot be proved to meet it ("cannot be proved").
+(the plain interval extension when G uses a non-smooth operation; a domain failure makes a piece
+undecided), and pieces whose enclosure is too wide to decide, or looser than :data:`TARGET_TOL` where
+splitting can tighten it, are split (4 ways, 3 times at most).  A reference is refused when a piece is
+proved to violate a condition (its midpoint value already does: "misses by") or cannot be proved to meet it
+("cannot be proved").  Expression references must be made of smooth operations (CasADi's derivatives of
+``fabs``, ``floor``, ``if_else``, ``atan2`` ignore their kinks and jumps).
 
 What the enclosure gives the certificate (:func:`reference_claim`): along the reference, the tracking error
 obeys the certified error dynamics plus :math:`w = \\Pi[0; \\delta]` (the reference's non-commanded
@@ -47,6 +50,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ._interval_ops import SMOOTH_OPS, op_name
 from ._interval_program import IntervalProgram
 from .errors import InfeasibleReferenceError, IntervalDomainError
 from .inversion import Inversion, sym_inverse
@@ -57,8 +61,16 @@ log = logging.getLogger(__name__)
 PIECE_SPLIT = 4
 #: at most this many rounds of splitting
 MAX_SPLITS = 3
-#: at most this many pieces are enclosed in one batch (a bound on memory)
-MAX_PIECES = 400_000
+#: at most this many pieces are enclosed at once (a bound on memory: ~2 kB each); longer references in chunks
+MAX_PIECES = 100_000
+#: pieces of the first round enclosed together (so that splitting stays within MAX_PIECES)
+CHUNK = MAX_PIECES // PIECE_SPLIT
+#: an expression reference lasts at most this long (s), and has at most this many samples
+MAX_DURATION = 1e4
+MAX_SAMPLES = 10_000_000
+#: pieces whose relative residual bound is above this are split (at most MAX_SPLITS times) while that
+#: tightens the bound, even when the tolerance accepts them: the bound becomes the certificate's W
+TARGET_TOL = 1e-8
 
 
 class ReferenceClassError(InfeasibleReferenceError):
@@ -84,10 +96,25 @@ class ExpressionReference:
         if others:
             raise InfeasibleReferenceError(f"the reference expressions depend on {[str(s) for s in others]}, not "
                                            f"only on {t}: substitute the values of every other symbol")
-        if not (isinstance(self.duration, (int, float)) and math.isfinite(self.duration)
-                and 0 < self.duration <= 1e4):
-            raise InfeasibleReferenceError(f"duration must be a number in (0, 10000] s, got {self.duration!r}")
-        object.__setattr__(self, "q", ca.densify(ca.reshape(q, q.numel(), 1)))
+        d = self.duration
+        if isinstance(d, bool) or not (isinstance(d, (int, float)) and math.isfinite(d) and 0 < d <= MAX_DURATION):
+            raise InfeasibleReferenceError(f"duration must be a number in (0, {MAX_DURATION:g}] s, got {d!r}")
+        q = ca.densify(ca.reshape(q, q.numel(), 1))
+        try:
+            prog = IntervalProgram.from_function(ca.Function("q_of_t", [t], [q]))
+        except IntervalDomainError as err:
+            raise InfeasibleReferenceError(f"the reference expressions use an operation lmict cannot enclose "
+                                           f"({err})") from None
+        rough = sorted(op_name(o).removeprefix("OP_").lower() for o in prog.ops() - SMOOTH_OPS)
+        if rough:
+            # fabs, floor, sign, if_else, fmin, atan2 ...: their CasADi derivatives ignore kinks and jumps,
+            # so the velocity and acceleration taken from them would not be the reference's
+            raise InfeasibleReferenceError(
+                f"the reference expressions use {', '.join(rough)}: a reference must be twice continuously "
+                "differentiable, and the derivatives of these operations miss their kinks and jumps; write it "
+                "with smooth operations only (or give samples)")
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "duration", float(d))
 
     @property
     def n(self) -> int:
@@ -99,15 +126,20 @@ class ExpressionReference:
         return self.q, dq, ca.densify(ca.jacobian(dq, self.t))
 
     def samples(self, dt: float):
-        """The :class:`~lmict.symbolic.reference.Reference` of its samples every ``dt`` (a divisor of duration)."""
+        """The :class:`~lmict.symbolic.reference.Reference` of its samples :math:`t_k = k\\,dt` in [0, duration]
+        (the last one at or before the end, so the samples stay inside what :func:`enclose_reference` proves).
+        """
         from .reference import Reference
 
-        k = int(round(self.duration / dt))
-        if not (math.isfinite(dt) and dt > 0) or k < 1 or abs(k * dt - self.duration) > 1e-9 * self.duration:
-            raise InfeasibleReferenceError(f"dt = {dt!r} must divide the duration {self.duration:g} s")
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise InfeasibleReferenceError(f"dt must be a positive number of seconds, got {dt!r}")
+        k = int(math.floor(self.duration / dt * (1 + 1e-12)))
+        if not 1 <= k <= MAX_SAMPLES:
+            raise InfeasibleReferenceError(f"dt = {dt:g} s gives {k + 1} samples of the {self.duration:g} s reference: "
+                                           f"2 to {MAX_SAMPLES + 1} allowed")
         q, dq, ddq = self.derivatives()
         f = ca.Function("ref", [self.t], [q, dq, ddq]).map(k + 1)
-        t = dt * np.arange(k + 1)
+        t = np.minimum(dt * np.arange(k + 1), self.duration)
         Q, V, A = (np.array(o, dtype=float).T for o in f(t[None, :]))
         return Reference(t, Q, V, A)
 
@@ -231,6 +263,26 @@ def _expression(inv: Inversion, ref: ExpressionReference) -> _Pieces:
     return _programs(G, scale, s, ca.vertcat(ta, tb))
 
 
+def _checked_ranges(ranges, names: list[str]) -> list[tuple[int, float, float]]:
+    """``[(index, lo, hi)]`` of a declared class, every entry checked (a known symbol, numbers, lo <= hi)."""
+    if ranges is None:
+        return []
+    if not isinstance(ranges, Mapping):
+        raise ReferenceClassError(f"ranges must map reference symbols to (lo, hi), got {type(ranges).__name__}")
+    out = []
+    for nm, r in ranges.items():
+        if nm not in names:
+            raise ReferenceClassError(f"{nm!r} is not a reference symbol; use {names}")
+        try:
+            lo, hi = (float(v) for v in r)
+        except (TypeError, ValueError):
+            raise ReferenceClassError(f"the range of {nm} must be two numbers (lo, hi), got {r!r}") from None
+        if not lo <= hi:
+            raise ReferenceClassError(f"the range of {nm} must have lo <= hi (no NaN), got ({lo}, {hi})")
+        out.append((names.index(nm), lo, hi))
+    return out
+
+
 def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, float]] | None = None, *,
                       feasibility_tol: float = 1e-8, pieces: int | None = None) -> ReferenceEnclosure:
     """Prove that ``ref`` is feasible to ``feasibility_tol`` and inside ``ranges`` at every instant.
@@ -245,7 +297,8 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
     ranges
         The declared class (reference symbol -> (lo, hi)); symbols left out are enclosed, not checked.
     feasibility_tol
-        The largest relative residual accepted (as :func:`~lmict.symbolic.reference.check_reference`).
+        The largest relative residual accepted (as :func:`~lmict.symbolic.reference.check_reference`;
+        ``inf`` checks the class only).
     pieces
         Initial pieces of an expression reference (default: one per 10 ms, at least 64).
 
@@ -258,128 +311,176 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
     from .reference import Reference
 
     names = list(inv.ref_names)
-    nr = len(inv.rows_u)
-    checks = []
-    for nm, (lo, hi) in (ranges or {}).items():
-        if nm not in names:
-            raise ReferenceClassError(f"{nm!r} is not a reference symbol; use {names}")
-        checks.append((names.index(nm), float(lo), float(hi)))
-    if isinstance(ref, ExpressionReference):
-        if ref.n != inv.n:
-            raise InfeasibleReferenceError(f"the reference has {ref.n} coordinates, {inv.plant.name!r} has {inv.n}")
-        progs = _expression(inv, ref)
-        k = pieces if pieces is not None else max(64, math.ceil(ref.duration / 0.01))
-        if not (isinstance(k, int) and 1 <= k <= MAX_PIECES):
-            raise InfeasibleReferenceError(f"pieces must be an integer in [1, {MAX_PIECES}], got {k!r}")
-        edges = ref.duration * np.arange(k + 1) / k
-        P = np.column_stack([edges[:-1], edges[1:]])
-        start, length = edges[:-1], np.diff(edges)
-        kind = "CasADi expressions of t, differentiated exactly"
-    elif isinstance(ref, Reference):
-        if ref.n != inv.n:
-            raise InfeasibleReferenceError(f"the reference has {ref.n} coordinates, {inv.plant.name!r} has {inv.n}")
+    checks = _checked_ranges(ranges, names)
+    tol = feasibility_tol
+    if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and tol >= 0):
+        raise InfeasibleReferenceError(f"feasibility_tol must be a number >= 0 (inf: class only), got {tol!r}")
+    if not isinstance(ref, (Reference, ExpressionReference)):
+        raise InfeasibleReferenceError(f"a reference is a Reference or an ExpressionReference, not "
+                                       f"{type(ref).__name__}")
+    if ref.n != inv.n:
+        raise InfeasibleReferenceError(f"the reference has {ref.n} coordinates, {inv.plant.name!r} has {inv.n}")
+    sampled = isinstance(ref, Reference)
+    if sampled:
         progs = _hermite(inv)
         h = np.diff(ref.t)
         P = np.column_stack([h, ref.q[:-1], ref.dq[:-1], ref.ddq[:-1], ref.q[1:], ref.dq[1:], ref.ddq[1:]])
         start, length = ref.t[:-1], h
         kind = "the quintic Hermite interpolant of the samples"
     else:
-        raise InfeasibleReferenceError(f"a reference is a Reference or an ExpressionReference, not "
-                                       f"{type(ref).__name__}")
-
-    def t_of(rows: np.ndarray, s: np.ndarray) -> np.ndarray:
-        return start[rows] + length[rows] * s
-
-    rows = np.arange(P.shape[0])
-    a, b = np.zeros(rows.size), np.ones(rows.size)
-    sup_r, sup_rel, rel_at = 0.0, 0.0, 0.0
-    sup_d = np.zeros(len(inv.cols_r))
-    rho_lo = np.full(len(names), np.inf)
-    rho_hi = np.full(len(names), -np.inf)
-    done = 0
-    for depth in range(MAX_SPLITS + 1):
-        m = 0.5 * (a + b)
-        X = np.column_stack([a, m, P[rows]])
-        Y = np.column_stack([b, m, P[rows]])
+        k = pieces if pieces is not None else min(MAX_SAMPLES, max(64, math.ceil(ref.duration / 0.01)))
+        if isinstance(k, bool) or not (isinstance(k, int) and 1 <= k <= MAX_SAMPLES):
+            raise InfeasibleReferenceError(f"pieces must be an integer in [1, {MAX_SAMPLES}], got {k!r}")
         try:
-            lo, hi, _ = progs.taylor.evaluate(X, Y)
-            plo, phi, _ = progs.point.evaluate(np.column_stack([m, m, P[rows]]), np.column_stack([m, m, P[rows]]))
+            progs = _expression(inv, ref)
         except IntervalDomainError as err:
-            raise InfeasibleReferenceError(f"the reference cannot be checked: its dynamics leave their domain "
-                                           f"between samples ({err})") from None
+            raise InfeasibleReferenceError(f"the reference's dynamics use an operation lmict cannot enclose "
+                                           f"({err})") from None
+        edges = ref.duration * np.arange(k + 1) / k
+        P = np.column_stack([edges[:-1], edges[1:]])
+        start, length = edges[:-1], np.diff(edges)
+        kind = "CasADi expressions of t, differentiated exactly"
+    ctx = _Context(inv, names, checks, float(tol), min(float(tol), TARGET_TOL), start, length, kind,
+                   "between its samples" if sampled else "(exactly, from its expressions)",
+                   "sample it finer or make its samples one feasible trajectory (plan_move)" if sampled else
+                   "its expressions must satisfy the unactuated rows of (8): M_u(q_d) ddq_d + N_u(q_d, dq_d) = 0")
+    acc = _Accumulator(len(inv.cols_r), len(names))
+    for c0 in range(0, P.shape[0], CHUNK):
+        _enclose_chunk(progs, P, np.arange(c0, min(c0 + CHUNK, P.shape[0])), ctx, acc)
+    return ReferenceEnclosure(acc.sup_r, acc.sup_rel, acc.rel_at, tuple(float(v) for v in acc.sup_d),
+                              {nm: (float(acc.rho_lo[i]), float(acc.rho_hi[i])) for i, nm in enumerate(names)},
+                              acc.done, kind)
+
+
+@dataclass(frozen=True, eq=False)
+class _Context:
+    inv: Inversion
+    names: list
+    checks: list
+    tol: float
+    target: float
+    start: np.ndarray
+    length: np.ndarray
+    kind: str
+    where: str
+    advice: str
+
+    def t_of(self, rows: np.ndarray, s: np.ndarray) -> np.ndarray:
+        return self.start[rows] + self.length[rows] * s
+
+    def span(self, row: int, a: float, b: float) -> tuple[float, float]:
+        ta, tb = self.t_of(np.array([row, row]), np.array([a, b]))
+        return float(ta), float(tb)
+
+
+class _Accumulator:
+    """What the accepted pieces proved, merged."""
+
+    def __init__(self, n_defect: int, n_rho: int) -> None:
+        self.sup_r, self.sup_rel, self.rel_at, self.done = 0.0, 0.0, 0.0, 0
+        self.sup_d = np.zeros(n_defect)
+        self.rho_lo, self.rho_hi = np.full(n_rho, np.inf), np.full(n_rho, -np.inf)
+
+
+def _enclose_chunk(progs: _Pieces, P: np.ndarray, rows: np.ndarray, ctx: _Context, acc: _Accumulator) -> None:
+    """Enclose the pieces ``rows`` (s in [0, 1] each), splitting the undecided ones; merge into ``acc``."""
+    nr = len(ctx.inv.rows_u)
+    a, b = np.zeros(rows.size), np.ones(rows.size)
+    for depth in range(MAX_SPLITS + 1):
+        m = 0.5 * (a + b)                                   # a, b dyadic: m is exact, inside [a, b]
+        pt = np.column_stack([m, m, P[rows]])
+        lo, hi, invalid = progs.taylor.evaluate(np.column_stack([a, m, P[rows]]), np.column_stack([b, m, P[rows]]),
+                                                strict=False)
+        plo, phi, _ = progs.point.evaluate(pt, pt, strict=False)
         absr = np.maximum(np.abs(lo[:, :nr]), np.abs(hi[:, :nr]))
         denom = 1.0 + np.maximum(plo[:, -1], 0.0)
         rel = np.max(absr / denom[:, None], axis=1) if nr else np.zeros(rows.size)
         rlo, rhi = lo[:, 2 * nr:], hi[:, 2 * nr:]
-        ok = rel <= feasibility_tol
-        inside = np.ones(rows.size, bool)
-        for i, lo_i, hi_i in checks:
+        finite = ~invalid & np.all(np.isfinite(lo), axis=1) & np.all(np.isfinite(hi), axis=1)
+        ok = finite & ((rel <= ctx.tol) | (ctx.tol == math.inf))
+        inside = finite.copy()
+        for i, lo_i, hi_i in ctx.checks:
             inside &= (rlo[:, i] >= lo_i) & (rhi[:, i] <= hi_i)
-        good = ok & inside
-        if np.any(good):
-            g = good
-            sup_r = max(sup_r, float(absr[g].max(initial=0.0)))
-            j = int(np.argmax(np.where(g, rel, -1.0)))
-            if rel[j] > sup_rel:
-                sup_rel, rel_at = float(rel[j]), float(t_of(rows[j:j + 1], a[j:j + 1])[0])
-            sup_d = np.maximum(sup_d, np.max(np.maximum(np.abs(lo[g, nr:2 * nr]), np.abs(hi[g, nr:2 * nr])), axis=0))
-            rho_lo = np.minimum(rho_lo, rlo[g].min(axis=0))
-            rho_hi = np.maximum(rho_hi, rhi[g].max(axis=0))
-            done += int(g.sum())
+        # accepted: tight enough, or within the tolerance and not worth splitting (the last round, or a bound
+        # that is mostly the residual's own value at the midpoint, which splitting cannot lower)
+        at_mid = np.max(np.maximum(np.abs(plo[:, :nr]), np.abs(phi[:, :nr])) / denom[:, None], axis=1) if nr \
+            else np.zeros(rows.size)
+        settled = (rel <= ctx.target) | (depth == MAX_SPLITS) | ~(4 * at_mid < rel)
+        good = ok & inside & settled
+        _merge(acc, good, absr, rel, lo, hi, rlo, rhi, rows, a, nr, ctx)
         bad = np.flatnonzero(~good)
         if bad.size == 0:
-            break
-        sampled = isinstance(ref, Reference)
-        advice = ("sample it finer or make its samples one feasible trajectory (plan_move)" if sampled else
-                  "its expressions must satisfy the unactuated rows of (8): M_u(q_d) ddq_d + N_u(q_d, dq_d) = 0")
-        _refuse_if_proved(bad, plo, phi, nr, checks, names, feasibility_tol, rows, m, t_of, inv,
-                          "between its samples" if sampled else "(exactly, from its expressions)", advice)
+            return
+        _refuse_if_proved(bad, plo, phi, nr, ctx, rows, m)
         if depth == MAX_SPLITS or bad.size * PIECE_SPLIT > MAX_PIECES:
+            bad = bad[~(ok & inside)[bad]]          # the rest were only worth splitting: accept them
+            if bad.size == 0:
+                g = ~good
+                _merge(acc, g, absr, rel, lo, hi, rlo, rhi, rows, a, nr, ctx)
+                return
             j = bad[0]
-            ta, tb = (float(v) for v in t_of(rows[j:j + 1], np.array([a[j], b[j]])))
+            ta, tb = ctx.span(rows[j], a[j], b[j])
+            if not finite[j]:
+                raise InfeasibleReferenceError(
+                    f"the reference cannot be proved feasible between t = {ta:.9g} and {tb:.9g} s: its dynamics are "
+                    f"not finite or leave their domain there (a singularity of M22, an infinite value) ({ctx.kind})")
             if not ok[j]:
                 raise InfeasibleReferenceError(
                     f"the reference cannot be proved feasible between t = {ta:.9g} and {tb:.9g} s: its unactuated "
-                    f"residual is only bounded by {absr[j].max():.3e} (relative {rel[j]:.2e} > {feasibility_tol:g}) "
-                    f"({kind}); {advice}")
-            i = next(i for i, lo_i, hi_i in checks if not (rlo[j, i] >= lo_i and rhi[j, i] <= hi_i))
+                    f"residual is only bounded by {absr[j].max():.3e} (relative {rel[j]:.2e} > {ctx.tol:g}) "
+                    f"({ctx.kind}); {ctx.advice}")
+            i, lo_i, hi_i = next(c for c in ctx.checks if not (rlo[j, c[0]] >= c[1] and rhi[j, c[0]] <= c[2]))
             raise ReferenceClassError(
                 f"the reference cannot be proved to stay in its class between t = {ta:.9g} and {tb:.9g} s: "
-                f"{names[i]} is only enclosed in [{rlo[j, i]:.9g}, {rhi[j, i]:.9g}], the class is "
-                f"{dict((names[c[0]], (c[1], c[2])) for c in checks)[names[i]]} (the certificate covers only "
-                "references inside the declared ranges: keep a margin from their ends)")
+                f"{ctx.names[i]} is only enclosed in [{rlo[j, i]:.9g}, {rhi[j, i]:.9g}], the class is "
+                f"[{lo_i:g}, {hi_i:g}] (the certificate covers only references inside the declared ranges: keep a "
+                "margin from their ends)")
         w = (b[bad] - a[bad]) / PIECE_SPLIT
         starts = a[bad][:, None] + w[:, None] * np.arange(PIECE_SPLIT)[None, :]
         ends = np.concatenate([starts[:, 1:], b[bad][:, None]], axis=1)
         a, b = starts.ravel(), ends.ravel()
         rows = np.repeat(rows[bad], PIECE_SPLIT)
-    return ReferenceEnclosure(sup_r, sup_rel, rel_at, tuple(float(v) for v in sup_d),
-                              {nm: (float(rho_lo[i]), float(rho_hi[i])) for i, nm in enumerate(names)}, done, kind)
 
 
-def _refuse_if_proved(bad, plo, phi, nr, checks, names, tol, rows, m, t_of, inv, where: str, advice: str) -> None:
+def _merge(acc: _Accumulator, g, absr, rel, lo, hi, rlo, rhi, rows, a, nr: int, ctx: _Context) -> None:
+    """Merge the accepted pieces ``g`` (a mask) into ``acc``."""
+    if not np.any(g):
+        return
+    acc.sup_r = max(acc.sup_r, float(absr[g].max(initial=0.0)))
+    j = int(np.argmax(np.where(g, rel, -1.0)))
+    if rel[j] > acc.sup_rel:
+        acc.sup_rel, acc.rel_at = float(rel[j]), float(ctx.t_of(rows[j:j + 1], a[j:j + 1])[0])
+    if nr:
+        defect = np.maximum(np.abs(lo[g, nr:2 * nr]), np.abs(hi[g, nr:2 * nr]))
+        acc.sup_d = np.maximum(acc.sup_d, defect.max(axis=0))
+    acc.rho_lo = np.minimum(acc.rho_lo, rlo[g].min(axis=0))
+    acc.rho_hi = np.maximum(acc.rho_hi, rhi[g].max(axis=0))
+    acc.done += int(g.sum())
+
+
+def _refuse_if_proved(bad, plo, phi, nr: int, ctx: _Context, rows, m) -> None:
     """Raise when a piece's midpoint value already violates a condition (a proof of the violation)."""
     low_r = np.where((plo[bad, :nr] > 0) | (phi[bad, :nr] < 0),
                      np.minimum(np.abs(plo[bad, :nr]), np.abs(phi[bad, :nr])), 0.0)
     if nr:
         rel = low_r.max(axis=1) / (1.0 + np.maximum(phi[bad, -1], 0.0))
-        hit = np.flatnonzero(rel > tol)
+        hit = np.flatnonzero(rel > ctx.tol)
         if hit.size:
             j, k = bad[hit[0]], hit[0]
             row = int(np.argmax(low_r[k]))
-            t = float(t_of(rows[j:j + 1], m[j:j + 1])[0])
+            t = float(ctx.t_of(rows[j:j + 1], m[j:j + 1])[0])
             raise InfeasibleReferenceError(
-                f"the reference is not feasible {where}: the unactuated row "
-                f"{inv.plant.names[inv.rows_u[row]]!r} of (8) misses by at least {low_r[k, row]:.3e} (relative "
-                f"{rel[hit[0]]:.2e} > {tol:g}) at t = {t:.9g} s; {advice}")
-    for i, lo_i, hi_i in checks:
+                f"the reference is not feasible {ctx.where}: the unactuated row "
+                f"{ctx.inv.plant.names[ctx.inv.rows_u[row]]!r} of (8) misses by at least {low_r[k, row]:.3e} "
+                f"(relative {rel[k]:.2e} > {ctx.tol:g}) at t = {t:.9g} s; {ctx.advice}")
+    for i, lo_i, hi_i in ctx.checks:
         v_lo, v_hi = plo[bad, 2 * nr + i], phi[bad, 2 * nr + i]
         hit = np.flatnonzero((v_lo > hi_i) | (v_hi < lo_i))
         if hit.size:
             j = bad[hit[0]]
-            t = float(t_of(rows[j:j + 1], m[j:j + 1])[0])
+            t = float(ctx.t_of(rows[j:j + 1], m[j:j + 1])[0])
             raise ReferenceClassError(
-                f"the reference leaves its class {where}: {names[i]} = {v_lo[hit[0]]:.9g} at "
+                f"the reference leaves its class {ctx.where}: {ctx.names[i]} = {v_lo[hit[0]]:.9g} at "
                 f"t = {t:.9g} s is outside [{lo_i:g}, {hi_i:g}] (the certificate covers only references inside "
                 "the declared ranges)")
 
@@ -410,9 +511,11 @@ class ReferenceClaim:
         return {"W": self.w, "alpha": self.alpha, "W_over_alpha": self.ratio}
 
 
-def reference_claim(inv: Inversion, P: np.ndarray, alpha: float, enc: ReferenceEnclosure) -> ReferenceClaim:
-    """The certificate's claim along a reference whose enclosure is ``enc`` (:class:`ReferenceClaim`).
+def reference_claim(ctrl, enc: ReferenceEnclosure) -> ReferenceClaim:
+    """The tracking certificate's claim (``ctrl``: a certified
+    :class:`~lmict.symbolic.tracking.TrackingController`) along a reference whose enclosure is ``enc``.
 
+    The enclosure must lie in the controller's class (every declared range, for all t).
     :math:`W^2 \\le |\\delta|^T|S||\\delta|` with :math:`S = (\\Pi^TP\\Pi)` restricted to the non-commanded
     accelerations and :math:`|\\delta|` the enclosure's bounds; the float sum is raised by a relative
     :math:`10^{-12}` (more than its rounding error for any size here) and the square root by one ulp.
@@ -420,22 +523,31 @@ def reference_claim(inv: Inversion, P: np.ndarray, alpha: float, enc: ReferenceE
     Raises
     ------
     InfeasibleReferenceError
-        W > alpha: the reference's residual is too large for this certificate (not certified along it).
+        The design is not certified, the enclosure leaves the class, or W > alpha: the reference's residual is
+        too large for this certificate (not certified along it).
     """
-    n = inv.n
-    P = np.asarray(P, float)
-    if P.shape != (2 * n, 2 * n) or not np.all(np.isfinite(P)) or not (math.isfinite(alpha) and alpha > 0):
-        raise InfeasibleReferenceError(f"reference_claim needs P ({2 * n}, {2 * n}) finite and alpha > 0")
+    inv, d = ctrl.inversion, ctrl.design
+    if not d.certificate.certified:
+        raise InfeasibleReferenceError("the tracking design is not certified: nothing is claimed along any reference")
+    if not isinstance(enc, ReferenceEnclosure):
+        raise InfeasibleReferenceError(f"reference_claim needs a ReferenceEnclosure, got {type(enc).__name__}")
+    for nm, (lo, hi) in zip(inv.ref_names, ctrl.ranges, strict=True):
+        got = enc.ranges.get(nm)
+        if got is None or not (math.isfinite(got[0]) and math.isfinite(got[1]) and lo <= got[0] and got[1] <= hi):
+            raise ReferenceClassError(f"the reference is not certified: {nm} is enclosed in {got}, the class of the "
+                                      f"design is [{lo:g}, {hi:g}] (check it against the design's ranges)")
+    n, alpha = inv.n, float(d.spec.alpha)
+    P = np.asarray(d.P, float)
     idx = [n + j for j in inv.cols_r]
     S = (inv.Pi.T @ P @ inv.Pi)[np.ix_(idx, idx)]
-    d = np.asarray(enc.accel, float)
-    if d.shape != (len(idx),) or not np.all(np.isfinite(d)):
+    dv = np.asarray(enc.accel, float)
+    if dv.shape != (len(idx),) or not np.all(np.isfinite(dv)) or not np.all(np.isfinite(S)):
         raise InfeasibleReferenceError("the reference's acceleration defect is not finite: not certified")
-    w2 = float(d @ np.abs(S) @ d) * (1 + 1e-12)
+    w2 = float(dv @ np.abs(S) @ dv) * (1 + 1e-12)
     w = float(np.nextafter(math.sqrt(w2), math.inf)) if w2 > 0 else 0.0
     if not w <= alpha:
         raise InfeasibleReferenceError(
             f"the reference is not certified: its residual perturbs the error dynamics by W <= {w:.3e}, more than "
             f"the decay rate alpha = {alpha:g} can absorb (W / alpha = {w / alpha:.3g} > 1); make it feasible to "
             "a smaller residual (plan_move, or a finer sampling)")
-    return ReferenceClaim(w, float(alpha))
+    return ReferenceClaim(w, alpha)

@@ -37,6 +37,11 @@ log = logging.getLogger(__name__)
 
 #: a feasibility residual above this (relative to 1 + the size of the row's terms) refuses a reference
 FEASIBILITY_TOL = 1e-8
+#: between the samples, the interpolant's residual bound above this (relative) refuses a reference: the
+#: interpolant's acceleration amplifies the samples' own rounding by ~60/h^2 (1e-17 -> 4e-8 at h = 0.125 ms),
+#: so the samples' tolerance would refuse every finely sampled reference; what the residual that is left costs
+#: the certificate is W (:func:`~lmict.symbolic.refcheck.reference_claim`)
+BETWEEN_TOL = 1e-4
 #: a consistency defect above this (relative to 1 + |q|) refuses a reference
 CONSISTENCY_TOL = 1e-7
 #: the planner's integration step (the samples are finer when the closed loop needs it)
@@ -139,13 +144,14 @@ class ReferenceCheck:
 
 def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[float, float]] | None = None,
                     *, feasibility_tol: float = FEASIBILITY_TOL, consistency_tol: float = CONSISTENCY_TOL,
-                    rigorous: bool = True) -> ReferenceCheck:
+                    rigorous: bool = True, between_tol: float = BETWEEN_TOL) -> ReferenceCheck:
     """Check that ``ref`` is feasible, consistent and (with ``ranges``) in the class; raise otherwise.
 
     First at the samples (fast, and the clearest messages), then, with ``rigorous``, at every instant of
     the samples' quintic Hermite interpolant (:func:`~lmict.symbolic.refcheck.enclose_reference`: a proof,
-    by interval arithmetic, that the residual stays below ``feasibility_tol`` and the reference inside
-    ``ranges`` between the samples too).
+    by interval arithmetic, that the residual stays below ``between_tol`` and the reference inside
+    ``ranges`` between the samples too; the residual's bound is what
+    :func:`~lmict.symbolic.refcheck.reference_claim` turns into the certificate's perturbation W).
 
     Raises
     ------
@@ -192,7 +198,7 @@ def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[f
                 f"[{lo:g}, {hi:g}] (the certificate covers only references inside the declared ranges)")
     enc = None
     if rigorous:
-        enc = enclose_reference(inv, ref, ranges, feasibility_tol=feasibility_tol)
+        enc = enclose_reference(inv, ref, ranges, feasibility_tol=between_tol)
     return ReferenceCheck(feas, float(ref.t[k]), cons, float(ref.t[kc]), got, enc)
 
 

@@ -89,14 +89,16 @@ def test_the_enclosures_contain_the_interpolant_at_dense_points(tp, move):
 
 
 def test_a_reference_feasible_at_its_samples_but_not_between_them_is_refused(tp, move):
-    """Every 75th sample of a feasible move: feasible at the samples (and consistent to a loose tolerance), not
+    """Every 250th sample of a feasible move: feasible at the samples (and consistent to a loose tolerance), not
     between them; every 50th is proved feasible between them too (the quintic interpolant is that good)."""
     inv = tp.inversion
-    k = slice(0, None, 75)
+    k = slice(0, None, 250)
     coarse = Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k])
-    check_reference(inv, coarse, consistency_tol=0.1, rigorous=False)      # the samples alone pass
+    check_reference(inv, coarse, consistency_tol=1.0, rigorous=False)      # the samples alone pass
     with pytest.raises(InfeasibleReferenceError, match="not feasible between its samples.*misses by at least"):
-        check_reference(inv, coarse, consistency_tol=0.1)
+        check_reference(inv, coarse, consistency_tol=1.0)
+    loose = check_reference(inv, coarse, consistency_tol=1.0, between_tol=1e-2).enclosure   # a looser bound
+    assert 1e-4 < loose.residual_rel <= 1e-2
     k = slice(0, None, 50)
     enc = check_reference(inv, Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k]), consistency_tol=0.1
                           ).enclosure
@@ -155,11 +157,14 @@ def test_the_plain_extension_is_used_for_non_smooth_functions():
 
 def test_the_claim_bounds_the_perturbation_and_refuses_one_too_large(tp):
     """W bounds ||P^(1/2) Pi [0; delta]|| over the defect's box (checked at its corners and inside), and a
-    defect the decay rate cannot absorb is refused; the simulation's bound takes W / alpha."""
+    defect the decay rate cannot absorb, or an enclosure outside the design's class, is refused; the
+    simulation's bound takes W / alpha."""
     inv = tp.inversion
     d = design_tracking(tp)
-    enc = ReferenceEnclosure(1e-3, 1e-3, 0.0, (0.02,), {}, 1, "test")
-    claim = reference_claim(inv, d.P, d.spec.alpha, enc)
+    ctrl = TrackingController(d)
+    inside = {nm: (0.0, 0.0) for nm in inv.ref_names}
+    enc = ReferenceEnclosure(1e-3, 1e-3, 0.0, (0.02,), inside, 1, "test")
+    claim = reference_claim(ctrl, enc)
     rng = np.random.default_rng(3)
     L = np.linalg.cholesky(d.P)
     for delta in np.concatenate([[[-0.02], [0.02]], rng.uniform(-0.02, 0.02, (100, 1))]):
@@ -168,14 +173,73 @@ def test_the_claim_bounds_the_perturbation_and_refuses_one_too_large(tp):
         assert np.linalg.norm(L.T @ (inv.Pi @ w)) <= claim.w
     assert claim.ratio == claim.w / d.spec.alpha and "stays in it" in str(claim)
     with pytest.raises(InfeasibleReferenceError, match="W / alpha"):
-        reference_claim(inv, d.P, d.spec.alpha, ReferenceEnclosure(1.0, 1.0, 0.0, (1e3,), {}, 1, "test"))
+        reference_claim(ctrl, ReferenceEnclosure(1.0, 1.0, 0.0, (1e3,), inside, 1, "test"))
     with pytest.raises(InfeasibleReferenceError, match="not finite"):
-        reference_claim(inv, d.P, d.spec.alpha, ReferenceEnclosure(1.0, 1.0, 0.0, (np.nan,), {}, 1, "test"))
-    ctrl = TrackingController(d)
+        reference_claim(ctrl, ReferenceEnclosure(1.0, 1.0, 0.0, (np.nan,), inside, 1, "test"))
+    for nm, bad in (("dqd_x", (0.0, 3.0)), ("qd_theta", (-np.inf, 0.0)), ("qd_x", (0.0, np.nan))):
+        with pytest.raises(ReferenceClassError, match=nm):
+            reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {**inside, nm: bad}, 1, "test"))
+    with pytest.raises(ReferenceClassError, match="enclosed in None"):
+        reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {}, 1, "test"))
     ref = Reference(np.arange(5) * 1e-3, np.zeros((5, 2)), np.zeros((5, 2)), np.zeros((5, 2)))
     for bad in (-1e-3, 2.0, float("nan")):
         with pytest.raises(SimulationError, match="w_over_alpha"):
             simulate_tracking(ctrl, [ref], np.zeros((1, 4)), w_over_alpha=bad)
+
+
+def test_only_twice_differentiable_expressions_are_references():
+    """fabs, floor, if_else, fmin, atan2: their CasADi derivatives miss kinks and jumps (a cart at
+    0.1 |t - 1| would be 'proved' with velocity sign(t - 1) and acceleration 0), so they are refused."""
+    t = ca.SX.sym("t")
+    for bad in (0.1 * ca.fabs(t - 1.0005), 0.3 * ca.floor(t), ca.if_else(t < 1, 0, 0.3), ca.fmin(t, 0.5),
+                ca.atan2(t - 1, -1.0)):
+        with pytest.raises(InfeasibleReferenceError, match="twice continuously differentiable"):
+            ExpressionReference(t, ca.vertcat(0 * t, bad), 2.0)
+    ExpressionReference(t, ca.vertcat(0 * t, ca.atan(t) + ca.sqrt(1 + t * t)), 2.0)      # smooth: accepted
+
+
+def test_a_singularity_inside_a_piece_splits_it_instead_of_ending_the_check(tp):
+    """A piece whose plain enclosure meets cos(theta) = 0 (theta in [0.2, 1.2] < pi/2) is split, not
+    refused; a reference that reaches the singularity is refused by name."""
+    inv = tp.inversion
+    Q, V, A = np.array([[0.2, 0.0], [1.2, 1.0]]), np.array([[0.01, 0.0], [0.0, 2.0]]), np.zeros((2, 2))
+    enc = enclose_reference(inv, Reference(np.array([0.0, 0.5]), Q, V, A), feasibility_tol=np.inf)
+    lo, hi = enc.ranges["qd_theta"]
+    assert enc.pieces > 1 and 0.1 <= lo <= 0.2 and 1.2 <= hi <= 1.3                # sound and not far off
+    t = ca.SX.sym("t")
+    with pytest.raises(InfeasibleReferenceError, match="not finite or leave their domain"):
+        enclose_reference(inv, ExpressionReference(t, ca.vertcat(t, 0 * t), 2.0), feasibility_tol=np.inf)
+
+
+def test_hostile_arguments_are_named_errors(tp, move):
+    inv = tp.inversion
+    t = ca.SX.sym("t")
+    cruise = ExpressionReference(t, ca.vertcat(0 * t, 0.2 * t), 1.0)
+    for tol in (-1.0, float("nan"), "1e-8", True, None):
+        with pytest.raises(InfeasibleReferenceError, match="feasibility_tol"):
+            enclose_reference(inv, cruise, feasibility_tol=tol)
+    for ranges, phrase in (({"qd_x": (1.0, -1.0)}, "lo <= hi"), ({"qd_x": (0.0, float("nan"))}, "lo <= hi"),
+                           ({"qd_x": "ab"}, "two numbers"), ({"qd_x": 3}, "two numbers"), ([("qd_x", 1)], "map"),
+                           ({"bogus": (0, 1)}, "not a reference symbol")):
+        with pytest.raises(ReferenceClassError, match=phrase):
+            enclose_reference(inv, cruise, ranges)
+    for dt in (0.0, -1e-3, float("nan"), "1e-3", True, 1e-12):
+        with pytest.raises(InfeasibleReferenceError, match="dt"):
+            cruise.samples(dt)
+    for dur in (True, float("inf"), 2e4, "1"):
+        with pytest.raises(InfeasibleReferenceError, match="duration"):
+            ExpressionReference(t, ca.vertcat(t, t), dur)
+    with pytest.raises(InfeasibleReferenceError, match="not finite"):
+        enclose_reference(inv, ExpressionReference(t, ca.vertcat(0 * t, ca.inf + 0 * t), 1.0))
+    with pytest.raises(InfeasibleReferenceError, match="cannot enclose"):
+        ExpressionReference(t, ca.vertcat(0 * t, ca.erf(t)), 1.0)
+    for k in (0, -3, 2.5, True):
+        with pytest.raises(InfeasibleReferenceError, match="pieces"):
+            enclose_reference(inv, cruise, pieces=k)
+    with pytest.raises(InfeasibleReferenceError, match="Reference or an ExpressionReference"):
+        enclose_reference(inv, {"t": [0, 1]})
+    odd = ExpressionReference(t, ca.vertcat(0 * t, 0.2 * t), 1.0005).samples(1e-3)
+    assert odd.t.size == 1001 and odd.t[-1] == 1.0              # samples inside what is proved
 
 
 def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, capsys):

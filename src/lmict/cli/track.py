@@ -251,7 +251,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     elif ref is None:
         ref = _plan(inv, moves, tp.ranges, tau, dt)
         chk = check_reference(inv, ref, tp.ranges)
-    claim = reference_claim(inv, d.P, d.spec.alpha, chk.enclosure)
+    claim = reference_claim(ctrl, chk.enclosure)
     print(chk)
     print(claim)
     out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
@@ -270,7 +270,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         refs = _pad(refs, args.hold)
     elif ref.t.size % 2 == 0:                  # an expression that ends in motion is not held at rest
         refs = [Reference(ref.t[:-1], ref.q[:-1], ref.dq[:-1], ref.ddq[:-1])]
-    ratio = max([claim.ratio] + [reference_claim(inv, d.P, d.spec.alpha, check_reference(
+    ratio = max([claim.ratio] + [reference_claim(ctrl, check_reference(
         inv, r, tp.ranges).enclosure).ratio for r in refs])
     if args.n:
         E0 = ellipsoid_starts(d.P, args.n, rng)
