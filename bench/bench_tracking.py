@@ -153,18 +153,10 @@ def _one(name: str) -> dict:
     t0 = time.perf_counter()
     ref = _plan(inv, moves, tp.ranges, tau, dt)
     row["plan_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    chk = check_reference(inv, ref, tp.ranges)
-    row["reference_check_s"] = time.perf_counter() - t0
-    claim = reference_claim(ctrl, chk.enclosure)
     k1 = int(round(moves[0][1] / dt))                       # the first move's end: at its goal, at rest?
     goal1 = np.zeros(2 * inv.n)
     for c, v in moves[0][0].items():
         goal1[inv.plant.names.index(c)] = v
-    row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
-                        "between_samples": chk.enclosure.to_dict(), "claim": claim.to_dict(),
-                        "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
-                            np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
     rng = np.random.default_rng(1)
     refs = [ref]
     for _ in range(8):
@@ -176,9 +168,18 @@ def _one(name: str) -> dict:
             row.setdefault("skipped_references", []).append(str(err)[:120])
     refs = _pad(refs, 1.0)
     t0 = time.perf_counter()
-    ratio = max(reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
-                for r in refs)
-    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": ratio, "wall_s": time.perf_counter() - t0}
+    chk = check_reference(inv, refs[0], tp.ranges)          # the move held at its end: proved between samples too
+    row["reference_check_s"] = time.perf_counter() - t0
+    claim = reference_claim(ctrl, chk.enclosure)
+    row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
+                        "between_samples": chk.enclosure.to_dict(), "claim": claim.to_dict(),
+                        "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
+                            np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
+    t0 = time.perf_counter()
+    ratio = max([claim.ratio] + [reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
+                                 for r in refs[1:]])
+    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": ratio,
+                                "wall_s": time.perf_counter() - t0 + row["reference_check_s"]}
     E0 = ellipsoid_starts(d.P, n, rng)
     which = np.zeros(n, int)
     which[n // 2:] = rng.integers(0, len(refs), n - n // 2)

@@ -325,7 +325,8 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
         progs = _hermite(inv)
         h = np.diff(ref.t)
         P = np.column_stack([h, ref.q[:-1], ref.dq[:-1], ref.ddq[:-1], ref.q[1:], ref.dq[1:], ref.ddq[1:]])
-        start, length = ref.t[:-1], h
+        P, first = np.unique(P, axis=0, return_index=True)     # equal pieces (a hold at rest) enclosed once
+        start, length = ref.t[first], h[first]
         kind = "the quintic Hermite interpolant of the samples"
     else:
         k = pieces if pieces is not None else min(MAX_SAMPLES, max(64, math.ceil(ref.duration / 0.01)))

@@ -237,7 +237,7 @@ def _rk4(f: ca.Function, x, a0, a1, steps: int, h: float):
 
 def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], duration: float, *,
               ranges: Mapping[str, tuple[float, float]] | None = None, tau_max: Sequence[float] | None = None,
-              intervals: int = 40, dt: float = 1e-3, margin: float = 0.9) -> Reference:
+              intervals: int = 40, dt: float = 1e-3, margin: float = 0.9, rigorous: bool = True) -> Reference:
     """A feasible reference from ``start`` to ``goal`` (plant states x = [q; dq]) in ``duration`` seconds.
 
     Direct multiple shooting (``Opti``, IPOPT): the commanded acceleration piecewise linear over
@@ -246,7 +246,8 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
     :math:`|\\tau_d| \\le` ``margin`` x ``tau_max`` at the nodes; minimal
     :math:`\\int \\ddot q_{1d}^2`.  The result is re-integrated on the grid ``dt`` and checked
     (:func:`check_reference`) against the full ranges; when it leaves them between the nodes, the move is
-    planned again with a smaller margin (0.8 x, at most three times).
+    planned again with a smaller margin (0.8 x, at most three times); ``rigorous=False`` checks the samples
+    only (for a caller that checks the whole reference it builds from the moves, between the samples too).
 
     Raises
     ------
@@ -268,13 +269,13 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
     for _ in range(3):
         ref = _plan_once(inv, f, start, goal, duration, ranges, tau_max, intervals, dt, steps, margin)
         try:
-            check_reference(inv, ref, ranges)
+            check_reference(inv, ref, ranges, rigorous=rigorous)
             return ref
         except ReferenceClassError as err:
             log.info("plan_move: %s; planning again with margin %.3g", err, 0.8 * margin)
             margin *= 0.8
     ref = _plan_once(inv, f, start, goal, duration, ranges, tau_max, intervals, dt, steps, margin)
-    check_reference(inv, ref, ranges)
+    check_reference(inv, ref, ranges, rigorous=rigorous)
     return ref
 
 

@@ -140,7 +140,7 @@ def _plan(inv, moves, ranges, tau, dt, scale: float = 1.0, slow: float = 1.0):
         for k, v in goal.items():
             target[names.index(k)] = scale * v
         T = max(dt * 40, round(secs * slow / (40 * dt)) * 40 * dt)
-        seg = plan_move(inv, x, target, T, ranges=ranges, tau_max=tau, dt=dt)
+        seg = plan_move(inv, x, target, T, ranges=ranges, tau_max=tau, dt=dt, rigorous=False)  # proved whole, later
         ref = seg if ref is None else ref.then(seg)
         x = target
     return ref
@@ -247,16 +247,8 @@ def cmd_track(args: argparse.Namespace) -> int:
     dt = reference_step_for(ctrl)              # fine enough for RK4 on this closed loop (1 ms or less)
     if expr is not None:                       # its samples drive the simulation; the claim is the expression's
         ref = expr.samples(dt)
-        chk = replace(check_reference(inv, ref, tp.ranges), enclosure=proved)
     elif ref is None:
         ref = _plan(inv, moves, tp.ranges, tau, dt)
-        chk = check_reference(inv, ref, tp.ranges)
-    claim = reference_claim(ctrl, chk.enclosure)
-    print(chk)
-    print(claim)
-    out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
-                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.to_dict(),
-                 "reference_claim": claim.to_dict()}
     rng = np.random.default_rng(args.seed)
     refs = [ref]
     if moves is not None:
@@ -270,8 +262,17 @@ def cmd_track(args: argparse.Namespace) -> int:
         refs = _pad(refs, args.hold)
     elif ref.t.size % 2 == 0:                  # an expression that ends in motion is not held at rest
         refs = [Reference(ref.t[:-1], ref.q[:-1], ref.dq[:-1], ref.ddq[:-1])]
-    ratio = max([claim.ratio] + [reference_claim(ctrl, check_reference(
-        inv, r, tp.ranges).enclosure).ratio for r in refs])
+    checks = [check_reference(inv, r, tp.ranges) for r in refs]      # each proved once, between samples too
+    claims = [reference_claim(ctrl, c.enclosure) for c in checks]
+    chk, claim = checks[0], claims[0]
+    if expr is not None:
+        chk, claim = replace(chk, enclosure=proved), reference_claim(ctrl, proved)
+    ratio = max(c.ratio for c in [*claims, claim])
+    print(chk)
+    print(claim)
+    out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
+                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.to_dict(),
+                 "reference_claim": claim.to_dict(), "references_proved": len(refs), "max_W_over_alpha": ratio}
     if args.n:
         E0 = ellipsoid_starts(d.P, args.n, rng)
         E0[0] = 0.0                                         # one run starts exactly on the reference
