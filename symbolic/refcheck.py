@@ -26,11 +26,11 @@ with Lagrange remainder, in outward-rounded interval arithmetic,
 .. math::  G(s) \\in G(m) + G'(m)\\,([a, b] - m) + \\tfrac12 G''([a, b])\\,([a, b] - m)^2,\\quad m = (a+b)/2,
 
 (the plain interval extension when G uses a non-smooth operation; a domain failure makes a piece
-undecided), and pieces whose enclosure is too wide to decide, or looser than :data:`TARGET_TOL` where
-splitting can tighten it, are split (4 ways, 3 times at most).  A reference is refused when a piece is
-proved to violate a condition (its midpoint value already does: "misses by") or cannot be proved to meet it
-("cannot be proved").  Expression references must be made of smooth operations (CasADi's derivatives of
-``fabs``, ``floor``, ``if_else``, ``atan2`` ignore their kinks and jumps).
+undecided), and pieces whose enclosure is too wide to decide are split (4 ways, 3 times at most).  A
+reference is refused when a piece is proved to violate a condition (its midpoint value already does:
+"misses by") or cannot be proved to meet it ("cannot be proved").  Expression references must be made of
+smooth operations (CasADi's derivatives of ``fabs``, ``floor``, ``if_else``, ``atan2`` ignore their kinks
+and jumps).
 
 What the enclosure gives the certificate (:func:`reference_claim`): along the reference, the tracking error
 obeys the certified error dynamics plus :math:`w = \\Pi[0; \\delta]` (the reference's non-commanded
@@ -68,9 +68,6 @@ CHUNK = MAX_PIECES // PIECE_SPLIT
 #: an expression reference lasts at most this long (s), and has at most this many samples
 MAX_DURATION = 1e4
 MAX_SAMPLES = 10_000_000
-#: pieces whose relative residual bound is above this are split (at most MAX_SPLITS times) while that
-#: tightens the bound, even when the tolerance accepts them: the bound becomes the certificate's W
-TARGET_TOL = 1e-8
 
 
 class ReferenceClassError(InfeasibleReferenceError):
@@ -341,7 +338,7 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
         P = np.column_stack([edges[:-1], edges[1:]])
         start, length = edges[:-1], np.diff(edges)
         kind = "CasADi expressions of t, differentiated exactly"
-    ctx = _Context(inv, names, checks, float(tol), min(float(tol), TARGET_TOL), start, length, kind,
+    ctx = _Context(inv, names, checks, float(tol), start, length, kind,
                    "between its samples" if sampled else "(exactly, from its expressions)",
                    "sample it finer or make its samples one feasible trajectory (plan_move)" if sampled else
                    "its expressions must satisfy the unactuated rows of (8): M_u(q_d) ddq_d + N_u(q_d, dq_d) = 0")
@@ -359,7 +356,6 @@ class _Context:
     names: list
     checks: list
     tol: float
-    target: float
     start: np.ndarray
     length: np.ndarray
     kind: str
@@ -402,23 +398,13 @@ def _enclose_chunk(progs: _Pieces, P: np.ndarray, rows: np.ndarray, ctx: _Contex
         inside = finite.copy()
         for i, lo_i, hi_i in ctx.checks:
             inside &= (rlo[:, i] >= lo_i) & (rhi[:, i] <= hi_i)
-        # accepted: tight enough, or within the tolerance and not worth splitting (the last round, or a bound
-        # that is mostly the residual's own value at the midpoint, which splitting cannot lower)
-        at_mid = np.max(np.maximum(np.abs(plo[:, :nr]), np.abs(phi[:, :nr])) / denom[:, None], axis=1) if nr \
-            else np.zeros(rows.size)
-        settled = (rel <= ctx.target) | (depth == MAX_SPLITS) | ~(4 * at_mid < rel)
-        good = ok & inside & settled
+        good = ok & inside
         _merge(acc, good, absr, rel, lo, hi, rlo, rhi, rows, a, nr, ctx)
         bad = np.flatnonzero(~good)
         if bad.size == 0:
             return
         _refuse_if_proved(bad, plo, phi, nr, ctx, rows, m)
         if depth == MAX_SPLITS or bad.size * PIECE_SPLIT > MAX_PIECES:
-            bad = bad[~(ok & inside)[bad]]          # the rest were only worth splitting: accept them
-            if bad.size == 0:
-                g = ~good
-                _merge(acc, g, absr, rel, lo, hi, rlo, rhi, rows, a, nr, ctx)
-                return
             j = bad[0]
             ta, tb = ctx.span(rows[j], a[j], b[j])
             if not finite[j]:

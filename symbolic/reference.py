@@ -336,22 +336,39 @@ def _integrate(f: ca.Function, nodes: np.ndarray, a: np.ndarray, dt: float, step
     """Samples every ``dt`` of the reference driven by the piecewise-linear ``a`` (m, intervals + 1 nodes),
     one RK4 step per sample (as in the planner's intervals), each interval started from the planner's node
     (n2, intervals + 1): the non-commanded part of a reference is often open-loop unstable (a free pole),
-    and one forward integration over the whole move would amplify rounding by e^(lambda T)."""
+    and one forward integration over the whole move would amplify rounding by e^(lambda T).
+
+    Each interval's integration ends a small defect d (the planner's tolerance) away from the next node; it is
+    removed smoothly over the interval, :math:`\\Delta q = d_q H_5(s) + T d_{\\dot q} H_4(s)` with the quintic
+    Hermite basis (zero, with both derivatives, at s = 0; :math:`d` with zero acceleration at s = 1) and
+    :math:`\\Delta\\dot q` its derivative, so the samples are one C² trajectory across the nodes (a jump at a
+    node would become an acceleration spike of ~60 d / dt² between the samples); the accelerations are then
+    those of the unactuated rows at the corrected samples (feasible at every sample)."""
     intervals = a.shape[1] - 1
     K = intervals * steps + 1
     grid = np.linspace(0.0, 1.0, steps + 1)
     a_s = np.hstack([a[:, [i]] + (a[:, [i + 1]] - a[:, [i]]) * grid[None, :-1] for i in range(intervals)]
                     + [a[:, [-1]]])                                     # a at every sample (m, K)
     n2 = nodes.shape[0]
+    n = n2 // 2
     x = ca.SX.sym("x", n2)
     a0, a1 = ca.SX.sym("a0", a.shape[0]), ca.SX.sym("a1", a.shape[0])
     step = ca.Function("rk4", [x, a0, a1], [_rk4(f, x, a0, a1, 1, dt)])
+    T = steps * dt
+    s = grid[1:-1, None]
+    H5 = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+    H4 = -4 * s ** 3 + 7 * s ** 4 - 3 * s ** 5
+    dH5 = (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T
+    dH4 = -12 * s ** 2 + 28 * s ** 3 - 15 * s ** 4
     X = np.zeros((K, n2))
-    for k in range(K):
-        if k % steps == 0:
-            X[k] = nodes[:, k // steps]
-        else:
+    for i in range(intervals):
+        k0 = i * steps
+        X[k0] = nodes[:, i]
+        for k in range(k0 + 1, k0 + steps + 1):
             X[k] = np.array(step(X[k - 1], a_s[:, k - 1], a_s[:, k]), dtype=float).ravel()
+        d = nodes[:, i + 1] - X[k0 + steps]
+        X[k0 + 1:k0 + steps, :n] += d[:n] * H5 + T * d[n:] * H4
+        X[k0 + 1:k0 + steps, n:] += d[:n] * dH5 + d[n:] * dH4
+        X[k0 + steps] = nodes[:, i + 1]
     ddq = np.array(f.map(K)(X.T, a_s)[1], dtype=float).T
-    n = n2 // 2
     return Reference(dt * np.arange(K), X[:, :n], X[:, n:], ddq)

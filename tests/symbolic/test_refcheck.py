@@ -100,9 +100,11 @@ def test_a_reference_feasible_at_its_samples_but_not_between_them_is_refused(tp,
     loose = check_reference(inv, coarse, consistency_tol=1.0, between_tol=1e-2).enclosure   # a looser bound
     assert 1e-4 < loose.residual_rel <= 1e-2
     k = slice(0, None, 50)
-    enc = check_reference(inv, Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k]), consistency_tol=0.1
-                          ).enclosure
-    assert enc.residual_rel <= 1e-8 and enc.pieces > move.t[k].size       # some pieces needed splitting
+    every50 = Reference(move.t[k], move.q[k], move.dq[k], move.ddq[k])
+    enc = check_reference(inv, every50, consistency_tol=0.1).enclosure
+    assert enc.residual_rel <= 1e-4 and enc.pieces >= move.t[k].size - 1
+    tight = check_reference(inv, every50, consistency_tol=0.1, between_tol=1e-8).enclosure
+    assert tight.residual_rel <= 1e-8 and tight.pieces > enc.pieces       # proved by splitting pieces
 
 
 def test_a_reference_that_leaves_its_class_between_samples_is_refused(tp, move):
