@@ -8,7 +8,7 @@ along its equilibria) with 1,000 runs; set-point changes along the family of equ
 pendulum (arm angle), the reaction wheel (wheel angle), the double cart-pole (cart), the 3-link arm
 with a free wrist (links 1 and 2 anywhere with link 3 upright), the 3-link arm with a free shoulder and
 the acrobot (the centre of mass above their free shoulder) with 200 runs: the library's suggestions.
-Each plant runs in its own process (time limit 900 s).  Writes
+Each plant runs in its own process (time limit 1800 s).  Writes
 ``OUT/tracking.json`` (rows of plants not run this time are kept).
 """
 
@@ -260,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         try:
             run = subprocess.run([sys.executable, __file__, "--one", name], capture_output=True, text=True,
-                                 check=False, timeout=900)
+                                 check=False, timeout=1800)
             ok = run.returncode == 0
             row = json.loads(run.stdout.strip().splitlines()[-1]) if ok else {
                 "plant": name, "error": (run.stderr.strip().splitlines() or ["?"])[-1][:300]}

@@ -32,7 +32,8 @@ import numpy as np
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
 from ..symbolic.output import OutputDir
-from .kernel import CText, Program, build_program, c_real, emit_c, single_program
+from .ctext import CText, c_real, emit_c
+from .kernel import Program, build_program, single_program
 from .precision import trig_error
 from .trig import CONSTANTS, horner_c
 

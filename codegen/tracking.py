@@ -27,7 +27,8 @@ import numpy as np
 
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
-from .kernel import build_program, c_real, emit_c
+from .ctext import c_real, emit_c
+from .kernel import build_program
 from .precision import trig_error
 from .sources import ENV, GENERATOR_VERSION, CSpec, StatusBit, c_identifier, status_type_for, template_context
 from .trig import CONSTANTS

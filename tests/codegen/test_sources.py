@@ -199,7 +199,7 @@ def test_float_literals_round_trip():
     assert c_float(math.inf) == "HUGE_VAL" and c_float(-math.inf) == "(-HUGE_VAL)"
     with pytest.raises(CodegenError):
         c_float(math.nan)
-    from lmict.codegen.kernel import c_real
+    from lmict.codegen.ctext import c_real
 
     for v in (0.072, 1e-4, 73.79927, 3.4e38, 1e-45, 0.5):
         f = float(np.float32(v))

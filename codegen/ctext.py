@@ -1,0 +1,157 @@
+"""C text of a kernel :class:`~lmict.codegen.kernel.Program`: straight-line statements, one SSA local each.
+
+:func:`emit_c` writes ``const`` locals ``t<i>`` (masks ``m<i>``) for one state, or, with ``lanes``, the same
+statements over a block of states (each local an array over the lanes, filled by a loop of constant count).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..symbolic.errors import CodegenError
+from .kernel import _LIBM, Program
+
+
+def _c_expr(op: str, a: list[str], precision: str, prefix: str) -> str | None:
+    """C expression of a real-valued operation on the operand names ``a`` (None: not arithmetic)."""
+    one = c_real(1.0, precision)
+    f = "f" if precision == "single" else ""
+    table = {
+        "add": f"{a[0]} + {a[1]}" if len(a) > 1 else None, "sub": f"{a[0]} - {a[1]}" if len(a) > 1 else None,
+        "mul": f"{a[0]} * {a[1]}" if len(a) > 1 else None, "div": f"{a[0]} / {a[1]}" if len(a) > 1 else None,
+    }
+    if op in table:
+        return table[op]
+    if op == "select":
+        return f"{prefix}_sel({a[0]}, {a[1]}, {a[2]})"
+    if op == "toreal":
+        return f"{prefix}_real_of({prefix}_bits_of({one}) & {a[0]})"
+    return {"neg": f"-{a[0]}", "abs": f"fabs{f}({a[0]})", "sq": f"{a[0]} * {a[0]}", "twice": f"{a[0]} + {a[0]}",
+            "inv": f"{one} / {a[0]}", "sqrt": f"sqrt{f}({a[0]})", "copy": a[0],
+            "clamp01": f"{prefix}_clamp01({a[0]})"}.get(op)
+
+
+
+@dataclass(frozen=True)
+class CText:
+    """The C statements of a program and the helpers they use."""
+
+    statements: tuple[str, ...]
+    outputs: dict[str, tuple[str, ...]]
+    helpers: frozenset[str]
+    libm: tuple[str, ...]
+
+
+def c_real(v: float, precision: str) -> str:
+    """A literal of the floating type that is exactly ``v`` rounded to it (``f`` suffix in single)."""
+    v = float(v)
+    if math.isinf(v):
+        return ("HUGE_VALF" if precision == "single" else "HUGE_VAL") if v > 0 else (
+            "(-HUGE_VALF)" if precision == "single" else "(-HUGE_VAL)")
+    if precision == "single":
+        f32 = np.float32(v)
+        if float(f32) != v:
+            raise CodegenError(f"constant {v!r} is not a float; round it before emitting single-precision C")
+        r = str(f32).replace("e+", "e")  # numpy prints the shortest decimal that reads back as this float
+        if "e" not in r and "." not in r:
+            r += ".0"
+        return f"({r}f)" if r.startswith("-") else f"{r}f"
+    r = repr(v)
+    if "e" not in r and "." not in r:
+        r += ".0"
+    return f"({r})" if r.startswith("-") else r
+
+
+def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x", lanes: str | None = None) -> CText:
+    """C statements (``const`` SSA locals ``t<i>``, masks ``m<i>``) computing the program's outputs.
+
+    With ``lanes`` (the name of a C constant L), the same statements for L states at once: every local is
+    an array over the lanes filled by its own loop ``for (j = 0; j < L; ++j)`` (a loop of a constant count,
+    no branch on the data), the inputs are ``input_name[k][j]`` and the outputs' names carry ``[j]``.
+    Lane j computes exactly what the scalar statements compute for its state (same operations, same
+    order), while the compiler may interleave or vectorize the lanes."""
+    real = "float" if precision == "single" else "double"
+    bits = f"{prefix}_bits"
+    V = prog.values
+    names: list[str] = [""] * len(V)
+    lines: list[str] = []
+    helpers: set[str] = set()
+    trig: dict[int, str] = {}
+    lane = "[j]" if lanes else ""
+
+    def lit(i: int) -> str:
+        return c_real(V[i].const, precision)
+
+    def define(ctype: str, nm: str, expr: str) -> None:
+        if lanes:
+            lines.append(f"{ctype} {nm}[{lanes}];")
+            lines.append(f"for (j = 0; j < {lanes}; ++j) {nm}[j] = {expr};")
+        else:
+            lines.append(f"const {ctype} {nm} = {expr};")
+
+    for i, v in enumerate(V):
+        a = [names[j] for j in v.args]
+        op = v.op
+        if op == "const":
+            names[i] = lit(i)
+            continue
+        if op == "input":
+            names[i] = f"{input_name}[{int(v.const)}]{lane}"
+            continue
+        nm = f"m{i}" if v.kind == "mask" else f"t{i}"
+        names[i] = nm + lane
+        if op in ("sin", "cos"):
+            key = v.args[0]
+            if key not in trig:
+                trig[key] = f"sc{i}"
+                if lanes:
+                    lines.append(f"{real} sc{i}_s[{lanes}], sc{i}_c[{lanes}];")
+                    lines.append(f"for (j = 0; j < {lanes}; ++j) {prefix}_sincos({a[0]}, &sc{i}_s[j], &sc{i}_c[j]);")
+                else:
+                    lines.append(f"{real} sc{i}_s, sc{i}_c;")
+                    lines.append(f"{prefix}_sincos({a[0]}, &sc{i}_s, &sc{i}_c);")
+                helpers.add("sincos")
+            names[i] = f"{trig[key]}_{'s' if op == 'sin' else 'c'}{lane}"
+            continue
+        if v.kind == "mask":
+            if op == "lt":
+                d = f"{a[0]} - {a[1]}"
+                if prog._zero_fix(v):
+                    d = f"({d}) + {c_real(0.0, precision)}"
+                expr = f"{prefix}_signmask({d})"
+                helpers.add("signmask")
+            elif op == "ne":
+                expr = f"{prefix}_nonzero_mask({a[0]} - {a[1]})"
+                helpers.add("nonzero_mask")
+            elif op == "tomask":
+                expr = f"{prefix}_nonzero_mask({a[0]})"
+                helpers.add("nonzero_mask")
+            elif op == "not":
+                expr = f"~{a[0]}"
+            elif op == "and":
+                expr = f"{a[0]} & {a[1]}"
+            elif op == "or":
+                expr = f"{a[0]} | {a[1]}"
+            else:  # pragma: no cover
+                raise CodegenError(f"no C form of mask operation {op}")
+            define(bits, nm, expr)
+            continue
+        expr = _c_expr(op, a, precision, prefix)
+        if expr is None and op in _LIBM.values():
+            fn = op + ("f" if precision == "single" else "")
+            define(real, nm, f"{fn}({a[0]})")
+            continue
+        if expr is None:  # pragma: no cover
+            raise CodegenError(f"no C form of {op}")
+        if op in ("select", "toreal"):
+            helpers.add("sel")
+        if op == "clamp01":
+            helpers.add("clamp01")
+        define(real, nm, expr)
+    outs = {nm: tuple(names[i] for i in idx) for nm, idx in prog.outputs.items()}
+    if helpers & {"sel", "signmask", "nonzero_mask", "clamp01", "sincos"}:
+        helpers.add("bits")
+    return CText(tuple(lines), outs, frozenset(helpers), prog.libm)
