@@ -265,7 +265,7 @@ def main(argv: list[str] | None = None) -> int:
             row = json.loads(run.stdout.strip().splitlines()[-1]) if ok else {
                 "plant": name, "error": (run.stderr.strip().splitlines() or ["?"])[-1][:300]}
         except subprocess.TimeoutExpired:
-            row = {"plant": name, "error": "timed out after 900 s"}
+            row = {"plant": name, "error": "timed out after 1800 s"}
         row["process_s"] = time.perf_counter() - t0
         rows.append(row)
         mc = row.get("monte_carlo", {})
