@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import subprocess
 import sys
@@ -35,8 +36,13 @@ CASES: dict[str, tuple] = {
 }
 
 
+#: calls of each law in the batch timing (interleaved), the best one counts
+ROUNDS = 300
+
+
 def _latency(ctrl, tctrl, tmp: Path) -> dict:
-    """Batch of 4,096 states through ctypes, best of 30, in one harness: the generated tracking law, the same
+    """Batch of 4,096 states through ctypes, best of :data:`ROUNDS` calls of each law, the laws interleaved
+    round by round, in one harness: the generated tracking law, the same
     law written by hand (lmict-track-reference.c, libm sin/cos, the same status contract; checked to agree
     first), and the stabilizing law."""
     import ctypes
@@ -86,18 +92,15 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
             raise RuntimeError(f"the hand-written tracking law disagrees with the generated one ({gap:.2e})")
         agree = max(agree, gap)
 
-    def best(f) -> float:
-        ts = []
-        for _ in range(30):
+    laws = {"track": lambda: fn(*args(tau), None), "ref": lambda: ref_fn(*args(tau_ref), None),
+            "ct": lambda: ct_fn(*args(tau_ref), None), "stab": lambda: stab.control_batch(X)}
+    best = {k: math.inf for k in laws}
+    for _ in range(ROUNDS):              # the laws interleaved, so that each sees the same machine moments
+        for k, f in laws.items():
             t0 = time.perf_counter()
             f()
-            ts.append(time.perf_counter() - t0)
-        return min(ts) / n * 1e9
-
-    t_track = best(lambda: fn(*args(tau), None))
-    t_ref = best(lambda: ref_fn(*args(tau_ref), None))
-    t_ct = best(lambda: ct_fn(*args(tau_ref), None))
-    t_stab = best(lambda: stab.control_batch(X))
+            best[k] = min(best[k], time.perf_counter() - t0)
+    t_track, t_ref, t_ct, t_stab = (best[k] / n * 1e9 for k in ("track", "ref", "ct", "stab"))
     return {"tracking_batch_ns_per_state": t_track, "hand_written_batch_ns_per_state": t_ref,
             "hand_written_both_branches_batch_ns_per_state": t_ct,
             "stabilizing_batch_ns_per_state": t_stab, "ratio": t_track / t_stab,
