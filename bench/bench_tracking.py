@@ -179,15 +179,15 @@ def _one(name: str) -> dict:
                         "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
                             np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
     t0 = time.perf_counter()
-    ratio = max([claim.ratio] + [reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
-                                 for r in refs[1:]])
-    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": ratio,
+    ratios = np.array([claim.ratio] + [reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
+                                       for r in refs[1:]])
+    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": float(ratios.max()),
                                 "wall_s": time.perf_counter() - t0 + row["reference_check_s"]}
     E0 = ellipsoid_starts(d.P, n, rng)
     which = np.zeros(n, int)
     which[n // 2:] = rng.integers(0, len(refs), n - n // 2)
     t0 = time.perf_counter()
-    run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratio)
+    run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratios)
     row["monte_carlo"] = {"n": n, "references": len(refs), "t_final_s": float(refs[0].t[-1]),
                           "violations": run.n_violations, "wall_s": time.perf_counter() - t0, **run.worst}
     if name == "cartpole":

@@ -330,15 +330,16 @@ def reference_step_for(ctrl: TrackingController, dt_max: float = 1e-3) -> float:
 
 
 def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, which: np.ndarray | None = None,
-                      *, tol: float = 1e-6, w_over_alpha: float = 0.0) -> TrackingRun:
+                      *, tol: float = 1e-6, w_over_alpha: float | np.ndarray = 0.0) -> TrackingRun:
     """RK4 on the true plant, the law evaluated at every stage with the reference at the stage's time.
 
     ``refs`` are :class:`~lmict.symbolic.reference.Reference` s of one step dt and one length; the integration
     step is h = 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
     reference of each run (default 0).  A run violates the certificate when its status is ever nonzero
     (error outside the box or the ellipsoid, reference outside the class, non-finite), when
-    :math:`V(t) > (\\sqrt{V(0)}e^{-\\alpha t} + c)^2(1 + tol) + tol^2` with ``c = w_over_alpha`` (the
-    references' :class:`~lmict.symbolic.refcheck.ReferenceClaim` ratio: 0 for exactly feasible ones), or when
+    :math:`V(t) > (\\sqrt{V(0)}e^{-\\alpha t} + c)^2(1 + tol) + tol^2` with ``c`` the run's reference's
+    ``w_over_alpha`` (one, or one per reference: its :class:`~lmict.symbolic.refcheck.ReferenceClaim` ratio,
+    0 for an exactly feasible one), or when
     :math:`|\\tau| > \\tau_{max}` — checked at
     every step; at most :data:`KEPT_POINTS` time points of each run are kept.
 
@@ -351,11 +352,17 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
     from .errors import SimulationError
 
     inv, d = ctrl.inversion, ctrl.design
-    if not (isinstance(w_over_alpha, (int, float)) and 0 <= w_over_alpha <= 1):
-        raise SimulationError(f"w_over_alpha must be in [0, 1] (a ReferenceClaim's ratio), got {w_over_alpha!r}")
     e0 = np.atleast_2d(np.asarray(e0, float))
     B = e0.shape[0]
     which = np.zeros(B, int) if which is None else np.asarray(which, int)
+    try:
+        ratio = np.broadcast_to(np.asarray(w_over_alpha, dtype=float), (len(refs),))
+    except (TypeError, ValueError):
+        ratio = np.array([np.nan])
+    if not (ratio.size == len(refs) and np.all((ratio >= 0) & (ratio <= 1))):
+        raise SimulationError(f"w_over_alpha must be in [0, 1] (a ReferenceClaim's ratio), one or one per "
+                              f"reference, got {w_over_alpha!r}")
+    c = ratio[which]
     if len({r.t.size for r in refs}) != 1 or len({round(r.dt, 15) for r in refs}) != 1:
         raise SimulationError("simulate_tracking: the references must share their step and length (use hold)")
     R = np.stack([r.rho(inv) for r in refs])                            # (n_ref, K, nref)
@@ -389,7 +396,7 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
         k1, tau1, V1, st1 = ev(x, k)
         V1, st1 = V1.ravel(), st1.ravel().astype(np.int64)
         V0 = V1.copy() if V0 is None else V0
-        bound = (np.sqrt(V0) * math.exp(-d.spec.alpha * h * s) + w_over_alpha) ** 2 * (1 + tol) + tol ** 2
+        bound = (np.sqrt(V0) * math.exp(-d.spec.alpha * h * s) + c) ** 2 * (1 + tol) + tol ** 2
         with np.errstate(invalid="ignore"):
             decay_bad |= ~(V1 <= bound)
             tau_bad |= ~np.all(np.abs(tau1) <= tau_lim, axis=1)

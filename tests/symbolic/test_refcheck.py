@@ -184,9 +184,11 @@ def test_the_claim_bounds_the_perturbation_and_refuses_one_too_large(tp):
     with pytest.raises(ReferenceClassError, match="enclosed in None"):
         reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {}, 1, "test"))
     ref = Reference(np.arange(5) * 1e-3, np.zeros((5, 2)), np.zeros((5, 2)), np.zeros((5, 2)))
-    for bad in (-1e-3, 2.0, float("nan")):
+    for bad in (-1e-3, 2.0, float("nan"), [0.0, 0.0], "x", [[0.1]] * 3):
         with pytest.raises(SimulationError, match="w_over_alpha"):
             simulate_tracking(ctrl, [ref], np.zeros((1, 4)), w_over_alpha=bad)
+    run = simulate_tracking(ctrl, [ref, ref], np.zeros((2, 4)), np.array([0, 1]), w_over_alpha=[0.0, 0.5])
+    assert run.n_violations == 0                                   # on the reference from zero error
 
 
 def test_only_twice_differentiable_expressions_are_references():

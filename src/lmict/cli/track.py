@@ -267,7 +267,9 @@ def cmd_track(args: argparse.Namespace) -> int:
     chk, claim = checks[0], claims[0]
     if expr is not None:
         chk, claim = replace(chk, enclosure=proved), reference_claim(ctrl, proved)
-    ratio = max(c.ratio for c in [*claims, claim])
+    ratios = np.array([c.ratio for c in claims])           # per reference, for the Monte Carlo's decay check
+    ratios[0] = max(ratios[0], claim.ratio)
+    ratio = float(ratios.max())
     print(chk)
     print(claim)
     out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
@@ -279,7 +281,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         which = np.zeros(args.n, int)
         which[args.n // 2:] = rng.integers(0, len(refs), args.n - args.n // 2)
         t1 = time.perf_counter()
-        run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratio)
+        run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratios)
         print(f"Monte Carlo: {args.n} runs of {refs[0].t[-1]:g} s on the true plant ({len(refs)} references of the "
               f"class, errors from the ellipsoid, half on its boundary): {run.n_violations} violations "
               f"({time.perf_counter() - t1:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
@@ -290,7 +292,7 @@ def cmd_track(args: argparse.Namespace) -> int:
             from ..symbolic.tracking_figures import tracking_figure
 
             main = np.flatnonzero(which == 0)
-            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]], w_over_alpha=ratio) if main.size else run
+            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]], w_over_alpha=ratios[0]) if main.size else run
             built = tracking_figure(sub, refs[0], ctrl)
             print(f"wrote {plots.write(f'tracking.{args.format}', render(built.fig, args.format))}")
             close(built)
