@@ -129,6 +129,10 @@ def test_the_batch_in_blocks_of_lanes_is_the_single_call_bit_for_bit(tracking, t
                                  tau2.ctypes.data_as(dp), None)                     # no status array
         assert np.array_equal(tau2.view(np.uint64), tau.view(np.uint64))
     assert (st == -1).sum() >= 4 and (st == 0).any()
+    tau = np.full((4, 1), 7.0)
+    lib.cartpole_track_batch(-5, X.ctypes.data_as(dp), XD.ctypes.data_as(dp), DDQ.ctypes.data_as(dp),
+                             tau.ctypes.data_as(dp), None)                          # a negative n: nothing
+    assert np.all(tau == 7.0)
     with pytest.raises(Exception, match="LANES"):
         build_shared([d / "cartpole_track.c"], tmp_path / "b0", flags=(*CFLAGS, "-DCARTPOLE_TRACK_LANES=0"))
 
