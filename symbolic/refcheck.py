@@ -68,6 +68,8 @@ CHUNK = MAX_PIECES // PIECE_SPLIT
 #: an expression reference lasts at most this long (s), and has at most this many samples
 MAX_DURATION = 1e4
 MAX_SAMPLES = 10_000_000
+#: the spacing of doubles at the reference's magnitude must be at most this fraction of each error box half-width
+RESOLUTION = 1e-9
 
 
 class ReferenceClassError(InfeasibleReferenceError):
@@ -524,6 +526,17 @@ def reference_claim(ctrl, enc: ReferenceEnclosure) -> ReferenceClaim:
             raise ReferenceClassError(f"the reference is not certified: {nm} is enclosed in {got}, the class of the "
                                       f"design is [{lo:g}, {hi:g}] (check it against the design's ranges)")
     n, alpha = inv.n, float(d.spec.alpha)
+    box = d.polytope.sector.box
+    names = list(inv.ref_names)
+    for k, p in enumerate(inv.perm):                # the law computes ebar_k = x_d[p] - x[p] in doubles
+        lo, hi = enc.ranges[names[p]]
+        half = min(abs(float(box.lower[k])), abs(float(box.upper[k])))
+        step = float(np.spacing(max(abs(lo), abs(hi))))
+        if not step <= RESOLUTION * half:
+            raise InfeasibleReferenceError(
+                f"the reference is not certified in double precision: {names[p]} reaches {max(abs(lo), abs(hi)):.3g}, "
+                f"where a double resolves the error {inv.state_names[k]} only to {step:.3g} (more than "
+                f"{RESOLUTION:g} of its box half-width {half:g}); shift that coordinate's origin")
     P = np.asarray(d.P, float)
     idx = [n + j for j in inv.cols_r]
     S = (inv.Pi.T @ P @ inv.Pi)[np.ix_(idx, idx)]

@@ -181,6 +181,10 @@ def test_the_claim_bounds_the_perturbation_and_refuses_one_too_large(tp):
     for nm, bad in (("dqd_x", (0.0, 3.0)), ("qd_theta", (-np.inf, 0.0)), ("qd_x", (0.0, np.nan))):
         with pytest.raises(ReferenceClassError, match=nm):
             reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {**inside, nm: bad}, 1, "test"))
+    far = {**inside, "qd_x": (1e300, 1e300)}                        # x is cyclic: feasible, but not computable
+    with pytest.raises(InfeasibleReferenceError, match="qd_x reaches 1e.300.*resolves the error e_x"):
+        reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), far, 1, "test"))
+    reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {**inside, "qd_x": (1e3, 1e3)}, 1, "test"))
     with pytest.raises(ReferenceClassError, match="enclosed in None"):
         reference_claim(ctrl, ReferenceEnclosure(0.0, 0.0, 0.0, (0.0,), {}, 1, "test"))
     ref = Reference(np.arange(5) * 1e-3, np.zeros((5, 2)), np.zeros((5, 2)), np.zeros((5, 2)))
