@@ -209,18 +209,22 @@ def _one(name: str) -> dict:
 
 
 def _embedded(ctrl, tctrl) -> dict | None:
-    """Instructions per call on QEMU's Cortex-M7 (double FPU) and M4F: the tracking law against the same law
-    written by hand and against the stabilizing one, in the same harness (None without the ARM tools)."""
+    """Instructions per call on QEMU's Cortex-M7 (double FPU, the double law) and M4F (single FPU, the single
+    law): the tracking law against the same law written by hand in the same precision and against the
+    stabilizing one, in the same harness (None without the ARM tools)."""
     from lmict.codegen import embedded
     from lmict.codegen.tracking import run_track_embedded
 
     if embedded.missing_tools():
         return None
     trk = run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n=1000)
-    stab = embedded.run_embedded(ctrl, ("cortex-m7",), n_box=1000)
+    stab = embedded.run_embedded(ctrl, ("cortex-m7", "cortex-m4f"), n_box=1000)
     m7 = next(t for t in trk["targets"] if t["target"] == "cortex-m7")
-    s7 = stab["targets"][0]["generated"]["box"]
-    return {"tracking": trk["targets"], "stabilizing_m7_box": s7, "ratio_m7_max": m7["box"]["max"] / s7["max"]}
+    m4 = next(t for t in trk["targets"] if t["target"] == "cortex-m4f")
+    s7 = next(t for t in stab["targets"] if t["target"] == "cortex-m7")["generated"]["box"]
+    s4 = next(t for t in stab["targets"] if t["target"] == "cortex-m4f")["generated"]["box"]
+    return {"tracking": trk["targets"], "stabilizing_m7_box": s7, "ratio_m7_max": m7["box"]["max"] / s7["max"],
+            "stabilizing_m4f_single_box": s4, "ratio_m4f_max": m4["box"]["max"] / s4["max"]}
 
 
 def _c_agreement(ctrl, so: Path) -> dict:
@@ -296,6 +300,11 @@ def main(argv: list[str] | None = None) -> int:
             "n/a" if cp is None or not cp.get("embedded") or "hand_written" not in cp["embedded"]["tracking"][0] else (
                 "ok" if next(t for t in cp["embedded"]["tracking"] if t["target"] == "cortex-m7")[
                     "over_hand_written_max"] <= 1.0 else "MISSED"),
+        "cart-pole: C tracking law on the Cortex-M4F (single precision) no more instructions than the hand-written "
+        "single-precision law (worst case)":
+            "n/a" if cp is None or not cp.get("embedded") else (
+                "ok" if next(t for t in cp["embedded"]["tracking"] if t["target"] == "cortex-m4f").get(
+                    "over_hand_written_max", 2.0) <= 1.0 else "MISSED"),
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),

@@ -506,9 +506,12 @@ def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.nd
     folder.mkdir(parents=True, exist_ok=True)
     for fname, text in files.items():
         (folder / fname).write_text(text)
-    ctx = {"generator": GENERATOR_VERSION, "name": name, "macro": name.upper(), "real": "double",
-           "precision": "double", "law": f"{name}_control", "law_name": tspec.name, "law_macro": tspec.macro,
-           "reference": reference or "", "states": [[_c_literal(float(v), "double") for v in row] for row in states]}
+    prec = tspec.precision
+    if prec == "single":
+        states = np.asarray(states, np.float32)
+    ctx = {"generator": GENERATOR_VERSION, "name": name, "macro": name.upper(), "real": tspec.real,
+           "precision": prec, "law": f"{name}_control", "law_name": tspec.name, "law_macro": tspec.macro,
+           "reference": reference or "", "states": [[_c_literal(float(v), prec) for v in row] for row in states]}
     (folder / f"{name}.h").write_text(ENV.get_template("track-adapter.h.j2").render(ctx))
     (folder / f"{name}.c").write_text(ENV.get_template("track-adapter.c.j2").render(ctx))
     (folder / "lmict-harness.c").write_text(ENV.get_template("harness.c.j2").render(ctx))
@@ -516,13 +519,14 @@ def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.nd
     (folder / "lmict-call.S").write_text(ENV.get_template("lmict-call.S.j2").render(ctx))
     (folder / "lmict-mps2.ld").write_text(ENV.get_template("mps2.ld.j2").render(ctx))
     lb = LawBuild(folder, f"{name}.c", f"{name}_control", (f"{name}.o",))
-    S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, len(states), tspec.nu, "double",
+    S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, len(states), tspec.nu, prec,
                                                             tspec.status_size, cc)
     if reference:
         with np.errstate(invalid="ignore"):
-            d = np.abs(T_t - T_h) / np.maximum(1.0, np.abs(T_h))
+            d = np.abs(T_t.astype(float) - T_h) / np.maximum(1.0, np.abs(T_h.astype(float)))
         gap = float(np.max(np.where(np.isfinite(d), d, 0.0)))
-        if gap > 1e-9 or not np.array_equal(S_t, S_h):
+        # its libm (newlib on the target, the host's on the host) differs by ulps: 1e-9 in double, 1e-4 in single
+        if gap > (1e-9 if prec == "double" else 1e-4) or not np.array_equal(S_t, S_h):
             raise CodegenError(f"{target.name}: the hand-written tracking law differs from its host build "
                                f"(tau {gap:.3g} relative, or a status)")
         match = f"tau within {gap:.3g} relative"

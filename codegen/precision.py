@@ -43,6 +43,8 @@ from .trig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
 UNIT = {"double": 2.0**-53, "single": 2.0**-24}
 #: the largest absolute error of one rounding below the normal range (half the smallest subnormal)
 ETA = {"double": 2.0**-1075, "single": 2.0**-150}
+#: the relative half-width of the piece around a threshold of a rounded difference (> 4 float roundings)
+THICK = 2.0**-20
 #: at most this many sub-boxes in the grid
 MAX_BOXES = 8192
 
@@ -125,18 +127,23 @@ def _coef_err(c: float, i: int, start: int) -> float:
     return float(_up(abs(float(Fraction(c) - exact)) + 1e-300))
 
 
-def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int) -> tuple[np.ndarray, np.ndarray]:
-    """Sub-boxes (K, n): each input split at its comparisons with constants (so those are decided on every
-    sub-box) and then uniformly, up to ``max_boxes`` in all."""
+def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
+          differences: dict[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Sub-boxes (K, n): each input (or difference, see :func:`single_precision_bound`) split at its
+    comparisons with constants and then uniformly, up to ``max_boxes`` in all."""
     n = len(lo)
     cuts: list[set[float]] = [set() for _ in range(n)]
     V = prog.values
     directed = dict(prog.directed)
+    diff = differences or {}
 
-    def root(i):  # the input behind an exact chain (input, -, |.|)
+    def root(i):  # the input (or difference column) behind a chain (input, -, |.|)
         v = V[i]
         if v.op == "input":
             return int(v.const)
+        col = _difference_column(prog, i, diff)
+        if col is not None:
+            return col
         if v.op in ("neg", "abs", "copy"):
             return root(v.args[0])
         return None
@@ -157,12 +164,16 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int) -> tupl
     pieces = []
     for j in range(n):
         # every threshold t becomes a piece of its own, [t, t], between the doubles below and above it:
-        # then the comparison is decided on every piece, whatever side t belongs to
+        # then the comparison is decided on every piece, whatever side t belongs to.  A difference is
+        # rounded before it is compared: its piece is [t - w, t + w], w = |t| THICK, wide enough to hold
+        # every difference whose rounding can fall on either side (the comparison is split into its sides
+        # there, :func:`_sided`) and decided on the other pieces
         segs, a = [], lo[j]
         for t in sorted(cuts[j]):
-            segs.append((a, float(np.nextafter(t, -np.inf))))
-            segs.append((t, t))
-            a = float(np.nextafter(t, np.inf))
+            w = abs(t) * THICK if j in diff else 0.0
+            segs.append((a, float(np.nextafter(t - w, -np.inf))))
+            segs.append((t - w, t + w))
+            a = float(np.nextafter(t + w, np.inf))
         segs.append((a, hi[j]))
         pieces.append(segs)
     # uniform subdivision of the widest pieces within the budget
@@ -192,21 +203,47 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int) -> tupl
     return L, H
 
 
-def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact: Program):
+def _difference_column(prog: Program, i: int, diff: dict[int, int]) -> int | None:
+    """The column j when value i is ``y[k] - y[j]`` for a declared difference (j -> k), else None."""
+    v = prog.values[i]
+    if v.op != "sub":
+        return None
+    a, b = (prog.values[t] for t in v.args)
+    if a.op == "input" and b.op == "input" and diff.get(int(b.const)) == int(a.const):
+        return int(b.const)
+    return None
+
+
+def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact: Program,
+             differences: dict[int, int] | None = None, exclusive: frozenset = frozenset(),
+             force: dict[int, bool] | None = None):
     """Per value: the exact enclosure (from ``exact``, the double program) and the error bound of ``prog``
-    evaluated in ``precision``; returns (V, E) lists of arrays over the K sub-boxes."""
+    evaluated in ``precision``; returns (V, E) lists of arrays over the K sub-boxes.  With ``differences``
+    (j -> k), column j of the grid holds d = y[k] - y[j]: the input y[j] is y[k] - d exactly (no rounding:
+    it is a number the law is given) and the law's y[k] - y[j] is d rounded once; for j in ``exclusive``
+    the inputs y[j], y[k] reach the law only through that difference (column k unused).  ``force`` fixes
+    comparisons (index -> outcome) in the computed law and in its exact reference alike: one side of a
+    switch the sub-box cannot decide."""
     u, eta = UNIT[precision], ETA[precision]
     K = L.shape[0]
     ctx = EvalContext(K, strict=False)
     V: list = []
     E: list = []
     directed = dict(prog.directed)
+    diff = differences or {}
+    unbounded = set(exclusive) | {diff[j] for j in exclusive}
     inf = np.full(K, np.inf)
     zero = np.zeros(K)
     for i, (v, ve) in enumerate(zip(prog.values, exact.values, strict=True)):
         a = [V[j] for j in v.args]
         ea = [E[j] for j in v.args]
         op = v.op
+        col = _difference_column(prog, i, diff)
+        if col is not None:  # y[k] - y[j] = d exactly in real arithmetic, one rounding in the law
+            val = (L[:, col].copy(), H[:, col].copy())
+            V.append(val)
+            E.append(_up(u * _mag(val) + eta))
+            continue
         if op == "const":
             c = directed.get(i, ve.const)
             V.append((np.full(K, c), np.full(K, c)))
@@ -215,11 +252,19 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
             continue
         if op == "input":
             j = int(v.const)
-            V.append((L[:, j].copy(), H[:, j].copy()))
+            if j in unbounded:
+                V.append((np.full(K, -np.inf), np.full(K, np.inf)))  # read only by the difference
+            elif j in diff:
+                V.append(i_sub(ctx, (L[:, diff[j]], H[:, diff[j]]), (L[:, j], H[:, j])))
+            else:
+                V.append((L[:, j].copy(), H[:, j].copy()))
             E.append(zero)
             continue
         if v.kind == "mask":  # (certainly all ones, certainly zero) over each sub-box, for the computed law
-            if op == "lt":
+            if force and i in force:
+                t = np.full(K, bool(force[i]))
+                V.append((t, ~t))
+            elif op == "lt":
                 x, y = a
                 ex, ey = ea
                 V.append((x[1] + ex < y[0] - ey, x[0] - ex >= y[1] + ey))
@@ -273,7 +318,10 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
             t, f = m  # certainly x (the exact and the computed law both), certainly y
             val = (np.where(t, x[0], np.where(f, y[0], np.minimum(x[0], y[0]))),
                    np.where(t, x[1], np.where(f, y[1], np.maximum(x[1], y[1]))))
-            err = np.where(t, ea[1], np.where(f, ea[2], np.inf))
+            # undecided: the computed law takes a branch, the exact law perhaps the other one; the
+            # difference is at most that branch's error plus the width of the two branches' hull
+            und = _up(np.maximum(ea[1], ea[2]) + (np.maximum(x[1], y[1]) - np.minimum(x[0], y[0])))
+            err = np.where(t, ea[1], np.where(f, ea[2], und))
         elif op == "toreal":
             val = (np.where(a[0][0], 1.0, 0.0), np.where(a[0][1], 0.0, 1.0))
             err = zero
@@ -289,10 +337,77 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
     return V, E
 
 
-def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_boxes: int = MAX_BOXES) -> dict:
+def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_boxes: int = MAX_BOXES,
+                           differences: dict[int, int] | None = None, region: str = "the box") -> dict:
     """``{"tau": [bound per actuator], "V": bound, "boxes": K, "method": text}`` for the single-precision
     law vs the double-precision law over the box (plant-state bounds lo, hi, or those of ``ctrl``).
-    ``prog`` is the double-precision program (:func:`lmict.codegen.sources.law_program`)."""
+    ``prog`` is the double-precision program (:func:`lmict.codegen.sources.law_program`).
+
+    ``differences`` ``{j: k}`` (the tracking law: j a state, k its reference) declares that column j of
+    lo, hi bounds the difference d = y[k] - y[j], not y[j]: the analysis runs over (d, y[k]) with
+    y[j] = y[k] - d.  Where y[j] and y[k] reach the law only through y[k] - y[j] (checked on the program),
+    y[k] may be unbounded (a cyclic coordinate: the bound holds at every position)."""
+    lo, hi = _state_bounds(ctrl, lo, hi)
+    diff = {int(j): int(k) for j, k in (differences or {}).items()}
+    sp = single_program(prog)
+    exclusive = frozenset(j for j, k in diff.items() if _only_through_difference(sp, j, k, diff))
+    for j in exclusive:
+        lo[diff[j]] = hi[diff[j]] = 0.0  # not read by the law (but through the difference)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return {"tau": None, "V": None, "boxes": 0, "method": f"not bounded: {region} is unbounded"}
+    # the same program with the double constants (the directed comparison constants first, standing for the
+    # double constants they replace): the double law, and the exact reference of both
+    directed = dict(sp.directed)
+    n_extra = len(sp.values) - len(prog.values)
+    dp = Program(tuple(replace(v, const=directed[i] if i in directed else prog.values[i - n_extra].const)
+                       if v.op == "const" else v for i, v in enumerate(sp.values)), sp.outputs, sp.n_in)
+    L, H = _grid(sp, lo, hi, max_boxes, diff)
+    outs = [*sp.outputs["tau"], sp.outputs["V"][0]]
+    with np.errstate(all="ignore"):
+        Ef, sides_f = _sided(sp, "single", L, H, dp, diff, exclusive, outs)
+        Ed, sides_d = _sided(dp, "double", L, H, dp, diff, exclusive, outs)
+    tau = [float(_up(np.max(Ef[i] + Ed[i]))) for i in sp.outputs["tau"]]
+    Vb = float(_up(np.max(Ef[sp.outputs["V"][0]] + Ed[sp.outputs["V"][0]])))
+    ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)
+    sided = max(sides_f, sides_d)
+    return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]), "sided_boxes": sided,
+            "method": f"rigorous running error analysis of both laws in interval arithmetic over {L.shape[0]} "
+                      f"sub-boxes of {region} (lmict.codegen.precision)" if ok else
+                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}
+
+
+#: at most this many switches undecided somewhere are split into their sides (2^n analyses)
+MAX_SIDED = 6
+
+
+def _sided(prog, precision, L, H, exact, diff, exclusive, outs) -> tuple[dict[int, np.ndarray], int]:
+    """Error bounds of the outputs ``outs``; on sub-boxes where a comparison of computed values is undecided
+    (a safe form's switch on a rounded difference), the largest over the sides it can take, each side
+    forced in the law and in its exact reference alike.  Returns ({output: bound}, sub-boxes split)."""
+    V, E = _analyse(prog, precision, L, H, exact, diff, exclusive)
+    lts = [i for i, v in enumerate(prog.values) if v.op == "lt"]
+    und = {i: ~V[i][0] & ~V[i][1] for i in lts}
+    und = {i: m for i, m in und.items() if m.any()}
+    if not und or len(und) > MAX_SIDED:
+        return {o: E[o] for o in outs}, 0
+    K = L.shape[0]
+    best = {o: np.where(np.any(np.array(list(und.values())), axis=0), 0.0, E[o]) for o in outs}
+    idx = sorted(und)
+    for combo in range(2 ** len(idx)):
+        force = {m: bool(combo >> b & 1) for b, m in enumerate(idx)}
+        # a side is possible on a sub-box where its switch is undecided or decided that way
+        possible = np.ones(K, bool)
+        for m, side in force.items():
+            possible &= ~V[m][1] if side else ~V[m][0]
+        _, Ec = _analyse(prog, precision, L, H, exact, diff, exclusive, force)
+        for o in outs:
+            best[o] = np.maximum(best[o], np.where(possible, Ec[o], 0.0))
+    split = np.any(np.array(list(und.values())), axis=0)
+    return best, int(split.sum())
+
+
+def _state_bounds(ctrl, lo, hi) -> tuple[np.ndarray, np.ndarray]:
+    """The plant-state bounds of the stabilizing law's box (x = -Pi' ebar), or copies of lo, hi."""
     if lo is None:
         box = ctrl.sector.box
         perm = list(ctrl.inversion.perm)
@@ -300,24 +415,13 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
         hi = np.empty(ctrl.nx)
         lo[perm] = -np.asarray(box.hi, float)
         hi[perm] = -np.asarray(box.lo, float)
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        return {"tau": None, "V": None, "boxes": 0, "method": "not bounded: the box is unbounded"}
-    sp = single_program(prog)
-    # the same program with the double constants (the directed comparison constants first, standing for the
-    # double constants they replace): the double law, and the exact reference of both
-    directed = dict(sp.directed)
-    n_extra = len(sp.values) - len(prog.values)
-    dp = Program(tuple(replace(v, const=directed[i] if i in directed else prog.values[i - n_extra].const)
-                       if v.op == "const" else v for i, v in enumerate(sp.values)), sp.outputs, sp.n_in)
-    L, H = _grid(sp, lo, hi, max_boxes)
-    with np.errstate(all="ignore"):
-        _, Ef = _analyse(sp, "single", L, H, dp)
-        _, Ed = _analyse(dp, "double", L, H, dp)
-    tau = [float(_up(np.max(Ef[i] + Ed[i]))) for i in sp.outputs["tau"]]
-    Vb = float(_up(np.max(Ef[sp.outputs["V"][0]] + Ed[sp.outputs["V"][0]])))
-    ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)
-    return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]),
-            "method": f"rigorous running error analysis of both laws in interval arithmetic over {L.shape[0]} "
-                      "sub-boxes of the box (lmict.codegen.precision)" if ok else
-                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}
+    return np.array(lo, float), np.array(hi, float)
+
+
+def _only_through_difference(prog: Program, j: int, k: int, diff: dict[int, int]) -> bool:
+    """Whether the inputs y[j] and y[k] are read by nothing but values y[k] - y[j]."""
+    idx = {int(v.const): i for i, v in enumerate(prog.values) if v.op == "input"}
+    if j not in idx or k not in idx:
+        return False
+    uses = prog.uses()
+    return all(_difference_column(prog, u, diff) == j for u in uses[idx[j]] + uses[idx[k]])

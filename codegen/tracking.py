@@ -13,8 +13,9 @@ takes the reference sample with the state:
 The status has the stabilizing controller's contract: bits 2k / 2k+1 for :math:`\\bar e_k = (\\Pi(x_d - x))_k`
 below / above the box, bit 2·NX for :math:`V > 1`, bit 2·NX + 1 for a reference outside its class, and a
 negative value (tau = 0) for a non-finite input (any entry of x, xd or ddqd, used or not) or law.
-Double precision only.  ``render_track`` is a pure function of the spec; writing is
-:func:`~lmict.codegen.sources.write_tree`.
+In double or single precision (every operation in float, with a proved bound on the difference from the
+double law over the error box and the reference class: :func:`track_precision_report`).  ``render_track``
+is a pure function of the spec; writing is :func:`~lmict.codegen.sources.write_tree`.
 """
 
 from __future__ import annotations
@@ -28,9 +29,19 @@ import numpy as np
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
 from .ctext import c_real, emit_c
-from .kernel import build_program
-from .precision import trig_error
-from .sources import ENV, GENERATOR_VERSION, CSpec, StatusBit, c_identifier, status_type_for, template_context
+from .kernel import build_program, single_program
+from .precision import single_precision_bound, trig_error
+from .sources import (
+    ENV,
+    GENERATOR_VERSION,
+    PRECISIONS,
+    CSpec,
+    StatusBit,
+    _round_dir,
+    c_identifier,
+    status_type_for,
+    template_context,
+)
 from .trig import CONSTANTS
 
 
@@ -48,56 +59,77 @@ def track_program(tctrl):
 TRACK_LANES = 4
 
 
-def _track_bits(tctrl, V: str, prefix: str, lane: str = "") -> tuple[StatusBit, ...]:
+def _bound(v: float, up: bool, precision: str) -> float:
+    """A bound of a status test as a constant of the precision: in single precision the float on the side
+    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down)."""
+    return _round_dir(v, up) if precision == "single" else v
+
+
+def _track_bits(tctrl, V: str, prefix: str, lane: str = "", precision: str = "double") -> tuple[StatusBit, ...]:
     """Status bits on y in C: ebar_k = y[NX + p] - y[p]; (a - b) + 0 turns a -0 into +0 before the sign test.
     ``lane`` (``"[j]"``) indexes the lanes of the batch's block."""
     inv, nx = tctrl.inversion, tctrl.nx
     box = tctrl.design.polytope.sector.box
     bits_of = f"{prefix}_bits_of"
-    z = c_real(0.0, "double")
+    shift = 63 if precision == "double" else 31
+
+    def c(v, up):
+        return c_real(_bound(v, up, precision), precision)
+
+    z = c_real(0.0, precision)
     out = []
     for k, p in enumerate(inv.perm):
         e = f"(y[{nx + p}]{lane} - y[{p}]{lane})"
         lo, hi = float(box.lower[k]), float(box.upper[k])
         if math.isfinite(lo):
-            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}",
-                                 f"{bits_of}(({e} - {c_real(lo, 'double')}) + {z}) >> 63"))
+            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}", f"{bits_of}(({e} - {c(lo, True)}) + {z}) >> {shift}"))
         if math.isfinite(hi):
             out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}",
-                                 f"{bits_of}(({c_real(hi, 'double')} - {e}) + {z}) >> 63"))
-    out.append(StatusBit(tctrl.ellipsoid_bit, "ebar' P ebar > 1", f"{bits_of}({c_real(1.0, 'double')} - {V}) >> 63"))
+                                 f"{bits_of}(({c(hi, False)} - {e}) + {z}) >> {shift}"))
+    out.append(StatusBit(tctrl.ellipsoid_bit, "ebar' P ebar > 1",
+                         f"{bits_of}({c_real(1.0, precision)} - {V}) >> {shift}"))
     terms = []
     for k, (lo, hi) in enumerate(tctrl.ranges):
         if math.isfinite(lo):
             r = f"y[{nx + k}]{lane}"
-            terms.append(f"(({bits_of}(({r} - {c_real(lo, 'double')}) + {z}) | "
-                         f"{bits_of}(({c_real(hi, 'double')} - {r}) + {z})) >> 63)")
+            terms.append(f"(({bits_of}(({r} - {c(lo, True)}) + {z}) | "
+                         f"{bits_of}(({c(hi, False)} - {r}) + {z})) >> {shift})")
     if terms:
         out.append(StatusBit(tctrl.class_bit, "the reference is outside its class", " | ".join(terms)))
     return tuple(out)
 
 
-def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -> CSpec:
-    """The spec of the tracking law's C (prefix ``<plant>_track``)."""
+def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None, precision: str = "double",
+                    precision_bound: dict | None = None) -> CSpec:
+    """The spec of the tracking law's C (prefix ``<plant>_track``) in ``precision`` (double or single; in
+    single the proved bound of :func:`track_precision_report` unless ``precision_bound`` is given)."""
+    if precision not in PRECISIONS:
+        raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
     inv, d, plant = tctrl.inversion, tctrl.design, tctrl.plant
     prefix = c_identifier(f"{name if name is not None else plant.name}_track")
     prog = track_program(tctrl)
-    body = emit_c(prog, prefix, "double", input_name="y")
+    if precision == "single":
+        if precision_bound is None:
+            precision_bound = track_precision_report(tctrl, prog)
+        prog = single_program(prog)
+    body = emit_c(prog, prefix, precision, input_name="y")
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w") for j in range(len(body.outputs[nm]))))
     watched = tuple(w for w in watched if re.fullmatch(r"t\d+|sc\d+_[sc]", w))
     macro = prefix.upper()
-    lanes = emit_c(prog, prefix, "double", input_name="y", lanes=f"{macro}_LANES")
+    lanes = emit_c(prog, prefix, precision, input_name="y", lanes=f"{macro}_LANES")
     lanes_info = {"body": lanes, "watched": tuple(f"{w}[j]" for w in watched),
-                  "status_bits": _track_bits(tctrl, lanes.outputs["V"][0], prefix, "[j]"), "width": TRACK_LANES}
+                  "status_bits": _track_bits(tctrl, lanes.outputs["V"][0], prefix, "[j]", precision),
+                  "width": TRACK_LANES}
     stype, ssize = status_type_for(tctrl.class_bit)
     cert = d.certificate
     box = d.polytope.sector.box
     units = plant.units
     x_names = tuple(plant.state_names)
     tau_names = tuple(plant.names[i] for i in inv.rows_a)
-    tk = CONSTANTS["double"]
+    tk = CONSTANTS[precision]
     return CSpec(
-        name=prefix, plant=plant.name, precision="double", real="double", nq=plant.n, nx=tctrl.nx, nu=inv.m,
+        name=prefix, plant=plant.name, precision=precision, real=PRECISIONS[precision], nq=plant.n, nx=tctrl.nx,
+        nu=inv.m,
         r=len(d.F), x_names=x_names, x_units=tuple(units.of(n) for n in x_names), tau_names=tau_names,
         tau_units=tuple(units.force(n) for n in tau_names), ebar_names=tuple(inv.state_names),
         ebar_units=tuple(units.of(n) for n in inv.state_names), perm=tuple(int(p) for p in inv.perm),
@@ -110,17 +142,58 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None) -
         tau_limit_guaranteed=bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed),
         mode=d.spec.mode, certified=bool(cert.certified), notes=tuple(str(n) for n in cert.notes),
         ellipsoid_bit=tctrl.ellipsoid_bit, status_type=stype, status_size=ssize,
-        status_bits=_track_bits(tctrl, body.outputs["V"][0], prefix), sha256=sha256 or design_hash(d),
+        status_bits=_track_bits(tctrl, body.outputs["V"][0], prefix, precision=precision),
+        sha256=sha256 or design_hash(d), precision_bound=precision_bound,
         generator=GENERATOR_VERSION, casadi_version=ca.__version__, body=body, watched=watched,
         op_counts=prog.count(),
         trig={"range": tk.accurate_range, "sin_degree": tk.sin_degree, "cos_degree": tk.cos_degree,
-              "error": float(max(trig_error("double", tk.accurate_range)))},
+              "error": float(max(trig_error(precision, tk.accurate_range)))},
         params=tuple(sorted((k, float(v)) for k, v in plant.params.items())),
         extra={"ref_names": tuple(inv.ref_names), "ranges": tctrl.ranges, "cols_c": tuple(inv.cols_c),
                "classes": tuple((nm, lo, hi) for nm, (lo, hi) in zip(inv.ref_names, tctrl.ranges, strict=True)
                                 if math.isfinite(lo)),
                "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha), "lanes": lanes_info,
                "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
+
+
+def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the law's inputs y = [x; xd; ddq1d] for the precision analysis: column p (< NX) bounds the
+    error d_p = xd_p - x_p (from the box on ebar = Pi d), column NX + p the reference xd_p, then the
+    commanded accelerations (the class; a coordinate the class leaves free is unbounded)."""
+    inv, nx = tctrl.inversion, tctrl.nx
+    box = tctrl.design.polytope.sector.box
+    Pi = np.asarray(inv.Pi, float)
+    lo, hi = np.empty(n_in), np.empty(n_in)
+    for p in range(nx):
+        k = int(np.flatnonzero(Pi[:, p])[0])
+        a, b = Pi[k, p] * float(box.lower[k]), Pi[k, p] * float(box.upper[k])
+        lo[p], hi[p] = min(a, b), max(a, b)
+    for j, (a, b) in enumerate(tctrl.ranges):
+        lo[nx + j], hi[nx + j] = a, b
+    return lo, hi
+
+
+def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) -> dict:
+    """The proved bound of |law_single - law_double| for every error in the box and every reference in the
+    class (:func:`lmict.codegen.precision.single_precision_bound` over (d = xd - x, xd, ddq1d); a coordinate
+    that reaches the law only through its error, such as the cart's position, may be anywhere), and beside it
+    the largest difference measured at ``n`` float inputs drawn from that set (fixed seed), for the text."""
+    prog = track_program(tctrl) if prog is None else prog
+    nx = tctrl.nx
+    lo, hi = track_bounds(tctrl, prog.n_in)
+    out = single_precision_bound(prog, lo=lo, hi=hi, differences={p: nx + p for p in range(nx)},
+                                 region="the error box and the reference class")
+    rng = np.random.default_rng(seed)
+    flo, fhi = np.where(np.isfinite(lo), lo, -1.0), np.where(np.isfinite(hi), hi, 1.0)
+    W = rng.uniform(flo, fhi, (n, lo.size))
+    Y = np.hstack([W[:, nx:2 * nx] - W[:, :nx], W[:, nx:]]).astype(np.float32)
+    with np.errstate(all="ignore"):
+        tf = single_program(prog).evaluate(Y, "single")
+        td = prog.evaluate(Y.astype(np.float64), "double")
+    out["measured_tau"] = [float(v) for v in np.max(np.abs(tf["tau"].astype(float) - td["tau"]), axis=0)]
+    out["measured_V"] = float(np.max(np.abs(tf["V"].astype(float) - td["V"])))
+    out["measured_n"] = n
+    return out
 
 
 #: the hand-written tracking law of the paper's cart-pole (the benchmarks' baseline)
@@ -133,9 +206,7 @@ def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
     """``{<plant>_track.c, .h, .py: text}`` (pure function of the spec; the .py is a ctypes wrapper that needs
     only numpy and a C compiler); ``reference=True`` adds
     :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
-    if spec.precision != "double":
-        raise CodegenError("the tracking law is generated in double precision only")
-    ctx = template_context(spec)
+    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32"}
     out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
            f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
@@ -154,11 +225,22 @@ def _reference_context(spec: CSpec, ctx: dict) -> dict:
         raise CodegenError("the hand-written tracking law is the paper's cart-pole law (4 states, 1 input, 2 "
                            f"nonlinearities, class {', '.join(_REFERENCE_CLASS)}); {spec.plant!r} does not have that "
                            "shape")
+    prec = spec.precision
+
+    def lit(v):  # a constant of the precision (the nearest float in single)
+        return c_float(v) if prec == "double" else c_real(float(np.float32(v)), "single")
+
+    def bound(v, up):  # a status bound: in single the float on the side that keeps the test exact
+        return c_float(v) if prec == "double" else c_real(_bound(v, up, prec), "single")
+
     zs = spec.z
-    return {**ctx, "p": {k: c_float(params[k]) for k in REFERENCE_PARAMS},
-            "class_lo": [ranges[k][0] for k in _REFERENCE_CLASS], "class_hi": [ranges[k][1] for k in _REFERENCE_CLASS],
-            "z_upper": [c_float(z["upper"]) for z in zs],
-            "z_scale": [c_float(1.0 / (z["upper"] - z["lower"])) for z in zs]}
+    class_lo = [ranges[k][0] for k in _REFERENCE_CLASS]
+    class_hi = [ranges[k][1] for k in _REFERENCE_CLASS]
+    return {**ctx, "p": {k: lit(params[k]) for k in REFERENCE_PARAMS},
+            "F_lit": [[lit(v) for v in Fi[0]] for Fi in spec.F], "P_lit": [[lit(v) for v in row] for row in spec.P],
+            "lower_lit": [bound(v, True) for v in spec.lower], "upper_lit": [bound(v, False) for v in spec.upper],
+            "class_lo_lit": [bound(v, True) for v in class_lo], "class_hi_lit": [bound(v, False) for v in class_hi],
+            "z_upper": [lit(z["upper"]) for z in zs], "z_scale": [lit(1.0 / (z["upper"] - z["lower"])) for z in zs]}
 
 
 def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -184,30 +266,39 @@ def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np
 
 
 def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000, seed: int = 0,
-                       cc: str | None = None, reference: bool = True) -> dict:
-    """Instructions per call of the C tracking law on QEMU's Cortex-M boards (double precision: the M7's
-    FPU has it, the M4F computes it in software), bit-identical to the host build; with ``reference`` (and a
-    plant that has one: the cart-pole) the hand-written law's counts beside them."""
+                       cc: str | None = None, reference: bool = True, precisions: dict | None = None) -> dict:
+    """Instructions per call of the C tracking law on QEMU's Cortex-M boards, in each target's precision
+    (:data:`lmict.codegen.embedded.DEFAULT_PRECISION`: double on the M7's FPU, single on the M4F's, or
+    ``precisions``), bit-identical to the host build; with ``reference`` (and a plant that has one: the
+    cart-pole) the hand-written law of the same precision beside it, with the same statuses."""
     import tempfile
     from pathlib import Path
 
-    from .embedded import TARGETS, build_plugin, require_tools, run_tracking_law
+    from .embedded import DEFAULT_PRECISION, TARGETS, build_plugin, require_tools, run_tracking_law
 
     require_tools()
-    spec = make_track_spec(tctrl)
-    reference = reference and _has_reference(spec)
-    files = render_track(spec, reference=reference)
+    unknown = sorted(set(targets) - set(TARGETS))
+    if unknown:
+        raise CodegenError(f"unknown target(s) {unknown}; use {sorted(TARGETS)}")
+    precisions = {t: (precisions or {}).get(t, DEFAULT_PRECISION[t]) for t in targets}
+    specs = {p: make_track_spec(tctrl, precision=p) for p in sorted(set(precisions.values()))}
+    reference = reference and _has_reference(next(iter(specs.values())))
+    files = {p: render_track(sp, reference=reference) for p, sp in specs.items()}
     Y, in_box = tracking_states(tctrl, n, seed)
     out = {"plant": tctrl.plant.name, "states": {"n": int(len(Y)), "certified_set": int(in_box.sum())},
            "targets": []}
     with tempfile.TemporaryDirectory(prefix="lmict-track-embedded-") as tmp:
         plugin = build_plugin(Path(tmp) / "plugin", cc)
         for t in targets:
-            res = run_tracking_law(spec, files, TARGETS[t], Y, in_box, Path(tmp), plugin, cc)
+            p = precisions[t]
+            work = Path(tmp) / p
+            res = run_tracking_law(specs[p], files[p], TARGETS[t], Y, in_box, work, plugin, cc)
             statuses = res.pop("statuses")
-            entry = {"target": t, **res}
+            entry = {"target": t, "precision": p, **res}
+            if p == "single":
+                entry["precision_bound"] = specs[p].precision_bound
             if reference:
-                ref = run_tracking_law(spec, files, TARGETS[t], Y, in_box, Path(tmp), plugin, cc,
+                ref = run_tracking_law(specs[p], files[p], TARGETS[t], Y, in_box, work, plugin, cc,
                                        reference=TRACK_REFERENCE_FILE)
                 if ref.pop("statuses") != statuses:
                     raise CodegenError(f"{t}: the hand-written tracking law's statuses differ from the generated one's")

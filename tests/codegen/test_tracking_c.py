@@ -149,9 +149,11 @@ def test_tracking_c_is_strict_clean_regenerated_byte_for_byte_and_branch_free(tr
     assert n > 50 and bad == [] and external == set(), (bad, external)
 
 
-def test_tracking_law_on_the_cortex_m7_is_bit_identical_and_branch_free(tracking):
-    """On QEMU's Cortex-M7 (double FPU): every status and tau equals the host build, and every state of the
-    certified set runs the same number of instructions (skipped, with the reason, without the ARM tools)."""
+def test_tracking_law_on_the_cortex_m7_and_m4f_is_bit_identical_and_branch_free(tracking):
+    """On QEMU's Cortex-M7 (double FPU, the double law) and Cortex-M4F (single FPU, the single law): every
+    status and tau equals the host build, and every state of the certified set runs the same number of
+    instructions; the hand-written law of the same precision beside it (skipped, with the reason, without
+    the ARM tools)."""
     from lmict.codegen import embedded
     from lmict.codegen.tracking import run_track_embedded
 
@@ -159,13 +161,15 @@ def test_tracking_law_on_the_cortex_m7_is_bit_identical_and_branch_free(tracking
     if missing:
         pytest.skip("embedded timing needs " + ", ".join(missing))
     tp, ctrl, files, d, call = tracking
-    res = run_track_embedded(ctrl, targets=("cortex-m7",), n=40)
-    m7 = res["targets"][0]
-    assert m7["host_match"] == "bit-identical" and m7["box"]["n"] >= 30
-    assert m7["all"]["distinct"] == 1 and 100 < m7["box"]["max"] < 5000
-    hw = m7["hand_written"]                       # the hand-written law on the same states, same statuses
-    assert hw["box"]["n"] == m7["box"]["n"] and hw["host_match"].startswith("tau within")
-    assert m7["over_hand_written_max"] == m7["box"]["max"] / hw["box"]["max"]
+    res = run_track_embedded(ctrl, targets=("cortex-m7", "cortex-m4f"), n=40)
+    for t, prec in zip(res["targets"], ("double", "single"), strict=True):
+        assert t["precision"] == prec
+        assert t["host_match"] == "bit-identical" and t["box"]["n"] >= 30
+        assert t["all"]["distinct"] == 1 and 100 < t["box"]["max"] < 5000
+        hw = t["hand_written"]                    # the hand-written law on the same states, same statuses
+        assert hw["box"]["n"] == t["box"]["n"] and hw["host_match"].startswith("tau within")
+        assert t["over_hand_written_max"] == t["box"]["max"] / hw["box"]["max"]
+    assert res["targets"][1]["precision_bound"]["tau"][0] > 0
 
 
 def test_the_hand_written_baseline_is_the_same_law(tracking, tmp_path):
@@ -275,3 +279,135 @@ def test_the_python_wrapper_is_the_law_and_checks_its_inputs(tracking, tmp_path)
     lib = build_shared([other / "cartpole_track.c"], other / "build")
     with pytest.raises(CodegenError, match="another design"):
         m.TrackingController(lib)
+
+
+# ------------------------------------------------------------------------------------------ single precision
+@pytest.fixture(scope="module")
+def single(tracking, tmp_path_factory):
+    """The single-precision tracking law: its spec, files, and batch through ctypes (float32 arrays)."""
+    ctrl = tracking[1]
+    spec = make_track_spec(ctrl, precision="single")
+    files = render_track(spec, reference=True)
+    d = tmp_path_factory.mktemp("track_single")
+    write_tree(files, d)
+    from lmict.codegen.tracking import TRACK_REFERENCE_FILE
+
+    lib = ctypes.CDLL(str(build_shared([d / "cartpole_track.c", d / TRACK_REFERENCE_FILE], d / "build",
+                                       flags=(*CFLAGS, "-Wdouble-promotion", "-Wfloat-conversion"))))
+    fp = ctypes.POINTER(ctypes.c_float)
+
+    def batch(fname):
+        f = getattr(lib, fname)
+        f.argtypes = [ctypes.c_long, fp, fp, fp, fp, ctypes.POINTER(ctypes.c_int)]
+        f.restype = None
+
+        def call(X, XD, DDQ):
+            with np.errstate(over="ignore"):  # beyond the float range is not finite in float: status -1
+                X, XD, DDQ = (np.ascontiguousarray(a, dtype=np.float32) for a in (X, XD, DDQ))
+            n = X.shape[0]
+            tau, st = np.zeros((n, 1), np.float32), np.zeros(n, np.int32)
+            f(n, X.ctypes.data_as(fp), XD.ctypes.data_as(fp), DDQ.ctypes.data_as(fp), tau.ctypes.data_as(fp),
+              st.ctypes.data_as(ctypes.POINTER(ctypes.c_int)))
+            return tau, st
+        return call
+
+    return spec, files, d, batch("cartpole_track_batch"), batch("cartpole_track_reference_batch")
+
+
+def test_single_precision_tracking_c_has_no_double(tracking, single):
+    import re
+
+    spec, files = single[0], single[1]
+    assert "cartpole_track(const float x[CARTPOLE_TRACK_NX]" in files["cartpole_track.h"]
+    for name in ("cartpole_track.c", "cartpole_track.h", "lmict-track-reference.c"):
+        code = re.sub(r'"(\\.|[^"\\])*"', '""', re.sub(r"/\*.*?\*/", " ", files[name], flags=re.S))
+        assert not re.search(r"\bdouble\b", code), name
+        lits = re.findall(r"(?<![\w.])(\d+\.\d*(?:e[+-]?\d+)?|\d+e[+-]?\d+)(f?)\b", code)
+        assert (lits or name.endswith(".h")) and all(s == "f" for _, s in lits), [x for x in lits if x[1] != "f"][:5]
+    b = spec.precision_bound
+    assert b["tau"] and 0 < b["measured_tau"][0] <= b["tau"][0] and "a proof" in files["cartpole_track.h"]
+    assert render_track(make_track_spec(tracking[1], precision="single"), reference=True) == files  # regenerated
+
+
+def test_single_precision_tracking_c_is_its_replay_and_within_its_proved_bound(tracking, single):
+    """Bit for bit the float32 replay of the program; |tau_f - tau_d| within the proved bound at inputs drawn
+    afresh each run (a third of them just above the safe form's switch, where the float quotient cancels
+    most), wherever both laws take the same side of the switch; the class bits exact, the box bits those of
+    the double law up to the one rounding of xd - x, the ellipsoid bit only where |V_d - 1| is below the
+    bound of V."""
+    from lmict.codegen.kernel import single_program
+    from lmict.codegen.tracking import track_program
+
+    tp, ctrl = tracking[0], tracking[1]
+    spec, call = single[0], single[3]
+    bound = spec.precision_bound
+    rng = np.random.default_rng()
+    X, XD, DDQ, rho = _samples(tp, ctrl, 30_000, rng, spread=1.0)
+    k = 10_000
+    e = rng.uniform(1e-4 * (1 - 1e-6), 3e-4, k) * rng.choice([-1.0, 1.0], k)
+    X[:k, 0] = XD[:k, 0] - e                                        # just past the switch |e_theta| = 1e-4
+    X, XD, DDQ = (a.astype(np.float32) for a in (X, XD, DDQ))
+    tau, st = call(X, XD, DDQ)
+    prog = track_program(ctrl)
+    Y = np.hstack([X, XD, DDQ[:, [0]]])
+    rep = single_program(prog).evaluate(Y, "single")
+    assert np.array_equal(tau.view(np.uint32), rep["tau"].view(np.uint32))
+    dbl = prog.evaluate(Y.astype(np.float64), "double")
+    ef = (XD[:, 0] - X[:, 0]).astype(np.float32)                   # the float law's error and the double one's
+    ed = XD[:, 0].astype(float) - X[:, 0].astype(float)
+    same_side = (np.abs(ef) < np.float32(1e-4)) == (np.abs(ed) < 1e-4)
+    assert same_side.mean() > 0.999
+    box = tp.box()
+    E = XD.astype(float) - X.astype(float)                          # the error of the float inputs (exact)
+    inside = np.all((E >= box.lo[:4]) & (E <= box.hi[:4]), axis=1)
+    diff = np.abs(tau[:, 0].astype(float) - dbl["tau"][:, 0])[same_side & inside]
+    assert diff.size > 20_000 and diff.max() <= bound["tau"][0], (diff.max(), bound["tau"])
+    assert diff.max() > 1e-7                                        # it really is single precision
+    rho_d = np.hstack([XD.astype(float), DDQ[:, [0]].astype(float)])
+    sd = ctrl.evaluate(X.astype(float), rho_d)["status"]
+    cb = 1 << ctrl.class_bit
+    assert np.array_equal(st & cb, sd & cb)
+    near_face = np.any((np.abs(E - box.lo[:4]) <= 2**-23 * np.abs(box.lo[:4]))
+                       | (np.abs(E - box.hi[:4]) <= 2**-23 * np.abs(box.hi[:4])), axis=1)
+    bb = (1 << (2 * ctrl.nx)) - 1
+    assert np.array_equal((st & bb)[~near_face], (sd & bb)[~near_face])
+    eb = 1 << ctrl.ellipsoid_bit
+    differs = (st & eb) != (sd & eb)
+    assert np.all(np.abs(dbl["V"][differs, 0] - 1) <= bound["V"])
+
+
+def test_single_precision_tracking_c_contract_and_hand_written_baseline(tracking, single):
+    """Non-finite inputs (and 1e39, beyond the float range) give -1 and tau = 0; the hand-written
+    single-precision law (the M4F baseline) gives the same statuses and tau within the proved bound plus
+    a float rounding of its own."""
+    tp, ctrl = tracking[0], tracking[1]
+    spec, call, ref = single[0], single[3], single[4]
+    z4, z2 = np.zeros((1, 4)), np.zeros((1, 2))
+    for which in range(3):
+        for bad in (np.nan, np.inf, 1e39):
+            args = [z4.copy(), z4.copy(), z2.copy()]
+            args[which][0, 0] = bad
+            for law in (call, ref):
+                tau, st = law(*args)
+                assert st[0] == -1 and tau[0, 0] == 0.0, (which, bad)
+    rng = np.random.default_rng(3)
+    X, XD, DDQ, rho = _samples(tp, ctrl, 4000, rng)
+    X[:300, 0] = XD[:300, 0] - rng.uniform(-1e-4, 1e-4, 300)
+    t1, s1 = call(X, XD, DDQ)
+    t2, s2 = ref(X, XD, DDQ)
+    assert np.array_equal(s1, s2)
+    assert np.max(np.abs(t1 - t2)) <= spec.precision_bound["tau"][0]
+
+
+def test_single_precision_wrapper_refuses_a_double_library(tracking, single, tmp_path):
+    from lmict.symbolic.errors import CodegenError
+
+    files = single[1]
+    write_tree({k: v for k, v in files.items() if k.startswith("cartpole_track")}, tmp_path)
+    m = _load_wrapper(tmp_path)
+    law = m.TrackingController(build_dir=tmp_path / "lib")
+    tau, st = law.track(np.zeros(4), np.array([0.01, 0, 0, 0]), np.zeros(2))
+    assert tau.dtype == np.float32 and st == 0
+    double_lib = build_shared([tracking[3] / "cartpole_track.c"], tmp_path / "double")
+    with pytest.raises(CodegenError, match="other precision"):
+        m.TrackingController(double_lib)

@@ -363,3 +363,19 @@ def test_an_equilibrium_that_does_not_exist_is_a_named_error():
             f(v)
     g = acrobot_equilibrium(0.01)
     assert g["theta1"] == 0.01 and -0.03 < g["theta2"] < -0.02
+
+
+def test_track_command_writes_the_single_precision_c_with_its_bound(tmp_path, capsys):
+    from lmict.cli import main
+
+    f1 = tmp_path / "d1.json"
+    assert main(["track", "cartpole", "-n", "0", "--refs", "0", "--save-design", str(f1)]) == 0
+    capsys.readouterr()
+    assert main(["track", "cartpole", "-n", "0", "--refs", "0", "--design", str(f1), "--c-out", str(tmp_path / "c"),
+                 "--c-precision", "single"]) == 0
+    text = capsys.readouterr().out
+    assert "single precision: |tau_f - tau_d| <= " in text and "proved over the error box and the class" in text
+    h = (tmp_path / "c" / "cartpole_track.h").read_text()
+    assert "const float x[CARTPOLE_TRACK_NX]" in h and "Precision: single." in h and "a proof:" in h
+    assert main(["track", "cartpole", "-n", "0", "--c-precision", "single"]) == 2
+    assert "--c-precision applies to the C of --c-out" in capsys.readouterr().err

@@ -67,8 +67,11 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
                    help="write the tracking design (canonical JSON; the C law quotes its sha256) to FILE")
     p.add_argument("--c-out", metavar="DIR", dest="c_out",
                    help="write the C tracking law <plant>_track.c/.h and its ctypes wrapper <plant>_track.py to DIR "
-                        "(double precision; the status contract "
-                        "of the stabilizing controller plus a bit for a reference outside its class)")
+                        "(the status contract of the stabilizing controller plus a bit for a reference outside its "
+                        "class)")
+    p.add_argument("--c-precision", choices=["double", "single"], default="double", dest="c_precision",
+                   help="precision of the C written by --c-out (default double; single computes every operation "
+                        "in float, with a proved bound on its difference from the double law in the header)")
     force(p)
 
 
@@ -173,6 +176,8 @@ def cmd_track(args: argparse.Namespace) -> int:
     if plots is not None:
         plots.check(f"tracking.{args.format}")
     c_dir = None if args.c_out is None else OutputDir(args.c_out, force=args.force, what="--c-out")
+    if c_dir is None and args.c_precision != "double":
+        raise CommandLineError("--c-precision applies to the C of --c-out; add --c-out DIR")
     save = None if args.save_design is None else check_output_file(args.save_design, force=args.force,
                                                                     what="--save-design")
     if args.moves and args.reference:
@@ -300,7 +305,15 @@ def cmd_track(args: argparse.Namespace) -> int:
         from ..codegen.sources import write_tree
         from ..codegen.tracking import make_track_spec, render_track
 
-        for path in write_tree(render_track(make_track_spec(ctrl)), c_dir):
+        spec = make_track_spec(ctrl, precision=args.c_precision)
+        if spec.precision == "single":
+            b = spec.precision_bound
+            if b and b["tau"]:
+                print(f"single precision: |tau_f - tau_d| <= {', '.join(f'{v:.3g}' for v in b['tau'])} (proved "
+                      f"over the error box and the class; measured {', '.join(f'{v:.3g}' for v in b['measured_tau'])})")
+            else:
+                print(f"single precision: the difference from the double law is {b['method']}")
+        for path in write_tree(render_track(spec), c_dir):
             print(f"wrote {path}")
     if target is not None:
         write_file(target, json.dumps(out, indent=1, sort_keys=True, default=float) + "\n", force=args.force,
