@@ -50,7 +50,7 @@ def track_program(tctrl):
     ex = tctrl.expressions
     y = ca.vertcat(ex["x"], ex["ref"])
     f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
+    prog = build_program(f, ("tau", "V", "w"), reciprocals=True, fold=True)  # the Taylor terms divide by one cos
     prog.check_nonfinite_contract()
     return prog
 
@@ -77,23 +77,32 @@ def _track_bits(tctrl, V: str, prefix: str, lane: str = "", precision: str = "do
         return c_real(_bound(v, up, precision), precision)
 
     z = c_real(0.0, precision)
+
+    def below(a, v):  # the sign of a - v: a < v exactly (a - v is -0 only for v = 0: then + 0 makes it +0)
+        cv = _bound(v, True, precision)
+        d = f"({a} - {c_real(cv, precision)})"
+        return f"{bits_of}({d} + {z})" if cv == 0 else f"{bits_of}{d}"
+
+    def above(a, v):  # the sign of v - a: a > v exactly
+        cv = _bound(v, False, precision)
+        d = f"({c_real(cv, precision)} - {a})"
+        return f"{bits_of}({d} + {z})" if cv == 0 else f"{bits_of}{d}"
+
     out = []
     for k, p in enumerate(inv.perm):
         e = f"(y[{nx + p}]{lane} - y[{p}]{lane})"
         lo, hi = float(box.lower[k]), float(box.upper[k])
         if math.isfinite(lo):
-            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}", f"{bits_of}(({e} - {c(lo, True)}) + {z}) >> {shift}"))
+            out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}", f"{below(e, lo)} >> {shift}"))
         if math.isfinite(hi):
-            out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}",
-                                 f"{bits_of}(({c(hi, False)} - {e}) + {z}) >> {shift}"))
+            out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}", f"{above(e, hi)} >> {shift}"))
     out.append(StatusBit(tctrl.ellipsoid_bit, "ebar' P ebar > 1",
                          f"{bits_of}({c_real(1.0, precision)} - {V}) >> {shift}"))
     terms = []
     for k, (lo, hi) in enumerate(tctrl.ranges):
         if math.isfinite(lo):
             r = f"y[{nx + k}]{lane}"
-            terms.append(f"(({bits_of}(({r} - {c(lo, True)}) + {z}) | "
-                         f"{bits_of}(({c(hi, False)} - {r}) + {z})) >> {shift})")
+            terms.append(f"(({below(r, lo)} | {above(r, hi)}) >> {shift})")
     if terms:
         out.append(StatusBit(tctrl.class_bit, "the reference is outside its class", " | ".join(terms)))
     return tuple(out)
@@ -206,7 +215,8 @@ def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
     """``{<plant>_track.c, .h, .py: text}`` (pure function of the spec; the .py is a ctypes wrapper that needs
     only numpy and a C compiler); ``reference=True`` adds
     :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
-    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32"}
+    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
+                                    "inline_sincos": True}
     out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
            f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}

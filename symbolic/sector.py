@@ -58,7 +58,7 @@ SAFE_DELTA = 1e-4
 #: Taylor order of the safe form (terms x^0 .. x^SAFE_ORDER)
 SAFE_ORDER = 4
 #: the Taylor order of the safe forms of a tracking law
-TRACKING_SAFE_ORDER = 2
+TRACKING_SAFE_ORDER = 1
 #: a sampled counterexample larger than this (relative) refutes a factorization
 SAMPLE_TOL = 1e-10
 

@@ -411,3 +411,24 @@ def test_single_precision_wrapper_refuses_a_double_library(tracking, single, tmp
     double_lib = build_shared([tracking[3] / "cartpole_track.c"], tmp_path / "double")
     with pytest.raises(CodegenError, match="other precision"):
         m.TrackingController(double_lib)
+
+
+def test_folded_constants_change_the_tracking_law_by_roundings_only(tracking):
+    """c * (d * z) -> (c d) * z: fewer products, the same law to a few roundings at samples in and around
+    the class (the C equals the folded program bit for bit: the tests above)."""
+    import casadi as ca
+
+    from lmict.codegen.kernel import build_program
+    from lmict.codegen.tracking import track_program
+
+    tp, ctrl = tracking[0], tracking[1]
+    ex = ctrl.expressions
+    f = ca.Function("track", [ca.vertcat(ex["x"], ex["ref"])], [ex["tau"], ex["V"], ex["w"]], {"cse": True})
+    plain = build_program(f, ("tau", "V", "w"), reciprocals=True)
+    folded = track_program(ctrl)
+    assert folded.count()["mul"] < plain.count()["mul"]
+    X, XD, DDQ, _ = _samples(tp, ctrl, 5000, np.random.default_rng(9))
+    Y = np.hstack([X, XD, DDQ[:, [0]]])
+    a, b = plain.evaluate(Y, "double"), folded.evaluate(Y, "double")
+    for k in ("tau", "V"):
+        assert np.max(np.abs(a[k] - b[k]) / np.maximum(1.0, np.abs(a[k]))) <= 1e-13, k
