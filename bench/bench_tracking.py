@@ -101,11 +101,33 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
             f()
             best[k] = min(best[k], time.perf_counter() - t0)
     t_track, t_ref, t_ct, t_stab = (best[k] / n * 1e9 for k in ("track", "ref", "ct", "stab"))
+    single = _wrapper_single_call(tmp / "trk", name, X, XD, DDQ)
     return {"tracking_batch_ns_per_state": t_track, "hand_written_batch_ns_per_state": t_ref,
+            "wrapper_single_call_ns": single,
             "hand_written_both_branches_batch_ns_per_state": t_ct,
             "stabilizing_batch_ns_per_state": t_stab, "ratio": t_track / t_stab,
             "over_hand_written": t_track / t_ref, "over_hand_written_both_branches": t_track / t_ct,
             "hand_written_max_rel_diff": agree, "states": n}
+
+
+def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> float:
+    """Median ns of one ``TrackingController().track(x, xd, ddqd)`` call of the generated wrapper (inputs
+    checked, one C call), over 20 rounds of 500 calls on different states."""
+    import importlib.util
+    import statistics
+
+    spec = importlib.util.spec_from_file_location(f"{name}_bench_wrapper", folder / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    law = mod.TrackingController(build_dir=folder / "wrapper")
+    rows = [(X[i], XD[i], DDQ[i]) for i in range(500)]
+    rounds = []
+    for _ in range(20):
+        t0 = time.perf_counter()
+        for x, xd, ddq in rows:
+            law.track(x, xd, ddq)
+        rounds.append((time.perf_counter() - t0) / len(rows) * 1e9)
+    return statistics.median(rounds)
 
 
 def _one(name: str) -> dict:
@@ -308,7 +330,15 @@ def main(argv: list[str] | None = None) -> int:
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),
-        "cart-pole: generated C tracking step no slower than the same law written by hand (median, one C harness)":
+        "cart-pole: ctypes single call of the tracking law (generated wrapper) <= 1 us":
+            "n/a" if cp is None or "wrapper_single_call_ns" not in cp.get("latency", {}) else (
+                "ok" if cp["latency"]["wrapper_single_call_ns"] <= 1000.0 else "MISSED"),
+        "cart-pole: generated C tracking step no slower than the same law written by hand with selects (median, "
+        "one C harness; the generated law's constant-time contract, issue 12's fair baseline)":
+            "n/a" if cp is None or "c_step" not in cp else (
+                "ok" if cp["c_step"]["ratios"]["over_hand_written_both_branches"] <= 1.0 else "MISSED"),
+        "cart-pole: generated C tracking step no slower than the same law written by hand with a branch (median, "
+        "one C harness)":
             "n/a" if cp is None or "c_step" not in cp else (
                 "ok" if cp["c_step"]["ratios"]["over_hand_written"] <= 1.0 else "MISSED"),
         "cart-pole: C tracking step p99.9 <= 3x its median (the stabilizing law's goal)":

@@ -252,6 +252,18 @@ def test_the_python_wrapper_is_the_law_and_checks_its_inputs(tracking, tmp_path)
         assert st == S[i] and np.array_equal(tau, T[i])
     tau, st = law.track([np.nan, 0, 0, 0], np.zeros(4), np.zeros(2))
     assert st == m.STATUS_NONFINITE_INPUT and not tau.any()
+    # the one-step fast path keeps per-thread buffers: four threads at once give the batch's answers
+    from concurrent.futures import ThreadPoolExecutor
+
+    def rows(k):
+        return [(i, *law.track(X[i], XD[i], DDQ[i])) for i in range(k, 2000, 4)]
+
+    with ThreadPoolExecutor(4) as pool:
+        for part in pool.map(rows, range(4)):
+            for i, tau, st in part:
+                assert st == S[i] and np.array_equal(tau, T[i])
+    strided = np.zeros(8)[::2]                          # a view with a stride: copied, not misread
+    assert np.array_equal(law.track(strided, XD[0], DDQ[0])[0], law.track(np.zeros(4), XD[0], DDQ[0])[0])
     ro = np.zeros((4, 1))
     ro.setflags(write=False)
     z4, z2 = np.zeros((4, 4)), np.zeros((4, 2))
