@@ -294,11 +294,9 @@ class _Builder:
         return self.add(Value("tomask", (i,), kind="mask")) if self.kind(i) == "real" else i
 
 
-def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bool = RECIPROCALS,
-                  fold: bool = False) -> Program:
+def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bool = RECIPROCALS) -> Program:
     """Decode ``f`` (one input x, outputs named ``out_names``) into a rewritten :class:`Program`;
-    ``reciprocals``: several divisions by one value become one reciprocal and products; ``fold``: a
-    constant times a constant times z becomes one (rounded) constant times z."""
+    ``reciprocals``: several divisions by one value become one reciprocal and products."""
     if not f.is_a("SXFunction"):
         raise CodegenError(f"the control law must be an SX Function, not {f.class_name()}")
     b = _Builder()
@@ -360,8 +358,7 @@ def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bo
                                "(supported: arithmetic, sqrt, sin, cos, tan, exp, log, atan, asin, acos, tanh, "
                                "sinh, cosh, comparisons, if_else, fmin, fmax, fabs)")
     prog = Program(tuple(b.values), {nm: tuple(v) for nm, v in outs.items()}, int(f.nnz_in(0)))
-    for rewrite in (_merge_select_pairs, _clamps, *((_reciprocals,) if reciprocals else ()),
-                    *((_fold_constants,) if fold else ())):
+    for rewrite in (_merge_select_pairs, _clamps, *((_reciprocals,) if reciprocals else ())):
         prog = _dce(rewrite(prog))
     return prog
 
@@ -491,41 +488,6 @@ def _clamps(prog: Program) -> Program:
         if _is_zero(prog, zero) and V[m2].op == "lt" and V[m2].args == (zero, x):
             rep[i] = Value("clamp01", (x,))
     return _rebuild(prog, rep) if rep else prog
-
-
-#: a folded constant must be a normal number in both precisions, far from their limits
-_FOLD_RANGE = (1e-30, 1e30)
-
-
-def _fold_constants(prog: Program) -> Program:
-    """c * (d * z) -> (c d) * z, the product c d rounded once (as a compiler would under reassociation):
-    one product fewer on the path to z's use; the law changes by a rounding of a constant (a relative 2^-52,
-    far inside the implementation budget of :mod:`lmict.symbolic.errorbudget`)."""
-    V = prog.values
-    b = _Builder()
-    new: dict[int, int] = {}
-
-    def const_times(i):  # (c, z) when value i is c * z or z * c with c a constant
-        v = V[i]
-        if v.op != "mul":
-            return None
-        x, y = v.args
-        if V[x].op == "const":
-            return V[x].const, y
-        if V[y].op == "const":
-            return V[y].const, x
-        return None
-
-    for i, v in enumerate(V):
-        outer = const_times(i)
-        inner = const_times(outer[1]) if outer else None
-        if inner is not None:
-            c = outer[0] * inner[0]
-            if _FOLD_RANGE[0] <= abs(c) <= _FOLD_RANGE[1]:
-                new[i] = b.add(Value("mul", (b.add(Value("const", (), c)), new[inner[1]])))
-                continue
-        new[i] = b.add(replace(v, args=tuple(new[a] for a in v.args)))
-    return Program(tuple(b.values), {nm: tuple(new[i] for i in idx) for nm, idx in prog.outputs.items()}, prog.n_in)
 
 
 def _reciprocals(prog: Program) -> Program:

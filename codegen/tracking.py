@@ -31,6 +31,7 @@ from ..symbolic.errors import CodegenError
 from .ctext import c_real, emit_c
 from .kernel import build_program, single_program
 from .precision import single_precision_bound, trig_error
+from .reassociate import fold_constants, rebalance
 from .sources import (
     ENV,
     GENERATOR_VERSION,
@@ -50,7 +51,8 @@ def track_program(tctrl):
     ex = tctrl.expressions
     y = ca.vertcat(ex["x"], ex["ref"])
     f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"), reciprocals=True, fold=True)  # the Taylor terms divide by one cos
+    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
+    prog = rebalance(fold_constants(prog))                             # a shorter chain: roundings, not the law
     prog.check_nonfinite_contract()
     return prog
 

@@ -426,21 +426,32 @@ def test_single_precision_wrapper_refuses_a_double_library(tracking, single, tmp
 
 
 def test_folded_constants_change_the_tracking_law_by_roundings_only(tracking):
-    """c * (d * z) -> (c d) * z: fewer products, the same law to a few roundings at samples in and around
-    the class (the C equals the folded program bit for bit: the tests above)."""
+    """c * (d * z) -> (c d) * z and the regrouped sum and product chains: fewer products, a shorter
+    longest chain, the same law to a few roundings at samples in and around the class, V computed in its
+    original order bit for bit (the C equals the rewritten program bit for bit: the tests above)."""
     import casadi as ca
 
     from lmict.codegen.kernel import build_program
+    from lmict.codegen.reassociate import LATENCY, fold_constants
     from lmict.codegen.tracking import track_program
 
     tp, ctrl = tracking[0], tracking[1]
     ex = ctrl.expressions
     f = ca.Function("track", [ca.vertcat(ex["x"], ex["ref"])], [ex["tau"], ex["V"], ex["w"]], {"cse": True})
     plain = build_program(f, ("tau", "V", "w"), reciprocals=True)
-    folded = track_program(ctrl)
-    assert folded.count()["mul"] < plain.count()["mul"]
+    folded = fold_constants(plain)
+    final = track_program(ctrl)
+    assert folded.count()["mul"] < plain.count()["mul"] and final.count() == folded.count()
+
+    def depth(p):
+        d: list[int] = []
+        for v in p.values:
+            d.append(LATENCY.get(v.op, 1) + max((d[a] for a in v.args), default=0))
+        return max(d[i] for i in p.outputs["tau"])
+
+    assert depth(final) < depth(folded) <= depth(plain)
     X, XD, DDQ, _ = _samples(tp, ctrl, 5000, np.random.default_rng(9))
     Y = np.hstack([X, XD, DDQ[:, [0]]])
-    a, b = plain.evaluate(Y, "double"), folded.evaluate(Y, "double")
-    for k in ("tau", "V"):
-        assert np.max(np.abs(a[k] - b[k]) / np.maximum(1.0, np.abs(a[k]))) <= 1e-13, k
+    a, b = plain.evaluate(Y, "double"), final.evaluate(Y, "double")
+    assert np.max(np.abs(a["tau"] - b["tau"]) / np.maximum(1.0, np.abs(a["tau"]))) <= 1e-13
+    assert np.array_equal(a["V"], b["V"])
