@@ -132,35 +132,8 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
     """Sub-boxes (K, n): each input (or difference, see :func:`single_precision_bound`) split at its
     comparisons with constants and then uniformly, up to ``max_boxes`` in all."""
     n = len(lo)
-    cuts: list[set[float]] = [set() for _ in range(n)]
-    V = prog.values
-    directed = dict(prog.directed)
     diff = differences or {}
-
-    def root(i):  # the input (or difference column) behind a chain (input, -, |.|)
-        v = V[i]
-        if v.op == "input":
-            return int(v.const)
-        col = _difference_column(prog, i, diff)
-        if col is not None:
-            return col
-        if v.op in ("neg", "abs", "copy"):
-            return root(v.args[0])
-        return None
-
-    for v in V:
-        if v.op != "lt":
-            continue
-        for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
-            if V[c].op != "const":
-                continue
-            j = root(other)
-            if j is None:
-                continue
-            cval = directed.get(c, V[c].const)
-            for t in {cval, -cval}:
-                if lo[j] < t < hi[j]:
-                    cuts[j].add(float(t))
+    cuts = thresholds(prog, lo, hi, diff)
     pieces = []
     for j in range(n):
         # every threshold t becomes a piece of its own, [t, t], between the doubles below and above it:
@@ -168,12 +141,16 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
         # rounded before it is compared: its piece is [t - w, t + w], w = |t| THICK, wide enough to hold
         # every difference whose rounding can fall on either side (the comparison is split into its sides
         # there, :func:`_sided`) and decided on the other pieces
+        # (a difference is a real number, not always a double: its pieces share their end points)
         segs, a = [], lo[j]
         for t in sorted(cuts[j]):
-            w = abs(t) * THICK if j in diff else 0.0
-            segs.append((a, float(np.nextafter(t - w, -np.inf))))
-            segs.append((t - w, t + w))
-            a = float(np.nextafter(t + w, np.inf))
+            if j in diff:
+                w = abs(t) * THICK
+                segs += [(a, t - w), (t - w, t + w)]
+                a = t + w
+            else:
+                segs += [(a, float(np.nextafter(t, -np.inf))), (t, t)]
+                a = float(np.nextafter(t, np.inf))
         segs.append((a, hi[j]))
         pieces.append(segs)
     # uniform subdivision of the widest pieces within the budget
@@ -201,6 +178,41 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
     L = np.array([[axes[j][g[j]][0] for j in range(n)] for g in grid])
     H = np.array([[axes[j][g[j]][1] for j in range(n)] for g in grid])
     return L, H
+
+
+def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, int]) -> list[set[float]]:
+    """Per column, the constants that a comparison of that input (or difference, through -, |.|) meets
+    inside (lo, hi): where the grid cuts.  A comparison of a raw input whose column holds a difference
+    is not one of them (that column is d, not the input)."""
+    V = prog.values
+    directed = dict(prog.directed)
+    cuts: list[set[float]] = [set() for _ in range(len(lo))]
+
+    def root(i):  # the input (or difference column) behind a chain (input, -, |.|)
+        v = V[i]
+        if v.op == "input":
+            return None if int(v.const) in diff else int(v.const)
+        col = _difference_column(prog, i, diff)
+        if col is not None:
+            return col
+        if v.op in ("neg", "abs", "copy"):
+            return root(v.args[0])
+        return None
+
+    for v in V:
+        if v.op != "lt":
+            continue
+        for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
+            if V[c].op != "const":
+                continue
+            j = root(other)
+            if j is None:
+                continue
+            cval = directed.get(c, V[c].const)
+            for t in {cval, -cval}:
+                if lo[j] < t < hi[j]:
+                    cuts[j].add(float(t))
+    return cuts
 
 
 def _difference_column(prog: Program, i: int, diff: dict[int, int]) -> int | None:
@@ -324,7 +336,7 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
             err = np.where(t, ea[1], np.where(f, ea[2], und))
         elif op == "toreal":
             val = (np.where(a[0][0], 1.0, 0.0), np.where(a[0][1], 0.0, 1.0))
-            err = zero
+            err = np.where(a[0][0] | a[0][1], 0.0, 1.0)  # undecided: 0 or 1 against the other
         elif op in ("sin", "cos"):
             val = (i_sin if op == "sin" else i_cos)(ctx, a[0])
             es, ec = trig_error(precision, _up(_mag(a[0]) + ea[0]))

@@ -187,16 +187,29 @@ def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
 def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) -> dict:
     """The proved bound of |law_single - law_double| for every error in the box and every reference in the
     class (:func:`lmict.codegen.precision.single_precision_bound` over (d = xd - x, xd, ddq1d); a coordinate
-    that reaches the law only through its error, such as the cart's position, may be anywhere), and beside it
-    the largest difference measured at ``n`` float inputs drawn from that set (fixed seed), for the text."""
+    that reaches the law only through its error, such as the cart's position, may be anywhere).  The box of
+    d is widened by a relative 2^-20 on every face: the single law's status compares d rounded once with
+    the faces, so a state it calls inside may lie that much outside.  Beside it, the largest difference
+    measured at ``n`` float inputs (fixed seed): two thirds drawn uniformly from that set, one third with
+    each compared difference just past its switch (|d| in [t, 3t]), where the float quotient cancels most."""
+    from .precision import THICK, thresholds
+
     prog = track_program(tctrl) if prog is None else prog
     nx = tctrl.nx
     lo, hi = track_bounds(tctrl, prog.n_in)
-    out = single_precision_bound(prog, lo=lo, hi=hi, differences={p: nx + p for p in range(nx)},
+    lo[:nx] -= np.abs(lo[:nx]) * THICK
+    hi[:nx] += np.abs(hi[:nx]) * THICK
+    diff = {p: nx + p for p in range(nx)}
+    out = single_precision_bound(prog, lo=lo, hi=hi, differences=diff,
                                  region="the error box and the reference class")
     rng = np.random.default_rng(seed)
     flo, fhi = np.where(np.isfinite(lo), lo, -1.0), np.where(np.isfinite(hi), hi, 1.0)
     W = rng.uniform(flo, fhi, (n, lo.size))
+    near = slice(0, n // 3)
+    for j, ts in enumerate(thresholds(single_program(prog), flo, fhi, diff)):
+        if ts and j < nx:
+            t = rng.choice(sorted(ts), n // 3)
+            W[near, j] = np.clip(t * rng.uniform(1.0, 3.0, n // 3), flo[j], fhi[j])
     Y = np.hstack([W[:, nx:2 * nx] - W[:, :nx], W[:, nx:]]).astype(np.float32)
     with np.errstate(all="ignore"):
         tf = single_program(prog).evaluate(Y, "single")

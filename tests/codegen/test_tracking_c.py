@@ -359,6 +359,11 @@ def test_single_precision_tracking_c_is_its_replay_and_within_its_proved_bound(t
     e = rng.uniform(1e-4 * (1 - 1e-6), 3e-4, k) * rng.choice([-1.0, 1.0], k)
     X[:k, 0] = XD[:k, 0] - e                                        # just past the switch |e_theta| = 1e-4
     X, XD, DDQ = (a.astype(np.float32) for a in (X, XD, DDQ))
+    # the worst input a local search (hill-climbing near the switch, at the box's corners) found: 0.12 of the bound
+    X[-1] = [0.10010264813899994, 1.3999861478805542, -10.451581001281738, 9.499996185302734]
+    XD[-1] = [0.09999959915876389, 0.9999861717224121, -0.4518046975135803, -0.4999998211860657]
+    DDQ[-1, 0] = -1.9999247789382935
+    X, XD, DDQ = (a.astype(np.float32) for a in (X, XD, DDQ))
     tau, st = call(X, XD, DDQ)
     prog = track_program(ctrl)
     Y = np.hstack([X, XD, DDQ[:, [0]]])
@@ -374,6 +379,7 @@ def test_single_precision_tracking_c_is_its_replay_and_within_its_proved_bound(t
     inside = np.all((E >= box.lo[:4]) & (E <= box.hi[:4]), axis=1)
     diff = np.abs(tau[:, 0].astype(float) - dbl["tau"][:, 0])[same_side & inside]
     assert diff.size > 20_000 and diff.max() <= bound["tau"][0], (diff.max(), bound["tau"])
+    assert 0.01 < abs(float(tau[-1, 0]) - dbl["tau"][-1, 0]) <= bound["tau"][0]
     assert diff.max() > 1e-7                                        # it really is single precision
     rho_d = np.hstack([XD.astype(float), DDQ[:, [0]].astype(float)])
     sd = ctrl.evaluate(X.astype(float), rho_d)["status"]
