@@ -418,6 +418,17 @@ def _sided(prog, precision, L, H, exact, diff, exclusive, outs) -> tuple[dict[in
     return best, int(split.sum())
 
 
+def measured_difference(prog: Program, X: np.ndarray) -> dict:
+    """The largest |single - double| of tau (per actuator) and V at the float inputs ``X`` (rows), both laws
+    replayed as their C computes them: the figure printed beside a proved bound."""
+    X = np.asarray(X, np.float32)
+    with np.errstate(all="ignore"):
+        tf = single_program(prog).evaluate(X, "single")
+        td = prog.evaluate(X.astype(np.float64), "double")
+    return {"measured_tau": [float(v) for v in np.max(np.abs(tf["tau"].astype(float) - td["tau"]), axis=0)],
+            "measured_V": float(np.max(np.abs(tf["V"].astype(float) - td["V"]))), "measured_n": int(len(X))}
+
+
 def _state_bounds(ctrl, lo, hi) -> tuple[np.ndarray, np.ndarray]:
     """The plant-state bounds of the stabilizing law's box (x = -Pi' ebar), or copies of lo, hi."""
     if lo is None:

@@ -247,17 +247,9 @@ def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0
     """The rigorous bound of :func:`lmict.codegen.precision.single_precision_bound` and, beside it, the
     largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
     from .bench import box_states
-    from .precision import single_precision_bound
+    from .precision import measured_difference, single_precision_bound
 
-    out = single_precision_bound(prog, ctrl)
-    X = box_states(ctrl, n, seed=seed).astype(np.float32)
-    with np.errstate(all="ignore"):
-        tf = single_program(prog).evaluate(X, "single")
-        td = prog.evaluate(X.astype(np.float64), "double")
-    out["measured_tau"] = [float(v) for v in np.max(np.abs(tf["tau"].astype(float) - td["tau"]), axis=0)]
-    out["measured_V"] = float(np.max(np.abs(tf["V"].astype(float) - td["V"])))
-    out["measured_n"] = n
-    return out
+    return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
 
 def double_agreement(ctrl, prog: Program, n: int = 20_000, seed: int = 0) -> dict:

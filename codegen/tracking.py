@@ -192,7 +192,7 @@ def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) ->
     the faces, so a state it calls inside may lie that much outside.  Beside it, the largest difference
     measured at ``n`` float inputs (fixed seed): two thirds drawn uniformly from that set, one third with
     each compared difference just past its switch (|d| in [t, 3t]), where the float quotient cancels most."""
-    from .precision import THICK, thresholds
+    from .precision import THICK, measured_difference, thresholds
 
     prog = track_program(tctrl) if prog is None else prog
     nx = tctrl.nx
@@ -210,14 +210,7 @@ def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) ->
         if ts and j < nx:
             t = rng.choice(sorted(ts), n // 3)
             W[near, j] = np.clip(t * rng.uniform(1.0, 3.0, n // 3), flo[j], fhi[j])
-    Y = np.hstack([W[:, nx:2 * nx] - W[:, :nx], W[:, nx:]]).astype(np.float32)
-    with np.errstate(all="ignore"):
-        tf = single_program(prog).evaluate(Y, "single")
-        td = prog.evaluate(Y.astype(np.float64), "double")
-    out["measured_tau"] = [float(v) for v in np.max(np.abs(tf["tau"].astype(float) - td["tau"]), axis=0)]
-    out["measured_V"] = float(np.max(np.abs(tf["V"].astype(float) - td["V"])))
-    out["measured_n"] = n
-    return out
+    return out | measured_difference(prog, np.hstack([W[:, nx:2 * nx] - W[:, :nx], W[:, nx:]]))
 
 
 #: the hand-written tracking law of the paper's cart-pole (the benchmarks' baseline)
