@@ -112,22 +112,21 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
 
 def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> float:
     """Median ns of one ``TrackingController().track(x, xd, ddqd)`` call of the generated wrapper (inputs
-    checked, one C call), over 20 rounds of 500 calls on different states."""
+    checked, one C call): the stabilizing law's ``ctypes_single_ns`` method (:mod:`lmict.codegen.bench`:
+    one state, 7 repeats of 100,000 calls, the median; the timing lambda included)."""
     import importlib.util
     import statistics
+
+    from lmict.codegen.bench import _repeats_ns
 
     spec = importlib.util.spec_from_file_location(f"{name}_bench_wrapper", folder / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     law = mod.TrackingController(build_dir=folder / "wrapper")
-    rows = [(X[i], XD[i], DDQ[i]) for i in range(500)]
-    rounds = []
-    for _ in range(20):
-        t0 = time.perf_counter()
-        for x, xd, ddq in rows:
-            law.track(x, xd, ddq)
-        rounds.append((time.perf_counter() - t0) / len(rows) * 1e9)
-    return statistics.median(rounds)
+    x, xd, ddq = X[1].copy(), XD[1].copy(), DDQ[1].copy()
+    track = law.track
+    track(x, xd, ddq)
+    return float(statistics.median(_repeats_ns(lambda: track(x, xd, ddq), 100_000, 7)))
 
 
 def _one(name: str) -> dict:
