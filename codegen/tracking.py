@@ -224,7 +224,7 @@ def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
     only numpy and a C compiler); ``reference=True`` adds
     :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
     ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
-                                    "inline_sincos": True}
+                                    "inline_sincos": True, "fp_clamp": True}
     out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
            f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
