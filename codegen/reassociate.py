@@ -79,11 +79,15 @@ def rebalance(prog: Program, keep: tuple[str, ...] = ("V",)) -> Program:
             kept.add(i)
             stack.extend(V[i].args)
 
-    def leaves(i, op, top):  # the operands of the chain rooted at i
-        v = V[i]
-        if v.op == op and (top or (len(uses[i]) == 1 and i not in is_out)):
-            return [x for a in v.args for x in leaves(a, op, False)]
-        return [i]
+    def leaves(root, op):  # the operands of the chain rooted at ``root``, left to right (no recursion)
+        out, stack = [], list(reversed(V[root].args))
+        while stack:
+            i = stack.pop()
+            if V[i].op == op and len(uses[i]) == 1 and i not in is_out:
+                stack.extend(reversed(V[i].args))
+            else:
+                out.append(i)
+        return out
 
     b = _Builder()
     new: dict[int, int] = {}
@@ -93,7 +97,7 @@ def rebalance(prog: Program, keep: tuple[str, ...] = ("V",)) -> Program:
     for i in range(len(V) - 1, -1, -1):  # outermost chains first: an inner node belongs to its root's chain
         v = V[i]
         if v.op in ("add", "mul") and i not in absorbed and i not in kept:
-            lv = leaves(i, v.op, True)
+            lv = leaves(i, v.op)
             if len(lv) > 2:
                 roots[i] = lv
                 stack = list(v.args)
