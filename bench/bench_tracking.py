@@ -102,20 +102,24 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
             best[k] = min(best[k], time.perf_counter() - t0)
     t_track, t_ref, t_ct, t_stab = (best[k] / n * 1e9 for k in ("track", "ref", "ct", "stab"))
     single = _wrapper_single_call(tmp / "trk", name, X, XD, DDQ)
+    single_y = single["track_y"]
+    single = single["track"]
     return {"tracking_batch_ns_per_state": t_track, "hand_written_batch_ns_per_state": t_ref,
-            "wrapper_single_call_ns": single,
+            "wrapper_single_call_ns": single, "wrapper_single_call_y_ns": single_y,
             "hand_written_both_branches_batch_ns_per_state": t_ct,
             "stabilizing_batch_ns_per_state": t_stab, "ratio": t_track / t_stab,
             "over_hand_written": t_track / t_ref, "over_hand_written_both_branches": t_track / t_ct,
             "hand_written_max_rel_diff": agree, "states": n}
 
 
-def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> float:
-    """Median ns of one ``TrackingController().track(x, xd, ddqd)`` call of the generated wrapper (inputs
+def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> dict:
+    """Median ns of one call of the generated wrapper's ``track(x, xd, ddqd)`` and ``track_y(y)`` (inputs
     checked, one C call): the stabilizing law's ``ctypes_single_ns`` method (:mod:`lmict.codegen.bench`:
     one state, 7 repeats of 100,000 calls, the median; the timing lambda included)."""
     import importlib.util
     import statistics
+
+    import numpy as np
 
     from lmict.codegen.bench import _repeats_ns
 
@@ -124,9 +128,12 @@ def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> float:
     spec.loader.exec_module(mod)
     law = mod.TrackingController(build_dir=folder / "wrapper")
     x, xd, ddq = X[1].copy(), XD[1].copy(), DDQ[1].copy()
-    track = law.track
-    track(x, xd, ddq)
-    return float(statistics.median(_repeats_ns(lambda: track(x, xd, ddq), 100_000, 7)))
+    y = np.concatenate([x, xd, ddq])
+    track, track_y = law.track, law.track_y
+    if not (track(x, xd, ddq)[1] == track_y(y)[1]):
+        raise RuntimeError("track and track_y disagree")
+    return {"track": float(statistics.median(_repeats_ns(lambda: track(x, xd, ddq), 100_000, 7))),
+            "track_y": float(statistics.median(_repeats_ns(lambda: track_y(y), 100_000, 7)))}
 
 
 def _one(name: str) -> dict:
@@ -329,9 +336,12 @@ def main(argv: list[str] | None = None) -> int:
         "cart-pole: C tracking batch <= 40 ns/state (the stabilizing law's goal, same ctypes harness)":
             "n/a" if cp is None or "latency" not in cp else (
                 "ok" if cp["latency"]["tracking_batch_ns_per_state"] <= 40.0 else "MISSED"),
-        "cart-pole: ctypes single call of the tracking law (generated wrapper) <= 1 us":
+        "cart-pole: ctypes single call of the tracking law, track(x, xd, ddqd) (generated wrapper) <= 1 us":
             "n/a" if cp is None or "wrapper_single_call_ns" not in cp.get("latency", {}) else (
                 "ok" if cp["latency"]["wrapper_single_call_ns"] <= 1000.0 else "MISSED"),
+        "cart-pole: ctypes single call of the tracking law, track_y(y) with y = [x; xd; ddqd] <= 1 us":
+            "n/a" if cp is None or "wrapper_single_call_y_ns" not in cp.get("latency", {}) else (
+                "ok" if cp["latency"]["wrapper_single_call_y_ns"] <= 1000.0 else "MISSED"),
         "cart-pole: generated C tracking step no slower than the same law written by hand with selects (median, "
         "one C harness; the generated law's constant-time contract, issue 12's fair baseline)":
             "n/a" if cp is None or "c_step" not in cp else (

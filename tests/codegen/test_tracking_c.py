@@ -262,6 +262,14 @@ def test_the_python_wrapper_is_the_law_and_checks_its_inputs(tracking, tmp_path)
         for part in pool.map(rows, range(4)):
             for i, tau, st in part:
                 assert st == S[i] and np.array_equal(tau, T[i])
+    for i in range(0, 2000, 250):                        # the one-vector step is the same law
+        tau, st = law.track_y(np.concatenate([X[i], XD[i], DDQ[i]]))
+        assert st == S[i] and np.array_equal(tau, T[i])
+    for bad, phrase in ((np.zeros(9), "must have shape"), (np.zeros(10) + 1j, "complex"),
+                        (np.ma.masked_array(np.zeros(10)), "masked"), ("abc", "real numbers")):
+        with pytest.raises(InputArrayError, match=phrase):
+            law.track_y(bad)
+    assert law.track_y(list(np.zeros(10)))[1] == 0
     strided = np.zeros(8)[::2]                          # a view with a stride: copied, not misread
     assert np.array_equal(law.track(strided, XD[0], DDQ[0])[0], law.track(np.zeros(4), XD[0], DDQ[0])[0])
     ro = np.zeros((4, 1))
