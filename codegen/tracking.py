@@ -110,18 +110,19 @@ def _track_bits(tctrl, V: str, prefix: str, lane: str = "", precision: str = "do
     return tuple(out)
 
 
-def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None, precision: str = "double",
-                    precision_bound: dict | None = None) -> CSpec:
+def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
+                    precision: str = "double") -> CSpec:
     """The spec of the tracking law's C (prefix ``<plant>_track``) in ``precision`` (double or single; in
-    single the proved bound of :func:`track_precision_report` unless ``precision_bound`` is given)."""
+    single with the bound of :func:`track_precision_report`, always computed here: the header calls it a
+    proof, so no caller supplies it)."""
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
     inv, d, plant = tctrl.inversion, tctrl.design, tctrl.plant
     prefix = c_identifier(f"{name if name is not None else plant.name}_track")
     prog = track_program(tctrl)
+    precision_bound = None
     if precision == "single":
-        if precision_bound is None:
-            precision_bound = track_precision_report(tctrl, prog)
+        precision_bound = track_precision_report(tctrl, prog)
         prog = single_program(prog)
     body = emit_c(prog, prefix, precision, input_name="y")
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w") for j in range(len(body.outputs[nm]))))
