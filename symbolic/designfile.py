@@ -129,8 +129,14 @@ def read_design_text(source: str | Path) -> tuple[dict, str]:
 
 
 def parse_design_text(text: str, where: str = "design text") -> dict:
+    """The JSON object of a design file; every number a finite double (an integer literal beyond the double
+    range, ``1e400``, NaN or Infinity is refused by name with its line)."""
+    from .jsonnum import strict_loads
+
     try:
-        d = json.loads(text, parse_constant=_reject_constant)
+        d = strict_loads(text, where, DesignFileError)
+    except DesignFileError:
+        raise
     except (json.JSONDecodeError, ValueError, RecursionError) as err:
         raise DesignFileError(f"{where} is not a valid design file: {type(err).__name__}: {str(err)[:200]}") from None
     if not isinstance(d, dict):

@@ -48,6 +48,15 @@ CASES = [
     (["simulate", "cartpole", "--design", "{tmp}/deep.json"], "DesignFileError", "not a valid design file"),
     (["simulate", "cartpole", "--design", "{tmp}/nan.json"], "DesignFileError", "non-finite"),
     (["simulate", "cartpole", "--design", "{tmp}/missing.json"], "DesignFileError", "cannot read"),
+    (["simulate", "cartpole", "--design", "{tmp}/bigint.json"], "DesignFileError",
+     "at line 1 column 39 has 401 digits and overflows a double"),
+    (["simulate", "cartpole", "--design", "{tmp}/bigfloat.json"], "DesignFileError", "the number 1e400 at line 1"),
+    (["track", "cartpole", "-n", "0", "--reference", "{tmp}/bigint-ref.json"], "InfeasibleReferenceError",
+     "at line 1 column 11 overflows a double"),
+    (["track", "cartpole", "-n", "0", "--reference", "{tmp}/str-ref.json"], "InfeasibleReferenceError",
+     'q[1][0] is "0.1" (str), not a number'),
+    (["track", "cartpole", "-n", "0", "--reference", "{tmp}/bool-ref.json"], "InfeasibleReferenceError",
+     "ddq[0][1] is true (bool), not a number"),
     (["model", "{tmp}/exits.py:plant"], "PlantDefinitionError", "raised SystemExit"),
     (["model", "{tmp}/badargs.py:plant"], "PlantDefinitionError", "must be a mapping"),
     (["model", "{tmp}/noname.py:plant"], "PlantDefinitionError", "must be an identifier"),
@@ -76,6 +85,12 @@ def tmp(tmp_path_factory):
     (d / "binary.json").write_bytes(b"\xff\xfe\x00garbage")
     (d / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
     (d / "nan.json").write_text('{"format": "lmict-design/2", "X": [[NaN]]}')
+    (d / "bigint.json").write_text('{"format": "lmict-design/2", "alpha": 1' + "0" * 400 + "}")
+    (d / "bigfloat.json").write_text('{"format": "lmict-design/2", "alpha": 1e400}')
+    ref = '{{"t": [0, {t}], "q": [[0, 0], [{q}, 0]], "dq": [[0, 0], [0, 0]], "ddq": [[0, {a}], [0, 0]]}}'
+    (d / "bigint-ref.json").write_text(ref.format(t="2" + "0" * 308, q=0, a=0))
+    (d / "str-ref.json").write_text(ref.format(t=0.1, q='"0.1"', a=0))
+    (d / "bool-ref.json").write_text(ref.format(t=0.1, q=0, a="true"))
     (d / "exits.py").write_text("import sys\ndef plant():\n    sys.exit(0)\n")
     (d / "badargs.py").write_text(PLANT + "def plant():\n    return _p(params=[1, 2])\n")
     (d / "noname.py").write_text(PLANT + "def plant():\n    return _p(name=5)\n")

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..symbolic.errors import CommandLineError, InfeasibleReferenceError, LmictError
+from ..symbolic.jsonnum import number_array, strict_loads
 from ..symbolic.output import OutputDir, check_output_file, write_file
 from .options import MAX_TRAJECTORIES, add_problem_options, checked
 
@@ -121,9 +122,14 @@ def read_reference(path: str):
         raise InfeasibleReferenceError(f"--reference {path!r} does not exist or is not a file")
     if p.stat().st_size > 200 * 2**20:
         raise InfeasibleReferenceError(f"--reference {path!r} is larger than 200 MB")
-    try:
-        d = json.loads(p.read_text(), parse_constant=lambda c: float("nan"))
-        arrs = {k: np.asarray(d[k], dtype=float) for k in ("t", "q", "dq", "ddq")}
+    try:        # every number a finite double, every entry a number (not a string, a boolean or null)
+        d = strict_loads(p.read_text(encoding="utf-8"), f"--reference {path!r}", InfeasibleReferenceError)
+        if not isinstance(d, dict):
+            raise TypeError(f"a JSON object holds a reference, not {type(d).__name__}")
+        arrs = {k: number_array(d[k], f"--reference {path!r}: {k}", InfeasibleReferenceError)
+                for k in ("t", "q", "dq", "ddq")}
+    except InfeasibleReferenceError:
+        raise
     except (ValueError, KeyError, TypeError, UnicodeDecodeError, RecursionError) as err:
         raise InfeasibleReferenceError(
             f"--reference {path!r}: not a reference JSON with t, q, dq, ddq ({err})") from None
