@@ -70,12 +70,10 @@ class Polytope:
         """:math:`h(z)` as an SX column (memberships clamped to [0, 1] outside the box), over the premises
         ``premises`` (default all; the tensor product in their order, first the most significant)."""
         prem = tuple(range(self.sector.p)) if premises is None else tuple(premises)
-        if not prem:
-            return ca.SX.ones(1, 1)
         lo, hi = self.z_lower, self.z_upper
         w0 = {j: ca.fmin(ca.fmax((hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])), 0.0), 1.0) for j in prem}
         hs = []
-        for bits in itertools.product((0, 1), repeat=len(prem)):
+        for bits in corner_bits(len(prem)):          # no premises: one corner, the empty product h = 1
             h = ca.SX(1)
             for j, b in zip(prem, bits, strict=True):
                 h = h * (w0[j] if b == 0 else 1 - w0[j])
@@ -106,23 +104,41 @@ class Polytope:
         return "\n".join(out)
 
 
+def corner_bits(p: int) -> np.ndarray:
+    """The corners of the z-box as bits: row i is vertex i + 1, column j says which end of
+    :math:`[z_j^0, z_j^1]` it takes (0 lower, 1 upper; :math:`z_1` the most significant bit, the paper's h
+    order).
+
+    Parameters
+    ----------
+    p : int
+        Number of nonlinearities, p >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer array of shape (2^p, p).  For p = 0 one row of no bits: a linear error system is the
+        polytope of one vertex, :math:`A_1 = A`, :math:`B_1 = B`, with :math:`h_1 = 1` (the empty product).
+    """
+    return np.array(list(itertools.product((0, 1), repeat=p)), dtype=np.int64).reshape(2 ** p, p)
+
+
 def _h_names(p: int) -> list[str]:
-    return [f"h{i + 1} = " + " ".join(f"w{b}^{j + 1}" for j, b in enumerate(bits))
-            for i, bits in enumerate(itertools.product((0, 1), repeat=p))] if p else ["h1 = 1"]
+    return [f"h{i + 1} = " + (" ".join(f"w{b}^{j + 1}" for j, b in enumerate(bits)) or "1")
+            for i, bits in enumerate(corner_bits(p))]
 
 
 def build_polytope(sector: SectorModel, bounds: SectorBounds, check_points: int = 10_000) -> Polytope:
-    """Vertices :math:`A_i, B_i` at the :math:`2^p` corners of the z-box, in the paper's h order.
+    """Vertices :math:`A_i, B_i` at the :math:`2^p` corners of the z-box, in the paper's h order (p = 0, a
+    linear error system: the one vertex :math:`A_1, B_1` = A, B of (10), :math:`h_1 = 1`).
 
     The vertices are evaluated in floats and, alongside, in interval arithmetic (outward rounded) at the
     same corners: the difference bounds their rounding, which the certificate covers.  A sampled search
     for counterexamples (memberships outside [0, 1], or the polytope missing (10)) raises.
     """
-    p = sector.p
-    lo = [b.lower for b in bounds.z]
-    hi = [b.upper for b in bounds.z]
-    corners = np.array([[lo[j] if b == 0 else hi[j] for j, b in enumerate(bits)]
-                        for bits in itertools.product((0, 1), repeat=p)]).reshape(-1, p)
+    lo = np.array([b.lower for b in bounds.z], dtype=float)
+    hi = np.array([b.upper for b in bounds.z], dtype=float)
+    corners = np.where(corner_bits(sector.p) == 0, lo, hi)    # (2^p, p); p = 0: one corner of no z
     As, Bs, eAs, eBs = [], [], [], []
     prog = IntervalProgram.from_function(sector.functions["AB_z"])
     n2, m = sector.A_of_z.shape[0], sector.B_of_z.shape[1]
