@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 import math
+import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -471,13 +472,18 @@ def _check_coordinates(q: ca.SX, dq: ca.SX, names: Sequence[str] | None) -> tupl
 
 
 def _check_values(values: Mapping[str, float]) -> None:
+    """Every value a real number: an int, a float or a numpy real scalar; a string ("0.2"), a boolean (True, a
+    numpy bool), a complex or an int beyond the double range is refused by name, never converted."""
     for k, v in values.items():
-        if isinstance(v, bool):
-            raise PlantDefinitionError(f"parameter {k!r} has value {v!r}; it must be a real number")
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+            raise PlantDefinitionError(f"parameter {k!r} has value {v!r} ({type(v).__name__}); it must be a real "
+                                       "number (int or float), e.g. params={'" + k + "': 0.2}")
         try:
             fv = float(v)
-        except (TypeError, ValueError):
-            raise PlantDefinitionError(f"parameter {k!r} has value {v!r}; it must be a real number") from None
+        except (TypeError, ValueError, OverflowError):
+            size = f"an integer of {int(v).bit_length()} bits" if isinstance(v, numbers.Integral) else repr(v)[:40]
+            raise PlantDefinitionError(f"parameter {k!r} has value {size}, beyond the double range (1.8e308); give "
+                                       "a real value a double holds") from None
         if not math.isfinite(fv):
             raise PlantDefinitionError(f"parameter {k!r} = {v!r} is not finite; give a real value")
 

@@ -58,6 +58,14 @@ class Reference:
     ddq: np.ndarray
 
     def __post_init__(self) -> None:
+        for name in ("t", "q", "dq", "ddq"):       # numbers only: "0.1" or True would convert without a word
+            try:
+                kind = np.asarray(getattr(self, name)).dtype.kind
+            except (ValueError, TypeError) as err:
+                raise InfeasibleReferenceError(f"reference {name} is not a numeric array ({err})") from None
+            if kind not in "iuf":
+                raise InfeasibleReferenceError(f"reference {name} holds {np.asarray(getattr(self, name)).dtype} "
+                                               "entries (strings, booleans, objects); give real numbers")
         t = np.asarray(self.t, float)
         arrs = [np.asarray(a, float) for a in (self.q, self.dq, self.ddq)]
         if t.ndim != 1 or t.size < 2 or any(a.ndim != 2 or a.shape[0] != t.size for a in arrs) or \

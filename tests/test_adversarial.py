@@ -61,6 +61,8 @@ CASES = [
     (["model", "{tmp}/badargs.py:plant"], "PlantDefinitionError", "must be a mapping"),
     (["model", "{tmp}/noname.py:plant"], "PlantDefinitionError", "must be an identifier"),
     (["model", "{tmp}/nolist.py:plant"], "SplitError", "give a list"),
+    (["model", "{tmp}/strparam.py:plant"], "PlantDefinitionError", "parameter 'k' has value '0.2' (str)"),
+    (["model", "{tmp}/boolparam.py:plant"], "PlantDefinitionError", "parameter 'k' has value True (bool)"),
     (["sector", "{tmp}/erf.py:problem"], "UnsupportedOperationError", "erf"),
     (["sector", "{tmp}/kink.py:problem"], "NonSmoothPlantError", "fabs"),
 ]
@@ -94,6 +96,9 @@ def tmp(tmp_path_factory):
     (d / "exits.py").write_text("import sys\ndef plant():\n    sys.exit(0)\n")
     (d / "badargs.py").write_text(PLANT + "def plant():\n    return _p(params=[1, 2])\n")
     (d / "noname.py").write_text(PLANT + "def plant():\n    return _p(name=5)\n")
+    for f, v in (("strparam", '"0.2"'), ("boolparam", "True")):
+        (d / f"{f}.py").write_text(PLANT + "def plant():\n    k = ca.SX.sym('k')\n    return _p(lambda q: k * q[0]**2, "
+                                   f"params={{'k': {v}}})\n")
     (d / "nolist.py").write_text(PLANT + "def plant():\n    return _p(actuated=None)\n")
     (d / "threebox.py").write_text(PLANT + "def problem():\n    return DesignProblem(_p(), Split(['a']), "
                                    "{'e_a': (-0.1, 0, 0.1)})\n")

@@ -256,6 +256,21 @@ def test_non_finite_parameter(bad) -> None:
         plants.cartpole().with_params(l=bad)
 
 
+@pytest.mark.parametrize(("bad", "phrase"), [("9.81", r"'9\.81' \(str\)"), (True, r"True \(bool\)"),
+                                             (np.bool_(False), r"np.False_ \(bool\)"),
+                                             (1 + 0j, r"\(1\+0j\) \(complex\)"),
+                                             (None, r"None \(NoneType\)"),
+                                             (10**400, "an integer of 1329 bits, beyond the double range")],
+                         ids=["str", "bool", "numpy-bool", "complex", "None", "huge-int"])
+def test_a_parameter_that_is_not_a_real_number_is_refused_not_converted(bad, phrase) -> None:
+    """float("9.81") and float(True) would succeed: a string or a boolean is refused by name instead."""
+    with pytest.raises(PlantDefinitionError, match="parameter 'g' has value " + phrase):
+        _lag(g=bad)
+    with pytest.raises(PlantDefinitionError, match="parameter 'l' has value " + phrase):
+        plants.cartpole().with_params(l=bad)
+    assert plants.cartpole().with_params(l=np.float64(0.5), m_p=1).params["m_p"] == 1.0   # numpy reals, ints: fine
+
+
 def test_singular_M22_at_origin() -> None:
     """Coupling m_p l sin(theta) vanishes at theta = 0: theta cannot be commanded through the cart row."""
     q, dq, T, V, p, s = _cartpole_parts()

@@ -97,6 +97,16 @@ def test_an_infeasible_reference_is_refused_with_where_and_how_much(cartpole, mo
         check_reference(tp.inversion, bad)
 
 
+@pytest.mark.parametrize(("t", "phrase"), [(["0", "0.1"], "<U3 entries"), ([False, True], "bool entries"),
+                                           ([0, None], "object entries")], ids=["str", "bool", "None"])
+def test_reference_samples_that_are_not_numbers_are_refused_not_converted(t, phrase):
+    z = np.zeros((2, 2))
+    with pytest.raises(InfeasibleReferenceError, match=f"reference t holds {phrase}"):
+        Reference(t, z, z, z)
+    with pytest.raises(InfeasibleReferenceError, match="reference dq holds bool"):
+        Reference([0.0, 0.1], z, z.astype(bool), z)
+
+
 def test_inconsistent_or_out_of_class_references_are_refused(cartpole, move):
     tp, *_ = cartpole
     dq = move.dq.copy()
