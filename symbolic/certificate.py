@@ -260,15 +260,20 @@ def verify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarr
 
 
 def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,
-            checks: Sequence[LMICheck] | None = None, formulation: Formulation | None = None) -> Certificate:
-    """Check every claim of a solution (X, F) independently of the solver (see the module docstring)."""
+            checks: Sequence[LMICheck] | None = None, formulation: Formulation | None = None,
+            P: np.ndarray | None = None) -> Certificate:
+    """Check every claim of a solution (X, F) independently of the solver (see the module docstring).
+
+    ``P`` is the law's Lyapunov matrix (:func:`~lmict.symbolic.design.lyapunov_matrix`), used for the
+    level of x0; the LMIs, hence every claim, are decided on X in exact arithmetic."""
     m = poly.B[0].shape[1]
     Xs = 0.5 * (X + X.T)
     hw = half_widths_for(poly, spec)
     if checks is None:
         checks = verify(poly, spec, Xs, F, mu, hw, formulation)
-    P = np.linalg.inv(Xs)
-    P = 0.5 * (P + P.T)
+    if P is None:
+        P = np.linalg.inv(Xs)
+        P = 0.5 * (P + P.T)
     hw_all = poly.sector.box.half_widths()
     in_box = all(Fraction(float(Xs[k, k])) <= Fraction(b) ** 2 for k, b in hw_all) and bool(
         np.all(np.linalg.eigvalsh(Xs) > 0))

@@ -17,6 +17,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -273,19 +274,82 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
 
 def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu, mu_text: str, *,
              checks: Sequence[LMICheck] | None = None, solve_time: float = 0.0, n_lmis: int = 0,
-             lmi_sizes: tuple[int, ...] = (), formulation: Formulation | None = None) -> Design:
-    """A :class:`Design` from X and the gains, certified by :func:`~lmict.symbolic.certificate.certify`."""
+             lmi_sizes: tuple[int, ...] = (), formulation: Formulation | None = None,
+             P: np.ndarray | None = None) -> Design:
+    """A :class:`Design` from X and the gains, certified by :func:`~lmict.symbolic.certificate.certify`.
+
+    ``P`` is the Lyapunov matrix the law evaluates (a saved design's, proved by
+    :func:`check_lyapunov_matrix`); None computes it from X (:func:`lyapunov_matrix`).
+    """
     f = formulation or formulation_of(poly, spec)
     Xs = 0.5 * (X + X.T)
     F = tuple(np.asarray(Fj, float) for Fj in F)
     if len(F) != f.r_gains:
         raise DesignSpecError(f"{len(F)} gains for {f.describe()}")
-    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f)
-    P = np.linalg.inv(Xs)
-    P = 0.5 * (P + P.T)
+    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P)
+    P = lyapunov_matrix(Xs) if P is None else P
     sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
     return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
                   n_lmis or len(cert.checks), sizes)
+
+
+#: relative inflations tried for P = (1 + c) fl(X^-1) until {e'Pe <= 1} lies inside {e'X^-1 e <= 1}
+_P_INFLATIONS = (0.0, 2.0**-44, 2.0**-36, 2.0**-28, 2.0**-20)
+
+
+def _inside_certified(P: np.ndarray, X: np.ndarray) -> bool:
+    """Exactly: :math:`P \\succ X^{-1}`, i.e. :math:`[P, I; I, X] \\succ 0` (Schur complement in X > 0)."""
+    from .exactcheck import is_pd_fractions
+
+    n = X.shape[0]
+    S = [[Fraction(float(P[i, j])) for j in range(n)] + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+    S += [[Fraction(int(i == j)) for j in range(n)] + [Fraction(float(X[i, j])) for j in range(n)] for i in range(n)]
+    return is_pd_fractions(S)
+
+
+def lyapunov_matrix(X: np.ndarray) -> np.ndarray:
+    """The matrix P of :math:`V = \\bar e^TP\\bar e` that the law and the C evaluate.
+
+    The LMIs prove the decay of :math:`\\bar e^TX^{-1}\\bar e`; P is the double matrix nearest to
+    :math:`X^{-1}`, exactly symmetric, inflated by the least relative amount that makes
+    :math:`P \\succ X^{-1}` hold in exact arithmetic, so that every state with :math:`\\bar e^TP\\bar e
+    \\le 1` (the law's ellipsoid bit) lies in the certified ellipsoid.
+
+    Raises
+    ------
+    InfeasibleDesignError
+        X is so ill-conditioned that no such P was found.
+    """
+    Pf = np.linalg.inv(X)
+    Pf = 0.5 * (Pf + Pf.T)
+    for c in _P_INFLATIONS:
+        P = Pf * (1.0 + c) if c else Pf
+        P = 0.5 * (P + P.T)
+        if _inside_certified(P, X):
+            return P
+    raise InfeasibleDesignError("X is too ill-conditioned for a double matrix P >= X^-1 to be found (the "
+                                "certified ellipsoid is degenerate); shrink the box or lower alpha")
+
+
+def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray, where: str) -> np.ndarray:
+    """A saved P, accepted when it is exactly symmetric, near :math:`X^{-1}` (relative 1e-6) and
+    :math:`P \\succ X^{-1}` holds in exact arithmetic (the decision: exact, the same on every machine).
+
+    Raises
+    ------
+    DesignSpecError
+        Any of these fails.
+    """
+    if not np.array_equal(P, P.T):
+        raise DesignSpecError(f"{where}: P is not exactly symmetric")
+    with np.errstate(all="ignore"):
+        dev = float(np.max(np.abs(P @ X - np.eye(X.shape[0]))))
+    if not dev <= 1e-6:
+        raise DesignSpecError(f"{where}: P is not the inverse of X (|P X - I| = {dev:.3g}); re-run the design")
+    if not _inside_certified(P, X):
+        raise DesignSpecError(f"{where}: the ellipsoid of P is not inside the certified one (P >= X^-1 fails "
+                              "in exact arithmetic); re-run the design")
+    return P
 
 
 def _relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> bool:

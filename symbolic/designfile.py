@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from .controller import Controller
-from .design import Design, assemble
+from .design import Design, assemble, check_lyapunov_matrix
 from .errors import DesignFileError, LmictError
 from .plant import Plant
 from .polytope import Polytope
@@ -80,6 +80,8 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
     })
     if design.sampled is not None:
         d["sampled"] = design.sampled.to_dict()
+        if d["sampled"].get("gamma") is not None:      # an upper bound, kept with room (see _recheck_sampled)
+            d["sampled"]["gamma"] = _round_up(d["sampled"]["gamma"])
     inv = design.polytope.sector.inversion
     if inv.tracking:            # the box then holds the error box and the reference class (ranges of these)
         d["tracking"] = {"reference_names": list(inv.ref_names)}
@@ -206,6 +208,40 @@ def _polytope(d: Mapping[str, Any], problem: DesignProblem, where: str) -> Polyt
     return tracking_polytope(TrackingProblem(problem, ranges))
 
 
+#: a saved enclosure may be wider than a fresh one by this much (relative): the few ulps by which another
+#: machine's libm, hence the outward-rounded enclosure, may differ
+BOUND_REL_TOL = 1e-9
+
+
+def _with_saved_bounds(d: Mapping[str, Any], poly: Polytope, where: str) -> Polytope:
+    """The polytope on the saved bounds of the nonlinearities, which the law (and the C) then use: the file's
+    numbers, so that rendering reads nothing a machine recomputes.  Each saved interval must contain the
+    fresh rigorous enclosure (so it is rigorous too) and be within :data:`BOUND_REL_TOL` of it."""
+    from dataclasses import replace
+
+    from .polytope import build_polytope
+
+    saved = d["nonlinearities"]
+    fresh = poly.bounds.z
+    if not isinstance(saved, list) or len(saved) != len(fresh):
+        raise DesignFileError(f"{where}: {len(saved) if isinstance(saved, list) else '?'} saved nonlinearities "
+                              f"but the plant's sector model has {len(fresh)}; re-run the design")
+    new = []
+    for s_, b in zip(saved, fresh, strict=True):
+        if not isinstance(s_, Mapping):
+            raise DesignFileError(f"{where}: a nonlinearity entry is not an object")
+        lo, hi = (_matrix(s_.get(k), (), f"{where}: {b.name}.{k}") for k in ("lower", "upper"))
+        lo, hi = float(lo), float(hi)
+        tol = BOUND_REL_TOL * max(1.0, abs(b.lower), abs(b.upper))
+        if not (lo <= b.lower and hi >= b.upper and b.lower - lo <= tol and hi - b.upper <= tol):
+            raise DesignFileError(f"{where}: the saved bounds [{lo!r}, {hi!r}] of {b.name} are not the plant's "
+                                  f"enclosure [{b.lower!r}, {b.upper!r}]; the plant changed. Re-run the design.")
+        new.append(replace(b, lower=lo, upper=hi))
+    if all(b.lower == n.lower and b.upper == n.upper for b, n in zip(fresh, new, strict=True)):
+        return poly
+    return build_polytope(poly.sector, replace(poly.bounds, z=tuple(new)))
+
+
 def _check_vertices(d: Mapping[str, Any], poly: Polytope, where: str) -> None:
     """The saved state order and vertices must be the plant's (else the model changed since)."""
     n2, m, r = poly.A[0].shape[0], poly.B[0].shape[1], poly.r
@@ -302,9 +338,10 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
             if refs != own:
                 raise DesignFileError(f"{where}: the reference symbols {refs} are not this plant's {own}")
         problem = problem_from_dict(d, plant, factorization)
-        poly = _polytope(d, problem, where)
+        poly = _with_saved_bounds(d, _polytope(d, problem, where), where)
         _check_vertices(d, poly, where)
         X, F, mu = _solution(d, poly, problem.spec, where)
+        P = check_lyapunov_matrix(_matrix(d["P"], X.shape, f"{where}: P"), 0.5 * (X + X.T), where)
         text = d.get("mu_derivation", "")
         mu_text = text if isinstance(text, str) else ""
     except DesignFileError:
@@ -313,7 +350,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
-    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000])
+    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P)
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)
     return design
@@ -336,12 +373,33 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
     except (LmictError, ValueError, TypeError) as err:
         raise DesignFileError(f"{where}: the sampled-data claim cannot be re-checked: {type(err).__name__}: "
                               f"{err}") from None
-    if saved.get("certified") is not cert.certified or not (
-            isinstance(saved.get("h_star"), (int, float)) and abs(saved["h_star"] - cert.h_star) <= 1e-9 * cert.h_star):
-        raise DesignFileError(f"{where}: the sampled-data claim (h* = {saved.get('h_star')!r}, certified = "
-                              f"{saved.get('certified')!r}) differs from the re-check (h* = {cert.h_star!r}, certified "
-                              f"= {cert.certified}); the file was edited or the plant changed. Re-run the design.")
-    return replace(design, sampled=cert)
+    hs, gs = saved.get("h_star"), saved.get("gamma")
+    # the saved numbers are what the C quotes; each is re-proved here (the bisection that found h* may end a
+    # bracket apart on another machine, so h* itself is checked, not compared)
+    ok = (saved.get("certified") is cert.certified and _is_real(hs) and 0 <= hs <= 10
+          and abs(hs - cert.h_star) <= 1e-2 * cert.h_star and (hs == 0 or cert.bounds.certifies(float(hs))))
+    if ok and h is not None:
+        ok = _is_real(gs) and cert.gamma is not None and cert.gamma <= gs <= cert.gamma * (1 + 1e-6)
+    if not ok:
+        raise DesignFileError(f"{where}: the sampled-data claim (h* = {hs!r}, gamma = {gs!r}, certified = "
+                              f"{saved.get('certified')!r}) is not what the re-check proves (h* = {cert.h_star!r}, "
+                              f"gamma = {cert.gamma!r}, certified = {cert.certified}); the file was edited or the "
+                              "plant changed. Re-run the design.")
+    return replace(design, sampled=replace(cert, h_star=float(hs), gamma=None if h is None else float(gs)))
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _round_up(v: float, digits: int = 10) -> float:
+    """A float >= v with ``digits`` significant digits (a claim with room for another machine's rounding)."""
+    if not math.isfinite(v) or v == 0:
+        return v
+    r = float(f"{v:.{digits - 1}e}")
+    while r < v:
+        r = math.nextafter(r, math.inf)
+    return r
 
 
 def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
