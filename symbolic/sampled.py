@@ -55,8 +55,10 @@ import itertools
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -112,8 +114,58 @@ class SampledBounds:
         finally:
             flint.ctx.prec = old
 
+    def _gamma_minus_one(self, h: float):
+        r"""A ball (``flint.arb``) containing :math:`\gamma(h) - 1`, computed without forming :math:`\gamma(h)`
+        (which rounds to 1 in double for h below ~1e-16/alpha): :math:`\mathrm{expm1}(-(\alpha - \varepsilon)h)
+        + \varepsilon h + \nu h^2/2 + \beta a\,((\mathrm{expm1}(\kappa h) - \kappa h)/\kappa^2 - h^2/2)` at
+        128 bits, exponents unbounded: about :math:`-\alpha h` for small h with a radius ~2^-128 of it, for
+        every h > 0 a double holds (subnormal ones too)."""
+        import flint
+
+        H = flint.arb(h)
+        k = flint.arb(self.kappa)
+        kh = k * H
+        rest = ((kh.expm1() - kh) / (k * k) - H * H / 2) if self.kappa > 0 else flint.arb(0)
+        ep = flint.arb(self.eps)
+        return (-(flint.arb(self.alpha) - ep) * H).expm1() + ep * H + flint.arb(self.nu) * H * H / 2 \
+            + flint.arb(self.beta) * flint.arb(self.a) * rest
+
+    @staticmethod
+    def _at_128_bits(f: Callable[[], Any]) -> Any:
+        import flint
+
+        old = flint.ctx.prec
+        flint.ctx.prec = 128
+        try:
+            return f()
+        finally:
+            flint.ctx.prec = old
+
+    def gamma_minus_one_upper(self, h: float) -> float:
+        r"""An upper bound of :math:`\gamma(h) - 1` in double (for display: the decision is :meth:`certifies`)."""
+        def upper() -> float:
+            g = self._gamma_minus_one(h)
+            return _up(float(g.mid() + g.rad()))
+
+        return self._at_128_bits(upper)
+
     def certifies(self, h: float) -> bool:
-        return h > 0 and self.gamma_upper(h) < 1.0
+        r""":math:`\gamma(h) < 1`, proved on the ball of :math:`\gamma(h) - 1` (every point of it < 0); never
+        decided on :math:`\gamma(h)` or on a bound rounded to a double."""
+        return h > 0 and bool(self._at_128_bits(lambda: self._gamma_minus_one(h) < 0))
+
+    def decay_lower(self, h: float) -> float | None:
+        r"""A lower bound of the per-sample decay rate :math:`-\ln\gamma(h)/h` (None unless certified)."""
+        if not self.certifies(h):
+            return None
+
+        def rate() -> float:
+            import flint
+
+            r = -self._gamma_minus_one(h).log1p() / flint.arb(h)
+            return float(np.nextafter(float(r.mid() - r.rad()), -np.inf))
+
+        return self._at_128_bits(rate)
 
     def h_star(self) -> float:
         """The largest certified period, to :data:`H_STAR_REL_TOL` (the lower end of the final bracket)."""
@@ -147,9 +199,9 @@ class SampledCertificate:
     @property
     def alpha_h(self) -> float | None:
         """The decay rate per unit time the per-sample contraction gives: :math:`-\\ln\\gamma / h`."""
-        if self.h is None or self.gamma is None or not 0 < self.gamma < 1:
+        if self.h is None or self.gamma is None or not self.certified:
             return None
-        return -math.log(self.gamma) / self.h
+        return self.bounds.decay_lower(self.h)          # from gamma - 1: right where gamma rounds to 1
 
     def to_dict(self) -> dict:
         return {"sample_period": self.h, "gamma": self.gamma, "certified": self.certified, "h_star": self.h_star,
@@ -158,6 +210,15 @@ class SampledCertificate:
                           "the closed loop over the box around the ellipsoid, their product in the metric of P "
                           "(ball arithmetic, exact norm checks), Gronwall for the remainder",
                 "assumes": "torque applied at the sampling instant; the law evaluated exactly"}
+
+    def _contraction(self) -> str:
+        """gamma(h)^2 as printed: 6 decimals, or exp(-2 (decay) h) when it would print as 1.000000."""
+        if self.gamma is None or self.h is None:
+            return "?"
+        if self.gamma ** 2 < 1 - 1e-6:
+            return f"{self.gamma ** 2:.6f}"
+        rate = self.alpha_h            # gamma <= exp(-rate h): gamma^2 <= exp(-2 rate h)
+        return "?" if rate is None else f"exp(-{2 * rate:.6g} h)"
 
     def __str__(self) -> str:
         b = self.bounds
@@ -168,7 +229,7 @@ class SampledCertificate:
         if self.h is not None:
             if self.certified:
                 out.append(f"  at h = {self.h * 1e3:.4g} ms: CERTIFIED. V(t) <= V(t_k) between samples (the "
-                           f"ellipsoid is invariant), V(t_k+1) <= {self.gamma ** 2:.6f} V(t_k) (decay "
+                           f"ellipsoid is invariant), V(t_k+1) <= {self._contraction()} V(t_k) (decay "
                            f"{self.alpha_h:.4g} 1/s against alpha = {b.alpha:g}), |tau| <= tau_max and the output "
                            "bounds as in continuous time")
             else:
@@ -427,4 +488,4 @@ def certify_sampled(ctrl: Controller, h: float | None = None, bounds: SampledBou
     if h is None:
         return SampledCertificate(None, None, hs > 0, hs, sb)
     g = sb.gamma_upper(h)
-    return SampledCertificate(float(h), g, g < 1.0, hs, sb)
+    return SampledCertificate(float(h), g, sb.certifies(float(h)), hs, sb)

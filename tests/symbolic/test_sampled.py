@@ -60,6 +60,27 @@ def test_small_periods_agree_with_the_continuous_certificate(cert):
         assert -math.log(g) / h == pytest.approx(b.alpha, rel=2e-3)
 
 
+@pytest.mark.parametrize("h", [1e-15, 1e-20, 1e-100, 1e-300, 5e-324])
+def test_tiny_periods_are_decided_on_gamma_minus_one_not_on_gamma_rounded(cartpole_certified, cert, h):
+    """gamma(h) = 1 - alpha h + O(h^2) rounds to 1 in double below h ~ 1e-16: the decision is the sign of a
+    ball of gamma(h) - 1 (expm1, 128 bits), so every h <= h* is certified, the decrement and the decay
+    rate proved from it."""
+    b = cert.bounds
+    assert b.certifies(h)
+    d = b.gamma_minus_one_upper(h)
+    assert d <= -b.alpha * h * (1 - 1e-6) or (h < 1e-307 and d <= 0)   # ~ -alpha h, to the double it rounds to
+    c = certify_sampled(cartpole_certified, h, cert.bounds)
+    assert c.certified and c.gamma >= 1 - 2 * b.alpha * h               # gamma itself: an upper bound, kept
+    assert c.alpha_h == pytest.approx(b.alpha, rel=1e-6) and c.alpha_h <= b.alpha
+    assert "CERTIFIED" in str(c) and "NOT" not in str(c)
+
+
+def test_a_tiny_period_on_the_command_line_is_certified(capsys):
+    assert main(["design", "cartpole", "--sample-period", "1e-20"]) == 0
+    out = capsys.readouterr().out
+    assert "at h = 1e-17 ms: CERTIFIED" in out and "exp(-2 h)" in out
+
+
 def test_h_star_is_the_edge_of_the_certificate(cert):
     b = cert.bounds
     assert cert.h_star >= 1e-3, "the paper's cart-pole at 1 kHz"
