@@ -448,3 +448,50 @@ def _only_through_difference(prog: Program, j: int, k: int, diff: dict[int, int]
         return False
     uses = prog.uses()
     return all(_difference_column(prog, u, diff) == j for u in uses[idx[j]] + uses[idx[k]])
+
+
+#: significant digits of a saved rounding claim: the bound rounded up to these, so that the re-check on another
+#: machine (whose libm may move an outward-rounded enclosure by a few ulps) proves the same saved number
+CLAIM_DIGITS = 3
+
+
+def round_up_claim(v: float, digits: int = CLAIM_DIGITS) -> float:
+    """The smallest float with ``digits`` significant digits that is >= v * (1 + 1e-3) (0 stays 0)."""
+    if not math.isfinite(v) or v <= 0:
+        return v
+    w = float(_up(v * (1 + 1e-3)))
+    e = math.floor(math.log10(w)) - (digits - 1)
+    r = math.ceil(Fraction(w) / Fraction(10) ** e) * Fraction(10) ** e
+    f = float(r)
+    return f if Fraction(f) >= Fraction(w) else math.nextafter(f, math.inf)
+
+
+def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_boxes: int = MAX_BOXES,
+                           differences: dict[int, int] | None = None, region: str = "the box") -> dict:
+    """A proved bound on |tau_C - tau_exact| (per actuator) and |V_C - V_exact| over the box for the
+    double-precision law: ``prog`` evaluated as its C evaluates it (every + - * / rounded, lmict's sin and
+    cos with their proved error) against the same program in real arithmetic with its double constants.
+
+    Returns ``{"tau": [bound], "V": bound, "boxes": K, "method": text}`` with the bounds rounded up to
+    :data:`CLAIM_DIGITS` significant digits (:func:`round_up_claim`); ``tau`` and ``V`` are None when a
+    value of the law could not be enclosed.  The same arguments as :func:`single_precision_bound`.
+    """
+    lo, hi = _state_bounds(ctrl, lo, hi)
+    diff = {int(j): int(k) for j, k in (differences or {}).items()}
+    exclusive = frozenset(j for j, k in diff.items() if _only_through_difference(prog, j, k, diff))
+    for j in exclusive:
+        lo[diff[j]] = hi[diff[j]] = 0.0
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return {"tau": None, "V": None, "boxes": 0, "method": f"not bounded: {region} is unbounded"}
+    L, H = _grid(prog, lo, hi, max_boxes, diff)
+    outs = [*prog.outputs["tau"], prog.outputs["V"][0]]
+    with np.errstate(all="ignore"):
+        Ed, _ = _sided(prog, "double", L, H, prog, diff, exclusive, outs)
+    tau = [round_up_claim(float(_up(np.max(Ed[i])))) for i in prog.outputs["tau"]]
+    Vb = round_up_claim(float(_up(np.max(Ed[prog.outputs["V"][0]]))))
+    ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)
+    return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]),
+            "method": f"rigorous running error analysis of the double-precision C in interval arithmetic over "
+                      f"{L.shape[0]} sub-boxes of {region}, against the law in real arithmetic with the same "
+                      "constants (lmict.codegen.precision)" if ok else
+                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}

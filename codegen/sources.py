@@ -252,19 +252,6 @@ def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0
     return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
 
-def double_agreement(ctrl, prog: Program, n: int = 20_000, seed: int = 0) -> dict:
-    """The largest |tau_C - tau_Python| / max(1, |tau|) at ``n`` states of the box (fixed seed), the C
-    being replayed operation by operation in numpy (the compiled C equals the replay bit for bit: tests)."""
-    from .bench import box_states
-
-    X = box_states(ctrl, n, seed=seed)
-    with np.errstate(all="ignore"):
-        t_c = prog.evaluate(X, "double")["tau"]
-    ref = ctrl.evaluate(X)
-    rel = np.abs(t_c - ref["tau"]) / np.maximum(1.0, np.abs(ref["tau"]))
-    return {"python_rel": float(rel.max()), "measured_n": n}
-
-
 def status_type_for(ellipsoid_bit: int) -> tuple[str, int]:
     """The C status type (and its size) that holds bits up to ``ellipsoid_bit``."""
     for top, ctype, size in STATUS_TYPES:
@@ -333,7 +320,9 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
             precision_bound = single_precision_report(ctrl, prog)
         prog = single_program(prog)
     elif precision_bound is None:
-        precision_bound = double_agreement(ctrl, prog)
+        from .precision import double_precision_bound
+
+        precision_bound = double_precision_bound(prog, ctrl)
     body = emit_c(prog, prefix, precision)
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w")
                                   for j in range(len(body.outputs[nm]))))

@@ -8,8 +8,10 @@ CasADi and lmict versions, whatever the LMI solver would return there.  With an 
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..symbolic.controller import Controller
@@ -23,17 +25,60 @@ from ..symbolic.designfile import (
 from ..symbolic.errors import CodegenError
 from ..symbolic.output import OutputDir
 from ..symbolic.plant import Plant
-from .sources import make_spec, render, write_tree
+from .sources import law_program, make_spec, render, write_tree
 
 log = logging.getLogger(__name__)
 
 EMBEDDED_FILE = "embedded.json"
 
 
+ROUNDING_KEY = "rounding"
+
+
 def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_ref: str | None = None) -> str:
     """The canonical design JSON that ``generate`` writes and whose sha256 the C quotes (``verify --c``
-    prints the same hash); it carries the sampled-data certificate (h*) of a certified design."""
-    return canonical_json(design_to_dict(with_sample_period(ctrl).design, plant_ref, factorization_ref))
+    prints the same hash); it carries the sampled-data certificate (h*) of a certified design and the proved
+    bound on the rounding of the double-precision C (``rounding.double``, :func:`double_rounding`)."""
+    ctrl = with_sample_period(ctrl)
+    d = design_to_dict(ctrl.design, plant_ref, factorization_ref)
+    d[ROUNDING_KEY] = {"double": double_rounding(ctrl)}
+    return canonical_json(d)
+
+
+def double_rounding(ctrl: Controller) -> dict:
+    """The proved bound on |tau_C - tau_exact| and |V_C - V_exact| of the double-precision C over the box
+    (:func:`lmict.codegen.precision.double_precision_bound`, claims rounded up to 3 digits)."""
+    from .precision import double_precision_bound
+
+    return double_precision_bound(law_program(ctrl), ctrl)
+
+
+def saved_rounding(d: dict, ctrl: Controller, where: str) -> dict:
+    """The saved rounding claim of a design file, re-proved: the fresh bound must not exceed it (then the saved
+    numbers, which the C quotes, are proved too).  A file without one gets the fresh bound."""
+    fresh = double_rounding(ctrl)
+    saved = d.get(ROUNDING_KEY)
+    if saved is None:
+        return fresh
+    s = saved.get("double") if isinstance(saved, dict) else None
+    ok = isinstance(s, dict) and isinstance(s.get("method"), str) and s.get("boxes") == fresh["boxes"]
+    if ok and fresh["tau"] is None:
+        ok = s.get("tau") is None and s.get("V") is None
+    elif ok:
+        st, sv = s.get("tau"), s.get("V")
+        ok = (isinstance(st, list) and len(st) == len(fresh["tau"]) and _real(sv) and sv >= fresh["V"]
+              and all(_real(a) and a >= b for a, b in zip(st, fresh["tau"], strict=True)))
+    if not ok:
+        raise CodegenError(f"{where}: the saved rounding bound {saved!r} is not what lmict proves for this law "
+                           f"({fresh!r}); the file was edited or lmict changed. Re-run lmict generate.")
+    return {"tau": None if s["tau"] is None else [float(v) for v in s["tau"]],
+            "V": None if s["V"] is None else float(s["V"]), "boxes": int(s["boxes"]), "method": s["method"]}
+
+
+def _real(v) -> bool:
+    import math
+
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
 
 
 def with_sample_period(ctrl: Controller) -> Controller:
@@ -54,17 +99,36 @@ def with_sample_period(ctrl: Controller) -> Controller:
         return ctrl
 
 
+def saved_design_text(design_json: str, ctrl: Controller) -> str:
+    """The text ``generate --design FILE`` writes: the saved file's own numbers (canonical JSON of the parsed
+    file, nothing recomputed), completed where it lacks the sampled-data claim or the rounding bound.  So
+    regenerating from a saved design gives the same bytes on any machine."""
+    d = parse_design_text(design_json)
+    if "sampled" not in d and not (ctrl.design.polytope.sector.inversion.tracking):
+        withh = with_sample_period(ctrl)
+        if withh.design.sampled is not None:
+            d["sampled"] = design_to_dict(withh.design)["sampled"]
+    if ROUNDING_KEY not in d:
+        d[ROUNDING_KEY] = {"double": double_rounding(ctrl)}
+    return canonical_json(d)
+
+
 def generate_tree(ctrl: Controller, out_dir: str | Path, plant_ref: str | None = None,
                   precision: str = "double", factorization=None, *, factorization_ref: str | None = None,
-                  embedded: bool = False) -> list[Path]:
+                  embedded: bool = False, design_json: str | None = None) -> list[Path]:
     """Write ``design.json`` then the files rendered from that very JSON; return the paths.
 
+    ``design_json`` is the text of the saved design ``ctrl`` was loaded from (``generate --design``): its
+    numbers are kept (:func:`saved_design_text`) instead of a fresh dump of the re-certified design.
     ``embedded=True`` first runs the embedded benchmark of the code (both Cortex-M targets, this
     precision), writes it to ``embedded.json`` and quotes its worst case in the header.
     """
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
-    ctrl = with_sample_period(ctrl)
-    text = design_text(ctrl, plant_ref, factorization_ref)
+    if design_json is not None:
+        text = saved_design_text(design_json, ctrl)
+    else:
+        ctrl = with_sample_period(ctrl)
+        text = design_text(ctrl, plant_ref, factorization_ref)
     embedded_text = None
     if embedded:
         from .embedded import run_embedded, save_text
@@ -76,17 +140,32 @@ def generate_tree(ctrl: Controller, out_dir: str | Path, plant_ref: str | None =
     return regenerate(text, out, ctrl.plant, precision, factorization, embedded_text)
 
 
-def regenerate(design_json: str, out_dir: str | Path, plant: Plant, precision: str = "double",
-               factorization=None, embedded_json: str | None = None) -> list[Path]:
-    """Render the tree for a saved design text (and its embedded benchmark, if any): the check that
-    ``generated/`` is up to date."""
+@dataclass(frozen=True, eq=False)
+class SavedDesign:
+    """A design file re-checked for rendering: its text, the parsed file, the controller rebuilt on the file's
+    numbers (P, the bounds of z, the sampled-data claim) and the re-proved rounding claim."""
+
+    text: str
+    data: dict
+    ctrl: Controller
+    rounding: dict | None
+
+
+def load_saved(design_json: str, plant: Plant, precision: str = "double", factorization=None) -> SavedDesign:
+    """Every re-check of a saved design (this step may use any arithmetic: it decides, it does not render)."""
+    d = parse_design_text(design_json)
+    ctrl = load_controller(d, plant, factorization)
+    bound = saved_rounding(d, ctrl, "design.json") if precision == "double" else None
+    return SavedDesign(design_json, d, ctrl, bound)
+
+
+def render_saved(saved: SavedDesign, precision: str = "double", embedded_json: str | None = None) -> dict[str, str]:
+    """The files of a re-checked design: a function of the file's text (its numbers, and what CasADi and
+    lmict's exact arithmetic make of them), no floating-point linear algebra."""
     from .embedded import header_timing
 
-    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
-    ctrl = load_controller(parse_design_text(design_json), plant, factorization)
-    sha = design_hash_of_text(design_json)
     timing = None
-    files = {"design.json": design_json}
+    files = {"design.json": saved.text}
     if embedded_json is not None:
         try:
             res = json.loads(embedded_json)
@@ -94,13 +173,21 @@ def regenerate(design_json: str, out_dir: str | Path, plant: Plant, precision: s
         except (ValueError, KeyError, TypeError) as exc:
             raise CodegenError(f"{EMBEDDED_FILE} is not an lmict embedded benchmark ({exc})") from None
         files[EMBEDDED_FILE] = embedded_json
-    spec = make_spec(ctrl, precision, sha256=sha, timing=timing)
+    spec = make_spec(saved.ctrl, precision, sha256=design_hash_of_text(saved.text), timing=timing,
+                     precision_bound=saved.rounding)
     rendered = render(spec)
     if timing is not None and timing.get("c_sha256") is not None and f"{spec.name}.c" in rendered:
-        import hashlib
-
         if hashlib.sha256(rendered[f"{spec.name}.c"].encode()).hexdigest() != timing["c_sha256"]:
             raise CodegenError(f"{EMBEDDED_FILE} measured other code than {spec.name}.c (source hash differs); "
                                "re-run the embedded benchmark (lmict generate --embedded)")
     files.update(rendered)
+    return files
+
+
+def regenerate(design_json: str, out_dir: str | Path, plant: Plant, precision: str = "double",
+               factorization=None, embedded_json: str | None = None) -> list[Path]:
+    """Render the tree for a saved design text (and its embedded benchmark, if any): the check that
+    ``generated/`` is up to date."""
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
+    files = render_saved(load_saved(design_json, plant, precision, factorization), precision, embedded_json)
     return write_tree(files, out)

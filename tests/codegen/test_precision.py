@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+import pytest
+
+from lmict.symbolic import plants
 
 from lmict.codegen.kernel import Program, Value
 from lmict.codegen.precision import _analyse, single_precision_bound, thresholds
@@ -46,3 +51,78 @@ def test_a_switch_on_a_rounded_difference_is_split_into_its_sides():
     ef = (Y[:, 1] - Y[:, 0]).astype(np.float32)
     same = (np.abs(ef) < np.float32(1e-4)) == (np.abs(dd) < 1e-4)
     assert np.max(np.abs(tf - td)[same]) <= out["tau"][0]
+
+
+def _mp_replay(prog: Program, x: list[float]) -> dict[str, list]:
+    """The program in 60-digit arithmetic with the true sin and cos (mpmath): the exact law that the double
+    bound is stated against, evaluated by nothing the C or lmict's analysis shares."""
+    import mpmath as mp
+
+    mp.mp.dps = 60
+    vals: list = []
+    for v in prog.values:
+        a = [vals[j] for j in v.args]
+        op = v.op
+        if op == "const":
+            r = mp.mpf(v.const)
+        elif op == "input":
+            r = mp.mpf(x[int(v.const)])
+        elif op in ("add", "sub", "mul", "div"):
+            r = {"add": lambda p, q: p + q, "sub": lambda p, q: p - q, "mul": lambda p, q: p * q,
+                 "div": lambda p, q: p / q}[op](a[0], a[1])
+        elif op in ("neg", "abs", "sq", "twice", "inv", "copy", "sin", "cos", "sqrt", "clamp01"):
+            r = {"neg": lambda p: -p, "abs": abs, "sq": lambda p: p * p, "twice": lambda p: p + p,
+                 "inv": lambda p: 1 / p, "copy": lambda p: p, "sin": mp.sin, "cos": mp.cos, "sqrt": mp.sqrt,
+                 "clamp01": lambda p: min(max(p, mp.mpf(0)), mp.mpf(1))}[op](a[0])
+        elif op == "lt":
+            r = bool(a[0] < a[1])
+        elif op == "ne":
+            r = bool(a[0] != a[1])
+        elif op == "not":
+            r = not a[0]
+        elif op in ("and", "or"):
+            r = (a[0] and a[1]) if op == "and" else (a[0] or a[1])
+        elif op == "select":
+            r = a[1] if a[0] else a[2]
+        elif op == "tomask":
+            r = bool(a[0] != 0)
+        elif op == "toreal":
+            r = mp.mpf(1) if a[0] else mp.mpf(0)
+        else:
+            raise AssertionError(f"no replay of {op}")
+        vals.append(r)
+    return {nm: [vals[j] for j in idx] for nm, idx in prog.outputs.items()}
+
+
+@pytest.mark.parametrize("name", sorted(plants.LIBRARY))
+def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controllers):
+    """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
+    (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
+    from lmict.codegen.bench import box_states
+    from lmict.codegen.precision import double_precision_bound
+    from lmict.codegen.sources import law_program
+
+    ctrl = library_controllers[name]
+    prog = law_program(ctrl)
+    b = double_precision_bound(prog, ctrl)
+    assert b["tau"] is not None and all(0 < t < 1e-6 for t in b["tau"]), b
+    X = box_states(ctrl, 40, seed=int.from_bytes(os.urandom(4), "little"))
+    got = prog.evaluate(X, "double")
+    for k, x in enumerate(X):
+        ex = _mp_replay(prog, [float(v) for v in x])
+        for j, t in enumerate(ex["tau"]):
+            assert abs(float(got["tau"][k, j]) - float(t)) <= b["tau"][j], (name, x)
+        assert abs(float(got["V"][k, 0]) - float(ex["V"][0])) <= b["V"]
+
+
+@pytest.mark.needs_cc
+def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
+    """The replay that the bound is checked on is what the compiled C returns (so the bound covers the C)."""
+    from lmict.codegen.bench import box_states
+    from lmict.codegen.sources import law_program
+
+    X = box_states(ctrl, 2000, seed=3)
+    tau_c, status = lib.control_batch(X)
+    tau_p = law_program(ctrl).evaluate(X, "double")["tau"]
+    assert np.all(np.asarray(status) >= 0)
+    assert np.array_equal(np.asarray(tau_c).reshape(tau_p.shape), tau_p)

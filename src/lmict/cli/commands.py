@@ -12,7 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from ..symbolic.controller import Controller
-from ..symbolic.designfile import canonical_json, design_to_dict, jsonable, load_controller, sector_to_dict
+from ..symbolic.designfile import (
+    canonical_json,
+    design_to_dict,
+    jsonable,
+    load_controller,
+    read_design_text,
+    sector_to_dict,
+)
 from ..symbolic.errors import CommandLineError, UncertifiedDesignError
 from ..symbolic.inversion import partial_inversion
 from ..symbolic.output import OutputDir, check_output_file, write_file
@@ -288,8 +295,9 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"lmict: warning: generating the UNCERTIFIED design of {ctrl.plant.name!r}; the files claim no "
               "guarantee", file=sys.stderr)
     fact = problem.factorization if callable(problem.factorization) else None
+    saved = read_design_text(args.design)[1] if getattr(args, "design", None) else None
     for p in generate_tree(ctrl, out, args.plant, precision=args.precision, factorization=fact,
-                           factorization_ref=problem.factorization_ref, embedded=args.embedded):
+                           factorization_ref=problem.factorization_ref, embedded=args.embedded, design_json=saved):
         print(f"wrote {p}")
     return 0
 

@@ -1,0 +1,125 @@
+"""Rendering a saved design is a function of the file's text (issue 22): the numbers the C quotes are the
+file's, re-proved on load, and no floating-point linear algebra runs while rendering, so the committed
+generated/ is reproduced byte for byte on any machine."""
+
+from __future__ import annotations
+
+import json
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lmict.codegen.tree import EMBEDDED_FILE, load_saved, render_saved
+from lmict.symbolic import plants
+from lmict.symbolic.designfile import load_design
+from lmict.symbolic.errors import CodegenError, DesignFileError
+from lmict.symbolic.exactcheck import is_pd_fractions
+
+GENERATED = Path(__file__).resolve().parents[2] / "generated" / "cartpole"
+LINALG = ("inv", "solve", "eigvalsh", "eigh", "eig", "eigvals", "cholesky", "norm", "det", "slogdet", "svd",
+          "lstsq", "pinv", "qr", "matrix_power", "cond", "matrix_rank")
+
+
+def _committed() -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in GENERATED.iterdir() if p.is_file() and not p.name.startswith(".")}
+
+
+def test_render_needs_no_linear_algebra_and_gives_the_committed_bytes(monkeypatch):
+    committed = _committed()
+    emb = committed.get(EMBEDDED_FILE)
+    saved = load_saved(committed["design.json"].decode(), plants.cartpole())   # the re-checks: any arithmetic
+
+    def refuse(*_a, **_k):
+        raise RuntimeError("numpy.linalg called while rendering")
+
+    import scipy.linalg
+
+    for name in LINALG:
+        monkeypatch.setattr(np.linalg, name, refuse)
+        if hasattr(scipy.linalg, name):
+            monkeypatch.setattr(scipy.linalg, name, refuse)
+    with pytest.raises(RuntimeError):
+        np.linalg.inv(np.eye(2))                                                    # the patch is in force
+    files = render_saved(saved, "double", None if emb is None else emb.decode())
+    assert set(files) == set(committed)
+    for name, text in files.items():
+        assert text.encode() == committed[name], f"generated/cartpole/{name} differs when rendered without linalg"
+
+
+def test_the_c_quotes_the_files_numbers():
+    """P, the bounds of z and h* in the header are the saved numbers, digit for digit."""
+    d = json.loads((GENERATED / "design.json").read_text())
+    h = (GENERATED / "cartpole.h").read_text()
+    c = (GENERATED / "cartpole.c").read_text()
+    for row in d["P"]:
+        assert "{" + ", ".join(repr(v) for v in row) + "}" in h
+    for z in d["nonlinearities"]:
+        for k in ("lower", "upper"):
+            assert repr(z[k]) in h + c, (z["name"], k)
+    assert f"#define CARTPOLE_MAX_SAMPLE_PERIOD {d['sampled']['h_star']!r}" in h
+    tau = d["rounding"]["double"]["tau"][0]
+    assert f"|tau[0] - tau_exact[0]| <= {tau:.3g}" in h
+
+
+def test_saved_p_contains_its_ellipsoid_in_the_certified_one():
+    """{e'Pe <= 1} lies inside {e'X^-1 e <= 1}: [P, I; I, X] > 0 in exact arithmetic."""
+    d = json.loads((GENERATED / "design.json").read_text())
+    P, X = np.array(d["P"]), np.array(d["X"])
+    n = len(P)
+    S = [[Fraction(float(P[i][j])) for j in range(n)] + [Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+    S += [[Fraction(int(i == j)) for j in range(n)] + [Fraction(float(X[i][j])) for j in range(n)] for i in range(n)]
+    assert is_pd_fractions(S)
+    assert np.array_equal(P, P.T)
+
+
+def _edited(tmp_path: Path, edit) -> Path:
+    d = json.loads((GENERATED / "design.json").read_text())
+    edit(d)
+    p = tmp_path / "d.json"
+    p.write_text(json.dumps(d))
+    return p
+
+
+@pytest.mark.parametrize("what, edit, message", [
+    ("P shrunk", lambda d: d.update(P=(np.array(d["P"]) * (1 - 1e-9)).tolist()), "not inside the certified"),
+    ("P asymmetric", lambda d: d["P"][0].__setitem__(1, d["P"][0][1] * (1 + 1e-12)), "not exactly symmetric"),
+    ("P not X^-1", lambda d: d.update(P=(np.array(d["P"]) * 2).tolist()), "not the inverse of X"),
+    ("z bound narrowed", lambda d: d["nonlinearities"][0].update(upper=d["nonlinearities"][0]["upper"] * (1 - 1e-6)),
+     "not the plant's enclosure"),
+    ("h* enlarged", lambda d: d["sampled"].update(h_star=d["sampled"]["h_star"] * 1.5), "sampled-data claim"),
+])
+def test_a_saved_claim_that_is_not_proved_is_refused(tmp_path, what, edit, message):
+    with pytest.raises(DesignFileError, match=message):
+        load_design(_edited(tmp_path, edit), plants.cartpole())
+
+
+def test_an_edited_rounding_claim_is_refused(tmp_path):
+    text = (GENERATED / "design.json").read_text()
+    d = json.loads(text)
+    d["rounding"]["double"]["tau"] = [d["rounding"]["double"]["tau"][0] / 10]
+    with pytest.raises(CodegenError, match="rounding bound"):
+        load_saved(json.dumps(d), plants.cartpole())
+
+
+def test_constraints_pin_every_dependency():
+    """The Makefile installs with constraints.txt; it pins each dependency of pyproject.toml exactly."""
+    import tomllib
+
+    root = GENERATED.parents[1]
+    pins = {}
+    for line in (root / "constraints.txt").read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if line:
+            name, _, version = line.partition("==")
+            assert version, f"constraints.txt: {line!r} is not an exact pin"
+            pins[name.lower().replace("_", "-")] = version
+    meta = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    deps = list(meta["dependencies"]) + [d for ds in meta["optional-dependencies"].values() for d in ds]
+    import re
+
+    for dep in deps:
+        name = re.split(r"[<>=!~\[ ;]", dep, maxsplit=1)[0].lower().replace("_", "-")
+        assert name in pins, f"{name} is not pinned in constraints.txt"
+    assert "-c constraints.txt" in (root / "Makefile").read_text()
