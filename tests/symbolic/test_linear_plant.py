@@ -182,3 +182,39 @@ def test_the_command_line_designs_samples_and_tracks_it(tmp_path, capsys):
     capsys.readouterr()
     res = json.loads(j.read_text())
     assert res["certified"] and res["monte_carlo"]["n"] == 6 and res["monte_carlo"]["violations"] == 0
+
+
+FACTORIZATION = '''
+import casadi as ca
+from lmict import UserFactorization
+
+
+def linear(inv) -> UserFactorization:
+    """No nonlinearity: A, B constant (the hand-derived error dynamics of tests/linear_plant.py)."""
+    g, l = inv.plant.params["g"], inv.plant.params["l"]
+    A = ca.SX.zeros(4, 4)
+    A[0, 2] = A[1, 3] = 1
+    A[3, 0] = g
+    B = ca.SX.zeros(4, 1)
+    B[2, 0] = 1
+    B[3, 0] = -l
+    return UserFactorization((), ca.SX.sym("z", 0), A, B)
+
+
+def wrong(inv) -> UserFactorization:
+    f = linear(inv)
+    A = ca.SX(f.A_of_z)
+    A[3, 0] = 0                                   # gravity left out
+    return UserFactorization((), f.zsym, A, f.B_of_z)
+'''
+
+
+def test_a_user_factorization_without_nonlinearity_certifies_and_a_wrong_one_is_refused(tmp_path, capsys):
+    f = tmp_path / "lin_fac.py"
+    f.write_text(FACTORIZATION)
+    assert main(["design", REF, "--factorization", f"{f}:linear"]) == 0
+    out = capsys.readouterr().out
+    assert "r = 1 vertices" in out and "CERTIFIED: True" in out
+    assert main(["design", REF, "--factorization", f"{f}:wrong"]) == 2
+    err = capsys.readouterr().err
+    assert "FactorizationError" in err and "A[3,0]" in err and len(err.strip().splitlines()) == 1
