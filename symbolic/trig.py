@@ -6,8 +6,9 @@ gives inertia entries such as :math:`\\tfrac1{12} + \\tfrac14\\sin^2 q + \\tfrac
 :math:`\\cos q_2`.  Bounding the former is slower and looser, and the sector model has more
 nonlinearities.  :func:`normalize` rewrites an expression exactly:
 
-1. angle sums are expanded (``expand_trig``), tan becomes sin/cos, so every trigonometric factor is a
-   sine or cosine of one coordinate;
+1. angle sums and double angles are expanded, tan becomes sin/cos, so every trigonometric factor is a
+   sine or cosine of one coordinate or of a multiple k q with |k| > 2 (kept whole: its expansion, a
+   polynomial of degree |k| with coefficients up to 2^|k|, would cancel catastrophically when evaluated);
 2. the polynomial in those factors (and the other symbols) is reduced modulo
    :math:`\\sin^2 q_k + \\cos^2 q_k - 1` (a Groebner basis, so the remainder is unique);
 3. the result goes back to CasADi with every rational coefficient kept exact: a coefficient p/q with q
@@ -36,9 +37,46 @@ def _expand(e: sp.Expr) -> sp.Expr:
     return sp.expand(e, power_exp=False, power_base=False, log=False)
 
 
+#: integer multiples k q with 2 <= |k| <= MAX_MULTIPLE are expanded (sin 2q = 2 sin q cos q); larger ones stay
+#: atoms: the expansion of sin(k q) is a polynomial of degree |k| in sin q, cos q whose coefficients (up to
+#: ~2^|k|) cancel catastrophically in floating point (cos 60q: coefficients near 1e23 for a value <= 1)
+MAX_MULTIPLE = 2
+
+
+def _sin_cos_of(arg: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
+    """(sin arg, cos arg) with the angle sums and the small multiples of ``arg`` expanded."""
+    terms = sp.Add.make_args(sp.expand(arg))
+    if len(terms) > 1:
+        s1, c1 = _sin_cos_of(terms[0])
+        s2, c2 = _sin_cos_of(sp.Add(*terms[1:]))
+        return s1 * c2 + c1 * s2, c1 * c2 - s1 * s2
+    t = terms[0]
+    k, rest = t.as_coeff_Mul()
+    if k.is_Integer and k < 0:
+        s, c = _sin_cos_of(-t)
+        return -s, c
+    if k.is_Integer and 2 <= k <= MAX_MULTIPLE and rest != 1:
+        s, c = _sin_cos_of((k - 1) * rest)
+        s1, c1 = _sin_cos_of(rest)
+        return s * c1 + c * s1, c * c1 - s * s1
+    return sp.sin(t), sp.cos(t)
+
+
+def _expand_angles(e: sp.Expr) -> sp.Expr:
+    """Every sine and cosine of ``e`` written in sines and cosines of single angles (:func:`_sin_cos_of`):
+    sympy's expand_trig without the expansion of large multiples."""
+    if isinstance(e, (sp.sin, sp.cos)):
+        s, c = _sin_cos_of(_expand_angles(e.args[0]))
+        return s if isinstance(e, sp.sin) else c
+    if e.args:
+        return e.func(*[_expand_angles(a) for a in e.args])
+    return e
+
+
 def _reduce_trig(p: sp.Expr) -> sp.Expr:
-    """expand_trig, then the remainder modulo sin^2 + cos^2 - 1 of every angle (p a polynomial in them)."""
-    e = _expand(sp.expand_trig(p.replace(sp.tan, lambda t: sp.sin(t) / sp.cos(t))))
+    """Angles expanded (:func:`_expand_angles`), then the remainder modulo sin^2 + cos^2 - 1 of every angle
+    (p a polynomial in them)."""
+    e = _expand(_expand_angles(p.replace(sp.tan, lambda t: sp.sin(t) / sp.cos(t))))
     args = sorted({f.args[0] for f in e.atoms(sp.sin, sp.cos)}, key=sp.default_sort_key)
     if not args:
         return e

@@ -61,3 +61,25 @@ def test_random_trig_polynomials_keep_their_values(terms) -> None:
     pts = _pts(200)
     ref = _values(e, pts)
     assert np.max(np.abs(_values(normalize(e), pts) - ref)) <= 1e-11 * max(1.0, float(np.max(np.abs(ref))))
+
+
+def test_large_multiples_stay_whole_so_the_form_evaluates_as_accurately_as_the_users() -> None:
+    """cos(60 q) is not expanded into a degree-60 polynomial (coefficients ~1e23 that cancel in double, issue 22):
+    the normalized form stays within a few ulps of the user's form, evaluated in double, and keeps sin(60 q)."""
+    for expr in (1e-3 * (1 - ca.cos(60 * Q[0])), ca.sin(7 * Q[1]) * ca.cos(Q[0] + 5 * Q[2]),
+                 ca.sin(-9 * Q[0]) ** 2 + ca.cos(9 * Q[0]) ** 2):
+        out = normalize(expr)
+        assert "cos(s0)^" not in str(out) and "^58" not in str(out)
+        pts = _pts()
+        a, b = _values(expr, pts), _values(out, pts)
+        assert np.max(np.abs(a - b)) <= 1e-14 * max(1.0, float(np.max(np.abs(a))))
+    assert str(normalize(ca.sin(-9 * Q[0]) ** 2 + ca.cos(9 * Q[0]) ** 2)) == "1"
+    assert "sin((60*q_0))" in str(normalize(ca.gradient(1e-3 * (1 - ca.cos(60 * Q[0])), Q))).replace(" ", "")
+
+
+def test_sums_and_double_angles_are_still_expanded() -> None:
+    e = normalize(ca.sin(Q[0] + 2 * Q[1]) - ca.sin(Q[0]) * ca.cos(2 * Q[1]))
+    assert "sin(2" not in str(e) and "cos(2" not in str(e)
+    pts = _pts()
+    ref = np.cos(pts[:, 0]) * np.sin(2 * pts[:, 1])
+    assert np.allclose(_values(e, pts).ravel(), ref, atol=1e-14)
