@@ -14,8 +14,13 @@ congruence that leaves feasibility unchanged and conditions the problem.
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
+import sys
+import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -310,6 +315,36 @@ class ConicSolution:
     iterations: int
 
 
+@contextlib.contextmanager
+def native_output_logged(who: str) -> Iterator[None]:
+    """What compiled code writes to the process's stdout and stderr (file descriptors 1 and 2) while the block
+    runs goes to the log (INFO, ``who: line``) instead of the terminal: clarabel's Rust core prints lines such
+    as ``Eigval error: Eigen(1)`` itself when an iterate breaks down, before lmict can report the failure in
+    its one line.  Python's own streams are flushed first and are not affected otherwise.  (Process-wide
+    while the block runs: another thread writing to fd 1 or 2 meanwhile is logged too.)"""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved: list[tuple[int, int]] = []
+    with tempfile.TemporaryFile() as sink:
+        try:
+            for fd in (1, 2):
+                saved.append((fd, os.dup(fd)))
+                os.dup2(sink.fileno(), fd)
+        except OSError as err:          # no such descriptor (a daemon): nothing to keep off the terminal
+            log.debug("native output of %s not redirected: %s", who, err)
+        try:
+            yield
+        finally:
+            for fd, copy in saved:
+                os.dup2(copy, fd)
+                os.close(copy)
+            sink.seek(0)
+            for line in sink.read(1 << 16).decode("utf-8", "replace").splitlines():
+                if line.strip():
+                    log.info("%s: %s", who, line.rstrip())
+
+
 def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: np.ndarray, su: np.ndarray,
                 options: dict | None = None) -> ConicSolution:
     """Assemble and solve; status one of solved / infeasible / error."""
@@ -323,7 +358,8 @@ def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d
     for k, v in (options or {}).items():
         setattr(settings, k, v)
     try:
-        sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+        with native_output_logged("clarabel"):
+            sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
     except (RuntimeError, ValueError, TypeError) as err:
         log.info("clarabel failed: %s", err)
         return ConicSolution(f"error: {err}", None, t1 - t0, time.perf_counter() - t1, 0)

@@ -156,3 +156,32 @@ def test_generate_never_overwrites_or_follows_links(tmp_path, capsys):
     assert main(["generate", "cartpole", "--out", str(out2), "--force"]) == 2
     assert victim.read_text() == "precious\n"
     assert "symbolic link" in capsys.readouterr().err
+
+
+def test_numpy_warnings_and_native_solver_output_stay_off_the_error_line(monkeypatch, capfd, caplog):
+    """Issue 22: numpy's "overflow encountered in dot" and clarabel's own "Eigval error: Eigen(1)" lines (its
+    Rust core writes them to the process's stderr) went to the terminal before the one-line error; they go
+    to the log now (-v shows them)."""
+    import logging
+
+    import numpy as np
+
+    import lmict.cli
+    from lmict.symbolic.errors import SolverFailedError
+    from lmict.symbolic.sdp import native_output_logged
+
+    def noisy(args):
+        np.dot(np.array([1e308, 1e308]), np.array([1e308, 1e308]))           # RuntimeWarning: overflow
+        with native_output_logged("clarabel"):
+            os.write(2, b"Eigval error: Eigen(1)\n")                          # as compiled code does
+            os.write(1, b"Eigval error: Eigen(1)\n")
+        raise SolverFailedError("the SDP solver clarabel failed numerically")
+
+    monkeypatch.setitem(lmict.cli.HANDLERS, "plants", noisy)
+    with caplog.at_level(logging.INFO):
+        assert main(["plants"]) == 2
+    out, err = capfd.readouterr()
+    assert err.splitlines() == ["lmict: error: SolverFailedError: the SDP solver clarabel failed numerically"], err
+    assert out == ""
+    logged = caplog.text
+    assert "overflow encountered in dot" in logged and logged.count("clarabel: Eigval error: Eigen(1)") == 2

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+import warnings
 from collections.abc import Sequence
 
 from ..symbolic import progress
@@ -34,6 +35,8 @@ from .options import (
 )
 from .report import REPORT_DESCRIPTION, add_report_command, cmd_report
 from .track import TRACK_DESCRIPTION, add_track_command, cmd_track
+
+log = logging.getLogger("lmict.cli")
 
 CONVENTIONS = """conventions:
   PLANT        a library name (see 'lmict plants') or path/to/file.py:function returning a Plant or a
@@ -238,6 +241,13 @@ HANDLERS = {"plants": cmd_plants, "model": cmd_model, "sector": cmd_sector, "des
             "demo": cmd_demo, "report": cmd_report, "track": cmd_track}
 
 
+def _warning_to_log(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                    file: object = None, line: str | None = None) -> None:
+    """A Python warning raised under a command (numpy's floating-point warnings on extreme inputs ...) is logged
+    (shown with -v), never printed between the command's output and its one-line error."""
+    log.info("%s: %s (%s:%d)", category.__name__, message, filename, lineno)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse and dispatch; lmict errors become one readable line and exit code 2."""
     try:
@@ -249,7 +259,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     was_quiet = progress.is_quiet()
     progress.set_quiet(args.quiet or was_quiet)
     try:
-        return HANDLERS[args.command](args)
+        with warnings.catch_warnings():     # numpy's "overflow encountered in dot" and the like: to the log (-v)
+            warnings.showwarning = _warning_to_log
+            return HANDLERS[args.command](args)
     except LmictError as err:
         print(f"lmict: error: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
