@@ -24,9 +24,10 @@ from typing import Any
 
 from . import plants as library
 from .bounds import bound_sector
+from .certificate import certified_mu
 from .controller import Controller
 from .design import Design, synthesize
-from .errors import FactorizationError, LmictError, PlantDefinitionError
+from .errors import DesignSpecError, FactorizationError, LmictError, PlantDefinitionError
 from .formulation import b_premises, formulation_for
 from .inversion import Inversion, partial_inversion
 from .paper import cartpole_paper_factorization
@@ -34,6 +35,7 @@ from .plant import Plant
 from .polytope import Polytope, build_polytope
 from .problem import DesignProblem, Split
 from .sector import SectorModel, UserFactorization, factorize
+from .spec import DesignSpec
 
 log = logging.getLogger(__name__)
 
@@ -74,9 +76,31 @@ def polytope_of(problem: DesignProblem) -> Polytope:
     return build_polytope(sm, bound_sector(sm))
 
 
+def check_user_mu(poly: Polytope, spec: DesignSpec) -> None:
+    r"""In certified mode a given :math:`\mu` can only lower the one derived from tau_max (|u| <= mu must imply
+    |tau| <= tau_max over the box): one above it, or one without tau_max to derive from, would be replaced
+    without a word, so it is refused by name (paper mode uses the given mu as is)."""
+    if spec.mode != "certified" or spec.mu is None:
+        return
+    if spec.tau_max is None:
+        raise DesignSpecError(f"mu = {spec.mu:g} was given without tau_max: in certified mode mu is derived from "
+                              "the actuator limit and a given one can only lower it; give tau_max (--tau-max), "
+                              "or use mode 'paper' (--mode paper) to design with this mu as is")
+    derived = certified_mu(poly, spec.tau_max)[0][0]
+    if spec.mu > derived:
+        raise DesignSpecError(f"mu = {spec.mu:g} is above the mu = {derived:.6g} derived from tau_max = "
+                              f"{', '.join(f'{t:g}' for t in spec.tau_max)} over the box (certified mode: |u| <= mu "
+                              "must imply |tau| <= tau_max, so a given mu can only lower it); give mu <= "
+                              f"{derived:.6g}, drop it, or use mode 'paper' (--mode paper) to design with it as is")
+
+
 def solve(problem: DesignProblem) -> Design:
-    """Stages 1-4: the certified (or paper-mode) design of a problem."""
-    return synthesize(polytope_of(problem), problem.spec)
+    """Stages 1-4: the certified (or paper-mode) design of a problem.
+
+    Raises DesignSpecError for a mu above the derived one in certified mode (:func:`check_user_mu`)."""
+    poly = polytope_of(problem)
+    check_user_mu(poly, problem.spec)
+    return synthesize(poly, problem.spec)
 
 
 def controller_for(problem: DesignProblem) -> Controller:

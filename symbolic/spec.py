@@ -78,7 +78,8 @@ class DesignSpec:
     tau_max : tuple of float or None
         Actuator limit, one value for all actuators or one each; None: no limit asked for.
     mu : float or None
-        A bound on u: in paper mode the one used; in certified mode only a smaller one than derived.
+        A bound on u: in paper mode the one used; in certified mode only a smaller one than derived (a larger
+        one, or one without tau_max, is refused by :func:`~lmict.symbolic.pipeline.solve`).
     x0 : tuple of float or None
         An initial error state the ellipsoid must contain, (13).
     outputs : tuple of OutputSpec

@@ -141,7 +141,11 @@ def tracking_polytope(tp: TrackingProblem) -> Polytope:
 
 def design_tracking(tp: TrackingProblem) -> Design:
     """The certified tracking design: the LMIs (12)–(13) of the tracking polytope, checked exactly."""
-    return synthesize(tracking_polytope(tp), tp.problem.spec)
+    from .pipeline import check_user_mu
+
+    poly = tracking_polytope(tp)
+    check_user_mu(poly, tp.problem.spec)
+    return synthesize(poly, tp.problem.spec)
 
 
 @dataclass(frozen=True, eq=False)

@@ -57,6 +57,9 @@ CASES = [
      'q[1][0] is "0.1" (str), not a number'),
     (["track", "cartpole", "-n", "0", "--reference", "{tmp}/bool-ref.json"], "InfeasibleReferenceError",
      "ddq[0][1] is true (bool), not a number"),
+    (["design", "cartpole", "--mu", "1e9"], "DesignSpecError",
+     "mu = 1e+09 is above the mu = 12.0812 derived from tau_max = 20"),
+    (["design", "{tmp}/nolimit.py:problem", "--mu", "5"], "DesignSpecError", "mu = 5 was given without tau_max"),
     (["model", "{tmp}/exits.py:plant"], "PlantDefinitionError", "raised SystemExit"),
     (["model", "{tmp}/badargs.py:plant"], "PlantDefinitionError", "must be a mapping"),
     (["model", "{tmp}/noname.py:plant"], "PlantDefinitionError", "must be an identifier"),
@@ -99,6 +102,8 @@ def tmp(tmp_path_factory):
     for f, v in (("strparam", '"0.2"'), ("boolparam", "True")):
         (d / f"{f}.py").write_text(PLANT + "def plant():\n    k = ca.SX.sym('k')\n    return _p(lambda q: k * q[0]**2, "
                                    f"params={{'k': {v}}})\n")
+    (d / "nolimit.py").write_text(PLANT + "def problem():\n    return DesignProblem(_p(), Split(['a']), "
+                                  "{'e_a': 0.2, 'e_b': 0.5, 'de_a': 1, 'de_b': 1})\n")
     (d / "nolist.py").write_text(PLANT + "def plant():\n    return _p(actuated=None)\n")
     (d / "threebox.py").write_text(PLANT + "def problem():\n    return DesignProblem(_p(), Split(['a']), "
                                    "{'e_a': (-0.1, 0, 0.1)})\n")

@@ -138,7 +138,8 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--tau-max", type=checked(float, "--tau-max", 0.0, 1e9, lo_open=True), nargs="+", dest="tau_max",
                    metavar="TAU", help="actuator limit, one for all or one per actuator (N or N m)")
     g.add_argument("--mu", type=checked(float, "--mu", 0.0, 1e9, lo_open=True),
-                   help="bound on u: used as is in paper mode; in certified mode only a smaller one than derived")
+                   help="bound on u: used as is in paper mode; in certified mode only a smaller one than the mu "
+                        "derived from --tau-max (a larger one, or one without --tau-max, is refused)")
     g.add_argument("--x0", metavar="E1,E2,...",
                    help="initial error state the certified ellipsoid must contain, in the error-state order "
                         "(commanded coordinates first; ebar = -Pi x), or 'none'; write --x0=-0.1,0.1,0,0 "
