@@ -1,4 +1,4 @@
-"""C text of a kernel :class:`~lmict.codegen.kernel.Program`: straight-line statements, one SSA local each.
+"""C text of a kernel :class:`~lmict.symbolic.machine.program.Program`: straight-line statements, one SSA local each.
 
 :func:`emit_c` writes ``const`` locals ``t<i>`` (masks ``m<i>``) for one state, or, with ``lanes``, the same
 statements over a block of states (each local an array over the lanes, filled by a loop of constant count).
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..symbolic.errors import CodegenError
-from .kernel import _LIBM, Program
+from ..symbolic.machine.program import _LIBM, Program
 
 
 def _c_expr(op: str, a: list[str], precision: str, prefix: str) -> str | None:

@@ -12,7 +12,7 @@ rewrites shorten its longest dependency chain:
 Both change the computed law by a few roundings (a relative :math:`2^{-52}` per operation, far inside
 the implementation budget of :mod:`lmict.symbolic.errorbudget`); the C and its numpy replay stay equal
 bit for bit (the replay runs the rewritten program), the Python law is matched to 1e-12 (tests), and the
-precision analysis of :mod:`lmict.codegen.precision` runs on the rewritten program.
+precision analysis of :mod:`lmict.symbolic.machine.rounding` runs on the rewritten program.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from __future__ import annotations
 import heapq
 from dataclasses import replace
 
-from .kernel import Program, Value, _Builder, _dce
+from ..symbolic.machine.program import Program, Value, _Builder, _dce
 
 #: a folded constant must be a normal number in both precisions, far from their limits
 FOLD_RANGE = (1e-30, 1e30)

@@ -1,7 +1,7 @@
 """Controller -> the generated folder: a pure :func:`render` of a :class:`CSpec` through one Jinja environment.
 
 :func:`make_spec` is the only step that touches CasADi: it reads the law ``x -> (tau, V, w)`` into a
-straight-line program (:mod:`lmict.codegen.kernel`), checks the program's non-finite contract and
+straight-line program (:mod:`lmict.symbolic.machine.program`), checks the program's non-finite contract and
 emits its C statements.  :func:`render` is a pure function of the spec (templates in
 ``codegen/templates``, named after the files they make) and :func:`write_tree` is the only one that
 writes files.
@@ -31,11 +31,11 @@ import numpy as np
 
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
+from ..symbolic.machine.libtrig import CONSTANTS, horner_c
+from ..symbolic.machine.program import Program, build_program, single_program
+from ..symbolic.machine.rounding import trig_error
 from ..symbolic.output import OutputDir
 from .ctext import CText, c_real, emit_c
-from .kernel import Program, build_program, single_program
-from .precision import trig_error
-from .trig import CONSTANTS, horner_c
 
 GENERATOR_VERSION = "lmict-codegen 0.2.0"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
@@ -235,7 +235,7 @@ def design_sha256(ctrl) -> str:
 
 
 def law_program(ctrl) -> Program:
-    """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.codegen.kernel.Program` (contract checked)."""
+    """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.symbolic.machine.program.Program` (contract checked)."""
     ex = ctrl.expressions
     f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
     prog = build_program(f, ("tau", "V", "w"))
@@ -244,10 +244,10 @@ def law_program(ctrl) -> Program:
 
 
 def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
-    """The rigorous bound of :func:`lmict.codegen.precision.single_precision_bound` and, beside it, the
+    """The rigorous bound of :func:`lmict.symbolic.machine.rounding.single_precision_bound` and, beside it, the
     largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
+    from ..symbolic.machine.rounding import measured_difference, single_precision_bound
     from .bench import box_states
-    from .precision import measured_difference, single_precision_bound
 
     return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
@@ -300,7 +300,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     (default: :func:`design_sha256`, e.g. pass the hash of the saved design file).  ``timing`` is an
     embedded benchmark of this very code (:mod:`lmict.codegen.embedded`), quoted in the header when
     its design and source hashes match; ``precision_bound`` the single-precision error bound
-    (:func:`lmict.codegen.precision.single_precision_bound`).
+    (:func:`lmict.symbolic.machine.rounding.single_precision_bound`).
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
@@ -320,7 +320,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
             precision_bound = single_precision_report(ctrl, prog)
         prog = single_program(prog)
     elif precision_bound is None:
-        from .precision import double_precision_bound
+        from ..symbolic.machine.rounding import double_precision_bound
 
         precision_bound = double_precision_bound(prog, ctrl)
     body = emit_c(prog, prefix, precision)
@@ -410,7 +410,7 @@ def template_context(spec: CSpec, **extra: Any) -> dict[str, Any]:
 
 
 def _trig_text(precision: str) -> dict:
-    """The two polynomials of :func:`lmict.codegen.trig.sincos` as C text."""
+    """The two polynomials of :func:`lmict.symbolic.machine.libtrig.sincos` as C text."""
     k = CONSTANTS[precision]
     def lit(c: float) -> str:
         return c_real(c, precision)

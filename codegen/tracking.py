@@ -1,7 +1,7 @@
 """C for the tracking law (:mod:`lmict.symbolic.tracking`): ``<plant>_track(x, xd, ddqd, tau)``.
 
 The law is one straight-line kernel of :math:`y = [x;\\ x_d;\\ \\ddot q_{1d}]` emitted by the same
-generator as the stabilizing controller (:mod:`lmict.codegen.kernel`: masks instead of branches, own
+generator as the stabilizing controller (:mod:`lmict.symbolic.machine.program`: masks instead of branches, own
 sin/cos, the non-finite contract checked on the instruction list), wrapped by an entry point that
 takes the reference sample with the state:
 
@@ -28,9 +28,10 @@ import numpy as np
 
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
+from ..symbolic.machine.libtrig import CONSTANTS
+from ..symbolic.machine.program import build_program, single_program
+from ..symbolic.machine.rounding import single_precision_bound, trig_error
 from .ctext import c_real, emit_c
-from .kernel import build_program, single_program
-from .precision import single_precision_bound, trig_error
 from .reassociate import fold_constants, rebalance
 from .sources import (
     ENV,
@@ -43,7 +44,6 @@ from .sources import (
     status_type_for,
     template_context,
 )
-from .trig import CONSTANTS
 
 
 def track_program(tctrl):
@@ -187,13 +187,13 @@ def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
 
 def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) -> dict:
     """The proved bound of |law_single - law_double| for every error in the box and every reference in the
-    class (:func:`lmict.codegen.precision.single_precision_bound` over (d = xd - x, xd, ddq1d); a coordinate
+    class (:func:`lmict.symbolic.machine.rounding.single_precision_bound` over (d = xd - x, xd, ddq1d); a coordinate
     that reaches the law only through its error, such as the cart's position, may be anywhere).  The box of
     d is widened by a relative 2^-20 on every face: the single law's status compares d rounded once with
     the faces, so a state it calls inside may lie that much outside.  Beside it, the largest difference
     measured at ``n`` float inputs (fixed seed): two thirds drawn uniformly from that set, one third with
     each compared difference just past its switch (|d| in [t, 3t]), where the float quotient cancels most."""
-    from .precision import THICK, measured_difference, thresholds
+    from ..symbolic.machine.rounding import THICK, measured_difference, thresholds
 
     prog = track_program(tctrl) if prog is None else prog
     nx = tctrl.nx

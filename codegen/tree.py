@@ -47,8 +47,8 @@ def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_re
 
 def double_rounding(ctrl: Controller) -> dict:
     """The proved bound on |tau_C - tau_exact| and |V_C - V_exact| of the double-precision C over the box
-    (:func:`lmict.codegen.precision.double_precision_bound`, claims rounded up to 3 digits)."""
-    from .precision import double_precision_bound
+    (:func:`lmict.symbolic.machine.rounding.double_precision_bound`, claims rounded up to 3 digits)."""
+    from ..symbolic.machine.rounding import double_precision_bound
 
     return double_precision_bound(law_program(ctrl), ctrl)
 

@@ -47,7 +47,7 @@
  *   and a long long for 16 <= NX <= 31 (bits up to 62); lmict refuses to generate C for NX > 31.
  *
  * sin and cos are lmict's own: within 2.36e-16 of the true functions for |argument| <= 2.06e+05
- * (a bound: lmict.codegen.precision.trig_error).  Outside the box the same instructions run (tau
+ * (a bound: lmict.symbolic.machine.rounding.trig_error).  Outside the box the same instructions run (tau
  * computed with the memberships clamped); beyond that argument range sin and cos are finite but not
  * accurate (or not finite: status -2), so tau is then not the law's value; the status bits say the
  * state is outside.

@@ -7,7 +7,7 @@ common-subexpression elimination on) into a :class:`Program` of SSA values, and 
 * ``fmin(fmax(w, 0), 1)`` (the clamp of a membership) becomes one ``clamp01``;
 * several divisions by the same value become one reciprocal and products, and a division by a power of
   two a product by its reciprocal (the same real, so the same double);
-* ``sin(a)`` and ``cos(a)`` of the same ``a`` share one :mod:`~lmict.codegen.trig` reduction.
+* ``sin(a)`` and ``cos(a)`` of the same ``a`` share one :mod:`~lmict.symbolic.machine.libtrig` reduction.
 
 Conditions are *masks* (an unsigned integer of the width of the floating type, all ones or all
 zeros) computed from the sign bit of a difference, and selects combine the bits of their operands
@@ -15,7 +15,7 @@ with those masks.  So the C has no comparison that a compiler could turn into a 
 every state executes the same instructions (the tests disassemble the object code to check it).
 
 The same program is evaluated in numpy (:meth:`Program.evaluate`), operation by operation in the
-precision of the C: it predicts the compiled C bit for bit, and :mod:`lmict.codegen.precision`
+precision of the C: it predicts the compiled C bit for bit, and :mod:`lmict.symbolic.machine.rounding`
 bounds its rounding error.
 
 Contract on non-finite values (checked by :meth:`Program.check_nonfinite_contract` for every program
@@ -32,8 +32,8 @@ from dataclasses import dataclass, field, replace
 import casadi as ca
 import numpy as np
 
-from ..symbolic.errors import CodegenError
-from .trig import CONSTANTS, sincos
+from ..errors import CodegenError
+from .libtrig import CONSTANTS, sincos
 
 RECIPROCALS = False
 OPNAME = {int(getattr(ca, n)): n[3:].lower() for n in dir(ca) if n.startswith("OP_")}
@@ -106,7 +106,7 @@ class Program:
 
     def magnitudes(self) -> list[float]:
         """An upper bound of |value| for every finite x whose sin/cos arguments are within the accurate range
-        of :mod:`~lmict.codegen.trig` (there |sin|, |cos| <= 1 + 1e-6); ``inf`` where no bound is known
+        of :mod:`~lmict.symbolic.machine.libtrig` (there |sin|, |cos| <= 1 + 1e-6); ``inf`` where no bound is known
         (anything that depends on the unbounded state x).  Interval arithmetic on magnitudes, padded by
         1e-6 relative per operation for the rounding."""
         B: list[float] = []

@@ -1,7 +1,7 @@
 """A rigorous bound on the difference between the single- and the double-precision law over the box.
 
 For every state x of the box (every double, so every float), both laws evaluate the same program
-(:mod:`lmict.codegen.kernel`) in their precision.  A running error analysis in interval arithmetic
+(:mod:`lmict.symbolic.machine.program`) in their precision.  A running error analysis in interval arithmetic
 bounds, per value v of the program and over each sub-box of a grid,
 
 * an enclosure V of the exact value (the program in real arithmetic with the double constants and the
@@ -36,9 +36,9 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..symbolic._interval_ops import EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
-from .kernel import Program, single_program
-from .trig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
+from .._interval_ops import EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
+from .libtrig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
+from .program import Program, single_program
 
 UNIT = {"double": 2.0**-53, "single": 2.0**-24}
 #: the largest absolute error of one rounding below the normal range (half the smallest subnormal)
@@ -59,7 +59,7 @@ def _mag(v):
 
 def trig_error(precision: str, x_mag: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Upper bounds of |lmict sin(x) - sin(x)| and |lmict cos(x) - cos(x)| for |x| <= x_mag, by the same
-    error rules on the routine of :mod:`lmict.codegen.trig`: the reduction (k = nearest(x 16/pi)), the
+    error rules on the routine of :mod:`lmict.symbolic.machine.libtrig`: the reduction (k = nearest(x 16/pi)), the
     Taylor polynomials with their Lagrange remainders, the rounded table entries and the addition
     theorems.  Where k is certainly 0 (|x| 16/pi < 1/2) the table entries are exactly 0 and 1 and r = x
     exactly, so the bound of sin is relative to |x|."""
@@ -384,8 +384,8 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     sided = max(sides_f, sides_d)
     return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]), "sided_boxes": sided,
             "method": f"rigorous running error analysis of both laws in interval arithmetic over {L.shape[0]} "
-                      f"sub-boxes of {region} (lmict.codegen.precision)" if ok else
-                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}
+                      f"sub-boxes of {region} (lmict.symbolic.machine.rounding)" if ok else
+                      "not bounded: a value of the law could not be enclosed (lmict.symbolic.machine.rounding)"}
 
 
 #: at most this many switches undecided somewhere are split into their sides (2^n analyses)
@@ -493,5 +493,5 @@ def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     return {"tau": tau if ok else None, "V": Vb if ok else None, "boxes": int(L.shape[0]),
             "method": f"rigorous running error analysis of the double-precision C in interval arithmetic over "
                       f"{L.shape[0]} sub-boxes of {region}, against the law in real arithmetic with the same "
-                      "constants (lmict.codegen.precision)" if ok else
-                      "not bounded: a value of the law could not be enclosed (lmict.codegen.precision)"}
+                      "constants (lmict.symbolic.machine.rounding)" if ok else
+                      "not bounded: a value of the law could not be enclosed (lmict.symbolic.machine.rounding)"}

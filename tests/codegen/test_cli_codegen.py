@@ -53,6 +53,7 @@ def test_generate_refuses_an_uncertified_design_and_then_claims_nothing(tmp_path
     assert main(["design", "cartpole", "--json", str(tmp_path / "d.json")]) == 0
     d = json.loads((tmp_path / "d.json").read_text())
     d["X"] = (2 * np.asarray(d["X"])).tolist()
+    d["P"] = (0.5 * np.asarray(d["P"])).tolist()
     d["certificate"]["certified"] = True  # tampered: lmict recomputes the certificate
     (tmp_path / "bad.json").write_text(json.dumps(d))
     capsys.readouterr()

@@ -1,4 +1,4 @@
-"""The rigorous single-vs-double analysis (lmict.codegen.precision) on small programs written by hand."""
+"""The rigorous single-vs-double analysis (lmict.symbolic.machine.rounding) on small programs written by hand."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from lmict.symbolic import plants
-
-from lmict.codegen.kernel import Program, Value
-from lmict.codegen.precision import _analyse, single_precision_bound, thresholds
+from lmict.symbolic.machine.program import Program, Value
+from lmict.symbolic.machine.rounding import _analyse, single_precision_bound, thresholds
 
 
 def test_an_undecided_mask_as_a_real_may_be_off_by_one():
@@ -43,7 +42,7 @@ def test_a_switch_on_a_rounded_difference_is_split_into_its_sides():
     d = np.concatenate([rng.uniform(-0.1, 0.1, 5000), 1e-4 * rng.uniform(0.5, 3.0, 5000)])
     y1 = rng.uniform(-0.5, 0.5, d.size)
     Y = np.stack([y1 - d, y1], axis=1).astype(np.float32)
-    from lmict.codegen.kernel import single_program
+    from lmict.symbolic.machine.program import single_program
 
     tf = single_program(prog).evaluate(Y, "single")["tau"][:, 0].astype(float)
     td = prog.evaluate(Y.astype(float), "double")["tau"][:, 0]
@@ -99,8 +98,8 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
     """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
     (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
     from lmict.codegen.bench import box_states
-    from lmict.codegen.precision import double_precision_bound
     from lmict.codegen.sources import law_program
+    from lmict.symbolic.machine.rounding import double_precision_bound
 
     ctrl = library_controllers[name]
     prog = law_program(ctrl)

@@ -5,8 +5,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from lmict.codegen.kernel import build_program
 from lmict.codegen.reassociate import LATENCY, fold_constants, rebalance
+from lmict.symbolic.machine.program import build_program
 
 
 def _depth(p, out="tau"):
@@ -38,7 +38,7 @@ def test_a_long_chain_is_regrouped_without_recursion_and_keeps_its_value():
 def test_constants_fold_only_within_the_normal_range():
     """c (d z) -> (c d) z where c d is normal in both precisions; 1e-200 * 1e-200 would underflow: kept.
     (Written as a program: CasADi folds such constants itself when it builds the expression.)"""
-    from lmict.codegen.kernel import Program, Value
+    from lmict.symbolic.machine.program import Program, Value
 
     vals = (Value("input", (), 0.0), Value("const", (), 5.0), Value("mul", (1, 0)), Value("const", (), 3.0),
             Value("mul", (3, 2)), Value("const", (), 1e-200), Value("mul", (5, 0)), Value("mul", (5, 6)),

@@ -133,6 +133,7 @@ def test_generated_code_claims_what_the_design_has(ctrl, tmp_path):
 
     d = design_to_dict(ctrl.design)
     d["X"] = (2 * np.asarray(d["X"])).tolist()  # tampered: the ellipsoid of 2X leaves the box
+    d["P"] = (0.5 * np.asarray(d["P"])).tolist()  # (its P, exactly: the saved P must contain X^-1)
     bad = load_controller(d, plants.cartpole())
     assert not bad.design.certificate.certified
     files = codegen.render(codegen.make_spec(bad))
@@ -234,7 +235,7 @@ def test_the_nonfinite_contract_is_checked_on_the_program(ctrl):
     a law where a clamp could swallow a NaN is refused."""
     import casadi as ca
 
-    from lmict.codegen.kernel import build_program
+    from lmict.symbolic.machine.program import build_program
 
     prog = law_program(ctrl)  # checked by law_program
     assert set(prog.watched()) == set(prog.outputs["tau"]) | set(prog.outputs["V"]) | set(prog.outputs["w"])
@@ -250,7 +251,7 @@ def test_a_division_by_a_power_of_two_is_a_product_bit_for_bit():
     other divisors stay divisions; the program equals CasADi's double evaluation bit for bit, specials too."""
     import casadi as ca
 
-    from lmict.codegen.kernel import build_program
+    from lmict.symbolic.machine.program import build_program
 
     x = ca.SX.sym("x", 1)
     outs = [x / 2.0, x / 0.25, x / -8.0, x / 3.0, x / 2.0 ** -130, x / 2.0 ** 200]

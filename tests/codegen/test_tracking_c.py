@@ -355,8 +355,8 @@ def test_single_precision_tracking_c_is_its_replay_and_within_its_proved_bound(t
     most), wherever both laws take the same side of the switch; the class bits exact, the box bits those of
     the double law up to the one rounding of xd - x, the ellipsoid bit only where |V_d - 1| is below the
     bound of V."""
-    from lmict.codegen.kernel import single_program
     from lmict.codegen.tracking import track_program
+    from lmict.symbolic.machine.program import single_program
 
     tp, ctrl = tracking[0], tracking[1]
     spec, call = single[0], single[3]
@@ -445,9 +445,9 @@ def test_folded_constants_change_the_tracking_law_by_roundings_only(tracking):
     original order bit for bit (the C equals the rewritten program bit for bit: the tests above)."""
     import casadi as ca
 
-    from lmict.codegen.kernel import build_program
     from lmict.codegen.reassociate import LATENCY, fold_constants
     from lmict.codegen.tracking import track_program
+    from lmict.symbolic.machine.program import build_program
 
     tp, ctrl = tracking[0], tracking[1]
     ex = ctrl.expressions

@@ -191,6 +191,7 @@ def test_a_tampered_certified_flag_is_not_trusted(cartpole_certified):
 
     d = design_to_dict(cartpole_certified.design)
     d["X"] = (2 * np.array(d["X"])).tolist()
+    d["P"] = (0.5 * np.array(d["P"])).tolist()
     d["certificate"]["certified"] = True
     assert not load_design(d, plants.cartpole()).certificate.certified
     d = design_to_dict(cartpole_certified.design)

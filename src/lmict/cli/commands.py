@@ -233,12 +233,15 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: DesignProblem):
     """The C law generated exactly as ``lmict generate`` would (same design text, same sha256), compiled."""
-    from ..codegen import build_shared, load, make_spec, render, write_tree
-    from ..codegen.tree import design_text
-    from ..symbolic.designfile import design_hash_of_text
+    from ..codegen import build_shared, load, write_tree
+    from ..codegen.tree import design_text, load_saved, render_saved, saved_design_text
 
-    sha = design_hash_of_text(design_text(ctrl, args.plant, problem.factorization_ref))
-    write_tree(render(make_spec(ctrl, sha256=sha)), tmp / "src")
+    if getattr(args, "design", None):
+        text = saved_design_text(read_design_text(args.design)[1], ctrl)
+    else:
+        text = design_text(ctrl, args.plant, problem.factorization_ref)
+    fact = problem.factorization if callable(problem.factorization) else None
+    write_tree(render_saved(load_saved(text, ctrl.plant, factorization=fact)), tmp / "src")
     lib = load(build_shared(tmp / "src", tmp / "build"))
     print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256})")
     return lambda X: lib.control_batch(np.ascontiguousarray(X))[0]

@@ -1,0 +1,12 @@
+"""The law as the machine computes it: its instruction list, lmict's own sin and cos, and the proved bound on
+the rounding of its evaluation.
+
+* :mod:`.program` — the straight-line :class:`~.program.Program` of a CasADi function (the operations the C
+  performs, in order), replayed in numpy bit for bit as the C computes it;
+* :mod:`.libtrig` — lmict's sin and cos (table, reduction, polynomials) with their constants;
+* :mod:`.rounding` — the running error analysis in interval arithmetic: rigorous bounds on |computed - exact|
+  of every value over a box, in double or single precision.
+
+The certificate (:mod:`lmict.symbolic.certificate`) uses the bound of the double law; code generation
+(:mod:`lmict.codegen`) emits the program as C.
+"""
