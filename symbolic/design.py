@@ -286,8 +286,8 @@ def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.nda
     F = tuple(np.asarray(Fj, float) for Fj in F)
     if len(F) != f.r_gains:
         raise DesignSpecError(f"{len(F)} gains for {f.describe()}")
-    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P)
     P = lyapunov_matrix(Xs) if P is None else P
+    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P)
     sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
     return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
                   n_lmis or len(cert.checks), sizes)
