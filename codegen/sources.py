@@ -31,8 +31,9 @@ import numpy as np
 
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
+from ..symbolic.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
-from ..symbolic.machine.program import Program, build_program, single_program
+from ..symbolic.machine.program import Program, single_program
 from ..symbolic.machine.rounding import trig_error
 from ..symbolic.output import OutputDir
 from .ctext import CText, c_real, emit_c
@@ -234,13 +235,13 @@ def design_sha256(ctrl) -> str:
     return design_hash(ctrl.design)
 
 
-def law_program(ctrl) -> Program:
-    """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.symbolic.machine.program.Program` (contract checked)."""
-    ex = ctrl.expressions
-    f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"))
-    prog.check_nonfinite_contract()
-    return prog
+def _double_claim(ctrl) -> dict | None:
+    """The certificate's proved rounding of the double law (:mod:`lmict.symbolic.floating`), for the header."""
+    claim = ctrl.design.certificate.rounding
+    if claim is None:
+        return {"tau": None, "method": "not analysed for this design"}
+    return {"tau": None if claim.tau is None else list(claim.tau), "V": claim.V, "ultimate": claim.ultimate,
+            "ok": claim.ok, "reason": claim.reason, "method": claim.method}
 
 
 def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
@@ -320,9 +321,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
             precision_bound = single_precision_report(ctrl, prog)
         prog = single_program(prog)
     elif precision_bound is None:
-        from ..symbolic.machine.rounding import double_precision_bound
-
-        precision_bound = double_precision_bound(prog, ctrl)
+        precision_bound = _double_claim(ctrl)
     body = emit_c(prog, prefix, precision)
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w")
                                   for j in range(len(body.outputs[nm]))))

@@ -25,60 +25,18 @@ from ..symbolic.designfile import (
 from ..symbolic.errors import CodegenError
 from ..symbolic.output import OutputDir
 from ..symbolic.plant import Plant
-from .sources import law_program, make_spec, render, write_tree
+from .sources import make_spec, render, write_tree
 
 log = logging.getLogger(__name__)
 
 EMBEDDED_FILE = "embedded.json"
 
 
-ROUNDING_KEY = "rounding"
-
-
 def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_ref: str | None = None) -> str:
     """The canonical design JSON that ``generate`` writes and whose sha256 the C quotes (``verify --c``
-    prints the same hash); it carries the sampled-data certificate (h*) of a certified design and the proved
-    bound on the rounding of the double-precision C (``rounding.double``, :func:`double_rounding`)."""
-    ctrl = with_sample_period(ctrl)
-    d = design_to_dict(ctrl.design, plant_ref, factorization_ref)
-    d[ROUNDING_KEY] = {"double": double_rounding(ctrl)}
-    return canonical_json(d)
-
-
-def double_rounding(ctrl: Controller) -> dict:
-    """The proved bound on |tau_C - tau_exact| and |V_C - V_exact| of the double-precision C over the box
-    (:func:`lmict.symbolic.machine.rounding.double_precision_bound`, claims rounded up to 3 digits)."""
-    from ..symbolic.machine.rounding import double_precision_bound
-
-    return double_precision_bound(law_program(ctrl), ctrl)
-
-
-def saved_rounding(d: dict, ctrl: Controller, where: str) -> dict:
-    """The saved rounding claim of a design file, re-proved: the fresh bound must not exceed it (then the saved
-    numbers, which the C quotes, are proved too).  A file without one gets the fresh bound."""
-    fresh = double_rounding(ctrl)
-    saved = d.get(ROUNDING_KEY)
-    if saved is None:
-        return fresh
-    s = saved.get("double") if isinstance(saved, dict) else None
-    ok = isinstance(s, dict) and isinstance(s.get("method"), str) and s.get("boxes") == fresh["boxes"]
-    if ok and fresh["tau"] is None:
-        ok = s.get("tau") is None and s.get("V") is None
-    elif ok:
-        st, sv = s.get("tau"), s.get("V")
-        ok = (isinstance(st, list) and len(st) == len(fresh["tau"]) and _real(sv) and sv >= fresh["V"]
-              and all(_real(a) and a >= b for a, b in zip(st, fresh["tau"], strict=True)))
-    if not ok:
-        raise CodegenError(f"{where}: the saved rounding bound {saved!r} is not what lmict proves for this law "
-                           f"({fresh!r}); the file was edited or lmict changed. Re-run lmict generate.")
-    return {"tau": None if s["tau"] is None else [float(v) for v in s["tau"]],
-            "V": None if s["V"] is None else float(s["V"]), "boxes": int(s["boxes"]), "method": s["method"]}
-
-
-def _real(v) -> bool:
-    import math
-
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+    prints the same hash); it carries the sampled-data certificate (h*) of a certified design and, in its
+    certificate, the proved rounding of the law."""
+    return canonical_json(design_to_dict(with_sample_period(ctrl).design, plant_ref, factorization_ref))
 
 
 def with_sample_period(ctrl: Controller) -> Controller:
@@ -108,8 +66,9 @@ def saved_design_text(design_json: str, ctrl: Controller) -> str:
         withh = with_sample_period(ctrl)
         if withh.design.sampled is not None:
             d["sampled"] = design_to_dict(withh.design)["sampled"]
-    if ROUNDING_KEY not in d:
-        d[ROUNDING_KEY] = {"double": double_rounding(ctrl)}
+    cert = d.get("certificate")
+    if isinstance(cert, dict) and cert.get("rounding") is None and ctrl.design.certificate.rounding is not None:
+        cert["rounding"] = ctrl.design.certificate.rounding.to_dict()
     return canonical_json(d)
 
 
@@ -143,20 +102,17 @@ def generate_tree(ctrl: Controller, out_dir: str | Path, plant_ref: str | None =
 @dataclass(frozen=True, eq=False)
 class SavedDesign:
     """A design file re-checked for rendering: its text, the parsed file, the controller rebuilt on the file's
-    numbers (P, the bounds of z, the sampled-data claim) and the re-proved rounding claim."""
+    numbers (P, the bounds of z, the sampled-data claim, the rounding claim)."""
 
     text: str
     data: dict
     ctrl: Controller
-    rounding: dict | None
 
 
 def load_saved(design_json: str, plant: Plant, precision: str = "double", factorization=None) -> SavedDesign:
     """Every re-check of a saved design (this step may use any arithmetic: it decides, it does not render)."""
     d = parse_design_text(design_json)
-    ctrl = load_controller(d, plant, factorization)
-    bound = saved_rounding(d, ctrl, "design.json") if precision == "double" else None
-    return SavedDesign(design_json, d, ctrl, bound)
+    return SavedDesign(design_json, d, load_controller(d, plant, factorization))
 
 
 def render_saved(saved: SavedDesign, precision: str = "double", embedded_json: str | None = None) -> dict[str, str]:
@@ -173,8 +129,7 @@ def render_saved(saved: SavedDesign, precision: str = "double", embedded_json: s
         except (ValueError, KeyError, TypeError) as exc:
             raise CodegenError(f"{EMBEDDED_FILE} is not an lmict embedded benchmark ({exc})") from None
         files[EMBEDDED_FILE] = embedded_json
-    spec = make_spec(saved.ctrl, precision, sha256=design_hash_of_text(saved.text), timing=timing,
-                     precision_bound=saved.rounding)
+    spec = make_spec(saved.ctrl, precision, sha256=design_hash_of_text(saved.text), timing=timing)
     rendered = render(spec)
     if timing is not None and timing.get("c_sha256") is not None and f"{spec.name}.c" in rendered:
         if hashlib.sha256(rendered[f"{spec.name}.c"].encode()).hexdigest() != timing["c_sha256"]:

@@ -8,7 +8,9 @@ Given X and the gains F_j actually used, every claim of a design is re-checked h
 2. the ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box where the sector model holds;
 3. :math:`|u| \\le \\mu` implies :math:`|\\tau| \\le \\tau_{max}` over the box (:func:`certified_mu`,
    :func:`tau_bound_for`, exact rational arithmetic on rigorous enclosures);
-4. x(0), when given, lies in the ellipsoid.
+4. x(0), when given, lies in the ellipsoid;
+5. the law as the machine computes it: its rounding, proved over the box, keeps the claims
+   (:mod:`lmict.symbolic.floating`; attached by :func:`~lmict.symbolic.design.assemble`).
 
 The result is a :class:`Certificate` whose ``certified`` is true only when every claim asked for holds.
 """
@@ -19,10 +21,12 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 
 from .errors import DesignSpecError, InfeasibleDesignError
+from .floating import TAU_RESERVE
 from .formulation import Formulation, b_premises, formulation_for
 from .lmis import ConstraintGroup
 from .polytope import Polytope
@@ -60,20 +64,25 @@ class Certificate:
     x0_level: float | None
     checks: tuple[LMICheck, ...]
     notes: tuple[str, ...]
+    #: the floating-point evaluation of the law (:class:`~lmict.symbolic.floating.RoundingClaim`); None only for
+    #: a tracking design, whose law reads a reference (its rounding is not part of this certificate)
+    rounding: Any = None
 
     @property
     def certified(self) -> bool:
         """True when every claim asked for holds: LMIs, ellipsoid in the box, the actuator limit (if one
-        was given) and x0 in the ellipsoid (if given)."""
+        was given), x0 in the ellipsoid (if given) and the law's rounding within its budget."""
         return (self.verified and self.ellipsoid_in_box
                 and (self.input_limit_guaranteed or not self.input_limit_asked)
-                and (self.x0_level is None or self.x0_level <= 1.0))
+                and (self.x0_level is None or self.x0_level <= 1.0)
+                and (self.rounding is None or bool(self.rounding.ok)))
 
     def to_dict(self) -> dict:
         return {"verified": self.verified, "lmi_max_eig": self.lmi_max_eig, "margin": self.margin,
                 "ellipsoid_in_box": self.ellipsoid_in_box, "input_limit_asked": self.input_limit_asked,
                 "input_limit_guaranteed": self.input_limit_guaranteed, "x0_level": self.x0_level,
-                "certified": self.certified, "notes": list(self.notes)}
+                "certified": self.certified, "notes": list(self.notes),
+                "rounding": None if self.rounding is None else self.rounding.to_dict()}
 
 
 def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float, ...], str]:
@@ -85,7 +94,8 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
 
     .. math::  \\mu = \\min_k \\frac{\\tau_{max,k} - \\bar o_k}{\\sum_j \\bar G_{kj}},
 
-    computed in exact rational arithmetic and rounded down.  (The paper instead solved (9) for u at
+    computed in exact rational arithmetic and rounded down, with :math:`\tau_{max,k}` less the room
+    :data:`~lmict.symbolic.floating.TAU_RESERVE` :math:`\tau_{max,k}` kept for the rounding of the law.  (The paper instead solved (9) for u at
     the extreme torques, which gives the range of u that *some* state needs, not a bound that keeps
     every state within the actuator limit.)
     """
@@ -102,7 +112,7 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
     best: Fraction | None = None
     parts = []
     for k in range(m):
-        num = Fraction(tau[k]) - Fraction(float(obar[k]))
+        num = Fraction(tau[k]) * (1 - Fraction(TAU_RESERVE)) - Fraction(float(obar[k]))
         den = sum((Fraction(float(g)) for g in Gbar[k]), Fraction(0))
         if num <= 0:
             raise InfeasibleDesignError(

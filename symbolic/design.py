@@ -114,6 +114,8 @@ class Design:
                    f"eigenvalue of the negative-definite forms {c.lmi_max_eig:.3e}, smallest margin over the shift "
                    f"{c.margin:.3e})")
         out.append(f"  ellipsoid inside the box: {c.ellipsoid_in_box}")
+        if c.rounding is not None:
+            out.append(str(c.rounding))
         if c.input_limit_asked:
             out.append(f"  |u| <= mu implies |tau| <= tau_max (interval enclosures, exact arithmetic): "
                        f"{c.input_limit_guaranteed}")
@@ -289,8 +291,22 @@ def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.nda
     P = lyapunov_matrix(Xs) if P is None else P
     cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P)
     sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
-    return Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
-                  n_lmis or len(cert.checks), sizes)
+    d = Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
+               n_lmis or len(cert.checks), sizes)
+    return d if poly.sector.inversion.tracking else with_rounding(d)
+
+
+def with_rounding(d: Design) -> Design:
+    """The design with the proved rounding of its law in the certificate (:mod:`lmict.symbolic.floating`):
+    the law's instruction list is that of the :class:`~lmict.symbolic.controller.Controller` of this design
+    (imported here: the controller is the stage above the design, and its law is what is analysed)."""
+    from .controller import Controller
+    from .floating import rounding_claim
+
+    claim = rounding_claim(Controller(d))
+    notes = d.certificate.notes if claim.ok else (*d.certificate.notes, "the floating-point evaluation of the law "
+                                                  f"is NOT within its budget: {claim.reason}")
+    return replace(d, certificate=replace(d.certificate, rounding=claim, notes=notes))
 
 
 #: relative inflations tried for P = (1 + c) fl(X^-1) until {e'Pe <= 1} lies inside {e'X^-1 e <= 1}

@@ -11,6 +11,7 @@ never trusted.
 from __future__ import annotations
 
 import hashlib
+import logging
 import json
 import math
 from collections.abc import Callable, Mapping
@@ -26,6 +27,8 @@ from .plant import Plant
 from .polytope import Polytope
 from .problem import DesignProblem, Split
 from .spec import DesignSpec, OutputSpec
+
+log = logging.getLogger(__name__)
 
 FORMAT = "lmict-design/2"
 #: a design file larger than this is refused before it is parsed
@@ -351,6 +354,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
     design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P)
+    design = _recheck_rounding(d, design, where)
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)
     return design
@@ -386,6 +390,31 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
                               f"gamma = {cert.gamma!r}, certified = {cert.certified}); the file was edited or the "
                               "plant changed. Re-run the design.")
     return replace(design, sampled=replace(cert, h_star=float(hs), gamma=None if h is None else float(gs)))
+
+
+def _recheck_rounding(d: Mapping[str, Any], design: Design, where: str) -> Design:
+    """The saved rounding claim of the law (``certificate.rounding``), kept when the fresh analysis proves it
+    (:func:`~lmict.symbolic.floating.recheck_claim`): its numbers are what the C quotes."""
+    from dataclasses import replace
+
+    from .floating import recheck_claim
+
+    cert = d.get("certificate")
+    saved = cert.get("rounding") if isinstance(cert, Mapping) else None
+    fresh = design.certificate.rounding
+    if saved is None or fresh is None:
+        return design
+    notes = tuple(n for n in design.certificate.notes if "floating-point evaluation" not in n)
+    try:
+        claim = recheck_claim(saved, fresh, design, where)
+    except DesignFileError as err:   # never trusted: the proved fresh claim stands, and the file is reported
+        log.warning("%s", err)
+        claim = fresh
+        notes = (*notes, f"the saved floating-point claim is not proved by the re-check ({err}); the re-check's "
+                 "bound is used")
+    if not claim.ok:
+        notes = (*notes, f"the floating-point evaluation of the law is NOT within its budget: {claim.reason}")
+    return replace(design, certificate=replace(design.certificate, rounding=claim, notes=notes))
 
 
 def _is_real(v: Any) -> bool:

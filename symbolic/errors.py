@@ -124,3 +124,7 @@ class VerificationError(LmictError, ArithmeticError):
 class InfeasibleReferenceError(LmictError, ValueError):
     """A reference the plant cannot follow (its unactuated rows do not hold), that leaves its declared class,
     or that no planner found."""
+
+
+class RoundingBoundError(LmictError, ArithmeticError):
+    """The law's floating-point rounding, proved over the box, is too large for the certificate's claims."""

@@ -27,7 +27,7 @@ from .bounds import bound_sector
 from .certificate import certified_mu
 from .controller import Controller
 from .design import Design, synthesize
-from .errors import DesignSpecError, FactorizationError, LmictError, PlantDefinitionError
+from .errors import DesignSpecError, FactorizationError, LmictError, PlantDefinitionError, RoundingBoundError
 from .formulation import b_premises, formulation_for
 from .inversion import Inversion, partial_inversion
 from .paper import cartpole_paper_factorization
@@ -97,10 +97,36 @@ def check_user_mu(poly: Polytope, spec: DesignSpec) -> None:
 def solve(problem: DesignProblem) -> Design:
     """Stages 1-4: the certified (or paper-mode) design of a problem.
 
-    Raises DesignSpecError for a mu above the derived one in certified mode (:func:`check_user_mu`)."""
+    Raises
+    ------
+    DesignSpecError
+        A mu above the derived one in certified mode (:func:`check_user_mu`).
+    RoundingBoundError
+        Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
+        claims (:mod:`lmict.symbolic.floating`); the message names the terms whose rounding is largest.
+    """
     poly = polytope_of(problem)
     check_user_mu(poly, problem.spec)
-    return synthesize(poly, problem.spec)
+    design = synthesize(poly, problem.spec)
+    claim = design.certificate.rounding
+    if problem.spec.mode == "certified" and claim is not None and not claim.ok:
+        raise RoundingBoundError(rounding_refusal(Controller(design), claim.reason))
+    return design
+
+
+def rounding_refusal(ctrl: Controller, reason: str) -> str:
+    """The message of a law refused for its rounding: the reason and the terms whose error is largest."""
+    from .floating import term_errors
+
+    try:
+        rows = term_errors(ctrl)[:3]
+        worst = "; ".join(f"{name}: error up to {err:.3g} where its value is at most {mag:.3g}"
+                          for name, err, mag in rows)
+    except (LmictError, ValueError, ArithmeticError) as err:
+        worst = f"(the terms could not be analysed: {err})"
+    return (f"the law of {ctrl.plant.name!r} is certified in exact arithmetic, but its floating-point evaluation, "
+            f"bounded over the box, is not within the certificate's budget: {reason}. The largest rounding: "
+            f"{worst}. Rewrite that term in a form that evaluates without cancellation, or shrink the box")
 
 
 def controller_for(problem: DesignProblem) -> Controller:

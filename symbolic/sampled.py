@@ -45,8 +45,12 @@ products are ball-arithmetic matrix products, the metric is a float Cholesky fac
 :math:`\\hat P` with :math:`c_1S^TS \\preceq \\hat P \\preceq c_2S^TS` proved exactly, and each norm of a ball
 matrix is the norm of its midpoint (proved by an exact positive-definiteness test) plus that of its
 radius.  This is an emulation argument: conservative (h* is a lower bound of the true largest period) and
-sound.  Assumed: the torque is applied at :math:`t_k` (the computation latency is small against h; the
-report states the ratio) and the law is evaluated exactly (as for the continuous certificate).
+sound.  The law is not assumed exact: its proved rounding :math:`|\\delta| \\le \\Delta`
+(:mod:`lmict.symbolic.floating`) adds :math:`K\\delta` to the held dynamics, so
+:math:`W(s) \\le \\gamma(s)W_k + d\\,s` with :math:`d = \\|[S K]\\|\\sqrt{c}\\,\\|\\Delta\\|_2` (``drift``), and a
+period is certified when :math:`\\gamma(h) - 1 + d\\,h < 0` (then the ellipsoid is invariant and
+:math:`\\sqrt{V_{k+1}} \\le \\gamma(h)\\sqrt{V_k} + d\\,h`).  Assumed: the torque is applied at :math:`t_k` (the
+computation latency is small against h; the report states the ratio).
 """
 
 from __future__ import annotations
@@ -95,6 +99,8 @@ class SampledBounds:
     seconds: float = 0.0
     #: the rounding of the law's gain coefficients, as a perturbation of the decay (~1e-14)
     eps: float = 0.0
+    #: the proved rounding of the law's torque, as an additive drift of sqrt(V) per unit time (module docstring)
+    drift: float = 0.0
 
     def gamma_upper(self, h: float) -> float:
         """An upper bound of :math:`\\gamma(h)` (ball arithmetic, 128 bits, upper end of the ball)."""
@@ -152,7 +158,10 @@ class SampledBounds:
     def certifies(self, h: float) -> bool:
         r""":math:`\gamma(h) < 1`, proved on the ball of :math:`\gamma(h) - 1` (every point of it < 0); never
         decided on :math:`\gamma(h)` or on a bound rounded to a double."""
-        return h > 0 and bool(self._at_128_bits(lambda: self._gamma_minus_one(h) < 0))
+        import flint
+
+        return h > 0 and bool(self._at_128_bits(
+            lambda: self._gamma_minus_one(h) + flint.arb(self.drift) * flint.arb(h) < 0))
 
     def decay_lower(self, h: float) -> float | None:
         r"""A lower bound of the per-sample decay rate :math:`-\ln\gamma(h)/h` (None unless certified)."""
@@ -183,7 +192,7 @@ class SampledBounds:
 
     def to_dict(self) -> dict:
         return {"nu": self.nu, "beta": self.beta, "a": self.a, "kappa": self.kappa, "alpha": self.alpha,
-                "eps": self.eps}
+                "eps": self.eps, "drift": self.drift}
 
 
 @dataclass(frozen=True)
@@ -209,7 +218,7 @@ class SampledCertificate:
                 "method": "emulation of the continuous certificate: mean-value interval Jacobians of the law and "
                           "the closed loop over the box around the ellipsoid, their product in the metric of P "
                           "(ball arithmetic, exact norm checks), Gronwall for the remainder",
-                "assumes": "torque applied at the sampling instant; the law evaluated exactly"}
+                "assumes": "torque applied at the sampling instant (the law's rounding is covered: drift)"}
 
     def _contraction(self) -> str:
         """gamma(h)^2 as printed: 6 decimals, or exp(-2 (decay) h) when it would print as 1.000000."""
@@ -229,7 +238,8 @@ class SampledCertificate:
         if self.h is not None:
             if self.certified:
                 out.append(f"  at h = {self.h * 1e3:.4g} ms: CERTIFIED. V(t) <= V(t_k) between samples (the "
-                           f"ellipsoid is invariant), V(t_k+1) <= {self._contraction()} V(t_k) (decay "
+                           f"ellipsoid is invariant), V(t_k+1) <= {self._contraction()} V(t_k)"
+                           + (f" + rounding (sqrt V: + {b.drift * self.h:.3g})" if b.drift > 0 else "") + " (decay "
                            f"{self.alpha_h:.4g} 1/s against alpha = {b.alpha:g}), |tau| <= tau_max and the output "
                            "bounds as in continuous time")
             else:
@@ -416,6 +426,18 @@ def _norm_ball(N) -> float:
     return _up(_up(t) + _up(fro))
 
 
+def _rounding_drift(ctrl: Controller, S, K, c: float) -> float:
+    """d >= sqrt(c) |S K| |Delta|_2: the proved rounding of tau (the certificate's claim) in the metric of P."""
+    claim = ctrl.design.certificate.rounding
+    if claim is None or claim.tau is None:
+        raise SampledDataError("the rounding of the law is not bounded, so no sampled-data claim can cover it")
+    d2 = sum((Fraction(float(t)) ** 2 for t in claim.tau), Fraction(0))
+    n = math.sqrt(float(d2))
+    while Fraction(n) ** 2 < d2:
+        n = math.nextafter(n, math.inf)
+    return _up(_up(math.sqrt(c)) * _norm_ball(S * K) * n * (1 + 1e-12))
+
+
 def sampled_bounds(ctrl: Controller) -> SampledBounds:
     """The rigorous constants of the sampled-data certificate of a certified continuous design."""
     t0 = time.perf_counter()
@@ -433,7 +455,7 @@ def sampled_bounds(ctrl: Controller) -> SampledBounds:
     eps = _up(math.sqrt(c) * _norm_ball(S * K) * rho)
     eps_a = _up(math.sqrt(c) * _norm_ball(S * g) * r_gain * si_norm * math.sqrt(c) + 2 * eps)
     sb = SampledBounds(_up(nu), _up(beta), _up(a_ + eps_a), kap, float(ctrl.design.spec.alpha),
-                       time.perf_counter() - t0, eps)
+                       time.perf_counter() - t0, eps, _rounding_drift(ctrl, S, K, c))
     log.info("sampled-data bounds of %r: %s (%.2f s)", ctrl.plant.name, sb.to_dict(), sb.seconds)
     return sb
 

@@ -36,13 +36,17 @@ from fractions import Fraction
 
 import numpy as np
 
-from .._interval_ops import EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
+from .._interval_ops import LIBM_ULPS, EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
 from .libtrig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
 from .program import Program, single_program
 
-UNIT = {"double": 2.0**-53, "single": 2.0**-24}
+#: "libm" is the double law with the C library's sin and cos instead of lmict's (the Python law: CasADi)
+UNIT = {"double": 2.0**-53, "single": 2.0**-24, "libm": 2.0**-53}
 #: the largest absolute error of one rounding below the normal range (half the smallest subnormal)
-ETA = {"double": 2.0**-1075, "single": 2.0**-150}
+ETA = {"double": 2.0**-1075, "single": 2.0**-150, "libm": 2.0**-1075}
+#: |libm sin(x) - sin(x)| and cos: LIBM_ULPS ulps of a result of magnitude <= 1 (ulp <= 2^-52), the accuracy the
+#: interval enclosures of lmict.symbolic._interval_ops assume of libm as well
+LIBM_TRIG_ERROR = LIBM_ULPS * 2.0**-52
 #: the relative half-width of the piece around a threshold of a rounded difference (> 4 float roundings)
 THICK = 2.0**-20
 #: at most this many sub-boxes in the grid
@@ -339,8 +343,11 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
             err = np.where(a[0][0] | a[0][1], 0.0, 1.0)  # undecided: 0 or 1 against the other
         elif op in ("sin", "cos"):
             val = (i_sin if op == "sin" else i_cos)(ctx, a[0])
-            es, ec = trig_error(precision, _up(_mag(a[0]) + ea[0]))
-            err = ea[0] + (es if op == "sin" else ec)
+            if precision == "libm":
+                err = ea[0] + LIBM_TRIG_ERROR
+            else:
+                es, ec = trig_error(precision, _up(_mag(a[0]) + ea[0]))
+                err = ea[0] + (es if op == "sin" else ec)
         else:  # libm functions, sqrt: not analysed
             val = (np.full(K, -np.inf), np.full(K, np.inf))
             err = inf
@@ -467,11 +474,13 @@ def round_up_claim(v: float, digits: int = CLAIM_DIGITS) -> float:
 
 
 def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_boxes: int = MAX_BOXES,
-                           differences: dict[int, int] | None = None, region: str = "the box") -> dict:
+                           differences: dict[int, int] | None = None, region: str = "the box",
+                           precision: str = "double") -> dict:
     """A proved bound on |tau_C - tau_exact| (per actuator) and |V_C - V_exact| over the box for the
     double-precision law: ``prog`` evaluated as its C evaluates it (every + - * / rounded, lmict's sin and
     cos with their proved error) against the same program in real arithmetic with its double constants.
 
+    ``precision="libm"`` bounds the same program with the C library's sin and cos (the Python law).
     Returns ``{"tau": [bound], "V": bound, "boxes": K, "method": text}`` with the bounds rounded up to
     :data:`CLAIM_DIGITS` significant digits (:func:`round_up_claim`); ``tau`` and ``V`` are None when a
     value of the law could not be enclosed.  The same arguments as :func:`single_precision_bound`.
@@ -486,7 +495,7 @@ def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     L, H = _grid(prog, lo, hi, max_boxes, diff)
     outs = [*prog.outputs["tau"], prog.outputs["V"][0]]
     with np.errstate(all="ignore"):
-        Ed, _ = _sided(prog, "double", L, H, prog, diff, exclusive, outs)
+        Ed, _ = _sided(prog, precision, L, H, prog, diff, exclusive, outs)
     tau = [round_up_claim(float(_up(np.max(Ed[i])))) for i in prog.outputs["tau"]]
     Vb = round_up_claim(float(_up(np.max(Ed[prog.outputs["V"][0]]))))
     ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)

@@ -7,9 +7,9 @@ import pytest
 
 from lmict import codegen
 from lmict.codegen.bench import box_states
-from lmict.codegen.sources import law_program
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
+from lmict.symbolic.floating import law_program
 from lmict.symbolic.machine.program import single_program
 from lmict.symbolic.machine.rounding import single_precision_bound
 

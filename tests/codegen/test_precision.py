@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from lmict.symbolic import plants
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from replay import mp_replay  # noqa: E402
+
 from lmict.symbolic.machine.program import Program, Value
 from lmict.symbolic.machine.rounding import _analyse, single_precision_bound, thresholds
 
@@ -52,53 +58,12 @@ def test_a_switch_on_a_rounded_difference_is_split_into_its_sides():
     assert np.max(np.abs(tf - td)[same]) <= out["tau"][0]
 
 
-def _mp_replay(prog: Program, x: list[float]) -> dict[str, list]:
-    """The program in 60-digit arithmetic with the true sin and cos (mpmath): the exact law that the double
-    bound is stated against, evaluated by nothing the C or lmict's analysis shares."""
-    import mpmath as mp
-
-    mp.mp.dps = 60
-    vals: list = []
-    for v in prog.values:
-        a = [vals[j] for j in v.args]
-        op = v.op
-        if op == "const":
-            r = mp.mpf(v.const)
-        elif op == "input":
-            r = mp.mpf(x[int(v.const)])
-        elif op in ("add", "sub", "mul", "div"):
-            r = {"add": lambda p, q: p + q, "sub": lambda p, q: p - q, "mul": lambda p, q: p * q,
-                 "div": lambda p, q: p / q}[op](a[0], a[1])
-        elif op in ("neg", "abs", "sq", "twice", "inv", "copy", "sin", "cos", "sqrt", "clamp01"):
-            r = {"neg": lambda p: -p, "abs": abs, "sq": lambda p: p * p, "twice": lambda p: p + p,
-                 "inv": lambda p: 1 / p, "copy": lambda p: p, "sin": mp.sin, "cos": mp.cos, "sqrt": mp.sqrt,
-                 "clamp01": lambda p: min(max(p, mp.mpf(0)), mp.mpf(1))}[op](a[0])
-        elif op == "lt":
-            r = bool(a[0] < a[1])
-        elif op == "ne":
-            r = bool(a[0] != a[1])
-        elif op == "not":
-            r = not a[0]
-        elif op in ("and", "or"):
-            r = (a[0] and a[1]) if op == "and" else (a[0] or a[1])
-        elif op == "select":
-            r = a[1] if a[0] else a[2]
-        elif op == "tomask":
-            r = bool(a[0] != 0)
-        elif op == "toreal":
-            r = mp.mpf(1) if a[0] else mp.mpf(0)
-        else:
-            raise AssertionError(f"no replay of {op}")
-        vals.append(r)
-    return {nm: [vals[j] for j in idx] for nm, idx in prog.outputs.items()}
-
-
 @pytest.mark.parametrize("name", sorted(plants.LIBRARY))
 def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controllers):
     """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
     (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
     from lmict.codegen.bench import box_states
-    from lmict.codegen.sources import law_program
+    from lmict.symbolic.floating import law_program
     from lmict.symbolic.machine.rounding import double_precision_bound
 
     ctrl = library_controllers[name]
@@ -108,7 +73,7 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
     X = box_states(ctrl, 40, seed=int.from_bytes(os.urandom(4), "little"))
     got = prog.evaluate(X, "double")
     for k, x in enumerate(X):
-        ex = _mp_replay(prog, [float(v) for v in x])
+        ex = mp_replay(prog, [float(v) for v in x])
         for j, t in enumerate(ex["tau"]):
             assert abs(float(got["tau"][k, j]) - float(t)) <= b["tau"][j], (name, x)
         assert abs(float(got["V"][k, 0]) - float(ex["V"][0])) <= b["V"]
@@ -118,7 +83,7 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
 def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
     """The replay that the bound is checked on is what the compiled C returns (so the bound covers the C)."""
     from lmict.codegen.bench import box_states
-    from lmict.codegen.sources import law_program
+    from lmict.symbolic.floating import law_program
 
     X = box_states(ctrl, 2000, seed=3)
     tau_c, status = lib.control_batch(X)

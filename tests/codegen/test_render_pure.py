@@ -14,7 +14,7 @@ import pytest
 from lmict.codegen.tree import EMBEDDED_FILE, load_saved, render_saved
 from lmict.symbolic import plants
 from lmict.symbolic.designfile import load_design
-from lmict.symbolic.errors import CodegenError, DesignFileError
+from lmict.symbolic.errors import DesignFileError
 from lmict.symbolic.exactcheck import is_pd_fractions
 
 GENERATED = Path(__file__).resolve().parents[2] / "generated" / "cartpole"
@@ -59,8 +59,10 @@ def test_the_c_quotes_the_files_numbers():
         for k in ("lower", "upper"):
             assert repr(z[k]) in h + c, (z["name"], k)
     assert f"#define CARTPOLE_MAX_SAMPLE_PERIOD {d['sampled']['h_star']!r}" in h
-    tau = d["rounding"]["double"]["tau"][0]
-    assert f"|tau[0] - tau_exact[0]| <= {tau:.3g}" in h
+    claim = d["certificate"]["rounding"]
+    assert claim["ok"] is True
+    assert f"|tau[0] - tau_exact[0]| <= {claim['tau'][0]:.3g}" in h
+    assert f"down to {claim['ultimate']:.3g}" in h
 
 
 def test_saved_p_contains_its_ellipsoid_in_the_certified_one():
@@ -95,12 +97,24 @@ def test_a_saved_claim_that_is_not_proved_is_refused(tmp_path, what, edit, messa
         load_design(_edited(tmp_path, edit), plants.cartpole())
 
 
-def test_an_edited_rounding_claim_is_refused(tmp_path):
-    text = (GENERATED / "design.json").read_text()
-    d = json.loads(text)
-    d["rounding"]["double"]["tau"] = [d["rounding"]["double"]["tau"][0] / 10]
-    with pytest.raises(CodegenError, match="rounding bound"):
-        load_saved(json.dumps(d), plants.cartpole())
+def test_an_edited_rounding_claim_is_not_trusted(tmp_path):
+    """A saved bound below the proved one is replaced by the proved one, and the certificate says so."""
+    def smaller(d):
+        d["certificate"]["rounding"]["tau"] = [d["certificate"]["rounding"]["tau"][0] / 10]
+
+    d = load_design(_edited(tmp_path, smaller), plants.cartpole())
+    saved = json.loads((GENERATED / "design.json").read_text())["certificate"]["rounding"]["tau"][0]
+    assert d.certificate.rounding.tau[0] >= saved / 10 * 5
+    assert any("not proved by the re-check" in n for n in d.certificate.notes)
+
+
+def test_a_larger_rounding_claim_is_kept_and_quoted(tmp_path):
+    """A saved bound above the fresh one is proved by it: the file's number is what the C quotes."""
+    d = json.loads((GENERATED / "design.json").read_text())
+    d["certificate"]["rounding"]["tau"] = [1e-9]
+    saved = load_saved(json.dumps(d), plants.cartpole())
+    assert saved.ctrl.design.certificate.rounding.tau == (1e-9,)
+    assert "|tau[0] - tau_exact[0]| <= 1e-09" in render_saved(saved)["cartpole.h"]
 
 
 def test_constraints_pin_every_dependency():

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from lmict import codegen
-from lmict.codegen.sources import BENCH_FILE, ENV, REFERENCE_FILE, c_float, c_identifier, law_program
+from lmict.codegen.sources import BENCH_FILE, ENV, REFERENCE_FILE, c_float, c_identifier
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
+from lmict.symbolic.floating import law_program
 
 GOLDEN_INDEX_BLOCK = """\
  * State x = [q; dq], CARTPOLE_NX = 4, in the plant's coordinate order:

@@ -276,7 +276,7 @@ def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole,
         load_tracking_controller(stab, plant)
     raw = json.loads(trk.read_text())
     wider = {**raw, "box": {**raw["box"], "ddqd_theta": [-4.0, 4.0]}}     # another class: other vertices
-    with pytest.raises(DesignFileError, match="differs from the plant's polytope"):
+    with pytest.raises(DesignFileError, match="differs from the plant's polytope|not the plant's enclosure"):
         load_tracking_controller(wider, plant)
     renamed = {**raw, "tracking": {"reference_names": ["qd_x", "qd_theta"]}}
     with pytest.raises(DesignFileError, match="not this plant's"):

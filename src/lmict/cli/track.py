@@ -125,7 +125,8 @@ def read_reference(path: str):
     try:        # every number a finite double, every entry a number (not a string, a boolean or null)
         d = strict_loads(p.read_text(encoding="utf-8"), f"--reference {path!r}", InfeasibleReferenceError)
         if not isinstance(d, dict):
-            raise TypeError(f"a JSON object holds a reference, not {type(d).__name__}")
+            raise InfeasibleReferenceError(f"--reference {path!r}: a JSON object holds a reference, not "
+                                           f"{type(d).__name__}")
         arrs = {k: number_array(d[k], f"--reference {path!r}: {k}", InfeasibleReferenceError)
                 for k in ("t", "q", "dq", "ddq")}
     except InfeasibleReferenceError:

@@ -1,0 +1,268 @@
+"""The law as it is computed: its floating-point rounding, proved over the box, in the certificate's budget.
+
+The LMIs (12)-(13) prove :math:`\\dot V \\le -2\\alpha V` for :math:`V = \\bar e^TX^{-1}\\bar e` when the torque is
+the exact law :math:`\\tau^*(\\bar e) = G(\\bar e)u^*(\\bar e) + o(\\bar e)` of (9) with the PDC :math:`u^*` of (11).
+The machine computes :math:`\\tau = \\tau^* + \\delta` instead.  Here :math:`|\\delta_k| \\le \\Delta_k` is proved
+over the whole box by a running error analysis in interval arithmetic of the law's instruction list
+(:mod:`lmict.symbolic.machine.rounding`), for the C (lmict's sin and cos, with their proved error) and for the
+Python law (CasADi, the C library's sin and cos), against the same instruction list in real arithmetic.
+
+From (9), :math:`\\ddot e_1 = G^{-1}(\\tau - o) = u^* + G^{-1}\\delta`: the rounding enters (10) as the input
+:math:`K\\delta` with :math:`K = B(z)G^{-1} = \\partial\\dot{\\bar e}/\\partial\\tau`.  With
+:math:`W = \\sqrt V` and :math:`\\|P^{1/2}K\\| \\le \\beta` over the box (from the vertices :math:`B_i`, their error
+budget and a rigorous bound of :math:`\\|G^{-1}\\|`, all in exact rational arithmetic),
+
+.. math::  \\dot W \\le -\\alpha W + \\omega, \\qquad \\omega = \\beta\\,\\|\\Delta\\|_2,
+
+so the certified ellipsoid stays invariant when :math:`\\omega < \\alpha`, and
+:math:`W(t) \\le e^{-\\alpha t}W(0) + (\\omega/\\alpha)(1 - e^{-\\alpha t})`: the decay claim holds down to the
+radius :math:`\\omega/\\alpha` (about 1e-12 for the library plants).  A design is certified only when
+:math:`\\omega \\le` :data:`ROUNDING_FRACTION` :math:`\\alpha` and, with an actuator limit,
+:math:`\\Delta_k \\le` :data:`TAU_RESERVE` :math:`\\tau_{max,k}` (the room that :func:`~.certificate.certified_mu`
+leaves).  Otherwise the design is refused by name (:class:`~.errors.RoundingBoundError`), with the terms of
+the law whose rounding is largest.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .errors import DesignFileError
+from .machine.program import Program, build_program
+from .machine.rounding import MAX_BOXES, _analyse, _grid, _mag, _state_bounds, double_precision_bound, round_up_claim
+
+#: the rounding may move sqrt(V) by at most this fraction of alpha (the ultimate radius omega/alpha)
+ROUNDING_FRACTION = 1e-4
+#: the room left below tau_max for the rounding of tau (relative; see certificate.certified_mu)
+TAU_RESERVE = 2.0**-20
+
+
+def law_program(ctrl) -> Program:
+    """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.symbolic.machine.program.Program`: the
+    instruction list the C performs (contract on non-finite values checked)."""
+    ex = ctrl.expressions
+    f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
+    prog = build_program(f, ("tau", "V", "w"))
+    prog.check_nonfinite_contract()
+    return prog
+
+
+@dataclass(frozen=True)
+class RoundingClaim:
+    """What the certificate proves about the floating-point evaluation of the law (module docstring)."""
+
+    #: |tau_k computed - tau_k exact| <= tau[k] anywhere in the box (the C and the Python law)
+    tau: tuple[float, ...] | None
+    #: |V computed - V exact| <= V (the ellipsoid bit may differ from the exact law's only where |V - 1| <= V)
+    V: float | None
+    #: beta >= |P^(1/2) K| over the box, K = d(ebar dot)/d tau
+    beta: float
+    #: omega = beta |Delta|_2, the bound on the rounding's effect on d sqrt(V)/dt
+    omega: float
+    #: the radius omega / alpha (in sqrt V) that the decay claim holds down to (inf without decay)
+    ultimate: float
+    boxes: int
+    ok: bool
+    reason: str = ""
+
+    @property
+    def method(self) -> str:
+        return (f"running error analysis of the law's {self.boxes}-sub-box grid in interval arithmetic, against the "
+                "same instructions in real arithmetic (lmict.symbolic.machine.rounding), for the C (lmict's sin and "
+                "cos) and the Python law (libm's, to 4 ulps)")
+
+    def to_dict(self) -> dict:
+        return {"tau": None if self.tau is None else list(self.tau), "V": self.V, "beta": self.beta,
+                "omega": self.omega, "ultimate": self.ultimate, "boxes": self.boxes, "ok": self.ok,
+                "reason": self.reason, "method": self.method}
+
+    def __str__(self) -> str:
+        if self.tau is None:
+            return f"  floating-point evaluation: NOT bounded ({self.reason})"
+        taus = ", ".join(f"{t:.3g}" for t in self.tau)
+        return (f"  floating-point evaluation (proved over the box): |tau - tau_exact| <= [{taus}], "
+                f"|V - V_exact| <= {self.V:.3g}; sqrt(V) decays at rate alpha down to {self.ultimate:.3g}"
+                + ("" if self.ok else f": NOT certified ({self.reason})"))
+
+
+def _sqrt_up(q: Fraction) -> float:
+    """A float >= sqrt(q), q >= 0 rational."""
+    if q <= 0:
+        return 0.0
+    s = math.sqrt(float(q))
+    while Fraction(s) * Fraction(s) < q:
+        s = math.nextafter(s, math.inf)
+    return s
+
+
+def _fr(a: np.ndarray) -> list[list[Fraction]]:
+    return [[Fraction(float(v)) for v in row] for row in np.atleast_2d(np.asarray(a, float))]
+
+
+def _quad_trace(B: list[list[Fraction]], P: list[list[Fraction]]) -> Fraction:
+    """trace(B' P B) >= |P^(1/2) B|_2^2 (P > 0), exactly."""
+    n, m = len(B), len(B[0]) if B else 0
+    return sum((B[i][k] * P[i][j] * B[j][k] for k in range(m) for i in range(n) for j in range(n)), Fraction(0))
+
+
+def _inverse_norm(lo: np.ndarray, hi: np.ndarray) -> float:
+    """An upper bound of |G^-1|_2 over every G with lo <= G <= hi entrywise (inf when one may be singular):
+    with Y ~ inv(Gc), theta = |I - Y Gc|_F + |Y|_F |R|_F < 1, |G^-1| <= |Y|_F / (1 - theta), exactly."""
+    lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
+    m = lo.shape[0]
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return math.inf
+    if m == 1:
+        a, b = Fraction(float(lo[0, 0])), Fraction(float(hi[0, 0]))
+        g = min(abs(a), abs(b)) if (a > 0 or b < 0) else Fraction(0)
+        if g == 0:
+            return math.inf
+        f = float(1 / g)
+        return f if Fraction(f) >= 1 / g else math.nextafter(f, math.inf)
+    Lq, Hq = _fr(lo), _fr(hi)
+    Gc = [[(Lq[i][j] + Hq[i][j]) / 2 for j in range(m)] for i in range(m)]
+    R2 = sum(((Hq[i][j] - Lq[i][j]) / 2) ** 2 for i in range(m) for j in range(m))
+    try:
+        Y = _fr(np.linalg.inv(np.array([[float(v) for v in row] for row in Gc])))
+    except np.linalg.LinAlgError:
+        return math.inf
+    E2 = sum(((1 if i == j else 0) - sum(Y[i][k] * Gc[k][j] for k in range(m))) ** 2
+             for i in range(m) for j in range(m))
+    Y2 = sum(v * v for row in Y for v in row)
+    theta = Fraction(_sqrt_up(E2)) + Fraction(_sqrt_up(Y2)) * Fraction(_sqrt_up(R2))
+    if theta >= 1:
+        return math.inf
+    q = Fraction(_sqrt_up(Y2)) / (1 - theta)
+    f = float(q)
+    return f if Fraction(f) >= q else math.nextafter(f, math.inf)
+
+
+def input_effect_bound(design) -> float:
+    """beta >= sup |P^(1/2) B(z) G^-1| over the box, from the vertices B_i with their error budget (B(z) is
+    their convex combination plus a perturbation) and the enclosure of the gain G of (9)."""
+    poly = design.polytope
+    P = _fr(design.P)
+    Pabs = [[abs(v) for v in row] for row in P]
+    worst = 0.0
+    for i in range(poly.r):
+        nb = _sqrt_up(_quad_trace(_fr(poly.B[i]), P))
+        nd = _sqrt_up(_quad_trace(_fr(np.abs(poly.perturbation(i)[1])), Pabs))
+        worst = max(worst, float(np.nextafter(nb + nd, np.inf)))
+    g = _inverse_norm(poly.bounds.gain_lower, poly.bounds.gain_upper)
+    return float(np.nextafter(worst * g, np.inf)) if math.isfinite(g) else math.inf
+
+
+def _norm2_up(v) -> float:
+    return _sqrt_up(sum((Fraction(float(t)) ** 2 for t in v), Fraction(0)))
+
+
+def rounding_claim(ctrl) -> RoundingClaim:
+    """The proved bound on the rounding of the law of a stabilizing controller and its place in the claims
+    (module docstring)."""
+    design = ctrl.design
+    prog = law_program(ctrl)
+    bounds = [double_precision_bound(prog, ctrl, precision=p) for p in ("double", "libm")]
+    boxes = bounds[0]["boxes"]
+    if any(b["tau"] is None for b in bounds):
+        why = next(b["method"] for b in bounds if b["tau"] is None)
+        return RoundingClaim(None, None, math.inf, math.inf, math.inf, boxes, False, why)
+    tau = tuple(max(a, b) for a, b in zip(bounds[0]["tau"], bounds[1]["tau"], strict=True))
+    V = max(bounds[0]["V"], bounds[1]["V"])
+    return claim_from(design, tau, V, boxes)
+
+
+def claim_from(design, tau: tuple[float, ...], V: float, boxes: int) -> RoundingClaim:
+    """The claim of rounding bounds ``tau``, ``V`` for ``design``: beta, omega, the radius and the verdict."""
+    b0 = input_effect_bound(design)
+    beta = round_up_claim(b0, 6) if math.isfinite(b0) else math.inf
+    omega = float(np.nextafter(beta * _norm2_up(tau), np.inf)) if math.isfinite(beta) else math.inf
+    alpha = float(design.spec.alpha)
+    ultimate = float(np.nextafter(omega / alpha, np.inf)) if alpha > 0 else math.inf
+    reasons = []
+    if not math.isfinite(beta):
+        reasons.append("the effect of a torque error on V cannot be bounded (the gain G of (9) may be singular)")
+    elif not omega <= ROUNDING_FRACTION * alpha:
+        reasons.append(f"its effect on d sqrt(V)/dt, {omega:.3g}, exceeds {ROUNDING_FRACTION:g} alpha "
+                       f"= {ROUNDING_FRACTION * alpha:.3g}")
+    if design.spec.tau_max is not None:
+        limits = design.spec.tau_limits(len(tau))
+        for k, (t, lim) in enumerate(zip(tau, limits, strict=True)):
+            if not t <= TAU_RESERVE * lim:
+                reasons.append(f"|tau[{k}]| may be off by {t:.3g}, more than the room {TAU_RESERVE * lim:.3g} "
+                               "left below tau_max")
+    return RoundingClaim(tau, V, beta, omega, ultimate, boxes, not reasons, "; ".join(reasons))
+
+
+def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> RoundingClaim:
+    """A saved claim, kept when the fresh one proves it (each saved bound >= the fresh bound): so the file's
+    numbers are what the C and the report quote on every machine; the verdict is that of the saved numbers.
+
+    Raises
+    ------
+    DesignFileError
+        The saved claim is not proved (edited, or lmict changed); the caller names the file.
+    """
+    if not isinstance(saved, Mapping):
+        raise DesignFileError(f"{where}: the rounding claim must be an object")
+    st, sv = saved.get("tau"), saved.get("V")
+    if fresh.tau is None:
+        if st is not None:
+            raise DesignFileError(f"{where}: the saved rounding claim is not what lmict proves (the law's rounding is "
+                             f"not bounded: {fresh.reason})")
+        return fresh
+
+    def real(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+
+    ok = (isinstance(st, list) and len(st) == len(fresh.tau) and all(real(a) and a >= b for a, b in
+                                                                     zip(st, fresh.tau, strict=True))
+          and real(sv) and sv >= fresh.V and saved.get("boxes") == fresh.boxes)
+    if not ok:
+        raise DesignFileError(f"{where}: the saved rounding claim (tau {st!r}, V {sv!r}) is not proved by the re-check "
+                         f"(tau {list(fresh.tau)}, V {fresh.V}); the file was edited or lmict changed: re-run the "
+                         "design")
+    return claim_from(design, tuple(float(v) for v in st), float(sv), fresh.boxes)
+
+
+def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, float]]:
+    """(term, largest rounding error, largest magnitude) over the box for each part of the law — every z_j,
+    u, the gain and the offset of (9), tau — largest error relative to magnitude first: what a refusal names."""
+    ex = ctrl.expressions
+    inv = ctrl.inversion
+    names, outs = [], []
+    for j, b in enumerate(ctrl.polytope.bounds.z):
+        text = b.expression if len(b.expression) <= 60 else b.expression[:57] + "..."
+        names.append(f"{b.name} = {text}")
+        outs.append(ex["z"][j])
+    for k in range(ex["u"].numel()):
+        names.append(f"u[{k}] of (11)")
+        outs.append(ex["u"][k])
+    G, o = inv.gain, inv.offset
+    for k in range(o.numel()):
+        names.append(f"the offset N1 - M12 M22^-1 N2 of (9), row {k}")
+        outs.append(o[k])
+        for j in range(G.shape[1]):
+            names.append(f"the gain M12 M22^-1 M21 - M11 of (9), entry {k},{j}")
+            outs.append(G[k, j])
+    for k in range(ex["tau"].numel()):
+        names.append(f"tau[{k}]")
+        outs.append(ex["tau"][k])
+    f = ca.Function("terms", [ex["x"]], [ca.vertcat(*outs), ex["V"], ex["w"]], ["x"], ["tau", "V", "w"],
+                    {"cse": True})
+    prog = build_program(f, ("tau", "V", "w"))
+    lo, hi = _state_bounds(ctrl, None, None)
+    L, H = _grid(prog, lo, hi, max_boxes)
+    with np.errstate(all="ignore"):
+        Vals, E = _analyse(prog, "double", L, H, prog)
+    rows = []
+    for name, idx in zip(names, prog.outputs["tau"], strict=True):
+        rows.append((name, float(np.max(E[idx])), float(np.max(_mag(Vals[idx])))))
+    rows.sort(key=lambda r: -(r[1] / r[2] if r[2] > 0 else (math.inf if r[1] > 0 else 0)))
+    return rows

@@ -1,0 +1,145 @@
+"""The law as the machine computes it (issue 22.1): the proved rounding in the certificate, the plant of the issue
+(V += 1e-3 (1 - cos 60 s)) certified and true on its own Lagrangian written in numpy, a law whose evaluation
+cancels refused by name, and the claim's pieces checked against evaluations that share nothing with them."""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lmict
+from lmict.symbolic import plants
+from lmict.symbolic.controller import Controller
+from lmict.symbolic.errors import RoundingBoundError
+from lmict.symbolic.floating import ROUNDING_FRACTION, input_effect_bound, law_program
+from lmict.symbolic.pipeline import load_user_object
+from lmict.symbolic.sampled import SampledBounds
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from replay import mp_replay  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "plants"
+MP = {"m": 0.1, "l": 0.5, "M": 1.0, "g": 9.81, "c": 0.01}
+
+
+def _cos60_rhs(x: np.ndarray, tau: float) -> np.ndarray:
+    """The Euler-Lagrange equations of tests/data/plants/cos60.py, derived by hand from its T, V and D as
+    written (q = (phi, s)): M = [[m l^2, m l cos phi], [m l cos phi, M + m]],
+    N = (-m g l sin phi, -m l sin(phi) dphi^2 + 0.06 sin(60 s) + c ds), the force on the cart row."""
+    m, l, Mc, g, c = MP["m"], MP["l"], MP["M"], MP["g"], MP["c"]
+    phi, s, dphi, ds = x
+    Mq = np.array([[m * l * l, m * l * math.cos(phi)], [m * l * math.cos(phi), Mc + m]])
+    N = np.array([-m * g * l * math.sin(phi), -m * l * math.sin(phi) * dphi ** 2 + 0.06 * math.sin(60 * s) + c * ds])
+    qdd = np.linalg.solve(Mq, np.array([0.0, tau]) - N)
+    return np.array([dphi, ds, qdd[0], qdd[1]])
+
+
+@pytest.fixture(scope="module")
+def cos60():
+    problem = load_user_object(f"{DATA / 'cos60.py'}:problem", "plant")()
+    return Controller(lmict.solve(problem))
+
+
+def test_the_issue_plant_is_certified_with_a_small_proved_rounding(cos60):
+    cert = cos60.design.certificate
+    assert cert.certified and cert.rounding is not None and cert.rounding.ok
+    assert cert.rounding.tau[0] < 1e-7 and cert.rounding.ultimate <= ROUNDING_FRACTION     # not 1.4e4 N
+    assert "0.06*sin((60*s))" in str(cos60.plant.N_expr).replace(" ", "")   # the user's form, not a polynomial
+
+
+def _ellipsoid_boundary(P: np.ndarray, k: int, rng) -> np.ndarray:
+    L = np.linalg.cholesky(P)
+    u = rng.standard_normal((k, len(P)))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    return np.linalg.solve(L.T, u.T).T                                       # e' P e = 1
+
+
+def test_the_decay_holds_on_the_users_own_lagrangian_pointwise_and_in_simulation(cos60):
+    """dV/dt + 2 alpha V <= 2 omega on the boundary of the certified ellipsoid, the torque from the compiled-law
+    replay (what the C computes) and the dynamics from the hand derivation above; then a run from the boundary."""
+    rng = np.random.default_rng(int.from_bytes(os.urandom(4), "little"))
+    d = cos60.design
+    P, alpha = np.asarray(d.P), float(d.spec.alpha)
+    inv = cos60.inversion
+    prog = law_program(cos60)
+    E = _ellipsoid_boundary(P, 400, rng)
+    X = inv.x_of_e(E)
+    tau = prog.evaluate(X, "double")["tau"][:, 0]
+    worst = -np.inf
+    for e, x, t in zip(E, X, tau, strict=True):
+        edot = inv.e_of_x(_cos60_rhs(x, t))                                  # e = -Pi x, linear
+        worst = max(worst, 2 * e @ P @ edot + 2 * alpha * (e @ P @ e))
+    assert worst <= 2 * d.certificate.rounding.omega + 1e-9, worst
+    x = X[0].copy()
+    V0, h = float(E[0] @ P @ E[0]), 1e-3
+    for k in range(3000):                                                    # RK4 with the torque held per step
+        t = float(prog.evaluate(x[None, :], "double")["tau"][0, 0])
+        k1 = _cos60_rhs(x, t)
+        k2 = _cos60_rhs(x + h / 2 * k1, t)
+        k3 = _cos60_rhs(x + h / 2 * k2, t)
+        k4 = _cos60_rhs(x + h * k3, t)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        e = inv.e_of_x(x)
+        assert e @ P @ e <= V0 * math.exp(-2 * alpha * (k + 1) * h) * 1.05 + 1e-12, k
+
+
+def test_a_law_that_cancels_in_double_is_refused_by_name():
+    """5e-4 ((1e16 + s)^2 - 1e32 - 2e16 s) = 5e-4 s^2 exactly, but its gradient evaluates with an error of ~1e-3 N
+    in double: the design is refused with the term and the size."""
+    problem = load_user_object(f"{DATA / 'cancel.py'}:problem", "plant")()
+    with pytest.raises(RoundingBoundError, match=r"offset N1 - M12 M22\^-1 N2 of \(9\).*error up to"):
+        lmict.solve(problem)
+
+
+def test_the_effect_bound_covers_the_input_map_at_states_of_the_box():
+    """beta >= |P^(1/2) d(ebar dot)/d tau| at states of the box, d(ebar dot)/d tau = -Pi [0; M^-1 E] from the
+    plant's M evaluated in numpy."""
+    ctrl = lmict.controller_for(plants.problem("cartpole"))
+    beta = input_effect_bound(ctrl.design)
+    P = np.asarray(ctrl.design.P)
+    L = np.linalg.cholesky(P)
+    plant, inv = ctrl.plant, ctrl.inversion
+    import casadi as ca
+
+    Mf = ca.Function("M", [plant.q], [plant.numeric(plant.M_expr)])
+    rng = np.random.default_rng(1)
+    box = ctrl.sector.box
+    n = plant.n
+    Ecol = np.zeros((n, ctrl.nu))
+    for j, row in enumerate(inv.rows_a):
+        Ecol[row, j] = 1.0
+    for _ in range(500):
+        e = rng.uniform(box.lo, box.hi)
+        x = inv.x_of_e(e)
+        qdd = np.linalg.solve(np.array(Mf(x[:n])), Ecol)
+        K = -(inv.Pi @ np.vstack([np.zeros((n, ctrl.nu)), qdd]))
+        assert np.linalg.norm(L.T @ K, 2) <= beta
+
+
+def test_the_python_law_is_within_the_bound_of_a_60_digit_replay():
+    """The Python law (CasADi, libm's sin and cos) against the law's instructions in mpmath."""
+    ctrl = lmict.controller_for(plants.problem("cartpole"))
+    claim = ctrl.design.certificate.rounding
+    prog = law_program(ctrl)
+    from lmict.codegen.bench import box_states
+
+    X = box_states(ctrl, 30, seed=int.from_bytes(os.urandom(4), "little"))
+    got = ctrl.evaluate(X)["tau"]
+    for k, x in enumerate(X):
+        ex = mp_replay(prog, [float(v) for v in x])
+        assert abs(float(got[k, 0]) - float(ex["tau"][0])) <= claim.tau[0]
+
+
+def test_the_sampled_certificate_pays_for_the_rounding():
+    b = SampledBounds(nu=10.0, beta=1.0, a=2.0, kappa=3.0, alpha=1.0)
+    assert b.certifies(1e-3)
+    assert not SampledBounds(nu=10.0, beta=1.0, a=2.0, kappa=3.0, alpha=1.0, drift=2.0).certifies(1e-3)
+    ctrl = lmict.controller_for(plants.problem("cartpole"))
+    from lmict.symbolic.sampled import sampled_bounds
+
+    assert sampled_bounds(ctrl).drift > 0
