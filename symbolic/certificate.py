@@ -94,10 +94,10 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
 
     .. math::  \\mu = \\min_k \\frac{\\tau_{max,k} - \\bar o_k}{\\sum_j \\bar G_{kj}},
 
-    computed in exact rational arithmetic and rounded down, with :math:`\tau_{max,k}` less the room
-    :data:`~lmict.symbolic.floating.TAU_RESERVE` :math:`\tau_{max,k}` kept for the rounding of the law.  (The paper instead solved (9) for u at
-    the extreme torques, which gives the range of u that *some* state needs, not a bound that keeps
-    every state within the actuator limit.)
+    computed in exact rational arithmetic and rounded down, with :math:`\\tau_{max,k}` less the room
+    :data:`~lmict.symbolic.floating.TAU_RESERVE` :math:`\\tau_{max,k}` kept for the rounding of the law.
+    (The paper instead solved (9) for u at the extreme torques, which gives the range of u that *some*
+    state needs, not a bound that keeps every state within the actuator limit.)
     """
     b = poly.bounds
     m = b.gain_lower.shape[0]

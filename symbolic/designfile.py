@@ -11,8 +11,8 @@ never trusted.
 from __future__ import annotations
 
 import hashlib
-import logging
 import json
+import logging
 import math
 from collections.abc import Callable, Mapping
 from pathlib import Path

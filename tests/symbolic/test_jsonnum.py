@@ -41,6 +41,7 @@ def test_number_array_refuses_what_is_not_a_number(value, shown):
     import json
 
     v = json.loads("[[0, 1.5], [2, " + value + "]]")
-    with pytest.raises(InfeasibleReferenceError, match=r"q\[1\]\[1\] is " + shown.replace("(", r"\(").replace(")", r"\)")):
+    pattern = r"q\[1\]\[1\] is " + shown.replace("(", r"\(").replace(")", r"\)")
+    with pytest.raises(InfeasibleReferenceError, match=pattern):
         number_array(v, "q", InfeasibleReferenceError)
     assert number_array([[0, 1.5], [2, 3]], "q", ValueError).tolist() == [[0.0, 1.5], [2.0, 3.0]]

@@ -1,8 +1,11 @@
 import casadi as ca
+
 from lmict import DesignProblem, DesignSpec, Plant, Split
 
+
 def problem() -> DesignProblem:
-    q = ca.SX.sym("q", 2); dq = ca.SX.sym("dq", 2)
+    q = ca.SX.sym("q", 2)
+    dq = ca.SX.sym("dq", 2)
     m, l, M, g, c = (ca.SX.sym(s) for s in ("m", "l", "M", "g", "c"))
     T = 0.5 * (M + m) * dq[1]**2 + m * l * ca.cos(q[0]) * dq[1] * dq[0] + 0.5 * m * l**2 * dq[0]**2
     # a spring on the cart written so that its force cancels catastrophically in double: 1e-3 s exactly
