@@ -30,6 +30,7 @@ import numpy as np
 from .controller import Controller
 from .errors import MonteCarloError  # noqa: F401  (re-exported)
 from .output import OutputDir
+from .plantcheck import spot_check_dynamics
 from .progress import bar
 from .simulation import _tau_max
 
@@ -371,6 +372,8 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
     E0, on = sample_ellipsoid(P, n, rng, boundary_fraction=boundary_fraction)
     X0 = ctrl.inversion.x_of_e(E0)
     tmax = _tau_max(ctrl)
+    spot = X0[: min(8, len(X0))]           # the true plant (the user's expressions) against 256-bit arithmetic
+    spot_check_dynamics(ctrl.plant, ctrl.inversion.rows_a, spot, ctrl.evaluate(spot)["tau"])
     Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
     lams = [float(o.bound) for o in d.spec.outputs]
     st = {"V0": None, "Vprev": None, "decay": np.zeros(n), "mono": np.zeros(n), "tau": np.zeros(n),

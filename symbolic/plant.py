@@ -107,6 +107,10 @@ class Plant:
     H: ca.SX | None = None
     units: UnitTable = field(default_factory=UnitTable)
     source: str = ""
+    #: M and N as the user wrote them (derived from the user's T, V, D, or given), before the trigonometric
+    #: normalization: what the simulated true plant evaluates (None: M_expr, N_expr are the user's form)
+    M_given: ca.SX | None = None
+    N_given: ca.SX | None = None
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -133,35 +137,15 @@ class Plant:
                 raise PlantDefinitionError(f"{label} must be a scalar casadi.SX expression, got {type(expr).__name__}")
         D = dissipation if dissipation is not None else ca.SX(0)
         psyms, pvals = _collect_params(params, (T, V, D), q, dq, names_t)
+        given = _euler_lagrange(T, V, D, q, dq, name)[:2] if normalize else (None, None)
         if normalize:
             T, V, D = (trig_normalize(e) for e in (T, V, D))
-        M = ca.hessian(T, dq)[0]
-        if ca.depends_on(M, dq):
-            raise KineticEnergyError(
-                f"T of {name!r} is not quadratic in the velocities: d2T/ddq2 depends on dq. "
-                "Write T = 1/2 dq' M(q) dq.")
-        # M does not depend on dq, so T = 1/2 dq' M dq + b(q)' dq + c(q) exactly, and the Euler-Lagrange
-        # terms of b and c are (J_b - J_b') dq - grad c (gyroscopic and q-only terms).  They are kept as
-        # derived, never dropped on the strength of samples; for the usual T they fold to 0 structurally.
-        zero = ca.SX.zeros(dq.numel())
-        b = ca.substitute(ca.gradient(T, dq), dq, zero)
-        c = ca.substitute(T, dq, zero)
-        if ca.depends_on(V, dq):
-            raise PlantDefinitionError(f"V of {name!r} depends on the velocities; V must be a function of q only")
-        if ca.depends_on(D, q) and not ca.depends_on(D, dq):
-            raise PlantDefinitionError(f"the dissipation D of {name!r} does not depend on dq; D is a Rayleigh "
-                                       "function of the velocities (1/2 dq' B dq)")
-        N = coriolis(M, q, dq) + ca.gradient(V, q) + ca.gradient(D, dq)
-        if not b.is_zero():
-            Jb = ca.jacobian(b, q)
-            N = N + ca.mtimes(Jb - Jb.T, dq)
-        if not c.is_zero():
-            N = N - ca.gradient(c, q)
+        M, N, c = _euler_lagrange(T, V, D, q, dq, name)
         if normalize:
             M, N = trig_normalize(M), trig_normalize(N)
         H = 0.5 * ca.mtimes([dq.T, M, dq]) - c + V          # the Jacobi integral (energy) of L = T - V
         return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (T, V, dissipation, H), units,
-                          source)
+                          source, given)
 
     @classmethod
     def from_equations(cls, q: ca.SX, dq: ca.SX, M: ca.SX, N: ca.SX, *, actuated: Sequence[Index],
@@ -190,13 +174,16 @@ class Plant:
         if ca.depends_on(M, dq):
             raise InertiaError(f"M of {name!r} depends on the velocities dq; M must be a function of q only")
         psyms, pvals = _collect_params(params, (M, N), q, dq, names_t)
+        given = (M, N) if normalize else (None, None)
         if normalize:
             M, N = trig_normalize(M), trig_normalize(N)
         _refuse_asymmetric(M, q, psyms, pvals, name)
-        return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (None, None, None, None), units, source)
+        return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (None, None, None, None), units, source,
+                          given)
 
     @classmethod
-    def _build(cls, name, q, dq, M, N, actuated, names_t, psyms, pvals, energies, units, source) -> Plant:
+    def _build(cls, name, q, dq, M, N, actuated, names_t, psyms, pvals, energies, units, source,
+               given=(None, None)) -> Plant:
         if not isinstance(name, str) or not name.isidentifier():
             raise PlantDefinitionError(f"plant name {name!r} must be an identifier (letters, digits, _)")
         if not isinstance(source, str):
@@ -218,7 +205,8 @@ class Plant:
                     params=dict(zip([str(s) for s in ca.vertsplit(psyms)], pvals, strict=True))
                     if psyms.numel() else {},
                     param_syms=psyms, T=ren(T), V=ren(V), D=ren(D), H=ren(H),
-                    units=UnitTable.for_plant(names_t, units), source=source)
+                    units=UnitTable.for_plant(names_t, units), source=source, M_given=ren(given[0]),
+                    N_given=None if given[1] is None else ren(ca.reshape(ca.SX(given[1]), n, 1)))
         if n != len(names_t):
             raise PlantDefinitionError(f"{n} coordinates but {len(names_t)} names")
         plant._check_inertia()
@@ -264,15 +252,26 @@ class Plant:
             return expr
         return ca.substitute(expr, self.param_syms, ca.DM(list(self.params.values())))
 
+    @property
+    def M_user(self) -> ca.SX:
+        """M as the user wrote it (before the normalization, which is a proof device): what the true plant
+        of a simulation evaluates."""
+        return self.M_expr if self.M_given is None else self.M_given
+
+    @property
+    def N_user(self) -> ca.SX:
+        """N as the user wrote it (see :attr:`M_user`)."""
+        return self.N_expr if self.N_given is None else self.N_given
+
     @cached_property
     def M_function(self) -> ca.Function:
         """``M(q)`` with the parameter values."""
-        return ca.Function("M", [self.q], [self.numeric(self.M_expr)], ["q"], ["M"])
+        return ca.Function("M", [self.q], [self.numeric(self.M_user)], ["q"], ["M"])
 
     @cached_property
     def N_function(self) -> ca.Function:
         """``N(q, dq)`` with the parameter values."""
-        return ca.Function("N", [self.q, self.dq], [self.numeric(self.N_expr)], ["q", "dq"], ["N"])
+        return ca.Function("N", [self.q, self.dq], [self.numeric(self.N_user)], ["q", "dq"], ["N"])
 
     @cached_property
     def energy_function(self) -> ca.Function:
@@ -296,7 +295,7 @@ class Plant:
         if rows not in cache:
             tau = ca.SX.sym("tau", len(rows))
             B = np.eye(self.n)[:, list(rows)]
-            ddq = ca.solve(self.numeric(self.M_expr), ca.mtimes(ca.DM(B), tau) - self.numeric(self.N_expr))
+            ddq = ca.solve(self.numeric(self.M_user), ca.mtimes(ca.DM(B), tau) - self.numeric(self.N_user))
             cache[rows] = ca.Function(f"{self.name}_fd", [self.x, tau], [ca.vertcat(self.dq, ddq)], ["x", "tau"],
                                       ["xdot"])
         return cache[rows]
@@ -332,7 +331,7 @@ class Plant:
         plant = Plant(name=self.name, q=self.q, dq=self.dq, M_expr=self.M_expr, N_expr=self.N_expr,
                       actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
                       param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
-                      source=self.source)
+                      source=self.source, M_given=self.M_given, N_given=self.N_given)
         plant._check_inertia()
         return plant
 
@@ -486,6 +485,39 @@ def _check_values(values: Mapping[str, float]) -> None:
                                        "a real value a double holds") from None
         if not math.isfinite(fv):
             raise PlantDefinitionError(f"parameter {k!r} = {v!r} is not finite; give a real value")
+
+
+def _euler_lagrange(T: ca.SX, V: ca.SX, D: ca.SX, q: ca.SX, dq: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(M, N, c) of (1)/(5) from T, V and the dissipation D (the module docstring), with c = T(q, 0).
+
+    Raises
+    ------
+    KineticEnergyError, PlantDefinitionError
+        T is not quadratic in dq; V depends on dq; D does not depend on dq.
+    """
+    M = ca.hessian(T, dq)[0]
+    if ca.depends_on(M, dq):
+        raise KineticEnergyError(
+            f"T of {name!r} is not quadratic in the velocities: d2T/ddq2 depends on dq. "
+            "Write T = 1/2 dq' M(q) dq.")
+    # M does not depend on dq, so T = 1/2 dq' M dq + b(q)' dq + c(q) exactly, and the Euler-Lagrange
+    # terms of b and c are (J_b - J_b') dq - grad c (gyroscopic and q-only terms).  They are kept as
+    # derived, never dropped on the strength of samples; for the usual T they fold to 0 structurally.
+    zero = ca.SX.zeros(dq.numel())
+    b = ca.substitute(ca.gradient(T, dq), dq, zero)
+    c = ca.substitute(T, dq, zero)
+    if ca.depends_on(V, dq):
+        raise PlantDefinitionError(f"V of {name!r} depends on the velocities; V must be a function of q only")
+    if ca.depends_on(D, q) and not ca.depends_on(D, dq):
+        raise PlantDefinitionError(f"the dissipation D of {name!r} does not depend on dq; D is a Rayleigh "
+                                   "function of the velocities (1/2 dq' B dq)")
+    N = coriolis(M, q, dq) + ca.gradient(V, q) + ca.gradient(D, dq)
+    if not b.is_zero():
+        Jb = ca.jacobian(b, q)
+        N = N + ca.mtimes(Jb - Jb.T, dq)
+    if not c.is_zero():
+        N = N - ca.gradient(c, q)
+    return M, N, c
 
 
 def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.SX,
