@@ -91,8 +91,16 @@ class Enclosure:
         return outer / inner - 1.0
 
 
-Bounder = Callable[[np.ndarray, np.ndarray], tuple[FloatArray, FloatArray]]
+#: ``bound(lo, hi) -> (lower, upper, split score, domain failure)`` over a batch of boxes
+Bounder = Callable[[np.ndarray, np.ndarray], tuple[FloatArray, FloatArray, FloatArray, np.ndarray]]
+#: ``explain(lo, hi)``: the domain failure of the first of the boxes, in words
+Explainer = Callable[[np.ndarray, np.ndarray], str]
 Sampler = Callable[[np.ndarray], FloatArray]
+
+#: a sub-box on which an operation fails its domain (a denominator's enclosure contains 0, ...) is split
+#: until the failure goes away; it is refused when the coordinate it would be split in is already thinner
+#: than this fraction of the box's width (or its midpoint itself fails: the expression is undefined there)
+MIN_REL_WIDTH: float = 2.0**-30
 
 
 class _Bounder:
@@ -107,8 +115,13 @@ class _Bounder:
             self.grad = IntervalProgram.from_function(
                 ca.Function("dg", [x], [ca.densify(ca.jacobian(expr, x).T)], {"cse": True}))
 
-    def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """(lower, upper, split score) over each box.
+    def __call__(
+        self, lo: np.ndarray, hi: np.ndarray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
+        """(lower, upper, split score, domain failure) over each box.
+
+        A box on which an operation leaves its domain (a division by an interval containing 0, ...) is
+        flagged, with bounds ``[-inf, inf]``: :func:`_branch_and_bound` splits it.
 
         The natural extension is intersected with the mean-value form, and each side with the same bound
         over the box reduced by the monotonicity test: where the gradient enclosure is >= 0 in x_j, the
@@ -116,9 +129,9 @@ class _Bounder:
         upper bound may be taken over the face.  The score of coordinate j is how much of the width it
         explains, :math:`\\max|\\partial f/\\partial x_j|\\,(hi_j - lo_j)` (the width itself without a gradient).
         """
-        f_lo, f_hi, g_lo, g_hi, ok = self._mean_value(lo, hi)
+        f_lo, f_hi, g_lo, g_hi, ok, fail = self._mean_value(lo, hi)
         if self.grad is None:
-            return f_lo, f_hi, hi - lo
+            return f_lo, f_hi, hi - lo, fail
         up_ = g_lo >= 0
         dn_ = g_hi <= 0
         ok2 = ok[:, None]
@@ -138,20 +151,27 @@ class _Bounder:
         with np.errstate(all="ignore"):
             score = np.maximum(np.abs(g_lo), np.abs(g_hi)) * (hi - lo)
         score = np.where(np.isfinite(score) & ok2, score, hi - lo)
-        return f_lo, f_hi, score
+        return f_lo, f_hi, score, fail
+
+    def explain(self, lo: np.ndarray, hi: np.ndarray) -> str:
+        """Why the first of the boxes fails its domain ('' when none does): the strict evaluation's message."""
+        try:
+            self.prog.evaluate(lo, hi)
+        except IntervalDomainError as err:
+            return str(err)
+        return ""
 
     def _mean_value(self, lo: np.ndarray, hi: np.ndarray):
         if self.grad is None:
-            f_lo, f_hi, _ = self.prog.evaluate(lo, hi)
-            return f_lo[:, 0], f_hi[:, 0], None, None, None
+            f_lo, f_hi, fail = self.prog.evaluate(lo, hi, strict=False)
+            return f_lo[:, 0], f_hi[:, 0], None, None, None, fail
         k = lo.shape[0]
         mid = lo + 0.5 * (hi - lo)
         mid = np.clip(mid, lo, hi)
-        # the boxes and their midpoints in one evaluation; a domain failure on a box (not on a midpoint) is
-        # an error, raised by the strict evaluation of the failing boxes alone
+        # the boxes and their midpoints in one evaluation; a box that fails its domain is flagged (bounds
+        # [-inf, inf], no mean-value form) and left to the caller to split
         a_lo, a_hi, a_bad = self.prog.evaluate(np.vstack([lo, mid]), np.vstack([hi, mid]), strict=False)
-        if np.any(a_bad[:k]):                   # raises, naming the failing box by its row in this batch
-            self.prog.evaluate(lo, hi)
+        fail = a_bad[:k]
         f_lo, f_hi = a_lo[:k, 0], a_hi[:k, 0]
         m_lo, m_hi, bad_m = a_lo[k:], a_hi[k:], a_bad[k:]
         g_lo, g_hi, bad = self.grad.evaluate(lo, hi, strict=False)
@@ -161,10 +181,10 @@ class _Bounder:
             for j in range(lo.shape[1]):
                 dx = (down(lo[:, j] - mid[:, j]), up(hi[:, j] - mid[:, j]))
                 c = i_add(ctx, c, i_mul(ctx, (g_lo[:, j], g_hi[:, j]), dx))
-        ok = ~(bad | bad_m)
+        ok = ~(bad | bad_m | fail)
         lo_out = np.where(ok, np.maximum(f_lo, c[0]), f_lo)
         hi_out = np.where(ok, np.minimum(f_hi, c[1]), f_hi)
-        return lo_out, hi_out, g_lo, g_hi, ok
+        return lo_out, hi_out, g_lo, g_hi, ok, fail
 
 
 def _prepare_box(
@@ -242,11 +262,27 @@ def _branch_and_bound(
     abs_tol: float | None,
     extra_samples: np.ndarray | None = None,
     mag_tol: float = 0.0,
+    explain: Explainer | None = None,
+    names: Sequence[str] = (),
 ) -> Enclosure:
-    """Branch and bound on the max and min of a scalar function over a box."""
+    """Branch and bound on the max and min of a scalar function over a box.
+
+    A sub-box on which ``bound`` reports a domain failure has no finite bound; it is split (in a coordinate
+    whose mid-slab passes, when one does) until the failure goes away, and refused by
+    :func:`_refuse_failing` when it cannot be split further, when its midpoint itself fails, or when the
+    budget is spent with failing sub-boxes left.  The result covers the union of the sub-boxes, so it stays
+    a rigorous enclosure of the whole box.
+    """
     d = lo0.size
     rng = np.random.default_rng(12345)
     width0 = hi0 - lo0
+    raw_sample = sample
+
+    def sample(pts: np.ndarray) -> FloatArray:
+        # an infinite sample (at a pole) is no attained value: it would make the tolerance infinite
+        v = raw_sample(pts)
+        return np.where(np.isfinite(v), v, np.nan)
+
     scale = np.where(width0 > 0, width0, 1.0)
     # -- initial samples: centre, corners, random points
     pts = [lo0 + 0.5 * width0]
@@ -267,7 +303,7 @@ def _branch_and_bound(
 
     L = lo0[None, :].copy()
     U = hi0[None, :].copy()
-    f_lo, f_hi, S = bound(L, U)
+    f_lo, f_hi, S, F = bound(L, U)
     n_boxes = 1
     need_max = np.ones(1, dtype=bool)
     need_min = np.ones(1, dtype=bool)
@@ -292,14 +328,19 @@ def _branch_and_bound(
         need_max &= ~drop_max
         need_min &= ~drop_min
         keep = need_max | need_min
-        L, U, f_lo, f_hi, S = L[keep], U[keep], f_lo[keep], f_hi[keep], S[keep]
+        L, U, f_lo, f_hi, S, F = L[keep], U[keep], f_lo[keep], f_hi[keep], S[keep], F[keep]
         need_max, need_min = need_max[keep], need_min[keep]
         upper = max(done_hi, float(np.max(f_hi[need_max], initial=-np.inf)))
         lower = min(done_lo, float(np.min(f_lo[need_min], initial=np.inf)))
-        if L.shape[0] == 0 or upper - lower <= (1 + rel_tol) * (best_max - best_min) + atol:
+        if L.shape[0] == 0 or (upper - lower <= (1 + rel_tol) * (best_max - best_min) + atol
+                               and not np.any(F)):
             break
         room = (max_boxes - n_boxes) // 2
         if room <= 0:
+            if np.any(F):
+                _refuse_failing(L[F][:1], U[F][:1], lo0, hi0, explain, names,
+                                f"the budget of {max_boxes} sub-boxes is spent with "
+                                f"{int(np.count_nonzero(F))} of them still failing")
             budget_hit = True
             break
         # -- choose the boxes to split (most promising first when capped)
@@ -318,6 +359,10 @@ def _branch_and_bound(
         # split the coordinate that explains most of the width; never one that is already negligibly thin
         Ss = np.where(rel > 1e-9, Ss, -1.0)
         j = np.where(np.max(Ss, axis=1) > 0, np.argmax(Ss, axis=1), np.argmax(rel, axis=1))
+        Fs = F[sel]
+        if np.any(Fs):                       # boxes failing their domain: split where the failure goes
+            fr = np.flatnonzero(Fs)
+            j[fr] = _split_failing(bound, Ls[fr], Us[fr], rel[fr], lo0, hi0, explain, names)
         rows = np.arange(Ls.shape[0])
         mid = Ls[rows, j] + 0.5 * (Us[rows, j] - Ls[rows, j])
         U_left = Us.copy()
@@ -326,7 +371,7 @@ def _branch_and_bound(
         L_right[rows, j] = mid
         CL = np.vstack([Ls, L_right])
         CU = np.vstack([U_left, Us])
-        c_lo, c_hi, c_s = bound(CL, CU)
+        c_lo, c_hi, c_s, c_f = bound(CL, CU)
         p_lo = np.concatenate([f_lo[sel], f_lo[sel]])
         p_hi = np.concatenate([f_hi[sel], f_hi[sel]])
         c_lo, c_hi = np.maximum(c_lo, p_lo), np.minimum(c_hi, p_hi)
@@ -345,6 +390,7 @@ def _branch_and_bound(
         f_lo = np.concatenate([f_lo[~sel], c_lo])
         f_hi = np.concatenate([f_hi[~sel], c_hi])
         S = np.vstack([S[~sel], c_s])
+        F = np.concatenate([F[~sel], c_f])
         need_max = np.concatenate([need_max[~sel], nm])
         need_min = np.concatenate([need_min[~sel], nn])
 
@@ -359,6 +405,63 @@ def _branch_and_bound(
     inner_lo = min(max(best_min, lower), upper)
     inner_hi = max(min(best_max, upper), inner_lo)
     return Enclosure(float(lower), float(upper), float(inner_lo), float(inner_hi), int(n_boxes))
+
+
+def _describe_box(lo: np.ndarray, hi: np.ndarray, names: Sequence[str]) -> str:
+    nm = list(names) if len(names) == lo.size else [f"x{i}" for i in range(lo.size)]
+    def g(v: float) -> str:                  # the shortest text that reads back as the same double
+        return repr(float(v)).removesuffix(".0")
+
+    return "  ".join(f"{n} = {g(a)}" if a == b else f"{n} in [{g(a)}, {g(b)}]"
+                     for n, a, b in zip(nm, lo, hi, strict=True))
+
+
+def _refuse_failing(
+    lo: np.ndarray, hi: np.ndarray, lo0: np.ndarray, hi0: np.ndarray, explain: Explainer | None,
+    names: Sequence[str], why: str,
+) -> None:
+    """Raise :class:`IntervalDomainError` for the failing sub-box ``lo[0], hi[0]``, naming it and its op."""
+    op = explain(lo[:1], hi[:1]) if explain is not None else ""
+    raise IntervalDomainError(
+        f"no finite enclosure over the box {_describe_box(lo0, hi0, names)}: {why}; it fails at "
+        f"{_describe_box(lo[0], hi[0], names)}" + (f" ({op})" if op else ""))
+
+
+def _split_failing(
+    bound: Bounder, lo: np.ndarray, hi: np.ndarray, rel: np.ndarray, lo0: np.ndarray, hi0: np.ndarray,
+    explain: Explainer | None, names: Sequence[str],
+) -> np.ndarray:
+    """The coordinate to split each box that fails its domain in; refuses the boxes no split can help.
+
+    The midpoint and, per coordinate ``j``, the slab ``x_j = mid_j`` (the other coordinates over the whole
+    box) are bounded in one batch.  A failing midpoint means the expression is undefined (or overflows) at
+    that point: refused, naming it.  Otherwise the widest coordinate (relative to the box) whose slab passes
+    is split - the cut then separates the failure from the rest - else the widest one.  A box whose chosen
+    coordinate is already thinner than :data:`MIN_REL_WIDTH` of the box cannot be split further: refused.
+    """
+    k, d = lo.shape
+    mid = np.clip(lo + 0.5 * (hi - lo), lo, hi)
+    slab_lo = np.repeat(lo[:, None, :], d, axis=1)
+    slab_hi = np.repeat(hi[:, None, :], d, axis=1)
+    idx = np.arange(d)
+    slab_lo[:, idx, idx] = mid
+    slab_hi[:, idx, idx] = mid
+    _, _, _, fails = bound(np.vstack([mid, slab_lo.reshape(-1, d)]), np.vstack([mid, slab_hi.reshape(-1, d)]))
+    at_mid, slab_fail = fails[:k], fails[k:].reshape(k, d)
+    if np.any(at_mid):
+        r = int(np.flatnonzero(at_mid)[0])
+        _refuse_failing(mid[r:r + 1], mid[r:r + 1], lo0, hi0, explain, names,
+                        "the expression fails at a point of the box, so no subdivision can help")
+    passing = np.where(~slab_fail & (rel > 0), rel, -1.0)
+    j = np.where(np.max(passing, axis=1) > 0, np.argmax(passing, axis=1), np.argmax(rel, axis=1))
+    thin = rel[np.arange(k), j] <= MIN_REL_WIDTH
+    if np.any(thin):
+        r = int(np.flatnonzero(thin)[0])
+        _refuse_failing(lo[r:r + 1], hi[r:r + 1], lo0, hi0, explain, names,
+                        f"a sub-box thinner than {MIN_REL_WIDTH:.2g} of the box still fails, so the "
+                        "expression blows up (or leaves its domain) there")
+    logger.debug("splitting %d sub-boxes that fail their domain", k)
+    return j
 
 
 def _column(syms: ca.SX) -> ca.SX:
@@ -421,14 +524,17 @@ def enclose(
     x = ca.vertcat(*[syms[i] for i in active]) if active else ca.SX(0, 1)
     bounder = _Bounder(expr, x)
     if not active:
-        lo, hi, _ = bounder(np.zeros((1, 0)), np.zeros((1, 0)))
+        lo, hi, _, fail = bounder(np.zeros((1, 0)), np.zeros((1, 0)))
+        if fail[0]:
+            raise IntervalDomainError(bounder.explain(np.zeros((1, 0)), np.zeros((1, 0))))
         v = float(bounder.prog.evaluate_float(np.zeros((1, 0)))[0, 0])
         return Enclosure(float(lo[0]), float(hi[0]), v, v, 1)
 
     def sample(pts: np.ndarray) -> FloatArray:
         return bounder.prog.evaluate_float(pts)[:, 0]
 
-    return _branch_and_bound(bounder, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol)
+    return _branch_and_bound(bounder, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol,
+                             explain=bounder.explain, names=[syms[i].name() for i in active])
 
 
 class _TaylorAtZero:
@@ -467,7 +573,7 @@ class _TaylorAtZero:
     def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(lower, upper, split score); +-inf where the form does not apply."""
         jv = self.jv
-        p_lo, p_hi, score = self.poly(lo, hi)
+        p_lo, p_hi, score, p_fail = self.poly(lo, hi)
         hlo, hhi = lo.copy(), hi.copy()                 # xi lies between 0 and x_v
         hlo[:, jv] = np.minimum(lo[:, jv], 0.0)
         hhi[:, jv] = np.maximum(hi[:, jv], 0.0)
@@ -482,7 +588,7 @@ class _TaylorAtZero:
             r = i_div(ctx, i_mul(ctx, pw, (r_lo[:, 0], r_hi[:, 0])), (den, den))
             t_lo, t_hi = i_add(ctx, (p_lo, p_hi), r)
             score = score + np.where(np.arange(lo.shape[1]) == jv, 1.0, 0.0)[None, :] * (r[1] - r[0])[:, None]
-        ok = ~bad & np.isfinite(t_lo) & np.isfinite(t_hi)
+        ok = ~(bad | p_fail) & np.isfinite(t_lo) & np.isfinite(t_hi)
         score = np.where(ok[:, None] & np.isfinite(score), score, hi - lo)
         return np.where(ok, t_lo, -np.inf), np.where(ok, t_hi, np.inf), score
 
@@ -563,25 +669,33 @@ def enclose_quotient(
     d_bound = _Bounder(deriv, x)
     taylor = _TaylorAtZero(numerator, x, jv)
 
-    def bound(lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    def bound(lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
         at0 = (lo[:, jv] <= 0) & (hi[:, jv] >= 0)
         out_lo = np.empty(lo.shape[0])
         out_hi = np.empty(lo.shape[0])
         score = np.empty(lo.shape)
+        fail = np.zeros(lo.shape[0], dtype=bool)
         # near the hyperplane the quotient's own extensions suffer cancellation: the Taylor form holds for
         # every x_v (with xi between 0 and x_v), so it is intersected everywhere; the split score is that of
         # the tighter form
         for rows, other in ((at0, d_bound), (~at0, q_bound)):
             if not np.any(rows):
                 continue
-            o_lo, o_hi, o_s = other(lo[rows], hi[rows])
+            o_lo, o_hi, o_s, o_f = other(lo[rows], hi[rows])
             t_lo, t_hi, t_s = taylor(lo[rows], hi[rows])
-            out_lo[rows] = np.maximum(o_lo, t_lo)
-            out_hi[rows] = np.minimum(o_hi, t_hi)
+            # a box on which the quotient (or the derivative) fails its domain is split, not bounded by the
+            # Taylor form alone
+            out_lo[rows] = np.where(o_f, -np.inf, np.maximum(o_lo, t_lo))
+            out_hi[rows] = np.where(o_f, np.inf, np.minimum(o_hi, t_hi))
+            fail[rows] = o_f
             with np.errstate(invalid="ignore"):
                 tighter = (t_hi - t_lo) < (o_hi - o_lo)
             score[rows] = np.where(tighter[:, None], t_s, o_s)
-        return out_lo, out_hi, score
+        return out_lo, out_hi, score, fail
+
+    def explain(lo: np.ndarray, hi: np.ndarray) -> str:
+        at0 = lo[0, jv] <= 0 <= hi[0, jv]
+        return (d_bound if at0 else q_bound).explain(lo, hi)
 
     def sample(pts: np.ndarray) -> FloatArray:
         vals = q_bound.prog.evaluate_float(pts)[:, 0]
@@ -590,7 +704,8 @@ def enclose_quotient(
             vals[zero] = d_bound.prog.evaluate_float(pts[zero])[:, 0]
         return vals
 
-    return _branch_and_bound(bound, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol)
+    return _branch_and_bound(bound, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol,
+                             explain=explain, names=[syms[i].name() for i in active])
 
 
 def sp_symbol(i: int):

@@ -619,23 +619,68 @@ def test_quotient_rejects_non_smooth_numerator() -> None:
 # ----------------------------------------------------------------------- domain errors
 
 
-@pytest.mark.parametrize("expr_fn,box,pattern", [
-    (lambda x: 1 / x, (-1.0, 1.0), r"OP_INV.*containing 0.*\[-1\.0, 1\.0\]"),
-    (lambda x: 2.0 / (x + 3), (-4.0, -2.0), r"OP_DIV.*containing 0"),
-    (lambda x: ca.tan(x), (1.0, 2.0), r"OP_TAN.*pole.*\[1\.0, 2\.0\]"),
-    (lambda x: ca.log(x), (-1.0, 1.0), r"OP_LOG.*\[-1\.0, 1\.0\]"),
-    (lambda x: ca.sqrt(x), (-1.0, 1.0), r"OP_SQRT.*below 0"),
-    (lambda x: ca.erf(x), (-1.0, 1.0), r"OP_ERF.*unsupported"),
+@pytest.mark.parametrize("expr_fn,box,pattern,where", [
+    (lambda x: 1 / x, (-1.0, 1.0), r"OP_INV.*containing 0.*\[-1\.0, 1\.0\]", r"fails at x = 0 \(OP_INV"),
+    (lambda x: 2.0 / (x + 3), (-4.0, -2.0), r"OP_DIV.*containing 0", r"fails at x = -3 \(OP_DIV"),
+    (lambda x: ca.tan(x), (1.0, 2.0), r"OP_TAN.*pole.*\[1\.0, 2\.0\]",
+     r"thinner than .* still fails.* at x in \[1\.570796326\d*, 1\.570796327\d*\] \(OP_TAN"),
+    (lambda x: ca.log(x), (-1.0, 1.0), r"OP_LOG.*\[-1\.0, 1\.0\]", r"fails at x = 0 \(OP_LOG"),
+    (lambda x: ca.sqrt(x), (-1.0, 1.0), r"OP_SQRT.*below 0", r"fails at x = -0\.5 \(OP_SQRT"),
+    (lambda x: ca.erf(x), (-1.0, 1.0), r"OP_ERF.*unsupported", r"OP_ERF.*unsupported"),
 ])
 def test_domain_errors(expr_fn: Callable[[ca.SX], ca.SX], box: tuple[float, float],
-                       pattern: str) -> None:
+                       pattern: str, where: str) -> None:
+    """A single evaluation names the failing interval; the enclosure splits first and names the point (or
+    the sub-box too thin to split) where the failure persists."""
     (x,) = _syms("x")
     expr = expr_fn(x)
-    with pytest.raises(IntervalDomainError, match=pattern):
+    with pytest.raises(IntervalDomainError, match=where):
         enclose(expr, ca.vertcat(x), [box[0]], [box[1]])
     f = ca.Function("f", [ca.vertcat(x)], [expr])
     with pytest.raises(IntervalDomainError, match=pattern):
         interval_eval(f, np.array([[box[0]]]), np.array([[box[1]]]))
+
+
+def _contains_samples(expr: ca.SX, syms: ca.SX, lo: list[float], hi: list[float], enc, k: int = 20_000) -> None:
+    pts = np.random.default_rng(3).random((k, len(lo))) * (np.array(hi) - lo) + lo
+    pts[:4, 0] = [lo[0], hi[0], lo[0], hi[0]]                 # the faces, where the plain enclosure fails
+    v = np.array(ca.Function("f", [syms], [expr]).map(k)(pts.T)).ravel()
+    assert np.all(np.isfinite(v)) and np.all(v >= enc.lower) and np.all(v <= enc.upper)
+
+
+def test_denominator_containing_zero_is_split_not_refused() -> None:
+    """Issue 22: 1/(0.09 - 0.6 x + x^2) on [-0.15, 0.15] is bounded ((0.3 - x)^2 >= 0.0225), but the
+    plain enclosure of its denominator over the whole box is [0 - rounding, ...]: the box is split."""
+    x, y = _syms("x", "y")
+    den = 0.09 - 0.6 * x + x * x
+    f = ca.Function("d", [ca.vertcat(x)], [den])
+    d_lo, _ = interval_eval(f, np.array([[-0.15]]), np.array([[0.15]]))
+    assert d_lo[0, 0] <= 0.0                                # the whole box's denominator encloses 0
+    expr = 1.0 / den * ca.cos(y)
+    enc = enclose(expr, ca.vertcat(x, y), [-0.15, -1.0], [0.15, 1.0], rel_tol=1e-5)
+    _contains_samples(expr, ca.vertcat(x, y), [-0.15, -1.0], [0.15, 1.0], enc)
+    assert enc.upper == pytest.approx(1 / 0.0225, rel=1e-4) and enc.lower > 0
+
+
+def test_quotient_splits_a_failing_denominator() -> None:
+    """The same split inside :func:`enclose_quotient` (numerator vanishing at x = 0)."""
+    (x,) = _syms("x")
+    num = 1.0 / (0.09 - 0.6 * x + x * x) - 1.0 / (0.09 + 0.6 * x + x * x)
+    enc = enclose_quotient(num, ca.vertcat(x), 0, [-0.15], [0.15], rel_tol=1e-5, mag_tol=1e-6)
+    _contains_samples(num / x, ca.vertcat(x), [-0.15], [0.15], enc)
+    assert enc.lower > 0
+
+
+@pytest.mark.parametrize("expr_fn,where", [
+    (lambda x, y: 1 / (x - 0.3) * ca.cos(y), r"x in \[0\.29999999\d*, 0\.30000000\d*\]  y in \[-1, 1\]"),
+    (lambda x, y: ca.sin(y) / (x * x + y * y), r"fails at x = 0  y = 0"),
+])
+def test_genuine_pole_in_two_dimensions_is_refused_fast(expr_fn, where: str) -> None:
+    """A pole on a line is cut out by splitting across it (the slab test), not by covering the line."""
+    x, y = _syms("x", "y")
+    with pytest.raises(IntervalDomainError, match=where) as info:
+        enclose(expr_fn(x, y), ca.vertcat(x, y), [-1.0, -1.0], [1.0, 1.0])
+    assert "no finite enclosure over the box x in [-1, 1]  y in [-1, 1]" in str(info.value)
 
 
 def test_unbounded_symbol_is_named() -> None:
