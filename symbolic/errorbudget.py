@@ -10,7 +10,9 @@ differ from :math:`\\sum_i h_i (A_i\\bar e + B_i u)` by entry perturbations :mat
    |L_t - fl(L_t)|\\max|z_t|`;
 2. **the user's residual** (user factorization): the rigorous per-entry deviation of
    :mod:`lmict.symbolic.exactness`;
-3. **the safe form of a quotient**: for :math:`|x| < \\delta` the law evaluates a Taylor polynomial of
+3. **the safe form of a quotient**, and, for a user factorization, the rigorous bound of how far its
+   ``expr`` is from that safe form (:mod:`lmict.symbolic.zlink`; 0 when proved equal); the Taylor part:
+   for :math:`|x| < \\delta` the law evaluates a Taylor polynomial of
    :math:`z = \\mathrm{num}/x`; the Lagrange remainder is bounded by
    :math:`\\sup|\\mathrm{num}^{(K+2)}|\\,\\delta^{K+1}/(K+2)!` over the part of the box with :math:`|x| \\le \\delta`;
 4. **floating-point evaluation of the law**: the implemented z, h, u differ from their exact values by
@@ -90,13 +92,15 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
 
 
 def z_perturbations(sector, z_bounds) -> list[float]:
-    """eps_t: how far the implemented z_t may be from the exact one (safe form + float budget)."""
+    """eps_t: how far the implemented z_t may be from the exact one (safe form + the proved deviation of a user's
+    expr from its quotient, :mod:`lmict.symbolic.zlink` + float budget)."""
     e, box = sector.inversion.variables, sector.box
+    links = tuple(getattr(sector, "z_deviation", ()) or ()) or (0.0,) * len(sector.z)
     out = []
-    for nl, b in zip(sector.z, z_bounds, strict=True):
+    for nl, b, link in zip(sector.z, z_bounds, links, strict=True):
         taylor = taylor_remainder(nl, e, box.lower, box.upper)
-        out.append(_up(Fraction(taylor) + Fraction(IMPLEMENTATION_REL_ERROR) * Fraction(max(abs(b.lower),
-                                                                                              abs(b.upper)))))
+        out.append(_up(Fraction(taylor) + Fraction(link) + Fraction(IMPLEMENTATION_REL_ERROR)
+                       * Fraction(max(abs(b.lower), abs(b.upper)))))
     return out
 
 

@@ -117,6 +117,11 @@ class NonSmoothPlantError(FactorizationError):
     """A term of the model that must be divided by a coordinate is not smooth (fabs, sign, if_else ...)."""
 
 
+class ZLinkError(FactorizationError):
+    """A nonlinearity's ``expr`` (what the law evaluates) is not proved, nor bounded closely enough, to be the
+    ``numerator`` / e_var that the exactness proof and the bounds use."""
+
+
 class VerificationError(LmictError, ArithmeticError):
     """A matrix handed to the exact check is not a finite float matrix (NaN or infinite entries)."""
 

@@ -25,7 +25,9 @@ only when the expression graph proves it.  The float rounding of the coefficient
 A user factorization (the paper's (15), or your own) must be multilinear in z (checked structurally)
 and exact (proved symbolically, :mod:`lmict.symbolic.proofs`, with the model's float constants as
 exact rationals; what those constants leave, of order 1e-16, is bounded rigorously per entry and also
-covered by the LMI shift).  Samples only ever *refute* a factorization (a counterexample), never
+covered by the LMI shift).  Each quotient's ``expr`` (what the law evaluates) is tied to its numerator /
+e_var (what the proofs use) by a structural or symbolic proof, or a rigorous bound covered by the budget
+(:mod:`lmict.symbolic.zlink`).  Samples only ever *refute* a factorization (a counterexample), never
 establish one.
 """
 
@@ -171,6 +173,9 @@ class SectorModel:
     deviation_A: np.ndarray | None = None
     deviation_B: np.ndarray | None = None
     max_residual: float = 0.0
+    #: per z_j, a rigorous bound of |expr - safe form of numerator/e_var| over the box (user factorizations,
+    #: :mod:`lmict.symbolic.zlink`), added to the z-perturbation budget; empty when none is needed
+    z_deviation: tuple[float, ...] = ()
 
     @property
     def p(self) -> int:
@@ -387,6 +392,7 @@ def _check_structure(inv: Inversion, A: ca.SX, B: ca.SX, what: str) -> None:
 
 def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
     from .exactness import prove_user_factorization
+    from .zlink import describe, prove_links
 
     what = f"the {user.mode} factorization of {inv.plant.name!r}"
     if not isinstance(user, UserFactorization):
@@ -405,8 +411,11 @@ def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
             raise FactorizationError(f"{what}: the definition of {zj.name} refers to the z symbols")
     check_multilinear(zsym, A, B, what)
     _check_structure(inv, A, B, what)
+    links = prove_links(inv, box, user.z, what)
     dev_A, dev_B, proof = prove_user_factorization(inv, box, user, A, B, what)
-    return SectorModel(inv, box, tuple(user.z), zsym, A, B, user.mode, proof, {}, dev_A, dev_B)
+    link_text = describe(links)
+    return SectorModel(inv, box, tuple(user.z), zsym, A, B, user.mode, proof + (f"; {link_text}" if link_text else ""),
+                       {}, dev_A, dev_B, z_deviation=tuple(lk.deviation for lk in links))
 
 
 # ------------------------------------------------------------------ entry point
@@ -446,7 +455,7 @@ def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *
             + ("; check the user-given A(z), B(z) and z definitions" if user is not None else
                "; this is a bug of lmict's automatic factorization, please report it"))
     return SectorModel(inv, box, sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode, sm.proof, sm.forms,
-                       sm.deviation_A, sm.deviation_B, res)
+                       sm.deviation_A, sm.deviation_B, res, sm.z_deviation)
 
 
 def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
