@@ -38,6 +38,18 @@ acceleration differs from :math:`-G(x_d, \\ddot q_{1d})` by :math:`\\delta`), so
 :math:`\\dot V \\le -2\\alpha V + 2\\sqrt V\\,W` with :math:`W = \\sup_t \\|P^{1/2} w\\|`, whence
 :math:`\\sqrt{V(t)} \\le \\sqrt{V(0)}e^{-\\alpha t} + (W/\\alpha)(1 - e^{-\\alpha t})`: the ellipsoid stays invariant
 when :math:`W \\le \\alpha`.
+
+Large positions: the enclosures do not lose width with a coordinate's magnitude (the interpolant's velocity
+and acceleration depend on the samples only through :math:`D = q_{k+1} - q_k`, an exact difference of
+doubles this close; a cruise or a rest at :math:`10^{12}` m with representable samples is proved as at
+the origin).  But the samples themselves are doubles: a move written at :math:`10^{12}` m has positions
+rounded to :math:`1.2\\cdot 10^{-4}` m, each :math:`D` is off by up to that much, and the interpolant of
+those samples -- the reference the file stands for -- has its velocity off by up to
+:math:`1.875\\,|\\delta D|/h` and its acceleration by up to :math:`(10/\\sqrt 3)\\,|\\delta D|/h^2` (700 m/s² at
+h = 1 ms): it is genuinely not feasible, and the refusal says that this rounding alone is that large
+(sampling finer makes it worse; shifting the coordinate's origin cures it).  A feasible reference at such
+a magnitude passes this check and is refused by :func:`reference_claim`, whose law cannot resolve the error
+there in double.
 """
 
 from __future__ import annotations
@@ -70,6 +82,11 @@ MAX_DURATION = 1e4
 MAX_SAMPLES = 10_000_000
 #: the spacing of doubles at the reference's magnitude must be at most this fraction of each error box half-width
 RESOLUTION = 1e-9
+#: the largest factors by which a change of D = q1 - q0 moves the interpolant's dq h and ddq h^2:
+#: max 30 s^2 (1-s)^2 = 15/8 and max |60 s (1-s)(1-2s)| = 10/sqrt(3), over s in [0, 1]
+DQ_OF_D, DDQ_OF_D = 15 / 8, 10 / math.sqrt(3)
+#: a refusal between samples names the samples' rounding when it alone can move an acceleration this much
+ROUNDING_HINT = 1e-6
 
 
 class ReferenceClassError(InfeasibleReferenceError):
@@ -327,6 +344,7 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
         P, first = np.unique(P, axis=0, return_index=True)     # equal pieces (a hold at rest) enclosed once
         start, length = ref.t[first], h[first]
         kind = "the quintic Hermite interpolant of the samples"
+        hint = _rounding_hint(inv.plant.names, ref)
     else:
         k = pieces if pieces is not None else min(MAX_SAMPLES, max(64, math.ceil(ref.duration / 0.01)))
         if isinstance(k, bool) or not (isinstance(k, int) and 1 <= k <= MAX_SAMPLES):
@@ -340,16 +358,38 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
         P = np.column_stack([edges[:-1], edges[1:]])
         start, length = edges[:-1], np.diff(edges)
         kind = "CasADi expressions of t, differentiated exactly"
+        hint = ""
+    advice = ("its expressions must satisfy the unactuated rows of (8): M_u(q_d) ddq_d + N_u(q_d, dq_d) = 0"
+              if not sampled else hint or "sample it finer or make its samples one feasible trajectory (plan_move)")
     ctx = _Context(inv, names, checks, float(tol), start, length, kind,
-                   "between its samples" if sampled else "(exactly, from its expressions)",
-                   "sample it finer or make its samples one feasible trajectory (plan_move)" if sampled else
-                   "its expressions must satisfy the unactuated rows of (8): M_u(q_d) ddq_d + N_u(q_d, dq_d) = 0")
+                   "between its samples" if sampled else "(exactly, from its expressions)", advice,
+                   f"; {hint}" if hint else "")
     acc = _Accumulator(len(inv.cols_r), len(names))
     for c0 in range(0, P.shape[0], CHUNK):
         _enclose_chunk(progs, P, np.arange(c0, min(c0 + CHUNK, P.shape[0])), ctx, acc)
     return ReferenceEnclosure(acc.sup_r, acc.sup_rel, acc.rel_at, tuple(float(v) for v in acc.sup_d),
                               {nm: (float(acc.rho_lo[i]), float(acc.rho_hi[i])) for i, nm in enumerate(names)},
                               acc.done, kind)
+
+
+def _rounding_hint(names: tuple[str, ...], ref) -> str:
+    """What rounding the samples to doubles alone can do to the interpolant between them ("" if little).
+
+    Each sample of coordinate j is a double, so (whatever was meant) its D = q1 - q0 may be off by the
+    spacing of doubles at the coordinate's largest magnitude; the interpolant's dq and ddq then move by up to
+    DQ_OF_D and DDQ_OF_D times that over h and h^2 (the module docstring).  Named when the acceleration's
+    share exceeds ROUNDING_HINT: a statement of fact about the data, never a verdict (the enclosure decides).
+    """
+    h = float(np.min(np.diff(ref.t)))
+    mag = np.max(np.abs(ref.q), axis=0)
+    step = np.spacing(mag)
+    acc = DDQ_OF_D * step / (h * h)
+    j = int(np.argmax(acc))
+    if not acc[j] > ROUNDING_HINT:
+        return ""
+    return (f"{names[j]} reaches {mag[j]:.3g}, where doubles are {step[j]:.3g} apart: rounding its samples alone "
+            f"can move the interpolant's velocity by up to {DQ_OF_D * step[j] / h:.3g} and acceleration by up to "
+            f"{acc[j]:.3g} between samples {h:.3g} s apart (finer sampling: more); shift {names[j]}'s origin")
 
 
 @dataclass(frozen=True, eq=False)
@@ -363,6 +403,7 @@ class _Context:
     kind: str
     where: str
     advice: str
+    hint: str = ""          # "; <what the samples' rounding alone does>", appended to a class refusal
 
     def t_of(self, rows: np.ndarray, s: np.ndarray) -> np.ndarray:
         return self.start[rows] + self.length[rows] * s
@@ -423,7 +464,7 @@ def _enclose_chunk(progs: _Pieces, P: np.ndarray, rows: np.ndarray, ctx: _Contex
                 f"the reference cannot be proved to stay in its class between t = {ta:.9g} and {tb:.9g} s: "
                 f"{ctx.names[i]} is only enclosed in [{rlo[j, i]:.9g}, {rhi[j, i]:.9g}], the class is "
                 f"[{lo_i:g}, {hi_i:g}] (the certificate covers only references inside the declared ranges: keep a "
-                "margin from their ends)")
+                f"margin from their ends){ctx.hint}")
         w = (b[bad] - a[bad]) / PIECE_SPLIT
         starts = a[bad][:, None] + w[:, None] * np.arange(PIECE_SPLIT)[None, :]
         ends = np.concatenate([starts[:, 1:], b[bad][:, None]], axis=1)
@@ -471,7 +512,7 @@ def _refuse_if_proved(bad, plo, phi, nr: int, ctx: _Context, rows, m) -> None:
             raise ReferenceClassError(
                 f"the reference leaves its class {ctx.where}: {ctx.names[i]} = {v_lo[hit[0]]:.9g} at "
                 f"t = {t:.9g} s is outside [{lo_i:g}, {hi_i:g}] (the certificate covers only references inside "
-                "the declared ranges)")
+                f"the declared ranges){ctx.hint}")
 
 
 @dataclass(frozen=True)

@@ -276,3 +276,74 @@ def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, ca
         assert main(["track", "cartpole", "-n", "0", "--reference", f"{tmp_path / 'refs.py'}:{func}"]) == 2
         err = capsys.readouterr().err
         assert phrase in err and "Traceback" not in err, err
+
+
+def _interpolant_dq(ref: Reference, j: int, s) -> list:
+    """The interpolant's dq_j at s (a Fraction) of every piece, in exact rational arithmetic (the module docstring's
+    formulas on the samples as the doubles they are)."""
+    from fractions import Fraction
+
+    out = []
+    for k in range(ref.t.size - 1):
+        h = Fraction(ref.t[k + 1]) - Fraction(ref.t[k])
+        q0, v0, a0, q1, v1, a1 = (Fraction(float(a[i, j])) for i in (k, k + 1) for a in (ref.q, ref.dq, ref.ddq))
+        D, hh = q1 - q0, h * h / 2
+        c1, c2 = h * v0, hh * a0
+        c3 = 10 * D - h * (6 * v0 + 4 * v1) - hh * (3 * a0 - a1)
+        c4 = -15 * D + h * (8 * v0 + 7 * v1) + hh * (3 * a0 - 2 * a1)
+        c5 = 6 * D - 3 * h * (v0 + v1) - hh * (a0 - a1)
+        out.append((c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))) / h)
+    return out
+
+
+def test_a_coordinate_far_from_its_origin_keeps_the_verdict_and_the_rounding_of_its_samples_is_named(tp):
+    """Issue 22.4: the cart 1e12 m from its origin (x enters neither M nor N).  A feasible reference whose samples
+    are exact there (a cruise at 0.25 m/s, h = 2^-10 s; a rest) gets the verdict it gets at the origin, with the
+    same bounds; the law's refusal to resolve the error there is reference_claim's, by name.  The planned move
+    written at 1e12 m has its positions rounded to 1.2e-4 m: the interpolant of those samples really leaves the
+    class (dq_x = 0.58 > 0.5, exactly, in rationals), so it stays refused, and the refusal names that rounding;
+    an infeasible reference near the origin is refused without that note."""
+    from fractions import Fraction
+
+    inv = tp.inversion
+    k, h = 3001, 2.0**-10
+    t = h * np.arange(k)
+    zero = np.zeros(k)
+    verdicts, cruise = {}, {}
+    for shift in (0.0, 1e12):
+        x = shift + 0.25 * t                                  # exact: 1e12 is a multiple of 2^-13, steps 2^-12
+        assert np.all(np.diff(x) == 2.0**-12)
+        cruise[shift] = Reference(t, np.column_stack([zero, x]), np.column_stack([zero, zero + 0.25]),
+                                  np.zeros((k, 2)))
+        rest = Reference(t, np.column_stack([zero, zero + shift]), np.zeros((k, 2)), np.zeros((k, 2)))
+        e, r = (check_reference(inv, ref, tp.ranges).enclosure for ref in (cruise[shift], rest))
+        assert e.ranges["qd_x"][0] <= shift <= shift + 0.25 * t[-1] <= e.ranges["qd_x"][1]
+        verdicts[shift] = (e.residual, e.accel, e.pieces, {nm: v for nm, v in e.ranges.items() if nm != "qd_x"},
+                           r.residual, r.accel)
+        tt = ca.SX.sym("t")
+        expr = enclose_reference(inv, ExpressionReference(tt, ca.vertcat(0 * tt, shift + 0.2 * tt), 2.0), tp.ranges)
+        assert expr.residual == 0.0 and expr.accel == (0.0,) and expr.ranges["dqd_x"] == (0.2, 0.2)
+    assert verdicts[0.0] == verdicts[1e12]
+    assert verdicts[0.0][0] <= 1e-10
+
+    d = design_tracking(tp)
+    ctrl = TrackingController(d)
+    near, far = (check_reference(inv, cruise[shift], tp.ranges).enclosure for shift in (0.0, 1e12))
+    assert reference_claim(ctrl, near).w <= 1e-6
+    with pytest.raises(InfeasibleReferenceError, match=r"not certified in double precision: qd_x reaches 1e\+12"):
+        reference_claim(ctrl, far)
+
+    move = plan_move(inv, [0, 0, 0, 0], [0, 0.3, 0, 0], 2.0, ranges=tp.ranges, tau_max=[10.0])
+    shifted = Reference(move.t, move.q + [0.0, 1e12], move.dq, move.ddq)
+    check_reference(inv, shifted, tp.ranges, rigorous=False)            # the samples themselves pass
+    with pytest.raises(ReferenceClassError, match=r"dqd_x = 0\.58.*x reaches 1e\+12, where doubles are 0\.000122 "
+                                                  r"apart.*shift x's origin"):
+        check_reference(inv, shifted, tp.ranges)
+    assert max(_interpolant_dq(shifted, 1, Fraction(1, 2))) > 0.58           # genuinely outside [-0.5, 0.5]
+    assert max(abs(v) for v in _interpolant_dq(move, 1, Fraction(1, 2))) < 0.5
+    with pytest.raises(InfeasibleReferenceError, match=r"misses by at least .*x reaches 1e\+09.*shift x's origin"):
+        check_reference(inv, Reference(move.t, move.q + [0.0, 1e9], move.dq, move.ddq), tp.ranges)
+    coarse = Reference(move.t[::250], move.q[::250], move.dq[::250], move.ddq[::250])
+    with pytest.raises(InfeasibleReferenceError, match="misses by at least") as err:
+        check_reference(inv, coarse, consistency_tol=1.0)
+    assert "doubles are" not in str(err.value) and "sample it finer" in str(err.value)
