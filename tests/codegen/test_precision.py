@@ -90,3 +90,18 @@ def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
     tau_p = law_program(ctrl).evaluate(X, "double")["tau"]
     assert np.all(np.asarray(status) >= 0)
     assert np.array_equal(np.asarray(tau_c).reshape(tau_p.shape), tau_p)
+
+
+def test_the_readme_quotes_each_library_designs_rounding_claim(library_controllers):
+    """The README's table of proved rounding bounds is what lmict proves for each suggested design."""
+    import re
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    rows = dict(re.findall(r"^\| (\w+) \| ([0-9.e, +-]+) \| ([0-9.e+-]+) \|$", readme, re.M) and
+                [(m[0], (m[1], m[2])) for m in re.findall(r"^\| (\w+) \| ([0-9.e, +-]+) \| ([0-9.e+-]+) \|$",
+                                                            readme, re.M)])
+    assert set(rows) == set(plants.LIBRARY)
+    for name, (tau, ultimate) in rows.items():
+        claim = library_controllers[name].design.certificate.rounding
+        assert claim.ok
+        assert tau == ", ".join(f"{t:.3g}" for t in claim.tau) and ultimate == f"{claim.ultimate:.3g}", name
