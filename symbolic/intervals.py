@@ -337,8 +337,12 @@ def _branch_and_bound(
             break
         room = (max_boxes - n_boxes) // 2
         if room <= 0:
-            if np.any(F):
-                _refuse_failing(L[F][:1], U[F][:1], lo0, hi0, explain, names,
+            if np.any(F):                    # name the failing sub-box nearest the blow-up
+                fl, fu = L[F], U[F]
+                with np.errstate(all="ignore"):
+                    mv = np.abs(raw_sample(np.clip(fl + 0.5 * (fu - fl), fl, fu)))
+                r = int(np.argmax(np.where(np.isnan(mv), np.inf, mv)))
+                _refuse_failing(fl[r:r + 1], fu[r:r + 1], lo0, hi0, explain, names,
                                 f"the budget of {max_boxes} sub-boxes is spent with "
                                 f"{int(np.count_nonzero(F))} of them still failing")
             budget_hit = True
