@@ -27,22 +27,32 @@ DATA = Path(__file__).resolve().parents[1] / "data" / "plants"
 MP = {"m": 0.1, "l": 0.5, "M": 1.0, "g": 9.81, "c": 0.01}
 
 
-def _cos60_rhs(x: np.ndarray, tau: float) -> np.ndarray:
-    """The Euler-Lagrange equations of tests/data/plants/cos60.py, derived by hand from its T, V and D as
-    written (q = (phi, s)): M = [[m l^2, m l cos phi], [m l cos phi, M + m]],
-    N = (-m g l sin phi, -m l sin(phi) dphi^2 + 0.06 sin(60 s) + c ds), the force on the cart row."""
+#: the plants of the issue: (file, coordinate carrying k (1 - cos 60 q), k)
+PLANTS = {"cos60": ("s", 1e-3), "pole60": ("phi", 1e-6)}
+
+
+def _rhs(x: np.ndarray, tau: float, where: str, k: float) -> np.ndarray:
+    """The Euler-Lagrange equations of tests/data/plants/cos60.py and pole60.py, derived by hand from their T, V
+    and D as written (q = (phi, s)): M = [[m l^2, m l cos phi], [m l cos phi, M + m]],
+    N = (-m g l sin phi, -m l sin(phi) dphi^2 + c ds) + 60 k sin(60 q_where) on q_where's row; the force on the
+    cart row."""
     m, l, Mc, g, c = MP["m"], MP["l"], MP["M"], MP["g"], MP["c"]
     phi, s, dphi, ds = x
     Mq = np.array([[m * l * l, m * l * math.cos(phi)], [m * l * math.cos(phi), Mc + m]])
-    N = np.array([-m * g * l * math.sin(phi), -m * l * math.sin(phi) * dphi ** 2 + 0.06 * math.sin(60 * s) + c * ds])
+    N = np.array([-m * g * l * math.sin(phi), -m * l * math.sin(phi) * dphi ** 2 + c * ds])
+    i = 0 if where == "phi" else 1
+    N[i] += 60 * k * math.sin(60 * x[i])
     qdd = np.linalg.solve(Mq, np.array([0.0, tau]) - N)
     return np.array([dphi, ds, qdd[0], qdd[1]])
 
 
+def _controller(name: str) -> Controller:
+    return Controller(lmict.solve(load_user_object(f"{DATA / (name + '.py')}:problem", "plant")()))
+
+
 @pytest.fixture(scope="module")
 def cos60():
-    problem = load_user_object(f"{DATA / 'cos60.py'}:problem", "plant")()
-    return Controller(lmict.solve(problem))
+    return _controller("cos60")
 
 
 def test_the_issue_plant_is_certified_with_a_small_proved_rounding(cos60):
@@ -59,30 +69,34 @@ def _ellipsoid_boundary(P: np.ndarray, k: int, rng) -> np.ndarray:
     return np.linalg.solve(L.T, u.T).T                                       # e' P e = 1
 
 
-def test_the_decay_holds_on_the_users_own_lagrangian_pointwise_and_in_simulation(cos60):
+@pytest.mark.parametrize("name", sorted(PLANTS))
+def test_the_decay_holds_on_the_users_own_lagrangian_pointwise_and_in_simulation(name, cos60):
     """dV/dt + 2 alpha V <= 2 omega on the boundary of the certified ellipsoid, the torque from the compiled-law
     replay (what the C computes) and the dynamics from the hand derivation above; then a run from the boundary."""
+    ctrl = cos60 if name == "cos60" else _controller(name)
+    where, kk = PLANTS[name]
     rng = np.random.default_rng(int.from_bytes(os.urandom(4), "little"))
-    d = cos60.design
+    d = ctrl.design
+    assert d.certificate.certified
     P, alpha = np.asarray(d.P), float(d.spec.alpha)
-    inv = cos60.inversion
-    prog = law_program(cos60)
+    inv = ctrl.inversion
+    prog = law_program(ctrl)
     E = _ellipsoid_boundary(P, 400, rng)
     X = inv.x_of_e(E)
     tau = prog.evaluate(X, "double")["tau"][:, 0]
     worst = -np.inf
     for e, x, t in zip(E, X, tau, strict=True):
-        edot = inv.e_of_x(_cos60_rhs(x, t))                                  # e = -Pi x, linear
+        edot = inv.e_of_x(_rhs(x, t, where, kk))                                  # e = -Pi x, linear
         worst = max(worst, 2 * e @ P @ edot + 2 * alpha * (e @ P @ e))
     assert worst <= 2 * d.certificate.rounding.omega + 1e-9, worst
     x = X[0].copy()
     V0, h = float(E[0] @ P @ E[0]), 1e-3
     for k in range(3000):                                                    # RK4 with the torque held per step
         t = float(prog.evaluate(x[None, :], "double")["tau"][0, 0])
-        k1 = _cos60_rhs(x, t)
-        k2 = _cos60_rhs(x + h / 2 * k1, t)
-        k3 = _cos60_rhs(x + h / 2 * k2, t)
-        k4 = _cos60_rhs(x + h * k3, t)
+        k1 = _rhs(x, t, where, kk)
+        k2 = _rhs(x + h / 2 * k1, t, where, kk)
+        k3 = _rhs(x + h / 2 * k2, t, where, kk)
+        k4 = _rhs(x + h * k3, t, where, kk)
         x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         e = inv.e_of_x(x)
         assert e @ P @ e <= V0 * math.exp(-2 * alpha * (k + 1) * h) * 1.05 + 1e-12, k
