@@ -38,6 +38,7 @@ from scipy.integrate import solve_ivp
 from .controller import Controller
 from .errors import SimulationError  # noqa: F401  (re-exported)
 from .plant import Plant
+from .plantcheck import spot_check_dynamics
 
 log = logging.getLogger(__name__)
 
@@ -362,6 +363,8 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
     nm = act.size1_in(0) - nx
     xa0 = np.concatenate([x0, np.zeros(nm)])
     law_f = law if law is not None else _default_law(ctrl)
+    spot_check_dynamics(plant, ctrl.inversion.rows_a, x0[None, :],       # the plant as the user wrote it
+                        np.asarray(law_f(x0), float).reshape(1, m))
     wfun = disturbance if disturbance is not None else (lambda t: 0.0)
 
     def w_of(t: float) -> np.ndarray:
