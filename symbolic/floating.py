@@ -44,13 +44,16 @@ ROUNDING_FRACTION = 1e-4
 TAU_RESERVE = 2.0**-20
 
 
-def law_program(ctrl) -> Program:
+def law_program(ctrl, *, check_contract: bool = True) -> Program:
     """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.symbolic.machine.program.Program`: the
-    instruction list the C performs (contract on non-finite values checked)."""
+    instruction list the C performs.  ``check_contract`` checks the C's contract on non-finite values (a
+    concern of the generated code, which refuses a law that could hide an overflow; the rounding analysis
+    over the box does not need it)."""
     ex = ctrl.expressions
     f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
     prog = build_program(f, ("tau", "V", "w"))
-    prog.check_nonfinite_contract()
+    if check_contract:
+        prog.check_nonfinite_contract()
     return prog
 
 
@@ -167,7 +170,7 @@ def rounding_claim(ctrl) -> RoundingClaim:
     """The proved bound on the rounding of the law of a stabilizing controller and its place in the claims
     (module docstring)."""
     design = ctrl.design
-    prog = law_program(ctrl)
+    prog = law_program(ctrl, check_contract=False)
     bounds = [double_precision_bound(prog, ctrl, precision=p) for p in ("double", "libm")]
     boxes = bounds[0]["boxes"]
     if any(b["tau"] is None for b in bounds):

@@ -92,12 +92,17 @@ def test_poles_lmis_certify(monkeypatch) -> None:
     assert d.certificate.certified
 
 
-@pytest.mark.xfail(raises=CodegenError, strict=True, reason=(
-    "issue 22.1, normalization as evaluation form: the law evaluates the normalized 3.48e36 / (3.14e40 + "
-    "2.09e41 e + 3.48e41 e^2), whose products by a finite input can overflow, and the non-finite contract "
-    "(symbolic/machine/program.py) refuses it; fixed when the law evaluates the user's form"))
-def test_poles_designs() -> None:
-    solve(resolve(POLES))
+def test_poles_designs_and_its_c_is_refused_by_name() -> None:
+    """The plant certifies (its rounding proved over the box); its C is refused by name: a finite but huge state
+    can overflow 1/(0.3 -+ phi)^2 to a silent 0 (in the user's form as in the normalized one), which breaks the
+    generated code's contract on non-finite values."""
+    d = solve(resolve(POLES))
+    assert d.certificate.certified and d.certificate.rounding.ok
+    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.floating import law_program
+
+    with pytest.raises(CodegenError, match="non-finite contract"):
+        law_program(Controller(d))
 
 
 def _pole_plant(a: float) -> DesignProblem:
