@@ -58,7 +58,10 @@ def test_a_switch_on_a_rounded_difference_is_split_into_its_sides():
     assert np.max(np.abs(tf - td)[same]) <= out["tau"][0]
 
 
-@pytest.mark.parametrize("name", sorted(plants.LIBRARY))
+GROUPED = [pytest.param(p, marks=pytest.mark.xdist_group(p)) for p in sorted(plants.LIBRARY)]
+
+
+@pytest.mark.parametrize("name", GROUPED)
 def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controllers):
     """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
     (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
@@ -92,16 +95,15 @@ def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
     assert np.array_equal(np.asarray(tau_c).reshape(tau_p.shape), tau_p)
 
 
-def test_the_readme_quotes_each_library_designs_rounding_claim(library_controllers):
+@pytest.mark.parametrize("name", GROUPED)
+def test_the_readme_quotes_each_library_designs_rounding_claim(name, library_controllers):
     """The README's table of proved rounding bounds is what lmict proves for each suggested design."""
     import re
 
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    rows = dict(re.findall(r"^\| (\w+) \| ([0-9.e, +-]+) \| ([0-9.e+-]+) \|$", readme, re.M) and
-                [(m[0], (m[1], m[2])) for m in re.findall(r"^\| (\w+) \| ([0-9.e, +-]+) \| ([0-9.e+-]+) \|$",
-                                                            readme, re.M)])
+    rows = {m[0]: (m[1], m[2]) for m in re.findall(r"^\| (\w+) \| ([0-9.e, +-]+) \| ([0-9.e+-]+) \|$", readme, re.M)}
     assert set(rows) == set(plants.LIBRARY)
-    for name, (tau, ultimate) in rows.items():
-        claim = library_controllers[name].design.certificate.rounding
-        assert claim.ok
-        assert tau == ", ".join(f"{t:.3g}" for t in claim.tau) and ultimate == f"{claim.ultimate:.3g}", name
+    claim = library_controllers[name].design.certificate.rounding
+    assert claim.ok
+    tau, ultimate = rows[name]
+    assert tau == ", ".join(f"{t:.3g}" for t in claim.tau) and ultimate == f"{claim.ultimate:.3g}"
