@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from fractions import Fraction
+from typing import Any
 
 import casadi as ca
 import sympy as sp
@@ -40,35 +41,51 @@ class NotSymbolicError(FactorizationError):
     """An expression uses an operation the symbolic proof cannot represent."""
 
 
-def to_sympy(expr: ca.SX, symbols: Mapping[int, sp.Symbol], replace: Mapping[int, sp.Expr] | None = None
-             ) -> sp.Expr:
-    """SX scalar -> sympy, constants exact.  ``symbols`` maps SX symbol element hashes to sympy symbols;
-    ``replace`` maps element hashes of SX nodes to sympy expressions that stand for them."""
-    memo: dict[int, sp.Expr] = dict(replace or {})
-    stack = [(ca.SX(expr), False)]
+def fold_graph(root: ca.SX, leaf: Callable[[ca.SX], Any], node: Callable[[ca.SX, list], Any],
+               memo: dict[int, Any] | None = None) -> Any:
+    """The value of an SX scalar graph computed bottom-up, each node once (iteratively: no recursion limit).
+
+    ``leaf(x)`` gives the value of a node that is not descended into (None: descend); ``node(x, values)``
+    combines the values of x's operands.  ``memo`` (element hash -> value) may hold values given in advance
+    and collects every value computed."""
+    memo = {} if memo is None else memo
+    stack = [(ca.SX(root), False)]
     while stack:
         x, ready = stack.pop()
         h = x.element_hash()
         if h in memo:
             continue
+        if not ready:
+            v = leaf(x)
+            if v is not None:
+                memo[h] = v
+                continue
+            stack.append((x, True))
+            stack.extend((k, False) for k in (x.dep(i) for i in range(x.n_dep())) if k.element_hash() not in memo)
+            continue
+        memo[h] = node(x, [memo[x.dep(i).element_hash()] for i in range(x.n_dep())])
+    return memo[ca.SX(root).element_hash()]
+
+
+def to_sympy(expr: ca.SX, symbols: Mapping[int, sp.Symbol], replace: Mapping[int, sp.Expr] | None = None
+             ) -> sp.Expr:
+    """SX scalar -> sympy, constants exact.  ``symbols`` maps SX symbol element hashes to sympy symbols;
+    ``replace`` maps element hashes of SX nodes to sympy expressions that stand for them."""
+
+    def leaf(x: ca.SX) -> sp.Expr | None:
         if x.is_symbolic():
+            h = x.element_hash()
             if h not in symbols:
                 raise NotSymbolicError(f"symbol {x.name()!r} is neither an error coordinate nor a known nonlinearity")
-            memo[h] = symbols[h]
-            continue
+            return symbols[h]
         if x.is_constant():
             v = float(x)
             if not math.isfinite(v):
                 raise NotSymbolicError(f"non-finite constant {v} in an expression")
-            memo[h] = sp.Rational(Fraction(v).numerator, Fraction(v).denominator)
-            continue
-        kids = [x.dep(i) for i in range(x.n_dep())]
-        if not ready:
-            stack.append((x, True))
-            stack.extend((k, False) for k in kids if k.element_hash() not in memo)
-            continue
-        memo[h] = _node(_OPS.get(x.op(), str(x.op())), [memo[k.element_hash()] for k in kids], x)
-    return memo[ca.SX(expr).element_hash()]
+            return sp.Rational(Fraction(v).numerator, Fraction(v).denominator)
+        return None
+
+    return fold_graph(expr, leaf, lambda x, a: _node(_OPS.get(x.op(), str(x.op())), a, x), dict(replace or {}))
 
 
 def _node(op: str, a: list[sp.Expr], x: ca.SX) -> sp.Expr:

@@ -37,7 +37,7 @@ from .box import Box
 from .errors import IntervalDomainError, ZLinkError
 from .exactness import MAX_DEVIATION
 from .inversion import Inversion
-from .proofs import NotSymbolicError, is_identically_zero, to_sympy
+from .proofs import NotSymbolicError, fold_graph, is_identically_zero, to_sympy
 
 log = logging.getLogger(__name__)
 
@@ -73,27 +73,18 @@ class ZLink:
 def _structure(roots: list[ca.SX], table: dict[tuple, int]) -> list[dict[int, int]]:
     """For each root, {element hash: structural id} over its graph; equal ids are equal expressions
     (same operations, same symbols, constants bit for bit), ids interned in ``table`` across calls."""
+
+    def leaf(x: ca.SX) -> int | None:
+        if x.is_symbolic():
+            return table.setdefault(("sym", x.element_hash()), len(table))
+        if x.is_constant():
+            return table.setdefault(("const", float(x).hex()), len(table))
+        return None
+
     out = []
     for root in roots:
         ids: dict[int, int] = {}
-        stack = [(ca.SX(root), False)]
-        while stack:
-            x, ready = stack.pop()
-            h = x.element_hash()
-            if h in ids:
-                continue
-            if x.is_symbolic():
-                key: tuple = ("sym", h)
-            elif x.is_constant():
-                key = ("const", float(x).hex())
-            else:
-                kids = [x.dep(i) for i in range(x.n_dep())]
-                if not ready:
-                    stack.append((x, True))
-                    stack.extend((k, False) for k in kids if k.element_hash() not in ids)
-                    continue
-                key = ("op", int(x.op()), *(ids[k.element_hash()] for k in kids))
-            ids[h] = table.setdefault(key, len(table))
+        fold_graph(root, leaf, lambda x, a: table.setdefault(("op", int(x.op()), *a), len(table)), ids)
         out.append(ids)
     return out
 
@@ -103,34 +94,22 @@ def _replace_structural(expr: ca.SX, target: ca.SX, s: ca.SX) -> tuple[ca.SX, in
     table: dict[tuple, int] = {}
     t_ids, e_ids = _structure([target, expr], table)
     tid = t_ids[ca.SX(target).element_hash()]
-    memo: dict[int, ca.SX] = {}
     count = 0
-    stack = [(ca.SX(expr), False)]
-    while stack:
-        x, ready = stack.pop()
-        h = x.element_hash()
-        if h in memo:
-            continue
-        if e_ids[h] == tid:
-            memo[h] = s
+
+    def leaf(x: ca.SX) -> ca.SX | None:
+        nonlocal count
+        if e_ids[x.element_hash()] == tid:
             count += 1
-            continue
-        if x.is_symbolic() or x.is_constant():
-            memo[h] = x
-            continue
+            return s
+        return x if x.is_symbolic() or x.is_constant() else None
+
+    def node(x: ca.SX, new: list) -> ca.SX:
         kids = [x.dep(i) for i in range(x.n_dep())]
-        if not ready:
-            stack.append((x, True))
-            stack.extend((k, False) for k in kids if k.element_hash() not in memo)
-            continue
-        new = [memo[k.element_hash()] for k in kids]
         if all(n.element_hash() == k.element_hash() for n, k in zip(new, kids, strict=True)):
-            memo[h] = x
-        elif len(new) == 1:
-            memo[h] = ca.SX.unary(x.op(), new[0])
-        else:
-            memo[h] = ca.SX.binary(x.op(), new[0], new[1])
-    return memo[ca.SX(expr).element_hash()], count
+            return x
+        return ca.SX.unary(x.op(), new[0]) if len(new) == 1 else ca.SX.binary(x.op(), new[0], new[1])
+
+    return fold_graph(expr, leaf, node), count
 
 
 def _counterexample(nl, safe: ca.SX, e: ca.SX, box: Box) -> tuple[float, np.ndarray, float]:
