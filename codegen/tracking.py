@@ -28,11 +28,11 @@ import numpy as np
 
 from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
+from ..symbolic.floating import track_bounds, track_program
 from ..symbolic.machine.libtrig import CONSTANTS
-from ..symbolic.machine.program import build_program, single_program
+from ..symbolic.machine.program import single_program
 from ..symbolic.machine.rounding import single_precision_bound, trig_error
 from .ctext import c_real, emit_c
-from .reassociate import fold_constants, rebalance
 from .sources import (
     ENV,
     GENERATOR_VERSION,
@@ -44,18 +44,6 @@ from .sources import (
     status_type_for,
     template_context,
 )
-
-
-def track_program(tctrl):
-    """The tracking law ``y -> (tau, V, w)`` as a kernel program (non-finite contract checked)."""
-    ex = tctrl.expressions
-    y = ca.vertcat(ex["x"], ex["ref"])
-    f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
-    prog = rebalance(fold_constants(prog))                             # a shorter chain: roundings, not the law
-    prog.check_nonfinite_contract()
-    return prog
-
 
 #: states per block of the batch function (a C macro <PLANT>_TRACK_LANES, overridable at compile time)
 TRACK_LANES = 4
@@ -166,23 +154,6 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
                                 if math.isfinite(lo)),
                "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha), "lanes": lanes_info,
                "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
-
-
-def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds of the law's inputs y = [x; xd; ddq1d] for the precision analysis: column p (< NX) bounds the
-    error d_p = xd_p - x_p (from the box on ebar = Pi d), column NX + p the reference xd_p, then the
-    commanded accelerations (the class; a coordinate the class leaves free is unbounded)."""
-    inv, nx = tctrl.inversion, tctrl.nx
-    box = tctrl.design.polytope.sector.box
-    Pi = np.asarray(inv.Pi, float)
-    lo, hi = np.empty(n_in), np.empty(n_in)
-    for p in range(nx):
-        k = int(np.flatnonzero(Pi[:, p])[0])
-        a, b = Pi[k, p] * float(box.lower[k]), Pi[k, p] * float(box.upper[k])
-        lo[p], hi[p] = min(a, b), max(a, b)
-    for j, (a, b) in enumerate(tctrl.ranges):
-        lo[nx + j], hi[nx + j] = a, b
-    return lo, hi
 
 
 def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) -> dict:

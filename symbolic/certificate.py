@@ -64,8 +64,8 @@ class Certificate:
     x0_level: float | None
     checks: tuple[LMICheck, ...]
     notes: tuple[str, ...]
-    #: the floating-point evaluation of the law (:class:`~lmict.symbolic.floating.RoundingClaim`); None only for
-    #: a tracking design, whose law reads a reference (its rounding is not part of this certificate)
+    #: the floating-point evaluation of the law (:class:`~lmict.symbolic.floating.RoundingClaim`), attached by
+    #: :func:`~lmict.symbolic.design.assemble` to every design (None only before that)
     rounding: Any = None
 
     @property

@@ -293,17 +293,24 @@ def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.nda
     sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
     d = Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
                n_lmis or len(cert.checks), sizes)
-    return d if poly.sector.inversion.tracking else with_rounding(d)
+    return with_rounding(d)
 
 
 def with_rounding(d: Design) -> Design:
     """The design with the proved rounding of its law in the certificate (:mod:`lmict.symbolic.floating`):
-    the law's instruction list is that of the :class:`~lmict.symbolic.controller.Controller` of this design
-    (imported here: the controller is the stage above the design, and its law is what is analysed)."""
-    from .controller import Controller
-    from .floating import rounding_claim
+    the law's instruction list is that of the :class:`~lmict.symbolic.controller.Controller` (or, for a
+    tracking design, the :class:`~lmict.symbolic.tracking.TrackingController`) of this design (imported
+    here: the controller is the stage above the design, and its law is what is analysed)."""
+    if d.polytope.sector.inversion.tracking:
+        from .floating import tracking_rounding_claim
+        from .tracking import TrackingController
 
-    claim = rounding_claim(Controller(d))
+        claim = tracking_rounding_claim(TrackingController(d))
+    else:
+        from .controller import Controller
+        from .floating import rounding_claim
+
+        claim = rounding_claim(Controller(d))
     notes = d.certificate.notes if claim.ok else (*d.certificate.notes, "the floating-point evaluation of the law "
                                                   f"is NOT within its budget: {claim.reason}")
     return replace(d, certificate=replace(d.certificate, rounding=claim, notes=notes))

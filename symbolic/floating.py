@@ -169,9 +169,12 @@ def _norm2_up(v) -> float:
 def rounding_claim(ctrl) -> RoundingClaim:
     """The proved bound on the rounding of the law of a stabilizing controller and its place in the claims
     (module docstring)."""
-    design = ctrl.design
     prog = law_program(ctrl, check_contract=False)
-    bounds = [double_precision_bound(prog, ctrl, precision=p) for p in ("double", "libm")]
+    return _claim_of_bounds(ctrl.design, [double_precision_bound(prog, ctrl, precision=p) for p in ("double", "libm")])
+
+
+def _claim_of_bounds(design, bounds: list[dict]) -> RoundingClaim:
+    """The claim of the per-law bounds (the C's and the Python law's): the larger of each."""
     boxes = bounds[0]["boxes"]
     if any(b["tau"] is None for b in bounds):
         why = next(b["method"] for b in bounds if b["tau"] is None)
@@ -269,3 +272,53 @@ def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, floa
         rows.append((name, float(np.max(E[idx])), float(np.max(_mag(Vals[idx])))))
     rows.sort(key=lambda r: -(r[1] / r[2] if r[2] > 0 else (math.inf if r[1] > 0 else 0)))
     return rows
+
+
+def track_program(tctrl, *, check_contract: bool = True) -> Program:
+    """The tracking law ``y -> (tau, V, w)``, y = [x; xd; ddq1d], as the C computes it: the instruction list
+    with the two rewrites of :mod:`~lmict.symbolic.machine.reassociate` (the step is latency-bound);
+    ``check_contract`` as in :func:`law_program`."""
+    from .machine.reassociate import fold_constants, rebalance
+
+    ex = tctrl.expressions
+    y = ca.vertcat(ex["x"], ex["ref"])
+    f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
+    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
+    prog = rebalance(fold_constants(prog))                             # a shorter chain: roundings, not the law
+    if check_contract:
+        prog.check_nonfinite_contract()
+    return prog
+
+
+def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the tracking law's inputs y = [x; xd; ddq1d] for the rounding analysis: column p (< NX) bounds
+    the error d_p = xd_p - x_p (from the box on ebar = Pi d), column NX + p the reference xd_p, then the
+    commanded accelerations (the class; a coordinate the class leaves free is unbounded)."""
+    inv, nx = tctrl.inversion, tctrl.nx
+    box = tctrl.design.polytope.sector.box
+    Pi = np.asarray(inv.Pi, float)
+    lo, hi = np.empty(n_in), np.empty(n_in)
+    for p in range(nx):
+        k = int(np.flatnonzero(Pi[:, p])[0])
+        a, b = Pi[k, p] * float(box.lower[k]), Pi[k, p] * float(box.upper[k])
+        lo[p], hi[p] = min(a, b), max(a, b)
+    for j, (a, b) in enumerate(tctrl.ranges):
+        lo[nx + j], hi[nx + j] = a, b
+    return lo, hi
+
+
+def tracking_rounding_claim(tctrl) -> RoundingClaim:
+    """The rounding claim of a tracking law over the error box (widened by a relative 2^-20 per face, for the
+    rounded face tests) and the reference class, the analysis run over d = xd - x and xd (a coordinate read only
+    through its error may be anywhere); it adds omega to the residual W of each reference's claim."""
+    from .machine.rounding import THICK
+
+    prog = track_program(tctrl, check_contract=False)
+    nx = tctrl.nx
+    lo, hi = track_bounds(tctrl, prog.n_in)
+    lo[:nx] -= np.abs(lo[:nx]) * THICK
+    hi[:nx] += np.abs(hi[:nx]) * THICK
+    diff = {p: nx + p for p in range(nx)}
+    bounds = [double_precision_bound(prog, lo=lo, hi=hi, differences=diff, precision=p,
+                                     region="the error box and the reference class") for p in ("double", "libm")]
+    return _claim_of_bounds(tctrl.design, bounds)

@@ -548,7 +548,8 @@ def reference_claim(ctrl, enc: ReferenceEnclosure) -> ReferenceClaim:
     The enclosure must lie in the controller's class (every declared range, for all t).
     :math:`W^2 \\le |\\delta|^T|S||\\delta|` with :math:`S = (\\Pi^TP\\Pi)` restricted to the non-commanded
     accelerations and :math:`|\\delta|` the enclosure's bounds; the float sum is raised by a relative
-    :math:`10^{-12}` (more than its rounding error for any size here) and the square root by one ulp.
+    :math:`10^{-12}` (more than its rounding error for any size here) and the square root by one ulp; the law's
+    proved floating-point rounding adds its :math:`\\omega` (:mod:`lmict.symbolic.floating`).
 
     Raises
     ------
@@ -586,6 +587,9 @@ def reference_claim(ctrl, enc: ReferenceEnclosure) -> ReferenceClaim:
         raise InfeasibleReferenceError("the reference's acceleration defect is not finite: not certified")
     w2 = float(dv @ np.abs(S) @ dv) * (1 + 1e-12)
     w = float(np.nextafter(math.sqrt(w2), math.inf)) if w2 > 0 else 0.0
+    rounding = d.certificate.rounding               # the law's proved rounding perturbs the same W
+    if rounding is not None:
+        w = float(np.nextafter(w + rounding.omega, math.inf))
     if not w <= alpha:
         raise InfeasibleReferenceError(
             f"the reference is not certified: its residual perturbs the error dynamics by W <= {w:.3e}, more than "

@@ -1,12 +1,12 @@
-"""Rewrites of a kernel program that change roundings, not the law (lmict.codegen.reassociate)."""
+"""Rewrites of a kernel program that change roundings, not the law (lmict.symbolic.machine.reassociate)."""
 
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 
-from lmict.codegen.reassociate import LATENCY, fold_constants, rebalance
 from lmict.symbolic.machine.program import build_program
+from lmict.symbolic.machine.reassociate import LATENCY, fold_constants, rebalance
 
 
 def _depth(p, out="tau"):

@@ -445,9 +445,9 @@ def test_folded_constants_change_the_tracking_law_by_roundings_only(tracking):
     original order bit for bit (the C equals the rewritten program bit for bit: the tests above)."""
     import casadi as ca
 
-    from lmict.codegen.reassociate import LATENCY, fold_constants
     from lmict.codegen.tracking import track_program
     from lmict.symbolic.machine.program import build_program
+    from lmict.symbolic.machine.reassociate import LATENCY, fold_constants
 
     tp, ctrl = tracking[0], tracking[1]
     ex = ctrl.expressions

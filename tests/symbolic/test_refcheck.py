@@ -270,7 +270,9 @@ def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, ca
     text = capsys.readouterr().out
     assert "CasADi expressions of t" in text and "Monte Carlo: 6 runs" in text and "0 violations" in text
     got = json.loads(out.read_text())
-    assert got["reference_claim"]["W"] == 0.0 and got["reference_check"]["enclosure"]["residual"] == 0.0
+    # an exact reference leaves no residual: W is the law's proved rounding omega alone (tiny, not 0)
+    assert got["reference_check"]["enclosure"]["residual"] == 0.0
+    assert 0.0 < got["reference_claim"]["W"] <= 1e-4 * got["reference_claim"]["alpha"]
     for func, phrase in (("wobble", "misses by at least"), ("wrong", "not an lmict.symbolic.refcheck"),
                          ("broken", "RuntimeError: oops"), ("missing", "no function 'missing'")):
         assert main(["track", "cartpole", "-n", "0", "--reference", f"{tmp_path / 'refs.py'}:{func}"]) == 2

@@ -20,7 +20,7 @@ from __future__ import annotations
 import heapq
 from dataclasses import replace
 
-from ..symbolic.machine.program import Program, Value, _Builder, _dce
+from .program import Program, Value, _Builder, _dce
 
 #: a folded constant must be a normal number in both precisions, far from their limits
 FOLD_RANGE = (1e-30, 1e30)
