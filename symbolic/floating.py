@@ -274,17 +274,19 @@ def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, floa
     return rows
 
 
-def track_program(tctrl, *, check_contract: bool = True) -> Program:
+def track_program(tctrl, *, check_contract: bool = True, rewrite: bool = True) -> Program:
     """The tracking law ``y -> (tau, V, w)``, y = [x; xd; ddq1d], as the C computes it: the instruction list
-    with the two rewrites of :mod:`~lmict.symbolic.machine.reassociate` (the step is latency-bound);
-    ``check_contract`` as in :func:`law_program`."""
+    with the two rewrites of :mod:`~lmict.symbolic.machine.reassociate` (the step is latency-bound).
+    ``rewrite=False``: CasADi's own instruction list, as the Python law evaluates it; ``check_contract`` as in
+    :func:`law_program`."""
     from .machine.reassociate import fold_constants, rebalance
 
     ex = tctrl.expressions
     y = ca.vertcat(ex["x"], ex["ref"])
     f = ca.Function("track", [y], [ex["tau"], ex["V"], ex["w"]], ["y"], ["tau", "V", "w"], {"cse": True})
-    prog = build_program(f, ("tau", "V", "w"), reciprocals=True)    # the Taylor terms divide often by one cos
-    prog = rebalance(fold_constants(prog))                             # a shorter chain: roundings, not the law
+    prog = build_program(f, ("tau", "V", "w"), reciprocals=rewrite)  # the Taylor terms divide often by one cos
+    if rewrite:
+        prog = rebalance(fold_constants(prog))                         # a shorter chain: roundings, not the law
     if check_contract:
         prog.check_nonfinite_contract()
     return prog
@@ -313,12 +315,13 @@ def tracking_rounding_claim(tctrl) -> RoundingClaim:
     through its error may be anywhere); it adds omega to the residual W of each reference's claim."""
     from .machine.rounding import THICK
 
-    prog = track_program(tctrl, check_contract=False)
     nx = tctrl.nx
-    lo, hi = track_bounds(tctrl, prog.n_in)
-    lo[:nx] -= np.abs(lo[:nx]) * THICK
-    hi[:nx] += np.abs(hi[:nx]) * THICK
-    diff = {p: nx + p for p in range(nx)}
-    bounds = [double_precision_bound(prog, lo=lo, hi=hi, differences=diff, precision=p,
-                                     region="the error box and the reference class") for p in ("double", "libm")]
+    bounds = []
+    for rewrite, precision in ((True, "double"), (False, "libm")):     # the C's program, the Python law's
+        prog = track_program(tctrl, check_contract=False, rewrite=rewrite)
+        lo, hi = track_bounds(tctrl, prog.n_in)
+        lo[:nx] -= np.abs(lo[:nx]) * THICK
+        hi[:nx] += np.abs(hi[:nx]) * THICK
+        bounds.append(double_precision_bound(prog, lo=lo, hi=hi, differences={p: nx + p for p in range(nx)},
+                                             precision=precision, region="the error box and the reference class"))
     return _claim_of_bounds(tctrl.design, bounds)
