@@ -149,7 +149,18 @@ def parse_design_text(text: str, where: str = "design text") -> dict:
     return d
 
 
+def _only_numbers(v: Any) -> bool:
+    """Whether ``v`` is a number or nested lists of numbers (a string or a boolean is not a number)."""
+    if isinstance(v, list):
+        return all(_only_numbers(x) for x in v)
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _matrix(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    """``v`` as a finite float array of ``shape``: JSON numbers only (a string, boolean or null is refused)."""
+    if not _only_numbers(v):
+        raise DesignFileError(f"{what} holds something that is not a JSON number (a string, a boolean or null); "
+                              "write numbers")
     try:
         a = np.array(v, dtype=float)
     except (TypeError, ValueError):

@@ -137,3 +137,12 @@ def test_constraints_pin_every_dependency():
         name = re.split(r"[<>=!~\[ ;]", dep, maxsplit=1)[0].lower().replace("_", "-")
         assert name in pins, f"{name} is not pinned in constraints.txt"
     assert "-c constraints.txt" in (root / "Makefile").read_text()
+
+
+@pytest.mark.parametrize("bad", ["0.5", True, None])
+def test_a_number_written_as_a_string_or_boolean_is_refused(tmp_path, bad):
+    def edit(d):
+        d["P"][0][0] = bad
+
+    with pytest.raises(DesignFileError, match="not a JSON number"):
+        load_design(_edited(tmp_path, edit), plants.cartpole())
