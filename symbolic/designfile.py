@@ -183,6 +183,15 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
         fact_arg: Any = factorization
     else:
         fact_arg = fact
+    for key in ("alpha", "tau_max", "user_mu", "x0"):
+        if d.get(key) is not None and not _only_numbers(d[key]):
+            raise DesignFileError(f"{key} = {d[key]!r} is not a JSON number (or a list of them); write numbers")
+    for o in d["outputs"]:
+        if not (_only_numbers(o["C"]) and _only_numbers(o["bound"])):
+            raise DesignFileError(f"an output's C or bound ({o!r}) is not made of JSON numbers; write numbers")
+    for k, v in d["box"].items():
+        if not (isinstance(v, list) and all(x is None or _only_numbers(x) for x in v)):
+            raise DesignFileError(f"box entry {k} = {v!r} is not a pair of JSON numbers; write numbers")
     spec = DesignSpec(mode=d["mode"], alpha=d["alpha"], tau_max=d["tau_max"], mu=d.get("user_mu"),
                       x0=d["x0"], outputs=tuple(OutputSpec(tuple(tuple(r) for r in o["C"]), o["bound"])
                                                 for o in d["outputs"]),
@@ -358,8 +367,10 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         P = check_lyapunov_matrix(_matrix(d["P"], X.shape, f"{where}: P"), 0.5 * (X + X.T), where)
         text = d.get("mu_derivation", "")
         mu_text = text if isinstance(text, str) else ""
-    except DesignFileError:
-        raise
+    except DesignFileError as err:
+        if str(err).startswith(where):
+            raise
+        raise DesignFileError(f"{where}: {err}") from None
     except LmictError as err:
         raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:

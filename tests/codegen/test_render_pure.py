@@ -146,3 +146,11 @@ def test_a_number_written_as_a_string_or_boolean_is_refused(tmp_path, bad):
 
     with pytest.raises(DesignFileError, match="not a JSON number"):
         load_design(_edited(tmp_path, edit), plants.cartpole())
+
+
+@pytest.mark.parametrize("key, value", [("alpha", "1.0"), ("alpha", True), ("x0", ["-0.1", 0.1, 0, 0]),
+                                        ("tau_max", [True])])
+def test_a_spec_number_written_as_a_string_or_boolean_is_refused_with_the_file(tmp_path, key, value):
+    path = _edited(tmp_path, lambda d: d.update({key: value}))
+    with pytest.raises(DesignFileError, match=rf"^{path}: .*(not a JSON number|must be positive)"):
+        load_design(path, plants.cartpole())
