@@ -162,14 +162,16 @@ def close(built: Built) -> None:
 
 
 def ellipse_points(P: np.ndarray, plane: tuple[int, int], level: float = 1.0,
-                   k: int = 361) -> tuple[np.ndarray, np.ndarray]:
+                   k: int = 361, *, slice_: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Boundary of the projection of :math:`\\{e^TPe \\le level\\}` onto coordinates ``plane``.
 
     The projection is :math:`\\{y : y^TS^{-1}y \\le level\\}` with :math:`S = (P^{-1})_{[i,j],[i,j]}`, so
-    :math:`y = \\sqrt{level}\\,L[\\cos s, \\sin s]^T` with :math:`S = LL^T`.
+    :math:`y = \\sqrt{level}\\,L[\\cos s, \\sin s]^T` with :math:`S = LL^T`.  ``slice_``: the slice by the plane
+    (every other coordinate 0) instead, :math:`S = (P_{[i,j],[i,j]})^{-1}`: the states of the plane that are
+    certified, much smaller than the projection when the ellipsoid is thin and oblique.
     """
     i, j = plane
-    S = np.linalg.inv(P)[np.ix_([i, j], [i, j])]
+    S = np.linalg.inv(P[np.ix_([i, j], [i, j])]) if slice_ else np.linalg.inv(P)[np.ix_([i, j], [i, j])]
     L = np.linalg.cholesky(S)
     s = np.linspace(0, 2 * np.pi, k)
     y = np.sqrt(level) * (L @ np.vstack([np.cos(s), np.sin(s)]))
@@ -375,6 +377,8 @@ def _ellipsoid_figure(traj: Trajectory, ctrl: Controller, plane: tuple[int, int]
     ex, ey = ellipse_points(ctrl.design.P, plane)
     which = "certified" if cert.certified else "NOT certified"
     ax.plot(ex, ey, "k-", lw=1.4, label=f"projection of $\\bar{{e}}^TP\\bar{{e}} \\leq 1$ ({which})")
+    sx, sy = ellipse_points(ctrl.design.P, plane, slice_=True)
+    ax.plot(sx, sy, "k:", lw=1.4, label="its slice (the other coordinates 0)")
     ax.plot(E[:, i], E[:, j], lw=1.0, label="trajectory $\\bar{e}(t)$")
     ax.plot(E[0, i], E[0, j], "o", c="tab:green", label="start $\\bar{e}(0)$")
     box_edges(ax, ctrl, plane)
@@ -384,7 +388,8 @@ def _ellipsoid_figure(traj: Trajectory, ctrl: Controller, plane: tuple[int, int]
     tidy_axes(ax)
     outside_legend(fig, ax)
     cap = (f"The {which} ellipsoid ēᵀPē ≤ 1 projected onto ({plain(enames[i], coords)}, "
-           f"{plain(enames[j], coords)}) with the run's error trajectory (start: green dot). Dashed: the "
+           f"{plain(enames[j], coords)}) (solid) and its slice by that plane, the other coordinates 0 (dotted: "
+           "the certified states of the plane), with the run's error trajectory (start: green dot). Dashed: the "
            "box edges, inside which the sector model and the bounds of (9) hold.")
     return Built("", fig, cap, f"ellipsoid on ({plain(enames[i], coords)}, {plain(enames[j], coords)})")
 

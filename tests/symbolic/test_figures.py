@@ -244,3 +244,21 @@ def test_figure_names_are_known_before_the_run(paper_run, cartpole_certified, tm
     paths = figures.paper_figures(paper_run, cartpole_certified, tmp_path, fmt="svg")
     assert [p.name for p in paths] == names and len(set(names)) == len(names)
     assert np.all([p.read_bytes().startswith(b"<?xml") for p in paths])
+
+
+def test_the_slice_lies_on_its_level_and_inside_the_projection():
+    """The dotted slice of {e'Pe <= 1}: its points have e'Pe = 1 with the other coordinates 0, and lie inside
+    the drawn projection (issue 28: a start that looks inside the projection may be far outside the set)."""
+    from lmict.symbolic.figures import ellipse_points
+
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((4, 4))
+    P = A @ A.T + 0.1 * np.eye(4)
+    for plane in ((0, 1), (1, 3)):
+        sx, sy = ellipse_points(P, plane, slice_=True)
+        Y = np.vstack([sx, sy]).T
+        e = np.zeros((len(Y), 4))
+        e[:, list(plane)] = Y
+        assert np.allclose(np.einsum("ki,ij,kj->k", e, P, e), 1.0)
+        S = np.linalg.inv(P)[np.ix_(list(plane), list(plane))]
+        assert np.all(np.einsum("ki,ij,kj->k", Y, np.linalg.inv(S), Y) <= 1 + 1e-9)
