@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 import logging
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -82,9 +83,28 @@ class SectorBounds:
     z_error: tuple[float, ...] = ()
 
     def __str__(self) -> str:
-        out = ["Nonlinearities (Table 2): rigorous enclosure [lower, upper], attained [inner]"]
-        for b in self.z:
-            out.append(f"  {b.name} = {b.expression}\n      in [{b.lower:.10g}, {b.upper:.10g}]"
+        return self.describe()
+
+    def describe(self, heading: str = "Nonlinearities z_j", expressions: Sequence[str] | None = None) -> str:
+        """The printout: ``heading``, each z_j (as ``expressions`` writes it, else its stored text) with its
+        enclosure, the bounds of (9) and det M22.
+
+        Parameters
+        ----------
+        heading : str, optional
+            What the nonlinearities are, e.g. ``Nonlinearities of 'arm2'``.
+        expressions : sequence of str, optional
+            One display text per z_j (:func:`lmict.symbolic.fmt.nonlinearity_texts`).
+
+        Returns
+        -------
+        str
+            The lines of the printout.
+        """
+        texts = [b.expression for b in self.z] if expressions is None else list(expressions)
+        out = [f"{heading}: rigorous enclosure [lower, upper] over the box, attained [inner]"]
+        for b, t in zip(self.z, texts, strict=True):
+            out.append(f"  {b.name} = {t}\n      in [{b.lower:.10g}, {b.upper:.10g}]"
                        f"   attained [{b.inner_lower:.10g}, {b.inner_upper:.10g}]")
         out.append(format_matrix("gain of (9), lower", self.gain_lower, 8))
         out.append(format_matrix("gain of (9), upper", self.gain_upper, 8))

@@ -134,6 +134,9 @@ def decimal_form(e: sp.Expr) -> sp.Expr:
             return r
         if r.q < 1000 and abs(r.p) < 1000:
             return r
+        f = float(f"{float(r):.{DIGITS}g}")
+        if f == int(f) and abs(f) < BIG_INTEGER:       # 0.99999999999999989 prints as 1, and as a 1
+            return sp.Integer(int(f))
         return sp.Float(r, 15)
 
     return e.xreplace({r: show(r) for r in e.atoms(sp.Rational)})

@@ -9,6 +9,7 @@ reads like a textbook.  Printing only: nothing here changes an expression.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -133,6 +134,69 @@ def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[st
     return texts, pr.defs
 
 
+def display_expressions(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX] = ()
+                        ) -> tuple[list[str], list[tuple[str, str]]]:
+    """Display texts of scalar SX expressions and the definitions of the names they use.
+
+    The textbook form of :func:`lmict.symbolic.display.readable` (decimals, like terms merged, each text
+    proved equal to its entry; no names to define) when it succeeds, else the graph text of
+    :func:`format_expressions` with its ``w1, w2, ...`` and their definitions.
+
+    Parameters
+    ----------
+    exprs : sequence of casadi.SX
+        Scalar expressions.
+    velocities : sequence of casadi.SX, optional
+        Symbols by whose monomials the textbook form groups terms.
+
+    Returns
+    -------
+    tuple of (list of str, list of (str, str))
+        The texts, and the (name, definition) pairs the texts use (empty for the textbook form).
+    """
+    from .display import readable
+
+    texts = readable(list(exprs), list(velocities)) if len(exprs) else []
+    if texts is not None:
+        return texts, []
+    return format_expressions(exprs)
+
+
+def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> tuple[list[str], list[tuple[str, str]]]:
+    """Display texts of the nonlinearities z_j of a sector model, self-contained with their definitions.
+
+    A quotient :math:`z = \\mathrm{num}/\\bar e_k` (a removable singularity at 0) is written
+    ``[num]/e_k`` with the numerator displayed; any other z_j its expression.  Grouping is by the
+    error rates (the second half of ``ebar``).
+
+    Parameters
+    ----------
+    z : sequence of Nonlinearity
+        The nonlinearities (``numerator``, ``var``, ``expr`` as in :class:`lmict.symbolic.sector.Nonlinearity`).
+    ebar : casadi.SX
+        The error state (2n x 1).
+
+    Returns
+    -------
+    tuple of (list of str, list of (str, str))
+        One text per z_j, and the (name, definition) pairs they use.
+    """
+    n2 = ebar.numel()
+    rates = [ebar[i] for i in range(n2 // 2, n2)]
+    exprs = [zj.numerator if zj.numerator is not None else zj.expr for zj in z]
+    texts, defs = display_expressions(exprs, rates)
+    out = [f"[{t}]/{ebar[zj.var]}" if zj.numerator is not None and zj.var is not None else t
+           for t, zj in zip(texts, z, strict=True)]
+    return out, defs
+
+
+def format_definitions(defs: Sequence[tuple[str, str]], indent: str = "    ") -> str:
+    """``where`` and one ``name = definition`` line per pair ("" when there are none)."""
+    if not defs:
+        return ""
+    return "\n  where\n" + "\n".join(f"{indent}{nm} = {s}" for nm, s in defs)
+
+
 def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4,
                   velocities: Sequence[ca.SX] | None = None) -> str:
     """``name =`` and the rows of a numeric or symbolic matrix, columns aligned.
@@ -145,12 +209,9 @@ def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4,
     defs: list[tuple[str, str]] = []
     if isinstance(a, ca.SX):
         cells = [a[i, j] for i in range(a.size1()) for j in range(a.size2())]
-        texts = None
         if velocities is not None:
-            from .display import readable
-
-            texts = readable(cells, velocities)
-        if texts is None:
+            texts, defs = display_expressions(cells, velocities)
+        else:
             texts, defs = format_expressions(cells)
         rows = [texts[i * a.size2():(i + 1) * a.size2()] for i in range(a.size1())]
     else:
@@ -161,7 +222,4 @@ def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4,
         body = "\n".join(f"    [{i},{j}] {s}" for i, r in enumerate(rows) for j, s in enumerate(r))
     else:
         body = "\n".join("    " + "  ".join(s.rjust(w) for s, w in zip(r, width, strict=True)) for r in rows)
-    out = f"{name} =\n{body}"
-    if defs:
-        out += "\n  where\n" + "\n".join(f"    {nm} = {s}" for nm, s in defs)
-    return out
+    return f"{name} =\n{body}" + format_definitions(defs)

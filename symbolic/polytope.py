@@ -25,7 +25,7 @@ import numpy as np
 
 from .bounds import SectorBounds
 from .errors import MembershipError
-from .fmt import format_matrix
+from .fmt import format_definitions, format_matrix, nonlinearity_texts
 from .intervals import IntervalProgram
 from .sector import SectorModel, check_points_for, evaluate_points, exactness_residual
 
@@ -95,8 +95,15 @@ class Polytope:
         return np.array(self.functions["h"].map(E.shape[0])(E.T), dtype=float).T
 
     def __str__(self) -> str:
-        out = [f"Polytope of {self.sector.inversion.plant.name!r}: r = {self.r} vertices "
-               f"(h order: {', '.join(_h_names(self.sector.p))})", str(self.bounds)]
+        sec = self.sector
+        name = sec.inversion.plant.name
+        out = [f"Polytope of {name!r}: r = {self.r} vertices (h order: {', '.join(_h_names(sec.p))})"]
+        if sec.p:
+            out.append("  memberships w0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0), w1^j = 1 - w0^j, [z_j^0, z_j^1] the "
+                       "enclosure of z_j below")
+        texts, defs = nonlinearity_texts(sec.z, sec.inversion.ebar)
+        heading = f"Nonlinearities of {name!r}" + (" (the paper's Table 2)" if sec.mode == "paper" else "")
+        out.append(self.bounds.describe(heading, texts) + format_definitions(defs))
         for i, (A, B) in enumerate(zip(self.A, self.B, strict=True), start=1):
             out.append(format_matrix(f"A_{i}", A, 6))
             out.append(format_matrix(f"B_{i}", B, 6))

@@ -49,7 +49,7 @@ from ._interval_program import IntervalProgram
 from .atoms import Interner, LinearForm, linear_form, operations
 from .box import Box
 from .errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
-from .fmt import format_expressions, format_matrix
+from .fmt import format_definitions, format_expressions, format_matrix, nonlinearity_texts
 from .inversion import Inversion
 from .series import taylor_coefficients
 
@@ -210,9 +210,12 @@ class SectorModel:
 
     def __str__(self) -> str:
         out = [f"Sector model of {self.inversion.plant.name!r} ({self.mode} factorization, p = {self.p}):"]
-        out += [f"  {zj}" for zj in self.z]
-        out.append(format_matrix("A(z)", self.A_of_z))
-        out.append(format_matrix("B(z)", self.B_of_z))
+        texts, defs = nonlinearity_texts(self.z, self.inversion.ebar)
+        out += [f"  {zj.name} = {t}" for zj, t in zip(self.z, texts, strict=True)]
+        if defs:
+            out.append(format_definitions(defs).lstrip("\n"))
+        out.append(format_matrix("A(z)", self.A_of_z, velocities=()))
+        out.append(format_matrix("B(z)", self.B_of_z, velocities=()))
         out.append(f"  exactness: {self.proof}")
         out.append(f"  sampled residual (a search for counterexamples): {self.max_residual:.2e}")
         return "\n".join(out)

@@ -28,3 +28,133 @@ def test_an_unproved_rewriting_is_not_displayed(monkeypatch):
     q = ca.SX.sym("q")
     monkeypatch.setattr(display.sp, "trigsimp", lambda c: c + sp.Rational(1, 10**9))
     assert display.readable([ca.cos(q) ** 2 + ca.sin(q) ** 2], [ca.SX.sym("dq")]) is None
+
+
+# ---------------------------------------------------------------- issue 28: a user's plant prints readably
+import re  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from lmict import bound_sector, build_polytope, factorize, partial_inversion  # noqa: E402
+from lmict.symbolic import fmt  # noqa: E402
+from lmict.symbolic.pipeline import resolve as load_problem  # noqa: E402
+
+ARM = Path(__file__).resolve().parents[1] / "data" / "plants" / "arm2_user.py"
+FUNCS = {"sin", "cos", "tan", "exp", "log", "sqrt", "atan", "asin", "acos", "tanh", "sinh", "cosh", "abs"}
+
+
+@pytest.fixture(scope="module")
+def arm():
+    problem = load_problem(f"{ARM}:problem")
+    inv = partial_inversion(problem.plant, problem.split)
+    sector = factorize(inv, problem.box_for(inv))
+    poly = build_polytope(sector, bound_sector(sector))
+    return problem.plant, inv, sector, poly
+
+
+def _parse(text: str, names: set[str], evaluate: bool = True) -> tuple[sp.Expr, dict[str, sp.Symbol]]:
+    """A printed expression back in sympy (identifiers renamed first: ``del`` is a Python keyword)."""
+    syms: dict[str, sp.Symbol] = {}
+
+    def sub(m: re.Match) -> str:
+        w = m.group()
+        if w in FUNCS or w not in names:
+            return w
+        syms.setdefault(w, sp.Symbol(f"s{len(syms)}"))
+        return str(syms[w])
+
+    src = re.sub(r"[A-Za-z_]\w*", sub, text.replace("^", "**").replace("[", "(").replace("]", ")"))
+    return sp.parse_expr(src, evaluate=evaluate), syms
+
+
+def _repeated_like_terms(text: str, names: set[str]) -> list[str]:
+    e, _ = _parse(text, names, evaluate=False)
+    out = []
+    for node in sp.preorder_traversal(e):
+        if isinstance(node, sp.Add):
+            keys = [sp.sympify(t).doit().as_coeff_Mul()[1] for t in node.args]
+            out += [str(k) for k in set(keys) if keys.count(k) > 1 and not k.is_Number]
+    return out
+
+
+def _agrees(text: str, exact: ca.SX, variables: list[ca.SX], points: np.ndarray) -> bool:
+    """The printed text and the internal expression agree to ~6 digits at the points."""
+    names = {v.name() for v in variables}
+    e, syms = _parse(text, names)
+    assert e.free_symbols <= set(syms.values()), (text, e.free_symbols)
+    order = [syms.get(v.name(), sp.Symbol(f"unused{k}")) for k, v in enumerate(variables)]
+    shown = sp.lambdify(order, e, "numpy")
+    f = ca.Function("f", variables, [exact])
+    got = np.array([float(shown(*p)) for p in points])
+    want = np.array([float(f(*p)) for p in points])
+    return bool(np.allclose(got, want, rtol=2e-5, atol=2e-5 * np.max(np.abs(want)) + 1e-12))
+
+
+def _printouts(arm) -> str:
+    return "\n".join(str(x) for x in arm)
+
+
+def test_the_arm_prints_no_long_integers_and_headings_about_the_arm(arm):
+    text = _printouts(arm)
+    assert not re.findall(r"(?<![\d.])\d{9,}", text), re.findall(r"(?<![\d.])\d{9,}", text)
+    assert "Table 2" not in text and "Nonlinearities of 'arm2_user'" in text
+
+
+def _printed_expressions(text: str) -> list[str]:
+    """The expressions of the z lines and of the (9), (10) and model entries of a printout."""
+    out = [m.group(1) for m in re.finditer(r"^  z\d+ = (.+)$", text, re.M)]
+    out += [m.group(1) for m in re.finditer(r"^    \[\d+,\d+\] (.+)$", text, re.M)]
+    return out
+
+
+def test_every_printed_symbol_is_defined_and_no_like_term_repeats(arm):
+    plant, inv, sector, poly = arm
+    text = _printouts(arm)
+    defined = set(re.findall(r"^    (w\d+) = ", text, re.M))
+    allowed = (set(plant.names) | {f"d{q}" for q in plant.names} | set(inv.state_names) | set(plant.params)
+               | {z.name for z in sector.z} | defined)
+    exprs = _printed_expressions(text)
+    assert len(exprs) >= 8
+    for t in exprs:
+        used = set(re.findall(r"[A-Za-z_]\w*", t)) - FUNCS
+        assert used <= allowed, (t, used - allowed)
+        assert not _repeated_like_terms(t, used), t
+
+
+def test_printed_nonlinearities_are_the_internal_ones(arm):
+    _, inv, sector, poly = arm
+    e = [inv.ebar[i] for i in range(inv.ebar.numel())]
+    texts, defs = fmt.nonlinearity_texts(sector.z, inv.ebar)
+    assert not defs
+    pts = np.random.default_rng(0).uniform(-1, 1, (40, len(e))) * np.array(sector.box.upper)
+    for zj, t in zip(sector.z, texts, strict=True):
+        assert f"{zj.name} = {t}" in str(sector) and f"{zj.name} = {t}" in str(poly)
+        exact = zj.numerator / inv.ebar[zj.var] if zj.numerator is not None else zj.expr
+        assert _agrees(t, exact, e, pts), (zj.name, t)
+
+
+def test_printed_inversion_entries_are_the_internal_ones(arm):
+    plant, inv, _, _ = arm
+    rng = np.random.default_rng(1)
+    dq = [plant.dq[i] for i in range(plant.n)]
+    xs = [plant.q[i] for i in range(plant.n)] + dq
+    de = [inv.ebar[i] for i in range(inv.n, 2 * inv.n)]
+    es = [inv.ebar[i] for i in range(2 * inv.n)]
+    for mat, vel, var in ((inv.gain, dq, xs), (inv.offset, dq, xs), (inv.drift, de, es), (inv.input_map, de, es)):
+        cells = [mat[i, j] for i in range(mat.size1()) for j in range(mat.size2())]
+        texts, defs = fmt.display_expressions(cells, vel)
+        assert not defs
+        pts = rng.uniform(-0.5, 0.5, (30, len(var)))
+        for c, t in zip(cells, texts, strict=True):
+            assert t in str(inv)
+            assert _agrees(t, c, var, pts), t
+
+
+@pytest.mark.parametrize("name", ["cartpole", "acrobot"])
+def test_library_printouts_have_no_long_integers(name):
+    problem = load_problem(name)
+    inv = partial_inversion(problem.plant, problem.split)
+    text = str(problem.plant) + str(inv) + str(factorize(inv, problem.box_for(inv)))
+    assert not re.findall(r"(?<![\d.])\d{9,}", text)
