@@ -168,6 +168,7 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
     inv, box, e = sector.inversion, sector.box, sector.inversion.variables
     M22e = inv.to_e(inv.M22)
     det = ca.det(M22e) if M22e.size1() > 1 else M22e
+    _require_bounded(sector, det)
     detb = _scalar("det M22", det, e, box)
     if detb.lower <= 0.0 <= detb.upper:
         raise CouplingSingularError(
@@ -209,6 +210,39 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
 
     eA, eB, eps = entry_errors(sector, zb)
     return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
+
+
+def _require_bounded(sector: SectorModel, det: ca.SX) -> None:
+    """Refuse, naming them, the coordinates the box leaves unbounded while the model depends on them.
+
+    Raises
+    ------
+    UnboundedNonlinearityError
+        det M22, the input map of (9) or a z_j depends on a coordinate without a (finite) box entry; the
+        message names every such coordinate, what depends on it, and how to give its range.
+    """
+    inv, box, e = sector.inversion, sector.box, sector.inversion.variables
+    free = [k for k in range(len(box.names)) if not (math.isfinite(box.lower[k]) and math.isfinite(box.upper[k]))]
+    if not free:
+        return
+    G, O = inv.to_e(inv.gain), inv.to_e(inv.offset)
+    parts: list[tuple[str, ca.SX]] = [("det M22", det), *((nl.name, nl.exact) for nl in sector.z),
+                                      ("the gain of (9)", G), ("the offset of (9)", O)]
+    uses = {k: [name for name, ex in parts if ca.depends_on(ex, e[k])] for k in free}
+    uses = {k: v for k, v in uses.items() if v}
+    if not uses:
+        return
+    names = [box.names[k] for k in uses]
+    what = "; ".join(f"{box.names[k]} (in {', '.join(v)})" for k, v in uses.items())
+    cli = " ".join(f"--box {n}:HALF" for n in names)
+    api = ", ".join(f"{n!r}: HALF" for n in names)
+    raise UnboundedNonlinearityError(
+        f"the box of {inv.plant.name!r} leaves {', '.join(names)} unbounded (no box entry), but the model depends "
+        f"on {'it' if len(names) == 1 else 'them'}: {what}. lmict encloses M22, the map (9) and every z_j "
+        "rigorously over a finite box only, and the sector model, hence the certificate, holds only inside it "
+        f"(bounded terms such as cos too: their vertices come from the range of the coordinate). Give "
+        f"{'its' if len(names) == 1 else 'each'} range: on the command line {cli} (HALF the half-width in the "
+        f"coordinate's unit, or NAME:LO:HI), in the API DesignProblem(plant, split, box={{{api}, ...}})")
 
 
 def _singular_point(det: ca.SX, e: ca.SX, box: Box) -> str:
