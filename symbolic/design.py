@@ -20,12 +20,13 @@ from enum import StrEnum
 from fractions import Fraction
 from typing import Any
 
+import casadi as ca
 import numpy as np
 
 from .certificate import Certificate, LMICheck, certified_mu, certify, formulation_of, half_widths_for, verify
 from .errors import DesignSpecError, InfeasibleDesignError, ProblemSizeError, SolverFailedError
 from .fmt import format_matrix
-from .formulation import Formulation
+from .formulation import Formulation, b_premises, formulation_for
 from .lmis import RELAXABLE, ConstraintGroup
 from .polytope import Polytope
 from .sdp import MAX_CONSTRUCTION_BYTES, ScaledProblem, construction_bytes, solve_conic, unsvec_x
@@ -231,34 +232,9 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
     mu, mu_text = input_bound(poly, spec)
     hw = half_widths_for(poly, spec)
     t0 = time.perf_counter()
-    notes: list[str] = [f.reason] if f.reason else []
-    best: tuple[SolveResult, list[LMICheck]] | None = None
-    last = None
-    run_spec = spec
-    timings = {"construct_s": 0.0, "solve_s": 0.0, "verify_s": 0.0}
-    for margin in margin_schedule(spec):
-        res = solve_lmis(poly, run_spec, mu, hw, margin=margin, formulation=f)
-        if res.status != SolveStatus.SOLVED and best is None and run_spec.objective != "feasibility":
-            # the objective, not the constraints, may be what the solver cannot handle
-            alt = replace(run_spec, objective="feasibility")
-            res_f = solve_lmis(poly, alt, mu, hw, margin=margin, formulation=f)
-            if res_f.status == SolveStatus.SOLVED:
-                notes.append(f"objective {run_spec.objective!r} could not be solved (solver status "
-                             f"{res.solver_status!r}); this is the feasibility solution of the same constraints")
-                log.warning(notes[-1])
-                run_spec, res = alt, res_f
-        timings["construct_s"] += res.construct_s
-        timings["solve_s"] += res.solve_s
-        last = res
-        if res.status != SolveStatus.SOLVED:
-            break
-        tv = time.perf_counter()
-        checks = verify(poly, spec, 0.5 * (res.X + res.X.T), res.gains, mu, hw, f)
-        timings["verify_s"] += time.perf_counter() - tv
-        best = (res, checks)
-        if all(c.ok for c in checks):
-            break
-        log.info("exact re-check failed with margin %g; retrying with a larger margin", margin)
+    run = _solve_verified(poly, spec, mu, hw, f)
+    notes = ([f.reason] if f.reason else []) + run.notes
+    best, last, timings = run.best, run.last, run.timings
     solve_time = time.perf_counter() - t0
     if best is None:
         if last is not None and last.status == SolveStatus.SOLVER_ERROR and not _relaxable_to_feasible(
@@ -272,6 +248,53 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
     d = assemble(poly, spec, res.X, res.gains, mu, mu_text, checks=checks, solve_time=solve_time,
                  n_lmis=res.n_lmis, lmi_sizes=res.lmi_sizes, formulation=f)
     return replace(d, notes=tuple(notes), timings=timings)
+
+
+@dataclass
+class _Run:
+    """What the margin schedule of one design found: the last verified solution (with its checks), the last
+    solve, notes on objective fallbacks, and the construction/solve/verify times."""
+
+    best: tuple[SolveResult, list[LMICheck]] | None = None
+    last: SolveResult | None = None
+    notes: list[str] = field(default_factory=list)
+    timings: dict = field(default_factory=lambda: {"construct_s": 0.0, "solve_s": 0.0, "verify_s": 0.0})
+
+    @property
+    def verified(self) -> bool:
+        """Every LMI of the last solution holds in exact arithmetic."""
+        return self.best is not None and all(c.ok for c in self.best[1])
+
+
+def _solve_verified(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> _Run:
+    """Solve with the margins of :func:`margin_schedule` until the exact re-check passes (the loop of
+    :func:`synthesize`, also run by the bisection of an infeasible alpha in :func:`diagnose`)."""
+    out = _Run()
+    run_spec = spec
+    for margin in margin_schedule(spec):
+        res = solve_lmis(poly, run_spec, mu, hw, margin=margin, formulation=f)
+        if res.status != SolveStatus.SOLVED and out.best is None and run_spec.objective != "feasibility":
+            # the objective, not the constraints, may be what the solver cannot handle
+            alt = replace(run_spec, objective="feasibility")
+            res_f = solve_lmis(poly, alt, mu, hw, margin=margin, formulation=f)
+            if res_f.status == SolveStatus.SOLVED:
+                out.notes.append(f"objective {run_spec.objective!r} could not be solved (solver status "
+                                 f"{res.solver_status!r}); this is the feasibility solution of the same constraints")
+                log.warning(out.notes[-1])
+                run_spec, res = alt, res_f
+        out.timings["construct_s"] += res.construct_s
+        out.timings["solve_s"] += res.solve_s
+        out.last = res
+        if res.status != SolveStatus.SOLVED:
+            break
+        tv = time.perf_counter()
+        checks = verify(poly, spec, 0.5 * (res.X + res.X.T), res.gains, mu, hw, f)
+        out.timings["verify_s"] += time.perf_counter() - tv
+        out.best = (res, checks)
+        if all(c.ok for c in checks):
+            break
+        log.info("exact re-check failed with margin %g; retrying with a larger margin", margin)
+    return out
 
 
 def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu, mu_text: str, *,
@@ -382,9 +405,108 @@ def _relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulat
     return solve_lmis(poly, spec, mu, hw, off=groups, formulation=f).status == SolveStatus.SOLVED
 
 
+#: the bisection of an infeasible alpha in :func:`diagnose`: at most this many designs, and no new one started
+#: after this many seconds
+BISECT_STEPS = 8
+BISECT_SECONDS = 30.0
+
+#: for each relaxation, those that schedule the gains on more premises or relax (12) less (the ones to suggest
+#: when the stability LMIs alone are infeasible); tuan is the least conservative
+LESS_CONSERVATIVE = {"tuan": (), "wang": ("tuan",), "input": ("tuan", "wang"), "common": ("tuan", "wang", "input")}
+
+
+@dataclass(frozen=True)
+class AlphaSearch:
+    """The result of :func:`largest_alpha`: the largest certified alpha found (None: none), the smallest
+    failing one, the number of designs solved and the time taken."""
+
+    alpha: float | None
+    failed: float
+    solves: int
+    seconds: float
+
+
+def _round_down(x: float, digits: int = 3) -> float:
+    """``x`` rounded down to ``digits`` significant decimal digits (a value that prints exactly as it is tried)."""
+    if x <= 0:
+        return 0.0
+    k = digits - 1 - int(np.floor(np.log10(x)))
+    return float(np.floor(x * 10.0 ** k) / 10.0 ** k)
+
+
+def largest_alpha(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation, *, steps: int = BISECT_STEPS,
+                  seconds: float = BISECT_SECONDS) -> AlphaSearch:
+    """Bisect the decay rate on the certificate: the largest alpha in (0, spec.alpha) whose LMIs, solved as
+    :func:`synthesize` solves them, pass the exact re-check.
+
+    Each step is one design (the margins of :func:`margin_schedule`); the candidates are rounded down to 3
+    significant digits, so the alpha offered is one that was tried.  At most ``steps`` designs, and none
+    started after ``seconds``.
+
+    Returns
+    -------
+    AlphaSearch
+        The largest certified alpha (None when none was found), the smallest failing one, the count of
+        designs and the time.
+    """
+    t0 = time.perf_counter()
+    lo, hi, best, n = 0.0, float(spec.alpha), None, 0
+    while n < steps and time.perf_counter() - t0 < seconds:
+        mid = _round_down(0.5 * (lo + hi))
+        if not lo < mid < hi:
+            break
+        n += 1
+        if _solve_verified(poly, replace(spec, alpha=mid), mu, hw, f).verified:
+            lo = best = mid
+        else:
+            hi = mid
+    return AlphaSearch(best, hi, n, time.perf_counter() - t0)
+
+
+def _alpha_remedy(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> str:
+    """The largest certified alpha below the asked one, said as a remedy (CLI and API spelling)."""
+    s = largest_alpha(poly, spec, mu, hw, f)
+    how = f"bisection on the certificate, {s.solves} solve{'s' if s.solves != 1 else ''}, {s.seconds:.1f} s"
+    if s.alpha is None:
+        return (f" alpha = {spec.alpha:g} is infeasible, and no alpha down to {s.failed:g} was certified ({how}): "
+                "relax the other constraint groups too.")
+    return (f" alpha = {spec.alpha:g} is infeasible; the largest certified alpha found is {s.alpha:g} ({how}; "
+            f"alpha = {s.failed:g} failed): design with --alpha {s.alpha:g} (DesignSpec(alpha={s.alpha:g})).")
+
+
+def _widest_nonlinearity(poly: Polytope) -> str:
+    """The z_j whose enclosure is widest relative to its size, with its range and the box of the
+    coordinates it depends on (what to shrink)."""
+    zs = poly.bounds.z
+    if not zs:
+        return ""
+    sector = poly.sector
+    e, box = sector.inversion.variables, sector.box
+
+    def width(b) -> float:
+        return (b.upper - b.lower) / max(abs(b.lower), abs(b.upper), 1e-300)
+
+    j = max(range(len(zs)), key=lambda k: width(zs[k]))
+    b = zs[j]
+    deps = [k for k in range(len(box.names)) if ca.depends_on(sector.z[j].expr, e[k])]
+    where = ", ".join(f"{box.names[k]} in [{box.lower[k]:g}, {box.upper[k]:g}]" for k in deps)
+    spell = " ".join(f"--box {box.names[k]}:HALF" for k in deps)
+    return (f" The widest nonlinearity is {b.name} = {b.expression}, in [{b.lower:.4g}, {b.upper:.4g}]"
+            + (f" over {where}: shrink {'that coordinate' if len(deps) == 1 else 'those coordinates'} "
+               f"({spell} with a smaller HALF, or DesignProblem(box=...))." if deps else "."))
+
+
 def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulation | None = None) -> str:
-    """Which constraint group, dropped alone, makes the LMIs feasible (the message of an infeasible design)."""
+    """The message of an infeasible design: which constraint group, dropped alone, makes the LMIs feasible,
+    and what to do, with numbers lmict finds.
+
+    When the decay rate is one such group, the largest certified alpha is found by bisection on the
+    certificate (:func:`largest_alpha`: a few designs, bounded in time).  When even the stability LMIs alone
+    are infeasible, only relaxations less conservative than the one in use are suggested, and the widest
+    nonlinearity is named with the coordinates to shrink.
+    """
     G = ConstraintGroup
+    f = f or formulation_of(poly, spec)
     present = {G.DECAY: spec.alpha > 0, G.INPUT: mu is not None, G.INITIAL: spec.x0 is not None,
                G.OUTPUT: bool(spec.outputs), G.IN_BOX: bool(hw)}
     groups = [g for g in RELAXABLE if present[g]]
@@ -392,12 +514,28 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
              if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
     base = f"the LMIs of {poly.sector.inversion.plant.name!r} are infeasible (solver status {status!r}). "
     if fixes:
-        return base + ("Dropping any one of these constraint groups makes them feasible: "
-                       + ", ".join(map(str, fixes)) + ". Relax it: a smaller alpha, a larger tau_max or output "
-                       "bound, an x0 nearer 0, or a larger box.")
+        msg = base + ("Dropping any one of these constraint groups makes them feasible: "
+                      + ", ".join(map(str, fixes)) + ". Relax it: a smaller alpha, a larger tau_max or output "
+                      "bound, an x0 nearer 0, or a larger box.")
+        return msg + (_alpha_remedy(poly, spec, mu, hw, f) if G.DECAY in fixes else "")
     if groups and solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f).status == SolveStatus.SOLVED:
         return base + ("No single group is to blame; only dropping all of " + ", ".join(map(str, groups))
                        + " gives a solution. Relax several of them.")
-    return base + ("Even the stability LMIs (12) alone are infeasible: the polytope is too wide for a common "
-                   "quadratic Lyapunov function. Shrink the box, or try another --relaxation (tuan schedules the "
-                   "gains on every premise and is the least conservative).")
+    fits = [k for k in LESS_CONSERVATIVE.get(f.kind, ()) if _fits(poly, k)]
+    least = "; tuan is the least" if "tuan" in fits else ""
+    other = ("" if not fits else " or try " + " or ".join(f"--relaxation {k}" for k in fits)
+             + f" (less conservative than the {f.kind} relaxation in use{least})")
+    return base + (f"Even the stability LMIs (12) alone are infeasible under the {f.kind} relaxation"
+                   + (" (the least conservative)" if f.kind == "tuan" else "")
+                   + ": the polytope is too wide for a common quadratic Lyapunov function. Shrink the box"
+                   + other + "." + _widest_nonlinearity(poly))
+
+
+def _fits(poly: Polytope, kind: str) -> bool:
+    """Whether the relaxation ``kind`` is within the size limits for this polytope."""
+    sm = poly.sector
+    try:
+        formulation_for(kind, sm.zsym.numel(), b_premises(sm.zsym, sm.B_of_z), sm.inversion.plant.name)
+    except ProblemSizeError:
+        return False
+    return True
