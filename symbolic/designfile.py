@@ -342,8 +342,18 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
             raise DesignFileError(f"{where}: format {d.get('format')!r} is not {FORMAT!r}; re-run the design")
         saved_model = d["plant"].get("model_sha256")
         if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
-            raise DesignFileError(f"{where}: the design was made for another model than {plant.name!r} (its "
-                                  "model hash differs: names, parameters, M or N changed). Re-run the design.")
+            sp = d["plant"] if isinstance(d["plant"], Mapping) else {}
+            differ = ([f"coordinates {sp.get('coordinates')} in the file, {list(plant.names)} here"]
+                      if list(sp.get("coordinates") or []) != list(plant.names) else
+                      [f"{k} = {v!r} in the file, {plant.params.get(k)!r} here" for k, v in
+                       dict(sp.get("params") or {}).items() if plant.params.get(k) != v][:3])
+            raise DesignFileError(
+                f"{where}: the design was made for another model than {plant.name!r}: for plant "
+                f"{sp.get('name')!r} (PLANT {sp.get('ref')!r}); its model hash differs ("
+                + ("; ".join(differ) if differ else "names, parameters, M or N changed") + "). Load it with "
+                f"that plant (e.g. lmict simulate {sp.get('ref')} --design "
+                f"{'FILE' if isinstance(source, Mapping) else where}), or re-run the design for "
+                f"{plant.name!r} (lmict design PLANT --json FILE).")
         refs = _reference_names(d)
         if kind == "stabilizing" and refs:
             raise DesignFileError(f"{where} is a tracking design (its law reads a reference): use lmict track "
