@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from collections.abc import Callable, Sequence
 
 from ..symbolic.errors import BoxError, CommandLineError
@@ -109,8 +110,9 @@ def parse_vector(text: str, names: Sequence[str], option: str) -> tuple[float, .
     try:
         v = tuple(float(s) for s in text.split(","))
     except ValueError:
+        example = ",".join(["-0.1"] + ["0"] * (len(names) - 1))
         raise CommandLineError(f"{option} {text!r}: give {len(names)} comma-separated numbers in the order "
-                               f"{list(names)} (write {option}=-0.1,0.1,... for a leading minus)") from None
+                               f"{list(names)}, e.g. {option} {example}") from None
     if len(v) != len(names):
         raise CommandLineError(f"{option} has {len(v)} entries; give {len(names)} in the order {list(names)}")
     if not all(math.isfinite(x) for x in v):
@@ -118,8 +120,21 @@ def parse_vector(text: str, names: Sequence[str], option: str) -> tuple[float, .
     return v
 
 
+#: a number or a comma-separated list of numbers with a leading minus (``-0.01,0,0,0``, ``-1e-3``): an option's
+#: value, not an option (argparse alone takes only ``-1`` and ``-.5`` for values)
+NEGATIVE_VALUES = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)*$")
+
+
+def accept_negative_values(p: argparse.ArgumentParser) -> None:
+    """Let ``--x0 -0.01,0,0,0`` (and any option value that is a negative number or a list starting with one) be
+    read as the option's value instead of an unknown option: argparse's test for a negative number, widened to
+    comma-separated lists and exponents.  No option of lmict looks like a negative number, so none is shadowed."""
+    p._negative_number_matcher = NEGATIVE_VALUES
+
+
 def add_problem_options(p: argparse.ArgumentParser) -> None:
     """Options that change the design problem (shared by every command that designs)."""
+    accept_negative_values(p)
     g = p.add_argument_group("design problem")
     g.add_argument("--mode", choices=MODES, default="certified",
                    help="certified: mu derived from tau_max and the ellipsoid held in the box (default); "
@@ -142,7 +157,7 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
                         "derived from --tau-max (a larger one, or one without --tau-max, is refused)")
     g.add_argument("--x0", metavar="E1,E2,...",
                    help="initial error state the certified ellipsoid must contain, in the error-state order "
-                        "(commanded coordinates first; ebar = -Pi x), or 'none'; write --x0=-0.1,0.1,0,0 "
+                        "(commanded coordinates first; ebar = -Pi x), or 'none', e.g. --x0 -0.1,0.1,0,0 "
                         "(simulate and report also start the run there)")
     g.add_argument("--output", action="append", metavar="NAME:BOUND",
                    help="constrained output |e_NAME| <= BOUND, e.g. e_x:0.4 (repeatable)")
@@ -152,13 +167,14 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
     """The simulated run: its start, horizon, sampling and actuator (simulate, report)."""
+    accept_negative_values(p)
     p.add_argument("--scenario", choices=["suggested", "default"], default="suggested",
                    help="suggested: the library's run (the paper's Section 4 for the cart-pole); default: from "
                         "the design's x0, else 90%% of the way to the certified ellipsoid's boundary along the "
                         "first error coordinate (--x0 / --x0-plant override both)")
     p.add_argument("--x0-plant", dest="x0_plant", metavar="Q1,...,DQ1,...",
                    help="start from this plant state x = [q; dq] in the plant's coordinate order and units "
-                        "(write --x0-plant=-0.1,... for a leading minus); --x0 gives the start as an error state")
+                        "(e.g. --x0-plant -0.1,0,0,0); --x0 gives the start as an error state")
     p.add_argument("--t-final", type=checked(float, "--t-final", 0.0, MAX_T_FINAL, lo_open=True), dest="t_final",
                    help="simulated time [s] (default: the scenario's; 10 s for the default scenario)")
     p.add_argument("--sample-rate", type=checked(float, "--sample-rate", *SAMPLE_RATE_RANGE), dest="sample_rate",
