@@ -221,7 +221,7 @@ def test_a_start_outside_the_certified_set_is_warned_about_in_both_coordinates(s
     assert "the certificate says nothing about this run" in cap.err
     assert "outside the certified set (box or ellipsoid e'Pe <= 1) at" in cap.out and "first at t = 0 s" in cap.out
     assert main(["simulate", "cartpole", "--design", str(saved_design), "--x0-plant=0.5,0,0,0",
-                 "--t-final", "0.2"]) == 0
+                 "--t-final", "0.2"]) == 5   # the run is outside the box: exit 5
     err = capsys.readouterr().err
     assert "outside the box where the sector model holds (e_theta = -0.5 outside [-0.2, 0.2])" in err
 

@@ -8,7 +8,8 @@ sign flipped (:math:`\\bar e = q_d - q` with :math:`q_d = 0`).  ``--x0`` and ``-
 plant's own coordinate order.
 
 Every lmict error ends the command with one line ``lmict: error: <Name>: <what, where, what to do>`` on
-stderr and exit code 2; an uncertified design in ``design`` exits 3; Monte-Carlo violations exit 4.
+stderr and exit code 2; an uncertified design in ``design`` exits 3; Monte-Carlo violations exit 4; a
+``simulate`` run that leaves the box exits 5.
 """
 
 from __future__ import annotations
@@ -52,7 +53,7 @@ CONVENTIONS = """conventions:
                rational arithmetic, rigorous enclosures); a sample (verify, report) only finds
                counterexamples
 exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified, 4 Monte-Carlo
-  violations, 130 interrupted"""
+  violations, 5 a simulated run left the box (simulate), 130 interrupted"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -148,7 +149,8 @@ def _simulation_commands(sub) -> None:
                  "(error state) or --x0-plant (plant state); else, with --scenario suggested, the library's run "
                  "(the paper's Section 4 for the cart-pole); else the design's x0; else 90%% of the way to the "
                  "certified ellipsoid's boundary along the first error coordinate. The start is printed in both "
-                 "coordinates, with a warning when it lies outside the certified set.")
+                 "coordinates, with a warning when it lies outside the certified set. Exits 5 when the run leaves the "
+                 "box where the sector model holds (the files are written first).")
     _plant_arg(p)
     _design_arg(p)
     add_problem_options(p)

@@ -164,6 +164,17 @@ def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem
     return scen, captions
 
 
+def inside_start(ctrl: Controller, e0: np.ndarray) -> str:
+    """``e.g. ... --x0 ...``: the start on the ray of ``e0`` at 90 % of the way to the certified ellipsoid's boundary,
+    as a remedy to print; empty when ``e0`` is already inside (or is 0, or not finite)."""
+    e0 = np.asarray(e0, float)
+    V0 = float(e0 @ ctrl.design.P @ e0)
+    if not (np.all(np.isfinite(e0)) and V0 > 0.81):
+        return ""
+    vals = ",".join(f"{v + 0.0:.4g}" for v in e0 * (0.9 / np.sqrt(V0)))
+    return f"e.g. on the same ray, 90 % of the way to the certified ellipsoid's boundary: --x0 {vals}"
+
+
 def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str | None]:
     """The start of a run in both coordinates, and a warning when it lies outside the certified set."""
     inv = ctrl.inversion
@@ -188,8 +199,8 @@ def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str
         problems.append("outside the box where the sector model holds (" + "; ".join(faces) + ")")
     if problems:
         warn = ("lmict: warning: the start lies " + " and ".join(problems) + ": the certificate says nothing "
-                "about this run (no guaranteed decay, torque bound or output bound); start inside, e.g. with "
-                "--x0 scaled down, for a certified run")
+                "about this run (no guaranteed decay, torque bound or output bound); start inside for a certified "
+                "run" + (f", {start}" if (start := inside_start(ctrl, e0)) else ""))
     elif not cert.certified:
         warn = "lmict: warning: the design is NOT certified: nothing is guaranteed about this run"
     else:
@@ -228,7 +239,43 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             print(f"wrote {p}")
         print(f"{len(paths)} figures in {plots.root}")
     _write_json(target, traj.to_dict(), "lmict-trajectory/1", args.force)
+    left = left_box(traj, ctrl)
+    if left:
+        print(left, file=sys.stderr)
+        return EXIT_LEFT_BOX
     return 0
+
+
+#: exit code of ``simulate`` when the run leaves the box where the sector model holds (documented in
+#: ``lmict --help`` and the README)
+EXIT_LEFT_BOX = 5
+
+
+def left_box(traj, ctrl: Controller) -> str:
+    """Where a simulated run first lies outside the box (or its law is not finite), with the largest torque and a
+    start to try instead (inside the certified ellipsoid, on the same ray); empty when the run stays in the box.
+
+    The status word of the law has bit 2k (2k+1) set when :math:`\\bar e_k` is below (above) the box, k < n;
+    a negative status is a non-finite state or law."""
+    st = np.asarray(traj.status, dtype=np.int64)
+    nbox = 2 * ctrl.nx
+    out = np.flatnonzero((st < 0) | ((st & ((1 << nbox) - 1)) != 0))
+    if out.size == 0:
+        return ""
+    k = int(out[0])
+    inv, box = ctrl.inversion, ctrl.sector.box
+    e = np.asarray(inv.e_of_x(traj.x[k]), float)
+    faces = [f"{n} = {v:.4g} outside [{lo:g}, {hi:g}]" for n, v, lo, hi in
+             zip(box.names, e, box.lower, box.upper, strict=False) if not lo <= v <= hi]
+    where = "; ".join(faces) if faces else "the state or the law is not finite"
+    e0 = np.asarray(inv.e_of_x(traj.x[0]), float)
+    V0 = float(e0 @ ctrl.design.P @ e0)
+    start = inside_start(ctrl, e0)
+    hint = f"; start inside the ellipsoid, {start}" if start else ""
+    return (f"lmict: the run left the box where the sector model holds at t = {traj.t[k]:g} s ({where}; "
+            f"{out.size} of {len(traj.t)} samples outside, max|tau| = {float(np.nanmax(np.abs(traj.tau))):.3g}): "
+            f"the certificate says nothing about it (V(0) = {V0:.4g}{' > 1' if V0 > 1 else ''}){hint}; "
+            f"exit code {EXIT_LEFT_BOX}")
 
 
 def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: DesignProblem):
