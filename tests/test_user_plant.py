@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import textwrap
 from html import unescape
 
@@ -57,7 +58,8 @@ def test_a_user_plant_from_model_to_report(user_file, tmp_path, capsys):
     d = tmp_path / "d.json"
     assert main(["design", ref, "--json", str(d)]) == 0
     out = capsys.readouterr().out
-    assert "CERTIFIED: True" in out and json.loads(d.read_text())["plant"]["units"] == {"alpha": "rad", "y": "m"}
+    assert re.match(r"Verdict for '[^']+': CERTIFIED \(", out)
+    assert json.loads(d.read_text())["plant"]["units"] == {"alpha": "rad", "y": "m"}
     _clean(out)
 
     figs = tmp_path / "figs"

@@ -55,8 +55,15 @@ def test_generate_refuses_an_uncertified_design_and_then_claims_nothing(tmp_path
     d["X"] = (2 * np.asarray(d["X"])).tolist()
     d["P"] = (0.5 * np.asarray(d["P"])).tolist()
     d["certificate"]["certified"] = True  # tampered: lmict recomputes the certificate
-    (tmp_path / "bad.json").write_text(json.dumps(d))
+    # the sampled-data claim (h*) that design writes is re-checked on loading: with X and P tampered there is no
+    # continuous certificate to emulate, and the file is refused for that claim alone
+    (tmp_path / "bad_h.json").write_text(json.dumps(d))
     capsys.readouterr()
+    assert main(["generate", "cartpole", "--design", str(tmp_path / "bad_h.json"), "--out", str(tmp_path / "y"),
+                 "--allow-uncertified"]) == 2
+    assert "DesignFileError" in capsys.readouterr().err and not (tmp_path / "y" / "cartpole.c").exists()
+    del d["sampled"]                      # the file without that claim: the uncertified design itself
+    (tmp_path / "bad.json").write_text(json.dumps(d))
     assert main(["generate", "cartpole", "--design", str(tmp_path / "bad.json"), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err
     assert "UncertifiedDesignError" in err and "Traceback" not in err and not (tmp_path / "x" / "cartpole.c").exists()

@@ -41,7 +41,7 @@ def test_design_certified_and_paper(tmp_path, capsys):
     d = json.loads(path.read_text())
     assert d["certificate"]["certified"] is True
     out = capsys.readouterr().out
-    assert "CERTIFIED: True" in out
+    assert out.startswith("Verdict for 'cartpole': CERTIFIED (")
     assert main(["design", "cartpole", "--mode", "paper", "--json", str(tmp_path / "p.json")]) == 0
     p = json.loads((tmp_path / "p.json").read_text())
     assert p["certificate"]["ellipsoid_in_box"] is False and p["certificate"]["input_limit_guaranteed"] is False

@@ -170,7 +170,7 @@ def test_the_command_line_designs_samples_and_tracks_it(tmp_path, capsys):
     d = tmp_path / "d.json"
     assert main(["design", REF, "--sample-period", "0.001", "--json", str(d)]) == 0
     out = capsys.readouterr().out
-    assert "r = 1 vertices" in out and "CERTIFIED: True" in out and "at h = 1 ms: CERTIFIED" in out
+    assert "r = 1 vertices" in out and ": CERTIFIED (" in out and "at h = 1 ms: CERTIFIED" in out
     assert main(["design", REF, "--max-sample-period"]) == 0
     assert "largest certified sample period h*" in capsys.readouterr().out
     assert main(["-q", "simulate", REF, "--design", str(d), "--t-final", "2"]) == 0
@@ -214,7 +214,7 @@ def test_a_user_factorization_without_nonlinearity_certifies_and_a_wrong_one_is_
     f.write_text(FACTORIZATION)
     assert main(["design", REF, "--factorization", f"{f}:linear"]) == 0
     out = capsys.readouterr().out
-    assert "r = 1 vertices" in out and "CERTIFIED: True" in out
+    assert "r = 1 vertices" in out and ": CERTIFIED (" in out
     assert main(["design", REF, "--factorization", f"{f}:wrong"]) == 2
     err = capsys.readouterr().err
     assert "FactorizationError" in err and "A[3,0]" in err and len(err.strip().splitlines()) == 1

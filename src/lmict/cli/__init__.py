@@ -132,13 +132,16 @@ def _model_commands(sub) -> None:
                  "Solve the LMIs (12)-(13) for P and the gains F_i, then re-check every claim independently of the "
                  "solver; exits 3 when the design is not certified.")
     _plant_arg(p)
+    p.add_argument("-v", "--verbose", action="store_true", dest="details",
+                   help="after the verdict, print the sector model, the polytope's vertices A_i, B_i, P, the gains "
+                        "F_i and every check (lmict -v design ... also logs each stage)")
     add_problem_options(p)
     g = p.add_argument_group("sampled-data loop (zero-order hold of tau, as the generated C runs)")
     g.add_argument("--sample-period", type=checked(float, "--sample-period", 0.0, 10.0, lo_open=True),
                    dest="sample_period", metavar="H",
                    help="also certify the sampled loop at period H [s]; exits 3 when it is not certified")
     g.add_argument("--max-sample-period", action="store_true", dest="max_sample_period",
-                   help="also find the largest certified sample period h* (bisection on the certificate)")
+                   help="kept for compatibility: h* (bisection on the certificate) is now always computed and printed")
     _json(p, "the design (the file that simulate/verify/generate/report --design read)")
     _force(p)
 

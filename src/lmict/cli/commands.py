@@ -103,29 +103,54 @@ def _with_sampled(ctrl: Controller, h: float | None) -> Controller:
     return Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, h)))
 
 
+def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
+    """The controller with its sampled-data certificate (h*, and the claim at ``h`` if given), and why there is
+    none when it could not be formed (an uncertified design, no decay, an unbounded Jacobian)."""
+    from ..symbolic.errors import LmictError
+
+    d = ctrl.design
+    if not d.certificate.certified:
+        return ctrl, "the continuous design is not certified"
+    if not d.spec.alpha > 0:
+        return ctrl, "alpha = 0: no decay to spend on the sampling"
+    try:
+        return _with_sampled(ctrl, h), ""
+    except LmictError as err:
+        log.warning("no sampled-data certificate for %r: %s", ctrl.plant.name, err)
+        return ctrl, f"{type(err).__name__}: {err}"
+
+
 def cmd_design(args: argparse.Namespace) -> int:
+    """Design, print the short verdict (region, gains, rounding, h*), the details only with -v."""
+    from ..symbolic.verdict import verdict
+
     target = _json_target(args)
     problem = problem_of(args)
     ctrl = controller_for(problem)
-    sampled = args.sample_period is not None or args.max_sample_period
-    if sampled and ctrl.design.certificate.certified:
-        ctrl = _with_sampled(ctrl, args.sample_period)
-    print(ctrl.polytope)
-    print()
-    print(ctrl.design)
+    ctrl, why = _sampled_of(ctrl, args.sample_period)
+    print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
+    if getattr(args, "details", False) or getattr(args, "verbose", False):
+        print()
+        print(ctrl.polytope)
+        print()
+        print(ctrl.design)
+    else:
+        print("  (-v: the sector model, the polytope's vertices A_i, B_i, P, the gains F_i and every check; "
+              "--json FILE saves them)")
     if target is not None:
         write_file(target, canonical_json(design_to_dict(ctrl.design, args.plant, problem.factorization_ref)),
                    force=args.force, what="--json")
         print(f"wrote {target}")
     if problem.spec.mode == "certified" and not ctrl.design.certificate.certified:
-        print("lmict: the design is NOT certified (see the notes above)", file=sys.stderr)
+        print("lmict: the design is NOT certified (see the verdict above)", file=sys.stderr)
         return 3
-    if sampled and not ctrl.design.certificate.certified:
+    if args.sample_period is not None and not ctrl.design.certificate.certified:
         print("lmict: no sampled-data certificate: the continuous design is not certified", file=sys.stderr)
         return 3
     s = ctrl.design.sampled
-    if args.sample_period is not None and not s.certified:
-        print(f"lmict: the sampled loop at h = {args.sample_period:g} s is NOT certified (h* = {s.h_star:.4g} s)",
+    if args.sample_period is not None and (s is None or not s.certified):
+        print(f"lmict: the sampled loop at h = {args.sample_period:g} s is NOT certified ("
+              + (f"h* = {s.h_star:.4g} s" if s is not None else why) + "; see the verdict above for what to change)",
               file=sys.stderr)
         return 3
     return 0
@@ -344,6 +369,13 @@ def cmd_generate(args: argparse.Namespace) -> int:
                 "no guarantee")
         print(f"lmict: warning: generating the UNCERTIFIED design of {ctrl.plant.name!r}; the files claim no "
               "guarantee", file=sys.stderr)
+    from ..codegen.tree import with_sample_period
+    from ..symbolic.verdict import sampled_warning
+
+    ctrl = with_sample_period(ctrl)        # h* once: generate_tree then writes this same claim
+    warn = sampled_warning(ctrl.design, ctrl.design.sampled)
+    if warn:
+        print(warn, file=sys.stderr)
     fact = problem.factorization if callable(problem.factorization) else None
     saved = read_design_text(args.design)[1] if getattr(args, "design", None) else None
     for p in generate_tree(ctrl, out, args.plant, precision=args.precision, factorization=fact,
