@@ -20,12 +20,13 @@ import math
 import time
 from dataclasses import dataclass, field
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
 from .certificate import tau_bound_for
 from .controller import Controller
-from .errors import BaselineError
+from .errors import BaselineError, LmictError
 from .figures import Rendered, close, render_figures, rendered
 from .fmt import format_matrix
 from .montecarlo import MCReport, Region, monte_carlo, region_figure, stabilized_region, tau_unit
@@ -60,6 +61,10 @@ class ReportData:
     bench_note: str = "n/a: not run"
     version: str = ""
     timings: dict = field(default_factory=dict)
+    #: the sampled-data certificate (:class:`~lmict.symbolic.sampled.SampledCertificate`: h*, and gamma at the
+    #: design's period or the run's), None with ``sampled_note`` saying why
+    sampled: Any = None
+    sampled_note: str = ""
 
 
 def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plant_ref: str, design_source: str,
@@ -99,11 +104,62 @@ def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plan
     except BaselineError as err:
         cmp_err = f"n/a: the LQR baseline could not be formed ({err})"
     times["LQR comparison"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sampled, sampled_note = sampled_data(ctrl, opts.get("sample_rate"))
+    times["sampled-data certificate"] = time.perf_counter() - t0
     log.info("report: %s", ", ".join(f"{k} {v:.1f} s" for k, v in times.items()))
     return ReportData(ctrl=ctrl, problem=problem, plant_ref=plant_ref, design_source=design_source,
                       scenario=scenario, start=start, start_warning=start_warning, trajectory=traj, figures=figs,
                       mc=mc, region=region, region_figure=region_fig, comparison=cmp, comparison_error=cmp_err,
-                      version=version, timings=times)
+                      version=version, timings=times, sampled=sampled, sampled_note=sampled_note)
+
+
+def sampled_data(ctrl: Controller, sample_rate: float | None = None) -> tuple[Any, str]:
+    """The sampled-data certificate the page shows: the design's own when it carries one, else h* and, when
+    the run is sampled (``sample_rate`` [Hz]), the claim at its period; ``(None, why)`` when there is none.
+
+    Parameters
+    ----------
+    ctrl
+        The controller of the report.
+    sample_rate
+        The simulated run's zero-order-hold rate, if any.
+    """
+    from .sampled import certify_sampled
+
+    d = ctrl.design
+    h = d.sampled.h if d.sampled is not None and d.sampled.h is not None else (
+        1.0 / sample_rate if sample_rate else None)
+    if d.sampled is not None and d.sampled.h == h:
+        return d.sampled, ""
+    if not d.certificate.certified:
+        return None, "the continuous design is not certified, so no sampled-data certificate is formed"
+    if not d.spec.alpha > 0:
+        return None, "alpha = 0: the sampled-data certificate needs a decay rate to spend on the sampling"
+    try:
+        return certify_sampled(ctrl, h), ""
+    except LmictError as err:
+        log.warning("report: no sampled-data certificate: %s", err)
+        return None, f"the sampled-data certificate could not be formed ({type(err).__name__}: {err})"
+
+
+def sampled_rows(data: ReportData) -> list[tuple[str, str]]:
+    """The rows of the sampled-data table (empty without a certificate)."""
+    from .verdict import PRACTICAL_PERIOD
+
+    s = data.sampled
+    if s is None:
+        return []
+    b = s.bounds
+    rows = [("largest certified sample period h*", f"{s.h_star:.4e} s ({s.h_star * 1e3:.4g} ms)"
+             + (f": below a practical period ({PRACTICAL_PERIOD * 1e6:g} µs)" if s.h_star < PRACTICAL_PERIOD else "")),
+            ("enclosures in the metric of P", f"|KTA| ≤ {b.nu:.4g}, |KT| ≤ {b.beta:.4g}, |A| ≤ {b.a:.4g}, "
+                                               f"|A − KT| ≤ {b.kappa:.4g}")]
+    if s.h is not None:
+        g = "unbounded" if s.gamma is None or not math.isfinite(s.gamma) else f"{s.gamma:.6g}"
+        rows.append((f"at h = {s.h * 1e3:.4g} ms", ("CERTIFIED" if s.certified else "NOT certified")
+                     + f": γ(h) ≤ {g}" + (f", decay {s.alpha_h:.4g} 1/s per unit time" if s.alpha_h else "")))
+    return rows
 
 
 # ------------------------------------------------------------------------------------------ page content
@@ -258,6 +314,13 @@ def matrices(ctrl: Controller) -> dict[str, str]:
     return out
 
 
+def _h_warning(data: ReportData) -> str | None:
+    from .verdict import sampled_warning
+
+    w = sampled_warning(data.ctrl.design, data.sampled)
+    return None if w is None else w.removeprefix("lmict: warning: ")
+
+
 def data_uri(fig: Rendered) -> str:
     return f"data:{fig.mime};base64,{base64.b64encode(fig.data).decode('ascii')}"
 
@@ -305,7 +368,9 @@ def render_html(data: ReportData) -> str:
         mc_rows=data.mc.rows() if data.mc else [], cmp_rows=cmp["rows"] if cmp else {},
         cmp_notes=comparison_notes(cmp) if cmp else "", tau_unit=tau_unit(ctrl),
         bench=bench_rows(data.bench) if data.bench else None, num=_num, with_unit=_with_unit,
+        sampled=data.sampled, sampled_rows=sampled_rows(data), h_warning=_h_warning(data),
         params=", ".join(f"{k} = {v:g}" for k, v in sorted(ctrl.plant.params.items())))
 
 
-__all__ = ["REPORT_FORMATS", "ReportData", "bench_rows", "certificate_items", "gather", "guarantee", "render_html"]
+__all__ = ["REPORT_FORMATS", "ReportData", "bench_rows", "certificate_items", "gather", "guarantee", "render_html",
+           "sampled_data", "sampled_rows"]

@@ -14,8 +14,8 @@ from lmict.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 #: screenshots of the rendered pages (build/ is git-ignored)
 ARTIFACTS = Path(os.environ.get("LMICT_TEST_ARTIFACTS", ROOT / "build" / "test-artifacts"))
-SECTIONS = ["conventions", "model", "split", "sector", "design", "certificate", "simulation", "montecarlo", "lqr",
-            "latency"]
+SECTIONS = ["conventions", "model", "split", "sector", "design", "certificate", "sampled", "simulation", "montecarlo",
+            "lqr", "latency"]
 FAST = ["--mc", "16", "--mc-t-final", "1", "--grid", "5", "--lqr-n", "8", "--calls", "2000"]
 
 
@@ -87,6 +87,7 @@ def test_an_uncertified_design_says_so_and_claims_nothing(tmp_path, capsys):
     assert "FAILS" in html                                   # the failed checks are named
     assert "(certified)" not in html and "certified decay" not in html
     assert "n/a: left out (--no-bench)" in html
+    assert 'id="sampled-na"' in html and "the continuous design is not certified" in html
     assert re.search(r"<strong>[1-9]\d* violations?\.</strong>", html)   # this sample finds counterexamples
 
 
@@ -114,6 +115,15 @@ def test_report_without_a_compiler_says_na(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(build, "have_compiler", lambda cc=None: False)
     out = tmp_path / "rep"
     assert main(["-q", "report", "cartpole", "--out", str(out), "--mc", "0", "--grid", "0", "--lqr-n", "0",
-                 "--scenario", "default", "--t-final", "1"]) == 0
+                 "--scenario", "default", "--t-final", "1", "--sample-rate", "1000"]) == 0
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "n/a: no C compiler on this machine" in html and "not run (-n 0)" in html
+    # the sampled-data section: h* and gamma at the run's period, as the certificate of the saved design says
+    from lmict.symbolic.designfile import load_controller
+    from lmict.symbolic.plants import problem
+    from lmict.symbolic.sampled import certify_sampled
+
+    s = certify_sampled(load_controller(out / "design.json", problem("cartpole").plant), 1e-3)
+    plain = unescape(html)
+    assert f"<th>largest certified sample period h*</th><td>{s.h_star:.4e} s" in plain
+    assert f"<th>at h = 1 ms</th><td>{'CERTIFIED' if s.certified else 'NOT certified'}: γ(h) ≤ {s.gamma:.6g}" in plain
