@@ -90,10 +90,6 @@ def test_a_sample_period_is_judged_in_the_verdict(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv", [["-q", "-v", "design", "cartpole"], ["-q", "design", "cartpole", "-v"]])
 def test_verbose_adds_the_details_after_the_verdict(argv, capsys):
-    from lmict.cli import build_parser
-
-    if argv[-1] == "-v" and "details" not in vars(build_parser().parse_args(argv)):
-        pytest.skip("design's own -v is not in this checkout's parser")
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert out.startswith("Verdict for 'cartpole'")
