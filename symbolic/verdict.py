@@ -217,7 +217,8 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     if sampled.h is not None:
         at = f"at h = {sampled.h * 1e3:.4g} ms"
         if sampled.certified:
-            out.append(f"    {at}: CERTIFIED (gamma(h) <= {sampled.gamma:.6g} < 1)")
+            out.append(f"    {at}: CERTIFIED (V(t_k+1) <= {sampled._contraction()} V(t_k), the ellipsoid invariant "
+                       "between samples)")
         else:
             g = (f"gamma(h) <= {sampled.gamma:.6g} is not < 1" if math.isfinite(sampled.gamma)
                  else "gamma(h) is not bounded below 1")

@@ -85,7 +85,10 @@ def test_a_small_h_star_warns_with_remedies_and_generate_repeats_it(tmp_path, ca
 def test_a_sample_period_is_judged_in_the_verdict(tmp_path, capsys):
     out, d = _design(tmp_path, capsys, "cartpole", "--sample-period", "1e-4")
     assert d["_rc"] == 0 and d["sampled"]["sample_period"] == 1e-4 and d["sampled"]["certified"] is True
-    assert "at h = 0.1 ms: CERTIFIED (gamma(h) <= " in out
+    import re
+
+    m = re.search(r"at h = 0\.1 ms: CERTIFIED \(V\(t_k\+1\) <= ([0-9.]+) V\(t_k\)", out)
+    assert m and abs(float(m.group(1)) - d["sampled"]["gamma"] ** 2) <= 1e-6
 
 
 @pytest.mark.parametrize("argv", [["-q", "-v", "design", "cartpole"], ["-q", "design", "cartpole", "-v"]])
