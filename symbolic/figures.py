@@ -201,6 +201,23 @@ def _run_words(traj: Trajectory) -> str:
     return f"{mode}, {traj.actuator} actuator"
 
 
+def fit_time_axis(ax, traj: Trajectory) -> None:
+    """The time axis sized to the transient: up to 1.5 times the time V(t) first falls below 1e-6 V(0) (at least
+    the last disturbance switch plus as much again), the whole run when V never gets there."""
+    V = np.asarray(traj.V, float)
+    t = np.asarray(traj.t, float)
+    if len(t) < 2 or not np.isfinite(V[0]) or V[0] <= 0:
+        return
+    below = np.flatnonzero(np.isfinite(V) & (V <= 1e-6 * V[0]))
+    if not below.size:
+        return
+    end = 1.5 * float(t[below[0]])
+    if traj.breakpoints:
+        end = max(end, 2 * max(traj.breakpoints) - float(t[0]))
+    if end < float(t[-1]):
+        ax.set_xlim(float(t[0]), end)
+
+
 def _disturbance_marks(ax, traj: Trajectory) -> str:
     for n, tb in enumerate(traj.breakpoints):
         ax.axvline(tb, ls=":", c="0.45", lw=0.9,
@@ -248,6 +265,7 @@ def _state_figures(traj: Trajectory, ctrl: Controller, captions: Mapping) -> lis
             ax.axhline(-b, ls="--", c="k", lw=0.9)
             cap += f" Dashed: the design's output bound |{plain(e, coords)}| ≤ {txt}."
         cap += _disturbance_marks(ax, traj)
+        fit_time_axis(ax, traj)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(axis_label(nm, units, coords))
         if nm in captions:
@@ -302,6 +320,7 @@ def _input_figure(traj: Trajectory, ctrl: Controller, captions: Mapping) -> Buil
             cap += " Dashed: the actuator limits ±τ_max."
         words = "torque input"
     cap += _disturbance_marks(ax, traj)
+    fit_time_axis(ax, traj)
     ax.set_xlabel("t [s]")
     if key in captions:
         words = captions[key][1]

@@ -475,16 +475,21 @@ class Scenario:
 
 
 def default_scenario(ctrl: Controller, t_final: float = 10.0) -> Scenario:
-    """The design's x0 when it has one, else 90 % of the way to the certified ellipsoid's boundary along
-    the first error coordinate; ideal actuator, no disturbance."""
+    """The design's x0 when it has one, else 90 % of the way to the certified ellipsoid's boundary along its
+    longest axis (the eigenvector of P of the smallest eigenvalue, its largest entry positive): a start that
+    the ellipse figures show far from their centre (along a coordinate axis, a thin oblique ellipsoid gives a
+    start that looks central); ideal actuator, no disturbance."""
     if ctrl.design.spec.x0 is not None:
         e0 = tuple(float(v) for v in ctrl.design.spec.x0)
         label = "from the design's x0"
     else:
-        e = np.zeros(ctrl.nx)
-        e[0] = 0.9 / math.sqrt(ctrl.design.P[0, 0])
-        e0 = tuple(float(v) for v in e)
-        label = f"from 90 % of the certified ellipsoid along {ctrl.inversion.state_names[0]}"
+        P = np.asarray(ctrl.design.P, float)
+        lam, vecs = np.linalg.eigh(0.5 * (P + P.T))
+        v = vecs[:, 0]
+        v = v if v[np.argmax(np.abs(v))] > 0 else -v
+        e = 0.9 * v / math.sqrt(float(v @ P @ v))
+        e0 = tuple(float(x) for x in e)
+        label = "from 90 % of the certified ellipsoid along its longest axis"
     return Scenario(e0=e0, t_final=t_final, label=label)
 
 

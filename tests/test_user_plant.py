@@ -66,7 +66,9 @@ def test_a_user_plant_from_model_to_report(user_file, tmp_path, capsys):
     assert main(["-q", "simulate", ref, "--design", str(d), "--t-final", "3", "--plot", str(figs),
                  "--format", "svg"]) == 0
     cap = capsys.readouterr()
-    assert "ebar(0) = [e_alpha = " in cap.out and " rad, e_y = 0 m, de_alpha = 0 rad/s, de_y = 0 m/s]" in cap.out
+    num = r"-?[0-9.]+(?:e[-+]?[0-9]+)?"
+    assert re.search(rf"ebar\(0\) = \[e_alpha = {num} rad, e_y = {num} m, de_alpha = {num} rad/s, de_y = {num} m/s\]",
+                     cap.out)
     assert "plant state x(0) = [alpha = " in cap.out and "max|tau| = " in cap.out and " N, max|tau_applied|" in cap.out
     assert "warning" not in cap.err
     _clean(cap.out)

@@ -262,3 +262,31 @@ def test_the_slice_lies_on_its_level_and_inside_the_projection():
         assert np.allclose(np.einsum("ki,ij,kj->k", e, P, e), 1.0)
         S = np.linalg.inv(P)[np.ix_(list(plane), list(plane))]
         assert np.all(np.einsum("ki,ij,kj->k", Y, np.linalg.inv(S), Y) <= 1 + 1e-9)
+
+
+def test_the_default_start_is_far_out_on_the_longest_axis():
+    """Without an x0 the start is at V = 0.81 on the longest axis of the ellipsoid: in every plane it reaches the
+    largest possible fraction of the projection along that direction (issue 28: a start on a coordinate axis
+    looked central)."""
+    from dataclasses import replace
+
+    ctrl = controller_for(plants.problem("acrobot"))
+    d = replace(ctrl.design, spec=replace(ctrl.design.spec, x0=None))
+    c2 = type(ctrl)(d)
+    e0 = np.asarray(simulation.default_scenario(c2).e0)
+    P = np.asarray(d.P)
+    assert abs(e0 @ P @ e0 - 0.81) < 1e-9
+    w = np.linalg.eigvalsh(P)
+    assert abs(np.linalg.norm(e0) - 0.9 / np.sqrt(w[0])) < 1e-9 * np.linalg.norm(e0)   # the longest semi-axis
+
+
+def test_the_time_axis_is_sized_to_the_transient():
+    ctrl = controller_for(plants.problem("cartpole"))
+    traj = simulation.run_scenario(ctrl, simulation.Scenario(e0=(0.05, 0, 0, 0), t_final=30.0))
+    fig, ax = figures.new_figure((4, 3))
+    ax.plot(traj.t, traj.V)
+    figures.fit_time_axis(ax, traj)
+    lo, hi = ax.get_xlim()
+    k = int(np.flatnonzero(traj.V <= 1e-6 * traj.V[0])[0])
+    assert lo == traj.t[0] and hi == pytest.approx(1.5 * traj.t[k]) and hi < 30.0
+    figures.close(figures.Built("", fig, "", ""))
