@@ -44,17 +44,12 @@ def with_sample_period(ctrl: Controller) -> Controller:
     :mod:`lmict.symbolic.sampled`), computed when the design is certified and not yet carrying one."""
     from dataclasses import replace
 
-    from ..symbolic.errors import LmictError
-    from ..symbolic.sampled import certify_sampled
+    from ..symbolic.sampled import sampled_or_reason
 
-    d = ctrl.design
-    if d.sampled is not None or not d.certificate.certified or not d.spec.alpha > 0:
+    if ctrl.design.sampled is not None:
         return ctrl
-    try:
-        return Controller(replace(d, sampled=certify_sampled(ctrl)))
-    except LmictError as err:
-        log.warning("no sampled-data certificate for %r: %s", ctrl.plant.name, err)
-        return ctrl
+    cert, _ = sampled_or_reason(ctrl)
+    return ctrl if cert is None else Controller(replace(ctrl.design, sampled=cert))
 
 
 def saved_design_text(design_json: str, ctrl: Controller) -> str:

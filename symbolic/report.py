@@ -26,7 +26,7 @@ import numpy as np
 
 from .certificate import tau_bound_for
 from .controller import Controller
-from .errors import BaselineError, LmictError
+from .errors import BaselineError
 from .figures import Rendered, close, render_figures, rendered
 from .fmt import format_matrix
 from .montecarlo import MCReport, Region, monte_carlo, region_figure, stabilized_region, tau_unit
@@ -125,22 +125,14 @@ def sampled_data(ctrl: Controller, sample_rate: float | None = None) -> tuple[An
     sample_rate
         The simulated run's zero-order-hold rate, if any.
     """
-    from .sampled import certify_sampled
+    from .sampled import sampled_or_reason
 
     d = ctrl.design
     h = d.sampled.h if d.sampled is not None and d.sampled.h is not None else (
         1.0 / sample_rate if sample_rate else None)
     if d.sampled is not None and d.sampled.h == h:
         return d.sampled, ""
-    if not d.certificate.certified:
-        return None, "the continuous design is not certified, so no sampled-data certificate is formed"
-    if not d.spec.alpha > 0:
-        return None, "alpha = 0: the sampled-data certificate needs a decay rate to spend on the sampling"
-    try:
-        return certify_sampled(ctrl, h), ""
-    except LmictError as err:
-        log.warning("report: no sampled-data certificate: %s", err)
-        return None, f"the sampled-data certificate could not be formed ({type(err).__name__}: {err})"
+    return sampled_or_reason(ctrl, h)
 
 
 def sampled_rows(data: ReportData) -> list[tuple[str, str]]:

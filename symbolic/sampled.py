@@ -500,6 +500,21 @@ def jacobian_enclosures(ctrl: Controller) -> dict:
             "g": _ball(*_enclosure(inv.input_map, e, lo, hi, "g of (10)")), "box": (lo, hi), "r_gain": r_gain}
 
 
+def sampled_or_reason(ctrl: Controller, h: float | None = None) -> tuple[SampledCertificate | None, str]:
+    """The sampled-data certificate at ``h`` (h* only when None), or None and why none can be formed: an
+    uncertified design, no decay rate, an unbounded Jacobian (logged)."""
+    d = ctrl.design
+    if not d.certificate.certified:
+        return None, "the continuous design is not certified, so no sampled-data certificate is formed"
+    if not d.spec.alpha > 0:
+        return None, "alpha = 0: the sampled-data certificate needs a decay rate to spend on the sampling"
+    try:
+        return certify_sampled(ctrl, h), ""
+    except LmictError as err:
+        log.warning("no sampled-data certificate for %r: %s", ctrl.plant.name, err)
+        return None, f"the sampled-data certificate could not be formed ({type(err).__name__}: {err})"
+
+
 def certify_sampled(ctrl: Controller, h: float | None = None, bounds: SampledBounds | None = None
                     ) -> SampledCertificate:
     """The sampled-data certificate at period ``h`` (seconds; None: h* only)."""

@@ -94,30 +94,15 @@ def cmd_sector(args: argparse.Namespace) -> int:
     return 0
 
 
-def _with_sampled(ctrl: Controller, h: float | None) -> Controller:
-    """The controller with its sampled-data certificate at ``h`` (h* only when None)."""
-    from dataclasses import replace
-
-    from ..symbolic.sampled import certify_sampled
-
-    return Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, h)))
-
-
 def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
     """The controller with its sampled-data certificate (h*, and the claim at ``h`` if given), and why there is
-    none when it could not be formed (an uncertified design, no decay, an unbounded Jacobian)."""
-    from ..symbolic.errors import LmictError
+    none when it could not be formed (:func:`~lmict.symbolic.sampled.sampled_or_reason`)."""
+    from dataclasses import replace
 
-    d = ctrl.design
-    if not d.certificate.certified:
-        return ctrl, "the continuous design is not certified"
-    if not d.spec.alpha > 0:
-        return ctrl, "alpha = 0: no decay to spend on the sampling"
-    try:
-        return _with_sampled(ctrl, h), ""
-    except LmictError as err:
-        log.warning("no sampled-data certificate for %r: %s", ctrl.plant.name, err)
-        return ctrl, f"{type(err).__name__}: {err}"
+    from ..symbolic.sampled import sampled_or_reason
+
+    cert, why = sampled_or_reason(ctrl, h)
+    return (ctrl if cert is None else Controller(replace(ctrl.design, sampled=cert))), why
 
 
 def cmd_design(args: argparse.Namespace) -> int:
@@ -333,7 +318,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
             print("lmict: warning: the design is not certified; the sampled loop is checked against the "
                   "invariance of its ellipsoid only", file=sys.stderr)
         else:
-            ctrl = _with_sampled(ctrl, args.sample_period)
+            from dataclasses import replace
+
+            from ..symbolic.sampled import certify_sampled
+
+            ctrl = Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, args.sample_period)))
             print(ctrl.design.sampled)
             if ctrl.design.sampled.certified:
                 gamma = ctrl.design.sampled.gamma
