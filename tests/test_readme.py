@@ -26,11 +26,11 @@ def test_pipeline_example_runs_and_certifies(tmp_path, capsys):
 def test_new_plant_example_builds_a_certified_design(tmp_path):
     from lmict import controller_for, resolve
 
-    f = tmp_path / "myplant.py"
+    f = tmp_path / "myarm.py"
     f.write_text(_block("## A new plant, worked example"))
     problem = resolve(f"{f}:problem")
-    assert problem.plant.name == "mypole" and problem.plant.m == 1
-    assert problem.plant.units.of("de_s") == "m/s" and problem.plant.units.force("s") == "N"
+    assert problem.plant.name == "myarm" and problem.plant.m == 1
+    assert problem.plant.units.of("de_el") == "rad/s" and problem.plant.units.force("el") == "N·m"
     assert controller_for(problem).design.certificate.certified
 
 

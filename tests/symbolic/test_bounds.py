@@ -1,6 +1,6 @@
 """Stage 3b: a box whose plain enclosure fails its domain is split before anything is refused (issue 22.1).
 
-The poles plant (``tests/data/plants/poles.py``) is the README's ``mypole`` with
+The poles plant (``tests/data/plants/poles.py``) is the cart-pole written as a user plant (``mypole``) with
 V += 1e-5 (1/(0.3 - phi) + 1/(0.3 + phi)): bounded on |phi| <= 0.15, but the normalized denominator
 3.48e41 (0.3 - e)^2 written as a + b e + c e^2 has a whole-box enclosure that contains 0.
 """
