@@ -1,4 +1,4 @@
-"""The cart-pole written as a user plant (``mypole``) with a bounded rational term in its potential (issue 22, section 1).
+"""The cart-pole written as a user plant (``mypole``) with a bounded rational term in its potential (issue 22.1).
 
 V += 1e-5 (1/(0.3 - phi) + 1/(0.3 + phi)) is smooth and bounded on |phi| <= 0.15, but the plain
 interval enclosure of its normalized denominator over the whole box contains 0: the bounding must
