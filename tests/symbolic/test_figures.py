@@ -282,11 +282,11 @@ def test_the_default_start_is_far_out_on_the_longest_axis():
 
 def test_the_time_axis_is_sized_to_the_transient():
     ctrl = controller_for(plants.problem("cartpole"))
-    traj = simulation.run_scenario(ctrl, simulation.Scenario(e0=(0.05, 0, 0, 0), t_final=30.0))
+    traj = simulation.run_scenario(ctrl, simulation.Scenario(e0=(0.05, 0, 0, 0), t_final=12.0))
     fig, ax = figures.new_figure((4, 3))
     ax.plot(traj.t, traj.V)
     figures.fit_time_axis(ax, traj)
     lo, hi = ax.get_xlim()
     k = int(np.flatnonzero(traj.V <= 1e-6 * traj.V[0])[0])
-    assert lo == traj.t[0] and hi == pytest.approx(1.5 * traj.t[k]) and hi < 30.0
+    assert lo == traj.t[0] and hi == pytest.approx(1.5 * traj.t[k]) and hi < 12.0
     figures.close(figures.Built("", fig, "", ""))
