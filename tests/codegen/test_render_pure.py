@@ -154,3 +154,23 @@ def test_a_spec_number_written_as_a_string_or_boolean_is_refused_with_the_file(t
     path = _edited(tmp_path, lambda d: d.update({key: value}))
     with pytest.raises(DesignFileError, match=rf"^{path}: .*(not a JSON number|must be positive)"):
         load_design(path, plants.cartpole())
+
+
+def test_bounds_a_few_ulps_wider_than_this_machines_are_kept_and_used(tmp_path):
+    """Another machine's libm may give an outward-rounded enclosure a few ulps wider: the saved (wider) bounds are
+    rigorous too, so they are kept, the polytope is rebuilt on them, the design still certifies, and the law (hence
+    the C) uses the file's numbers."""
+    import math
+
+    def widen(d):
+        for z in d["nonlinearities"]:
+            z["lower"] = math.nextafter(math.nextafter(z["lower"], -math.inf), -math.inf)
+            z["upper"] = math.nextafter(math.nextafter(z["upper"], math.inf), math.inf)
+
+    path = _edited(tmp_path, widen)
+    saved = json.loads(path.read_text())["nonlinearities"]
+    d = load_design(path, plants.cartpole())
+    assert d.certificate.certified
+    assert [(b.lower, b.upper) for b in d.polytope.bounds.z] == [(z["lower"], z["upper"]) for z in saved]
+    fresh = load_design(GENERATED / "design.json", plants.cartpole()).polytope.bounds.z
+    assert all(b.lower < f.lower and b.upper > f.upper for b, f in zip(d.polytope.bounds.z, fresh, strict=True))
