@@ -174,3 +174,14 @@ def test_bounds_a_few_ulps_wider_than_this_machines_are_kept_and_used(tmp_path):
     assert [(b.lower, b.upper) for b in d.polytope.bounds.z] == [(z["lower"], z["upper"]) for z in saved]
     fresh = load_design(GENERATED / "design.json", plants.cartpole()).polytope.bounds.z
     assert all(b.lower < f.lower and b.upper > f.upper for b, f in zip(d.polytope.bounds.z, fresh, strict=True))
+
+
+def test_an_h_star_a_bracket_lower_is_reproved_and_quoted(tmp_path):
+    """Another machine's bisection may end a bracket lower: that h* is re-proved (it certifies) and is what the
+    C quotes."""
+    d0 = json.loads((GENERATED / "design.json").read_text())
+    h = d0["sampled"]["h_star"] * (1 - 2e-3)
+    d0["sampled"]["h_star"] = h
+    saved = load_saved(json.dumps(d0), plants.cartpole())
+    assert saved.ctrl.design.sampled.h_star == h
+    assert f"#define CARTPOLE_MAX_SAMPLE_PERIOD {h!r}" in render_saved(saved)["cartpole.h"]
