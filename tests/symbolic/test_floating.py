@@ -33,7 +33,7 @@ PLANTS = {"cos60": ("s", 1e-3), "pole60": ("phi", 1e-6), "poles": ("phi", 1e-5)}
 
 
 def _rhs(x: np.ndarray, tau: float, where: str, k: float) -> np.ndarray:
-    """The Euler-Lagrange equations of tests/data/plants/cos60.py, pole60.py and poles.py, derived by hand from
+    """The Euler-Lagrange equations of tests/data/plants/cos60.py (both functions) and poles.py, derived by hand from
     their T, V and D as written (q = (phi, s)): M = [[m l^2, m l cos phi], [m l cos phi, M + m]],
     N = (-m g l sin phi, -m l sin(phi) dphi^2 + c ds) + the extra term's gradient on q_where's row; the force on
     the cart row."""
@@ -50,8 +50,12 @@ def _rhs(x: np.ndarray, tau: float, where: str, k: float) -> np.ndarray:
     return np.array([dphi, ds, qdd[0], qdd[1]])
 
 
+#: plant name -> its reference in tests/data/plants
+REFS = {"cos60": "cos60.py:problem", "pole60": "cos60.py:pole", "poles": "poles.py:problem"}
+
+
 def _controller(name: str) -> Controller:
-    return Controller(lmict.solve(load_user_object(f"{DATA / (name + '.py')}:problem", "plant")()))
+    return Controller(lmict.solve(load_user_object(str(DATA / REFS[name]), "plant")()))
 
 
 @pytest.fixture(scope="module")
