@@ -377,7 +377,7 @@ def lyapunov_matrix(X: np.ndarray) -> np.ndarray:
                                 "certified ellipsoid is degenerate); shrink the box or lower alpha")
 
 
-def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray, where: str) -> np.ndarray:
+def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray) -> np.ndarray:
     """A saved P, accepted when it is exactly symmetric, near :math:`X^{-1}` (relative 1e-6) and
     :math:`P \\succ X^{-1}` holds in exact arithmetic (the decision: exact, the same on every machine).
 
@@ -387,13 +387,13 @@ def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray, where: str) -> np.ndarra
         Any of these fails.
     """
     if not np.array_equal(P, P.T):
-        raise DesignSpecError(f"{where}: P is not exactly symmetric")
+        raise DesignSpecError("the saved P is not exactly symmetric")
     with np.errstate(all="ignore"):
         dev = float(np.max(np.abs(P @ X - np.eye(X.shape[0]))))
     if not dev <= 1e-6:
-        raise DesignSpecError(f"{where}: P is not the inverse of X (|P X - I| = {dev:.3g}); re-run the design")
+        raise DesignSpecError(f"the saved P is not the inverse of X (|P X - I| = {dev:.3g}); re-run the design")
     if not _inside_certified(P, X):
-        raise DesignSpecError(f"{where}: the ellipsoid of P is not inside the certified one (P >= X^-1 fails "
+        raise DesignSpecError("the ellipsoid of the saved P is not inside the certified one (P >= X^-1 fails "
                               "in exact arithmetic); re-run the design")
     return P
 

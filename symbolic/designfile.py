@@ -374,7 +374,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         poly = _with_saved_bounds(d, _polytope(d, problem, where), where)
         _check_vertices(d, poly, where)
         X, F, mu = _solution(d, poly, problem.spec, where)
-        P = check_lyapunov_matrix(_matrix(d["P"], X.shape, f"{where}: P"), 0.5 * (X + X.T), where)
+        P = check_lyapunov_matrix(_matrix(d["P"], X.shape, f"{where}: P"), 0.5 * (X + X.T))
         text = d.get("mu_derivation", "")
         mu_text = text if isinstance(text, str) else ""
     except DesignFileError as err:

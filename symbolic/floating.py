@@ -99,7 +99,12 @@ def _sqrt_up(q: Fraction) -> float:
     """A float >= sqrt(q), q >= 0 rational."""
     if q <= 0:
         return 0.0
-    s = math.sqrt(float(q))
+    try:
+        s = math.sqrt(float(q))
+    except OverflowError:
+        return math.inf
+    if not math.isfinite(s):
+        return math.inf
     while Fraction(s) * Fraction(s) < q:
         s = math.nextafter(s, math.inf)
     return s
@@ -224,8 +229,8 @@ def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> Round
                              f"not bounded: {fresh.reason})")
         return fresh
 
-    def real(v) -> bool:
-        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v >= 0
+    def real(v) -> bool:           # a bound at most 1e100: beyond that no claim is made anyway
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and 0 <= v <= 1e100
 
     ok = (isinstance(st, list) and len(st) == len(fresh.tau) and all(real(a) and a >= b for a, b in
                                                                      zip(st, fresh.tau, strict=True))

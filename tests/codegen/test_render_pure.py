@@ -185,3 +185,13 @@ def test_an_h_star_a_bracket_lower_is_reproved_and_quoted(tmp_path):
     saved = load_saved(json.dumps(d0), plants.cartpole())
     assert saved.ctrl.design.sampled.h_star == h
     assert f"#define CARTPOLE_MAX_SAMPLE_PERIOD {h!r}" in render_saved(saved)["cartpole.h"]
+
+
+@pytest.mark.parametrize("tau", [[1e308], [1e-9, 2.0], [-1.0], ["1e-9"]])
+def test_a_saved_rounding_claim_that_is_absurd_is_not_trusted(tmp_path, tau):
+    """A huge, negative, mis-shaped or non-numeric saved bound: the proved fresh claim stands, noted, no traceback."""
+    d = load_design(_edited(tmp_path, lambda d: d["certificate"]["rounding"].update(tau=tau)), plants.cartpole())
+    saved = json.loads((GENERATED / "design.json").read_text())["certificate"]["rounding"]["tau"]
+    assert len(d.certificate.rounding.tau) == 1 and 0 < d.certificate.rounding.tau[0] <= saved[0]
+    assert d.certificate.certified
+    assert any("not proved by the re-check" in n for n in d.certificate.notes)
