@@ -29,6 +29,7 @@ import sympy as sp
 from .atoms import LinearForm
 from .box import Box
 from .proofs import NotSymbolicError, canonical, to_sympy
+from .trig import from_sympy
 
 log = logging.getLogger(__name__)
 
@@ -186,6 +187,66 @@ def merge_atoms(entries: list[Entry], box: Box, ebar: ca.SX, quotient_of: dict, 
     return out
 
 
+def split_atoms(entries: list[Entry], ebar: ca.SX, quotient_of: dict) -> tuple[list[Entry], dict[int, sp.Expr]]:
+    """Rewrite every atom that sympy can represent as the sum of its monomials over a common denominator,
+    :math:`a = P/Q = \\sum_m c_m\\,(m/Q)` (:func:`~lmict.symbolic.proofs.canonical`: an identity, exact
+    rationals, Q scaled to a leading coefficient 1), so that atoms written differently share their terms:
+    :math:`(2\\dot e\\sin e - b)/Q` and :math:`\\dot e\\sin e/Q` then have :math:`\\dot e\\sin e/Q` in common, and
+    the rank factorization sees the damping :math:`-b/Q` as the only new part.  Quotient atoms (a numerator
+    divided by an error coordinate, bounded by their own safe form) and atoms too large for sympy are kept.
+    Returns the rewritten entries and, per new atom id, its sympy expression m/Q."""
+    E = [sp.Symbol(str(ebar[i]), real=True) for i in range(ebar.numel())]
+    syms = {ebar[i].element_hash(): E[i] for i in range(ebar.numel())}
+    back = dict(zip(E, [ebar[i] for i in range(ebar.numel())], strict=True))
+    next_id = 1 + max([a for en in entries for a in en.form.terms] + [-1])
+    keys: dict[tuple[str, str], int] = {}
+    sym_of: dict[int, sp.Expr] = {}
+    split: dict[int, list[tuple[int, Fraction]] | None] = {}
+
+    def parts(aid: int, atom: ca.SX) -> list[tuple[int, Fraction]] | None:
+        if aid in split:
+            return split[aid]
+        split[aid] = None
+        if aid in quotient_of or _nodes(atom, ebar) > MAX_NODES:
+            return None
+        try:
+            P, Q = canonical(to_sympy(atom, syms))
+            gens = sorted((P + Q).atoms(sp.sin, sp.cos), key=sp.default_sort_key) + E
+            lc = sp.Poly(Q, *gens).LC()
+            if not lc.is_Rational or lc == 0:
+                return None
+            Q = sp.expand(Q / lc)
+            out = []
+            for monom, c in sp.Poly(sp.expand(P / lc), *gens).terms():
+                c = sp.Rational(c)
+                m = sp.Mul(*[g ** k for g, k in zip(gens, monom, strict=True)])
+                key = (sp.srepr(m), sp.srepr(Q))
+                if key not in keys:
+                    keys[key] = next_id + len(keys)
+                    sym_of[keys[key]] = m / Q
+                out.append((keys[key], Fraction(int(c.p), int(c.q))))
+        except (NotSymbolicError, sp.PolynomialError, RecursionError, TypeError):
+            return None
+        split[aid] = out
+        return out
+
+    atom_sx: dict[int, ca.SX] = {}
+    out_entries = []
+    for en in entries:
+        form = LinearForm(en.form.beta, {})
+        for aid, (atom, c) in en.form.terms.items():
+            ps = parts(aid, atom)
+            if ps is None:
+                form = form.plus(LinearForm(Fraction(0), {aid: (atom, c)}))
+                continue
+            for nid, d in ps:
+                if nid not in atom_sx:
+                    atom_sx[nid] = from_sympy(sym_of[nid], back)
+                form = form.plus(LinearForm(Fraction(0), {nid: (atom_sx[nid], c * d)}))
+        out_entries.append(Entry(en.which, en.row, en.col, en.expr, en.quotient, form))
+    return out_entries, sym_of
+
+
 def _eliminate(basis: list[tuple[dict[int, Fraction], int]], v: dict[int, Fraction]
                ) -> tuple[dict[int, Fraction], dict[int, Fraction]]:
     """Reduce v by the echelon basis [(row, pivot atom)]: (remainder, coefficients on the basis rows)."""
@@ -201,13 +262,58 @@ def _eliminate(basis: list[tuple[dict[int, Fraction], int]], v: dict[int, Fracti
     return {a: val for a, val in v.items() if val != 0}, coefs
 
 
-def rank_factorization(entries: list[Entry]) -> tuple[list[Entry], list[tuple[Fraction, dict[int, Fraction]]]]:
+def _exact_multiple(c: Fraction, x: ca.SX) -> ca.SX | None:
+    """``c * x`` as an SX graph whose real value is exactly c x: a float coefficient when c is one, else
+    ``(p * x) / q`` with p, q exact doubles; None when neither is exact."""
+    if c == 1:
+        return x
+    if Fraction(float(c)) == c:
+        return float(c) * x
+    p, q = c.numerator, c.denominator
+    if abs(p) <= 2**53 and q <= 2**53:
+        return (float(p) * x) / float(q)
+    return None
+
+
+def _remainder_entry(en: Entry, rem: dict[int, Fraction], quotient_of: dict, atoms: dict[int, ca.SX]
+                     ) -> tuple[Entry, Fraction] | None:
+    """The new part ``rem`` of an entry (its atoms not in the span of the earlier pivots) as a pivot of its
+    own, scaled to a leading coefficient 1: (pivot, c0) with rem = c0 pivot; None when it cannot be one
+    exactly (a quotient atom among others, or a coefficient that is no exact double quotient)."""
+    ids = list(rem)
+    c0 = rem[ids[0]]
+    if len(ids) == 1:
+        q = quotient_of.get(ids[0])
+        return Entry("R", en.row, en.col, atoms[ids[0]], q, LinearForm(Fraction(0), {ids[0]: (atoms[ids[0]],
+                                                                                              Fraction(1))})), c0
+    if any(a in quotient_of for a in ids):
+        return None
+    parts = [_exact_multiple(rem[a] / c0, atoms[a]) for a in ids]
+    if any(p is None for p in parts):
+        return None
+    expr = parts[0]
+    for p in parts[1:]:
+        expr = expr + p
+    return Entry("R", en.row, en.col, expr, None,
+                 LinearForm(Fraction(0), {a: (atoms[a], rem[a] / c0) for a in ids})), c0
+
+
+def rank_factorization(entries: list[Entry], width=None, quotient_of: dict | None = None
+                       ) -> tuple[list[Entry], list[tuple[Fraction, dict[int, Fraction]]]]:
     """Pivot entries (one nonlinearity each) and, per entry, its exact form gamma + sum_k L_k z_k.
 
     Over the rationals, the non-constant parts of the entries span a space whose dimension is the
-    smallest number of nonlinearities that reproduces every entry by constant combinations; pivots are
-    entries themselves, so each nonlinearity is the exact expression of one entry of (10).
+    smallest number of nonlinearities that reproduces every entry by constant combinations.  A pivot is
+    an entry itself, so its nonlinearity is the exact expression of one entry of (10); except that an
+    entry which reuses earlier pivots and adds a new part (the damping :math:`-b/\\det M_{22}` beside a
+    Coriolis term, say) gets that *new part* as its pivot when ``width`` (a function of an :class:`Entry`
+    giving the spread of its values over the box) finds it narrower than the whole entry: the entry is
+    then the earlier premises term by term plus a narrow premise of its own, instead of a wide premise
+    independent of the ones it shares terms with (vertices no state reaches).  Either choice is exact;
+    ``width`` only chooses between exact factorizations.
     """
+    quotient_of = quotient_of or {}
+    atoms = {a: at for en in entries for a, (at, _c) in en.form.terms.items()}
     basis: list[tuple[dict[int, Fraction], int]] = []       # echelon rows over atoms
     pivots: list[Entry] = []
     # express every pivot's own vector in terms of the echelon rows: T[k] = coefficients of echelon row k
@@ -220,14 +326,23 @@ def rank_factorization(entries: list[Entry]) -> tuple[list[Entry], list[tuple[Fr
         if rem:
             piv = next(iter(rem))
             k = len(pivots)
-            # echelon row = rem = v - sum coefs_j echelon_j = pivot_k - sum coefs_j sum_l T[j][l] pivot_l
-            t_row: dict[int, Fraction] = {k: Fraction(1)}
-            for j, c in coefs.items():
-                for l, val in T[j].items():
-                    t_row[l] = t_row.get(l, Fraction(0)) - c * val
-            basis.append((rem, piv))
-            T.append({l: val for l, val in t_row.items() if val != 0})
-            pivots.append(en)
+            part = _remainder_entry(en, rem, quotient_of, atoms) if (coefs and width is not None) else None
+            if part is not None and width(part[0]) < width(en):
+                # echelon row = rem = c0 * (the new pivot)
+                basis.append((rem, piv))
+                T.append({k: part[1]})
+                pivots.append(part[0])
+                log.info("entry %s[%d,%d]: its new part is a premise of its own (narrower than the entry)",
+                         en.which, en.row, en.col)
+            else:
+                # echelon row = rem = v - sum coefs_j echelon_j = pivot_k - sum coefs_j sum_l T[j][l] pivot_l
+                t_row: dict[int, Fraction] = {k: Fraction(1)}
+                for j, c in coefs.items():
+                    for l, val in T[j].items():
+                        t_row[l] = t_row.get(l, Fraction(0)) - c * val
+                basis.append((rem, piv))
+                T.append({l: val for l, val in t_row.items() if val != 0})
+                pivots.append(en)
         forms.append((en.form.beta, coefs))
     out = []
     for en, (beta, coefs) in zip(entries, forms, strict=True):

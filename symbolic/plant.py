@@ -335,6 +335,39 @@ class Plant:
         plant._check_inertia()
         return plant
 
+    def with_damping(self, damping: Mapping[str, float] | float) -> Plant:
+        """A copy with viscous damping :math:`b_j\\dot q_j` added to row j of N, i.e. the Rayleigh dissipation
+        :math:`D \\mathrel{+}= \\tfrac12\\sum_j b_j\\dot q_j^2`; ``damping`` maps coordinate names to b_j >= 0 (or
+        one b for every coordinate).  Each b_j is a parameter ``b_<name>`` (varied by :meth:`with_params`)."""
+        if isinstance(damping, numbers.Real) and not isinstance(damping, bool):
+            damping = dict.fromkeys(self.names, float(damping))
+        if not isinstance(damping, Mapping):
+            raise PlantDefinitionError(f"damping of {self.name!r}: give {{coordinate: b}} or one number, "
+                                       f"got {damping!r}")
+        idx = resolve_coordinates(list(damping), self.names, "damping")
+        _check_values({f"b_{k}": v for k, v in damping.items()})
+        if any(not float(v) >= 0 for v in damping.values()):
+            raise PlantDefinitionError(f"damping of {self.name!r} must be >= 0, got {dict(damping)}")
+        taken = [f"b_{self.names[i]}" for i in idx if f"b_{self.names[i]}" in self.params]
+        if taken:
+            raise PlantDefinitionError(f"{self.name!r} already has parameters {taken}; damping would collide")
+        syms = {f"b_{self.names[i]}": ca.SX.sym(f"b_{self.names[i]}") for i in idx}
+        extra = ca.SX.zeros(self.n, 1)
+        for i in idx:
+            extra[i] = syms[f"b_{self.names[i]}"] * self.dq[i]
+        diss = sum((0.5 * syms[f"b_{self.names[i]}"] * self.dq[i] ** 2 for i in idx), ca.SX(0))
+        pairs = sorted([*zip([str(s) for s in ca.vertsplit(self.param_syms)], ca.vertsplit(self.param_syms),
+                             strict=True), *syms.items()]) if self.param_syms.numel() else sorted(syms.items())
+        values = {**self.params, **{k: float(damping[k.removeprefix("b_")]) for k in syms}}
+        plant = Plant(name=self.name, q=self.q, dq=self.dq, M_expr=self.M_expr, N_expr=self.N_expr + extra,
+                      actuated=self.actuated, names=self.names, params={k: values[k] for k, _ in pairs},
+                      param_syms=ca.vertcat(*[s for _, s in pairs]), T=self.T, V=self.V,
+                      D=None if self.T is None else (diss if self.D is None else self.D + diss), H=self.H,
+                      units=self.units, source=self.source, M_given=self.M_given,
+                      N_given=None if self.N_given is None else self.N_given + extra)
+        plant._check_inertia()
+        return plant
+
     def fingerprint(self) -> str:
         """A text that changes when the model changes: names, actuated rows, parameters, M and N."""
         return "\n".join([self.name, repr(self.names), repr(self.actuated), repr(sorted(self.params.items())),

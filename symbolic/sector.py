@@ -306,10 +306,30 @@ def check_operations(inv: Inversion) -> None:
             "exp, log, trigonometric and hyperbolic functions")
 
 
+def _spread(box: Box, e: ca.SX, n: int = 256):
+    """The spread (max - min) of an entry's values at ``n`` fixed points of the box: which of two exact
+    factorizations is narrower (a choice between exact models, no claim of the certificate)."""
+    pts = box.sample(np.random.default_rng(1), n)
+    if len(box.names) <= 8:   # and the corners, where such entries take their extremes
+        lo, hi = np.where(np.isfinite(box.lo), box.lo, -1.0), np.where(np.isfinite(box.hi), box.hi, 1.0)
+        corners = np.array([[hi[k] if (c >> k) & 1 else lo[k] for k in range(len(lo))]
+                            for c in range(2 ** len(lo))])
+        pts = np.vstack([pts, corners])
+        n = pts.shape[0]
+
+    def width(entry) -> float:
+        f = ca.Function("w", [e], [entry.expr]).map(n)
+        v = np.array(f(pts.T), dtype=float).ravel()
+        v = v[np.isfinite(v)]
+        return float(np.ptp(v)) if v.size else math.inf
+
+    return width
+
+
 def _auto(inv: Inversion, box: Box) -> SectorModel:
     """Telescoping entries, their exact linear forms over atoms, proven merges, then one nonlinearity per
     pivot of the rank factorization (:mod:`lmict.symbolic.merge`)."""
-    from .merge import Entry, merge_atoms, rank_factorization
+    from .merge import Entry, merge_atoms, rank_factorization, split_atoms
 
     check_operations(inv)
     n, m = inv.n, inv.m
@@ -334,7 +354,9 @@ def _auto(inv: Inversion, box: Box) -> SectorModel:
         for j in range(m):
             entries.append(Entry("B", row, j, inv.B4[k, j], None, linear_form(inv.B4[k, j], interner)))
     entries = merge_atoms(entries, box, e, quotient_of)
-    pivots, forms_list = rank_factorization(entries)
+    entries, _ = split_atoms(entries, e, quotient_of)
+    entries = merge_atoms(entries, box, e, quotient_of)   # the terms split apart may be affine in one another
+    pivots, forms_list = rank_factorization(entries, _spread(box, e), quotient_of)
     zsyms = [ca.SX.sym(f"z{i + 1}") for i in range(len(pivots))]
     zs, scales = [], []
     for i, pv in enumerate(pivots):
