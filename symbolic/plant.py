@@ -182,6 +182,13 @@ class Plant:
                           given)
 
     @classmethod
+    def from_urdf(cls, path, *, actuated: Sequence[str], **kw) -> Plant:
+        """A plant from a URDF robot description: :func:`lmict.symbolic.urdf.plant_from_urdf`."""
+        from .urdf import plant_from_urdf
+
+        return plant_from_urdf(path, actuated=actuated, **kw)
+
+    @classmethod
     def _build(cls, name, q, dq, M, N, actuated, names_t, psyms, pvals, energies, units, source,
                given=(None, None)) -> Plant:
         if not isinstance(name, str) or not name.isidentifier():
