@@ -86,12 +86,12 @@ MAX_MAGNITUDE = 1e9
 WORLD = "world"
 _UNITS = {"revolute": "rad", "continuous": "rad", "prismatic": "m"}
 _TYPES = (*_UNITS, "fixed")
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 #: rotation and axis entries this close to 0 or +-1 are taken exact (rounding of quarter turns, cos(pi/2))
 _SNAP = 1e-15
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Inertial:
     """Mass, centre of mass c and inertia I about it, both in the frame of the link (or body) that owns it."""
 
@@ -100,7 +100,7 @@ class _Inertial:
     inertia: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Joint:
     """One ``<joint>``: origin (R0, p0) in the parent's frame, unit axis in the joint frame, damping."""
 
@@ -317,7 +317,8 @@ def _tree(rd: _Reader, links: dict[str, _Inertial | None], joints: list[_Joint])
             order.append(j)
             todo.append(j.child)
     if len(order) != len(joints):
-        cyc = sorted(j.name for j in joints if j not in order)
+        reached = {id(j) for j in order}
+        cyc = sorted(j.name for j in joints if id(j) not in reached)
         raise rd.fail(f"joints {cyc}", "form a cycle not connected to the root link")
     return roots[0], order
 
@@ -439,6 +440,7 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
     robot = _read(where, path)
     links: dict[str, _Inertial | None] = {}
     joints: list[_Joint] = []
+    seen: set[str] = set()
     for el in robot:
         if _tag(el) == "link":
             nm = rd.name(el, "link")
@@ -447,8 +449,9 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
             links[nm] = rd.inertial(el, nm)
         elif _tag(el) == "joint":
             j = rd.joint(el)
-            if any(k.name == j.name for k in joints):
+            if j.name in seen:
                 raise rd.fail(f"joint {j.name!r}", "is declared twice")
+            seen.add(j.name)
             joints.append(j)
     if not links:
         raise rd.fail("<robot>", "declares no link")

@@ -278,6 +278,7 @@ HOSTILE = {
     "text mass": (_sub(m1="heavy"), r"<mass value>: 'heavy' is not a number"),
     "xacro": (_sub(m1="${m}"), r"<mass value>: '\$\{m\}' is an unexpanded xacro expression"),
     "underscore": (_sub(m1="1_0"), r"<mass value>: '1_0' is not a number"),
+    "unicode digit": (_sub(m1="\u0661"), r"<mass value>: '\u0661' is not a number"),
     "inertia not psd": (_sub(iyy="-0.1"), r"link 'l1' <inertial> <inertia>: .*not positive semi-definite"),
     "zero axis": (_sub(axis="0 0 0"), r"joint 'j1' <axis xyz>: the axis is zero"),
     "short axis": (_sub(axis="0 1"), r"joint 'j1' <axis xyz>: '0 1' must be 3 numbers"),
