@@ -50,7 +50,9 @@ def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, An
         "plant": {"name": p.name, "ref": plant_ref or p.name, "coordinates": list(p.names),
                   "units": p.units.to_dict(), "params": dict(p.params),
                   "actuated": [p.names[i] for i in p.actuated],
-                  "model_sha256": hashlib.sha256(p.fingerprint().encode()).hexdigest()},
+                  "model_sha256": hashlib.sha256(p.fingerprint().encode()).hexdigest(),
+                  **({"equilibrium": {nm: t for nm, t, v in zip(p.names, p.equilibrium_text, p.equilibrium,
+                                                                 strict=True) if v != 0}} if p.equilibrium else {})},
         "split": {"actuated": list(inv.torque_names), "commanded": [p.names[i] for i in inv.cols_c]},
         "factorization": sm.mode,
         "state_order": list(inv.state_names),
@@ -199,8 +201,29 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
     sp = d["split"]
     refs = set(_reference_names(d))
     box = {k: tuple(v) for k, v in d["box"].items() if k not in refs}
+    eq = d["plant"].get("equilibrium") if isinstance(d.get("plant"), Mapping) else None
+    if eq is not None and not (isinstance(eq, Mapping) and all(isinstance(k, str) and isinstance(v, str)
+                                                               for k, v in eq.items())):
+        raise DesignFileError(f"the plant's equilibrium {eq!r} must map joint names to values such as \"pi\"")
     return DesignProblem(plant, Split(tuple(sp["commanded"]), tuple(sp["actuated"])), box, spec, fact_arg,
-                         factorization_ref=fact if fact_arg is factorization else "")
+                         factorization_ref=fact if fact_arg is factorization else "", equilibrium=eq)
+
+
+def _about_saved(saved: Any, plant: Plant, where: str) -> Plant:
+    """The plant about the equilibrium the file names, when the plant given is about q = 0 (the model hash is
+    then checked on the shifted plant); a plant given about an equilibrium is kept as it is."""
+    eq = saved.get("equilibrium") if isinstance(saved, Mapping) else None
+    if eq is None or plant.equilibrium:
+        return plant
+    if not (isinstance(eq, Mapping) and eq and all(isinstance(k, str) and isinstance(v, str) for k, v in eq.items())):
+        raise DesignFileError(f"{where}: the plant's equilibrium {eq!r} must map joint names to values such as \"pi\"")
+    from .equilibrium import about
+
+    try:
+        return about(plant, dict(eq))
+    except LmictError as err:
+        raise DesignFileError(f"{where}: the design is about the equilibrium {dict(eq)}, which the plant given does "
+                              f"not have: {err}") from None
 
 
 def _reference_names(d: Mapping[str, Any]) -> list[str]:
@@ -341,12 +364,20 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         if d.get("format") != FORMAT:
             raise DesignFileError(f"{where}: format {d.get('format')!r} is not {FORMAT!r}; re-run the design")
         saved_model = d["plant"].get("model_sha256")
+        plant = _about_saved(d["plant"], plant, where)
         if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
             sp = d["plant"] if isinstance(d["plant"], Mapping) else {}
             differ = ([f"coordinates {sp.get('coordinates')} in the file, {list(plant.names)} here"]
                       if list(sp.get("coordinates") or []) != list(plant.names) else
                       [f"{k} = {v!r} in the file, {plant.params.get(k)!r} here" for k, v in
                        dict(sp.get("params") or {}).items() if plant.params.get(k) != v][:3])
+            eq = sp.get("equilibrium") if isinstance(sp.get("equilibrium"), Mapping) else {}
+            here = {nm: t for nm, t, v in zip(plant.names, plant.equilibrium_text, plant.equilibrium, strict=True)
+                    if v != 0} if plant.equilibrium else {}
+            if eq != here:
+                differ.append("the design is about the equilibrium " + (" ".join(
+                    f"--equilibrium {k}={v}" for k, v in eq.items()) or "q = 0") + ", the plant here about "
+                    + (" ".join(f"--equilibrium {k}={v}" for k, v in here.items()) or "q = 0"))
             raise DesignFileError(
                 f"{where}: the design was made for another model than {plant.name!r}: for plant "
                 f"{sp.get('name')!r} (PLANT {sp.get('ref')!r}); its model hash differs ("

@@ -111,6 +111,10 @@ class Plant:
     #: normalization: what the simulated true plant evaluates (None: M_expr, N_expr are the user's form)
     M_given: ca.SX | None = None
     N_given: ca.SX | None = None
+    #: q* when the coordinates are deviations q - q* from an equilibrium (:meth:`about`); () for q* = 0
+    equilibrium: tuple[float, ...] = ()
+    #: q* as the user wrote it ("pi", "-pi/2", "0.25"), per coordinate
+    equilibrium_text: tuple[str, ...] = ()
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -338,9 +342,17 @@ class Plant:
         plant = Plant(name=self.name, q=self.q, dq=self.dq, M_expr=self.M_expr, N_expr=self.N_expr,
                       actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
                       param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
-                      source=self.source, M_given=self.M_given, N_given=self.N_given)
+                      source=self.source, M_given=self.M_given, N_given=self.N_given,
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
         plant._check_inertia()
         return plant
+
+    def about(self, equilibrium: Mapping[str, str | float]) -> Plant:
+        """The plant in deviations from an equilibrium, ``{joint: "pi" | "-pi/2" | number}``
+        (:func:`lmict.symbolic.equilibrium.about`)."""
+        from .equilibrium import about
+
+        return about(self, equilibrium)
 
     def with_damping(self, damping: Mapping[str, float] | float) -> Plant:
         """A copy with viscous damping :math:`b_j\\dot q_j` added to row j of N, i.e. the Rayleigh dissipation
@@ -371,14 +383,17 @@ class Plant:
                       param_syms=ca.vertcat(*[s for _, s in pairs]), T=self.T, V=self.V,
                       D=None if self.T is None else (diss if self.D is None else self.D + diss), H=self.H,
                       units=self.units, source=self.source, M_given=self.M_given,
-                      N_given=None if self.N_given is None else self.N_given + extra)
+                      N_given=None if self.N_given is None else self.N_given + extra,
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
         plant._check_inertia()
         return plant
 
     def fingerprint(self) -> str:
         """A text that changes when the model changes: names, actuated rows, parameters, M and N."""
         return "\n".join([self.name, repr(self.names), repr(self.actuated), repr(sorted(self.params.items())),
-                          str(self.M_expr), str(self.N_expr)])
+                          str(self.M_expr), str(self.N_expr)]
+                         + ([f"about {dict(zip(self.names, self.equilibrium_text, strict=True))}"]
+                            if self.equilibrium else []))
 
     def _check_inertia(self) -> None:
         """M finite and positive definite at the origin and 64 points of [-pi, pi]^n (a sanity check of the
@@ -407,6 +422,9 @@ class Plant:
                  f"  parameters = {dict(self.params)}"]
         if self.source:
             lines.append(f"  source: {self.source}")
+        if self.equilibrium:
+            at = ", ".join(f"{nm} = {t}" for nm, t in zip(self.names, self.equilibrium_text, strict=True))
+            lines.append(f"  about the equilibrium {at}: each q here is the deviation q - q* (e = x* - x)")
         dq = [self.dq[i] for i in range(self.n)]
         lines.append(format_matrix("M(q)", self.M_expr, velocities=dq))
         lines.append(format_matrix("N(q, dq)", self.N_expr, velocities=dq))

@@ -83,6 +83,24 @@ class Split:
         return {"commanded": list(self.commanded), "actuated": None if self.actuated is None else list(self.actuated)}
 
 
+def _about(plant: Plant, equilibrium: Mapping[str, str | float]) -> Plant:
+    """The plant about ``equilibrium``; a plant already about the same equilibrium is kept (a replace()d problem,
+    a design file naming the equilibrium the command line gave too); about another one is refused."""
+    from .equilibrium import about, parse_value
+
+    if not plant.equilibrium:
+        return about(plant, equilibrium)
+    want = [0.0] * plant.n
+    for k, v in equilibrium.items():
+        if k not in plant.names:
+            raise SplitError(f"equilibrium: unknown joint {k!r}; the coordinates are {list(plant.names)}")
+        want[plant.names.index(k)] = parse_value(v, f"equilibrium {k}")[1]
+    if tuple(want) != tuple(plant.equilibrium):
+        raise SplitError(f"{plant.name!r} is written about {dict(zip(plant.names, plant.equilibrium_text, strict=True))}"
+                         f", not about {dict(equilibrium)}: give one equilibrium")
+    return plant
+
+
 def normalize_box(box: Mapping[str, Any] | None, plant: Plant) -> dict[str, tuple[float, float]]:
     """``{"e_theta": 0.2, "de_x": (-10, 10)}`` -> ``{name: (lo, hi)}``; keys ``e_<q>`` / ``de_<q>``.
 
@@ -155,10 +173,15 @@ class DesignProblem:
     spec: DesignSpec = field(default_factory=DesignSpec)
     factorization: str | FactorizationFn = "auto"
     factorization_ref: str = ""
+    #: the posture to stabilize, ``{joint: "pi" | "-pi/2" | number}`` (None: q = 0); the plant is then written
+    #: in deviations from it (:func:`lmict.symbolic.equilibrium.about`), the box in e = x* - x
+    equilibrium: Mapping[str, str | float] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.plant, Plant):
             raise SplitError(f"DesignProblem.plant must be a Plant, got {type(self.plant).__name__}")
+        if self.equilibrium:
+            object.__setattr__(self, "plant", _about(self.plant, self.equilibrium))
         if not isinstance(self.split, Split):
             raise SplitError(f"DesignProblem.split must be a Split, got {type(self.split).__name__}")
         if not isinstance(self.spec, DesignSpec):

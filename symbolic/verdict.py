@@ -173,6 +173,13 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     else:
         limit = " (no actuator limit asked for: tau is not bounded)"
     out.append(f"  decay rate alpha = {s.alpha:g} 1/s; input bound mu = {mu}{limit}")
+    if p.equilibrium:
+        from .equilibrium import holding_torque
+
+        at = ", ".join(f"{nm} = {t}" for nm, t in zip(p.names, p.equilibrium_text, strict=True))
+        hold = ", ".join(f"{t:.6g}" for t in holding_torque(p))
+        out.append(f"  about the equilibrium {at} (proved one: the unactuated rows of N(q*, 0) are exactly 0); "
+                   f"e = x* - x; holding torque tau* = {hold}{' ' + tu if tu else ''}, included in |tau| above")
     n = design.P.shape[0]
     names = tuple(inv.state_names[:n]) if len(inv.state_names) >= n else tuple(design.polytope.sector.box.names[:n])
     try:

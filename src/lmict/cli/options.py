@@ -139,6 +139,10 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mode", choices=MODES, default="certified",
                    help="certified: mu derived from tau_max and the ellipsoid held in the box (default); "
                         "paper: the paper's LMI problem as printed (for the cart-pole: Table 2 and mu = 21.6009)")
+    g.add_argument("--equilibrium", action="append", metavar="JOINT=VALUE",
+                   help="design about this posture instead of q = 0, e.g. --equilibrium shoulder=pi (repeatable; "
+                        "values pi, -pi/2, 3*pi/4 or numbers; checked to be an equilibrium; the box is then on "
+                        "e = x* - x)")
     g.add_argument("--commanded", action="append", metavar="COORD",
                    help="a commanded coordinate q1 (repeatable; default: the library's choice, or collocated)")
     g.add_argument("--actuated", action="append", metavar="COORD",
@@ -186,6 +190,23 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
                    help="do not clip the torque at tau_max")
 
 
+def parse_equilibrium(items: Sequence[str], joints: Sequence[str]) -> dict[str, str]:
+    """``["shoulder=pi", ...]`` -> ``{"shoulder": "pi"}`` (each joint once, known; the values are read by
+    :func:`lmict.symbolic.equilibrium.parse_value`, a grammar, never evaluated)."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not value.strip():
+            raise CommandLineError(f"--equilibrium {item!r}: write JOINT=VALUE, e.g. --equilibrium {joints[0]}=pi")
+        if name not in joints:
+            raise CommandLineError(f"--equilibrium {item!r}: unknown joint {name!r}; the joints are {list(joints)}")
+        if name in out:
+            raise CommandLineError(f"--equilibrium names {name!r} twice")
+        out[name] = value.strip()
+    return out
+
+
 def state_names_of(problem: DesignProblem) -> tuple[str, ...]:
     """The error-state names of a problem, in order (commanded coordinates first)."""
     return inversion_of(problem).state_names
@@ -199,6 +220,8 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
     """The problem with the command-line changes applied (split first: it fixes the state order)."""
     from ..symbolic.pipeline import load_factorization
 
+    if getattr(args, "equilibrium", None):
+        problem = problem.replace(equilibrium=parse_equilibrium(args.equilibrium, problem.plant.names))
     if getattr(args, "commanded", None) or getattr(args, "actuated", None):
         split = Split(tuple(args.commanded) if args.commanded else problem.split.commanded,
                       tuple(args.actuated) if args.actuated else problem.split.actuated)
