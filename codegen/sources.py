@@ -293,6 +293,18 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
     return tuple(out)
 
 
+def refuse_equilibrium(plant) -> None:
+    """A design about an equilibrium other than q = 0 gets no C yet (:class:`CodegenError`, by name)."""
+    if plant.equilibrium:
+        at = ", ".join(f"{nm}={t}" for nm, t in zip(plant.names, plant.equilibrium_text, strict=True))
+        raise CodegenError(
+            f"the design of {plant.name!r} is about the equilibrium {at}: its law is certified on the "
+            "deviations x - x*, and a C that takes the state as the robot reports it must subtract x* (pi not being "
+            "a double) inside its proved rounding; lmict does not generate that C yet, and generates no C that "
+            "would take deviations silently. Design and verify work; for C now, write the plant in coordinates "
+            "that are 0 at the equilibrium")
+
+
 def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
               timing: dict | None = None, precision_bound: dict | None = None) -> CSpec:
     """Collect the controller's data and the law's C (the only step that calls CasADi).
@@ -313,6 +325,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
             "a double) inside its proved rounding; lmict does not generate that C yet, and generates no C that "
             "would take deviations silently. Design and verify work; for C now, write the plant in coordinates "
             "that are 0 at the equilibrium")
+    refuse_equilibrium(ctrl.plant)
     real = PRECISIONS[precision]
     prefix = c_identifier(name if name is not None else ctrl.plant.name)
     inv = ctrl.inversion

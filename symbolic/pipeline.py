@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib.util
 import logging
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -179,10 +180,14 @@ def call_user_function(ref: str, what: str, *args) -> Any:
     return _call_user(load_user_object(ref, what), ref, *args)
 
 
-def resolve(ref: str | Plant | DesignProblem, mode: str = "certified") -> DesignProblem:
+def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuated: Sequence[str] | None = None,
+            gravity: Sequence[float] | None = None) -> DesignProblem:
     """What the user names -> a design problem.
 
     * a :class:`DesignProblem`: as is;
+    * ``path/to/robot.urdf``: the robot (:func:`lmict.symbolic.urdf.plant_from_urdf`) with the joints
+      ``actuated`` carrying actuators (required: a URDF does not say which joints are driven), the
+      collocated split, no box, the default ``gravity`` (0, 0, -9.81) unless given;
     * a library name (``cartpole``): the library plant with its suggested problem
       (:data:`~lmict.symbolic.plants.SUGGESTED`) in ``mode``;
     * ``path/to/file.py:function`` returning a :class:`DesignProblem`, or a :class:`Plant` (then the
@@ -195,6 +200,15 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified") -> Design
         return DesignProblem(ref, Split.collocated(ref), {})
     if not isinstance(ref, str):
         raise PlantDefinitionError(f"a plant reference must be a library name or file.py:function, got {ref!r}")
+    if ref.lower().endswith(".urdf"):
+        from .urdf import plant_from_urdf
+
+        if not actuated:
+            raise PlantDefinitionError(f"{ref}: a robot description does not say which joints are driven; name them "
+                                       "(--actuated JOINT, repeatable; in the API resolve(..., actuated=[...]))")
+        kw = {} if gravity is None else {"gravity": tuple(gravity)}
+        plant = plant_from_urdf(ref, actuated=list(actuated), **kw)
+        return DesignProblem(plant, Split.collocated(plant), {}, DesignSpec(mode=mode))
     if ":" in ref and ref.rpartition(":")[0].endswith(".py"):
         obj = _call_user(load_user_object(ref, "plant"), ref)
         if isinstance(obj, DesignProblem):

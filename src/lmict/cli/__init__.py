@@ -70,7 +70,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _plant_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument("plant", metavar="PLANT", help="library name (lmict plants) or path/to/file.py:function")
+    p.add_argument("plant", metavar="PLANT",
+                   help="library name (lmict plants), path/to/file.py:function, or robot.urdf with --actuated JOINT")
 
 
 def _force(p: argparse.ArgumentParser) -> None:

@@ -32,7 +32,9 @@ log = logging.getLogger(__name__)
 
 def problem_of(args: argparse.Namespace) -> DesignProblem:
     """The design problem named on the command line, with its options applied."""
-    return apply_problem_options(resolve(args.plant, getattr(args, "mode", "certified") or "certified"), args)
+    return apply_problem_options(resolve(args.plant, getattr(args, "mode", "certified") or "certified",
+                                         actuated=getattr(args, "actuated", None), gravity=getattr(args, "gravity", None)),
+                                 args)
 
 
 def controller_of(args: argparse.Namespace) -> tuple[Controller, DesignProblem]:
@@ -346,8 +348,10 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_generate(args: argparse.Namespace) -> int:
     """Design (or load) a controller, save its JSON and write the C files (certified designs only, unless
     --allow-uncertified)."""
+    from ..codegen.sources import refuse_equilibrium
     from ..codegen.tree import generate_tree
 
+    refuse_equilibrium(problem_of(args).plant)     # before --out is made
     out = OutputDir(args.out, force=args.force, what="--out")
     ctrl, problem = controller_of(args)
     if not ctrl.design.certificate.certified:

@@ -48,6 +48,19 @@ class _Checked:
         return v
 
 
+def _gravity(text: str) -> tuple[float, float, float]:
+    """--gravity GX,GY,GZ: three finite numbers of at most 1e3 m/s^2."""
+    parts = text.split(",")
+    try:
+        g = tuple(float(v) for v in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--gravity {text!r}: write three numbers GX,GY,GZ, e.g. 0,0,-9.81") from None
+    if len(g) != 3 or not all(math.isfinite(v) and abs(v) <= 1e3 for v in g):
+        raise argparse.ArgumentTypeError(f"--gravity {text!r}: write three finite numbers GX,GY,GZ (|g| <= 1e3), "
+                                         "e.g. 0,0,-9.81")
+    return g  # type: ignore[return-value]
+
+
 def checked(kind: Callable, what: str, lo: float | None = None, hi: float | None = None,
             lo_open: bool = False) -> _Checked:
     return _Checked(kind, what, lo, hi, lo_open)
@@ -143,10 +156,13 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
                    help="design about this posture instead of q = 0, e.g. --equilibrium shoulder=pi (repeatable; "
                         "values pi, -pi/2, 3*pi/4 or numbers; checked to be an equilibrium; the box is then on "
                         "e = x* - x)")
+    g.add_argument("--gravity", type=_gravity, metavar="GX,GY,GZ",
+                   help="gravity of a robot.urdf PLANT in its world frame, m/s^2 (default 0,0,-9.81)")
     g.add_argument("--commanded", action="append", metavar="COORD",
                    help="a commanded coordinate q1 (repeatable; default: the library's choice, or collocated)")
     g.add_argument("--actuated", action="append", metavar="COORD",
-                   help="an actuated row used by the design (repeatable; default: every actuated row)")
+                   help="an actuated row used by the design (repeatable; default: every actuated row); for a "
+                        "robot.urdf PLANT the driven joints (required)")
     g.add_argument("--box", action="append", metavar="NAME:HALF|NAME:LO:HI",
                    help="box entry on the error state, e.g. e_theta:0.2 or de_x:-5:5 (repeatable; merged over "
                         "the default box)")
