@@ -361,8 +361,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         upper=tuple(float(v) for v in box.upper),
         P=tuple(tuple(float(v) for v in row) for row in np.asarray(d.P)),
         F=tuple(tuple(tuple(float(v) for v in row) for row in np.asarray(F)) for F in d.F),
-        z=tuple({"name": b.name, "expression": str(b.expression), "lower": float(b.lower),
-                 "upper": float(b.upper)} for b in ctrl.polytope.bounds.z),
+        z=tuple({"name": b.name, "expression": t, "lower": float(b.lower), "upper": float(b.upper)}
+                for b, t in zip(ctrl.polytope.bounds.z, ctrl.polytope.sector.z_texts, strict=True)),
         tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(ctrl.nu)),
         tau_limit_guaranteed=tau_ok, mode=d.spec.mode, certified=bool(cert.certified),
         notes=tuple(str(n) for n in cert.notes), ellipsoid_bit=ebit, status_type=stype, status_size=ssize,

@@ -136,8 +136,8 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
         lower=tuple(float(v) for v in box.lower[:tctrl.nx]), upper=tuple(float(v) for v in box.upper[:tctrl.nx]),
         P=tuple(tuple(float(v) for v in row) for row in np.asarray(d.P)),
         F=tuple(tuple(tuple(float(v) for v in row) for row in np.asarray(F)) for F in d.F),
-        z=tuple({"name": b.name, "expression": str(b.expression), "lower": float(b.lower), "upper": float(b.upper)}
-                for b in d.polytope.bounds.z),
+        z=tuple({"name": b.name, "expression": t, "lower": float(b.lower), "upper": float(b.upper)}
+                for b, t in zip(d.polytope.bounds.z, d.polytope.sector.z_texts, strict=True)),
         tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(inv.m)),
         tau_limit_guaranteed=bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed),
         mode=d.spec.mode, certified=bool(cert.certified), notes=tuple(str(n) for n in cert.notes),

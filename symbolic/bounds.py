@@ -176,18 +176,18 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             f"{detb.upper:.3g}], attained [{detb.inner_lower:.3g}, {detb.inner_upper:.3g}]): (9) cannot be formed "
             f"there. {_singular_point(det, e, box)}Choose other commanded coordinates or a smaller box.")
     zb = []
-    for nl in sector.z:
+    for j, nl in enumerate(sector.z):
         try:
             enc = _enclose_nl(nl, e, box.lower, box.upper)
         except IntervalDomainError as err:
             faces = _failing_faces(nl, e, box)
             where = f" It blows up on the face(s) {', '.join(faces)}." if faces else ""
             raise UnboundedNonlinearityError(
-                f"nonlinearity {nl.name} = {nl.label} is unbounded or undefined over the box {box}.{where} "
+                f"nonlinearity {nl.name} = {sector.z_texts[j]} is unbounded or undefined over the box {box}.{where} "
                 f"({err}) Shrink the box or bound the coordinate it depends on.") from None
         if not (math.isfinite(enc.lower) and math.isfinite(enc.upper)):
-            raise UnboundedNonlinearityError(f"nonlinearity {nl.name} = {nl.label} overflows over the box {box}; "
-                                             "use a box of physically meaningful size")
+            raise UnboundedNonlinearityError(f"nonlinearity {nl.name} = {sector.z_texts[j]} overflows over the box "
+                                             f"{box}; use a box of physically meaningful size")
         zb.append(ScalarBound.of(nl.name, nl.label, enc))
     G = inv.to_e(inv.gain)
     O = inv.to_e(inv.offset)

@@ -491,7 +491,7 @@ def _widest_nonlinearity(poly: Polytope) -> str:
     deps = [k for k in range(len(box.names)) if ca.depends_on(sector.z[j].expr, e[k])]
     where = ", ".join(f"{box.names[k]} in [{box.lower[k]:g}, {box.upper[k]:g}]" for k in deps)
     spell = " ".join(f"--box {box.names[k]}:HALF" for k in deps)
-    return (f" The widest nonlinearity is {b.name} = {b.expression}, in [{b.lower:.4g}, {b.upper:.4g}]"
+    return (f" The widest nonlinearity is {b.name} = {sector.z_texts[j]}, in [{b.lower:.4g}, {b.upper:.4g}]"
             + (f" over {where}: shrink {'that coordinate' if len(deps) == 1 else 'those coordinates'} "
                f"({spell} with a smaller HALF, or DesignProblem(box=...))." if deps else "."))
 

@@ -57,7 +57,7 @@ def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, An
         "factorization": sm.mode,
         "state_order": list(inv.state_names),
         "box": sm.box.to_dict(),
-        "nonlinearities": [zb.to_dict() for zb in b.z],
+        "nonlinearities": [{**zb.to_dict(), "expression": t} for zb, t in zip(b.z, sm.z_texts, strict=True)],
         "vertices": [{"A": _l(A), "B": _l(B)} for A, B in zip(poly.A, poly.B, strict=True)],
         "input_map": {"gain": {"lower": _l(b.gain_lower), "upper": _l(b.gain_upper)},
                       "offset": {"lower": _l(b.offset_lower), "upper": _l(b.offset_upper)}},

@@ -248,8 +248,8 @@ def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, floa
     ex = ctrl.expressions
     inv = ctrl.inversion
     names, outs = [], []
-    for j, b in enumerate(ctrl.polytope.bounds.z):
-        text = b.expression if len(b.expression) <= 60 else b.expression[:57] + "..."
+    for j, (b, full) in enumerate(zip(ctrl.polytope.bounds.z, ctrl.polytope.sector.z_texts, strict=True)):
+        text = full if len(full) <= 60 else full[:57] + "..."
         names.append(f"{b.name} = {text}")
         outs.append(ex["z"][j])
     for k in range(ex["u"].numel()):

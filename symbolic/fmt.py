@@ -8,6 +8,7 @@ reads like a textbook.  Printing only: nothing here changes an expression.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -35,7 +36,8 @@ def _num(v: float) -> str:
 
 
 class _Printer:
-    def __init__(self, exprs: Sequence[ca.SX]) -> None:
+    def __init__(self, exprs: Sequence[ca.SX], prefix: str = "w") -> None:
+        self.prefix = prefix
         self.uses: dict[int, int] = {}
         self.nodes: dict[int, ca.SX] = {}
         self.order: list[int] = []
@@ -85,7 +87,7 @@ class _Printer:
         h = x.element_hash()
         s, _ = self.text[h]
         if self.uses.get(h, 0) > 1 and len(s) > NAME_ABOVE and not (x.is_symbolic() or x.is_constant()):
-            nm = f"w{len(self.defs) + 1}"
+            nm = f"{self.prefix}{len(self.defs) + 1}"
             self.defs.append((nm, s))
             self.named[h] = nm
 
@@ -134,6 +136,21 @@ def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[st
     return texts, pr.defs
 
 
+def graph_text(e: ca.SX) -> str:
+    """The graph text of one scalar expression, self-contained: its named subexpressions defined after it,
+    ``TEXT where w1 = ...; w2 = ...`` (no simplification; :func:`standalone_text` is the readable form)."""
+    e = ca.SX(e)
+    pr = _Printer([e], _free_prefix(e))
+    text = pr.render(e)
+    return text + (" where " + "; ".join(f"{nm} = {s}" for nm, s in pr.defs) if pr.defs else "")
+
+
+def quotient_label(num: ca.SX, x: ca.SX, text: str | None = None) -> str:
+    """``[num]/x`` with the numerator's text (``text``, else :func:`graph_text`) and its definitions after."""
+    head, sep, tail = (graph_text(num) if text is None else text).partition(" where ")
+    return f"[{head}]/{x}" + (f" where {tail}" if sep else "")
+
+
 def display_expressions(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX] = ()
                         ) -> tuple[list[str], list[tuple[str, str]]]:
     """Display texts of scalar SX expressions and the definitions of the names they use.
@@ -162,12 +179,76 @@ def display_expressions(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX] = ()
     return format_expressions(exprs)
 
 
-def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> tuple[list[str], list[tuple[str, str]]]:
-    """Display texts of the nonlinearities z_j of a sector model, self-contained with their definitions.
+def _rebuild(e: ca.SX, repl: dict[int, ca.SX]) -> ca.SX:
+    """``e`` with the nodes keyed (by element hash) in ``repl`` replaced, the same operations elsewhere."""
+    done: dict[int, ca.SX] = {}
+    stack = [(e, False)]
+    while stack:
+        x, ready = stack.pop()
+        h = x.element_hash()
+        if h in done:
+            continue
+        if h in repl:
+            done[h] = repl[h]
+        elif x.is_symbolic() or x.is_constant():
+            done[h] = x
+        elif not ready:
+            stack.append((x, True))
+            stack.extend((x.dep(i), False) for i in range(x.n_dep()))
+        else:
+            d = [done[x.dep(i).element_hash()] for i in range(x.n_dep())]
+            done[h] = ca.SX.unary(x.op(), d[0]) if len(d) == 1 else ca.SX.binary(x.op(), d[0], d[1])
+    return done[e.element_hash()]
+
+
+def _free_prefix(e: ca.SX) -> str:
+    """A name prefix ``w`` (else ``v``, ``s``, ...) that no symbol of ``e`` uses followed by digits."""
+    names = {v.name() for v in ca.symvar(e)}
+    for pre in ("w", "v", "s", "c", "t"):
+        if not any(re.fullmatch(rf"{pre}\d+", n) for n in names):
+            return pre
+    return "sub_w"
+
+
+def standalone_text(e: ca.SX, velocities: Sequence[ca.SX] = ()) -> str:
+    """One self-contained display text of a scalar expression: every symbol in it is a symbol of ``e``.
+
+    The textbook form (:func:`lmict.symbolic.display.readable`: decimals, like terms merged, proved equal)
+    when it succeeds; else the graph text with each repeated long subexpression named once and defined
+    after the text, ``TEXT where w1 = ...; w2 = ...`` (a definition uses only earlier names), each part
+    in textbook form where that succeeds.
+    """
+    from .display import readable
+
+    e = ca.SX(e)
+    vel = list(velocities)
+    shown = readable([e], vel)
+    if shown is not None:
+        return shown[0]
+    pr = _Printer([e], _free_prefix(e))
+    text = pr.render(e)
+    if not pr.defs:
+        return text
+    nodes = {h: pr.nodes[h] for h in pr.named}
+    syms = {h: ca.SX.sym(nm) for h, nm in pr.named.items()}
+
+    def part(x: ca.SX, fallback: str) -> str:
+        h = x.element_hash()
+        r = readable([_rebuild(x, {k: v for k, v in syms.items() if k != h})], vel)
+        return fallback if r is None else r[0]
+
+    body = part(e, text)
+    defs = [f"{nm} = {part(nodes[h], s)}" for (h, nm), (_, s) in zip(pr.named.items(), pr.defs, strict=True)]
+    return f"{body} where " + "; ".join(defs)
+
+
+def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> list[str]:
+    """Self-contained display texts of the nonlinearities z_j of a sector model (what files and printouts quote).
 
     A quotient :math:`z = \\mathrm{num}/\\bar e_k` (a removable singularity at 0) is written
-    ``[num]/e_k`` with the numerator displayed; any other z_j its expression.  Grouping is by the
-    error rates (the second half of ``ebar``).
+    ``[num]/e_k`` with the numerator displayed; any other z_j its expression; each by
+    :func:`standalone_text` (grouped by the error rates, the second half of ``ebar``), so that every
+    symbol of a text is a state, a parameter, a function or a name the same text defines.
 
     Parameters
     ----------
@@ -178,16 +259,18 @@ def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> tuple[list[str], list[t
 
     Returns
     -------
-    tuple of (list of str, list of (str, str))
-        One text per z_j, and the (name, definition) pairs they use.
+    list of str
+        One text per z_j.
     """
     n2 = ebar.numel()
     rates = [ebar[i] for i in range(n2 // 2, n2)]
-    exprs = [zj.numerator if zj.numerator is not None else zj.expr for zj in z]
-    texts, defs = display_expressions(exprs, rates)
-    out = [f"[{t}]/{ebar[zj.var]}" if zj.numerator is not None and zj.var is not None else t
-           for t, zj in zip(texts, z, strict=True)]
-    return out, defs
+    out = []
+    for zj in z:
+        if zj.numerator is not None and zj.var is not None:
+            out.append(quotient_label(zj.numerator, ebar[zj.var], standalone_text(zj.numerator, rates)))
+        else:
+            out.append(standalone_text(zj.expr, rates))
+    return out
 
 
 def format_definitions(defs: Sequence[tuple[str, str]], indent: str = "    ") -> str:

@@ -25,7 +25,7 @@ import numpy as np
 
 from .bounds import SectorBounds
 from .errors import MembershipError
-from .fmt import format_definitions, format_matrix, nonlinearity_texts
+from .fmt import format_matrix
 from .intervals import IntervalProgram
 from .sector import SectorModel, check_points_for, evaluate_points, exactness_residual
 
@@ -101,9 +101,8 @@ class Polytope:
         if sec.p:
             out.append("  memberships w0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0), w1^j = 1 - w0^j, [z_j^0, z_j^1] the "
                        "enclosure of z_j below")
-        texts, defs = nonlinearity_texts(sec.z, sec.inversion.ebar)
         heading = f"Nonlinearities of {name!r}" + (" (the paper's Table 2)" if sec.mode == "paper" else "")
-        out.append(self.bounds.describe(heading, texts) + format_definitions(defs))
+        out.append(self.bounds.describe(heading, sec.z_texts))
         for i, (A, B) in enumerate(zip(self.A, self.B, strict=True), start=1):
             out.append(format_matrix(f"A_{i}", A, 6))
             out.append(format_matrix(f"B_{i}", B, 6))

@@ -193,8 +193,9 @@ def error_state(ctrl: Controller) -> list[dict]:
 
 def nonlinearities(ctrl: Controller) -> list[dict]:
     b = ctrl.polytope.bounds
-    return [{"name": z.name, "expression": z.expression, "enclosure": f"[{z.lower:.10g}, {z.upper:.10g}]",
-             "attained": f"[{z.inner_lower:.10g}, {z.inner_upper:.10g}]"} for z in b.z]
+    return [{"name": z.name, "expression": t, "enclosure": f"[{z.lower:.10g}, {z.upper:.10g}]",
+             "attained": f"[{z.inner_lower:.10g}, {z.inner_upper:.10g}]"}
+            for z, t in zip(b.z, ctrl.polytope.sector.z_texts, strict=True)]
 
 
 def input_map(ctrl: Controller) -> list[str]:

@@ -49,7 +49,7 @@ from ._interval_program import IntervalProgram
 from .atoms import Interner, LinearForm, linear_form, operations
 from .box import Box
 from .errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
-from .fmt import format_definitions, format_expressions, format_matrix, nonlinearity_texts
+from .fmt import format_matrix, graph_text, nonlinearity_texts, quotient_label
 from .inversion import Inversion
 from .series import taylor_coefficients
 
@@ -127,7 +127,7 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
     small = ca.fabs(x) < SAFE_DELTA
     x_safe = ca.if_else(small, ca.SX(1), x)
     expr = ca.if_else(small, taylor, numerator / x_safe)
-    return Nonlinearity(name, expr, label or f"({numerator})/{x}", numerator=numerator, var=var, order=order,
+    return Nonlinearity(name, expr, label or quotient_label(numerator, x), numerator=numerator, var=var, order=order,
                         series=series)
 
 
@@ -192,6 +192,12 @@ class SectorModel:
                 "AB_z": ca.Function("AB_z", [self.zsym], [self.A_of_z, self.B_of_z], ["z"], ["A", "B"]),
                 "AB": ca.Function("AB", [e], [A_e, B_e], ["ebar"], ["A", "B"])}
 
+    @cached_property
+    def z_texts(self) -> tuple[str, ...]:
+        """Self-contained display text of each z_j (:func:`lmict.symbolic.fmt.nonlinearity_texts`): what the
+        printouts, the design file, the report and the C header quote."""
+        return tuple(nonlinearity_texts(self.z, self.inversion.ebar))
+
     @property
     def z_expr(self) -> ca.SX:
         """The column of the z_j (safe forms) as expressions of ebar."""
@@ -210,10 +216,7 @@ class SectorModel:
 
     def __str__(self) -> str:
         out = [f"Sector model of {self.inversion.plant.name!r} ({self.mode} factorization, p = {self.p}):"]
-        texts, defs = nonlinearity_texts(self.z, self.inversion.ebar)
-        out += [f"  {zj.name} = {t}" for zj, t in zip(self.z, texts, strict=True)]
-        if defs:
-            out.append(format_definitions(defs).lstrip("\n"))
+        out += [f"  {zj.name} = {t}" for zj, t in zip(self.z, self.z_texts, strict=True)]
         out.append(format_matrix("A(z)", self.A_of_z, velocities=()))
         out.append(format_matrix("B(z)", self.B_of_z, velocities=()))
         out.append(f"  exactness: {self.proof}")
@@ -271,7 +274,7 @@ def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER
                     f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
                     "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
                     "abs/sign/if_else, or move its kink away from the equilibrium)")
-            q = quotient(f"q{j}", D, ebar, j, label=f"[{format_expressions([D])[0][0]}]/{x}", order=order,
+            q = quotient(f"q{j}", D, ebar, j, label=quotient_label(D, x), order=order,
                          series=series)
             out.append((q.expr, q))
     return out
@@ -286,11 +289,11 @@ def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
     s = 1.0 / w0 if (math.isfinite(w0) and w0 != 0.0 and math.isfinite(1.0 / w0)) else 1.0
     if q is not None:
         num = q.numerator * s if s != 1.0 else q.numerator
-        nl = quotient(name, num, e, q.var, label=f"[{format_expressions([num])[0][0]}]/{e[q.var]}", order=q.order,
+        nl = quotient(name, num, e, q.var, label=quotient_label(num, e[q.var]), order=q.order,
                       series=q.series)
     else:
         expr = pivot.expr * s if s != 1.0 else pivot.expr
-        nl = Nonlinearity(name, expr, format_expressions([expr])[0][0])
+        nl = Nonlinearity(name, expr, graph_text(expr))
     return nl, Fraction(s)
 
 
@@ -396,8 +399,8 @@ def check_multilinear(zsym: ca.SX, A: ca.SX, B: ca.SX, what: str) -> None:
                 k = next(i for i in range(H.numel()) if not H[i].is_zero())
                 row, col = k % M.size1(), k // M.size1()
                 raise FactorizationError(
-                    f"{what}: {name}[{row},{col}] = {format_expressions([M[row, col]])[0][0]} is not affine in "
-                    f"{zsym[j]} (d^2/d{zsym[j]}^2 = {format_expressions([H[k]])[0][0]}); the polytope of (11) "
+                    f"{what}: {name}[{row},{col}] = {graph_text(M[row, col])} is not affine in "
+                    f"{zsym[j]} (d^2/d{zsym[j]}^2 = {graph_text(H[k])}); the polytope of (11) "
                     "reproduces only multilinear A(z), B(z): make every entry affine in each z_j separately")
 
 

@@ -113,8 +113,8 @@ static const double cartpole_F[CARTPOLE_NR][CARTPOLE_NU][CARTPOLE_NX] = {
     {{(-123.307793031752), (-41.051495118957014), (-28.38330044352908), (-33.12268113130896)}}
 };
 /* Bounds of the scheduling nonlinearities over the box (memberships are clamped to them):
- *   z1 = [-(0.101937 * 0.70632 * sin(-e_theta) / (0.072 * cos(e_theta)))]/e_theta
- *   z2 = -(-14.4 * 0.005 / (0.072 * cos(e_theta)))
+ *   z1 = [tan(e_theta)]/e_theta
+ *   z2 = 1/cos(e_theta)
  */
 static const double cartpole_z_lower[CARTPOLE_NZ] = {0.9999997882299599, 0.9999999999999994};
 static const double cartpole_z_upper[CARTPOLE_NZ] = {1.0135501775433644, 1.0203388449411939};

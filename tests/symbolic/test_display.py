@@ -109,6 +109,32 @@ def _printed_expressions(text: str) -> list[str]:
     return out
 
 
+def _split_where(text: str) -> tuple[str, list[tuple[str, str]]]:
+    """A self-contained text ``BODY where w1 = D1; w2 = D2`` as (BODY, [(w1, D1), (w2, D2)])."""
+    body, sep, tail = text.partition(" where ")
+    defs = [tuple(d.split(" = ", 1)) for d in tail.split("; ")] if sep else []
+    assert all(len(d) == 2 and re.fullmatch(r"[a-z]+\d+", d[0]) for d in defs), text
+    return body, defs
+
+
+def _undefined(text: str, allowed: set[str]) -> set[str]:
+    """Identifiers of a self-contained text that are neither allowed nor defined before their use in it."""
+    body, defs = _split_where(text)
+    seen, bad = set(), set()
+    for nm, d in defs:                     # a definition uses only earlier names
+        bad |= set(re.findall(r"[A-Za-z_]\w*", d)) - FUNCS - allowed - seen
+        seen.add(nm)
+    return bad | (set(re.findall(r"[A-Za-z_]\w*", body)) - FUNCS - allowed - seen)
+
+
+def _inlined(text: str) -> str:
+    """The text with its definitions substituted (last first: a definition may use the earlier ones)."""
+    body, defs = _split_where(text)
+    for nm, d in reversed(defs):
+        body = re.sub(rf"\b{nm}\b", f"({d})", body)
+    return body
+
+
 def test_every_printed_symbol_is_defined_and_no_like_term_repeats(arm):
     plant, inv, sector, poly = arm
     text = _printouts(arm)
@@ -118,21 +144,72 @@ def test_every_printed_symbol_is_defined_and_no_like_term_repeats(arm):
     exprs = _printed_expressions(text)
     assert len(exprs) >= 8
     for t in exprs:
+        assert not _undefined(t, allowed), (t, _undefined(t, allowed))
         used = set(re.findall(r"[A-Za-z_]\w*", t)) - FUNCS
-        assert used <= allowed, (t, used - allowed)
-        assert not _repeated_like_terms(t, used), t
+        assert not _repeated_like_terms(_inlined(t), used), t
 
 
 def test_printed_nonlinearities_are_the_internal_ones(arm):
     _, inv, sector, poly = arm
     e = [inv.ebar[i] for i in range(inv.ebar.numel())]
-    texts, defs = fmt.nonlinearity_texts(sector.z, inv.ebar)
-    assert not defs
+    texts = fmt.nonlinearity_texts(sector.z, inv.ebar)
+    assert tuple(texts) == sector.z_texts
     pts = np.random.default_rng(0).uniform(-1, 1, (40, len(e))) * np.array(sector.box.upper)
     for zj, t in zip(sector.z, texts, strict=True):
         assert f"{zj.name} = {t}" in str(sector) and f"{zj.name} = {t}" in str(poly)
         exact = zj.numerator / inv.ebar[zj.var] if zj.numerator is not None else zj.expr
-        assert _agrees(t, exact, e, pts), (zj.name, t)
+        assert _agrees(_inlined(t), exact, e, pts), (zj.name, t)
+
+
+def _allowed(plant, inv) -> set[str]:
+    return set(plant.names) | set(inv.state_names) | set(plant.params)
+
+
+def test_the_files_quote_self_contained_nonlinearities(arm, tmp_path, capsys):
+    """The z_j texts of the design file and of the C header: every identifier a state, a parameter, a
+    function or a name the same text defines; in decimals, like terms merged; equal to the internal z_j."""
+    from lmict.cli import main
+
+    plant, inv, sector, _ = arm
+    js, out = tmp_path / "d.json", tmp_path / "c"
+    assert main(["-q", "design", f"{ARM}:problem", "--json", str(js)]) == 0
+    assert main(["-q", "generate", f"{ARM}:problem", "--design", str(js), "--out", str(out)]) == 0
+    capsys.readouterr()
+    saved = {z["name"]: z["expression"] for z in __import__("json").loads(js.read_text())["nonlinearities"]}
+    header = (out / "arm2_user.h").read_text()
+    quoted = dict(re.findall(r"^ \*   (z\d+) = (.+)$", header, re.M))
+    assert list(saved) == list(quoted) == [z.name for z in sector.z]
+    e = [inv.ebar[i] for i in range(inv.ebar.numel())]
+    pts = np.random.default_rng(2).uniform(-1, 1, (40, len(e))) * np.array(sector.box.upper)
+    for zj in sector.z:
+        t = saved[zj.name]
+        assert quoted[zj.name] == t
+        assert not _undefined(t, _allowed(plant, inv)), (t, _undefined(t, _allowed(plant, inv)))
+        assert not re.findall(r"(?<![\d.])\d{9,}", t), t
+        assert not _repeated_like_terms(_inlined(t), {v.name() for v in e}), t
+        exact = zj.numerator / inv.ebar[zj.var] if zj.numerator is not None else zj.expr
+        assert _agrees(_inlined(t), exact, e, pts), (zj.name, t)
+    # the old form named a shared subexpression w1 and never defined it
+    assert "w1" in sector.z[3].label and not _undefined(sector.z[3].label, _allowed(plant, inv))
+
+
+def test_a_text_the_simplifier_cannot_take_whole_defines_its_names(monkeypatch):
+    """When the textbook form of the whole fails (here: too long), the repeated part is named and defined in
+    the same text, each part simplified; a name the expression already uses is not reused."""
+    x, y, w1 = ca.SX.sym("e_a"), ca.SX.sym("e_b"), ca.SX.sym("w1")
+    a = 3 * ca.sin(x) + 2 * ca.sin(x) + 0.5 * ca.cos(y) + y * y
+    e = a * a * x / (1.5 + ca.cos(a)) + ca.sin(a) * y
+    monkeypatch.setattr(display, "MAX_CHARS", 80)
+    for expr, allowed, name in ((e, {"e_a", "e_b"}, "w1"), (e + w1 * a, {"e_a", "e_b", "w1"}, "v1")):
+        t = fmt.standalone_text(expr)
+        body, defs = _split_where(t)
+        assert [nm for nm, _ in defs] == [name], t
+        assert defs[0][1] == "e_b^2 + 5*sin(e_a) + cos(e_b)/2", t       # merged, decimals
+        assert not _undefined(t, allowed), t
+        pts = np.random.default_rng(3).uniform(-1, 1, (20, 3))
+        assert _agrees(_inlined(t), expr, [x, y, w1], pts), t
+    g = fmt.graph_text(e)
+    assert g.startswith("w1^2 * e_a") and " where w1 = " in g and not _undefined(g, {"e_a", "e_b"})
 
 
 def test_printed_inversion_entries_are_the_internal_ones(arm):
