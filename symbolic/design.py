@@ -20,7 +20,6 @@ from enum import StrEnum
 from fractions import Fraction
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from .certificate import Certificate, LMICheck, certified_mu, certify, formulation_of, half_widths_for, verify
@@ -474,21 +473,10 @@ def _alpha_remedy(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> s
             f"alpha = {s.failed:g} failed): design with --alpha {s.alpha:g} (DesignSpec(alpha={s.alpha:g})).")
 
 
-def _widest_nonlinearity(poly: Polytope) -> str:
-    """The z_j whose enclosure is widest relative to its size, with its range and the box of the
-    coordinates it depends on (what to shrink)."""
-    zs = poly.bounds.z
-    if not zs:
-        return ""
-    sector = poly.sector
-    e, box = sector.inversion.variables, sector.box
-
-    def width(b) -> float:
-        return (b.upper - b.lower) / max(abs(b.lower), abs(b.upper), 1e-300)
-
-    j = max(range(len(zs)), key=lambda k: width(zs[k]))
-    b = zs[j]
-    deps = [k for k in range(len(box.names)) if ca.depends_on(sector.z[j].expr, e[k])]
+def _widest_nonlinearity(poly: Polytope, j: int, deps: list[int]) -> str:
+    """The z_j whose enclosure is widest relative to its size (:func:`lmict.symbolic.remedies.widest`), with
+    its range and the box of the coordinates it depends on (what to shrink)."""
+    sector, box, b = poly.sector, poly.sector.box, poly.bounds.z[j]
     where = ", ".join(f"{box.names[k]} in [{box.lower[k]:g}, {box.upper[k]:g}]" for k in deps)
     spell = " ".join(f"--box {box.names[k]}:HALF" for k in deps)
     return (f" The widest nonlinearity is {b.name} = {sector.z_texts[j]}, in [{b.lower:.4g}, {b.upper:.4g}]"
@@ -501,9 +489,12 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
     and what to do, with numbers lmict finds.
 
     When the decay rate is one such group, the largest certified alpha is found by bisection on the
-    certificate (:func:`largest_alpha`: a few designs, bounded in time).  When even the stability LMIs alone
-    are infeasible, only relaxations less conservative than the one in use are suggested, and the widest
-    nonlinearity is named with the coordinates to shrink.
+    certificate (:func:`largest_alpha`: a few designs, bounded in time); when only dropping several groups
+    does, the least joint relaxation of alpha, tau_max, x0 and the output bounds that certifies
+    (:func:`lmict.symbolic.remedies.joint_relaxation`).  When even the stability LMIs alone are infeasible,
+    only relaxations less conservative than the one in use are suggested, and the widest nonlinearity is
+    named with the coordinates to shrink and the ``--box`` that certifies
+    (:func:`lmict.symbolic.remedies.smaller_box`).
     """
     G = ConstraintGroup
     f = f or formulation_of(poly, spec)
@@ -519,8 +510,10 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
                       "bound, an x0 nearer 0, or a larger box.")
         return msg + (_alpha_remedy(poly, spec, mu, hw, f) if G.DECAY in fixes else "")
     if groups and solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f).status == SolveStatus.SOLVED:
+        from .remedies import joint_relaxation
+
         return base + ("No single group is to blame; only dropping all of " + ", ".join(map(str, groups))
-                       + " gives a solution. Relax several of them.")
+                       + " gives a solution." + (joint_relaxation(poly, spec, groups) or " Relax several of them."))
     fits = [k for k in LESS_CONSERVATIVE.get(f.kind, ()) if _fits(poly, k)]
     least = "; tuan is the least" if "tuan" in fits else ""
     other = ("" if not fits else " or try " + " or ".join(f"--relaxation {k}" for k in fits)
@@ -528,7 +521,15 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
     return base + (f"Even the stability LMIs (12) alone are infeasible under the {f.kind} relaxation"
                    + (" (the least conservative)" if f.kind == "tuan" else "")
                    + ": the polytope is too wide for a common quadratic Lyapunov function. Shrink the box"
-                   + other + "." + _widest_nonlinearity(poly))
+                   + other + "." + _box_remedy(poly, spec))
+
+
+def _box_remedy(poly: Polytope, spec: DesignSpec) -> str:
+    """The widest nonlinearity and a smaller box that certifies (:func:`lmict.symbolic.remedies.smaller_box`)."""
+    from .remedies import smaller_box, widest
+
+    w = widest(poly)
+    return "" if w is None else _widest_nonlinearity(poly, *w) + smaller_box(poly, spec, w[1])
 
 
 def _fits(poly: Polytope, kind: str) -> bool:

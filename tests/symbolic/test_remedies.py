@@ -142,3 +142,75 @@ def test_a_run_that_leaves_the_box_exits_5_with_a_start_inside(tmp_path, capsys)
     assert "warning" not in capsys.readouterr().err
     assert main(["simulate", "--help"]) == 0
     assert "Exits 5 when the run leaves the box" in " ".join(capsys.readouterr().out.split())
+
+
+def _options(text: str) -> list[str]:
+    """``--alpha 1.89 --tau-max 9.49 --x0 -0.09,0.2,0,0`` as argv (a value with a leading minus is a value)."""
+    return text.split()
+
+
+def test_no_single_group_to_blame_offers_a_joint_relaxation_that_certifies(capsys):
+    """Only dropping several groups makes the LMIs feasible: alpha, tau_max, x0 and the output bound relaxed
+    together by the factor found on the certificate; the offered options certify, the failing ones do not."""
+    asked = ["--alpha", "3", "--tau-max", "6", "--x0", "-0.15,0.3,0,0"]
+    assert main(["design", "cartpole", *asked]) == 2
+    line = _one_line(capsys.readouterr().err)
+    m = re.search(r"No single group is to blame; only dropping all of (.+?) gives a solution\. Relaxing (.+?) "
+                  r"together certifies: design with (.+?), the other options as they are \(DesignSpec\((.+?)\)\); "
+                  r"found by bisection on the certificate, (\d) designs, [0-9.]+ s; (.+?) failed\.$", line)
+    assert m, line
+    assert "decay rate" in m[2] and "input (13)" in m[2] and "ellipsoid in box" not in m[2]
+    offered, failed = _options(m[3]), _options(m[6])
+    assert 1 <= int(m[5]) <= 8
+    vals = dict(zip(offered[::2], offered[1::2], strict=True))
+    bad = dict(zip(failed[::2], failed[1::2], strict=True))
+    assert set(vals) == set(bad) == {"--alpha", "--tau-max", "--x0", "--output"}
+    # relaxed in the direction of each group: less decay, more torque, a start nearer 0, a looser output bound
+    assert float(bad["--alpha"]) > float(vals["--alpha"]) and float(vals["--alpha"]) < 3
+    assert float(bad["--tau-max"]) < float(vals["--tau-max"]) and float(vals["--tau-max"]) > 6
+    x0 = [float(v) for v in vals["--x0"].split(",")]
+    assert x0[0] < 0 < x0[1] and abs(x0[1]) < 0.3
+    assert m[4].startswith(f"alpha={vals['--alpha']}, tau_max=({vals['--tau-max']},), x0=(")
+    assert main(["-q", "design", "cartpole", *offered]) == 0
+    assert capsys.readouterr().out.startswith("Verdict for 'cartpole': CERTIFIED")
+    assert main(["-q", "design", "cartpole", *failed]) != 0
+    capsys.readouterr()
+
+
+def test_a_too_large_box_offers_a_smaller_box_that_certifies(capsys):
+    """Even (12) alone is infeasible: the half-width of the coordinate the widest nonlinearity depends on,
+    bisected on the certificate (at most 8 designs); the offered --box certifies, the failing one does not,
+    and neither is the box in use."""
+    rest = ["--tau-max", "1e6", "--x0", "none"]
+    assert main(["design", "cartpole", "--box", "e_theta:1.55", *rest]) == 2
+    line = _one_line(capsys.readouterr().err)
+    m = re.search(r"A smaller box certifies: design with --box e_theta:([0-9.]+), the other options as they are "
+                  r"\(DesignProblem\(box=\{'e_theta': "
+                  r"\1, \.\.\.\}\)\); found by bisection on the certificate, (\d) designs, [0-9.]+ s; "
+                  r"--box e_theta:([0-9.]+) failed\.$", line)
+    assert m, line
+    half, solves, failed = float(m[1]), int(m[2]), float(m[3])
+    assert 0 < half < failed < 1.55 and 1 <= solves <= 8
+    assert main(["-q", "design", "cartpole", "--box", f"e_theta:{m[1]}", *rest]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("Verdict for 'cartpole': CERTIFIED") and "e_theta [rad]" in out
+    assert re.search(rf"e_theta \[rad\] .* \[-{re.escape(m[1])}, {re.escape(m[1])}\]", out), out
+    assert main(["-q", "design", "cartpole", "--box", f"e_theta:{m[3]}", *rest]) == 2
+    capsys.readouterr()
+
+
+def test_the_remedy_searches_are_bounded():
+    """At most ``steps`` designs and none started after ``seconds``; the offered s is one that was tried."""
+    from lmict.symbolic.remedies import bisect
+
+    tried = []
+
+    def cand(s):
+        tried.append(s)
+        return s
+
+    r = bisect(cand, lambda s: s < 0.3, steps=8, seconds=60)
+    assert r.solves == len(tried) == 8 and r.s in tried and r.s < 0.3 <= r.failed_s and r.failed_s - r.s < 0.01
+    assert bisect(cand, lambda s: True, steps=8, seconds=0.0).solves == 0
+    none = bisect(lambda s: s, lambda s: False, steps=3)
+    assert none.s is None and none.found is None and none.failed_s == 0.125 and none.solves == 3
