@@ -154,7 +154,8 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     ok = bool(c.certified)
     out = [f"Verdict for {p.name!r}: {'CERTIFIED' if ok else 'NOT CERTIFIED'} ({s.mode} mode"
            + (", every check re-done in exact arithmetic after the solver returned)" if ok else
-              "; nothing below is guaranteed)")]
+              (": the paper's LMI problem and bounds, not a certificate" if s.mode == "paper" else "")
+              + "; nothing below is guaranteed)")]
     if not ok:
         failed = [what for what, bad in (
             ("the LMIs", not c.verified), ("the ellipsoid inside the box", not c.ellipsoid_in_box),
@@ -197,7 +198,9 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
             bx = f"[{lo:g}, {hi:g}]" if (math.isfinite(lo) or math.isfinite(hi)) else "unbounded"
             out.append(f"    {lb:{w}s}  {reg.slice[k]:>18.4g}  {reg.projection[k]:>26.4g}  {bx}")
         out.append("    (a start on one axis is certified up to its slice; the projection is how far the certified "
-                   "set reaches,\n     what the ellipse figures draw)")
+                   "set reaches,\n     what the ellipse figures draw)" if ok else
+                   "    (the sizes of the ellipsoid the solver found; as the design is NOT certified, no start in "
+                   "it is guaranteed)")
     f = design.formulation
     out.append(f"  LMIs: {design.n_lmis} of sizes {sorted(set(design.lmi_sizes))} over r = {design.polytope.r} vertices"
                + (f" ({f.kind} relaxation)" if f is not None else "")

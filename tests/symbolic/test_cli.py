@@ -42,10 +42,23 @@ def test_design_certified_and_paper(tmp_path, capsys):
     assert d["certificate"]["certified"] is True
     out = capsys.readouterr().out
     assert out.startswith("Verdict for 'cartpole': CERTIFIED (")
-    assert main(["design", "cartpole", "--mode", "paper", "--json", str(tmp_path / "p.json")]) == 0
+    # paper mode: the paper's problem and bounds, not a certificate: said on stdout and stderr, exit 3, file written
+    assert main(["design", "cartpole", "--mode", "paper", "--json", str(tmp_path / "p.json")]) == 3
+    cap = capsys.readouterr()
+    assert cap.out.startswith("Verdict for 'cartpole': NOT CERTIFIED (paper mode: the paper's LMI problem and "
+                              "bounds, not a certificate; nothing below is guaranteed)")
+    assert "certified up to its slice" not in cap.out and "no start in it is guaranteed" in cap.out
+    assert cap.err.strip() == ("lmict: paper mode: the paper's LMI problem and bounds, not a certificate: the design "
+                               "is NOT certified (exit 3, as for any uncertified design; --mode certified derives mu "
+                               "from tau_max and keeps the ellipsoid in the box)")
     p = json.loads((tmp_path / "p.json").read_text())
     assert p["certificate"]["ellipsoid_in_box"] is False and p["certificate"]["input_limit_guaranteed"] is False
-    assert p["mu"] == [21.6009]
+    assert p["mu"] == [21.6009] and p["certificate"]["certified"] is False
+    assert main(["design", "--help"]) == 0
+    assert "exits 3 when the design is not certified, in every mode" in " ".join(capsys.readouterr().out.split())
+    assert main(["--help"]) == 0
+    assert "3 design not certified (in every mode: --mode paper is the paper's problem, not a certificate)" in " ".join(
+        capsys.readouterr().out.split())
 
 
 def test_paper_block_names_are_accepted(tmp_path):

@@ -8,7 +8,7 @@ sign flipped (:math:`\\bar e = q_d - q` with :math:`q_d = 0`).  ``--x0`` and ``-
 plant's own coordinate order.
 
 Every lmict error ends the command with one line ``lmict: error: <Name>: <what, where, what to do>`` on
-stderr and exit code 2; an uncertified design in ``design`` exits 3; Monte-Carlo violations exit 4; a
+stderr and exit code 2; an uncertified design in ``design`` exits 3 (paper mode too); Monte-Carlo violations exit 4; a
 ``simulate`` run that leaves the box exits 5.
 """
 
@@ -52,8 +52,9 @@ CONVENTIONS = """conventions:
   CERTIFIED    printed only when every check of the certificate passed after the solver returned (exact
                rational arithmetic, rigorous enclosures); a sample (verify, report) only finds
                counterexamples
-exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified, 4 Monte-Carlo
-  violations, 5 a simulated run left the box (simulate), 130 interrupted"""
+exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified (in every mode:
+  --mode paper is the paper's problem, not a certificate), 4 Monte-Carlo violations, 5 a simulated run left
+  the box (simulate), 130 interrupted"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -131,7 +132,8 @@ def _model_commands(sub) -> None:
 
     p = _command(sub, "design", "certified PDC design by LMIs (12)-(13)",
                  "Solve the LMIs (12)-(13) for P and the gains F_i, then re-check every claim independently of the "
-                 "solver; exits 3 when the design is not certified.")
+                 "solver; exits 3 when the design is not certified, in every mode (--mode paper solves the paper's "
+                 "problem with its bounds: not a certificate, so exit 3 too), after writing --json.")
     _plant_arg(p)
     p.add_argument("-v", "--verbose", action="store_true", dest="details",
                    help="after the verdict, print the sector model, the polytope's vertices A_i, B_i, P, the gains "

@@ -128,19 +128,27 @@ def cmd_design(args: argparse.Namespace) -> int:
         write_file(target, canonical_json(design_to_dict(ctrl.design, args.plant, problem.factorization_ref)),
                    force=args.force, what="--json")
         print(f"wrote {target}")
-    if problem.spec.mode == "certified" and not ctrl.design.certificate.certified:
-        print("lmict: the design is NOT certified (see the verdict above)", file=sys.stderr)
-        return 3
-    if args.sample_period is not None and not ctrl.design.certificate.certified:
-        print("lmict: no sampled-data certificate: the continuous design is not certified", file=sys.stderr)
-        return 3
+    if not ctrl.design.certificate.certified:           # in every mode: exit 3 is "made, written, NOT certified"
+        if problem.spec.mode == "paper":
+            print(f"lmict: paper mode: the paper's LMI problem and bounds, not a certificate: the design is NOT "
+                  f"certified (exit {EXIT_NOT_CERTIFIED}, as for any uncertified design; --mode certified derives mu "
+                  "from tau_max and keeps the ellipsoid in the box)", file=sys.stderr)
+        else:
+            print("lmict: the design is NOT certified (see the verdict above)"
+                  + ("; so its sampled loop is not either" if args.sample_period is not None else ""), file=sys.stderr)
+        return EXIT_NOT_CERTIFIED
     s = ctrl.design.sampled
     if args.sample_period is not None and (s is None or not s.certified):
         print(f"lmict: the sampled loop at h = {args.sample_period:g} s is NOT certified ("
               + (f"h* = {s.h_star:.4g} s" if s is not None else why) + "; see the verdict above for what to change)",
               file=sys.stderr)
-        return 3
+        return EXIT_NOT_CERTIFIED
     return 0
+
+
+#: exit code of ``design`` when its verdict is NOT CERTIFIED, in every mode (paper mode included), or the sampled
+#: loop at --sample-period is not certified; the files asked for are written first (documented in lmict --help)
+EXIT_NOT_CERTIFIED = 3
 
 
 def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem):
