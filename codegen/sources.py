@@ -317,14 +317,6 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
-    if ctrl.plant.equilibrium:
-        at = ", ".join(f"{nm}={t}" for nm, t in zip(ctrl.plant.names, ctrl.plant.equilibrium_text, strict=True))
-        raise CodegenError(
-            f"the design of {ctrl.plant.name!r} is about the equilibrium {at}: its law is certified on the "
-            "deviations x - x*, and a C that takes the state as the robot reports it must subtract x* (pi not being "
-            "a double) inside its proved rounding; lmict does not generate that C yet, and generates no C that "
-            "would take deviations silently. Design and verify work; for C now, write the plant in coordinates "
-            "that are 0 at the equilibrium")
     refuse_equilibrium(ctrl.plant)
     real = PRECISIONS[precision]
     prefix = c_identifier(name if name is not None else ctrl.plant.name)
