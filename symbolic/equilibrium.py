@@ -4,7 +4,8 @@ A robot description puts q = 0 where its links hang (URDF); the posture to stabi
 acrobot's shoulder at :math:`q^* = \\pi`.  lmict's error system (10) is built about q = 0, so the plant is
 rewritten in the deviations :math:`\\tilde q = q - q^*` (:func:`about`):
 
-.. math::  \\tilde M(\\tilde q) = M(q^* + \\tilde q), \\qquad \\tilde N(\\tilde q, \\dot q) = N(q^* + \\tilde q, \\dot q),
+.. math::  \\tilde M(\\tilde q) = M(q^* + \\tilde q), \\qquad
+           \\tilde N(\\tilde q, \\dot q) = N(q^* + \\tilde q, \\dot q),
 
 exactly: the substitution is done in sympy with :math:`q^*` exact (``pi``, ``-pi/2``, ``3*pi/4`` or a
 decimal, read by a small grammar, never evaluated as code), the angle sums expanded, so that
@@ -163,9 +164,9 @@ def _nearest_pi_hint(equilibrium: Mapping[str, str | float]) -> str:
         k = round(f / (math.pi / 2))
         if k and abs(f - k * math.pi / 2) < 1e-3 and f != k * math.pi / 2:
             frac = Fraction(k, 2)
-            txt = ("" if frac.numerator in (1, -1) else f"{frac.numerator}*").replace("-1*", "-") + "pi"
-            txt = ("-" if frac.numerator == -1 else "") + txt + (f"/{frac.denominator}" if frac.denominator != 1 else "")
-            out.append(f"{name}={txt}")
+            sign, num = ("-" if frac < 0 else ""), abs(frac.numerator)
+            den = f"/{frac.denominator}" if frac.denominator != 1 else ""
+            out.append(f"{name}={sign}{'' if num == 1 else f'{num}*'}pi{den}")
     return f" Did you mean {', '.join(out)} (exact)?" if out else ""
 
 

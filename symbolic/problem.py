@@ -96,8 +96,8 @@ def _about(plant: Plant, equilibrium: Mapping[str, str | float]) -> Plant:
             raise SplitError(f"equilibrium: unknown joint {k!r}; the coordinates are {list(plant.names)}")
         want[plant.names.index(k)] = parse_value(v, f"equilibrium {k}")[1]
     if tuple(want) != tuple(plant.equilibrium):
-        raise SplitError(f"{plant.name!r} is written about {dict(zip(plant.names, plant.equilibrium_text, strict=True))}"
-                         f", not about {dict(equilibrium)}: give one equilibrium")
+        now = dict(zip(plant.names, plant.equilibrium_text, strict=True))
+        raise SplitError(f"{plant.name!r} is written about {now}, not about {dict(equilibrium)}: give one equilibrium")
     return plant
 
 

@@ -32,9 +32,9 @@ log = logging.getLogger(__name__)
 
 def problem_of(args: argparse.Namespace) -> DesignProblem:
     """The design problem named on the command line, with its options applied."""
-    return apply_problem_options(resolve(args.plant, getattr(args, "mode", "certified") or "certified",
-                                         actuated=getattr(args, "actuated", None), gravity=getattr(args, "gravity", None)),
-                                 args)
+    problem = resolve(args.plant, getattr(args, "mode", "certified") or "certified",
+                      actuated=getattr(args, "actuated", None), gravity=getattr(args, "gravity", None))
+    return apply_problem_options(problem, args)
 
 
 def controller_of(args: argparse.Namespace) -> tuple[Controller, DesignProblem]:
