@@ -26,12 +26,15 @@ GOALS = {"c_vs_reference_max": 1.0, "p999_over_median_max": 3.0, "ctypes_single_
 
 
 def box_states(ctrl, k: int, seed: int = 0) -> np.ndarray:
-    """k plant states x = -Pi^T ebar with ebar uniform in the box ([-1, 1] where unbounded)."""
+    """k inputs of the law, x = -Pi^T ebar with ebar uniform in the box ([-1, 1] where unbounded); about an
+    equilibrium the state as the robot reports it, x* - Pi^T ebar (what the generated C takes)."""
     box = ctrl.sector.box
     lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
     hi = np.where(np.isfinite(box.hi), box.hi, 1.0)
     E = np.random.default_rng(seed).uniform(lo, hi, size=(k, ctrl.nx))
-    return ctrl.inversion.x_of_e(E)
+    X = ctrl.inversion.x_of_e(E)
+    eq = ctrl.plant.equilibrium
+    return X + np.array([*eq, *([0.0] * (ctrl.nx - len(eq)))]) if eq else X
 
 
 def _repeats_ns(fn, number: int, repeat: int = 5) -> list[float]:

@@ -30,6 +30,7 @@ import jinja2
 import numpy as np
 
 from ..symbolic.designfile import design_hash
+from ..symbolic.equilibrium import shifted_threshold
 from ..symbolic.errors import CodegenError
 from ..symbolic.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
@@ -223,6 +224,9 @@ class CSpec:
     timing: dict | None = None
     #: the sampled-data certificate of the design (h_star [s], sample_period, gamma, certified), if any
     sampled: dict | None = None
+    #: x* per state as the user wrote it ("pi", "0", ...) when the design is about an equilibrium (else ()):
+    #: the C takes the state as the robot reports it, ebar = Pi (x* - x)
+    x_star: tuple[str, ...] = ()
     extra: dict = field(default_factory=dict)
 
     @property
@@ -262,7 +266,8 @@ def status_type_for(ellipsoid_bit: int) -> tuple[str, int]:
                        f"at most a long long (bit {STATUS_TYPES[-1][0]}, 31 states)")
 
 
-def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: str) -> tuple[StatusBit, ...]:
+def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: str,
+                 plant=None) -> tuple[StatusBit, ...]:
     """The status bits as branch-free C on x (ebar = -Pi x), exact comparisons of x with the box:
 
     * ebar_k < lower_k  <=>  x_p > -lower_k  <=>  the sign of (-lower_k - x_p);
@@ -270,6 +275,10 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
 
     In single precision the bound is rounded outward to a float (the largest float <= -lower, the
     smallest >= -upper): for a float x the comparison then equals the one with the double bound.
+    About an equilibrium x is the state as the robot reports it and ebar = Pi (x* - x): the bounds are
+    q*_p - lower_k and q*_p - upper_k, real numbers (q* = pi is no double), replaced by the largest double
+    <= the first and the smallest double >= the second (proved), for which the comparisons of a double x
+    are the exact ones (:func:`lmict.symbolic.equilibrium.shifted_threshold`).
     """
     width = 64 if precision == "double" else 32
     shift = width - 1
@@ -277,32 +286,21 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
     out = []
     for k, p in enumerate(perm):
         lo, hi = float(lower[k]), float(upper[k])
+        moved = plant is not None and p < plant.n and bool(plant.equilibrium) and plant.equilibrium[p] != 0
         if math.isfinite(lo):
-            a = -lo
+            a = shifted_threshold(plant, p, -lo, up=False) if moved else -lo
             a = _round_dir(a, up=False) if precision == "single" else a
             a = 0.0 if a == 0 else a
             out.append(StatusBit(2 * k, f"ebar[{k}] < {lo!r}",
                                  f"{bits_of}({c_real(a, precision)} - x[{p}]) >> {shift}"))
         if math.isfinite(hi):
-            b = -hi
+            b = shifted_threshold(plant, p, -hi, up=True) if moved else -hi
             b = _round_dir(b, up=True) if precision == "single" else b
             b = 0.0 if b == 0 else b
             d = f"x[{p}] - {c_real(b, precision)}" if b != 0 else f"x[{p}] + {c_real(0.0, precision)}"
             out.append(StatusBit(2 * k + 1, f"ebar[{k}] > {hi!r}", f"{bits_of}({d}) >> {shift}"))
     out.append(StatusBit(ebit, "ebar' P ebar > 1", f"{bits_of}({c_real(1.0, precision)} - {V}) >> {shift}"))
     return tuple(out)
-
-
-def refuse_equilibrium(plant) -> None:
-    """A design about an equilibrium other than q = 0 gets no C yet (:class:`CodegenError`, by name)."""
-    if plant.equilibrium:
-        at = ", ".join(f"{nm}={t}" for nm, t in zip(plant.names, plant.equilibrium_text, strict=True))
-        raise CodegenError(
-            f"the design of {plant.name!r} is about the equilibrium {at}: its law is certified on the "
-            "deviations x - x*, and a C that takes the state as the robot reports it must subtract x* (pi not being "
-            "a double) inside its proved rounding; lmict does not generate that C yet, and generates no C that "
-            "would take deviations silently. Design and verify work; for C now, write the plant in coordinates "
-            "that are 0 at the equilibrium")
 
 
 def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
@@ -317,7 +315,6 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
-    refuse_equilibrium(ctrl.plant)
     real = PRECISIONS[precision]
     prefix = c_identifier(name if name is not None else ctrl.plant.name)
     inv = ctrl.inversion
@@ -358,7 +355,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(ctrl.nu)),
         tau_limit_guaranteed=tau_ok, mode=d.spec.mode, certified=bool(cert.certified),
         notes=tuple(str(n) for n in cert.notes), ellipsoid_bit=ebit, status_type=stype, status_size=ssize,
-        status_bits=_status_bits(prefix, precision, inv.perm, box.lower, box.upper, ebit, body.outputs["V"][0]),
+        status_bits=_status_bits(prefix, precision, inv.perm, box.lower, box.upper, ebit, body.outputs["V"][0],
+                                 plant),
         sha256=sha256 or design_sha256(ctrl), generator=GENERATOR_VERSION, casadi_version=ca.__version__,
         body=body, watched=watched, op_counts=prog.count(),
         trig={"range": tk.accurate_range, "sin_degree": tk.sin_degree, "cos_degree": tk.cos_degree,
@@ -367,6 +365,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         precision_bound=precision_bound, timing=timing,
         sampled=None if d.sampled is None else {k: d.sampled.to_dict()[k] for k in ("h_star", "sample_period",
                                                                                      "gamma", "certified")},
+        x_star=(*plant.equilibrium_text, *("0",) * plant.n) if plant.equilibrium else (),
     )
 
 

@@ -177,3 +177,83 @@ def holding_torque(plant: Plant) -> tuple[float, ...]:
 
 
 __all__ = ["about", "holding_torque", "parse_value"]
+
+
+# ------------------------------------------------------------------ the equilibrium as the machine computes it
+def exact_parts(plant: Plant) -> list[tuple[Fraction, Fraction]]:
+    """q*_j = a_j + b_j pi exactly, per coordinate (from the texts the plant keeps, read by :func:`parse_value`)."""
+    out = []
+    for j, text in enumerate(plant.equilibrium_text or ("0",) * plant.n):
+        v = parse_value(text, f"equilibrium {plant.names[j]}")[0] if text != "0" else sp.Integer(0)
+        b = v.coeff(sp.pi) if v.has(sp.pi) else sp.Integer(0)
+        a = sp.nsimplify(v - b * sp.pi)
+        if not (a.is_Rational and b.is_Rational):
+            raise EquilibriumError(f"equilibrium {plant.names[j]} = {text}: not of the form a + b pi")
+        out.append((Fraction(int(a.p), int(a.q)), Fraction(int(b.p), int(b.q))))
+    return out
+
+
+def _ball(a: Fraction, b: Fraction):
+    import flint
+
+    return flint.arb(a.numerator) / a.denominator + flint.arb(b.numerator) / b.denominator * flint.arb.pi()
+
+
+def _directed(a: Fraction, b: Fraction, up: bool) -> float:
+    """The smallest double >= a + b pi (``up``) or the largest double <= it, proved (256-bit balls)."""
+    import flint
+
+    if b == 0:
+        d = float(a)
+        if up and Fraction(d) < a:
+            d = math.nextafter(d, math.inf)
+        if not up and Fraction(d) > a:
+            d = math.nextafter(d, -math.inf)
+        return d
+    old = flint.ctx.prec
+    flint.ctx.prec = 256
+    try:
+        t = _ball(a, b)
+        d = float(t.mid())
+        for _ in range(4):       # t is irrational: d != t, and one step settles the side
+            if up and not flint.arb(d) > t:
+                d = math.nextafter(d, math.inf)
+            elif not up and not flint.arb(d) < t:
+                d = math.nextafter(d, -math.inf)
+            else:
+                break
+        ok = (flint.arb(d) > t and flint.arb(math.nextafter(d, -math.inf)) < t) if up else \
+             (flint.arb(d) < t and flint.arb(math.nextafter(d, math.inf)) > t)
+    finally:
+        flint.ctx.prec = old
+    if not ok:
+        raise EquilibriumError(f"could not round {a} + {b} pi to a double rigorously")
+    return d
+
+
+def shifted_threshold(plant: Plant, j: int, c: float, up: bool) -> float:
+    """The double threshold for comparing the reported coordinate x_j with the real q*_j + c exactly: the
+    largest double <= q*_j + c (``up=False``: x > it  <=>  x > q*_j + c for every double x) or the smallest
+    double >= it (``up=True``: x < it  <=>  x < q*_j + c)."""
+    a, b = exact_parts(plant)[j % plant.n] if j < plant.n else (Fraction(0), Fraction(0))
+    return _directed(a + Fraction(c), b, up)
+
+
+def offset_constants(plant: Plant) -> dict[float, float]:
+    """{fl(q*_j): bound on |q*_j - fl(q*_j)|} for the coordinates whose q* is not a double (multiples of pi):
+    the constants of the law's input stage x - q* whose real value the rounding analysis must use."""
+    import flint
+
+    out: dict[float, float] = {}
+    for (a, b), v in zip(exact_parts(plant), plant.equilibrium or (0.0,) * plant.n, strict=True):
+        if b == 0:
+            continue
+        old = flint.ctx.prec
+        flint.ctx.prec = 256
+        try:
+            err = abs(_ball(a, b) - flint.arb(v))
+            bound = math.nextafter(float(err.upper()), math.inf)
+        finally:
+            flint.ctx.prec = old
+        out[v] = max(out.get(v, 0.0), bound)
+    return out

@@ -50,7 +50,16 @@ def law_program(ctrl, *, check_contract: bool = True) -> Program:
     concern of the generated code, which refuses a law that could hide an overflow; the rounding analysis
     over the box does not need it)."""
     ex = ctrl.expressions
-    f = ca.Function("law", [ex["x"]], [ex["tau"], ex["V"], ex["w"]], ["x"], ["tau", "V", "w"], {"cse": True})
+    x, outs = ex["x"], [ex["tau"], ex["V"], ex["w"]]
+    plant = ctrl.plant
+    if plant.equilibrium:
+        # about an equilibrium the law takes the state as the robot reports it: x - x* first (x* in double;
+        # the rounding analysis encloses its real value, lmict.symbolic.equilibrium.offset_constants)
+        xr = ca.SX.sym("x", x.numel())
+        shift = ca.DM([*plant.equilibrium, *([0.0] * (x.numel() - plant.n))])
+        outs = ca.substitute(outs, [x], [xr - shift])
+        x = xr
+    f = ca.Function("law", [x], outs, ["x"], ["tau", "V", "w"], {"cse": True})
     prog = build_program(f, ("tau", "V", "w"))
     if check_contract:
         prog.check_nonfinite_contract()
@@ -268,7 +277,7 @@ def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, floa
     f = ca.Function("terms", [ex["x"]], [ca.vertcat(*outs), ex["V"], ex["w"]], ["x"], ["tau", "V", "w"],
                     {"cse": True})
     prog = build_program(f, ("tau", "V", "w"))
-    lo, hi = _state_bounds(ctrl, None, None)
+    lo, hi = _state_bounds(ctrl, None, None, robot=False)    # the terms take the deviations x - x*
     L, H = _grid(prog, lo, hi, max_boxes)
     with np.errstate(all="ignore"):
         Vals, E = _analyse(prog, "double", L, H, prog)

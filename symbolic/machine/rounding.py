@@ -138,6 +138,7 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
     n = len(lo)
     diff = differences or {}
     cuts = thresholds(prog, lo, hi, diff)
+    shifted = offset_thresholds(prog, lo, hi, diff)
     pieces = []
     for j in range(n):
         # every threshold t becomes a piece of its own, [t, t], between the doubles below and above it:
@@ -147,10 +148,13 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
         # there, :func:`_sided`) and decided on the other pieces
         # (a difference is a real number, not always a double: its pieces share their end points)
         segs, a = [], lo[j]
-        for t in sorted(cuts[j]):
-            if j in diff:
-                w = abs(t) * THICK
-                segs += [(a, t - w), (t - w, t + w)]
+        for t in sorted(cuts[j] | set(shifted[j])):
+            if j in diff or t in shifted[j]:
+                w = abs(t) * THICK if j in diff else shifted[j][t]
+                if t - w <= a:             # overlapping pieces (two switches close together): one thick piece
+                    segs[-1:] = [(segs[-1][0] if segs else a, t + w)] if segs else [(a, t + w)]
+                else:
+                    segs += [(a, t - w), (t - w, t + w)]
                 a = t + w
             else:
                 segs += [(a, float(np.nextafter(t, -np.inf))), (t, t)]
@@ -219,6 +223,46 @@ def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, in
     return cuts
 
 
+def offset_thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, int]
+                      ) -> list[dict[float, float]]:
+    """Per input column, {x: half-width}: where a comparison of ``x - c`` (an input less a constant: the law's
+    input stage about an equilibrium, x - q*; through -, |.|) with a constant t switches, x = c + t, and the
+    half-width of the piece around it that holds every x whose rounded difference, or whose exact difference
+    with the real q* (within an ulp of c), may fall on either side (the switch is split into its sides there,
+    :func:`_sided`, and decided on the other pieces)."""
+    V = prog.values
+    directed = dict(prog.directed)
+    out: list[dict[float, float]] = [{} for _ in range(len(lo))]
+
+    def root(i):  # (input, c) behind a chain (input - c, -, |.|)
+        v = V[i]
+        if v.op in ("neg", "abs", "copy"):
+            return root(v.args[0])
+        if v.op == "sub":
+            a, b = (V[t] for t in v.args)
+            if a.op == "input" and b.op == "const" and int(a.const) not in diff:
+                return int(a.const), float(b.const)
+        return None
+
+    for v in V:
+        if v.op != "lt":
+            continue
+        for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
+            if V[c].op != "const":
+                continue
+            r = root(other)
+            if r is None:
+                continue
+            j, off = r
+            tval = directed.get(c, V[c].const)
+            for t in {tval, -tval}:
+                x = off + t
+                w = abs(t) * THICK + 8 * math.ulp(off) + 8 * math.ulp(x)
+                if lo[j] < x - w and x + w < hi[j]:
+                    out[j][float(x)] = max(out[j].get(float(x), 0.0), w)
+    return out
+
+
 def _difference_column(prog: Program, i: int, diff: dict[int, int]) -> int | None:
     """The column j when value i is ``y[k] - y[j]`` for a declared difference (j -> k), else None."""
     v = prog.values[i]
@@ -232,14 +276,16 @@ def _difference_column(prog: Program, i: int, diff: dict[int, int]) -> int | Non
 
 def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact: Program,
              differences: dict[int, int] | None = None, exclusive: frozenset = frozenset(),
-             force: dict[int, bool] | None = None):
+             force: dict[int, bool] | None = None, inexact: dict[float, float] | None = None):
     """Per value: the exact enclosure (from ``exact``, the double program) and the error bound of ``prog``
     evaluated in ``precision``; returns (V, E) lists of arrays over the K sub-boxes.  With ``differences``
     (j -> k), column j of the grid holds d = y[k] - y[j]: the input y[j] is y[k] - d exactly (no rounding:
     it is a number the law is given) and the law's y[k] - y[j] is d rounded once; for j in ``exclusive``
     the inputs y[j], y[k] reach the law only through that difference (column k unused).  ``force`` fixes
     comparisons (index -> outcome) in the computed law and in its exact reference alike: one side of a
-    switch the sub-box cannot decide."""
+    switch the sub-box cannot decide.  ``inexact`` maps a constant of ``exact`` to a bound d on |real - constant|
+    (q* = pi of an equilibrium, which no double is): its exact value is then enclosed in [c - d, c + d], and the
+    computed law's error there starts at d."""
     u, eta = UNIT[precision], ETA[precision]
     K = L.shape[0]
     ctx = EvalContext(K, strict=False)
@@ -262,8 +308,13 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
             continue
         if op == "const":
             c = directed.get(i, ve.const)
-            V.append((np.full(K, c), np.full(K, c)))
+            d = (inexact or {}).get(ve.const, 0.0) if i not in directed else 0.0
+            if d:
+                V.append((np.full(K, np.nextafter(c - d, -np.inf)), np.full(K, np.nextafter(c + d, np.inf))))
+            else:
+                V.append((np.full(K, c), np.full(K, c)))
             err = 0.0 if i in directed else abs(float(Fraction(v.const) - Fraction(ve.const)))
+            err = float(_up(err + d)) if d else err
             E.append(np.full(K, float(_up(err)) if err else 0.0))
             continue
         if op == "input":
@@ -384,7 +435,7 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     outs = [*sp.outputs["tau"], sp.outputs["V"][0]]
     with np.errstate(all="ignore"):
         Ef, sides_f = _sided(sp, "single", L, H, dp, diff, exclusive, outs)
-        Ed, sides_d = _sided(dp, "double", L, H, dp, diff, exclusive, outs)
+        Ed, sides_d = _sided(dp, "double", L, H, dp, diff, exclusive, outs, _inexact(ctrl))
     tau = [float(_up(np.max(Ef[i] + Ed[i]))) for i in sp.outputs["tau"]]
     Vb = float(_up(np.max(Ef[sp.outputs["V"][0]] + Ed[sp.outputs["V"][0]])))
     ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)
@@ -399,11 +450,11 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
 MAX_SIDED = 6
 
 
-def _sided(prog, precision, L, H, exact, diff, exclusive, outs) -> tuple[dict[int, np.ndarray], int]:
+def _sided(prog, precision, L, H, exact, diff, exclusive, outs, inexact=None) -> tuple[dict[int, np.ndarray], int]:
     """Error bounds of the outputs ``outs``; on sub-boxes where a comparison of computed values is undecided
     (a safe form's switch on a rounded difference), the largest over the sides it can take, each side
     forced in the law and in its exact reference alike.  Returns ({output: bound}, sub-boxes split)."""
-    V, E = _analyse(prog, precision, L, H, exact, diff, exclusive)
+    V, E = _analyse(prog, precision, L, H, exact, diff, exclusive, inexact=inexact)
     lts = [i for i, v in enumerate(prog.values) if v.op == "lt"]
     und = {i: ~V[i][0] & ~V[i][1] for i in lts}
     und = {i: m for i, m in und.items() if m.any()}
@@ -418,7 +469,7 @@ def _sided(prog, precision, L, H, exact, diff, exclusive, outs) -> tuple[dict[in
         possible = np.ones(K, bool)
         for m, side in force.items():
             possible &= ~V[m][1] if side else ~V[m][0]
-        _, Ec = _analyse(prog, precision, L, H, exact, diff, exclusive, force)
+        _, Ec = _analyse(prog, precision, L, H, exact, diff, exclusive, force, inexact)
         for o in outs:
             best[o] = np.maximum(best[o], np.where(possible, Ec[o], 0.0))
     split = np.any(np.array(list(und.values())), axis=0)
@@ -436,8 +487,10 @@ def measured_difference(prog: Program, X: np.ndarray) -> dict:
             "measured_V": float(np.max(np.abs(tf["V"].astype(float) - td["V"]))), "measured_n": int(len(X))}
 
 
-def _state_bounds(ctrl, lo, hi) -> tuple[np.ndarray, np.ndarray]:
-    """The plant-state bounds of the stabilizing law's box (x = -Pi' ebar), or copies of lo, hi."""
+def _state_bounds(ctrl, lo, hi, robot: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of the law's input over the stabilizing law's box (x = -Pi' ebar), or copies of lo, hi.  About
+    an equilibrium the input is the state as the robot reports it, x* + x: its bounds rounded outward from the
+    exact q* (:func:`lmict.symbolic.equilibrium.shifted_threshold`)."""
     if lo is None:
         box = ctrl.sector.box
         perm = list(ctrl.inversion.perm)
@@ -445,7 +498,24 @@ def _state_bounds(ctrl, lo, hi) -> tuple[np.ndarray, np.ndarray]:
         hi = np.empty(ctrl.nx)
         lo[perm] = -np.asarray(box.hi, float)
         hi[perm] = -np.asarray(box.lo, float)
+        plant = ctrl.plant
+        if plant.equilibrium and robot:
+            from ..equilibrium import shifted_threshold
+
+            for j in range(plant.n):
+                if plant.equilibrium[j] != 0:
+                    lo[j] = shifted_threshold(plant, j, float(lo[j]), up=False)
+                    hi[j] = shifted_threshold(plant, j, float(hi[j]), up=True)
     return np.array(lo, float), np.array(hi, float)
+
+
+def _inexact(ctrl) -> dict[float, float] | None:
+    """The constants of the law's input stage x - q* that stand for a real q* no double is (None: none)."""
+    if ctrl is None or not ctrl.plant.equilibrium:
+        return None
+    from ..equilibrium import offset_constants
+
+    return offset_constants(ctrl.plant) or None
 
 
 def _only_through_difference(prog: Program, j: int, k: int, diff: dict[int, int]) -> bool:
@@ -495,7 +565,7 @@ def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     L, H = _grid(prog, lo, hi, max_boxes, diff)
     outs = [*prog.outputs["tau"], prog.outputs["V"][0]]
     with np.errstate(all="ignore"):
-        Ed, _ = _sided(prog, precision, L, H, prog, diff, exclusive, outs)
+        Ed, _ = _sided(prog, precision, L, H, prog, diff, exclusive, outs, _inexact(ctrl))
     tau = [round_up_claim(float(_up(np.max(Ed[i])))) for i in prog.outputs["tau"]]
     Vb = round_up_claim(float(_up(np.max(Ed[prog.outputs["V"][0]]))))
     ok = all(math.isfinite(t) for t in tau) and math.isfinite(Vb)

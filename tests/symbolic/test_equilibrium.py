@@ -19,7 +19,7 @@ from lmict import DesignProblem, DesignSpec, Split
 from lmict.symbolic import plants
 from lmict.symbolic.designfile import design_to_dict, load_design
 from lmict.symbolic.equilibrium import about, holding_torque, parse_value
-from lmict.symbolic.errors import CodegenError, EquilibriumError, PlantDefinitionError, SplitError
+from lmict.symbolic.errors import EquilibriumError, PlantDefinitionError, SplitError
 from lmict.symbolic.pipeline import controller_for, load_user_object, solve
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -111,13 +111,29 @@ def test_holding_torque_is_n_at_the_equilibrium():
     assert holding_torque(shifted)[0] == pytest.approx(want, rel=1e-15)
 
 
-def test_generate_refuses_an_equilibrium_design_by_name():
-    from lmict.codegen.sources import make_spec
+def test_the_c_spec_of_an_equilibrium_design_takes_the_robot_state():
+    from lmict.codegen.sources import make_spec, render
 
     pr = DesignProblem(_hanging(), Split(("elbow",)), BOX, DesignSpec(alpha=0.5, tau_max=(50.0,)),
                        equilibrium={"shoulder": "pi"})
-    with pytest.raises(CodegenError, match="equilibrium"):
-        make_spec(controller_for(pr))
+    spec = make_spec(controller_for(pr))
+    assert spec.x_star == ("pi", "0", "0", "0")
+    header = render(spec)[f"{spec.name}.h"]
+    assert "AS THE ROBOT" in header and "equilibrium x*[0] = pi" in header
+    # the shoulder's box faces in robot coordinates, pi + 0.2 and pi - 0.2 (no doubles), rounded to the side that
+    # keeps each comparison exact: x > pi + 0.2 <=> x > largest double below it; x < pi - 0.2 <=> x < the next
+    import mpmath as mp
+
+    from lmict.codegen.sources import c_real
+    from lmict.symbolic.equilibrium import shifted_threshold
+
+    mp.mp.dps = 60
+    plant = controller_for(pr).plant
+    a, b = shifted_threshold(plant, 0, 0.2, up=False), shifted_threshold(plant, 0, -0.2, up=True)
+    hi, lo = mp.pi + mp.mpf(0.2), mp.pi - mp.mpf(0.2)
+    assert mp.mpf(a) < hi < mp.mpf(math.nextafter(a, 4)) and mp.mpf(math.nextafter(b, 0)) < lo < mp.mpf(b)
+    texts = " ".join(bit.c for bit in spec.status_bits)
+    assert c_real(a, "double") in texts and c_real(b, "double") in texts
 
 
 def test_cli_equilibrium_option():

@@ -2,7 +2,8 @@
 
 The acrobot URDF with Drake's numbers and joint damping 0.1, hanging at q = 0, designed about the shoulder at
 pi on the issue's box: CERTIFIED; the saved design reloads for the URDF and holds on the true plant in a
-Monte Carlo; refusals name what to give.
+Monte Carlo, and generate writes the C that takes the robot's state (tests/codegen/test_equilibrium_c.py checks
+that C); refusals name what to give.
 """
 
 from __future__ import annotations
@@ -34,12 +35,14 @@ def test_the_issues_urdf_design_certifies_and_reloads(tmp_path):
     d = json.loads(out.read_text())
     assert d["plant"]["equilibrium"] == {"shoulder": "pi"} and d["certificate"]["certified"] is True
     assert d["plant"]["params"]["b_shoulder"] == 0.1 and d["plant"]["params"]["b_elbow"] == 0.1
-    v = _lmict("verify", str(URDF), "--actuated", "elbow", "--design", str(out), "-n", "12")
+    v = _lmict("verify", str(URDF), "--actuated", "elbow", "--design", str(out), "-n", "12", "--c")
     assert v.returncode == 0, v.stderr
-    assert "violations: 0" in v.stdout
+    assert "compiled C controller" in v.stdout and "violations: 0" in v.stdout
     g = _lmict("generate", str(URDF), *ISSUE, "--design", str(out), "--out", str(tmp_path / "c"))
-    assert g.returncode != 0 and "equilibrium" in g.stderr and "Traceback" not in g.stderr
-    assert not (tmp_path / "c").exists()
+    assert g.returncode == 0, g.stderr
+    header = (tmp_path / "c" / "Acrobot.h").read_text()
+    assert "AS THE ROBOT" in header and "equilibrium x*[0] = pi" in header
+    assert (tmp_path / "c" / "design.json").read_text() == out.read_text()
 
 
 @pytest.mark.parametrize("args, says", [

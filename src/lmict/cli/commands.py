@@ -311,6 +311,10 @@ def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: Desig
     write_tree(render_saved(load_saved(text, ctrl.plant, factorization=fact)), tmp / "src")
     lib = load(build_shared(tmp / "src", tmp / "build"))
     print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256})")
+    eq = ctrl.plant.equilibrium
+    if eq:   # the simulation runs on the deviations; the C takes the state as the robot reports it
+        star = np.array([*eq, *([0.0] * (ctrl.nx - len(eq)))])
+        return lambda X: lib.control_batch(np.ascontiguousarray(np.asarray(X, float) + star))[0]
     return lambda X: lib.control_batch(np.ascontiguousarray(X))[0]
 
 
@@ -356,10 +360,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
 def cmd_generate(args: argparse.Namespace) -> int:
     """Design (or load) a controller, save its JSON and write the C files (certified designs only, unless
     --allow-uncertified)."""
-    from ..codegen.sources import refuse_equilibrium
     from ..codegen.tree import generate_tree
 
-    refuse_equilibrium(problem_of(args).plant)     # before --out is made
     out = OutputDir(args.out, force=args.force, what="--out")
     ctrl, problem = controller_of(args)
     if not ctrl.design.certificate.certified:
