@@ -81,3 +81,35 @@ def test_tracking_example_runs(tmp_path, capsys):
     ns = runpy.run_path(str(script))
     assert ns["ctrl"].design.certificate.certified and int(ns["out"]["status"][0]) == 0
     assert abs(float(ns["out"]["tau"][0, 0])) < 20.0
+
+
+def test_the_urdf_example_runs_as_written(tmp_path):
+    """The README's URDF commands, run as written (outputs under a temporary directory): design CERTIFIED
+    about the shoulder at pi, generate writes the C that takes the robot's state, verify closes the loop with
+    that compiled C without a violation."""
+    import json
+    import shlex
+    import subprocess
+    import sys
+
+    root = README.parent
+    lines = [ln for ln in _block("## A robot description, worked example", "sh").splitlines() if ln.strip()]
+    assert [ln.split()[:2] for ln in lines] == [["lmict", "design"], ["lmict", "generate"], ["lmict", "verify"]]
+    outs = []
+    for ln in lines:
+        args = [a if not a.startswith("acrobot") else str(tmp_path / a) for a in shlex.split(ln)[1:]]
+        if args[0] == "verify":
+            args[args.index("-n") + 1] = "20"
+        r = subprocess.run([sys.executable, "-m", "lmict", *args], capture_output=True, text=True, timeout=300,
+                           cwd=root)
+        assert r.returncode == 0, (ln, r.stderr)
+        outs.append(r.stdout)
+    assert outs[0].startswith("Verdict for 'Acrobot': CERTIFIED") and "holding torque tau* = 0" in outs[0]
+    d = json.loads((tmp_path / "acrobot.json").read_text())
+    assert d["plant"]["equilibrium"] == {"shoulder": "pi"} and d["certificate"]["certified"] is True
+    assert d["plant"]["params"]["b_shoulder"] == d["plant"]["params"]["b_elbow"] == 0.1
+    header = (tmp_path / "acrobot_c" / "Acrobot.h").read_text()
+    assert "AS THE ROBOT" in header and "equilibrium x*[0] = pi" in header
+    quoted = re.search(r"\|τ − τ_exact\| ≤ ([0-9.e+-]+) N·m\. The box bits", README.read_text())
+    assert quoted and d["certificate"]["rounding"]["tau"][0] <= float(quoted.group(1))
+    assert "compiled C controller" in outs[2] and "violations: 0" in outs[2]
