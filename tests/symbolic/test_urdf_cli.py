@@ -30,3 +30,13 @@ def _lmict(*args: str) -> subprocess.CompletedProcess:
 def test_urdf_refusals_say_what_to_give(args, says):
     r = _lmict("model", str(URDF), *args)
     assert r.returncode != 0 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_a_start_given_as_the_robot_reports_it():
+    """About an equilibrium, --x0-plant is the robot's state (shoulder near pi), printed as such."""
+    r = _lmict("simulate", str(URDF), "--actuated", "elbow", "--equilibrium", "shoulder=pi", "--box", "e_shoulder:0.2",
+               "--box", "e_elbow:0.3", "--box", "de_shoulder:5", "--box", "de_elbow:10", "--alpha", "0.5",
+               "--tau-max", "50", "--x0-plant", "3.14,0.0005,0,0", "--t-final", "1")
+    assert r.returncode == 0, r.stderr
+    start = next(ln for ln in r.stdout.splitlines() if ln.startswith("start"))
+    assert "e_shoulder = 0.00159265 rad" in start and "robot state x(0) = [shoulder = 3.14 rad" in start

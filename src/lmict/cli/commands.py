@@ -176,6 +176,9 @@ def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem
         suggested = None
     elif args.x0_plant is not None:
         x0 = np.array(parse_vector(args.x0_plant, ctrl.plant.state_names, "--x0-plant"))
+        eq = ctrl.plant.equilibrium
+        if eq:    # the robot's state (as the C takes it), the model's deviations from x*
+            x0 = x0 - np.array([*eq, *([0.0] * (len(x0) - len(eq)))])
         scen = replace(scen, e0=tuple(float(v) for v in ctrl.inversion.e_of_x(x0)), label="from --x0-plant")
         suggested = None
     if args.t_final is not None:
@@ -206,8 +209,11 @@ def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str
         return ", ".join(f"{n} = {v + 0.0:.6g}{' ' + units.of(n) if units.of(n) else ''}"
                          for n, v in zip(names, vals, strict=True))
 
-    line = (f"start ({label}): error state ebar(0) = [{show(inv.state_names, e0)}]; plant state x(0) = "
-            f"[{show(ctrl.plant.state_names, x0)}]; V(0) = e'Pe = {V0:.4g}")
+    eq = ctrl.plant.equilibrium
+    if eq:      # about an equilibrium: the state as the robot reports it (the model runs on x - x*)
+        x0 = x0 + np.array([*eq, *([0.0] * (len(x0) - len(eq)))])
+    line = (f"start ({label}): error state ebar(0) = [{show(inv.state_names, e0)}]; "
+            f"{'robot' if eq else 'plant'} state x(0) = [{show(ctrl.plant.state_names, x0)}]; V(0) = e'Pe = {V0:.4g}")
     box = ctrl.sector.box
     faces = [f"{n} = {v:.4g} outside [{lo:g}, {hi:g}]" for n, v, lo, hi in
              zip(box.names, e0, box.lower, box.upper, strict=True) if not lo <= v <= hi]

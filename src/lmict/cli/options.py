@@ -194,7 +194,8 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
                         "first error coordinate (--x0 / --x0-plant override both)")
     p.add_argument("--x0-plant", dest="x0_plant", metavar="Q1,...,DQ1,...",
                    help="start from this plant state x = [q; dq] in the plant's coordinate order and units "
-                        "(e.g. --x0-plant -0.1,0,0,0); --x0 gives the start as an error state")
+                        "(e.g. --x0-plant -0.1,0,0,0; about an --equilibrium, as the robot reports it, e.g. "
+                        "3.0,0,0,0 for a shoulder at pi); --x0 gives the start as an error state")
     p.add_argument("--t-final", type=checked(float, "--t-final", 0.0, MAX_T_FINAL, lo_open=True), dest="t_final",
                    help="simulated time [s] (default: the scenario's; 10 s for the default scenario)")
     p.add_argument("--sample-rate", type=checked(float, "--sample-rate", *SAMPLE_RATE_RANGE), dest="sample_rate",
