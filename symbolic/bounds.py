@@ -189,6 +189,32 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             raise UnboundedNonlinearityError(f"nonlinearity {nl.name} = {sector.z_texts[j]} overflows over the box "
                                              f"{box}; use a box of physically meaningful size")
         zb.append(ScalarBound.of(nl.name, nl.label, enc))
+    glo, ghi, olo, ohi = bound_input_map(sector, box)
+    G = inv.to_e(inv.gain)
+    m = inv.m
+    gdet = _scalar("det gain", ca.det(G) if m > 1 else G, e, box)
+    if gdet.lower <= 0.0 <= gdet.upper:
+        raise CouplingSingularError(
+            f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
+            f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
+            "Choose another split or a smaller box.")
+    from .errorbudget import entry_errors
+
+    eA, eB, eps = entry_errors(sector, zb)
+    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
+
+
+def bound_input_map(sector: SectorModel, box: Box) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rigorous elementwise enclosures of the gain G and the offset o of (9), :math:`\\tau = G(\\bar e)u +
+    o(\\bar e)`, over ``box`` (the sector model's box, or a sub-box of it such as a torque box): the lower and
+    upper bounds of G (m x m) and of o (m).
+
+    Raises
+    ------
+    UnboundedNonlinearityError
+        An entry has no finite bound over ``box``.
+    """
+    inv, e = sector.inversion, sector.inversion.variables
     G = inv.to_e(inv.gain)
     O = inv.to_e(inv.offset)
     m = inv.m
@@ -200,16 +226,7 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
     for i in range(m):
         b = _scalar(f"offset[{i}]", O[i], e, box)
         olo[i], ohi[i] = b.lower, b.upper
-    gdet = _scalar("det gain", ca.det(G) if m > 1 else G, e, box)
-    if gdet.lower <= 0.0 <= gdet.upper:
-        raise CouplingSingularError(
-            f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
-            f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
-            "Choose another split or a smaller box.")
-    from .errorbudget import entry_errors
-
-    eA, eB, eps = entry_errors(sector, zb)
-    return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
+    return glo, ghi, olo, ohi
 
 
 def _require_bounded(sector: SectorModel, det: ca.SX) -> None:

@@ -7,7 +7,8 @@ Given X and the gains F_j actually used, every claim of a design is re-checked h
    elimination), with a shift that covers every error of the polytope (:mod:`lmict.symbolic.errorbudget`);
 2. the ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box where the sector model holds;
 3. :math:`|u| \\le \\mu` implies :math:`|\\tau| \\le \\tau_{max}` over the box (:func:`certified_mu`,
-   :func:`tau_bound_for`, exact rational arithmetic on rigorous enclosures);
+   :func:`tau_bound_for`, exact rational arithmetic on rigorous enclosures), or over a torque box that holds
+   the ellipsoid (:mod:`lmict.symbolic.torquebox`);
 4. x(0), when given, lies in the ellipsoid;
 5. the law as the machine computes it: its rounding, proved over the box, keeps the claims
    (:mod:`lmict.symbolic.floating`; attached by :func:`~lmict.symbolic.design.assemble`).
@@ -67,6 +68,9 @@ class Certificate:
     #: the floating-point evaluation of the law (:class:`~lmict.symbolic.floating.RoundingClaim`), attached by
     #: :func:`~lmict.symbolic.design.assemble` to every design (None only before that)
     rounding: Any = None
+    #: the :class:`~lmict.symbolic.torquebox.TorqueBox` over which |tau| <= tau_max is proved, when the box-wide
+    #: bound did not certify (None: proved over the whole box)
+    torque_box: Any = None
 
     @property
     def certified(self) -> bool:
@@ -82,7 +86,8 @@ class Certificate:
                 "ellipsoid_in_box": self.ellipsoid_in_box, "input_limit_asked": self.input_limit_asked,
                 "input_limit_guaranteed": self.input_limit_guaranteed, "x0_level": self.x0_level,
                 "certified": self.certified, "notes": list(self.notes),
-                "rounding": None if self.rounding is None else self.rounding.to_dict()}
+                "rounding": None if self.rounding is None else self.rounding.to_dict(),
+                **({} if self.torque_box is None else {"torque_box": self.torque_box.to_dict()})}
 
 
 def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float, ...], str]:
@@ -100,15 +105,30 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
     state needs, not a bound that keeps every state within the actuator limit.)
     """
     b = poly.bounds
-    m = b.gain_lower.shape[0]
+    return mu_bound(b.gain_lower, b.gain_upper, b.offset_lower, b.offset_upper, tau_max)
+
+
+def mu_bound(gain_lower: np.ndarray, gain_upper: np.ndarray, offset_lower: np.ndarray, offset_upper: np.ndarray,
+             tau_max: Sequence[float], region: str = "the box") -> tuple[tuple[float, ...], str]:
+    """:func:`certified_mu` from enclosures of the gain and offset of (9) over ``region`` (the box, or a torque
+    box :mod:`lmict.symbolic.torquebox` encloses them over).
+
+    Raises
+    ------
+    DesignSpecError
+        tau_max has neither 1 nor m entries.
+    InfeasibleDesignError
+        The enclosures are not finite, or tau_max does not cover the offset over ``region``.
+    """
+    m = gain_lower.shape[0]
     if len(tau_max) not in (1, m):
         raise DesignSpecError(f"tau_max has {len(tau_max)} entries; give 1 or one per actuator (m = {m})")
     tau = [float(t) for t in tau_max] if len(tau_max) == m else [float(tau_max[0])] * m
-    if not all(math.isfinite(float(v)) for v in np.concatenate([b.gain_lower.ravel(), b.gain_upper.ravel(),
-                                                                 b.offset_lower, b.offset_upper])):
-        raise InfeasibleDesignError("the gain or offset of (9) is unbounded over the box; shrink the box")
-    Gbar = np.maximum(np.abs(b.gain_lower), np.abs(b.gain_upper))
-    obar = np.maximum(np.abs(b.offset_lower), np.abs(b.offset_upper))
+    if not all(math.isfinite(float(v)) for v in np.concatenate([gain_lower.ravel(), gain_upper.ravel(),
+                                                                 offset_lower, offset_upper])):
+        raise InfeasibleDesignError(f"the gain or offset of (9) is unbounded over {region}; shrink the box")
+    Gbar = np.maximum(np.abs(gain_lower), np.abs(gain_upper))
+    obar = np.maximum(np.abs(offset_lower), np.abs(offset_upper))
     best: Fraction | None = None
     parts = []
     for k in range(m):
@@ -117,7 +137,7 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
         if num <= 0:
             raise InfeasibleDesignError(
                 f"actuator {k}: tau_max = {tau[k]} cannot even cover the offset N1 - M12 M22^-1 N2 of (9), which "
-                f"reaches {obar[k]:.6g} over the box; shrink the velocity/angle box or raise tau_max")
+                f"reaches {obar[k]:.6g} over {region}; shrink the velocity/angle box or raise tau_max")
         val = num / den
         parts.append(f"(tau_max[{k}] = {tau[k]:g} - max|offset| {float(obar[k]):.6g}) / sum max|gain| "
                      f"{float(den):.6g} = {float(val):.6g}")
@@ -128,10 +148,11 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
     return (mu,) * m, "; ".join(parts)
 
 
-def tau_bound_for(poly: Polytope, mu: Sequence[float]) -> list[Fraction]:
-    """Worst-case :math:`|\\tau_k|` over the box when :math:`|u_j| \\le \\mu_j`, in exact rational arithmetic
-    from the (outward-rounded, hence rigorous) enclosures of the gain and offset of (9)."""
-    b = poly.bounds
+def tau_bound_for(poly: Polytope, mu: Sequence[float], torque_box: Any = None) -> list[Fraction]:
+    """Worst-case :math:`|\\tau_k|` over the box (over ``torque_box``, a
+    :class:`~lmict.symbolic.torquebox.TorqueBox`, when given) when :math:`|u_j| \\le \\mu_j`, in exact
+    rational arithmetic from the (outward-rounded, hence rigorous) enclosures of the gain and offset of (9)."""
+    b = poly.bounds if torque_box is None else torque_box
     Gbar = np.maximum(np.abs(b.gain_lower), np.abs(b.gain_upper))
     obar = np.maximum(np.abs(b.offset_lower), np.abs(b.offset_upper))
     return [sum((Fraction(float(Gbar[k, j])) * abs(Fraction(float(mu[j]))) for j in range(len(mu))), Fraction(0))
@@ -271,14 +292,16 @@ def verify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarr
 
 def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,
             checks: Sequence[LMICheck] | None = None, formulation: Formulation | None = None,
-            P: np.ndarray | None = None) -> Certificate:
+            P: np.ndarray | None = None, torque_box: Any = None) -> Certificate:
     """Check every claim of a solution (X, F) independently of the solver (see the module docstring).
 
     ``P`` is the law's Lyapunov matrix (:func:`~lmict.symbolic.design.lyapunov_matrix`), used for the
-    level of x0; the LMIs, hence every claim, are decided on X in exact arithmetic."""
+    level of x0; the LMIs, hence every claim, are decided on X in exact arithmetic.  With a ``torque_box``
+    (:class:`~lmict.symbolic.torquebox.TorqueBox`) the torque claim is proved over it, and the ellipsoid must
+    lie in it (exactly, as in the box; its rows are the in-box LMIs)."""
     m = poly.B[0].shape[1]
     Xs = 0.5 * (X + X.T)
-    hw = half_widths_for(poly, spec)
+    hw = half_widths_for(poly, spec) if torque_box is None else torque_box.half_widths()
     if checks is None:
         checks = verify(poly, spec, Xs, F, mu, hw, formulation)
     if P is None:
@@ -290,14 +313,21 @@ def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
     verified = all(c.ok for c in checks)
     notes = []
     asked = spec.tau_max is not None
+    in_tbox = True
+    if torque_box is not None:
+        in_tbox = torque_box.within(poly.sector.box) and torque_box.holds(Xs)
+        if not in_tbox:
+            notes.append(f"the ellipsoid e'Pe <= 1 is not inside the torque box ({torque_box.describe()}), or that "
+                         "is not inside the box: |tau| <= tau_max is NOT guaranteed")
     if mu is not None and asked:
-        tb = tau_bound_for(poly, mu)
+        tb = tau_bound_for(poly, mu, torque_box)
         tau = spec.tau_limits(m)
         bad = [k for k in range(m) if not (mu[k] > 0 and tb[k] <= Fraction(tau[k]))]
-        input_ok = not bad and in_box
+        input_ok = not bad and in_box and in_tbox
+        where = "the box" if torque_box is None else "the torque box"
         for k in bad:
             notes.append(f"actuator {k}: |u| <= mu = {mu[k]:.6g} allows |tau[{k}]| up to {float(tb[k]):.6g} > "
-                         f"tau_max = {tau[k]:g} over the box (gain and offset of (9) enclosed rigorously): the "
+                         f"tau_max = {tau[k]:g} over {where} (gain and offset of (9) enclosed rigorously): the "
                          "actuator limit is NOT guaranteed")
     else:
         input_ok = False
@@ -320,4 +350,4 @@ def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
     return Certificate(verified=verified, lmi_max_eig=float(max(neg)) if neg else float("nan"),
                        margin=float(min(c.min_eig - c.error_bound for c in checks)), ellipsoid_in_box=bool(in_box),
                        input_limit_asked=asked, input_limit_guaranteed=bool(input_ok), x0_level=x0_level,
-                       checks=tuple(checks), notes=tuple(notes))
+                       checks=tuple(checks), notes=tuple(notes), torque_box=torque_box)
