@@ -98,6 +98,11 @@ class Design:
     def plant(self):
         return self.polytope.sector.inversion.plant
 
+    @property
+    def torque_box(self):
+        """The :class:`~lmict.symbolic.torquebox.TorqueBox` the torque claim is proved over (None: the box)."""
+        return self.certificate.torque_box
+
     def __str__(self) -> str:
         c = self.certificate
         s = self.spec
@@ -118,7 +123,9 @@ class Design:
             out.append(str(c.rounding))
         if c.input_limit_asked:
             out.append(f"  |u| <= mu implies |tau| <= tau_max (interval enclosures, exact arithmetic): "
-                       f"{c.input_limit_guaranteed}")
+                       f"{c.input_limit_guaranteed}" + ("" if c.torque_box is None else
+                                                        f" over the torque box {c.torque_box.describe()} (the "
+                                                        "ellipsoid lies inside it)"))
         else:
             out.append("  actuator limit: none asked for")
         if c.x0_level is not None:
@@ -228,10 +235,29 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
             f"{MAX_CONSTRUCTION_BYTES / 2 ** 30:.0f} GiB); reduce p or the state, use a relaxation with fewer LMIs "
             "(--relaxation common), or certify gains found otherwise without a solver (lmict.analyze; "
             "lmict.compose places subsystem designs block-diagonally)")
-    mu, mu_text = input_bound(poly, spec)
+    from . import torquebox
+
+    uncovered = None
+    try:
+        mu, mu_text = input_bound(poly, spec)
+    except InfeasibleDesignError as err:      # the offset alone exceeds tau_max over the box
+        if not torquebox.applies(poly, spec):
+            raise
+        mu, mu_text, uncovered = None, "", err
     hw = half_widths_for(poly, spec)
     t0 = time.perf_counter()
-    run = _solve_verified(poly, spec, mu, hw, f)
+    run = _Run() if uncovered is not None else _solve_verified(poly, spec, mu, hw, f)
+    tbox = None
+    if uncovered is not None:
+        # tau_max does not cover the offset over the box: prove |tau| <= tau_max over a sub-box that holds the
+        # ellipsoid instead (only then: an infeasible design with a box-wide mu is diagnosed as before, so that
+        # the remedies' bisections, which solve with the box-wide mu, agree with what the design does)
+        found = torquebox.search(poly, spec, f)
+        log.info("torque box: %s", found.note())
+        if found.s is None:
+            raise InfeasibleDesignError(f"{uncovered}; {found.note()}" + _without_input(poly, spec, hw, f)) from None
+        tbox, mu, mu_text, run = found.box, found.mu, found.mu_text, found.run
+        run.notes.append(f"the box-wide torque bound does not certify ({uncovered}); {found.note()}")
     notes = ([f.reason] if f.reason else []) + run.notes
     best, last, timings = run.best, run.last, run.timings
     solve_time = time.perf_counter() - t0
@@ -245,7 +271,7 @@ def synthesize(poly: Polytope, spec: DesignSpec) -> Design:
         raise InfeasibleDesignError(diagnose(poly, spec, mu, hw, last.solver_status if last else "not solved", f))
     res, checks = best
     d = assemble(poly, spec, res.X, res.gains, mu, mu_text, checks=checks, solve_time=solve_time,
-                 n_lmis=res.n_lmis, lmi_sizes=res.lmi_sizes, formulation=f)
+                 n_lmis=res.n_lmis, lmi_sizes=res.lmi_sizes, formulation=f, torque_box=tbox)
     return replace(d, notes=tuple(notes), timings=timings)
 
 
@@ -299,11 +325,12 @@ def _solve_verified(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) ->
 def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu, mu_text: str, *,
              checks: Sequence[LMICheck] | None = None, solve_time: float = 0.0, n_lmis: int = 0,
              lmi_sizes: tuple[int, ...] = (), formulation: Formulation | None = None,
-             P: np.ndarray | None = None) -> Design:
+             P: np.ndarray | None = None, torque_box: Any = None) -> Design:
     """A :class:`Design` from X and the gains, certified by :func:`~lmict.symbolic.certificate.certify`.
 
     ``P`` is the Lyapunov matrix the law evaluates (a saved design's, proved by
-    :func:`check_lyapunov_matrix`); None computes it from X (:func:`lyapunov_matrix`).
+    :func:`check_lyapunov_matrix`); None computes it from X (:func:`lyapunov_matrix`).  ``torque_box``
+    (:class:`~lmict.symbolic.torquebox.TorqueBox`): the torque claim is proved over it instead of the box.
     """
     f = formulation or formulation_of(poly, spec)
     Xs = 0.5 * (X + X.T)
@@ -311,7 +338,7 @@ def assemble(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.nda
     if len(F) != f.r_gains:
         raise DesignSpecError(f"{len(F)} gains for {f.describe()}")
     P = lyapunov_matrix(Xs) if P is None else P
-    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P)
+    cert = certify(poly, spec, Xs, F, mu, checks=checks, formulation=f, P=P, torque_box=torque_box)
     sizes = lmi_sizes or tuple(dict.fromkeys(c.size for c in cert.checks))   # distinct, in order, as synthesize
     d = Design(poly, spec, Xs, tuple(Fj @ Xs for Fj in F), P, F, mu, mu_text, cert, f, solve_time,
                n_lmis or len(cert.checks), sizes)
@@ -395,6 +422,15 @@ def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray) -> np.ndarray:
         raise DesignSpecError("the ellipsoid of the saved P is not inside the certified one (P >= X^-1 fails "
                               "in exact arithmetic); re-run the design")
     return P
+
+
+def _without_input(poly: Polytope, spec: DesignSpec, hw, f: Formulation) -> str:
+    """When the LMIs are infeasible even without the input bound (so no torque bound is to blame), their
+    diagnosis (:func:`diagnose`, mu left out)."""
+    res = solve_lmis(poly, spec, None, hw, formulation=f)
+    if res.status == SolveStatus.SOLVED:
+        return ""
+    return ". Without any input bound: " + diagnose(poly, spec, None, hw, res.solver_status, f)
 
 
 def _relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> bool:

@@ -28,7 +28,14 @@ from .bounds import bound_sector
 from .certificate import certified_mu
 from .controller import Controller
 from .design import Design, synthesize
-from .errors import DesignSpecError, FactorizationError, LmictError, PlantDefinitionError, RoundingBoundError
+from .errors import (
+    DesignSpecError,
+    FactorizationError,
+    InfeasibleDesignError,
+    LmictError,
+    PlantDefinitionError,
+    RoundingBoundError,
+)
 from .formulation import b_premises, formulation_for
 from .inversion import Inversion, partial_inversion
 from .paper import cartpole_paper_factorization
@@ -87,7 +94,10 @@ def check_user_mu(poly: Polytope, spec: DesignSpec) -> None:
         raise DesignSpecError(f"mu = {spec.mu:g} was given without tau_max: in certified mode mu is derived from "
                               "the actuator limit and a given one can only lower it; give tau_max (--tau-max), "
                               "or use mode 'paper' (--mode paper) to design with this mu as is")
-    derived = certified_mu(poly, spec.tau_max)[0][0]
+    try:
+        derived = certified_mu(poly, spec.tau_max)[0][0]
+    except InfeasibleDesignError:
+        return      # tau_max does not cover the offset over the box: a torque box's mu (which mu lowers) or nothing
     if spec.mu > derived:
         raise DesignSpecError(f"mu = {spec.mu:g} is above the mu = {derived:.6g} derived from tau_max = "
                               f"{', '.join(f'{t:g}' for t in spec.tau_max)} over the box (certified mode: |u| <= mu "

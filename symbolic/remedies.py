@@ -37,6 +37,8 @@ log = logging.getLogger(__name__)
 #: at most this many designs per search, and no new one started after this many seconds
 STEPS = 8
 SECONDS = 30.0
+#: candidate torque boxes per design of a search whose box leaves the offset of (9) uncovered
+TORQUE_STEPS = 5
 #: significant digits of an offered value
 DIGITS = 3
 
@@ -90,12 +92,22 @@ def bisect(candidate: Callable[[float], Any], certifies: Callable[[Any], bool], 
 
 
 def _verified(poly: Polytope, spec: DesignSpec) -> bool:
-    """One design of ``spec`` on ``poly`` as synthesize solves it passes the exact re-check of its LMIs."""
+    """One design of ``spec`` on ``poly`` as synthesize solves it passes the exact re-check of its LMIs (where
+    tau_max does not cover the offset of (9) over the box, as synthesize does: a torque box,
+    :func:`lmict.symbolic.torquebox.search`, with :data:`TORQUE_STEPS` candidates)."""
+    from . import torquebox
     from .certificate import formulation_of, half_widths_for
     from .design import _solve_verified, input_bound
+    from .errors import InfeasibleDesignError
 
-    mu, _ = input_bound(poly, spec)
-    return _solve_verified(poly, spec, mu, half_widths_for(poly, spec), formulation_of(poly, spec)).verified
+    f = formulation_of(poly, spec)
+    try:
+        mu, _ = input_bound(poly, spec)
+    except InfeasibleDesignError:
+        if not torquebox.applies(poly, spec):
+            raise
+        return torquebox.search(poly, spec, f, steps=TORQUE_STEPS, seconds=SECONDS / 4).s is not None
+    return _solve_verified(poly, spec, mu, half_widths_for(poly, spec), f).verified
 
 
 # ------------------------------------------------------------------ several groups together
