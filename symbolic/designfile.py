@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from . import torquebox
 from .controller import Controller
 from .design import Design, assemble, check_lyapunov_matrix
 from .errors import DesignFileError, LmictError
@@ -327,13 +328,23 @@ def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str
     mu = None if d["mu"] is None else tuple(float(v) for v in _matrix(d["mu"], (m,), f"{where}: mu"))
     if mu is not None and not all(v > 0 for v in mu):
         raise DesignFileError(f"{where}: saved mu {mu} must be positive")
-    if spec.mode == "certified" and spec.tau_max is not None and mu is not None:
+    tb = None
+    if torquebox.saved_part(d) is not None:
+        if not (spec.mode == "certified" and spec.tau_max is not None and mu is not None):
+            raise DesignFileError(f"{where}: a torque box is saved, but the design has no certified mu from tau_max")
+        tb = torquebox.from_dict(torquebox.saved_part(d), poly, where)
+        torquebox.mu_fits(mu, tb, spec, where)
+        if not tb.holds(0.5 * (X + X.T)):
+            raise DesignFileError(f"{where}: the ellipsoid of the saved X is not inside the saved torque box "
+                                  f"({tb.describe()}; exact check X_kk <= b_k^2): |tau| <= tau_max is not proved "
+                                  "where the state stays. Re-run the design")
+    elif spec.mode == "certified" and spec.tau_max is not None and mu is not None:
         from .certificate import certified_mu
 
         mu_c, _ = certified_mu(poly, spec.tau_max)
         if any(a > b for a, b in zip(mu, mu_c, strict=True)):
             raise DesignFileError(f"{where}: saved mu {mu} exceeds the certified bound {mu_c}")
-    return X, F, mu
+    return X, F, mu, tb
 
 
 def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
@@ -404,7 +415,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         problem = problem_from_dict(d, plant, factorization)
         poly = _with_saved_bounds(d, _polytope(d, problem, where), where)
         _check_vertices(d, poly, where)
-        X, F, mu = _solution(d, poly, problem.spec, where)
+        X, F, mu, tbox = _solution(d, poly, problem.spec, where)
         P = check_lyapunov_matrix(_matrix(d["P"], X.shape, f"{where}: P"), 0.5 * (X + X.T))
         text = d.get("mu_derivation", "")
         mu_text = text if isinstance(text, str) else ""
@@ -416,7 +427,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
-    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P)
+    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P, torque_box=tbox)
     design = _recheck_rounding(d, design, where)
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)
