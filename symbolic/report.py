@@ -244,18 +244,22 @@ def certificate_items(ctrl: Controller) -> list[dict]:
                          "solved), X positive definite"})
     if c.input_limit_asked:
         tau = spec.tau_limits(poly.B[0].shape[1])
+        region = "the box" if c.torque_box is None else f"the torque box {c.torque_box.describe()}"
         if d.mu is not None:
-            tb = [float(v) for v in tau_bound_for(poly, d.mu)]
+            tb = [float(v) for v in tau_bound_for(poly, d.mu, c.torque_box)]
             unit = tau_unit(ctrl)
             margin = "; ".join(f"|τ_{k}| ≤ {b:.5g} against τ_max = {t:g} {unit} ({t - b:+.4g})".replace("  ", " ")
                                for k, (b, t) in enumerate(zip(tb, tau, strict=True)))
         else:
             margin = "no input bound μ in the design"
-        items.append({"what": f"|u| ≤ μ implies |τ| ≤ τ_max over the box (μ = "
-                              f"{', '.join(f'{m:.6g}' for m in d.mu) if d.mu else 'none'})",
+        items.append({"what": f"|u| ≤ μ implies |τ| ≤ τ_max over {region} (μ = "
+                              f"{', '.join(f'{m:.6g}' for m in d.mu) if d.mu else 'none'})"
+                              + ("" if c.torque_box is None else ", the ellipsoid inside it"),
                       "ok": bool(c.input_limit_guaranteed), "margin": margin,
-                      "how": "rigorous interval enclosures of the gain and offset of (9) over the box, "
-                             "|τ_k| ≤ Σ_j max|G_kj| μ_j + max|o_k| in exact rational arithmetic"})
+                      "how": f"rigorous interval enclosures of the gain and offset of (9) over {region}, "
+                             "|τ_k| ≤ Σ_j max|G_kj| μ_j + max|o_k| in exact rational arithmetic"
+                             + ("" if c.torque_box is None else "; X_kk ≤ b_k² for the torque box's half-widths "
+                                "b_k in exact rational arithmetic")})
     else:
         items.append({"what": "actuator limit", "ok": None, "margin": "-",
                       "how": "none asked for (no τ_max): the certificate does not bound τ"})

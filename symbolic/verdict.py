@@ -170,10 +170,17 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     if c.input_limit_asked:
         lims = ", ".join(f"{t:g}" for t in s.tau_limits(design.polytope.B[0].shape[1]))
         limit = (f" (|tau| <= tau_max = {lims}{' ' + tu if tu else ''} "
-                 f"{'proved' if c.input_limit_guaranteed else 'NOT proved'})")
+                 f"{'proved' if c.input_limit_guaranteed else 'NOT proved'}"
+                 f"{' over the torque box below' if c.torque_box is not None else ''})")
     else:
         limit = " (no actuator limit asked for: tau is not bounded)"
     out.append(f"  decay rate alpha = {s.alpha:g} 1/s; input bound mu = {mu}{limit}")
+    tb = c.torque_box
+    if tb is not None:
+        scaled = ", ".join(tb.box.names[k] for k in tb.scaled)
+        out.append(f"  |tau| <= tau_max {'proved' if c.input_limit_guaranteed else 'NOT proved'} over the torque box "
+                   f"{tb.describe(units)} (the ellipsoid lies inside it; the box's half-widths of {scaled} times "
+                   f"s = {tb.scale:g}: over the whole box the offset of (9) alone exceeds tau_max)")
     if p.equilibrium:
         from .equilibrium import holding_torque
 
