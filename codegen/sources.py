@@ -21,7 +21,7 @@ import keyword
 import math
 import re
 import sys
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -435,11 +435,6 @@ def file_names(spec: CSpec) -> dict[str, str]:
             "wrapper.py.j2": f"{spec.name}.py", "Makefile.j2": "Makefile", "README.md.j2": "README.md"}
 
 
-def source_sha256(files: dict[str, str], spec: CSpec) -> str:
-    """sha256 of the law's C source (what an embedded benchmark measured)."""
-    return hashlib.sha256(files[f"{spec.name}.c"].encode()).hexdigest()
-
-
 def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict[str, str]:
     """Render the generated folder ``{name: text}`` (pure function of the spec).
 
@@ -489,10 +484,3 @@ def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force:
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, force=force)
     out.check_all(list(files))
     return [out.write(fname, text) for fname, text in files.items()]
-
-
-def spec_summary(spec: CSpec) -> dict:
-    """The spec without the C text (for reports)."""
-    d = asdict(spec)
-    d.pop("body")
-    return d

@@ -23,6 +23,7 @@ from .controller import Controller
 from .design import Design, synthesize
 from .designfile import load_controller, load_design, save_design
 from .errors import *  # noqa: F403
+from .errors import __all__ as _errors_all
 from .fmt import format_matrix
 from .inversion import Inversion, partial_inversion
 from .paper import PAPER, PaperCase
@@ -39,4 +40,4 @@ __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem
            "SectorBounds", "SectorModel", "Split", "Trajectory", "UserFactorization", "analyze", "bound_sector",
            "build_polytope", "certify", "compose", "controller_for", "factorize", "format_matrix", "load_controller",
            "load_design", "partial_inversion", "plants", "polytope_of", "quotient", "resolve", "run_scenario",
-           "save_design", "sector_model", "simulate", "solve", "synthesize", "verify"]
+           "save_design", "sector_model", "simulate", "solve", "synthesize", "verify", *_errors_all]

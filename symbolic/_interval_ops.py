@@ -573,10 +573,6 @@ SMOOTH_OPS: frozenset[int] = frozenset(
 # ------------------------------------------------------------------------ float kernels
 
 
-def _f_constpow(x: FloatArray, p: float) -> FloatArray:
-    return np.power(x, p)
-
-
 def _b(v: Any) -> FloatArray:
     return np.asarray(v, dtype=float)
 

@@ -133,3 +133,12 @@ class InfeasibleReferenceError(LmictError, ValueError):
 
 class RoundingBoundError(LmictError, ArithmeticError):
     """The law's floating-point rounding, proved over the box, is too large for the certificate's claims."""
+
+
+__all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyError", "SplitError",
+           "CouplingSingularError", "EquilibriumError", "FactorizationError", "IntervalDomainError",
+           "UnboundedNonlinearityError", "BoxError", "DesignSpecError", "SolverFailedError", "InfeasibleDesignError",
+           "ProblemSizeError", "DesignFileError", "CodegenError", "SimulationError", "MonteCarloError", "BaselineError",
+           "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
+           "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
+           "InfeasibleReferenceError", "RoundingBoundError"]

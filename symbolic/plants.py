@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import casadi as ca
 
@@ -47,14 +47,6 @@ def cartpole() -> Plant:
 
 
 # ---------------------------------------------------------------------- Lagrangian specifications
-class _Ops(Protocol):
-    """The elementary functions a Lagrangian needs (``casadi`` and ``sympy`` both provide them)."""
-
-    def cos(self, x: Any) -> Any: ...  # noqa: D102
-
-    def sin(self, x: Any) -> Any: ...  # noqa: D102
-
-
 Energies = Callable[[Sequence[Any], Sequence[Any], Mapping[str, Any], Any], tuple[Any, Any, Any]]
 
 

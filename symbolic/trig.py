@@ -134,10 +134,6 @@ def from_sympy(e: sp.Expr, symbols: dict[sp.Symbol, ca.SX]) -> ca.SX:
     raise NotSymbolicError(f"cannot write {e.func} back as a CasADi expression")
 
 
-def _is_pow2(q: int) -> bool:
-    return q > 0 and q & (q - 1) == 0
-
-
 def _rational(r: sp.Rational) -> ca.SX:
     """A lone rational constant: exact when the denominator is a power of two, else correctly rounded (as
     CasADi folds constants anyway); coefficients of non-constant terms go through :func:`_scale`."""

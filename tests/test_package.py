@@ -127,3 +127,20 @@ def test_sources_compile_without_warnings():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             compile(f.read_text(), str(f), "exec")
+
+
+def test_one_version_and_every_error_class_exported():
+    """pyproject's version is lmict.__version__; every error class of symbolic/errors.py (and so every error lmict
+    raises) is importable from lmict, under LmictError."""
+    import inspect
+    import tomllib
+
+    import lmict
+    from lmict.symbolic import errors
+
+    meta = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert meta["project"]["version"] == lmict.__version__
+    classes = {n for n, c in inspect.getmembers(errors, inspect.isclass) if c.__module__ == errors.__name__}
+    assert classes == set(errors.__all__)
+    for name in classes:
+        assert getattr(lmict, name) is getattr(errors, name) and issubclass(getattr(lmict, name), lmict.LmictError)
