@@ -227,6 +227,8 @@ class CSpec:
     #: x* per state as the user wrote it ("pi", "0", ...) when the design is about an equilibrium (else ()):
     #: the C takes the state as the robot reports it, ebar = Pi (x* - x)
     x_star: tuple[str, ...] = ()
+    #: the torque box |tau| <= tau_max is proved over (the design's text of it; "" when it is the whole box)
+    torque_box: str = ""
     extra: dict = field(default_factory=dict)
 
     @property
@@ -366,6 +368,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         sampled=None if d.sampled is None else {k: d.sampled.to_dict()[k] for k in ("h_star", "sample_period",
                                                                                      "gamma", "certified")},
         x_star=(*plant.equilibrium_text, *("0",) * plant.n) if plant.equilibrium else (),
+        torque_box="" if cert.torque_box is None else cert.torque_box.describe(units),
     )
 
 

@@ -133,6 +133,17 @@ def test_the_verdict_says_where_tau_max_is_proved(designs):
     assert "over the torque box" in str(d)
 
 
+def test_the_c_header_names_the_torque_box(designs):
+    from lmict.codegen.sources import make_spec, render
+    from lmict.symbolic.controller import Controller
+
+    d = designs["cartpole"]
+    spec = make_spec(Controller(d))
+    header = " ".join(ln.strip(" *") for ln in render(spec)[f"{spec.name}.h"].splitlines())
+    assert f"(proved over the torque box {d.torque_box.describe(d.plant.units)}, which holds the certified ellipsoid)" \
+        in header
+
+
 def test_the_largest_s_is_found_and_the_next_one_fails(designs):
     d = designs["reaction_wheel"]
     poly, spec = d.polytope, d.spec
