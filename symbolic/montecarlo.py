@@ -271,6 +271,8 @@ class MCReport:
     tau_unit: str = ""
     #: the zero-order-hold period of a sampled-data check (None: continuous time)
     sample_period: float | None = None
+    #: what integrated the runs: "python" (:func:`integrate_batch`) or the compiled kernel's description
+    engine: str = "python"
 
     @property
     def n_violations(self) -> int:
@@ -287,7 +289,8 @@ class MCReport:
                                 "max_output": v.max_output,
                                 "status_steps": v.status_steps, "final_norm": v.final_norm}
                                for v in self.violations],
-                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit, "sample_period": self.sample_period}
+                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit, "sample_period": self.sample_period,
+                "engine": self.engine}
 
     def rows(self) -> list[tuple[str, int, str]]:
         """(check, trajectories that passed it, the worst value seen), one per claim checked."""
@@ -317,7 +320,8 @@ class MCReport:
         out = [f"Monte Carlo ({self.mode} mode, {what} design): {self.n} initial states in "
                f"e'Pe <= 1 ({self.n_boundary} on the boundary), {self.t_final:g} s at dt = {self.dt:g} s, "
                "RK4, " + (f"zero-order hold of tau at h = {self.sample_period * 1e3:.4g} ms, "
-                          if self.sample_period is not None else "") + f"no saturation, {self.wall_time:.1f} s wall",
+                          if self.sample_period is not None else "")
+               + f"no saturation, {self.wall_time:.1f} s wall, engine: {self.engine}",
                f"  {'check':<32}{'passed':>10}   worst"]
         for name, k, s in self.rows():
             out.append(f"  {name:<32}{f'{k}/{self.n}':>10}   {s}")
@@ -358,7 +362,6 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
     d = ctrl.design
-    P = np.asarray(d.P, float)
     alpha = float(d.spec.alpha)
     hold = 0
     if sample_period is not None:
@@ -368,12 +371,7 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
         dt = sample_period / hold
         g2 = 1.0 if gamma is None else float(gamma) ** 2
         alpha = -math.log(g2) / (2 * sample_period) if g2 < 1 else 0.0
-    rng = np.random.default_rng(seed)
-    E0, on = sample_ellipsoid(P, n, rng, boundary_fraction=boundary_fraction)
-    X0 = ctrl.inversion.x_of_e(E0)
-    tmax = _tau_max(ctrl)
-    spot = X0[: min(8, len(X0))]           # the true plant (the user's expressions) against 256-bit arithmetic
-    spot_check_dynamics(ctrl.plant, ctrl.inversion.rows_a, spot, ctrl.evaluate(spot)["tau"])
+    E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
     Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
     lams = [float(o.bound) for o in d.spec.outputs]
     st = {"V0": None, "Vprev": None, "decay": np.zeros(n), "mono": np.zeros(n), "tau": np.zeros(n),
@@ -408,6 +406,31 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
 
     Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
                                 what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
+    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
+                     sample_period=sample_period, t_start=t_start)
+
+
+def mc_starts(ctrl: Controller, n: int, seed: int, boundary_fraction: float) -> tuple[np.ndarray, ...]:
+    """The initial error states of :func:`monte_carlo` (E0 (n, 2n), on-boundary mask, plant states X0), the
+    true plant spot-checked at the first 8 against 256-bit arithmetic."""
+    E0, on = sample_ellipsoid(np.asarray(ctrl.design.P, float), n, np.random.default_rng(seed),
+                              boundary_fraction=boundary_fraction)
+    X0 = ctrl.inversion.x_of_e(E0)
+    spot = X0[: min(8, len(X0))]           # the true plant (the user's expressions) against 256-bit arithmetic
+    spot_check_dynamics(ctrl.plant, ctrl.inversion.rows_a, spot, ctrl.evaluate(spot)["tau"])
+    return E0, on, X0
+
+
+def mc_report(ctrl: Controller, E0: np.ndarray, on: np.ndarray, Xf: np.ndarray, alive: np.ndarray, st: dict, *,
+              t_final: float, dt: float, alpha: float, decay_tol: float, sample_period: float | None,
+              t_start: float, engine: str = "python") -> MCReport:
+    """The :class:`MCReport` of runs from E0 that ended at Xf (alive: never diverged) with the per-run
+    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`)."""
+    d = ctrl.design
+    n = len(E0)
+    P = np.asarray(d.P, float)
+    tmax = _tau_max(ctrl)
+    lams = [float(o.bound) for o in d.spec.outputs]
     lam_min = float(np.linalg.eigvalsh(P)[0])
     # no decay rate claimed (alpha = 0): no radius is claimed either
     tol = max(1e-3, 1.01 * math.sqrt(math.exp(-2 * alpha * t_final) / lam_min)) if alpha > 0 else math.inf
@@ -441,7 +464,8 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                    tau_max=tuple(tmax.tolist()) if tmax is not None else None, output_bounds=tuple(lams),
                    converge_tol=tol, certified=bool(d.certificate.certified),
                    counts={k: int(np.sum(v)) for k, v in ok.items()}, worst=worst, violations=tuple(viol),
-                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl), sample_period=sample_period)
+                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl), sample_period=sample_period,
+                   engine=engine)
     log.info("Monte Carlo: %d trajectories in %.1f s, %d violations", n, wall, len(viol))
     return rep
 
@@ -577,4 +601,5 @@ def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | No
 
 
 __all__ = ["MCReport", "MonteCarloError", "Region", "Violation", "closed_loop_step", "integrate_batch",
-           "monte_carlo", "plot_region", "region_figure", "region_file_name", "sample_ellipsoid", "stabilized_region"]
+           "mc_report", "mc_starts", "monte_carlo", "plot_region", "region_figure", "region_file_name",
+           "sample_ellipsoid", "stabilized_region"]
