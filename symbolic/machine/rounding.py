@@ -193,7 +193,6 @@ def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, in
     inside (lo, hi): where the grid cuts.  A comparison of a raw input whose column holds a difference
     is not one of them (that column is d, not the input)."""
     V = prog.values
-    directed = dict(prog.directed)
     cuts: list[set[float]] = [set() for _ in range(len(lo))]
 
     def root(i):  # the input (or difference column) behind a chain (input, -, |.|)
@@ -207,20 +206,26 @@ def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, in
             return root(v.args[0])
         return None
 
+    for other, cval in _const_comparisons(prog):
+        j = root(other)
+        if j is None:
+            continue
+        for t in {cval, -cval}:
+            if lo[j] < t < hi[j]:
+                cuts[j].add(float(t))
+    return cuts
+
+
+def _const_comparisons(prog: Program):
+    """(operand, constant) of every comparison of a value with a constant (the directed constant, if any)."""
+    V = prog.values
+    directed = dict(prog.directed)
     for v in V:
         if v.op != "lt":
             continue
         for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
-            if V[c].op != "const":
-                continue
-            j = root(other)
-            if j is None:
-                continue
-            cval = directed.get(c, V[c].const)
-            for t in {cval, -cval}:
-                if lo[j] < t < hi[j]:
-                    cuts[j].add(float(t))
-    return cuts
+            if V[c].op == "const":
+                yield other, directed.get(c, V[c].const)
 
 
 def offset_thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, int]
@@ -231,7 +236,6 @@ def offset_thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[
     with the real q* (within an ulp of c), may fall on either side (the switch is split into its sides there,
     :func:`_sided`, and decided on the other pieces)."""
     V = prog.values
-    directed = dict(prog.directed)
     out: list[dict[float, float]] = [{} for _ in range(len(lo))]
 
     def root(i):  # (input, c) behind a chain (input - c, -, |.|)
@@ -244,22 +248,16 @@ def offset_thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[
                 return int(a.const), float(b.const)
         return None
 
-    for v in V:
-        if v.op != "lt":
+    for other, tval in _const_comparisons(prog):
+        r = root(other)
+        if r is None:
             continue
-        for other, c in ((v.args[0], v.args[1]), (v.args[1], v.args[0])):
-            if V[c].op != "const":
-                continue
-            r = root(other)
-            if r is None:
-                continue
-            j, off = r
-            tval = directed.get(c, V[c].const)
-            for t in {tval, -tval}:
-                x = off + t
-                w = abs(t) * THICK + 8 * math.ulp(off) + 8 * math.ulp(x)
-                if lo[j] < x - w and x + w < hi[j]:
-                    out[j][float(x)] = max(out[j].get(float(x), 0.0), w)
+        j, off = r
+        for t in {tval, -tval}:
+            x = off + t
+            w = abs(t) * THICK + 8 * math.ulp(off) + 8 * math.ulp(x)
+            if lo[j] < x - w and x + w < hi[j]:
+                out[j][float(x)] = max(out[j].get(float(x), 0.0), w)
     return out
 
 

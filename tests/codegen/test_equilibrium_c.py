@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict import DesignProblem, DesignSpec, Split, codegen
+from lmict import DesignProblem, DesignSpec, Split
 from lmict.codegen.bench import box_states
 from lmict.symbolic.machine.program import build_program
 from lmict.symbolic.pipeline import controller_for
@@ -32,19 +32,10 @@ pytestmark = [pytest.mark.needs_cc, pytest.mark.xdist_group("equilibrium_c")]
 
 
 @pytest.fixture(scope="module")
-def ctrl():
+def ctrl():      # conftest's ``lib`` compiles this module's controller
     plant = plant_from_urdf(str(URDF), actuated=["elbow"])
     return controller_for(DesignProblem(plant, Split(("elbow",)), BOX, DesignSpec(alpha=0.5, tau_max=(50.0,)),
                                         equilibrium={"shoulder": "pi"}))
-
-
-@pytest.fixture(scope="module")
-def lib(ctrl, tmp_path_factory):
-    if not codegen.build.have_compiler():
-        pytest.skip("no C compiler")
-    out = tmp_path_factory.mktemp("acrobot_eq_src")
-    codegen.generate(ctrl, out)
-    return codegen.load(codegen.build_shared(out, tmp_path_factory.mktemp("acrobot_eq_build")))
 
 
 def _exact(ctrl, xr: np.ndarray) -> tuple[float, float, list[bool]]:
