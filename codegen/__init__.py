@@ -19,7 +19,8 @@ def generate(ctrl, out_dir, precision: str = "double", name: str | None = None,
 
 from .bench import run_bench  # noqa: E402
 from .build import CFLAGS, ControllerLib, build_shared, load  # noqa: E402
+from .montecarlo import MCKernel, monte_carlo, monte_carlo_compiled  # noqa: E402
 
-__all__ = ["API", "CFLAGS", "GENERATOR_VERSION", "CSpec", "CodegenError", "ControllerLib",
-           "build_shared", "c_identifier", "generate", "load", "make_spec", "render", "run_bench",
-           "write_tree"]
+__all__ = ["API", "CFLAGS", "GENERATOR_VERSION", "CSpec", "CodegenError", "ControllerLib", "MCKernel",
+           "build_shared", "c_identifier", "generate", "load", "make_spec", "monte_carlo", "monte_carlo_compiled",
+           "render", "run_bench", "write_tree"]

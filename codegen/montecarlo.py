@@ -1,0 +1,283 @@
+"""The Monte Carlo of :func:`lmict.symbolic.montecarlo.monte_carlo` as one compiled kernel.
+
+The reference implementation, :func:`lmict.symbolic.montecarlo.monte_carlo`, calls a CasADi step mapped
+over the runs once per time step from Python and does the checks in numpy.  Here CasADi writes the C of
+that same step (RK4 at dt, the law at every stage: :func:`~lmict.symbolic.montecarlo.closed_loop_step`, and
+V, the status and :math:`\\max|C\\bar e|/\\lambda` of the certificate), and a small driver rendered from
+``templates/mc_kernel.c.j2`` loops over runs (OpenMP threads when the compiler has them) and steps, with
+the checks in C; it is compiled by the machine's C compiler into a temporary folder and called through
+ctypes.  The starts, the report and its violations are those of the reference
+(:func:`~lmict.symbolic.montecarlo.mc_starts`, :func:`~lmict.symbolic.montecarlo.mc_report`).
+
+With ``law_c`` (a folder written by ``lmict generate``) the law in the loop is the generated C itself,
+called at every RK4 stage in the order of the reference's batched-law path (``verify --c``).
+
+:func:`monte_carlo` chooses: the kernel when a C compiler exists and the check is one it does
+(continuous time, the design's law, a CasADi law or the generated C), else the reference.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..symbolic.controller import Controller
+from ..symbolic.errors import CodegenError, MonteCarloError
+from ..symbolic.montecarlo import DIVERGED, MCReport, closed_loop_step, mc_report, mc_starts
+from ..symbolic.montecarlo import monte_carlo as monte_carlo_python
+from ..symbolic.progress import bar
+from .build import CFLAGS, _sources, have_compiler, run_cc
+from .sources import ENV, GENERATOR_VERSION
+
+ENGINES = ("auto", "compiled", "python")
+KERNEL_FILE = "lmict-mc-kernel.c"
+CASADI_FILE = "lmict_mc_casadi.c"
+#: the CasADi C is not written for lmict's strict warnings: C99, -O2 and IEEE arithmetic only
+CASADI_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-ffp-contract=off")
+#: the accumulators of one run, in the kernel's order
+ACC = ("alive", "V0", "decay", "mono", "tau", "out", "status")
+#: runs per kernel call: the progress bar moves (and Ctrl-C is seen) between calls
+CHUNK = 256
+
+
+def _aux(ctrl: Controller) -> ca.SX:
+    """[V, status, max over the outputs of :math:`\\max_i |(C\\bar e)_i|/\\lambda`] at x (0 without outputs)."""
+    ex = ctrl.expressions
+    ratios = []
+    for o in ctrl.design.spec.outputs:
+        y = ca.mtimes(ca.DM(np.atleast_2d(np.asarray(o.C, float))), ex["ebar"])
+        m = ca.fabs(y[0])
+        for i in range(1, y.shape[0]):
+            m = ca.fmax(m, ca.fabs(y[i]))
+        ratios.append(m / float(o.bound))
+    r = ca.SX(0.0)
+    for i, q in enumerate(ratios):
+        r = q if i == 0 else ca.fmax(r, q)
+    return ca.vertcat(ex["V"], ex["status"], r)
+
+
+def _law_prefix(law_c: Path) -> tuple[str, list[Path]]:
+    """The prefix and C sources of a generated folder; its law must be in double precision."""
+    files = _sources(law_c)
+    heads = [f for f in files if f.with_suffix(".h").is_file()]
+    if len(heads) != 1:
+        raise CodegenError(f"{law_c}: expected one generated controller <name>.c with its <name>.h, found "
+                           f"{[f.name for f in files]}")
+    prefix = heads[0].stem
+    if not re.search(rf"typedef double {re.escape(prefix)}_real;", heads[0].with_suffix(".h").read_text()):
+        raise CodegenError(f"{law_c}: the generated law is not in double precision; the kernel integrates in "
+                           "double (generate with --precision double)")
+    return prefix, files
+
+
+class MCKernel:
+    """The compiled Monte-Carlo kernel of one controller at one dt (``build_time``: seconds to generate and
+    compile it).  ``law``: a CasADi law (tau first) instead of the design's; ``law_c``: a folder of
+    generated C whose law closes the loop."""
+
+    def __init__(self, ctrl: Controller, dt: float = 1e-3, law: ca.Function | None = None, *,
+                 law_c: str | Path | None = None, cc: str | None = None):
+        if not (math.isfinite(dt) and dt > 0):
+            raise MonteCarloError(f"dt = {dt!r} must be a positive number of seconds")
+        if law is not None and not isinstance(law, ca.Function):
+            raise MonteCarloError("the compiled kernel takes a CasADi law (or law_c, a folder of generated C), "
+                                  f"not {type(law).__name__}; use the python engine for a numpy law")
+        if law is not None and law_c is not None:
+            raise MonteCarloError("give law or law_c, not both")
+        t0 = time.perf_counter()
+        self.ctrl, self.dt = ctrl, float(dt)
+        self.nx, self.nu = ctrl.nx, ctrl.nu
+        ex = ctrl.expressions
+        x = ex["x"]
+        if law_c is None:
+            xn, tau, _, _ = closed_loop_step(ctrl, self.dt, law=law)(x)
+            funcs = [ca.Function("lmict_mc_F", [x], [xn, tau, _aux(ctrl)])]
+            prefix, law_files = None, []
+            what = "the design's law as CasADi C" if law is None else f"the CasADi law {law.name()} as C"
+        else:
+            prefix, law_files = _law_prefix(Path(law_c))
+            tau = ca.SX.sym("tau", self.nu)
+            funcs = [ca.Function("lmict_mc_f", [x, tau], [ctrl.dynamics(x, tau)]),
+                     ca.Function("lmict_mc_aux", [x], [_aux(ctrl)])]
+            what = f"the generated C law {prefix}_control"
+        self.law = what
+        eq = ctrl.plant.equilibrium
+        star = [*map(float, eq), *([0.0] * (self.nx - len(eq)))] if (law_c is not None and eq) else []
+        text = ENV.get_template("mc_kernel.c.j2").render(
+            plant=ctrl.plant.name, generator=GENERATOR_VERSION, nx=self.nx, nu=self.nu, diverged=DIVERGED,
+            functions=[f.name() for f in funcs], n_w=max(f.sz_w() for f in funcs),
+            n_iw=max(f.sz_iw() for f in funcs), law_header=f"{prefix}.h" if prefix else "", law_prefix=prefix,
+            star=star, what=f"The law in the loop: {what}.")
+        tmp = Path(tempfile.mkdtemp(prefix="lmict_mc_"))
+        try:
+            self.so, self.threads_available = self._build(tmp, text, funcs, law_files, cc)
+            self._lib = ctypes.CDLL(str(self.so))
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)   # the loaded library stays mapped
+        self._bind()
+        self.build_time = time.perf_counter() - t0
+
+    @staticmethod
+    def _build(tmp: Path, text: str, funcs: list[ca.Function], law_files: list[Path], cc: str | None):
+        gen = ca.CodeGenerator(CASADI_FILE, {"with_header": False, "casadi_real": "double",
+                                             "casadi_int": "long long int"})
+        for f in funcs:
+            gen.add(f)
+        gen.generate(str(tmp) + "/")
+        (tmp / KERNEL_FILE).write_text(text)
+        objs = [tmp / "casadi.o", *(tmp / f"law{i}.o" for i in range(len(law_files)))]
+        jobs = [[*CASADI_FLAGS, "-fPIC", "-c", "-o", str(objs[0]), str(tmp / CASADI_FILE)],
+                *([*CFLAGS, "-fPIC", "-c", "-o", str(o), str(src)] for o, src in zip(objs[1:], law_files, strict=True))]
+        inc = [f"-I{law_files[0].parent}"] if law_files else []
+        so = tmp / "liblmict_mc.so"
+
+        def kernel(omp: list[str]) -> None:
+            run_cc([*CFLAGS, *omp, *inc, "-fPIC", "-c", "-o", str(tmp / "kernel.o"), str(tmp / KERNEL_FILE)], cc)
+
+        def link(omp: list[str]) -> None:
+            run_cc([*CFLAGS, *omp, "-shared", "-o", str(so), str(tmp / "kernel.o"), *map(str, objs), "-lm"], cc)
+
+        with ThreadPoolExecutor(max_workers=2) as pool:     # the compilers run side by side
+            done = [pool.submit(run_cc, job, cc) for job in jobs]
+            try:
+                kernel(["-fopenmp"])
+                omp = True
+            except CodegenError:                            # a compiler without OpenMP
+                omp = False
+            for f in done:
+                f.result()
+        if omp:
+            try:
+                link(["-fopenmp"])
+                return so, True
+            except CodegenError:                            # no OpenMP runtime to link
+                pass
+        kernel([])                                          # one thread
+        link([])
+        return so, False
+
+    def _bind(self) -> None:
+        lib = self._lib
+        dp = ctypes.POINTER(ctypes.c_double)
+        lib.lmict_mc_run.argtypes = [ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
+                                     ctypes.c_double, dp, dp, dp, ctypes.c_int]
+        lib.lmict_mc_run.restype = ctypes.c_int
+        for f in ("lmict_mc_nx", "lmict_mc_nu", "lmict_mc_nacc", "lmict_mc_max_threads"):
+            getattr(lib, f).restype = ctypes.c_int
+            getattr(lib, f).argtypes = []
+        if (lib.lmict_mc_nx(), lib.lmict_mc_nu(), lib.lmict_mc_nacc()) != (self.nx, self.nu, len(ACC)):
+            raise CodegenError("the compiled Monte-Carlo kernel does not have this controller's sizes")
+
+    def threads(self, threads: int | None = None) -> int:
+        """The threads a run uses (``threads``, else OpenMP's default; 1 without OpenMP)."""
+        if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool) or threads < 1):
+            raise MonteCarloError(f"threads = {threads!r} must be a positive integer")
+        if not self.threads_available:
+            return 1
+        return threads or max(1, self._lib.lmict_mc_max_threads())
+
+    def describe(self, threads: int | None = None) -> str:
+        nt = self.threads(threads)
+        return (f"compiled C kernel, {nt} thread{'s' if nt > 1 else ''}, built in {self.build_time:.2f} s; "
+                f"law: {self.law}")
+
+    def run(self, X0: np.ndarray, t_final: float, alpha: float, v_floor: float = 1e-13, *,
+            threads: int | None = None, what: str = "Monte Carlo") -> tuple[np.ndarray, np.ndarray, dict]:
+        """Integrate the runs from X0 (k, 2n) for ``t_final``: (final states, alive mask, the accumulators of
+        :func:`~lmict.symbolic.montecarlo.mc_report`)."""
+        X0 = np.ascontiguousarray(X0, dtype=np.float64)
+        if X0.ndim != 2 or X0.shape[1] != self.nx or X0.shape[0] < 1:
+            raise MonteCarloError(f"initial states of shape {X0.shape}; expected (k >= 1, {self.nx})")
+        if not np.all(np.isfinite(X0)):
+            raise MonteCarloError("an initial state is not finite")
+        if not (math.isfinite(t_final) and t_final >= 0):
+            raise MonteCarloError(f"t_final = {t_final!r} must be a finite number of seconds >= 0")
+        for name, v in (("alpha", alpha), ("v_floor", v_floor)):
+            if not math.isfinite(v):
+                raise MonteCarloError(f"{name} = {v!r} must be finite")
+        nt = self.threads(threads)
+        k = X0.shape[0]
+        n_steps = int(round(t_final / self.dt))
+        Xf = np.zeros_like(X0)
+        acc = np.zeros((k, len(ACC)))
+        dp = ctypes.POINTER(ctypes.c_double)
+        with bar(k, what, unit="run") as prog:
+            for a in range(0, k, CHUNK):
+                b = min(k, a + CHUNK)
+                rc = self._lib.lmict_mc_run(b - a, n_steps, self.dt, float(alpha), float(v_floor),
+                                            X0[a:b].ctypes.data_as(dp), Xf[a:b].ctypes.data_as(dp),
+                                            acc[a:b].ctypes.data_as(dp), nt)
+                if rc != 0:
+                    raise CodegenError("the Monte-Carlo kernel could not allocate its work vectors")
+                prog.update(b - a)
+        st = {name: acc[:, i] for i, name in enumerate(ACC)}
+        st["status"] = st["status"].astype(np.int64)
+        return Xf, st.pop("alive") != 0.0, st
+
+
+def monte_carlo_compiled(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int = 0,
+                         boundary_fraction: float = 0.5, dt: float = 1e-3, law: ca.Function | None = None, *,
+                         decay_tol: float = 1e-6, v_floor: float = 1e-13, law_c: str | Path | None = None,
+                         threads: int | None = None, kernel: MCKernel | None = None,
+                         cc: str | None = None) -> MCReport:
+    """:func:`lmict.symbolic.montecarlo.monte_carlo` (continuous time) through the compiled kernel: the same
+    starts, checks and report.  ``kernel``: one built before (its dt and law are used; its build time is
+    then not in the report's wall time)."""
+    if n < 1:
+        raise MonteCarloError(f"n = {n} must be >= 1")
+    t_start = time.perf_counter()
+    if kernel is None:
+        kernel = MCKernel(ctrl, dt, law, law_c=law_c, cc=cc)
+    elif kernel.ctrl is not ctrl:
+        raise MonteCarloError("the kernel was built for another controller")
+    E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
+    alpha = float(ctrl.design.spec.alpha)
+    Xf, alive, st = kernel.run(X0, t_final, alpha, v_floor, threads=threads,
+                               what=f"Monte Carlo {n} x {t_final:g} s (compiled)")
+    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=kernel.dt, alpha=alpha,
+                     decay_tol=decay_tol, sample_period=None, t_start=t_start, engine=kernel.describe(threads))
+
+
+def choose_engine(engine: str = "auto", *, law=None, sample_period: float | None = None,
+                  cc: str | None = None) -> str:
+    """``compiled`` or ``python``: ``auto`` takes the kernel when a C compiler exists and the check is one it
+    does (continuous time; no law, a CasADi law or generated C); ``compiled`` refuses what it cannot do."""
+    if engine not in ENGINES:
+        raise MonteCarloError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
+    if engine == "python":
+        return engine
+    why = ("the sampled-data (zero-order hold) check runs in Python" if sample_period is not None else
+           "a numpy law runs in Python" if law is not None and not isinstance(law, ca.Function) else
+           "no C compiler found (install one or set CC)" if not have_compiler(cc) else "")
+    if why and engine == "compiled":
+        raise MonteCarloError(f"the compiled Monte-Carlo engine cannot run this check: {why}")
+    return "python" if why else "compiled"
+
+
+def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int = 0,
+                boundary_fraction: float = 0.5, dt: float = 1e-3, law: ca.Function | Callable | None = None, *,
+                engine: str = "auto", decay_tol: float = 1e-6, v_floor: float = 1e-13,
+                sample_period: float | None = None, gamma: float | None = None, law_c: str | Path | None = None,
+                threads: int | None = None, cc: str | None = None) -> MCReport:
+    """The Monte Carlo of a design by the engine :func:`choose_engine` picks (the report says which)."""
+    if choose_engine(engine, law=law, sample_period=sample_period, cc=cc) == "compiled":
+        return monte_carlo_compiled(ctrl, n, t_final, seed, boundary_fraction, dt, law, decay_tol=decay_tol,
+                                    v_floor=v_floor, law_c=law_c, threads=threads, cc=cc)
+    if law_c is not None:
+        raise MonteCarloError("law_c (generated C in the loop) needs the compiled engine; the python engine "
+                              "takes the compiled library as a numpy law")
+    return monte_carlo_python(ctrl, n, t_final, seed, boundary_fraction, dt, law, decay_tol=decay_tol,
+                              v_floor=v_floor, sample_period=sample_period, gamma=gamma)
+
+
+__all__ = ["ENGINES", "MCKernel", "choose_engine", "monte_carlo", "monte_carlo_compiled"]
