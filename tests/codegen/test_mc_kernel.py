@@ -8,6 +8,7 @@ diverges, one that turns NaN), with the design's law as CasADi C or the generate
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -17,6 +18,7 @@ import numpy as np
 import pytest
 
 from lmict import DesignProblem, DesignSpec, Split, codegen
+from lmict.cli import main
 from lmict.codegen.montecarlo import MCKernel, choose_engine, monte_carlo, monte_carlo_compiled
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.controller import Controller
@@ -186,3 +188,26 @@ def test_the_engine_is_chosen_by_what_it_can_run(cartpole, monkeypatch):
     with pytest.raises(MonteCarloError, match="no C compiler"):
         choose_engine("compiled")
     assert monte_carlo(cartpole, n=6, t_final=0.2, seed=9).engine == "python"
+
+
+def test_verify_says_which_engine_and_both_give_one_report(tmp_path, capsys):
+    out = {}
+    for engine in ("auto", "python"):
+        path = tmp_path / f"{engine}.json"
+        args = ["verify", "cartpole", "-n", "24", "--t-final", "0.5", "--engine", engine, "--json", str(path)]
+        assert main(args) == 0
+        out[engine] = (capsys.readouterr().out, json.loads(path.read_text()))
+    assert "engine: compiled C kernel" in out["auto"][0] and "engine: python" in out["python"][0]
+    a, b = (out[e][1] for e in ("auto", "python"))
+    assert a["engine"] != b["engine"]
+    for d in (a, b):
+        del d["engine"], d["wall_time_s"]
+    assert a == b
+    assert main(["verify", "cartpole", "-n", "4", "--sample-period", "0.002", "--engine", "compiled"]) == 2
+    assert "zero-order hold" in capsys.readouterr().err
+
+
+def test_verify_c_runs_the_generated_c_in_the_kernel(capsys):
+    assert main(["verify", "cartpole", "-n", "16", "--t-final", "0.5", "--c"]) == 0
+    out = capsys.readouterr().out
+    assert "compiled C controller" in out and "law: the generated C law cartpole_control" in out

@@ -305,7 +305,8 @@ def left_box(traj, ctrl: Controller) -> str:
 
 
 def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: DesignProblem):
-    """The C law generated exactly as ``lmict generate`` would (same design text, same sha256), compiled."""
+    """The C law generated exactly as ``lmict generate`` would (same design text, same sha256) into
+    ``tmp/src``, compiled: a batched numpy law through ctypes."""
     from ..codegen import build_shared, load, write_tree
     from ..codegen.tree import design_text, load_saved, render_saved, saved_design_text
 
@@ -325,10 +326,12 @@ def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: Desig
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    from ..codegen.montecarlo import choose_engine, monte_carlo_compiled
     from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
 
     target = _json_target(args)
     plots = _plot_dir(args)
+    engine = choose_engine(args.engine, sample_period=args.sample_period)
     ctrl, problem = controller_of(args)
     if plots is not None:
         plots.check(region_file_name(ctrl, fmt=args.format))
@@ -352,8 +355,12 @@ def cmd_verify(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
         law = _c_law(ctrl, Path(tmpdir), args, problem) if args.c else None
         dt = 1e-3 if args.sample_period is None else min(1e-3, args.sample_period / 2)
-        rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law, dt=dt,
-                          sample_period=args.sample_period, gamma=gamma)
+        if engine == "compiled":      # the generated C (--c) or the design's law compiled with the loop
+            rep = monte_carlo_compiled(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, dt=dt,
+                                       law_c=Path(tmpdir) / "src" if args.c else None)
+        else:
+            rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law, dt=dt,
+                              sample_period=args.sample_period, gamma=gamma)
     print(rep)
     if plots is not None:
         region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
