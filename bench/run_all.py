@@ -13,6 +13,7 @@ BENCHES = [
     ("design", ["bench_design.py"]),        # factorize, bound, design per library plant
     ("analysis", ["bench_analysis.py"]),    # certificate check of given gains up to p = 12 (4,096 vertices)
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
+    ("mc_kernel", ["bench_mc_kernel.py"]),  # the compiled Monte-Carlo kernel vs the Python path, 1000 x 5 s (goal 3 s)
     ("sampled", ["bench_sampled.py"]),      # h* per plant, Monte Carlo at h*, h* against alpha and tau_max
     ("tracking", ["bench_tracking.py"]),    # certified tracking: moves, Monte Carlo, C vs Python, C latency
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
