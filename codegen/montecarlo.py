@@ -10,10 +10,12 @@ ctypes.  The starts, the report and its violations are those of the reference
 (:func:`~lmict.symbolic.montecarlo.mc_starts`, :func:`~lmict.symbolic.montecarlo.mc_report`).
 
 With ``law_c`` (a folder written by ``lmict generate``) the law in the loop is the generated C itself,
-called at every RK4 stage in the order of the reference's batched-law path (``verify --c``).
+called at every RK4 stage in the order of the reference's batched-law path (``verify --c``).  With a
+sample period the law is evaluated at the samples and its tau held, RK4 of the plant in between, as in
+the reference's zero-order hold.
 
-:func:`monte_carlo` chooses: the kernel when a C compiler exists and the check is one it does
-(continuous time, the design's law, a CasADi law or the generated C), else the reference.
+:func:`monte_carlo` chooses: the kernel when a C compiler exists and the law is one it compiles (the
+design's, a CasADi law or the generated C), else the reference.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ import numpy as np
 
 from ..symbolic.controller import Controller
 from ..symbolic.errors import CodegenError, MonteCarloError
-from ..symbolic.montecarlo import DIVERGED, MCReport, closed_loop_step, mc_report, mc_starts
+from ..symbolic.montecarlo import DIVERGED, MCReport, _zoh_step, closed_loop_step, mc_report, mc_sampling, mc_starts
 from ..symbolic.montecarlo import monte_carlo as monte_carlo_python
 from ..symbolic.progress import bar
 from .build import CFLAGS, _sources, have_compiler, run_cc
@@ -83,33 +85,45 @@ def _law_prefix(law_c: Path) -> tuple[str, list[Path]]:
 class MCKernel:
     """The compiled Monte-Carlo kernel of one controller at one dt (``build_time``: seconds to generate and
     compile it).  ``law``: a CasADi law (tau first) instead of the design's; ``law_c``: a folder of
-    generated C whose law closes the loop."""
+    generated C whose law closes the loop; ``hold`` > 0: the law sampled every ``hold`` steps and its tau
+    held (the zero-order hold of a sample period ``hold * dt``)."""
 
     def __init__(self, ctrl: Controller, dt: float = 1e-3, law: ca.Function | None = None, *,
-                 law_c: str | Path | None = None, cc: str | None = None):
+                 law_c: str | Path | None = None, hold: int = 0, cc: str | None = None):
         if not (math.isfinite(dt) and dt > 0):
             raise MonteCarloError(f"dt = {dt!r} must be a positive number of seconds")
+        if not isinstance(hold, int) or isinstance(hold, bool) or hold < 0:
+            raise MonteCarloError(f"hold = {hold!r} must be a whole number of steps >= 0")
         if law is not None and not isinstance(law, ca.Function):
             raise MonteCarloError("the compiled kernel takes a CasADi law (or law_c, a folder of generated C), "
                                   f"not {type(law).__name__}; use the python engine for a numpy law")
         if law is not None and law_c is not None:
             raise MonteCarloError("give law or law_c, not both")
+        if law is not None and (law.n_in() != 1 or law.size_in(0) != (ctrl.nx, 1) or law.n_out() < 1
+                                or law.size_out(0) != (ctrl.nu, 1)):
+            raise MonteCarloError(f"the law {law.name()} must map x ({ctrl.nx} x 1) to tau ({ctrl.nu} x 1) first")
         t0 = time.perf_counter()
-        self.ctrl, self.dt = ctrl, float(dt)
+        self.ctrl, self.dt, self.hold = ctrl, float(dt), hold
         self.nx, self.nu = ctrl.nx, ctrl.nu
-        ex = ctrl.expressions
-        x = ex["x"]
-        if law_c is None:
+        x = ctrl.expressions["x"]
+        funcs = [ca.Function("lmict_mc_aux", [x], [_aux(ctrl)])]
+        prefix, law_files = None, []
+        if law_c is not None:
+            prefix, law_files = _law_prefix(Path(law_c))
+            what = f"the generated C law {prefix}_control"
+        else:
+            what = "the design's law as CasADi C" if law is None else f"the CasADi law {law.name()} as C"
+        fused = law_c is None and not hold            # the reference's closed_loop_step, one function
+        if fused:
             xn, tau, _, _ = closed_loop_step(ctrl, self.dt, law=law)(x)
             funcs = [ca.Function("lmict_mc_F", [x], [xn, tau, _aux(ctrl)])]
-            prefix, law_files = None, []
-            what = "the design's law as CasADi C" if law is None else f"the CasADi law {law.name()} as C"
-        else:
-            prefix, law_files = _law_prefix(Path(law_c))
+        elif law_c is None:                           # the reference's zero-order hold: the law's tau(x)
+            t = (law if law is not None else ctrl.tau_function)(x)
+            funcs.append(ca.Function("lmict_mc_tau", [x], [t[0] if isinstance(t, (list, tuple)) else t]))
+        if not fused:                                 # RK4 of the plant with tau given
             tau = ca.SX.sym("tau", self.nu)
-            funcs = [ca.Function("lmict_mc_f", [x, tau], [ctrl.dynamics(x, tau)]),
-                     ca.Function("lmict_mc_aux", [x], [_aux(ctrl)])]
-            what = f"the generated C law {prefix}_control"
+            funcs.append(ca.Function("lmict_mc_zoh", [x, tau], [_zoh_step(ctrl, self.dt)(x, tau)]) if hold else
+                         ca.Function("lmict_mc_f", [x, tau], [ctrl.dynamics(x, tau)]))
         self.law = what
         eq = ctrl.plant.equilibrium
         star = [*map(float, eq), *([0.0] * (self.nx - len(eq)))] if (law_c is not None and eq) else []
@@ -117,7 +131,7 @@ class MCKernel:
             plant=ctrl.plant.name, generator=GENERATOR_VERSION, nx=self.nx, nu=self.nu, diverged=DIVERGED,
             functions=[f.name() for f in funcs], n_w=max(f.sz_w() for f in funcs),
             n_iw=max(f.sz_iw() for f in funcs), law_header=f"{prefix}.h" if prefix else "", law_prefix=prefix,
-            star=star, what=f"The law in the loop: {what}.")
+            star=star, fused=fused, hold=hold, what=f"The law in the loop: {what}.")
         tmp = Path(tempfile.mkdtemp(prefix="lmict_mc_"))
         try:
             self.so, self.threads_available = self._build(tmp, text, funcs, law_files, cc)
@@ -170,7 +184,7 @@ class MCKernel:
         lib = self._lib
         dp = ctypes.POINTER(ctypes.c_double)
         lib.lmict_mc_run.argtypes = [ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double,
-                                     ctypes.c_double, dp, dp, dp, ctypes.c_int]
+                                     ctypes.c_double, ctypes.c_double, dp, dp, dp, ctypes.c_int]
         lib.lmict_mc_run.restype = ctypes.c_int
         for f in ("lmict_mc_nx", "lmict_mc_nu", "lmict_mc_nacc", "lmict_mc_max_threads"):
             getattr(lib, f).restype = ctypes.c_int
@@ -191,10 +205,11 @@ class MCKernel:
         return (f"compiled C kernel, {nt} thread{'s' if nt > 1 else ''}, built in {self.build_time:.2f} s; "
                 f"law: {self.law}")
 
-    def run(self, X0: np.ndarray, t_final: float, alpha: float, v_floor: float = 1e-13, *,
+    def run(self, X0: np.ndarray, t_final: float, alpha: float, v_floor: float = 1e-13, *, g2: float = 1.0,
             threads: int | None = None, what: str = "Monte Carlo") -> tuple[np.ndarray, np.ndarray, dict]:
         """Integrate the runs from X0 (k, 2n) for ``t_final``: (final states, alive mask, the accumulators of
-        :func:`~lmict.symbolic.montecarlo.mc_report`)."""
+        :func:`~lmict.symbolic.montecarlo.mc_report`).  The decay claimed: alpha in continuous time, the factor
+        ``g2`` on V per sample with a hold."""
         X0 = np.ascontiguousarray(X0, dtype=np.float64)
         if X0.ndim != 2 or X0.shape[1] != self.nx or X0.shape[0] < 1:
             raise MonteCarloError(f"initial states of shape {X0.shape}; expected (k >= 1, {self.nx})")
@@ -202,7 +217,7 @@ class MCKernel:
             raise MonteCarloError("an initial state is not finite")
         if not (math.isfinite(t_final) and t_final >= 0):
             raise MonteCarloError(f"t_final = {t_final!r} must be a finite number of seconds >= 0")
-        for name, v in (("alpha", alpha), ("v_floor", v_floor)):
+        for name, v in (("alpha", alpha), ("v_floor", v_floor), ("g2", g2)):
             if not math.isfinite(v):
                 raise MonteCarloError(f"{name} = {v!r} must be finite")
         nt = self.threads(threads)
@@ -214,7 +229,7 @@ class MCKernel:
         with bar(k, what, unit="run") as prog:
             for a in range(0, k, CHUNK):
                 b = min(k, a + CHUNK)
-                rc = self._lib.lmict_mc_run(b - a, n_steps, self.dt, float(alpha), float(v_floor),
+                rc = self._lib.lmict_mc_run(b - a, n_steps, self.dt, float(alpha), float(v_floor), float(g2),
                                             X0[a:b].ctypes.data_as(dp), Xf[a:b].ctypes.data_as(dp),
                                             acc[a:b].ctypes.data_as(dp), nt)
                 if rc != 0:
@@ -227,37 +242,36 @@ class MCKernel:
 
 def monte_carlo_compiled(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int = 0,
                          boundary_fraction: float = 0.5, dt: float = 1e-3, law: ca.Function | None = None, *,
-                         decay_tol: float = 1e-6, v_floor: float = 1e-13, law_c: str | Path | None = None,
-                         threads: int | None = None, kernel: MCKernel | None = None,
-                         cc: str | None = None) -> MCReport:
-    """:func:`lmict.symbolic.montecarlo.monte_carlo` (continuous time) through the compiled kernel: the same
-    starts, checks and report.  ``kernel``: one built before (its dt and law are used; its build time is
-    then not in the report's wall time)."""
+                         decay_tol: float = 1e-6, v_floor: float = 1e-13, sample_period: float | None = None,
+                         gamma: float | None = None, law_c: str | Path | None = None, threads: int | None = None,
+                         kernel: MCKernel | None = None, cc: str | None = None) -> MCReport:
+    """:func:`lmict.symbolic.montecarlo.monte_carlo` through the compiled kernel: the same starts, checks and
+    report, in continuous time or sampled at ``sample_period``.  ``kernel``: one built before for this
+    controller, dt and hold (its law is used; its build time is then not in the report's wall time)."""
     if n < 1:
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
+    hold, dt, g2, alpha = mc_sampling(ctrl, dt, sample_period, gamma)
     if kernel is None:
-        kernel = MCKernel(ctrl, dt, law, law_c=law_c, cc=cc)
-    elif kernel.ctrl is not ctrl:
-        raise MonteCarloError("the kernel was built for another controller")
+        kernel = MCKernel(ctrl, dt, law, law_c=law_c, hold=hold, cc=cc)
+    elif kernel.ctrl is not ctrl or kernel.hold != hold or kernel.dt != dt:
+        raise MonteCarloError("the kernel was built for another controller, dt or sample period")
     E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
-    alpha = float(ctrl.design.spec.alpha)
-    Xf, alive, st = kernel.run(X0, t_final, alpha, v_floor, threads=threads,
+    Xf, alive, st = kernel.run(X0, t_final, alpha, v_floor, g2=g2, threads=threads,
                                what=f"Monte Carlo {n} x {t_final:g} s (compiled)")
     return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=kernel.dt, alpha=alpha,
-                     decay_tol=decay_tol, sample_period=None, t_start=t_start, engine=kernel.describe(threads))
+                     decay_tol=decay_tol, sample_period=sample_period, t_start=t_start,
+                     engine=kernel.describe(threads))
 
 
-def choose_engine(engine: str = "auto", *, law=None, sample_period: float | None = None,
-                  cc: str | None = None) -> str:
-    """``compiled`` or ``python``: ``auto`` takes the kernel when a C compiler exists and the check is one it
-    does (continuous time; no law, a CasADi law or generated C); ``compiled`` refuses what it cannot do."""
+def choose_engine(engine: str = "auto", *, law=None, cc: str | None = None) -> str:
+    """``compiled`` or ``python``: ``auto`` takes the kernel when a C compiler exists and the law is one it
+    compiles (the design's, a CasADi law or generated C); ``compiled`` refuses what it cannot do."""
     if engine not in ENGINES:
         raise MonteCarloError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
     if engine == "python":
         return engine
-    why = ("the sampled-data (zero-order hold) check runs in Python" if sample_period is not None else
-           "a numpy law runs in Python" if law is not None and not isinstance(law, ca.Function) else
+    why = ("a numpy law runs in Python" if law is not None and not isinstance(law, ca.Function) else
            "no C compiler found (install one or set CC)" if not have_compiler(cc) else "")
     if why and engine == "compiled":
         raise MonteCarloError(f"the compiled Monte-Carlo engine cannot run this check: {why}")
@@ -270,9 +284,10 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                 sample_period: float | None = None, gamma: float | None = None, law_c: str | Path | None = None,
                 threads: int | None = None, cc: str | None = None) -> MCReport:
     """The Monte Carlo of a design by the engine :func:`choose_engine` picks (the report says which)."""
-    if choose_engine(engine, law=law, sample_period=sample_period, cc=cc) == "compiled":
+    if choose_engine(engine, law=law, cc=cc) == "compiled":
         return monte_carlo_compiled(ctrl, n, t_final, seed, boundary_fraction, dt, law, decay_tol=decay_tol,
-                                    v_floor=v_floor, law_c=law_c, threads=threads, cc=cc)
+                                    v_floor=v_floor, sample_period=sample_period, gamma=gamma, law_c=law_c,
+                                    threads=threads, cc=cc)
     if law_c is not None:
         raise MonteCarloError("law_c (generated C in the loop) needs the compiled engine; the python engine "
                               "takes the compiled library as a numpy law")

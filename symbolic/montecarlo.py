@@ -362,15 +362,7 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
     d = ctrl.design
-    alpha = float(d.spec.alpha)
-    hold = 0
-    if sample_period is not None:
-        if not (math.isfinite(sample_period) and sample_period > 0):
-            raise MonteCarloError(f"sample period {sample_period!r} must be a positive number of seconds")
-        hold = max(1, int(math.ceil(sample_period / dt - 1e-9)))
-        dt = sample_period / hold
-        g2 = 1.0 if gamma is None else float(gamma) ** 2
-        alpha = -math.log(g2) / (2 * sample_period) if g2 < 1 else 0.0
+    hold, dt, g2, alpha = mc_sampling(ctrl, dt, sample_period, gamma)
     E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
     Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
     lams = [float(o.bound) for o in d.spec.outputs]
@@ -408,6 +400,19 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                                 what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
     return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
                      sample_period=sample_period, t_start=t_start)
+
+
+def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
+                gamma: float | None = None) -> tuple[int, float, float, float]:
+    """(hold, dt, gamma^2, alpha) of :func:`monte_carlo`: hold = 0, dt and the design's alpha in continuous time;
+    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims."""
+    if sample_period is None:
+        return 0, dt, 1.0, float(ctrl.design.spec.alpha)
+    if not (math.isfinite(sample_period) and sample_period > 0):
+        raise MonteCarloError(f"sample period {sample_period!r} must be a positive number of seconds")
+    hold = max(1, int(math.ceil(sample_period / dt - 1e-9)))
+    g2 = 1.0 if gamma is None else float(gamma) ** 2
+    return hold, sample_period / hold, g2, (-math.log(g2) / (2 * sample_period) if g2 < 1 else 0.0)
 
 
 def mc_starts(ctrl: Controller, n: int, seed: int, boundary_fraction: float) -> tuple[np.ndarray, ...]:
@@ -601,5 +606,5 @@ def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | No
 
 
 __all__ = ["MCReport", "MonteCarloError", "Region", "Violation", "closed_loop_step", "integrate_batch",
-           "mc_report", "mc_starts", "monte_carlo", "plot_region", "region_figure", "region_file_name",
+           "mc_report", "mc_sampling", "mc_starts", "monte_carlo", "plot_region", "region_figure", "region_file_name",
            "sample_ellipsoid", "stabilized_region"]

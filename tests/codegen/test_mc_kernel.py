@@ -3,7 +3,8 @@
 Same starts, same RK4, same law at every stage, same checks: counts equal and every worst value and violation
 equal to 1e-9 relative (they come out bit for bit here, but the claim is the tolerance), on certified and
 uncertified designs of two plants and on planted faults (tau_max lowered, a law too weak, one that
-diverges, one that turns NaN), with the design's law as CasADi C or the generated C law in the loop.
+diverges, one that turns NaN), in continuous time and sampled (zero-order hold), with the design's law as CasADi
+C or the generated C law in the loop.
 """
 
 from __future__ import annotations
@@ -84,16 +85,22 @@ def _faulty(ctrl: Controller, fault: str):
     return ctrl, ca.Function("nan_below", [x], [tau + ca.sqrt(x[0] + 0.05)]), "diverged"
 
 
+@pytest.mark.parametrize("h", [None, 0.01])
 @pytest.mark.parametrize("fault", ["tau_max lowered", "law halved", "law reversed", "law NaN"])
-def test_a_planted_violation_is_found_by_both(cartpole, fault):
+def test_a_planted_violation_is_found_by_both(cartpole, fault, h):
     ctrl, law, kind = _faulty(cartpole, fault)
-    a = monte_carlo_compiled(ctrl, n=40, t_final=1.0, seed=5, law=law)
-    b = reference(ctrl, n=40, t_final=1.0, seed=5, law=law)
+    if fault == "law NaN" and h is not None:
+        kind = "V increased"          # held, a NaN tau is 0: the pole falls, nothing diverges
+    a = monte_carlo_compiled(ctrl, n=40, t_final=1.0, seed=5, law=law, sample_period=h)
+    b = reference(ctrl, n=40, t_final=1.0, seed=5, law=law, sample_period=h)
     assert_same_report(a, b)
     found = [v for v in a.violations if kind in v.kinds]
     assert found, f"{fault}: no '{kind}' in\n{a}"
     if fault == "law NaN":
-        assert math.isnan(a.worst["max_tau"]) and 0 < a.worst["diverged"] < a.n
+        if h is None:
+            assert math.isnan(a.worst["max_tau"]) and 0 < a.worst["diverged"] < a.n
+        else:
+            assert math.isfinite(a.worst["max_tau"]) and a.worst["diverged"] == 0
     if law is not None:
         assert law.name() in a.engine
 
@@ -125,6 +132,40 @@ def test_the_generated_c_of_an_equilibrium_design_takes_the_robots_state(tmp_pat
     # without x*, the same C would see states far outside its box: the reports could not agree
     c = reference(ctrl, n=24, t_final=1.0, seed=7, law=lambda X: lib.control_batch(np.ascontiguousarray(X))[0])
     assert c.counts != a.counts
+
+
+@pytest.fixture(scope="module")
+def acrobot():
+    return controller_for(plants.problem("acrobot"))
+
+
+@pytest.mark.parametrize(("plant", "h", "certified_gamma", "c_law"),
+                         [("cartpole", 1e-3, True, False), ("cartpole", 0.05, False, False),
+                          ("acrobot", 0.02, False, False), ("acrobot", 0.02, False, True)])
+def test_the_sampled_loop_in_the_kernel_gives_the_reference_report(plant, h, certified_gamma, c_law, request,
+                                                                    tmp_path):
+    """The zero-order hold: the law at the samples, tau held, V(t_k) <= gamma^2k V0 and V(t) <= V(t_k)."""
+    from lmict.symbolic.sampled import certify_sampled
+
+    ctrl = request.getfixturevalue(plant)
+    gamma = None
+    if certified_gamma:
+        s = certify_sampled(ctrl, h)
+        assert s.certified and s.gamma < 1
+        gamma = s.gamma
+    law, law_c = None, None
+    if c_law:
+        codegen.generate(ctrl, tmp_path / "src")
+        lib = codegen.load(codegen.build_shared(tmp_path / "src", tmp_path / "build"))
+        law_c = tmp_path / "src"
+        law = lambda X: lib.control_batch(np.ascontiguousarray(X))[0]  # noqa: E731
+    kw = {"n": 40, "t_final": 1.5, "seed": 10, "dt": min(1e-3, h / 2), "sample_period": h, "gamma": gamma}
+    a = monte_carlo_compiled(ctrl, law_c=law_c, **kw)
+    b = reference(ctrl, law=law, **kw)
+    assert_same_report(a, b)
+    assert a.sample_period == h and "zero-order hold" in str(a).splitlines()[0]
+    # the acrobot's h* is far below 20 ms: held that long its V grows between samples
+    assert (a.n_violations > 0) == (plant == "acrobot")
 
 
 def test_one_thread_or_two_give_the_same_numbers(cartpole):
@@ -162,8 +203,18 @@ def test_the_kernel_refuses_bad_input_by_name(cartpole, tmp_path):
         MCKernel(cartpole, law=lambda X: X[:, :1])
     with pytest.raises(MonteCarloError, match="dt"):
         MCKernel(cartpole, dt=0.0)
+    for hold in (-1, 2.0):
+        with pytest.raises(MonteCarloError, match="hold"):
+            MCKernel(cartpole, hold=hold)
+    x = cartpole.expressions["x"]
+    with pytest.raises(MonteCarloError, match="must map x"):
+        MCKernel(cartpole, law=ca.Function("two", [x], [ca.vertcat(x[0], x[1])]))
     with pytest.raises(MonteCarloError, match="another controller"):
         monte_carlo_compiled(controller_for(plants.problem("cartpole", "paper")), n=4, kernel=k)
+    with pytest.raises(MonteCarloError, match="sample period"):
+        monte_carlo_compiled(cartpole, n=4, kernel=k, sample_period=0.01)
+    with pytest.raises(MonteCarloError, match="sample period"):
+        monte_carlo_compiled(cartpole, n=4, sample_period=-0.01)
     with pytest.raises(MonteCarloError, match="n = 0"):
         monte_carlo_compiled(cartpole, n=0, kernel=k)
     codegen.generate(cartpole, tmp_path / "single", precision="single")
@@ -175,14 +226,13 @@ def test_the_kernel_refuses_bad_input_by_name(cartpole, tmp_path):
 
 def test_the_engine_is_chosen_by_what_it_can_run(cartpole, monkeypatch):
     assert choose_engine("auto") == "compiled" and choose_engine("python") == "python"
-    assert choose_engine("auto", sample_period=0.01) == "python"
     assert choose_engine("auto", law=lambda X: X[:, :1]) == "python"
-    with pytest.raises(MonteCarloError, match="zero-order hold"):
-        choose_engine("compiled", sample_period=0.01)
+    with pytest.raises(MonteCarloError, match="numpy law"):
+        choose_engine("compiled", law=lambda X: X[:, :1])
     with pytest.raises(MonteCarloError, match="engine 'fast'"):
         choose_engine("fast")
-    a = monte_carlo(cartpole, n=6, t_final=0.2, seed=9, sample_period=0.01)
-    assert a.engine == "python" and a.sample_period == 0.01
+    a = monte_carlo(cartpole, n=6, t_final=0.2, seed=9, law=lambda X: cartpole.tau(X))
+    assert a.engine == "python"
     monkeypatch.setenv("CC", "no-such-compiler-lmict")
     assert choose_engine("auto") == "python"
     with pytest.raises(MonteCarloError, match="no C compiler"):
@@ -203,8 +253,15 @@ def test_verify_says_which_engine_and_both_give_one_report(tmp_path, capsys):
     for d in (a, b):
         del d["engine"], d["wall_time_s"]
     assert a == b
-    assert main(["verify", "cartpole", "-n", "4", "--sample-period", "0.002", "--engine", "compiled"]) == 2
-    assert "zero-order hold" in capsys.readouterr().err
+    sampled = {}
+    for engine in ("compiled", "python"):
+        path = tmp_path / f"h_{engine}.json"
+        args = ["verify", "cartpole", "-n", "16", "--t-final", "0.5", "--sample-period", "0.004", "--engine", engine,
+                "--json", str(path)]
+        assert main(args) == 0
+        assert f"engine: {'compiled C kernel' if engine == 'compiled' else 'python'}" in capsys.readouterr().out
+        sampled[engine] = {k: v for k, v in json.loads(path.read_text()).items() if k not in ("engine", "wall_time_s")}
+    assert sampled["compiled"] == sampled["python"] and sampled["python"]["sample_period"] == 0.004
 
 
 def test_verify_c_runs_the_generated_c_in_the_kernel(capsys):

@@ -187,9 +187,8 @@ def _simulation_commands(sub) -> None:
     p.add_argument("--c", action="store_true", help="close the loop with the generated C controller (compiled now)")
     p.add_argument("--engine", choices=["auto", "compiled", "python"], default="auto",
                    help="what integrates the runs: 'compiled' one C kernel (the law and the checks compiled with "
-                        "the loop, OpenMP threads), 'python' the vectorized CasADi/numpy loop; 'auto' (default) the "
-                        "kernel when a C compiler exists and the loop is continuous (--sample-period runs in "
-                        "Python); the report's first line names it")
+                        "the loop, OpenMP threads), 'python' the vectorized CasADi/numpy loop (the reference); "
+                        "'auto' (default) the kernel when a C compiler exists; the report's first line names it")
     p.add_argument("--sample-period", type=checked(float, "--sample-period", 0.0, 10.0, lo_open=True),
                    dest="sample_period", metavar="H",
                    help="sampled loop: the torque held for H [s] (RK4 between samples), checked against the "

@@ -331,7 +331,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
     target = _json_target(args)
     plots = _plot_dir(args)
-    engine = choose_engine(args.engine, sample_period=args.sample_period)
+    engine = choose_engine(args.engine)
     ctrl, problem = controller_of(args)
     if plots is not None:
         plots.check(region_file_name(ctrl, fmt=args.format))
@@ -357,6 +357,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         dt = 1e-3 if args.sample_period is None else min(1e-3, args.sample_period / 2)
         if engine == "compiled":      # the generated C (--c) or the design's law compiled with the loop
             rep = monte_carlo_compiled(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, dt=dt,
+                                       sample_period=args.sample_period, gamma=gamma,
                                        law_c=Path(tmpdir) / "src" if args.c else None)
         else:
             rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law, dt=dt,
