@@ -16,6 +16,7 @@ Float constants print with 6 significant digits.  Printing only: nothing here ch
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import re
@@ -149,26 +150,42 @@ def decimal_text(e: sp.Expr) -> str:
 
 
 def readable(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX]) -> list[str] | None:
-    """Display texts of scalar SX entries (see the module docstring), or None when any is not provable."""
+    """Display texts of scalar SX entries (see the module docstring), or None when any is not provable.
+
+    Each entry's text is a function of the entry alone (its exact serialization: every constant to the
+    last bit, the symbols by name) and of the velocity names, so it is computed once per process
+    (:func:`_entry_text`): a design's printout, its files and its report show the same entries.
+    """
     names = _symbols(exprs)
-    vel = [names[v.element_hash()] for v in velocities if v.element_hash() in names]
+    vel = tuple(names[v.element_hash()].name for v in velocities if v.element_hash() in names)
     out = []
+    for x in exprs:
+        text = _entry_text(ca.SX(x).serialize(), vel)
+        if text is None:
+            return None
+        out.append(text)
+    return out
+
+
+@functools.lru_cache(maxsize=4096)
+def _entry_text(blob: str, vel_names: tuple[str, ...]) -> str | None:
+    """The display text of one serialized scalar entry (:func:`readable`), None when not provable."""
+    x = ca.SX.deserialize(blob)
+    names = _symbols([x])
+    vel = [sp.Symbol(v, real=True) for v in vel_names]
     try:
-        for x in exprs:
-            x = ca.SX(x)
-            e = sp.expand(to_sympy(x, names), power_exp=False, power_base=False, log=False)
-            if len(sp.sstr(e)) > MAX_CHARS:
-                return None
-            terms = sp.Poly(e, *vel).terms() if vel and e.free_symbols & set(vel) else [((), e)]
-            shown = sp.Integer(0)
-            for mon, c in terms:
-                mono = sp.Mul(*[v ** k for v, k in zip(vel, mon, strict=False)])
-                shown += mono * sp.factor_terms(sp.trigsimp(c))
-            if not is_identically_zero(shown - e):
-                log.info("display of an entry not proved equal; printing it as built")
-                return None
-            out.append(decimal_text(shown))
+        e = sp.expand(to_sympy(x, names), power_exp=False, power_base=False, log=False)
+        if len(sp.sstr(e)) > MAX_CHARS:
+            return None
+        terms = sp.Poly(e, *vel).terms() if vel and e.free_symbols & set(vel) else [((), e)]
+        shown = sp.Integer(0)
+        for mon, c in terms:
+            mono = sp.Mul(*[v ** k for v, k in zip(vel, mon, strict=False)])
+            shown += mono * sp.factor_terms(sp.trigsimp(c))
+        if not is_identically_zero(shown - e):
+            log.info("display of an entry not proved equal; printing it as built")
+            return None
+        return decimal_text(shown)
     except (NotSymbolicError, sp.PolynomialError, RecursionError, TypeError, ValueError) as err:
         log.info("textbook display skipped: %s", err)
         return None
-    return out
