@@ -374,8 +374,9 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
         return np.asarray(law_f(x), float).reshape(m)
 
     if sample_rate is None:
+        fused = _fused_rhs(act, ctrl.tau_function, nx) if law is None else None
         T, XA = _continuous(act, tau_of, w_of, xa0, t_final, nx, dt_out, rtol, atol, max_step, method,
-                            tuple(getattr(disturbance, "breakpoints", ())))
+                            tuple(getattr(disturbance, "breakpoints", ())), fused)
         TAU = np.array([tau_of(xa[:nx]) for xa in XA])
         mode = "continuous"
     else:
@@ -396,12 +397,27 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
                       force_units=tuple(plant.units.force(plant.names[r]) for r in ctrl.inversion.rows_a))
 
 
-def _continuous(act, tau_of, w_of, xa0, t_final, nx, dt_out, rtol, atol, max_step, method, breaks):
+@functools.lru_cache(maxsize=32)
+def _fused_rhs(act: ca.Function, tau_function: ca.Function, nx: int) -> ca.Function:
+    """``rhs(xa, w) -> xa_dot`` = ``act(xa, tau(x), w)``: the reference law and the plant in one call.
+
+    An MX composition of the two functions, so that each is evaluated on the same doubles as when they are
+    called one after the other (no expansion, no simplification): the same numbers, one Python call per
+    right-hand side instead of two and their conversions.
+    """
+    xa = ca.MX.sym("xa", act.size1_in(0))
+    w = ca.MX.sym("w", act.size1_in(2))
+    return ca.Function("closed_rhs", [xa, w], [act(xa, tau_function(xa[:nx]), w)[0]])
+
+
+def _continuous(act, tau_of, w_of, xa0, t_final, nx, dt_out, rtol, atol, max_step, method, breaks, fused=None):
     edges = [0.0] + sorted(b for b in breaks if 0.0 < b < t_final) + [float(t_final)]
     n_out = int(round(t_final / dt_out))
     grid = np.linspace(0.0, t_final, n_out + 1)
 
     def rhs(t, y):
+        if fused is not None:
+            return np.asarray(fused(y, w_of(t)), float).ravel()
         tc = tau_of(y[:nx])
         return np.asarray(act(y, tc, w_of(t))[0], float).ravel()
 
