@@ -539,24 +539,34 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
     groups = [g for g in RELAXABLE if present[g]]
     fixes = [g for g in groups
              if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
-    base = f"the LMIs of {poly.sector.inversion.plant.name!r} are infeasible (solver status {status!r}). "
+    base = (f"the LMIs of {poly.sector.inversion.plant.name!r} "
+            + ("are infeasible (solver status 'infeasible'). " if status == "infeasible" else
+               f"could not be solved (solver status {status!r}: not a proof of infeasibility). "))
     if fixes:
         msg = base + ("Dropping any one of these constraint groups makes them feasible: "
                       + ", ".join(map(str, fixes)) + ". Relax it: a smaller alpha, a larger tau_max or output "
                       "bound, an x0 nearer 0, or a larger box.")
         return msg + (_alpha_remedy(poly, spec, mu, hw, f) if G.DECAY in fixes else "")
-    if groups and solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f).status == SolveStatus.SOLVED:
+    alone = solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f) if groups else None
+    if alone is not None and alone.status == SolveStatus.SOLVED:
         from .remedies import joint_relaxation
 
         return base + ("No single group is to blame; only dropping all of " + ", ".join(map(str, groups))
                        + " gives a solution." + (joint_relaxation(poly, spec, groups) or " Relax several of them."))
+    # what the solver said of the stability LMIs alone: a certificate of infeasibility, or only a failure
+    proved = (alone.status if alone is not None else
+              SolveStatus.INFEASIBLE if status == "infeasible" else SolveStatus.SOLVER_ERROR) == SolveStatus.INFEASIBLE
+    verdict = ("are infeasible" if proved else
+               f"have no solution the solver could find either (status {alone.solver_status if alone else status!r}: "
+               "not a proof of infeasibility)")
     fits = [k for k in LESS_CONSERVATIVE.get(f.kind, ()) if _fits(poly, k)]
     least = "; tuan is the least" if "tuan" in fits else ""
     other = ("" if not fits else " or try " + " or ".join(f"--relaxation {k}" for k in fits)
              + f" (less conservative than the {f.kind} relaxation in use{least})")
-    return base + (f"Even the stability LMIs (12) alone are infeasible under the {f.kind} relaxation"
+    return base + (f"Even the stability LMIs (12) alone {verdict} under the {f.kind} relaxation"
                    + (" (the least conservative)" if f.kind == "tuan" else "")
-                   + ": the polytope is too wide for a common quadratic Lyapunov function. Shrink the box"
+                   + (": the polytope is too wide for a common quadratic Lyapunov function" if proved else "")
+                   + ". Shrink the box"
                    + other + "." + _box_remedy(poly, spec))
 
 

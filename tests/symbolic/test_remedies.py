@@ -88,7 +88,17 @@ def test_the_stability_diagnosis_suggests_only_less_conservative_relaxations():
         p = poly.sector.p
         prem = tuple(range(p)) if kind == "wang" else (1,)
         msg = diagnose(poly, problem.spec, mu, hw, "infeasible", Formulation(kind, prem, p))
-        assert f"Even the stability LMIs (12) alone are infeasible under the {kind} relaxation" in msg
+        # what is claimed of the stability LMIs alone is what the solver said of them: infeasible only with the
+        # solver's certificate of infeasibility, else named as a failure that proves nothing
+        from lmict.symbolic.design import RELAXABLE, SolveStatus, solve_lmis
+
+        alone = solve_lmis(poly, problem.spec, mu, hw, off=frozenset(RELAXABLE), formulation=Formulation(kind, prem, p))
+        if alone.status == SolveStatus.INFEASIBLE:
+            assert f"Even the stability LMIs (12) alone are infeasible under the {kind} relaxation" in msg
+        else:
+            assert alone.status == SolveStatus.SOLVER_ERROR
+            assert (f"Even the stability LMIs (12) alone have no solution the solver could find either (status "
+                    f"{alone.solver_status!r}: not a proof of infeasibility) under the {kind} relaxation") in msg
         assert f"--relaxation {kind}" not in msg
         for k in offered:
             assert f"--relaxation {k}" in msg
