@@ -186,7 +186,7 @@ def exact_parts(plant: Plant) -> list[tuple[Fraction, Fraction]]:
     for j, text in enumerate(plant.equilibrium_text or ("0",) * plant.n):
         v = parse_value(text, f"equilibrium {plant.names[j]}")[0] if text != "0" else sp.Integer(0)
         b = v.coeff(sp.pi) if v.has(sp.pi) else sp.Integer(0)
-        a = sp.nsimplify(v - b * sp.pi)
+        a = sp.expand(v - b * sp.pi)          # exact: a Rational (nsimplify would turn the double 0.1 into 1/10)
         if not (a.is_Rational and b.is_Rational):
             raise EquilibriumError(f"equilibrium {plant.names[j]} = {text}: not of the form a + b pi")
         out.append((Fraction(int(a.p), int(a.q)), Fraction(int(b.p), int(b.q))))

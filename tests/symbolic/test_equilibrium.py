@@ -144,3 +144,25 @@ def test_cli_equilibrium_option():
     for bad, says in (("wrist=pi", "unknown joint"), ("theta1", "JOINT=VALUE"), ("theta1=3.14159", "theta1=pi")):
         r = subprocess.run([*run, "--equilibrium", bad], capture_output=True, text=True, timeout=300)
         assert r.returncode != 0 and says in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_decimal_equilibrium_is_the_double_the_model_uses_and_the_box_bits_compare_with_it():
+    """``CartSlider=0.1`` is the double nearest 0.1 (as the robot reports it), kept exactly by the model; the exact
+    parts the status bits compare with must be that double, not 1/10 (the box face e = 0.2 on the cart is
+    x = fl(0.1) - 0.2 in exact arithmetic, and the threshold is the double next to it on the right side)."""
+    from fractions import Fraction
+
+    from lmict.symbolic.equilibrium import exact_parts, shifted_threshold
+    from lmict.symbolic.urdf import plant_from_urdf
+
+    plant = about(plant_from_urdf(ROOT / "tests" / "data" / "urdf" / "cartpole.urdf", actuated=["CartSlider"]),
+                  {"CartSlider": "0.1", "PolePin": "pi"})
+    (a0, b0), (a1, b1) = exact_parts(plant)
+    assert (a0, b0) == (Fraction(0.1), 0) and a0 != Fraction(1, 10)
+    assert (a1, b1) == (0, 1)
+    for c in (0.2, -0.2, 0.3, 0.05):
+        real = Fraction(0.1) + Fraction(c)
+        lo, hi = shifted_threshold(plant, 0, c, False), shifted_threshold(plant, 0, c, True)
+        assert Fraction(lo) <= real <= Fraction(hi)
+        assert Fraction(math.nextafter(lo, math.inf)) > real or Fraction(lo) == real
+        assert Fraction(math.nextafter(hi, -math.inf)) < real or Fraction(hi) == real
