@@ -204,6 +204,10 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
       collocated split, no box: give one on the command line with ``--box``);
     * a :class:`Plant`: the same generic defaults.
     """
+    if gravity is not None and not (isinstance(ref, str) and ref.lower().endswith(".urdf")):
+        who = ref if isinstance(ref, str) else type(ref).__name__
+        raise PlantDefinitionError(f"--gravity applies to a robot.urdf PLANT only; {who!r} has its gravity among its "
+                                   "parameters (lmict model prints them): edit the plant, or drop --gravity")
     if isinstance(ref, DesignProblem):
         return ref
     if isinstance(ref, Plant):

@@ -40,3 +40,16 @@ def test_a_start_given_as_the_robot_reports_it():
     assert r.returncode == 0, r.stderr
     start = next(ln for ln in r.stdout.splitlines() if ln.startswith("start"))
     assert "e_shoulder = 0.00159265 rad" in start and "robot state x(0) = [shoulder = 3.14 rad" in start
+
+
+def test_gravity_of_a_plant_that_is_no_urdf_is_refused_not_ignored(capsys):
+    """--gravity reaches only a robot description; for a library plant it used to be dropped silently (the
+    design file was byte-identical to Earth's)."""
+    from lmict.cli import main
+    from lmict.symbolic.errors import PlantDefinitionError
+    from lmict.symbolic.pipeline import resolve
+
+    assert main(["design", "cartpole", "--gravity", "0,0,-1.62"]) == 2
+    assert "--gravity applies to a robot.urdf PLANT only; 'cartpole'" in capsys.readouterr().err
+    with pytest.raises(PlantDefinitionError, match="robot.urdf PLANT only; 'Plant'"):
+        resolve(resolve("cartpole").plant, gravity=(0.0, 0.0, -1.62))
