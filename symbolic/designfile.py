@@ -210,6 +210,20 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
                          factorization_ref=fact if fact_arg is factorization else "", equilibrium=eq)
 
 
+def saved_equilibrium(source: str | Path) -> dict[str, str] | None:
+    """The equilibrium a design file is about (``{joint: "pi", ...}``), None for q = 0: what a command that loads
+    the file needs before it builds the problem (the inversion at q = 0 may not exist, e.g. an arm hanging
+    sideways).  Checked like every other entry of the file; nothing in it is evaluated."""
+    d, where = read_design_text(source)[0], str(source)
+    saved = d.get("plant")
+    eq = saved.get("equilibrium") if isinstance(saved, Mapping) else None
+    if eq is None:
+        return None
+    if not (isinstance(eq, Mapping) and eq and all(isinstance(k, str) and isinstance(v, str) for k, v in eq.items())):
+        raise DesignFileError(f"{where}: the plant's equilibrium {eq!r} must map joint names to values such as \"pi\"")
+    return dict(eq)
+
+
 def _about_saved(saved: Any, plant: Plant, where: str) -> Plant:
     """The plant about the equilibrium the file names, when the plant given is about q = 0 (the model hash is
     then checked on the shifted plant); a plant given about an equilibrium is kept as it is."""

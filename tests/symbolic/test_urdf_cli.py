@@ -53,3 +53,24 @@ def test_gravity_of_a_plant_that_is_no_urdf_is_refused_not_ignored(capsys):
     assert "--gravity applies to a robot.urdf PLANT only; 'cartpole'" in capsys.readouterr().err
     with pytest.raises(PlantDefinitionError, match="robot.urdf PLANT only; 'Plant'"):
         resolve(resolve("cartpole").plant, gravity=(0.0, 0.0, -1.62))
+
+
+def test_a_design_about_an_equilibrium_loads_without_repeating_it_where_q0_is_none(tmp_path, capsys):
+    """Gravity along +x: the acrobot hangs at shoulder = -pi/2 and q = 0 is no equilibrium, so the inversion at
+    q = 0 does not exist; verify/generate with --design take the file's equilibrium before building anything
+    (they used to fail with 'q = 0 is not an exact equilibrium' unless --equilibrium was repeated)."""
+    from lmict.cli import main
+
+    d = tmp_path / "side.json"
+    robot = [str(URDF), "--actuated", "elbow", "--gravity", "9.81,0,0"]
+    box = ["--box", "e_shoulder:0.2", "--box", "e_elbow:0.3", "--box", "de_shoulder:5", "--box", "de_elbow:10",
+           "--alpha", "0.5", "--tau-max", "50"]
+    assert main(["-q", "design", *robot, "--equilibrium", "shoulder=-pi/2", *box, "--json", str(d)]) == 0
+    assert "CERTIFIED" in capsys.readouterr().out
+    assert main(["-q", "verify", *robot, "--design", str(d), "-n", "5", "--t-final", "0.1"]) == 0
+    out = capsys.readouterr().out
+    assert "violations: 0" in out and "5/5" in out
+    # the plant given is checked against the file as always: another gravity is another model
+    assert main(["-q", "verify", str(URDF), "--actuated", "elbow", "--gravity", "-9.81,0,0", "--design", str(d),
+                 "-n", "2", "--t-final", "0.1"]) == 2
+    assert "another model" in capsys.readouterr().err

@@ -239,6 +239,14 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
 
     if getattr(args, "equilibrium", None):
         problem = problem.replace(equilibrium=parse_equilibrium(args.equilibrium, problem.plant.names))
+    elif isinstance(getattr(args, "design", None), str) and not problem.plant.equilibrium:
+        # a design about an equilibrium: its plant is shifted before anything is built on it (at q = 0 the
+        # inversion may not even exist); its model hash is checked on loading as always
+        from ..symbolic.designfile import saved_equilibrium
+
+        eq = saved_equilibrium(args.design)
+        if eq:
+            problem = problem.replace(equilibrium=eq)
     if getattr(args, "commanded", None) or getattr(args, "actuated", None):
         split = Split(tuple(args.commanded) if args.commanded else problem.split.commanded,
                       tuple(args.actuated) if args.actuated else problem.split.actuated)
