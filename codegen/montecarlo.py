@@ -50,6 +50,9 @@ CASADI_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-ffp-contract=off")
 ACC = ("alive", "V0", "decay", "mono", "tau", "out", "status")
 #: runs per kernel call: the progress bar moves (and Ctrl-C is seen) between calls
 CHUNK = 256
+#: the kernel's step counter is a C long (at least 32 bits), its thread count an int: larger values are refused
+MAX_STEPS = 2**31 - 1
+MAX_THREADS = 1024
 
 
 def _aux(ctrl: Controller) -> ca.SX:
@@ -135,7 +138,11 @@ class MCKernel:
         tmp = Path(tempfile.mkdtemp(prefix="lmict_mc_"))
         try:
             self.so, self.threads_available = self._build(tmp, text, funcs, law_files, cc)
-            self._lib = ctypes.CDLL(str(self.so))
+            try:
+                self._lib = ctypes.CDLL(str(self.so))
+            except OSError as err:                   # a compiler that did not build a loadable library
+                raise CodegenError(f"the Monte-Carlo kernel built by {cc or 'cc'} cannot be loaded ({err}); check "
+                                   "the C compiler (CC), or run with --engine python") from None
         finally:
             shutil.rmtree(tmp, ignore_errors=True)   # the loaded library stays mapped
         self._bind()
@@ -194,8 +201,9 @@ class MCKernel:
 
     def threads(self, threads: int | None = None) -> int:
         """The threads a run uses (``threads``, else OpenMP's default; 1 without OpenMP)."""
-        if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool) or threads < 1):
-            raise MonteCarloError(f"threads = {threads!r} must be a positive integer")
+        if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool)
+                                    or not 1 <= threads <= MAX_THREADS):
+            raise MonteCarloError(f"threads = {threads!r} must be an integer in [1, {MAX_THREADS}]")
         if not self.threads_available:
             return 1
         return threads or max(1, self._lib.lmict_mc_max_threads())
@@ -223,6 +231,9 @@ class MCKernel:
         nt = self.threads(threads)
         k = X0.shape[0]
         n_steps = int(round(t_final / self.dt))
+        if n_steps > MAX_STEPS:                       # the kernel counts steps in a C long
+            raise MonteCarloError(f"t_final = {t_final!r} s is {n_steps:.3g} steps of {self.dt:g} s; at most "
+                                  f"{MAX_STEPS} steps (t_final <= {MAX_STEPS * self.dt:.3g} s)")
         Xf = np.zeros_like(X0)
         acc = np.zeros((k, len(ACC)))
         dp = ctypes.POINTER(ctypes.c_double)

@@ -196,9 +196,12 @@ def test_the_kernel_refuses_bad_input_by_name(cartpole, tmp_path):
             k.run(X0, t_final, 1.0)
     with pytest.raises(MonteCarloError, match="alpha"):
         k.run(X0, 1.0, math.nan)
-    for threads in (0, -2, 1.5, True):
+    for threads in (0, -2, 1.5, True, 2**40):
         with pytest.raises(MonteCarloError, match="threads"):
             k.run(X0, 1.0, 1.0, threads=threads)
+    for t_final in (1e300, 2**31 * k.dt * 1.01):           # more steps than the kernel's C long counts
+        with pytest.raises(MonteCarloError, match="at most"):
+            k.run(X0, t_final, 1.0)
     with pytest.raises(MonteCarloError, match="numpy law"):
         MCKernel(cartpole, law=lambda X: X[:, :1])
     with pytest.raises(MonteCarloError, match="dt"):
@@ -222,6 +225,15 @@ def test_the_kernel_refuses_bad_input_by_name(cartpole, tmp_path):
         MCKernel(cartpole, law_c=tmp_path / "single")
     with pytest.raises(CodegenError, match="no C sources"):
         MCKernel(cartpole, law_c=tmp_path / "nothing")
+
+
+def test_a_compiler_that_builds_nothing_loadable_is_named(cartpole, tmp_path):
+    """CC=/bin/true 'succeeds' without writing a library: the load fails by name, not with ctypes' OSError."""
+    fake = tmp_path / "cc"
+    fake.write_text("#!/bin/sh\nexit 0\n")
+    fake.chmod(0o755)
+    with pytest.raises(CodegenError, match="cannot be loaded"):
+        MCKernel(cartpole, cc=str(fake))
 
 
 def test_the_engine_is_chosen_by_what_it_can_run(cartpole, monkeypatch):
