@@ -341,7 +341,14 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     ebit = ctrl.ellipsoid_bit
     stype, ssize = status_type_for(ebit)
     cert = d.certificate
-    tau_ok = bool(cert.certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
+    # the single-precision law is covered by the certificate only through its proved distance from the double law
+    unbounded = precision == "single" and not (precision_bound or {}).get("tau")
+    certified = bool(cert.certified) and not unbounded
+    notes = tuple(str(n) for n in cert.notes) + ((
+        "the single-precision law's difference from the double-precision law the certificate covers is not "
+        f"bounded ({(precision_bound or {}).get('method', 'no bound')}): generate in double precision "
+        "(--precision double) for a certified controller",) if cert.certified and unbounded else ())
+    tau_ok = bool(certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
     tk = CONSTANTS[precision]
     return CSpec(
         name=prefix, plant=plant.name, precision=precision, real=real, nq=plant.n, nx=ctrl.nx,
@@ -355,8 +362,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         z=tuple({"name": b.name, "expression": t, "lower": float(b.lower), "upper": float(b.upper)}
                 for b, t in zip(ctrl.polytope.bounds.z, ctrl.polytope.sector.z_texts, strict=True)),
         tau_max=None if d.spec.tau_max is None else tuple(float(t) for t in d.spec.tau_limits(ctrl.nu)),
-        tau_limit_guaranteed=tau_ok, mode=d.spec.mode, certified=bool(cert.certified),
-        notes=tuple(str(n) for n in cert.notes), ellipsoid_bit=ebit, status_type=stype, status_size=ssize,
+        tau_limit_guaranteed=tau_ok, mode=d.spec.mode, certified=certified,
+        notes=notes, ellipsoid_bit=ebit, status_type=stype, status_size=ssize,
         status_bits=_status_bits(prefix, precision, inv.perm, box.lower, box.upper, ebit, body.outputs["V"][0],
                                  plant),
         sha256=sha256 or design_sha256(ctrl), generator=GENERATOR_VERSION, casadi_version=ca.__version__,

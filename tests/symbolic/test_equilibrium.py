@@ -136,6 +136,30 @@ def test_the_c_spec_of_an_equilibrium_design_takes_the_robot_state():
     assert c_real(a, "double") in texts and c_real(b, "double") in texts
 
 
+def test_single_precision_c_claims_only_what_its_bound_covers():
+    """The single-precision law is covered by the certificate only through its proved distance from the double
+    law. Where that distance is not bounded (here: about the shoulder at pi the two laws' safe-form switches lie
+    at fl32(pi) + t and fl64(pi) + t, and the analysis cannot enclose the law between them), the C must not say
+    CERTIFIED nor quote a proved rounding; it used to (found by review)."""
+    from lmict.codegen.sources import make_spec, render
+
+    ctrl = controller_for(DesignProblem(_hanging(), Split(("elbow",)), BOX, DesignSpec(alpha=0.5, tau_max=(50.0,)),
+                                        equilibrium={"shoulder": "pi"}))
+    assert ctrl.design.certificate.certified
+    spec = make_spec(ctrl, "single")
+    files = render(spec)
+    header, wrapper = files[f"{spec.name}.h"], files[f"{spec.name}.py"]
+    if spec.precision_bound.get("tau"):
+        assert spec.certified and "CERTIFIED = True" in wrapper
+    else:
+        assert not spec.certified and not spec.tau_limit_guaranteed
+        assert "NOT CERTIFIED" in header and "inside its proved rounding" not in header
+        assert "generate in double precision" in header and "CERTIFIED = False" in wrapper
+        assert f"#define {spec.macro}_CERTIFIED 0" in header
+    double = make_spec(ctrl)                     # the double law keeps its certificate and its proved rounding
+    assert double.certified and "inside its proved rounding" in render(double)[f"{double.name}.h"]
+
+
 def test_cli_equilibrium_option():
     run = [sys.executable, "-m", "lmict", "design", "acrobot"]
     ok = subprocess.run([*run, "--equilibrium", "theta1=2pi"], capture_output=True, text=True, timeout=300)
