@@ -71,7 +71,7 @@ import numpy as np
 from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import ParseError, fromstring
 
-from .errors import LmictError, PlantDefinitionError
+from .errors import LmictError, PlantDefinitionError, ProblemSizeError
 from .plant import Plant
 
 log = logging.getLogger(__name__)
@@ -80,6 +80,10 @@ __all__ = ["MAX_BYTES", "MAX_MAGNITUDE", "plant_from_urdf"]
 
 #: largest URDF file read, bytes
 MAX_BYTES = 10 * 2**20
+#: at most this many movable joints: the symbolic derivation (angle sums normalized in sines and cosines of
+#: single joints) grows exponentially with the chain; measured on a planar chain (loaded 2-core machine): 3
+#: joints 1.5 s, 4 joints 6.7 s, 5 joints 44 s, 6 joints over 100 s
+MAX_MOVABLE = 5
 #: largest magnitude of a number in the file (a mass of 1e308 is finite but overflows when squared)
 MAX_MAGNITUDE = 1e9
 #: the name of the fixed base a joint may name as its parent without declaring it
@@ -472,6 +476,11 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
             log.info("%s: joint %r: Coulomb friction %g dropped (friction='ignore')", where, j.name, j.friction)
     if len(movable) < 2:
         raise rd.fail("joints", f"the movable joints are {names}; an underactuated plant needs at least two")
+    if len(movable) > MAX_MOVABLE:
+        raise ProblemSizeError(f"{where}: {len(movable)} movable joints {names}; lmict's symbolic derivation handles at "
+                               f"most {MAX_MOVABLE} (its cost grows exponentially with the chain: 5 joints take "
+                               "about a minute). Fix the joints that do not move in the task (type=\"fixed\" in "
+                               "the file), or write the plant's Lagrangian (Plant.from_lagrangian)")
     for a in actuated:
         if a not in names:
             what = "a fixed joint" if any(j.name == a for j in joints) else "not a joint of the file"

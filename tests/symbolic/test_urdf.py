@@ -372,3 +372,23 @@ def test_a_massless_chain_is_refused_by_lmict_with_the_path(tmp_path):
     path = _write(tmp_path, text)
     with pytest.raises(LmictError, match=rf"^{re.escape(str(path))}: M of 'r' is not positive definite"):
         plant_from_urdf(path, actuated=["j2"])
+
+
+def test_a_chain_longer_than_the_derivation_handles_is_refused_before_it_is_built(tmp_path):
+    """Six movable joints in 1.5 kB: the derivation would run for minutes (exponential in the chain); refused by
+    name at once, with what to do (found by review: it hung)."""
+    from lmict.symbolic.errors import ProblemSizeError
+    from lmict.symbolic.urdf import MAX_MOVABLE
+
+    n = MAX_MOVABLE + 1
+    parts = ['<robot name="chain"><link name="base"/>']
+    for i in range(n):
+        parts.append(f'<link name="l{i}"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/>'
+                     '<inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+        origin = "" if i == 0 else '<origin xyz="0 0 -1"/>'
+        parts.append(f'<joint name="j{i}" type="continuous"><parent link="{"base" if i == 0 else f"l{i - 1}"}"/>'
+                     f'<child link="l{i}"/>{origin}<axis xyz="0 1 0"/></joint>')
+    path = tmp_path / "chain.urdf"
+    path.write_text("".join(parts) + "</robot>")
+    with pytest.raises(ProblemSizeError, match=rf"{n} movable joints .* at most {MAX_MOVABLE} .*type=\"fixed\""):
+        plant_from_urdf(path, actuated=["j0"])
