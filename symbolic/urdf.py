@@ -477,10 +477,10 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
     if len(movable) < 2:
         raise rd.fail("joints", f"the movable joints are {names}; an underactuated plant needs at least two")
     if len(movable) > MAX_MOVABLE:
-        raise ProblemSizeError(f"{where}: {len(movable)} movable joints {names}; lmict's symbolic derivation handles at "
-                               f"most {MAX_MOVABLE} (its cost grows exponentially with the chain: 5 joints take "
-                               "about a minute). Fix the joints that do not move in the task (type=\"fixed\" in "
-                               "the file), or write the plant's Lagrangian (Plant.from_lagrangian)")
+        raise ProblemSizeError(f"{where}: {len(movable)} movable joints {names}; lmict's symbolic derivation "
+                               f"handles at most {MAX_MOVABLE} (its cost grows exponentially with the chain: 5 "
+                               "joints take about a minute). Fix the joints that do not move in the task "
+                               "(type=\"fixed\" in the file), or write the plant's Lagrangian (Plant.from_lagrangian)")
     for a in actuated:
         if a not in names:
             what = "a fixed joint" if any(j.name == a for j in joints) else "not a joint of the file"
