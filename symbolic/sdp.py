@@ -272,7 +272,7 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
             ent = _x_entries(n2) + [(n2 + k, j, int(cols[k, j]), float(su[k])) for k in range(m) for j in range(n2)]
             ent += [(n2 + k, n2 + k, kap, 1.0) for k in range(m)]
             _block_lmi(asm, n2 + m, ent, np.zeros((n2 + m, n2 + m)), 0.0)
-    elif objective == "logdet":
+    elif objective in ("logdet", "volume"):             # volume: log det X on each box the search tries
         n_var = _add_logdet(asm, pr, n_var, extra)
         q = np.zeros(n_var)
         q[extra["t"]] = -1.0
@@ -347,12 +347,36 @@ def native_output_logged(who: str) -> Iterator[None]:
 
 def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: np.ndarray, su: np.ndarray,
                 options: dict | None = None) -> ConicSolution:
-    """Assemble and solve; status one of solved / infeasible / error."""
-    import clarabel
-
+    """Assemble and solve; status one of solved / infeasible / error.  A log-det (or volume) solve that stops
+    short of a solution is tried again with the settings :data:`EXP_CONE_RETRIES`, in turn."""
     t0 = time.perf_counter()
     P, q, A, b, cones, _, _ = assemble(pr, off, eps, objective, d, su)
     t1 = time.perf_counter()
+    tries = (options or {},) + (tuple({**alt, **(options or {})} for alt in EXP_CONE_RETRIES)
+                                if objective in ("logdet", "volume") else ())
+    spent = 0.0
+    for n, opts in enumerate(tries):
+        out = _solve_once(P, q, A, b, cones, opts)
+        spent += out.seconds_solve
+        if out.status in ("solved", "infeasible"):
+            break
+        if n + 1 < len(tries):
+            log.info("clarabel: %s on the %s objective; again with %s", out.status, objective, tries[n + 1])
+    return ConicSolution(out.status, out.x, t1 - t0, spent, out.iterations)
+
+
+#: the settings a log-det solve is tried again with, in turn, when clarabel stops short of a solution
+#: (InsufficientProgress on several acrobot boxes: its equilibration of the exponential cones' rows; measured
+#: to solve them, issue 27); the solution is re-checked in exact arithmetic as any other
+EXP_CONE_RETRIES = ({"static_regularization_constant": 1e-7}, {"equilibrate_enable": False},
+                    {"static_regularization_constant": 1e-7, "equilibrate_enable": False})
+
+
+def _solve_once(P, q, A, b, cones, options: dict) -> ConicSolution:
+    """One clarabel solve with ``options`` set on its default settings (its construction time left 0)."""
+    import clarabel
+
+    t0 = t1 = time.perf_counter()
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     for k, v in (options or {}).items():
