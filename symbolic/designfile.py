@@ -84,6 +84,11 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
         "certificate": {**design.certificate.to_dict(), "checks": [c.to_dict() for c in design.certificate.checks]},
         "lmis": {"count": design.n_lmis, "sizes": list(design.lmi_sizes), "solve_time_s": design.solve_time},
     })
+    if s.objective == "volume":                      # issue 27: the region's volume, and the search if made here
+        from .regionsearch import region_volume
+
+        d["certified_region"] = {**region_volume(design.P, design.X).to_dict(), **(
+            {"search": design.region_search.to_dict()} if design.region_search is not None else {})}
     if design.sampled is not None:
         d["sampled"] = design.sampled.to_dict()
         if d["sampled"].get("gamma") is not None:      # an upper bound, kept with room (see _recheck_sampled)

@@ -176,6 +176,9 @@ class DesignProblem:
     #: the posture to stabilize, ``{joint: "pi" | "-pi/2" | number}`` (None: q = 0); the plant is then written
     #: in deviations from it (:func:`lmict.symbolic.equilibrium.about`), the box in e = x* - x
     equilibrium: Mapping[str, str | float] | None = None
+    #: limits of the box the volume objective searches, ``{name: half-width | (lower, upper)}`` as the box
+    #: (:mod:`lmict.symbolic.regionsearch`); other objectives ignore them
+    box_limits: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.plant, Plant):
@@ -188,6 +191,7 @@ class DesignProblem:
             raise SplitError(f"DesignProblem.spec must be a DesignSpec, got {type(self.spec).__name__}")
         self.split.rows(self.plant)
         object.__setattr__(self, "box", normalize_box(self.box, self.plant))
+        object.__setattr__(self, "box_limits", normalize_box(self.box_limits, self.plant))
         f = self.factorization
         if isinstance(f, str):
             if f not in BUILTIN_FACTORIZATIONS:

@@ -20,7 +20,7 @@ from typing import Any
 from .errors import DesignSpecError
 
 MODES = ("certified", "paper")
-OBJECTIVES = ("feasibility", "logdet", "trace", "gains")
+OBJECTIVES = ("feasibility", "logdet", "trace", "gains", "volume")
 #: LMI relaxations of the PDC stability condition (12); "auto" chooses by problem size
 RELAXATIONS = ("auto", "tuan", "wang", "input", "common")
 #: bounds on the magnitudes of the specification's numbers (beyond them nothing physical is meant, and
@@ -88,7 +88,8 @@ class DesignSpec:
         The relaxation of (12): ``tuan`` (as printed), ``wang``, ``input`` (gains depending only on the
         premises of B), ``common`` (one gain), ``auto`` (chosen by size).
     objective : str
-        ``feasibility``, ``logdet`` (largest ellipsoid), ``trace``, ``gains`` (smallest gains).
+        ``feasibility``, ``logdet`` (largest ellipsoid), ``trace``, ``gains`` (smallest gains), ``volume`` (the
+        largest certified region: the box searched too, :mod:`lmict.symbolic.regionsearch`).
     """
 
     mode: str = "certified"

@@ -183,6 +183,11 @@ def _simulation_commands(sub) -> None:
     p.add_argument("--plot", metavar="DIR", help="folder for the stabilized-region plot (a grid over 2x the box)")
     p.add_argument("--grid", type=checked(int, "--grid", 2, MAX_GRID), default=41,
                    help="points per axis of the stabilized-region grid (with --plot; default 41)")
+    p.add_argument("--basin", action="append", metavar="NAME,NAME",
+                   help="the true basin on this plane of the error state (other coordinates 0), estimated on a "
+                        "--grid over 2x the box by the compiled kernel (kept: converged with |tau| <= tau_max, 10 s), "
+                        "beside the certified slice; prints the fraction certified, draws it with --plot "
+                        "(repeatable)")
     _format(p)
     p.add_argument("--c", action="store_true", help="close the loop with the generated C controller (compiled now)")
     p.add_argument("--engine", choices=["auto", "compiled", "python"], default="auto",

@@ -116,6 +116,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
+    if ctrl.design.region_search is not None:            # --objective volume: how the box was found (issue 27)
+        print(f"  {ctrl.design.region_search.note()}")
     if getattr(args, "details", False) or getattr(args, "verbose", False):
         print()
         print(ctrl.polytope)
@@ -335,6 +337,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
     ctrl, problem = controller_of(args)
     if plots is not None:
         plots.check(region_file_name(ctrl, fmt=args.format))
+    planes = _basin_planes(ctrl, args)
     gamma = None
     if args.sample_period is not None:
         if not ctrl.design.certificate.certified:
@@ -367,8 +370,31 @@ def cmd_verify(args: argparse.Namespace) -> int:
         region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
         print(region)
         print(f"wrote {plot_region(region, ctrl, plots, fmt=args.format)}")
-    _write_json(target, rep.to_dict(), "lmict-montecarlo/1", args.force)
+    basins = _basins(ctrl, planes, args, plots)          # issue 27: the certified slice beside the true basin
+    _write_json(target, {**rep.to_dict(), **({"basins": basins} if basins else {})}, "lmict-montecarlo/1",
+                args.force)
     return 0 if rep.n_violations == 0 else 4
+
+
+def _basin_planes(ctrl: Controller, args: argparse.Namespace) -> list[tuple[int, int]]:
+    """verify --basin NAME,NAME: the planes, checked before anything runs."""
+    from ..symbolic.basin import plane_of
+
+    return [plane_of(ctrl, b) for b in getattr(args, "basin", None) or []]
+
+
+def _basins(ctrl: Controller, planes: list, args: argparse.Namespace, plots: OutputDir | None) -> list[dict]:
+    """verify --basin: each plane's basin estimate (:mod:`lmict.symbolic.basin`) printed, drawn with --plot."""
+    from ..symbolic.basin import estimate_basin, plot_basin
+
+    out = []
+    for plane in planes:
+        basin = estimate_basin(ctrl, plane, grid=args.grid)
+        print(basin)
+        if plots is not None:
+            print(f"wrote {plot_basin(basin, ctrl, plots, fmt=args.format)}")
+        out.append(basin.to_dict())
+    return out
 
 
 def cmd_generate(args: argparse.Namespace) -> int:

@@ -166,6 +166,8 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--box", action="append", metavar="NAME:HALF|NAME:LO:HI",
                    help="box entry on the error state, e.g. e_theta:0.2 or de_x:-5:5 (repeatable; merged over "
                         "the default box)")
+    g.add_argument("--box-limit", action="append", metavar="NAME:HALF|NAME:LO:HI", dest="box_limit",
+                   help="with --objective volume: a limit the searched box may not leave, e.g. e_x:0.4 (repeatable)")
     g.add_argument("--factorization", metavar="auto|paper|FILE.py:FUNC",
                    help="the sector model: automatic (default), the paper's Table 2 (its cart-pole split only), "
                         "or your function(inversion) -> UserFactorization")
@@ -247,6 +249,8 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
     changes: dict = {}
     if getattr(args, "box", None):
         changes["box"] = {**problem.box, **parse_box(args.box, names)}
+    if getattr(args, "box_limit", None):
+        changes["box_limits"] = {**problem.box_limits, **parse_box(args.box_limit, names, "--box-limit")}
     fact = getattr(args, "factorization", None)
     if fact:
         if fact in ("auto", "paper"):
