@@ -65,6 +65,9 @@ class ReportData:
     #: design's period or the run's), None with ``sampled_note`` saying why
     sampled: Any = None
     sampled_note: str = ""
+    #: the true basins beside the certified slice (:class:`~lmict.codegen.basin.Basin`) and their figures
+    basins: tuple = ()
+    basin_figures: tuple = ()
 
 
 def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plant_ref: str, design_source: str,
@@ -362,6 +365,7 @@ def render_html(data: ReportData) -> str:
         inversion=str(ctrl.inversion), sector=str(ctrl.sector), bounds=ctrl.polytope.bounds, polytope=ctrl.polytope,
         figures=[(f, data_uri(f)) for f in data.figures],
         region_uri=data_uri(data.region_figure) if data.region_figure else None,
+        basins=list(zip(data.basins, map(data_uri, data.basin_figures), data.basin_figures, strict=True)),
         mc_rows=data.mc.rows() if data.mc else [], cmp_rows=cmp["rows"] if cmp else {},
         cmp_notes=comparison_notes(cmp) if cmp else "", tau_unit=tau_unit(ctrl),
         bench=bench_rows(data.bench) if data.bench else None, num=_num, with_unit=_with_unit,

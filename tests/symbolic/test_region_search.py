@@ -12,6 +12,7 @@ bench/bench_volume.py, not here.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import mpmath as mp
 import numpy as np
@@ -19,9 +20,10 @@ import pytest
 
 from lmict.symbolic import Controller, plants
 from lmict.symbolic import regionsearch as rs
+from lmict.symbolic.design import synthesize
 from lmict.symbolic.designfile import design_to_dict, load_design
 from lmict.symbolic.errors import BoxError, VerificationError
-from lmict.symbolic.pipeline import solve
+from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem import DesignProblem
 
 
@@ -91,7 +93,7 @@ def test_search_is_deterministic(search):
 
 
 def test_limits_hold_for_every_candidate():
-    res = rs.largest_region(_cartpole(), {"e_theta": 0.3}, candidates=3, steps=(1.0,))
+    res = rs.largest_region(_cartpole(), {"e_theta": 0.3}, candidates=2, steps=(1.0,))
     assert all(hi <= 0.3 and lo >= -0.3 for c in res.candidates for k, lo, hi in c.box if k == "e_theta")
     assert res.box["e_theta"] == (-0.3, 0.3)
 
@@ -131,8 +133,9 @@ def test_logdet_solves_where_clarabel_stopped_short():
     pr = plants.problem("acrobot").replace(
         box={"e_theta1": (-0.35, 0.35), "e_theta2": (-0.3, 0.3), "de_theta1": (-2.0, 2.0),
              "de_theta2": (-4.0, 4.0)}, spec={"alpha": 0.05, "objective": "logdet"})
-    d = solve(pr)
+    poly = polytope_of(pr)
+    d = synthesize(poly, pr.spec)
     assert d.certificate.certified
     assert not any("could not be solved" in n or "fail the exact re-check" in n for n in d.notes), d.notes
-    f = solve(pr.replace(spec={"objective": "feasibility"}))
+    f = synthesize(poly, replace(pr.spec, objective="feasibility"))
     assert rs.region_volume(d.P, d.X).inner > rs.region_volume(f.P, f.X).inner

@@ -378,14 +378,14 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
 def _basin_planes(ctrl: Controller, args: argparse.Namespace) -> list[tuple[int, int]]:
     """verify --basin NAME,NAME: the planes, checked before anything runs."""
-    from ..symbolic.basin import plane_of
+    from ..codegen.basin import plane_of
 
     return [plane_of(ctrl, b) for b in getattr(args, "basin", None) or []]
 
 
 def _basins(ctrl: Controller, planes: list, args: argparse.Namespace, plots: OutputDir | None) -> list[dict]:
-    """verify --basin: each plane's basin estimate (:mod:`lmict.symbolic.basin`) printed, drawn with --plot."""
-    from ..symbolic.basin import estimate_basin, plot_basin
+    """verify --basin: each plane's basin estimate (:mod:`lmict.codegen.basin`) printed, drawn with --plot."""
+    from ..codegen.basin import estimate_basin, plot_basin
 
     out = []
     for plane in planes:

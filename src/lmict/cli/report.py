@@ -40,6 +40,10 @@ def add_report_command(p: argparse.ArgumentParser, plant_arg, design_arg, force)
                    help="points per axis of the stabilized-region grid over 2x the box (0: skip; default 15)")
     p.add_argument("--lqr-n", dest="lqr_n", type=checked(int, "--lqr-n", 0, MAX_TRAJECTORIES), default=100,
                    help="states of the LQR comparison's box sample (0: skip the sample; default 100)")
+    p.add_argument("--basin", action="append", metavar="NAME,NAME",
+                   help="the true basin on this error-state plane (other coordinates 0; a 41 x 41 grid over 2x the "
+                        "box, compiled kernel, kept: converged with |tau| <= tau_max in 10 s) beside the certified "
+                        "slice, and the fraction certified (repeatable)")
     p.add_argument("--calls", type=checked(int, "--calls", 1000, MAX_REPORT_CALLS), default=20_000,
                    help="timed calls of the C step in the latency table (default 20000)")
     p.add_argument("--no-bench", action="store_true", dest="no_bench",
@@ -60,6 +64,25 @@ def _bench(ctrl, calls: int) -> tuple[dict | None, str]:
     return res, f"{calls} timed calls"
 
 
+def _basins(ctrl, args: argparse.Namespace) -> dict:
+    """report --basin: the basin estimates and their figures (:mod:`lmict.codegen.basin`, issue 27)."""
+    if not getattr(args, "basin", None):
+        return {}
+    from ..codegen.basin import basin_figure, estimate_basin, plane_of
+    from ..symbolic.figures import close, rendered
+
+    basins, figs = [], []
+    for plane in [plane_of(ctrl, b) for b in args.basin]:
+        b = estimate_basin(ctrl, plane)
+        built = basin_figure(b, ctrl)
+        try:
+            figs.append(rendered(built, args.format))
+        finally:
+            close(built)
+        basins.append(b)
+    return {"basins": tuple(basins), "basin_figures": tuple(figs)}
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     from .. import __version__
     from ..symbolic.designfile import canonical_json, design_to_dict
@@ -74,6 +97,11 @@ def cmd_report(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     ctrl, problem = controller_of(args)
     t_design = time.perf_counter() - t0
+    if getattr(args, "basin", None):       # the planes are checked before anything runs
+        from ..codegen.basin import plane_of
+
+        for b in args.basin:
+            plane_of(ctrl, b)
     scen, captions = _scenario(args, ctrl, problem)
     if args.design:
         source = f"loaded from {args.design} and re-certified"
@@ -101,10 +129,11 @@ def cmd_report(args: argparse.Namespace) -> int:
         data.timings["C latency"] = time.perf_counter() - t0
     from dataclasses import replace
 
-    data = replace(data, bench=bench, bench_note=note)
+    data = replace(data, bench=bench, bench_note=note, **_basins(ctrl, args))
     page = render_html(data)
     path = out.write("report.html", page)
     verdict = "CERTIFIED" if ctrl.design.certificate.certified else "NOT CERTIFIED"
-    print(f"wrote {path} ({len(page.encode('utf-8')) / 1024:.0f} KiB, {len(data.figures) + bool(data.region_figure)} "
+    n_figs = len(data.figures) + bool(data.region_figure) + len(data.basin_figures)
+    print(f"wrote {path} ({len(page.encode('utf-8')) / 1024:.0f} KiB, {n_figs} "
           f"figures embedded; design {verdict})")
     return 0

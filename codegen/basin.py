@@ -3,7 +3,7 @@
 The certificate proves that every start in :math:`\\{\\bar e^TP\\bar e \\le 1\\}` converges with
 :math:`|\\tau| \\le \\tau_{max}`.  How much of the true basin that is, a simulation can estimate (an estimate,
 not a claim): starts on a grid of a plane of the error state the user names (the other coordinates 0), each
-integrated on the true plant by the compiled Monte-Carlo kernel (:class:`lmict.codegen.montecarlo.MCKernel`:
+integrated on the true plant by the compiled Monte-Carlo kernel (:class:`~lmict.codegen.montecarlo.MCKernel`:
 the user's expressions, RK4, the design's law, no saturation), kept when it never diverged, ends with
 :math:`\\|\\bar e(T)\\|_\\infty \\le` ``tol`` and :math:`\\max_t|\\tau_k(t)| \\le \\tau_{max,k}` throughout.
 
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .controller import Controller
-from .errors import MonteCarloError
+from ..symbolic.controller import Controller
+from ..symbolic.errors import MonteCarloError
 
 log = logging.getLogger(__name__)
 
@@ -99,7 +99,7 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
     MonteCarloError
         A bad plane, grid, extent or horizon, or no C compiler for the kernel.
     """
-    from ..codegen.montecarlo import MCKernel, choose_engine
+    from .montecarlo import MCKernel, choose_engine
 
     i, j = plane_of(ctrl, plane) if not (isinstance(plane, tuple) and all(isinstance(v, int) for v in plane)) \
         else plane
@@ -135,8 +135,8 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
 def basin_figure(basin: Basin, ctrl: Controller):
     """The kept grid points, the certified slice and projection, the box (a
     :class:`~lmict.symbolic.figures.Built`)."""
-    from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
-    from .notation import axis_label, plain, tex
+    from ..symbolic.figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
+    from ..symbolic.notation import axis_label, plain, tex
 
     coords = ctrl.plant.names
     n0, n1 = basin.names
@@ -166,7 +166,7 @@ def basin_figure(basin: Basin, ctrl: Controller):
 
 def plot_basin(basin: Basin, ctrl: Controller, out, *, fmt: str = "png"):
     """Write :func:`basin_figure` as ``basin_<i>_<j>.<fmt>`` into ``out`` (an OutputDir); returns the path."""
-    from .figures import check_format, close, save_figure, slug
+    from ..symbolic.figures import check_format, close, save_figure, slug
 
     built = basin_figure(basin, ctrl)
     try:
