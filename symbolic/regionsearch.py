@@ -163,11 +163,13 @@ class RegionSearch:
     limits: Mapping[str, tuple[float, float]]
     seconds: float
     stopped: str
+    #: the candidate the search ended on (its design is :attr:`design`; a later candidate within :data:`GAIN`
+    #: of its volume does not replace it)
+    best: Candidate
 
     @property
     def box(self) -> dict[str, tuple[float, float]]:
-        best = max((c for c in self.candidates if c.certified), key=lambda c: c.volume)
-        return {k: (lo, hi) for k, lo, hi in best.box}
+        return {k: (lo, hi) for k, lo, hi in self.best.box}
 
     def note(self) -> str:
         n_ok = sum(c.certified for c in self.candidates)
@@ -177,7 +179,8 @@ class RegionSearch:
                 f"{self.volume.inner:.6g}, the certified region e'X^-1 e <= 1 >= {self.volume.region:.6g}")
 
     def to_dict(self) -> dict[str, Any]:
-        return {"volume": self.volume.to_dict(), "candidates": [c.to_dict() for c in self.candidates],
+        return {"volume": self.volume.to_dict(), "box": {k: list(v) for k, v in self.box.items()},
+                "candidates": [c.to_dict() for c in self.candidates],
                 "limits": {k: list(v) for k, v in self.limits.items()}, "stopped": self.stopped,
                 "rule": (f"compass search on log2 of the half-widths, steps {list(STEPS)}, a move kept when the "
                          f"volume grows by more than {GAIN:g}, at most {CANDIDATES} designs and none started after "
@@ -309,6 +312,6 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     stopped = stopped or "converged"
     design = designs[best.box]
     search = RegionSearch(design, region_volume(design.P, design.X), tuple(tried.values()), lim,
-                          time.perf_counter() - t0, stopped)
+                          time.perf_counter() - t0, stopped, best)
     design = replace(design, notes=(*design.notes, search.note()), region_search=search)
     return replace(search, design=design)

@@ -1,6 +1,6 @@
 """The largest certified region, ``--objective volume`` (issue 27): the box searched on the certificate.
 
-Tested: the rigorous volume bound against 60-digit mpmath; a short search on the cart-pole (a budget of 5
+Tested: the rigorous volume bound against 60-digit mpmath; a short search on the cart-pole (a budget of 7
 designs) improves on the start box, keeps the rail bound and the limits, rejects a box where tau_max cannot
 hold the offset by that error, is deterministic, and its design is certified, saved with its volume and
 re-loaded; its boundary Monte Carlo on the true plant is clean; the log-det solves that used to stop with
@@ -34,7 +34,7 @@ def _cartpole(**spec):
 
 @pytest.fixture(scope="module")
 def search():
-    return rs.largest_region(_cartpole(), candidates=5, steps=(1.0,))
+    return rs.largest_region(_cartpole(), candidates=7, steps=(1.0,))
 
 
 def _mp_volume(P: np.ndarray) -> mp.mpf:
@@ -70,6 +70,7 @@ def test_search_improves_on_the_start_and_is_certified(search):
     d = search.design
     assert d.certificate.certified and d.spec.objective == "volume"
     assert search.volume.inner > start.volume * (1 + rs.GAIN)
+    assert search.best.certified and search.best.volume == search.volume.inner     # the box is the design's
     assert dict(zip(d.polytope.sector.box.names, zip(d.polytope.sector.box.lower, d.polytope.sector.box.upper,
                                                       strict=True), strict=True)) == search.box
     # the volume reported is that of the design's own P (60 digits), and P's ellipsoid lies in the box found
