@@ -34,7 +34,17 @@ from typing import Any
 
 import numpy as np
 
-from .errors import BoxError, InfeasibleDesignError, LmictError, VerificationError
+from .errors import (
+    BoxError,
+    DesignSpecError,
+    FactorizationError,
+    InfeasibleDesignError,
+    LmictError,
+    PlantDefinitionError,
+    ProblemSizeError,
+    SplitError,
+    VerificationError,
+)
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +57,9 @@ STEPS = (1.0, 0.5, 0.25, 0.125)
 GAIN = 1e-3
 #: a start box that does not certify is halved (every half-width) up to this many times
 START_HALVINGS = 3
+#: errors that say the problem itself is wrong, whatever the box: raised on the start box (a candidate's
+#: ProblemSizeError always), not counted as a box that failed
+INPUT_ERRORS = (DesignSpecError, ProblemSizeError, SplitError, FactorizationError, PlantDefinitionError)
 #: :math:`\\pi` from below (3.141592653589793 < pi)
 PI_LOW = Fraction(3141592653589793, 10 ** 15)
 
@@ -207,10 +220,11 @@ def _scaled(box: Mapping[str, tuple[float, float]], name: str, s: float,
     return out
 
 
-def evaluate(problem, box: Mapping[str, tuple[float, float]]) -> tuple[Candidate, Any]:
+def evaluate(problem, box: Mapping[str, tuple[float, float]], *, start: bool = False) -> tuple[Candidate, Any]:
     """One candidate: the design of ``problem`` on ``box`` (log det X) as :func:`~lmict.symbolic.pipeline.solve`
     makes it, and whether its certificate holds (rounding included).  A box where the model or the design
-    fails is a candidate that did not certify, with the error as its reason."""
+    fails is a candidate that did not certify, with the error as its reason; on the ``start`` box the errors
+    of :data:`INPUT_ERRORS` (and a ProblemSizeError on any box) are raised instead."""
     from .design import synthesize
     from .pipeline import check_user_mu, polytope_of
 
@@ -222,6 +236,8 @@ def evaluate(problem, box: Mapping[str, tuple[float, float]]) -> tuple[Candidate
         check_user_mu(poly, cand.spec)
         design = synthesize(poly, cand.spec)
     except LmictError as err:
+        if isinstance(err, ProblemSizeError) or (start and isinstance(err, INPUT_ERRORS)):
+            raise
         reason = f"{type(err).__name__}: {str(err)[:300]}"
         log.info("volume search: %s does not certify (%s)", key, reason)
         return Candidate(key, False, 0.0, reason, time.perf_counter() - t0), None
@@ -275,16 +291,16 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     designs: dict[tuple, Any] = {}
     stopped = ""
 
-    def run(box: dict) -> Candidate:
+    def run(box: dict, first: bool = False) -> Candidate:
         key = tuple((k, float(lo), float(hi)) for k, (lo, hi) in box.items())
         if key not in tried:
-            cand, design = evaluate(vproblem, box)
+            cand, design = evaluate(vproblem, box, start=first)
             tried[key] = cand
             if design is not None:
                 designs[key] = design
         return tried[key]
 
-    best_box, best = start, run(start)
+    best_box, best = start, run(start, first=True)
     halvings = 0
     while not best.certified and halvings < START_HALVINGS:
         halvings += 1

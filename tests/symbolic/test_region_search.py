@@ -22,7 +22,7 @@ from lmict.symbolic import Controller, plants
 from lmict.symbolic import regionsearch as rs
 from lmict.symbolic.design import synthesize
 from lmict.symbolic.designfile import design_to_dict, load_design
-from lmict.symbolic.errors import BoxError, VerificationError
+from lmict.symbolic.errors import BoxError, DesignSpecError, VerificationError
 from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem import DesignProblem
 
@@ -124,6 +124,8 @@ def test_no_box_or_a_bad_limit_is_refused_by_name():
         rs.largest_region(pr.replace(box={}))
     with pytest.raises(BoxError, match="not an error coordinate"):
         DesignProblem(pr.plant, pr.split, pr.box, pr.spec, box_limits={"e_nope": 1.0})
+    with pytest.raises(DesignSpecError, match="above the mu"):          # the problem's own error, not a box's
+        rs.largest_region(_cartpole(mu=1e6))
     with pytest.raises(BoxError, match="no interval"):
         rs.largest_region(pr.replace(box={**pr.box, "e_theta": (0.0, 0.2)}), {"e_theta": (-0.1, 0.0)})
 
