@@ -237,6 +237,10 @@ def _exact_other_lmis(poly: Polytope, spec: DesignSpec, Xs: np.ndarray, F: Seque
                 S = [row + [Mq[k][i]] for i, row in enumerate(Xq)] + [Mq[k] + [mk]]
                 Sf = np.block([[Xs, (Fj @ Xs)[k:k + 1].T], [(Fj @ Xs)[k:k + 1], np.array([[float(mu[k]) ** 2]])]])
                 out.append((ConstraintGroup.INPUT, f"[X, M{j + 1}[{k}]'; M{j + 1}[{k}], mu{k}^2]", S, Sf))
+    if spec.torque_claim == "lmi":               # |tau| <= tau_max as LMIs (lmict.symbolic.torquelmi)
+        from .torquelmi import exact_lmis, for_spec
+
+        out += [(ConstraintGroup.INPUT, name, S, Sf) for name, S, Sf in exact_lmis(for_spec(poly, spec), Xs, F)]
     if spec.x0 is not None:
         x0 = [Fraction(float(v)) for v in spec.x0]
         S = [[Fraction(1)] + x0] + [[x0[i]] + Xq[i] for i in range(n2)]
@@ -319,7 +323,13 @@ def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
         if not in_tbox:
             notes.append(f"the ellipsoid e'Pe <= 1 is not inside the torque box ({torque_box.describe()}), or that "
                          "is not inside the box: |tau| <= tau_max is NOT guaranteed")
-    if mu is not None and asked:
+    if spec.torque_claim == "lmi" and asked:
+        inputs = [c for c in checks if c.group == ConstraintGroup.INPUT]
+        input_ok = bool(inputs) and all(c.ok for c in inputs) and in_box
+        if not input_ok:
+            notes.append("the torque LMIs do not all hold in exact arithmetic (or the ellipsoid leaves the box): "
+                         "the actuator limit is NOT guaranteed")
+    elif mu is not None and asked:
         tb = tau_bound_for(poly, mu, torque_box)
         tau = spec.tau_limits(m)
         bad = [k for k in range(m) if not (mu[k] > 0 and tb[k] <= Fraction(tau[k]))]

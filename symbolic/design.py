@@ -161,12 +161,17 @@ def _scaled_problem(poly: Polytope, spec: DesignSpec, f: Formulation, mu, hw, of
     Di = np.diag(1.0 / d)
     As = np.stack([Di @ A @ np.diag(d) for A in poly.A])
     Bs = np.stack([Di @ B @ np.diag(su) for B in poly.B])
+    torque = None
+    if spec.torque_claim == "lmi" and G.INPUT not in off:       # |tau| <= tau_max as LMIs (issue 27)
+        from .torquelmi import for_spec, scaled_rows
+
+        torque = scaled_rows(for_spec(poly, spec), d, su)
     return ScaledProblem(
         As, Bs, f, 0.0 if G.DECAY in off else float(spec.alpha),
         None if (G.INPUT in off or mu is None) else np.array(mu, float) / su,
         None if G.INITIAL in off or spec.x0 is None else np.asarray(spec.x0, float) / d,
         [] if G.OUTPUT in off else [(np.array(o.C, float) * d[None, :], o.bound) for o in spec.outputs],
-        [] if G.IN_BOX in off else [(k, b / d[k]) for k, b in hw])
+        [] if G.IN_BOX in off else [(k, b / d[k]) for k, b in hw], torque)
 
 
 def solve_lmis(poly: Polytope, spec: DesignSpec, mu, hw, *, off: frozenset[ConstraintGroup] = frozenset(),
@@ -179,14 +184,19 @@ def solve_lmis(poly: Polytope, spec: DesignSpec, mu, hw, *, off: frozenset[Const
     """
     f = formulation or formulation_of(poly, spec)
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
-    d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))
+    if mu is None and spec.torque_claim == "lmi" and spec.scale:   # u scaled by tau_max / max|gain|, as mu would
+        from .torquelmi import nominal_u
+
+        d, su = scaling(poly, nominal_u(poly, spec))
+    else:
+        d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))
     pr = _scaled_problem(poly, spec, f, mu, hw, off, d, su)
     eps = spec.margin if margin is None else margin
     sol = solve_conic(pr, off, eps, spec.objective, d, su, dict(spec.solver_options))
     n_other = 1 + (0 if pr.mu is None else f.r_gains * m) + (pr.x0 is not None) + sum(
-        len(np.atleast_2d(C)) for C, _ in pr.outputs) + len(pr.in_box)
+        len(np.atleast_2d(C)) for C, _ in pr.outputs) + len(pr.in_box) + len(pr.torque or ()) * f.r_gains
     n_lmis = f.n_stability() + n_other
-    sizes = (n2, *([n2 + 1] if (pr.mu is not None or pr.x0 is not None or pr.outputs) else []),
+    sizes = (n2, *([n2 + 1] if (pr.mu is not None or pr.torque or pr.x0 is not None or pr.outputs) else []),
              *([1] if pr.in_box else []))
     if sol.status != "solved":
         status = SolveStatus.INFEASIBLE if sol.status == "infeasible" else SolveStatus.SOLVER_ERROR
@@ -204,6 +214,9 @@ def input_bound(poly: Polytope, spec: DesignSpec) -> tuple[tuple[float, ...] | N
     if spec.mode == "certified":
         if spec.tau_max is None:
             return None, "no actuator limit asked for"
+        if spec.torque_claim == "lmi":
+            return None, ("none: |tau| <= tau_max is proved by the torque LMIs over the ellipsoid (the gain and "
+                          "d offset/d e of (9) enclosed over the box; lmict.symbolic.torquelmi)")
         mu, text = certified_mu(poly, spec.tau_max)
         if spec.mu is not None and spec.mu < mu[0]:
             return (spec.mu,) * m, f"user mu = {spec.mu} (below the certified {mu[0]:.6g}: {text})"

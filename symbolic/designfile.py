@@ -84,6 +84,8 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
         "certificate": {**design.certificate.to_dict(), "checks": [c.to_dict() for c in design.certificate.checks]},
         "lmis": {"count": design.n_lmis, "sizes": list(design.lmi_sizes), "solve_time_s": design.solve_time},
     })
+    if s.torque_claim != "mu":                       # issue 27: |tau| <= tau_max by the torque LMIs
+        d["torque_claim"] = s.torque_claim
     if s.objective == "volume":                      # issue 27: the region's volume, and the search if made here
         from .regionsearch import region_volume
 
@@ -203,7 +205,8 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
     spec = DesignSpec(mode=d["mode"], alpha=d["alpha"], tau_max=d["tau_max"], mu=d.get("user_mu"),
                       x0=d["x0"], outputs=tuple(OutputSpec(tuple(tuple(r) for r in o["C"]), o["bound"])
                                                 for o in d["outputs"]),
-                      relaxation=d["relaxation"], objective=d["objective"], scale=bool(d.get("scale", True)))
+                      relaxation=d["relaxation"], objective=d["objective"], scale=bool(d.get("scale", True)),
+                      torque_claim=d.get("torque_claim", "mu"))
     sp = d["split"]
     refs = set(_reference_names(d))
     box = {k: tuple(v) for k, v in d["box"].items() if k not in refs}

@@ -179,6 +179,8 @@ class RegionSearch:
     #: the candidate the search ended on (its design is :attr:`design`; a later candidate within :data:`GAIN`
     #: of its volume does not replace it)
     best: Candidate
+    #: how the torque claim was chosen (empty: no choice)
+    claim: str = ""
 
     @property
     def box(self) -> dict[str, tuple[float, float]]:
@@ -189,10 +191,11 @@ class RegionSearch:
         return (f"volume search: the box {', '.join(f'{k} in [{lo:g}, {hi:g}]' for k, (lo, hi) in self.box.items())} "
                 f"is the best of {len(self.candidates)} candidate boxes ({n_ok} certified, each decided by the "
                 f"certificate; {self.stopped}; {self.seconds:.1f} s): the ellipsoid e'Pe <= 1 has volume >= "
-                f"{self.volume.inner:.6g}, the certified region e'X^-1 e <= 1 >= {self.volume.region:.6g}")
+                f"{self.volume.inner:.6g}, the certified region e'X^-1 e <= 1 >= {self.volume.region:.6g}{self.claim}")
 
     def to_dict(self) -> dict[str, Any]:
         return {"volume": self.volume.to_dict(), "box": {k: list(v) for k, v in self.box.items()},
+                "torque_claim": self.design.spec.torque_claim, "claim_choice": self.claim.lstrip("; "),
                 "candidates": [c.to_dict() for c in self.candidates],
                 "limits": {k: list(v) for k, v in self.limits.items()}, "stopped": self.stopped,
                 "rule": (f"compass search on log2 of the half-widths, steps {list(STEPS)}, a move kept when the "
@@ -300,6 +303,19 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
                 designs[key] = design
         return tried[key]
 
+    # the torque claim: with an actuator limit and no mu, the start box is designed with both the box-wide mu
+    # and the torque LMIs (lmict.symbolic.torquelmi: the mu pays for holding gravity over the whole box, which
+    # caps the cart-pole's region), and the search keeps the claim whose region is larger there
+    claim_note = ""
+    if problem.spec.mode == "certified" and problem.spec.tau_max is not None and problem.spec.mu is None:
+        alt, alt_design = evaluate(problem.replace(spec={"objective": "volume", "torque_claim": "lmi"}), start)
+        by_mu = run(start, first=True)
+        if alt.certified and alt.volume > by_mu.volume:
+            vproblem = problem.replace(spec={"objective": "volume", "torque_claim": "lmi"})
+            tried = {alt.box: alt}
+            designs = {alt.box: alt_design}
+        claim_note = (f"; torque claim {vproblem.spec.torque_claim!r}, chosen on the start box (volume "
+                      f"{alt.volume:.4g} by the torque LMIs, {by_mu.volume:.4g} by mu)")
     best_box, best = start, run(start, first=True)
     halvings = 0
     while not best.certified and halvings < START_HALVINGS:
@@ -328,6 +344,6 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     stopped = stopped or "converged"
     design = designs[best.box]
     search = RegionSearch(design, region_volume(design.P, design.X), tuple(tried.values()), lim,
-                          time.perf_counter() - t0, stopped, best)
+                          time.perf_counter() - t0, stopped, best, claim_note)
     design = replace(design, notes=(*design.notes, search.note()), region_search=search)
     return replace(search, design=design)

@@ -109,6 +109,9 @@ class ScaledProblem:
     x0: np.ndarray | None
     outputs: list            # [(C rows (k, n2), lambda)]
     in_box: list             # [(k, b)]
+    #: the torque LMIs (:func:`lmict.symbolic.torquelmi.scaled_rows`): [(gain coefficients (m,), X-row
+    #: coefficients (n2,), t^2)], each for every gain
+    torque: list | None = None
 
     @property
     def n2(self) -> int:
@@ -230,6 +233,8 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
                 const = np.zeros((n2 + 1, n2 + 1))
                 const[n2, n2] = pr.mu[k] ** 2
                 _block_lmi(asm, n2 + 1, ent, const, weak)
+    if G.INPUT not in off and pr.torque:
+        _add_torque(asm, pr, weak)
     if G.INITIAL not in off and pr.x0 is not None:
         const = np.zeros((n2 + 1, n2 + 1))
         const[0, 0] = 1.0
@@ -279,6 +284,25 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
     A, b = asm.matrices(n_var)
     P = sp.csc_matrix((n_var, n_var))
     return P, q, A, b, asm.cones, n_var, extra
+
+
+def _add_torque(asm: Assembler, pr: ScaledProblem, eps: float) -> None:
+    """[X, r'; r, t^2] >= eps I with r = g M_l + o X (each row of :attr:`ScaledProblem.torque`, each gain l)."""
+    n2, m = pr.n2, pr.m
+    r, c, _ = svec_indices(n2)
+    var = {}
+    for v, (p_, q_) in enumerate(zip(r, c, strict=True)):
+        var[(int(p_), int(q_))] = var[(int(q_), int(p_))] = v
+    for g, o, t2 in pr.torque:
+        for l in range(pr.formulation.r_gains):
+            cols = pr.gain_cols(l).reshape(m, n2)
+            ent = _x_entries(n2)
+            for col in range(n2):
+                ent += [(n2, col, int(cols[i, col]), float(g[i])) for i in range(m) if g[i] != 0]
+                ent += [(n2, col, var[(p_, col)], float(o[p_])) for p_ in range(n2) if o[p_] != 0]
+            const = np.zeros((n2 + 1, n2 + 1))
+            const[n2, n2] = t2
+            _block_lmi(asm, n2 + 1, ent, const, eps)
 
 
 def _add_logdet(asm: Assembler, pr: ScaledProblem, n_var: int, extra: dict) -> int:

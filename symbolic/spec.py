@@ -23,6 +23,10 @@ MODES = ("certified", "paper")
 OBJECTIVES = ("feasibility", "logdet", "trace", "gains", "volume")
 #: LMI relaxations of the PDC stability condition (12); "auto" chooses by problem size
 RELAXATIONS = ("auto", "tuan", "wang", "input", "common")
+#: how |tau| <= tau_max is proved: one bound |u| <= mu from the worst gain and offset over the box ("mu"), or
+#: the torque itself bounded by LMIs that keep the correlation of u and the offset ("lmi",
+#: :mod:`lmict.symbolic.torquelmi`; what --objective volume uses)
+TORQUE_CLAIMS = ("mu", "lmi")
 #: bounds on the magnitudes of the specification's numbers (beyond them nothing physical is meant, and
 #: the LMIs lose all conditioning)
 MAX_ALPHA = 1e4
@@ -104,12 +108,19 @@ class DesignSpec:
     solver: str = "CLARABEL"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     scale: bool = True
+    #: how the torque claim is proved (:data:`TORQUE_CLAIMS`)
+    torque_claim: str = "mu"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise DesignSpecError(f"mode {self.mode!r}: use one of {MODES}")
         if self.objective not in OBJECTIVES:
             raise DesignSpecError(f"objective {self.objective!r}: use one of {OBJECTIVES}")
+        if self.torque_claim not in TORQUE_CLAIMS:
+            raise DesignSpecError(f"torque_claim {self.torque_claim!r}: use one of {TORQUE_CLAIMS}")
+        if self.torque_claim == "lmi" and (self.mode != "certified" or self.tau_max is None or self.mu is not None):
+            raise DesignSpecError("torque_claim 'lmi' bounds |tau| <= tau_max directly: it needs certified mode and "
+                                  "tau_max, and no mu")
         if self.relaxation not in RELAXATIONS:
             raise DesignSpecError(f"relaxation {self.relaxation!r}: use one of {RELAXATIONS}")
         if not (_finite(self.alpha) and 0 <= float(self.alpha) <= MAX_ALPHA):

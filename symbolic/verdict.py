@@ -166,7 +166,8 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
                    + "".join(f"; {t}" for t in c.notes))
     tau_units = {units.force(p.names[r]) for r in inv.rows_a}
     tu = tau_units.pop() if len(tau_units) == 1 else ""
-    mu = "none" if design.mu is None else ", ".join(f"{m:.6g}" for m in design.mu)
+    mu = ("none: the torque is bounded by LMIs (torque_claim 'lmi')" if s.torque_claim == "lmi" else
+          "none" if design.mu is None else ", ".join(f"{m:.6g}" for m in design.mu))
     if c.input_limit_asked:
         lims = ", ".join(f"{t:g}" for t in s.tau_limits(design.polytope.B[0].shape[1]))
         limit = (f" (|tau| <= tau_max = {lims}{' ' + tu if tu else ''} "

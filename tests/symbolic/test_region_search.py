@@ -23,6 +23,7 @@ from lmict.symbolic import regionsearch as rs
 from lmict.symbolic.design import synthesize
 from lmict.symbolic.designfile import design_to_dict, load_design
 from lmict.symbolic.errors import BoxError, DesignSpecError, VerificationError
+from lmict.symbolic.lmis import ConstraintGroup
 from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem import DesignProblem
 
@@ -82,10 +83,17 @@ def test_search_improves_on_the_start_and_is_certified(search):
     assert any("volume search" in n for n in d.notes)
 
 
-def test_a_box_that_cannot_hold_gravity_is_rejected_by_its_bound(search):
-    wide = [c for c in search.candidates if dict((k, hi) for k, _, hi in c.box)["e_theta"] >= 0.8]
-    assert wide and not any(c.certified for c in wide)
-    assert all("offset" in c.reason for c in wide)
+def test_a_box_where_the_model_is_not_valid_is_rejected_by_its_error():
+    """Past |e_theta| = pi/2 the cart-pole's M22 is singular: the candidate fails by that named error."""
+    pr = _cartpole().replace(spec={"objective": "volume", "torque_claim": "lmi"})
+    cand, design = rs.evaluate(pr, {**pr.box, "e_theta": (-1.6, 1.6)})
+    assert not cand.certified and design is None and cand.reason.startswith("CouplingSingularError")
+
+
+def test_the_search_proves_the_torque_by_lmis(search):
+    d = search.design
+    assert d.spec.torque_claim == "lmi" and d.mu is None and d.certificate.input_limit_guaranteed
+    assert any(c.group == ConstraintGroup.INPUT for c in d.certificate.checks)
 
 
 def test_search_is_deterministic(search):
