@@ -57,7 +57,8 @@ def _row(name: str, alpha: float | None) -> dict:
     row["volume"] = {"box": res.box, "volume": res.volume.inner, "region_volume": res.volume.region,
                      "candidates": len(res.candidates), "certified": sum(c.certified for c in res.candidates),
                      "stopped": res.stopped, "seconds": time.perf_counter() - t,
-                     "certified_design": res.design.certificate.certified}
+                     "certified_design": res.design.certificate.certified,
+                     "torque_claim": res.design.spec.torque_claim, "claim_choice": res.claim.lstrip("; ")}
     ctrl = Controller(res.design)
     rep = monte_carlo(ctrl, n=1000, t_final=5.0, boundary_fraction=1.0)
     row["monte_carlo_boundary"] = {"n": rep.n, "on_boundary": rep.n_boundary, "violations": rep.n_violations,
@@ -84,8 +85,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{name:16s} alpha = {row['alpha']:<5g} suggested {row['suggested'].get('volume', float('nan')):.4g}"
                   f"  volume search {v.get('volume', float('nan')):.4g} ({v.get('candidates', 0)} candidates, "
                   f"{v.get('seconds', 0):.1f} s, {v.get('stopped', v.get('error', ''))})  boundary MC violations "
-                  f"{mc.get('violations')}  basin certified {row.get('basin', {}).get('fraction_certified')}",
-                  flush=True)
+                  f"{mc.get('violations')}  basin certified {row.get('basin', {}).get('fraction_certified')}"
+                  f"\n  box {v.get('box')} claim {v.get('torque_claim')} basin {row.get('basin')}", flush=True)
             if alpha == 0.05 and name in GOALS:
                 met = v.get("volume", 0.0) >= GOALS[name] and mc.get("violations") == 0
                 ok &= met

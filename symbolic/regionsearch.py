@@ -308,7 +308,11 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     # caps the cart-pole's region), and the search keeps the claim whose region is larger there
     claim_note = ""
     if problem.spec.mode == "certified" and problem.spec.tau_max is not None and problem.spec.mu is None:
-        alt, alt_design = evaluate(problem.replace(spec={"objective": "volume", "torque_claim": "lmi"}), start)
+        try:
+            alt, alt_design = evaluate(problem.replace(spec={"objective": "volume", "torque_claim": "lmi"}), start)
+        except ProblemSizeError as err:          # too many vertices for the torque LMIs: mu it is
+            key = tuple((k, float(lo), float(hi)) for k, (lo, hi) in start.items())
+            alt, alt_design = Candidate(key, False, 0.0, f"ProblemSizeError: {err}", 0.0), None
         by_mu = run(start, first=True)
         if alt.certified and alt.volume > by_mu.volume:
             vproblem = problem.replace(spec={"objective": "volume", "torque_claim": "lmi"})
@@ -325,6 +329,7 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     if not best.certified:
         raise InfeasibleDesignError(f"the volume search of {problem.plant.name!r} found no certified box: the start "
                                     f"box and its {halvings} halvings fail (the last: {best.reason})")
+
     def budget() -> str:
         if len(tried) >= candidates:
             return f"stopped at the limit of {candidates} candidates"
