@@ -16,7 +16,10 @@ hold gravity over the whole box).  So the volume objective searches the box too:
   (:data:`STEPS`: 1, 1/2, 1/4, 1/8).  At most :data:`CANDIDATES` designs, none started after
   :data:`SECONDS`: the same problem gives the same candidates, in the same order, on every machine;
 * the volume compared and reported is a rigorous lower bound (:func:`region_volume`): the determinant of
-  the double matrix P in exact rationals, :math:`\\pi` from below, the square root rounded down.
+  the double matrix P in exact rationals, :math:`\\pi` from below, the square root rounded down;
+* with tau_max and no mu, the start box is designed under both torque claims (the box-wide mu, and the
+  torque LMIs of :mod:`lmict.symbolic.torquelmi`) and the search keeps the claim whose region is larger
+  there (its note says which, with both volumes).
 
 One quadratic V: the certified region is :math:`\\mathcal E_X`, and P (:math:`P \\succ X^{-1}` exactly) is
 the largest ellipsoid inside it that the law evaluates.

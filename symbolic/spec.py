@@ -94,6 +94,9 @@ class DesignSpec:
     objective : str
         ``feasibility``, ``logdet`` (largest ellipsoid), ``trace``, ``gains`` (smallest gains), ``volume`` (the
         largest certified region: the box searched too, :mod:`lmict.symbolic.regionsearch`).
+    torque_claim : {"mu", "lmi"}
+        How |tau| <= tau_max is proved: |u| <= mu from the worst gain and offset over the box (default), or
+        the torque bounded by LMIs (:mod:`lmict.symbolic.torquelmi`; certified mode, tau_max, no mu).
     """
 
     mode: str = "certified"
