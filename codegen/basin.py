@@ -9,7 +9,9 @@ the user's expressions, RK4, the design's law, no saturation), kept when it neve
 
 On the plane the certified states are the ellipsoid's *slice* (:math:`\\bar e_{other} = 0`):
 :attr:`Basin.fraction` is the share of the kept grid points that lie in it, the fraction of the basin's slice
-that is certified.  A certified grid point that is not kept would contradict the certificate; it is counted
+that is certified.  A certified start need not be kept (the certificate proves the decay rate alpha, not
+convergence to ``tol`` within ``t_final``); one that diverges, exceeds tau_max or breaks
+:math:`V(t) \\le V(0)e^{-2\\alpha t}` would contradict the certificate: those are counted
 (:attr:`Basin.contradictions`) and printed.
 """
 
@@ -39,6 +41,8 @@ class Basin:
     b: np.ndarray
     kept: np.ndarray
     certified: np.ndarray
+    #: grid points where the run diverged, exceeded tau_max or broke the decay bound
+    broken: np.ndarray
     t_final: float
     tol: float
     extent: float
@@ -53,8 +57,8 @@ class Basin:
 
     @property
     def contradictions(self) -> int:
-        """Certified grid points that were not kept (each would be a counterexample to the certificate)."""
-        return int(np.sum(self.certified & ~self.kept))
+        """Certified grid points whose run broke a claim of the certificate (each a counterexample)."""
+        return int(np.sum(self.certified & self.broken))
 
     def __str__(self) -> str:
         g = self.kept.shape
@@ -62,7 +66,7 @@ class Basin:
                 f"{g[0]} x {g[1]} grid over {self.extent:g} x the box converge (|e({self.t_final:g} s)|inf <= "
                 f"{self.tol:g}) with |tau| <= tau_max throughout; {int(self.certified.sum())} lie in the certified "
                 f"slice e'Pe <= 1: {self.fraction:.1%} of the simulated basin is certified"
-                + (f"; {self.contradictions} certified points NOT kept (contradicting the certificate)"
+                + (f"; {self.contradictions} certified points broke a claim (contradicting the certificate)"
                    if self.contradictions else "") + f" ({self.engine}, {self.seconds:.1f} s)")
 
     def to_dict(self) -> dict:
@@ -119,14 +123,16 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
     E0 = np.zeros((A.size, nx))
     E0[:, i], E0[:, j] = A.ravel(), B.ravel()
     kernel = kernel or MCKernel(ctrl, dt)
-    Xf, alive, st = kernel.run(ctrl.inversion.x_of_e(E0), t_final, 0.0, what=f"basin {grid}x{grid}")
+    alpha = float(ctrl.design.spec.alpha)
+    Xf, alive, st = kernel.run(ctrl.inversion.x_of_e(E0), t_final, alpha, what=f"basin {grid}x{grid}")
     fin = np.where(alive, np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1), np.inf)
     tmax = ctrl.design.spec.tau_limits(ctrl.nu) if ctrl.design.spec.tau_max is not None else None
     within = np.ones(len(E0), bool) if tmax is None else st["tau"] <= min(tmax) * (1 + 1e-12)
     kept = (alive & (fin <= tol) & within).reshape(A.shape)
+    broken = (~alive | ~within | ~(st["decay"] <= 1 + 1e-6)).reshape(A.shape)
     V = np.einsum("ki,ij,kj->k", E0, np.asarray(ctrl.design.P, float), E0).reshape(A.shape)
     names = ctrl.inversion.state_names
-    out = Basin((i, j), (names[i], names[j]), a, b, kept, V <= 1.0, float(t_final), float(tol), float(extent),
+    out = Basin((i, j), (names[i], names[j]), a, b, kept, V <= 1.0, broken, float(t_final), float(tol), float(extent),
                 kernel.describe(), time.perf_counter() - t0)
     log.info("%s", out)
     return out

@@ -88,3 +88,10 @@ def test_verify_basin_prints_draws_and_saves(tmp_path, capsys):
     assert (tmp_path / "plots" / "basin_e_theta_de_theta.png").is_file()
     saved = json.loads(out.read_text())["basins"][0]
     assert saved["plane"] == ["e_theta", "de_theta"] and saved["grid"] == [4, 4] and saved["contradictions"] == 0
+
+
+def test_slow_convergence_is_not_a_contradiction(ctrl):
+    """Over 0.5 s only the origin reaches |e| <= 1e-6: certified starts are not kept, yet none breaks a claim
+    (the certificate proves the decay rate, not convergence within the horizon)."""
+    short = estimate_basin(ctrl, (0, 2), grid=5, extent=0.1, t_final=0.5, tol=1e-6)
+    assert short.kept.sum() <= 1 < short.certified.sum() and short.contradictions == 0
