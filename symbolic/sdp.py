@@ -109,6 +109,9 @@ class ScaledProblem:
     x0: np.ndarray | None
     outputs: list            # [(C rows (k, n2), lambda)]
     in_box: list             # [(k, b)]
+    #: the torque LMIs (:func:`lmict.symbolic.torquelmi.scaled_rows`): [(gain coefficients (m,), X-row
+    #: coefficients (n2,), t^2)], each for every gain
+    torque: list | None = None
 
     @property
     def n2(self) -> int:
@@ -230,6 +233,8 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
                 const = np.zeros((n2 + 1, n2 + 1))
                 const[n2, n2] = pr.mu[k] ** 2
                 _block_lmi(asm, n2 + 1, ent, const, weak)
+    if G.INPUT not in off and pr.torque:
+        _add_torque(asm, pr, weak)
     if G.INITIAL not in off and pr.x0 is not None:
         const = np.zeros((n2 + 1, n2 + 1))
         const[0, 0] = 1.0
@@ -272,13 +277,32 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
             ent = _x_entries(n2) + [(n2 + k, j, int(cols[k, j]), float(su[k])) for k in range(m) for j in range(n2)]
             ent += [(n2 + k, n2 + k, kap, 1.0) for k in range(m)]
             _block_lmi(asm, n2 + m, ent, np.zeros((n2 + m, n2 + m)), 0.0)
-    elif objective == "logdet":
+    elif objective in ("logdet", "volume"):             # volume: log det X on each box the search tries
         n_var = _add_logdet(asm, pr, n_var, extra)
         q = np.zeros(n_var)
         q[extra["t"]] = -1.0
     A, b = asm.matrices(n_var)
     P = sp.csc_matrix((n_var, n_var))
     return P, q, A, b, asm.cones, n_var, extra
+
+
+def _add_torque(asm: Assembler, pr: ScaledProblem, eps: float) -> None:
+    """[X, r'; r, t^2] >= eps I with r = g M_l + o X (each row of :attr:`ScaledProblem.torque`, each gain l)."""
+    n2, m = pr.n2, pr.m
+    r, c, _ = svec_indices(n2)
+    var = {}
+    for v, (p_, q_) in enumerate(zip(r, c, strict=True)):
+        var[(int(p_), int(q_))] = var[(int(q_), int(p_))] = v
+    for g, o, t2 in pr.torque:
+        for l in range(pr.formulation.r_gains):
+            cols = pr.gain_cols(l).reshape(m, n2)
+            ent = _x_entries(n2)
+            for col in range(n2):
+                ent += [(n2, col, int(cols[i, col]), float(g[i])) for i in range(m) if g[i] != 0]
+                ent += [(n2, col, var[(p_, col)], float(o[p_])) for p_ in range(n2) if o[p_] != 0]
+            const = np.zeros((n2 + 1, n2 + 1))
+            const[n2, n2] = t2
+            _block_lmi(asm, n2 + 1, ent, const, eps)
 
 
 def _add_logdet(asm: Assembler, pr: ScaledProblem, n_var: int, extra: dict) -> int:
@@ -347,12 +371,36 @@ def native_output_logged(who: str) -> Iterator[None]:
 
 def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: np.ndarray, su: np.ndarray,
                 options: dict | None = None) -> ConicSolution:
-    """Assemble and solve; status one of solved / infeasible / error."""
-    import clarabel
-
+    """Assemble and solve; status one of solved / infeasible / error.  A log-det (or volume) solve that stops
+    short of a solution is tried again with the settings :data:`EXP_CONE_RETRIES`, in turn."""
     t0 = time.perf_counter()
     P, q, A, b, cones, _, _ = assemble(pr, off, eps, objective, d, su)
     t1 = time.perf_counter()
+    tries = (options or {},) + (tuple({**alt, **(options or {})} for alt in EXP_CONE_RETRIES)
+                                if objective in ("logdet", "volume") else ())
+    spent = 0.0
+    for n, opts in enumerate(tries):
+        out = _solve_once(P, q, A, b, cones, opts)
+        spent += out.seconds_solve
+        if out.status in ("solved", "infeasible"):
+            break
+        if n + 1 < len(tries):
+            log.info("clarabel: %s on the %s objective; again with %s", out.status, objective, tries[n + 1])
+    return ConicSolution(out.status, out.x, t1 - t0, spent, out.iterations)
+
+
+#: the settings a log-det solve is tried again with, in turn, when clarabel stops short of a solution
+#: (InsufficientProgress on several acrobot boxes: its equilibration of the exponential cones' rows; measured
+#: to solve them, issue 27); the solution is re-checked in exact arithmetic as any other
+EXP_CONE_RETRIES = ({"static_regularization_constant": 1e-7}, {"equilibrate_enable": False},
+                    {"static_regularization_constant": 1e-7, "equilibrate_enable": False})
+
+
+def _solve_once(P, q, A, b, cones, options: dict) -> ConicSolution:
+    """One clarabel solve with ``options`` set on its default settings (its construction time left 0)."""
+    import clarabel
+
+    t0 = t1 = time.perf_counter()
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     for k, v in (options or {}).items():
