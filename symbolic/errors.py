@@ -142,3 +142,13 @@ __all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyE
            "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
            "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
            "InfeasibleReferenceError", "RoundingBoundError"]
+
+
+class UncertaintyError(LmictError, ValueError):
+    """A declared parameter interval is malformed (unknown name, empty, not around the nominal value), or the
+    robust certificate cannot be formed for it (the equilibrium moves with the parameters, ...)."""
+
+
+class UncertainCertificateError(LmictError, ValueError):
+    """The robust certificate does not hold over the declared parameter box (the message names the largest
+    interval around the nominal value that does certify)."""

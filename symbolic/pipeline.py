@@ -116,6 +116,10 @@ def solve(problem: DesignProblem) -> Design:
         Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
         claims (:mod:`lmict.symbolic.floating`); the message names the terms whose rounding is largest.
     """
+    if problem.uncertain:       # robust certificate over parameter intervals (lmict.symbolic.robust)
+        from .robust import robust_solve
+
+        return robust_solve(problem)
     poly = polytope_of(problem)
     check_user_mu(poly, problem.spec)
     design = synthesize(poly, problem.spec)

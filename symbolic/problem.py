@@ -176,6 +176,9 @@ class DesignProblem:
     #: the posture to stabilize, ``{joint: "pi" | "-pi/2" | number}`` (None: q = 0); the plant is then written
     #: in deviations from it (:func:`lmict.symbolic.equilibrium.about`), the box in e = x* - x
     equilibrium: Mapping[str, str | float] | None = None
+    #: robust design (:mod:`lmict.symbolic.robust`): ``{parameter: (lo, hi)}``, the intervals the true parameters
+    #: lie in (the law computes with the plant's nominal values, which must lie inside them); None: exact model
+    uncertain: Mapping[str, tuple[float, float]] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.plant, Plant):
@@ -199,6 +202,10 @@ class DesignProblem:
         else:
             raise FactorizationError(f"factorization must be 'auto', 'paper' or a callable, got {type(f).__name__}")
         object.__setattr__(self, "factorization_ref", ref)
+        if self.uncertain is not None:
+            from .robust import normalize_uncertain
+
+            object.__setattr__(self, "uncertain", normalize_uncertain(self.uncertain, self.plant) or None)
 
     def box_for(self, inv: Inversion) -> Box:
         """The box in the inversion's error-state order."""

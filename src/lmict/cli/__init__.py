@@ -193,6 +193,9 @@ def _simulation_commands(sub) -> None:
                    dest="sample_period", metavar="H",
                    help="sampled loop: the torque held for H [s] (RK4 between samples), checked against the "
                         "sampled-data certificate at H")
+    p.add_argument("--param-draws", type=checked(int, "--param-draws", 0, 1000), default=4, dest="param_draws",
+                   help="with --uncertain: parameter vectors drawn inside the intervals, besides every corner "
+                        "(default 4); -n is split over them")
     _json(p, "the Monte-Carlo report")
     _force(p)
 

@@ -102,7 +102,10 @@ def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
     from dataclasses import replace
 
     from ..symbolic.sampled import sampled_or_reason
+    from .robust import is_robust, refuse_sampled
 
+    if is_robust(ctrl):        # --uncertain: the sampled-data claim is not robust (lmict.symbolic.robust)
+        return ctrl, refuse_sampled(ctrl, h)
     cert, why = sampled_or_reason(ctrl, h)
     return (ctrl if cert is None else Controller(replace(ctrl.design, sampled=cert))), why
 
@@ -116,6 +119,10 @@ def cmd_design(args: argparse.Namespace) -> int:
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
+    from ..symbolic.robust import describe as describe_robust
+
+    if describe_robust(ctrl.design):
+        print(describe_robust(ctrl.design))
     if getattr(args, "details", False) or getattr(args, "verbose", False):
         print()
         print(ctrl.polytope)
@@ -355,7 +362,11 @@ def cmd_verify(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
         law = _c_law(ctrl, Path(tmpdir), args, problem) if args.c else None
         dt = 1e-3 if args.sample_period is None else min(1e-3, args.sample_period / 2)
-        if engine == "compiled":      # the generated C (--c) or the design's law compiled with the loop
+        from .robust import is_robust, verify_robust
+
+        if is_robust(ctrl):      # --uncertain: the true plant at the corners of the parameter box and inside it
+            rep = verify_robust(args, ctrl, engine, law, Path(tmpdir) if args.c else None)
+        elif engine == "compiled":      # the generated C (--c) or the design's law compiled with the loop
             rep = monte_carlo_compiled(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, dt=dt,
                                        sample_period=args.sample_period, gamma=gamma,
                                        law_c=Path(tmpdir) / "src" if args.c else None)

@@ -183,6 +183,10 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
                    help="constrained output |e_NAME| <= BOUND, e.g. e_x:0.4 (repeatable)")
     g.add_argument("--objective", choices=OBJECTIVES, help="what the LMI solve optimizes (default feasibility)")
     g.add_argument("--relaxation", choices=RELAXATIONS, help="relaxation of the PDC stability condition (12)")
+    g.add_argument("--uncertain", action="append", metavar="NAME:LO:HI|NAME:+-PCT%",
+                   help="a parameter whose true value lies in [LO, HI] (or nominal +- PCT %%), e.g. m_p:0.16:0.24 or "
+                        "m_p:+-20%% (repeatable): the law computes with the nominal value and every claim is proved "
+                        "for every true value in the intervals (a robust certificate)")
 
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
@@ -267,4 +271,8 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
         spec["outputs"] = parse_outputs(args.output, names)
     if spec:
         changes["spec"] = spec
+    if getattr(args, "uncertain", None):        # robust certificate (lmict.symbolic.robust)
+        from ..symbolic.robust import normalize_uncertain
+
+        changes["uncertain"] = {**(problem.uncertain or {}), **normalize_uncertain(args.uncertain, problem.plant)}
     return problem.replace(**changes) if changes else problem

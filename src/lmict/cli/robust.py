@@ -1,0 +1,48 @@
+"""The command-line side of robust certificates (``--uncertain``, :mod:`lmict.symbolic.robust`): what ``design``
+prints for them and what ``verify`` runs (the true plant at the corners of the parameter box and inside it)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..symbolic.controller import Controller
+from ..symbolic.errors import CommandLineError
+from ..symbolic.robust import robust_of
+
+
+def is_robust(ctrl: Controller) -> bool:
+    """True for a design with parameter intervals."""
+    return robust_of(ctrl.design) is not None
+
+
+def refuse_sampled(ctrl: Controller, h: float | None) -> str:
+    """Why a robust design has no sampled-data certificate (and a refusal when a period was asked)."""
+    if h is not None:
+        raise CommandLineError("--sample-period with --uncertain: the sampled-data certificate is not yet robust to "
+                               "the parameter intervals; drop one of them")
+    return "not covered by the robust certificate (the sampled-data claim is for the nominal parameters only)"
+
+
+def verify_robust(args: argparse.Namespace, ctrl: Controller, engine: str, law, tmpdir: Path | None):
+    """The robust Monte Carlo of ``verify``: every corner of the parameter box and ``--param-draws`` vectors
+    inside it, ``-n`` starts each (split over them), on the true plant under the nominal law (or ``--c``)."""
+    from ..codegen.montecarlo import monte_carlo_compiled
+    from ..symbolic.montecarlo import monte_carlo
+    from ..symbolic.robustsim import MAX_CORNERS, robust_monte_carlo
+
+    if args.sample_period is not None:
+        refuse_sampled(ctrl, args.sample_period)
+    pbox = robust_of(ctrl.design).params
+    k = min(2 ** len(pbox.names), MAX_CORNERS) + args.param_draws
+    n_each = max(1, args.n // k)
+    if engine == "compiled":
+        def run(loop, **kw):
+            kw.pop("law", None)
+            return monte_carlo_compiled(loop, law_c=None if tmpdir is None else tmpdir / "src", **kw)
+    else:
+        run = monte_carlo
+    print(f"robust verify: {k} parameter vectors x {n_each} starts ({engine} engine)", file=sys.stderr)
+    return robust_monte_carlo(ctrl, n=n_each, t_final=args.t_final, seed=args.seed, n_random=args.param_draws,
+                              law=law, run=run)
