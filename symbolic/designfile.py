@@ -69,7 +69,9 @@ def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, An
 
 def design_to_dict(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> dict:
     """The design report (extends :func:`sector_to_dict`)."""
-    d = sector_to_dict(design.polytope, plant_ref)
+    from .robust import nominal_polytope, robust_of
+
+    d = sector_to_dict(nominal_polytope(design.polytope), plant_ref)       # the exact model's vertices
     s = design.spec
     if factorization_ref is not None:
         d["factorization"] = factorization_ref
@@ -88,6 +90,8 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
         d["sampled"] = design.sampled.to_dict()
         if d["sampled"].get("gamma") is not None:      # an upper bound, kept with room (see _recheck_sampled)
             d["sampled"]["gamma"] = _round_up(d["sampled"]["gamma"])
+    if robust_of(design) is not None:           # the intervals, the robust box and the multipliers (re-proved on load)
+        d["uncertain"] = robust_of(design).to_dict()
     inv = design.polytope.sector.inversion
     if inv.tracking:            # the box then holds the error box and the reference class (ranges of these)
         d["tracking"] = {"reference_names": list(inv.ref_names)}
@@ -427,7 +431,14 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
         raise DesignFileError(f"{where}: {type(err).__name__}: {err}") from None
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
-    design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P, torque_box=tbox)
+    if "uncertain" in d:        # a robust design: re-proved for the saved intervals (lmict.symbolic.robust)
+        from .robust import load_robust
+
+        if tbox is not None:
+            raise DesignFileError(f"{where}: a robust design has no torque box; re-run the design")
+        design = load_robust(d["uncertain"], poly, problem.spec, X, F, mu, mu_text[:2000], P, where)
+    else:
+        design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P, torque_box=tbox)
     design = _recheck_rounding(d, design, where)
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)
