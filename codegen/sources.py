@@ -229,6 +229,8 @@ class CSpec:
     x_star: tuple[str, ...] = ()
     #: the torque box |tau| <= tau_max is proved over (the design's text of it; "" when it is the whole box)
     torque_box: str = ""
+    #: the parameter intervals of a robust certificate ("" for an exact-model design: lmict.symbolic.robust)
+    uncertain: str = ""
     extra: dict = field(default_factory=dict)
 
     @property
@@ -369,7 +371,16 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
                                                                                      "gamma", "certified")},
         x_star=(*plant.equilibrium_text, *("0",) * plant.n) if plant.equilibrium else (),
         torque_box="" if cert.torque_box is None else cert.torque_box.describe(units),
+        uncertain=_uncertain_text(d),
     )
+
+
+def _uncertain_text(design) -> str:
+    """The parameter intervals a robust certificate covers (lmict.symbolic.robust), "" for an exact-model design."""
+    from ..symbolic.robust import robust_of
+
+    rd = robust_of(design)
+    return "" if rd is None else rd.params.describe()
 
 
 # ------------------------------------------------------------------------------------------ rendering
