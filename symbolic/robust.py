@@ -449,7 +449,7 @@ def robust_of(design: Any) -> RobustData | None:
 ROBUST_SCALES = (1.0, 0.25, 0.1)
 
 
-def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scales: Sequence[float] = ROBUST_SCALES):
+def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scales: Sequence[float] | None = None):
     """Solve and certify the robust design (module docstring; :mod:`lmict.symbolic.robustlmi`), over the robust
     boxes of ``scales`` in turn until one certifies.
 
@@ -476,7 +476,7 @@ def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scal
         raise UncertaintyError(f"{err}; a robust design proves |tau| <= tau_max over the whole box (a torque box "
                                "is not supported with uncertain parameters)") from None
     last = None
-    for s in scales:
+    for s in (ROBUST_SCALES if scales is None else scales):
         pert = enclose_perturbation(poly, pbox, s)
         rp = robust_polytope(poly, pert)
         pert = rp.robust.perturbation
@@ -511,12 +511,12 @@ def _certifies(poly: Polytope, spec: DesignSpec, pbox: ParameterBox):
 BISECT_STEPS = 5
 
 
-def largest_scale(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, steps: int = BISECT_STEPS
+def largest_scale(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, steps: int | None = None
                   ) -> tuple[float, Any]:
     """The largest s in (0, 1) found by bisection for which the intervals scaled by s about the nominal values
     certify (0 and None when none of the tried ones does), and that design."""
     lo, hi, best = 0.0, 1.0, None
-    for _ in range(steps):
+    for _ in range(BISECT_STEPS if steps is None else steps):
         s = 0.5 * (lo + hi)
         d = _certifies(poly, spec, pbox.scaled(s))
         if d is not None:
@@ -550,7 +550,8 @@ def robust_solve(problem: Any):
         claim = None if design is None else design.certificate.rounding
         if claim is not None and design.certificate.verified and not claim.ok:
             raise RoundingBoundError(rounding_refusal(Controller(design), claim.reason))
-        why = ("the robust LMIs are infeasible" if design is None else
+        why = ("the robust LMIs are infeasible (or the solver failed on them) on every robust box"
+               if design is None else
                "; ".join(design.certificate.notes[:2]) or "a claim fails")
         s, _ = largest_scale(poly, problem.spec, pbox)
         if s > 0:

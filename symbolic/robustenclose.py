@@ -38,8 +38,8 @@ from .inversion import sym_inverse
 from .polytope import Polytope
 
 #: the branch and bound of each factor's entries
-REL_TOL = 0.01
-MAX_BOXES = 4000
+REL_TOL = 0.02
+MAX_BOXES = 1500
 
 
 def _down(q: Fraction) -> float:

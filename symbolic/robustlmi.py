@@ -283,7 +283,11 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
     best = None
     t0 = time.perf_counter()
     for eps in margins:
-        sol = solve_robust(poly, entries, spec, mu, hw, f, eps, d, su)
+        try:
+            sol = solve_robust(poly, entries, spec, mu, hw, f, eps, d, su)
+        except SolverFailedError as err:       # numerical failure: no solution at this margin (not a proof)
+            log.warning("%s", err)
+            sol = None
         if sol is None:
             break
         X, Ms, lam = sol

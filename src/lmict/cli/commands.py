@@ -116,6 +116,10 @@ def cmd_design(args: argparse.Namespace) -> int:
 
     target = _json_target(args)
     problem = problem_of(args)
+    if problem.uncertain and args.sample_period is not None:     # refused before the design (robust.py)
+        from .robust import refuse_sampled
+
+        refuse_sampled(None, args.sample_period)
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))

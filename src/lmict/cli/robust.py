@@ -17,7 +17,7 @@ def is_robust(ctrl: Controller) -> bool:
     return robust_of(ctrl.design) is not None
 
 
-def refuse_sampled(ctrl: Controller, h: float | None) -> str:
+def refuse_sampled(ctrl: Controller | None, h: float | None) -> str:
     """Why a robust design has no sampled-data certificate (and a refusal when a period was asked)."""
     if h is not None:
         raise CommandLineError("--sample-period with --uncertain: the sampled-data certificate is not yet robust to "

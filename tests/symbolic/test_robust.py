@@ -1,0 +1,189 @@
+"""Robust certificates over parameter intervals (lmict.symbolic.robust, issue 26).
+
+The references are independent of the code under test: the true plant is re-derived from its Lagrangian with
+the true parameter values (plants.SPECS, not the robust module's substitution), its dynamics evaluated by CasADi
+from the user's expressions, and the generated C law (compiled) is closed around it."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from lmict.symbolic import plants
+from lmict.symbolic import robust as rb
+from lmict.symbolic.errors import DesignFileError, UncertainCertificateError, UncertaintyError
+
+#: the issue's cart-pole intervals; a quarter of them certifies at the default alpha on the robust box s = 0.25
+ISSUE = {"m_p": (0.16, 0.24), "m_c": (2.07, 2.53), "l": (0.34, 0.38), "d": (0.0, 0.01)}
+
+
+def _quarter() -> dict:
+    p = plants.cartpole().params
+    return {k: (p[k] - 0.25 * (p[k] - lo), p[k] + 0.25 * (hi - p[k])) for k, (lo, hi) in ISSUE.items()}
+
+
+def _true_cartpole(values: dict):
+    """The cart-pole derived afresh from its Lagrangian with other parameter values (independent reference)."""
+    spec = plants.SPECS["cartpole"]
+    return replace(spec, params={**spec.params, **values}).build()
+
+
+@pytest.fixture(scope="module")
+def robust_design():
+    old = rb.ROBUST_SCALES
+    rb.ROBUST_SCALES = (0.25,)
+    try:
+        problem = plants.problem("cartpole").replace(uncertain=_quarter())
+        from lmict.symbolic.pipeline import solve
+
+        yield problem, solve(problem)
+    finally:
+        rb.ROBUST_SCALES = old
+
+
+def test_intervals_parsed_and_refused_by_name():
+    p = plants.cartpole()
+    assert rb.normalize_uncertain(["m_p:0.16:0.24", "l:+-5%", "m_c:±10%"], p) == {
+        "m_p": (0.16, 0.24), "l": pytest.approx((0.342, 0.378)), "m_c": pytest.approx((2.07, 2.53))}
+    for bad, what in ((["x:0:1"], "not a parameter"), (["m_p:0.21:0.3"], "does not contain the nominal"),
+                      (["m_p:0.3:0.1"], "lo < hi"), (["m_p"], "NAME:LO:HI"), (["m_p:1:2:3"], "numbers"),
+                      (["m_p:+-150%"], "percentage"), (["m_p:+-5%", "m_p:+-6%"], "twice")):
+        with pytest.raises(UncertaintyError, match=what):
+            rb.normalize_uncertain(bad, p)
+    with pytest.raises(UncertaintyError):
+        plants.problem("cartpole").replace(uncertain={"nope": (0, 1)})
+
+
+def test_mismatch_is_the_true_plant_minus_the_nominal():
+    import casadi as ca
+
+    from lmict.symbolic.pipeline import polytope_of
+
+    problem = plants.problem("cartpole")
+    inv = polytope_of(problem).sector.inversion
+    pbox = rb.ParameterBox.of(rb.normalize_uncertain(ISSUE, problem.plant), problem.plant)
+    w0, J2, th = rb.mismatch(inv, pbox)
+    f = ca.Function("w", [inv.ebar, th, inv.u], [w0 + ca.mtimes(J2, inv.u)])
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        e = rng.uniform(-1, 1, 4) * np.array([0.2, 0.4, 10, 10])
+        vals = {k: rng.uniform(lo, hi) for k, (lo, hi) in ISSUE.items()}
+        u = rng.normal(0, 5)
+        x = inv.x_of_e(e[None])[0]
+        tau = inv.tau(x, [u])
+        true = _true_cartpole(vals)
+        dx_t = np.array(true.dynamics_function(inv.rows_a)(x, tau)).ravel()
+        dx_n = np.array(problem.plant.dynamics_function(inv.rows_a)(x, tau)).ravel()
+        want = -(inv.Pi @ dx_t) + inv.Pi @ dx_n
+        got = np.array(f(e, [vals[k] for k in pbox.names], u)).ravel()
+        assert np.allclose(got, want, rtol=1e-9, atol=1e-10)
+        assert np.max(np.abs(want)) > 1e-6          # the parameters do change the loop
+
+
+def test_enclosure_holds_the_true_mismatch_over_box_and_corners():
+    """w(e, u) = J1 e + J2 u with J1, J2 in their enclosures: the interval product contains the true plant's
+    mismatch at random states of the robust box, parameters inside and at corners."""
+    from lmict.symbolic.pipeline import polytope_of
+
+    problem = plants.problem("cartpole")
+    poly = polytope_of(problem)
+    inv = poly.sector.inversion
+    pbox = rb.ParameterBox.of(rb.normalize_uncertain(ISSUE, problem.plant), problem.plant)
+    pert = rb.robust_polytope(poly, rb.enclose_perturbation(poly, pbox, 0.25)).robust.perturbation
+    rbox = pert.box
+    rng = np.random.default_rng(5)
+    corners = pbox.corners()
+    for j in range(24):
+        e = rbox.lo + (rbox.hi - rbox.lo) * rng.random(4)
+        vals = corners[j % len(corners)] if j % 2 else np.array(pbox.lower) + (
+            np.array(pbox.upper) - np.array(pbox.lower)) * rng.random(len(pbox.names))
+        true = _true_cartpole(dict(zip(pbox.names, vals, strict=True)))
+        x = inv.x_of_e(e[None])[0]
+        w = []
+        for u in (0.0, 1.0):
+            tau = inv.tau(x, [u])
+            dx_t = np.array(true.dynamics_function(inv.rows_a)(x, tau)).ravel()
+            dx_n = np.array(problem.plant.dynamics_function(inv.rows_a)(x, tau)).ravel()
+            w.append(-(inv.Pi @ dx_t) + inv.Pi @ dx_n)
+        w0, j2 = w[0], w[1] - w[0]
+        lo = np.where(e >= 0, pert.J1_lower * e, pert.J1_upper * e).sum(axis=1)
+        hi = np.where(e >= 0, pert.J1_upper * e, pert.J1_lower * e).sum(axis=1)
+        slack = 1e-9 * (1 + np.abs(w0))
+        assert np.all(lo - slack <= w0) and np.all(w0 <= hi + slack)
+        assert np.all(pert.J2_lower[:, 0] - 1e-9 <= j2) and np.all(j2 <= pert.J2_upper[:, 0] + 1e-9)
+    # and the folded radii cover the enclosure about the vertices' shifted centres
+    assert np.all(pert.rad1 >= 0.5 * (pert.J1_upper - pert.J1_lower) * (1 - 1e-12))
+
+
+def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_design, tmp_path):
+    """The certified robust design; its generated C (the nominal law, rendered from the saved design file, whose
+    loading re-proves the certificate: the file round trip) closed around the true plant at every corner of the
+    intervals and inside them."""
+    from lmict.codegen import build_shared, load, write_tree
+    from lmict.codegen.tree import design_text, load_saved, render_saved
+    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.montecarlo import monte_carlo
+    from lmict.symbolic.robustsim import TrueLoop, parameter_draws
+
+    problem, design = robust_design
+    c = design.certificate
+    assert c.certified and c.verified and c.input_limit_guaranteed and c.ellipsoid_in_box
+    assert all(ch.ok and ch.min_eig > ch.error_bound for ch in c.checks)
+    assert any(ch.name.startswith("robust") for ch in c.checks)
+    ctrl = Controller(design)
+    text = design_text(ctrl, "cartpole", "auto")
+    rendered = render_saved(load_saved(text, ctrl.plant))
+    write_tree(rendered, tmp_path / "src")
+    header = (tmp_path / "src" / "cartpole.h").read_text()
+    assert "Robust certificate" in header and "m_p in [0.19, 0.21]" in header
+    lib = load(build_shared(tmp_path / "src", tmp_path / "build"))
+
+    def law(X):
+        return lib.control_batch(np.ascontiguousarray(X))[0]
+
+    pbox = rb.robust_of(design).params
+    draws = parameter_draws(pbox, 2, seed=1)
+    assert len(draws) == 2 ** 4 + 2
+    for j, vals in enumerate(draws):
+        true = _true_cartpole(dict(zip(pbox.names, vals, strict=True)))
+        loop = TrueLoop(design, true)
+        x = np.array([0.05, -0.1, 0.3, -0.2])
+        assert not np.allclose(np.array(loop.dynamics(x, [1.0])), np.array(ctrl.dynamics(x, [1.0])))
+        rep = monte_carlo(loop, n=4, t_final=0.5, dt=2e-3, seed=j, law=law)
+        assert rep.n_violations == 0, (vals, rep)
+        assert rep.worst["max_tau"] <= 20.0 and rep.worst["monotone_ratio"] <= 1.0 + 1e-6
+
+
+def test_design_file_records_and_rechecks_the_intervals(robust_design):
+    """The saved file records the intervals and multipliers; loading re-proves them; widened by hand: refused."""
+    from lmict.symbolic.designfile import design_to_dict, jsonable
+
+    problem, design = robust_design
+    d = json.loads(json.dumps(jsonable(design_to_dict(design, "cartpole"))))
+    assert d["uncertain"]["params"]["m_p"] == pytest.approx([0.19, 0.21], rel=1e-15)
+    assert np.array(d["uncertain"]["multipliers"]).shape == (16, len(rb.robust_of(design).entries()))
+    d["uncertain"]["params"]["m_p"] = [0.12, 0.28]            # widened by hand
+    from lmict.symbolic.designfile import load_design
+
+    with pytest.raises(DesignFileError, match="does not hold for the saved intervals"):
+        load_design(d, problem.plant)
+
+
+def test_uncertifiable_intervals_refused_with_the_largest_that_certify(monkeypatch):
+    monkeypatch.setattr(rb, "ROBUST_SCALES", (0.25,))
+    monkeypatch.setattr(rb, "BISECT_STEPS", 1)
+    from lmict.symbolic.pipeline import solve
+
+    with pytest.raises(UncertainCertificateError, match=r"scaled by 0\.5.*--uncertain m_p:0\.18:0\.22"):
+        solve(plants.problem("cartpole").replace(uncertain=ISSUE))
+
+
+def test_cli_uncertain_option(capsys):
+    from lmict.cli import main
+
+    assert main(["design", "cartpole", "--uncertain", "m_q:0:1"]) == 2
+    assert "not a parameter of 'cartpole'" in capsys.readouterr().err
+    assert main(["design", "cartpole", "--uncertain", "m_p:+-10%", "--sample-period", "0.001"]) == 2
