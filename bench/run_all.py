@@ -18,6 +18,7 @@ BENCHES = [
     ("tracking", ["bench_tracking.py"]),    # certified tracking: moves, Monte Carlo, C vs Python, C latency
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
     ("embedded", ["bench_embedded.py"]),    # instructions per call on QEMU's Cortex-M4F / M7 (skips without the tools)
+    ("robust", ["bench_robust.py"]),        # robust certificates: largest certified parameter intervals per plant
 ]
 
 
