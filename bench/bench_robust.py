@@ -16,9 +16,12 @@ import platform
 import time
 from pathlib import Path
 
-PLANTS = ("cartpole", "reaction_wheel", "pendubot", "furuta", "acrobot")
+PLANTS = ("cartpole", "reaction_wheel", "furuta", "pendubot", "acrobot")
 LADDER = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
 GRAVITY = {"g"}
+#: plants whose every attempt takes minutes (277 robust LMIs of size 14): the masses (or all lumped parameters)
+#: together only
+QUICK = ("pendubot", "acrobot")
 
 
 def _attempt(problem, unc: dict) -> dict:
@@ -60,7 +63,7 @@ def _per_plant(name: str, quick: bool) -> dict:
 
     problem = plants.problem(name)
     params = [k for k, v in problem.plant.params.items() if k not in GRAVITY and v != 0]
-    masses = [k for k in params if k.startswith("m")]
+    masses = [k for k in params if k.startswith("m")] or (params if quick else [])
     row = {"alone": {}, "masses": None}
     if not quick:
         for k in params:
@@ -85,15 +88,17 @@ def main(argv: list[str] | None = None) -> int:
     cp = plants.problem("cartpole")
     out["issue"]["cartpole"] = _attempt(cp, {"m_p": (0.16, 0.24), "m_c": (2.07, 2.53), "l": (0.34, 0.38),
                                              "d": (0.0, 0.01)})
+    print("issue:", out["issue"], flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for name in args.plants:        # written after every plant (a long run keeps what it measured)
+        t0 = time.perf_counter()
+        out["plants"][name] = _per_plant(name, args.quick or name in QUICK)
+        out["plants"][name]["seconds"] = round(time.perf_counter() - t0, 1)
+        (args.out / "robust.json").write_text(json.dumps(out, indent=1) + "\n")
     ac = plants.problem("acrobot")
     nom = ac.plant.params
     out["issue"]["acrobot_masses_10pct"] = _attempt(ac, {k: (0.9 * nom[k], 1.1 * nom[k]) for k in ("m_1", "m_2")})
     print("issue:", out["issue"], flush=True)
-    for name in args.plants:
-        t0 = time.perf_counter()
-        out["plants"][name] = _per_plant(name, args.quick)
-        out["plants"][name]["seconds"] = round(time.perf_counter() - t0, 1)
-    args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "robust.json").write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out / 'robust.json'}")
     return 0

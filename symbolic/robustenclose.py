@@ -101,11 +101,16 @@ def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.nd
     hi = np.concatenate([rbox.hi, phi])
     Mt = inv.to_e(true_of(plant.M_expr))
     Mi = sym_inverse(Mt)
-    E = ca.mtimes(Mi, inv.to_e(plant.numeric(plant.M_expr))) - ca.SX.eye(n)
+    E = ca.mtimes(Mi, inv.to_e(plant.numeric(plant.M_expr) - true_of(plant.M_expr)))    # M_t^-1 M_n - I
     dN = inv.to_e(plant.numeric(plant.N_expr) - true_of(plant.N_expr))
     G = ca.mtimes(Mi, ca.jacobian(dN, e))
-    El, Eh = _enclose_matrix(E, syms, lo, hi, "M_true^-1 M_nominal - I", plant.name)
+    El, Eh = _enclose_matrix(E, syms, lo, hi, "M_true^-1 (M_nominal - M_true)", plant.name)
     Gl, Gh = _enclose_matrix(G, syms, lo, hi, "M_true^-1 d(N_nominal - N_true)/de", plant.name)
+    # the same function as the product of its factors' enclosures: the entrywise intersection encloses it too
+    Mil, Mih = _enclose_matrix(Mi, syms, lo, hi, "M_true^-1", plant.name)
+    Dl, Dh = _enclose_matrix(ca.jacobian(dN, e), syms, lo, hi, "d(N_nominal - N_true)/de", plant.name)
+    Pl, Ph = interval_matmul(Mil, Mih, Dl, Dh)
+    Gl, Gh = np.maximum(Gl, Pl), np.minimum(Gh, Ph)
     # the hull of the vertices with their error budget, then -S (rows of the velocity slots, coordinate order)
     pA = [Polytope.perturbation(poly, i) for i in range(poly.r)]
     Alo = np.min([A - p[0] for A, p in zip(poly.A, pA, strict=True)], axis=0)
