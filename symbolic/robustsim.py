@@ -11,7 +11,7 @@ run).
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -130,10 +130,6 @@ def robust_monte_carlo(ctrl: Controller, n: int = 200, t_final: float = 5.0, see
         reports.append(run(loop, n=n, t_final=t_final, seed=seed + j, law=law, **kw))
     return RobustMCReport(pbox.names, tuple(tuple(float(v) for v in row) for row in draws),
                           tuple(j < n_corner for j in range(len(draws))), tuple(reports), pbox)
-
-
-def _names(values: Sequence[float], names: Sequence[str]) -> dict[str, float]:
-    return dict(zip(names, values, strict=True))
 
 
 __all__ = ["MAX_CORNERS", "RobustMCReport", "TrueLoop", "parameter_draws", "robust_monte_carlo", "true_plant"]
