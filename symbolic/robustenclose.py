@@ -88,6 +88,29 @@ def _enclose_matrix(mat: ca.SX, syms: ca.SX, lo: np.ndarray, hi: np.ndarray, wha
     return L, H
 
 
+def _difference(F_true: ca.SX, th: ca.SX, nominal: np.ndarray, syms: ca.SX, lo: np.ndarray, hi: np.ndarray,
+                what: str, name: str) -> tuple[np.ndarray, np.ndarray]:
+    r"""An enclosure of :math:`F(\bar e, \theta_n) - F(\bar e, \theta)` (``F_true`` in the symbols ``th``) whose
+    width vanishes with the parameter box: the direct one intersected with the mean-value form in theta,
+    :math:`-\sum_p \partial F/\partial\theta_p(\bar e, \xi)(\theta_p - \theta_{n,p})` (:math:`\xi` on the segment
+    from :math:`\theta_n`, inside the box), both enclosures of the same function."""
+    F_nom = ca.substitute(F_true, th, ca.DM(list(nominal)))
+    Dl, Dh = _enclose_matrix(F_nom - F_true, syms, lo, hi, what, name)
+    k = th.numel()
+    plo, phi = lo[-k:], hi[-k:]
+    Ml, Mh = np.zeros(F_true.shape), np.zeros(F_true.shape)
+    for p in range(k):
+        dl, dh = _enclose_matrix(ca.jacobian(ca.vec(F_true), th[p]).reshape(F_true.shape) if F_true.numel() > 1
+                                 else ca.jacobian(F_true, th[p]), syms, lo, hi, f"d({what})/d{th[p].name()}", name)
+        nom = Fraction(float(nominal[p]))
+        a = (nom - Fraction(float(phi[p])), nom - Fraction(float(plo[p])))
+        for idx in itertools.product(range(F_true.shape[0]), range(F_true.shape[1])):
+            ps = [Fraction(float(x)) * y for x in (dl[idx], dh[idx]) for y in a]
+            Ml[idx] = _down(Fraction(float(Ml[idx])) + min(ps))
+            Mh[idx] = _up(Fraction(float(Mh[idx])) + max(ps))
+    return np.maximum(Dl, Ml), np.minimum(Dh, Mh)
+
+
 def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.ndarray, phi: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(J1 lower, J1 upper, J2 lower, J2 upper) by the factored form of the module docstring; ``true_of``
@@ -101,14 +124,21 @@ def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.nd
     hi = np.concatenate([rbox.hi, phi])
     Mt = inv.to_e(true_of(plant.M_expr))
     Mi = sym_inverse(Mt)
+    Mt_e = inv.to_e(true_of(plant.M_expr))
     E = ca.mtimes(Mi, inv.to_e(plant.numeric(plant.M_expr) - true_of(plant.M_expr)))    # M_t^-1 M_n - I
     dN = inv.to_e(plant.numeric(plant.N_expr) - true_of(plant.N_expr))
     G = ca.mtimes(Mi, ca.jacobian(dN, e))
     El, Eh = _enclose_matrix(E, syms, lo, hi, "M_true^-1 (M_nominal - M_true)", plant.name)
     Gl, Gh = _enclose_matrix(G, syms, lo, hi, "M_true^-1 d(N_nominal - N_true)/de", plant.name)
-    # the same function as the product of its factors' enclosures: the entrywise intersection encloses it too
+    # the same functions as products of their factors' enclosures (the differences M_n - M_t and
+    # d(N_n - N_t)/de by the mean-value form in theta too): each entrywise intersection encloses them as well
+    nominal = np.array([plant.params[str(t)] for t in ca.vertsplit(th)])
     Mil, Mih = _enclose_matrix(Mi, syms, lo, hi, "M_true^-1", plant.name)
-    Dl, Dh = _enclose_matrix(ca.jacobian(dN, e), syms, lo, hi, "d(N_nominal - N_true)/de", plant.name)
+    dMl, dMh = _difference(Mt_e, th, nominal, syms, lo, hi, "M", plant.name)
+    Pl, Ph = interval_matmul(Mil, Mih, dMl, dMh)
+    El, Eh = np.maximum(El, Pl), np.minimum(Eh, Ph)
+    Nt_e = inv.to_e(true_of(plant.N_expr))
+    Dl, Dh = _difference(ca.jacobian(Nt_e, e), th, nominal, syms, lo, hi, "dN/de", plant.name)
     Pl, Ph = interval_matmul(Mil, Mih, Dl, Dh)
     Gl, Gh = np.maximum(Gl, Pl), np.minimum(Gh, Ph)
     # the hull of the vertices with their error budget, then -S (rows of the velocity slots, coordinate order)
