@@ -69,7 +69,8 @@ def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, An
 
 def design_to_dict(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> dict:
     """The design report (extends :func:`sector_to_dict`)."""
-    from .robust import nominal_polytope, robust_of
+    from .robust import robust_of
+    from .robustfile import nominal_polytope
 
     d = sector_to_dict(nominal_polytope(design.polytope), plant_ref)       # the exact model's vertices
     s = design.spec
@@ -432,7 +433,7 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as err:
         raise DesignFileError(f"{where}: malformed design file ({type(err).__name__}: {err})") from None
     if "uncertain" in d:        # a robust design: re-proved for the saved intervals (lmict.symbolic.robust)
-        from .robust import load_robust
+        from .robustfile import load_robust
 
         if tbox is not None:
             raise DesignFileError(f"{where}: a robust design has no torque box; re-run the design")
