@@ -116,6 +116,13 @@ def solve(problem: DesignProblem) -> Design:
         Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
         claims (:mod:`lmict.symbolic.floating`); the message names the terms whose rounding is largest.
     """
+    if problem.uncertain:       # robust certificate over parameter intervals (lmict.symbolic.robust)
+        if problem.spec.objective == "volume":
+            raise DesignSpecError("the volume objective (a box search) is not available with uncertain parameters; "
+                                  "give the box (--box) and another objective, or drop --uncertain")
+        from .robust import robust_solve
+
+        return robust_solve(problem)
     if problem.spec.objective == "volume":          # the box is searched too (issue 27)
         from .regionsearch import largest_region
 
