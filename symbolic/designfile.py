@@ -442,6 +442,10 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
 
     if not isinstance(saved, Mapping):
         raise DesignFileError(f"{where}: 'sampled' must be an object")
+    if saved.get("method") == "lk-design":      # gains designed for the period (issue 25): re-proved there
+        from .sampled_design import recheck_saved
+
+        return recheck_saved(saved, design, where)
     h = saved.get("sample_period")
     if h is not None and not (isinstance(h, (int, float)) and not isinstance(h, bool) and math.isfinite(h)
                               and 0 < h <= 10):

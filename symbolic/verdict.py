@@ -229,6 +229,8 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     if sampled is None:
         out.append(f"  sampled data: no certificate{' (' + sampled_note + ')' if sampled_note else ''}")
         return "\n".join(out)
+    if hasattr(sampled, "verdict_lines"):        # gains designed for the period (lmict.symbolic.sampled_design)
+        return "\n".join([*out, *sampled.verdict_lines()])
     out.append(f"  sampled data (zero-order hold, emulation bound): largest certified sample period "
                f"h* = {_seconds(sampled.h_star)}")
     if sampled.h is not None:

@@ -143,6 +143,11 @@ def _model_commands(sub) -> None:
     g.add_argument("--sample-period", type=checked(float, "--sample-period", 0.0, 10.0, lo_open=True),
                    dest="sample_period", metavar="H",
                    help="also certify the sampled loop at period H [s]; exits 3 when it is not certified")
+    g.add_argument("--sampled-method", choices=("auto", "emulation", "design"), default="auto",
+                   dest="sampled_method",
+                   help="with --sample-period: 'emulation' checks the continuous design at H; 'design' designs the "
+                        "gains for the loop sampled at H (input-delay LK LMIs, re-checked exactly); 'auto' (default) "
+                        "the emulation, and the design at H when the emulation does not certify H")
     g.add_argument("--max-sample-period", action="store_true", dest="max_sample_period",
                    help="kept for compatibility: h* (bisection on the certificate) is now always computed and printed")
     _json(p, "the design (the file that simulate/verify/generate/report --design read)")

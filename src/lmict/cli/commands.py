@@ -115,6 +115,10 @@ def cmd_design(args: argparse.Namespace) -> int:
     problem = problem_of(args)
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
+    if args.sample_period is not None:          # issue 25: gains designed for the period (sampled_design)
+        from ..symbolic.sampled_design import design_for_period
+
+        ctrl, why = design_for_period(problem, ctrl, args.sample_period, getattr(args, "sampled_method", "auto"), why)
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
     if getattr(args, "details", False) or getattr(args, "verbose", False):
         print()
@@ -345,7 +349,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
 
             from ..symbolic.sampled import certify_sampled
 
-            ctrl = Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, args.sample_period)))
+            own = ctrl.design.sampled          # a design made for its period (issue 25) keeps its claim up to h*
+            if not (hasattr(own, "verdict_lines") and own.certified and args.sample_period <= own.h_star):
+                ctrl = Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, args.sample_period)))
             print(ctrl.design.sampled)
             if ctrl.design.sampled.certified:
                 gamma = ctrl.design.sampled.gamma
