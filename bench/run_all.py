@@ -15,6 +15,7 @@ BENCHES = [
     ("verify", ["bench_verify.py"]),        # Monte Carlo, 1000 trajectories x 5 s
     ("mc_kernel", ["bench_mc_kernel.py"]),  # the compiled Monte-Carlo kernel vs the Python path, 1000 x 5 s (goal 3 s)
     ("sampled", ["bench_sampled.py"]),      # h* per plant, Monte Carlo at h*, h* against alpha and tau_max
+    ("sampled_design", ["bench_sampled_design.py"]),  # gains designed at 1 ms: certified?, <= 60 s?, ZOH MC of the C
     ("tracking", ["bench_tracking.py"]),    # certified tracking: moves, Monte Carlo, C vs Python, C latency
     ("codegen", ["bench_codegen.py"]),      # C latency vs baselines
     ("embedded", ["bench_embedded.py"]),    # instructions per call on QEMU's Cortex-M4F / M7 (skips without the tools)

@@ -366,7 +366,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
         params=tuple(sorted((k, float(v)) for k, v in plant.params.items())),
         precision_bound=precision_bound, timing=timing,
         sampled=None if d.sampled is None else {k: d.sampled.to_dict()[k] for k in ("h_star", "sample_period",
-                                                                                     "gamma", "certified")},
+                                                                                     "gamma", "certified", "method")},
         x_star=(*plant.equilibrium_text, *("0",) * plant.n) if plant.equilibrium else (),
         torque_box="" if cert.torque_box is None else cert.torque_box.describe(units),
     )

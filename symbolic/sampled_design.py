@@ -39,6 +39,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+import warnings
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -57,12 +58,15 @@ from .sampled_lk import (
 
 log = logging.getLogger(__name__)
 
-#: the region scales s tried (the ellipsoid in s x box, the Jacobians enclosed there), largest first
+#: the region scales s tried (the ellipsoid in s x box, the Jacobians enclosed there), largest first; the search
+#: runs over the gain structures, then eps, then the scales
 SCALES = (1.0, 0.5, 0.25, 0.125)
 #: the descriptor's P3 = eps P2, eps in seconds (line search)
-EPS_GRID = (1e-2, 3e-2, 3e-3)
+EPS_GRID = (3e-2, 1e-2, 3e-3)
 #: the gain structures tried: one common gain, then gains scheduled on every premise
 GAINS = ("common", "scheduled")
+#: one conic solve gives up after this long (s; a stalled solve is a failed candidate)
+SOLVE_SECONDS = 20.0
 #: the synthesis stops trying after this long (s)
 MAX_SECONDS = 55.0
 METHOD = ("input-delay Lyapunov-Krasovskii design (Fridman 2010) at the period: descriptor, Jensen, S-procedure on "
@@ -233,7 +237,9 @@ def _solve(sc: _Scaled, spec: Any, h: float, eps: float, common: bool, r_: float
         cons += [Ebig >> margin_t * np.eye(n2), eta <= 1e-3, eta >= 0]
         prob = cp.Problem(cp.Maximize(eta), cons)
     try:
-        prob.solve(solver="CLARABEL")
+        with warnings.catch_warnings():      # "may be inaccurate": the exact check decides, not the solver
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver="CLARABEL", time_limit=SOLVE_SECONDS)
     except cp.error.SolverError as err:
         log.info("sampled-data solve failed: %s", err)
         return "solver_error", None
@@ -299,14 +305,16 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
     outputs = [(np.atleast_2d(np.asarray(o.C, float)), float(o.bound)) for o in spec.outputs]
     last = None
     tried = []
-    for s in scales:
-        for g in gains:
-            common = g == "common"
-            var0 = input_variation(poly, mus, float(s), not common, None)
-            sc = _scaled(poly, var0, mu)
-            for eps in eps_grid:
+    scaled = {}
+    for g in gains:
+        common = g == "common"
+        for eps in eps_grid:
+            for s in scales:
                 if time.perf_counter() - t0 > max_seconds:
                     break
+                if (g, s) not in scaled:
+                    scaled[g, s] = _scaled(poly, input_variation(poly, mus, float(s), not common, None), mu)
+                sc = scaled[g, s]
                 st, sol = _solve(sc, spec, h, eps, common, r_, x0, outputs)
                 if sol is not None and sol[5] is not None and sol[5] > 0:
                     st2, sol2 = _solve(sc, spec, h, eps, common, r_, x0, outputs, margin_t=0.5 * sol[5])
