@@ -67,6 +67,9 @@ EPS_GRID = (3e-2, 1e-2, 3e-3)
 GAINS = ("common", "scheduled")
 #: one conic solve gives up after this long (s; a stalled solve is a failed candidate)
 SOLVE_SECONDS = 20.0
+#: the h* search's multipliers in the congruent coordinates are bounded entrywise by this (the perturbation shift
+#: of the exact check grows with them; the synthesis' own are I and eps I)
+G_BOUND = 4.0
 #: the synthesis stops trying after this long (s)
 MAX_SECONDS = 55.0
 METHOD = ("input-delay Lyapunov-Krasovskii design (Fridman 2010) at the period: descriptor, Jensen, S-procedure on "
@@ -193,7 +196,7 @@ def _solve(sc: _Scaled, spec: Any, h: float, eps: float, common: bool, r_: float
     Y = [cp.Variable((m, n2))] * r if common else [cp.Variable((m, n2)) for _ in range(r)]
     t = cp.Variable()
     eta = cp.Variable()
-    cons = [Pb >> 1e-9 * np.eye(n2), W >> 0, sig >= 1e-9]
+    cons = [Pb >> 1e-9 * np.eye(n2), W >> 1e-8 * np.eye(n2), sig >= 1e-9]
     N = 3 * n2 + m + q
     alpha = float(spec.alpha)
     Z = {}
@@ -344,11 +347,17 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
     return last
 
 
-def certify_lk(d: Any, h: float, lk: LKMatrices, gains: str, eps: float, scale: float, seconds: float = 0.0
-               ) -> LKCertificate:
+def certify_lk(d: Any, h: float, lk: LKMatrices, gains: str, eps: float, scale: float, seconds: float = 0.0,
+               proved_at: float | None = None) -> LKCertificate:
     """The sampled-data claim of design ``d`` at ``h`` with these multipliers, every part proved afresh: the
     effective input's variation over ``scale`` x box (with the law's proved rounding), the ellipsoid of X inside
-    that region (exact), every relaxed LMI in exact rationals, c <= 2 alpha, and the continuous certificate."""
+    that region (exact), every relaxed LMI in exact rationals, c <= 2 alpha, and the continuous certificate.
+
+    The LMIs are checked at ``proved_at`` >= h (default h), which is then h*: they are monotone in the period
+    (hU grows and -(r/h)U shrinks with it), so the same matrices prove every period up to h*."""
+    at = float(h) if proved_at is None else float(proved_at)
+    if not at >= h:
+        raise SampledDesignError(f"h* = {at!r} below the period h = {h!r}")
     rounding = d.certificate.rounding
     dtau = None if rounding is None or rounding.tau is None else tuple(float(t) for t in rounding.tau)
     if d.mu is None:
@@ -356,11 +365,11 @@ def certify_lk(d: Any, h: float, lk: LKMatrices, gains: str, eps: float, scale: 
     var = input_variation(d.polytope, tuple(d.mu), float(scale), gains == "scheduled", dtau)
     in_region = _in_region(np.asarray(d.X, float), var)
     alpha = float(d.spec.alpha)
-    chk = check_exact(d.polytope, np.asarray(d.X, float), tuple(d.F), lk, var, alpha, float(h), float(d.mu[0]))
+    chk = check_exact(d.polytope, np.asarray(d.X, float), tuple(d.F), lk, var, alpha, at, float(d.mu[0]))
     cval = _drift(lk.lam, var)
     ok = chk.ok and in_region and d.certificate.certified and cval <= 2 * alpha and dtau is not None
     return LKCertificate(float(h), alpha, bool(ok), chk, var, lk, gains, float(eps), cval, seconds,
-                         float(h) if ok else 0.0, bool(in_region))
+                         at if ok else 0.0, bool(in_region))
 
 
 def recheck_saved(saved: Any, design: Any, where: str) -> Any:
@@ -393,11 +402,20 @@ def recheck_saved(saved: Any, design: Any, where: str) -> Any:
                 raise DesignFileError(f"{where}: sampled.lk.{k} must be a finite {n2} x {n2} matrix")
             mats.append(a)
         lam = num(lkd.get("lambda"), "lk.lambda")
+        Te, sig = None, None
+        if "Te" in lkd:
+            Te = np.asarray(lkd.get("Te"), dtype=float)
+            sig = num(lkd.get("sigma"), "lk.sigma")
+            if Te.shape != (n2, n2) or not np.all(np.isfinite(Te)) or not sig > 0:
+                raise DesignFileError(f"{where}: sampled.lk.Te must be a finite {n2} x {n2} matrix, sigma > 0")
         scale = num(var.get("scale"), "variation.scale")
         if not (lam > 0 and 0 < scale <= 1):
             raise DesignFileError(f"{where}: sampled.lk.lambda must be > 0 and variation.scale in (0, 1]")
         eps = num(saved.get("eps", 0.0), "eps")
-        cert = certify_lk(design, h, LKMatrices(*mats, lam), gains, eps, scale)
+        hs = num(saved.get("h_star"), "h_star") if saved.get("certified") is True else h
+        if not h <= hs <= 10:
+            raise DesignFileError(f"{where}: sampled.h_star {hs!r} is not a period in [h, 10] s")
+        cert = certify_lk(design, h, LKMatrices(*mats, lam, Te, sig), gains, eps, scale, proved_at=hs)
     except DesignFileError:
         raise
     except (LmictError, ValueError, TypeError) as err:
@@ -434,12 +452,14 @@ def _drift(lam: float, var: InputVariation) -> float:
     return out
 
 
-def design_for_period(problem: Any, ctrl: Any, h: float, method: str = "auto", why: str = "") -> tuple[Any, str]:
+def design_for_period(problem: Any, ctrl: Any, h: float, method: str = "auto", why: str = "", *,
+                      max_period: bool = False) -> tuple[Any, str]:
     """``lmict design --sample-period H``: the controller whose ``sampled`` claim is the one asked for.
 
     ``emulation``: ``ctrl`` as given (its emulation check at H, :mod:`lmict.symbolic.sampled`); ``design``: gains
     designed for H (:func:`design_sampled`); ``auto``: the emulation when it certifies H, else the design.  A design
-    that cannot be formed keeps ``ctrl`` and says why (the exit code then says NOT certified)."""
+    that cannot be formed keeps ``ctrl`` and says why (the exit code then says NOT certified).  ``max_period``
+    (``--max-sample-period``): a design made here gets its h* searched (:func:`lk_h_star`)."""
     from .controller import Controller
 
     s = ctrl.design.sampled
@@ -452,4 +472,90 @@ def design_for_period(problem: Any, ctrl: Any, h: float, method: str = "auto", w
         return ctrl, f"no sampled-data design at h = {h:g} s ({type(err).__name__}: {err})"
     if not d.sampled.certified and method == "auto":
         return ctrl, (why + "; " if why else "") + f"the sampled-data design at h = {h:g} s is not certified either"
+    if max_period and d.sampled.certified:
+        d = lk_h_star(d)
     return Controller(d), ""
+
+
+def _analysis_solve(d: Any, var: InputVariation, h: float, common: bool, lk0: LKMatrices):
+    """The multipliers (U, P2, P3, lambda) at period ``h`` for the design's fixed P = X^-1 and gains: the LMIs of
+    :mod:`lmict.symbolic.sampled_lk` are then linear in them.  Solved, for conditioning, in the scaled coordinates
+    and on the congruence of the design's own multipliers ``lk0`` (:math:`T = \\mathrm{diag}(T_e, T_e, hT_e,
+    \\sigma_0I)`, :math:`T_e = \\tilde P_{2,0}^{-1}`, :math:`\\sigma_0 = 1/\\tilde\\lambda_0`; variables
+    :math:`G_2 = \\tilde P_2T_e`, :math:`G_3 = \\tilde P_3T_e`, :math:`W = hT_e^T\\tilde UT_e`,
+    :math:`\\tilde\\lambda`), largest margin; None if the solver finds none."""
+    import cvxpy as cp
+
+    from .sampled_lk import r_lower
+
+    mu = float(d.mu[0])
+    sc = _scaled(d.polytope, var, mu)
+    S, Si = sc.S, np.linalg.inv(sc.S)
+    n2, m, r = S.shape[0], sc.B[0].shape[1], len(sc.A)
+    Pt = S @ np.linalg.inv(0.5 * (d.X + d.X.T)) @ S
+    Ft = [np.asarray(Fj) @ S / mu for Fj in d.F]
+    Dt = np.diag(np.array(var.D) * np.diag(S) ** 2 / mu ** 2 * (1 + RHO))
+    Te = np.linalg.inv(S @ lk0.P2 @ S)
+    sig0 = 1.0 / (lk0.lam * mu ** 2)
+    PT = Te.T @ Pt @ Te
+    DT = Te.T @ Dt @ Te
+    G2, G3 = cp.Variable((n2, n2)), cp.Variable((n2, n2))
+    W, lam, eta = cp.Variable((n2, n2), symmetric=True), cp.Variable(nonneg=True), cp.Variable()
+    rr = float(r_lower(float(d.spec.alpha), h))
+    alpha = float(d.spec.alpha)
+    K = 1e4
+    cons = [W >> 1e-8 * np.eye(n2), W << K * np.eye(n2), eta <= 1e-3, lam * sig0 <= K,
+            cp.abs(G2) <= G_BOUND, cp.abs(G3) <= G_BOUND]     # the shift grows with |[G2 G3]|: keep it O(1)
+    Z = {}
+    for i in range(r):
+        for j in range(len(Ft)):
+            A, B = sc.A[i], sc.B[i]
+            AcT = (A + B @ Ft[j]) @ Te
+            BFT = B @ (Ft[j] - sc.M0) @ Te
+            Z[i, j] = cp.bmat([
+                [2 * alpha * PT + G2.T @ AcT + AcT.T @ G2, PT - G2.T @ Te + AcT.T @ G3, -h * G2.T @ BFT,
+                 sig0 * G2.T @ B],
+                [PT - Te.T @ G2 + G3.T @ AcT, W - Te.T @ G3 - G3.T @ Te, -h * G3.T @ BFT, sig0 * G3.T @ B],
+                [-h * BFT.T @ G2, -h * BFT.T @ G3, -rr * W + h * h * lam * DT, np.zeros((n2, m))],
+                [sig0 * B.T @ G2, sig0 * B.T @ G3, np.zeros((m, n2)), -(sig0 * sig0) * lam * np.eye(m)]])
+    N = 3 * n2 + m
+    for i in range(r):
+        for j in range(1 if common else r):
+            T = Z[i, 0] if common or r == 1 else (2.0 / (r - 1)) * Z[i, i] + Z[i, j] + Z[j, i]
+            cons.append(0.5 * (T + T.T) << -eta * np.eye(N))
+    prob = cp.Problem(cp.Maximize(eta), cons)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver="CLARABEL", time_limit=SOLVE_SECONDS)
+    except cp.error.SolverError:
+        return None
+    log.info("analysis at h = %g: %s, margin %s", h, prob.status, eta.value)
+    if prob.status not in ("optimal", "optimal_inaccurate") or W.value is None or not eta.value > 0:
+        return None
+    Ti = np.linalg.inv(Te)
+    P2t, P3t = G2.value @ Ti, G3.value @ Ti
+    Ut = Ti.T @ (W.value / h) @ Ti
+    Ut = 0.5 * (Ut + Ut.T)
+    return LKMatrices(Si @ Ut @ Si, Si @ P2t @ Si, Si @ P3t @ Si, float(lam.value) / mu ** 2, Te, sig0)
+
+
+def lk_h_star(d: Any, factor: float = 16.0, steps: int = 5) -> Any:
+    """``--max-sample-period`` for a design made for its period: the largest period in [h, factor h] (geometric
+    bisection, ``steps`` solves) at which multipliers for the design's P and gains are found and proved
+    (:func:`certify_lk`); the design with that certificate (its h* proves every period up to it)."""
+    s = d.sampled
+    if not (isinstance(s, LKCertificate) and s.certified):
+        return d
+    common = s.gains == "common"
+    best = s
+    lo, hi = s.h_star, factor * s.h
+    for _ in range(steps):
+        mid = math.sqrt(lo * hi)
+        lk = _analysis_solve(d, s.variation, mid, common, s.lk)
+        c = None if lk is None else certify_lk(d, s.h, lk, s.gains, s.eps, s.variation.scale, s.seconds, mid)
+        if c is not None and c.certified:
+            best, lo = c, mid
+        else:
+            hi = mid
+    return replace(d, sampled=best)

@@ -229,9 +229,14 @@ class LKMatrices:
     P2: np.ndarray
     P3: np.ndarray
     lam: float
+    #: the congruence of the check, :math:`T_e` in the scaled coordinates and sigma (None: the inverse of the scaled
+    #: P2 and 1/lambda, the synthesis' own); any invertible T gives the same definiteness
+    Te: np.ndarray | None = None
+    sigma: float | None = None
 
     def to_dict(self) -> dict:
-        return {"U": self.U.tolist(), "P2": self.P2.tolist(), "P3": self.P3.tolist(), "lambda": self.lam}
+        return {"U": self.U.tolist(), "P2": self.P2.tolist(), "P3": self.P3.tolist(), "lambda": self.lam,
+                **({} if self.Te is None else {"Te": np.asarray(self.Te).tolist(), "sigma": self.sigma})}
 
 
 def pairs(r: int, common: bool) -> list[tuple[tuple[int, int], ...]]:
@@ -346,8 +351,8 @@ def _scaled_data(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatr
 def check_exact(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatrices, var: InputVariation,
                 alpha: float, h: float, mu: float, *, exact: bool = True) -> LKCheck:
     """Decide every relaxed LMI of the module docstring on :math:`T^T\\Phi T` (:func:`region_scaling`): float
-    eigenvalues for the report, then :math:`-T^T\\Phi T - \\mathrm{shift}\\,I \\succ 0` in exact rationals (P the
-    exact inverse of X, every other matrix the rational of its float)."""
+    eigenvalues for the report, then :math:`U \\succ 0` and :math:`-T^T\\Phi T - \\mathrm{shift}\\,I \\succ 0` in
+    exact rationals (P the exact inverse of X, every other matrix the rational of its float; U > 0 fails all)."""
     common = len(F) == 1
     terms = pairs(poly.r, common)
     r_ = poly.r
@@ -355,8 +360,10 @@ def check_exact(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatri
     bw, mu = region_scaling(var, mu)
     rq = r_lower(alpha, h)
     Pf, Uf, P2f, P3f, lf, Af, Bf, Ff, M0f, Df = _scaled_data(poly, X, F, lk, var, bw, mu, False)
-    Te = np.linalg.inv(P2f)                       # the synthesis' congruence: T = diag(Te, Te, h Te, sigma I)
-    sig = 1.0 / lf
+    Te = np.linalg.inv(P2f) if lk.Te is None else np.asarray(lk.Te, float)   # T = diag(Te, Te, h Te, sigma I)
+    sig = 1.0 / lf if lk.sigma is None else float(lk.sigma)
+    if not (np.all(np.isfinite(Te)) and math.isfinite(sig) and sig > 0 and abs(np.linalg.det(Te)) > 0):
+        return LKCheck(len(terms), 0, math.inf, math.inf)
     Tf = _block_diag([Te, Te, h * Te, sig * np.eye(len(F[0]))])
     shift = perturbation_shift(poly, Te, P2f, P3f, tuple(Ff), M0f, bw, mu, h, sig, kappa)
     fl = {(i, j): Tf.T @ _phi(Pf, Uf, P2f, P3f, lf, Af[i], Bf[i], Ff[j], M0f, Df, h, float(rq), alpha, 1 + RHO
@@ -375,6 +382,10 @@ def check_exact(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatri
     ex = {(i, j): Tq.T.dot(_phi(Pq, Uq, P2q, P3q, lq, Aq[i], Bq[i], Fq[j], M0q, Dq, hq, rq, aq, rho)).dot(Tq)
           for i in range(r_) for j in range(len(F))}
     sh = Fraction(float(shift))
+    # U > 0 (Jensen, the (h - tau) term and V >= e'Pe need it; the LMIs imply it only where D > 0)
+    Us = [[(Uq[a, b] + Uq[b, a]) / 2 for b in range(Uq.shape[0])] for a in range(Uq.shape[0])]
+    if not is_pd_fractions(Us):
+        return LKCheck(len(terms), 0, worst, shift)
     ok = 0
     for t in terms:
         S = _combine([ex[k] for k in t], r_)

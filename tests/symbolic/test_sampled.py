@@ -94,7 +94,7 @@ def test_a_large_period_is_refused(cartpole_certified, cert, capsys):
     big = 20 * cert.h_star
     c = certify_sampled(cartpole_certified, big, cert.bounds)
     assert not c.certified and c.gamma >= 1 and "NOT certified" in str(c)
-    assert main(["design", "cartpole", "--sample-period", f"{big:.6g}"]) == 3
+    assert main(["design", "cartpole", "--sample-period", f"{big:.6g}", "--sampled-method", "emulation"]) == 3
     assert "is NOT certified" in capsys.readouterr().err
 
 

@@ -166,3 +166,21 @@ def test_the_command_line_designs_for_the_period(tmp_path, capsys):
     assert rc == 0 and "gains designed for h = 1 ms" in text and "CERTIFIED for every h <= h* = 1 ms" in text
     saved = json.loads(out.read_text())["sampled"]
     assert saved["method"] == "lk-design" and saved["certified"] is True and saved["sample_period"] == 1e-3
+
+
+def test_max_sample_period_searches_h_star_and_the_file_rechecks_it(rw):
+    """lk_h_star proves the design's own P and gains at a longer period h* (fresh multipliers, exact check);
+    the file keeps them and loading re-proves h*; a saved h* beyond what they prove is refused."""
+    from lmict.symbolic.sampled_design import lk_h_star
+
+    d = lk_h_star(rw, factor=4.0, steps=2)
+    s = d.sampled
+    assert s.certified and s.h == H and s.h_star > H and s.lk.Te is not None
+    assert np.array_equal(d.F[0], rw.F[0]) and np.array_equal(d.X, rw.X)              # the same design
+    saved = json.loads(json.dumps(design_to_dict(d, "reaction_wheel")))
+    assert saved["sampled"]["h_star"] == s.h_star
+    back = load_design(saved, plants.problem("reaction_wheel"))
+    assert back.sampled.certified and back.sampled.h_star == s.h_star
+    saved["sampled"]["h_star"] = 50 * s.h_star
+    with pytest.raises(DesignFileError, match="sampled"):
+        load_design(saved, plants.problem("reaction_wheel"))

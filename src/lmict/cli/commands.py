@@ -118,7 +118,8 @@ def cmd_design(args: argparse.Namespace) -> int:
     if args.sample_period is not None:          # issue 25: gains designed for the period (sampled_design)
         from ..symbolic.sampled_design import design_for_period
 
-        ctrl, why = design_for_period(problem, ctrl, args.sample_period, getattr(args, "sampled_method", "auto"), why)
+        ctrl, why = design_for_period(problem, ctrl, args.sample_period, getattr(args, "sampled_method", "auto"), why,
+                                      max_period=bool(getattr(args, "max_sample_period", False)))
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
     if getattr(args, "details", False) or getattr(args, "verbose", False):
         print()
