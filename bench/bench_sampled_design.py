@@ -70,6 +70,15 @@ def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
         rep = json.loads(mc.read_text()) if mc.exists() else {}
         row["monte_carlo_1ms_c"] = {"exit": rc_v, "n": n_mc, "violations": rep.get("n_violations"),
                                     "wall_s": time.perf_counter() - t, "worst": rep.get("worst")}
+    if rc == 0:                    # --max-sample-period of the 1 ms design: its own P and gains at longer periods
+        from lmict.symbolic.designfile import load_design
+        from lmict.symbolic.sampled_design import LKCertificate, lk_h_star
+
+        d = load_design(path, plants.problem(name))
+        t = time.perf_counter()
+        if isinstance(d.sampled, LKCertificate):
+            row["design_1ms"]["own_h_star_s"] = lk_h_star(d).sampled.h_star
+            row["design_1ms"]["own_h_star_wall_s"] = time.perf_counter() - t
     best = 1e-3 if rc == 0 else None
     if scan and rc == 0:
         for h in PERIODS:

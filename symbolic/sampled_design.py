@@ -196,7 +196,7 @@ def _solve(sc: _Scaled, spec: Any, h: float, eps: float, common: bool, r_: float
     Y = [cp.Variable((m, n2))] * r if common else [cp.Variable((m, n2)) for _ in range(r)]
     t = cp.Variable()
     eta = cp.Variable()
-    cons = [Pb >> 1e-9 * np.eye(n2), W >> 1e-8 * np.eye(n2), sig >= 1e-9]
+    cons = [Pb >> 1e-9 * np.eye(n2), W >> 0, sig >= 1e-9]           # U > 0 is then proved exactly
     N = 3 * n2 + m + q
     alpha = float(spec.alpha)
     Z = {}
