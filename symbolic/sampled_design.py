@@ -65,7 +65,8 @@ SCALES = (1.0, 0.5, 0.25, 0.125)
 EPS_GRID = (3e-2, 1e-2, 3e-3)
 #: the gain structures tried: one common gain, then gains scheduled on every premise
 GAINS = ("common", "scheduled")
-#: one conic solve gives up after this long (s; a stalled solve is a failed candidate)
+#: one conic solve gives up after this long (s; a stalled solve is a failed candidate), and never runs past the
+#: synthesis' budget MAX_SECONDS (the problem's construction before it is not counted)
 SOLVE_SECONDS = 20.0
 #: the h* search's multipliers in the congruent coordinates are bounded entrywise by this (the perturbation shift
 #: of the exact check grows with them; the synthesis' own are I and eps I)
@@ -178,7 +179,7 @@ def _scaled(poly: Any, var: InputVariation, mu: float) -> _Scaled:
 
 
 def _solve(sc: _Scaled, spec: Any, h: float, eps: float, common: bool, r_: float, x0: np.ndarray | None,
-           outputs: list, margin_t: float | None = None):
+           outputs: list, margin_t: float | None = None, seconds: float = 20.0):
     """One conic solve (module docstring); returns (status, Xb, Y, Pb, W, sigma, t) in scaled coordinates."""
     import cvxpy as cp
 
@@ -242,7 +243,7 @@ def _solve(sc: _Scaled, spec: Any, h: float, eps: float, common: bool, r_: float
     try:
         with warnings.catch_warnings():      # "may be inaccurate": the exact check decides, not the solver
             warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver="CLARABEL", time_limit=SOLVE_SECONDS)
+            prob.solve(solver="CLARABEL", time_limit=max(1.0, seconds))
     except cp.error.SolverError as err:
         log.info("sampled-data solve failed: %s", err)
         return "solver_error", None
@@ -318,9 +319,14 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
                 if (g, s) not in scaled:
                     scaled[g, s] = _scaled(poly, input_variation(poly, mus, float(s), not common, None), mu)
                 sc = scaled[g, s]
-                st, sol = _solve(sc, spec, h, eps, common, r_, x0, outputs)
-                if sol is not None and sol[5] is not None and sol[5] > 0:
-                    st2, sol2 = _solve(sc, spec, h, eps, common, r_, x0, outputs, margin_t=0.5 * sol[5])
+
+                def left() -> float:
+                    return min(SOLVE_SECONDS, max_seconds - (time.perf_counter() - t0))
+
+                st, sol = _solve(sc, spec, h, eps, common, r_, x0, outputs, seconds=left())
+                if sol is not None and sol[5] is not None and sol[5] > 0 and left() > 1.0:
+                    st2, sol2 = _solve(sc, spec, h, eps, common, r_, x0, outputs, margin_t=0.5 * sol[5],
+                                       seconds=left())
                     sol = sol2 if sol2 is not None else sol
                 tried.append(f"s = {s:g}, {g}, eps = {eps:g}: {st}")
                 if sol is None:
