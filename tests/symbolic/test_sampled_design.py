@@ -126,8 +126,10 @@ def test_the_exact_check_fails_where_it_must(rw):
     assert not check_exact(rw.polytope, X, F, bad, s.variation, s.alpha, H, mu).ok
     half = tuple(0.5 * Fj for Fj in F)                                                          # other gains
     assert not check_exact(rw.polytope, X, half, s.lk, s.variation, s.alpha, H, mu).ok
-    smaller = replace(s.variation, D=tuple(1e3 * d + 1e3 for d in s.variation.D))           # a larger variation
-    assert not check_exact(rw.polytope, X, F, s.lk, smaller, s.alpha, H, mu).ok
+    # a variation whose S-procedure term lambda D exceeds the Jensen term U / h in every direction
+    big = 10 * float(np.linalg.eigvalsh(s.lk.U)[-1]) / (H * s.lk.lam)
+    larger = replace(s.variation, D=tuple(big + d for d in s.variation.D))
+    assert not check_exact(rw.polytope, X, F, s.lk, larger, s.alpha, H, mu).ok
     # a smaller period is proved by the same matrices (Phi is monotone in h)
     assert certify_lk(rw, H / 4, s.lk, s.gains, s.eps, s.variation.scale).certified
 
