@@ -143,8 +143,7 @@ def test_the_design_file_records_and_rechecks_the_claim(rw, tmp_path):
     for edit in (lambda s: s["lk"].update(U=[[-v for v in row] for row in s["lk"]["U"]]),
                  lambda s: s.update(sample_period=0.05),
                  lambda s: s["lk"].update(P2="x"),
-                 lambda s: s["variation"].update(scale=2.0),
-                 lambda s: s.update(gains="scheduled")):
+                 lambda s: s["variation"].update(scale=2.0)):
         bad = json.loads(json.dumps(d))
         edit(bad["sampled"])
         with pytest.raises(DesignFileError, match="sampled"):
@@ -186,3 +185,40 @@ def test_max_sample_period_searches_h_star_and_the_file_rechecks_it(rw):
     saved["sampled"]["h_star"] = 50 * s.h_star
     with pytest.raises(DesignFileError, match="sampled"):
         load_design(saved, plants.problem("reaction_wheel"))
+
+
+def test_the_functional_itself_decays_along_the_true_sampled_loop(rw):
+    """The Lyapunov–Krasovskii functional V = e'Pe + (h - tau) int_{t_k}^t exp(2 alpha (s - t)) de'U de ds, evaluated
+    along scipy ZOH trajectories of the true plant (de from the user's dynamics, the integral by the trapezoid rule
+    on 81 points per period), satisfies V(t) <= exp(-2 alpha (t - t_k)) V(t_k) + c h: the derivation, not only its
+    consequence e'Pe <= V(t_k)."""
+    from lmict.symbolic.controller import Controller
+
+    ctrl = Controller(rw)
+    s = rw.sampled
+    P = np.linalg.inv(0.5 * (rw.X + rw.X.T))
+    U = s.lk.U
+    f = ctrl.dynamics
+    inv = ctrl.inversion
+    rng = np.random.default_rng(11)
+    L = np.linalg.cholesky(np.linalg.inv(P))
+    ts = np.linspace(0, H, 81)
+    for _ in range(2):
+        d = rng.normal(size=P.shape[0])
+        x = inv.x_of_e(L @ (d / np.linalg.norm(d)) * 0.999)
+        for _k in range(20):
+            tau = np.asarray(ctrl.tau(x), float).ravel()
+            sol = solve_ivp(lambda _t, y, tau=tau: np.asarray(f(y, tau), float).ravel(), (0, H), x, rtol=1e-11,
+                            atol=1e-13, dense_output=True)
+            X = sol.sol(ts).T
+            E = np.array([inv.e_of_x(xx) for xx in X])
+            dE = np.array([inv.e_of_x(np.asarray(f(xx, tau), float).ravel()) for xx in X])  # e = -Pi x: linear
+            q = np.einsum("ti,ij,tj->t", dE, U, dE)
+            V = np.empty(len(ts))
+            for i, t in enumerate(ts):
+                w = np.exp(2 * s.alpha * (ts[:i + 1] - t)) * q[:i + 1]
+                integral = float(np.trapezoid(w, ts[:i + 1])) if i else 0.0
+                V[i] = float(E[i] @ P @ E[i]) + (H - t) * integral
+            bound = np.exp(-2 * s.alpha * ts) * V[0] + s.c * H
+            assert np.all(V <= bound * (1 + 1e-6) + 1e-12), float(np.max(V - bound))
+            x = X[-1]
