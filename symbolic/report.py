@@ -142,6 +142,8 @@ def sampled_rows(data: ReportData) -> list[tuple[str, str]]:
     s = data.sampled
     if s is None:
         return []
+    if hasattr(s, "report_rows"):           # gains designed for the period (lmict.symbolic.sampled_design)
+        return s.report_rows()
     b = s.bounds
     rows = [("largest certified sample period h*", f"{s.h_star:.4e} s ({s.h_star * 1e3:.4g} ms)"
              + (f": below a practical period ({PRACTICAL_PERIOD * 1e6:g} µs)" if s.h_star < PRACTICAL_PERIOD else "")),

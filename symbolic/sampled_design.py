@@ -137,6 +137,15 @@ class LKCertificate:
         return [head, f"    at h = {self.h * 1e3:.4g} ms: NOT certified ({self.check.ok_count} of {self.check.count} "
                       f"LMIs pass the exact check, ellipsoid in the region: {self.in_region})"]
 
+    def report_rows(self) -> list[tuple[str, str]]:
+        """The report's sampled-data rows (:func:`~lmict.symbolic.report.sampled_rows`)."""
+        v = self.variation
+        return [("gains designed for the period", f"h = {self.h * 1e3:.4g} ms: input-delay LK LMIs, {self.gains} "
+                                                  f"gain, region {v.scale:g} × box, {self.check.count} LMIs"),
+                ("largest certified sample period h*", f"{self.h_star:.4e} s ({self.h_star * 1e3:.4g} ms)"),
+                (f"at h = {self.h * 1e3:.4g} ms", ("CERTIFIED" if self.certified else "NOT certified")
+                 + f": V(t_k+1) ≤ {self._contraction()} V(t_k), the ellipsoid invariant between samples")]
+
     def __str__(self) -> str:
         v = self.variation
         head = (f"Sampled-data design at h = {self.h * 1e3:.4g} ms (zero-order hold of tau, {self.gains} gain"

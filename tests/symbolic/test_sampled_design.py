@@ -41,6 +41,16 @@ def test_the_design_is_certified_at_the_period(rw):
     assert s.in_region and s.c <= 2 * s.alpha
     assert s.gamma >= math.exp(-s.alpha * H)
     assert float(r_lower(s.alpha, H)) <= math.exp(-2 * s.alpha * H)
+    # the verdict, the design's printout and the report say what it is (no emulation numbers for it)
+    from types import SimpleNamespace
+
+    from lmict.symbolic.report import sampled_rows
+    from lmict.symbolic.verdict import verdict
+
+    assert "gains designed for h = 1 ms" in verdict(rw, s) and "CERTIFIED for every h <= h* = 1 ms" in verdict(rw, s)
+    assert "Sampled-data design at h = 1 ms" in str(rw)
+    rows = dict(sampled_rows(SimpleNamespace(sampled=s)))
+    assert rows["largest certified sample period h*"].startswith("1.0000e-03 s")
 
 
 def test_zero_order_hold_on_the_true_plant_keeps_the_claims(rw):

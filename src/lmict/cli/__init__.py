@@ -149,7 +149,8 @@ def _model_commands(sub) -> None:
                         "gains for the loop sampled at H (input-delay LK LMIs, re-checked exactly); 'auto' (default) "
                         "the emulation, and the design at H when the emulation does not certify H")
     g.add_argument("--max-sample-period", action="store_true", dest="max_sample_period",
-                   help="kept for compatibility: h* (bisection on the certificate) is now always computed and printed")
+                   help="h* (bisection on the certificate) is always computed and printed for a continuous design; "
+                        "for gains designed at --sample-period H, search the design's own h* above H")
     _json(p, "the design (the file that simulate/verify/generate/report --design read)")
     _force(p)
 
