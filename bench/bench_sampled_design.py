@@ -122,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
         for name in args.plants:
             row = _per_plant(name, args.n, Path(tmp), not args.no_scan)
             res["plants"][name] = row
+            if args.out:                        # after every plant: a long run leaves what it measured
+                args.out.mkdir(parents=True, exist_ok=True)
+                (args.out / "sampled_design.json").write_text(json.dumps(res, indent=1) + "\n")
             em, dh = row["emulation_h_star_s"], row["design_h_star_s"]
             d1 = row["design_1ms"]
             mc = row.get("monte_carlo_1ms_c")

@@ -65,9 +65,10 @@ SCALES = (1.0, 0.5, 0.25, 0.125)
 EPS_GRID = (3e-2, 1e-2, 3e-3)
 #: the gain structures tried: one common gain, then gains scheduled on every premise
 GAINS = ("common", "scheduled")
-#: one conic solve gives up after this long (s; a stalled solve is a failed candidate), and never runs past the
-#: synthesis' budget MAX_SECONDS (the problem's construction before it is not counted)
-SOLVE_SECONDS = 20.0
+#: one conic solve gives up after this long (s; a stalled solve is a failed candidate).  A safety net for large
+#: problems, far above what the library plants' solves take (1-10 s), so that load on the machine does not
+#: change which candidate certifies; the budget MAX_SECONDS is checked between candidates
+SOLVE_SECONDS = 60.0
 #: the h* search's multipliers in the congruent coordinates are bounded entrywise by this (the perturbation shift
 #: of the exact check grows with them; the synthesis' own are I and eps I)
 G_BOUND = 4.0
@@ -329,13 +330,10 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
                     scaled[g, s] = _scaled(poly, input_variation(poly, mus, float(s), not common, None), mu)
                 sc = scaled[g, s]
 
-                def left() -> float:
-                    return min(SOLVE_SECONDS, max_seconds - (time.perf_counter() - t0))
-
-                st, sol = _solve(sc, spec, h, eps, common, r_, x0, outputs, seconds=left())
-                if sol is not None and sol[5] is not None and sol[5] > 0 and left() > 1.0:
+                st, sol = _solve(sc, spec, h, eps, common, r_, x0, outputs, seconds=SOLVE_SECONDS)
+                if sol is not None and sol[5] is not None and sol[5] > 0:
                     st2, sol2 = _solve(sc, spec, h, eps, common, r_, x0, outputs, margin_t=0.5 * sol[5],
-                                       seconds=left())
+                                       seconds=SOLVE_SECONDS)
                     sol = sol2 if sol2 is not None else sol
                 tried.append(f"s = {s:g}, {g}, eps = {eps:g}: {st}")
                 if sol is None:
