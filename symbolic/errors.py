@@ -141,7 +141,7 @@ __all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyE
            "ProblemSizeError", "DesignFileError", "CodegenError", "SimulationError", "MonteCarloError", "BaselineError",
            "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
            "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
-           "InfeasibleReferenceError", "RoundingBoundError"]
+           "InfeasibleReferenceError", "RoundingBoundError", "UncertaintyError", "UncertainCertificateError"]
 
 
 class UncertaintyError(LmictError, ValueError):

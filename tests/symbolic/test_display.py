@@ -25,7 +25,12 @@ def test_display_is_the_entry():
 
 def test_an_unproved_rewriting_is_not_displayed(monkeypatch):
     """If the simplifier returned something else, the proof of equality fails and the entry prints as built."""
+    import functools
+
     q = ca.SX.sym("q")
+    # a cache of its own for this test: the texts are cached per process, and neither an earlier test's text
+    # nor this test's None may be seen by the other
+    monkeypatch.setattr(display, "_entry_text", functools.lru_cache(maxsize=16)(display._entry_text.__wrapped__))
     monkeypatch.setattr(display.sp, "trigsimp", lambda c: c + sp.Rational(1, 10**9))
     assert display.readable([ca.cos(q) ** 2 + ca.sin(q) ** 2], [ca.SX.sym("dq")]) is None
 
