@@ -25,10 +25,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     check, LQR baseline, C code generated, compiled and closed in the loop, latency."""
     from ..codegen import build_shared, generate, load
     from ..codegen.bench import format_bench, run_bench
+    from ..codegen.montecarlo import monte_carlo  # the compiled kernel where a C compiler exists (the same report)
     from ..symbolic.baseline import compare, format_comparison
     from ..symbolic.controller import Controller
     from ..symbolic.figures import figure_names, paper_figures
-    from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
+    from ..symbolic.montecarlo import plot_region, region_file_name, stabilized_region
     from ..symbolic.sampled import certify_sampled
     from ..symbolic.simulation import run_scenario
 
