@@ -117,7 +117,18 @@ class ExactStability:
         import flint
 
         ([[[dint]]], ed) = dyadic([np.array([[shift]])]) if shift else ([[[0]]], 0)
-        E = min(self.e_ax, self.e_bm, self.e_x, ed)
+        S, E = self.scaled(st, n, ed)
+        if dint:
+            ident = flint.fmpz_mat([[1 if i == j else 0 for j in range(self.n2)] for i in range(self.n2)])
+            S -= ident * (int(st.scale[n]) * dint * pow2(ed - E))
+        return is_pd_int(S)
+
+    def scaled(self, st, n: int, e_floor: int | None = None) -> tuple[object, int]:
+        """(S, E): the n-th stability LMI as :math:`s_nS_n = 2^E S` with S an integer matrix (E at most
+        ``e_floor``, the exponent of a term to be added)."""
+        import flint
+
+        E = min(self.e_ax, self.e_bm, self.e_x, *(() if e_floor is None else (e_floor,)))
         S = flint.fmpz_mat(self.n2, self.n2)
         for t in range(2):
             c = int(st.ax_c[n, t])
@@ -130,7 +141,4 @@ class ExactStability:
         xc = int(st.x_c[n])
         if xc and self.alpha_int:
             S += self._X * (xc * self.alpha_int * pow2(self.e_x - E))
-        if dint:
-            ident = flint.fmpz_mat([[1 if i == j else 0 for j in range(self.n2)] for i in range(self.n2)])
-            S -= ident * (int(st.scale[n]) * dint * pow2(ed - E))
-        return is_pd_int(S)
+        return S, E

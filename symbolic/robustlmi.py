@@ -34,7 +34,7 @@ import numpy as np
 from .certificate import LMICheck, _exact_other_lmis
 from .errorbudget import IMPLEMENTATION_REL_ERROR
 from .errors import DesignSpecError, SolverFailedError
-from .exactcheck import ExactStability, is_pd_int, pow2
+from .exactcheck import ExactStability, is_pd_int
 from .formulation import Formulation
 from .lmis import ConstraintGroup
 from .polytope import Polytope
@@ -174,25 +174,8 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
 
 
 # ------------------------------------------------------------------------------------------ the exact check
-class _Stability(ExactStability):
-    def scaled(self, st, n: int) -> tuple[object, int]:
-        """(S, E): :math:`s_nS_n = 2^E S` with S an integer matrix (as :meth:`ExactStability.is_pd`, no shift)."""
-        import flint
-
-        E = min(self.e_ax, self.e_bm, self.e_x)
-        S = flint.fmpz_mat(self.n2, self.n2)
-        for t in range(2):
-            c = int(st.ax_c[n, t])
-            if c:
-                S += self.ax(int(st.ax_v[n, t])) * (c * pow2(self.e_ax - E))
-        for t in range(3):
-            c = int(st.bm_c[n, t])
-            if c:
-                S += self.bm(int(st.bm_v[n, t]), int(st.bm_l[n, t])) * (c * pow2(self.e_bm - E))
-        xc = int(st.x_c[n])
-        if xc and self.alpha_int:
-            S += self._X * (xc * self.alpha_int * pow2(self.e_x - E))
-        return S, E
+#: the exact stability LMIs, scaled to integer matrices (:meth:`ExactStability.scaled`)
+_Stability = ExactStability
 
 
 def robust_matrix(poly: Polytope, entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray],
