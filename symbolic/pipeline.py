@@ -116,6 +116,10 @@ def solve(problem: DesignProblem) -> Design:
         Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
         claims (:mod:`lmict.symbolic.floating`); the message names the terms whose rounding is largest.
     """
+    if problem.box_limits and problem.spec.objective != "volume":
+        raise DesignSpecError("box limits (--box-limit, DesignProblem.box_limits) bound the box the volume objective "
+                              f"searches; with objective {problem.spec.objective!r} nothing searches it: add "
+                              "--objective volume, or give the box itself (--box)")
     if problem.uncertain:       # robust certificate over parameter intervals (lmict.symbolic.robust)
         if problem.spec.objective == "volume":
             raise DesignSpecError("the volume objective (a box search) is not available with uncertain parameters; "

@@ -136,6 +136,11 @@ def test_no_box_or_a_bad_limit_is_refused_by_name():
         rs.largest_region(_cartpole(mu=1e6))
     with pytest.raises(BoxError, match="no interval"):
         rs.largest_region(pr.replace(box={**pr.box, "e_theta": (0.0, 0.2)}), {"e_theta": (-0.1, 0.0)})
+    # limits that nothing searches are refused, not ignored
+    from lmict.symbolic.pipeline import solve
+
+    with pytest.raises(DesignSpecError, match="with objective 'feasibility' nothing searches it"):
+        solve(pr.replace(spec={"objective": "feasibility"}, box_limits={"e_theta": 0.5}))
 
 
 def test_logdet_solves_where_clarabel_stopped_short():
