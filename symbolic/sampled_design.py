@@ -439,6 +439,15 @@ def recheck_saved(saved: Any, design: Any, where: str) -> Any:
                               f"h = {h:g} s) is not what the re-check proves (certified = {cert.certified}: "
                               f"{cert.check.ok_count} of {cert.check.count} LMIs exact, ellipsoid in the region "
                               f"{cert.in_region}); the file was edited or the plant changed. Re-run the design.")
+    # the saved numbers are claims too: none may say more than the re-check proves (the decay rates no faster,
+    # the per-sample factor and the drift no smaller; 1e-6 relative room for another machine's libm in the
+    # enclosures; the design loaded carries the fresh values either way)
+    fresh = cert.to_dict()
+    for key, stronger in (("alpha", 1), ("alpha_h", 1), ("gamma", -1), ("c", -1)):
+        v, f = num(saved.get(key), key), float(fresh[key])
+        if stronger * (v - f) > 1e-6 * abs(f):
+            raise DesignFileError(f"{where}: sampled.{key} = {v!r} claims more than the re-check proves "
+                                  f"({f:.9g}); the file was edited. Re-run the design.")
     return replace(design, sampled=cert)
 
 

@@ -153,7 +153,11 @@ def test_the_design_file_records_and_rechecks_the_claim(rw, tmp_path):
     for edit in (lambda s: s["lk"].update(U=[[-v for v in row] for row in s["lk"]["U"]]),
                  lambda s: s.update(sample_period=0.05),
                  lambda s: s["lk"].update(P2="x"),
-                 lambda s: s["variation"].update(scale=2.0)):
+                 lambda s: s["variation"].update(scale=2.0),
+                 lambda s: s.update(c=-1.0),                   # numbers claiming more than proved (they were
+                 lambda s: s.update(gamma=0.5),                #  ignored on loading)
+                 lambda s: s.update(alpha=s["alpha"] * 2),
+                 lambda s: s.update(c="0")):
         bad = json.loads(json.dumps(d))
         edit(bad["sampled"])
         with pytest.raises(DesignFileError, match="sampled"):
