@@ -167,7 +167,7 @@ def readable(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX]) -> list[str] |
     return out
 
 
-@functools.lru_cache(maxsize=4096)
+@functools.lru_cache(maxsize=1024)   # keys are serialized entries: bounded memory
 def _entry_text(blob: str, vel_names: tuple[str, ...]) -> str | None:
     """The display text of one serialized scalar entry (:func:`readable`), None when not provable."""
     x = ca.SX.deserialize(blob)
