@@ -1,6 +1,6 @@
 """Benchmark of the analysis (certificate check of given gains, issue 11) up to p = 12.
 
-The plant is :func:`lmict.symbolic.plants.cartpole_chain`: k copies of the paper's cart-pole joined by
+The plant is :func:`lmict.symbolic.library.plants.cartpole_chain`: k copies of the paper's cart-pole joined by
 springs, p = 2k nonlinearities.  The one-cart design (common gain, mu lowered to the chain's certified
 mu) is placed block-diagonally by :func:`lmict.compose`, and :func:`lmict.analyze` decides it on all 2^p
 vertices in exact arithmetic.  A negative control (the same X with the gain's sign flipped, -F) must be
@@ -26,11 +26,11 @@ GOAL_P, GOAL_RSS_GB = 12, 4.0
 
 def _one(k: int) -> dict:
     from lmict import analyze, compose, synthesize
-    from lmict.symbolic import plants
-    from lmict.symbolic.bounds import bound_sector
-    from lmict.symbolic.certificate import certified_mu
+    from lmict.symbolic.design.certificate import certified_mu
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import polytope_of, sector_model
-    from lmict.symbolic.polytope import build_polytope
+    from lmict.symbolic.sector.bounds import bound_sector
+    from lmict.symbolic.sector.polytope import build_polytope
 
     t = {}
     t0 = time.perf_counter()

@@ -45,7 +45,7 @@ def _ellipsoid_fraction(P, box) -> float:
 
 
 def _certified(poly, spec):
-    from lmict.symbolic.design import synthesize
+    from lmict.symbolic.design.synthesis import synthesize
     from lmict.symbolic.errors import LmictError
 
     try:
@@ -73,13 +73,13 @@ def _max_alpha(poly, spec, hi0: float) -> float:
 
 def one(name: str, runs: int) -> dict:
     """All measurements of one plant (run in a fresh process)."""
-    from lmict.symbolic import plants
-    from lmict.symbolic.bounds import bound_sector
-    from lmict.symbolic.certificate import formulation_of
-    from lmict.symbolic.design import synthesize
+    from lmict.symbolic.design.certificate import formulation_of
+    from lmict.symbolic.design.synthesis import synthesize
     from lmict.symbolic.errors import LmictError, ProblemSizeError
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import sector_model
-    from lmict.symbolic.polytope import build_polytope
+    from lmict.symbolic.sector.bounds import bound_sector
+    from lmict.symbolic.sector.polytope import build_polytope
 
     warm = plants.problem("cartpole")                 # imports and first-call overheads
     wsm = sector_model(warm)
@@ -177,13 +177,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plants", nargs="*")
     args = ap.parse_args(argv)
     if args.one:
-        from lmict.symbolic import plants
+        from lmict.symbolic.library import plants
 
         row = one(args.one, args.runs)
         row["n"] = plants.get(args.one).n
         print(json.dumps(row))
         return 0
-    from lmict.symbolic import plants
+    from lmict.symbolic.library import plants
 
     names = args.plants or sorted(plants.LIBRARY)
     res: dict = {"plants": {}, "machine": {"python": platform.python_version(), "platform": platform.platform()}}

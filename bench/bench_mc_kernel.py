@@ -1,7 +1,7 @@
 """The compiled Monte-Carlo kernel against the Python path: 1,000 runs of 5 s at dt = 1 ms (issue 27).
 
 Per plant (cart-pole, acrobot; their certified designs): the kernel's build (CasADi C + driver, compiled) and
-its run separately, on every thread and on one, against :func:`lmict.symbolic.montecarlo.monte_carlo` as it is
+its run separately, on every thread and on one, against :func:`lmict.symbolic.evaluate.montecarlo.monte_carlo` as it is
 (the vectorized CasADi step, one call per time step) on the same starts, the two reports compared; and
 ``lmict verify cartpole -n 1000`` end to end (interpreter, imports, design, compile, run) in a fresh process.
 
@@ -40,7 +40,7 @@ def _same(a, b) -> bool:
 def bench_plant(name: str, n: int, t_final: float, python: bool) -> dict:
     from lmict.codegen.montecarlo import MCKernel, monte_carlo_compiled
     from lmict.symbolic import controller_for, plants
-    from lmict.symbolic.montecarlo import monte_carlo
+    from lmict.symbolic.evaluate.montecarlo import monte_carlo
 
     ctrl = controller_for(plants.problem(name))
     builds, kernel = [], None

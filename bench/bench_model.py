@@ -5,7 +5,7 @@ For every library plant, times
 * lmict: the library function (``Plant.from_lagrangian`` on CasADi symbols, including its input
   checks), median of ``--lmict-runs`` runs;
 * sympy: ``sympy.physics.mechanics.LagrangesMethod`` on the same Lagrangian (the plant's
-  :class:`~symbolic.plants.LagrangianSpec` evaluated with sympy symbols; Rayleigh dissipation as
+  :class:`~symbolic.library.plants.LagrangianSpec` evaluated with sympy symbols; Rayleigh dissipation as
   generalized forces), ``form_lagranges_equations()`` plus ``mass_matrix`` and ``forcing``, median
   of ``--sympy-runs`` runs.
 
@@ -38,8 +38,8 @@ import numpy as np
 import sympy as sp
 from sympy.physics import mechanics as me
 
-from lmict.symbolic import plants
-from lmict.symbolic.plant import Plant, coriolis
+from lmict.symbolic.library import plants
+from lmict.symbolic.model.plant import Plant, coriolis
 
 
 def _median_time(fn: Callable[[], Any], runs: int) -> tuple[float, Any]:

@@ -1,6 +1,6 @@
 """Benchmark of robust certificates (issue 26): per library plant, the largest relative uncertainty
 :math:`\\pm r` of each physical parameter alone, and of all masses together, that the robust certificate
-(lmict.symbolic.robust) covers at the plant's suggested problem; the design time of each attempt; and the issue's
+(lmict.symbolic.robust.synthesis) covers at the plant's suggested problem; the design time of each attempt; and the issue's
 own cart-pole intervals and acrobot masses at +-10 %.
 
 r is searched over a fixed ladder (:data:`LADDER`) by bisection on the ladder's index (a larger r that certifies
@@ -27,7 +27,7 @@ QUICK = ("pendubot", "acrobot")
 def _attempt(problem, unc: dict) -> dict:
     from lmict.symbolic.errors import LmictError
     from lmict.symbolic.pipeline import polytope_of
-    from lmict.symbolic.robust import ParameterBox, robust_synthesize
+    from lmict.symbolic.robust.synthesis import ParameterBox, robust_synthesize
 
     t0 = time.perf_counter()
     try:
@@ -59,7 +59,7 @@ def _largest(problem, names: list[str]) -> dict:
 
 
 def _per_plant(name: str, quick: bool) -> dict:
-    from lmict.symbolic import plants
+    from lmict.symbolic.library import plants
 
     problem = plants.problem(name)
     params = [k for k, v in problem.plant.params.items() if k not in GRAVITY and v != 0]
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plants", nargs="*", default=list(PLANTS))
     ap.add_argument("--quick", action="store_true", help="masses together only")
     args = ap.parse_args(argv)
-    from lmict.symbolic import plants
+    from lmict.symbolic.library import plants
 
     out = {"machine": platform.platform(), "python": platform.python_version(), "ladder": list(LADDER),
            "issue": {}, "plants": {}}

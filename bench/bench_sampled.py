@@ -20,13 +20,13 @@ PLANTS = ("cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel", "double
 
 
 def _per_plant(name: str, n_mc: int) -> dict:
-    from lmict.symbolic import plants
-    from lmict.symbolic.controller import Controller
-    from lmict.symbolic.design import synthesize
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.design.synthesis import synthesize
     from lmict.symbolic.errors import LmictError
-    from lmict.symbolic.montecarlo import monte_carlo
+    from lmict.symbolic.evaluate.montecarlo import monte_carlo
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import polytope_of
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     problem = plants.problem(name)
     poly = polytope_of(problem)
@@ -60,7 +60,7 @@ def _per_plant(name: str, n_mc: int) -> dict:
 
 def _first_violation(ctrl, h_star: float) -> dict:
     """The smallest period h* 2^k (k = 1 .. 12, H <= 0.5 s) at which Monte Carlo finds a violation."""
-    from lmict.symbolic.montecarlo import monte_carlo
+    from lmict.symbolic.evaluate.montecarlo import monte_carlo
 
     H = h_star
     for _ in range(12):
@@ -77,12 +77,12 @@ def _first_violation(ctrl, h_star: float) -> dict:
 
 def _table() -> list[dict]:
     """h* of the paper's cart-pole against alpha and tau_max (certified designs, feasibility objective)."""
-    from lmict.symbolic import plants
-    from lmict.symbolic.controller import Controller
-    from lmict.symbolic.design import synthesize
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.design.synthesis import synthesize
     from lmict.symbolic.errors import LmictError
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import polytope_of
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     problem = plants.problem("cartpole")
     poly = polytope_of(problem)

@@ -1,5 +1,5 @@
 """Benchmark of gains designed for the sampled loop (issue 25): per library plant, h* of the continuous design by
-the emulation check (lmict.symbolic.sampled) against the sampled-data design (lmict.symbolic.sampled_design),
+the emulation check (lmict.symbolic.sampled.emulation) against the sampled-data design (lmict.symbolic.sampled.synthesis),
 the design's wall time at 1 ms (goal <= 60 s), and a zero-order-hold Monte Carlo of the generated C at 1 ms.
 
 Writes ``OUT/sampled_design.json``.  At 1 ms it runs the commands of the issue's "Done when" in-process:
@@ -26,10 +26,10 @@ GOAL_S = 60.0
 
 
 def _emulation_h_star(name: str) -> float | None:
-    from lmict.symbolic import plants
     from lmict.symbolic.errors import LmictError
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import controller_for
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     try:
         return certify_sampled(controller_for(plants.problem(name))).h_star
@@ -47,9 +47,9 @@ def _cli(argv: list[str]) -> tuple[int, str]:
 
 
 def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
-    from lmict.symbolic import plants
     from lmict.symbolic.errors import LmictError
-    from lmict.symbolic.sampled_design import design_sampled
+    from lmict.symbolic.library import plants
+    from lmict.symbolic.sampled.synthesis import design_sampled
 
     row: dict = {"emulation_h_star_s": _emulation_h_star(name)}
     path = tmp / f"{name}.json"
@@ -71,8 +71,8 @@ def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
         row["monte_carlo_1ms_c"] = {"exit": rc_v, "n": n_mc, "violations": rep.get("n_violations"),
                                     "wall_s": time.perf_counter() - t, "worst": rep.get("worst")}
     if rc == 0:                    # --max-sample-period of the 1 ms design: its own P and gains at longer periods
-        from lmict.symbolic.designfile import load_design
-        from lmict.symbolic.sampled_design import LKCertificate, lk_h_star
+        from lmict.symbolic.files.designfile import load_design
+        from lmict.symbolic.sampled.synthesis import LKCertificate, lk_h_star
 
         d = load_design(path, plants.problem(name))
         t = time.perf_counter()
@@ -95,7 +95,7 @@ def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
             best, best_design = h, dh
     row["design_h_star_s"] = best
     if best_design is not None:              # the ZOH Monte Carlo of the C at that period, with its design
-        from lmict.symbolic.designfile import save_design
+        from lmict.symbolic.files.designfile import save_design
 
         p = save_design(best_design, tmp / f"{name}_best.json", name)
         mc = tmp / f"{name}_best_mc.json"

@@ -53,7 +53,7 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
     from lmict.codegen.build import build_shared, load
     from lmict.codegen.sources import write_tree
     from lmict.codegen.tracking import TRACK_REFERENCE_FILE, make_track_spec, render_track
-    from lmict.symbolic.tracking import ellipsoid_starts
+    from lmict.symbolic.tracking.design import ellipsoid_starts
 
     write_tree(codegen.render(codegen.make_spec(ctrl)), tmp / "stab")
     stab = load(build_shared(tmp / "stab", tmp / "stab" / "build"))
@@ -143,11 +143,9 @@ def _one(name: str) -> dict:
 
     from lmict.cli.track import _pad, _plan
     from lmict.codegen.tracking import make_track_spec, render_track  # noqa: F401 (import cost outside timing)
-    from lmict.symbolic import plants
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import controller_for
-    from lmict.symbolic.refcheck import reference_claim
-    from lmict.symbolic.reference import check_reference
-    from lmict.symbolic.tracking import (
+    from lmict.symbolic.tracking.design import (
         SUGGESTED_TRACKING,
         TrackingController,
         TrackingProblem,
@@ -156,6 +154,8 @@ def _one(name: str) -> dict:
         reference_step_for,
         simulate_tracking,
     )
+    from lmict.symbolic.tracking.refcheck import reference_claim
+    from lmict.symbolic.tracking.reference import check_reference
 
     ranges, moves, n, *box = CASES[name]
     sugg = SUGGESTED_TRACKING.get(name)
@@ -260,7 +260,7 @@ def _c_agreement(ctrl, so: Path) -> dict:
 
     import numpy as np
 
-    from lmict.symbolic.tracking import ellipsoid_starts
+    from lmict.symbolic.tracking.design import ellipsoid_starts
 
     lib = ctypes.CDLL(str(so))
     fn = lib.cartpole_track_batch

@@ -4,7 +4,7 @@ For each plant, at its suggested alpha and at alpha = 0.05 (the suggested box, t
 ``OUT/volume.json`` with
 
 * the suggested design (objective feasibility on the suggested box) and its volume;
-* the volume search (:func:`lmict.symbolic.regionsearch.largest_region`, its defaults): the box found, the
+* the volume search (:func:`lmict.symbolic.design.regionsearch.largest_region`, its defaults): the box found, the
   rigorous lower bound on the 2n-volume of {e'Pe <= 1}, the candidates tried and certified, the wall time;
 * the Monte Carlo of the found design on the true plant, every start on the ellipsoid's boundary (compiled
   kernel, 1,000 x 5 s): its violations;
@@ -31,11 +31,11 @@ GOALS = {"cartpole": 0.81, "acrobot": 9.2e-3}
 def _row(name: str, alpha: float | None) -> dict:
     from lmict.codegen.basin import estimate_basin
     from lmict.codegen.montecarlo import monte_carlo
-    from lmict.symbolic import plants
-    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.design.regionsearch import largest_region, region_volume
     from lmict.symbolic.errors import LmictError
+    from lmict.symbolic.library import plants
     from lmict.symbolic.pipeline import solve
-    from lmict.symbolic.regionsearch import largest_region, region_volume
 
     pr = plants.problem(name)
     if alpha is not None:

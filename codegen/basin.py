@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..symbolic.controller import Controller
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import MonteCarloError
 
 log = logging.getLogger(__name__)
@@ -140,9 +140,18 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
 
 def basin_figure(basin: Basin, ctrl: Controller):
     """The kept grid points, the certified slice and projection, the box (a
-    :class:`~lmict.symbolic.figures.Built`)."""
-    from ..symbolic.figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
-    from ..symbolic.notation import axis_label, plain, tex
+    :class:`~lmict.symbolic.evaluate.figures.Built`)."""
+    from ..symbolic.evaluate.figures import (
+        Built,
+        box_edges,
+        ellipse_points,
+        new_figure,
+        outside_legend,
+        slug,
+        style,
+        tidy_axes,
+    )
+    from ..symbolic.text.names import axis_label, plain, tex
 
     coords = ctrl.plant.names
     n0, n1 = basin.names
@@ -172,7 +181,7 @@ def basin_figure(basin: Basin, ctrl: Controller):
 
 def plot_basin(basin: Basin, ctrl: Controller, out, *, fmt: str = "png"):
     """Write :func:`basin_figure` as ``basin_<i>_<j>.<fmt>`` into ``out`` (an OutputDir); returns the path."""
-    from ..symbolic.figures import check_format, close, save_figure, slug
+    from ..symbolic.evaluate.figures import check_format, close, save_figure, slug
 
     built = basin_figure(basin, ctrl)
     try:

@@ -1,13 +1,13 @@
-"""The Monte Carlo of :func:`lmict.symbolic.montecarlo.monte_carlo` as one compiled kernel.
+"""The Monte Carlo of :func:`lmict.symbolic.evaluate.montecarlo.monte_carlo` as one compiled kernel.
 
-The reference implementation, :func:`lmict.symbolic.montecarlo.monte_carlo`, calls a CasADi step mapped
+The reference implementation, :func:`lmict.symbolic.evaluate.montecarlo.monte_carlo`, calls a CasADi step mapped
 over the runs once per time step from Python and does the checks in numpy.  Here CasADi writes the C of
-that same step (RK4 at dt, the law at every stage: :func:`~lmict.symbolic.montecarlo.closed_loop_step`, and
+that same step (RK4 at dt, the law at every stage: :func:`~lmict.symbolic.evaluate.montecarlo.closed_loop_step`, and
 V, the status and :math:`\\max|C\\bar e|/\\lambda` of the certificate), and a small driver rendered from
 ``templates/mc_kernel.c.j2`` loops over runs (OpenMP threads when the compiler has them) and steps, with
 the checks in C; it is compiled by the machine's C compiler into a temporary folder and called through
 ctypes.  The starts, the report and its violations are those of the reference
-(:func:`~lmict.symbolic.montecarlo.mc_starts`, :func:`~lmict.symbolic.montecarlo.mc_report`).
+(:func:`~lmict.symbolic.evaluate.montecarlo.mc_starts`, :func:`~lmict.symbolic.evaluate.montecarlo.mc_report`).
 
 With ``law_c`` (a folder written by ``lmict generate``) the law in the loop is the generated C itself,
 called at every RK4 stage in the order of the reference's batched-law path (``verify --c``).  With a
@@ -33,11 +33,19 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..symbolic.controller import Controller
+from ..symbolic.base.progress import bar
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError, MonteCarloError
-from ..symbolic.montecarlo import DIVERGED, MCReport, _zoh_step, closed_loop_step, mc_report, mc_sampling, mc_starts
-from ..symbolic.montecarlo import monte_carlo as monte_carlo_python
-from ..symbolic.progress import bar
+from ..symbolic.evaluate.montecarlo import (
+    DIVERGED,
+    MCReport,
+    _zoh_step,
+    closed_loop_step,
+    mc_report,
+    mc_sampling,
+    mc_starts,
+)
+from ..symbolic.evaluate.montecarlo import monte_carlo as monte_carlo_python
 from .build import CFLAGS, _sources, have_compiler, run_cc
 from .sources import ENV, GENERATOR_VERSION
 
@@ -216,7 +224,7 @@ class MCKernel:
     def run(self, X0: np.ndarray, t_final: float, alpha: float, v_floor: float = 1e-13, *, g2: float = 1.0,
             threads: int | None = None, what: str = "Monte Carlo") -> tuple[np.ndarray, np.ndarray, dict]:
         """Integrate the runs from X0 (k, 2n) for ``t_final``: (final states, alive mask, the accumulators of
-        :func:`~lmict.symbolic.montecarlo.mc_report`).  The decay claimed: alpha in continuous time, the factor
+        :func:`~lmict.symbolic.evaluate.montecarlo.mc_report`).  The decay claimed: alpha in continuous time, the factor
         ``g2`` on V per sample with a hold."""
         X0 = np.ascontiguousarray(X0, dtype=np.float64)
         if X0.ndim != 2 or X0.shape[1] != self.nx or X0.shape[0] < 1:
@@ -256,7 +264,7 @@ def monte_carlo_compiled(ctrl: Controller, n: int = 1000, t_final: float = 5.0, 
                          decay_tol: float = 1e-6, v_floor: float = 1e-13, sample_period: float | None = None,
                          gamma: float | None = None, law_c: str | Path | None = None, threads: int | None = None,
                          kernel: MCKernel | None = None, cc: str | None = None) -> MCReport:
-    """:func:`lmict.symbolic.montecarlo.monte_carlo` through the compiled kernel: the same starts, checks and
+    """:func:`lmict.symbolic.evaluate.montecarlo.monte_carlo` through the compiled kernel: the same starts, checks and
     report, in continuous time or sampled at ``sample_period``.  ``kernel``: one built before for this
     controller, dt and hold (its law is used; its build time is then not in the report's wall time)."""
     if n < 1:

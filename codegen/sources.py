@@ -29,14 +29,14 @@ import casadi as ca
 import jinja2
 import numpy as np
 
-from ..symbolic.designfile import design_hash
-from ..symbolic.equilibrium import shifted_threshold
+from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
-from ..symbolic.floating import law_program
+from ..symbolic.files.designfile import design_hash
+from ..symbolic.machine.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
 from ..symbolic.machine.program import Program, single_program
 from ..symbolic.machine.rounding import trig_error
-from ..symbolic.output import OutputDir
+from ..symbolic.model.equilibrium import shifted_threshold
 from .ctext import CText, c_real, emit_c
 
 GENERATOR_VERSION = "lmict-codegen 0.2.0"
@@ -229,7 +229,7 @@ class CSpec:
     x_star: tuple[str, ...] = ()
     #: the torque box |tau| <= tau_max is proved over (the design's text of it; "" when it is the whole box)
     torque_box: str = ""
-    #: the parameter intervals of a robust certificate ("" for an exact-model design: lmict.symbolic.robust)
+    #: the parameter intervals of a robust certificate ("" for an exact-model design: lmict.symbolic.robust.synthesis)
     uncertain: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -239,12 +239,12 @@ class CSpec:
 
 
 def design_sha256(ctrl) -> str:
-    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.designfile.design_hash`)."""
+    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`)."""
     return design_hash(ctrl.design)
 
 
 def _double_claim(ctrl) -> dict | None:
-    """The certificate's proved rounding of the double law (:mod:`lmict.symbolic.floating`), for the header."""
+    """The certificate's proved rounding of the double law (:mod:`lmict.symbolic.machine.floating`), for the header."""
     claim = ctrl.design.certificate.rounding
     if claim is None:
         return {"tau": None, "method": "not analysed for this design"}
@@ -282,7 +282,7 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
     About an equilibrium x is the state as the robot reports it and ebar = Pi (x* - x): the bounds are
     q*_p - lower_k and q*_p - upper_k, real numbers (q* = pi is no double), replaced by the largest double
     <= the first and the smallest double >= the second (proved), for which the comparisons of a double x
-    are the exact ones (:func:`lmict.symbolic.equilibrium.shifted_threshold`).
+    are the exact ones (:func:`lmict.symbolic.model.equilibrium.shifted_threshold`).
     """
     width = 64 if precision == "double" else 32
     shift = width - 1
@@ -383,8 +383,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
 
 
 def _uncertain_text(design) -> str:
-    """The parameter intervals a robust certificate covers (lmict.symbolic.robust), "" for an exact-model design."""
-    from ..symbolic.robust import robust_of
+    """The parameter intervals a robust certificate covers (lmict.symbolic.robust.synthesis), "" for an exact-model design."""
+    from ..symbolic.robust.synthesis import robust_of
 
     rd = robust_of(design)
     return "" if rd is None else rd.params.describe()
@@ -499,7 +499,7 @@ def reference_context(spec: CSpec) -> dict[str, Any]:
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:
-    """Write ``{name: text}`` under ``out_dir`` byte for byte, through :class:`~lmict.symbolic.output.OutputDir`
+    """Write ``{name: text}`` under ``out_dir`` byte for byte, through :class:`~lmict.symbolic.base.output.OutputDir`
     (created if missing; never through a link; only over files lmict wrote, unless ``force``).  Every
     target is checked before the first byte is written."""
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, force=force)

@@ -1,4 +1,4 @@
-"""C for the tracking law (:mod:`lmict.symbolic.tracking`): ``<plant>_track(x, xd, ddqd, tau)``.
+"""C for the tracking law (:mod:`lmict.symbolic.tracking.design`): ``<plant>_track(x, xd, ddqd, tau)``.
 
 The law is one straight-line kernel of :math:`y = [x;\\ x_d;\\ \\ddot q_{1d}]` emitted by the same
 generator as the stabilizing controller (:mod:`lmict.symbolic.machine.program`: masks instead of branches, own
@@ -26,9 +26,9 @@ import re
 import casadi as ca
 import numpy as np
 
-from ..symbolic.designfile import design_hash
 from ..symbolic.errors import CodegenError
-from ..symbolic.floating import track_bounds, track_program
+from ..symbolic.files.designfile import design_hash
+from ..symbolic.machine.floating import track_bounds, track_program
 from ..symbolic.machine.libtrig import CONSTANTS
 from ..symbolic.machine.program import single_program
 from ..symbolic.machine.rounding import single_precision_bound, trig_error
@@ -236,7 +236,7 @@ def _reference_context(spec: CSpec, ctx: dict) -> dict:
 def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """States y = [x; xd; ddqd] for the embedded timing: n in the certified set (errors in the ellipsoid,
     references in the class) and n / 4 outside it; with the mask of those whose Python status is 0."""
-    from ..symbolic.tracking import ellipsoid_starts
+    from ..symbolic.tracking.design import ellipsoid_starts
 
     inv = tctrl.inversion
     rng = np.random.default_rng(seed)

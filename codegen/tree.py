@@ -14,17 +14,17 @@ import logging
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..symbolic.controller import Controller
-from ..symbolic.designfile import (
+from ..symbolic.base.output import OutputDir
+from ..symbolic.design.controller import Controller
+from ..symbolic.errors import CodegenError
+from ..symbolic.files.designfile import (
     canonical_json,
     design_hash_of_text,
     design_to_dict,
     load_controller,
     parse_design_text,
 )
-from ..symbolic.errors import CodegenError
-from ..symbolic.output import OutputDir
-from ..symbolic.plant import Plant
+from ..symbolic.model.plant import Plant
 from .sources import make_spec, render, write_tree
 
 log = logging.getLogger(__name__)
@@ -41,10 +41,10 @@ def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_re
 
 def with_sample_period(ctrl: Controller) -> Controller:
     """The controller with its largest certified sample period h* (the sampled-data certificate of
-    :mod:`lmict.symbolic.sampled`), computed when the design is certified and not yet carrying one."""
+    :mod:`lmict.symbolic.sampled.emulation`), computed when the design is certified and not yet carrying one."""
     from dataclasses import replace
 
-    from ..symbolic.sampled import sampled_or_reason
+    from ..symbolic.sampled.emulation import sampled_or_reason
 
     if ctrl.design.sampled is not None:
         return ctrl

@@ -14,26 +14,26 @@ The pipeline (each stage a pure function returning a frozen dataclass)::
 ``lmict.symbolic`` never imports ``lmict.codegen``.
 """
 
-from . import plants
-from .analysis import analyze, compose
-from .bounds import ScalarBound, SectorBounds, bound_sector
-from .box import Box
-from .certificate import Certificate, LMICheck, certify, verify
-from .controller import Controller
-from .design import Design, synthesize
-from .designfile import load_controller, load_design, save_design
+from .design.analysis import analyze, compose
+from .design.certificate import Certificate, LMICheck, certify, verify
+from .design.controller import Controller
+from .design.synthesis import Design, synthesize
 from .errors import *  # noqa: F403
 from .errors import __all__ as _errors_all
-from .fmt import format_matrix
-from .inversion import Inversion, partial_inversion
-from .paper import PAPER, PaperCase
+from .evaluate.simulation import Scenario, Trajectory, run_scenario, simulate
+from .files.designfile import load_controller, load_design, save_design
+from .library import plants
+from .library.paper import PAPER, PaperCase
+from .model.plant import Plant
 from .pipeline import controller_for, polytope_of, resolve, sector_model, solve
-from .plant import Plant
-from .polytope import Polytope, build_polytope
-from .problem import DesignProblem, Split
-from .sector import Nonlinearity, SectorModel, UserFactorization, factorize, quotient
-from .simulation import Scenario, Trajectory, run_scenario, simulate
-from .spec import DesignSpec, OutputSpec
+from .problem.box import Box
+from .problem.definition import DesignProblem, Split
+from .problem.spec import DesignSpec, OutputSpec
+from .sector.bounds import ScalarBound, SectorBounds, bound_sector
+from .sector.factorization import Nonlinearity, SectorModel, UserFactorization, factorize, quotient
+from .sector.inversion import Inversion, partial_inversion
+from .sector.polytope import Polytope, build_polytope
+from .text.matrices import format_matrix
 
 __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem", "DesignSpec", "Inversion",
            "LMICheck", "Nonlinearity", "OutputSpec", "PaperCase", "Plant", "Polytope", "ScalarBound", "Scenario",

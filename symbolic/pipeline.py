@@ -10,7 +10,7 @@
     return Controller(design)
 
 Also here: :func:`resolve`, which turns what a user types (a library name or ``file.py:function``)
-into a :class:`~lmict.symbolic.problem.DesignProblem`, and :func:`load_user_object`, the one place
+into a :class:`~lmict.symbolic.problem.definition.DesignProblem`, and :func:`load_user_object`, the one place
 that runs a user's Python file — only when the user names it, never because a data file says so.
 """
 
@@ -23,11 +23,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from . import plants as library
-from .bounds import bound_sector
-from .certificate import certified_mu
-from .controller import Controller
-from .design import Design, synthesize
+from .design.certificate import certified_mu
+from .design.controller import Controller
+from .design.formulation import b_premises, formulation_for
+from .design.synthesis import Design, synthesize
 from .errors import (
     DesignSpecError,
     FactorizationError,
@@ -36,14 +35,15 @@ from .errors import (
     PlantDefinitionError,
     RoundingBoundError,
 )
-from .formulation import b_premises, formulation_for
-from .inversion import Inversion, partial_inversion
-from .paper import cartpole_paper_factorization
-from .plant import Plant
-from .polytope import Polytope, build_polytope
-from .problem import DesignProblem, Split
-from .sector import SectorModel, UserFactorization, factorize
-from .spec import DesignSpec
+from .library import plants as library
+from .library.paper import cartpole_paper_factorization
+from .model.plant import Plant
+from .problem.definition import DesignProblem, Split
+from .problem.spec import DesignSpec
+from .sector.bounds import bound_sector
+from .sector.factorization import SectorModel, UserFactorization, factorize
+from .sector.inversion import Inversion, partial_inversion
+from .sector.polytope import Polytope, build_polytope
 
 log = logging.getLogger(__name__)
 
@@ -114,21 +114,21 @@ def solve(problem: DesignProblem) -> Design:
         A mu above the derived one in certified mode (:func:`check_user_mu`).
     RoundingBoundError
         Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
-        claims (:mod:`lmict.symbolic.floating`); the message names the terms whose rounding is largest.
+        claims (:mod:`lmict.symbolic.machine.floating`); the message names the terms whose rounding is largest.
     """
     if problem.box_limits and problem.spec.objective != "volume":
         raise DesignSpecError("box limits (--box-limit, DesignProblem.box_limits) bound the box the volume objective "
                               f"searches; with objective {problem.spec.objective!r} nothing searches it: add "
                               "--objective volume, or give the box itself (--box)")
-    if problem.uncertain:       # robust certificate over parameter intervals (lmict.symbolic.robust)
+    if problem.uncertain:       # robust certificate over parameter intervals (lmict.symbolic.robust.synthesis)
         if problem.spec.objective == "volume":
             raise DesignSpecError("the volume objective (a box search) is not available with uncertain parameters; "
                                   "give the box (--box) and another objective, or drop --uncertain")
-        from .robust import robust_solve
+        from .robust.synthesis import robust_solve
 
         return robust_solve(problem)
     if problem.spec.objective == "volume":          # the box is searched too (issue 27)
-        from .regionsearch import largest_region
+        from .design.regionsearch import largest_region
 
         return largest_region(problem).design
     poly = polytope_of(problem)
@@ -142,7 +142,7 @@ def solve(problem: DesignProblem) -> Design:
 
 def rounding_refusal(ctrl: Controller, reason: str) -> str:
     """The message of a law refused for its rounding: the reason and the terms whose error is largest."""
-    from .floating import term_errors
+    from .machine.floating import term_errors
 
     try:
         rows = term_errors(ctrl)[:3]
@@ -210,11 +210,11 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
     """What the user names -> a design problem.
 
     * a :class:`DesignProblem`: as is;
-    * ``path/to/robot.urdf``: the robot (:func:`lmict.symbolic.urdf.plant_from_urdf`) with the joints
+    * ``path/to/robot.urdf``: the robot (:func:`lmict.symbolic.model.urdf.plant_from_urdf`) with the joints
       ``actuated`` carrying actuators (required: a URDF does not say which joints are driven), the
       collocated split, no box, the default ``gravity`` (0, 0, -9.81) unless given;
     * a library name (``cartpole``): the library plant with its suggested problem
-      (:data:`~lmict.symbolic.plants.SUGGESTED`) in ``mode``;
+      (:data:`~lmict.symbolic.library.plants.SUGGESTED`) in ``mode``;
     * ``path/to/file.py:function`` returning a :class:`DesignProblem`, or a :class:`Plant` (then the
       collocated split, no box: give one on the command line with ``--box``);
     * a :class:`Plant`: the same generic defaults.
@@ -230,7 +230,7 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
     if not isinstance(ref, str):
         raise PlantDefinitionError(f"a plant reference must be a library name or file.py:function, got {ref!r}")
     if ref.lower().endswith(".urdf"):
-        from .urdf import plant_from_urdf
+        from .model.urdf import plant_from_urdf
 
         if not actuated:
             raise PlantDefinitionError(f"{ref}: a robot description does not say which joints are driven; name them "

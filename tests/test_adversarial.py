@@ -126,7 +126,7 @@ def test_hostile_command_lines_are_one_named_line(argv, name, phrase, tmp, capsy
 
 def test_output_paths_are_checked_before_the_work(tmp, capsys, monkeypatch):
     """verify with an unwritable --json fails at once: the Monte Carlo never starts."""
-    import lmict.symbolic.montecarlo as mc
+    import lmict.symbolic.evaluate.montecarlo as mc
 
     def boom(*a, **k):
         raise AssertionError("the Monte Carlo ran before the output path was checked")
@@ -172,8 +172,8 @@ def test_numpy_warnings_and_native_solver_output_stay_off_the_error_line(monkeyp
     import numpy as np
 
     import lmict.cli
+    from lmict.symbolic.design.sdp import native_output_logged
     from lmict.symbolic.errors import SolverFailedError
-    from lmict.symbolic.sdp import native_output_logged
 
     def noisy(args):
         np.dot(np.array([1e308, 1e308]), np.array([1e308, 1e308]))           # RuntimeWarning: overflow

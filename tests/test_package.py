@@ -108,7 +108,7 @@ def test_the_library_plant_with_a_user_name_cartpole_designs_generically():
 
 
 def test_no_function_shadows_a_module_of_its_package():
-    """``lmict.symbolic.simulation`` is the module, never a function of the same name (and so on)."""
+    """``lmict.symbolic.evaluate.simulation`` is the module, never a function of the same name (and so on)."""
     import importlib
     import pkgutil
     import types

@@ -119,9 +119,9 @@ def test_report_without_a_compiler_says_na(tmp_path, monkeypatch, capsys):
     html = (out / "report.html").read_text(encoding="utf-8")
     assert "n/a: no C compiler on this machine" in html and "not run (-n 0)" in html
     # the sampled-data section: h* and gamma at the run's period, as the certificate of the saved design says
-    from lmict.symbolic.designfile import load_controller
-    from lmict.symbolic.plants import problem
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.files.designfile import load_controller
+    from lmict.symbolic.library.plants import problem
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     s = certify_sampled(load_controller(out / "design.json", problem("cartpole").plant), 1e-3)
     plain = unescape(html)

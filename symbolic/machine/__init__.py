@@ -7,6 +7,6 @@ the rounding of its evaluation.
 * :mod:`.rounding` — the running error analysis in interval arithmetic: rigorous bounds on |computed - exact|
   of every value over a box, in double or single precision.
 
-The certificate (:mod:`lmict.symbolic.certificate`) uses the bound of the double law; code generation
+The certificate (:mod:`lmict.symbolic.design.certificate`) uses the bound of the double law; code generation
 (:mod:`lmict.codegen`) emits the program as C.
 """

@@ -10,7 +10,7 @@ rewrites shorten its longest dependency chain:
   which a compiler may not do itself: IEEE arithmetic is not associative.
 
 Both change the computed law by a few roundings (a relative :math:`2^{-52}` per operation, far inside
-the implementation budget of :mod:`lmict.symbolic.errorbudget`); the C and its numpy replay stay equal
+the implementation budget of :mod:`lmict.symbolic.sector.errorbudget`); the C and its numpy replay stay equal
 bit for bit (the replay runs the rewritten program), the Python law is matched to 1e-12 (tests), and the
 precision analysis of :mod:`lmict.symbolic.machine.rounding` runs on the rewritten program.
 """

@@ -5,7 +5,7 @@ For every state x of the box (every double, so every float), both laws evaluate 
 bounds, per value v of the program and over each sub-box of a grid,
 
 * an enclosure V of the exact value (the program in real arithmetic with the double constants and the
-  true sin and cos), rounded outward (:mod:`lmict.symbolic._interval_ops`), and
+  true sin and cos), rounded outward (:mod:`lmict.symbolic.intervals.ops`), and
 * E >= |v_computed - v_exact| for the single law and D >= |.| for the double law, by the rules of IEEE
   arithmetic (every + - * / of the precision returns the exact result times (1 + d), |d| <= u = 2^-24
   or 2^-53, plus at most eta for underflow):
@@ -36,7 +36,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .._interval_ops import LIBM_ULPS, EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
+from ..intervals.ops import LIBM_ULPS, EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
 from .libtrig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
 from .program import Program, single_program
 
@@ -45,7 +45,7 @@ UNIT = {"double": 2.0**-53, "single": 2.0**-24, "libm": 2.0**-53}
 #: the largest absolute error of one rounding below the normal range (half the smallest subnormal)
 ETA = {"double": 2.0**-1075, "single": 2.0**-150, "libm": 2.0**-1075}
 #: |libm sin(x) - sin(x)| and cos: LIBM_ULPS ulps of a result of magnitude <= 1 (ulp <= 2^-52), the accuracy the
-#: interval enclosures of lmict.symbolic._interval_ops assume of libm as well
+#: interval enclosures of lmict.symbolic.intervals.ops assume of libm as well
 LIBM_TRIG_ERROR = LIBM_ULPS * 2.0**-52
 #: the relative half-width of the piece around a threshold of a rounded difference (> 4 float roundings)
 THICK = 2.0**-20
@@ -488,7 +488,7 @@ def measured_difference(prog: Program, X: np.ndarray) -> dict:
 def _state_bounds(ctrl, lo, hi, robot: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """The bounds of the law's input over the stabilizing law's box (x = -Pi' ebar), or copies of lo, hi.  About
     an equilibrium the input is the state as the robot reports it, x* + x: its bounds rounded outward from the
-    exact q* (:func:`lmict.symbolic.equilibrium.shifted_threshold`)."""
+    exact q* (:func:`lmict.symbolic.model.equilibrium.shifted_threshold`)."""
     if lo is None:
         box = ctrl.sector.box
         perm = list(ctrl.inversion.perm)
@@ -498,7 +498,7 @@ def _state_bounds(ctrl, lo, hi, robot: bool = True) -> tuple[np.ndarray, np.ndar
         hi[perm] = -np.asarray(box.lo, float)
         plant = ctrl.plant
         if plant.equilibrium and robot:
-            from ..equilibrium import shifted_threshold
+            from ..model.equilibrium import shifted_threshold
 
             for j in range(plant.n):
                 if plant.equilibrium[j] != 0:
@@ -511,7 +511,7 @@ def _inexact(ctrl) -> dict[float, float] | None:
     """The constants of the law's input stage x - q* that stand for a real q* no double is (None: none)."""
     if ctrl is None or not ctrl.plant.equilibrium:
         return None
-    from ..equilibrium import offset_constants
+    from ..model.equilibrium import offset_constants
 
     return offset_constants(ctrl.plant) or None
 

@@ -9,7 +9,7 @@ import pytest
 
 from lmict import codegen
 from lmict.symbolic import controller_for, plants
-from lmict.symbolic.controller import Controller
+from lmict.symbolic.design.controller import Controller
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from plant8 import problem8  # noqa: E402

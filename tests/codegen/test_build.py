@@ -9,7 +9,7 @@ from lmict import codegen
 from lmict.codegen.bench import box_states
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
-from lmict.symbolic.floating import law_program
+from lmict.symbolic.machine.floating import law_program
 from lmict.symbolic.machine.program import single_program
 from lmict.symbolic.machine.rounding import single_precision_bound
 
@@ -200,7 +200,7 @@ def test_compiler_errors_are_codegen_errors(tmp_path, ctrl):
 def test_zero_order_hold_loop_with_the_c_in_it_matches_python(lib, ctrl):
     """The sampled loop (torque held for h, RK4 between samples) closed around the compiled C follows the
     one closed around the Python law to 1e-12 (issue 13)."""
-    from lmict.symbolic.montecarlo import integrate_batch, sample_ellipsoid
+    from lmict.symbolic.evaluate.montecarlo import integrate_batch, sample_ellipsoid
 
     E0, _ = sample_ellipsoid(ctrl.design.P, 40, np.random.default_rng(2), boundary_fraction=0.5)
     X0 = ctrl.inversion.x_of_e(E0)

@@ -20,8 +20,8 @@ import pytest
 from lmict import DesignProblem, DesignSpec, Split
 from lmict.codegen.bench import box_states
 from lmict.symbolic.machine.program import build_program
+from lmict.symbolic.model.urdf import plant_from_urdf
 from lmict.symbolic.pipeline import controller_for
-from lmict.symbolic.urdf import plant_from_urdf
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from replay import mp_replay  # noqa: E402

@@ -11,7 +11,7 @@ import pytest
 
 from lmict import codegen
 from lmict.codegen.build import build_executable
-from lmict.symbolic import plants
+from lmict.symbolic.library import plants
 
 pytestmark = pytest.mark.needs_cc
 

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from lmict.codegen.tree import EMBEDDED_FILE, regenerate
-from lmict.symbolic import plants
-from lmict.symbolic.designfile import load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.library import plants
 
 GENERATED = Path(__file__).resolve().parents[2] / "generated" / "cartpole"
 
@@ -67,8 +67,8 @@ def test_header_quotes_the_embedded_benchmark_of_this_code():
 def test_header_and_readme_quote_the_certified_sample_period():
     """h* of the committed design, recomputed from it (issue 13), is the header's MAX_SAMPLE_PERIOD and the
     README's figure; loading the design re-checks the saved claim."""
-    from lmict.symbolic.controller import Controller
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     d = load_design(GENERATED / "design.json", plants.cartpole())
     assert d.sampled is not None and d.sampled.h_star >= 1e-3

@@ -18,7 +18,7 @@ from lmict.codegen.sources import write_tree
 from lmict.codegen.tracking import make_track_spec, render_track
 from lmict.symbolic import controller_for
 from lmict.symbolic.errors import InputArrayError
-from lmict.symbolic.tracking import TrackingController, TrackingProblem, design_tracking, ellipsoid_starts
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, design_tracking, ellipsoid_starts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import linear_plant as lp  # noqa: E402

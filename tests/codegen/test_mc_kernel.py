@@ -1,4 +1,4 @@
-"""The compiled Monte-Carlo kernel gives the report of the reference (lmict.symbolic.montecarlo.monte_carlo).
+"""The compiled Monte-Carlo kernel gives the report of the reference (lmict.symbolic.evaluate.montecarlo.monte_carlo).
 
 Same starts, same RK4, same law at every stage, same checks: counts equal and every worst value and violation
 equal to 1e-9 relative (they come out bit for bit here, but the claim is the tolerance), on certified and
@@ -22,10 +22,10 @@ from lmict import DesignProblem, DesignSpec, Split, codegen
 from lmict.cli import main
 from lmict.codegen.montecarlo import MCKernel, choose_engine, monte_carlo, monte_carlo_compiled
 from lmict.symbolic import controller_for, plants
-from lmict.symbolic.controller import Controller
+from lmict.symbolic.design.controller import Controller
 from lmict.symbolic.errors import CodegenError, MonteCarloError
-from lmict.symbolic.montecarlo import monte_carlo as reference
-from lmict.symbolic.urdf import plant_from_urdf
+from lmict.symbolic.evaluate.montecarlo import monte_carlo as reference
+from lmict.symbolic.model.urdf import plant_from_urdf
 
 pytestmark = [pytest.mark.needs_cc, pytest.mark.xdist_group("mc_kernel")]
 REL = 1e-9
@@ -145,7 +145,7 @@ def acrobot():
 def test_the_sampled_loop_in_the_kernel_gives_the_reference_report(plant, h, certified_gamma, c_law, request,
                                                                     tmp_path):
     """The zero-order hold: the law at the samples, tau held, V(t_k) <= gamma^2k V0 and V(t) <= V(t_k)."""
-    from lmict.symbolic.sampled import certify_sampled
+    from lmict.symbolic.sampled.emulation import certify_sampled
 
     ctrl = request.getfixturevalue(plant)
     gamma = None

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
+from lmict.symbolic.library import plants
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from replay import mp_replay  # noqa: E402
@@ -66,7 +66,7 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
     """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
     (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
     from lmict.codegen.bench import box_states
-    from lmict.symbolic.floating import law_program
+    from lmict.symbolic.machine.floating import law_program
     from lmict.symbolic.machine.rounding import double_precision_bound
 
     ctrl = library_controllers[name]
@@ -86,7 +86,7 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
 def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
     """The replay that the bound is checked on is what the compiled C returns (so the bound covers the C)."""
     from lmict.codegen.bench import box_states
-    from lmict.symbolic.floating import law_program
+    from lmict.symbolic.machine.floating import law_program
 
     X = box_states(ctrl, 2000, seed=3)
     tau_c, status = lib.control_batch(X)

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from lmict.codegen.tree import EMBEDDED_FILE, load_saved, render_saved
-from lmict.symbolic import plants
-from lmict.symbolic.designfile import load_design
+from lmict.symbolic.design.exactcheck import is_pd_fractions
 from lmict.symbolic.errors import DesignFileError
-from lmict.symbolic.exactcheck import is_pd_fractions
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.library import plants
 
 GENERATED = Path(__file__).resolve().parents[2] / "generated" / "cartpole"
 LINALG = ("inv", "solve", "eigvalsh", "eigh", "eig", "eigvals", "cholesky", "norm", "det", "slogdet", "svd",

@@ -13,7 +13,7 @@ from lmict import codegen
 from lmict.codegen.sources import BENCH_FILE, ENV, REFERENCE_FILE, c_float, c_identifier
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
-from lmict.symbolic.floating import law_program
+from lmict.symbolic.machine.floating import law_program
 
 GOLDEN_INDEX_BLOCK = """\
  * State x = [q; dq], CARTPOLE_NX = 4, in the plant's coordinate order:
@@ -130,7 +130,7 @@ def test_law_is_straight_line_and_prefixed(files):
 
 def test_generated_code_claims_what_the_design_has(ctrl, tmp_path):
     """An uncertified design: no file says certified, guaranteed or promises |tau| <= tau_max."""
-    from lmict.symbolic.designfile import design_to_dict, load_controller
+    from lmict.symbolic.files.designfile import design_to_dict, load_controller
 
     d = design_to_dict(ctrl.design)
     d["X"] = (2 * np.asarray(d["X"])).tolist()  # tampered: the ellipsoid of 2X leaves the box

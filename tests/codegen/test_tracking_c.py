@@ -11,8 +11,8 @@ import pytest
 from lmict.codegen.build import CFLAGS, build_executable, build_shared
 from lmict.codegen.sources import write_tree
 from lmict.codegen.tracking import make_track_spec, render_track
-from lmict.symbolic import plants
-from lmict.symbolic.tracking import (
+from lmict.symbolic.library import plants
+from lmict.symbolic.tracking.design import (
     SUGGESTED_TRACKING,
     TrackingController,
     TrackingProblem,

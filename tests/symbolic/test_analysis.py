@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from lmict import Controller, analyze, compose, synthesize
-from lmict.symbolic import plants
-from lmict.symbolic.certificate import certified_mu
+from lmict.symbolic.design.certificate import certified_mu
+from lmict.symbolic.design.lmis import ConstraintGroup
 from lmict.symbolic.errors import DesignSpecError
-from lmict.symbolic.lmis import ConstraintGroup
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import polytope_of
 
 K = 2
@@ -84,9 +84,9 @@ def test_compose_refuses_gaps_and_overlaps(chain):
 def test_a_design_too_large_to_assemble_is_refused_before_it_is_built():
     """p = 12 with 24 states: 4,096 LMIs of size 24 would need tens of GiB in the conic assembly; the
     design says so (and names the analysis) instead of running out of memory."""
+    from lmict.symbolic.design.formulation import Formulation
+    from lmict.symbolic.design.sdp import MAX_CONSTRUCTION_BYTES, construction_bytes
     from lmict.symbolic.errors import ProblemSizeError
-    from lmict.symbolic.formulation import Formulation
-    from lmict.symbolic.sdp import MAX_CONSTRUCTION_BYTES, construction_bytes
 
     assert construction_bytes(Formulation("common", (), 12), 24, 6) > MAX_CONSTRUCTION_BYTES
     assert construction_bytes(Formulation("input", (0,), 9), 6, 1) < MAX_CONSTRUCTION_BYTES / 10

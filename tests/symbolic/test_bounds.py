@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from lmict import DesignProblem, DesignSpec, Plant, Split
-from lmict.symbolic import plants
-from lmict.symbolic.bounds import bound_sector
 from lmict.symbolic.errors import CodegenError, IntervalDomainError, UnboundedNonlinearityError
-from lmict.symbolic.intervals import interval_eval
+from lmict.symbolic.intervals.enclosure import interval_eval
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import resolve, sector_model, solve
+from lmict.symbolic.sector.bounds import bound_sector
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 POLES = f"{DATA / 'plants' / 'poles.py'}:problem"
@@ -85,7 +85,7 @@ def test_poles_bounds_contain_the_values_of_the_lagrangian(poles) -> None:
 
 def test_poles_lmis_certify(monkeypatch) -> None:
     """The LMIs and their exact check certify the poles plant (the rounding claim is the next test's)."""
-    from lmict.symbolic import design
+    from lmict.symbolic.design import synthesis as design
 
     monkeypatch.setattr(design, "with_rounding", lambda d: d)
     d = solve(resolve(POLES))
@@ -98,8 +98,8 @@ def test_poles_designs_and_its_c_is_refused_by_name() -> None:
     generated code's contract on non-finite values."""
     d = solve(resolve(POLES))
     assert d.certificate.certified and d.certificate.rounding.ok
-    from lmict.symbolic.controller import Controller
-    from lmict.symbolic.floating import law_program
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.machine.floating import law_program
 
     with pytest.raises(CodegenError, match="non-finite contract"):
         law_program(Controller(d))

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from lmict.symbolic import controller_for
-from lmict.symbolic.controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, quadratic_form
+from lmict.symbolic.design.controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, quadratic_form
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from plant8 import problem8  # noqa: E402

@@ -14,8 +14,8 @@ import math
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import PlantDefinitionError, SplitError
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import sector_model, solve
 
 B = 0.1

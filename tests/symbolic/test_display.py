@@ -5,7 +5,8 @@ from __future__ import annotations
 import casadi as ca
 import sympy as sp
 
-from lmict.symbolic import display, plants
+from lmict.symbolic.library import plants
+from lmict.symbolic.text import entries as display
 
 
 def test_three_link_arm_prints_like_a_textbook():
@@ -43,8 +44,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from lmict import bound_sector, build_polytope, factorize, partial_inversion  # noqa: E402
-from lmict.symbolic import fmt  # noqa: E402
 from lmict.symbolic.pipeline import resolve as load_problem  # noqa: E402
+from lmict.symbolic.text import matrices as fmt  # noqa: E402
 
 ARM = Path(__file__).resolve().parents[1] / "data" / "plants" / "arm2_user.py"
 FUNCS = {"sin", "cos", "tan", "exp", "log", "sqrt", "atan", "asin", "acos", "tanh", "sinh", "cosh", "abs"}

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 from lmict import DesignProblem, DesignSpec, Split
-from lmict.symbolic import plants
-from lmict.symbolic.designfile import design_to_dict, load_design
-from lmict.symbolic.equilibrium import about, holding_torque, parse_value
 from lmict.symbolic.errors import EquilibriumError, PlantDefinitionError, SplitError
+from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.library import plants
+from lmict.symbolic.model.equilibrium import about, holding_torque, parse_value
 from lmict.symbolic.pipeline import controller_for, load_user_object, solve
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -125,7 +125,7 @@ def test_the_c_spec_of_an_equilibrium_design_takes_the_robot_state():
     import mpmath as mp
 
     from lmict.codegen.sources import c_real
-    from lmict.symbolic.equilibrium import shifted_threshold
+    from lmict.symbolic.model.equilibrium import shifted_threshold
 
     mp.mp.dps = 60
     plant = controller_for(pr).plant
@@ -176,8 +176,8 @@ def test_a_decimal_equilibrium_is_the_double_the_model_uses_and_the_box_bits_com
     x = fl(0.1) - 0.2 in exact arithmetic, and the threshold is the double next to it on the right side)."""
     from fractions import Fraction
 
-    from lmict.symbolic.equilibrium import exact_parts, shifted_threshold
-    from lmict.symbolic.urdf import plant_from_urdf
+    from lmict.symbolic.model.equilibrium import exact_parts, shifted_threshold
+    from lmict.symbolic.model.urdf import plant_from_urdf
 
     plant = about(plant_from_urdf(ROOT / "tests" / "data" / "urdf" / "cartpole.urdf", actuated=["CartSlider"]),
                   {"CartSlider": "0.1", "PolePin": "pi"})

@@ -7,9 +7,11 @@ import itertools
 import numpy as np
 import pytest
 
-from lmict.symbolic import PAPER, controller_for, figures, notation, plants, simulation
-from lmict.symbolic.montecarlo import region_figure, stabilized_region
-from lmict.symbolic.units import UnitTable
+from lmict.symbolic import PAPER, controller_for, plants
+from lmict.symbolic.base.units import UnitTable
+from lmict.symbolic.evaluate import figures, simulation
+from lmict.symbolic.evaluate.montecarlo import region_figure, stabilized_region
+from lmict.symbolic.text import names as notation
 
 
 # ------------------------------------------------------------------------------------------ notation
@@ -249,7 +251,7 @@ def test_figure_names_are_known_before_the_run(paper_run, cartpole_certified, tm
 def test_the_slice_lies_on_its_level_and_inside_the_projection():
     """The dotted slice of {e'Pe <= 1}: its points have e'Pe = 1 with the other coordinates 0, and lie inside
     the drawn projection (issue 28: a start that looks inside the projection may be far outside the set)."""
-    from lmict.symbolic.figures import ellipse_points
+    from lmict.symbolic.evaluate.figures import ellipse_points
 
     rng = np.random.default_rng(5)
     A = rng.standard_normal((4, 4))

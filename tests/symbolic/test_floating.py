@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 import lmict
-from lmict.symbolic import plants
-from lmict.symbolic.controller import Controller
+from lmict.symbolic.design.controller import Controller
 from lmict.symbolic.errors import RoundingBoundError
-from lmict.symbolic.floating import ROUNDING_FRACTION, input_effect_bound, law_program
+from lmict.symbolic.library import plants
+from lmict.symbolic.machine.floating import ROUNDING_FRACTION, input_effect_bound, law_program
 from lmict.symbolic.pipeline import load_user_object
-from lmict.symbolic.sampled import SampledBounds
+from lmict.symbolic.sampled.emulation import SampledBounds
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from replay import mp_replay  # noqa: E402
@@ -162,6 +162,6 @@ def test_the_sampled_certificate_pays_for_the_rounding():
     assert b.certifies(1e-3)
     assert not SampledBounds(nu=10.0, beta=1.0, a=2.0, kappa=3.0, alpha=1.0, drift=2.0).certifies(1e-3)
     ctrl = lmict.controller_for(plants.problem("cartpole"))
-    from lmict.symbolic.sampled import sampled_bounds
+    from lmict.symbolic.sampled.emulation import sampled_bounds
 
     assert sampled_bounds(ctrl).drift > 0

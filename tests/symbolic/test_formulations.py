@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 from lmict.cli import build_parser
-from lmict.symbolic import plants
-from lmict.symbolic.certificate import formulation_of, half_widths_for
-from lmict.symbolic.controller import Controller
-from lmict.symbolic.design import _scaled_problem, input_bound, scaling, synthesize
+from lmict.symbolic.design.certificate import formulation_of, half_widths_for
+from lmict.symbolic.design.controller import Controller
+from lmict.symbolic.design.formulation import MAX_LMIS, formulation_for
+from lmict.symbolic.design.lmis import build_lmis, cvxpy_algebra
+from lmict.symbolic.design.sdp import solve_conic, unsvec_x
+from lmict.symbolic.design.synthesis import _scaled_problem, input_bound, scaling, synthesize
 from lmict.symbolic.errors import ProblemSizeError
-from lmict.symbolic.formulation import MAX_LMIS, formulation_for
-from lmict.symbolic.lmis import build_lmis, cvxpy_algebra
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import polytope_of
-from lmict.symbolic.sdp import solve_conic, unsvec_x
 
 
 @pytest.fixture(scope="module")

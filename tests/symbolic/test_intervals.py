@@ -1,4 +1,4 @@
-"""Tests of symbolic.intervals: every op against a rigorous arb reference, tightness of the
+"""Tests of symbolic.intervals.enclosure: every op against a rigorous arb reference, tightness of the
 trigonometric kernels, outward rounding, branch-and-bound enclosures and domain errors."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ import flint
 import numpy as np
 import pytest
 
-from lmict.symbolic import _interval_ops as ops
 from lmict.symbolic.errors import IntervalDomainError
-from lmict.symbolic.intervals import (
+from lmict.symbolic.intervals import ops as ops
+from lmict.symbolic.intervals.enclosure import (
     LIBM_ULPS,
     Enclosure,
     IntervalProgram,
@@ -516,7 +516,7 @@ def test_enclose_budget_exhausted_still_rigorous(caplog: pytest.LogCaptureFixtur
     (x,) = _syms("x")
     expr = ca.sin(x) * ca.cos(x) - 0.5 * ca.sin(2 * x)  # == 0, not simplified by CasADi
     assert not expr.is_constant()
-    with caplog.at_level(logging.INFO, logger="lmict.symbolic.intervals"):
+    with caplog.at_level(logging.INFO, logger="lmict.symbolic.intervals.enclosure"):
         enc = enclose(expr, ca.vertcat(x), [-1.0], [1.0], max_boxes=500)
     assert enc.lower <= 0.0 <= enc.upper and enc.upper - enc.lower > 1e-12
     assert enc.boxes <= 500

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from lmict.symbolic.designfile import parse_design_text
+from lmict.symbolic.base.jsonnum import number_array, strict_loads
 from lmict.symbolic.errors import DesignFileError, InfeasibleReferenceError
-from lmict.symbolic.jsonnum import number_array, strict_loads
+from lmict.symbolic.files.designfile import parse_design_text
 
 BIG = "1" + "0" * 400            # 401 digits: float() of it raises OverflowError
 JUST_OVER = "2" + "0" * 308      # 309 digits, 2e308 > the largest double

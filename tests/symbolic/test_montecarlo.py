@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from lmict.symbolic import controller_for, plants
-from lmict.symbolic import montecarlo as mc
-from lmict.symbolic.output import OutputDir
+from lmict.symbolic.base.output import OutputDir
+from lmict.symbolic.evaluate import montecarlo as mc
 
 
 @pytest.fixture(scope="module")

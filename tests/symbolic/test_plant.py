@@ -22,7 +22,7 @@ from lmict.symbolic.errors import (
     PlantDefinitionError,
     SplitError,
 )
-from lmict.symbolic.plant import Plant
+from lmict.symbolic.model.plant import Plant
 
 NAMES = sorted(plants.LIBRARY)
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from lmict import Plant
-from lmict.symbolic import plants
 from lmict.symbolic.errors import SimulationError
-from lmict.symbolic.plantcheck import spot_check_dynamics
+from lmict.symbolic.evaluate.plantcheck import spot_check_dynamics
+from lmict.symbolic.library import plants
 
 
 def _pendulum_on_cart(normalize: bool, N_extra=None) -> Plant:

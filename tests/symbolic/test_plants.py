@@ -1,8 +1,8 @@
 """The plant library against hand-written textbook equations of motion.
 
 Every M(q) and N(q, dq) below is typed in from the reference as a plain numpy formula (no
-CasADi, no Lagrangian), so a wrong energy in ``symbolic/plants.py`` or a wrong derivation in
-``symbolic/plant.py`` shows up as a mismatch.
+CasADi, no Lagrangian), so a wrong energy in ``symbolic/library/plants.py`` or a wrong derivation in
+``symbolic/model/plant.py`` shows up as a mismatch.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 from lmict.symbolic import partial_inversion, plants
-from lmict.symbolic.plant import Plant
+from lmict.symbolic.model.plant import Plant
 
 N_POINTS = 64
 RTOL = 1e-10
 
-# Cited values (see the docstrings of symbolic/plants.py); the test pins them.
+# Cited values (see the docstrings of symbolic/library/plants.py); the test pins them.
 ARM3 = {"m_1": 1.0, "m_2": 1.0, "m_3": 1.0, "l_1": 1.0, "l_2": 1.0, "l_c1": 0.5, "l_c2": 0.5, "l_c3": 0.5,
         "I_1": 1 / 12, "I_2": 1 / 12, "I_3": 1 / 12, "g": 9.81}
 CITED = {

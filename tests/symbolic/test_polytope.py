@@ -6,10 +6,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import UnboundedNonlinearityError
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import polytope_of
-from lmict.symbolic.polytope import polytope_residual
+from lmict.symbolic.sector.polytope import polytope_residual
 
 LIBRARY_SMALL = ["cartpole", "acrobot", "pendubot", "furuta", "reaction_wheel"]
 

@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from lmict.symbolic import progress
+from lmict.symbolic.base import progress
 
 
 class FakeTerminal(io.StringIO):
@@ -57,7 +57,7 @@ def test_a_closed_stream_is_not_a_terminal():
 
 
 def test_monte_carlo_shows_its_bar_on_a_terminal(cartpole_certified, monkeypatch):
-    from lmict.symbolic.montecarlo import monte_carlo
+    from lmict.symbolic.evaluate.montecarlo import monte_carlo
 
     tty = FakeTerminal()
     monkeypatch.setattr(sys, "stderr", tty)
@@ -69,7 +69,7 @@ def test_monte_carlo_shows_its_bar_on_a_terminal(cartpole_certified, monkeypatch
 def test_the_cli_quiet_flag_silences_the_bars(monkeypatch, tmp_path, capsys):
     from lmict.cli import main
     from lmict.symbolic import controller_for, plants
-    from lmict.symbolic.designfile import save_design
+    from lmict.symbolic.files.designfile import save_design
 
     d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     tty = FakeTerminal()

@@ -7,9 +7,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import InfeasibleReferenceError, SimulationError
-from lmict.symbolic.refcheck import (
+from lmict.symbolic.library import plants
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, design_tracking, simulate_tracking
+from lmict.symbolic.tracking.refcheck import (
     ExpressionReference,
     ReferenceClassError,
     ReferenceEnclosure,
@@ -18,8 +19,7 @@ from lmict.symbolic.refcheck import (
     hermite_function,
     reference_claim,
 )
-from lmict.symbolic.reference import Reference, check_reference, plan_move
-from lmict.symbolic.tracking import TrackingController, TrackingProblem, design_tracking, simulate_tracking
+from lmict.symbolic.tracking.reference import Reference, check_reference, plan_move
 
 RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
 
@@ -77,7 +77,7 @@ def test_the_enclosures_contain_the_interpolant_at_dense_points(tp, move):
     idx = np.repeat(np.arange(K), s.size)
     ends = [move.q[idx], move.dq[idx], move.ddq[idx], move.q[idx + 1], move.dq[idx + 1], move.ddq[idx + 1]]
     Q, V, A = (np.array(v, dtype=float).T for v in f.map(S.size)(S[None, :], h, *[e.T for e in ends]))
-    from lmict.symbolic.reference import _unactuated_residual
+    from lmict.symbolic.tracking.reference import _unactuated_residual
 
     r = np.array(_unactuated_residual(inv).map(S.size)(np.hstack([Q, V]).T, A.T)[0], dtype=float)
     assert np.abs(r).max() <= enc.residual
@@ -258,7 +258,7 @@ def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, ca
     from lmict.cli import main
 
     (tmp_path / "refs.py").write_text(
-        "import casadi as ca\nfrom lmict.symbolic.refcheck import ExpressionReference\n\n"
+        "import casadi as ca\nfrom lmict.symbolic.tracking.refcheck import ExpressionReference\n\n"
         "def cruise():\n    t = ca.SX.sym('t')\n    return ExpressionReference(t, ca.vertcat(0 * t, 0.2 * t), 1.0)\n\n"
         "def wobble():\n    t = ca.SX.sym('t')\n"
         "    return ExpressionReference(t, ca.vertcat(0 * t, 0.1 * ca.sin(3 * t)), 1.0)\n\n"
@@ -273,7 +273,7 @@ def test_track_takes_an_expression_reference_from_a_python_function(tmp_path, ca
     # an exact reference leaves no residual: W is the law's proved rounding omega alone (tiny, not 0)
     assert got["reference_check"]["enclosure"]["residual"] == 0.0
     assert 0.0 < got["reference_claim"]["W"] <= 1e-4 * got["reference_claim"]["alpha"]
-    for func, phrase in (("wobble", "misses by at least"), ("wrong", "not an lmict.symbolic.refcheck"),
+    for func, phrase in (("wobble", "misses by at least"), ("wrong", "not an lmict.symbolic.tracking.refcheck"),
                          ("broken", "RuntimeError: oops"), ("missing", "no function 'missing'")):
         assert main(["track", "cartpole", "-n", "0", "--reference", f"{tmp_path / 'refs.py'}:{func}"]) == 2
         err = capsys.readouterr().err

@@ -19,13 +19,13 @@ import numpy as np
 import pytest
 
 from lmict.symbolic import Controller, plants
-from lmict.symbolic import regionsearch as rs
-from lmict.symbolic.design import synthesize
-from lmict.symbolic.designfile import design_to_dict, load_design
+from lmict.symbolic.design import regionsearch as rs
+from lmict.symbolic.design.lmis import ConstraintGroup
+from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import BoxError, DesignSpecError, VerificationError
-from lmict.symbolic.lmis import ConstraintGroup
+from lmict.symbolic.files.designfile import design_to_dict, load_design
 from lmict.symbolic.pipeline import polytope_of
-from lmict.symbolic.problem import DesignProblem
+from lmict.symbolic.problem.definition import DesignProblem
 
 
 def _cartpole(**spec):

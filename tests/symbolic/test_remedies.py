@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from lmict.cli import main
-from lmict.symbolic import plants
 from lmict.symbolic.errors import InfeasibleDesignError
+from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import solve
 
 
@@ -74,9 +74,9 @@ def test_a_too_large_box_never_suggests_the_relaxation_in_use(capsys):
 
 
 def test_the_stability_diagnosis_suggests_only_less_conservative_relaxations():
-    from lmict.symbolic.certificate import half_widths_for
-    from lmict.symbolic.design import diagnose, input_bound
-    from lmict.symbolic.formulation import Formulation
+    from lmict.symbolic.design.certificate import half_widths_for
+    from lmict.symbolic.design.formulation import Formulation
+    from lmict.symbolic.design.synthesis import diagnose, input_bound
     from lmict.symbolic.pipeline import polytope_of
 
     problem = plants.problem("cartpole").replace(box={**plants.problem("cartpole").box, "e_theta": (-1.55, 1.55)},
@@ -90,7 +90,7 @@ def test_the_stability_diagnosis_suggests_only_less_conservative_relaxations():
         msg = diagnose(poly, problem.spec, mu, hw, "infeasible", Formulation(kind, prem, p))
         # what is claimed of the stability LMIs alone is what the solver said of them: infeasible only with the
         # solver's certificate of infeasibility, else named as a failure that proves nothing
-        from lmict.symbolic.design import RELAXABLE, SolveStatus, solve_lmis
+        from lmict.symbolic.design.synthesis import RELAXABLE, SolveStatus, solve_lmis
 
         alone = solve_lmis(poly, problem.spec, mu, hw, off=frozenset(RELAXABLE), formulation=Formulation(kind, prem, p))
         if alone.status == SolveStatus.INFEASIBLE:
@@ -132,7 +132,7 @@ def test_a_negative_box_bound_and_an_unknown_dash_option(capsys):
 
 def test_a_run_that_leaves_the_box_exits_5_with_a_start_inside(tmp_path, capsys):
     from lmict.symbolic import controller_for
-    from lmict.symbolic.designfile import save_design
+    from lmict.symbolic.files.designfile import save_design
 
     d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     sim = tmp_path / "sim.json"
@@ -211,7 +211,7 @@ def test_a_too_large_box_offers_a_smaller_box_that_certifies(capsys):
 
 def test_the_remedy_searches_are_bounded():
     """At most ``steps`` designs and none started after ``seconds``; the offered s is one that was tried."""
-    from lmict.symbolic.remedies import bisect
+    from lmict.symbolic.design.remedies import bisect
 
     tried = []
 

@@ -1,4 +1,4 @@
-"""Robust certificates over parameter intervals (lmict.symbolic.robust, issue 26).
+"""Robust certificates over parameter intervals (lmict.symbolic.robust.synthesis, issue 26).
 
 The references are independent of the code under test: the true plant is re-derived from its Lagrangian with
 the true parameter values (plants.SPECS, not the robust module's substitution), its dynamics evaluated by CasADi
@@ -12,9 +12,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
-from lmict.symbolic import robust as rb
 from lmict.symbolic.errors import DesignFileError, UncertainCertificateError, UncertaintyError
+from lmict.symbolic.library import plants
+from lmict.symbolic.robust import synthesis as rb
 
 #: the issue's cart-pole intervals; a quarter of them certifies at the default alpha on the robust box s = 0.25
 ISSUE = {"m_p": (0.16, 0.24), "m_c": (2.07, 2.53), "l": (0.34, 0.38), "d": (0.0, 0.01)}
@@ -124,9 +124,9 @@ def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_de
     intervals and inside them."""
     from lmict.codegen import build_shared, load, write_tree
     from lmict.codegen.tree import design_text, load_saved, render_saved
-    from lmict.symbolic.controller import Controller
-    from lmict.symbolic.montecarlo import monte_carlo
-    from lmict.symbolic.robustsim import TrueLoop, parameter_draws
+    from lmict.symbolic.design.controller import Controller
+    from lmict.symbolic.evaluate.montecarlo import monte_carlo
+    from lmict.symbolic.robust.simulation import TrueLoop, parameter_draws
 
     problem, design = robust_design
     c = design.certificate
@@ -159,14 +159,14 @@ def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_de
 
 def test_design_file_records_and_rechecks_the_intervals(robust_design):
     """The saved file records the intervals and multipliers; loading re-proves them; widened by hand: refused."""
-    from lmict.symbolic.designfile import design_to_dict, jsonable
+    from lmict.symbolic.files.designfile import design_to_dict, jsonable
 
     problem, design = robust_design
     d = json.loads(json.dumps(jsonable(design_to_dict(design, "cartpole"))))
     assert d["uncertain"]["params"]["m_p"] == pytest.approx([0.19, 0.21], rel=1e-15)
     assert np.array(d["uncertain"]["multipliers"]).shape == (16, len(rb.robust_of(design).entries()))
     d["uncertain"]["params"]["m_p"] = [0.12, 0.28]            # widened by hand
-    from lmict.symbolic.designfile import load_design
+    from lmict.symbolic.files.designfile import load_design
 
     with pytest.raises(DesignFileError, match="does not hold for the saved intervals"):
         load_design(d, problem.plant)

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from lmict.cli import main
-from lmict.symbolic import plants
-from lmict.symbolic.designfile import load_design, save_design
 from lmict.symbolic.errors import DesignFileError
-from lmict.symbolic.montecarlo import monte_carlo
-from lmict.symbolic.sampled import H_STAR_REL_TOL, certify_sampled, jacobian_enclosures
+from lmict.symbolic.evaluate.montecarlo import monte_carlo
+from lmict.symbolic.files.designfile import load_design, save_design
+from lmict.symbolic.library import plants
+from lmict.symbolic.sampled.emulation import H_STAR_REL_TOL, certify_sampled, jacobian_enclosures
 
 
 @pytest.fixture(scope="module")

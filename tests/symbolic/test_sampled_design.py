@@ -1,4 +1,4 @@
-"""Gains designed for the sampled loop (issue 25): lmict.symbolic.sampled_design / sampled_lk.
+"""Gains designed for the sampled loop (issue 25): lmict.symbolic.sampled.synthesis / sampled_lk.
 
 The reaction wheel's design at h = 1 ms (a common gain, 2 vertices: a few seconds) is checked against what it
 claims on the true plant: an independent zero-order-hold simulation (scipy's adaptive Runge–Kutta between the
@@ -18,11 +18,11 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from lmict.cli import main
-from lmict.symbolic import plants
-from lmict.symbolic.designfile import design_to_dict, load_design
 from lmict.symbolic.errors import DesignFileError
-from lmict.symbolic.sampled_design import LKCertificate, certify_lk, design_sampled
-from lmict.symbolic.sampled_lk import LKMatrices, SampledDesignError, check_exact, input_variation, r_lower
+from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.library import plants
+from lmict.symbolic.sampled.lk import LKMatrices, SampledDesignError, check_exact, input_variation, r_lower
+from lmict.symbolic.sampled.synthesis import LKCertificate, certify_lk, design_sampled
 
 H = 1e-3
 
@@ -44,8 +44,8 @@ def test_the_design_is_certified_at_the_period(rw):
     # the verdict, the design's printout and the report say what it is (no emulation numbers for it)
     from types import SimpleNamespace
 
-    from lmict.symbolic.report import sampled_rows
-    from lmict.symbolic.verdict import verdict
+    from lmict.symbolic.files.report import sampled_rows
+    from lmict.symbolic.files.verdict import verdict
 
     assert "gains designed for h = 1 ms" in verdict(rw, s) and "CERTIFIED for every h <= h* = 1 ms" in verdict(rw, s)
     assert "Sampled-data design at h = 1 ms" in str(rw)
@@ -56,7 +56,7 @@ def test_the_design_is_certified_at_the_period(rw):
 def test_zero_order_hold_on_the_true_plant_keeps_the_claims(rw):
     """scipy's RK45 (rtol 1e-10) of the user's dynamics with tau held for h: from starts on the ellipsoid's
     boundary, e'Pe(t) <= V(t_k) between samples and V(t_k+1) <= exp(-2 alpha h) V(t_k) (+ the rounding's c h)."""
-    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.design.controller import Controller
 
     ctrl = Controller(rw)
     P = np.asarray(rw.P, float)
@@ -186,7 +186,7 @@ def test_the_command_line_designs_for_the_period(tmp_path, capsys):
 def test_max_sample_period_searches_h_star_and_the_file_rechecks_it(rw):
     """lk_h_star proves the design's own P and gains at a longer period h* (fresh multipliers, exact check);
     the file keeps them and loading re-proves h*; a saved h* beyond what they prove is refused."""
-    from lmict.symbolic.sampled_design import lk_h_star
+    from lmict.symbolic.sampled.synthesis import lk_h_star
 
     d = lk_h_star(rw, factor=4.0, steps=2)
     s = d.sampled
@@ -206,7 +206,7 @@ def test_the_functional_itself_decays_along_the_true_sampled_loop(rw):
     along scipy ZOH trajectories of the true plant (de from the user's dynamics, the integral by the trapezoid rule
     on 81 points per period), satisfies V(t) <= exp(-2 alpha (t - t_k)) V(t_k) + c h: the derivation, not only its
     consequence e'Pe <= V(t_k)."""
-    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.design.controller import Controller
 
     ctrl = Controller(rw)
     s = rw.sampled

@@ -6,12 +6,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import FactorizationError
-from lmict.symbolic.inversion import partial_inversion
-from lmict.symbolic.paper import cartpole_paper_factorization
+from lmict.symbolic.library import plants
+from lmict.symbolic.library.paper import cartpole_paper_factorization
 from lmict.symbolic.pipeline import polytope_of, sector_model
-from lmict.symbolic.sector import SAFE_DELTA, UserFactorization, exactness_residual, factorize, quotient
+from lmict.symbolic.sector.factorization import SAFE_DELTA, UserFactorization, exactness_residual, factorize, quotient
+from lmict.symbolic.sector.inversion import partial_inversion
 
 
 @pytest.mark.parametrize("name", sorted(plants.LIBRARY))

@@ -1,4 +1,4 @@
-"""Taylor coefficients by series arithmetic (lmict.symbolic.series) against repeated differentiation."""
+"""Taylor coefficients by series arithmetic (lmict.symbolic.expr.series) against repeated differentiation."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic.sector import SAFE_DELTA, quotient
-from lmict.symbolic.series import taylor_coefficients
+from lmict.symbolic.expr.series import taylor_coefficients
+from lmict.symbolic.sector.factorization import SAFE_DELTA, quotient
 
 X, Y, W = ca.SX.sym("x"), ca.SX.sym("y"), ca.SX.sym("w")
 
@@ -72,7 +72,7 @@ def test_the_coefficients_are_exact_in_the_reals_not_rounded_factorials() -> Non
     expression as built, the ball must contain the exact value (a rounded 1/k constant would miss it)."""
     import flint
 
-    from lmict.symbolic._interval_program import IntervalProgram
+    from lmict.symbolic.intervals.program import IntervalProgram
 
     co = taylor_coefficients(ca.sin(Y - X), X, 7)
     prog = IntervalProgram.from_function(ca.Function("c", [Y], co[1:]))

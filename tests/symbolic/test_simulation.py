@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from lmict.symbolic import PAPER, baseline, controller_for, figures, plants, simulation
+from lmict.symbolic import PAPER, controller_for, plants
+from lmict.symbolic.evaluate import baseline, figures, simulation
 
 
 @pytest.fixture(scope="module")
@@ -145,7 +146,7 @@ def test_ellipse_projection_is_the_shadow():
     ex, ey = figures.ellipse_points(P, (0, 2))
     S = np.linalg.inv(P)[np.ix_([0, 2], [0, 2])]
     np.testing.assert_allclose(np.max(ex), math.sqrt(S[0, 0]), rtol=1e-4)
-    from lmict.symbolic.montecarlo import sample_ellipsoid
+    from lmict.symbolic.evaluate.montecarlo import sample_ellipsoid
     E, _ = sample_ellipsoid(P, 2000, rng, boundary_fraction=1.0)
     Y = E[:, [0, 2]]
     assert np.all(np.einsum("ki,ij,kj->k", Y, np.linalg.inv(S), Y) <= 1.0 + 1e-9)

@@ -28,8 +28,8 @@ from lmict.symbolic.errors import (
     NonSmoothPlantError,
     UnsupportedOperationError,
 )
-from lmict.symbolic.paper import cartpole_paper_factorization
-from lmict.symbolic.sector import exactness_residual
+from lmict.symbolic.library.paper import cartpole_paper_factorization
+from lmict.symbolic.sector.factorization import exactness_residual
 
 BOX = {"e_theta": 0.2, "e_x": 0.4, "de_theta": 3.0, "de_x": 3.0}
 
@@ -171,7 +171,7 @@ def test_unsupported_operations_are_named():
 
 def test_a_design_file_never_runs_code(tmp_path, cartpole_certified):
     """A design file naming a Python file as its plant: loading it for the library plant imports nothing."""
-    from lmict.symbolic.designfile import design_to_dict, load_design
+    from lmict.symbolic.files.designfile import design_to_dict, load_design
 
     marker = tmp_path / "ran"
     evil = tmp_path / "evil.py"
@@ -187,7 +187,7 @@ def test_a_design_file_never_runs_code(tmp_path, cartpole_certified):
 
 
 def test_a_tampered_certified_flag_is_not_trusted(cartpole_certified):
-    from lmict.symbolic.designfile import design_to_dict, load_design
+    from lmict.symbolic.files.designfile import design_to_dict, load_design
 
     d = design_to_dict(cartpole_certified.design)
     d["X"] = (2 * np.array(d["X"])).tolist()
@@ -202,8 +202,8 @@ def test_a_tampered_certified_flag_is_not_trusted(cartpole_certified):
 
 def test_certified_designs_cover_their_error_budget(cartpole_certified):
     """The stability LMIs hold with a margin above the shift that covers every entry error."""
-    from lmict.symbolic.certificate import stability_shift
-    from lmict.symbolic.lmis import ConstraintGroup
+    from lmict.symbolic.design.certificate import stability_shift
+    from lmict.symbolic.design.lmis import ConstraintGroup
 
     d = cartpole_certified.design
     shift = stability_shift(d.polytope, d.spec, d.X, d.M, d.formulation)

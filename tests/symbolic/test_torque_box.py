@@ -18,15 +18,16 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from lmict.symbolic import Controller, plants, torquebox
-from lmict.symbolic import montecarlo as mc
-from lmict.symbolic.certificate import certified_mu, formulation_of, mu_bound, tau_bound_for
-from lmict.symbolic.design import _solve_verified
-from lmict.symbolic.designfile import canonical_json, design_to_dict, load_design
+from lmict.symbolic import Controller, plants
+from lmict.symbolic.design import torquebox
+from lmict.symbolic.design.certificate import certified_mu, formulation_of, mu_bound, tau_bound_for
+from lmict.symbolic.design.synthesis import _solve_verified
 from lmict.symbolic.errors import DesignFileError, InfeasibleDesignError
-from lmict.symbolic.floating import TAU_RESERVE
+from lmict.symbolic.evaluate import montecarlo as mc
+from lmict.symbolic.files.designfile import canonical_json, design_to_dict, load_design
+from lmict.symbolic.files.verdict import verdict
+from lmict.symbolic.machine.floating import TAU_RESERVE
 from lmict.symbolic.pipeline import solve
-from lmict.symbolic.verdict import verdict
 
 DAMPED = ("cartpole", "reaction_wheel")
 GENERATED = __import__("pathlib").Path(__file__).resolve().parents[2] / "generated" / "cartpole" / "design.json"
@@ -135,7 +136,7 @@ def test_the_verdict_says_where_tau_max_is_proved(designs):
 
 def test_the_c_header_names_the_torque_box(designs):
     from lmict.codegen.sources import make_spec, render
-    from lmict.symbolic.controller import Controller
+    from lmict.symbolic.design.controller import Controller
 
     d = designs["cartpole"]
     spec = make_spec(Controller(d))

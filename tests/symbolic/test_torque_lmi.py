@@ -1,5 +1,5 @@
 """|tau| <= tau_max proved by LMIs that keep the correlation of u and the offset (issue 27,
-symbolic/torquelmi.py).
+symbolic/design/torquelmi.py).
 
 Tested on the cart-pole over |e_theta| <= 0.5 (where the box-wide mu pays for holding gravity): the
 enclosures of d offset / d e contain the Jacobian at sampled states of the box; the design is certified and
@@ -15,16 +15,17 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import Controller, plants, torquelmi
-from lmict.symbolic.certificate import certify
-from lmict.symbolic.design import synthesize
-from lmict.symbolic.designfile import design_to_dict, load_design
+from lmict.symbolic import Controller, plants
+from lmict.symbolic.design import torquelmi
+from lmict.symbolic.design.certificate import certify
+from lmict.symbolic.design.lmis import ConstraintGroup
+from lmict.symbolic.design.regionsearch import region_volume
+from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import DesignSpecError
-from lmict.symbolic.lmis import ConstraintGroup
-from lmict.symbolic.montecarlo import sample_ellipsoid
+from lmict.symbolic.evaluate.montecarlo import sample_ellipsoid
+from lmict.symbolic.files.designfile import design_to_dict, load_design
 from lmict.symbolic.pipeline import polytope_of
-from lmict.symbolic.regionsearch import region_volume
-from lmict.symbolic.spec import DesignSpec
+from lmict.symbolic.problem.spec import DesignSpec
 
 
 @pytest.fixture(scope="module")

@@ -7,11 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import BoxError, InfeasibleReferenceError
-from lmict.symbolic.inversion import partial_inversion
-from lmict.symbolic.reference import Reference, check_reference, plan_move
-from lmict.symbolic.tracking import (
+from lmict.symbolic.library import plants
+from lmict.symbolic.sector.inversion import partial_inversion
+from lmict.symbolic.tracking.design import (
     SUGGESTED_TRACKING,
     TrackingController,
     TrackingProblem,
@@ -20,6 +19,7 @@ from lmict.symbolic.tracking import (
     ellipsoid_starts,
     simulate_tracking,
 )
+from lmict.symbolic.tracking.reference import Reference, check_reference, plan_move
 
 #: the cart-pole's reference class: pole angle, its rate and acceleration, the cart's speed (friction)
 RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
@@ -214,7 +214,7 @@ def test_track_refuses_a_reference_file_that_is_not_feasible(tmp_path, capsys, m
 
 def test_a_step_too_coarse_for_the_closed_loop_is_refused_not_reported_as_violations(cartpole, move):
     from lmict.symbolic.errors import SimulationError
-    from lmict.symbolic.tracking import fastest_mode, reference_step_for
+    from lmict.symbolic.tracking.design import fastest_mode, reference_step_for
 
     tp, d, ctrl = cartpole
     fast = fastest_mode(ctrl)
@@ -238,7 +238,7 @@ def test_every_tracking_suggestion_names_real_symbols_and_ends_at_rest_at_the_st
 
 # ------------------------------------------------------------------ the design file
 def test_a_saved_tracking_design_loads_recertified_with_the_same_hash_and_law(cartpole, tmp_path):
-    from lmict.symbolic.designfile import design_hash, load_tracking_controller, save_design
+    from lmict.symbolic.files.designfile import design_hash, load_tracking_controller, save_design
 
     tp, d, ctrl = cartpole
     path = save_design(d, tmp_path / "track.json")
@@ -258,8 +258,8 @@ def test_a_saved_tracking_design_loads_recertified_with_the_same_hash_and_law(ca
 def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole, tmp_path):
     import json
 
-    from lmict.symbolic.designfile import load_controller, load_tracking_controller, save_design
     from lmict.symbolic.errors import DesignFileError
+    from lmict.symbolic.files.designfile import load_controller, load_tracking_controller, save_design
     from lmict.symbolic.pipeline import controller_for
 
     tp, d, _ = cartpole
@@ -267,7 +267,7 @@ def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole,
     trk = save_design(d, tmp_path / "track.json")
     stab_design = controller_for(tp.problem).design
     stab = save_design(stab_design, tmp_path / "stab.json")
-    from lmict.symbolic.designfile import design_hash
+    from lmict.symbolic.files.designfile import design_hash
 
     assert design_hash(load_controller(stab, plant).design) == design_hash(stab_design)
     with pytest.raises(DesignFileError, match="is a tracking design"):
@@ -366,7 +366,7 @@ def test_the_acrobot_tracks_along_its_equilibria_with_a_certificate_that_holds()
 
 
 def test_an_equilibrium_that_does_not_exist_is_a_named_error():
-    from lmict.symbolic.tracking import acrobot_equilibrium, arm3_paa_equilibrium
+    from lmict.symbolic.tracking.design import acrobot_equilibrium, arm3_paa_equilibrium
 
     for f, v in ((acrobot_equilibrium, 1.2), (arm3_paa_equilibrium, 1.0), (acrobot_equilibrium, float("nan"))):
         with pytest.raises(InfeasibleReferenceError, match="has no equilibrium"):

@@ -7,8 +7,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from lmict.symbolic.atoms import Interner
-from lmict.symbolic.trig import normalize
+from lmict.symbolic.expr.atoms import Interner
+from lmict.symbolic.expr.trig import normalize
 
 Q = ca.SX.sym("q", 3)
 

@@ -1,4 +1,4 @@
-"""URDF files into plants (symbolic/urdf.py), checked against pinocchio, an independent rigid-body library
+"""URDF files into plants (symbolic/model/urdf.py), checked against pinocchio, an independent rigid-body library
 with its own C++ URDF parser (urdfdom) and its own algorithms (CRBA for M, RNEA for the bias forces).
 
 lmict's convention is M(q) q'' + N(q, q') = E tau, N = C(q, q') q' + g(q) + B q', so N equals pinocchio's
@@ -16,10 +16,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants
 from lmict.symbolic.errors import LmictError, PlantDefinitionError
-from lmict.symbolic.plant import Plant
-from lmict.symbolic.urdf import MAX_BYTES, plant_from_urdf
+from lmict.symbolic.library import plants
+from lmict.symbolic.model.plant import Plant
+from lmict.symbolic.model.urdf import MAX_BYTES, plant_from_urdf
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "urdf"
 
@@ -378,7 +378,7 @@ def test_a_chain_longer_than_the_derivation_handles_is_refused_before_it_is_buil
     """Six movable joints in 1.5 kB: the derivation would run for minutes (exponential in the chain); refused by
     name at once, with what to do (found by review: it hung)."""
     from lmict.symbolic.errors import ProblemSizeError
-    from lmict.symbolic.urdf import MAX_MOVABLE
+    from lmict.symbolic.model.urdf import MAX_MOVABLE
 
     n = MAX_MOVABLE + 1
     parts = ['<robot name="chain"><link name="base"/>']

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lmict.cli import main
-from lmict.symbolic.verdict import PRACTICAL_PERIOD, VerdictError, region
+from lmict.symbolic.files.verdict import PRACTICAL_PERIOD, VerdictError, region
 
 NUM = r"([-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?|inf)"
 

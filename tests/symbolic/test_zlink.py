@@ -10,13 +10,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from lmict.symbolic import plants, zlink
 from lmict.symbolic.errors import FactorizationError, ZLinkError
-from lmict.symbolic.inversion import Inversion, partial_inversion
-from lmict.symbolic.paper import cartpole_paper_factorization
+from lmict.symbolic.library import plants
+from lmict.symbolic.library.paper import cartpole_paper_factorization
 from lmict.symbolic.pipeline import solve
-from lmict.symbolic.sector import Nonlinearity, UserFactorization, factorize
-from lmict.symbolic.zlink import prove_link
+from lmict.symbolic.sector import zlink
+from lmict.symbolic.sector.factorization import Nonlinearity, UserFactorization, factorize
+from lmict.symbolic.sector.inversion import Inversion, partial_inversion
+from lmict.symbolic.sector.zlink import prove_link
 
 
 def _base():
@@ -139,7 +140,7 @@ def test_a_numerator_without_var_is_refused_by_name():
 
 def test_a_correct_factorization_has_an_unchanged_budget(good_design):
     """Structural links add nothing: the budget equals the one computed without any link deviation."""
-    from lmict.symbolic.errorbudget import entry_errors
+    from lmict.symbolic.sector.errorbudget import entry_errors
 
     sm = good_design.polytope.sector
     bounds = good_design.polytope.bounds

@@ -20,9 +20,9 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ..symbolic import progress
+from ..symbolic.base import progress
 from ..symbolic.errors import LmictError
-from ..symbolic.figures import FORMATS
+from ..symbolic.evaluate.figures import FORMATS
 from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate, cmd_verify
 from .demo import cmd_demo
 from .options import (

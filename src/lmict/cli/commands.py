@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..symbolic.controller import Controller
-from ..symbolic.designfile import (
+from ..symbolic.base.output import OutputDir, check_output_file, write_file
+from ..symbolic.design.controller import Controller
+from ..symbolic.errors import CommandLineError, UncertifiedDesignError
+from ..symbolic.files.designfile import (
     canonical_json,
     design_to_dict,
     jsonable,
@@ -20,11 +22,9 @@ from ..symbolic.designfile import (
     read_design_text,
     sector_to_dict,
 )
-from ..symbolic.errors import CommandLineError, UncertifiedDesignError
-from ..symbolic.inversion import partial_inversion
-from ..symbolic.output import OutputDir, check_output_file, write_file
 from ..symbolic.pipeline import controller_for, load_factorization, polytope_of, resolve
-from ..symbolic.problem import DesignProblem
+from ..symbolic.problem.definition import DesignProblem
+from ..symbolic.sector.inversion import partial_inversion
 from .options import apply_problem_options, parse_vector
 
 log = logging.getLogger(__name__)
@@ -67,7 +67,7 @@ def _plot_dir(args: argparse.Namespace) -> OutputDir | None:
 
 # ------------------------------------------------------------------------------------------ commands
 def cmd_plants(args: argparse.Namespace) -> int:
-    from ..symbolic import plants
+    from ..symbolic.library import plants
 
     print(f"{'name':16s} {'n':>2s} {'m':>2s}  {'actuated':18s} {'commanded (suggested)':22s} source")
     for name in sorted(plants.LIBRARY):
@@ -98,13 +98,13 @@ def cmd_sector(args: argparse.Namespace) -> int:
 
 def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
     """The controller with its sampled-data certificate (h*, and the claim at ``h`` if given), and why there is
-    none when it could not be formed (:func:`~lmict.symbolic.sampled.sampled_or_reason`)."""
+    none when it could not be formed (:func:`~lmict.symbolic.sampled.emulation.sampled_or_reason`)."""
     from dataclasses import replace
 
-    from ..symbolic.sampled import sampled_or_reason
+    from ..symbolic.sampled.emulation import sampled_or_reason
     from .robust import is_robust, refuse_sampled
 
-    if is_robust(ctrl):        # --uncertain: the sampled-data claim is not robust (lmict.symbolic.robust)
+    if is_robust(ctrl):        # --uncertain: the sampled-data claim is not robust (lmict.symbolic.robust.synthesis)
         return ctrl, refuse_sampled(ctrl, h)
     cert, why = sampled_or_reason(ctrl, h)
     return (ctrl if cert is None else Controller(replace(ctrl.design, sampled=cert))), why
@@ -112,7 +112,7 @@ def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
 
 def cmd_design(args: argparse.Namespace) -> int:
     """Design, print the short verdict (region, gains, rounding, h*), the details only with -v."""
-    from ..symbolic.verdict import verdict
+    from ..symbolic.files.verdict import verdict
 
     target = _json_target(args)
     problem = problem_of(args)
@@ -123,14 +123,14 @@ def cmd_design(args: argparse.Namespace) -> int:
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
     if args.sample_period is not None:          # issue 25: gains designed for the period (sampled_design)
-        from ..symbolic.sampled_design import design_for_period
+        from ..symbolic.sampled.synthesis import design_for_period
 
         ctrl, why = design_for_period(problem, ctrl, args.sample_period, getattr(args, "sampled_method", "auto"), why,
                                       max_period=bool(getattr(args, "max_sample_period", False)))
     print(verdict(ctrl.design, ctrl.design.sampled, sampled_note=why))
     if ctrl.design.region_search is not None:            # --objective volume: how the box was found (issue 27)
         print(f"  {ctrl.design.region_search.note()}")
-    from ..symbolic.robust import describe as describe_robust
+    from ..symbolic.robust.synthesis import describe as describe_robust
 
     if describe_robust(ctrl.design):
         print(describe_robust(ctrl.design))
@@ -174,12 +174,12 @@ def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem
     default one (the design's x0 or 90 % of the ellipsoid along the first coordinate).
 
     Returns (scenario, captions): the paper's figure wording when the run is the paper's own scenario (the
-    library entry's suggestion is the :class:`~lmict.symbolic.paper.PaperCase`), else None."""
+    library entry's suggestion is the :class:`~lmict.symbolic.library.paper.PaperCase`), else None."""
     from dataclasses import replace
 
-    from ..symbolic import plants
-    from ..symbolic.paper import PaperCase
-    from ..symbolic.simulation import default_scenario
+    from ..symbolic.evaluate.simulation import default_scenario
+    from ..symbolic.library import plants
+    from ..symbolic.library.paper import PaperCase
 
     suggested = plants.SUGGESTED.get(args.plant) if isinstance(args.plant, str) else None
     scen = suggested.scenario() if suggested is not None and hasattr(suggested, "scenario") else None
@@ -253,7 +253,7 @@ def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..symbolic.simulation import run_scenario
+    from ..symbolic.evaluate.simulation import run_scenario
 
     target = _json_target(args)
     plots = _plot_dir(args)
@@ -265,7 +265,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.no_saturation:
         opts["saturate"] = False
     if plots is not None:
-        from ..symbolic.figures import figure_names
+        from ..symbolic.evaluate.figures import figure_names
 
         plots.check_all(figure_names(ctrl, args.format, captions=captions,
                                      voltage=(args.actuator or scen.actuator) != "ideal"))
@@ -276,7 +276,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     traj = run_scenario(ctrl, scen, **opts)
     print(traj)
     if plots is not None:
-        from ..symbolic.figures import paper_figures
+        from ..symbolic.evaluate.figures import paper_figures
 
         paths = paper_figures(traj, ctrl, plots, fmt=args.format, captions=captions)
         for p in paths:
@@ -345,7 +345,7 @@ def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: Desig
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from ..codegen.montecarlo import choose_engine, monte_carlo_compiled
-    from ..symbolic.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
+    from ..symbolic.evaluate.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
 
     target = _json_target(args)
     plots = _plot_dir(args)
@@ -362,7 +362,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         else:
             from dataclasses import replace
 
-            from ..symbolic.sampled import certify_sampled
+            from ..symbolic.sampled.emulation import certify_sampled
 
             own = ctrl.design.sampled          # a design made for its period (issue 25) keeps its claim up to h*
             if not (hasattr(own, "verdict_lines") and own.certified and args.sample_period <= own.h_star):
@@ -435,7 +435,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
         print(f"lmict: warning: generating the UNCERTIFIED design of {ctrl.plant.name!r}; the files claim no "
               "guarantee", file=sys.stderr)
     from ..codegen.tree import with_sample_period
-    from ..symbolic.verdict import sampled_warning
+    from ..symbolic.files.verdict import sampled_warning
 
     ctrl = with_sample_period(ctrl)        # h* once: generate_tree then writes this same claim
     warn = sampled_warning(ctrl.design, ctrl.design.sampled)
@@ -451,7 +451,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from ..codegen.bench import format_bench, run_bench
-    from ..symbolic import plants
+    from ..symbolic.library import plants
 
     target = _json_target(args)
     if args.target is None and args.precision is not None:

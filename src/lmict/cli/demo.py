@@ -8,12 +8,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..symbolic import plants
-from ..symbolic.designfile import canonical_json, design_to_dict, jsonable
-from ..symbolic.inversion import partial_inversion
-from ..symbolic.output import OutputDir
-from ..symbolic.paper import PAPER
+from ..symbolic.base.output import OutputDir
+from ..symbolic.files.designfile import canonical_json, design_to_dict, jsonable
+from ..symbolic.library import plants
+from ..symbolic.library.paper import PAPER
 from ..symbolic.pipeline import controller_for
+from ..symbolic.sector.inversion import partial_inversion
 
 
 def _section(title: str) -> None:
@@ -26,12 +26,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..codegen import build_shared, generate, load
     from ..codegen.bench import format_bench, run_bench
     from ..codegen.montecarlo import monte_carlo  # the compiled kernel where a C compiler exists (the same report)
-    from ..symbolic.baseline import compare, format_comparison
-    from ..symbolic.controller import Controller
-    from ..symbolic.figures import figure_names, paper_figures
-    from ..symbolic.montecarlo import plot_region, region_file_name, stabilized_region
-    from ..symbolic.sampled import certify_sampled
-    from ..symbolic.simulation import run_scenario
+    from ..symbolic.design.controller import Controller
+    from ..symbolic.evaluate.baseline import compare, format_comparison
+    from ..symbolic.evaluate.figures import figure_names, paper_figures
+    from ..symbolic.evaluate.montecarlo import plot_region, region_file_name, stabilized_region
+    from ..symbolic.evaluate.simulation import run_scenario
+    from ..symbolic.sampled.emulation import certify_sampled
 
     out = OutputDir(args.out, force=args.force, what="--out")
     figs_dir = OutputDir(out.root / "figures", force=args.force)

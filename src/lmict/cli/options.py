@@ -12,9 +12,9 @@ import re
 from collections.abc import Callable, Sequence
 
 from ..symbolic.errors import BoxError, CommandLineError
-from ..symbolic.inversion import Inversion, partial_inversion
-from ..symbolic.problem import DesignProblem, Split
-from ..symbolic.spec import MODES, OBJECTIVES, RELAXATIONS, OutputSpec
+from ..symbolic.problem.definition import DesignProblem, Split
+from ..symbolic.problem.spec import MODES, OBJECTIVES, RELAXATIONS, OutputSpec
+from ..symbolic.sector.inversion import Inversion, partial_inversion
 
 #: limits of the options (beyond them a run would not end, or nothing physical is meant)
 MAX_TRAJECTORIES = 100_000
@@ -215,7 +215,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
 
 def parse_equilibrium(items: Sequence[str], joints: Sequence[str]) -> dict[str, str]:
     """``["shoulder=pi", ...]`` -> ``{"shoulder": "pi"}`` (each joint once, known; the values are read by
-    :func:`lmict.symbolic.equilibrium.parse_value`, a grammar, never evaluated)."""
+    :func:`lmict.symbolic.model.equilibrium.parse_value`, a grammar, never evaluated)."""
     out: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
@@ -248,7 +248,7 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
     elif isinstance(getattr(args, "design", None), str) and not problem.plant.equilibrium:
         # a design about an equilibrium: its plant is shifted before anything is built on it (at q = 0 the
         # inversion may not even exist); its model hash is checked on loading as always
-        from ..symbolic.designfile import saved_equilibrium
+        from ..symbolic.files.designfile import saved_equilibrium
 
         eq = saved_equilibrium(args.design)
         if eq:
@@ -283,8 +283,8 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
         spec["outputs"] = parse_outputs(args.output, names)
     if spec:
         changes["spec"] = spec
-    if getattr(args, "uncertain", None):        # robust certificate (lmict.symbolic.robust)
-        from ..symbolic.robust import normalize_uncertain
+    if getattr(args, "uncertain", None):        # robust certificate (lmict.symbolic.robust.synthesis)
+        from ..symbolic.robust.synthesis import normalize_uncertain
 
         changes["uncertain"] = {**(problem.uncertain or {}), **normalize_uncertain(args.uncertain, problem.plant)}
     return problem.replace(**changes) if changes else problem

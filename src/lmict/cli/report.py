@@ -6,8 +6,8 @@ import argparse
 import sys
 import time
 
+from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
-from ..symbolic.output import OutputDir
 from .options import MAX_GRID, MAX_T_FINAL, MAX_TRAJECTORIES, add_problem_options, add_scenario_options, checked
 
 REPORT_DESCRIPTION = (
@@ -69,7 +69,7 @@ def _basins(ctrl, args: argparse.Namespace) -> dict:
     if not getattr(args, "basin", None):
         return {}
     from ..codegen.basin import basin_figure, estimate_basin, plane_of
-    from ..symbolic.figures import close, rendered
+    from ..symbolic.evaluate.figures import close, rendered
 
     basins, figs = [], []
     for plane in [plane_of(ctrl, b) for b in args.basin]:
@@ -85,8 +85,8 @@ def _basins(ctrl, args: argparse.Namespace) -> dict:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from .. import __version__
-    from ..symbolic.designfile import canonical_json, design_to_dict
-    from ..symbolic.report import gather, render_html
+    from ..symbolic.files.designfile import canonical_json, design_to_dict
+    from ..symbolic.files.report import gather, render_html
     from .commands import _scenario, controller_of, problem_of, start_report
     from .options import parse_vector
 

@@ -1,4 +1,4 @@
-"""The command-line side of robust certificates (``--uncertain``, :mod:`lmict.symbolic.robust`): what ``design``
+"""The command-line side of robust certificates (``--uncertain``, :mod:`lmict.symbolic.robust.synthesis`): what ``design``
 prints for them and what ``verify`` runs (the true plant at the corners of the parameter box and inside it)."""
 
 from __future__ import annotations
@@ -7,9 +7,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..symbolic.controller import Controller
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CommandLineError
-from ..symbolic.robust import robust_of
+from ..symbolic.robust.synthesis import robust_of
 
 
 def is_robust(ctrl: Controller) -> bool:
@@ -29,8 +29,8 @@ def verify_robust(args: argparse.Namespace, ctrl: Controller, engine: str, law, 
     """The robust Monte Carlo of ``verify``: every corner of the parameter box and ``--param-draws`` vectors
     inside it, ``-n`` starts each (split over them), on the true plant under the nominal law (or ``--c``)."""
     from ..codegen.montecarlo import monte_carlo_compiled
-    from ..symbolic.montecarlo import monte_carlo
-    from ..symbolic.robustsim import MAX_CORNERS, robust_monte_carlo
+    from ..symbolic.evaluate.montecarlo import monte_carlo
+    from ..symbolic.robust.simulation import MAX_CORNERS, robust_monte_carlo
 
     if args.sample_period is not None:
         refuse_sampled(ctrl, args.sample_period)

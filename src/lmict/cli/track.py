@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..symbolic.base.jsonnum import number_array, strict_loads
+from ..symbolic.base.output import OutputDir, check_output_file, write_file
 from ..symbolic.errors import CommandLineError, InfeasibleReferenceError, LmictError
-from ..symbolic.jsonnum import number_array, strict_loads
-from ..symbolic.output import OutputDir, check_output_file, write_file
 from .options import MAX_TRAJECTORIES, add_problem_options, checked
 
 TRACK_DESCRIPTION = (
@@ -106,16 +106,16 @@ def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str
 def read_reference(path: str):
     """A reference from JSON (data only: parsed, never executed), shapes and values checked; or, for
     ``FILE.py:FUNC`` (code the user named, as a plant file), the ExpressionReference ``FUNC()`` returns."""
-    from ..symbolic.reference import Reference
+    from ..symbolic.tracking.reference import Reference
 
     if path.rpartition(":")[0].endswith(".py"):
         from ..symbolic.pipeline import call_user_function
-        from ..symbolic.refcheck import ExpressionReference
+        from ..symbolic.tracking.refcheck import ExpressionReference
 
         got = call_user_function(path, "--reference")
         if not isinstance(got, ExpressionReference):
             raise InfeasibleReferenceError(f"--reference {path!r} returned {type(got).__name__}, not an "
-                                           "lmict.symbolic.refcheck.ExpressionReference")
+                                           "lmict.symbolic.tracking.refcheck.ExpressionReference")
         return got
     p = Path(path)
     if not p.is_file():
@@ -140,7 +140,7 @@ def read_reference(path: str):
 
 
 def _plan(inv, moves, ranges, tau, dt, scale: float = 1.0, slow: float = 1.0):
-    from ..symbolic.reference import plan_move
+    from ..symbolic.tracking.reference import plan_move
 
     names = inv.plant.names
     x = np.zeros(2 * inv.n)
@@ -164,9 +164,7 @@ def _pad(refs, seconds: float):
 
 
 def cmd_track(args: argparse.Namespace) -> int:
-    from ..symbolic.refcheck import ExpressionReference, enclose_reference, reference_claim
-    from ..symbolic.reference import Reference, check_reference
-    from ..symbolic.tracking import (
+    from ..symbolic.tracking.design import (
         SUGGESTED_TRACKING,
         TrackingController,
         TrackingProblem,
@@ -175,6 +173,8 @@ def cmd_track(args: argparse.Namespace) -> int:
         reference_step_for,
         simulate_tracking,
     )
+    from ..symbolic.tracking.refcheck import ExpressionReference, enclose_reference, reference_claim
+    from ..symbolic.tracking.reference import Reference, check_reference
     from .commands import problem_of
     from .options import parse_box
 
@@ -198,7 +198,7 @@ def cmd_track(args: argparse.Namespace) -> int:
     inv_names = TrackingProblem(problem).inversion.ref_names
     loaded, t0 = None, time.perf_counter()
     if args.design:
-        from ..symbolic.designfile import load_tracking_controller
+        from ..symbolic.files.designfile import load_tracking_controller
 
         fact = None
         if getattr(args, "factorization", None) not in (None, "auto", "paper"):
@@ -251,7 +251,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         return 3
     ctrl = TrackingController(d) if loaded is None else loaded
     if save is not None:
-        from ..symbolic.designfile import canonical_json, design_to_dict
+        from ..symbolic.files.designfile import canonical_json, design_to_dict
 
         write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
         print(f"wrote {save}")
@@ -300,8 +300,8 @@ def cmd_track(args: argparse.Namespace) -> int:
               f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
         out["monte_carlo"] = {"n": args.n, "references": len(refs), **run.worst, "violations": run.n_violations}
         if plots is not None:
-            from ..symbolic.figures import close, render
-            from ..symbolic.tracking_figures import tracking_figure
+            from ..symbolic.evaluate.figures import close, render
+            from ..symbolic.tracking.figures import tracking_figure
 
             main = np.flatnonzero(which == 0)
             sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]], w_over_alpha=ratios[0]) if main.size else run

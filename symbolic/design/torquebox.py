@@ -1,0 +1,326 @@
+"""The torque box: :math:`|\\tau| \\le \\tau_{max}` proved over a sub-box that holds the ellipsoid (issue 24).
+
+:func:`~lmict.symbolic.design.certificate.certified_mu` bounds the torque :math:`\\tau = G(\\bar e)u + o(\\bar e)` of (9)
+over the whole box.  With viscous damping the offset o grows with the box's largest velocities, which the
+certified ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` reaches only a fraction of: the offset alone may
+exceed :math:`\\tau_{max}` over the box although it does not on the ellipsoid.
+
+A torque box :math:`B_s \\subset` box keeps the box of every coordinate but the velocities that G or o
+depends on (:func:`scaled_coordinates`), whose half-widths are scaled by :math:`s \\in (0, 1)`
+(:func:`torque_box_at`).  G and o are enclosed rigorously over :math:`B_s`
+(:func:`~lmict.symbolic.sector.bounds.bound_input_map`, outward-rounded interval arithmetic), :math:`\\mu(s)` follows
+from the same exact-rational formula (:func:`~lmict.symbolic.design.certificate.mu_bound`), and the LMIs are solved
+with the ellipsoid-in-box rows on :math:`B_s` while the sector model and the polytope stay on the box.
+Sound: the trajectories stay in the invariant ellipsoid :math:`\\subset B_s \\subset` box, where
+:math:`|u| \\le \\mu(s)` and :math:`|\\tau_k| \\le \\sum_j \\bar G_{kj}\\mu + \\bar o_k \\le \\tau_{max,k}` with the
+enclosures over :math:`B_s`; the certificate re-checks the ellipsoid in :math:`B_s` in exact arithmetic.
+
+:func:`search` bisects s on the certificate (each step one design as
+:func:`~lmict.symbolic.design.synthesis.synthesize` solves it; at most :data:`STEPS`, none started after
+:data:`SECONDS`) and keeps the largest s that certifies.  Only velocities are scaled (:data:`SCALED`): measured
+on the library plants with damping 0.1 on every joint, scaling every coordinate the map depends on loses the
+cart-pole (its x0 leaves the smaller box) and gives the pendubot an ellipsoid 4.8 times smaller (the reaction
+wheel's 1.2 times larger).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import BoxError, DesignFileError, InfeasibleDesignError, LmictError
+from ..problem.box import Box
+from ..problem.spec import DesignSpec
+from ..sector.bounds import bound_input_map
+from ..sector.polytope import Polytope
+from .certificate import mu_bound
+
+log = logging.getLogger(__name__)
+
+#: at most this many candidate torque boxes per search (each one design), none started after this many seconds
+STEPS = 8
+SECONDS = 60.0
+#: which coordinates the torque box scales: the velocities the map (9) depends on ("velocities") or every
+#: coordinate it depends on ("all")
+SCALED = "velocities"
+
+
+@dataclass(frozen=True, eq=False)
+class TorqueBox:
+    """A sub-box :math:`B_s` of the box and the rigorous enclosures of the gain and offset of (9) over it."""
+
+    #: the factor s the half-widths of :attr:`scaled` were multiplied by
+    scale: float
+    #: :math:`B_s`, in the coordinates of the sector model's box
+    box: Box
+    #: indices of the coordinates whose half-widths were scaled
+    scaled: tuple[int, ...]
+    gain_lower: np.ndarray
+    gain_upper: np.ndarray
+    offset_lower: np.ndarray
+    offset_upper: np.ndarray
+
+    def half_widths(self) -> list[tuple[int, float]]:
+        """The ellipsoid-in-:math:`B_s` rows :math:`X_{kk} \\le b_k^2` (as :meth:`Box.half_widths`)."""
+        return self.box.half_widths()
+
+    def within(self, outer: Box) -> bool:
+        """:math:`B_s \\subset` ``outer`` (exact comparisons of the doubles)."""
+        return (self.box.names == outer.names and all(
+            lo >= olo and hi <= ohi for lo, hi, olo, ohi in zip(self.box.lower, self.box.upper, outer.lower,
+                                                                outer.upper, strict=True)))
+
+    def holds(self, X: np.ndarray) -> bool:
+        """The ellipsoid :math:`\\{\\bar e^TX^{-1}\\bar e \\le 1\\}` lies in :math:`B_s`: :math:`X_{kk} \\le b_k^2`
+        for every bounded coordinate, decided in exact rational arithmetic (as the ellipsoid in the box)."""
+        return all(Fraction(float(X[k, k])) <= Fraction(b) ** 2 for k, b in self.half_widths())
+
+    def describe(self, units: Any = None) -> str:
+        """``e_theta in [-0.2, 0.2], de_theta in [-3.75, 3.75], ...`` (every bounded state coordinate)."""
+        def unit(nm: str) -> str:
+            u = units.of(nm) if units is not None else ""
+            return f" {u}" if u else ""
+        return ", ".join(f"{self.box.names[k]} in [{-b:.6g}, {b:.6g}]{unit(self.box.names[k])}"
+                         for k, b in self.half_widths())
+
+    def to_dict(self) -> dict:
+        """The torque box as the design file saves it (loading re-proves it, :func:`from_dict`)."""
+        return {"scale": self.scale, "scaled": [self.box.names[k] for k in self.scaled], "box": self.box.to_dict(),
+                "gain": {"lower": self.gain_lower.tolist(), "upper": self.gain_upper.tolist()},
+                "offset": {"lower": self.offset_lower.tolist(), "upper": self.offset_upper.tolist()},
+                "method": "gain and offset of (9) enclosed over the torque box by outward-rounded interval "
+                          "arithmetic; mu and the ellipsoid inside the torque box checked in exact arithmetic"}
+
+
+def applies(poly: Polytope, spec: DesignSpec) -> bool:
+    """Whether a torque box may be searched: a certified, stabilizing design with an actuator limit and
+    velocities that the map (9) depends on."""
+    return (spec.mode == "certified" and spec.tau_max is not None and not poly.sector.inversion.tracking
+            and bool(scaled_coordinates(poly)))
+
+
+def scaled_coordinates(poly: Polytope, which: str | None = None) -> tuple[int, ...]:
+    """The bounded state coordinates that the gain or the offset of (9) depends on (``"velocities"``: only
+    the velocities among them)."""
+    sm = poly.sector
+    inv, e = sm.inversion, sm.inversion.variables
+    G, O = inv.to_e(inv.gain), inv.to_e(inv.offset)
+    first = inv.n if (which or SCALED) == "velocities" else 0
+    return tuple(k for k, _ in sm.box.half_widths()
+                 if k >= first and (ca.depends_on(G, e[k]) or ca.depends_on(O, e[k])))
+
+
+def torque_box_at(poly: Polytope, s: float, scaled: Sequence[int] | None = None) -> TorqueBox:
+    """:math:`B_s`: the half-widths :math:`b_k = \\min(-lo_k, hi_k)` of ``scaled`` (default
+    :func:`scaled_coordinates`) times s, the other coordinates as in the box; G and o enclosed over it."""
+    if not 0.0 < s < 1.0:
+        raise BoxError(f"torque box scale s = {s!r} must be in (0, 1)")
+    box = poly.sector.box
+    scaled = tuple(scaled_coordinates(poly) if scaled is None else scaled)
+    lo, hi = list(box.lower), list(box.upper)
+    for k in scaled:
+        c = s * min(-lo[k], hi[k])
+        lo[k], hi[k] = -c, c
+    return enclose(poly, Box(box.names, tuple(lo), tuple(hi), box.n_state), s, scaled)
+
+
+def enclose(poly: Polytope, tbox: Box, s: float, scaled: Sequence[int]) -> TorqueBox:
+    """The torque box ``tbox`` with the gain and offset of (9) enclosed over it.
+
+    Raises
+    ------
+    BoxError
+        ``tbox`` is not inside the sector model's box.
+    """
+    tb = TorqueBox(float(s), tbox, tuple(scaled), *(np.zeros(0),) * 4)
+    if not tb.within(poly.sector.box):
+        raise BoxError(f"the torque box {tbox} is not inside the box {poly.sector.box}")
+    glo, ghi, olo, ohi = bound_input_map(poly.sector, tbox)
+    return TorqueBox(float(s), tbox, tuple(scaled), glo, ghi, olo, ohi)
+
+
+def torque_mu(tb: TorqueBox, spec: DesignSpec) -> tuple[tuple[float, ...], str]:
+    """:math:`\\mu(s)` over the torque box (a user mu can only lower it), and how it was obtained.
+
+    Raises
+    ------
+    InfeasibleDesignError
+        tau_max does not cover the offset of (9) over the torque box.
+    """
+    mu, text = mu_bound(tb.gain_lower, tb.gain_upper, tb.offset_lower, tb.offset_upper, spec.tau_max,
+                        "the torque box")
+    where = f"over the torque box (s = {tb.scale:g}: {tb.describe()}): "
+    if spec.mu is not None and spec.mu < mu[0]:
+        return (spec.mu,) * len(mu), f"user mu = {spec.mu} (below the certified {mu[0]:.6g} {where}{text})"
+    return mu, where + text
+
+
+@dataclass
+class TorqueSearch:
+    """What :func:`search` found: the largest certified s (None: none), its torque box, mu and the run of its
+    design, the smallest failing s, the number of candidates tried and the time."""
+
+    s: float | None = None
+    box: TorqueBox | None = None
+    mu: tuple[float, ...] | None = None
+    mu_text: str = ""
+    run: Any = None
+    failed_s: float = 1.0
+    tried: int = 0
+    solves: int = 0
+    seconds: float = 0.0
+
+    def how(self) -> str:
+        return (f"bisection of s on the certificate, {self.tried} candidate{'s' if self.tried != 1 else ''} "
+                f"({self.solves} solved), {self.seconds:.1f} s")
+
+    def note(self) -> str:
+        if self.s is None:
+            return (f"no torque box certifies either (the velocities' half-widths scaled by s down to "
+                    f"{self.failed_s:g}; {self.how()})")
+        return (f"|tau| <= tau_max is proved over the torque box s = {self.s:g} ({self.box.describe()}; the "
+                f"ellipsoid lies inside it), the largest certified s found ({self.how()}; s = {self.failed_s:g} "
+                "failed)")
+
+
+def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seconds: float = SECONDS,
+           which: str | None = None) -> TorqueSearch:
+    """The largest s in (0, 1) whose torque box certifies, by bisection (s = 1, the box, is known to fail).
+
+    Each candidate: :math:`B_s` (:func:`torque_box_at`), :math:`\\mu(s)` (:func:`torque_mu`; an offset not
+    covered fails without a solve) and one design as :func:`~lmict.symbolic.design.synthesis.synthesize` solves it (the
+    margin loop and the exact re-check of every LMI, the ellipsoid-in-box rows on :math:`B_s`).  The
+    candidates are dyadic (s = 1/2, 1/4 or 3/4, ...), so the search is deterministic; at most ``steps``
+    candidates, none started after ``seconds``.
+    """
+    from .synthesis import _solve_verified
+
+    t0 = time.perf_counter()
+    scaled = scaled_coordinates(poly, which)
+    out = TorqueSearch()
+    lo, hi = 0.0, 1.0
+    while out.tried < steps and time.perf_counter() - t0 < seconds:
+        mid = 0.5 * (lo + hi)
+        out.tried += 1
+        ok = False
+        try:
+            tb = torque_box_at(poly, mid, scaled)
+            mu, text = torque_mu(tb, spec)
+            out.solves += 1
+            run = _solve_verified(poly, spec, mu, tb.half_widths(), f)
+            ok = run.verified
+        except LmictError as err:        # the offset not covered, or a map not bounded over B_s
+            log.info("torque box s = %g refused: %s", mid, err)
+        if ok:
+            lo = out.s = mid
+            out.box, out.mu, out.mu_text, out.run = tb, mu, text, run
+        else:
+            hi = out.failed_s = mid
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+# ------------------------------------------------------------------------------------- the design file
+def _number(v: Any, what: str, where: str) -> float:
+    if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
+        raise DesignFileError(f"{where}: {what} = {v!r} is not a finite JSON number; write a number (or re-run "
+                              "the design)")
+    return float(v)
+
+
+def saved_part(d: Mapping[str, Any]) -> Any:
+    """The torque box a design file records (``certificate.torque_box``), None when there is none."""
+    cert = d.get("certificate")
+    return cert.get("torque_box") if isinstance(cert, Mapping) else None
+
+
+def from_dict(saved: Any, poly: Polytope, where: str) -> TorqueBox:
+    """The torque box a design file saves, re-proved: the box its scale s gives this plant's box
+    (:func:`torque_box_at`, the scaled coordinates those this plant's map (9) depends on) must be the saved box
+    exactly, and G and o are enclosed afresh over it; the saved enclosures must contain the fresh ones (they are
+    then rigorous too, and what the design uses) within :data:`~lmict.symbolic.files.designfile.BOUND_REL_TOL`.
+    Whether mu (:func:`mu_fits`) and the ellipsoid (the certificate) fit it is decided after.
+
+    Raises
+    ------
+    DesignFileError
+        Not an object, a number that is not a finite JSON number, other coordinates, a box that is not the one
+        s gives, a scale outside (0, 1), or saved enclosures that are not this plant's.
+    """
+    from ..files.designfile import BOUND_REL_TOL, _matrix
+
+    if not isinstance(saved, Mapping):
+        raise DesignFileError(f"{where}: certificate.torque_box must be an object (scale, scaled, box, gain, offset)")
+    s = _number(saved.get("scale"), "torque_box.scale", where)
+    if not 0.0 < s < 1.0:
+        raise DesignFileError(f"{where}: torque_box.scale = {s!r} is not in (0, 1); re-run the design")
+    box = poly.sector.box
+    names = saved.get("scaled")
+    own = [box.names[k] for k in scaled_coordinates(poly)]
+    if names != own:
+        raise DesignFileError(f"{where}: the torque box scales {names!r}, but this plant's map (9) depends on the "
+                              f"velocities {own}; re-run the design")
+    try:
+        tb = torque_box_at(poly, s)
+    except LmictError as err:
+        raise DesignFileError(f"{where}: the saved torque box is refused: {err}") from None
+    saved_box = saved.get("box")
+    if not isinstance(saved_box, Mapping) or set(saved_box) != set(tb.box.to_dict()):
+        raise DesignFileError(f"{where}: torque_box.box must give [lower, upper] for each of "
+                              f"{sorted(tb.box.to_dict())}")
+    for nm, (lo, hi) in tb.box.to_dict().items():
+        pair = saved_box[nm]
+        if not (isinstance(pair, list) and len(pair) == 2):
+            raise DesignFileError(f"{where}: torque_box.box[{nm!r}] = {pair!r} must be [lower, upper]")
+        slo, shi = (_number(v, f"torque_box.box[{nm!r}]", where) for v in pair)
+        if (slo, shi) != (lo, hi):
+            raise DesignFileError(f"{where}: the saved torque box gives {nm} in [{slo!r}, {shi!r}], but its scale "
+                                  f"s = {s!r} gives [{lo!r}, {hi!r}] inside the box {box}; the file was edited. "
+                                  "Re-run the design")
+    out = {}
+    for key, fresh in (("gain", (tb.gain_lower, tb.gain_upper)), ("offset", (tb.offset_lower, tb.offset_upper))):
+        part = saved.get(key)
+        if not isinstance(part, Mapping):
+            raise DesignFileError(f"{where}: torque_box.{key} must be an object (lower, upper)")
+        for side, f in zip(("lower", "upper"), fresh, strict=True):
+            a = _matrix(part.get(side), f.shape, f"{where}: torque_box.{key}.{side}")
+            tol = BOUND_REL_TOL * np.maximum(1.0, np.abs(f))
+            wide = a <= f if side == "lower" else a >= f
+            if not (np.all(wide) and np.all(np.abs(a - f) <= tol)):
+                raise DesignFileError(f"{where}: the saved torque_box.{key}.{side} {a.tolist()} is not the plant's "
+                                      f"enclosure {f.tolist()} over the torque box; the file was edited or the "
+                                      "plant changed. Re-run the design")
+            out[f"{key}_{side}"] = a
+    return TorqueBox(tb.scale, tb.box, tb.scaled, **out)
+
+
+def mu_fits(mu: Sequence[float], tb: TorqueBox, spec: DesignSpec, where: str) -> None:
+    """A saved mu must be at most :math:`\\mu(s)` recomputed over the saved torque box (exactly as designed).
+
+    Raises
+    ------
+    DesignFileError
+        The torque box is wider than the saved mu allows (tau_max then not proved over it).
+    """
+    try:
+        mu_c, _ = mu_bound(tb.gain_lower, tb.gain_upper, tb.offset_lower, tb.offset_upper, spec.tau_max,
+                           "the torque box")
+    except InfeasibleDesignError as err:
+        raise DesignFileError(f"{where}: the saved torque box ({tb.describe()}) does not prove |tau| <= tau_max: "
+                              f"{err}") from None
+    if any(a > b for a, b in zip(mu, mu_c, strict=True)):
+        raise DesignFileError(f"{where}: saved mu {tuple(mu)} exceeds the bound {mu_c} that the saved torque box "
+                              f"({tb.describe()}) proves: |tau| <= tau_max does not follow over it; re-run the "
+                              "design")
+
+
+__all__ = ["SCALED", "SECONDS", "STEPS", "TorqueBox", "TorqueSearch", "applies", "enclose", "from_dict", "mu_fits",
+           "saved_part", "scaled_coordinates", "search", "torque_box_at", "torque_mu"]

@@ -1,0 +1,460 @@
+"""Figures of a simulated run: each state, the input, V(t), and the certified ellipsoid's projections.
+
+Generic in the plant: symbols and units are the user's (:mod:`~lmict.symbolic.text.names`,
+``plant.units``), file names and titles go by coordinate (``state_theta``, ``state_dtheta``,
+``input_torque`` or ``input_voltage``, ``lyapunov``, ``ellipsoid_<i>_<j>``).  Figures of the paper's
+own run may carry the paper's numbering and wording: the caller passes ``captions``
+(:attr:`lmict.symbolic.library.paper.PaperCase.figure_captions`), nothing here guesses it from a name.
+
+Every mark is named in the legend, which sits outside the axes (constrained layout), and in the
+figure's ``caption`` (plain text, e.g. for a report):
+
+* time plots: the trajectory, the design's output bounds :math:`|\\bar e_k| \\le \\lambda` that select one
+  coordinate (dashed), the disturbance edges (dotted);
+* the input: the commanded torque per actuator, or the paper's interface voltage, with the limits
+  :math:`\\pm\\tau_{max}` or :math:`\\pm\\tau_{max}/9.6` (dashed);
+* ``lyapunov``: :math:`V(t) = \\bar e^TP\\bar e` (log axis), the decay bound :math:`V(0)e^{-2\\alpha t}`
+  and the level 1 — called certified only when the certificate holds and the run is one it covers;
+* ``ellipsoid_<i>_<j>``: the projection of :math:`\\{\\bar e^TP\\bar e \\le 1\\}` onto coordinates (i, j),
+  the ellipse :math:`y^T((P^{-1})_{[i,j],[i,j]})^{-1}y \\le 1`, with the trajectory and the box edges.
+
+Formats: png, svg, pdf (:data:`FORMATS`); SVG text is drawn as paths and carries no date, so a figure
+renders the same anywhere and is byte-identical when redrawn.
+"""
+
+from __future__ import annotations
+
+import io
+import logging
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..base.output import OutputDir
+from ..design.controller import Controller
+from ..errors import OutputPathError
+from ..text.names import axis_label, plain, tex, tex_force
+from .simulation import VOLTAGE_GAIN, Trajectory
+
+log = logging.getLogger(__name__)
+
+FORMATS = ("png", "svg", "pdf")
+MIME = {"png": "image/png", "svg": "image/svg+xml", "pdf": "application/pdf"}
+DPI = 150
+#: matplotlib settings of every figure (fonts as paths in SVG, no random ids)
+RC = {"svg.fonttype": "path", "svg.hashsalt": "lmict", "font.size": 9, "axes.titlesize": 10,
+      "legend.fontsize": 8, "axes.grid": True, "grid.alpha": 0.3}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def slug(s: str) -> str:
+    """A file-name part: lower case letters, digits and underscores."""
+    return re.sub(r"[^a-z0-9]+", "_", s.lower()).strip("_")
+
+
+def check_format(fmt: str) -> str:
+    if fmt not in FORMATS:
+        raise OutputPathError(f"figure format {fmt!r}: use one of {', '.join(FORMATS)}")
+    return fmt
+
+
+@dataclass(frozen=True, eq=False)
+class Built:
+    """A drawn figure before it is written: file stem, the matplotlib figure, a plain-text caption."""
+
+    stem: str
+    fig: object
+    caption: str
+    title: str = ""
+
+
+@dataclass(frozen=True)
+class Rendered:
+    """A figure rendered in memory, with what it shows (read back from its axes)."""
+
+    name: str
+    data: bytes
+    fmt: str
+    title: str
+    xlabel: str
+    ylabel: str
+    legend: tuple[str, ...]
+    caption: str
+    heading: str = ""
+
+    @property
+    def mime(self) -> str:
+        return MIME[self.fmt]
+
+
+def style():
+    """The context every lmict figure is drawn and rendered in (:data:`RC`)."""
+    import matplotlib
+
+    return matplotlib.rc_context(RC)
+
+
+def new_figure(figsize: tuple[float, float]):
+    """A figure with one axes and constrained layout (titles, labels and the legend never clipped);
+    draw inside :func:`style`."""
+    return _plt().subplots(figsize=figsize, layout="constrained")
+
+
+def tidy_axes(ax, *, log_y: bool = False) -> None:
+    """At most 6 ticks an axis, and short tick labels (scientific notation for tiny or huge values)."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4), useMathText=True)
+    if not log_y:
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=5))
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4), useMathText=True)
+    ax.grid(True, alpha=0.3)
+
+
+def outside_legend(fig, ax) -> None:
+    """The legend below the axes (never on the data, the bounds or the box lines)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        wide = max(len(lb) for lb in labels) > 60        # two such entries side by side would not fit
+        fig.legend(handles, labels, loc="outside lower center", ncols=1 if wide else min(2, len(handles)),
+                   frameon=False, fontsize=8)
+
+
+def render(fig, fmt: str, dpi: int = DPI) -> bytes:
+    """The figure's file content in ``fmt`` (no date or software stamp in SVG and PDF)."""
+    check_format(fmt)
+    meta = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "Producer": None}}.get(fmt)
+    buf = io.BytesIO()
+    with style():
+        fig.savefig(buf, dpi=dpi, format=fmt, metadata=meta)
+    return buf.getvalue()
+
+
+def save_figure(fig, out: OutputDir, name: str, dpi: int = DPI) -> Path:
+    """Render a matplotlib figure in memory and write it through the output folder's checks."""
+    return out.write(name, render(fig, name.rsplit(".", 1)[-1], dpi))
+
+
+def rendered(built: Built, fmt: str, dpi: int = DPI) -> Rendered:
+    """Render a built figure and read its title, labels and legend back from the drawing."""
+    fig = built.fig
+    ax = fig.axes[0]
+    legends = [t.get_text() for lg in fig.legends for t in lg.get_texts()]
+    data = render(fig, fmt, dpi)
+    return Rendered(f"{built.stem}.{fmt}", data, fmt, ax.get_title(), ax.get_xlabel(), ax.get_ylabel(),
+                    tuple(legends), built.caption, built.title)
+
+
+def close(built: Built) -> None:
+    _plt().close(built.fig)
+
+
+def ellipse_points(P: np.ndarray, plane: tuple[int, int], level: float = 1.0,
+                   k: int = 361, *, slice_: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary of the projection of :math:`\\{e^TPe \\le level\\}` onto coordinates ``plane``.
+
+    The projection is :math:`\\{y : y^TS^{-1}y \\le level\\}` with :math:`S = (P^{-1})_{[i,j],[i,j]}`, so
+    :math:`y = \\sqrt{level}\\,L[\\cos s, \\sin s]^T` with :math:`S = LL^T`.  ``slice_``: the slice by the plane
+    (every other coordinate 0) instead, :math:`S = (P_{[i,j],[i,j]})^{-1}`: the states of the plane that are
+    certified, much smaller than the projection when the ellipsoid is thin and oblique.
+    """
+    i, j = plane
+    S = np.linalg.inv(P[np.ix_([i, j], [i, j])]) if slice_ else np.linalg.inv(P)[np.ix_([i, j], [i, j])]
+    L = np.linalg.cholesky(S)
+    s = np.linspace(0, 2 * np.pi, k)
+    y = np.sqrt(level) * (L @ np.vstack([np.cos(s), np.sin(s)]))
+    return y[0], y[1]
+
+
+def _coordinate_bounds(ctrl: Controller) -> dict[int, float]:
+    """Plant-state index -> bound, from outputs :math:`|C\\bar e| \\le \\lambda` whose row selects one
+    coordinate."""
+    out: dict[int, float] = {}
+    perm = ctrl.inversion.perm
+    for o in ctrl.design.spec.outputs:
+        for row in np.atleast_2d(np.asarray(o.C, float)):
+            nz = np.flatnonzero(row)
+            if nz.size == 1:
+                k = int(nz[0])
+                out[perm[k]] = float(o.bound) / abs(row[k])
+    return out
+
+
+def _fmt_times(ts) -> str:
+    return ", ".join(f"{t:g}" for t in ts) + " s"
+
+
+def _run_words(traj: Trajectory) -> str:
+    mode = "continuous time" if traj.mode == "continuous" else traj.mode
+    return f"{mode}, {traj.actuator} actuator"
+
+
+def fit_time_axis(ax, traj: Trajectory) -> None:
+    """The time axis sized to the transient: up to 1.5 times the time V(t) first falls below 1e-6 V(0) (at least
+    the last disturbance switch plus as much again), the whole run when V never gets there."""
+    V = np.asarray(traj.V, float)
+    t = np.asarray(traj.t, float)
+    if len(t) < 2 or not np.isfinite(V[0]) or V[0] <= 0:
+        return
+    below = np.flatnonzero(np.isfinite(V) & (V <= 1e-6 * V[0]))
+    if not below.size:
+        return
+    end = 1.5 * float(t[below[0]])
+    if traj.breakpoints:
+        end = max(end, 2 * max(traj.breakpoints) - float(t[0]))
+    if end < float(t[-1]):
+        ax.set_xlim(float(t[0]), end)
+
+
+def _disturbance_marks(ax, traj: Trajectory) -> str:
+    for n, tb in enumerate(traj.breakpoints):
+        ax.axvline(tb, ls=":", c="0.45", lw=0.9,
+                   label=f"disturbance switched on / off (t = {_fmt_times(traj.breakpoints)})" if n == 0 else None)
+    if not traj.breakpoints:
+        return ""
+    return f" Dotted: the disturbance is switched on and off at t = {_fmt_times(traj.breakpoints)}."
+
+
+def _planes(n: int) -> list[tuple[int, int]]:
+    """The error-state planes of the ellipsoid figures: (first, second coordinate), (first, its rate)."""
+    return [(0, 1), (0, n)] if n > 1 else [(0, n)]
+
+
+def figure_names(ctrl: Controller, fmt: str = "png", *, voltage: bool = False,
+                 captions: Mapping | None = None) -> list[str]:
+    """The file names :func:`paper_figures` writes, in order (known before the run, to check them first).
+
+    ``voltage``: the run's actuator is not the ideal one (the input figure shows the voltage)."""
+    check_format(fmt)
+    caps = captions or {}
+    enames = ctrl.inversion.state_names
+    key = "input_voltage" if voltage else "input_torque"
+    stems = [caps[nm][0] if nm in caps else f"state_{nm}" for nm in ctrl.plant.state_names]
+    stems += [caps[key][0] if key in caps else key, "lyapunov"]
+    stems += [f"ellipsoid_{slug(enames[i])}_{slug(enames[j])}" for i, j in _planes(ctrl.plant.n)]
+    return [f"{s}.{fmt}" for s in stems]
+
+
+def _state_figures(traj: Trajectory, ctrl: Controller, captions: Mapping) -> list[Built]:
+    plant = ctrl.plant
+    units, coords = plant.units, plant.names
+    bounds = _coordinate_bounds(ctrl)
+    out = []
+    for k, nm in enumerate(plant.state_names):
+        fig, ax = new_figure((6.4, 3.6))
+        ax.plot(traj.t, traj.x[:, k], lw=1.2, label=f"{tex(nm, coords)}(t), true plant in closed loop")
+        cap = f"{plain(nm, coords)}(t) on the simulated run ({_run_words(traj)})."
+        if k in bounds:
+            b = bounds[k]
+            e = "e_" + nm if k < plant.n else "de_" + nm[1:]
+            u = units.of(nm)
+            txt = f"{b:g}{' ' + u if u else ''}"
+            ax.axhline(b, ls="--", c="k", lw=0.9, label=f"design bound $|{tex(e, coords)[1:-1]}|$ ≤ {txt}")
+            ax.axhline(-b, ls="--", c="k", lw=0.9)
+            cap += f" Dashed: the design's output bound |{plain(e, coords)}| ≤ {txt}."
+        cap += _disturbance_marks(ax, traj)
+        fit_time_axis(ax, traj)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(axis_label(nm, units, coords))
+        if nm in captions:
+            ax.set_title(f"{captions[nm][1]} {tex(nm, coords)} ({_run_words(traj)})")
+            title = f"{captions[nm][1]} {plain(nm, coords)}"
+        else:
+            ax.set_title(f"{tex(nm, coords)}(t) ({_run_words(traj)})")
+            title = f"{plain(nm, coords)}(t)"
+        tidy_axes(ax)
+        outside_legend(fig, ax)
+        out.append(Built("", fig, cap, title))
+    return out
+
+
+def _input_figure(traj: Trajectory, ctrl: Controller, captions: Mapping) -> Built:
+    plant = ctrl.plant
+    coords = plant.names
+    rows = traj.torque_rows or tuple(ctrl.inversion.rows_a)
+    tmax = ctrl.design.spec.tau_limits(len(rows)) if ctrl.design.spec.tau_max is not None else None
+    fig, ax = new_figure((6.4, 3.6))
+    if traj.v is not None:
+        key = "input_voltage"
+        for j, r in enumerate(rows):
+            who = f" ({tex_force(coords[r])})" if len(rows) > 1 else ""
+            ax.plot(traj.t, traj.v[:, j], lw=1.2, label=f"$v${who}, interface $v = -\\tau/{VOLTAGE_GAIN:g}$")
+        ax.set_ylabel("$v$ [V]")
+        cap = f"Interface voltage v = -τ/{VOLTAGE_GAIN:g} applied on the run ({_run_words(traj)})."
+        if tmax is not None:
+            for j, lim in enumerate(sorted(set(tmax))):
+                vl = lim / VOLTAGE_GAIN
+                ax.axhline(vl, ls="--", c="k", lw=0.9,
+                           label=f"limits $\\pm\\tau_{{max}}/{VOLTAGE_GAIN:g}$ = ±{vl:.4g} V" if j == 0 else None)
+                ax.axhline(-vl, ls="--", c="k", lw=0.9)
+            cap += f" Dashed: the limits ±τ_max/{VOLTAGE_GAIN:g} of the voltage."
+        words = "voltage input"
+    else:
+        key = "input_torque"
+        fu = [plant.units.force(coords[r]) for r in rows]
+        for j, r in enumerate(rows):
+            unit = f" [{fu[j]}]" if fu[j] and len(set(fu)) > 1 else ""
+            ax.plot(traj.t, traj.tau[:, j], lw=1.2, label=f"commanded {tex_force(coords[r])}{unit}")
+        ax.set_ylabel(f"$\\tau$ [{fu[0]}]" if fu[0] and len(set(fu)) == 1 else "$\\tau$")
+        cap = (f"Commanded generalized force τ = law(x) on the run ({_run_words(traj)}), on the actuated "
+               f"coordinate{'s' if len(rows) > 1 else ''} {', '.join(plain(coords[r]) for r in rows)}.")
+        if tmax is not None:
+            for j, r in enumerate(rows):
+                u = f" {fu[j]}" if fu[j] else ""
+                ax.axhline(tmax[j], ls="--", c=f"C{j}" if len(rows) > 1 else "k", lw=0.9,
+                           label=f"limits $\\pm\\tau_{{max}}$ = ±{tmax[j]:g}{u}"
+                                 + (f" on {tex_force(coords[r])}" if len(rows) > 1 else ""))
+                ax.axhline(-tmax[j], ls="--", c=f"C{j}" if len(rows) > 1 else "k", lw=0.9)
+            cap += " Dashed: the actuator limits ±τ_max."
+        words = "torque input"
+    cap += _disturbance_marks(ax, traj)
+    fit_time_axis(ax, traj)
+    ax.set_xlabel("t [s]")
+    if key in captions:
+        words = captions[key][1]
+    ax.set_title(f"{words} ({_run_words(traj)})")
+    tidy_axes(ax)
+    outside_legend(fig, ax)
+    return Built("", fig, cap, words)
+
+
+def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
+    cert = ctrl.design.certificate
+    alpha = float(ctrl.design.spec.alpha)
+    V0 = float(traj.V[0])
+    # the certificate covers a continuous-time loop with the torque applied as commanded (the voltage
+    # interface is that torque scaled), from inside the ellipsoid, up to the first disturbance
+    covered = cert.certified and V0 <= 1.0 and traj.mode == "continuous" and traj.actuator != "motor"
+    fig, ax = new_figure((6.4, 3.6))
+    V = np.maximum(traj.V, 1e-300)
+    ax.semilogy(traj.t, V, lw=1.2, label="$V = \\bar{e}^TP\\bar{e}$ along the run")
+    t_end = min(traj.breakpoints) if traj.breakpoints else traj.t[-1]
+    sel = traj.t <= t_end
+    if covered:
+        why = "certified decay"
+    elif not cert.certified:
+        why = "aimed at, NOT certified"
+    elif V0 > 1.0:
+        why = "not guaranteed: the start lies outside the ellipsoid"
+    elif traj.actuator == "motor":
+        why = "not covered: torque applied through the motor"
+    else:
+        why = "not covered: this run is sampled"
+    ax.semilogy(traj.t[sel], V0 * np.exp(-2 * alpha * traj.t[sel]), "k--", lw=0.9,
+                label=f"$V(0)e^{{-2\\alpha t}}$, $\\alpha$ = {alpha:g} 1/s ({why})")
+    level = "boundary of the certified ellipsoid" if cert.certified else "the design's ellipsoid (not certified)"
+    ax.axhline(1.0, ls=":", c="tab:red", lw=0.9, label=f"$V$ = 1: {level}")
+    _disturbance_marks(ax, traj)
+    ax.set_ylim(max(V.min(), 1e-16) / 10, max(2.0, V.max() * 2))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("$V = \\bar{e}^TP\\bar{e}$")
+    ax.set_title(f"Lyapunov function along the run ({_run_words(traj)})")
+    tidy_axes(ax, log_y=True)
+    outside_legend(fig, ax)
+    cap = (f"V = ēᵀPē on the run (log scale). Dashed: the bound V(0)e^(-2αt), α = {alpha:g} 1/s, drawn "
+           f"{'up to the first disturbance' if traj.breakpoints else 'over the run'} ({why}). Dotted red: "
+           f"V = 1, {level}.")
+    if traj.breakpoints:
+        cap += f" Dotted grey: the disturbance is switched on and off at t = {_fmt_times(traj.breakpoints)}."
+    return Built("", fig, cap, "Lyapunov function V = ēᵀPē")
+
+
+def box_edges(ax, ctrl: Controller, plane: tuple[int, int]) -> list[float]:
+    """Dashed box edges on both axes of an error-state plane; returns the finite edges drawn."""
+    box = ctrl.sector.box
+    drawn, first = [], True
+    for k, fn in ((plane[0], ax.axvline), (plane[1], ax.axhline)):
+        for b in (box.lower[k], box.upper[k]):
+            if np.isfinite(b):
+                fn(b, ls="--", c="0.5", lw=0.8, label="box edge (sector model and bounds hold inside)" if first
+                   else None)
+                first = False
+                drawn.append(float(b))
+    return drawn
+
+
+def _ellipsoid_figure(traj: Trajectory, ctrl: Controller, plane: tuple[int, int]) -> Built:
+    i, j = plane
+    enames = ctrl.inversion.state_names
+    plant = ctrl.plant
+    coords = plant.names
+    cert = ctrl.design.certificate
+    E = ctrl.inversion.e_of_x(traj.x)
+    fig, ax = new_figure((5.6, 5.2))
+    ex, ey = ellipse_points(ctrl.design.P, plane)
+    which = "certified" if cert.certified else "NOT certified"
+    ax.plot(ex, ey, "k-", lw=1.4, label=f"projection of $\\bar{{e}}^TP\\bar{{e}} \\leq 1$ ({which})")
+    sx, sy = ellipse_points(ctrl.design.P, plane, slice_=True)
+    ax.plot(sx, sy, "k:", lw=1.4, label="its slice (the other coordinates 0)")
+    ax.plot(E[:, i], E[:, j], lw=1.0, label="trajectory $\\bar{e}(t)$")
+    ax.plot(E[0, i], E[0, j], "o", c="tab:green", label="start $\\bar{e}(0)$")
+    box_edges(ax, ctrl, plane)
+    ax.set_xlabel(axis_label(enames[i], plant.units, coords))
+    ax.set_ylabel(axis_label(enames[j], plant.units, coords))
+    ax.set_title(f"ellipsoid on ({tex(enames[i], coords)}, {tex(enames[j], coords)})")
+    tidy_axes(ax)
+    outside_legend(fig, ax)
+    cap = (f"The {which} ellipsoid ēᵀPē ≤ 1 projected onto ({plain(enames[i], coords)}, "
+           f"{plain(enames[j], coords)}) (solid) and its slice by that plane, the other coordinates 0 (dotted: "
+           "the certified states of the plane), with the run's error trajectory (start: green dot). Dashed: the "
+           "box edges, inside which the sector model and the bounds of (9) hold.")
+    return Built("", fig, cap, f"ellipsoid on ({plain(enames[i], coords)}, {plain(enames[j], coords)})")
+
+
+def build_figures(traj: Trajectory, ctrl: Controller, *, captions: Mapping | None = None) -> list[Built]:
+    """Draw every figure of a run (see the module docstring); the caller renders and closes them."""
+    caps = captions or {}
+    names = figure_names(ctrl, "png", voltage=traj.v is not None, captions=caps)
+    with style():
+        out = _state_figures(traj, ctrl, caps)
+        out.append(_input_figure(traj, ctrl, caps))
+        out.append(_lyapunov_figure(traj, ctrl))
+        out += [_ellipsoid_figure(traj, ctrl, plane) for plane in _planes(ctrl.plant.n)]
+    return [Built(nm.rsplit(".", 1)[0], b.fig, b.caption, b.title) for nm, b in zip(names, out, strict=True)]
+
+
+def render_figures(traj: Trajectory, ctrl: Controller, *, fmt: str = "svg",
+                   captions: Mapping | None = None) -> list[Rendered]:
+    """The figures of a run rendered in memory (for a report page)."""
+    check_format(fmt)
+    out = []
+    for b in build_figures(traj, ctrl, captions=captions):
+        try:
+            out.append(rendered(b, fmt))
+        finally:
+            close(b)
+    return out
+
+
+def paper_figures(traj: Trajectory, ctrl: Controller, out_dir: str | Path | OutputDir, *, fmt: str = "png",
+                  dpi: int = DPI, captions: Mapping | None = None) -> list[Path]:
+    """Write the figures of a run (one file each, in ``fmt``) into ``out_dir``; return the paths."""
+    check_format(fmt)
+    out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
+    built = build_figures(traj, ctrl, captions=captions)
+    paths: list[Path] = []
+    try:
+        out.check_all([f"{b.stem}.{fmt}" for b in built])
+        for b in built:
+            paths.append(save_figure(b.fig, out, f"{b.stem}.{fmt}", dpi))
+    finally:
+        for b in built:
+            close(b)
+    log.info("wrote %d figures to %s", len(paths), out.root)
+    return paths
+
+
+__all__ = ["FORMATS", "Built", "Rendered", "box_edges", "build_figures", "ellipse_points", "figure_names", "new_figure",
+           "outside_legend", "paper_figures", "render", "render_figures", "save_figure", "slug", "tidy_axes"]

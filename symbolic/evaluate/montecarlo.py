@@ -1,0 +1,610 @@
+"""Monte-Carlo check of the certificate and the stabilized region, all trajectories at once.
+
+The certificate of a design says: for every :math:`\\bar e(0)` with :math:`\\bar e(0)^TP\\bar e(0) \\le 1`,
+the closed loop of the TRUE plant satisfies, for all :math:`t \\ge 0`,
+
+.. math::
+
+    V(t) \\le e^{-2\\alpha t}V(0),\\qquad |\\tau(t)| \\le \\tau_{max},\\qquad |C\\bar e(t)| \\le \\lambda,
+    \\qquad
+    \\bar e(t) \\in \\text{box}\\ (\\text{status} = 0).
+
+:func:`monte_carlo` samples initial states in the ellipsoid (uniform inside, and on
+:math:`\\bar e^TP\\bar e = 1 - 10^{-9}`), integrates all of them together by fixed-step RK4 (the
+law and the plant as one mapped CasADi function, saturation NOT applied) and checks each claim
+at every step.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ..base.output import OutputDir
+from ..base.progress import bar
+from ..design.controller import Controller
+from ..errors import MonteCarloError  # noqa: F401  (re-exported)
+from .plantcheck import spot_check_dynamics
+from .simulation import _tau_max
+
+log = logging.getLogger(__name__)
+
+BatchLaw = Callable[[np.ndarray], np.ndarray]
+DIVERGED = 1e6
+
+
+# ----------------------------------------------------------------------------- batched integration
+def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = None,
+                     saturate: bool = False) -> ca.Function:
+    """``step(x) -> (x_next, tau, V, status)``: one RK4 step of :math:`\\dot x = f(x, \\mathrm{law}(x))`.
+
+    The law is evaluated at every RK4 stage (a continuous-time law); ``tau``, ``V`` and ``status``
+    are those at the start of the step.  ``law`` is a CasADi function whose first output is tau
+    (default: ``ctrl.function``); V and status always come from ``ctrl`` (the certificate).
+    """
+    lawf = law if law is not None else ctrl.function
+    f = ctrl.dynamics
+    ex = ctrl.expressions
+    x = ex["x"]
+    tmax = _tau_max(ctrl)
+
+    def tau_of(y):
+        t = lawf(y)
+        t = t[0] if isinstance(t, (list, tuple)) else t
+        if saturate and tmax is not None:
+            t = ca.fmin(ca.fmax(t, -ca.DM(tmax)), ca.DM(tmax))
+        return t
+
+    t0 = tau_of(x)
+    k1 = f(x, t0)
+    k2 = f(x + dt / 2 * k1, tau_of(x + dt / 2 * k1))
+    k3 = f(x + dt / 2 * k2, tau_of(x + dt / 2 * k2))
+    k4 = f(x + dt * k3, tau_of(x + dt * k3))
+    xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("cl_step", [x], [xn, t0, ex["V"], ex["status"]], ["x"],
+                       ["x_next", "tau", "V", "status"])
+
+
+def _zoh_step(ctrl: Controller, dt: float) -> ca.Function:
+    """``step(x, tau) -> x_next``: one RK4 step of :math:`\\dot x = f(x, \\tau)` with tau held."""
+    f = ctrl.dynamics
+    x = ctrl.expressions["x"]
+    tau = ca.SX.sym("tau", ctrl.nu)
+    k1 = f(x, tau)
+    k2 = f(x + dt / 2 * k1, tau)
+    k3 = f(x + dt / 2 * k2, tau)
+    k4 = f(x + dt * k3, tau)
+    return ca.Function("zoh_step", [x, tau], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "tau"], ["x_next"])
+
+
+def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float, *,
+                    law: ca.Function | BatchLaw | None = None, saturate: bool = False,
+                    observe: Callable[[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
+                    | None = None, what: str = "simulating", hold: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate k closed loops at once by RK4 at ``dt``; returns (final states (k, 2n), alive mask).
+
+    ``law`` is a CasADi function (mapped with the plant into one step function) or a batched
+    numpy callable ``(k, 2n) -> (k, m)`` (RK4 in numpy around the mapped plant).  ``observe(i, X,
+    tau, V, status, alive)`` is called before step i (and once at the end) with the current
+    batch.  Trajectories that leave :math:`|x| < 10^6` or become non-finite are frozen (alive False).
+    With ``hold`` > 0 the loop is sampled: the law is evaluated every ``hold`` steps (at
+    :math:`t_k = k\\,\\mathrm{hold}\\,dt`) and its torque held in between (zero-order hold; RK4 on the
+    plant with constant tau).
+    """
+    X = np.array(X0, float, copy=True)
+    k, nx = X.shape
+    n_steps = int(round(t_final / dt))
+    alive = np.ones(k, bool)
+    if hold:
+        return _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what)
+    numpy_law = law is not None and not isinstance(law, ca.Function)
+    if numpy_law:
+        f = ctrl.dynamics.map(k)
+        aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"],
+                                                             ctrl.expressions["status"]]).map(k)
+        tmax = _tau_max(ctrl)
+
+        def tau_of(Y):
+            t = np.asarray(law(Y), float).reshape(k, -1)
+            return np.clip(t, -tmax, tmax) if (saturate and tmax is not None) else t
+
+        def fx(Y, T):
+            return np.asarray(f(Y.T, T.T), float).T
+    else:
+        step = closed_loop_step(ctrl, dt, law=law, saturate=saturate).map(k)
+    with bar(n_steps, what, unit="step") as prog:
+        for i in range(n_steps + 1):
+            if numpy_law:
+                T0 = tau_of(X)
+                Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
+                if i < n_steps:
+                    k1 = fx(X, T0)
+                    y = X + dt / 2 * k1
+                    k2 = fx(y, tau_of(y))
+                    y = X + dt / 2 * k2
+                    k3 = fx(y, tau_of(y))
+                    y = X + dt * k3
+                    k4 = fx(y, tau_of(y))
+                    Xn = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            else:
+                out = step(X.T)
+                Xn = np.asarray(out[0], float).T
+                T0 = np.asarray(out[1], float).T
+                Vs = np.asarray(out[2], float).ravel()
+                St = np.asarray(out[3], float).ravel()
+            if observe is not None:
+                observe(i, X, T0, Vs, St.astype(int), alive)
+            if i == n_steps:
+                break
+            big = np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1) > DIVERGED
+            bad = ~np.all(np.isfinite(Xn), axis=1) | big
+            newly = bad & alive
+            if np.any(newly):
+                log.debug("step %d: %d trajectories diverged", i, int(newly.sum()))
+            alive &= ~bad
+            if np.any(newly):
+                prog.set_postfix_str(f"{int(np.sum(~alive))} diverged", refresh=False)
+            Xn[~alive] = 0.0
+            X = Xn
+            prog.update()
+    return X, alive
+
+
+def _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what):
+    k = X.shape[0]
+    alive = np.ones(k, bool)
+    tmax = _tau_max(ctrl)
+    step = _zoh_step(ctrl, dt).map(k)
+    aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"], ctrl.expressions["status"]]).map(k)
+    if law is None or isinstance(law, ca.Function):
+        lawf = (law if law is not None else ctrl.tau_function).map(k)
+
+        def tau_of(Y):
+            t = lawf(Y.T)
+            t = t[0] if isinstance(t, (list, tuple)) else t
+            return np.asarray(t, float).T
+    else:
+        def tau_of(Y):
+            return np.asarray(law(Y), float).reshape(k, -1)
+    held = None
+    with bar(n_steps, what, unit="step") as prog:
+        for i in range(n_steps + 1):
+            if i % hold == 0:
+                held = tau_of(X)
+                if saturate and tmax is not None:
+                    held = np.clip(held, -tmax, tmax)
+                held = np.where(np.isfinite(held), held, 0.0)
+            Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
+            if observe is not None:
+                observe(i, X, held, Vs, St.astype(int), alive)
+            if i == n_steps:
+                break
+            Xn = np.asarray(step(X.T, held.T), float).T
+            bad = ~np.all(np.isfinite(Xn), axis=1) | (np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1)
+                                                     > DIVERGED)
+            alive &= ~bad
+            Xn[~alive] = 0.0
+            X = Xn
+            prog.update()
+    return X, alive
+
+
+def tau_unit(ctrl: Controller) -> str:
+    """The unit of tau when every actuator shares one (else empty)."""
+    p = ctrl.plant
+    us = {p.units.force(p.names[r]) for r in ctrl.inversion.rows_a}
+    return us.pop() if len(us) == 1 else ""
+
+
+# ----------------------------------------------------------------------------- sampling
+def sample_ellipsoid(P: np.ndarray, n: int, rng: np.random.Generator, *, boundary_fraction: float = 0.5,
+                     level: float = 1.0 - 1e-9) -> tuple[np.ndarray, np.ndarray]:
+    """Points with :math:`e^TPe \\le 1`: :math:`e = L^{-T}y`, :math:`P = LL^T`, y uniform in the unit ball
+    (radius :math:`U^{1/d}`) or, for the boundary fraction, on the sphere of radius :math:`\\sqrt{level}`.
+
+    Returns (points (n, d), on_boundary mask)."""
+    if not 0.0 <= boundary_fraction <= 1.0:
+        raise MonteCarloError(f"boundary_fraction = {boundary_fraction} must be in [0, 1]")
+    d = P.shape[0]
+    L = np.linalg.cholesky(P)
+    g = rng.standard_normal((n, d))
+    g /= np.linalg.norm(g, axis=1, keepdims=True)
+    nb = int(round(boundary_fraction * n))
+    r = np.empty(n)
+    r[:nb] = math.sqrt(level)
+    r[nb:] = rng.uniform(0.0, 1.0, n - nb) ** (1.0 / d)
+    y = g * r[:, None]
+    e = np.linalg.solve(L.T, y.T).T
+    on = np.zeros(n, bool)
+    on[:nb] = True
+    return e, on
+
+
+# ----------------------------------------------------------------------------- report
+@dataclass(frozen=True)
+class Violation:
+    """One trajectory that broke a claim of the certificate."""
+
+    index: int
+    e0: tuple[float, ...]
+    kinds: tuple[str, ...]
+    V0: float
+    decay_ratio: float
+    max_tau: float
+    max_output: float
+    status_steps: int
+    final_norm: float
+
+    def __str__(self) -> str:
+        e0 = ", ".join(f"{v:+.4f}" for v in self.e0)
+        return (f"#{self.index}: e0 = [{e0}] (V0 = {self.V0:.6f}): {', '.join(self.kinds)}; "
+                f"V/(V0 e^-2at) max {self.decay_ratio:.4g}, max|tau| {self.max_tau:.4g}, "
+                f"max|Ce|/lambda {self.max_output:.4g}, status!=0 steps {self.status_steps}, "
+                f"|e(T)| {self.final_norm:.3g}")
+
+
+@dataclass(frozen=True)
+class MCReport:
+    """Monte-Carlo check of a design's certificate (counts, worst margins, violations)."""
+
+    n: int
+    n_boundary: int
+    t_final: float
+    dt: float
+    alpha: float
+    tau_max: tuple[float, ...] | None
+    output_bounds: tuple[float, ...]
+    converge_tol: float
+    certified: bool
+    counts: dict
+    worst: dict
+    violations: tuple[Violation, ...]
+    wall_time: float
+    mode: str = ""
+    tau_unit: str = ""
+    #: the zero-order-hold period of a sampled-data check (None: continuous time)
+    sample_period: float | None = None
+    #: what integrated the runs: "python" (:func:`integrate_batch`) or the compiled kernel's description
+    engine: str = "python"
+
+    @property
+    def n_violations(self) -> int:
+        return len(self.violations)
+
+    def to_dict(self) -> dict:
+        return {"n": self.n, "n_boundary": self.n_boundary, "t_final": self.t_final, "dt": self.dt,
+                "alpha": self.alpha, "tau_max": list(self.tau_max) if self.tau_max else None,
+                "output_bounds": list(self.output_bounds), "converge_tol": self.converge_tol,
+                "certified": self.certified, "mode": self.mode, "counts": dict(self.counts),
+                "worst": dict(self.worst), "n_violations": self.n_violations,
+                "violations": [{"index": v.index, "e0": list(v.e0), "kinds": list(v.kinds), "V0": v.V0,
+                                "decay_ratio": v.decay_ratio, "max_tau": v.max_tau,
+                                "max_output": v.max_output,
+                                "status_steps": v.status_steps, "final_norm": v.final_norm}
+                               for v in self.violations],
+                "wall_time_s": self.wall_time, "tau_unit": self.tau_unit, "sample_period": self.sample_period,
+                "engine": self.engine}
+
+    def rows(self) -> list[tuple[str, int, str]]:
+        """(check, trajectories that passed it, the worst value seen), one per claim checked."""
+        c, w = self.counts, self.worst
+        u = f" {self.tau_unit}" if self.tau_unit else ""
+        rows = [
+            ("|e(T)| within the decay radius", c["converged"], f"max |e(T)|inf = {w['final_norm']:.3g} " + (
+                f"(radius {self.converge_tol:.3g} implied by the decay rate)" if math.isfinite(self.converge_tol)
+                else "(no decay rate claimed: no radius)")),
+            ("V non-increasing", c["monotone"], f"max V(k+1)/V(k) = {w['monotone_ratio']:.8f}"),
+            ("V <= V0 e^{-2 alpha t}", c["decay"], f"max ratio = {w['decay_ratio']:.8f}"),
+        ]
+        if self.sample_period is not None:
+            rows[1] = ("V(t) <= V(t_k) between samples", c["monotone"],
+                       f"max V(t)/V(t_k) = {w['monotone_ratio']:.8f}")
+            rows[2] = ("V(t_k) <= gamma^2k V(0)", c["decay"], f"max ratio = {w['decay_ratio']:.8f}")
+        if self.tau_max:
+            rows.append(("|tau| <= tau_max", c["tau"], f"max |tau| = {w['max_tau']:.4f}{u} "
+                                                        f"(limit {max(self.tau_max):g}{u})"))
+        if self.output_bounds:
+            rows.append(("|C e| <= lambda", c["output"], f"max |Ce|/lambda = {w['max_output']:.4f}"))
+        rows.append(("status == 0 throughout", c["status"], f"{w['status_steps']} steps with status != 0"))
+        return rows
+
+    def __str__(self) -> str:
+        what = "certified" if self.certified else "NOT certified"
+        out = [f"Monte Carlo ({self.mode} mode, {what} design): {self.n} initial states in "
+               f"e'Pe <= 1 ({self.n_boundary} on the boundary), {self.t_final:g} s at dt = {self.dt:g} s, "
+               "RK4, " + (f"zero-order hold of tau at h = {self.sample_period * 1e3:.4g} ms, "
+                          if self.sample_period is not None else "")
+               + f"no saturation, {self.wall_time:.1f} s wall, engine: {self.engine}",
+               f"  {'check':<32}{'passed':>10}   worst"]
+        for name, k, s in self.rows():
+            out.append(f"  {name:<32}{f'{k}/{self.n}':>10}   {s}")
+        out.append(f"  violations: {self.n_violations}")
+        for v in self.violations[:20]:
+            out.append(f"    {v}")
+        if self.n_violations > 20:
+            out.append(f"    ... {self.n_violations - 20} more (see to_dict())")
+        out.append("  (a sample can only find a counterexample; what holds for every start is what the "
+                   "certificate proves)")
+        return "\n".join(out)
+
+
+def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int = 0,
+                boundary_fraction: float = 0.5, dt: float = 1e-3,
+                law: ca.Function | BatchLaw | None = None, *,
+                decay_tol: float = 1e-6, v_floor: float = 1e-13,
+                sample_period: float | None = None, gamma: float | None = None) -> MCReport:
+    """Check the certificate on ``n`` initial error states in :math:`\\{\\bar e^TP\\bar e \\le 1\\}`.
+
+    With ``sample_period`` h the loop is sampled (zero-order hold of tau, RK4 at ``dt`` = h / N between
+    samples) and the checks are those of the sampled-data certificate (:mod:`lmict.symbolic.sampled.emulation`):
+    :math:`V(t) \\le V(t_k)` between samples ("monotone"), :math:`V(t_k) \\le \\gamma^{2k}V_0` at the samples
+    ("decay", with the certificate's ``gamma``; 1 when none is given: the ellipsoid's invariance only).
+
+    Checks per trajectory, at every RK4 step :math:`t_k = k\\,dt` (ideal actuator, no saturation):
+
+    * decay: :math:`V_k \\le V_0e^{-2\\alpha t_k}(1 + \\text{decay\\_tol}) + \\text{v\\_floor}`;
+    * monotone: :math:`V_{k+1} \\le V_k(1 + \\text{decay\\_tol}) + \\text{v\\_floor}`
+      (stays in the ellipsoid);
+    * :math:`|\\tau_k| \\le \\tau_{max}` (recorded max), :math:`|C\\bar e_k| \\le \\lambda`, status 0;
+    * decay radius: :math:`\\|\\bar e(T)\\|_\\infty \\le
+      \\max(10^{-3}, 1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})`, the radius the decay guarantee gives at
+      T for any start in the ellipsoid (a consequence of the certificate, not "convergence"; with a short T
+      or a small alpha it can exceed the box).
+    """
+    if n < 1:
+        raise MonteCarloError(f"n = {n} must be >= 1")
+    t_start = time.perf_counter()
+    d = ctrl.design
+    hold, dt, g2, alpha = mc_sampling(ctrl, dt, sample_period, gamma)
+    E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
+    Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
+    lams = [float(o.bound) for o in d.spec.outputs]
+    st = {"V0": None, "Vprev": None, "decay": np.zeros(n), "mono": np.zeros(n), "tau": np.zeros(n),
+          "out": np.zeros(n), "status": np.zeros(n, int)}
+
+    def observe(i, X, T, V, S, alive):
+        t = i * dt
+        if i == 0:
+            st["V0"] = V.copy()
+            st["Vprev"] = V.copy()
+        V0 = st["V0"]
+        if hold:
+            ks = i // hold                     # the last sample; the certificate bounds V by V(t_k)
+            ratio = (V - v_floor) / (V0 * g2 ** ks) if i % hold == 0 else np.zeros_like(V)
+            mono = (V - v_floor) / np.maximum(st["Vprev"], 1e-300)
+        else:
+            ratio = (V - v_floor) / (V0 * math.exp(-2 * alpha * t))
+            mono = (V - v_floor) / np.maximum(st["Vprev"], 1e-300)
+        a = alive if i > 0 else np.zeros_like(alive)
+        st["decay"][a] = np.maximum(st["decay"][a], ratio[a])
+        st["mono"][a] = np.maximum(st["mono"][a], mono[a])
+        a = alive
+        st["tau"][a] = np.maximum(st["tau"][a], np.max(np.abs(T[a]), axis=1))
+        if Cs:
+            Eb = ctrl.inversion.e_of_x(X)
+            r = np.max(np.column_stack([np.max(np.abs(Eb @ C.T), axis=1) / lam
+                                        for C, lam in zip(Cs, lams, strict=True)]), axis=1)
+            st["out"][a] = np.maximum(st["out"][a], r[a])
+        st["status"][a] += (S[a] != 0)
+        if not hold or i % hold == 0:
+            st["Vprev"] = V.copy()
+
+    Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
+                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
+    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
+                     sample_period=sample_period, t_start=t_start)
+
+
+def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
+                gamma: float | None = None) -> tuple[int, float, float, float]:
+    """(hold, dt, gamma^2, alpha) of :func:`monte_carlo`: hold = 0, dt and the design's alpha in continuous time;
+    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims."""
+    if sample_period is None:
+        return 0, dt, 1.0, float(ctrl.design.spec.alpha)
+    if not (math.isfinite(sample_period) and sample_period > 0):
+        raise MonteCarloError(f"sample period {sample_period!r} must be a positive number of seconds")
+    hold = max(1, int(math.ceil(sample_period / dt - 1e-9)))
+    g2 = 1.0 if gamma is None else float(gamma) ** 2
+    return hold, sample_period / hold, g2, (-math.log(g2) / (2 * sample_period) if g2 < 1 else 0.0)
+
+
+def mc_starts(ctrl: Controller, n: int, seed: int, boundary_fraction: float) -> tuple[np.ndarray, ...]:
+    """The initial error states of :func:`monte_carlo` (E0 (n, 2n), on-boundary mask, plant states X0), the
+    true plant spot-checked at the first 8 against 256-bit arithmetic."""
+    E0, on = sample_ellipsoid(np.asarray(ctrl.design.P, float), n, np.random.default_rng(seed),
+                              boundary_fraction=boundary_fraction)
+    X0 = ctrl.inversion.x_of_e(E0)
+    spot = X0[: min(8, len(X0))]           # the true plant (the user's expressions) against 256-bit arithmetic
+    spot_check_dynamics(ctrl.plant, ctrl.inversion.rows_a, spot, ctrl.evaluate(spot)["tau"])
+    return E0, on, X0
+
+
+def mc_report(ctrl: Controller, E0: np.ndarray, on: np.ndarray, Xf: np.ndarray, alive: np.ndarray, st: dict, *,
+              t_final: float, dt: float, alpha: float, decay_tol: float, sample_period: float | None,
+              t_start: float, engine: str = "python") -> MCReport:
+    """The :class:`MCReport` of runs from E0 that ended at Xf (alive: never diverged) with the per-run
+    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`)."""
+    d = ctrl.design
+    n = len(E0)
+    P = np.asarray(d.P, float)
+    tmax = _tau_max(ctrl)
+    lams = [float(o.bound) for o in d.spec.outputs]
+    lam_min = float(np.linalg.eigvalsh(P)[0])
+    # no decay rate claimed (alpha = 0): no radius is claimed either
+    tol = max(1e-3, 1.01 * math.sqrt(math.exp(-2 * alpha * t_final) / lam_min)) if alpha > 0 else math.inf
+    fin = np.where(alive, np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1), np.inf)
+    ok = {"converged": alive & (fin <= tol),
+          "monotone": alive & (st["mono"] <= 1 + decay_tol),
+          "decay": alive & (st["decay"] <= 1 + decay_tol),
+          "tau": alive & (np.all(st["tau"][:, None] <= tmax[None, :] * (1 + 1e-12), axis=1)
+                          if tmax is not None else True),
+          "output": alive & (st["out"] <= 1 + 1e-12),
+          "status": alive & (st["status"] == 0)}
+    labels = {"converged": "outside the decay radius at T", "monotone": "V increased", "decay": "decay bound broken",
+              "tau": "|tau| > tau_max", "output": "|Ce| > lambda", "status": "status != 0"}
+    viol = []
+    for j in range(n):
+        kinds = [labels[key] for key, v in ok.items() if not v[j]]
+        if not alive[j]:
+            kinds.insert(0, "diverged")
+        if kinds:
+            viol.append(Violation(index=j, e0=tuple(float(v) for v in E0[j]), kinds=tuple(kinds),
+                                  V0=float(st["V0"][j]), decay_ratio=float(st["decay"][j]),
+                                  max_tau=float(st["tau"][j]), max_output=float(st["out"][j]),
+                                  status_steps=int(st["status"][j]), final_norm=float(fin[j])))
+    aliv = alive if np.any(alive) else np.ones(n, bool)
+    worst = {"final_norm": float(np.max(fin)), "monotone_ratio": float(np.max(st["mono"][aliv])),
+             "decay_ratio": float(np.max(st["decay"][aliv])), "max_tau": float(np.max(st["tau"])),
+             "max_output": float(np.max(st["out"])), "status_steps": int(np.sum(st["status"])),
+             "diverged": int(np.sum(~alive))}
+    wall = time.perf_counter() - t_start
+    rep = MCReport(n=n, n_boundary=int(on.sum()), t_final=t_final, dt=dt, alpha=alpha,
+                   tau_max=tuple(tmax.tolist()) if tmax is not None else None, output_bounds=tuple(lams),
+                   converge_tol=tol, certified=bool(d.certificate.certified),
+                   counts={k: int(np.sum(v)) for k, v in ok.items()}, worst=worst, violations=tuple(viol),
+                   wall_time=wall, mode=d.spec.mode, tau_unit=tau_unit(ctrl), sample_period=sample_period,
+                   engine=engine)
+    log.info("Monte Carlo: %d trajectories in %.1f s, %d violations", n, wall, len(viol))
+    return rep
+
+
+# ----------------------------------------------------------------------------- region
+@dataclass(frozen=True, eq=False)
+class Region:
+    """Which initial states on a grid of a coordinate plane (other coordinates 0) converge."""
+
+    plane: tuple[int, int]
+    names: tuple[str, str]
+    a: np.ndarray
+    b: np.ndarray
+    converged: np.ndarray
+    in_ellipsoid: np.ndarray
+    t_final: float
+    saturate: bool
+    info: dict = field(default_factory=dict)
+
+    @property
+    def fraction(self) -> float:
+        """Fraction of the grid points that converge."""
+        return float(np.mean(self.converged))
+
+    def measure(self) -> str:
+        """What :attr:`fraction` counts, in words."""
+        g = self.converged.shape
+        ext = self.info.get("extent", 1.0)
+        tol = self.info.get("tol", 1e-3)
+        return (f"a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({self.names[0]}, {self.names[1]}) plane, "
+                f"other coordinates 0; a point converges when |ebar({self.t_final:g} s)|inf <= {tol:g} "
+                f"(saturation {'on' if self.saturate else 'off'})")
+
+    def __str__(self) -> str:
+        return (f"stabilized region: {self.fraction:.1%} of the points converge, on {self.measure()}; the certified "
+                f"ellipsoid covers {np.mean(self.in_ellipsoid):.1%} of them; converged outside it: "
+                f"{int(np.sum(self.converged & ~self.in_ellipsoid))}; not converged inside it: "
+                f"{int(np.sum(~self.converged & self.in_ellipsoid))}")
+
+
+def _box_limits(ctrl: Controller, k: int, extent: float) -> tuple[float, float]:
+    box = ctrl.sector.box
+    lo, hi = box.lower[k], box.upper[k]
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        Pinv = np.linalg.inv(ctrl.design.P)
+        r = math.sqrt(Pinv[k, k])
+        lo, hi = -r, r
+    return extent * lo, extent * hi
+
+
+def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] = (0, 1), t_final: float = 5.0,
+                      *, extent: float = 1.0, dt: float = 1e-3, saturate: bool = True, tol: float = 1e-3,
+                      law: ca.Function | BatchLaw | None = None) -> Region:
+    """Grid ``grid x grid`` over ``extent`` times the box in the error-state plane ``plane`` (other
+    coordinates 0); a point converges when :math:`\\|\\bar e(T)\\|_\\infty \\le` ``tol``
+    (and never diverged)."""
+    i, j = plane
+    nx = ctrl.nx
+    if not (0 <= i < nx and 0 <= j < nx and i != j):
+        raise MonteCarloError(f"plane {plane} must be two different indices in 0..{nx - 1}")
+    a = np.linspace(*_box_limits(ctrl, i, extent), grid)
+    b = np.linspace(*_box_limits(ctrl, j, extent), grid)
+    A, B = np.meshgrid(a, b, indexing="ij")
+    E0 = np.zeros((A.size, nx))
+    E0[:, i], E0[:, j] = A.ravel(), B.ravel()
+    Xf, alive = integrate_batch(ctrl, ctrl.inversion.x_of_e(E0), t_final, dt, law=law, saturate=saturate,
+                                what=f"region {grid}x{grid}")
+    fin = np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1)
+    conv = (alive & (fin <= tol)).reshape(A.shape)
+    V = np.einsum("ki,ij,kj->k", E0, ctrl.design.P, E0).reshape(A.shape)
+    names = ctrl.inversion.state_names
+    return Region(plane=(i, j), names=(names[i], names[j]), a=a, b=b, converged=conv, in_ellipsoid=V <= 1.0,
+                  t_final=t_final, saturate=saturate, info={"extent": extent, "tol": tol, "grid": grid})
+
+
+def region_figure(region: Region, ctrl: Controller, *, title: str | None = None):
+    """Converged grid points beside the certified ellipsoid's projection onto the plane (a
+    :class:`~lmict.symbolic.evaluate.figures.Built`; render or save it, then close it)."""
+    from ..text.names import axis_label, plain, tex
+    from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
+
+    plant = ctrl.plant
+    coords = plant.names
+    tol = region.info.get("tol", 1e-3)
+    ext = region.info.get("extent", 1.0)
+    n0, n1 = region.names
+    which = "certified" if ctrl.design.certificate.certified else "NOT certified"
+    with style():
+        fig, ax = new_figure((5.6, 5.4))
+        A, B = np.meshgrid(region.a, region.b, indexing="ij")
+        conv = f"converges: $\\|\\bar{{e}}({region.t_final:g}\\,\\mathrm{{s}})\\|_\\infty \\leq$ {tol:g}"
+        ax.scatter(A[region.converged], B[region.converged], s=7, c="tab:green", label=conv)
+        ax.scatter(A[~region.converged], B[~region.converged], s=9, c="tab:red", marker="x",
+                   label="does not converge (or diverges)")
+        ex, ey = ellipse_points(ctrl.design.P, region.plane)
+        ax.plot(ex, ey, "k-", lw=1.5, label=f"projection of $\\bar{{e}}^TP\\bar{{e}} \\leq 1$ ({which})")
+        box_edges(ax, ctrl, region.plane)
+        ax.set_xlabel(axis_label(n0, plant.units, coords))
+        ax.set_ylabel(axis_label(n1, plant.units, coords))
+        g = region.converged.shape
+        ax.set_title(title or f"stabilized region on ({tex(n0, coords)}, {tex(n1, coords)}):\n"
+                              f"{region.fraction:.0%} of a {g[0]}x{g[1]} grid over {ext:g}x the box converges")
+        tidy_axes(ax)
+        outside_legend(fig, ax)
+    cap = (f"Initial error states on a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({plain(n0, coords)}, "
+           f"{plain(n1, coords)}) plane, the other coordinates 0, simulated for {region.t_final:g} s on the true "
+           f"plant (saturation {'on' if region.saturate else 'off'}). Green: |ē(T)|∞ ≤ {tol:g}; red crosses: not. "
+           f"{region.fraction:.1%} of the grid points converge. Black: the {which} ellipsoid projected onto the "
+           "plane (its slice, where the other coordinates are 0, lies inside it). Dashed: the box edges.")
+    return Built(f"region_{slug(n0)}_{slug(n1)}", fig, cap,
+                 f"stabilized region on ({plain(n0, coords)}, {plain(n1, coords)})")
+
+
+def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str = "png") -> str:
+    """The default file name of the region plot on ``plane`` (``region_<i>_<j>.<fmt>``)."""
+    from .figures import check_format, slug
+
+    names = ctrl.inversion.state_names
+    return f"region_{slug(names[plane[0]])}_{slug(names[plane[1]])}.{check_format(fmt)}"
+
+
+def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | None = None, *, fmt: str = "png",
+                title: str | None = None) -> Path:
+    """Write :func:`region_figure` as ``name`` (default ``region_<i>_<j>.<fmt>``) into ``out``."""
+    from .figures import check_format, close, save_figure
+
+    check_format(fmt)
+    built = region_figure(region, ctrl, title=title)
+    try:
+        return save_figure(built.fig, out, name or region_file_name(ctrl, region.plane, fmt))
+    finally:
+        close(built)
+
+
+__all__ = ["MCReport", "MonteCarloError", "Region", "Violation", "closed_loop_step", "integrate_batch",
+           "mc_report", "mc_sampling", "mc_starts", "monte_carlo", "plot_region", "region_figure", "region_file_name",
+           "sample_ellipsoid", "stabilized_region"]

@@ -1,0 +1,1 @@
+"""Layer 4: rigorous interval arithmetic over CasADi expression graphs: the instruction program, its outward-rounded operations, arb balls, branch and bound, and the enclosures the certificate uses (:mod:`.enclosure`)."""

@@ -1,0 +1,148 @@
+"""The paper's own choices for its cart-pole, as one object used only when asked for.
+
+Table 2: :math:`z_1 = 1/\\cos e_1 \\in [1, 1/\\cos 0.2]`, :math:`z_2 = \\sin e_1/e_1 \\in [\\sin 0.2/0.2, 1]`,
+and (15):
+
+.. math::
+
+    A(z) = \\begin{bmatrix} 0&0&1&0\\\\0&0&0&1\\\\0&0&0&0\\\\ g z_1 z_2 & 0 & -\\frac{d}{m_p l} z_1 & 0\\end{bmatrix},
+    \\qquad B(z) = \\begin{bmatrix}0\\\\0\\\\1\\\\ -\\frac{I + m_p l^2}{m_p l} z_1\\end{bmatrix}.
+
+Section 4 also fixes :math:`\\mu = 21.6009` (derived in the wrong direction, see the README), the decay
+rate :math:`\\alpha = 1`, the output :math:`|e_2| \\le 0.4`, :math:`\\bar e(0) = [-0.1, 0.1, 0, 0]`, the
+voltage interface :math:`v = -\\tau/9.6`, the disturbance pulse and the printed P and F_j.  They live in
+:data:`PAPER`; nothing else in lmict refers to them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import FactorizationError
+from ..evaluate.simulation import Pulse, Scenario
+from ..problem.definition import DesignProblem, Split
+from ..problem.spec import DesignSpec, OutputSpec
+from ..sector.factorization import Nonlinearity, UserFactorization, quotient
+from ..sector.inversion import Inversion
+from ..sector.polytope import Polytope
+
+
+def cartpole_paper_factorization(inv: Inversion) -> UserFactorization:
+    """The paper's sector model (15) with Table 2's nonlinearities, for the cart-pole split of (14).
+
+    The plant must have the parameters of Table 1 (g, l, m_p, I, d) and the split of (14): q = (theta, x),
+    the x row actuated and theta commanded.  Whether A(z), B(z) reproduce the plant's error dynamics is
+    then checked by :func:`~lmict.symbolic.sector.factorization.factorize`, like any user factorization.
+    """
+    p = inv.plant
+    needed = {"g", "l", "m_p", "I", "d"}
+    if not needed <= set(p.params) or inv.n != 2 or inv.cols_c != (0,) or inv.rows_a != (1,):
+        raise FactorizationError(
+            "the paper factorization (15) is defined for the paper's cart-pole split only (q = (theta, x) with "
+            "parameters g, l, m_p, I, d; x actuated, theta commanded); use factorization 'auto' for other plants")
+    g, l, mp, I, d = (p.params[k] for k in ("g", "l", "m_p", "I", "d"))
+    e1 = inv.ebar[0]
+    z1 = Nonlinearity("z1", 1 / ca.cos(e1), f"1/cos({e1})")
+    z2 = quotient("z2", ca.sin(e1), inv.ebar, 0, label=f"sin({e1})/{e1}")
+    zs = ca.vertcat(ca.SX.sym("z1"), ca.SX.sym("z2"))
+    A = ca.SX.zeros(4, 4)
+    A[0, 2] = 1
+    A[1, 3] = 1
+    A[3, 0] = g * zs[0] * zs[1]
+    A[3, 2] = -d / (mp * l) * zs[0]
+    B = ca.SX.zeros(4, 1)
+    B[2, 0] = 1
+    B[3, 0] = -(I + mp * l**2) / (mp * l) * zs[0]
+    return UserFactorization((z1, z2), zs, A, B, mode="paper")
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """Everything Section 4 of the paper fixes for its cart-pole (printed values, transcribed)."""
+
+    mu: float = 21.6009
+    alpha: float = 1.0
+    tau_max: float = 20.0
+    output_bound: float = 0.4
+    x0: tuple[float, ...] = (-0.1, 0.1, 0.0, 0.0)
+    voltage_gain: float = 9.6
+    pulse: Pulse = Pulse(5.0 / 6.0, 8.0, 8.3)
+    t_final: float = 15.0
+    P: tuple[tuple[float, ...], ...] = (
+        (124.3233, 79.6337, 28.5935, 42.0703), (79.6337, 61.7024, 18.1400, 27.9064),
+        (28.5935, 18.1400, 6.6088, 9.6500), (42.0703, 27.9064, 9.6500, 14.4803))
+    F: tuple[tuple[float, ...], ...] = (
+        (-126.1094, -52.7746, -31.8751, -36.7767), (-125.5813, -52.2159, -31.7360, -36.5388),
+        (-128.9144, -54.0761, -32.4622, -37.5994), (-128.7243, -53.6262, -32.3999, -37.4642))
+
+    @property
+    def split(self) -> Split:
+        """(14): the cart row actuated, the pole angle commanded (non-collocated)."""
+        return Split(commanded=("theta",), actuated=("x",))
+
+    @property
+    def box(self) -> dict[str, tuple[float, float]]:
+        """Table 2's |e1| <= 0.2 and the velocity box |de1|, |de2| <= 10 of (9); the rail |e2| <= 0.4."""
+        return {"e_theta": (-0.2, 0.2), "e_x": (-0.4, 0.4), "de_theta": (-10.0, 10.0), "de_x": (-10.0, 10.0)}
+
+    def output(self) -> OutputSpec:
+        """The rail constraint :math:`|e_2| \\le 0.4` with :math:`C_i = [0\\ 1\\ 0\\ 0]`."""
+        return OutputSpec(((0.0, 1.0, 0.0, 0.0),), self.output_bound)
+
+    def spec(self, mode: str = "paper") -> DesignSpec:
+        """Paper mode: the printed mu, no ellipsoid-in-box; certified mode: mu derived from tau_max."""
+        return DesignSpec(mode=mode, alpha=self.alpha, tau_max=(self.tau_max,),
+                          mu=self.mu if mode == "paper" else None, x0=self.x0, outputs=(self.output(),),
+                          scale=mode != "paper")
+
+    def problem(self, plant, mode: str = "paper") -> DesignProblem:
+        """The paper's design problem for ``plant`` (the library cart-pole): Table 2 in paper mode."""
+        return DesignProblem(plant, self.split, self.box, self.spec(mode),
+                             factorization="paper" if mode == "paper" else "auto")
+
+    def scenario(self) -> Scenario:
+        """Section 4's run: x0, 15 s, v = -tau/9.6 with saturation, the pulse at 8 s."""
+        return Scenario(e0=self.x0, t_final=self.t_final, actuator="voltage", disturbance=self.pulse,
+                        saturate=True, label="the paper's scenario (Section 4)")
+
+    @property
+    def figure_captions(self) -> dict[str, tuple[str, str]]:
+        """Figs 2-6 of Section 4: figure key (a state of q = (theta, x), or the input) -> (file stem, wording).
+
+        For :func:`lmict.symbolic.evaluate.figures.build_figures` when it draws the paper's own run."""
+        return {"theta": ("fig2_pole_angle", "Fig. 2: pole angle"),
+                "x": ("fig3_cart_position", "Fig. 3: cart position"),
+                "dtheta": ("fig4_pole_angular_velocity", "Fig. 4: pole angular velocity"),
+                "dx": ("fig5_cart_speed", "Fig. 5: cart speed"), "input_voltage": ("fig6_voltage", "Fig. 6: voltage"),
+                "input_torque": ("fig6_torque", "Fig. 6: torque")}
+
+    def check_printed_design(self, poly: Polytope, spec: DesignSpec) -> str:
+        """Re-check the printed P and F_j against lmict's paper-mode LMIs and the box (a readable report)."""
+        from ..design.certificate import tau_bound_for, verify
+
+        P = np.array(self.P)
+        X = np.linalg.inv(P)
+        F = [np.array([f]) for f in self.F]
+        checks = verify(poly, spec, X, F, (self.mu,), [])
+        ok = all(c.ok for c in checks)
+        worst = min(checks, key=lambda c: c.min_eig)
+        lines = [f"The paper's printed P and F_1..F_4 against its own LMIs (12)-(13): "
+                 f"{'all hold' if ok else 'SOME FAIL'} ({len(checks)} LMIs, smallest eigenvalue {worst.min_eig:.3e} "
+                 f"in {worst.group})."]
+        names = poly.sector.box.names
+        for k, b in poly.sector.box.half_widths():
+            reach = float(np.sqrt(X[k, k]))
+            flag = "  <-- outside the box" if reach > b else ""
+            lines.append(f"  ellipsoid e'Pe <= 1 reaches |{names[k]}| = {reach:.4g} (box half-width {b:g}){flag}")
+        x0 = np.array(self.x0)
+        lines.append(f"  x0' P x0 = {x0 @ P @ x0:.4f}")
+        tb = float(max(tau_bound_for(poly, (self.mu,))))
+        lines.append(f"  |u| <= mu = {self.mu} allows |tau| up to {tb:.4g} N over the box (limit {self.tau_max:g} N)")
+        return "\n".join(lines)
+
+
+#: the paper's case (Section 4, Tables 1-2, eq. (15))
+PAPER = PaperCase()

@@ -1,0 +1,526 @@
+"""The plant library: standard underactuated benchmarks with cited parameter values.
+
+Every entry returns a :class:`~lmict.symbolic.model.plant.Plant` derived from its Lagrangian.  Separately,
+:data:`SUGGESTED` holds, per library entry, a design problem known to certify: the commanded coordinates,
+a box on the error state, a decay rate and an actuator limit (for the cart-pole, the paper's own
+problem).  Library plants are looked up by the name the user typed, never by a plant's ``name``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+
+from ..errors import PlantDefinitionError
+from ..model.plant import Plant
+from ..problem.definition import DesignProblem, Split
+from ..problem.spec import DesignSpec
+from .paper import PAPER, PaperCase
+
+__all__ = [
+    "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "cartpole_chain",
+    "chain_problem", "double_cartpole",
+    "furuta", "get", "pendubot", "problem", "reaction_wheel",
+]
+
+
+def cartpole() -> Plant:
+    """Inverted pendulum on a cart, the paper's plant (Table 1, Feedback Instruments 2015).
+
+    q = (theta, x): theta the pole angle from upright, x the cart position.  Pole centre of mass at
+    distance l from the pivot, moment of inertia I about its centre of mass:
+
+    .. math::
+
+        T = \\tfrac12 (m_c + m_p)\\dot x^2 + m_p l\\cos\\theta\\,\\dot x\\dot\\theta
+            + \\tfrac12 (I + m_p l^2)\\dot\\theta^2,\\quad V = m_p g l\\cos\\theta,\\quad
+        D = \\tfrac12 b\\dot x^2 + \\tfrac12 d\\dot\\theta^2.
+
+    The cart row carries the actuator.  The suggested problem is the paper's: the pole angle commanded
+    (non-collocated), as in (14), on |e1| <= 0.2 (Table 2), |e2| <= 0.4 (rail), |de1|, |de2| <= 10.
+    """
+    return SPECS["cartpole"].build()
+
+
+# ---------------------------------------------------------------------- Lagrangian specifications
+Energies = Callable[[Sequence[Any], Sequence[Any], Mapping[str, Any], Any], tuple[Any, Any, Any]]
+
+
+@dataclass(frozen=True)
+class LagrangianSpec:
+    """A backend-neutral description of a library plant.
+
+    The energy function is written once and evaluated with CasADi symbols (for lmict) or with
+    sympy symbols (for the benchmark against ``sympy.physics.mechanics``), so both derive the
+    equations of motion from the same Lagrangian.
+
+    Attributes
+    ----------
+    name : str
+        Library name of the plant.
+    coords : tuple of str
+        Coordinate names; every coordinate is 0 at the upright target.
+    params : dict
+        Parameter name -> cited value.
+    energies : callable
+        ``energies(q, dq, p, ops) -> (T, V, D)`` with ``ops`` a namespace providing ``cos`` and
+        ``sin`` (the ``casadi`` or ``sympy`` module) and ``p`` a mapping name -> symbol.
+        ``D`` is the Rayleigh dissipation function (0 when there is none).
+    actuated : tuple of str
+        Rows of (5) that carry an actuator.
+    units : dict
+        Unit of each coordinate.
+    source : str
+        The reference the model and the values follow.
+    """
+
+    name: str
+    coords: tuple[str, ...]
+    params: Mapping[str, float]
+    energies: Energies
+    actuated: tuple[str, ...]
+    units: Mapping[str, str]
+    source: str
+
+    def velocity_names(self) -> tuple[str, ...]:
+        """Names of the velocity symbols, ``d<coordinate>``."""
+        return tuple(f"d{c}" for c in self.coords)
+
+    def build(self) -> Plant:
+        """Derive the plant with :meth:`Plant.from_lagrangian` (CasADi symbols, symbolic parameters)."""
+        q = [ca.SX.sym(c) for c in self.coords]
+        dq = [ca.SX.sym(v) for v in self.velocity_names()]
+        p = {k: ca.SX.sym(k) for k in self.params}
+        T, V, D = self.energies(q, dq, p, ca)
+        diss = None if (isinstance(D, (int, float)) and D == 0) else D
+        return Plant.from_lagrangian(
+            ca.vertcat(*q), ca.vertcat(*dq), T, V, dissipation=diss, actuated=list(self.actuated),
+            params=dict(self.params), names=list(self.coords), name=self.name, units=dict(self.units),
+            source=self.source)
+
+
+def _cartpole_energies(q, dq, p, ops):
+    th, _x = q
+    dth, dx = dq
+    T = (0.5 * (p["m_c"] + p["m_p"]) * dx**2 + p["m_p"] * p["l"] * ops.cos(th) * dx * dth
+         + 0.5 * (p["I"] + p["m_p"] * p["l"] ** 2) * dth**2)
+    V = p["m_p"] * p["g"] * p["l"] * ops.cos(th)
+    D = 0.5 * p["b"] * dx**2 + 0.5 * p["d"] * dth**2
+    return T, V, D
+
+
+def _acrobot_energies(q, dq, p, ops):
+    # Spong (1995), eqs. (1)-(4), with theta1 measured from the upright vertical.
+    th1, th2 = q
+    dth1, dth2 = dq
+    m1, m2, l1, lc1, lc2, I1, I2, g = (p[k] for k in ("m_1", "m_2", "l_1", "l_c1", "l_c2", "I_1", "I_2", "g"))
+    d11 = m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * ops.cos(th2)) + I1 + I2
+    d12 = m2 * (lc2**2 + l1 * lc2 * ops.cos(th2)) + I2
+    d22 = m2 * lc2**2 + I2
+    T = 0.5 * d11 * dth1**2 + d12 * dth1 * dth2 + 0.5 * d22 * dth2**2
+    V = (m1 * lc1 + m2 * l1) * g * ops.cos(th1) + m2 * lc2 * g * ops.cos(th1 + th2)
+    return T, V, 0
+
+
+def _pendubot_energies(q, dq, p, ops):
+    # Block (1996) / Block & Spong (1995): the five lumped parameters p1..p5 (their theta_1..theta_5).
+    th1, th2 = q
+    dth1, dth2 = dq
+    p1, p2, p3, p4, p5, g = (p[k] for k in ("p_1", "p_2", "p_3", "p_4", "p_5", "g"))
+    T = (0.5 * (p1 + p2 + 2 * p3 * ops.cos(th2)) * dth1**2 + (p2 + p3 * ops.cos(th2)) * dth1 * dth2
+         + 0.5 * p2 * dth2**2)
+    V = g * (p4 * ops.cos(th1) + p5 * ops.cos(th1 + th2))
+    return T, V, 0
+
+
+def _furuta_energies(q, dq, p, ops):
+    # Cazzolato & Prime (2011), simplified model (slender pendulum, principal axes), alpha = theta2 - pi.
+    _phi, al = q
+    dphi, dal = dq
+    m1, m2, L1, l1, l2, J1, J2, b1, b2, g = (
+        p[k] for k in ("m_1", "m_2", "L_1", "l_1", "l_2", "J_1", "J_2", "b_1", "b_2", "g"))
+    J0h = J1 + m1 * l1**2 + m2 * L1**2
+    J2h = J2 + m2 * l2**2
+    T = (0.5 * (J0h + J2h * ops.sin(al) ** 2) * dphi**2 - m2 * L1 * l2 * ops.cos(al) * dphi * dal
+         + 0.5 * J2h * dal**2)
+    V = m2 * g * l2 * ops.cos(al)
+    D = 0.5 * b1 * dphi**2 + 0.5 * b2 * dal**2
+    return T, V, D
+
+
+def _double_cartpole_energies(q, dq, p, ops):
+    # Bogdanov (2004), eqs. (2)-(5): uniform rods, centres of mass at L_i / 2, inertias m_i L_i^2 / 12.
+    _x, th1, th2 = q
+    dx, dth1, dth2 = dq
+    m0, m1, m2, L1, L2, g = (p[k] for k in ("m_0", "m_1", "m_2", "L_1", "L_2", "g"))
+    l1, l2 = L1 / 2, L2 / 2
+    I1, I2 = m1 * L1**2 / 12, m2 * L2**2 / 12
+    T = (0.5 * (m0 + m1 + m2) * dx**2
+         + (m1 * l1 + m2 * L1) * ops.cos(th1) * dx * dth1
+         + m2 * l2 * ops.cos(th2) * dx * dth2
+         + 0.5 * (m1 * l1**2 + I1 + m2 * L1**2) * dth1**2
+         + m2 * L1 * l2 * ops.cos(th1 - th2) * dth1 * dth2
+         + 0.5 * (m2 * l2**2 + I2) * dth2**2)
+    V = g * ((m1 * l1 + m2 * L1) * ops.cos(th1) + m2 * l2 * ops.cos(th2))
+    return T, V, 0
+
+
+def _reaction_wheel_energies(q, dq, p, ops):
+    # Block, Astrom & Spong (2007), ch. 2: pendulum angle theta, wheel angle phi relative to the pendulum.
+    th, _phi = q
+    dth, dphi = dq
+    m1, m2, l1, lc1, I1, I2, b1, b2, g = (
+        p[k] for k in ("m_1", "m_2", "l_1", "l_c1", "I_1", "I_2", "b_1", "b_2", "g"))
+    T = 0.5 * (m1 * lc1**2 + m2 * l1**2 + I1) * dth**2 + 0.5 * I2 * (dth + dphi) ** 2
+    V = (m1 * lc1 + m2 * l1) * g * ops.cos(th)
+    D = 0.5 * b1 * dth**2 + 0.5 * b2 * dphi**2
+    return T, V, D
+
+
+def _arm3_energies(q, dq, p, ops):
+    # a planar 3-link arm in a vertical plane, relative joint angles from the upright; T written, as most
+    # people do, from the centre-of-mass velocities (the normalization of lmict.symbolic.expr.trig reduces it)
+    a1, a2, a3 = q[0], q[0] + q[1], q[0] + q[1] + q[2]
+    w1, w2, w3 = dq[0], dq[0] + dq[1], dq[0] + dq[1] + dq[2]
+    l1, l2 = p["l_1"], p["l_2"]
+    lc = (p["l_c1"], p["l_c2"], p["l_c3"])
+    vx = [lc[0] * ops.cos(a1) * w1, l1 * ops.cos(a1) * w1 + lc[1] * ops.cos(a2) * w2,
+          l1 * ops.cos(a1) * w1 + l2 * ops.cos(a2) * w2 + lc[2] * ops.cos(a3) * w3]
+    vy = [-lc[0] * ops.sin(a1) * w1, -l1 * ops.sin(a1) * w1 - lc[1] * ops.sin(a2) * w2,
+          -l1 * ops.sin(a1) * w1 - l2 * ops.sin(a2) * w2 - lc[2] * ops.sin(a3) * w3]
+    yc = [lc[0] * ops.cos(a1), l1 * ops.cos(a1) + lc[1] * ops.cos(a2),
+          l1 * ops.cos(a1) + l2 * ops.cos(a2) + lc[2] * ops.cos(a3)]
+    m = (p["m_1"], p["m_2"], p["m_3"])
+    inertia = (p["I_1"], p["I_2"], p["I_3"])
+    w = (w1, w2, w3)
+    T = sum(0.5 * m[k] * (vx[k] ** 2 + vy[k] ** 2) + 0.5 * inertia[k] * w[k] ** 2 for k in range(3))
+    V = p["g"] * sum(m[k] * yc[k] for k in range(3))
+    return T, V, 0
+
+
+#: uniform slender rods of 1 kg and 1 m (centre of mass at mid-length, I = m L^2 / 12)
+ARM3_PARAMS = {"m_1": 1.0, "m_2": 1.0, "m_3": 1.0, "l_1": 1.0, "l_2": 1.0, "l_c1": 0.5, "l_c2": 0.5, "l_c3": 0.5,
+               "I_1": 1.0 / 12.0, "I_2": 1.0 / 12.0, "I_3": 1.0 / 12.0, "g": 9.81}
+ARM3_SOURCE = ("planar n-link arm with relative joint angles, M. W. Spong, S. Hutchinson and M. Vidyasagar, Robot "
+               "Modeling and Control, Wiley 2006, sec. 7.4 (the two-link case, extended to three links); uniform "
+               "rods of 1 kg, 1 m (representative values, not an identified robot)")
+
+SPECS: dict[str, LagrangianSpec] = {
+    "cartpole": LagrangianSpec(
+        name="cartpole", coords=("theta", "x"),
+        params={"g": 9.81, "l": 0.36, "m_c": 2.3, "m_p": 0.2, "I": 0.0099, "b": 0.00005, "d": 0.005},
+        energies=_cartpole_energies, actuated=("x",), units={"theta": "rad", "x": "m"},
+        source="paper Table 1 (Feedback Instruments 2015)",
+    ),
+    "acrobot": LagrangianSpec(
+        name="acrobot", coords=("theta1", "theta2"),
+        params={"m_1": 1.0, "m_2": 1.0, "l_1": 1.0, "l_c1": 0.5, "l_c2": 1.0, "I_1": 0.083, "I_2": 0.33,
+                "g": 9.8},
+        energies=_acrobot_energies, actuated=("theta2",), units={"theta1": "rad", "theta2": "rad"},
+        source='M. W. Spong, "The swing up control problem for the Acrobot", IEEE Control Systems '
+               "Magazine 15(1):49-55, 1995 (model eqs. (1)-(4), parameters of the simulations)",
+    ),
+    "pendubot": LagrangianSpec(
+        name="pendubot", coords=("theta1", "theta2"),
+        params={"p_1": 0.0308, "p_2": 0.0106, "p_3": 0.0095, "p_4": 0.2086, "p_5": 0.0630, "g": 9.81},
+        energies=_pendubot_energies, actuated=("theta1",), units={"theta1": "rad", "theta2": "rad"},
+        source='D. J. Block, "Mechanical design and control of the Pendubot", M.S. thesis, UIUC, 1996; '
+               'D. J. Block and M. W. Spong, "Mechanical design and control of the Pendubot", '
+               "SAE Earthmoving "
+               "Industry Conf., 1995 (lumped parameters theta_1..theta_5, identified)",
+    ),
+    "furuta": LagrangianSpec(
+        name="furuta", coords=("phi", "alpha"),
+        params={"m_1": 0.300, "m_2": 0.075, "L_1": 0.278, "l_1": 0.150, "l_2": 0.148, "J_1": 2.48e-2,
+                "J_2": 3.86e-3, "b_1": 1.0e-4, "b_2": 2.8e-4, "g": 9.81},
+        energies=_furuta_energies, actuated=("phi",), units={"phi": "rad", "alpha": "rad"},
+        source='B. S. Cazzolato and Z. Prime, "On the dynamics of the Furuta pendulum", J. Control Science '
+               "and Engineering 2011, 528341 (simplified model eq. (33), parameter table of the example)",
+    ),
+    "double_cartpole": LagrangianSpec(
+        name="double_cartpole", coords=("x", "theta1", "theta2"),
+        params={"m_0": 1.5, "m_1": 0.5, "m_2": 0.75, "L_1": 0.5, "L_2": 0.75, "g": 9.8},
+        energies=_double_cartpole_energies, actuated=("x",), units={"x": "m", "theta1": "rad", "theta2": "rad"},
+        source='A. Bogdanov, "Optimal control of a double inverted pendulum on a cart", Tech. Rep. '
+               "CSE-04-006, OGI School of Science and Engineering, OHSU, 2004 (eqs. (2)-(5), Table 1)",
+    ),
+    "arm3_paa": LagrangianSpec(
+        name="arm3_paa", coords=("q1", "q2", "q3"), params=ARM3_PARAMS, energies=_arm3_energies,
+        actuated=("q2", "q3"), units={"q1": "rad", "q2": "rad", "q3": "rad"}, source=ARM3_SOURCE,
+    ),
+    "arm3_aap": LagrangianSpec(
+        name="arm3_aap", coords=("q1", "q2", "q3"), params=ARM3_PARAMS, energies=_arm3_energies,
+        actuated=("q1", "q2"), units={"q1": "rad", "q2": "rad", "q3": "rad"}, source=ARM3_SOURCE,
+    ),
+    "reaction_wheel": LagrangianSpec(
+        name="reaction_wheel", coords=("theta", "phi"),
+        params={"m_1": 0.1, "m_2": 0.2, "l_1": 0.2, "l_c1": 0.1, "I_1": 3.33e-4, "I_2": 2.5e-4,
+                "b_1": 1.0e-4, "b_2": 2.0e-5, "g": 9.81},
+        energies=_reaction_wheel_energies, actuated=("phi",), units={"theta": "rad", "phi": "rad"},
+        source='K. J. Astrom, D. J. Block and M. W. Spong, "The Reaction Wheel Pendulum", Morgan & Claypool, '
+               "2007, ch. 2 (model); values representative of a bench-top unit of that size, not the book's "
+               "identified numbers",
+    ),
+}
+
+
+def acrobot() -> Plant:
+    """The Acrobot: a two-link pendulum actuated at the elbow (Spong 1995).
+
+    q = (theta1, theta2): theta1 the first link from upright, theta2 the elbow angle relative to the
+    first link.  With Spong's :math:`d_{ij}`,
+
+    .. math::
+
+        T = \\tfrac12 d_{11}\\dot\\theta_1^2 + d_{12}\\dot\\theta_1\\dot\\theta_2
+        + \\tfrac12 d_{22}\\dot\\theta_2^2,
+        \\quad V = (m_1 l_{c1} + m_2 l_1) g\\cos\\theta_1 + m_2 l_{c2} g \\cos(\\theta_1 + \\theta_2),
+
+    :math:`d_{11} = m_1 l_{c1}^2 + m_2(l_1^2 + l_{c2}^2 + 2 l_1 l_{c2}\\cos\\theta_2) + I_1 + I_2`,
+    :math:`d_{12} = m_2(l_{c2}^2 + l_1 l_{c2}\\cos\\theta_2) + I_2`, :math:`d_{22} = m_2 l_{c2}^2 + I_2`.
+    Values of Spong, "The swing up control problem for the Acrobot", IEEE CSM 15(1), 1995:
+    m1 = m2 = 1 kg, l1 = 1 m, lc1 = 0.5 m, lc2 = 1 m, I1 = 0.083, I2 = 0.33 kg m^2, g = 9.8 (no friction).
+
+    Split: the elbow row is actuated and theta2 commanded (collocated, Spong's partial feedback
+    linearization); M22 = d11 is a principal block of M.  (The non-collocated split, theta1 commanded,
+    has :math:`M_{22} = d_{12} \\geq 0.33` but no common quadratic Lyapunov function on this box.)
+    Box: |e_theta1| <= 0.2, |e_theta2| <= 0.3, |de_theta1| <= 5, |de_theta2| <= 10.
+    """
+    return SPECS["acrobot"].build()
+
+
+def pendubot() -> Plant:
+    """The Pendubot: a two-link pendulum actuated at the shoulder (Block & Spong).
+
+    q = (theta1, theta2) as for the Acrobot.  Lumped parameters :math:`p_1..p_5` (Block's
+    :math:`\\theta_1..\\theta_5`):
+
+    .. math::
+
+        T = \\tfrac12 (p_1 + p_2 + 2p_3\\cos\\theta_2)\\dot\\theta_1^2 + (p_2 + p_3\\cos\\theta_2)
+        \\dot\\theta_1\\dot\\theta_2 + \\tfrac12 p_2\\dot\\theta_2^2,\\quad
+        V = g\\,(p_4\\cos\\theta_1 + p_5\\cos(\\theta_1+\\theta_2)).
+
+    Identified values of D. J. Block's Pendubot (M.S. thesis, UIUC 1996; Block & Spong 1995):
+    p = (0.0308, 0.0106, 0.0095, 0.2086, 0.0630) (kg m^2, kg m), g = 9.81.
+
+    Split: the shoulder row is actuated and theta1 commanded (collocated); M22 = p2 is constant.
+    (The non-collocated split, theta2 commanded, has :math:`M_{22} = p_2 + p_3\\cos\\theta_2 \\geq 0.0011`
+    but its LMIs are infeasible on this box with a decay rate.)
+    Box: |e_theta1|, |e_theta2| <= 0.2, |de_theta1| <= 5, |de_theta2| <= 10.
+    """
+    return SPECS["pendubot"].build()
+
+
+def furuta() -> Plant:
+    """The Furuta (rotary inverted) pendulum (Cazzolato & Prime 2011).
+
+    q = (phi, alpha): phi the horizontal arm angle, alpha the pendulum angle from upright
+    (:math:`\\alpha = \\theta_2 - \\pi` in the paper's convention, where theta2 = 0 hangs down).  With
+    :math:`\\hat J_0 = J_1 + m_1 l_1^2 + m_2 L_1^2` and :math:`\\hat J_2 = J_2 + m_2 l_2^2`,
+
+    .. math::
+
+        T = \\tfrac12(\\hat J_0 + \\hat J_2\\sin^2\\alpha)\\dot\\phi^2
+        - m_2 L_1 l_2\\cos\\alpha\\,\\dot\\phi\\dot\\alpha
+        + \\tfrac12\\hat J_2\\dot\\alpha^2,\\quad V = m_2 g l_2\\cos\\alpha,\\quad
+        D = \\tfrac12 b_1\\dot\\phi^2 + \\tfrac12 b_2\\dot\\alpha^2.
+
+    Values of the paper's example: m1 = 0.300, m2 = 0.075 kg, L1 = 0.278, l1 = 0.150, l2 = 0.148 m,
+    J1 = 2.48e-2, J2 = 3.86e-3 kg m^2, b1 = 1.0e-4, b2 = 2.8e-4 N m s.
+
+    Split: the arm row is actuated, alpha commanded (non-collocated, like the cart-pole);
+    :math:`M_{22} = -m_2 L_1 l_2\\cos\\alpha`, singular only at |alpha| = pi/2, far outside the box.
+    Box: |e_phi| <= 0.5, |e_alpha| <= 0.2, |de_phi|, |de_alpha| <= 3.
+    """
+    return SPECS["furuta"].build()
+
+
+def double_cartpole() -> Plant:
+    """Double inverted pendulum on a cart (Bogdanov 2004).
+
+    q = (x, theta1, theta2): cart position and the absolute angles of the two poles from upright.
+    Uniform rods of length L_i (centre of mass at L_i/2, inertia m_i L_i^2 / 12):
+
+    .. math::
+
+        T = \\tfrac12 d_1\\dot x^2 + d_2\\cos\\theta_1\\dot x\\dot\\theta_1
+        + d_3\\cos\\theta_2\\dot x\\dot\\theta_2
+        + \\tfrac12 d_4\\dot\\theta_1^2 + d_5\\cos(\\theta_1-\\theta_2)\\dot\\theta_1\\dot\\theta_2
+        + \\tfrac12 d_6\\dot\\theta_2^2,\\quad V = f_1\\cos\\theta_1 + f_2\\cos\\theta_2,
+
+    with Bogdanov's :math:`d_i, f_i`.  Values of Bogdanov's Table 1: m0 = 1.5, m1 = 0.5, m2 = 0.75 kg,
+    L1 = 0.5, L2 = 0.75 m, g = 9.8 (friction neglected, as in the report).
+
+    Split: the cart row is actuated, theta1 commanded (non-collocated).  M22 = M[(theta1, theta2),
+    (x, theta2)] has :math:`\\det = d_2 d_6\\cos\\theta_1 - d_3 d_5\\cos\\theta_2\\cos(\\theta_1-\\theta_2)`,
+    0.031 at upright and bounded away from 0 on the box.
+    Box: |e_x| <= 0.5, |e_theta1|, |e_theta2| <= 0.2, |de_x| <= 5, |de_theta1|, |de_theta2| <= 10.
+    """
+    return SPECS["double_cartpole"].build()
+
+
+def reaction_wheel() -> Plant:
+    """Reaction-wheel (inertia-wheel) inverted pendulum (Åström, Block & Spong 2007).
+
+    q = (theta, phi): theta the pendulum angle from upright, phi the wheel angle relative to the
+    pendulum (the motor acts on phi).  Pendulum mass m1 with centre of mass at l_c1 and inertia I1,
+    wheel of mass m2 at distance l1 with axial inertia I2:
+
+    .. math::
+
+        T = \\tfrac12 (m_1 l_{c1}^2 + m_2 l_1^2 + I_1)\\dot\\theta^2
+        + \\tfrac12 I_2(\\dot\\theta + \\dot\\phi)^2,\\quad V = (m_1 l_{c1} + m_2 l_1) g\\cos\\theta,
+
+        D = \\tfrac12 b_1\\dot\\theta^2 + \\tfrac12 b_2\\dot\\phi^2.
+
+    The model is that of Åström, Block & Spong, "The Reaction Wheel Pendulum" (Morgan & Claypool,
+    2007), ch. 2.  The values (m1 = 0.1, m2 = 0.2 kg, l1 = 0.2, l_c1 = 0.1 m, I1 = 3.33e-4,
+    I2 = 2.5e-4 kg m^2, b1 = 1e-4, b2 = 2e-5 N m s) are representative of a bench-top unit of that
+    size (a 0.2 m rod and a 0.2 kg, 0.05 m radius disc), not the book's identified numbers.
+
+    Split: the wheel row is actuated and phi commanded (collocated); M22 is the pendulum's inertia.
+    (Commanding theta through the wheel makes M22 = I2 and the wheel accelerations of order 10^3.)
+    Box: |e_theta| <= 0.2, |e_phi| <= pi, |de_theta| <= 5, |de_phi| <= 10.
+    """
+    return SPECS["reaction_wheel"].build()
+
+
+def arm3_paa() -> Plant:
+    """Planar 3-link arm in a vertical plane, the first joint passive (PAA), q = (q1, q2, q3) relative
+    angles from the upright; uniform rods of 1 kg and 1 m (:data:`ARM3_PARAMS`).  The shoulder is free,
+    the elbow and the wrist are driven."""
+    return SPECS["arm3_paa"].build()
+
+
+def arm3_aap() -> Plant:
+    """Planar 3-link arm in a vertical plane, the last joint passive (AAP): shoulder and elbow driven,
+    the wrist free; otherwise as :func:`arm3_paa`."""
+    return SPECS["arm3_aap"].build()
+
+
+LIBRARY: dict[str, Callable[[], Plant]] = {
+    "cartpole": cartpole,
+    "acrobot": acrobot,
+    "pendubot": pendubot,
+    "furuta": furuta,
+    "double_cartpole": double_cartpole,
+    "reaction_wheel": reaction_wheel,
+    "arm3_paa": arm3_paa,
+    "arm3_aap": arm3_aap,
+}
+
+
+#: spring constant between neighbouring carts of :func:`cartpole_chain`, N/m
+CHAIN_SPRING = 5.0
+
+
+def cartpole_chain(k: int = 6) -> Plant:
+    """``k`` copies of the paper's cart-pole on one rail, neighbouring carts joined by springs.
+
+    A benchmark of scale, not a library entry with a suggested design: every cart is actuated, every
+    pole free, q = (theta_1, x_1, ..., theta_k, x_k), and
+
+    .. math::
+
+        T = \\sum_i T_{cp}(\\theta_i, x_i),\\quad V = \\sum_i V_{cp}(\\theta_i)
+        + \\tfrac12 \\kappa\\sum_{i>1}(x_i - x_{i-1})^2,\\quad D = \\sum_i D_{cp}
+
+    with the cart-pole's T, V, D (Table 1) and :math:`\\kappa` = :data:`CHAIN_SPRING`.  The springs act on
+    the actuated rows only, so the computed torque (9) cancels them: the error system (10) is k copies of
+    the cart-pole's, with p = 2k nonlinearities (p = 12, 4,096 vertices, for k = 6), and a cart-pole
+    design placed block-diagonally is a candidate for the whole chain (:func:`lmict.symbolic.design.synthesis.analyze`).
+    """
+    if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 8:
+        raise PlantDefinitionError(f"cartpole_chain: k = {k!r} must be an integer from 1 to 8")
+    spec = SPECS["cartpole"]
+    coords = [f"{c}{i + 1}" for i in range(k) for c in spec.coords]
+    q = [ca.SX.sym(c) for c in coords]
+    dq = [ca.SX.sym(f"d{c}") for c in coords]
+    p = {key: ca.SX.sym(key) for key in (*spec.params, "kappa")}
+    T = V = D = 0
+    for i in range(k):
+        Ti, Vi, Di = _cartpole_energies(q[2 * i:2 * i + 2], dq[2 * i:2 * i + 2], p, ca)
+        T, V, D = T + Ti, V + Vi, D + Di
+        if i:
+            V = V + 0.5 * p["kappa"] * (q[2 * i + 1] - q[2 * i - 1]) ** 2
+    return Plant.from_lagrangian(
+        ca.vertcat(*q), ca.vertcat(*dq), T, V, dissipation=D, actuated=[f"x{i + 1}" for i in range(k)],
+        params={**spec.params, "kappa": CHAIN_SPRING}, names=coords, name=f"cartpole_chain{k}",
+        units={c: ("m" if c.startswith("x") else "rad") for c in coords},
+        source=f"{k} x the paper's cart-pole (Table 1), carts joined by springs of {CHAIN_SPRING:g} N/m (lmict "
+               "benchmark plant)")
+
+
+#: box of every cart-pole of the chain: the paper's |e_theta| <= 0.2, |e_x| <= 0.4, velocities up to 1
+CHAIN_BOX = {"e_theta": 0.2, "e_x": 0.4, "de_theta": 1.0, "de_x": 1.0}
+
+
+def chain_problem(k: int = 6, alpha: float = 0.1, tau_max: float = 20.0) -> DesignProblem:
+    """The design problem of :func:`cartpole_chain`: every pole commanded through its cart, the common
+    gain ('common' relaxation: one LMI per vertex), the box :data:`CHAIN_BOX` on every copy."""
+    box = {f"{c}{i + 1}": (-h, h) for i in range(k) for c, h in CHAIN_BOX.items()}
+    spec = DesignSpec(alpha=alpha, tau_max=(tau_max,) * k, objective="feasibility", relaxation="common")
+    return DesignProblem(cartpole_chain(k), Split(tuple(f"theta{i + 1}" for i in range(k))), box, spec)
+
+
+def get(name: str) -> Plant:
+    """Build a library plant by name."""
+    if not isinstance(name, str) or name not in LIBRARY:
+        raise PlantDefinitionError(f"no plant {name!r} in the library; available: {sorted(LIBRARY)}")
+    return LIBRARY[name]()
+
+
+@dataclass(frozen=True)
+class Suggestion:
+    """A design problem a library plant certifies with: split, box, decay rate and actuator limit."""
+
+    commanded: tuple[str, ...]
+    box: Mapping[str, tuple[float, float]]
+    alpha: float
+    tau_max: tuple[float, ...]
+    note: str = ""
+
+    def problem(self, plant: Plant, mode: str = "certified") -> DesignProblem:
+        spec = DesignSpec(mode=mode, alpha=self.alpha, tau_max=self.tau_max, objective="feasibility")
+        return DesignProblem(plant, Split(self.commanded), dict(self.box), spec)
+
+
+#: the suggested problems; the cart-pole's is the paper's own (in paper mode exactly as printed: the
+#: Table 2 factorization and mu = 21.6009 included)
+SUGGESTED: dict[str, Suggestion | PaperCase] = {
+    "cartpole": PAPER,
+    "acrobot": Suggestion(("theta2",), {"e_theta1": (-0.2, 0.2), "e_theta2": (-0.3, 0.3),
+                                        "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)}, 0.5, (50.0,),
+                          "collocated (Spong's partial feedback linearization); N m at the elbow"),
+    "pendubot": Suggestion(("theta1",), {"e_theta1": (-0.2, 0.2), "e_theta2": (-0.2, 0.2),
+                                         "de_theta1": (-5.0, 5.0), "de_theta2": (-10.0, 10.0)}, 0.5, (1.0,),
+                           "collocated; N m at the shoulder"),
+    "furuta": Suggestion(("alpha",), {"e_phi": (-0.5, 0.5), "e_alpha": (-0.2, 0.2),
+                                      "de_phi": (-3.0, 3.0), "de_alpha": (-3.0, 3.0)}, 0.5, (0.5,),
+                         "non-collocated, like the cart-pole; N m at the arm"),
+    "double_cartpole": Suggestion(("theta1",), {"e_x": (-0.5, 0.5), "e_theta1": (-0.1, 0.1),
+                                                "e_theta2": (-0.1, 0.1), "de_x": (-1.0, 1.0),
+                                                "de_theta1": (-2.0, 2.0), "de_theta2": (-2.0, 2.0)},
+                                  0.1, (100.0,), "non-collocated; N on the cart; p = 9 (512 vertices): the "
+                                  "'input' relaxation (on the default 'auto'); with |dtheta_i| <= 10 not even "
+                                  "alpha = 0 is feasible"),
+    "arm3_aap": Suggestion(("q1", "q2"), {**{f"e_q{k}": (-0.1, 0.1) for k in (1, 2, 3)},
+                                           **{f"de_q{k}": (-0.5, 0.5) for k in (1, 2, 3)}}, 0.3, (20.0,),
+                           "collocated, the wrist free; N m at shoulder and elbow; p = 7"),
+    "arm3_paa": Suggestion(("q2", "q3"), {**{f"e_q{k}": (-0.1, 0.1) for k in (1, 2, 3)},
+                                           **{f"de_q{k}": (-0.5, 0.5) for k in (1, 2, 3)}}, 0.3, (5.0,),
+                           "collocated, the shoulder free; N m at elbow and wrist; p = 8"),
+    "reaction_wheel": Suggestion(("phi",), {"e_theta": (-0.2, 0.2), "e_phi": (-math.pi, math.pi),
+                                            "de_theta": (-5.0, 5.0), "de_phi": (-10.0, 10.0)}, 0.5, (0.5,),
+                                 "collocated; N m on the wheel"),
+}
+
+
+def problem(name: str, mode: str = "certified") -> DesignProblem:
+    """The suggested design problem of library entry ``name`` (see :data:`SUGGESTED`)."""
+    return SUGGESTED[name].problem(get(name), mode)

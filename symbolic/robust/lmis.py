@@ -1,0 +1,284 @@
+r"""The robust stability LMIs of (12) with diagonal multipliers, solved and re-checked in exact arithmetic.
+
+With the structured perturbation of :mod:`lmict.symbolic.robust.synthesis`, :math:`w = \sum_k \delta_k\rho_k e_{r_k}\xi_{b_k}`,
+:math:`|\delta_k| \le 1`, :math:`\xi = [\bar e; u]`, the same at every vertex, each vertex pair's
+:math:`\Gamma_{il} = \mathrm{sym}(A_iX + B_iM_l) + 2\alpha X` of the true loop becomes
+:math:`\Gamma_{il} + \mathrm{sym}(D\Delta(E_1X + E_2M_l))`.  A stability LMI of the relaxation is
+:math:`S_n = -\frac1{s_n}\sum_t c_t\Gamma_t \succ 0` with :math:`\sum_t c_t = W_n` (the same weight on its A- and
+B-terms), so the true one is :math:`S_n - \frac1{s_n}\mathrm{sym}(D\Delta Q_n)` with
+:math:`Q_n = W_nE_1X + E_2\sum_t c_tM_{l_t}`.  For diagonal :math:`\Lambda_n \succ 0` and
+:math:`\Delta^2 \preceq I`, :math:`\mathrm{sym}(D\Delta Q) \preceq D\Lambda D^T + Q^T\Lambda^{-1}Q`, hence (Schur)
+
+.. math::
+
+    \mathcal{R}_n = \begin{bmatrix} s_nS_n - D\Lambda_nD^T & Q_n^T \\ Q_n & \Lambda_n \end{bmatrix} \succ \sigma_n I
+
+implies the true LMI for every parameter vector in the box and every state of the box.
+:math:`D\Lambda D^T = \sum_k\lambda_k\rho_k^2e_{r_k}e_{r_k}^T` and every other entry is a product of the floats
+actually used, so :math:`\mathcal R_n - \sigma_nI` is decided in exact integers (Sylvester, fraction-free).  The
+shift :math:`\sigma_n = W_n(\mathrm{base} + \rho_g\max_l\|M_l\|_F)` covers the polytope's own error budget (the
+:func:`~lmict.symbolic.design.certificate.perturbation_base` of its vertex rounding, entry errors and the gains'
+relative error :math:`\rho_g`, with :math:`\|B_i\|` grown by :math:`\|J_2\|`) and that error's effect on
+:math:`Q_n`: a perturbation of :math:`\mathcal R_n` of norm below :math:`\sigma_n` keeps it positive definite.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Sequence
+from fractions import Fraction
+
+import numpy as np
+
+from ..design.certificate import LMICheck, _exact_other_lmis
+from ..design.exactcheck import ExactStability, is_pd_int
+from ..design.formulation import Formulation
+from ..design.lmis import ConstraintGroup
+from ..errors import DesignSpecError, SolverFailedError
+from ..problem.spec import DesignSpec
+from ..sector.errorbudget import IMPLEMENTATION_REL_ERROR
+from ..sector.polytope import Polytope
+
+log = logging.getLogger(__name__)
+
+Entry = tuple[int, int, float]          # (row r, column b of xi = [e; u], radius rho)
+
+
+def weights(st) -> np.ndarray:
+    """:math:`W_n`: the total weight of the Gammas in each stability LMI (that of its B-terms; its A-terms and
+    its alpha-term carry the same)."""
+    w = np.abs(st.bm_c).sum(axis=1)
+    if not (np.array_equal(w, np.abs(st.ax_c).sum(axis=1)) and np.array_equal(2 * w, np.abs(st.x_c))):
+        raise DesignSpecError("a stability LMI of this relaxation does not weigh its Gammas alike: the robust "
+                              "certificate does not apply to it")
+    return w
+
+
+def small_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray], rad2: np.ndarray) -> float:
+    r""":func:`~lmict.symbolic.design.certificate.perturbation_base` of the polytope's own error budget (not the
+    parameters'), with :math:`\|B\|_F` grown by :math:`\|J_2\|_F` (the gains' relative error acts on the true B),
+    plus :math:`\rho_g\max_l\|M_l\|_F` (the same error in :math:`Q_n`)."""
+    r = poly.r
+    dA = max(float(np.linalg.norm(Polytope.perturbation(poly, i)[0])) for i in range(r))
+    dB = max(float(np.linalg.norm(Polytope.perturbation(poly, i)[1])) for i in range(r))
+    nB = max(float(np.linalg.norm(B)) for B in poly.B) + float(np.linalg.norm(rad2))
+    nX = float(np.linalg.norm(X))
+    nM = max(float(np.linalg.norm(Mj)) for Mj in M)
+    base = 2.0 * (dA * nX + (dB + IMPLEMENTATION_REL_ERROR * nB) * nM) + IMPLEMENTATION_REL_ERROR * nM
+    return base * (1 + 1e-6) + 1e-300
+
+
+def _q_rows(entries: Sequence[Entry], n2: int, Xm, Ms, st, n: int, w: int):
+    """The rows of :math:`Q_n` (one per entry): :math:`W X[b]` for a state column, :math:`\\sum_t c_tM_{l_t}[j]`
+    for input j (``Xm`` and ``Ms`` are anything indexable the same way: floats or cvxpy expressions)."""
+    rows = []
+    for _, b, _ in entries:
+        if b < n2:
+            rows.append(w * Xm[b, :])
+        else:
+            j = b - n2
+            terms = [abs(int(st.bm_c[n, t])) * Ms[int(st.bm_l[n, t])][j, :] for t in range(3) if st.bm_c[n, t]]
+            rows.append(sum(terms[1:], terms[0]))
+    return rows
+
+
+# ------------------------------------------------------------------------------------------ the SDP (scaled)
+def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu, hw, f: Formulation, eps: float,
+                 d: np.ndarray, su: np.ndarray):
+    r"""Solve the robust LMIs and (13) in scaled coordinates :math:`\bar e = D\tilde e`, :math:`u = S_u\tilde u`
+    (a congruence: the radii become :math:`\rho_k s_{b_k}/d_{r_k}`) with cvxpy/Clarabel; returns
+    (X, M_l, lambda (N, K)) mapped back (:math:`\lambda_k \to \tilde\lambda_ks_{b_k}^2`), or None when infeasible.
+
+    Raises
+    ------
+    SolverFailedError
+        The solver failed numerically.
+    """
+    import cvxpy as cp
+
+    n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
+    st = f.stability
+    W = weights(st)
+    Di = np.diag(1.0 / d)
+    As = [Di @ A @ np.diag(d) for A in poly.A]
+    Bs = [Di @ B @ np.diag(su) for B in poly.B]
+    sb = np.array([d[b] if b < n2 else su[b - n2] for _, b, _ in entries])
+    rad_s = np.array([rho * sb[k] / d[r] for k, (r, _, rho) in enumerate(entries)])
+    K = len(entries)
+    G = np.zeros((n2, K))
+    for k, (r, _, _) in enumerate(entries):
+        G[r, k] = rad_s[k] ** 2
+    X = cp.Variable((n2, n2), symmetric=True)
+    Ms = [cp.Variable((m, n2)) for _ in range(f.r_gains)]
+    lam = cp.Variable((st.count, K), nonneg=True) if K else None
+    cons = [X >> eps * np.eye(n2)]
+    alpha = float(spec.alpha)
+
+    def sym(Z):
+        return Z + Z.T
+
+    for n in range(st.count):
+        S = int(st.x_c[n]) * alpha * X
+        for t in range(2):
+            if st.ax_c[n, t]:
+                S = S + int(st.ax_c[n, t]) * sym(As[int(st.ax_v[n, t])] @ X)
+        for t in range(3):
+            if st.bm_c[n, t]:
+                S = S + int(st.bm_c[n, t]) * sym(Bs[int(st.bm_v[n, t])] @ Ms[int(st.bm_l[n, t])])
+        if not K:
+            cons.append(S >> eps * np.eye(n2))
+            continue
+        TL = S - cp.diag(G @ lam[n])
+        Q = cp.vstack(_q_rows(entries, n2, X, Ms, st, n, int(W[n])))
+        R = cp.bmat([[TL, Q.T], [Q, cp.diag(lam[n])]])
+        cons.append(0.5 * (R + R.T) >> eps * np.eye(n2 + K))
+    weak = eps * 1e-3
+    if mu is not None:
+        for Ml in Ms:
+            for k in range(m):
+                row = cp.reshape(Ml[k, :], (1, n2), order="C")
+                B = cp.bmat([[X, row.T], [row, np.array([[(mu[k] / su[k]) ** 2]])]])
+                cons.append(0.5 * (B + B.T) >> weak * np.eye(n2 + 1))
+    if spec.x0 is not None:
+        x0 = (np.asarray(spec.x0, float) / d).reshape(-1, 1)
+        B = cp.bmat([[np.ones((1, 1)), x0.T], [x0, X]])
+        cons.append(0.5 * (B + B.T) >> 0)
+    for o in spec.outputs:
+        for row in np.atleast_2d(np.asarray(o.C, float)):
+            c = (row * d).reshape(1, -1)
+            B = cp.bmat([[X, X @ c.T], [c @ X, np.array([[o.bound ** 2]])]])
+            cons.append(0.5 * (B + B.T) >> 0)
+    for k, b in hw:
+        cons.append(X[k, k] <= (b / d[k]) ** 2 - weak)
+    if spec.objective == "logdet":
+        obj = cp.Maximize(cp.log_det(X))
+    elif spec.objective == "trace":
+        obj = cp.Maximize(cp.sum(cp.multiply(d ** 2, cp.diag(X))))
+    else:
+        obj = cp.Minimize(0)
+    prob = cp.Problem(obj, cons)
+    try:
+        prob.solve(solver=spec.solver if spec.solver in cp.installed_solvers() else "CLARABEL",
+                   **dict(spec.solver_options))
+    except cp.error.SolverError as err:
+        raise SolverFailedError(f"the SDP solver failed on the robust LMIs of {poly.sector.inversion.plant.name!r} "
+                                f"({err}); this is not a proof of infeasibility") from None
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        log.info("robust LMIs: solver status %s", prob.status)
+        return None
+    Xv = np.diag(d) @ np.asarray(X.value) @ np.diag(d)
+    Mv = [np.diag(su) @ np.asarray(Ml.value) @ np.diag(d) for Ml in Ms]
+    lv = np.zeros((st.count, 0)) if not K else np.maximum(np.asarray(lam.value), 0.0) * (sb ** 2)[None, :]
+    return 0.5 * (Xv + Xv.T), Mv, lv
+
+
+# ------------------------------------------------------------------------------------------ the exact check
+#: the exact stability LMIs, scaled to integer matrices (:meth:`ExactStability.scaled`)
+_Stability = ExactStability
+
+
+def robust_matrix(poly: Polytope, entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray],
+                  lam: np.ndarray, n: int, st, W: int, sigma: float, ex: _Stability) -> list[list[Fraction]]:
+    r""":math:`\mathcal R_n - \sigma_nI` in exact rationals (module docstring)."""
+    n2 = X.shape[0]
+    S, E = ex.scaled(st, n)
+    sc = Fraction(2) ** E
+    Xq = [[Fraction(float(v)) for v in row] for row in X]
+    Fq = [[[Fraction(float(v)) for v in row] for row in Fj] for Fj in F]
+    Mq = [[[sum((Fl[j][p] * Xq[p][c] for p in range(n2)), Fraction(0)) for c in range(n2)] for j in range(len(Fl))]
+          for Fl in Fq]
+    K = len(entries)
+    N = n2 + K
+    R = [[Fraction(0)] * N for _ in range(N)]
+    for i in range(n2):
+        for j in range(n2):
+            R[i][j] = Fraction(int(S[i, j])) * sc
+    lq = [Fraction(float(v)) for v in lam]
+    for k, (r, _, rho) in enumerate(entries):
+        R[r][r] -= lq[k] * Fraction(float(rho)) ** 2
+        R[n2 + k][n2 + k] = lq[k]
+
+    class _Rows:        # Q rows from the exact X and M
+        def __init__(self, A):
+            self.A = A
+
+        def __getitem__(self, ij):
+            i, _ = ij
+            return np.array(self.A[i], dtype=object)
+
+    rows = _q_rows(entries, n2, _Rows(Xq), [_Rows(Ml) for Ml in Mq], st, n, W)
+    for k, row in enumerate(rows):
+        for c in range(n2):
+            R[n2 + k][c] = R[c][n2 + k] = Fraction(row[c])
+    s = Fraction(float(sigma))
+    for i in range(N):
+        R[i][i] -= s
+    return R
+
+
+def _is_pd_exact(R: list[list[Fraction]]) -> bool:
+    """Positive definiteness of a dyadic-rational matrix, in integers (common power-of-two denominator)."""
+    import flint
+
+    den = max(v.denominator for row in R for v in row)
+    return is_pd_int(flint.fmpz_mat([[int(v * den) for v in row] for row in R]))
+
+
+def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spec: DesignSpec, X: np.ndarray,
+                 F: Sequence[np.ndarray], lam: np.ndarray, mu, hw, f: Formulation) -> list[LMICheck]:
+    """Every LMI of a robust design re-checked in exact arithmetic with the gains and multipliers used: the robust
+    stability LMIs :math:`\\mathcal R_n \\succ \\sigma_nI` and the others of (13) and the box (as
+    :func:`~lmict.symbolic.design.certificate.verify` does them)."""
+    from ..design.exactcheck import is_pd_fractions
+
+    st = f.stability
+    W = weights(st)
+    Xs = 0.5 * (X + X.T)
+    M = [Fj @ Xs for Fj in F]
+    base = small_base(poly, Xs, M, rad2)
+    ex = _Stability(poly.A, poly.B, Xs, F, spec.alpha)
+    lam = np.asarray(lam, float).reshape(st.count, len(entries))
+    if np.any(lam < 0) or not np.all(np.isfinite(lam)):
+        raise DesignSpecError("the robust multipliers must be finite and non-negative")
+    checks = []
+    for n in range(st.count):
+        sigma = float(W[n]) * base
+        R = robust_matrix(poly, entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
+        Rf = np.array([[float(v) for v in row] for row in R])
+        lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma
+        ok = bool(lo > sigma) and _is_pd_exact(R)
+        checks.append(LMICheck(ConstraintGroup.STABILITY, f"robust {st.names[n]}", lo, sigma, len(R), ok))
+    for group, name, Sq, Sf in _exact_other_lmis(poly, spec, Xs, F, mu, hw):
+        lam_o = float(np.linalg.eigvalsh(0.5 * (Sf + Sf.T))[0])
+        checks.append(LMICheck(group, name, lam_o, 0.0, len(Sq), bool(lam_o > 0) and is_pd_fractions(Sq)))
+    return checks
+
+
+def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spec: DesignSpec, mu, hw,
+                  f: Formulation, margins: Sequence[float]):
+    """Solve with each margin in turn until the exact re-check passes: (X, F, lambda, checks, seconds) of the last
+    solution, or None when the LMIs are infeasible."""
+    from ..design.synthesis import scaling
+
+    n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
+    d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))
+    best = None
+    t0 = time.perf_counter()
+    for eps in margins:
+        try:
+            sol = solve_robust(poly, entries, spec, mu, hw, f, eps, d, su)
+        except SolverFailedError as err:       # numerical failure: no solution at this margin (not a proof)
+            log.warning("%s", err)
+            sol = None
+        if sol is None:
+            break
+        X, Ms, lam = sol
+        P = np.linalg.inv(X)
+        F = [Mj @ P for Mj in Ms]
+        checks = check_robust(poly, entries, rad2, spec, X, F, lam, mu, hw, f)
+        best = (X, F, lam, checks, time.perf_counter() - t0)
+        if all(c.ok for c in checks):
+            break
+        log.info("robust LMIs: exact re-check failed with margin %g; retrying with a larger one", eps)
+    return best

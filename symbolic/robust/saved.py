@@ -1,0 +1,72 @@
+"""Robust designs in design files (:mod:`lmict.symbolic.robust.synthesis`): what is saved (the exact model's vertices, the
+intervals, the robust box and the multipliers) and how loading re-proves it."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import UncertaintyError
+from ..problem.spec import DesignSpec
+from ..sector.polytope import Polytope
+from .synthesis import ParameterBox, RobustPolytope, enclose_perturbation, normalize_uncertain, robust_polytope
+
+
+def nominal_polytope(poly: Polytope) -> Polytope:
+    """The exact model's polytope under a robust one (the vertices before the fold): what a design file saves."""
+    if not isinstance(poly, RobustPolytope):
+        return poly
+    from dataclasses import fields
+
+    kw = {f.name: getattr(poly, f.name) for f in fields(Polytope)}
+    kw["A"], kw["B"] = poly.robust.nominal_A, poly.robust.nominal_B
+    return Polytope(**kw)
+
+
+def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], mu,
+                mu_text: str, P: np.ndarray, where: str):
+    """A saved robust design re-proved: the intervals re-checked, the mismatch enclosed afresh over the saved
+    robust box, and every LMI re-checked in exact arithmetic with the saved multipliers (a file whose intervals
+    were widened by hand no longer passes).
+
+    Raises
+    ------
+    DesignFileError
+        A malformed section, or a claim that does not hold.
+    """
+    from dataclasses import replace
+
+    from ..design.certificate import formulation_of
+    from ..design.synthesis import assemble
+    from ..errors import DesignFileError
+    from .lmis import check_robust
+
+    if not isinstance(saved, Mapping) or not isinstance(saved.get("params"), Mapping):
+        raise DesignFileError(f"{where}: 'uncertain' must be an object with the parameter intervals 'params'")
+    plant = poly.sector.inversion.plant
+    try:
+        pbox = ParameterBox.of(normalize_uncertain({k: tuple(v) for k, v in saved["params"].items()}, plant), plant)
+        s = float(saved.get("scale"))
+        lam = np.array(saved.get("multipliers"), dtype=float)
+    except (UncertaintyError, TypeError, ValueError) as err:
+        raise DesignFileError(f"{where}: the saved parameter intervals are not valid: {err}") from None
+    if not (0 < s <= 1):
+        raise DesignFileError(f"{where}: uncertain.scale {s!r} must be in (0, 1]")
+    f = formulation_of(poly, spec)
+    rp = robust_polytope(poly, enclose_perturbation(poly, pbox, s))
+    pert = rp.robust.perturbation
+    if lam.shape != (f.stability.count, len(pert.entries())):
+        raise DesignFileError(f"{where}: {lam.shape} saved multipliers for {f.stability.count} LMIs x "
+                              f"{len(pert.entries())} uncertain entries (the intervals or the plant changed); re-run")
+    checks = check_robust(rp, pert.entries(), pert.rad2, spec, X, F, lam, mu, pert.half_widths(), f)
+    bad = [c.name for c in checks if not c.ok]
+    if bad:
+        raise DesignFileError(f"{where}: the robust certificate does not hold for the saved intervals "
+                              f"({pbox.describe()}): {len(bad)} LMIs fail the exact re-check (first: {bad[0]}); the "
+                              "file was changed, or made for other intervals. Re-run the design")
+    rp = replace(rp, robust=replace(rp.robust, multipliers=lam))
+    d = assemble(rp, spec, X, F, mu, mu_text, checks=checks, formulation=f, P=P)
+    note = f"robust certificate (re-proved on load): every claim for every parameter vector in {pbox.describe()}"
+    return replace(d, notes=(*d.notes, note))

@@ -1,0 +1,584 @@
+r"""Robust certificates: every claim holds for every true parameter vector in declared intervals.
+
+The law computes with the nominal parameters :math:`\theta_n` (the plant's values), the true plant has
+:math:`\theta` in a box :math:`\Theta = \prod_k [\underline\theta_k, \overline\theta_k] \ni \theta_n`.  With the
+nominal torque (9), :math:`\tau = G_n(x)u + o_n(x)`, the true accelerations are
+:math:`\ddot q = M_\theta^{-1}(B\tau - N_\theta)` instead of the nominal :math:`M_n^{-1}(B\tau - N_n)`; their
+difference is affine in u,
+
+.. math::
+
+    \Delta(x, u, \theta) = \Delta_0(x, \theta) + \Delta_1(x, \theta)u, \quad
+    \Delta_0 = (M_\theta^{-1} - M_n^{-1})Bo_n - M_\theta^{-1}N_\theta + M_n^{-1}N_n, \quad
+    \Delta_1 = (M_\theta^{-1} - M_n^{-1})BG_n,
+
+and enters the acceleration rows of the error system (10):
+:math:`\dot{\bar e} = \sum_i h_i(A_i\bar e + B_iu) + w`, :math:`w = -\Pi\,[0; \Delta]`.  When the origin is an
+equilibrium for every :math:`\theta` (:math:`\Delta_0(0, \theta) = 0`, checked: an upright pendulum; a
+holding torque that moves with :math:`\theta` is refused by name), the mean-value theorem on the segment
+:math:`[0, \bar e]` (inside the box, which contains 0) gives
+
+.. math::
+
+    w = J_1\bar e + J_2u, \qquad J_1 \in [\underline J_1, \overline J_1], \ J_2 \in [\underline J_2, \overline J_2],
+
+with :math:`J_1 = \partial w/\partial\bar e` and :math:`J_2 = \partial w/\partial u` enclosed rigorously over
+box :math:`\times\ \Theta` (:func:`~lmict.symbolic.intervals.enclosure.enclose`, outward rounded).  Every entry is then
+:math:`\delta_k\rho_k` with :math:`|\delta_k| \le 1`, :math:`\rho_k = \max(|\underline J|, |\overline J|)`: a
+structured perturbation :math:`D\Delta E\xi`, :math:`\xi = [\bar e; u]`, :math:`D = [\rho_ke_{r_k}]`,
+:math:`E = [e_{b_k}^T]`, the same at every vertex, pointwise in the state.  :mod:`lmict.symbolic.robust.lmis`
+designs and checks the stability LMIs with diagonal multipliers for it; the other claims (input and output
+bounds, x0, the ellipsoid in the box, the torque bound) involve only X, the gains and the nominal law, so they
+hold for every :math:`\theta` as they are.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import IntervalDomainError, UncertaintyError
+from ..intervals.enclosure import enclose
+from ..model.plant import Plant
+from ..problem.box import Box
+from ..problem.spec import DesignSpec
+from ..sector.inversion import Inversion, sym_inverse
+from ..sector.polytope import Polytope
+from .enclosure import factored_enclosure
+
+log = logging.getLogger(__name__)
+
+#: the relative tolerance of the branch and bound of the one-expression Jacobian's enclosures (intersected with
+#: the factored ones of :mod:`lmict.symbolic.robust.enclosure`)
+ENCLOSE_REL_TOL = 0.02
+#: and its budget of sub-boxes per entry
+ENCLOSE_MAX_BOXES = 2_000
+
+_REL = re.compile(r"^\s*(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%\s*$")
+
+
+# ------------------------------------------------------------------------------------------ the intervals
+def parse_uncertain_arg(text: str) -> tuple[str, Any]:
+    """``NAME:LO:HI`` -> (NAME, (LO, HI)); ``NAME:±20%`` / ``NAME:+-20%`` -> (NAME, "±20%") (relative to the
+    nominal value, resolved by :func:`normalize_uncertain`)."""
+    if not isinstance(text, str) or ":" not in text:
+        raise UncertaintyError(f"--uncertain {text!r}: write NAME:LO:HI or NAME:±PCT% (e.g. m_p:0.16:0.24, "
+                               "m_p:+-20%)")
+    name, _, rest = text.partition(":")
+    name = name.strip()
+    if _REL.match(rest):
+        return name, rest.strip()
+    lo, sep, hi = rest.partition(":")
+    if not sep:
+        raise UncertaintyError(f"--uncertain {text!r}: write NAME:LO:HI or NAME:±PCT%")
+    try:
+        return name, (float(lo), float(hi))
+    except ValueError:
+        raise UncertaintyError(f"--uncertain {text!r}: LO and HI must be numbers (NAME:LO:HI)") from None
+
+
+def normalize_uncertain(uncertain: Mapping[str, Any] | Sequence[str], plant: Plant) -> dict[str, tuple[float, float]]:
+    """``{name: (lo, hi) | "±20%"}`` (or a list of ``NAME:LO:HI`` texts) -> ``{name: (lo, hi)}``, checked.
+
+    Every name must be a parameter of the plant, every interval finite with lo <= nominal <= hi and of positive
+    width; a relative ``±p%`` means nominal (1 -+ p/100) (ordered).
+
+    Raises
+    ------
+    UncertaintyError
+        An unknown name, a malformed or empty interval, or one that does not contain the nominal value.
+    """
+    if isinstance(uncertain, Mapping):
+        items = list(uncertain.items())
+    elif isinstance(uncertain, (list, tuple)) and all(isinstance(t, str) for t in uncertain):
+        items = [parse_uncertain_arg(t) for t in uncertain]
+    else:
+        raise UncertaintyError(f"uncertain must be a mapping parameter -> (lo, hi), got {type(uncertain).__name__}")
+    out: dict[str, tuple[float, float]] = {}
+    for name, v in items:
+        if name not in plant.params:
+            raise UncertaintyError(f"uncertain parameter {name!r} is not a parameter of {plant.name!r}; its "
+                                   f"parameters are {sorted(plant.params)}")
+        if name in out:
+            raise UncertaintyError(f"uncertain parameter {name!r} is given twice; give one interval")
+        nom = float(plant.params[name])
+        if isinstance(v, str):
+            mt = _REL.match(v)
+            if not mt:
+                raise UncertaintyError(f"uncertain {name!r} = {v!r}: give (lo, hi) or '±PCT%'")
+            pct = float(mt.group(1))
+            if not (math.isfinite(pct) and 0 < pct < 100):
+                raise UncertaintyError(f"uncertain {name!r} = {v!r}: the percentage must be in (0, 100)")
+            a, b = nom * (1 - pct / 100), nom * (1 + pct / 100)
+            lo, hi = min(a, b), max(a, b)
+        else:
+            try:
+                if isinstance(v, (str, bytes)) or len(v) != 2:
+                    raise TypeError
+                lo, hi = float(v[0]), float(v[1])
+            except (TypeError, ValueError):
+                raise UncertaintyError(f"uncertain {name!r} = {v!r}: give a pair (lo, hi)") from None
+        if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+            raise UncertaintyError(f"uncertain {name!r} = ({lo:g}, {hi:g}): give a finite interval lo < hi")
+        if not lo <= nom <= hi:
+            raise UncertaintyError(f"uncertain {name!r} = [{lo:g}, {hi:g}] does not contain the nominal value "
+                                   f"{nom:g} the law computes with; give an interval around it (or change the "
+                                   "plant's value)")
+        out[name] = (lo, hi)
+    return out
+
+
+@dataclass(frozen=True)
+class ParameterBox:
+    """The declared intervals: names (plant order), lower, upper and the nominal values."""
+
+    names: tuple[str, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    nominal: tuple[float, ...]
+
+    @classmethod
+    def of(cls, uncertain: Mapping[str, tuple[float, float]], plant: Plant) -> ParameterBox:
+        names = tuple(k for k in plant.params if k in uncertain)
+        return cls(names, tuple(float(uncertain[k][0]) for k in names), tuple(float(uncertain[k][1]) for k in names),
+                   tuple(float(plant.params[k]) for k in names))
+
+    def to_dict(self) -> dict[str, list[float]]:
+        return {k: [lo, hi] for k, lo, hi in zip(self.names, self.lower, self.upper, strict=True)}
+
+    def describe(self) -> str:
+        return ", ".join(f"{k} in [{lo:g}, {hi:g}] (nominal {n:g})"
+                         for k, lo, hi, n in zip(self.names, self.lower, self.upper, self.nominal, strict=True))
+
+    def scaled(self, s: float) -> ParameterBox:
+        """The intervals shrunk (s < 1) or grown about the nominal values by the factor s."""
+        return ParameterBox(self.names, tuple(n - s * (n - lo) for n, lo in zip(self.nominal, self.lower, strict=True)),
+                            tuple(n + s * (hi - n) for n, hi in zip(self.nominal, self.upper, strict=True)),
+                            self.nominal)
+
+    def corners(self) -> np.ndarray:
+        """The 2^k corners, (2^k, k)."""
+        return np.array(list(itertools.product(*zip(self.lower, self.upper, strict=True))), float).reshape(
+            -1, len(self.names))
+
+
+# ------------------------------------------------------------------------------------------ the perturbation
+@dataclass(frozen=True)
+class Perturbation:
+    r"""Rigorous enclosures of :math:`J_1 = \partial w/\partial\bar e` (2n x 2n) and :math:`J_2 = \partial w/\partial u`
+    (2n x m) over box x parameter box (module docstring); entries not enclosed are structurally zero."""
+
+    params: ParameterBox
+    J1_lower: np.ndarray
+    J1_upper: np.ndarray
+    J2_lower: np.ndarray
+    J2_upper: np.ndarray
+    #: the box the enclosures hold over (the design's box with the velocities' half-widths times ``scale``); the
+    #: ellipsoid must lie in it (its rows are the certificate's in-box LMIs)
+    box: Box | None = None
+    scale: float = 1.0
+    seconds: float = 0.0
+    #: the radii about the centres folded into the vertices (:func:`fold`); None: about 0
+    radii: tuple[np.ndarray, np.ndarray] | None = None
+
+    def half_widths(self) -> list[tuple[int, float]]:
+        """The in-box rows of the robust box."""
+        return self.box.half_widths()
+
+    @property
+    def rad1(self) -> np.ndarray:
+        if self.radii is not None:
+            return self.radii[0]
+        return np.maximum(np.abs(self.J1_lower), np.abs(self.J1_upper))
+
+    @property
+    def rad2(self) -> np.ndarray:
+        if self.radii is not None:
+            return self.radii[1]
+        return np.maximum(np.abs(self.J2_lower), np.abs(self.J2_upper))
+
+    def entries(self) -> list[tuple[int, int, float]]:
+        r"""The uncertain entries (row r, column b of :math:`\xi = [\bar e; u]`, radius) with radius > 0."""
+        n2 = self.J1_lower.shape[0]
+        out = [(r, b, float(self.rad1[r, b])) for r in range(n2) for b in range(n2) if self.rad1[r, b] > 0]
+        out += [(r, n2 + j, float(self.rad2[r, j])) for r in range(n2) for j in range(self.J2_lower.shape[1])
+                if self.rad2[r, j] > 0]
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"params": self.params.to_dict(), "scale": self.scale, "box": self.box.to_dict(),
+                "J1_lower": self.J1_lower.tolist(), "J1_upper": self.J1_upper.tolist(),
+                "J2_lower": self.J2_lower.tolist(), "J2_upper": self.J2_upper.tolist()}
+
+
+def _param_split(plant: Plant, pbox: ParameterBox) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(symbols of the uncertain parameters, the other symbols, their nominal values)."""
+    syms = {str(s): s for s in ca.vertsplit(plant.param_syms)} if plant.param_syms.numel() else {}
+    th = ca.vertcat(*[syms[k] for k in pbox.names])
+    rest = [k for k in plant.params if k not in pbox.names]
+    return th, ca.vertcat(*[syms[k] for k in rest]) if rest else ca.SX(0, 1), ca.DM([plant.params[k] for k in rest])
+
+
+def mismatch(inv: Inversion, pbox: ParameterBox) -> tuple[ca.SX, ca.SX, ca.SX]:
+    r"""(:math:`w_0(\bar e, \theta)`, :math:`J_2(\bar e, \theta)`, :math:`\theta`): the error system's mismatch
+    :math:`w = w_0 + J_2u` in the error state and the symbols of the uncertain parameters.
+
+    Written without cancellation: with :math:`B\tau = M_n\ddot q_n + N_n` (the nominal loop's accelerations
+    :math:`\ddot q_n = a_0(\bar e) + a_1(\bar e)u` of (10)),
+    :math:`\Delta = M_\theta^{-1}[(M_n - M_\theta)\ddot q_n + N_n - N_\theta]`, the same function as in the module
+    docstring, whose interval enclosure does not subtract two nearly equal accelerations."""
+    plant = inv.plant
+    th, rest, rest_val = _param_split(plant, pbox)
+
+    def true_of(e: ca.SX) -> ca.SX:
+        return ca.substitute(e, rest, rest_val) if rest.numel() else e
+
+    n = plant.n
+    dM = inv.to_e(plant.numeric(plant.M_expr) - true_of(plant.M_expr))
+    dN = inv.to_e(plant.numeric(plant.N_expr) - true_of(plant.N_expr))
+    Mi_t = sym_inverse(inv.to_e(true_of(plant.M_expr)))
+    # the nominal accelerations in coordinate order: ddq[perm[k] - n] = -edot[k] for the velocity slots k >= n
+    a0, a1 = [None] * n, [None] * n
+    for k in range(n, 2 * n):
+        c = inv.perm[k] - n
+        a0[c] = -inv.drift[k]
+        a1[c] = -inv.input_map[k, :]
+    a0s, a1s = ca.vertcat(*a0), ca.vertcat(*a1)
+    d0 = ca.mtimes(Mi_t, ca.mtimes(dM, a0s) + dN)
+    d1 = ca.mtimes(Mi_t, ca.mtimes(dM, a1s))
+    w0 = ca.SX.zeros(2 * n, 1)
+    J2 = ca.SX.zeros(2 * n, inv.m)
+    for k in range(n, 2 * n):          # w = d(ebar)/dt true - nominal: -Delta in the velocity slots
+        c = inv.perm[k] - n
+        w0[k] = -d0[c]
+        J2[k, :] = -d1[c, :]
+    return w0, J2, th
+
+
+def _check_equilibrium(w0: ca.SX, e: ca.SX, th: ca.SX, pbox: ParameterBox, name: str) -> None:
+    """:math:`w_0(0, \\theta) = 0` for every theta in the box (the origin stays an equilibrium): structurally
+    zero after substituting e = 0, or enclosed as exactly [0, 0]; else :class:`UncertaintyError`."""
+    at0 = ca.substitute(w0, e, ca.DM.zeros(e.numel()))
+    for r in range(at0.numel()):
+        x = at0[r]
+        if x.is_zero():
+            continue
+        enc = enclose(x, th, pbox.lower, pbox.upper, rel_tol=ENCLOSE_REL_TOL)
+        if not (enc.lower == 0.0 and enc.upper == 0.0):
+            raise UncertaintyError(
+                f"{name!r}: with the parameters in their intervals ({pbox.describe()}) the origin of the error "
+                f"system is no longer an equilibrium (row {r} of the mismatch is in [{enc.lower:.3g}, {enc.upper:.3g}] "
+                "at e = 0: a holding torque that depends on them): the robust certificate needs the equilibrium fixed; "
+                "narrow or drop the intervals of the parameters the equilibrium depends on")
+
+
+def _up(q: Fraction) -> float:
+    f = float(q)
+    return f if Fraction(f) >= q else math.nextafter(f, math.inf)
+
+
+def fold(poly: Polytope, pert: Perturbation) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], Perturbation]:
+    r"""The midpoints of J1, J2 folded into the vertices: :math:`A_i' = \mathrm{fl}(A_i + c_1)`,
+    :math:`B_i' = \mathrm{fl}(B_i + c_2)`, and the radii about what was actually added,
+    :math:`\max_i\max(\overline J - (A_i' - A_i), (A_i' - A_i) - \underline J)` in exact rationals rounded up (the
+    true dynamics :math:`\sum_ih_i(A_i + J)` are :math:`\sum_ih_i(A_i' + (J - (A_i' - A_i)))`)."""
+    from dataclasses import replace
+
+    out, radii = [], []
+    for V, lo, hi in ((poly.A, pert.J1_lower, pert.J1_upper), (poly.B, pert.J2_lower, pert.J2_upper)):
+        c = 0.5 * (lo + hi)
+        zero = (lo == 0) & (hi == 0)
+        Vs = tuple(np.where(zero, Vi, Vi + c) for Vi in V)
+        rad = np.zeros_like(lo)
+        for idx in zip(*np.nonzero(~zero), strict=True):
+            worst = Fraction(0)
+            for Vi, Wi in zip(V, Vs, strict=True):
+                eff = Fraction(float(Wi[idx])) - Fraction(float(Vi[idx]))
+                worst = max(worst, Fraction(float(hi[idx])) - eff, eff - Fraction(float(lo[idx])))
+            rad[idx] = _up(worst)
+        out.append(Vs)
+        radii.append(rad)
+    return out[0], out[1], replace(pert, radii=(radii[0], radii[1]))
+
+
+def robust_box(poly: Polytope, s: float) -> Box:
+    """The polytope's box with the half-widths of the bounded velocity coordinates times s (0 < s <= 1)."""
+    box = poly.sector.box
+    n = poly.sector.inversion.n
+    lo, hi = list(box.lower), list(box.upper)
+    for k in range(n, 2 * n):
+        if math.isfinite(lo[k]):
+            lo[k], hi[k] = s * lo[k], s * hi[k]
+    return Box(box.names, tuple(lo), tuple(hi), box.n_state)
+
+
+def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> Perturbation:
+    """The rigorous enclosures of J1, J2 over the robust box (:func:`robust_box`: the velocities' half-widths
+    times s) x the parameter box (module docstring).  The mean-value form holds on the segment [0, e], inside
+    the robust box when e is (it contains 0 and is convex): the ellipsoid must lie in it.
+
+    Raises
+    ------
+    UncertaintyError
+        The equilibrium moves with the parameters, the box leaves out a coordinate the mismatch depends on, or
+        an entry cannot be bounded (M singular for some parameters).
+    """
+    import time
+
+    t0 = time.perf_counter()
+    sm = poly.sector
+    inv = sm.inversion
+    if inv.tracking:
+        raise UncertaintyError("robust certificates are for stabilization designs; tracking with uncertain "
+                               "parameters is not supported")
+    e = inv.ebar
+    w0, J2e, th = mismatch(inv, pbox)
+    _check_equilibrium(w0, e, th, pbox, inv.plant.name)
+    rbox = robust_box(poly, s)
+    plo, phi = np.array(pbox.lower), np.array(pbox.upper)
+    rest, rest_val = _param_split(inv.plant, pbox)[1:]
+
+    def true_of(x: ca.SX) -> ca.SX:
+        return ca.substitute(x, rest, rest_val) if rest.numel() else x
+
+    J1l, J1u, J2l, J2u = factored_enclosure(poly, th, true_of, rbox, plo, phi)
+    # and the one-expression forms, on a small budget: J2 (the exact coefficient of u) entrywise intersected;
+    # J1 is one of two different mean-value representations of w0 = J1 e, so per row the tighter one is kept
+    syms = ca.vertcat(e, th)
+    lo, hi = np.concatenate([rbox.lo, plo]), np.concatenate([rbox.hi, phi])
+    n2 = e.numel()
+    hw = np.maximum(-rbox.lo, rbox.hi)
+    D1l, D1u = _direct(ca.jacobian(w0, e), syms, lo, hi, J1l, J1u)
+    D2l, D2u = _direct(J2e, syms, lo, hi, J2l, J2u)
+    J2l, J2u = np.maximum(J2l, D2l), np.minimum(J2u, D2u)
+    for r in range(n2):
+        if np.sum(np.maximum(np.abs(D1l[r]), np.abs(D1u[r])) * hw) < np.sum(
+                np.maximum(np.abs(J1l[r]), np.abs(J1u[r])) * hw):
+            J1l[r], J1u[r] = D1l[r], D1u[r]
+    return Perturbation(pbox, J1l, J1u, J2l, J2u, rbox, float(s), time.perf_counter() - t0)
+
+
+def _direct(mat: ca.SX, syms: ca.SX, lo: np.ndarray, hi: np.ndarray, fl: np.ndarray, fh: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Each entry of ``mat`` enclosed as one expression (on a small budget); where it cannot be, the fallback
+    enclosure (fl, fh) of the same entry."""
+    L, H = fl.copy(), fh.copy()
+    for r, b in itertools.product(range(mat.shape[0]), range(mat.shape[1])):
+        x = mat[r, b]
+        if x.is_zero():
+            L[r, b] = H[r, b] = 0.0
+            continue
+        try:
+            enc = enclose(x, syms, lo, hi, rel_tol=ENCLOSE_REL_TOL, max_boxes=ENCLOSE_MAX_BOXES)
+        except IntervalDomainError:
+            continue
+        L[r, b], H[r, b] = enc.lower, enc.upper
+    return L, H
+
+
+# ------------------------------------------------------------------------------------------ the robust design
+@dataclass(frozen=True)
+class RobustData:
+    """What a robust certificate adds to a polytope: the perturbation's enclosure, its entries and the diagonal
+    multipliers :math:`\\Lambda_n` of the robust stability LMIs (one row per LMI, one column per entry)."""
+
+    perturbation: Perturbation
+    multipliers: np.ndarray | None = None
+    #: the exact model's vertices (before the fold)
+    nominal_A: tuple[np.ndarray, ...] = ()
+    nominal_B: tuple[np.ndarray, ...] = ()
+
+    @property
+    def params(self) -> ParameterBox:
+        return self.perturbation.params
+
+    def entries(self) -> list[tuple[int, int, float]]:
+        return self.perturbation.entries()
+
+    def to_dict(self) -> dict[str, Any]:
+        out = self.perturbation.to_dict()
+        if self.multipliers is not None:
+            out["multipliers"] = np.asarray(self.multipliers, float).tolist()
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class RobustPolytope(Polytope):
+    """A polytope whose true dynamics also carry the parameters' mismatch: :meth:`perturbation` adds the radii of
+    J1, J2 to every vertex (what the rounding claim's :math:`\\beta`, which bounds the true
+    :math:`\\partial\\dot{\\bar e}/\\partial\\tau`, uses); the robust LMIs (:mod:`lmict.symbolic.robust.lmis`) treat
+    them apart from the polytope's own error budget."""
+
+    robust: RobustData | None = None
+
+    def perturbation(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        dA, dB = super().perturbation(i)
+        if self.robust is None:
+            return dA, dB
+        p = self.robust.perturbation
+        return dA + p.rad1, dB + p.rad2
+
+
+def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: np.ndarray | None = None) -> RobustPolytope:
+    """The polytope with the perturbation's midpoints folded into its vertices (:func:`fold`; the vertices'
+    rounding errors stay those of the exact model's) and the radii about them attached."""
+    from dataclasses import fields
+
+    kw = {f.name: getattr(poly, f.name) for f in fields(Polytope)}
+    if pert.radii is None:
+        kw["A"], kw["B"], pert = fold(poly, pert)
+    return RobustPolytope(**kw, robust=RobustData(pert, multipliers, tuple(poly.A), tuple(poly.B)))
+
+
+def robust_of(design: Any) -> RobustData | None:
+    """The robust data of a design (None for a design of the exact model)."""
+    return getattr(design.polytope, "robust", None)
+
+
+#: the robust boxes tried, in turn: the velocities' half-widths times these factors (the first that certifies is
+#: kept: the mismatch grows with the velocities, while the ellipsoid usually reaches a fraction of the box)
+ROBUST_SCALES = (1.0, 0.25, 0.1)
+
+
+def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scales: Sequence[float] | None = None):
+    """Solve and certify the robust design (module docstring; :mod:`lmict.symbolic.robust.lmis`), over the robust
+    boxes of ``scales`` in turn until one certifies.
+
+    Returns
+    -------
+    Design or None
+        The first certified design; else the last solved one (``certificate.certified`` false), or None when the
+        robust LMIs are infeasible on every robust box.
+    """
+    from dataclasses import replace
+
+    from ..design.certificate import formulation_of
+    from ..design.synthesis import assemble, input_bound, margin_schedule
+    from ..errors import InfeasibleDesignError
+    from .lmis import solve_checked
+
+    if spec.mode != "certified":
+        raise UncertaintyError("uncertain parameters need the certified mode (a robust certificate); drop --mode "
+                               "paper or the intervals")
+    f = formulation_of(poly, spec)
+    try:
+        mu, mu_text = input_bound(poly, spec)
+    except InfeasibleDesignError as err:
+        raise UncertaintyError(f"{err}; a robust design proves |tau| <= tau_max over the whole box (a torque box "
+                               "is not supported with uncertain parameters)") from None
+    last = None
+    for s in (ROBUST_SCALES if scales is None else scales):
+        pert = enclose_perturbation(poly, pbox, s)
+        rp = robust_polytope(poly, pert)
+        pert = rp.robust.perturbation
+        sol = solve_checked(rp, pert.entries(), pert.rad2, spec, mu, pert.half_widths(), f,
+                            list(margin_schedule(spec)))
+        log.info("robust box s = %g: %s", s, "infeasible" if sol is None else
+                 f"exact re-check {'passed' if all(c.ok for c in sol[3]) else 'failed'}")
+        if sol is None:
+            continue
+        X, F, lam, checks, seconds = sol
+        rp = replace(rp, robust=replace(rp.robust, multipliers=lam))
+        d = assemble(rp, spec, X, F, mu, mu_text, checks=checks, solve_time=seconds, formulation=f)
+        note = (f"robust certificate: every claim holds for every true parameter vector in {pbox.describe()} (the "
+                f"law computes with the nominal values; mismatch enclosed over the box with the velocities' "
+                f"half-widths times {s:g} x the parameter box, {len(pert.entries())} uncertain entries, diagonal "
+                "multipliers; the ellipsoid lies in that box); the sampled-data certificate does not cover them")
+        last = replace(d, notes=(*d.notes, note))
+        if last.certificate.certified:
+            return last
+    return last
+
+
+def _certifies(poly: Polytope, spec: DesignSpec, pbox: ParameterBox):
+    try:
+        d = robust_synthesize(poly, spec, pbox)
+    except UncertaintyError:
+        return None
+    return d if d is not None and d.certificate.certified else None
+
+
+#: the bisection of a refused interval box: this many halvings of the scale factor
+BISECT_STEPS = 5
+
+
+def largest_scale(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, steps: int | None = None
+                  ) -> tuple[float, Any]:
+    """The largest s in (0, 1) found by bisection for which the intervals scaled by s about the nominal values
+    certify (0 and None when none of the tried ones does), and that design."""
+    lo, hi, best = 0.0, 1.0, None
+    for _ in range(BISECT_STEPS if steps is None else steps):
+        s = 0.5 * (lo + hi)
+        d = _certifies(poly, spec, pbox.scaled(s))
+        if d is not None:
+            lo, best = s, d
+        else:
+            hi = s
+    return lo, best
+
+
+def robust_solve(problem: Any):
+    """:func:`lmict.symbolic.pipeline.solve` for a problem with uncertain parameters.
+
+    Raises
+    ------
+    UncertainCertificateError
+        The robust certificate does not hold over the declared intervals; the message gives the largest box of
+        intervals about the nominal values (the declared ones scaled by s) that does certify.
+    UncertaintyError, RoundingBoundError
+        As :func:`robust_synthesize`; the law's rounding (with the true input map) too large.
+    """
+    from ..design.controller import Controller
+    from ..errors import RoundingBoundError, UncertainCertificateError
+    from ..pipeline import check_user_mu, polytope_of, rounding_refusal
+
+    plant = problem.plant
+    pbox = ParameterBox.of(problem.uncertain, plant)
+    poly = polytope_of(problem)
+    check_user_mu(poly, problem.spec)
+    design = robust_synthesize(poly, problem.spec, pbox)
+    if design is None or not design.certificate.certified:
+        claim = None if design is None else design.certificate.rounding
+        if claim is not None and design.certificate.verified and not claim.ok:
+            raise RoundingBoundError(rounding_refusal(Controller(design), claim.reason))
+        why = ("the robust LMIs are infeasible (or the solver failed on them) on every robust box"
+               if design is None else
+               "; ".join(design.certificate.notes[:2]) or "a claim fails")
+        s, _ = largest_scale(poly, problem.spec, pbox)
+        if s > 0:
+            best = pbox.scaled(s)
+            offer = (f"the largest intervals about the nominal values that certify (the declared ones scaled by "
+                     f"{s:.4g}, bisection): " + ", ".join(f"--uncertain {k}:{lo:.6g}:{hi:.6g}" for k, lo, hi in
+                                                          zip(best.names, best.lower, best.upper, strict=True)))
+        else:
+            offer = (f"not even the declared intervals scaled by {0.5 ** BISECT_STEPS:g} certify: reduce alpha, the "
+                     "box or the uncertain parameters")
+        raise UncertainCertificateError(f"{plant.name!r}: the robust certificate does not hold for {pbox.describe()} "
+                                        f"({why}); {offer}")
+    return design
+
+
+def describe(design: Any) -> str:
+    """The robust certificate of a design in a few lines (empty for a design of the exact model)."""
+    rd = robust_of(design)
+    if rd is None:
+        return ""
+    p = rd.perturbation
+    return (f"  robust: every claim above holds for every true parameter vector in {rd.params.describe()}; the law "
+            "computes with the nominal values\n"
+            f"    mismatch w = J1 e + J2 u enclosed over the box with the velocities' half-widths x {p.scale:g} (the "
+            f"ellipsoid lies in it) x the parameter box: {len(p.entries())} uncertain entries, largest radius "
+            f"{max((r for _, _, r in p.entries()), default=0.0):.4g}; "
+            f"{rd.multipliers.shape[0] if rd.multipliers is not None else 0} robust LMIs with diagonal "
+            "multipliers, exact re-check\n"
+            "    not covered: the sampled-data certificate (h*) is for the nominal parameters")
+

@@ -1,0 +1,543 @@
+"""Stage 3a: exact factorization of the error system (10) as :math:`A(z(\\bar e))\\bar e + B(z(\\bar e))u`.
+
+The nonlinear part of (10) is :math:`\\phi(\\bar e) = M_{22}^{-1}N_2` with :math:`\\phi(0) = 0` (proved
+in :func:`~lmict.symbolic.sector.inversion.partial_inversion`).  Automatic mode writes it as a sum of
+telescoping differences, one per coordinate,
+
+.. math::
+
+    \\phi(\\bar e) = \\sum_j D_j(\\bar e),\\qquad
+    D_j = \\phi(\\bar e_1..\\bar e_j, 0..0) - \\phi(\\bar e_1..\\bar e_{j-1}, 0..0),
+
+each of which vanishes at :math:`\\bar e_j = 0` and so factors as :math:`D_j = a_j(\\bar e)\\,\\bar e_j`
+(Taniguchi et al. 2001).  When :math:`D_j` is a polynomial in :math:`\\bar e_j` (velocities in
+Lagrangian mechanics) the division is exact symbolic; otherwise :math:`a_j = D_j/\\bar e_j` is a
+removable singularity, evaluated in a safe form (a Taylor polynomial for :math:`|\\bar e_j| < \\delta`)
+and bounded by the mean-value theorem.  A difference that does not depend on its coordinate in the
+graph is identically zero and dropped; nothing else is dropped.
+
+Every entry of A and of :math:`B_4 = -M_{22}^{-1}M_{21}` is then written exactly as
+:math:`\\beta + \\sum_t c_t z_t` over *atoms* z_t (:mod:`lmict.symbolic.expr.atoms`: structural identity,
+exact rational coefficients), so an entry is constant, or shares a nonlinearity with another entry,
+only when the expression graph proves it.  The float rounding of the coefficients is bounded in
+:mod:`lmict.symbolic.sector.bounds` and covered by the LMI shift.
+
+A user factorization (the paper's (15), or your own) must be multilinear in z (checked structurally)
+and exact (proved symbolically, :mod:`lmict.symbolic.expr.proofs`, with the model's float constants as
+exact rationals; what those constants leave, of order 1e-16, is bounded rigorously per entry and also
+covered by the LMI shift).  Each quotient's ``expr`` (what the law evaluates) is tied to its numerator /
+e_var (what the proofs use) by a structural or symbolic proof, or a rigorous bound covered by the budget
+(:mod:`lmict.symbolic.sector.zlink`).  Samples only ever *refute* a factorization (a counterexample), never
+establish one.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from ..errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
+from ..expr.atoms import Interner, LinearForm, linear_form, operations
+from ..expr.series import taylor_coefficients
+from ..intervals.ops import INTERVAL_BINARY, INTERVAL_UNARY, SMOOTH_OPS, op_name
+from ..intervals.program import IntervalProgram
+from ..problem.box import Box
+from ..text.matrices import format_matrix, graph_text, nonlinearity_texts, quotient_label
+from .inversion import Inversion
+
+log = logging.getLogger(__name__)
+
+#: below this |x| the removable singularity numerator/x is evaluated by its Taylor polynomial
+SAFE_DELTA = 1e-4
+#: Taylor order of the safe form (terms x^0 .. x^SAFE_ORDER)
+SAFE_ORDER = 4
+#: the Taylor order of the safe forms of a tracking law
+TRACKING_SAFE_ORDER = 1
+#: a sampled counterexample larger than this (relative) refutes a factorization
+SAMPLE_TOL = 1e-10
+
+
+@dataclass(frozen=True, eq=False)
+class Nonlinearity:
+    """One scalar nonlinearity :math:`z_j(\\bar e)` of the sector model (Table 2 of the paper).
+
+    ``expr`` is the safe form used for evaluation (Python and C alike).  When ``numerator`` is set,
+    :math:`z = \\mathrm{numerator}/\\bar e_{var}` has a removable singularity at :math:`\\bar e_{var} = 0`.
+    """
+
+    name: str
+    expr: ca.SX
+    label: str
+    numerator: ca.SX | None = None
+    var: int | None = None
+    #: the Taylor order K of the safe form near e_var = 0 (its remainder is bounded and covered)
+    order: int = SAFE_ORDER
+    #: the Taylor coefficients were formed by series arithmetic (:mod:`lmict.symbolic.expr.series`)
+    series: bool = False
+
+    @property
+    def exact(self) -> ca.SX:
+        """The mathematical definition (numerator / e_var for a quotient, else ``expr``); not for evaluation."""
+        return self.expr if self.numerator is None else self.numerator
+
+    def __str__(self) -> str:
+        return f"{self.name} = {self.label}"
+
+
+def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | None = None,
+             order: int = SAFE_ORDER, series: bool = False) -> Nonlinearity:
+    """A nonlinearity :math:`z = \\mathrm{numerator}/\\bar e_{var}` with its removable singularity made safe.
+
+    .. math::
+
+        z = \\begin{cases} \\sum_{k=0}^{K} c_k x^k, & |x| < \\delta \\\\ \\mathrm{num}/x & \\text{otherwise}\\end{cases}
+        \\qquad c_k = \\frac{1}{(k+1)!}\\frac{\\partial^{k+1}\\mathrm{num}}{\\partial x^{k+1}}\\Big|_{x=0}
+
+    with :math:`\\delta` = ``SAFE_DELTA`` and K = ``order`` (default ``SAFE_ORDER``); both branches are
+    evaluated and a select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
+    rigorously in :mod:`lmict.symbolic.sector.bounds` and covered by the certificate.
+
+    ``series=True`` forms the :math:`c_k` by truncated series arithmetic (:mod:`lmict.symbolic.expr.series`: small
+    expressions where they depend on other symbols, e.g. a tracking law's reference) and evaluates the
+    polynomial by Horner's rule; by repeated differentiation otherwise, or when the numerator uses an operation
+    the series rules do not cover.
+    """
+    x = ebar[var]
+    coeffs = taylor_coefficients(numerator, x, order + 2) if series else None
+    if coeffs is not None:
+        taylor = coeffs[order + 1]
+        for k in range(order, 0, -1):
+            taylor = coeffs[k] + x * taylor
+    else:
+        series = False
+        taylor = ca.SX(0)
+        d = numerator
+        for k in range(order + 1):
+            d = ca.jacobian(d, x)
+            ck = ca.substitute(d, x, ca.SX(0)) / math.factorial(k + 1)
+            taylor = taylor + ck * x**k
+    small = ca.fabs(x) < SAFE_DELTA
+    x_safe = ca.if_else(small, ca.SX(1), x)
+    expr = ca.if_else(small, taylor, numerator / x_safe)
+    return Nonlinearity(name, expr, label or quotient_label(numerator, x), numerator=numerator, var=var, order=order,
+                        series=series)
+
+
+@dataclass(frozen=True)
+class EntryForm:
+    """An entry :math:`\\beta + \\sum_t c_t z_t` with exact coefficients (automatic factorization)."""
+
+    beta: Fraction
+    terms: tuple[tuple[int, Fraction], ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class UserFactorization:
+    """A user-given sector model: nonlinearities z(ebar) and A(z), B(z) in the symbols ``zsym``."""
+
+    z: tuple[Nonlinearity, ...]
+    zsym: ca.SX
+    A_of_z: ca.SX
+    B_of_z: ca.SX
+    mode: str = "user"
+
+
+@dataclass(frozen=True, eq=False)
+class SectorModel:
+    """:math:`\\dot{\\bar e} = A(z)\\bar e + B(z)u` with :math:`z = z(\\bar e)`, exact on ``box``.
+
+    ``A_of_z`` (2n x 2n) and ``B_of_z`` (2n x m) are multilinear in the symbols ``zsym`` (checked), so the
+    tensor-product memberships of the polytope reproduce them.  ``forms`` holds the exact form of each
+    entry of an automatic factorization ({("A"|"B", row, col): EntryForm}); ``deviation_A``,
+    ``deviation_B`` the rigorous per-entry bounds of what a user factorization leaves of (10) (0 where
+    the identity is exact); ``proof`` says how exactness was established.
+    """
+
+    inversion: Inversion
+    box: Box
+    z: tuple[Nonlinearity, ...]
+    zsym: ca.SX
+    A_of_z: ca.SX
+    B_of_z: ca.SX
+    mode: str
+    proof: str
+    forms: dict = field(default_factory=dict)
+    deviation_A: np.ndarray | None = None
+    deviation_B: np.ndarray | None = None
+    max_residual: float = 0.0
+    #: per z_j, a rigorous bound of |expr - safe form of numerator/e_var| over the box (user factorizations,
+    #: :mod:`lmict.symbolic.sector.zlink`), added to the z-perturbation budget; empty when none is needed
+    z_deviation: tuple[float, ...] = ()
+
+    @property
+    def p(self) -> int:
+        return len(self.z)
+
+    @cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        """``z(ebar)``, ``AB_z(z) -> (A, B)`` and ``AB(ebar) -> (A(z(ebar)), B(z(ebar)))``."""
+        e = self.inversion.variables
+        zexpr = self.z_expr
+        A_e = ca.substitute(self.A_of_z, self.zsym, zexpr) if self.z else self.A_of_z
+        B_e = ca.substitute(self.B_of_z, self.zsym, zexpr) if self.z else self.B_of_z
+        return {"z": ca.Function("z", [e], [zexpr], ["ebar"], ["z"]),
+                "AB_z": ca.Function("AB_z", [self.zsym], [self.A_of_z, self.B_of_z], ["z"], ["A", "B"]),
+                "AB": ca.Function("AB", [e], [A_e, B_e], ["ebar"], ["A", "B"])}
+
+    @cached_property
+    def z_texts(self) -> tuple[str, ...]:
+        """Self-contained display text of each z_j (:func:`lmict.symbolic.text.matrices.nonlinearity_texts`): what the
+        printouts, the design file, the report and the C header quote."""
+        return tuple(nonlinearity_texts(self.z, self.inversion.ebar))
+
+    @property
+    def z_expr(self) -> ca.SX:
+        """The column of the z_j (safe forms) as expressions of ebar."""
+        return ca.vertcat(*[zj.expr for zj in self.z]) if self.z else ca.SX(0, 1)
+
+    def z_values(self, ebar: np.ndarray) -> np.ndarray:
+        """z at points (k, 2n) -> (k, p)."""
+        E = np.atleast_2d(np.asarray(ebar, float))
+        f = self.functions["z"].map(E.shape[0])
+        return np.array(f(E.T), dtype=float).T.reshape(E.shape[0], self.p)
+
+    def A_B(self, z: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """A(z), B(z) at one z."""
+        A, B = self.functions["AB_z"](np.asarray(z, float))
+        return np.array(A, dtype=float), np.array(B, dtype=float)
+
+    def __str__(self) -> str:
+        out = [f"Sector model of {self.inversion.plant.name!r} ({self.mode} factorization, p = {self.p}):"]
+        out += [f"  {zj.name} = {t}" for zj, t in zip(self.z, self.z_texts, strict=True)]
+        out.append(format_matrix("A(z)", self.A_of_z, velocities=()))
+        out.append(format_matrix("B(z)", self.B_of_z, velocities=()))
+        out.append(f"  exactness: {self.proof}")
+        out.append(f"  sampled residual (a search for counterexamples): {self.max_residual:.2e}")
+        return "\n".join(out)
+
+
+# ------------------------------------------------------------------ automatic factorization
+def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
+    """Exact symbolic D/x when D is a polynomial in x of degree <= 6 vanishing at x = 0, else None."""
+    derivs = [D]
+    for _ in range(7):
+        derivs.append(ca.jacobian(derivs[-1], x))
+        if not ca.depends_on(derivs[-1], x):
+            deg = len(derivs) - 1
+            a = ca.SX(0)
+            for k in range(1, deg + 1):
+                ck = ca.substitute(derivs[k], x, ca.SX(0)) / math.factorial(k)
+                a = a + ck * x ** (k - 1)
+            return a
+    return None
+
+
+def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER, series: bool = False
+              ) -> list[tuple[ca.SX, Nonlinearity | None]]:
+    """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
+
+    Raises
+    ------
+    NonSmoothPlantError
+        A difference D_j that must be divided by e_j uses a non-smooth operation.
+    """
+    n2 = ebar.numel()
+    F = [None] * n2
+    for j in range(n2):
+        rest = [ebar[i] for i in range(j + 1, n2)]
+        F[j] = ca.substitute(phi_k, ca.vertcat(*rest), ca.SX.zeros(len(rest), 1)) if rest else phi_k
+    out: list[tuple[ca.SX, Nonlinearity | None]] = []
+    prev = ca.SX(0)
+    for j in range(n2):
+        x = ebar[j]
+        D = F[j] - prev
+        prev = F[j]
+        if not ca.depends_on(D, x):          # F_j does not depend on e_j: D_j is identically 0
+            out.append((ca.SX(0), None))
+            continue
+        a = _divide_by(D, x)
+        if a is not None:
+            out.append((a, None))
+        else:
+            rough = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(D) - SMOOTH_OPS)
+            if rough:
+                raise NonSmoothPlantError(
+                    f"{name_base}: the part that must be divided by {x} uses {', '.join(rough)}, which "
+                    f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
+                    "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
+                    "abs/sign/if_else, or move its kink away from the equilibrium)")
+            q = quotient(f"q{j}", D, ebar, j, label=quotient_label(D, x), order=order,
+                         series=series)
+            out.append((q.expr, q))
+    return out
+
+
+def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
+    """The pivot entry w as a nonlinearity z = s w with z(0) = 1 when w(0) != 0 (s = fl(1/w(0)), a float
+    constant of the graph, so the relation is exact); s = 1 otherwise."""
+    q = pivot.quotient
+    w = q.expr if q is not None else pivot.expr
+    w0 = float(ca.Function("w0", [e], [w])(np.zeros(e.numel())))
+    s = 1.0 / w0 if (math.isfinite(w0) and w0 != 0.0 and math.isfinite(1.0 / w0)) else 1.0
+    if q is not None:
+        num = q.numerator * s if s != 1.0 else q.numerator
+        nl = quotient(name, num, e, q.var, label=quotient_label(num, e[q.var]), order=q.order,
+                      series=q.series)
+    else:
+        expr = pivot.expr * s if s != 1.0 else pivot.expr
+        nl = Nonlinearity(name, expr, graph_text(expr))
+    return nl, Fraction(s)
+
+
+def check_operations(inv: Inversion) -> None:
+    """Every operation of (9)-(10) must be one the interval arithmetic bounds rigorously."""
+    supported = set(INTERVAL_UNARY) | set(INTERVAL_BINARY) | {int(ca.OP_CONSTPOW)}
+    expr = ca.vertcat(ca.vec(inv.phi), ca.vec(inv.B4), ca.vec(inv.gain), ca.vec(inv.offset))
+    bad = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(expr) - supported)
+    if bad:
+        raise UnsupportedOperationError(
+            f"the model of {inv.plant.name!r} uses {', '.join(bad)}, which lmict's interval arithmetic does not "
+            "bound rigorously, so no certificate can be formed; rewrite the model with +, -, *, /, powers, sqrt, "
+            "exp, log, trigonometric and hyperbolic functions")
+
+
+def _spread(box: Box, e: ca.SX, n: int = 256):
+    """The spread (max - min) of an entry's values at ``n`` fixed points of the box: which of two exact
+    factorizations is narrower (a choice between exact models, no claim of the certificate)."""
+    pts = box.sample(np.random.default_rng(1), n)
+    if len(box.names) <= 8:   # and the corners, where such entries take their extremes
+        lo, hi = np.where(np.isfinite(box.lo), box.lo, -1.0), np.where(np.isfinite(box.hi), box.hi, 1.0)
+        corners = np.array([[hi[k] if (c >> k) & 1 else lo[k] for k in range(len(lo))]
+                            for c in range(2 ** len(lo))])
+        pts = np.vstack([pts, corners])
+        n = pts.shape[0]
+
+    def width(entry) -> float:
+        f = ca.Function("w", [e], [entry.expr]).map(n)
+        v = np.array(f(pts.T), dtype=float).ravel()
+        v = v[np.isfinite(v)]
+        return float(np.ptp(v)) if v.size else math.inf
+
+    return width
+
+
+def _auto(inv: Inversion, box: Box) -> SectorModel:
+    """Telescoping entries, their exact linear forms over atoms, proven merges, then one nonlinearity per
+    pivot of the rank factorization (:mod:`lmict.symbolic.sector.merge`)."""
+    from .merge import Entry, merge_atoms, rank_factorization, split_atoms
+
+    check_operations(inv)
+    n, m = inv.n, inv.m
+    n2 = 2 * n
+    # tracking: the Taylor coefficients of the safe forms are functions of the reference, not constants,
+    # so a shorter form (its remainder, ~delta^3, is bounded and covered like any other) keeps the law small
+    order = TRACKING_SAFE_ORDER if inv.tracking else SAFE_ORDER
+    e = inv.variables         # the error state, then (tracking) the reference: what z may depend on
+    interner = Interner()
+    entries: list[Entry] = []
+    quotient_of: dict[int, Nonlinearity] = {}
+    for k in range(n - m):
+        row = n + m + k
+        for j, (a, q) in enumerate(telescope(inv.phi[k], inv.ebar, f"row {row} of (10)", order,
+                                             series=inv.tracking)):
+            if q is not None:
+                aid = interner._table.setdefault(("quotient", interner.id(q.numerator), j), len(interner._table))
+                quotient_of[aid] = q
+                entries.append(Entry("A", row, j, q.expr, q, LinearForm(Fraction(0), {aid: (q.expr, Fraction(1))})))
+            else:
+                entries.append(Entry("A", row, j, a, None, linear_form(a, interner)))
+        for j in range(m):
+            entries.append(Entry("B", row, j, inv.B4[k, j], None, linear_form(inv.B4[k, j], interner)))
+    entries = merge_atoms(entries, box, e, quotient_of)
+    entries, _ = split_atoms(entries, e, quotient_of)
+    entries = merge_atoms(entries, box, e, quotient_of)   # the terms split apart may be affine in one another
+    pivots, forms_list = rank_factorization(entries, _spread(box, e), quotient_of)
+    zsyms = [ca.SX.sym(f"z{i + 1}") for i in range(len(pivots))]
+    zs, scales = [], []
+    for i, pv in enumerate(pivots):
+        nl, s = _normalized(f"z{i + 1}", pv, e)
+        zs.append(nl)
+        scales.append(s)
+    # z_i = s_i w_i exactly (s_i a float constant of the graph), so w_i = z_i / s_i: exact coefficients
+    forms_list = [(g, {t: c / scales[t] for t, c in L.items()}) for g, L in forms_list]
+    A = ca.SX.zeros(n2, n2)
+    A[0:n, n:n2] = ca.SX.eye(n)
+    B = ca.SX.zeros(n2, m)
+    B[n:n + m, :] = ca.SX.eye(m)
+    forms: dict[tuple[str, int, int], EntryForm] = {}
+    for en, (gamma, L) in zip(entries, forms_list, strict=True):
+        terms = tuple(sorted(L.items()))
+        expr = ca.SX(float(gamma))
+        for t, c in terms:
+            expr = expr + (zsyms[t] if c == 1 else float(c) * zsyms[t])
+        (A if en.which == "A" else B)[en.row, en.col] = expr
+        forms[(en.which, en.row, en.col)] = EntryForm(gamma, terms)
+    zsym = ca.vertcat(*zsyms) if zsyms else ca.SX(0, 1)
+    log.info("auto factorization of %s: p = %d", inv.plant.name, len(zs))
+    return SectorModel(inv, box, tuple(zs), zsym, A, B, "auto",
+                       "by construction: telescoping differences, exact division or quotients, exact linear forms "
+                       "over structurally shared atoms, affine relations proved symbolically, one nonlinearity per "
+                       "pivot of the exact rank factorization (coefficient rounding bounded in the certificate)",
+                       forms)
+
+
+# ------------------------------------------------------------------ user factorizations
+def check_multilinear(zsym: ca.SX, A: ca.SX, B: ca.SX, what: str) -> None:
+    """Every entry affine in each z_j separately: the second derivative in z_j is structurally zero."""
+    for j in range(zsym.numel()):
+        for name, M in (("A", A), ("B", B)):
+            H = ca.jacobian(ca.jacobian(ca.vec(M), zsym[j]), zsym[j])
+            if not H.is_zero():
+                k = next(i for i in range(H.numel()) if not H[i].is_zero())
+                row, col = k % M.size1(), k // M.size1()
+                raise FactorizationError(
+                    f"{what}: {name}[{row},{col}] = {graph_text(M[row, col])} is not affine in "
+                    f"{zsym[j]} (d^2/d{zsym[j]}^2 = {graph_text(H[k])}); the polytope of (11) "
+                    "reproduces only multilinear A(z), B(z): make every entry affine in each z_j separately")
+
+
+def _check_structure(inv: Inversion, A: ca.SX, B: ca.SX, what: str) -> None:
+    """The rows of (10) that carry no nonlinearity: A = [0 I; 0 0; .], B = [0; I; .] exactly."""
+    n, m = inv.n, inv.m
+    for i in range(n + m):
+        for j in range(2 * n):
+            want = 1.0 if (i < n and j == n + i) else 0.0
+            if not (A[i, j].is_constant() and float(A[i, j]) == want):
+                raise FactorizationError(f"{what}: A[{i},{j}] must be {want:g} (the kinematic rows of (10))")
+        for j in range(m):
+            want = 1.0 if i == n + j else 0.0
+            if not (B[i, j].is_constant() and float(B[i, j]) == want):
+                raise FactorizationError(f"{what}: B[{i},{j}] must be {want:g} (u commands e1'' = u, (10))")
+
+
+def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
+    from .exactness import prove_user_factorization
+    from .zlink import describe, prove_links
+
+    what = f"the {user.mode} factorization of {inv.plant.name!r}"
+    if not isinstance(user, UserFactorization):
+        raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
+    zsym = ca.SX(user.zsym)
+    if zsym.numel() != len(user.z) or not (zsym.numel() == 0 or zsym.is_symbolic()):
+        raise FactorizationError(f"{what}: zsym must be {len(user.z)} symbols, one per nonlinearity")
+    A, B = ca.SX(user.A_of_z), ca.SX(user.B_of_z)
+    n2, m = 2 * inv.n, inv.m
+    if A.shape != (n2, n2) or B.shape != (n2, m):
+        raise FactorizationError(f"{what}: A(z) must be {n2} x {n2} and B(z) {n2} x {m}, got {A.shape}, {B.shape}")
+    if ca.depends_on(ca.vertcat(ca.vec(A), ca.vec(B)), inv.variables):
+        raise FactorizationError(f"{what}: A(z), B(z) must depend on the error state only through z")
+    for zj in user.z:
+        if ca.depends_on(zj.exact, zsym):
+            raise FactorizationError(f"{what}: the definition of {zj.name} refers to the z symbols")
+    check_multilinear(zsym, A, B, what)
+    _check_structure(inv, A, B, what)
+    links = prove_links(inv, box, user.z, what)
+    dev_A, dev_B, proof = prove_user_factorization(inv, box, user, A, B, what)
+    link_text = describe(links)
+    return SectorModel(inv, box, tuple(user.z), zsym, A, B, user.mode, proof + (f"; {link_text}" if link_text else ""),
+                       {}, dev_A, dev_B, z_deviation=tuple(lk.deviation for lk in links))
+
+
+# ------------------------------------------------------------------ entry point
+def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *,
+              check_points: int = 10_000) -> SectorModel:
+    """Factorize (10) exactly into :math:`A(z(\\bar e))\\bar e + B(z(\\bar e))u` over ``box``.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion (10).
+    box : Box
+        Where the model must hold.
+    user : UserFactorization, optional
+        A given sector model (the paper's (15) for the cart-pole, or your own); automatic when None.
+    check_points : int
+        Random points (plus points with coordinates exactly 0 and 1e-9 from 0) searched for a
+        counterexample; one larger than ``SAMPLE_TOL`` (relative) refutes the factorization.
+
+    Raises
+    ------
+    FactorizationError
+        The factorization is not multilinear, not exact, or refuted by a counterexample.
+    """
+    if user is not None and not isinstance(user, UserFactorization):
+        raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
+    check_operations(inv)
+    sm = _auto(inv, box) if user is None else _user(inv, box, user)
+    # the search's points depend on the problem (plant, split, box), not on the run: a design file made twice
+    # is the same file (the search is no proof either way; exactness is by construction or proved above)
+    seed = zlib.crc32(f"{inv.plant.name}|{inv.state_names}|{box}".encode())
+    res, where = exactness_residual(sm, box, check_points, seed=seed)
+    if not res <= SAMPLE_TOL:
+        raise FactorizationError(
+            f"the {sm.mode} factorization of {inv.plant.name!r} misses the error dynamics (10) by {res:.3e} "
+            f"(relative) at ebar = {np.round(where, 6).tolist()} in the box {box}"
+            + ("; check the user-given A(z), B(z) and z definitions" if user is not None else
+               "; this is a bug of lmict's automatic factorization, please report it"))
+    return SectorModel(inv, box, sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode, sm.proof, sm.forms,
+                       sm.deviation_A, sm.deviation_B, res, sm.z_deviation)
+
+
+def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
+    """Random points of the box plus points with coordinates exactly 0 and 1e-9 from 0."""
+    pts = box.sample(rng, k)
+    k4 = max(1, k // 8)
+    for j in range(pts.shape[1]):
+        pts[rng.integers(0, k, k4), j] = 0.0
+        idx = rng.integers(0, k, k4)
+        pts[idx, j] = rng.choice([-1e-9, 1e-9, -1e-12, 1e-12, 5e-5, -5e-5, 1e-4, -1e-4], size=k4)
+    return np.clip(pts, box.lo, box.hi)       # the near-zero probes stay inside thin boxes
+
+
+def evaluate_points(f: ca.Function, *args: np.ndarray) -> np.ndarray:
+    """The (dense) outputs of the SX Function ``f`` at K points: ``args[i]`` has shape (K, nnz_in(i)), the
+    result (K, total nnz_out), each output's nonzeros in column-major order.
+
+    The vectorized numpy evaluator of ``f``'s own instruction list (a few numpy calls per operation, not a
+    CasADi ``map`` of K copies); CasADi's ``map`` where an operation has no vectorized form.
+    """
+    X = np.hstack([np.asarray(a, float).reshape(a.shape[0], -1) for a in args])
+    try:
+        return IntervalProgram.from_function(f).evaluate_float(X)
+    except IntervalDomainError:
+        k = X.shape[0]
+        outs = f.map(k)(*[np.asarray(a, float).T for a in args])
+        outs = list(outs) if isinstance(outs, (tuple, list)) else [outs]
+        cols = []
+        for j, o in enumerate(outs):                # o is (r, c k): point i's output is o[:, i c:(i + 1) c]
+            r, c = f.size_out(j)
+            full = np.array(ca.densify(o), float).reshape(r, k, c)
+            cols.append(full.transpose(1, 2, 0).reshape(k, c * r))
+        return np.hstack(cols)
+
+
+def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | None = None
+                       ) -> tuple[float, np.ndarray]:
+    """A search for counterexamples: the largest relative error of the factorization at random box points
+    (zeros and near-zeros included) and where.  ``seed=None`` draws fresh points each call.
+
+    .. math:: \\max_k \\|A(z)\\bar e + B(z)u - \\dot{\\bar e}\\|_\\infty / (1 + \\|\\dot{\\bar e}\\|_\\infty)
+    """
+    inv = sm.inversion
+    rng = np.random.default_rng(seed)
+    E = check_points_for(box, rng, k)
+    U = rng.uniform(-10, 10, size=(k, inv.m))
+    n2, m = 2 * inv.n, inv.m
+    A, B = sm.functions["AB"](inv.variables)
+    AB = evaluate_points(ca.Function("AB_dense", [inv.variables], [ca.densify(A), ca.densify(B)]), E)
+    A = AB[:, :n2 * n2].reshape(k, n2, n2, order="F")           # column-major nonzeros, point by point
+    B = AB[:, n2 * n2:].reshape(k, n2, m, order="F")
+    model = np.einsum("kij,kj->ki", A, E[:, :n2]) + np.einsum("kij,kj->ki", B, U)
+    true = evaluate_points(inv.functions["ebar_dot"], E, U)
+    err = np.abs(model - true).max(axis=1) / (1.0 + np.abs(true).max(axis=1))
+    err = np.where(np.isfinite(err), err, np.inf)
+    i = int(np.argmax(err))
+    return float(err[i]), E[i]

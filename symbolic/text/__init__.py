@@ -1,0 +1,1 @@
+"""Layer 3: how things are written: matrices of numbers and expressions (:mod:`.matrices`), textbook model entries (:mod:`.entries`), the user's names in plain text, mathtext and HTML (:mod:`.names`)."""
