@@ -125,6 +125,190 @@ def _polish(
     return np.vstack(seen_p), np.concatenate(seen_v)
 
 
+#: at most this many sub-boxes are bisected in one batch (the most promising first)
+_BATCH_CAP = 32768
+
+
+@dataclass(frozen=True)
+class _Boxes:
+    """The live sub-boxes of the search, one row each, and what each is still needed for.
+
+    ``L, U`` are the ``(k, d)`` corners, ``f_lo, f_hi`` the ``(k,)`` outward-rounded bounds of the function on
+    each, ``S`` the ``(k, d)`` split scores, ``F`` the ``(k,)`` domain failures, ``need_max, need_min`` whether a
+    sub-box may still hold a point above the best maximum (below the best minimum) found so far.
+    """
+
+    L: np.ndarray
+    U: np.ndarray
+    f_lo: FloatArray
+    f_hi: FloatArray
+    S: FloatArray
+    F: np.ndarray
+    need_max: np.ndarray
+    need_min: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """The number of live sub-boxes."""
+        return self.L.shape[0]
+
+    def rows(self, mask: np.ndarray) -> _Boxes:
+        """The sub-boxes selected by a boolean ``(k,)`` mask."""
+        return _Boxes(self.L[mask], self.U[mask], self.f_lo[mask], self.f_hi[mask], self.S[mask], self.F[mask],
+                      self.need_max[mask], self.need_min[mask])
+
+    def then(self, other: _Boxes) -> _Boxes:
+        """These sub-boxes followed by ``other``'s."""
+        return _Boxes(np.vstack([self.L, other.L]), np.vstack([self.U, other.U]),
+                      np.concatenate([self.f_lo, other.f_lo]), np.concatenate([self.f_hi, other.f_hi]),
+                      np.vstack([self.S, other.S]), np.concatenate([self.F, other.F]),
+                      np.concatenate([self.need_max, other.need_max]),
+                      np.concatenate([self.need_min, other.need_min]))
+
+
+def _finite_samples(raw_sample: Sampler) -> Sampler:
+    """The sampler with infinite values (at a pole) replaced by NaN: they are no attained value and would
+    make the tolerance infinite."""
+
+    def sample(pts: np.ndarray) -> FloatArray:
+        v = raw_sample(pts)
+        return np.where(np.isfinite(v), v, np.nan)
+
+    return sample
+
+
+def _initial_range(
+    sample: Sampler, lo0: np.ndarray, hi0: np.ndarray, extra_samples: np.ndarray | None
+) -> tuple[float, float]:
+    """(min, max) of the values attained at the centre, the corners, random points and the polished best."""
+    d = lo0.size
+    rng = np.random.default_rng(12345)
+    width0 = hi0 - lo0
+    pts = [lo0 + 0.5 * width0]
+    if d <= 10:
+        corners = (np.arange(2**d)[:, None] >> np.arange(d)[None, :]) & 1
+    else:
+        corners = rng.integers(0, 2, size=(1024, d))
+    pts.extend(list(np.where(corners == 1, hi0, lo0)))
+    pts_arr = np.vstack([np.atleast_2d(p) for p in pts]
+                        + [lo0 + rng.random((256, d)) * width0])
+    if extra_samples is not None:
+        pts_arr = np.vstack([pts_arr, extra_samples])
+    vals = sample(pts_arr)
+    _, pvals = _polish(sample, pts_arr, vals, lo0, hi0)
+    vals = np.concatenate([vals, pvals])
+    return float(np.nanmin(vals, initial=np.inf)), float(np.nanmax(vals, initial=-np.inf))
+
+
+def _tolerances(
+    best_min: float, best_max: float, rel_tol: float, abs_tol: float | None, mag_tol: float
+) -> tuple[float, float]:
+    """(pruning tolerance, absolute tolerance) for the inner range ``[best_min, best_max]`` found so far."""
+    mag = max(abs(best_max), abs(best_min), 1.0) if np.isfinite(best_max) else 1.0
+    atol = max(abs_tol if abs_tol is not None else 0.0, mag_tol * mag, 1e-12 * mag)
+    rng_in = best_max - best_min if np.isfinite(best_max - best_min) else 0.0
+    return 0.45 * rel_tol * rng_in + 0.45 * atol, atol
+
+
+def _prune(
+    boxes: _Boxes, best_min: float, best_max: float, tol: float, done_lo: float, done_hi: float
+) -> tuple[_Boxes, float, float]:
+    """Retire what can no longer beat the inner range by ``tol``; their bounds are kept in ``done_lo, done_hi``."""
+    drop_max = boxes.need_max & (boxes.f_hi <= best_max + tol)
+    drop_min = boxes.need_min & (boxes.f_lo >= best_min - tol)
+    if np.any(drop_max):
+        done_hi = max(done_hi, float(np.max(boxes.f_hi[drop_max])))
+    if np.any(drop_min):
+        done_lo = min(done_lo, float(np.min(boxes.f_lo[drop_min])))
+    need_max = boxes.need_max & ~drop_max
+    need_min = boxes.need_min & ~drop_min
+    boxes = _Boxes(boxes.L, boxes.U, boxes.f_lo, boxes.f_hi, boxes.S, boxes.F, need_max, need_min)
+    return boxes.rows(need_max | need_min), done_lo, done_hi
+
+
+def _refuse_spent_budget(
+    raw_sample: Sampler, boxes: _Boxes, lo0: np.ndarray, hi0: np.ndarray, explain: Explainer | None,
+    names: Sequence[str], max_boxes: int,
+) -> None:
+    """Refuse the box when the budget is spent with failing sub-boxes left, naming the one nearest the blow-up."""
+    F = boxes.F
+    fl, fu = boxes.L[F], boxes.U[F]
+    with np.errstate(all="ignore"):
+        mv = np.abs(raw_sample(np.clip(fl + 0.5 * (fu - fl), fl, fu)))
+    r = int(np.argmax(np.where(np.isnan(mv), np.inf, mv)))
+    _refuse_failing(fl[r:r + 1], fu[r:r + 1], lo0, hi0, explain, names,
+                    f"the budget of {max_boxes} sub-boxes is spent with "
+                    f"{int(np.count_nonzero(F))} of them still failing")
+
+
+def _select(boxes: _Boxes, n_split: int, best_min: float, best_max: float) -> np.ndarray:
+    """The ``(k,)`` mask of the sub-boxes to bisect: all, or the ``n_split`` whose bounds exceed the inner range
+    most."""
+    if n_split < boxes.count:
+        excess = np.maximum(np.where(boxes.need_max, boxes.f_hi - best_max, -np.inf),
+                            np.where(boxes.need_min, best_min - boxes.f_lo, -np.inf))
+        order = np.argsort(-excess)
+        sel = np.zeros(boxes.count, dtype=bool)
+        sel[order[:n_split]] = True
+    else:
+        sel = np.ones(boxes.count, dtype=bool)
+    return sel
+
+
+def _split_coordinates(
+    bound: Bounder, parents: _Boxes, scale: np.ndarray, lo0: np.ndarray, hi0: np.ndarray,
+    explain: Explainer | None, names: Sequence[str],
+) -> np.ndarray:
+    """The coordinate to bisect each parent in: the one that explains most of its width, or where a domain
+    failure goes (:func:`_split_failing`)."""
+    Ls, Us = parents.L, parents.U
+    Ss = parents.S / scale
+    rel = (Us - Ls) / scale
+    # split the coordinate that explains most of the width; never one that is already negligibly thin
+    Ss = np.where(rel > 1e-9, Ss, -1.0)
+    j = np.where(np.max(Ss, axis=1) > 0, np.argmax(Ss, axis=1), np.argmax(rel, axis=1))
+    Fs = parents.F
+    if np.any(Fs):                       # boxes failing their domain: split where the failure goes
+        fr = np.flatnonzero(Fs)
+        j[fr] = _split_failing(bound, Ls[fr], Us[fr], rel[fr], lo0, hi0, explain, names)
+    return j
+
+
+def _bisect(bound: Bounder, parents: _Boxes, j: np.ndarray) -> _Boxes:
+    """The two halves of each parent, cut at the midpoint of coordinate ``j``: all the left halves, then all the
+    right ones, each bounded and its bounds intersected with its parent's."""
+    Ls, Us = parents.L, parents.U
+    rows = np.arange(Ls.shape[0])
+    mid = Ls[rows, j] + 0.5 * (Us[rows, j] - Ls[rows, j])
+    U_left = Us.copy()
+    U_left[rows, j] = mid
+    L_right = Ls.copy()
+    L_right[rows, j] = mid
+    CL = np.vstack([Ls, L_right])
+    CU = np.vstack([U_left, Us])
+    c_lo, c_hi, c_s, c_f = bound(CL, CU)
+    p_lo = np.concatenate([parents.f_lo, parents.f_lo])
+    p_hi = np.concatenate([parents.f_hi, parents.f_hi])
+    c_lo, c_hi = np.maximum(c_lo, p_lo), np.minimum(c_hi, p_hi)
+    return _Boxes(CL, CU, c_lo, c_hi, c_s, c_f, np.concatenate([parents.need_max, parents.need_max]),
+                  np.concatenate([parents.need_min, parents.need_min]))
+
+
+def _widen_inner(
+    sample: Sampler, children: _Boxes, lo0: np.ndarray, hi0: np.ndarray, best_min: float, best_max: float
+) -> tuple[float, float]:
+    """The inner range widened by the values at the children's midpoints and at those snapped to the box's
+    faces."""
+    CL, CU = children.L, children.U
+    cm = CL + 0.5 * (CU - CL)
+    snap = np.where(CL <= lo0, lo0, np.where(CU >= hi0, hi0, cm))
+    sv = sample(np.vstack([cm, snap]))
+    if np.any(np.isfinite(sv)):
+        best_max = max(best_max, float(np.nanmax(sv)))
+        best_min = min(best_min, float(np.nanmin(sv)))
+    return best_min, best_max
+
+
 def _branch_and_bound(
     bound: Bounder,
     sample: Sampler,
@@ -146,131 +330,45 @@ def _branch_and_bound(
     budget is spent with failing sub-boxes left.  The result covers the union of the sub-boxes, so it stays
     a rigorous enclosure of the whole box.
     """
-    d = lo0.size
-    rng = np.random.default_rng(12345)
-    width0 = hi0 - lo0
     raw_sample = sample
-
-    def sample(pts: np.ndarray) -> FloatArray:
-        # an infinite sample (at a pole) is no attained value: it would make the tolerance infinite
-        v = raw_sample(pts)
-        return np.where(np.isfinite(v), v, np.nan)
-
+    sample = _finite_samples(raw_sample)
+    width0 = hi0 - lo0
     scale = np.where(width0 > 0, width0, 1.0)
-    # -- initial samples: centre, corners, random points
-    pts = [lo0 + 0.5 * width0]
-    if d <= 10:
-        corners = (np.arange(2**d)[:, None] >> np.arange(d)[None, :]) & 1
-    else:
-        corners = rng.integers(0, 2, size=(1024, d))
-    pts.extend(list(np.where(corners == 1, hi0, lo0)))
-    pts_arr = np.vstack([np.atleast_2d(p) for p in pts]
-                        + [lo0 + rng.random((256, d)) * width0])
-    if extra_samples is not None:
-        pts_arr = np.vstack([pts_arr, extra_samples])
-    vals = sample(pts_arr)
-    _, pvals = _polish(sample, pts_arr, vals, lo0, hi0)
-    vals = np.concatenate([vals, pvals])
-    best_max = float(np.nanmax(vals, initial=-np.inf))
-    best_min = float(np.nanmin(vals, initial=np.inf))
-
-    L = lo0[None, :].copy()
-    U = hi0[None, :].copy()
-    f_lo, f_hi, S, F = bound(L, U)
+    best_min, best_max = _initial_range(sample, lo0, hi0, extra_samples)
+    L, U = lo0[None, :].copy(), hi0[None, :].copy()
+    boxes = _Boxes(L, U, *bound(L, U), need_max=np.ones(1, dtype=bool), need_min=np.ones(1, dtype=bool))
     n_boxes = 1
-    need_max = np.ones(1, dtype=bool)
-    need_min = np.ones(1, dtype=bool)
     done_hi, done_lo = -np.inf, np.inf
     budget_hit = False
-    batch_cap = 32768
-
-    def tols() -> tuple[float, float]:
-        mag = max(abs(best_max), abs(best_min), 1.0) if np.isfinite(best_max) else 1.0
-        atol = max(abs_tol if abs_tol is not None else 0.0, mag_tol * mag, 1e-12 * mag)
-        rng_in = best_max - best_min if np.isfinite(best_max - best_min) else 0.0
-        return 0.45 * rel_tol * rng_in + 0.45 * atol, atol
-
     while True:
-        tol, atol = tols()
-        drop_max = need_max & (f_hi <= best_max + tol)
-        drop_min = need_min & (f_lo >= best_min - tol)
-        if np.any(drop_max):
-            done_hi = max(done_hi, float(np.max(f_hi[drop_max])))
-        if np.any(drop_min):
-            done_lo = min(done_lo, float(np.min(f_lo[drop_min])))
-        need_max &= ~drop_max
-        need_min &= ~drop_min
-        keep = need_max | need_min
-        L, U, f_lo, f_hi, S, F = L[keep], U[keep], f_lo[keep], f_hi[keep], S[keep], F[keep]
-        need_max, need_min = need_max[keep], need_min[keep]
-        upper = max(done_hi, float(np.max(f_hi[need_max], initial=-np.inf)))
-        lower = min(done_lo, float(np.min(f_lo[need_min], initial=np.inf)))
-        if L.shape[0] == 0 or (upper - lower <= (1 + rel_tol) * (best_max - best_min) + atol
-                               and not np.any(F)):
+        tol, atol = _tolerances(best_min, best_max, rel_tol, abs_tol, mag_tol)
+        boxes, done_lo, done_hi = _prune(boxes, best_min, best_max, tol, done_lo, done_hi)
+        upper = max(done_hi, float(np.max(boxes.f_hi[boxes.need_max], initial=-np.inf)))
+        lower = min(done_lo, float(np.min(boxes.f_lo[boxes.need_min], initial=np.inf)))
+        if boxes.count == 0 or (upper - lower <= (1 + rel_tol) * (best_max - best_min) + atol
+                                and not np.any(boxes.F)):
             break
         room = (max_boxes - n_boxes) // 2
         if room <= 0:
-            if np.any(F):                    # name the failing sub-box nearest the blow-up
-                fl, fu = L[F], U[F]
-                with np.errstate(all="ignore"):
-                    mv = np.abs(raw_sample(np.clip(fl + 0.5 * (fu - fl), fl, fu)))
-                r = int(np.argmax(np.where(np.isnan(mv), np.inf, mv)))
-                _refuse_failing(fl[r:r + 1], fu[r:r + 1], lo0, hi0, explain, names,
-                                f"the budget of {max_boxes} sub-boxes is spent with "
-                                f"{int(np.count_nonzero(F))} of them still failing")
+            if np.any(boxes.F):
+                _refuse_spent_budget(raw_sample, boxes, lo0, hi0, explain, names, max_boxes)
             budget_hit = True
             break
-        # -- choose the boxes to split (most promising first when capped)
-        n_split = min(L.shape[0], room, batch_cap)
-        if n_split < L.shape[0]:
-            excess = np.maximum(np.where(need_max, f_hi - best_max, -np.inf),
-                                np.where(need_min, best_min - f_lo, -np.inf))
-            order = np.argsort(-excess)
-            sel = np.zeros(L.shape[0], dtype=bool)
-            sel[order[:n_split]] = True
-        else:
-            sel = np.ones(L.shape[0], dtype=bool)
-        Ls, Us = L[sel], U[sel]
-        Ss = S[sel] / scale
-        rel = (Us - Ls) / scale
-        # split the coordinate that explains most of the width; never one that is already negligibly thin
-        Ss = np.where(rel > 1e-9, Ss, -1.0)
-        j = np.where(np.max(Ss, axis=1) > 0, np.argmax(Ss, axis=1), np.argmax(rel, axis=1))
-        Fs = F[sel]
-        if np.any(Fs):                       # boxes failing their domain: split where the failure goes
-            fr = np.flatnonzero(Fs)
-            j[fr] = _split_failing(bound, Ls[fr], Us[fr], rel[fr], lo0, hi0, explain, names)
-        rows = np.arange(Ls.shape[0])
-        mid = Ls[rows, j] + 0.5 * (Us[rows, j] - Ls[rows, j])
-        U_left = Us.copy()
-        U_left[rows, j] = mid
-        L_right = Ls.copy()
-        L_right[rows, j] = mid
-        CL = np.vstack([Ls, L_right])
-        CU = np.vstack([U_left, Us])
-        c_lo, c_hi, c_s, c_f = bound(CL, CU)
-        p_lo = np.concatenate([f_lo[sel], f_lo[sel]])
-        p_hi = np.concatenate([f_hi[sel], f_hi[sel]])
-        c_lo, c_hi = np.maximum(c_lo, p_lo), np.minimum(c_hi, p_hi)
-        n_boxes += CL.shape[0]
-        # -- samples: child midpoints and midpoints snapped to the faces of the box
-        cm = CL + 0.5 * (CU - CL)
-        snap = np.where(CL <= lo0, lo0, np.where(CU >= hi0, hi0, cm))
-        sv = sample(np.vstack([cm, snap]))
-        if np.any(np.isfinite(sv)):
-            best_max = max(best_max, float(np.nanmax(sv)))
-            best_min = min(best_min, float(np.nanmin(sv)))
-        nm = np.concatenate([need_max[sel], need_max[sel]])
-        nn = np.concatenate([need_min[sel], need_min[sel]])
-        L = np.vstack([L[~sel], CL])
-        U = np.vstack([U[~sel], CU])
-        f_lo = np.concatenate([f_lo[~sel], c_lo])
-        f_hi = np.concatenate([f_hi[~sel], c_hi])
-        S = np.vstack([S[~sel], c_s])
-        F = np.concatenate([F[~sel], c_f])
-        need_max = np.concatenate([need_max[~sel], nm])
-        need_min = np.concatenate([need_min[~sel], nn])
+        sel = _select(boxes, min(boxes.count, room, _BATCH_CAP), best_min, best_max)
+        parents = boxes.rows(sel)
+        j = _split_coordinates(bound, parents, scale, lo0, hi0, explain, names)
+        children = _bisect(bound, parents, j)
+        n_boxes += children.count
+        best_min, best_max = _widen_inner(sample, children, lo0, hi0, best_min, best_max)
+        boxes = boxes.rows(~sel).then(children)
+    return _result(lower, upper, best_min, best_max, n_boxes, budget_hit, max_boxes, rel_tol)
 
+
+def _result(
+    lower: float, upper: float, best_min: float, best_max: float, n_boxes: int, budget_hit: bool,
+    max_boxes: int, rel_tol: float,
+) -> Enclosure:
+    """The enclosure ``[lower, upper]`` with the inner range clipped into it (logged when the budget was hit)."""
     if budget_hit:
         logger.info(
             "enclosure stopped at max_boxes=%d with bounds [%g, %g] vs inner range [%g, %g]; "

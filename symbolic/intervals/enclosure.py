@@ -275,6 +275,89 @@ class _TaylorAtZero:
         return np.where(ok, t_lo, -np.inf), np.where(ok, t_hi, np.inf), score
 
 
+class _QuotientBounder:
+    """Bounds, sampler and explanation of ``numerator / x[jv]`` for :func:`_branch_and_bound`.
+
+    A sub-box whose ``x[jv]`` interval contains 0 is bounded by the derivative ``d numerator / d x[jv]`` (the
+    mean value theorem: ``numerator / x = d numerator / d x (xi)`` with ``xi`` between 0 and ``x``), any other
+    by the quotient itself; both are intersected with the division-free :class:`_TaylorAtZero` form.
+    """
+
+    def __init__(self, numerator: ca.SX, x: ca.SX, jv: int) -> None:
+        xv = x[jv]
+        self.jv = jv
+        self.q_bound = _Bounder(numerator / xv, x)
+        self.d_bound = _Bounder(ca.jacobian(numerator, xv), x)
+        self.taylor = _TaylorAtZero(numerator, x, jv)
+
+    def __call__(self, lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
+        """(lower, upper, split score, domain failure) over each of the ``(k, d)`` boxes."""
+        jv = self.jv
+        at0 = (lo[:, jv] <= 0) & (hi[:, jv] >= 0)
+        out_lo = np.empty(lo.shape[0])
+        out_hi = np.empty(lo.shape[0])
+        score = np.empty(lo.shape)
+        fail = np.zeros(lo.shape[0], dtype=bool)
+        # near the hyperplane the quotient's own extensions suffer cancellation: the Taylor form holds for
+        # every x_v (with xi between 0 and x_v), so it is intersected everywhere; the split score is that of
+        # the tighter form
+        for rows, other in ((at0, self.d_bound), (~at0, self.q_bound)):
+            if not np.any(rows):
+                continue
+            o_lo, o_hi, o_s, o_f = other(lo[rows], hi[rows])
+            t_lo, t_hi, t_s = self.taylor(lo[rows], hi[rows])
+            # a box on which the quotient (or the derivative) fails its domain is split, not bounded by the
+            # Taylor form alone
+            out_lo[rows] = np.where(o_f, -np.inf, np.maximum(o_lo, t_lo))
+            out_hi[rows] = np.where(o_f, np.inf, np.minimum(o_hi, t_hi))
+            fail[rows] = o_f
+            with np.errstate(invalid="ignore"):
+                tighter = (t_hi - t_lo) < (o_hi - o_lo)
+            score[rows] = np.where(tighter[:, None], t_s, o_s)
+        return out_lo, out_hi, score, fail
+
+    def explain(self, lo: np.ndarray, hi: np.ndarray) -> str:
+        """Why the first box fails its domain, by the bound that applies to it ('' when none fails)."""
+        at0 = lo[0, self.jv] <= 0 <= hi[0, self.jv]
+        return (self.d_bound if at0 else self.q_bound).explain(lo, hi)
+
+    def sample(self, pts: np.ndarray) -> FloatArray:
+        """The quotient at the ``(m, d)`` points in double, the derivative where ``x[jv] = 0`` exactly."""
+        vals = self.q_bound.prog.evaluate_float(pts)[:, 0]
+        zero = pts[:, self.jv] == 0
+        if np.any(zero):
+            vals[zero] = self.d_bound.prog.evaluate_float(pts[zero])[:, 0]
+        return vals
+
+
+def _quotient_box(
+    numerator: ca.SX, syms: ca.SX, var: int, lower: Sequence[float], upper: Sequence[float]
+) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """The symbols the quotient depends on (the divisor always) and their bounds; refuses a malformed call."""
+    n = syms.numel()
+    if numerator.numel() != 1:
+        raise BoxError(f"enclose_quotient: numerator must be scalar, got {numerator.shape}")
+    if not 0 <= var < n:
+        raise BoxError(f"enclose_quotient: var={var} out of range for {n} symbols")
+    used = set()
+    if not numerator.is_constant():
+        used = set(IntervalProgram.from_function(
+            ca.Function("n_full", [syms], [numerator])).used_inputs())
+    used.add(var)
+    return _prepare_box(syms, lower, upper, frozenset(used), "enclose_quotient")
+
+
+def _require_smooth(numerator: ca.SX, x: ca.SX, name: str) -> None:
+    """Refuse a numerator with a non-smooth operation: the mean value theorem at ``name = 0`` needs it smooth."""
+    n_prog = IntervalProgram.from_function(ca.Function("n", [x], [numerator]))
+    if not n_prog.is_smooth():
+        bad = sorted(op_name(o) for o in n_prog.ops() - SMOOTH_OPS)
+        raise IntervalDomainError(
+            f"enclose_quotient: the numerator uses non-smooth operations {bad}, so the mean "
+            f"value theorem behind the bound at {name} = 0 does not apply"
+        )
+
+
 def enclose_quotient(
     numerator: ca.SX,
     syms: ca.SX,
@@ -323,71 +406,14 @@ def enclose_quotient(
     """
     numerator = ca.SX(numerator)
     syms = _column(syms)
-    n = syms.numel()
-    if numerator.numel() != 1:
-        raise BoxError(f"enclose_quotient: numerator must be scalar, got {numerator.shape}")
-    if not 0 <= var < n:
-        raise BoxError(f"enclose_quotient: var={var} out of range for {n} symbols")
-    xv = syms[var]
-    used = set()
-    if not numerator.is_constant():
-        used = set(IntervalProgram.from_function(
-            ca.Function("n_full", [syms], [numerator])).used_inputs())
-    used.add(var)
-    active, lo0, hi0 = _prepare_box(syms, lower, upper, frozenset(used), "enclose_quotient")
+    active, lo0, hi0 = _quotient_box(numerator, syms, var, lower, upper)
     x = ca.vertcat(*[syms[i] for i in active])
     jv = active.index(var)
-    deriv = ca.jacobian(numerator, xv)
-    quot = numerator / xv
-    n_prog = IntervalProgram.from_function(ca.Function("n", [x], [numerator]))
-    if not n_prog.is_smooth():
-        bad = sorted(op_name(o) for o in n_prog.ops() - SMOOTH_OPS)
-        raise IntervalDomainError(
-            f"enclose_quotient: the numerator uses non-smooth operations {bad}, so the mean "
-            f"value theorem behind the bound at {xv.name()} = 0 does not apply"
-        )
-    _check_vanishes(numerator, x, jv, lo0, hi0, xv.name())
-    q_bound = _Bounder(quot, x)
-    d_bound = _Bounder(deriv, x)
-    taylor = _TaylorAtZero(numerator, x, jv)
-
-    def bound(lo: np.ndarray, hi: np.ndarray) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
-        at0 = (lo[:, jv] <= 0) & (hi[:, jv] >= 0)
-        out_lo = np.empty(lo.shape[0])
-        out_hi = np.empty(lo.shape[0])
-        score = np.empty(lo.shape)
-        fail = np.zeros(lo.shape[0], dtype=bool)
-        # near the hyperplane the quotient's own extensions suffer cancellation: the Taylor form holds for
-        # every x_v (with xi between 0 and x_v), so it is intersected everywhere; the split score is that of
-        # the tighter form
-        for rows, other in ((at0, d_bound), (~at0, q_bound)):
-            if not np.any(rows):
-                continue
-            o_lo, o_hi, o_s, o_f = other(lo[rows], hi[rows])
-            t_lo, t_hi, t_s = taylor(lo[rows], hi[rows])
-            # a box on which the quotient (or the derivative) fails its domain is split, not bounded by the
-            # Taylor form alone
-            out_lo[rows] = np.where(o_f, -np.inf, np.maximum(o_lo, t_lo))
-            out_hi[rows] = np.where(o_f, np.inf, np.minimum(o_hi, t_hi))
-            fail[rows] = o_f
-            with np.errstate(invalid="ignore"):
-                tighter = (t_hi - t_lo) < (o_hi - o_lo)
-            score[rows] = np.where(tighter[:, None], t_s, o_s)
-        return out_lo, out_hi, score, fail
-
-    def explain(lo: np.ndarray, hi: np.ndarray) -> str:
-        at0 = lo[0, jv] <= 0 <= hi[0, jv]
-        return (d_bound if at0 else q_bound).explain(lo, hi)
-
-    def sample(pts: np.ndarray) -> FloatArray:
-        vals = q_bound.prog.evaluate_float(pts)[:, 0]
-        zero = pts[:, jv] == 0
-        if np.any(zero):
-            vals[zero] = d_bound.prog.evaluate_float(pts[zero])[:, 0]
-        return vals
-
-    return _branch_and_bound(bound, sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol,
-                             explain=explain, names=[syms[i].name() for i in active])
+    _require_smooth(numerator, x, syms[var].name())
+    _check_vanishes(numerator, x, jv, lo0, hi0, syms[var].name())
+    quotient = _QuotientBounder(numerator, x, jv)
+    return _branch_and_bound(quotient, quotient.sample, lo0, hi0, rel_tol, max_boxes, abs_tol, mag_tol=mag_tol,
+                             explain=quotient.explain, names=[syms[i].name() for i in active])
 
 
 def sp_symbol(i: int):

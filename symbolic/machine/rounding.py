@@ -30,7 +30,7 @@ makes it, and a test checks it against the compiled C on states drawn afresh eac
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from decimal import localcontext
 from fractions import Fraction
 
@@ -272,6 +272,153 @@ def _difference_column(prog: Program, i: int, diff: dict[int, int]) -> int | Non
     return None
 
 
+@dataclass(frozen=True)
+class _Rules:
+    """What the error rules of one analysis read besides the operands: the precision and the grid of sub-boxes.
+
+    ``u, eta`` are the unit roundoff and the underflow bound of ``precision``; ``L, H`` the ``(K, n)`` corners of
+    the sub-boxes; ``diff``, ``unbounded``, ``force``, ``inexact`` as in :func:`_analyse`; ``directed`` the
+    program's directed comparison constants (index -> constant).
+    """
+
+    precision: str
+    L: np.ndarray
+    H: np.ndarray
+    ctx: EvalContext
+    directed: dict[int, float]
+    diff: dict[int, int]
+    unbounded: frozenset[int]
+    force: dict[int, bool] | None
+    inexact: dict[float, float] | None
+
+    @property
+    def u(self) -> float:
+        """The unit roundoff of the precision."""
+        return UNIT[self.precision]
+
+    @property
+    def eta(self) -> float:
+        """The largest absolute error of one rounding below the normal range."""
+        return ETA[self.precision]
+
+    @property
+    def K(self) -> int:
+        """The number of sub-boxes."""
+        return self.L.shape[0]
+
+
+def _difference_value(r: _Rules, col: int) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """A declared difference y[k] - y[j]: the grid's column, exact in real arithmetic, rounded once in the law."""
+    val = (r.L[:, col].copy(), r.H[:, col].copy())
+    return val, _up(r.u * _mag(val) + r.eta)
+
+
+def _constant(r: _Rules, i: int, c_law: float, c_exact: float) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """Constant i: the exact value (widened by its ``inexact`` bound) and |law's constant - exact|."""
+    K = r.K
+    c = r.directed.get(i, c_exact)
+    d = (r.inexact or {}).get(c_exact, 0.0) if i not in r.directed else 0.0
+    if d:
+        val = (np.full(K, np.nextafter(c - d, -np.inf)), np.full(K, np.nextafter(c + d, np.inf)))
+    else:
+        val = (np.full(K, c), np.full(K, c))
+    err = 0.0 if i in r.directed else abs(float(Fraction(c_law) - Fraction(c_exact)))
+    err = float(_up(err + d)) if d else err
+    return val, np.full(K, float(_up(err)) if err else 0.0)
+
+
+def _input_value(r: _Rules, j: int) -> tuple[np.ndarray, np.ndarray]:
+    """Input y[j] over the sub-boxes: its column, y[k] - d for a declared difference, or unbounded."""
+    K = r.K
+    if j in r.unbounded:
+        return np.full(K, -np.inf), np.full(K, np.inf)  # read only by the difference
+    if j in r.diff:
+        return i_sub(r.ctx, (r.L[:, r.diff[j]], r.H[:, r.diff[j]]), (r.L[:, j], r.H[:, j]))
+    return r.L[:, j].copy(), r.H[:, j].copy()
+
+
+def _mask(r: _Rules, i: int, op: str, a: list, ea: list) -> tuple[np.ndarray, np.ndarray]:
+    """(certainly all ones, certainly zero) over each sub-box, for the computed law."""
+    K = r.K
+    if r.force and i in r.force:
+        t = np.full(K, bool(r.force[i]))
+        return t, ~t
+    if op == "lt":
+        x, y = a
+        ex, ey = ea
+        return x[1] + ex < y[0] - ey, x[0] - ex >= y[1] + ey
+    if op == "not":
+        return a[0][1], a[0][0]
+    if op == "and":
+        return a[0][0] & a[1][0], a[0][1] | a[1][1]
+    if op == "or":
+        return a[0][0] | a[1][0], a[0][1] & a[1][1]
+    return np.zeros(K, bool), np.zeros(K, bool)  # ne, tomask: undecided
+
+
+#: the operations of the law that round their result (the others are exact or analysed separately)
+_ROUNDED = frozenset({"add", "sub", "mul", "sq", "div", "inv"})
+
+
+def _rounded_operation(r: _Rules, op: str, a: list, ea: list) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """+ - * sq / inv: the enclosure and the propagated error e plus one rounding, u (|V| + e) + eta."""
+    ctx, K = r.ctx, r.K
+    if op in ("add", "sub"):
+        val = (i_add if op == "add" else i_sub)(ctx, a[0], a[1])
+        e = ea[0] + ea[1]
+    elif op == "mul":
+        val = i_mul(ctx, a[0], a[1])
+        e = _mag(a[0]) * ea[1] + _mag(a[1]) * ea[0] + ea[0] * ea[1]
+    elif op == "sq":
+        val = i_sq(ctx, a[0])
+        e = 2 * _mag(a[0]) * ea[0] + ea[0] ** 2
+    else:  # div, inv: needs min|b| > Eb
+        num = a[0] if op == "div" else (np.ones(K), np.ones(K))
+        en = ea[0] if op == "div" else np.zeros(K)
+        den, ed = a[-1], ea[-1]
+        ok = (den[0] > 0) | (den[1] < 0)
+        val = i_div(ctx, num, (np.where(ok, den[0], 1.0), np.where(ok, den[1], 1.0)))
+        mind = np.where(ok, np.minimum(np.abs(den[0]), np.abs(den[1])), 0.0)
+        d = mind - ed
+        e = np.where(ok & (d > 0), (en + _mag(val) * ed) / np.where(d > 0, d, 1.0), np.inf)
+        err = e + r.u * (_mag(val) + e) + r.eta
+        return (np.where(ok, val[0], -np.inf), np.where(ok, val[1], np.inf)), err
+    return val, e + r.u * (_mag(val) + e) + r.eta
+
+
+def _exact_operation(r: _Rules, op: str, a: list, ea: list) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
+    """The operations that add no rounding of their own (2x, -, |.|, clamp01, select, toreal) and sin, cos with
+    the error of their routine; +-inf for those not analysed (libm functions, sqrt)."""
+    ctx, K = r.ctx, r.K
+    if op == "twice":
+        return i_add(ctx, a[0], a[0]), 2 * ea[0]
+    if op in ("neg", "copy"):
+        return (i_neg(ctx, a[0]) if op == "neg" else a[0]), ea[0]
+    if op == "abs":
+        return i_fabs(ctx, a[0]), ea[0]
+    if op == "clamp01":
+        return (np.clip(a[0][0], 0.0, 1.0), np.clip(a[0][1], 0.0, 1.0)), ea[0]
+    if op == "select":
+        m, x, y = a
+        t, f = m  # certainly x (the exact and the computed law both), certainly y
+        val = (np.where(t, x[0], np.where(f, y[0], np.minimum(x[0], y[0]))),
+               np.where(t, x[1], np.where(f, y[1], np.maximum(x[1], y[1]))))
+        # undecided: the computed law takes a branch, the exact law perhaps the other one; the
+        # difference is at most that branch's error plus the width of the two branches' hull
+        und = _up(np.maximum(ea[1], ea[2]) + (np.maximum(x[1], y[1]) - np.minimum(x[0], y[0])))
+        return val, np.where(t, ea[1], np.where(f, ea[2], und))
+    if op == "toreal":
+        val = (np.where(a[0][0], 1.0, 0.0), np.where(a[0][1], 0.0, 1.0))
+        return val, np.where(a[0][0] | a[0][1], 0.0, 1.0)  # undecided: 0 or 1 against the other
+    if op in ("sin", "cos"):
+        val = (i_sin if op == "sin" else i_cos)(ctx, a[0])
+        if r.precision == "libm":
+            return val, ea[0] + LIBM_TRIG_ERROR
+        es, ec = trig_error(r.precision, _up(_mag(a[0]) + ea[0]))
+        return val, ea[0] + (es if op == "sin" else ec)
+    return (np.full(K, -np.inf), np.full(K, np.inf)), np.full(K, np.inf)  # libm functions, sqrt: not analysed
+
+
 def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact: Program,
              differences: dict[int, int] | None = None, exclusive: frozenset = frozenset(),
              force: dict[int, bool] | None = None, inexact: dict[float, float] | None = None):
@@ -283,125 +430,31 @@ def _analyse(prog: Program, precision: str, L: np.ndarray, H: np.ndarray, exact:
     comparisons (index -> outcome) in the computed law and in its exact reference alike: one side of a
     switch the sub-box cannot decide.  ``inexact`` maps a constant of ``exact`` to a bound d on |real - constant|
     (q* = pi of an equilibrium, which no double is): its exact value is then enclosed in [c - d, c + d], and the
-    computed law's error there starts at d."""
-    u, eta = UNIT[precision], ETA[precision]
-    K = L.shape[0]
-    ctx = EvalContext(K, strict=False)
+    computed law's error there starts at d.  Each value follows the rule of its operation in the table of the
+    module's docstring."""
+    diff = differences or {}
+    rules = _Rules(precision, L, H, EvalContext(L.shape[0], strict=False), dict(prog.directed), diff,
+                   frozenset(set(exclusive) | {diff[j] for j in exclusive}), force, inexact)
+    zero = np.zeros(rules.K)
     V: list = []
     E: list = []
-    directed = dict(prog.directed)
-    diff = differences or {}
-    unbounded = set(exclusive) | {diff[j] for j in exclusive}
-    inf = np.full(K, np.inf)
-    zero = np.zeros(K)
     for i, (v, ve) in enumerate(zip(prog.values, exact.values, strict=True)):
         a = [V[j] for j in v.args]
         ea = [E[j] for j in v.args]
-        op = v.op
         col = _difference_column(prog, i, diff)
         if col is not None:  # y[k] - y[j] = d exactly in real arithmetic, one rounding in the law
-            val = (L[:, col].copy(), H[:, col].copy())
-            V.append(val)
-            E.append(_up(u * _mag(val) + eta))
-            continue
-        if op == "const":
-            c = directed.get(i, ve.const)
-            d = (inexact or {}).get(ve.const, 0.0) if i not in directed else 0.0
-            if d:
-                V.append((np.full(K, np.nextafter(c - d, -np.inf)), np.full(K, np.nextafter(c + d, np.inf))))
-            else:
-                V.append((np.full(K, c), np.full(K, c)))
-            err = 0.0 if i in directed else abs(float(Fraction(v.const) - Fraction(ve.const)))
-            err = float(_up(err + d)) if d else err
-            E.append(np.full(K, float(_up(err)) if err else 0.0))
-            continue
-        if op == "input":
-            j = int(v.const)
-            if j in unbounded:
-                V.append((np.full(K, -np.inf), np.full(K, np.inf)))  # read only by the difference
-            elif j in diff:
-                V.append(i_sub(ctx, (L[:, diff[j]], H[:, diff[j]]), (L[:, j], H[:, j])))
-            else:
-                V.append((L[:, j].copy(), H[:, j].copy()))
-            E.append(zero)
-            continue
-        if v.kind == "mask":  # (certainly all ones, certainly zero) over each sub-box, for the computed law
-            if force and i in force:
-                t = np.full(K, bool(force[i]))
-                V.append((t, ~t))
-            elif op == "lt":
-                x, y = a
-                ex, ey = ea
-                V.append((x[1] + ex < y[0] - ey, x[0] - ex >= y[1] + ey))
-            elif op == "not":
-                V.append((a[0][1], a[0][0]))
-            elif op == "and":
-                V.append((a[0][0] & a[1][0], a[0][1] | a[1][1]))
-            elif op == "or":
-                V.append((a[0][0] | a[1][0], a[0][1] & a[1][1]))
-            else:  # ne, tomask: undecided
-                V.append((np.zeros(K, bool), np.zeros(K, bool)))
-            E.append(zero)
-            continue
-        if op in ("add", "sub"):
-            val = (i_add if op == "add" else i_sub)(ctx, a[0], a[1])
-            e = ea[0] + ea[1]
-            err = e + u * (_mag(val) + e) + eta
-        elif op == "mul":
-            val = i_mul(ctx, a[0], a[1])
-            e = _mag(a[0]) * ea[1] + _mag(a[1]) * ea[0] + ea[0] * ea[1]
-            err = e + u * (_mag(val) + e) + eta
-        elif op == "sq":
-            val = i_sq(ctx, a[0])
-            e = 2 * _mag(a[0]) * ea[0] + ea[0] ** 2
-            err = e + u * (_mag(val) + e) + eta
-        elif op == "twice":
-            val = i_add(ctx, a[0], a[0])
-            err = 2 * ea[0]
-        elif op in ("div", "inv"):
-            num = a[0] if op == "div" else (np.ones(K), np.ones(K))
-            en = ea[0] if op == "div" else zero
-            den, ed = a[-1], ea[-1]
-            ok = (den[0] > 0) | (den[1] < 0)
-            val = i_div(ctx, num, (np.where(ok, den[0], 1.0), np.where(ok, den[1], 1.0)))
-            mind = np.where(ok, np.minimum(np.abs(den[0]), np.abs(den[1])), 0.0)
-            d = mind - ed
-            e = np.where(ok & (d > 0), (en + _mag(val) * ed) / np.where(d > 0, d, 1.0), np.inf)
-            err = e + u * (_mag(val) + e) + eta
-            val = (np.where(ok, val[0], -np.inf), np.where(ok, val[1], np.inf))
-        elif op in ("neg", "copy"):
-            val = i_neg(ctx, a[0]) if op == "neg" else a[0]
-            err = ea[0]
-        elif op == "abs":
-            val = i_fabs(ctx, a[0])
-            err = ea[0]
-        elif op == "clamp01":
-            val = (np.clip(a[0][0], 0.0, 1.0), np.clip(a[0][1], 0.0, 1.0))
-            err = ea[0]
-        elif op == "select":
-            m, x, y = a
-            t, f = m  # certainly x (the exact and the computed law both), certainly y
-            val = (np.where(t, x[0], np.where(f, y[0], np.minimum(x[0], y[0]))),
-                   np.where(t, x[1], np.where(f, y[1], np.maximum(x[1], y[1]))))
-            # undecided: the computed law takes a branch, the exact law perhaps the other one; the
-            # difference is at most that branch's error plus the width of the two branches' hull
-            und = _up(np.maximum(ea[1], ea[2]) + (np.maximum(x[1], y[1]) - np.minimum(x[0], y[0])))
-            err = np.where(t, ea[1], np.where(f, ea[2], und))
-        elif op == "toreal":
-            val = (np.where(a[0][0], 1.0, 0.0), np.where(a[0][1], 0.0, 1.0))
-            err = np.where(a[0][0] | a[0][1], 0.0, 1.0)  # undecided: 0 or 1 against the other
-        elif op in ("sin", "cos"):
-            val = (i_sin if op == "sin" else i_cos)(ctx, a[0])
-            if precision == "libm":
-                err = ea[0] + LIBM_TRIG_ERROR
-            else:
-                es, ec = trig_error(precision, _up(_mag(a[0]) + ea[0]))
-                err = ea[0] + (es if op == "sin" else ec)
-        else:  # libm functions, sqrt: not analysed
-            val = (np.full(K, -np.inf), np.full(K, np.inf))
-            err = inf
+            val, err = _difference_value(rules, col)
+        elif v.op == "const":
+            val, err = _constant(rules, i, v.const, ve.const)
+        elif v.op == "input":
+            val, err = _input_value(rules, int(v.const)), zero
+        elif v.kind == "mask":
+            val, err = _mask(rules, i, v.op, a, ea), zero
+        else:
+            val, err = (_rounded_operation if v.op in _ROUNDED else _exact_operation)(rules, v.op, a, ea)
+            err = np.where(np.isfinite(err), _up(err), np.inf)
         V.append(val)
-        E.append(np.where(np.isfinite(err), _up(err), np.inf))
+        E.append(err)
     return V, E
 
 
