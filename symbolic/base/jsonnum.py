@@ -37,7 +37,31 @@ def _short(literal: str) -> str:
 
 def strict_loads(text: str, where: str, error: type[Exception]) -> Any:
     """``json.loads(text)`` with every number a finite double; NaN, Infinity and numbers out of the double
-    range raise ``error`` naming ``where``, the literal and its line.  Integers stay ``int``."""
+    range raise ``error`` naming ``where``, the literal and its line.  Integers stay ``int``.
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    where : str
+        What the text is (a file name, ``"design file x.json"``), the head of every message.
+    error : type of Exception
+        The error class to raise (a subclass of :class:`lmict.symbolic.errors.LmictError` chosen by the caller,
+        e.g. the design-file error).
+
+    Returns
+    -------
+    Any
+        The parsed value as :func:`json.loads` gives it, except that every number is a finite ``float`` or an
+        ``int`` whose float is finite.
+
+    Raises
+    ------
+    error
+        When a number literal is NaN, Infinity or -Infinity, a float literal rounds to an infinite double, or an
+        integer literal has more than 310 digits or overflows a double; the message names the literal and its line
+        and column.  Malformed JSON raises :class:`json.JSONDecodeError` as ``json.loads`` does.
+    """
 
     def refuse(literal: str, why: str) -> Exception:
         return error(f"{where}: the number {_short(literal)} at {_where(text, literal)} {why}; write a finite "
@@ -69,7 +93,28 @@ def strict_loads(text: str, where: str, error: type[Exception]) -> Any:
 
 def number_array(v: Any, what: str, error: type[Exception]) -> np.ndarray:
     """The float array of a nested list of JSON numbers; a string, boolean, null or object anywhere in it
-    raises ``error`` naming ``what`` and the index of the first such entry."""
+    raises ``error`` naming ``what`` and the index of the first such entry.
+
+    Parameters
+    ----------
+    v : Any
+        A parsed JSON value: a number or a nested list of numbers.
+    what : str
+        Its name in messages (``"K"``, ``"box.lo"``), followed by the index of a bad entry.
+    error : type of Exception
+        The error class to raise.
+
+    Returns
+    -------
+    ndarray of float64
+        ``numpy.asarray(v, dtype=float)``, of the nesting's shape (``()`` for a number).
+
+    Raises
+    ------
+    error
+        When an entry anywhere is a string, boolean, null or object (naming its index, e.g. ``K[1][0]``), when the
+        lists are ragged, or when an integer is beyond the double range.
+    """
     stack: list[tuple[Any, tuple[int, ...]]] = [(v, ())]
     while stack:
         x, idx = stack.pop()

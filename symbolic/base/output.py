@@ -49,6 +49,26 @@ def check_output_file(path: str | Path, *, force: bool = False, what: str = "out
     OutputPathError
         A directory, a link, a device, a path under /proc, /sys or /dev, an unwritable or missing
         folder, or an existing file lmict did not write (without ``force``).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to be written.
+    force : bool
+        Allow overwriting an existing regular file that lmict did not write.
+    what : str
+        What the file is (``"--json file"``), the head of every message.
+
+    Returns
+    -------
+    Path
+        ``Path(path)``, unchanged, once every check passed (nothing is created).
+
+    Raises
+    ------
+    OutputPathError
+        A directory, a link, a device, a path under /proc, /sys or /dev, an unwritable or missing
+        folder, or an existing file lmict did not write (without ``force``).
     """
     p = Path(path)
     if str(path) == "" or _forbidden(p):
@@ -73,7 +93,29 @@ def check_output_file(path: str | Path, *, force: bool = False, what: str = "out
 
 
 def write_file(path: str | Path, data: str | bytes, *, force: bool = False, what: str = "output file") -> Path:
-    """Write one file after :func:`check_output_file` (atomically: a temporary file, then a rename)."""
+    """Write one file after :func:`check_output_file` (atomically: a temporary file, then a rename).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write.
+    data : str or bytes
+        Its content; a str is written as UTF-8.
+    force : bool
+        As in :func:`check_output_file`.
+    what : str
+        What the file is, for the messages.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    OutputPathError
+        From :func:`check_output_file`, before anything is written.
+    """
     p = check_output_file(path, force=force, what=what)
     raw = data.encode("utf-8") if isinstance(data, str) else data
     tmp = p.with_name(f".{p.name}.lmict-tmp")
@@ -126,7 +168,25 @@ class OutputDir:
         return self._manifest
 
     def check(self, name: str) -> Path:
-        """The path of ``name`` in the folder, if lmict may write it (see the module docstring)."""
+        """The path of ``name`` in the folder, if lmict may write it (see the module docstring).
+
+        Parameters
+        ----------
+        name : str
+            A bare file name (no folder part).
+
+        Returns
+        -------
+        Path
+            ``root / name``; nothing is written.
+
+        Raises
+        ------
+        OutputPathError
+            When ``name`` is empty, has a folder part, is ``.``, ``..`` or the manifest; when the path is a symbolic
+            link or exists and is not a regular file; or (without ``force``) when it exists and the manifest has no
+            sha256 for it or a different one (lmict did not write it, or it was changed since).
+        """
         if not name or Path(name).name != name or name in (".", "..", MANIFEST):
             raise OutputPathError(f"refusing to write {name!r} outside {self.root}")
         p = self.root / name
@@ -143,11 +203,41 @@ class OutputDir:
         return p
 
     def check_all(self, names: list[str]) -> None:
-        """Check every file that will be written, before the work."""
+        """Check every file that will be written, before the work.
+
+        Parameters
+        ----------
+        names : list of str
+            The bare file names the command will write.
+
+        Raises
+        ------
+        OutputPathError
+            From :meth:`check`, for the first name that may not be written.
+        """
         for n in names:
             self.check(n)
 
     def write(self, name: str, data: str | bytes) -> Path:
+        """Write ``name`` atomically (a temporary file, then a rename) and record its sha256 in the manifest.
+
+        Parameters
+        ----------
+        name : str
+            A bare file name, checked by :meth:`check` first.
+        data : str or bytes
+            Its content; a str is written as UTF-8.
+
+        Returns
+        -------
+        Path
+            The path written.
+
+        Raises
+        ------
+        OutputPathError
+            From :meth:`check`, or when the manifest itself is a symbolic link.
+        """
         p = self.check(name)
         raw = data.encode("utf-8") if isinstance(data, str) else data
         tmp = self.root / f".{name}.lmict-tmp"

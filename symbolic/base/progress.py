@@ -26,18 +26,44 @@ _QUIET = False
 
 
 def set_quiet(quiet: bool) -> None:
-    """Switch every later bar off (``True``) or back to the terminal rule (``False``)."""
+    """Switch every later bar off (``True``) or back to the terminal rule (``False``).
+
+    Parameters
+    ----------
+    quiet : bool
+        True switches every bar off for the rest of the process (the command line's ``--quiet``).
+    """
     global _QUIET
     _QUIET = bool(quiet)
 
 
 def is_quiet() -> bool:
-    """Whether :func:`set_quiet` switched the bars off."""
+    """Whether :func:`set_quiet` switched the bars off.
+
+    Returns
+    -------
+    bool
+        The value last given to :func:`set_quiet` (False at start).
+    """
     return _QUIET
 
 
 def enabled(stream: TextIO | None = None, quiet: bool | None = None) -> bool:
-    """A bar would be drawn on ``stream`` (default stderr): not quiet, and the stream is a terminal."""
+    """A bar would be drawn on ``stream`` (default stderr): not quiet, and the stream is a terminal.
+
+    Parameters
+    ----------
+    stream : TextIO or None
+        The stream the bar would draw on; None means ``sys.stderr``.
+    quiet : bool or None
+        Overrides the global setting of :func:`set_quiet` for this question; None means use it.
+
+    Returns
+    -------
+    bool
+        True when not quiet and ``stream.isatty()`` is true (False for a stream without ``isatty`` or a closed
+        one).
+    """
     s = sys.stderr if stream is None else stream
     if _QUIET if quiet is None else quiet:
         return False
@@ -55,6 +81,26 @@ def bar(total: int | None, desc: str, *, unit: str = "it", quiet: bool | None = 
     Shown only when :func:`enabled` (a terminal, not quiet); ``quiet`` overrides the global setting
     for this bar.  The bar is removed when done unless ``leave``; use it as a context manager or call
     ``close()``.
+
+    Parameters
+    ----------
+    total : int or None
+        The number of steps; None for a bar without a known end (a counter).
+    desc : str
+        The label printed before the bar.
+    unit : str
+        The name of one step (``"step"``, ``"box"``).
+    quiet : bool or None
+        As in :func:`enabled`.
+    stream : TextIO or None
+        Where to draw; None means ``sys.stderr``.
+    leave : bool
+        Keep the finished bar on screen.
+
+    Returns
+    -------
+    tqdm
+        The bar, disabled (drawing nothing, at no cost) when :func:`enabled` is false.
     """
     s = sys.stderr if stream is None else stream
     on = enabled(s, quiet)

@@ -57,26 +57,77 @@ OP_NAMES: dict[int, str] = {getattr(ca, n): n for n in dir(ca) if n.startswith("
 
 
 def op_name(op: int) -> str:
-    """Return the CasADi name (``OP_...``) of an op code."""
+    """Return the CasADi name (``OP_...``) of an op code.
+
+    Parameters
+    ----------
+    op : int
+        A CasADi op code (``casadi.OP_SIN``, ...).
+
+    Returns
+    -------
+    str
+        Its name ``"OP_..."``, or ``"op#<code>"`` for a code CasADi does not name.
+    """
     return OP_NAMES.get(op, f"op#{op}")
 
 
 def down(x: FloatArray, n: int | None = None) -> FloatArray:
-    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``-inf``."""
+    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``-inf``.
+
+    Parameters
+    ----------
+    x : (K,) float64 ndarray
+        The values to move (a scalar works as well).
+    n : int or None
+        How many floats to step; None means :data:`BASIC_ULPS`.
+
+    Returns
+    -------
+    (K,) float64 ndarray
+        ``x`` stepped ``n`` times by ``nextafter`` towards ``-inf``: a lower bound of any real within ``n`` ulps
+        below ``x``; ``-inf`` stays ``-inf``, NaN stays NaN.
+    """
     for _ in range(BASIC_ULPS if n is None else n):
         x = np.nextafter(x, -np.inf)
     return x
 
 
 def up(x: FloatArray, n: int | None = None) -> FloatArray:
-    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``+inf``."""
+    """Move every entry of ``x`` ``n`` (default :data:`BASIC_ULPS`) floats towards ``+inf``.
+
+    Parameters
+    ----------
+    x : (K,) float64 ndarray
+        The values to move (a scalar works as well).
+    n : int or None
+        How many floats to step; None means :data:`BASIC_ULPS`.
+
+    Returns
+    -------
+    (K,) float64 ndarray
+        ``x`` stepped ``n`` times by ``nextafter`` towards ``+inf``: an upper bound of any real within ``n`` ulps
+        above ``x``; ``inf`` stays ``inf``, NaN stays NaN.
+    """
     for _ in range(BASIC_ULPS if n is None else n):
         x = np.nextafter(x, np.inf)
     return x
 
 
 def fix_nan(lo: FloatArray, hi: FloatArray) -> Interval:
-    """Replace NaN bounds by the conservative infinite bound."""
+    """Replace NaN bounds by the conservative infinite bound.
+
+    Parameters
+    ----------
+    lo, hi : (K,) float64 ndarray
+        Lower and upper bounds, possibly NaN (``inf - inf``, ``0 * inf`` in a kernel).
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)`` with a NaN lower bound replaced by ``-inf`` and a NaN upper bound by ``inf`` (the same arrays
+        when there is no NaN): an enclosure stays an enclosure.
+    """
     if not (np.isnan(lo).any() or np.isnan(hi).any()):
         return lo, hi
     return np.where(np.isnan(lo), -np.inf, lo), np.where(np.isnan(hi), np.inf, hi)
@@ -107,7 +158,25 @@ class EvalContext:
         self.trig = {}
 
     def fail(self, op: str, mask: NDArray[np.bool_], x: Interval, why: str) -> None:
-        """Record (or raise for) a domain failure of ``op`` on the rows in ``mask``."""
+        """Record (or raise for) a domain failure of ``op`` on the rows in ``mask``.
+
+        Parameters
+        ----------
+        op : str
+            The CasADi name of the failing operation (``"OP_DIV"``), for the message.
+        mask : (K,) bool ndarray
+            The batch rows on which the operation leaves its domain.
+        x : Interval
+            The operand, whose interval on the first failing row the message quotes.
+        why : str
+            The domain condition that fails, in words (``"division by an interval containing 0"``).
+
+        Raises
+        ------
+        IntervalDomainError
+            In a strict context, when ``mask`` has a true row (naming the first one); otherwise those rows are added
+            to :attr:`invalid` and nothing is raised.
+        """
         if not np.any(mask):
             return
         if self.strict:
@@ -124,7 +193,22 @@ class EvalContext:
 
 
 def i_add(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Interval sum, rounded outward."""
+    """Interval sum, rounded outward.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[x_lo + y_lo, x_hi + y_hi]``, the float result moved :data:`BASIC_ULPS` ulp
+        outward, so it holds the exact real result for every point of the operands. ``inf - inf`` gives the infinite
+        bound, not NaN.
+    """
     lo, hi = x[0] + y[0], x[1] + y[1]
     if np.isnan(lo + hi).any():                      # inf - inf somewhere (rare): the careful path
         return fix_nan(down(lo), up(hi))
@@ -132,7 +216,22 @@ def i_add(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
 
 
 def i_sub(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Interval difference, rounded outward."""
+    """Interval difference, rounded outward.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[x_lo - y_hi, x_hi - y_lo]``, the float result moved :data:`BASIC_ULPS` ulp
+        outward, so it holds the exact real result for every point of the operands. ``inf - inf`` gives the infinite
+        bound, not NaN.
+    """
     lo, hi = x[0] - y[1], x[1] - y[0]
     if np.isnan(lo + hi).any():
         return fix_nan(down(lo), up(hi))
@@ -158,6 +257,19 @@ def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
 
     The four products are formed once; np.minimum / np.maximum propagate NaN, so a single test on the hull
     sends the rare rows with ``0 * inf`` (or a NaN operand) to the careful path.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: the hull of the four endpoint products, the float result moved
+        :data:`BASIC_ULPS` ulp outward, so it holds the exact real result for every point of the operands.
     """
     a, b = x
     c, d = y
@@ -170,7 +282,21 @@ def i_mul(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
 
 
 def i_mul_const(x: Interval, c: float) -> Interval:
-    """``c * x`` for an exactly known float ``c`` (two products instead of four), rounded outward."""
+    """``c * x`` for an exactly known float ``c`` (two products instead of four), rounded outward.
+
+    Parameters
+    ----------
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+    c : float
+        The factor, a float known exactly (not an enclosure).
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays holding ``c x`` for every point of ``x``, moved :data:`BASIC_ULPS` ulp
+        outward; ``0 * inf = 0``.
+    """
     p, q = c * x[0], c * x[1]
     lo, hi = (p, q) if c >= 0 else (q, p)
     if np.isnan(lo + hi).any():                      # 0 * inf, or a NaN: the careful path
@@ -180,7 +306,28 @@ def i_mul_const(x: Interval, c: float) -> Interval:
 
 
 def i_div(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Interval quotient; the divisor must exclude 0."""
+    """Interval quotient; the divisor must exclude 0.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: the hull of the four endpoint quotients ``x / y``, the float result moved
+        :data:`BASIC_ULPS` ulp outward, so it holds the exact real result for every point of the operands.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_DIV) in a strict context, when a row's divisor interval contains 0.  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_DIV", (y[0] <= 0) & (y[1] >= 0), y, "division by an interval containing 0")
     a, b = x
     c, d = y
@@ -193,18 +340,65 @@ def i_div(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
 
 
 def i_inv(ctx: EvalContext, x: Interval) -> Interval:
-    """Interval reciprocal; the interval must exclude 0."""
+    """Interval reciprocal; the interval must exclude 0.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1 / x_hi, 1 / x_lo]``, the float result moved :data:`BASIC_ULPS` ulp
+        outward, so it holds the exact real result for every point of the operands.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_INV) in a strict context, when a row's interval contains 0.  Not strict, such rows are
+        flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_INV", (x[0] <= 0) & (x[1] >= 0), x, "reciprocal of an interval containing 0")
     return fix_nan(down(1.0 / x[1]), up(1.0 / x[0]))
 
 
 def i_neg(ctx: EvalContext, x: Interval) -> Interval:
-    """Interval negation (exact)."""
+    """Interval negation (exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[-x_hi, -x_lo]``, exact.
+    """
     return -x[1], -x[0]
 
 
 def i_twice(ctx: EvalContext, x: Interval) -> Interval:
-    """``2 x`` (exact up to overflow, which gives inf and stays rigorous)."""
+    """``2 x`` (exact up to overflow, which gives inf and stays rigorous).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[2 x_lo, 2 x_hi]``, exact (an overflow gives inf, which still encloses).
+    """
     return 2.0 * x[0], 2.0 * x[1]
 
 
@@ -216,18 +410,68 @@ def _abs_hull(x: Interval) -> Interval:
 
 
 def i_fabs(ctx: EvalContext, x: Interval) -> Interval:
-    """Range of ``|x|`` (exact)."""
+    """Range of ``|x|`` (exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[0, max |x|]`` where the interval contains 0, else ``[min |x|, max |x|]``;
+        exact.
+    """
     return _abs_hull(x)
 
 
 def i_sq(ctx: EvalContext, x: Interval) -> Interval:
-    """Range of ``x**2``: ``[0, ...]`` for intervals containing 0 (not the product rule)."""
+    """Range of ``x**2``: ``[0, ...]`` for intervals containing 0 (not the product rule).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[min |x|^2, max |x|^2]`` (0 at the bottom when the interval contains 0,
+        tighter than ``x * x``), the float result moved :data:`BASIC_ULPS` ulp outward, so it holds the exact real
+        result for every point of the operands.
+    """
     a, b = _abs_hull(x)
     return np.maximum(down(a * a), 0.0), up(b * b)
 
 
 def i_sqrt(ctx: EvalContext, x: Interval) -> Interval:
-    """Square root; the interval must not reach below 0."""
+    """Square root; the interval must not reach below 0.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[sqrt(x_lo), sqrt(x_hi)]``, the float result moved :data:`BASIC_ULPS` ulp
+        outward, so it holds the exact real result for every point of the operands. The lower bound is never below 0.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_SQRT) in a strict context, when a row's interval reaches below 0.  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_SQRT", x[0] < 0, x, "square root of an interval reaching below 0")
     with np.errstate(invalid="ignore"):
         lo = np.maximum(down(np.sqrt(np.maximum(x[0], 0.0))), 0.0)
@@ -251,73 +495,310 @@ def _monotone(
 
 
 def i_exp(ctx: EvalContext, x: Interval) -> Interval:
-    """Exponential (monotone, libm-widened, lower end clipped at 0)."""
+    """Exponential (monotone, libm-widened, lower end clipped at 0).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[exp(x_lo), exp(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. The lower bound is clipped at 0.
+    """
     return _monotone(np.exp, x, lo_clip=0.0)
 
 
 def i_expm1(ctx: EvalContext, x: Interval) -> Interval:
-    """``exp(x) - 1``."""
+    """``exp(x) - 1``.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[expm1(x_lo), expm1(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. The lower bound is clipped at -1.
+    """
     return _monotone(np.expm1, x, lo_clip=-1.0)
 
 
 def i_log(ctx: EvalContext, x: Interval) -> Interval:
-    """Natural logarithm; the interval must be strictly positive."""
+    """Natural logarithm; the interval must be strictly positive.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[log(x_lo), log(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_LOG) in a strict context, when a row's interval reaches 0 or below.  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_LOG", x[0] <= 0, x, "logarithm of an interval reaching 0 or below")
     return _monotone(np.log, x)
 
 
 def i_log1p(ctx: EvalContext, x: Interval) -> Interval:
-    """``log(1 + x)``; the interval must lie above -1."""
+    """``log(1 + x)``; the interval must lie above -1.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[log1p(x_lo), log1p(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_LOG1P) in a strict context, when a row's interval reaches -1 or below.  Not strict, such
+        rows are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_LOG1P", x[0] <= -1, x, "log1p of an interval reaching -1 or below")
     return _monotone(np.log1p, x)
 
 
 def i_atan(ctx: EvalContext, x: Interval) -> Interval:
-    """Arc tangent (monotone)."""
+    """Arc tangent (monotone).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[atan(x_lo), atan(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. Clipped to ``[-pi/2, pi/2]`` (outward).
+    """
     return _monotone(np.arctan, x, lo_clip=-HALF_PI_UP, hi_clip=HALF_PI_UP)
 
 
 def i_tanh(ctx: EvalContext, x: Interval) -> Interval:
-    """Hyperbolic tangent (monotone)."""
+    """Hyperbolic tangent (monotone).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[tanh(x_lo), tanh(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. Clipped to ``[-1, 1]``.
+    """
     return _monotone(np.tanh, x, lo_clip=-1.0, hi_clip=1.0)
 
 
 def i_sinh(ctx: EvalContext, x: Interval) -> Interval:
-    """Hyperbolic sine (monotone)."""
+    """Hyperbolic sine (monotone).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[sinh(x_lo), sinh(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval.
+    """
     return _monotone(np.sinh, x)
 
 
 def i_asinh(ctx: EvalContext, x: Interval) -> Interval:
-    """Inverse hyperbolic sine (monotone)."""
+    """Inverse hyperbolic sine (monotone).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[asinh(x_lo), asinh(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval.
+    """
     return _monotone(np.arcsinh, x)
 
 
 def i_cosh(ctx: EvalContext, x: Interval) -> Interval:
-    """Hyperbolic cosine (even, minimum 1 at 0)."""
+    """Hyperbolic cosine (even, minimum 1 at 0).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: cosh over the range of ``|x|`` (so ``[1, ...]`` when the interval contains
+        0), the libm values at the endpoints moved :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it
+        holds the exact function over each interval.
+    """
     a, b = _abs_hull(x)
     return _monotone(np.cosh, (a, b), lo_clip=1.0)
 
 
 def i_asin(ctx: EvalContext, x: Interval) -> Interval:
-    """Arc sine; the interval must lie in [-1, 1]."""
+    """Arc sine; the interval must lie in [-1, 1].
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[asin(x_lo), asin(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. Clipped to ``[-pi/2, pi/2]`` (outward).
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_ASIN) in a strict context, when a row's interval leaves [-1, 1].  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_ASIN", (x[0] < -1) | (x[1] > 1), x, "arc sine outside [-1, 1]")
     return _monotone(np.arcsin, x, lo_clip=-HALF_PI_UP, hi_clip=HALF_PI_UP)
 
 
 def i_acos(ctx: EvalContext, x: Interval) -> Interval:
-    """Arc cosine (decreasing); the interval must lie in [-1, 1]."""
+    """Arc cosine (decreasing); the interval must lie in [-1, 1].
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[acos(x_hi), acos(x_lo)]`` (decreasing), the libm values at the endpoints
+        moved :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. Clipped to ``[0, pi]`` (outward).
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_ACOS) in a strict context, when a row's interval leaves [-1, 1].  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_ACOS", (x[0] < -1) | (x[1] > 1), x, "arc cosine outside [-1, 1]")
     return _monotone(np.arccos, x, increasing=False, lo_clip=0.0, hi_clip=PI_UP)
 
 
 def i_atanh(ctx: EvalContext, x: Interval) -> Interval:
-    """Inverse hyperbolic tangent; the interval must lie inside (-1, 1)."""
+    """Inverse hyperbolic tangent; the interval must lie inside (-1, 1).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[atanh(x_lo), atanh(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_ATANH) in a strict context, when a row's interval reaches -1 or 1.  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_ATANH", (x[0] <= -1) | (x[1] >= 1), x, "atanh outside (-1, 1)")
     return _monotone(np.arctanh, x)
 
 
 def i_acosh(ctx: EvalContext, x: Interval) -> Interval:
-    """Inverse hyperbolic cosine; the interval must lie in [1, inf)."""
+    """Inverse hyperbolic cosine; the interval must lie in [1, inf).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[acosh(x_lo), acosh(x_hi)]``, the libm values at the endpoints moved
+        :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact function over each
+        interval. The lower bound is never below 0.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_ACOSH) in a strict context, when a row's interval reaches below 1.  Not strict, such rows
+        are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_ACOSH", x[0] < 1, x, "acosh of an interval reaching below 1")
     return _monotone(np.arccosh, x, lo_clip=0.0)
 
@@ -379,17 +860,72 @@ def _sin_cos(x: Interval, fn: Callable[[FloatArray], FloatArray], r_max: int,
 
 
 def i_sin(ctx: EvalContext, x: Interval) -> Interval:
-    """Sine, tight: extrema at multiples of pi/2 inside the interval are detected."""
+    """Sine, tight: extrema at multiples of pi/2 inside the interval are detected.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context; it caches the multiple-of-pi/2 bookkeeping of ``x``, shared with ``cos(x)``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: -1 (1) where a minimum (maximum) ``k pi/2`` may lie in the interval (decided
+        with a relative slack, so a multiple within rounding of an endpoint counts), else the endpoint values moved
+        :data:`LIBM_ULPS` ulps outward; ``[-1, 1]`` for an interval wider than 2 pi or beyond 1e15.  Always within
+        ``[-1, 1]``.
+    """
     return _sin_cos(x, np.sin, 1, ctx)
 
 
 def i_cos(ctx: EvalContext, x: Interval) -> Interval:
-    """Cosine, tight: extrema at multiples of pi/2 inside the interval are detected."""
+    """Cosine, tight: extrema at multiples of pi/2 inside the interval are detected.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context; it caches the multiple-of-pi/2 bookkeeping of ``x``, shared with ``sin(x)``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: -1 (1) where a minimum (maximum) ``k pi/2`` may lie in the interval (decided
+        with a relative slack, so a multiple within rounding of an endpoint counts), else the endpoint values moved
+        :data:`LIBM_ULPS` ulps outward; ``[-1, 1]`` for an interval wider than 2 pi or beyond 1e15.  Always within
+        ``[-1, 1]``.
+    """
     return _sin_cos(x, np.cos, 0, ctx)
 
 
 def i_tan(ctx: EvalContext, x: Interval) -> Interval:
-    """Tangent; the interval must not contain (or touch, up to rounding) a pole."""
+    """Tangent; the interval must not contain (or touch, up to rounding) a pole.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[tan(x_lo), tan(x_hi)]`` (tan is increasing between poles), the libm values
+        at the endpoints moved :data:`LIBM_ULPS` ulps outward (libm is not correctly rounded), so it holds the exact
+        function over each interval.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_TAN) in a strict context, when a row's interval may contain a pole pi/2 + k pi (with a
+        relative slack), is wider than pi or beyond 1e15.  Not strict, such rows are flagged and the evaluator returns
+        ``[-inf, inf]`` for them.
+    """
     k_lo, k_hi, wide = _half_pi_multiples(x)
     pole = wide | ((x[1] - x[0]) >= PI_UP) | _has_residue(k_lo, k_hi, 1, 2)
     ctx.fail("OP_TAN", pole, x, "tangent over an interval containing a pole (pi/2 + k pi)")
@@ -397,12 +933,40 @@ def i_tan(ctx: EvalContext, x: Interval) -> Interval:
 
 
 def i_fmin(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Elementwise minimum (exact)."""
+    """Elementwise minimum (exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[min(x_lo, y_lo), min(x_hi, y_hi)]``, exact (no rounding is involved), the
+        range of the function over each interval.
+    """
     return np.minimum(x[0], y[0]), np.minimum(x[1], y[1])
 
 
 def i_fmax(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Elementwise maximum (exact)."""
+    """Elementwise maximum (exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[max(x_lo, y_lo), max(x_hi, y_hi)]``, exact (no rounding is involved), the
+        range of the function over each interval.
+    """
     return np.maximum(x[0], y[0]), np.maximum(x[1], y[1])
 
 
@@ -424,7 +988,32 @@ def _pow_int(ctx: EvalContext, x: Interval, n: int) -> Interval:
 
 
 def i_constpow(ctx: EvalContext, x: Interval, p: float) -> Interval:
-    """``x**p`` for a constant exponent p (integer: any sign of x; real: x >= 0)."""
+    """``x**p`` for a constant exponent p (integer: any sign of x; real: x >= 0).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+    p : float
+        The exponent, a constant of the expression.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: for an integer ``p``: ``x**p`` with even powers as for ``sq`` and a negative
+        one through the reciprocal; for a real ``p``: the monotone ``x**p`` over ``x >= 0``; moved :data:`LIBM_ULPS`
+        ulps outward (``pow`` is libm), 1 exactly for ``p = 0``.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_CONSTPOW) in a strict context, when a row's interval contains 0 and ``p`` is a negative
+        integer, reaches below 0 and ``p`` is a positive real, or reaches 0 and ``p`` is a negative real.  Not strict,
+        such rows are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     if p == round(p) and abs(p) < 2**31:
         return _pow_int(ctx, x, int(round(p)))
     if p > 0:
@@ -436,19 +1025,70 @@ def i_constpow(ctx: EvalContext, x: Interval, p: float) -> Interval:
 
 
 def i_pow(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``x**y`` with a non-constant exponent: ``exp(y log x)``, x must be positive."""
+    """``x**y`` with a non-constant exponent: ``exp(y log x)``, x must be positive.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context: a row whose interval leaves the domain is raised (``strict``) or flagged in
+        ``ctx.invalid``.
+    x : Interval
+        ``(lo, hi)`` of the base, two ``(K,)`` float64 arrays.
+    y : Interval
+        ``(lo, hi)`` of the exponent, two ``(K,)`` float64 arrays.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``exp(y log x)`` by the kernels of exp, * and log, each outward-rounded.
+
+    Raises
+    ------
+    IntervalDomainError
+        From ``ctx.fail`` (OP_POW) in a strict context, when a row's base interval reaches 0 or below.  Not strict, such
+        rows are flagged and the evaluator returns ``[-inf, inf]`` for them.
+    """
     ctx.fail("OP_POW", x[0] <= 0, x, "power with variable exponent of a non-positive base")
     return i_exp(ctx, i_mul(ctx, y, i_log(ctx, (np.maximum(x[0], 0.0), x[1]))))
 
 
 def i_hypot(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``sqrt(x^2 + y^2)``."""
+    """``sqrt(x^2 + y^2)``.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``sqrt(x^2 + y^2)`` by the kernels of sq, + and sqrt, each outward-rounded.
+    """
     s_lo, s_hi = i_add(ctx, i_sq(ctx, x), i_sq(ctx, y))
     return i_sqrt(ctx, (np.maximum(s_lo, 0.0), s_hi))  # a sum of squares is >= 0
 
 
 def i_atan2(ctx: EvalContext, y: Interval, x: Interval) -> Interval:
-    """``atan2(y, x)``: ``atan(y / x)`` where x > 0, else the conservative ``[-pi, pi]``."""
+    """``atan2(y, x)``: ``atan(y / x)`` where x > 0, else the conservative ``[-pi, pi]``.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    y : Interval
+        ``(lo, hi)`` of the ordinate, two ``(K,)`` float64 arrays.
+    x : Interval
+        ``(lo, hi)`` of the abscissa, two ``(K,)`` float64 arrays.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``atan(y / x)`` (outward-rounded) on the rows where ``x > 0``; ``[-pi, pi]``
+        (outward) on the others.
+    """
     pos = x[0] > 0
     xs = (np.where(pos, x[0], 1.0), np.where(pos, x[1], 1.0))
     lo, hi = i_atan(ctx, i_div(ctx, y, xs))
@@ -470,49 +1110,164 @@ def _boolean(true: NDArray[np.bool_], false: NDArray[np.bool_]) -> Interval:
 
 
 def i_lt(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``x < y`` as a 0/1 interval."""
+    """``x < y`` as a 0/1 interval.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the relation certainly holds over the two intervals, ``[0,
+        0]`` where it certainly fails, ``[0, 1]`` where it is undecided.
+    """
     return _boolean(x[1] < y[0], x[0] >= y[1])
 
 
 def i_le(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``x <= y`` as a 0/1 interval."""
+    """``x <= y`` as a 0/1 interval.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the relation certainly holds over the two intervals, ``[0,
+        0]`` where it certainly fails, ``[0, 1]`` where it is undecided.
+    """
     return _boolean(x[1] <= y[0], x[0] > y[1])
 
 
 def i_eq(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``x == y`` as a 0/1 interval."""
+    """``x == y`` as a 0/1 interval.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the relation certainly holds over the two intervals, ``[0,
+        0]`` where it certainly fails, ``[0, 1]`` where it is undecided.  Equality is certain only for two equal point
+        intervals.
+    """
     same = (x[0] == x[1]) & (y[0] == y[1]) & (x[0] == y[0])
     return _boolean(same, (x[1] < y[0]) | (x[0] > y[1]))
 
 
 def i_ne(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """``x != y`` as a 0/1 interval."""
+    """``x != y`` as a 0/1 interval.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: one minus the result of :func:`i_eq`: ``[1, 1]`` where the relation certainly
+        holds over the two intervals, ``[0, 0]`` where it certainly fails, ``[0, 1]`` where it is undecided.
+    """
     lo, hi = i_eq(ctx, x, y)
     return 1.0 - hi, 1.0 - lo
 
 
 def i_not(ctx: EvalContext, x: Interval) -> Interval:
-    """Logical not."""
+    """Logical not.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)`` of a truth value (nonzero is true), two ``(K,)`` float64 arrays.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the result is certainly true (a truth value is nonzero),
+        ``[0, 0]`` where certainly false, ``[0, 1]`` otherwise.
+    """
     true, false = _truth(x)
     return _boolean(false, true)
 
 
 def i_and(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Logical and."""
+    """Logical and.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)`` of two truth values (nonzero is true), two ``(K,)`` float64 arrays each.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the result is certainly true (a truth value is nonzero),
+        ``[0, 0]`` where certainly false, ``[0, 1]`` otherwise.
+    """
     tx, fx = _truth(x)
     ty, fy = _truth(y)
     return _boolean(tx & ty, fx | fy)
 
 
 def i_or(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
-    """Logical or."""
+    """Logical or.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x, y : Interval
+        ``(lo, hi)`` of two truth values (nonzero is true), two ``(K,)`` float64 arrays each.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[1, 1]`` where the result is certainly true (a truth value is nonzero),
+        ``[0, 0]`` where certainly false, ``[0, 1]`` otherwise.
+    """
     tx, fx = _truth(x)
     ty, fy = _truth(y)
     return _boolean(tx | ty, fx & fy)
 
 
 def i_if_else_zero(ctx: EvalContext, c: Interval, x: Interval) -> Interval:
-    """``c ? x : 0``; hull of x and 0 when the condition is undecided."""
+    """``c ? x : 0``; hull of x and 0 when the condition is undecided.
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    c : Interval
+        ``(lo, hi)`` of the condition (nonzero is true), two ``(K,)`` float64 arrays.
+    x : Interval
+        ``(lo, hi)`` of the value taken where the condition holds, two ``(K,)`` float64 arrays.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``x`` where the condition is certainly true, ``[0, 0]`` where certainly
+        false, the hull of ``x`` and 0 where undecided; exact.
+    """
     true, false = _truth(c)
     lo = np.where(false, 0.0, np.where(true, x[0], np.minimum(x[0], 0.0)))
     hi = np.where(false, 0.0, np.where(true, x[1], np.maximum(x[1], 0.0)))
@@ -520,17 +1275,59 @@ def i_if_else_zero(ctx: EvalContext, c: Interval, x: Interval) -> Interval:
 
 
 def i_sign(ctx: EvalContext, x: Interval) -> Interval:
-    """Sign function (monotone, exact)."""
+    """Sign function (monotone, exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[sign(x_lo), sign(x_hi)]``, exact (no rounding is involved), the range of
+        the function over each interval.
+    """
     return np.sign(x[0]), np.sign(x[1])
 
 
 def i_floor(ctx: EvalContext, x: Interval) -> Interval:
-    """Floor (monotone, exact)."""
+    """Floor (monotone, exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[floor(x_lo), floor(x_hi)]``, exact (no rounding is involved), the range of
+        the function over each interval.
+    """
     return np.floor(x[0]), np.floor(x[1])
 
 
 def i_ceil(ctx: EvalContext, x: Interval) -> Interval:
-    """Ceil (monotone, exact)."""
+    """Ceil (monotone, exact).
+
+    Parameters
+    ----------
+    ctx : EvalContext
+        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+    x : Interval
+        ``(lo, hi)``, two ``(K,)`` float64 arrays: one interval per batch row.
+
+    Returns
+    -------
+    Interval
+        ``(lo, hi)``, two ``(K,)`` arrays: ``[ceil(x_lo), ceil(x_hi)]``, exact (no rounding is involved), the range of
+        the function over each interval.
+    """
     return np.ceil(x[0]), np.ceil(x[1])
 
 
