@@ -35,7 +35,9 @@ class Interner:
         self._table: dict[tuple, int] = {}
         self._memo: dict[int, int] = {}
 
-    def key(self, x: ca.SX) -> tuple:
+    def _key(self, x: ca.SX) -> tuple:
+        """The structural key of one node: a symbol's identity, a constant's bits, or (op, children's ids).
+        """
         if x.is_symbolic():
             return ("sym", x.element_hash())
         if x.is_constant():
@@ -44,7 +46,20 @@ class Interner:
         return ("op", x.op(), *(self.id(x.dep(i)) for i in range(x.n_dep())))
 
     def id(self, x: ca.SX) -> int:
-        """The canonical id of scalar ``x`` (iterative: deep graphs do not hit the recursion limit)."""
+        """The canonical id of scalar ``x`` (iterative: deep graphs do not hit the recursion limit).
+
+        Parameters
+        ----------
+        x : casadi.SX (1, 1)
+            A scalar node of an expression graph.
+
+        Returns
+        -------
+        int
+            Its canonical id in this interner: two nodes get the same id exactly when they are the same operation on
+            children with the same ids (the same symbol objects, constants with the same bits; a NaN constant is only
+            equal to itself), so equal ids prove the two expressions are the same function.
+        """
         h = x.element_hash()
         if h in self._memo:
             return self._memo[h]
@@ -59,11 +74,22 @@ class Interner:
                 stack.append((node, True))
                 stack.extend((k, False) for k in kids)
                 continue
-            self._memo[nh] = self._table.setdefault(self.key(node), len(self._table))
+            self._memo[nh] = self._table.setdefault(self._key(node), len(self._table))
         return self._memo[h]
 
     def equal(self, a: ca.SX, b: ca.SX) -> bool:
-        """True only when a and b are the same expression (a proof of equality as functions)."""
+        """True only when a and b are the same expression (a proof of equality as functions).
+
+        Parameters
+        ----------
+        a, b : casadi.SX (1, 1)
+            Two scalar expressions.
+
+        Returns
+        -------
+        bool
+            True when their canonical ids agree (a proof); False says nothing (``sin^2 + cos^2`` and ``1`` differ).
+        """
         return self.id(a) == self.id(b)
 
 
@@ -75,9 +101,33 @@ class LinearForm:
     terms: dict[int, tuple[ca.SX, Fraction]] = field(default_factory=dict)
 
     def scaled(self, c: Fraction) -> LinearForm:
+        """The form times an exact rational: :math:`c\\beta + \\sum_t c\\,c_t a_t`.
+
+        Parameters
+        ----------
+        c : Fraction
+            The factor (0 keeps the atoms, with coefficient 0).
+
+        Returns
+        -------
+        LinearForm
+            A new form; this one is unchanged.
+        """
         return LinearForm(self.beta * c, {k: (a, v * c) for k, (a, v) in self.terms.items()})
 
     def plus(self, other: LinearForm) -> LinearForm:
+        """The sum of two forms, coefficients of a shared atom added exactly; atoms whose sum is 0 are dropped.
+
+        Parameters
+        ----------
+        other : LinearForm
+            The form to add (over atom ids of the same :class:`Interner`).
+
+        Returns
+        -------
+        LinearForm
+            A new form; both operands are unchanged.
+        """
         terms = dict(self.terms)
         for k, (a, v) in other.terms.items():
             old = terms.get(k)
@@ -86,6 +136,8 @@ class LinearForm:
 
     @property
     def is_constant(self) -> bool:
+        """True when no atom is left: the expression is exactly the constant :attr:`beta`.
+        """
         return not self.terms
 
 
@@ -97,7 +149,21 @@ def _const(x: ca.SX) -> Fraction | None:
 
 
 def linear_form(expr: ca.SX, interner: Interner) -> LinearForm:
-    """The exact linear form of a scalar SX expression over its atoms (see the module docstring)."""
+    """The exact linear form of a scalar SX expression over its atoms (see the module docstring).
+
+    Parameters
+    ----------
+    expr : casadi.SX (1, 1)
+        A scalar expression.
+    interner : Interner
+        Gives the atoms their ids; use one interner for all the entries whose atoms are to be compared.
+
+    Returns
+    -------
+    LinearForm
+        :math:`\\beta + \\sum_t c_t a_t` equal to ``expr`` as a function, with the graph's own float
+        constants as exact fractions (an infinite or NaN constant is an atom, not a coefficient).
+    """
     x = ca.SX(expr)
     c = _const(x)
     if c is not None:
@@ -136,7 +202,18 @@ def _atom(x: ca.SX, interner: Interner, key: tuple | None = None) -> LinearForm:
 
 
 def operations(expr: ca.SX) -> set[int]:
-    """The CasADi op codes used anywhere in an expression graph (iterative walk)."""
+    """The CasADi op codes used anywhere in an expression graph (iterative walk).
+
+    Parameters
+    ----------
+    expr : casadi.SX
+        An expression of any shape (every entry is walked; an empty one has no operation).
+
+    Returns
+    -------
+    set of int
+        The op codes (``casadi.OP_SIN``, ...) of its operation nodes; symbols and constants contribute none.
+    """
     seen: set[int] = set()
     ops: set[int] = set()
     stack = [ca.SX(e) for e in ca.vertsplit(ca.vec(ca.SX(expr)))] if ca.SX(expr).numel() else []

@@ -47,7 +47,25 @@ def fold_graph(root: ca.SX, leaf: Callable[[ca.SX], Any], node: Callable[[ca.SX,
 
     ``leaf(x)`` gives the value of a node that is not descended into (None: descend); ``node(x, values)``
     combines the values of x's operands.  ``memo`` (element hash -> value) may hold values given in advance
-    and collects every value computed."""
+    and collects every value computed.
+
+    Parameters
+    ----------
+    root : casadi.SX (1, 1)
+        The scalar graph to fold.
+    leaf : callable
+        ``leaf(x) -> value or None``: the value of node ``x`` without looking at its operands, or None to descend.
+        Called once per distinct node reached; may raise to refuse a node.
+    node : callable
+        ``node(x, values) -> value``: the value of an operation node from its operands' values, in operand order.
+    memo : dict of int to Any, or None
+        Element hash -> value, read first and filled with every value computed; None starts empty.
+
+    Returns
+    -------
+    Any
+        The value of ``root``.
+    """
     memo = {} if memo is None else memo
     stack = [(ca.SX(root), False)]
     while stack:
@@ -70,7 +88,29 @@ def fold_graph(root: ca.SX, leaf: Callable[[ca.SX], Any], node: Callable[[ca.SX,
 def to_sympy(expr: ca.SX, symbols: Mapping[int, sp.Symbol], replace: Mapping[int, sp.Expr] | None = None
              ) -> sp.Expr:
     """SX scalar -> sympy, constants exact.  ``symbols`` maps SX symbol element hashes to sympy symbols;
-    ``replace`` maps element hashes of SX nodes to sympy expressions that stand for them."""
+    ``replace`` maps element hashes of SX nodes to sympy expressions that stand for them.
+
+    Parameters
+    ----------
+    expr : casadi.SX (1, 1)
+        The scalar expression.
+    symbols : mapping of int to sympy.Symbol
+        Element hash of each SX symbol that may occur -> its sympy symbol.
+    replace : mapping of int to sympy.Expr, or None
+        Element hash of an SX node -> the sympy expression that stands for it (a nonlinearity's symbol); None
+        replaces nothing.
+
+    Returns
+    -------
+    sympy.Expr
+        The same function, every float constant as the exact rational of its bits.
+
+    Raises
+    ------
+    NotSymbolicError
+        When a symbol is in neither mapping, a constant is infinite or NaN, or an operation has no sympy image
+        (raised from the leaf and node rules).
+    """
 
     def leaf(x: ca.SX) -> sp.Expr | None:
         if x.is_symbolic():
@@ -114,7 +154,25 @@ def _node(op: str, a: list[sp.Expr], x: ca.SX) -> sp.Expr:
 
 def canonical(expr: sp.Expr) -> tuple[sp.Expr, sp.Expr]:
     """(P, Q) with expr = P/Q, tan/sec/csc rewritten in sin, cos, angle sums expanded, P reduced modulo
-    sin^2 + cos^2 - 1 for every angle that appears."""
+    sin^2 + cos^2 - 1 for every angle that appears.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A rational expression in symbols and sin, cos, tan (sec, csc) of their combinations.
+
+    Returns
+    -------
+    tuple of sympy.Expr
+        ``(P, Q)`` with ``expr = P / Q`` as functions; ``P`` is the unique remainder modulo the Pythagorean
+        identities, so ``P == 0`` proves ``expr`` identically zero (where ``Q`` does not vanish).
+
+    Raises
+    ------
+    NotSymbolicError
+        From the reduction, when the numerator has transcendental factors other than sin and cos (no canonical
+        form, hence no proof).
+    """
     e = expr.replace(sp.tan, lambda t: sp.sin(t) / sp.cos(t))
     e = sp.expand_trig(e)
     num, den = sp.fraction(sp.together(e))
@@ -144,7 +202,24 @@ def _reduce(p: sp.Expr, rules: list[sp.Expr], gens: list[sp.Expr]) -> sp.Expr:
 
 
 def is_identically_zero(expr: sp.Expr) -> bool:
-    """True iff the trigonometric-rational expression vanishes identically (see :func:`canonical`)."""
+    """True iff the trigonometric-rational expression vanishes identically (see :func:`canonical`).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A trigonometric-rational expression, as for :func:`canonical`.
+
+    Returns
+    -------
+    bool
+        True when the canonical numerator is 0 (a proof); False when it is not (the expression is not identically
+        zero).
+
+    Raises
+    ------
+    NotSymbolicError
+        From :func:`canonical`, when no canonical form exists.
+    """
     num, _ = canonical(expr)
     return num == 0
 
@@ -209,6 +284,28 @@ def sup_abs(num: sp.Expr, den: sp.Expr, symbols: Sequence[sp.Symbol], lower: Seq
     Where a sub-box straddles the zero of a symbol x that divides Q while P vanishes at x = 0, the mean
     value theorem bounds :math:`P/x` by :math:`\\partial P/\\partial x` over the sub-box.  Stops when the
     bound is below ``target`` or the budget is spent; returns ``inf`` when Q cannot be bounded away from 0.
+
+    Parameters
+    ----------
+    num, den : sympy.Expr
+        Numerator P and denominator Q of the quotient.
+    symbols : sequence of sympy.Symbol
+        The variables of the box, in the order of ``lower`` and ``upper``.
+    lower, upper : sequence of float
+        The box, one interval per symbol (finite).
+    target : float
+        A sub-box whose bound is at most ``max(target, bound so far)`` is not split further; 0 splits until the
+        budget.
+    max_boxes : int
+        The budget of evaluated sub-boxes.
+    prec : int
+        The working precision of the arb balls, in bits (restored on return).
+
+    Returns
+    -------
+    float
+        An upper bound of ``|P/Q|`` over the whole box, rounded up past the ball's radius; ``inf`` when Q (or a
+        divisor that P does not vanish with) cannot be bounded away from 0 on some sub-box.
     """
     import flint
 

@@ -1,7 +1,7 @@
 """Taylor coefficients of an SX expression in one variable by truncated power-series arithmetic.
 
-The safe form of a removable singularity :math:`z = \\mathrm{num}/x` (:func:`lmict.symbolic.sector.factorization.quotient`)
-evaluates :math:`\\sum_{k=0}^{K} c_k x^k` near :math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the
+The safe form of a removable singularity :math:`z = \\mathrm{num}/x`
+(:func:`lmict.symbolic.sector.factorization.quotient`) evaluates :math:`\\sum_{k=0}^{K} c_k x^k` near :math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the
 Taylor coefficients of the numerator at :math:`x = 0`.  Repeated ``jacobian`` calls give them as large
 expressions (the quotient rule applied K + 1 times); when they depend on other symbols (the reference of a
 tracking law: :math:`q_d, \\dot q_d, \\ddot q_{1d}`) the law evaluates those expressions at run time.
@@ -76,6 +76,21 @@ def _int_pow(a: Series, p: int) -> Series | None:
 def taylor_coefficients(expr: ca.SX, x: ca.SX, length: int) -> list[ca.SX] | None:
     """:math:`[e_0, \\dots, e_{L-1}]`: the Taylor coefficients of the scalar ``expr`` in the symbol ``x`` at 0, as
     SX of the other symbols, or ``None`` when the expression uses an operation without a series rule here.
+
+    Parameters
+    ----------
+    expr : casadi.SX (1, 1)
+        The scalar expression (the numerator of a quotient).
+    x : casadi.SX (1, 1)
+        The symbol of the expansion, at 0.
+    length : int
+        ``L``, the number of coefficients (``L >= 1``).
+
+    Returns
+    -------
+    list of casadi.SX (1, 1), or None
+        ``[e_0, ..., e_{L-1}]`` with ``expr = sum_k e_k x^k + O(x^L)``, each an SX of the other symbols (exact
+        recurrences, no truncation error in the coefficients); None when an operation has no series rule here.
     """
     syms = ca.symvar(expr)
     zero = [ca.SX(0)] * (length - 1)

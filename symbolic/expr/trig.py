@@ -103,7 +103,27 @@ def _non_polynomial(num: sp.Expr, args) -> bool:
 
 
 def from_sympy(e: sp.Expr, symbols: dict[sp.Symbol, ca.SX]) -> ca.SX:
-    """sympy -> SX, rational coefficients exact (p * term / q when q is not a power of two)."""
+    """sympy -> SX, rational coefficients exact (p * term / q when q is not a power of two).
+
+    Parameters
+    ----------
+    e : sympy.Expr
+        A sympy expression of rationals, symbols, + * powers and sin, cos, exp, log, atan, sinh, cosh, tanh, asin,
+        acos, Abs.
+    symbols : dict of sympy.Symbol to casadi.SX
+        The CasADi symbol of each sympy symbol in ``e``.
+
+    Returns
+    -------
+    casadi.SX (1, 1)
+        The same function; sums and products in sympy's sort order (deterministic), a coefficient p/q kept as
+        ``p * term / q`` (never a rounded constant) when both fit in 53 bits.
+
+    Raises
+    ------
+    NotSymbolicError
+        When ``e`` holds a function outside the table above.
+    """
     if e.is_Rational:
         return _rational(e)
     if e.is_Symbol:
@@ -152,7 +172,20 @@ def _scale(coef: sp.Expr, body: ca.SX) -> ca.SX:
 
 
 def normalize(expr: ca.SX) -> ca.SX:
-    """The canonical form of every entry of ``expr`` (see the module docstring); unchanged on failure."""
+    """The canonical form of every entry of ``expr`` (see the module docstring); unchanged on failure.
+
+    Parameters
+    ----------
+    expr : casadi.SX
+        A matrix (any shape) of expressions.
+
+    Returns
+    -------
+    casadi.SX
+        Of the same shape: each non-constant entry replaced by its canonical form (steps 1-3 of the module
+        docstring), equal to it as a function; the input itself, unchanged, when an entry cannot be represented
+        (logged at INFO).
+    """
     x = ca.SX(expr)
     syms = list(ca.symvar(x))
     names = {s.element_hash(): sp.Symbol(f"s{k}", real=True) for k, s in enumerate(syms)}
