@@ -1,8 +1,8 @@
 """Taylor coefficients of an SX expression in one variable by truncated power-series arithmetic.
 
 The safe form of a removable singularity :math:`z = \\mathrm{num}/x`
-(:func:`lmict.symbolic.sector.factorization.quotient`) evaluates :math:`\\sum_{k=0}^{K} c_k x^k` near :math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the
-Taylor coefficients of the numerator at :math:`x = 0`.  Repeated ``jacobian`` calls give them as large
+(:func:`lmict.symbolic.sector.factorization.quotient`) evaluates :math:`\\sum_{k=0}^{K} c_k x^k` near
+:math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the Taylor coefficients of the numerator at :math:`x = 0`.  Repeated ``jacobian`` calls give them as large
 expressions (the quotient rule applied K + 1 times); when they depend on other symbols (the reference of a
 tracking law: :math:`q_d, \\dot q_d, \\ddot q_{1d}`) the law evaluates those expressions at run time.
 
