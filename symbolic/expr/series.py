@@ -2,9 +2,10 @@
 
 The safe form of a removable singularity :math:`z = \\mathrm{num}/x`
 (:func:`lmict.symbolic.sector.factorization.quotient`) evaluates :math:`\\sum_{k=0}^{K} c_k x^k` near
-:math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the Taylor coefficients of the numerator at :math:`x = 0`.  Repeated ``jacobian`` calls give them as large
-expressions (the quotient rule applied K + 1 times); when they depend on other symbols (the reference of a
-tracking law: :math:`q_d, \\dot q_d, \\ddot q_{1d}`) the law evaluates those expressions at run time.
+:math:`x = 0`, with :math:`c_k = \\mathrm{num}_{k+1}`, the Taylor coefficients of the numerator at
+:math:`x = 0`.  Repeated ``jacobian`` calls give them as large expressions (the quotient rule applied K + 1
+times); when they depend on other symbols (the reference of a tracking law: :math:`q_d, \\dot q_d,
+\\ddot q_{1d}`) the law evaluates those expressions at run time.
 
 Here the numerator's instruction list is evaluated once on truncated series :math:`a(x) = \\sum_{k<L} a_k x^k`
 whose coefficients are SX expressions of the other symbols, with the classical recurrences (exact in the
