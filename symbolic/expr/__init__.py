@@ -1,1 +1,8 @@
-"""Layer 2: exact structure of CasADi expressions: atoms and linear forms, symbolic proofs of identities, power series, the trigonometric normal form."""
+"""Layer 2: the exact structure of CasADi expressions, decided as proofs, never by sampling.
+
+Structural identity and exact linear forms over atoms (:mod:`.atoms`), the sympy image of an expression and
+its canonical form modulo :math:`\\sin^2 + \\cos^2 = 1` with rigorous arb bounds of a quotient
+(:mod:`.proofs`), Taylor coefficients by power-series arithmetic (:mod:`.series`), and the trigonometric
+normal form of a model (:mod:`.trig`).  It imports only :mod:`lmict.symbolic.errors` (and :mod:`.base`,
+below it).
+"""

@@ -5,7 +5,14 @@ the rounding of its evaluation.
   performs, in order), replayed in numpy bit for bit as the C computes it;
 * :mod:`.libtrig` — lmict's sin and cos (table, reduction, polynomials) with their constants;
 * :mod:`.rounding` — the running error analysis in interval arithmetic: rigorous bounds on |computed - exact|
-  of every value over a box, in double or single precision.
+  of every value over a box, in double or single precision;
+* :mod:`.reassociate` — rewrites of the tracking law's program that shorten its dependency chains (they change
+  its roundings, not its real value);
+* :mod:`.floating` — the rounding claim of a law (its bound, the input effect it has in the certificate's
+  budget) and its re-check when a design file is loaded.
+
+It may import :mod:`.intervals`, :mod:`.model` and the layers below them (:mod:`.expr`, :mod:`.base`,
+:mod:`lmict.symbolic.errors`), nothing above.
 
 The certificate (:mod:`lmict.symbolic.design.certificate`) uses the bound of the double law; code generation
 (:mod:`lmict.codegen`) emits the program as C.

@@ -127,6 +127,17 @@ def decimal_form(e: sp.Expr) -> sp.Expr:
     Integers below :data:`BIG_INTEGER` and small rationals stay exact; every other rational becomes a
     15-digit float (printed to :data:`DIGITS` by :func:`decimal_text`).  Like terms merge as sympy forms
     the sums.  Printing only: the value is the exact one up to the floats' rounding.
+
+    Parameters
+    ----------
+    e : sympy.Expr
+        An exact expression (rational constants).
+
+    Returns
+    -------
+    sympy.Expr
+        The expression with denominators pulled out where moderate and each other rational replaced by a float
+        of 15 digits; for display only.
     """
     e = _denominators(e)
 
@@ -144,7 +155,19 @@ def decimal_form(e: sp.Expr) -> sp.Expr:
 
 
 def decimal_text(e: sp.Expr) -> str:
-    """Text of an exact expression in decimals (:func:`decimal_form`), ``^`` for powers."""
+    """Text of an exact expression in decimals (:func:`decimal_form`), ``^`` for powers.
+
+    Parameters
+    ----------
+    e : sympy.Expr
+        An exact expression.
+
+    Returns
+    -------
+    str
+        ``sympy.sstr`` of :func:`decimal_form` with every float printed to :data:`DIGITS` significant digits and
+        ``**`` written ``^``.
+    """
     s = sp.sstr(decimal_form(e), full_prec=False).replace("**", "^")
     return re.sub(r"\d+\.\d*(?:e[-+]?\d+)?", lambda m: f"{float(m.group()):.{DIGITS}g}", s)
 
@@ -155,6 +178,19 @@ def readable(exprs: Sequence[ca.SX], velocities: Sequence[ca.SX]) -> list[str] |
     Each entry's text is a function of the entry alone (its exact serialization: every constant to the
     last bit, the symbols by name) and of the velocity names, so it is computed once per process
     (:func:`_entry_text`): a design's printout, its files and its report show the same entries.
+
+    Parameters
+    ----------
+    exprs : sequence of casadi.SX (1, 1)
+        The entries to display.
+    velocities : sequence of casadi.SX (1, 1)
+        The velocity symbols whose monomials group the terms (those absent from the entries are ignored).
+
+    Returns
+    -------
+    list of str, or None
+        One text per entry, each proved equal to its entry modulo :math:`\\sin^2 + \\cos^2 = 1`; None when any
+        entry is too large (:data:`MAX_CHARS`), has no sympy image, or its rewriting cannot be proved.
     """
     names = _symbols(exprs)
     vel = tuple(names[v.element_hash()].name for v in velocities if v.element_hash() in names)

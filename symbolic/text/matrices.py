@@ -130,7 +130,19 @@ class _Printer:
 
 
 def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[str, str]]]:
-    """Infix text of scalar SX expressions sharing named intermediates: (texts, [(name, definition)])."""
+    """Infix text of scalar SX expressions sharing named intermediates: (texts, [(name, definition)]).
+
+    Parameters
+    ----------
+    exprs : sequence of casadi.SX (1, 1)
+        The expressions, printed with the symbols' own names.
+
+    Returns
+    -------
+    tuple of (list of str, list of (str, str))
+        One infix text per expression, and the ``(name, definition)`` of every repeated long subexpression they
+        use (``w1``, ``w2``, ...), a definition using only earlier names.
+    """
     pr = _Printer(exprs)
     texts = [pr.render(e) for e in exprs]
     return texts, pr.defs
@@ -138,7 +150,19 @@ def format_expressions(exprs: Sequence[ca.SX]) -> tuple[list[str], list[tuple[st
 
 def graph_text(e: ca.SX) -> str:
     """The graph text of one scalar expression, self-contained: its named subexpressions defined after it,
-    ``TEXT where w1 = ...; w2 = ...`` (no simplification; :func:`standalone_text` is the readable form)."""
+    ``TEXT where w1 = ...; w2 = ...`` (no simplification; :func:`standalone_text` is the readable form).
+
+    Parameters
+    ----------
+    e : casadi.SX (1, 1)
+        A scalar expression.
+
+    Returns
+    -------
+    str
+        Its infix text, with ``" where name = definition; ..."`` appended when subexpressions are named (the
+        prefix chosen by :func:`_free_prefix` so that no name clashes with a symbol of ``e``).
+    """
     e = ca.SX(e)
     pr = _Printer([e], _free_prefix(e))
     text = pr.render(e)
@@ -146,7 +170,22 @@ def graph_text(e: ca.SX) -> str:
 
 
 def quotient_label(num: ca.SX, x: ca.SX, text: str | None = None) -> str:
-    """``[num]/x`` with the numerator's text (``text``, else :func:`graph_text`) and its definitions after."""
+    """``[num]/x`` with the numerator's text (``text``, else :func:`graph_text`) and its definitions after.
+
+    Parameters
+    ----------
+    num : casadi.SX (1, 1)
+        The numerator.
+    x : casadi.SX (1, 1)
+        The divisor symbol.
+    text : str or None
+        The numerator's text, with its own ``" where ..."`` tail if any; None computes :func:`graph_text`.
+
+    Returns
+    -------
+    str
+        ``[head]/x``, and the numerator's ``where`` definitions after it.
+    """
     head, sep, tail = (graph_text(num) if text is None else text).partition(" where ")
     return f"[{head}]/{x}" + (f" where {tail}" if sep else "")
 
@@ -217,6 +256,18 @@ def standalone_text(e: ca.SX, velocities: Sequence[ca.SX] = ()) -> str:
     when it succeeds; else the graph text with each repeated long subexpression named once and defined
     after the text, ``TEXT where w1 = ...; w2 = ...`` (a definition uses only earlier names), each part
     in textbook form where that succeeds.
+
+    Parameters
+    ----------
+    e : casadi.SX (1, 1)
+        A scalar expression.
+    velocities : sequence of casadi.SX (1, 1)
+        The velocity symbols whose monomials group the textbook form (empty: no grouping).
+
+    Returns
+    -------
+    str
+        The text; every name in it is a symbol of ``e`` or defined in its ``where`` tail.
     """
     from .entries import readable
 
@@ -253,7 +304,8 @@ def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> list[str]:
     Parameters
     ----------
     z : sequence of Nonlinearity
-        The nonlinearities (``numerator``, ``var``, ``expr`` as in :class:`lmict.symbolic.sector.factorization.Nonlinearity`).
+        The nonlinearities (``numerator``, ``var``, ``expr`` as in
+        :class:`lmict.symbolic.sector.factorization.Nonlinearity`).
     ebar : casadi.SX
         The error state (2n x 1).
 
@@ -274,7 +326,21 @@ def nonlinearity_texts(z: Sequence[Any], ebar: ca.SX) -> list[str]:
 
 
 def format_definitions(defs: Sequence[tuple[str, str]], indent: str = "    ") -> str:
-    """``where`` and one ``name = definition`` line per pair ("" when there are none)."""
+    """``where`` and one ``name = definition`` line per pair ("" when there are none).
+
+    Parameters
+    ----------
+    defs : sequence of (str, str)
+        ``(name, definition)`` pairs, as :func:`format_expressions` gives them.
+    indent : str
+        The prefix of each definition line.
+
+    Returns
+    -------
+    str
+        ``"\\n  where\\n"`` followed by one ``indent + "name = definition"`` line per pair, or ``""`` for
+        none.
+    """
     if not defs:
         return ""
     return "\n  where\n" + "\n".join(f"{indent}{nm} = {s}" for nm, s in defs)
@@ -288,6 +354,24 @@ def format_matrix(name: str, a: np.ndarray | ca.SX | ca.DM, digits: int = 4,
     below the matrix as ``where w1 = ...``.  With ``velocities`` the entries print in textbook form
     (angle sums recombined, grouped by velocity monomial; :func:`lmict.symbolic.text.entries.readable`, each
     rewriting proved equal) when that succeeds.
+
+    Parameters
+    ----------
+    name : str
+        The matrix's name, printed as ``name =``.
+    a : ndarray or casadi.SX or casadi.DM
+        The matrix (a 1-D array prints as one row).
+    digits : int
+        Significant digits of a numeric entry.
+    velocities : sequence of casadi.SX (1, 1), or None
+        For a symbolic matrix: the velocities of the textbook form (:func:`display_expressions`); None prints the
+        graph text of :func:`format_expressions`.
+
+    Returns
+    -------
+    str
+        ``name =`` and the rows indented four spaces, columns right-aligned (one ``[i,j] entry`` per line when
+        the columns would be wider than 100 characters), then the definitions of :func:`format_definitions`.
     """
     defs: list[tuple[str, str]] = []
     if isinstance(a, ca.SX):

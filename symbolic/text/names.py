@@ -77,7 +77,22 @@ def _split_state(name: str, coordinates: Sequence[str]) -> tuple[str, str]:
 
 
 def tex(name: str, coordinates: Sequence[str] = ()) -> str:
-    """Mathtext of a coordinate or state name, with the dollars: ``dtheta`` -> ``$\\dot{\\theta}$``."""
+    """Mathtext of a coordinate or state name, with the dollars: ``dtheta`` -> ``$\\dot{\\theta}$``.
+
+    Parameters
+    ----------
+    name : str
+        A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
+    coordinates : sequence of str
+        The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
+        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+
+    Returns
+    -------
+    str
+        The mathtext, between dollars: a dot for a velocity, :math:`\\bar e` for an error, greek letters spelled
+        out as such, the subscript from trailing digits and ``_`` parts.
+    """
     kind, q = _split_state(name, coordinates)
     base, sub = _tex_coordinate(q)
     if kind == "q":
@@ -91,12 +106,38 @@ def tex(name: str, coordinates: Sequence[str] = ()) -> str:
 
 
 def tex_force(coordinate: str) -> str:
-    """The generalized force on ``coordinate``: ``x`` -> ``$\\tau_{x}$``."""
+    """The generalized force on ``coordinate``: ``x`` -> ``$\\tau_{x}$``.
+
+    Parameters
+    ----------
+    coordinate : str
+        A coordinate name.
+
+    Returns
+    -------
+    str
+        :math:`\\tau` subscripted by the coordinate's mathtext, between dollars.
+    """
     return f"$\\tau_{{{_join_tex(*_tex_coordinate(coordinate))}}}$"
 
 
 def axis_label(name: str, units: UnitTable, coordinates: Sequence[str] = ()) -> str:
-    """``$\\dot{\\theta}$ [rad/s]`` (no brackets when the unit is unknown)."""
+    """``$\\dot{\\theta}$ [rad/s]`` (no brackets when the unit is unknown).
+
+    Parameters
+    ----------
+    name : str
+        A coordinate, velocity or error name, as for :func:`tex`.
+    units : UnitTable
+        The plant's units (:meth:`lmict.symbolic.base.units.UnitTable.of` gives the unit of ``name``).
+    coordinates : sequence of str
+        As for :func:`tex`.
+
+    Returns
+    -------
+    str
+        The mathtext of :func:`tex` followed by ``[unit]`` when the unit is known.
+    """
     u = units.of(name)
     return f"{tex(name, coordinates)} [{u}]" if u else tex(name, coordinates)
 
@@ -107,7 +148,22 @@ def _html_coordinate(name: str) -> tuple[str, str]:
 
 
 def html_symbol(name: str, coordinates: Sequence[str] = ()) -> str:
-    """HTML of a coordinate or state name: ``dtheta`` -> ``θ̇``, ``e_x`` -> ``ē<sub>x</sub>``."""
+    """HTML of a coordinate or state name: ``dtheta`` -> ``θ̇``, ``e_x`` -> ``ē<sub>x</sub>``.
+
+    Parameters
+    ----------
+    name : str
+        A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
+    coordinates : sequence of str
+        The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
+        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+
+    Returns
+    -------
+    str
+        HTML, escaped: one-letter bases in italics, a combining dot (one letter) or ``d.../dt`` (a word) for a
+        velocity, ``ē`` subscripted by the coordinate for an error.
+    """
     kind, q = _split_state(name, coordinates)
     base, sub = _html_coordinate(q)
     sub_html = f"<sub>{sub}</sub>" if sub else ""
@@ -123,7 +179,22 @@ def html_symbol(name: str, coordinates: Sequence[str] = ()) -> str:
 
 def plain(name: str, coordinates: Sequence[str] = ()) -> str:
     """Unicode text of a name for titles and printouts: ``theta`` -> ``θ``, ``dtheta`` -> ``θ̇``,
-    ``de_x`` -> ``dē_x/dt``."""
+    ``de_x`` -> ``dē_x/dt``.
+
+    Parameters
+    ----------
+    name : str
+        A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
+    coordinates : sequence of str
+        The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
+        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+
+    Returns
+    -------
+    str
+        Unicode text without markup: greek letters as letters, ``_`` before a subscript, a combining dot or
+        ``d.../dt`` for a velocity, ``ē_`` for an error.
+    """
     kind, q = _split_state(name, coordinates)
     base, subs = _parts(q)
     b = _uni_word(base)
