@@ -1,6 +1,8 @@
-"""Branch and bound for the enclosures of :mod:`lmict.symbolic.intervals.enclosure`: the range of a scalar expression over
-a box, bisecting the sub-boxes that may still hold an extremum, and splitting the sub-boxes on which an
-operation leaves its domain (a denominator whose enclosure contains 0) before anything is refused.
+"""Branch and bound for the enclosures of :mod:`lmict.symbolic.intervals.enclosure`.
+
+The range of a scalar expression over a box, bisecting the sub-boxes that may still hold an extremum, and
+splitting the sub-boxes on which an operation leaves its domain (a denominator whose enclosure contains 0)
+before anything is refused.
 """
 
 from __future__ import annotations
