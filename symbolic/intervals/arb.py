@@ -48,7 +48,27 @@ def _arb_pow(x: Any, p: Any) -> Any:
 
 
 def arb_unary(op: int, x: Any) -> Any:
-    """Apply unary op ``op`` to the arb ball ``x``."""
+    """Apply unary op ``op`` to the arb ball ``x``.
+
+    Parameters
+    ----------
+    op : int
+        A CasADi op code of a unary operation (``casadi.OP_SIN``, ...).
+    x : flint.arb
+        A ball containing the exact operand.
+
+    Returns
+    -------
+    flint.arb
+        A ball containing the exact result for every point of ``x`` (arb's own rigorous rounding, at the working
+        precision of ``flint.ctx``); an infinite-radius or NaN ball where the operation is undefined on ``x``.
+
+    Raises
+    ------
+    IntervalDomainError
+        When ``op`` has no arb kernel here, or ``OP_NOT`` of a ball containing 0 that is not exactly 0 (undecided at
+        this precision).
+    """
     import flint
 
     name = op_name(op)
@@ -72,7 +92,27 @@ def arb_unary(op: int, x: Any) -> Any:
 
 
 def arb_binary(op: int, x: Any, y: Any) -> Any:
-    """Apply binary op ``op`` to the arb balls ``x`` and ``y``."""
+    """Apply binary op ``op`` to the arb balls ``x`` and ``y``.
+
+    Parameters
+    ----------
+    op : int
+        A CasADi op code of a binary operation.
+    x, y : flint.arb
+        Balls containing the exact operands (for ``OP_IF_ELSE_ZERO``, the condition and the value).
+
+    Returns
+    -------
+    flint.arb
+        A ball containing the exact result for every point of the operands; a comparison or logical operation
+        gives the exact 0 or 1.
+
+    Raises
+    ------
+    IntervalDomainError
+        When ``op`` has no arb kernel here, or a comparison, ``and``, ``or`` or ``if_else_zero`` cannot be decided
+        at this precision (overlapping balls, a condition ball containing 0).
+    """
     import flint
 
     name = op_name(op)

@@ -41,7 +41,14 @@ class Enclosure:
     boxes: int
 
     def width_ratio(self) -> float:
-        """``(upper - lower) / (inner_upper - inner_lower) - 1``; 0 when degenerate."""
+        """``(upper - lower) / (inner_upper - inner_lower) - 1``; 0 when degenerate.
+
+        Returns
+        -------
+        float
+            How much wider the rigorous range is than the attained one, relative to the latter: 0 when both are the
+            same point, ``inf`` when only the inner range is a point.
+        """
         inner = self.inner_upper - self.inner_lower
         outer = self.upper - self.lower
         if inner <= 0:

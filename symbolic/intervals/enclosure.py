@@ -185,6 +185,8 @@ def enclose(
     Returns
     -------
     Enclosure
+        ``lower <= expr <= upper`` at every point of the box, outward-rounded (a constant expression: its value,
+        exactly), with the inner range of values attained at samples and the number of sub-boxes evaluated.
 
     Raises
     ------
@@ -385,19 +387,24 @@ def enclose_quotient(
         Column SX of symbols.
     var
         Index of the divisor symbol in ``syms``.
-    lower, upper, rel_tol, max_boxes, abs_tol
+    lower, upper, rel_tol, max_boxes, abs_tol, mag_tol
         As in :func:`enclose`.
 
     Returns
     -------
     Enclosure
+        ``lower <= numerator / syms[var] <= upper`` on the whole box (outward-rounded; at ``syms[var] = 0`` the
+        bound holds for the continuous extension, the limit of the quotient), with the inner range of values
+        attained at samples.
 
     Raises
     ------
     IntervalDomainError
         If the numerator cannot be proved to vanish at ``syms[var] = 0`` (see
         :func:`_check_vanishes`), uses a non-smooth operation (fabs, fmin, if_else,
-        ...), depends on an unbounded symbol, or on a domain failure.
+        ...), depends on an unbounded symbol, or on a domain failure that splitting cannot remove.
+    BoxError
+        If the numerator is not scalar, ``var`` is not an index of ``syms``, or the box is malformed.
 
     Notes
     -----
@@ -416,8 +423,19 @@ def enclose_quotient(
                              explain=quotient.explain, names=[syms[i].name() for i in active])
 
 
-def sp_symbol(i: int):
-    """The sympy symbol standing for input i in the proofs of :func:`_check_vanishes`."""
+def _sp_symbol(i: int):
+    """The sympy symbol standing for input i in the proofs of :func:`_check_vanishes`.
+
+    Parameters
+    ----------
+    i : int
+        The input's index in the column ``x`` of :func:`_check_vanishes`.
+
+    Returns
+    -------
+    sympy.Symbol
+        ``x<i>``, real.
+    """
     import sympy as sp
 
     return sp.Symbol(f"x{i}", real=True)
@@ -444,7 +462,7 @@ def _check_vanishes(
     form = linear_form(at0, Interner())
     if form.is_constant and form.beta == 0:
         return
-    syms = {x[i].element_hash(): sp_symbol(i) for i in range(x.numel())}
+    syms = {x[i].element_hash(): _sp_symbol(i) for i in range(x.numel())}
     try:
         if is_identically_zero(to_sympy(at0, syms)):
             return

@@ -85,6 +85,16 @@ class IntervalProgram:
     def from_function(cls, f: ca.Function) -> IntervalProgram:
         """Decode the instruction list of the SX Function ``f``.
 
+        Parameters
+        ----------
+        f : casadi.Function
+            An SX Function (any number of inputs and outputs, dense or sparse).
+
+        Returns
+        -------
+        IntervalProgram
+            Its instructions with the input and output offsets of the flattened columns.
+
         Raises
         ------
         IntervalDomainError
@@ -112,15 +122,33 @@ class IntervalProgram:
 
     # ---------------------------------------------------------------------- queries
     def ops(self) -> frozenset[int]:
-        """The set of op codes used."""
+        """The set of op codes used.
+
+        Returns
+        -------
+        frozenset of int
+            The CasADi op codes of the instructions, including ``OP_INPUT``, ``OP_OUTPUT`` and ``OP_CONST``.
+        """
         return frozenset(i.op for i in self.instructions)
 
     def is_smooth(self) -> bool:
-        """Whether every op is smooth, so that the mean-value form applies."""
+        """Whether every op is smooth, so that the mean-value form applies.
+
+        Returns
+        -------
+        bool
+            True when :meth:`ops` is within :data:`~lmict.symbolic.intervals.ops.SMOOTH_OPS`.
+        """
         return self.ops() <= SMOOTH_OPS
 
     def used_inputs(self) -> frozenset[int]:
-        """Flattened input columns actually read by the instruction list."""
+        """Flattened input columns actually read by the instruction list.
+
+        Returns
+        -------
+        frozenset of int
+            The columns of the flattened input that some instruction reads (the others may be unbounded).
+        """
         return frozenset(self.in_offsets[i.inp[0]] + i.inp[1] for i in self.instructions
                          if i.op == _OP_INPUT)
 
@@ -144,6 +172,13 @@ class IntervalProgram:
             Rigorous, outward-rounded bounds of every output over every box.
         invalid : ndarray of bool, shape (K,)
             Rows on which a domain failure occurred (always all False when strict).
+
+        Raises
+        ------
+        BoxError
+            If ``lo, hi`` are not of shape ``(K, n_in)`` or some ``lo <= hi`` fails (NaN included).
+        IntervalDomainError
+            When strict, on the first domain failure (from the kernel's ``ctx.fail``).
         """
         lo = np.atleast_2d(np.asarray(lo, dtype=float))
         hi = np.atleast_2d(np.asarray(hi, dtype=float))
@@ -197,6 +232,16 @@ class IntervalProgram:
         """Plain double evaluation at a batch of points ``x`` of shape ``(K, n_in)``.
 
         Domain failures give NaN (or inf), as in CasADi.
+
+        Parameters
+        ----------
+        x : ndarray, shape (K, n_in)
+            The points, one per row.
+
+        Returns
+        -------
+        ndarray, shape (K, n_out)
+            The outputs in IEEE double with numpy's kernels (sin, exp ... of libm), not an enclosure.
         """
         x = np.atleast_2d(np.asarray(x, dtype=float))
         k_rows = x.shape[0]
@@ -234,8 +279,11 @@ class IntervalProgram:
 
         Raises
         ------
-        ValueError
-            If a comparison cannot be decided at this precision.
+        BoxError
+            If ``x`` does not hold ``n_in`` values.
+        IntervalDomainError
+            If a comparison or a truth value cannot be decided at this precision, or an op has no arb kernel
+            (:func:`~lmict.symbolic.intervals.arb.arb_unary`, :func:`~lmict.symbolic.intervals.arb.arb_binary`).
         """
         import flint
 
@@ -287,5 +335,27 @@ def interval_eval(f: ca.Function, lo: np.ndarray, hi: np.ndarray) -> tuple[Float
 
 
 def point_eval_arb(f: ca.Function, x: Sequence[Any], prec: int = 256) -> list[Any]:
-    """High-precision rigorous point value of ``f`` at ``x`` (list of ``flint.arb``)."""
+    """High-precision rigorous point value of ``f`` at ``x`` (list of ``flint.arb``).
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function; its input nonzeros are concatenated.
+    x : sequence
+        One value per input nonzero (anything ``flint.arb`` takes: a float is exact).
+    prec : int
+        The working precision in bits.
+
+    Returns
+    -------
+    list of flint.arb
+        One ball per output nonzero, containing the exact real value of ``f`` at ``x``.
+
+    Raises
+    ------
+    IntervalDomainError
+        From :meth:`IntervalProgram.from_function` or an arb kernel that cannot decide.
+    BoxError
+        If ``x`` does not have one value per input nonzero.
+    """
     return IntervalProgram.from_function(f).evaluate_arb(x, prec)
