@@ -48,7 +48,29 @@ def law_program(ctrl, *, check_contract: bool = True) -> Program:
     """The control law ``x -> (tau, V, w)`` as a :class:`~lmict.symbolic.machine.program.Program`: the
     instruction list the C performs.  ``check_contract`` checks the C's contract on non-finite values (a
     concern of the generated code, which refuses a law that could hide an overflow; the rounding analysis
-    over the box does not need it)."""
+    over the box does not need it).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A stabilizing law (:class:`lmict.symbolic.design.controller.Controller`): its ``expressions`` (``x``,
+        ``tau``, ``V``, ``w``), plant and box.
+    check_contract : bool
+        Run :meth:`~lmict.symbolic.machine.program.Program.check_nonfinite_contract` on the program.
+
+    Returns
+    -------
+    Program
+        The straight-line program with outputs ``tau`` (m), ``V`` (1) and ``w`` (the ellipsoid bit); about an
+        equilibrium its input is the state as reported, ``x* + x``, the shift ``x - x*`` its first instructions.
+
+    Raises
+    ------
+    CodegenError
+        From :func:`~lmict.symbolic.machine.program.build_program`, for an operation without a C form in lmict or a
+        NaN constant; from :meth:`~lmict.symbolic.machine.program.Program.check_nonfinite_contract` (when
+        ``check_contract``), when a non-finite value could escape the law's status.
+    """
     ex = ctrl.expressions
     x, outs = ex["x"], [ex["tau"], ex["V"], ex["w"]]
     plant = ctrl.plant
@@ -86,11 +108,21 @@ class RoundingClaim:
 
     @property
     def method(self) -> str:
+        """How the bounds were proved, in words (quoted by the design file and the report).
+        """
         return (f"running error analysis of the law's {self.boxes}-sub-box grid in interval arithmetic, against the "
                 "same instructions in real arithmetic (lmict.symbolic.machine.rounding), for the C (lmict's sin and "
                 "cos) and the Python law (libm's, to 4 ulps)")
 
     def to_dict(self) -> dict:
+        """The claim as the design file stores it (JSON-ready; :attr:`method` included).
+
+        Returns
+        -------
+        dict
+            ``tau`` (a list, or None when not bounded), ``V``, ``beta``, ``omega``, ``ultimate``, ``boxes``, ``ok``,
+            ``reason`` and ``method``.
+        """
         return {"tau": None if self.tau is None else list(self.tau), "V": self.V, "beta": self.beta,
                 "omega": self.omega, "ultimate": self.ultimate, "boxes": self.boxes, "ok": self.ok,
                 "reason": self.reason, "method": self.method}
@@ -163,7 +195,21 @@ def _inverse_norm(lo: np.ndarray, hi: np.ndarray) -> float:
 
 def input_effect_bound(design) -> float:
     """beta >= sup |P^(1/2) B(z) G^-1| over the box, from the vertices B_i with their error budget (B(z) is
-    their convex combination plus a perturbation) and the enclosure of the gain G of (9)."""
+    their convex combination plus a perturbation) and the enclosure of the gain G of (9).
+
+    Parameters
+    ----------
+    design : Design
+        The certified design (:class:`lmict.symbolic.design.synthesis.Design`): ``P``, ``polytope`` and ``spec``
+        (``alpha``, ``tau_max``).
+
+    Returns
+    -------
+    float
+        ``beta``, rounded up: :math:`\\max_i (\\|P^{1/2}B_i\\|_F + \\|P^{1/2}|\\Delta B_i|\\|_F)` (exact rationals,
+        square roots rounded up) times the bound of :math:`\\|G^{-1}\\|_2` over the gain's enclosure; ``inf`` when
+        G may be singular on the box.
+    """
     poly = design.polytope
     P = _fr(design.P)
     Pabs = [[abs(v) for v in row] for row in P]
@@ -182,7 +228,21 @@ def _norm2_up(v) -> float:
 
 def rounding_claim(ctrl) -> RoundingClaim:
     """The proved bound on the rounding of the law of a stabilizing controller and its place in the claims
-    (module docstring)."""
+    (module docstring).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A stabilizing law (:class:`lmict.symbolic.design.controller.Controller`): its ``expressions`` (``x``,
+        ``tau``, ``V``, ``w``), plant and box.
+
+    Returns
+    -------
+    RoundingClaim
+        The larger of the C's bound (lmict's sin and cos) and the Python law's (libm's) per output, with beta,
+        omega, the ultimate radius and the verdict of :func:`claim_from`; not ``ok`` with ``tau = None`` when a
+        value of the law cannot be enclosed.
+    """
     prog = law_program(ctrl, check_contract=False)
     return _claim_of_bounds(ctrl.design, [double_precision_bound(prog, ctrl, precision=p) for p in ("double", "libm")])
 
@@ -199,7 +259,27 @@ def _claim_of_bounds(design, bounds: list[dict]) -> RoundingClaim:
 
 
 def claim_from(design, tau: tuple[float, ...], V: float, boxes: int) -> RoundingClaim:
-    """The claim of rounding bounds ``tau``, ``V`` for ``design``: beta, omega, the radius and the verdict."""
+    """The claim of rounding bounds ``tau``, ``V`` for ``design``: beta, omega, the radius and the verdict.
+
+    Parameters
+    ----------
+    design : Design
+        The certified design (:class:`lmict.symbolic.design.synthesis.Design`): ``P``, ``polytope`` and ``spec``
+        (``alpha``, ``tau_max``).
+    tau : tuple of float
+        Proved bounds of ``|tau_k computed - tau_k exact|`` over the box, one per actuator (in the torque's units).
+    V : float
+        The proved bound of ``|V computed - V exact|``.
+    boxes : int
+        The number of sub-boxes of the analysis, recorded in the claim.
+
+    Returns
+    -------
+    RoundingClaim
+        ``beta`` (:func:`input_effect_bound`, rounded up to 6 digits), ``omega = beta |tau|_2`` and
+        ``omega / alpha`` rounded up; ``ok`` when ``omega <= ROUNDING_FRACTION alpha`` and, with ``tau_max``, every
+        ``tau_k <= TAU_RESERVE tau_max,k``, else ``reason`` says which fails.
+    """
     b0 = input_effect_bound(design)
     beta = round_up_claim(b0, 6) if math.isfinite(b0) else math.inf
     omega = float(np.nextafter(beta * _norm2_up(tau), np.inf)) if math.isfinite(beta) else math.inf
@@ -228,6 +308,23 @@ def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> Round
     ------
     DesignFileError
         The saved claim is not proved (edited, or lmict changed); the caller names the file.
+
+    Parameters
+    ----------
+    saved : Any
+        The ``rounding`` object read from a design file (not yet validated).
+    fresh : RoundingClaim
+        The claim proved now for the same law (:func:`rounding_claim` or :func:`tracking_rounding_claim`).
+    design : Design
+        The design the file describes, for :func:`claim_from`.
+    where : str
+        The file and key, the head of every message.
+
+    Returns
+    -------
+    RoundingClaim
+        ``fresh`` when neither bounds the law; else the claim of the saved numbers (:func:`claim_from`), so the
+        verdict and the quoted numbers are the file's.
     """
     if not isinstance(saved, Mapping):
         raise DesignFileError(f"{where}: the rounding claim must be an object")
@@ -253,7 +350,22 @@ def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> Round
 
 def term_errors(ctrl, max_boxes: int = MAX_BOXES) -> list[tuple[str, float, float]]:
     """(term, largest rounding error, largest magnitude) over the box for each part of the law — every z_j,
-    u, the gain and the offset of (9), tau — largest error relative to magnitude first: what a refusal names."""
+    u, the gain and the offset of (9), tau — largest error relative to magnitude first: what a refusal names.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A stabilizing law (:class:`lmict.symbolic.design.controller.Controller`): its ``expressions`` (``x``,
+        ``tau``, ``V``, ``w``), plant and box.
+    max_boxes : int
+        At most this many sub-boxes in the analysis grid.
+
+    Returns
+    -------
+    list of (str, float, float)
+        ``(term, error, magnitude)`` per part of the law, sorted by ``error / magnitude`` descending: the largest
+        double-precision rounding error over the box and the largest magnitude of its exact enclosure.
+    """
     ex = ctrl.expressions
     inv = ctrl.inversion
     names, outs = [], []
@@ -292,7 +404,30 @@ def track_program(tctrl, *, check_contract: bool = True, rewrite: bool = True) -
     """The tracking law ``y -> (tau, V, w)``, y = [x; xd; ddq1d], as the C computes it: the instruction list
     with the two rewrites of :mod:`~lmict.symbolic.machine.reassociate` (the step is latency-bound).
     ``rewrite=False``: CasADi's own instruction list, as the Python law evaluates it; ``check_contract`` as in
-    :func:`law_program`."""
+    :func:`law_program`.
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        A tracking law (:class:`lmict.symbolic.tracking.design.TrackingController`): its expressions in
+        ``y = [x; xd; ddq1d]``, inversion, design and reference class ``ranges``.
+    check_contract : bool
+        As in :func:`law_program`.
+    rewrite : bool
+        Apply :func:`~lmict.symbolic.machine.reassociate.fold_constants` and
+        :func:`~lmict.symbolic.machine.reassociate.rebalance` (and shared reciprocals), as the generated C does.
+
+    Returns
+    -------
+    Program
+        The straight-line program of inputs ``y`` (``n_in = nx + nx + the accelerations``) and outputs ``tau``,
+        ``V``, ``w``.
+
+    Raises
+    ------
+    CodegenError
+        As for :func:`law_program`.
+    """
     from .reassociate import fold_constants, rebalance
 
     ex = tctrl.expressions
@@ -309,7 +444,22 @@ def track_program(tctrl, *, check_contract: bool = True, rewrite: bool = True) -
 def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of the tracking law's inputs y = [x; xd; ddq1d] for the rounding analysis: column p (< NX) bounds
     the error d_p = xd_p - x_p (from the box on ebar = Pi d), column NX + p the reference xd_p, then the
-    commanded accelerations (the class; a coordinate the class leaves free is unbounded)."""
+    commanded accelerations (the class; a coordinate the class leaves free is unbounded).
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        A tracking law (:class:`lmict.symbolic.tracking.design.TrackingController`): its expressions in
+        ``y = [x; xd; ddq1d]``, inversion, design and reference class ``ranges``.
+    n_in : int
+        The number of inputs of the tracking program (:attr:`Program.n_in`).
+
+    Returns
+    -------
+    tuple of (n_in,) ndarray
+        ``(lo, hi)``: the error columns from the box (``d = Pi' ebar`` for each state), the reference columns from
+        the class, ``+-inf`` where the class leaves a coordinate free.
+    """
     inv, nx = tctrl.inversion, tctrl.nx
     box = tctrl.design.polytope.sector.box
     Pi = np.asarray(inv.Pi, float)
@@ -326,7 +476,20 @@ def track_bounds(tctrl, n_in: int) -> tuple[np.ndarray, np.ndarray]:
 def tracking_rounding_claim(tctrl) -> RoundingClaim:
     """The rounding claim of a tracking law over the error box (widened by a relative 2^-20 per face, for the
     rounded face tests) and the reference class, the analysis run over d = xd - x and xd (a coordinate read only
-    through its error may be anywhere); it adds omega to the residual W of each reference's claim."""
+    through its error may be anywhere); it adds omega to the residual W of each reference's claim.
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        A tracking law (:class:`lmict.symbolic.tracking.design.TrackingController`): its expressions in
+        ``y = [x; xd; ddq1d]``, inversion, design and reference class ``ranges``.
+
+    Returns
+    -------
+    RoundingClaim
+        As :func:`rounding_claim`: the larger of the C's bound (the rewritten program, lmict's sin and cos) and the
+        Python law's (CasADi's program, libm) over the widened error box and the reference class.
+    """
     from .rounding import THICK
 
     nx = tctrl.nx

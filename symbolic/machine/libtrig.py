@@ -106,10 +106,14 @@ class TrigConstants:
 
     @property
     def sin_degree(self) -> int:
+        """The degree of the sine polynomial, ``2 len(sin_coeffs) + 1`` (9 in double, 5 in single).
+        """
         return 2 * len(self.sin_coeffs) + 1
 
     @property
     def cos_degree(self) -> int:
+        """The degree of the polynomial of ``cos r - 1``, ``2 len(cos_coeffs)`` (10 in double, 4 in single).
+        """
         return 2 * len(self.cos_coeffs)
 
     @property
@@ -150,7 +154,22 @@ CONSTANTS = {"double": DOUBLE, "single": SINGLE}
 
 
 def horner_c(coeffs, literal, var: str = "r2") -> str:
-    """``(c1 + r2 * (c2 + r2 * c3))`` in C (``literal(c)`` renders a coefficient)."""
+    """``(c1 + r2 * (c2 + r2 * c3))`` in C (``literal(c)`` renders a coefficient).
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        The coefficients, constant term first (at least one).
+    literal : callable
+        ``literal(c) -> str``: the C literal of a coefficient in the law's precision.
+    var : str
+        The C variable of the polynomial (``r2``).
+
+    Returns
+    -------
+    str
+        The nested C expression, innermost the last coefficient.
+    """
     text = literal(coeffs[-1])
     for c in reversed(coeffs[:-1]):
         text = f"({literal(c)} + {var} * {text})"
@@ -158,7 +177,23 @@ def horner_c(coeffs, literal, var: str = "r2") -> str:
 
 
 def horner_eval(coeffs, r2, dt):
-    """numpy value in the order of :func:`horner_c`."""
+    """numpy value in the order of :func:`horner_c`.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        The coefficients, constant term first.
+    r2 : ndarray
+        The variable, of dtype ``dt``.
+    dt : type
+        ``numpy.float64`` or ``numpy.float32``: every coefficient is converted to it and every operation rounds in
+        it.
+
+    Returns
+    -------
+    ndarray
+        The polynomial's value, bit-identical to the C of :func:`horner_c`.
+    """
     acc = dt(coeffs[-1])
     for c in reversed(coeffs[:-1]):
         acc = dt(c) + r2 * acc
@@ -166,7 +201,22 @@ def horner_eval(coeffs, r2, dt):
 
 
 def sincos(x: np.ndarray, precision: str = "double") -> tuple[np.ndarray, np.ndarray]:
-    """The C routine in numpy, operation by operation (bit-identical to the generated C)."""
+    """The C routine in numpy, operation by operation (bit-identical to the generated C).
+
+    Parameters
+    ----------
+    x : ndarray
+        The arguments, any shape (converted to the precision's dtype).
+    precision : str
+        ``"double"`` or ``"single"``: the constants of :data:`CONSTANTS` and the dtype of every operation.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(sin x, cos x)`` of ``x``'s shape, as the generated C computes them: within the bounds of
+        :func:`lmict.symbolic.machine.rounding.trig_error` of the true values for ``|x|`` up to
+        :attr:`TrigConstants.accurate_range`.
+    """
     k = CONSTANTS[precision]
     dt, bt = k.dtype, k.bits_dtype
     with np.errstate(all="ignore"):

@@ -79,7 +79,14 @@ class Program:
 
     # ------------------------------------------------------------------------------------ queries
     def uses(self) -> list[list[int]]:
-        """For each value, the values that take it as an operand."""
+        """For each value, the values that take it as an operand.
+
+        Returns
+        -------
+        list of list of int
+            ``uses[i]``: the indices of the values with ``i`` among their ``args``, in program order (a value using
+            ``i`` twice appears twice).
+        """
         out: list[list[int]] = [[] for _ in self.values]
         for i, v in enumerate(self.values):
             for a in v.args:
@@ -92,7 +99,13 @@ class Program:
         return tuple(sorted({v.op for v in self.values if v.op in _LIBM.values()}))
 
     def count(self) -> dict[str, int]:
-        """Number of values per operation (a summary for the generated comment)."""
+        """Number of values per operation (a summary for the generated comment).
+
+        Returns
+        -------
+        dict of str to int
+            Operation name -> number of values, sorted by name; constants and inputs are not counted.
+        """
         out: dict[str, int] = {}
         for v in self.values:
             if v.op not in ("const", "input"):
@@ -101,14 +114,26 @@ class Program:
 
     # -------------------------------------------------------------------------- the contract
     def watched(self) -> tuple[int, ...]:
-        """The values whose finiteness the law checks: tau, V and the memberships w."""
+        """The values whose finiteness the law checks: tau, V and the memberships w.
+
+        Returns
+        -------
+        tuple of int
+            The indices of the ``tau``, ``V`` and ``w`` outputs, each once, in that order.
+        """
         return tuple(dict.fromkeys(i for nm in ("tau", "V", "w") for i in self.outputs.get(nm, ())))
 
     def magnitudes(self) -> list[float]:
         """An upper bound of |value| for every finite x whose sin/cos arguments are within the accurate range
         of :mod:`~lmict.symbolic.machine.libtrig` (there |sin|, |cos| <= 1 + 1e-6); ``inf`` where no bound is known
         (anything that depends on the unbounded state x).  Interval arithmetic on magnitudes, padded by
-        1e-6 relative per operation for the rounding."""
+        1e-6 relative per operation for the rounding.
+
+        Returns
+        -------
+        list of float
+            One bound per value (``inf`` where none is known, and for any bound above 1e300); masks get 0.
+        """
         B: list[float] = []
         inf = math.inf
         pad = 1 + 1e-6
@@ -157,6 +182,11 @@ class Program:
         (:data:`NON_CREATING`) and all its real operands are safe.  Every value must be safe; otherwise a
         NaN could be dropped by a clamp, a comparison or a denominator without the status saying so, and
         lmict refuses to generate the C.  (sin and cos count as bounded: true within their accurate range.)
+
+        Raises
+        ------
+        CodegenError
+            Naming the first value that is not safe (its operation and its operands').
         """
         detected = [False] * len(self.values)
         for i in self.watched():
@@ -181,7 +211,29 @@ class Program:
 
     # ------------------------------------------------------------------------------ evaluation
     def evaluate(self, X: np.ndarray, precision: str = "double") -> dict[str, np.ndarray]:
-        """The outputs at the states X (k, n_in), computed in numpy exactly as the C computes them."""
+        """The outputs at the states X (k, n_in), computed in numpy exactly as the C computes them.
+
+        Parameters
+        ----------
+        X : ndarray, shape (k, n_in)
+            The law's inputs, one state per row (converted to the precision's dtype first).
+        precision : str
+            ``"double"`` (float64) or ``"single"`` (float32): the dtype of every operation and the constants of
+            :func:`~lmict.symbolic.machine.libtrig.sincos`.
+
+        Returns
+        -------
+        dict of str to ndarray
+            Output name -> ``(k, len(outputs[name]))`` array of that dtype, bit-identical to what the generated C
+            computes (masks as their bit patterns, selects by bit operations, lmict's sin and cos).
+
+        Raises
+        ------
+        CodegenError
+            For an operation without a numpy evaluation (:func:`build_program` makes none).
+        KeyError
+            For a precision other than ``"double"`` or ``"single"``.
+        """
         tc = CONSTANTS[precision]
         dt, bt = tc.dtype, tc.bits_dtype
         X = np.asarray(X, dt)
@@ -296,7 +348,29 @@ class _Builder:
 
 def build_program(f: ca.Function, out_names: tuple[str, ...], *, reciprocals: bool = RECIPROCALS) -> Program:
     """Decode ``f`` (one input x, outputs named ``out_names``) into a rewritten :class:`Program`;
-    ``reciprocals``: several divisions by one value become one reciprocal and products."""
+    ``reciprocals``: several divisions by one value become one reciprocal and products.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function of one input (the law's state or ``y``), CSE on.
+    out_names : tuple of str
+        The names of ``f``'s outputs, in order (``("tau", "V", "w")``).
+    reciprocals : bool
+        Replace several divisions by one value with one reciprocal and products (:data:`RECIPROCALS`: off for
+        the stabilizing law, whose C is fixed).
+
+    Returns
+    -------
+    Program
+        The SSA program after the rewrites of the module docstring (selects, clamps, shared sin/cos, reciprocals
+        of powers of two), dead values removed; ``n_in`` is the input's number of nonzeros.
+
+    Raises
+    ------
+    CodegenError
+        If ``f`` is not an SX Function, holds a NaN constant, or uses an operation without a C form in lmict.
+    """
     if not f.is_a("SXFunction"):
         raise CodegenError(f"the control law must be an SX Function, not {f.class_name()}")
     b = _Builder()
@@ -393,7 +467,20 @@ def single_program(prog: Program) -> Program:
     """The program in single precision: constants rounded to the nearest float, except a comparison
     constant against an exactly computed operand, rounded outward so that the comparison of a float
     operand is *the same* as the comparison with the double constant (the status logic and the
-    removable-singularity switches then decide exactly as in the double law)."""
+    removable-singularity switches then decide exactly as in the double law).
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision program.
+
+    Returns
+    -------
+    Program
+        The same values with float32 constants.  Each outward-rounded comparison constant is a new value placed
+        first (every other index shifted by their number); :attr:`Program.directed` maps it to the double it
+        stands for.
+    """
     values = list(prog.values)
     directed: dict[int, float] = {}
     extra: list[Value] = []

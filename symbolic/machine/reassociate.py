@@ -34,7 +34,19 @@ def _outputs(prog: Program, new: dict[int, int]) -> dict[str, tuple[int, ...]]:
 
 def fold_constants(prog: Program) -> Program:
     """``c * (d * z) -> (c d) * z`` wherever c d is a normal number of both precisions (one product
-    fewer on the path to z's use)."""
+    fewer on the path to z's use).
+
+    Parameters
+    ----------
+    prog : Program
+        A (double-precision) kernel program.
+
+    Returns
+    -------
+    Program
+        The program with each such pair of products folded into one (the constant ``c d`` rounded once to
+        double), dead values removed; equal to ``prog`` in real arithmetic, not in its roundings.
+    """
     V = prog.values
     b = _Builder()
     new: dict[int, int] = {}
@@ -67,7 +79,21 @@ def rebalance(prog: Program, keep: tuple[str, ...] = ("V",)) -> Program:
     so that the chain's result is ready as early as the operands allow; a chain is kept as it is unless
     the regrouping makes it strictly earlier.  The values the outputs ``keep`` depend on are left in their
     order (V: the ellipsoid bit of a state on the ellipsoid's surface is then the one a hand-written law
-    computing V in that order gets)."""
+    computing V in that order gets).
+
+    Parameters
+    ----------
+    prog : Program
+        A kernel program.
+    keep : tuple of str
+        Outputs whose values keep their order of operations.
+
+    Returns
+    -------
+    Program
+        The regrouped program (the same real value; sums and products associated differently), dead values
+        removed.
+    """
     V = prog.values
     uses = prog.uses()
     is_out = {i for idx in prog.outputs.values() for i in idx}
