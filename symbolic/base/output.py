@@ -44,12 +44,6 @@ def _is_lmict_json(p: Path) -> bool:
 def check_output_file(path: str | Path, *, force: bool = False, what: str = "output file") -> Path:
     """Validate a path lmict will write one file to (before any work is done); returns it.
 
-    Raises
-    ------
-    OutputPathError
-        A directory, a link, a device, a path under /proc, /sys or /dev, an unwritable or missing
-        folder, or an existing file lmict did not write (without ``force``).
-
     Parameters
     ----------
     path : str or Path

@@ -304,11 +304,6 @@ def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> Round
     """A saved claim, kept when the fresh one proves it (each saved bound >= the fresh bound): so the file's
     numbers are what the C and the report quote on every machine; the verdict is that of the saved numbers.
 
-    Raises
-    ------
-    DesignFileError
-        The saved claim is not proved (edited, or lmict changed); the caller names the file.
-
     Parameters
     ----------
     saved : Any
@@ -325,6 +320,13 @@ def recheck_claim(saved: Any, fresh: RoundingClaim, design, where: str) -> Round
     RoundingClaim
         ``fresh`` when neither bounds the law; else the claim of the saved numbers (:func:`claim_from`), so the
         verdict and the quoted numbers are the file's.
+
+    Raises
+    ------
+    DesignFileError
+        When ``saved`` is not an object, or does not prove itself against ``fresh``: a bound given where the law
+        is not bounded, a ``tau`` of another length or smaller than the fresh one, a ``V`` below the fresh one or
+        beyond 1e100, or another number of sub-boxes (the file was edited, or lmict changed).
     """
     if not isinstance(saved, Mapping):
         raise DesignFileError(f"{where}: the rounding claim must be an object")

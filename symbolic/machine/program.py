@@ -241,10 +241,6 @@ class Program:
         sign = bt(tc.width - 1)
         vals: list[np.ndarray | None] = [None] * len(self.values)
         trig: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-        def signmask(a):
-            return bt(0) - (a.view(bt) >> sign)
-
         with np.errstate(all="ignore"):
             for i, v in enumerate(self.values):
                 a = [vals[j] for j in v.args]
@@ -253,59 +249,17 @@ class Program:
                     r = np.full(k, dt(v.const))
                 elif op == "input":
                     r = X[:, int(v.const)].copy()
-                elif op == "add":
-                    r = a[0] + a[1]
-                elif op == "sub":
-                    r = a[0] - a[1]
-                elif op == "mul":
-                    r = a[0] * a[1]
-                elif op == "div":
-                    r = a[0] / a[1]
-                elif op == "neg":
-                    r = -a[0]
-                elif op == "abs":
-                    r = np.abs(a[0])
-                elif op == "sq":
-                    r = a[0] * a[0]
-                elif op == "twice":
-                    r = a[0] + a[0]
-                elif op == "inv":
-                    r = dt(1.0) / a[0]
-                elif op == "sqrt":
-                    r = np.sqrt(a[0])
-                elif op == "copy":
-                    r = a[0].copy()
                 elif op in ("sin", "cos"):
                     key = v.args[0]
                     if key not in trig:
                         trig[key] = sincos(a[0], precision)
                     r = trig[key][0 if op == "sin" else 1]
-                elif op in _LIBM.values():
-                    r = getattr(np, {"asin": "arcsin", "acos": "arccos", "atan": "arctan"}.get(op, op))(a[0])
+                elif op in _REAL_OPS or op in _LIBM.values():
+                    r = _real_value(op, a, dt)
                 elif op == "lt":
-                    r = signmask(_lt_operand(a[0], a[1], self._zero_fix(v), dt))
-                elif op == "ne":
-                    d = (a[0] - a[1]).view(bt) << bt(1)
-                    r = bt(0) - ((d | (bt(0) - d)) >> sign)
-                elif op == "not":
-                    r = ~a[0]
-                elif op == "and":
-                    r = a[0] & a[1]
-                elif op == "or":
-                    r = a[0] | a[1]
-                elif op == "select":
-                    r = ((a[1].view(bt) & a[0]) | (a[2].view(bt) & ~a[0])).view(dt)
-                elif op == "clamp01":
-                    b = a[0].view(bt)
-                    t = b & ~(bt(0) - (b >> sign))
-                    one = np.full(k, dt(1.0)).view(bt)
-                    below = bt(0) - ((t - one) >> sign)
-                    r = ((t & below) | (one & ~below)).view(dt)
-                elif op == "tomask":  # real 0/1 -> mask (a nonzero real gives all ones)
-                    d = a[0].view(bt) << bt(1)
-                    r = bt(0) - ((d | (bt(0) - d)) >> sign)
-                elif op == "toreal":
-                    r = (np.full(k, dt(1.0)).view(bt) & a[0]).view(dt)
+                    r = _signmask(_lt_operand(a[0], a[1], self._zero_fix(v), dt), bt, sign)
+                elif op in _BIT_OPS:
+                    r = _bit_value(op, a, k, dt, bt, sign)
                 else:  # pragma: no cover - build_program only makes the ops above
                     raise CodegenError(f"no numpy evaluation of {op}")
                 vals[i] = r
@@ -315,6 +269,69 @@ class Program:
     def _zero_fix(self, v: Value) -> bool:
         """Whether ``a < b`` needs ``+ 0`` after ``a - b`` (a = -0, b = +0 would give -0 < 0)."""
         return not any(self.values[j].op == "const" and self.values[j].const != 0 for j in v.args)
+
+
+#: the real operations :func:`_real_value` evaluates (besides the libm functions)
+_REAL_OPS = frozenset({"add", "sub", "mul", "div", "neg", "abs", "sq", "twice", "inv", "sqrt", "copy"})
+#: the operations on masks (and between masks and reals) :func:`_bit_value` evaluates
+_BIT_OPS = frozenset({"ne", "not", "and", "or", "select", "clamp01", "tomask", "toreal"})
+
+
+def _signmask(a, bt, sign):
+    """All ones where the sign bit of ``a`` is set, else zero (the mask of ``a < 0``, -0 included)."""
+    return bt(0) - (a.view(bt) >> sign)
+
+
+def _real_value(op: str, a: list, dt):
+    """One real operation in the precision ``dt``, as the C computes it (libm's functions by numpy's)."""
+    if op == "add":
+        return a[0] + a[1]
+    if op == "sub":
+        return a[0] - a[1]
+    if op == "mul":
+        return a[0] * a[1]
+    if op == "div":
+        return a[0] / a[1]
+    if op == "neg":
+        return -a[0]
+    if op == "abs":
+        return np.abs(a[0])
+    if op == "sq":
+        return a[0] * a[0]
+    if op == "twice":
+        return a[0] + a[0]
+    if op == "inv":
+        return dt(1.0) / a[0]
+    if op == "sqrt":
+        return np.sqrt(a[0])
+    if op == "copy":
+        return a[0].copy()
+    return getattr(np, {"asin": "arcsin", "acos": "arccos", "atan": "arctan"}.get(op, op))(a[0])
+
+
+def _bit_value(op: str, a: list, k: int, dt, bt, sign):
+    """One operation on masks (all ones or zero, of the bits dtype ``bt``) by bit arithmetic, without a branch."""
+    if op == "ne":
+        d = (a[0] - a[1]).view(bt) << bt(1)
+        return bt(0) - ((d | (bt(0) - d)) >> sign)
+    if op == "not":
+        return ~a[0]
+    if op == "and":
+        return a[0] & a[1]
+    if op == "or":
+        return a[0] | a[1]
+    if op == "select":
+        return ((a[1].view(bt) & a[0]) | (a[2].view(bt) & ~a[0])).view(dt)
+    if op == "clamp01":
+        b = a[0].view(bt)
+        t = b & ~(bt(0) - (b >> sign))
+        one = np.full(k, dt(1.0)).view(bt)
+        below = bt(0) - ((t - one) >> sign)
+        return ((t & below) | (one & ~below)).view(dt)
+    if op == "tomask":  # real 0/1 -> mask (a nonzero real gives all ones)
+        d = a[0].view(bt) << bt(1)
+        return bt(0) - ((d | (bt(0) - d)) >> sign)
+    return (np.full(k, dt(1.0)).view(bt) & a[0]).view(dt)  # toreal
 
 
 def _lt_operand(a, b, zero_fix: bool, dt):

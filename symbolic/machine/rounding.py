@@ -66,7 +66,21 @@ def trig_error(precision: str, x_mag: np.ndarray) -> tuple[np.ndarray, np.ndarra
     error rules on the routine of :mod:`lmict.symbolic.machine.libtrig`: the reduction (k = nearest(x 16/pi)), the
     Taylor polynomials with their Lagrange remainders, the rounded table entries and the addition
     theorems.  Where k is certainly 0 (|x| 16/pi < 1/2) the table entries are exactly 0 and 1 and r = x
-    exactly, so the bound of sin is relative to |x|."""
+    exactly, so the bound of sin is relative to |x|.
+
+    Parameters
+    ----------
+    precision : str
+        ``"double"`` or ``"single"``: the constants and the unit roundoff of the routine.
+    x_mag : ndarray
+        Bounds of ``|x|``, any shape (``+inf`` gives ``inf``).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(sin bound, cos bound)`` of ``x_mag``'s shape: upper bounds, rounded up, of the absolute error of the
+        routine over ``|x| <= x_mag``.
+    """
     k = CONSTANTS[precision]
     u, eta = UNIT[precision], ETA[precision]
     x_mag = np.asarray(x_mag, float)
@@ -191,7 +205,24 @@ def _grid(prog: Program, lo: np.ndarray, hi: np.ndarray, max_boxes: int,
 def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, int]) -> list[set[float]]:
     """Per column, the constants that a comparison of that input (or difference, through -, |.|) meets
     inside (lo, hi): where the grid cuts.  A comparison of a raw input whose column holds a difference
-    is not one of them (that column is d, not the input)."""
+    is not one of them (that column is d, not the input).
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program` or
+        :func:`~lmict.symbolic.machine.floating.track_program`).
+    lo, hi : (n,) ndarray
+        The bounds of the grid's columns.
+    diff : dict of int to int
+        The declared differences ``{j: k}`` (column j holds ``y[k] - y[j]``).
+
+    Returns
+    -------
+    list of set of float
+        Per column, the thresholds ``t`` (and ``-t``, for a comparison through ``|.|`` or ``-``) strictly inside
+        ``(lo, hi)`` where the grid is cut.
+    """
     V = prog.values
     cuts: list[set[float]] = [set() for _ in range(len(lo))]
 
@@ -234,7 +265,24 @@ def offset_thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[
     input stage about an equilibrium, x - q*; through -, |.|) with a constant t switches, x = c + t, and the
     half-width of the piece around it that holds every x whose rounded difference, or whose exact difference
     with the real q* (within an ulp of c), may fall on either side (the switch is split into its sides there,
-    :func:`_sided`, and decided on the other pieces)."""
+    :func:`_sided`, and decided on the other pieces).
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program` or
+        :func:`~lmict.symbolic.machine.floating.track_program`).
+    lo, hi : (n,) ndarray
+        The bounds of the grid's columns.
+    diff : dict of int to int
+        The declared differences ``{j: k}`` (column j holds ``y[k] - y[j]``).
+
+    Returns
+    -------
+    list of dict of float to float
+        Per input column, switch point ``x = c + t`` -> the half-width of its piece, ``|t| THICK + 8 ulp(c) +
+        8 ulp(x)``; only switches whose piece lies strictly inside ``(lo, hi)``.
+    """
     V = prog.values
     out: list[dict[float, float]] = [{} for _ in range(len(lo))]
 
@@ -467,7 +515,33 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     ``differences`` ``{j: k}`` (the tracking law: j a state, k its reference) declares that column j of
     lo, hi bounds the difference d = y[k] - y[j], not y[j]: the analysis runs over (d, y[k]) with
     y[j] = y[k] - d.  Where y[j] and y[k] reach the law only through y[k] - y[j] (checked on the program),
-    y[k] may be unbounded (a cyclic coordinate: the bound holds at every position)."""
+    y[k] may be unbounded (a cyclic coordinate: the bound holds at every position).
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program` or
+        :func:`~lmict.symbolic.machine.floating.track_program`).
+    ctrl : Controller or None
+        The stabilizing law whose box gives the bounds when ``lo`` is None (and whose equilibrium's inexact
+        constants, if any, are enclosed); None with explicit ``lo, hi``.
+    lo, hi : (n_in,) ndarray or None
+        Bounds of the law's inputs (a column of ``differences`` bounds the difference); None takes those of
+        ``ctrl``.
+    max_boxes : int
+        At most this many sub-boxes in the grid.
+    differences : dict of int to int, or None
+        ``{j: k}``: column j holds ``d = y[k] - y[j]`` (see above); None declares none.
+    region : str
+        What the box is, in the ``method`` text (``"the box"``, ``"the error box and the reference class"``).
+
+    Returns
+    -------
+    dict
+        ``tau`` (list of float, one per actuator) and ``V``: proved bounds of ``|single - double|`` over the box,
+        rounded up, or None when a value cannot be enclosed or the box is unbounded; ``boxes`` (the grid's size),
+        ``sided_boxes`` (sub-boxes on which a switch was split into its sides) and ``method`` (in words).
+    """
     lo, hi = _state_bounds(ctrl, lo, hi)
     diff = {int(j): int(k) for j, k in (differences or {}).items()}
     sp = single_program(prog)
@@ -529,7 +603,22 @@ def _sided(prog, precision, L, H, exact, diff, exclusive, outs, inexact=None) ->
 
 def measured_difference(prog: Program, X: np.ndarray) -> dict:
     """The largest |single - double| of tau (per actuator) and V at the float inputs ``X`` (rows), both laws
-    replayed as their C computes them: the figure printed beside a proved bound."""
+    replayed as their C computes them: the figure printed beside a proved bound.
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program` or
+        :func:`~lmict.symbolic.machine.floating.track_program`).
+    X : ndarray, shape (m, n_in)
+        The inputs to replay, converted to float32 (both laws get the same float inputs).
+
+    Returns
+    -------
+    dict
+        ``measured_tau`` (list of float per actuator), ``measured_V`` and ``measured_n`` (``m``): a measurement at
+        these inputs, not a bound.
+    """
     X = np.asarray(X, np.float32)
     with np.errstate(all="ignore"):
         tf = single_program(prog).evaluate(X, "single")
@@ -584,7 +673,21 @@ CLAIM_DIGITS = 3
 
 
 def round_up_claim(v: float, digits: int = CLAIM_DIGITS) -> float:
-    """The smallest float with ``digits`` significant digits that is >= v * (1 + 1e-3) (0 stays 0)."""
+    """The smallest float with ``digits`` significant digits that is >= v * (1 + 1e-3) (0 stays 0).
+
+    Parameters
+    ----------
+    v : float
+        A proved upper bound (non-negative).
+    digits : int
+        Significant decimal digits of the result.
+
+    Returns
+    -------
+    float
+        A float ``>= v (1 + 1e-3)``, the smallest with ``digits`` significant digits (so still an upper bound,
+        with room for a few ulps of another machine's libm); ``v`` itself when 0, negative or not finite.
+    """
     if not math.isfinite(v) or v <= 0:
         return v
     w = float(_up(v * (1 + 1e-3)))
@@ -605,6 +708,34 @@ def double_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     Returns ``{"tau": [bound], "V": bound, "boxes": K, "method": text}`` with the bounds rounded up to
     :data:`CLAIM_DIGITS` significant digits (:func:`round_up_claim`); ``tau`` and ``V`` are None when a
     value of the law could not be enclosed.  The same arguments as :func:`single_precision_bound`.
+
+    Parameters
+    ----------
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program` or
+        :func:`~lmict.symbolic.machine.floating.track_program`).
+    ctrl : Controller or None
+        The stabilizing law whose box gives the bounds when ``lo`` is None (and whose equilibrium's inexact
+        constants, if any, are enclosed); None with explicit ``lo, hi``.
+    lo, hi : (n_in,) ndarray or None
+        Bounds of the law's inputs (a column of ``differences`` bounds the difference); None takes those of
+        ``ctrl``.
+    max_boxes : int
+        At most this many sub-boxes in the grid.
+    differences : dict of int to int, or None
+        ``{j: k}``: column j holds ``d = y[k] - y[j]`` (see above); None declares none.
+    region : str
+        What the box is, in the ``method`` text (``"the box"``, ``"the error box and the reference class"``).
+    precision : str
+        ``"double"`` (the C, lmict's sin and cos) or ``"libm"`` (the Python law, libm's sin and cos to
+        :data:`LIBM_TRIG_ERROR`).
+
+    Returns
+    -------
+    dict
+        ``tau`` (list, per actuator) and ``V``: proved bounds of ``|computed - exact|`` over the box, rounded up by
+        :func:`round_up_claim`, or None when a value cannot be enclosed or the box is unbounded; ``boxes`` and
+        ``method``.
     """
     lo, hi = _state_bounds(ctrl, lo, hi)
     diff = {int(j): int(k) for j, k in (differences or {}).items()}
