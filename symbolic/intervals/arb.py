@@ -1,8 +1,9 @@
 """Arb (python-flint ball) kernels of the interval evaluator: the rigorous high-precision reference.
 
-The third family of elementwise kernels of :mod:`symbolic.intervals.ops`, keyed by CasADi op code: each
-applies one operation to balls that are guaranteed to contain the exact real values, and refuses (named
-error) a comparison it cannot decide at the working precision.
+Beside the interval kernels (:mod:`.ops`, :mod:`.elementary`, :mod:`.logic`) and the float kernels of
+:mod:`.kernels`, the third family, keyed by CasADi op code: each applies one operation to balls that are
+guaranteed to contain the exact real values, and refuses (named error) a comparison it cannot decide at the
+working precision.
 """
 
 from __future__ import annotations

@@ -23,19 +23,9 @@ import numpy as np
 
 from ..errors import BoxError, IntervalDomainError
 from .arb import arb_binary, arb_unary
-from .ops import (
-    FLOAT_BINARY,
-    FLOAT_UNARY,
-    INTERVAL_BINARY,
-    INTERVAL_UNARY,
-    SMOOTH_OPS,
-    EvalContext,
-    FloatArray,
-    Interval,
-    i_constpow,
-    i_mul_const,
-    op_name,
-)
+from .elementary import i_constpow
+from .kernels import FLOAT_BINARY, FLOAT_UNARY, INTERVAL_BINARY, INTERVAL_UNARY
+from .ops import SMOOTH_OPS, EvalContext, FloatArray, Interval, i_mul_const, op_name
 
 logger = logging.getLogger(__name__)
 

@@ -36,7 +36,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..intervals.ops import LIBM_ULPS, EvalContext, i_add, i_cos, i_div, i_fabs, i_mul, i_neg, i_sin, i_sq, i_sub
+from ..intervals.elementary import i_cos, i_sin
+from ..intervals.ops import LIBM_ULPS, EvalContext, i_add, i_div, i_fabs, i_mul, i_neg, i_sq, i_sub
 from .libtrig import CONSTANTS, N_TABLE, PI_60, _sin_cos_decimal
 from .program import Program, single_program
 

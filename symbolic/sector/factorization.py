@@ -47,7 +47,8 @@ import numpy as np
 from ..errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
 from ..expr.atoms import Interner, LinearForm, linear_form, operations
 from ..expr.series import taylor_coefficients
-from ..intervals.ops import INTERVAL_BINARY, INTERVAL_UNARY, SMOOTH_OPS, op_name
+from ..intervals.kernels import INTERVAL_BINARY, INTERVAL_UNARY
+from ..intervals.ops import SMOOTH_OPS, op_name
 from ..intervals.program import IntervalProgram
 from ..problem.box import Box
 from ..text.matrices import format_matrix, graph_text, nonlinearity_texts, quotient_label

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from lmict.symbolic.errors import IntervalDomainError
-from lmict.symbolic.intervals import ops as ops
+from lmict.symbolic.intervals import elementary, ops
 from lmict.symbolic.intervals.enclosure import (
     LIBM_ULPS,
     Enclosure,
@@ -349,7 +349,7 @@ def test_integer_constpow_kernel(p: int) -> None:
     rng = np.random.default_rng(100 + p)
     lo, hi = (g_any if p >= 0 else g_nonzero)(rng, 60)
     ctx = ops.EvalContext(lo.size)
-    r_lo, r_hi = ops.i_constpow(ctx, (lo, hi), float(p))
+    r_lo, r_hi = elementary.i_constpow(ctx, (lo, hi), float(p))
     for k in range(lo.size):
         if p % 2 == 0 and p > 0 and lo[k] <= 0 <= hi[k]:
             assert r_lo[k] == 0.0
@@ -358,7 +358,7 @@ def test_integer_constpow_kernel(p: int) -> None:
             assert _contains(r_lo[k], r_hi[k], v), (p, lo[k], hi[k], t, r_lo[k], r_hi[k])
     if p < 0:
         with pytest.raises(IntervalDomainError, match="OP_CONSTPOW"):
-            ops.i_constpow(ops.EvalContext(1), (np.array([-1.0]), np.array([1.0])), float(p))
+            elementary.i_constpow(ops.EvalContext(1), (np.array([-1.0]), np.array([1.0])), float(p))
 
 
 def test_sq_of_interval_containing_zero() -> None:
