@@ -32,10 +32,10 @@ import numpy as np
 from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
 from ..symbolic.files.designfile import design_hash
+from ..symbolic.machine.errorrules import trig_error
 from ..symbolic.machine.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
 from ..symbolic.machine.program import Program, single_program
-from ..symbolic.machine.rounding import trig_error
 from ..symbolic.model.equilibrium import shifted_threshold
 from .ctext import CText, c_real, emit_c
 

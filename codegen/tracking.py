@@ -28,10 +28,11 @@ import numpy as np
 
 from ..symbolic.errors import CodegenError
 from ..symbolic.files.designfile import design_hash
+from ..symbolic.machine.errorrules import trig_error
 from ..symbolic.machine.floating import track_bounds, track_program
 from ..symbolic.machine.libtrig import CONSTANTS
 from ..symbolic.machine.program import single_program
-from ..symbolic.machine.rounding import single_precision_bound, trig_error
+from ..symbolic.machine.rounding import single_precision_bound
 from .ctext import c_real, emit_c
 from .sources import (
     ENV,

@@ -35,8 +35,9 @@ import casadi as ca
 import numpy as np
 
 from ..errors import DesignFileError
+from .errorrules import _analyse, _mag
 from .program import Program, build_program
-from .rounding import MAX_BOXES, _analyse, _grid, _mag, _state_bounds, double_precision_bound, round_up_claim
+from .rounding import MAX_BOXES, _grid, _state_bounds, double_precision_bound, round_up_claim
 
 #: the rounding may move sqrt(V) by at most this fraction of alpha (the ultimate radius omega/alpha)
 ROUNDING_FRACTION = 1e-4

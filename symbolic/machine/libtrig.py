@@ -214,7 +214,7 @@ def sincos(x: np.ndarray, precision: str = "double") -> tuple[np.ndarray, np.nda
     -------
     tuple of ndarray
         ``(sin x, cos x)`` of ``x``'s shape, as the generated C computes them: within the bounds of
-        :func:`lmict.symbolic.machine.rounding.trig_error` of the true values for ``|x|`` up to
+        :func:`lmict.symbolic.machine.errorrules.trig_error` of the true values for ``|x|`` up to
         :attr:`TrigConstants.accurate_range`.
     """
     k = CONSTANTS[precision]

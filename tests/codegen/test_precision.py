@@ -14,8 +14,9 @@ from lmict.symbolic.library import plants
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from replay import mp_replay  # noqa: E402
 
+from lmict.symbolic.machine.errorrules import _analyse
 from lmict.symbolic.machine.program import Program, Value
-from lmict.symbolic.machine.rounding import _analyse, single_precision_bound, thresholds
+from lmict.symbolic.machine.rounding import single_precision_bound, thresholds
 
 
 def test_an_undecided_mask_as_a_real_may_be_off_by_one():
