@@ -1,5 +1,5 @@
-"""Layer 6: the law as the machine computes it: its instruction list, lmict's own sin and cos, the proved bound on
-the rounding of its evaluation.
+"""Layer 6: the law as the machine computes it: its instruction list, lmict's own sin and cos, and the proved
+bound on the rounding of its evaluation.
 
 * :mod:`.program` — the straight-line :class:`~.program.Program` of a CasADi function (the operations the C
   performs, in order), replayed in numpy bit for bit as the C computes it;
