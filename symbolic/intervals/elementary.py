@@ -585,7 +585,8 @@ def i_hypot(ctx: EvalContext, x: Interval, y: Interval) -> Interval:
     Parameters
     ----------
     ctx : EvalContext
-        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+        The pass's context, passed on to the kernels this one is built from; no row can fail its domain here
+        (the sum of squares is clipped at 0 before its square root).
     x, y : Interval
         ``(lo, hi)``, two ``(K,)`` float64 arrays each: one interval per batch row.
 
@@ -604,7 +605,8 @@ def i_atan2(ctx: EvalContext, y: Interval, x: Interval) -> Interval:
     Parameters
     ----------
     ctx : EvalContext
-        The pass's context (batch size ``K``); not read: this operation has no domain condition.
+        The pass's context, passed on to the kernels this one is built from; no row can fail its domain here
+        (the division is only taken where ``x > 0``).
     y : Interval
         ``(lo, hi)`` of the ordinate, two ``(K,)`` float64 arrays.
     x : Interval

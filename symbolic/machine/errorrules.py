@@ -67,7 +67,7 @@ def trig_error(precision: str, x_mag: np.ndarray) -> tuple[np.ndarray, np.ndarra
     precision : str
         ``"double"`` or ``"single"``: the constants and the unit roundoff of the routine.
     x_mag : ndarray
-        Bounds of ``|x|``, any shape (``+inf`` gives ``inf``).
+        Bounds of ``|x|``, any shape.
 
     Returns
     -------

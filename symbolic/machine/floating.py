@@ -62,8 +62,9 @@ def law_program(ctrl, *, check_contract: bool = True) -> Program:
     Returns
     -------
     Program
-        The straight-line program with outputs ``tau`` (m), ``V`` (1) and ``w`` (the ellipsoid bit); about an
-        equilibrium its input is the state as reported, ``x* + x``, the shift ``x - x*`` its first instructions.
+        The straight-line program with outputs ``tau`` (one per actuator), ``V`` (one) and ``w`` (the unclamped
+        memberships of the PDC law); about an equilibrium its input is the state as reported, ``x* + x``, the
+        shift ``x - x*`` its first instructions.
 
     Raises
     ------

@@ -104,8 +104,8 @@ def thresholds(prog: Program, lo: np.ndarray, hi: np.ndarray, diff: dict[int, in
     Returns
     -------
     list of set of float
-        Per column, the thresholds ``t`` (and ``-t``, for a comparison through ``|.|`` or ``-``) strictly inside
-        ``(lo, hi)`` where the grid is cut.
+        Per column, the constants ``c`` of its comparisons and their negatives ``-c`` (a comparison through ``-``
+        or ``|.|`` switches at either) that lie strictly inside ``(lo, hi)``: where the grid is cut.
     """
     V = prog.values
     cuts: list[set[float]] = [set() for _ in range(len(lo))]
@@ -226,8 +226,9 @@ def single_precision_bound(prog: Program, ctrl=None, lo=None, hi=None, *, max_bo
     -------
     dict
         ``tau`` (list of float, one per actuator) and ``V``: proved bounds of ``|single - double|`` over the box,
-        rounded up, or None when a value cannot be enclosed or the box is unbounded; ``boxes`` (the grid's size),
-        ``sided_boxes`` (sub-boxes on which a switch was split into its sides) and ``method`` (in words).
+        rounded up, or None when a value cannot be enclosed or the box is unbounded; ``boxes`` (the grid's size,
+        0 for an unbounded box), ``sided_boxes`` (sub-boxes on which a switch was split into its sides; absent
+        for an unbounded box) and ``method`` (in words).
     """
     lo, hi = _state_bounds(ctrl, lo, hi)
     diff = {int(j): int(k) for j, k in (differences or {}).items()}

@@ -136,8 +136,9 @@ def decimal_form(e: sp.Expr) -> sp.Expr:
     Returns
     -------
     sympy.Expr
-        The expression with denominators pulled out where moderate and each other rational replaced by a float
-        of 15 digits; for display only.
+        The expression with its denominators pulled out; integers below :data:`BIG_INTEGER` and rationals with
+        numerator and denominator below 1000 kept exact, every other rational a 15-digit float (an integer when
+        it prints as one).  For display only.
     """
     e = _denominators(e)
 

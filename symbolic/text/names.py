@@ -85,7 +85,7 @@ def tex(name: str, coordinates: Sequence[str] = ()) -> str:
         A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
     coordinates : sequence of str
         The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
-        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+        when ``x`` is a coordinate and ``dx`` is not); with none, every name is written as a coordinate.
 
     Returns
     -------
@@ -156,7 +156,7 @@ def html_symbol(name: str, coordinates: Sequence[str] = ()) -> str:
         A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
     coordinates : sequence of str
         The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
-        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+        when ``x`` is a coordinate and ``dx`` is not); with none, every name is written as a coordinate.
 
     Returns
     -------
@@ -187,7 +187,7 @@ def plain(name: str, coordinates: Sequence[str] = ()) -> str:
         A coordinate ``q``, a velocity ``dq``, an error ``e_q`` or its rate ``de_q``.
     coordinates : sequence of str
         The plant's coordinate names, which decide how ``name`` is read (``dx`` is the velocity of ``x`` only
-        when ``x`` is a coordinate and ``dx`` is not); empty reads ``name`` by its prefixes alone.
+        when ``x`` is a coordinate and ``dx`` is not); with none, every name is written as a coordinate.
 
     Returns
     -------
