@@ -210,7 +210,7 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
     """What the user names -> a design problem.
 
     * a :class:`DesignProblem`: as is;
-    * ``path/to/robot.urdf``: the robot (:func:`lmict.symbolic.model.urdf.plant_from_urdf`) with the joints
+    * ``path/to/robot.urdf``: the robot (:meth:`Plant.from_urdf`) with the joints
       ``actuated`` carrying actuators (required: a URDF does not say which joints are driven), the
       collocated split, no box, the default ``gravity`` (0, 0, -9.81) unless given;
     * a library name (``cartpole``): the library plant with its suggested problem
@@ -230,13 +230,11 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
     if not isinstance(ref, str):
         raise PlantDefinitionError(f"a plant reference must be a library name or file.py:function, got {ref!r}")
     if ref.lower().endswith(".urdf"):
-        from .model.urdf import plant_from_urdf
-
         if not actuated:
             raise PlantDefinitionError(f"{ref}: a robot description does not say which joints are driven; name them "
                                        "(--actuated JOINT, repeatable; in the API resolve(..., actuated=[...]))")
         kw = {} if gravity is None else {"gravity": tuple(gravity)}
-        plant = plant_from_urdf(ref, actuated=list(actuated), **kw)
+        plant = Plant.from_urdf(ref, actuated=list(actuated), **kw)
         return DesignProblem(plant, Split.collocated(plant), {}, DesignSpec(mode=mode))
     if ":" in ref and ref.rpartition(":")[0].endswith(".py"):
         obj = _call_user(load_user_object(ref, "plant"), ref)

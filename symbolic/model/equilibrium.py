@@ -27,6 +27,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import replace
 from fractions import Fraction
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -34,7 +35,10 @@ import sympy as sp
 
 from ..errors import EquilibriumError, PlantDefinitionError
 from ..expr.proofs import NotSymbolicError, to_sympy
-from .plant import Plant, resolve_coordinates
+from .coordinates import resolve_coordinates
+
+if TYPE_CHECKING:
+    from .plant import Plant
 
 _VALUE = re.compile(r"^\s*(?P<sign>[+-]?)\s*(?P<num>(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?)?\s*(?P<star>\*)?\s*"
                     r"(?P<pi>pi)?\s*(/\s*(?P<den>\d+))?\s*$")

@@ -28,6 +28,7 @@ from __future__ import annotations
 import logging
 import math
 import numbers
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -36,35 +37,14 @@ import casadi as ca
 import numpy as np
 
 from ..base.units import UnitTable
-from ..errors import InertiaError, KineticEnergyError, PlantDefinitionError, SplitError
+from ..errors import InertiaError, KineticEnergyError, LmictError, PlantDefinitionError, SplitError
 from ..expr.trig import normalize as trig_normalize
 from ..text.matrices import format_matrix
+from .coordinates import Index, resolve_coordinates
+from .equilibrium import about as _about
+from .urdf import STANDARD_GRAVITY, read_urdf
 
 log = logging.getLogger(__name__)
-
-Index = int | str
-
-
-def resolve_coordinates(idx: Sequence[Index] | None, names: Sequence[str], what: str) -> tuple[int, ...]:
-    """Coordinate indices from names or indices; each named once, all known (:class:`SplitError` else)."""
-    if idx is None or isinstance(idx, (str, bytes)) or not isinstance(idx, Sequence):
-        raise SplitError(f"{what}: give a list of coordinate names from {list(names)}, got {idx!r}")
-    out: list[int] = []
-    for k in idx:
-        if isinstance(k, str):
-            if k not in names:
-                raise SplitError(f"{what}: unknown coordinate name {k!r}; the coordinates are {list(names)}")
-            out.append(list(names).index(k))
-        elif isinstance(k, (int, np.integer)) and not isinstance(k, bool):
-            if not 0 <= int(k) < len(names):
-                raise SplitError(f"{what}: index {k} is out of range 0..{len(names) - 1}")
-            out.append(int(k))
-        else:
-            raise SplitError(f"{what}: entries must be coordinate indices or names, got {k!r}")
-    if len(set(out)) != len(out):
-        raise SplitError(f"{what}: {list(idx)} names a coordinate twice")
-    return tuple(out)
-
 
 @dataclass(frozen=True, eq=False)
 class Plant:
@@ -186,11 +166,49 @@ class Plant:
                           given)
 
     @classmethod
-    def from_urdf(cls, path, *, actuated: Sequence[str], **kw) -> Plant:
-        """A plant from a URDF robot description: :func:`lmict.symbolic.model.urdf.plant_from_urdf`."""
-        from .urdf import plant_from_urdf
+    def from_urdf(cls, path: os.PathLike | str, *, actuated: Sequence[str],
+                  gravity: Sequence[float] = STANDARD_GRAVITY, name: str | None = None,
+                  friction: str = "refuse") -> Plant:
+        """A plant from a URDF robot description: the Lagrangian that :func:`lmict.symbolic.model.urdf.read_urdf`
+        builds of the tree (conventions: that module's docstring), derived by :meth:`from_lagrangian`.
 
-        return plant_from_urdf(path, actuated=actuated, **kw)
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The URDF file (at most :data:`lmict.symbolic.model.urdf.MAX_BYTES`; no DTD, no entities).
+        actuated : sequence of str
+            Names of the joints that carry an actuator (the rows of :math:`\\bar E`).
+        gravity : three floats
+            The gravity vector in the world (root link) frame, m/s^2; its norm becomes the parameter ``g``.
+        name : str, optional
+            The plant's name (an identifier); default the ``<robot name>``, made an identifier.
+        friction : {"refuse", "ignore"}
+            What to do with a nonzero ``<dynamics friction>`` (Coulomb friction, not modelled): refuse the
+            file, or drop the friction (logged) and keep the viscous damping.
+
+        Returns
+        -------
+        Plant
+            Coordinates = the movable joints in file order, parameters ``m_<link>``, ``b_<joint>``, ``g``.
+
+        Raises
+        ------
+        PlantDefinitionError
+            The file is unreadable, too large, not well-formed, has a DTD or entities, or describes no model
+            lmict reads (the message names the file and the element); or the arguments are malformed.
+        ProblemSizeError
+            More movable joints than :data:`lmict.symbolic.model.urdf.MAX_MOVABLE`.
+        LmictError
+            Any refusal of :meth:`from_lagrangian` (e.g. a singular M), of the same class, prefixed with
+            the file.
+        """
+        model = read_urdf(path, actuated=actuated, gravity=gravity, name=name, friction=friction)
+        try:
+            return cls.from_lagrangian(model.q, model.dq, model.T, model.V, dissipation=model.D,
+                                       actuated=list(model.actuated), params=model.params, names=list(model.names),
+                                       name=model.name, units=model.units, source=model.source)
+        except LmictError as err:
+            raise type(err)(f"{model.where}: {err}") from err
 
     @classmethod
     def _build(cls, name, q, dq, M, N, actuated, names_t, psyms, pvals, energies, units, source,
@@ -350,9 +368,7 @@ class Plant:
     def about(self, equilibrium: Mapping[str, str | float]) -> Plant:
         """The plant in deviations from an equilibrium, ``{joint: "pi" | "-pi/2" | number}``
         (:func:`lmict.symbolic.model.equilibrium.about`)."""
-        from .equilibrium import about
-
-        return about(self, equilibrium)
+        return _about(self, equilibrium)
 
     def with_damping(self, damping: Mapping[str, float] | float) -> Plant:
         """A copy with viscous damping :math:`b_j\\dot q_j` added to row j of N, i.e. the Rayleigh dissipation

@@ -1,10 +1,10 @@
-"""Read a robot description (URDF) into a :class:`~lmict.symbolic.model.plant.Plant`.
+"""Read a robot description (URDF) into the Lagrangian of a :class:`~lmict.symbolic.model.plant.Plant`.
 
 A URDF names links (rigid bodies with an optional ``<inertial>``) and joints (each moving a child link
-relative to its parent).  :func:`plant_from_urdf` reads the few elements that carry the dynamics, builds
-the kinetic and potential energies and the Rayleigh dissipation of the tree with CasADi, and hands them to
-:meth:`Plant.from_lagrangian`, whose Lagrange–Euler derivation gives M and N: nothing of a rigid-body
-library is used.
+relative to its parent).  :func:`read_urdf` reads the few elements that carry the dynamics and builds
+the kinetic and potential energies and the Rayleigh dissipation of the tree with CasADi (a
+:class:`UrdfModel`); :meth:`Plant.from_urdf` hands them to :meth:`Plant.from_lagrangian`, whose
+Lagrange–Euler derivation gives M and N: nothing of a rigid-body library is used.
 
 URDF conventions, as read here
 ------------------------------
@@ -71,12 +71,11 @@ import numpy as np
 from defusedxml import DefusedXmlException
 from defusedxml.ElementTree import ParseError, fromstring
 
-from ..errors import LmictError, PlantDefinitionError, ProblemSizeError
-from .plant import Plant
+from ..errors import PlantDefinitionError, ProblemSizeError
 
 log = logging.getLogger(__name__)
 
-__all__ = ["MAX_BYTES", "MAX_MAGNITUDE", "plant_from_urdf"]
+__all__ = ["MAX_BYTES", "MAX_MAGNITUDE", "STANDARD_GRAVITY", "UrdfModel", "read_urdf"]
 
 #: largest URDF file read, bytes
 MAX_BYTES = 10 * 2**20
@@ -86,6 +85,8 @@ MAX_BYTES = 10 * 2**20
 MAX_MOVABLE = 5
 #: largest magnitude of a number in the file (a mass of 1e308 is finite but overflows when squared)
 MAX_MAGNITUDE = 1e9
+#: the default gravity vector, m/s^2: -z in the world frame, as URDF tools assume
+STANDARD_GRAVITY = (0, 0, -9.81)
 #: the name of the fixed base a joint may name as its parent without declaring it
 WORLD = "world"
 _UNITS = {"revolute": "rad", "continuous": "rad", "prismatic": "m"}
@@ -398,9 +399,54 @@ def _check_gravity(where: str, gravity: Sequence[float]) -> np.ndarray:
     return g
 
 
-def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity: Sequence[float] = (0, 0, -9.81),
-                    name: str | None = None, friction: str = "refuse") -> Plant:
-    """A plant from a URDF robot description (conventions and the Lagrangian: the module docstring).
+@dataclass(frozen=True, eq=False)
+class UrdfModel:
+    """The Lagrangian of a URDF tree: the ingredients :meth:`Plant.from_lagrangian` derives M and N from.
+
+    Attributes
+    ----------
+    q, dq : casadi.SX (n, 1)
+        The coordinates (the movable joints in file order, named as the joints) and their velocities
+        ``d<joint>``.
+    T, V : casadi.SX (1, 1)
+        Kinetic and potential energy of the module docstring, symbolic in q, dq and the parameters.
+    D : casadi.SX (1, 1) or None
+        The Rayleigh dissipation :math:`\\sum_j \\tfrac12 b_j\\dot q_j^2`; None when no joint has damping.
+    params : dict of str to float
+        The parameters ``m_<link>`` (kg), ``b_<joint>`` and ``g`` (m/s^2) with their values from the file.
+    names : tuple of str
+        The coordinate names (the movable joints), in coordinate order.
+    units : dict of str to str
+        Coordinate name -> ``"rad"`` (revolute, continuous) or ``"m"`` (prismatic).
+    actuated : tuple of str
+        The joints that carry an actuator, as given (each checked to be a movable joint).
+    name : str
+        The plant's name: the one given, else the ``<robot name>`` made an identifier.
+    source : str
+        Where the model came from (``URDF <path> (robot '<name>')``), for printouts.
+    where : str
+        The file name, which prefixes every refusal.
+    """
+
+    q: ca.SX
+    dq: ca.SX
+    T: ca.SX
+    V: ca.SX
+    D: ca.SX | None
+    params: dict[str, float]
+    names: tuple[str, ...]
+    units: dict[str, str]
+    actuated: tuple[str, ...]
+    name: str
+    source: str
+    where: str
+
+
+def read_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity: Sequence[float] = STANDARD_GRAVITY,
+              name: str | None = None, friction: str = "refuse") -> UrdfModel:
+    """The Lagrangian of a URDF robot description (conventions and the Lagrangian: the module docstring).
+
+    :meth:`lmict.symbolic.model.plant.Plant.from_urdf` derives the plant from it.
 
     Parameters
     ----------
@@ -418,7 +464,7 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
 
     Returns
     -------
-    Plant
+    UrdfModel
         Coordinates = the movable joints in file order, parameters ``m_<link>``, ``b_<joint>``, ``g``.
 
     Raises
@@ -426,9 +472,28 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
     PlantDefinitionError
         The file is unreadable, too large, not well-formed, has a DTD or entities, or describes no model
         lmict reads (the message names the file and the element); or the arguments are malformed.
-    LmictError
-        Any refusal of :meth:`Plant.from_lagrangian` (e.g. a singular M), prefixed with the file.
+    ProblemSizeError
+        The file has more than :data:`MAX_MOVABLE` movable joints.
     """
+    where, gvec = _check_arguments(path, actuated, gravity, friction)
+    rd = _Reader(where)
+    robot = _read(where, path)
+    links, joints = _elements(rd, robot)
+    root, order = _tree(rd, links, joints)
+    movable = _movable(rd, joints, actuated, friction)
+    names = tuple(j.name for j in movable)
+    bodies, moving = _merge(root, order, links)
+    q, dq, T, V, D, params = _lagrangian(root, names, bodies, moving, gvec)
+    return UrdfModel(q=q, dq=dq, T=T, V=V, D=None if D.is_zero() else D, params=params, names=names,
+                     units={nm: _UNITS[j.kind] for nm, j in zip(names, movable, strict=True)},
+                     actuated=tuple(actuated),
+                     name=name if name is not None else _plant_name(robot.get("name"), where),
+                     source=f"URDF {where} (robot {robot.get('name')!r})", where=where)
+
+
+def _check_arguments(path: os.PathLike | str, actuated: Sequence[str], gravity: Sequence[float],
+                     friction: str) -> tuple[str, np.ndarray]:
+    """The file name as text and the gravity vector, once the arguments are checked."""
     try:
         where = os.fspath(path)
     except TypeError:
@@ -439,9 +504,11 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
     if isinstance(actuated, (str, bytes)) or not isinstance(actuated, Sequence) or \
             not all(isinstance(a, str) for a in actuated):
         raise PlantDefinitionError(f"{where}: actuated must be a list of joint names, got {actuated!r}")
-    gvec = _check_gravity(where, gravity)
-    rd = _Reader(where)
-    robot = _read(where, path)
+    return where, _check_gravity(where, gravity)
+
+
+def _elements(rd: _Reader, robot: Any) -> tuple[dict[str, _Inertial | None], list[_Joint]]:
+    """The links (name -> inertial, None when massless) and the joints of ``<robot>``, in file order."""
     links: dict[str, _Inertial | None] = {}
     joints: list[_Joint] = []
     seen: set[str] = set()
@@ -459,8 +526,13 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
             joints.append(j)
     if not links:
         raise rd.fail("<robot>", "declares no link")
-    root, order = _tree(rd, links, joints)
-    movable = [j for j in joints if j.kind != "fixed"]              # coordinates in file order
+    return links, joints
+
+
+def _movable(rd: _Reader, joints: list[_Joint], actuated: Sequence[str], friction: str) -> list[_Joint]:
+    """The movable joints in file order (the coordinates), checked: names, friction, count, actuated."""
+    where = rd.where
+    movable = [j for j in joints if j.kind != "fixed"]
     names = [j.name for j in movable]
     for j in movable:
         if not (j.name.isidentifier() and j.name.isascii()):
@@ -485,8 +557,13 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
         if a not in names:
             what = "a fixed joint" if any(j.name == a for j in joints) else "not a joint of the file"
             raise PlantDefinitionError(f"{where}: actuated joint {a!r} is {what}; the movable joints are {names}")
-    bodies, moving = _merge(root, order, links)
+    return movable
 
+
+def _lagrangian(root: str, names: Sequence[str], bodies: dict[str, _Inertial | None],
+                moving: list[tuple[_Joint, str, np.ndarray, np.ndarray]], gvec: np.ndarray
+                ) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX, dict[str, float]]:
+    """(q, dq, T, V, D, parameters) of the module docstring, walking the bodies from the root outwards."""
     q = ca.vertcat(*[ca.SX.sym(nm) for nm in names])
     dq = ca.vertcat(*[ca.SX.sym(f"d{nm}") for nm in names])
     idx = {nm: k for k, nm in enumerate(names)}
@@ -501,15 +578,7 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
     T, V, D = ca.SX(0), ca.SX(0), ca.SX(0)
     for j, parent, R0, p0 in moving:
         k = idx[j.name]
-        Rp, pp, wp = pose[parent]
-        RJ = ca.mtimes(Rp, ca.SX(R0))
-        pb = pp + ca.mtimes(Rp, ca.SX(p0))
-        if j.kind == "prismatic":
-            pose[j.child] = (RJ, pb + ca.mtimes(RJ, ca.SX(j.axis)) * q[k], ca.mtimes(ca.SX(R0.T), wp))
-        else:
-            Rj = _rotation(j.axis, q[k])
-            w = ca.mtimes(Rj.T, ca.mtimes(ca.SX(R0.T), wp)) + ca.SX(j.axis) * dq[k]
-            pose[j.child] = (ca.mtimes(RJ, Rj), pb, w)
+        pose[j.child] = _child_pose(j, pose[parent], R0, p0, q[k], dq[k])
         if j.damping != 0.0:
             b = ca.SX.sym(_param(f"b_{j.name}", taken))
             params[str(b)] = j.damping
@@ -528,14 +597,20 @@ def plant_from_urdf(path: os.PathLike | str, *, actuated: Sequence[str], gravity
             T = T + 0.5 * m * ca.dot(vc, vc)
             if gnorm > 0:
                 V = V - m * g_sym * ca.dot(ca.SX(u), pc)
-    plant_name = name if name is not None else _plant_name(robot.get("name"), where)
-    try:
-        return Plant.from_lagrangian(
-            q, dq, T, V, dissipation=None if D.is_zero() else D, actuated=list(actuated), params=params,
-            names=names, name=plant_name, units={nm: _UNITS[j.kind] for nm, j in zip(names, movable, strict=True)},
-            source=f"URDF {where} (robot {robot.get('name')!r})")
-    except LmictError as err:
-        raise type(err)(f"{where}: {err}") from err
+    return q, dq, T, V, D, params
+
+
+def _child_pose(j: _Joint, parent: tuple[ca.SX, ca.SX, ca.SX], R0: np.ndarray, p0: np.ndarray, qk: ca.SX,
+                dqk: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """(R, p, omega in the body frame) of the joint's child body from its parent's, moved by the joint."""
+    Rp, pp, wp = parent
+    RJ = ca.mtimes(Rp, ca.SX(R0))
+    pb = pp + ca.mtimes(Rp, ca.SX(p0))
+    if j.kind == "prismatic":
+        return RJ, pb + ca.mtimes(RJ, ca.SX(j.axis)) * qk, ca.mtimes(ca.SX(R0.T), wp)
+    Rj = _rotation(j.axis, qk)
+    w = ca.mtimes(Rj.T, ca.mtimes(ca.SX(R0.T), wp)) + ca.SX(j.axis) * dqk
+    return ca.mtimes(RJ, Rj), pb, w
 
 
 def _plant_name(robot_name: str | None, where: str) -> str:

@@ -23,9 +23,12 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from ..errors import BoxError, FactorizationError, SplitError
-from ..model.plant import Plant, resolve_coordinates
+from ..model.coordinates import resolve_coordinates
+from ..model.equilibrium import about, parse_value
+from ..model.plant import Plant
 from .box import MAX_HALF_WIDTH, Box
 from .spec import DesignSpec
+from .uncertain import normalize_uncertain
 
 if TYPE_CHECKING:
     from ..sector.factorization import UserFactorization
@@ -86,8 +89,6 @@ class Split:
 def _about(plant: Plant, equilibrium: Mapping[str, str | float]) -> Plant:
     """The plant about ``equilibrium``; a plant already about the same equilibrium is kept (a replace()d problem,
     a design file naming the equilibrium the command line gave too); about another one is refused."""
-    from ..model.equilibrium import about, parse_value
-
     if not plant.equilibrium:
         return about(plant, equilibrium)
     want = [0.0] * plant.n
@@ -207,8 +208,6 @@ class DesignProblem:
             raise FactorizationError(f"factorization must be 'auto', 'paper' or a callable, got {type(f).__name__}")
         object.__setattr__(self, "factorization_ref", ref)
         if self.uncertain is not None:
-            from ..robust.synthesis import normalize_uncertain
-
             object.__setattr__(self, "uncertain", normalize_uncertain(self.uncertain, self.plant) or None)
 
     def box_for(self, inv: Inversion) -> Box:

@@ -20,7 +20,9 @@ from ..errors import CouplingSingularError, IntervalDomainError, UnboundedNonlin
 from ..intervals.enclosure import Enclosure, enclose, enclose_quotient
 from ..problem.box import Box
 from ..text.matrices import format_matrix
-from .factorization import Nonlinearity, SectorModel
+from .errorbudget import entry_errors
+from .nonlinearity import Nonlinearity
+from .sectormodel import SectorModel
 
 log = logging.getLogger(__name__)
 
@@ -118,7 +120,7 @@ class SectorBounds:
         return "\n".join(out)
 
 
-def _enclose_nl(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
+def enclose_nonlinearity(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
     if nl.numerator is not None and nl.var is not None:
         return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES,
                                 mag_tol=MAG_TOL)
@@ -137,7 +139,7 @@ def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
             flo, fhi = [0.0] * n, [0.0] * n
             flo[k], fhi[k] = a, b
             try:
-                _enclose_nl(nl, e, flo, fhi)
+                enclose_nonlinearity(nl, e, flo, fhi)
             except IntervalDomainError:
                 faces.append(f"{nm} = {a if side == 'lower' else b:g} ({side} face)")
     return faces
@@ -178,7 +180,7 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
     zb = []
     for j, nl in enumerate(sector.z):
         try:
-            enc = _enclose_nl(nl, e, box.lower, box.upper)
+            enc = enclose_nonlinearity(nl, e, box.lower, box.upper)
         except IntervalDomainError as err:
             faces = _failing_faces(nl, e, box)
             where = f" It blows up on the face(s) {', '.join(faces)}." if faces else ""
@@ -198,8 +200,6 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
             f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
             "Choose another split or a smaller box.")
-    from .errorbudget import entry_errors
-
     eA, eB, eps = entry_errors(sector, zb)
     return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from ..errors import IntervalDomainError, UnboundedNonlinearityError
 from ..intervals.enclosure import IntervalProgram, enclose
+from .nonlinearity import SAFE_DELTA
 
 log = logging.getLogger(__name__)
 
@@ -54,8 +55,6 @@ def _up(x: Fraction | float) -> float:
 
 def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
     """Rigorous bound of |safe form - exact quotient| over the box (0 when the box keeps |x| >= delta)."""
-    from .factorization import SAFE_DELTA
-
     if nl.numerator is None:
         return 0.0
     k = nl.var

@@ -4,7 +4,7 @@ For each unactuated row r of (10) the residual :math:`R_r = \\sum_j A_{rj}(z(\\b
 is shown to vanish identically (:func:`lmict.symbolic.expr.proofs.is_identically_zero`, exact rationals).
 When it does not — typically because the model's float constants differ from the user's by rounding,
 :math:`0.70632/0.072 \\ne 9.81` in double — it is split by columns against the exact telescoping
-entries of :func:`lmict.symbolic.sector.factorization.telescope`, :math:`R_r = \\sum_j d_{rj}(\\bar e)\\bar e_j`, and each
+entries of :func:`lmict.symbolic.sector.nonlinearity.telescope`, :math:`R_r = \\sum_j d_{rj}(\\bar e)\\bar e_j`, and each
 :math:`|d_{rj}|` is bounded rigorously over the box (:func:`~lmict.symbolic.expr.proofs.sup_abs`).  The bounds
 become per-entry deviations that the LMI shift covers; a deviation larger than :data:`MAX_DEVIATION`
 (relative) means the factorization is simply not exact, and it is refused.  The entries of B are
@@ -24,6 +24,7 @@ from ..errors import FactorizationError
 from ..expr.proofs import NotSymbolicError, canonical, is_identically_zero, sup_abs, to_sympy
 from ..problem.box import Box
 from .inversion import Inversion
+from .nonlinearity import telescope
 
 log = logging.getLogger(__name__)
 
@@ -34,8 +35,6 @@ MAX_DEVIATION = 1e-9
 def prove_user_factorization(inv: Inversion, box: Box, user, A: ca.SX, B: ca.SX, what: str
                              ) -> tuple[np.ndarray, np.ndarray, str]:
     """(deviation bounds of A, of B, how it was proved); raises FactorizationError when not exact."""
-    from .factorization import telescope
-
     e = inv.ebar
     n, m = inv.n, inv.m
     n2 = 2 * n

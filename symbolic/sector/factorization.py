@@ -36,250 +36,37 @@ from __future__ import annotations
 import logging
 import math
 import zlib
-from collections.abc import Sequence
-from dataclasses import dataclass, field
 from fractions import Fraction
-from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from ..errors import FactorizationError, IntervalDomainError, NonSmoothPlantError, UnsupportedOperationError
+from ..errors import FactorizationError, UnsupportedOperationError
 from ..expr.atoms import Interner, LinearForm, linear_form, operations
-from ..expr.series import taylor_coefficients
-from ..intervals.ops import INTERVAL_BINARY, INTERVAL_UNARY, SMOOTH_OPS, op_name
-from ..intervals.program import IntervalProgram
+from ..intervals.ops import INTERVAL_BINARY, INTERVAL_UNARY, op_name
 from ..problem.box import Box
-from ..text.matrices import format_matrix, graph_text, nonlinearity_texts, quotient_label
+from ..text.matrices import graph_text, quotient_label
+from .exactness import prove_user_factorization
 from .inversion import Inversion
+from .merge import Entry, merge_atoms, rank_factorization, split_atoms
+from .nonlinearity import SAFE_DELTA, SAFE_ORDER, TRACKING_SAFE_ORDER, Nonlinearity, quotient, telescope
+from .sampling import check_points_for, evaluate_points
+from .sectormodel import EntryForm, SectorModel, UserFactorization
+from .zlink import describe, prove_links
 
 log = logging.getLogger(__name__)
 
-#: below this |x| the removable singularity numerator/x is evaluated by its Taylor polynomial
-SAFE_DELTA = 1e-4
-#: Taylor order of the safe form (terms x^0 .. x^SAFE_ORDER)
-SAFE_ORDER = 4
-#: the Taylor order of the safe forms of a tracking law
-TRACKING_SAFE_ORDER = 1
+# the data types and the building blocks live below this module (sectormodel, nonlinearity, sampling); they are
+# re-exported here, where the stages above have always found them
+__all__ = ["SAFE_DELTA", "SAFE_ORDER", "SAMPLE_TOL", "TRACKING_SAFE_ORDER", "EntryForm", "Nonlinearity", "SectorModel",
+           "UserFactorization", "check_multilinear", "check_operations", "check_points_for", "evaluate_points",
+           "exactness_residual", "factorize", "quotient", "telescope"]
+
 #: a sampled counterexample larger than this (relative) refutes a factorization
 SAMPLE_TOL = 1e-10
 
 
-@dataclass(frozen=True, eq=False)
-class Nonlinearity:
-    """One scalar nonlinearity :math:`z_j(\\bar e)` of the sector model (Table 2 of the paper).
-
-    ``expr`` is the safe form used for evaluation (Python and C alike).  When ``numerator`` is set,
-    :math:`z = \\mathrm{numerator}/\\bar e_{var}` has a removable singularity at :math:`\\bar e_{var} = 0`.
-    """
-
-    name: str
-    expr: ca.SX
-    label: str
-    numerator: ca.SX | None = None
-    var: int | None = None
-    #: the Taylor order K of the safe form near e_var = 0 (its remainder is bounded and covered)
-    order: int = SAFE_ORDER
-    #: the Taylor coefficients were formed by series arithmetic (:mod:`lmict.symbolic.expr.series`)
-    series: bool = False
-
-    @property
-    def exact(self) -> ca.SX:
-        """The mathematical definition (numerator / e_var for a quotient, else ``expr``); not for evaluation."""
-        return self.expr if self.numerator is None else self.numerator
-
-    def __str__(self) -> str:
-        return f"{self.name} = {self.label}"
-
-
-def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | None = None,
-             order: int = SAFE_ORDER, series: bool = False) -> Nonlinearity:
-    """A nonlinearity :math:`z = \\mathrm{numerator}/\\bar e_{var}` with its removable singularity made safe.
-
-    .. math::
-
-        z = \\begin{cases} \\sum_{k=0}^{K} c_k x^k, & |x| < \\delta \\\\ \\mathrm{num}/x & \\text{otherwise}\\end{cases}
-        \\qquad c_k = \\frac{1}{(k+1)!}\\frac{\\partial^{k+1}\\mathrm{num}}{\\partial x^{k+1}}\\Big|_{x=0}
-
-    with :math:`\\delta` = ``SAFE_DELTA`` and K = ``order`` (default ``SAFE_ORDER``); both branches are
-    evaluated and a select picks one (no data-dependent branch, no 0/0).  The truncation error over the box is bounded
-    rigorously in :mod:`lmict.symbolic.sector.bounds` and covered by the certificate.
-
-    ``series=True`` forms the :math:`c_k` by truncated series arithmetic (:mod:`lmict.symbolic.expr.series`: small
-    expressions where they depend on other symbols, e.g. a tracking law's reference) and evaluates the
-    polynomial by Horner's rule; by repeated differentiation otherwise, or when the numerator uses an operation
-    the series rules do not cover.
-    """
-    x = ebar[var]
-    coeffs = taylor_coefficients(numerator, x, order + 2) if series else None
-    if coeffs is not None:
-        taylor = coeffs[order + 1]
-        for k in range(order, 0, -1):
-            taylor = coeffs[k] + x * taylor
-    else:
-        series = False
-        taylor = ca.SX(0)
-        d = numerator
-        for k in range(order + 1):
-            d = ca.jacobian(d, x)
-            ck = ca.substitute(d, x, ca.SX(0)) / math.factorial(k + 1)
-            taylor = taylor + ck * x**k
-    small = ca.fabs(x) < SAFE_DELTA
-    x_safe = ca.if_else(small, ca.SX(1), x)
-    expr = ca.if_else(small, taylor, numerator / x_safe)
-    return Nonlinearity(name, expr, label or quotient_label(numerator, x), numerator=numerator, var=var, order=order,
-                        series=series)
-
-
-@dataclass(frozen=True)
-class EntryForm:
-    """An entry :math:`\\beta + \\sum_t c_t z_t` with exact coefficients (automatic factorization)."""
-
-    beta: Fraction
-    terms: tuple[tuple[int, Fraction], ...] = ()
-
-
-@dataclass(frozen=True, eq=False)
-class UserFactorization:
-    """A user-given sector model: nonlinearities z(ebar) and A(z), B(z) in the symbols ``zsym``."""
-
-    z: tuple[Nonlinearity, ...]
-    zsym: ca.SX
-    A_of_z: ca.SX
-    B_of_z: ca.SX
-    mode: str = "user"
-
-
-@dataclass(frozen=True, eq=False)
-class SectorModel:
-    """:math:`\\dot{\\bar e} = A(z)\\bar e + B(z)u` with :math:`z = z(\\bar e)`, exact on ``box``.
-
-    ``A_of_z`` (2n x 2n) and ``B_of_z`` (2n x m) are multilinear in the symbols ``zsym`` (checked), so the
-    tensor-product memberships of the polytope reproduce them.  ``forms`` holds the exact form of each
-    entry of an automatic factorization ({("A"|"B", row, col): EntryForm}); ``deviation_A``,
-    ``deviation_B`` the rigorous per-entry bounds of what a user factorization leaves of (10) (0 where
-    the identity is exact); ``proof`` says how exactness was established.
-    """
-
-    inversion: Inversion
-    box: Box
-    z: tuple[Nonlinearity, ...]
-    zsym: ca.SX
-    A_of_z: ca.SX
-    B_of_z: ca.SX
-    mode: str
-    proof: str
-    forms: dict = field(default_factory=dict)
-    deviation_A: np.ndarray | None = None
-    deviation_B: np.ndarray | None = None
-    max_residual: float = 0.0
-    #: per z_j, a rigorous bound of |expr - safe form of numerator/e_var| over the box (user factorizations,
-    #: :mod:`lmict.symbolic.sector.zlink`), added to the z-perturbation budget; empty when none is needed
-    z_deviation: tuple[float, ...] = ()
-
-    @property
-    def p(self) -> int:
-        return len(self.z)
-
-    @cached_property
-    def functions(self) -> dict[str, ca.Function]:
-        """``z(ebar)``, ``AB_z(z) -> (A, B)`` and ``AB(ebar) -> (A(z(ebar)), B(z(ebar)))``."""
-        e = self.inversion.variables
-        zexpr = self.z_expr
-        A_e = ca.substitute(self.A_of_z, self.zsym, zexpr) if self.z else self.A_of_z
-        B_e = ca.substitute(self.B_of_z, self.zsym, zexpr) if self.z else self.B_of_z
-        return {"z": ca.Function("z", [e], [zexpr], ["ebar"], ["z"]),
-                "AB_z": ca.Function("AB_z", [self.zsym], [self.A_of_z, self.B_of_z], ["z"], ["A", "B"]),
-                "AB": ca.Function("AB", [e], [A_e, B_e], ["ebar"], ["A", "B"])}
-
-    @cached_property
-    def z_texts(self) -> tuple[str, ...]:
-        """Self-contained display text of each z_j (:func:`lmict.symbolic.text.matrices.nonlinearity_texts`): what the
-        printouts, the design file, the report and the C header quote."""
-        return tuple(nonlinearity_texts(self.z, self.inversion.ebar))
-
-    @property
-    def z_expr(self) -> ca.SX:
-        """The column of the z_j (safe forms) as expressions of ebar."""
-        return ca.vertcat(*[zj.expr for zj in self.z]) if self.z else ca.SX(0, 1)
-
-    def z_values(self, ebar: np.ndarray) -> np.ndarray:
-        """z at points (k, 2n) -> (k, p)."""
-        E = np.atleast_2d(np.asarray(ebar, float))
-        f = self.functions["z"].map(E.shape[0])
-        return np.array(f(E.T), dtype=float).T.reshape(E.shape[0], self.p)
-
-    def A_B(self, z: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-        """A(z), B(z) at one z."""
-        A, B = self.functions["AB_z"](np.asarray(z, float))
-        return np.array(A, dtype=float), np.array(B, dtype=float)
-
-    def __str__(self) -> str:
-        out = [f"Sector model of {self.inversion.plant.name!r} ({self.mode} factorization, p = {self.p}):"]
-        out += [f"  {zj.name} = {t}" for zj, t in zip(self.z, self.z_texts, strict=True)]
-        out.append(format_matrix("A(z)", self.A_of_z, velocities=()))
-        out.append(format_matrix("B(z)", self.B_of_z, velocities=()))
-        out.append(f"  exactness: {self.proof}")
-        out.append(f"  sampled residual (a search for counterexamples): {self.max_residual:.2e}")
-        return "\n".join(out)
-
-
 # ------------------------------------------------------------------ automatic factorization
-def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
-    """Exact symbolic D/x when D is a polynomial in x of degree <= 6 vanishing at x = 0, else None."""
-    derivs = [D]
-    for _ in range(7):
-        derivs.append(ca.jacobian(derivs[-1], x))
-        if not ca.depends_on(derivs[-1], x):
-            deg = len(derivs) - 1
-            a = ca.SX(0)
-            for k in range(1, deg + 1):
-                ck = ca.substitute(derivs[k], x, ca.SX(0)) / math.factorial(k)
-                a = a + ck * x ** (k - 1)
-            return a
-    return None
-
-
-def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER, series: bool = False
-              ) -> list[tuple[ca.SX, Nonlinearity | None]]:
-    """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
-
-    Raises
-    ------
-    NonSmoothPlantError
-        A difference D_j that must be divided by e_j uses a non-smooth operation.
-    """
-    n2 = ebar.numel()
-    F = [None] * n2
-    for j in range(n2):
-        rest = [ebar[i] for i in range(j + 1, n2)]
-        F[j] = ca.substitute(phi_k, ca.vertcat(*rest), ca.SX.zeros(len(rest), 1)) if rest else phi_k
-    out: list[tuple[ca.SX, Nonlinearity | None]] = []
-    prev = ca.SX(0)
-    for j in range(n2):
-        x = ebar[j]
-        D = F[j] - prev
-        prev = F[j]
-        if not ca.depends_on(D, x):          # F_j does not depend on e_j: D_j is identically 0
-            out.append((ca.SX(0), None))
-            continue
-        a = _divide_by(D, x)
-        if a is not None:
-            out.append((a, None))
-        else:
-            rough = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(D) - SMOOTH_OPS)
-            if rough:
-                raise NonSmoothPlantError(
-                    f"{name_base}: the part that must be divided by {x} uses {', '.join(rough)}, which "
-                    f"is not smooth at {x} = 0, so its removable singularity cannot be bounded (mean-value "
-                    "theorem) nor evaluated safely; lmict needs a smooth model there (write the term without "
-                    "abs/sign/if_else, or move its kink away from the equilibrium)")
-            q = quotient(f"q{j}", D, ebar, j, label=quotient_label(D, x), order=order,
-                         series=series)
-            out.append((q.expr, q))
-    return out
-
-
 def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
     """The pivot entry w as a nonlinearity z = s w with z(0) = 1 when w(0) != 0 (s = fl(1/w(0)), a float
     constant of the graph, so the relation is exact); s = 1 otherwise."""
@@ -332,8 +119,6 @@ def _spread(box: Box, e: ca.SX, n: int = 256):
 def _auto(inv: Inversion, box: Box) -> SectorModel:
     """Telescoping entries, their exact linear forms over atoms, proven merges, then one nonlinearity per
     pivot of the rank factorization (:mod:`lmict.symbolic.sector.merge`)."""
-    from .merge import Entry, merge_atoms, rank_factorization, split_atoms
-
     check_operations(inv)
     n, m = inv.n, inv.m
     n2 = 2 * n
@@ -419,9 +204,6 @@ def _check_structure(inv: Inversion, A: ca.SX, B: ca.SX, what: str) -> None:
 
 
 def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
-    from .exactness import prove_user_factorization
-    from .zlink import describe, prove_links
-
     what = f"the {user.mode} factorization of {inv.plant.name!r}"
     if not isinstance(user, UserFactorization):
         raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
@@ -484,39 +266,6 @@ def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *
                "; this is a bug of lmict's automatic factorization, please report it"))
     return SectorModel(inv, box, sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode, sm.proof, sm.forms,
                        sm.deviation_A, sm.deviation_B, res, sm.z_deviation)
-
-
-def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
-    """Random points of the box plus points with coordinates exactly 0 and 1e-9 from 0."""
-    pts = box.sample(rng, k)
-    k4 = max(1, k // 8)
-    for j in range(pts.shape[1]):
-        pts[rng.integers(0, k, k4), j] = 0.0
-        idx = rng.integers(0, k, k4)
-        pts[idx, j] = rng.choice([-1e-9, 1e-9, -1e-12, 1e-12, 5e-5, -5e-5, 1e-4, -1e-4], size=k4)
-    return np.clip(pts, box.lo, box.hi)       # the near-zero probes stay inside thin boxes
-
-
-def evaluate_points(f: ca.Function, *args: np.ndarray) -> np.ndarray:
-    """The (dense) outputs of the SX Function ``f`` at K points: ``args[i]`` has shape (K, nnz_in(i)), the
-    result (K, total nnz_out), each output's nonzeros in column-major order.
-
-    The vectorized numpy evaluator of ``f``'s own instruction list (a few numpy calls per operation, not a
-    CasADi ``map`` of K copies); CasADi's ``map`` where an operation has no vectorized form.
-    """
-    X = np.hstack([np.asarray(a, float).reshape(a.shape[0], -1) for a in args])
-    try:
-        return IntervalProgram.from_function(f).evaluate_float(X)
-    except IntervalDomainError:
-        k = X.shape[0]
-        outs = f.map(k)(*[np.asarray(a, float).T for a in args])
-        outs = list(outs) if isinstance(outs, (tuple, list)) else [outs]
-        cols = []
-        for j, o in enumerate(outs):                # o is (r, c k): point i's output is o[:, i c:(i + 1) c]
-            r, c = f.size_out(j)
-            full = np.array(ca.densify(o), float).reshape(r, k, c)
-            cols.append(full.transpose(1, 2, 0).reshape(k, c * r))
-        return np.hstack(cols)
 
 
 def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | None = None

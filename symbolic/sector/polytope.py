@@ -27,7 +27,9 @@ from ..errors import MembershipError
 from ..intervals.enclosure import IntervalProgram
 from ..text.matrices import format_matrix
 from .bounds import SectorBounds
-from .factorization import SectorModel, check_points_for, evaluate_points, exactness_residual
+from .factorization import exactness_residual
+from .sampling import check_points_for, evaluate_points
+from .sectormodel import SectorModel
 
 log = logging.getLogger(__name__)
 

@@ -35,9 +35,14 @@ import sympy as sp
 
 from ..errors import IntervalDomainError, ZLinkError
 from ..expr.proofs import NotSymbolicError, fold_graph, is_identically_zero, to_sympy
+from ..intervals.enclosure import enclose
 from ..problem.box import Box
+from .bounds import enclose_nonlinearity
+from .errorbudget import taylor_remainder
 from .exactness import MAX_DEVIATION
 from .inversion import Inversion
+from .nonlinearity import quotient
+from .sampling import check_points_for, evaluate_points
 
 log = logging.getLogger(__name__)
 
@@ -114,8 +119,6 @@ def _replace_structural(expr: ca.SX, target: ca.SX, s: ca.SX) -> tuple[ca.SX, in
 
 def _counterexample(nl, safe: ca.SX, e: ca.SX, box: Box) -> tuple[float, np.ndarray, float]:
     """(largest |expr - S| at random box points, where, largest |S| there): a search, never a proof."""
-    from .factorization import check_points_for, evaluate_points
-
     rng = np.random.default_rng(20220)
     pts = check_points_for(box, rng, LINK_SAMPLES)
     vals = evaluate_points(ca.Function("zlink", [e], [ca.vertcat(nl.expr, safe)]), pts)
@@ -150,10 +153,6 @@ def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
         ``var`` is missing or out of range, or ``expr`` differs from the quotient by more than
         ``MAX_LINK_DEVIATION`` of max |z| over the box, or by an amount that cannot be bounded.
     """
-    from .bounds import _enclose_nl
-    from .errorbudget import taylor_remainder
-    from .factorization import quotient
-
     if nl.numerator is None:
         if nl.var is not None:
             raise ZLinkError(f"{what}: {nl.name} has var = {nl.var!r} but no numerator; give both, or neither")
@@ -182,14 +181,12 @@ def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
                          f"{np.round(where, 6).tolist()} (max |{nl.name}| sampled {size:.3g}); {_advice(nl)}")
     # the cover: |expr(e, s) - s| over the box times the range of S (the exact z's, widened by the Taylor remainder)
     try:
-        zr = _enclose_nl(nl, e, box.lower, box.upper)
+        zr = enclose_nonlinearity(nl, e, box.lower, box.upper)
         tr = taylor_remainder(nl, e, box.lower, box.upper)
         zlo = math.nextafter(zr.lower - tr, -math.inf)
         zhi = math.nextafter(zr.upper + tr, math.inf)
         zmax = max(abs(zlo), abs(zhi))
         limit = MAX_LINK_DEVIATION * zmax
-        from ..intervals.enclosure import enclose
-
         enc = enclose(gap, ca.vertcat(e, s), [*box.lower, zlo], [*box.upper, zhi], rel_tol=0.5,
                       abs_tol=1e-3 * limit, max_boxes=LINK_MAX_BOXES)
         bound = max(abs(enc.lower), abs(enc.upper))

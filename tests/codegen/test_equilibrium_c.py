@@ -20,7 +20,7 @@ import pytest
 from lmict import DesignProblem, DesignSpec, Split
 from lmict.codegen.bench import box_states
 from lmict.symbolic.machine.program import build_program
-from lmict.symbolic.model.urdf import plant_from_urdf
+from lmict.symbolic.model.plant import Plant
 from lmict.symbolic.pipeline import controller_for
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -33,7 +33,7 @@ pytestmark = [pytest.mark.needs_cc, pytest.mark.xdist_group("equilibrium_c")]
 
 @pytest.fixture(scope="module")
 def ctrl():      # conftest's ``lib`` compiles this module's controller
-    plant = plant_from_urdf(str(URDF), actuated=["elbow"])
+    plant = Plant.from_urdf(str(URDF), actuated=["elbow"])
     return controller_for(DesignProblem(plant, Split(("elbow",)), BOX, DesignSpec(alpha=0.5, tau_max=(50.0,)),
                                         equilibrium={"shoulder": "pi"}))
 

@@ -25,7 +25,7 @@ from lmict.symbolic import controller_for, plants
 from lmict.symbolic.design.controller import Controller
 from lmict.symbolic.errors import CodegenError, MonteCarloError
 from lmict.symbolic.evaluate.montecarlo import monte_carlo as reference
-from lmict.symbolic.model.urdf import plant_from_urdf
+from lmict.symbolic.model.plant import Plant
 
 pytestmark = [pytest.mark.needs_cc, pytest.mark.xdist_group("mc_kernel")]
 REL = 1e-9
@@ -118,7 +118,7 @@ def test_the_generated_c_of_an_equilibrium_design_takes_the_robots_state(tmp_pat
     """Designed about an equilibrium (the README's acrobot, shoulder at pi), the C takes x + x*: the kernel adds x*
     as the ctypes path does outside."""
     box = {"e_shoulder": 0.2, "e_elbow": 0.3, "de_shoulder": 5, "de_elbow": 10}
-    ctrl = controller_for(DesignProblem(plant_from_urdf(str(URDF), actuated=["elbow"]), Split(("elbow",)), box,
+    ctrl = controller_for(DesignProblem(Plant.from_urdf(str(URDF), actuated=["elbow"]), Split(("elbow",)), box,
                                         DesignSpec(alpha=0.5, tau_max=(50.0,)), equilibrium={"shoulder": "pi"}))
     assert ctrl.plant.equilibrium
     codegen.generate(ctrl, tmp_path / "src")

@@ -177,9 +177,9 @@ def test_a_decimal_equilibrium_is_the_double_the_model_uses_and_the_box_bits_com
     from fractions import Fraction
 
     from lmict.symbolic.model.equilibrium import exact_parts, shifted_threshold
-    from lmict.symbolic.model.urdf import plant_from_urdf
+    from lmict.symbolic.model.plant import Plant
 
-    plant = about(plant_from_urdf(ROOT / "tests" / "data" / "urdf" / "cartpole.urdf", actuated=["CartSlider"]),
+    plant = about(Plant.from_urdf(ROOT / "tests" / "data" / "urdf" / "cartpole.urdf", actuated=["CartSlider"]),
                   {"CartSlider": "0.1", "PolePin": "pi"})
     (a0, b0), (a1, b1) = exact_parts(plant)
     assert (a0, b0) == (Fraction(0.1), 0) and a0 != Fraction(1, 10)

@@ -19,7 +19,7 @@ import pytest
 from lmict.symbolic.errors import LmictError, PlantDefinitionError
 from lmict.symbolic.library import plants
 from lmict.symbolic.model.plant import Plant
-from lmict.symbolic.model.urdf import MAX_BYTES, plant_from_urdf
+from lmict.symbolic.model.urdf import MAX_BYTES, read_urdf
 
 DATA = Path(__file__).resolve().parents[1] / "data" / "urdf"
 
@@ -35,7 +35,7 @@ _CACHE: dict[str, Plant] = {}
 def load(name: str) -> Plant:
     """Each test file's plant is derived once (the spatial arm takes a few seconds)."""
     if name not in _CACHE:
-        _CACHE[name] = plant_from_urdf(DATA / f"{name}.urdf", actuated=ROBOTS[name])
+        _CACHE[name] = Plant.from_urdf(DATA / f"{name}.urdf", actuated=ROBOTS[name])
     return _CACHE[name]
 
 
@@ -117,12 +117,12 @@ def test_energy_equals_pinocchio_up_to_a_constant(name):
 
 def test_a_gravity_vector_of_the_caller_equals_pinocchio_with_it():
     gravity = (0.5, -1.0, -9.0)
-    plant = plant_from_urdf(DATA / "furuta.urdf", actuated=["phi"], gravity=gravity)
+    plant = Plant.from_urdf(DATA / "furuta.urdf", actuated=["phi"], gravity=gravity)
     ref = Pinocchio(DATA / "furuta.urdf", plant.names, gravity=gravity)
     assert plant.params["g"] == pytest.approx(math.hypot(*gravity), rel=1e-15)
     for q, dq in states(plant, 20):
         assert rel(plant.N(q, dq), ref.N(q, dq)) < RTOL
-    weightless = plant_from_urdf(DATA / "furuta.urdf", actuated=["phi"], gravity=(0, 0, 0))
+    weightless = Plant.from_urdf(DATA / "furuta.urdf", actuated=["phi"], gravity=(0, 0, 0))
     assert "g" not in weightless.params and weightless.V.is_zero()
 
 
@@ -180,17 +180,22 @@ def test_the_acrobot_has_drakes_and_spongs_numbers():
 
 def test_fixed_joint_merge_equals_the_mass_lumped_by_hand():
     merged = load("merge_fixed")
-    lumped = plant_from_urdf(DATA / "merge_lumped.urdf", actuated=["q2"])
+    lumped = Plant.from_urdf(DATA / "merge_lumped.urdf", actuated=["q2"])
     assert merged.params == lumped.params == {"g": 9.81, "m_link1": 3.0, "m_link2": 0.5}
     for q, dq in states(merged):
         assert rel(merged.M(q), lumped.M(q)) < 1e-14
         assert rel(merged.N(q, dq), lumped.N(q, dq)) < 1e-14
 
 
-def test_plant_from_urdf_classmethod():
+def test_plant_from_urdf_is_the_lagrangian_of_read_urdf():
     via = Plant.from_urdf(DATA / "furuta.urdf", actuated=["phi"], name="rotary")
     assert via.name == "rotary" and via.names == ("phi", "alpha")
     assert via.fingerprint().split("\n", 1)[1] == load("furuta").fingerprint().split("\n", 1)[1]
+    lag = read_urdf(DATA / "furuta.urdf", actuated=["phi"], name="rotary")
+    derived = Plant.from_lagrangian(lag.q, lag.dq, lag.T, lag.V, dissipation=lag.D, actuated=list(lag.actuated),
+                                    params=lag.params, names=list(lag.names), name=lag.name, units=lag.units,
+                                    source=lag.source)
+    assert derived.fingerprint() == via.fingerprint() and derived.source == via.source
 
 
 # ---------------------------------------------------------------------- files as tools ship them
@@ -224,13 +229,13 @@ def _from_text(text: str, actuated, **kw) -> Plant:
     import tempfile
 
     with tempfile.TemporaryDirectory() as d:
-        return plant_from_urdf(_write(Path(d), text), actuated=actuated, **kw)
+        return Plant.from_urdf(_write(Path(d), text), actuated=actuated, **kw)
 
 
 def test_a_world_link_need_not_be_declared_and_namespaces_are_dropped(tmp_path):
-    declared = plant_from_urdf(_write(tmp_path, PENDULUM.format(**OK), "a.urdf"), actuated=["j2"])
+    declared = Plant.from_urdf(_write(tmp_path, PENDULUM.format(**OK), "a.urdf"), actuated=["j2"])
     drake_style = PENDULUM.format(**{**OK, "world": ""}).replace("<robot ", '<robot xmlns="https://drake.mit.edu" ')
-    undeclared = plant_from_urdf(_write(tmp_path, drake_style, "b.urdf"), actuated=["j2"])
+    undeclared = Plant.from_urdf(_write(tmp_path, drake_style, "b.urdf"), actuated=["j2"])
     q, dq = np.array([0.3, -0.4]), np.array([1.0, 2.0])
     assert np.array_equal(declared.M(q), undeclared.M(q)) and np.array_equal(declared.N(q, dq), undeclared.N(q, dq))
 
@@ -238,13 +243,13 @@ def test_a_world_link_need_not_be_declared_and_namespaces_are_dropped(tmp_path):
 def test_coulomb_friction_is_refused_by_name_unless_ignored(tmp_path):
     path = _write(tmp_path, PENDULUM.format(**{**OK, "friction": "0.3"}))
     with pytest.raises(PlantDefinitionError, match=r"joint 'j2' <dynamics friction>.*Coulomb.*friction='ignore'"):
-        plant_from_urdf(path, actuated=["j2"])
-    ignored = plant_from_urdf(path, actuated=["j2"], friction="ignore")
-    plain = plant_from_urdf(_write(tmp_path, PENDULUM.format(**OK), "plain.urdf"), actuated=["j2"])
+        Plant.from_urdf(path, actuated=["j2"])
+    ignored = Plant.from_urdf(path, actuated=["j2"], friction="ignore")
+    plain = Plant.from_urdf(_write(tmp_path, PENDULUM.format(**OK), "plain.urdf"), actuated=["j2"])
     q, dq = np.array([0.3, -0.4]), np.array([1.0, 2.0])
     assert np.array_equal(ignored.N(q, dq), plain.N(q, dq))
     with pytest.raises(PlantDefinitionError, match="friction='smooth' must be 'refuse' or 'ignore'"):
-        plant_from_urdf(path, actuated=["j2"], friction="smooth")
+        Plant.from_urdf(path, actuated=["j2"], friction="smooth")
 
 
 BOMB = """<?xml version="1.0"?>
@@ -321,7 +326,7 @@ def test_hostile_files_are_refused_by_name_with_the_path(tmp_path, case):
     text, pattern = HOSTILE[case]
     path = _write(tmp_path, text)
     with pytest.raises(PlantDefinitionError, match=pattern) as err:
-        plant_from_urdf(path, actuated=["j2"])
+        Plant.from_urdf(path, actuated=["j2"])
     assert str(err.value).startswith(f"{path}: ")
     assert isinstance(err.value, LmictError)
 
@@ -333,7 +338,7 @@ def test_a_huge_file_is_refused_before_parsing(tmp_path):
         fh.write("<!--" + " " * (MAX_BYTES + 16) + "-->")
         fh.write("</robot>")
     with pytest.raises(PlantDefinitionError, match=r"larger than 10 MB") as err:
-        plant_from_urdf(path, actuated=["j2"])
+        Plant.from_urdf(path, actuated=["j2"])
     assert str(path) in str(err.value)
 
 
@@ -341,28 +346,28 @@ def test_actuated_names_a_movable_joint(tmp_path):
     path = _write(tmp_path, _sub())
     with pytest.raises(PlantDefinitionError, match=r"actuated joint 'wrist' is not a joint of the file; the movable "
                                                    r"joints are \['j1', 'j2'\]") as err:
-        plant_from_urdf(path, actuated=["wrist"])
+        Plant.from_urdf(path, actuated=["wrist"])
     assert str(path) in str(err.value)
     with pytest.raises(PlantDefinitionError, match=r"actuated joint 'fix' is a fixed joint"):
-        plant_from_urdf(path, actuated=["fix"])
+        Plant.from_urdf(path, actuated=["fix"])
     with pytest.raises(PlantDefinitionError, match=r"actuated must be a list of joint names"):
-        plant_from_urdf(path, actuated="j2")
+        Plant.from_urdf(path, actuated="j2")
     with pytest.raises(LmictError, match=re.escape(str(path))):     # lmict's own refusal, prefixed
-        plant_from_urdf(path, actuated=[])
+        Plant.from_urdf(path, actuated=[])
 
 
 def test_bad_arguments_and_missing_files(tmp_path):
     path = _write(tmp_path, _sub())
     with pytest.raises(PlantDefinitionError, match=r"gravity=.* must be three finite real numbers"):
-        plant_from_urdf(path, actuated=["j2"], gravity=(0, 0, math.nan))
+        Plant.from_urdf(path, actuated=["j2"], gravity=(0, 0, math.nan))
     with pytest.raises(PlantDefinitionError, match=r"gravity=.* must be three"):
-        plant_from_urdf(path, actuated=["j2"], gravity=(0, -9.81))
+        Plant.from_urdf(path, actuated=["j2"], gravity=(0, -9.81))
     with pytest.raises(PlantDefinitionError, match=r"no such URDF file"):
-        plant_from_urdf(tmp_path / "missing.urdf", actuated=["j2"])
+        Plant.from_urdf(tmp_path / "missing.urdf", actuated=["j2"])
     with pytest.raises(PlantDefinitionError, match=r"no such URDF file \(or not a regular file\)"):
-        plant_from_urdf(tmp_path, actuated=["j2"])
+        Plant.from_urdf(tmp_path, actuated=["j2"])
     with pytest.raises(PlantDefinitionError, match=r"path must be a file name"):
-        plant_from_urdf(3, actuated=["j2"])
+        Plant.from_urdf(3, actuated=["j2"])
 
 
 def test_a_massless_chain_is_refused_by_lmict_with_the_path(tmp_path):
@@ -371,7 +376,7 @@ def test_a_massless_chain_is_refused_by_lmict_with_the_path(tmp_path):
             '<joint name="j2" type="revolute"><parent link="b"/><child link="c"/></joint></robot>')
     path = _write(tmp_path, text)
     with pytest.raises(LmictError, match=rf"^{re.escape(str(path))}: M of 'r' is not positive definite"):
-        plant_from_urdf(path, actuated=["j2"])
+        Plant.from_urdf(path, actuated=["j2"])
 
 
 def test_a_chain_longer_than_the_derivation_handles_is_refused_before_it_is_built(tmp_path):
@@ -391,4 +396,4 @@ def test_a_chain_longer_than_the_derivation_handles_is_refused_before_it_is_buil
     path = tmp_path / "chain.urdf"
     path.write_text("".join(parts) + "</robot>")
     with pytest.raises(ProblemSizeError, match=rf"{n} movable joints .* at most {MAX_MOVABLE} .*type=\"fixed\""):
-        plant_from_urdf(path, actuated=["j0"])
+        Plant.from_urdf(path, actuated=["j0"])
