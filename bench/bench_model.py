@@ -39,7 +39,8 @@ import sympy as sp
 from sympy.physics import mechanics as me
 
 from lmict.symbolic.library import plants
-from lmict.symbolic.model.plant import Plant, coriolis
+from lmict.symbolic.model.lagrange import coriolis
+from lmict.symbolic.model.plant import Plant
 
 
 def _median_time(fn: Callable[[], Any], runs: int) -> tuple[float, Any]:

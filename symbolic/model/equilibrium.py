@@ -47,7 +47,28 @@ _VALUE = re.compile(r"^\s*(?P<sign>[+-]?)\s*(?P<num>(\d+(\.\d*)?|\.\d+)([eE][+-]
 def parse_value(text: str | float, what: str = "equilibrium") -> tuple[sp.Expr, float, str]:
     """``"pi"``, ``"-pi/2"``, ``"3*pi/4"``, ``"0.25"`` or a number -> (exact sympy value, double, text).
 
-    A decimal stands for the double nearest to it (the number a robot reports), kept exactly."""
+    A decimal stands for the double nearest to it (the number a robot reports), kept exactly.
+
+    Parameters
+    ----------
+    text : str or float
+        The value: a real number, or a text of the small grammar ``[sign][number][*]pi[/den]`` or a decimal
+        (at most 40 characters; nothing is evaluated as code).  Its magnitude must be at most 1e6.
+    what : str
+        What is being read (``"equilibrium shoulder"``): it opens every message.
+
+    Returns
+    -------
+    tuple of (sympy.Expr, float, str)
+        The exact value (a rational, or a rational times pi), the double nearest to it, and the text
+        without blanks (``repr`` of a number given as a number).
+
+    Raises
+    ------
+    PlantDefinitionError
+        A boolean, a text the grammar does not read (or longer than 40 characters), a zero denominator, or a
+        value that is not finite or exceeds 1e6 in magnitude.
+    """
     if isinstance(text, (bool, np.bool_)):
         raise PlantDefinitionError(f"{what}: {text!r} is not a number")
     if isinstance(text, (int, float, np.floating, np.integer)):
@@ -108,6 +129,20 @@ def _rows_at_origin(plant: Plant, rows: tuple[int, ...]) -> list:
 def about(plant: Plant, equilibrium: Mapping[str, str | float]) -> Plant:
     """The plant in the deviations :math:`\\tilde q = q - q^*` from ``equilibrium`` ({joint: value}; joints not
     named stay at 0), checked to be an equilibrium of the unactuated rows (module docstring).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant in its own coordinates (not already shifted: ``plant.equilibrium`` empty).
+    equilibrium : mapping of str to str or float
+        Joint name -> :math:`q^*_j`, each read by :func:`parse_value` (``"pi"``, ``"-pi/2"``, ``0.25``).
+
+    Returns
+    -------
+    Plant
+        :math:`\\tilde M(\\tilde q) = M(q^* + \\tilde q)`, :math:`\\tilde N` likewise (exact, sympy), the user's
+        forms and the energies shifted by the double :math:`q^*`, ``equilibrium`` and ``equilibrium_text``
+        recorded; ``plant`` itself when every value is 0.
 
     Raises
     ------
@@ -176,7 +211,18 @@ def _nearest_pi_hint(equilibrium: Mapping[str, str | float]) -> str:
 
 def holding_torque(plant: Plant) -> tuple[float, ...]:
     """:math:`\\tau^*`: the actuated rows of N at the equilibrium (q = 0 of the plant, dq = 0), rounded to nearest
-    from a 256-bit ball."""
+    from a 256-bit ball.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant, usually written about an equilibrium by :func:`about` (for an unshifted plant: N(0, 0)).
+
+    Returns
+    -------
+    tuple of float
+        One holding torque per actuated row, in the units of the row's generalized force (N or N m).
+    """
     return tuple(float(b.mid()) for b in _rows_at_origin(plant, plant.actuated))
 
 
@@ -185,7 +231,23 @@ __all__ = ["about", "holding_torque", "parse_value"]
 
 # ------------------------------------------------------------------ the equilibrium as the machine computes it
 def exact_parts(plant: Plant) -> list[tuple[Fraction, Fraction]]:
-    """q*_j = a_j + b_j pi exactly, per coordinate (from the texts the plant keeps, read by :func:`parse_value`)."""
+    """q*_j = a_j + b_j pi exactly, per coordinate (from the texts the plant keeps, read by :func:`parse_value`).
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant; one not written about an equilibrium gives (0, 0) for every coordinate.
+
+    Returns
+    -------
+    list of (Fraction, Fraction)
+        (a_j, b_j) per coordinate, in coordinate order.
+
+    Raises
+    ------
+    EquilibriumError
+        A recorded value is not of the form a + b pi with rational a, b.
+    """
     out = []
     for j, text in enumerate(plant.equilibrium_text or ("0",) * plant.n):
         v = parse_value(text, f"equilibrium {plant.names[j]}")[0] if text != "0" else sp.Integer(0)
@@ -238,14 +300,53 @@ def _directed(a: Fraction, b: Fraction, up: bool) -> float:
 def shifted_threshold(plant: Plant, j: int, c: float, up: bool) -> float:
     """The double threshold for comparing the reported coordinate x_j with the real q*_j + c exactly: the
     largest double <= q*_j + c (``up=False``: x > it  <=>  x > q*_j + c for every double x) or the smallest
-    double >= it (``up=True``: x < it  <=>  x < q*_j + c)."""
+    double >= it (``up=True``: x < it  <=>  x < q*_j + c).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant whose equilibrium q* is meant (exact parts: :func:`exact_parts`).
+    j : int
+        Index into the state x = [q; dq] (taken modulo n); a velocity index j >= n has q*_j = 0.
+    c : float
+        The offset added to q*_j (a box face, in the coordinate's unit).
+    up : bool
+        Round up (smallest double >= q*_j + c) rather than down.
+
+    Returns
+    -------
+    float
+        The directed rounding of q*_j + c, proved with 256-bit balls.
+
+    Raises
+    ------
+    EquilibriumError
+        From :func:`exact_parts`, or when the directed rounding cannot be proved.
+    """
     a, b = exact_parts(plant)[j % plant.n] if j < plant.n else (Fraction(0), Fraction(0))
     return _directed(a + Fraction(c), b, up)
 
 
 def offset_constants(plant: Plant) -> dict[float, float]:
     """{fl(q*_j): bound on |q*_j - fl(q*_j)|} for the coordinates whose q* is not a double (multiples of pi):
-    the constants of the law's input stage x - q* whose real value the rounding analysis must use."""
+    the constants of the law's input stage x - q* whose real value the rounding analysis must use.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant, written about its equilibrium (none: an empty result).
+
+    Returns
+    -------
+    dict of float to float
+        The double q*_j the law subtracts -> an upper bound (rounded up from a 256-bit ball) of its distance
+        to the real q*_j; coordinates with b_j = 0 (q* a rational the double holds as given) are left out.
+
+    Raises
+    ------
+    EquilibriumError
+        From :func:`exact_parts`.
+    """
     import flint
 
     out: dict[float, float] = {}

@@ -37,12 +37,14 @@ import casadi as ca
 import numpy as np
 
 from ..base.units import UnitTable
-from ..errors import InertiaError, KineticEnergyError, LmictError, PlantDefinitionError, SplitError
+from ..errors import InertiaError, LmictError, PlantDefinitionError, SplitError
 from ..expr.trig import normalize as trig_normalize
 from ..text.matrices import format_matrix
 from .coordinates import Index, resolve_coordinates
 from .equilibrium import about as _about
+from .lagrange import euler_lagrange
 from .urdf import STANDARD_GRAVITY, read_urdf
+from .validation import check_coordinates, check_values, collect_params, refuse_asymmetric
 
 log = logging.getLogger(__name__)
 
@@ -108,6 +110,43 @@ class Plant:
         :mod:`lmict.symbolic.expr.trig` (exact), so that equal models written differently — centre-of-mass
         velocities or the textbook closed form — give the same M, N and sector model.
 
+        Parameters
+        ----------
+        q, dq : casadi.SX (n, 1)
+            The generalized coordinates and velocities: 2n distinct symbols, n >= 2.
+        T : casadi.SX (1, 1)
+            Kinetic energy, :math:`\\tfrac12\\dot q^T M(q)\\dot q` (plus terms linear in or free of dq).
+        V : casadi.SX (1, 1)
+            Potential energy, a function of q and the parameters only.
+        dissipation : casadi.SX (1, 1), optional
+            The Rayleigh function D, e.g. :math:`\\tfrac12 b\\dot q_j^2` (its gradient in dq enters N);
+            None: no dissipation.
+        actuated : sequence of int or str
+            The rows of (5) that carry an actuator (:math:`\\bar E`), as coordinate names or indices; at
+            least one.
+        params : mapping of str to float, optional
+            Value of every parameter symbol the expressions use (an identifier, not named like a coordinate
+            or ``d<coordinate>``); symbols stay symbols in M and N, so :meth:`with_params` reuses the
+            derivation.  None: no parameters.
+        names : sequence of str, optional
+            The coordinate names (ASCII identifiers, n distinct; velocities are ``d<name>``); default the
+            names of the symbols in ``q``.
+        name : str
+            The plant's name, an identifier (the default C prefix).
+        units : mapping of str to str, optional
+            Coordinate name -> unit (``"m"``, ``"rad"``), for the printouts; unnamed coordinates get ``""``.
+        source : str
+            Where the model comes from (a citation, a file), printed with the plant.
+        normalize : bool
+            Bring the expressions to the canonical trigonometric form of :mod:`lmict.symbolic.expr.trig`
+            (exact); the forms as given are kept for the simulated true plant (``M_given``, ``N_given``).
+
+        Returns
+        -------
+        Plant
+            The plant with :math:`M = \\partial^2 T/\\partial\\dot q^2` and N of (1)/(5), coordinates renamed to
+            ``names``, and the energy H (Jacobi integral) for energy checks.
+
         Raises
         ------
         KineticEnergyError
@@ -115,16 +154,16 @@ class Plant:
         PlantDefinitionError, SplitError, InertiaError
             On malformed input; see :meth:`from_equations`.
         """
-        q, dq, names_t = _check_coordinates(q, dq, names)
+        q, dq, names_t = check_coordinates(q, dq, names)
         for label, expr in (("T", T), ("V", V), ("dissipation", dissipation)):
             if expr is not None and not (isinstance(expr, ca.SX) and expr.is_scalar()):
                 raise PlantDefinitionError(f"{label} must be a scalar casadi.SX expression, got {type(expr).__name__}")
         D = dissipation if dissipation is not None else ca.SX(0)
-        psyms, pvals = _collect_params(params, (T, V, D), q, dq, names_t)
-        given = _euler_lagrange(T, V, D, q, dq, name)[:2] if normalize else (None, None)
+        psyms, pvals = collect_params(params, (T, V, D), q, dq, names_t)
+        given = euler_lagrange(T, V, D, q, dq, name)[:2] if normalize else (None, None)
         if normalize:
             T, V, D = (trig_normalize(e) for e in (T, V, D))
-        M, N, c = _euler_lagrange(T, V, D, q, dq, name)
+        M, N, c = euler_lagrange(T, V, D, q, dq, name)
         if normalize:
             M, N = trig_normalize(M), trig_normalize(N)
         H = 0.5 * ca.mtimes([dq.T, M, dq]) - c + V          # the Jacobi integral (energy) of L = T - V
@@ -138,12 +177,47 @@ class Plant:
                        normalize: bool = True) -> Plant:
         """Build a plant from given :math:`M(q)` and :math:`N(q, \\dot q)` of (1).
 
+        Parameters
+        ----------
+        q, dq : casadi.SX (n, 1)
+            The generalized coordinates and velocities: 2n distinct symbols, n >= 2.
+        M : casadi.SX (n, n)
+            The inertia matrix, symmetric, a function of q (and the parameters) only.
+        N : casadi.SX (n, 1) or (1, n)
+            Coriolis, gravity and dissipation terms of (1), reshaped to a column.
+        actuated : sequence of int or str
+            The rows of (5) that carry an actuator (:math:`\\bar E`), as coordinate names or indices; at
+            least one.
+        params : mapping of str to float, optional
+            Value of every parameter symbol the expressions use (an identifier, not named like a coordinate
+            or ``d<coordinate>``); symbols stay symbols in M and N, so :meth:`with_params` reuses the
+            derivation.  None: no parameters.
+        names : sequence of str, optional
+            The coordinate names (ASCII identifiers, n distinct; velocities are ``d<name>``); default the
+            names of the symbols in ``q``.
+        name : str
+            The plant's name, an identifier (the default C prefix).
+        units : mapping of str to str, optional
+            Coordinate name -> unit (``"m"``, ``"rad"``), for the printouts; unnamed coordinates get ``""``.
+        source : str
+            Where the model comes from (a citation, a file), printed with the plant.
+        normalize : bool
+            Bring the expressions to the canonical trigonometric form of :mod:`lmict.symbolic.expr.trig`
+            (exact); the forms as given are kept for the simulated true plant (``M_given``, ``N_given``).
+
+        Returns
+        -------
+        Plant
+            The plant; it has no energies (T, V, D, H are None).
+
         Raises
         ------
+        PlantDefinitionError
+            q, dq, the names, the parameters or N are malformed, or M and N are not CasADi expressions.
         InertiaError
             M is not n x n, not symmetric, depends on dq, or is not positive definite at a sampled point.
         """
-        q, dq, names_t = _check_coordinates(q, dq, names)
+        q, dq, names_t = check_coordinates(q, dq, names)
         try:
             M = ca.SX(M)
             N = ca.SX(N)
@@ -157,11 +231,11 @@ class Plant:
         N = ca.reshape(N, n, 1)
         if ca.depends_on(M, dq):
             raise InertiaError(f"M of {name!r} depends on the velocities dq; M must be a function of q only")
-        psyms, pvals = _collect_params(params, (M, N), q, dq, names_t)
+        psyms, pvals = collect_params(params, (M, N), q, dq, names_t)
         given = (M, N) if normalize else (None, None)
         if normalize:
             M, N = trig_normalize(M), trig_normalize(N)
-        _refuse_asymmetric(M, q, psyms, pvals, name)
+        refuse_asymmetric(M, q, psyms, pvals, name)
         return cls._build(name, q, dq, M, N, actuated, names_t, psyms, pvals, (None, None, None, None), units, source,
                           given)
 
@@ -276,7 +350,18 @@ class Plant:
         return np.eye(self.n)[:, list(self.actuated)]
 
     def numeric(self, expr: ca.SX) -> ca.SX:
-        """Substitute the parameter values into an expression."""
+        """Substitute the parameter values into an expression.
+
+        Parameters
+        ----------
+        expr : casadi.SX
+            Any expression of the plant's symbols (q, dq and the parameters).
+
+        Returns
+        -------
+        casadi.SX
+            ``expr`` with every parameter symbol replaced by its value in :attr:`params` (same shape).
+        """
         if self.param_syms.numel() == 0:
             return expr
         return ca.substitute(expr, self.param_syms, ca.DM(list(self.params.values())))
@@ -315,7 +400,19 @@ class Plant:
         return ca.Function("dissipation", [self.q, self.dq], [self.numeric(D)])
 
     def dynamics_function(self, actuated: Sequence[int] | None = None) -> ca.Function:
-        """``f(x, tau) -> xdot`` of (5): :math:`[\\dot q;\\ M^{-1}(B\\tau - N)]`, torques on ``actuated`` rows."""
+        """``f(x, tau) -> xdot`` of (5): :math:`[\\dot q;\\ M^{-1}(B\\tau - N)]`, torques on ``actuated`` rows.
+
+        Parameters
+        ----------
+        actuated : sequence of int, optional
+            The rows the inputs tau act on (indices into q); None: the plant's actuated rows.
+
+        Returns
+        -------
+        casadi.Function
+            ``f(x (2n, 1), tau (len(actuated), 1)) -> xdot (2n, 1)``, with the parameter values and the M, N
+            the user wrote (cached per row tuple).
+        """
         rows = tuple(self.actuated if actuated is None else actuated)
         return self._dynamics_functions(rows)
 
@@ -334,29 +431,93 @@ class Plant:
         return {}
 
     def M(self, q: Sequence[float]) -> np.ndarray:
-        """Inertia matrix at ``q``: numpy (n, n), symmetric, coordinate order."""
+        """Inertia matrix at ``q``: numpy (n, n), symmetric, coordinate order.
+
+        Parameters
+        ----------
+        q : sequence of float
+            The coordinates, (n,), in their units (rad, m).
+
+        Returns
+        -------
+        (n, n) ndarray
+            M(q) with the parameter values.
+        """
         return np.array(self.M_function(np.asarray(q, float)), dtype=float)
 
     def N(self, q: Sequence[float], dq: Sequence[float]) -> np.ndarray:
-        """Coriolis + gravity + dissipation vector at (q, dq): numpy (n,)."""
+        """Coriolis + gravity + dissipation vector at (q, dq): numpy (n,).
+
+        Parameters
+        ----------
+        q, dq : sequence of float
+            The coordinates and velocities, (n,) each.
+
+        Returns
+        -------
+        (n,) ndarray
+            N(q, dq) with the parameter values, in the units of the generalized forces (N, N m).
+        """
         return np.array(self.N_function(np.asarray(q, float), np.asarray(dq, float)), dtype=float).ravel()
 
     def energy(self, q: Sequence[float], dq: Sequence[float]) -> float:
-        """Total energy (the Jacobi integral; T + V for the usual quadratic T)."""
+        """Total energy (the Jacobi integral; T + V for the usual quadratic T).
+
+        Parameters
+        ----------
+        q, dq : sequence of float
+            The coordinates and velocities, (n,) each.
+
+        Returns
+        -------
+        float
+            H(q, dq), in J; only the kinetic part :math:`\\tfrac12\\dot q^TM\\dot q` for a plant from equations.
+        """
         return float(self.energy_function(np.asarray(q, float), np.asarray(dq, float)))
 
     def forward_dynamics(self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float]) -> np.ndarray:
-        """Solve (5) for the accelerations: :math:`\\ddot q = M^{-1}(B_a\\tau - N)`."""
+        """Solve (5) for the accelerations: :math:`\\ddot q = M^{-1}(B_a\\tau - N)`.
+
+        Parameters
+        ----------
+        q, dq : sequence of float
+            The coordinates and velocities, (n,) each.
+        tau : sequence of float
+            The generalized forces on the actuated rows, (m,), in plant order.
+
+        Returns
+        -------
+        (n,) ndarray
+            The accelerations :math:`\\ddot q`.
+        """
         rhs = self.input_matrix @ np.asarray(tau, float).ravel() - self.N(q, dq)
         return np.linalg.solve(self.M(q), rhs)
 
     def with_params(self, **values: float) -> Plant:
-        """A copy with some parameter values changed (the derivation is reused)."""
+        """A copy with some parameter values changed (the derivation is reused).
+
+        Parameters
+        ----------
+        **values : float
+            Parameter name -> new value (a real number; names from :attr:`params`).
+
+        Returns
+        -------
+        Plant
+            The same M, N expressions with the new values, its inertia re-checked.
+
+        Raises
+        ------
+        PlantDefinitionError
+            A name is not a parameter of the plant, or a value is not a finite real number.
+        InertiaError
+            M is not positive definite at a sampled point with the new values.
+        """
         unknown = set(values) - set(self.params)
         if unknown:
             raise PlantDefinitionError(f"unknown parameters {sorted(unknown)}; {self.name!r} has {list(self.params)}")
         new = {**self.params, **values}
-        _check_values(new)
+        check_values(new)
         plant = Plant(name=self.name, q=self.q, dq=self.dq, M_expr=self.M_expr, N_expr=self.N_expr,
                       actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
                       param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
@@ -367,20 +528,58 @@ class Plant:
 
     def about(self, equilibrium: Mapping[str, str | float]) -> Plant:
         """The plant in deviations from an equilibrium, ``{joint: "pi" | "-pi/2" | number}``
-        (:func:`lmict.symbolic.model.equilibrium.about`)."""
+        (:func:`lmict.symbolic.model.equilibrium.about`).
+
+        Parameters
+        ----------
+        equilibrium : mapping of str to str or float
+            Joint name -> :math:`q^*_j` (joints not named stay at 0).
+
+        Returns
+        -------
+        Plant
+            :math:`\\tilde M(\\tilde q) = M(q^* + \\tilde q)`, :math:`\\tilde N` likewise, exact.
+
+        Raises
+        ------
+        EquilibriumError
+            The unactuated rows of :math:`N(q^*, 0)` are not exactly 0, or the plant is already shifted.
+        PlantDefinitionError, SplitError
+            An unreadable value or an unknown joint.
+        """
         return _about(self, equilibrium)
 
     def with_damping(self, damping: Mapping[str, float] | float) -> Plant:
         """A copy with viscous damping :math:`b_j\\dot q_j` added to row j of N, i.e. the Rayleigh dissipation
         :math:`D \\mathrel{+}= \\tfrac12\\sum_j b_j\\dot q_j^2`; ``damping`` maps coordinate names to b_j >= 0 (or
-        one b for every coordinate).  Each b_j is a parameter ``b_<name>`` (varied by :meth:`with_params`)."""
+        one b for every coordinate).  Each b_j is a parameter ``b_<name>`` (varied by :meth:`with_params`).
+
+        Parameters
+        ----------
+        damping : mapping of str to float, or float
+            Coordinate name -> b_j >= 0 (N s/m or N m s/rad), or one b for every coordinate.
+
+        Returns
+        -------
+        Plant
+            The plant with :math:`b_j\\dot q_j` added to row j of N (and of the user's N), D extended when
+            the plant has energies.
+
+        Raises
+        ------
+        PlantDefinitionError
+            ``damping`` is neither a mapping nor a number, a value is negative or not finite, or a parameter
+            ``b_<name>`` already exists.
+        SplitError
+            A name is not a coordinate.
+        """
         if isinstance(damping, numbers.Real) and not isinstance(damping, bool):
             damping = dict.fromkeys(self.names, float(damping))
         if not isinstance(damping, Mapping):
             raise PlantDefinitionError(f"damping of {self.name!r}: give {{coordinate: b}} or one number, "
                                        f"got {damping!r}")
         idx = resolve_coordinates(list(damping), self.names, "damping")
-        _check_values({f"b_{k}": v for k, v in damping.items()})
+        check_values({f"b_{k}": v for k, v in damping.items()})
         if any(not float(v) >= 0 for v in damping.values()):
             raise PlantDefinitionError(f"damping of {self.name!r} must be >= 0, got {dict(damping)}")
         taken = [f"b_{self.names[i]}" for i in idx if f"b_{self.names[i]}" in self.params]
@@ -405,7 +604,14 @@ class Plant:
         return plant
 
     def fingerprint(self) -> str:
-        """A text that changes when the model changes: names, actuated rows, parameters, M and N."""
+        """A text that changes when the model changes: names, actuated rows, parameters, M and N.
+
+        Returns
+        -------
+        str
+            Lines of the name, names, actuated rows, sorted parameters, M and N (and the equilibrium, if any):
+            what a design file compares to tell whether it was made for this plant.
+        """
         return "\n".join([self.name, repr(self.names), repr(self.actuated), repr(sorted(self.params.items())),
                           str(self.M_expr), str(self.N_expr)]
                          + ([f"about {dict(zip(self.names, self.equilibrium_text, strict=True))}"]
@@ -445,205 +651,3 @@ class Plant:
         lines.append(format_matrix("M(q)", self.M_expr, velocities=dq))
         lines.append(format_matrix("N(q, dq)", self.N_expr, velocities=dq))
         return "\n".join(lines)
-
-
-def coriolis(M: ca.SX, q: ca.SX, dq: ca.SX) -> ca.SX:
-    """Coriolis and centrifugal vector by Christoffel symbols of the first kind.
-
-    .. math::
-
-        c_k = \\sum_{i,j} \\Gamma_{kij}\\dot q_i\\dot q_j,\\qquad
-        \\Gamma_{kij} = \\tfrac12\\Big(\\frac{\\partial M_{kj}}{\\partial q_i}
-        + \\frac{\\partial M_{ki}}{\\partial q_j} - \\frac{\\partial M_{ij}}{\\partial q_k}\\Big),
-
-    equal to :math:`\\dot M\\dot q - \\partial T/\\partial q` for :math:`T = \\tfrac12\\dot q^T M\\dot q`, but
-    built so that terms which cancel identically cancel structurally (CasADi folds ``a - a`` to 0),
-    which keeps the later sector factorization free of spurious nonlinearities.
-    """
-    n = q.numel()
-    # one Jacobian; J[(k + n j), i] = dM_kj / dq_i (column-major vec), read as plain SX scalars
-    J = ca.jacobian(ca.vec(M), q)
-    el = [[J[r, i] for i in range(n)] for r in range(n * n)]
-    dqs = ca.vertsplit(dq)
-
-    def d(k: int, j: int, i: int) -> ca.SX:
-        return el[k + n * j][i]
-
-    c = []
-    for k in range(n):
-        ck = None
-        for i in range(n):
-            for j in range(i, n):
-                if i == j:   # Gamma_kii = dM_ki/dq_i - 1/2 dM_ii/dq_k
-                    g = _combine([(1.0, d(k, i, i)), (-0.5, d(i, i, k))])
-                else:        # Gamma_kij + Gamma_kji = dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k
-                    g = _combine([(1.0, d(k, j, i)), (1.0, d(k, i, j)), (-1.0, d(i, j, k))])
-                if g is not None:
-                    t = g * dqs[i] * dqs[j]
-                    ck = t if ck is None else ck + t
-        c.append(ca.SX(0) if ck is None else ck)
-    return ca.vertcat(*c)
-
-
-def _combine(terms: list[tuple[float, ca.SX]]) -> ca.SX | None:
-    """sum of coef * entry over structurally non-zero entries; structurally identical entries merged first."""
-    kept: list[list] = []
-    for coef, e in terms:
-        if e.is_zero():
-            continue
-        for slot in kept:
-            if ca.is_equal(slot[1], e, 8):
-                slot[0] += coef
-                break
-        else:
-            kept.append([coef, e])
-    out = None
-    for coef, e in kept:
-        if coef == 0.0:
-            continue
-        t = e if coef == 1.0 else coef * e
-        out = t if out is None else out + t
-    return out
-
-
-# ---------------------------------------------------------------------- validation helpers
-def _is_symbol_column(v: object) -> bool:
-    return isinstance(v, ca.SX) and v.is_column() and v.numel() > 0 and all(
-        v[i].is_symbolic() for i in range(v.numel()))
-
-
-def _check_coordinates(q: ca.SX, dq: ca.SX, names: Sequence[str] | None) -> tuple[ca.SX, ca.SX, tuple[str, ...]]:
-    if not _is_symbol_column(q):
-        raise PlantDefinitionError("q must be a column casadi.SX of symbols, e.g. ca.SX.sym('q', 2)")
-    if not _is_symbol_column(dq):
-        raise PlantDefinitionError("dq must be a column casadi.SX of symbols, e.g. ca.SX.sym('dq', 2)")
-    if q.numel() != dq.numel():
-        raise PlantDefinitionError(f"q has {q.numel()} entries but dq has {dq.numel()}; they must match")
-    n = q.numel()
-    if n < 2:
-        raise PlantDefinitionError("an underactuated manipulator needs n >= 2 coordinates")
-    hashes = [s.element_hash() for s in ca.vertsplit(ca.vertcat(q, dq))]
-    if len(set(hashes)) != 2 * n:
-        raise PlantDefinitionError("q and dq must be 2n distinct symbols (a symbol appears twice)")
-    if names is None:
-        names = [str(q[i]) for i in range(n)]
-    if isinstance(names, (str, bytes)) or not isinstance(names, Sequence):
-        raise PlantDefinitionError(f"names must be a list of {n} strings, got {names!r}")
-    if not all(isinstance(s, str) for s in names):
-        raise PlantDefinitionError(f"names must be strings, got {list(names)!r}")
-    names_t = tuple(names)
-    if len(names_t) != n or len(set(names_t)) != n:
-        raise PlantDefinitionError(f"names must be {n} distinct strings, got {list(names_t)}")
-    for nm in names_t:
-        if not nm.isidentifier() or not nm.isascii():
-            raise PlantDefinitionError(f"coordinate name {nm!r} must be an ASCII identifier")
-    clash = {f"d{nm}" for nm in names_t} & set(names_t)
-    if clash:
-        raise PlantDefinitionError(f"coordinate names {sorted(clash)} collide with the velocity names d<name>; "
-                                   "rename them")
-    return q, dq, names_t
-
-
-def _check_values(values: Mapping[str, float]) -> None:
-    """Every value a real number: an int, a float or a numpy real scalar; a string ("0.2"), a boolean (True, a
-    numpy bool), a complex or an int beyond the double range is refused by name, never converted."""
-    for k, v in values.items():
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
-            raise PlantDefinitionError(f"parameter {k!r} has value {v!r} ({type(v).__name__}); it must be a real "
-                                       "number (int or float), e.g. params={'" + k + "': 0.2}")
-        try:
-            fv = float(v)
-        except (TypeError, ValueError, OverflowError):
-            size = f"an integer of {int(v).bit_length()} bits" if isinstance(v, numbers.Integral) else repr(v)[:40]
-            raise PlantDefinitionError(f"parameter {k!r} has value {size}, beyond the double range (1.8e308); give "
-                                       "a real value a double holds") from None
-        if not math.isfinite(fv):
-            raise PlantDefinitionError(f"parameter {k!r} = {v!r} is not finite; give a real value")
-
-
-def _euler_lagrange(T: ca.SX, V: ca.SX, D: ca.SX, q: ca.SX, dq: ca.SX, name: str) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """(M, N, c) of (1)/(5) from T, V and the dissipation D (the module docstring), with c = T(q, 0).
-
-    Raises
-    ------
-    KineticEnergyError, PlantDefinitionError
-        T is not quadratic in dq; V depends on dq; D does not depend on dq.
-    """
-    M = ca.hessian(T, dq)[0]
-    if ca.depends_on(M, dq):
-        raise KineticEnergyError(
-            f"T of {name!r} is not quadratic in the velocities: d2T/ddq2 depends on dq. "
-            "Write T = 1/2 dq' M(q) dq.")
-    # M does not depend on dq, so T = 1/2 dq' M dq + b(q)' dq + c(q) exactly, and the Euler-Lagrange
-    # terms of b and c are (J_b - J_b') dq - grad c (gyroscopic and q-only terms).  They are kept as
-    # derived, never dropped on the strength of samples; for the usual T they fold to 0 structurally.
-    zero = ca.SX.zeros(dq.numel())
-    b = ca.substitute(ca.gradient(T, dq), dq, zero)
-    c = ca.substitute(T, dq, zero)
-    if ca.depends_on(V, dq):
-        raise PlantDefinitionError(f"V of {name!r} depends on the velocities; V must be a function of q only")
-    if ca.depends_on(D, q) and not ca.depends_on(D, dq):
-        raise PlantDefinitionError(f"the dissipation D of {name!r} does not depend on dq; D is a Rayleigh "
-                                   "function of the velocities (1/2 dq' B dq)")
-    N = coriolis(M, q, dq) + ca.gradient(V, q) + ca.gradient(D, dq)
-    if not b.is_zero():
-        Jb = ca.jacobian(b, q)
-        N = N + ca.mtimes(Jb - Jb.T, dq)
-    if not c.is_zero():
-        N = N - ca.gradient(c, q)
-    return M, N, c
-
-
-def _collect_params(params: Mapping[str, float] | None, exprs, q: ca.SX, dq: ca.SX,
-                    names: Sequence[str]) -> tuple[ca.SX, list[float]]:
-    if params is not None and not isinstance(params, Mapping):
-        raise PlantDefinitionError(f"params must be a mapping name -> value, got {type(params).__name__}")
-    params = dict(params or {})
-    if not all(isinstance(k, str) and k.isidentifier() for k in params):
-        raise PlantDefinitionError(f"parameter names must be identifiers, got {sorted(map(repr, params))}")
-    reserved = set(names) | {f"d{nm}" for nm in names}
-    if reserved & set(params):
-        raise PlantDefinitionError(f"parameters {sorted(reserved & set(params))} are named like a coordinate or "
-                                   "velocity; rename them")
-    _check_values(params)
-    coord = {s.element_hash() for s in ca.vertsplit(q)} | {s.element_hash() for s in ca.vertsplit(dq)}
-    found: dict[str, ca.SX] = {}
-    present = [ca.SX(e) for e in exprs if e is not None]
-    for s in ca.symvar(ca.vertcat(*[ca.vec(e) for e in present])) if present else []:
-        if s.element_hash() in coord:
-            continue
-        nm = str(s)
-        if nm not in params:
-            raise PlantDefinitionError(
-                f"symbol {nm!r} appears in the model but is neither a coordinate nor a declared parameter; "
-                f"add it to params={{'{nm}': value}} (or use the coordinate symbols q, dq themselves)")
-        if nm in found and found[nm].element_hash() != s.element_hash():
-            raise PlantDefinitionError(
-                f"two different CasADi symbols are both named {nm!r}; create each parameter symbol once")
-        found.setdefault(nm, s)
-    unused = set(params) - set(found)
-    if unused:
-        log.info("declared parameters not used by the model: %s", sorted(unused))
-    keys = sorted(found)
-    syms = ca.vertcat(*[found[k] for k in keys]) if keys else ca.SX(0, 1)
-    return syms, [float(params[k]) for k in keys]
-
-
-def _sample(expr: ca.SX, q: ca.SX, psyms: ca.SX, pvals: list[float], k: int = 16) -> np.ndarray:
-    f = ca.Function("chk", [q, psyms], [ca.vec(expr)]).map(k)
-    Q = np.random.default_rng(7).uniform(-math.pi, math.pi, (k, q.numel()))
-    P = np.tile(np.asarray(pvals, float).reshape(-1, 1), (1, k)) if len(pvals) else np.zeros((0, k))
-    return np.abs(np.array(f(Q.T, P), dtype=float))
-
-
-def _refuse_asymmetric(M: ca.SX, q: ca.SX, psyms: ca.SX, pvals: list[float], name: str) -> None:
-    """Refuse M when samples find M - M' != 0 (a counterexample; M = M' is a sanity check of the model,
-    nothing downstream relies on it)."""
-    diff = M - M.T
-    if diff.is_zero():
-        return
-    d = _sample(diff, q, psyms, pvals)
-    s = _sample(M, q, psyms, pvals)
-    if np.nanmax(d, initial=0.0) > 1e-9 * max(1e-300, float(np.nanmax(s, initial=0.0))) or np.isnan(d).any():
-        raise InertiaError(f"M - M' of {name!r} is {float(np.nanmax(d)):.3e} at a sampled q; M must be symmetric "
-                           "(write the rows of the Lagrangian, not a permuted form)")

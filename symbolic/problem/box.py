@@ -50,7 +50,28 @@ class Box:
     @classmethod
     def from_mapping(cls, names: Sequence[str], bounds: Mapping[str, tuple[float, float]],
                      n_state: int | None = None) -> Box:
-        """Build from ``{"e_theta": (-0.2, 0.2), ...}`` (pairs, as normalized by the problem)."""
+        """Build from ``{"e_theta": (-0.2, 0.2), ...}`` (pairs, as normalized by the problem).
+
+        Parameters
+        ----------
+        names : sequence of str
+            The error-state coordinates in order (``e_<q>``, ``de_<q>``; then reference ranges when tracking).
+        bounds : mapping of str to (float, float)
+            Name -> (lower, upper) for the bounded coordinates; the others get (-inf, inf).
+        n_state : int, optional
+            How many leading coordinates are the error state (None: all).
+
+        Returns
+        -------
+        Box
+            The box, checked by its constructor.
+
+        Raises
+        ------
+        BoxError
+            A name of ``bounds`` is not among ``names``, an entry is not a pair of numbers, or the box is
+            invalid (see the class).
+        """
         names = tuple(names)
         unknown = set(bounds) - set(names)
         if unknown:
@@ -67,10 +88,12 @@ class Box:
 
     @property
     def lo(self) -> np.ndarray:
+        """The lower bounds as a (len(names),) float array (-inf where unbounded)."""
         return np.array(self.lower, dtype=float)
 
     @property
     def hi(self) -> np.ndarray:
+        """The upper bounds as a (len(names),) float array (inf where unbounded)."""
         return np.array(self.upper, dtype=float)
 
     @property
@@ -80,24 +103,62 @@ class Box:
 
     def half_widths(self) -> list[tuple[int, float]]:
         """Symmetric half-widths :math:`b_k = \\min(|lo_k|, hi_k)` of the bounded coordinates: the ellipsoid
-        :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box when :math:`X_{kk} \\le b_k^2` for each of them."""
+        :math:`\\{\\bar e^TP\\bar e \\le 1\\}` lies in the box when :math:`X_{kk} \\le b_k^2` for each of them.
+
+        Returns
+        -------
+        list of (int, float)
+            (index, b_k) for each bounded coordinate of the error state (reference ranges left out).
+        """
         k_state = len(self.names) if self.n_state is None else self.n_state
         return [(k, min(-lo, hi)) for k, (lo, hi) in enumerate(zip(self.lower, self.upper, strict=True))
                 if math.isfinite(lo) and k < k_state]
 
     def sample(self, rng: np.random.Generator, k: int, unbounded_scale: float = 1.0) -> np.ndarray:
-        """k uniform points; unbounded coordinates drawn from [-scale, scale]."""
+        """k uniform points; unbounded coordinates drawn from [-scale, scale].
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The random source.
+        k : int
+            The number of points.
+        unbounded_scale : float
+            Half-width of the interval an unbounded coordinate is drawn from.
+
+        Returns
+        -------
+        (k, len(names)) ndarray
+            The points, one per row.
+        """
         lo = np.where(np.isfinite(self.lo), self.lo, -unbounded_scale)
         hi = np.where(np.isfinite(self.hi), self.hi, unbounded_scale)
         return rng.uniform(lo, hi, size=(k, len(self.names)))
 
     def contains(self, ebar: np.ndarray) -> np.ndarray:
-        """Boolean mask (last axis is the coordinate)."""
+        """Boolean mask (last axis is the coordinate).
+
+        Parameters
+        ----------
+        ebar : array_like (..., len(names))
+            Points of the error state.
+
+        Returns
+        -------
+        ndarray of bool (...)
+            True where every coordinate lies within its bounds (faces included).
+        """
         e = np.asarray(ebar, float)
         return np.all((e >= self.lo) & (e <= self.hi), axis=-1)
 
     def to_dict(self) -> dict[str, list[float]]:
-        """The bounded coordinates as ``{name: [lo, hi]}``."""
+        """The bounded coordinates as ``{name: [lo, hi]}``.
+
+        Returns
+        -------
+        dict of str to list of float
+            The JSON form of the box (unbounded coordinates left out), as design files store it.
+        """
         return {n: [lo, hi] for n, lo, hi in zip(self.names, self.lower, self.upper, strict=True)
                 if math.isfinite(lo)}
 

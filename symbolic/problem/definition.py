@@ -62,7 +62,24 @@ class Split:
             object.__setattr__(self, "actuated", tuple(self.actuated))
 
     def rows(self, plant: Plant) -> tuple[tuple[int, ...], tuple[int, ...]]:
-        """(actuated rows, commanded columns) as indices, checked against the plant."""
+        """(actuated rows, commanded columns) as indices, checked against the plant.
+
+        Parameters
+        ----------
+        plant : Plant
+            The plant the split is applied to.
+
+        Returns
+        -------
+        tuple of (tuple of int, tuple of int)
+            The actuated rows used and the commanded coordinates, indices into q, m of each.
+
+        Raises
+        ------
+        SplitError
+            A row has no actuator, a name is unknown, 1 <= m < n fails, or commanded and actuated differ in
+            number.
+        """
         a = plant.actuated if self.actuated is None else resolve_coordinates(self.actuated, plant.names, "actuated")
         extra = [plant.names[i] for i in a if i not in plant.actuated]
         if extra:
@@ -79,10 +96,28 @@ class Split:
 
     @classmethod
     def collocated(cls, plant: Plant) -> Split:
-        """Commanded = actuated (the partial feedback linearization of Spong)."""
+        """Commanded = actuated (the partial feedback linearization of Spong).
+
+        Parameters
+        ----------
+        plant : Plant
+            The plant whose actuated rows are commanded.
+
+        Returns
+        -------
+        Split
+            ``commanded`` = the names of the plant's actuated rows, ``actuated`` None (all of them).
+        """
         return cls(tuple(plant.names[i] for i in plant.actuated))
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON form, as design files store it.
+
+        Returns
+        -------
+        dict
+            ``{"commanded": [names], "actuated": [names] or None}``.
+        """
         return {"commanded": list(self.commanded), "actuated": None if self.actuated is None else list(self.actuated)}
 
 
@@ -109,6 +144,25 @@ def normalize_box(box: Mapping[str, Any] | None, plant: Plant) -> dict[str, tupl
     at most :data:`~lmict.symbolic.problem.box.MAX_HALF_WIDTH` in magnitude: an infinite box face would leave the
     certificate's region unbounded, so a coordinate without a bound is simply left out of the box
     (then nothing may depend on it, and the ellipsoid alone bounds it).
+
+    Parameters
+    ----------
+    box : mapping of str to float or (float, float), optional
+        ``e_<q>`` / ``de_<q>`` -> half-width or (lower, upper), in the coordinate's unit (per second for
+        ``de_``); None: no box.
+    plant : Plant
+        The plant whose coordinates name the keys.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        The box as pairs, in the order given.
+
+    Raises
+    ------
+    BoxError
+        ``box`` is not a mapping, a key is not an error coordinate of the plant, or an entry is refused by
+        :func:`parse_range`.
     """
     if box is None:
         return {}
@@ -124,7 +178,29 @@ def normalize_box(box: Mapping[str, Any] | None, plant: Plant) -> dict[str, tupl
 
 
 def parse_range(k: str, v: Any, what: str = "box entry") -> tuple[float, float]:
-    """A box or range entry ``k``: a positive half-width b (meaning [-b, b]) or a finite pair containing 0."""
+    """A box or range entry ``k``: a positive half-width b (meaning [-b, b]) or a finite pair containing 0.
+
+    Parameters
+    ----------
+    k : str
+        The entry's name, for the messages.
+    v : float or (float, float)
+        The half-width or the pair (lower, upper).
+    what : str
+        What the entry is (``"box entry"``, ``"box limit"``), for the messages.
+
+    Returns
+    -------
+    tuple of (float, float)
+        (lower, upper) with lower <= 0 <= upper, lower < upper, both at most
+        :data:`~lmict.symbolic.problem.box.MAX_HALF_WIDTH` in magnitude.
+
+    Raises
+    ------
+    BoxError
+        A boolean, a non-positive half-width, something that is neither a number nor a pair, a bound that is
+        not finite, an interval without 0 or of zero width, or one beyond MAX_HALF_WIDTH.
+    """
     try:
         if isinstance(v, bool):
             raise TypeError
@@ -180,8 +256,9 @@ class DesignProblem:
     #: limits of the box the volume objective searches, ``{name: half-width | (lower, upper)}`` as the box
     #: (:mod:`lmict.symbolic.design.regionsearch`); other objectives ignore them
     box_limits: Mapping[str, Any] = field(default_factory=dict)
-    #: robust design (:mod:`lmict.symbolic.robust.synthesis`): ``{parameter: (lo, hi)}``, the intervals the true parameters
-    #: lie in (the law computes with the plant's nominal values, which must lie inside them); None: exact model
+    #: robust design (:mod:`lmict.symbolic.robust.synthesis`): ``{parameter: (lo, hi)}``, the intervals the true
+    #: parameters lie in (the law computes with the plant's nominal values, which must lie inside them); None:
+    #: exact model (:func:`lmict.symbolic.problem.uncertain.normalize_uncertain` checks them)
     uncertain: Mapping[str, tuple[float, float]] | None = None
 
     def __post_init__(self) -> None:
@@ -211,11 +288,33 @@ class DesignProblem:
             object.__setattr__(self, "uncertain", normalize_uncertain(self.uncertain, self.plant) or None)
 
     def box_for(self, inv: Inversion) -> Box:
-        """The box in the inversion's error-state order."""
+        """The box in the inversion's error-state order.
+
+        Parameters
+        ----------
+        inv : Inversion
+            The partial inversion of this problem; its ``state_names`` order the box.
+
+        Returns
+        -------
+        Box
+            Coordinates the problem's box leaves out get (-inf, inf).
+        """
         return Box.from_mapping(inv.state_names, self.box)
 
     def replace(self, **changes: Any) -> DesignProblem:
-        """A copy with some fields changed (``spec`` may be given as a dict of DesignSpec changes)."""
+        """A copy with some fields changed (``spec`` may be given as a dict of DesignSpec changes).
+
+        Parameters
+        ----------
+        **changes
+            Field name -> new value; ``spec`` a DesignSpec or a mapping of changes to the current one.
+
+        Returns
+        -------
+        DesignProblem
+            The new problem, checked again (box, split, equilibrium, uncertain) by its constructor.
+        """
         spec = changes.pop("spec", self.spec)
         if isinstance(spec, Mapping):
             spec = replace(self.spec, **spec)

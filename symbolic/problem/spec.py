@@ -67,6 +67,13 @@ class OutputSpec:
         object.__setattr__(self, "bound", float(self.bound))
 
     def to_dict(self) -> dict:
+        """The JSON form, as design files store it.
+
+        Returns
+        -------
+        dict
+            ``{"C": rows as lists, "bound": lambda}``.
+        """
         return {"C": [list(r) for r in self.C], "bound": self.bound}
 
 
@@ -150,7 +157,21 @@ class DesignSpec:
             raise DesignSpecError("solver_options must be a mapping")
 
     def check_sizes(self, n_states: int, m: int) -> None:
-        """x0, the output matrices and tau_max against the error-state size and the number of actuators."""
+        """x0, the output matrices and tau_max against the error-state size and the number of actuators.
+
+        Parameters
+        ----------
+        n_states : int
+            The size 2n of the error state :math:`\\bar e`.
+        m : int
+            The number of actuators (actuated rows of the split).
+
+        Raises
+        ------
+        DesignSpecError
+            x0 does not have n_states entries, an output matrix does not have n_states columns, or tau_max
+            has neither 1 nor m entries.
+        """
         if self.x0 is not None and len(self.x0) != n_states:
             raise DesignSpecError(f"x0 has {len(self.x0)} entries; the error state has {n_states}")
         for o in self.outputs:
@@ -160,7 +181,23 @@ class DesignSpec:
             self.tau_limits(m)
 
     def tau_limits(self, m: int) -> list[float]:
-        """tau_max per actuator: one value for all, or one each."""
+        """tau_max per actuator: one value for all, or one each.
+
+        Parameters
+        ----------
+        m : int
+            The number of actuators.
+
+        Returns
+        -------
+        list of float
+            m limits, in the units of the actuated rows' generalized forces (N, N m).
+
+        Raises
+        ------
+        DesignSpecError
+            No tau_max was given, or it has neither 1 nor m entries.
+        """
         if self.tau_max is None:
             raise DesignSpecError("no tau_max given")
         if len(self.tau_max) == 1:
@@ -170,12 +207,26 @@ class DesignSpec:
         return [float(t) for t in self.tau_max]
 
     def summary(self) -> str:
+        """One line of the specification for printouts.
+
+        Returns
+        -------
+        str
+            Mode, alpha, tau_max, the number of output bounds, whether x0 is given, relaxation and objective.
+        """
         tm = "none" if self.tau_max is None else ", ".join(f"{t:g}" for t in self.tau_max)
         return (f"{self.mode} mode, alpha = {self.alpha:g}, tau_max = {tm}, {len(self.outputs)} output bound(s), "
                 f"x0 {'given' if self.x0 is not None else 'none'}, relaxation {self.relaxation}, "
                 f"objective {self.objective}")
 
     def to_dict(self) -> dict:
+        """The JSON form, as design files store it.
+
+        Returns
+        -------
+        dict
+            Every field but ``solver_options`` and ``torque_claim``, tuples as lists (None kept).
+        """
         return {"mode": self.mode, "alpha": self.alpha, "tau_max": list(self.tau_max) if self.tau_max else None,
                 "mu": self.mu, "x0": list(self.x0) if self.x0 is not None else None,
                 "outputs": [o.to_dict() for o in self.outputs], "relaxation": self.relaxation,

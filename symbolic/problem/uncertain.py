@@ -22,7 +22,23 @@ _REL = re.compile(r"^\s*(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%\s*$")
 
 def parse_uncertain_arg(text: str) -> tuple[str, Any]:
     """``NAME:LO:HI`` -> (NAME, (LO, HI)); ``NAME:±20%`` / ``NAME:+-20%`` -> (NAME, "±20%") (relative to the
-    nominal value, resolved by :func:`normalize_uncertain`)."""
+    nominal value, resolved by :func:`normalize_uncertain`).
+
+    Parameters
+    ----------
+    text : str
+        One ``--uncertain`` argument of the command line.
+
+    Returns
+    -------
+    tuple of (str, (float, float) or str)
+        The parameter name and either the interval or the relative text ``"±PCT%"``.
+
+    Raises
+    ------
+    UncertaintyError
+        ``text`` is not a string with a colon, or is neither ``NAME:LO:HI`` with numbers nor ``NAME:±PCT%``.
+    """
     if not isinstance(text, str) or ":" not in text:
         raise UncertaintyError(f"--uncertain {text!r}: write NAME:LO:HI or NAME:±PCT% (e.g. m_p:0.16:0.24, "
                                "m_p:+-20%)")
@@ -44,6 +60,19 @@ def normalize_uncertain(uncertain: Mapping[str, Any] | Sequence[str], plant: Pla
 
     Every name must be a parameter of the plant, every interval finite with lo <= nominal <= hi and of positive
     width; a relative ``±p%`` means nominal (1 -+ p/100) (ordered).
+
+    Parameters
+    ----------
+    uncertain : mapping of str to (float, float) or str, or sequence of str
+        Parameter -> (lo, hi) or ``"±PCT%"`` (0 < PCT < 100), or the command line's ``NAME:LO:HI`` /
+        ``NAME:±PCT%`` texts (:func:`parse_uncertain_arg`).
+    plant : Plant
+        The plant whose parameters (and nominal values) are meant.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        Parameter -> (lo, hi) with lo <= nominal <= hi and lo < hi, in the order given.
 
     Raises
     ------
