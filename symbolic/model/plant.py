@@ -185,25 +185,8 @@ class Plant:
             The inertia matrix, symmetric, a function of q (and the parameters) only.
         N : casadi.SX (n, 1) or (1, n)
             Coriolis, gravity and dissipation terms of (1), reshaped to a column.
-        actuated : sequence of int or str
-            The rows of (5) that carry an actuator (:math:`\\bar E`), as coordinate names or indices; at
-            least one.
-        params : mapping of str to float, optional
-            Value of every parameter symbol the expressions use (an identifier, not named like a coordinate
-            or ``d<coordinate>``); symbols stay symbols in M and N, so :meth:`with_params` reuses the
-            derivation.  None: no parameters.
-        names : sequence of str, optional
-            The coordinate names (ASCII identifiers, n distinct; velocities are ``d<name>``); default the
-            names of the symbols in ``q``.
-        name : str
-            The plant's name, an identifier (the default C prefix).
-        units : mapping of str to str, optional
-            Coordinate name -> unit (``"m"``, ``"rad"``), for the printouts; unnamed coordinates get ``""``.
-        source : str
-            Where the model comes from (a citation, a file), printed with the plant.
-        normalize : bool
-            Bring the expressions to the canonical trigonometric form of :mod:`lmict.symbolic.expr.trig`
-            (exact); the forms as given are kept for the simulated true plant (``M_given``, ``N_given``).
+        actuated, params, names, name, units, source, normalize
+            As in :meth:`from_lagrangian`.
 
         Returns
         -------

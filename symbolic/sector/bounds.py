@@ -55,6 +55,22 @@ class ScalarBound:
 
     @classmethod
     def of(cls, name: str, expression: str, enc: Enclosure) -> ScalarBound:
+        """The bound of an enclosure.
+
+        Parameters
+        ----------
+        name : str
+            What is bounded (``z1``, ``det M22``).
+        expression : str
+            Its display text.
+        enc : Enclosure
+            The rigorous enclosure and its attained inner range.
+
+        Returns
+        -------
+        ScalarBound
+            The four numbers of ``enc`` with the name and text.
+        """
         return cls(name, expression, enc.lower, enc.upper, enc.inner_lower, enc.inner_upper)
 
     @property
@@ -64,6 +80,13 @@ class ScalarBound:
         return (self.upper - self.lower) / inner - 1.0 if inner > 0 else 0.0
 
     def to_dict(self) -> dict:
+        """The JSON form, as design files store it.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return {"name": self.name, "expression": self.expression, "lower": self.lower, "upper": self.upper,
                 "inner_lower": self.inner_lower, "inner_upper": self.inner_upper}
 
@@ -121,6 +144,30 @@ class SectorBounds:
 
 
 def enclose_nonlinearity(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
+    """The rigorous enclosure of one z_j over a box, to :data:`REL_TOL` (:data:`MAX_BOXES` sub-boxes at most).
+
+    A quotient is enclosed as num / e_var (the exact z, its removable singularity bounded by the mean-value
+    theorem, :func:`~lmict.symbolic.intervals.enclosure.enclose_quotient`), anything else as ``expr``.
+
+    Parameters
+    ----------
+    nl : Nonlinearity
+        The nonlinearity.
+    e : casadi.SX
+        The variables it depends on (the error state, and the reference when tracking).
+    lower, upper : sequence of float
+        The box, one bound per entry of ``e``.
+
+    Returns
+    -------
+    Enclosure
+        [lower, upper] containing z over the box, and the attained inner range.
+
+    Raises
+    ------
+    IntervalDomainError
+        z is unbounded or undefined somewhere in the box (from the enclosure).
+    """
     if nl.numerator is not None and nl.var is not None:
         return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES,
                                 mag_tol=MAG_TOL)
@@ -159,6 +206,16 @@ def _scalar(name: str, expr: ca.SX, e: ca.SX, box: Box) -> ScalarBound:
 
 def bound_sector(sector: SectorModel) -> SectorBounds:
     """Rigorous enclosures of every z_j, the gain and offset of (9) and det M22 over ``sector.box``.
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The exact sector model; its box is where the bounds hold.
+
+    Returns
+    -------
+    SectorBounds
+        The enclosures, and the error budget of :func:`lmict.symbolic.sector.errorbudget.entry_errors`.
 
     Raises
     ------
@@ -208,6 +265,18 @@ def bound_input_map(sector: SectorModel, box: Box) -> tuple[np.ndarray, np.ndarr
     """Rigorous elementwise enclosures of the gain G and the offset o of (9), :math:`\\tau = G(\\bar e)u +
     o(\\bar e)`, over ``box`` (the sector model's box, or a sub-box of it such as a torque box): the lower and
     upper bounds of G (m x m) and of o (m).
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The sector model whose inversion gives G and o.
+    box : Box
+        The box (in the inversion's variable order) the bounds hold on.
+
+    Returns
+    -------
+    tuple of ndarray
+        Lower and upper bounds of G, (m, m) each, then of o, (m,) each.
 
     Raises
     ------

@@ -54,7 +54,32 @@ def _up(x: Fraction | float) -> float:
 
 
 def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
-    """Rigorous bound of |safe form - exact quotient| over the box (0 when the box keeps |x| >= delta)."""
+    """Rigorous bound of |safe form - exact quotient| over the box (0 when the box keeps |x| >= delta).
+
+    Item 3 of the module docstring: the Lagrange remainder
+    :math:`\\sup|\\mathrm{num}^{(K+2)}|\\,\\delta^{K+1}/(K+2)!` over the slab of the box where
+    :math:`|\\bar e_{var}| \\le \\delta` (:data:`~lmict.symbolic.sector.nonlinearity.SAFE_DELTA`), rounded up.
+
+    Parameters
+    ----------
+    nl : Nonlinearity
+        The nonlinearity; one without a numerator has no safe form (0).
+    ebar : casadi.SX
+        The variables the numerator depends on (the error state, and the reference when tracking).
+    lower, upper : sequence of float
+        The box, one bound per entry of ``ebar`` (infinite where unbounded).
+
+    Returns
+    -------
+    float
+        An upper bound of :math:`|\\mathrm{expr} - \\mathrm{num}/x|` over the box (a double >= the real bound).
+
+    Raises
+    ------
+    UnboundedNonlinearityError
+        The derivative depends on a coordinate the box leaves unbounded, or cannot be enclosed near
+        :math:`\\bar e_{var} = 0`.
+    """
     if nl.numerator is None:
         return 0.0
     k = nl.var
@@ -92,7 +117,23 @@ def taylor_remainder(nl, ebar: ca.SX, lower, upper) -> float:
 
 def z_perturbations(sector, z_bounds) -> list[float]:
     """eps_t: how far the implemented z_t may be from the exact one (safe form + the proved deviation of a user's
-    expr from its quotient, :mod:`lmict.symbolic.sector.zlink` + float budget)."""
+    expr from its quotient, :mod:`lmict.symbolic.sector.zlink` + float budget).
+
+    :math:`\\varepsilon_t = \\text{Taylor remainder} + \\text{link deviation} + `
+    :data:`IMPLEMENTATION_REL_ERROR` :math:`\\cdot \\max|z_t|`, rounded up.
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The sector model (its nonlinearities, box and ``z_deviation``).
+    z_bounds : sequence of ScalarBound
+        The enclosures of the z_t over the box (:func:`lmict.symbolic.sector.bounds.bound_sector`).
+
+    Returns
+    -------
+    list of float
+        :math:`\\varepsilon_t`, one per z_t.
+    """
     e, box = sector.inversion.variables, sector.box
     links = tuple(getattr(sector, "z_deviation", ()) or ()) or (0.0,) * len(sector.z)
     out = []
@@ -104,6 +145,7 @@ def z_perturbations(sector, z_bounds) -> list[float]:
 
 
 def _auto_errors(sector, z_bounds, eps) -> tuple[np.ndarray, np.ndarray]:
+    """Items 1 and 3-4 for an automatic factorization: coefficient rounding plus |c_t| eps_t, per entry."""
     n2, m = sector.A_of_z.shape[0], sector.B_of_z.shape[1]
     eA, eB = np.zeros((n2, n2)), np.zeros((n2, m))
     zmax = [Fraction(max(abs(b.lower), abs(b.upper))) for b in z_bounds]
@@ -131,6 +173,7 @@ def _partial_bounds(M: ca.SX, zsym: ca.SX, z_bounds) -> np.ndarray:
 
 
 def _user_errors(sector, z_bounds, eps) -> tuple[np.ndarray, np.ndarray]:
+    """Items 2-4 for a user factorization: the proved deviation plus sup |dA/dz_t| eps_t, per entry."""
     n2, m = sector.A_of_z.shape[0], sector.B_of_z.shape[1]
     eA = np.array(sector.deviation_A, float) if sector.deviation_A is not None else np.zeros((n2, n2))
     eB = np.array(sector.deviation_B, float) if sector.deviation_B is not None else np.zeros((n2, m))
@@ -144,7 +187,24 @@ def _user_errors(sector, z_bounds, eps) -> tuple[np.ndarray, np.ndarray]:
 
 
 def entry_errors(sector, z_bounds) -> tuple[np.ndarray, np.ndarray, tuple[float, ...]]:
-    """(bounds of |Delta A|, of |Delta B|, eps_t) over the box (see the module docstring)."""
+    """(bounds of |Delta A|, of |Delta B|, eps_t) over the box (see the module docstring).
+
+    Automatic factorization: coefficient rounding plus :math:`|c_t|\\varepsilon_t` per entry; user
+    factorization: the proved deviation plus :math:`\\sup|\\partial A_{kj}/\\partial z_t|\\,\\varepsilon_t`.
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The sector model.
+    z_bounds : sequence of ScalarBound
+        The enclosures of the z_t over the box.
+
+    Returns
+    -------
+    tuple of (ndarray, ndarray, tuple of float)
+        Entry bounds of :math:`|\\Delta A|` (2n, 2n) and :math:`|\\Delta B|` (2n, m), and the
+        :math:`\\varepsilon_t`.
+    """
     eps = z_perturbations(sector, z_bounds)
     if sector.forms:
         eA, eB = _auto_errors(sector, z_bounds, eps)

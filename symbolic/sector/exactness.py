@@ -4,9 +4,9 @@ For each unactuated row r of (10) the residual :math:`R_r = \\sum_j A_{rj}(z(\\b
 is shown to vanish identically (:func:`lmict.symbolic.expr.proofs.is_identically_zero`, exact rationals).
 When it does not — typically because the model's float constants differ from the user's by rounding,
 :math:`0.70632/0.072 \\ne 9.81` in double — it is split by columns against the exact telescoping
-entries of :func:`lmict.symbolic.sector.nonlinearity.telescope`, :math:`R_r = \\sum_j d_{rj}(\\bar e)\\bar e_j`, and each
-:math:`|d_{rj}|` is bounded rigorously over the box (:func:`~lmict.symbolic.expr.proofs.sup_abs`).  The bounds
-become per-entry deviations that the LMI shift covers; a deviation larger than :data:`MAX_DEVIATION`
+entries of :func:`lmict.symbolic.sector.nonlinearity.telescope`,
+:math:`R_r = \\sum_j d_{rj}(\\bar e)\\bar e_j`, and each :math:`|d_{rj}|` is bounded
+rigorously over the box (:func:`~lmict.symbolic.expr.proofs.sup_abs`).  The bounds become per-entry deviations that the LMI shift covers; a deviation larger than :data:`MAX_DEVIATION`
 (relative) means the factorization is simply not exact, and it is refused.  The entries of B are
 compared with :math:`B_4 = -M_{22}^{-1}M_{21}` the same way.
 """
@@ -34,7 +34,39 @@ MAX_DEVIATION = 1e-9
 
 def prove_user_factorization(inv: Inversion, box: Box, user, A: ca.SX, B: ca.SX, what: str
                              ) -> tuple[np.ndarray, np.ndarray, str]:
-    """(deviation bounds of A, of B, how it was proved); raises FactorizationError when not exact."""
+    """(deviation bounds of A, of B, how it was proved); raises FactorizationError when not exact.
+
+    Row by row of (10): the user's row :math:`\\sum_j A_{rj}(z(\\bar e))\\bar e_j` against :math:`\\phi_k`, and
+    :math:`B_{rj}` against :math:`B_4`, in sympy with the float constants as exact rationals.  A row equal
+    identically costs nothing; otherwise each entry's difference from the telescoping one
+    (:func:`lmict.symbolic.sector.nonlinearity.telescope`) is bounded rigorously over the box.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion (10).
+    box : Box
+        Where the identity must hold.
+    user : UserFactorization
+        The factorization's nonlinearities (their ``exact`` definitions are substituted for z).
+    A, B : casadi.SX
+        A(z) (2n, 2n) and B(z) (2n, m) of the factorization, in the z symbols.
+    what : str
+        Which factorization, for the messages.
+
+    Returns
+    -------
+    tuple of (ndarray, ndarray, str)
+        Rigorous bounds of the per-entry deviation of A (2n, 2n) and of B (2n, m) (0 where exact), and the
+        proof text.
+
+    Raises
+    ------
+    FactorizationError
+        An expression is not symbolic (sympy cannot read it), a deviation depends on a coordinate the box
+        leaves unbounded, or a deviation exceeds :data:`MAX_DEVIATION` (relative): the factorization is not
+        exact.
+    """
     e = inv.ebar
     n, m = inv.n, inv.m
     n2 = 2 * n

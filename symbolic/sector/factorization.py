@@ -85,7 +85,18 @@ def _normalized(name: str, pivot, e: ca.SX) -> tuple[Nonlinearity, Fraction]:
 
 
 def check_operations(inv: Inversion) -> None:
-    """Every operation of (9)-(10) must be one the interval arithmetic bounds rigorously."""
+    """Every operation of (9)-(10) must be one the interval arithmetic bounds rigorously.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion whose :math:`\\phi`, :math:`B_4`, gain and offset are inspected.
+
+    Raises
+    ------
+    UnsupportedOperationError
+        An operation outside the interval arithmetic's unary and binary tables (and integer powers) occurs.
+    """
     supported = set(INTERVAL_UNARY) | set(INTERVAL_BINARY) | {int(ca.OP_CONSTPOW)}
     expr = ca.vertcat(ca.vec(inv.phi), ca.vec(inv.B4), ca.vec(inv.gain), ca.vec(inv.offset))
     bad = sorted(op_name(o).removeprefix("OP_").lower() for o in operations(expr) - supported)
@@ -176,7 +187,22 @@ def _auto(inv: Inversion, box: Box) -> SectorModel:
 
 # ------------------------------------------------------------------ user factorizations
 def check_multilinear(zsym: ca.SX, A: ca.SX, B: ca.SX, what: str) -> None:
-    """Every entry affine in each z_j separately: the second derivative in z_j is structurally zero."""
+    """Every entry affine in each z_j separately: the second derivative in z_j is structurally zero.
+
+    Parameters
+    ----------
+    zsym : casadi.SX (p, 1)
+        The z symbols.
+    A, B : casadi.SX
+        A(z) (2n, 2n) and B(z) (2n, m) of a user factorization.
+    what : str
+        Which factorization, for the message.
+
+    Raises
+    ------
+    FactorizationError
+        An entry is not affine in some z_j (the polytope of (11) reproduces multilinear A(z), B(z) only).
+    """
     for j in range(zsym.numel()):
         for name, M in (("A", A), ("B", B)):
             H = ca.jacobian(ca.jacobian(ca.vec(M), zsym[j]), zsym[j])
@@ -204,6 +230,7 @@ def _check_structure(inv: Inversion, A: ca.SX, B: ca.SX, what: str) -> None:
 
 
 def _user(inv: Inversion, box: Box, user: UserFactorization) -> SectorModel:
+    """A user factorization checked (shapes, structure, multilinear), its z linked and its exactness proved."""
     what = f"the {user.mode} factorization of {inv.plant.name!r}"
     if not isinstance(user, UserFactorization):
         raise FactorizationError(f"a user factorization must be a UserFactorization, got {type(user).__name__}")
@@ -245,6 +272,11 @@ def factorize(inv: Inversion, box: Box, user: UserFactorization | None = None, *
         Random points (plus points with coordinates exactly 0 and 1e-9 from 0) searched for a
         counterexample; one larger than ``SAMPLE_TOL`` (relative) refutes the factorization.
 
+    Returns
+    -------
+    SectorModel
+        The exact sector model over ``box``, with its proof text and the residual of the search.
+
     Raises
     ------
     FactorizationError
@@ -274,6 +306,22 @@ def exactness_residual(sm: SectorModel, box: Box, k: int = 10_000, seed: int | N
     (zeros and near-zeros included) and where.  ``seed=None`` draws fresh points each call.
 
     .. math:: \\max_k \\|A(z)\\bar e + B(z)u - \\dot{\\bar e}\\|_\\infty / (1 + \\|\\dot{\\bar e}\\|_\\infty)
+
+    Parameters
+    ----------
+    sm : SectorModel
+        The sector model searched.
+    box : Box
+        Where the points are drawn (:func:`lmict.symbolic.sector.sampling.check_points_for`).
+    k : int
+        The number of points; u is drawn uniformly from [-10, 10]^m at each.
+    seed : int, optional
+        The seed of the points (None: fresh ones).
+
+    Returns
+    -------
+    tuple of (float, ndarray)
+        The largest relative error (inf where the model or (10) is not finite) and the point (2n,) where.
     """
     inv = sm.inversion
     rng = np.random.default_rng(seed)

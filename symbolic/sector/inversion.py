@@ -32,6 +32,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import CouplingSingularError, EquilibriumError, SplitError
+from ..intervals.enclosure import IntervalProgram
 from ..model.plant import Plant
 from ..problem.definition import Split
 from ..text.matrices import format_matrix
@@ -40,7 +41,18 @@ log = logging.getLogger(__name__)
 
 
 def sym_inverse(A: ca.SX) -> ca.SX:
-    """Symbolic inverse of a small square SX matrix (1/a for 1 x 1, cofactors up to 3 x 3)."""
+    """Symbolic inverse of a small square SX matrix (1/a for 1 x 1, cofactors up to 3 x 3).
+
+    Parameters
+    ----------
+    A : casadi.SX (k, k)
+        The matrix (M22 of (8), say); its inverse must exist where it is used.
+
+    Returns
+    -------
+    casadi.SX (k, k)
+        :math:`A^{-1}`: 1/a, the adjugate over the determinant (k <= 3), or a symbolic linear solve (k > 3).
+    """
     k = A.size1()
     if k == 1:
         return 1 / A
@@ -115,10 +127,12 @@ class Inversion:
 
     @property
     def variable_names(self) -> tuple[str, ...]:
+        """Names of :attr:`variables`: the error state's, then the reference's when tracking."""
         return self.state_names + self.ref_names
 
     @property
     def n(self) -> int:
+        """Number of generalized coordinates of the plant."""
         return self.plant.n
 
     @property
@@ -146,7 +160,23 @@ class Inversion:
 
     def e(self, name: str) -> ca.SX:
         """The error coordinate called ``name`` (one of :attr:`state_names`, e.g. ``"e_theta"``,
-        ``"de_theta"``): how a user factorization refers to the coordinates by the plant's names."""
+        ``"de_theta"``): how a user factorization refers to the coordinates by the plant's names.
+
+        Parameters
+        ----------
+        name : str
+            ``e_<coordinate>`` or ``de_<coordinate>``.
+
+        Returns
+        -------
+        casadi.SX (1, 1)
+            The symbol of :attr:`ebar` of that name.
+
+        Raises
+        ------
+        SplitError
+            ``name`` is not one of :attr:`state_names`.
+        """
         if name not in self.state_names:
             raise SplitError(f"no error coordinate {name!r} in {self.plant.name!r}; the coordinates are "
                              f"{', '.join(self.state_names)}")
@@ -154,18 +184,51 @@ class Inversion:
 
     def x_of_e(self, ebar: ca.SX | np.ndarray):
         """Plant state from the error state: :math:`x = -\\Pi^T\\bar e` (:math:`x = x_d - \\Pi^T\\bar e`
-        in symbols when tracking, with :math:`x_d` the first 2n reference symbols)."""
+        in symbols when tracking, with :math:`x_d` the first 2n reference symbols).
+
+        Parameters
+        ----------
+        ebar : casadi.SX (2n, 1) or array_like (..., 2n)
+            The error state, symbolic or numeric (numeric: points along the last axis, stabilization only).
+
+        Returns
+        -------
+        casadi.SX (2n, 1) or ndarray (..., 2n)
+            The plant state x = [q; dq], in coordinate order.
+        """
         if isinstance(ebar, ca.SX):
             x = -ca.mtimes(ca.DM(self.Pi.T), ebar)
             return self.ref[:2 * self.n] + x if self.tracking else x
         return -(np.asarray(ebar, float) @ self.Pi)
 
     def e_of_x(self, x: np.ndarray) -> np.ndarray:
-        """Error state from plant state(s) (last axis)."""
+        """Error state from plant state(s) (last axis).
+
+        Parameters
+        ----------
+        x : array_like (..., 2n)
+            Plant states [q; dq], coordinate order.
+
+        Returns
+        -------
+        ndarray (..., 2n)
+            :math:`\\bar e = -\\Pi x`, in error-state order (:attr:`state_names`).
+        """
         return -(np.asarray(x, float) @ self.Pi.T)
 
     def to_e(self, expr: ca.SX) -> ca.SX:
-        """Rewrite an expression in x as an expression in :math:`\\bar e`."""
+        """Rewrite an expression in x as an expression in :math:`\\bar e`.
+
+        Parameters
+        ----------
+        expr : casadi.SX
+            An expression of the plant state :attr:`x` (and the parameters' values).
+
+        Returns
+        -------
+        casadi.SX
+            The same expression with :math:`x = -\\Pi^T\\bar e` (plus :math:`x_d` when tracking), same shape.
+        """
         return ca.substitute(expr, self.x, self.x_of_e(self.ebar))
 
     @property
@@ -204,11 +267,37 @@ class Inversion:
         return self.plant.dynamics_function(self.rows_a)
 
     def tau(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Evaluate (9): the torque that makes :math:`\\ddot e_1 = u`."""
+        """Evaluate (9): the torque that makes :math:`\\ddot e_1 = u`.
+
+        Parameters
+        ----------
+        x : array_like (2n,)
+            The plant state [q; dq].
+        u : array_like (m,)
+            The commanded accelerations of q1.
+
+        Returns
+        -------
+        (m,) ndarray
+            :math:`\\tau = \\mathrm{gain}(x)u + \\mathrm{offset}(x)` on the split's actuated rows.
+        """
         return np.array(self.functions["tau"](np.asarray(x, float), np.asarray(u, float)), dtype=float).ravel()
 
     def ebar_dot(self, ebar: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Evaluate the error dynamics (10)."""
+        """Evaluate the error dynamics (10).
+
+        Parameters
+        ----------
+        ebar : array_like (2n,)
+            The error state (followed by the reference values when tracking).
+        u : array_like (m,)
+            The commanded accelerations.
+
+        Returns
+        -------
+        (2n,) ndarray
+            :math:`\\dot{\\bar e} = f(\\bar e) + g(\\bar e)u`.
+        """
         return np.array(self.functions["ebar_dot"](np.asarray(ebar, float), np.asarray(u, float)),
                         dtype=float).ravel()
 
@@ -236,8 +325,6 @@ def _check_equilibrium(plant: Plant, phi: ca.SX, ebar: ca.SX) -> None:
     """:math:`M_{22}^{-1}N_2` must vanish at the origin *exactly*: the factorization of (10) has no constant
     term.  Decided by constant folding, else by a 256-bit ball evaluation (which either proves 0 is
     excluded, or is exact)."""
-    from ..intervals.enclosure import IntervalProgram
-
     phi0 = ca.substitute(phi, ebar, ca.SX.zeros(ebar.numel()))
     if all(phi0[i].is_zero() for i in range(phi0.numel())):
         return
@@ -260,6 +347,11 @@ def partial_inversion(plant: Plant, split: Split) -> Inversion:
         The model (5).
     split : Split
         The actuated rows used and the commanded coordinates q1.
+
+    Returns
+    -------
+    Inversion
+        The blocks of (8), the torque map (9) and the error system (10), with the parameter values.
 
     Raises
     ------

@@ -40,6 +40,7 @@ PROPOSE_TOL = 1e-9
 
 
 def _nodes(x: ca.SX, e: ca.SX) -> int:
+    """The number of instructions of ``x`` as a function of ``e`` (its size for sympy)."""
     return ca.Function("n", [e], [x]).n_instructions()
 
 
@@ -131,6 +132,24 @@ def merge_atoms(entries: list[Entry], box: Box, ebar: ca.SX, quotient_of: dict, 
     """Rewrite the entries' forms with proven affine relations between atoms (see the module docstring).
 
     ``quotient_of`` maps an atom id to its quotient Nonlinearity (numerator / e_var) when it is one.
+
+    Parameters
+    ----------
+    entries : list of Entry
+        The entries of A and B with their exact linear forms over atoms.
+    box : Box
+        Where the 96 points that propose a relation are drawn (a relation is then proved, never sampled).
+    ebar : casadi.SX
+        The variables the atoms depend on.
+    quotient_of : dict of int to Nonlinearity
+        Atom id -> its quotient (compared through num / e_var).
+    seed : int
+        The seed of the proposing points.
+
+    Returns
+    -------
+    list of Entry
+        The entries, in order, each atom proved to be :math:`a + b\\,z_s` of an earlier atom rewritten in it.
     """
     E = [sp.Symbol(str(ebar[i]), real=True) for i in range(ebar.numel())]
     syms = {ebar[i].element_hash(): E[i] for i in range(ebar.numel())}
@@ -194,7 +213,22 @@ def split_atoms(entries: list[Entry], ebar: ca.SX, quotient_of: dict) -> tuple[l
     :math:`(2\\dot e\\sin e - b)/Q` and :math:`\\dot e\\sin e/Q` then have :math:`\\dot e\\sin e/Q` in common, and
     the rank factorization sees the damping :math:`-b/Q` as the only new part.  Quotient atoms (a numerator
     divided by an error coordinate, bounded by their own safe form) and atoms too large for sympy are kept.
-    Returns the rewritten entries and, per new atom id, its sympy expression m/Q."""
+    Returns the rewritten entries and, per new atom id, its sympy expression m/Q.
+
+    Parameters
+    ----------
+    entries : list of Entry
+        The entries with their linear forms over atoms.
+    ebar : casadi.SX
+        The variables the atoms depend on.
+    quotient_of : dict of int to Nonlinearity
+        Atom id -> its quotient; those atoms are kept whole.
+
+    Returns
+    -------
+    tuple of (list of Entry, dict of int to sympy.Expr)
+        The rewritten entries and the sympy expression of each new atom.
+    """
     E = [sp.Symbol(str(ebar[i]), real=True) for i in range(ebar.numel())]
     syms = {ebar[i].element_hash(): E[i] for i in range(ebar.numel())}
     back = dict(zip(E, [ebar[i] for i in range(ebar.numel())], strict=True))
@@ -311,6 +345,22 @@ def rank_factorization(entries: list[Entry], width=None, quotient_of: dict | Non
     then the earlier premises term by term plus a narrow premise of its own, instead of a wide premise
     independent of the ones it shares terms with (vertices no state reaches).  Either choice is exact;
     ``width`` only chooses between exact factorizations.
+
+    Parameters
+    ----------
+    entries : list of Entry
+        The entries with their (merged) linear forms over atoms.
+    width : callable, optional
+        ``width(entry) -> float``, the spread of an entry's values over the box; None: pivots are whole
+        entries.
+    quotient_of : dict of int to Nonlinearity, optional
+        Atom id -> its quotient, for building a new part's entry.
+
+    Returns
+    -------
+    tuple of (list of Entry, list of (Fraction, dict of int to Fraction))
+        The pivots (one nonlinearity each) and, per entry, :math:`\\gamma` and the exact coefficients
+        :math:`L_k` of its form :math:`\\gamma + \\sum_k L_k w_k` over the pivots' expressions :math:`w_k`.
     """
     quotient_of = quotient_of or {}
     atoms = {a: at for en in entries for a, (at, _c) in en.form.terms.items()}

@@ -75,6 +75,29 @@ def quotient(name: str, numerator: ca.SX, ebar: ca.SX, var: int, label: str | No
     expressions where they depend on other symbols, e.g. a tracking law's reference) and evaluates the
     polynomial by Horner's rule; by repeated differentiation otherwise, or when the numerator uses an operation
     the series rules do not cover.
+
+    Parameters
+    ----------
+    name : str
+        The nonlinearity's name (``z1``, ``q0``).
+    numerator : casadi.SX (1, 1)
+        num, an expression of ``ebar`` (and, tracking, the reference) vanishing at :math:`\\bar e_{var} = 0`.
+    ebar : casadi.SX (2n, 1)
+        The error-state symbols.
+    var : int
+        The index of the divisor :math:`x = \\bar e_{var}` in ``ebar``.
+    label : str, optional
+        Display text; default ``num / x`` (:func:`lmict.symbolic.text.matrices.quotient_label`).
+    order : int
+        The Taylor order K of the safe form.
+    series : bool
+        Form the coefficients by series arithmetic (see above).
+
+    Returns
+    -------
+    Nonlinearity
+        ``expr`` the safe form, ``numerator`` and ``var`` set, ``series`` True only when the series rules
+        applied.
     """
     x = ebar[var]
     coeffs = taylor_coefficients(numerator, x, order + 2) if series else None
@@ -115,6 +138,30 @@ def _divide_by(D: ca.SX, x: ca.SX) -> ca.SX | None:
 def telescope(phi_k: ca.SX, ebar: ca.SX, name_base: str, order: int = SAFE_ORDER, series: bool = False
               ) -> list[tuple[ca.SX, Nonlinearity | None]]:
     """Row coefficients a_j with phi_k = sum_j a_j ebar_j exactly; each an exact SX or a quotient.
+
+    The telescoping differences of :mod:`lmict.symbolic.sector.factorization`:
+    :math:`D_j = \\phi(\\bar e_1..\\bar e_j, 0..0) - \\phi(\\bar e_1..\\bar e_{j-1}, 0..0) = a_j\\bar e_j`, with
+    :math:`a_j` the exact quotient when :math:`D_j` is a polynomial in :math:`\\bar e_j` of degree <= 6, else
+    the safe form of :math:`D_j/\\bar e_j` (:func:`quotient`).
+
+    Parameters
+    ----------
+    phi_k : casadi.SX (1, 1)
+        One row of :math:`M_{22}^{-1}N_2`, an expression of ``ebar`` with :math:`\\phi_k(0) = 0`.
+    ebar : casadi.SX (2n, 1)
+        The error-state symbols.
+    name_base : str
+        What the row is (``"row 3 of (10)"``), for the messages.
+    order : int
+        The Taylor order of the quotients' safe forms.
+    series : bool
+        Form their Taylor coefficients by series arithmetic (tracking).
+
+    Returns
+    -------
+    list of (casadi.SX, Nonlinearity or None)
+        Per coordinate j (2n entries): the coefficient :math:`a_j` (0 when :math:`D_j \\equiv 0`) and, when it
+        is a quotient, its nonlinearity (else None).
 
     Raises
     ------

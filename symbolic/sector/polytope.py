@@ -49,7 +49,19 @@ class Polytope:
 
     def perturbation(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Elementwise bounds of how far the true dynamics may be from vertex i's matrices: vertex rounding
-        plus the entry error budget of the bounds."""
+        plus the entry error budget of the bounds.
+
+        Parameters
+        ----------
+        i : int
+            The vertex, 0 .. r - 1 (h order).
+
+        Returns
+        -------
+        tuple of ndarray
+            Bounds of :math:`|\\Delta A_i|` (2n, 2n) and :math:`|\\Delta B_i|` (2n, m), what the shift of the
+            stability LMIs covers.
+        """
         eA = self.bounds.entry_error_A if self.bounds.entry_error_A is not None else 0.0
         eB = self.bounds.entry_error_B if self.bounds.entry_error_B is not None else 0.0
         vA = self.vertex_error_A[i] if self.vertex_error_A else 0.0
@@ -58,19 +70,38 @@ class Polytope:
 
     @property
     def r(self) -> int:
+        """Number of vertices, :math:`2^p`."""
         return len(self.A)
 
     @property
     def z_lower(self) -> np.ndarray:
+        """The lower ends :math:`z_j^0` of the z-box, (p,)."""
         return np.array([b.lower for b in self.bounds.z])
 
     @property
     def z_upper(self) -> np.ndarray:
+        """The upper ends :math:`z_j^1` of the z-box, (p,)."""
         return np.array([b.upper for b in self.bounds.z])
 
     def membership_expr(self, z: ca.SX, premises: tuple[int, ...] | None = None) -> ca.SX:
         """:math:`h(z)` as an SX column (memberships clamped to [0, 1] outside the box), over the premises
-        ``premises`` (default all; the tensor product in their order, first the most significant)."""
+        ``premises`` (default all; the tensor product in their order, first the most significant).
+
+        With :math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` and :math:`w_1^j = 1 - w_0^j`,
+        :math:`h_i = \\prod_j w_{b_{ij}}^j` over the corner bits :math:`b_{ij}` of :func:`corner_bits`.
+
+        Parameters
+        ----------
+        z : casadi.SX (p, 1)
+            The scheduling variables (symbols, or expressions of the error state).
+        premises : tuple of int, optional
+            The z_j the memberships depend on; None: all p.
+
+        Returns
+        -------
+        casadi.SX (2^len(premises), 1)
+            The memberships, non-negative and summing to 1.
+        """
         prem = tuple(range(self.sector.p)) if premises is None else tuple(premises)
         lo, hi = self.z_lower, self.z_upper
         w0 = {j: ca.fmin(ca.fmax((hi[j] - z[j]) * (1.0 / (hi[j] - lo[j])), 0.0), 1.0) for j in prem}
@@ -90,7 +121,18 @@ class Polytope:
         return {"h": ca.Function("h", [e], [self.membership_expr(z)], ["ebar"], ["h"])}
 
     def memberships(self, ebar: np.ndarray) -> np.ndarray:
-        """h at points (k, 2n) -> (k, r)."""
+        """h at points (k, 2n) -> (k, r).
+
+        Parameters
+        ----------
+        ebar : array_like (k, 2n) or (2n,)
+            Error states (and reference values, tracking), one per row.
+
+        Returns
+        -------
+        (k, r) ndarray
+            The memberships of (11) at each point.
+        """
         E = np.atleast_2d(np.asarray(ebar, float))
         if self.r <= 64:                      # few outputs: vectorized over the points
             return evaluate_points(self.functions["h"], E)
@@ -132,6 +174,7 @@ def corner_bits(p: int) -> np.ndarray:
 
 
 def _h_names(p: int) -> list[str]:
+    """The printed product of each membership, ``h3 = w1^1 w0^2``, in h order."""
     return [f"h{i + 1} = " + (" ".join(f"w{b}^{j + 1}" for j, b in enumerate(bits)) or "1")
             for i, bits in enumerate(corner_bits(p))]
 
@@ -143,6 +186,26 @@ def build_polytope(sector: SectorModel, bounds: SectorBounds, check_points: int 
     The vertices are evaluated in floats and, alongside, in interval arithmetic (outward rounded) at the
     same corners: the difference bounds their rounding, which the certificate covers.  A sampled search
     for counterexamples (memberships outside [0, 1], or the polytope missing (10)) raises.
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The exact sector model.
+    bounds : SectorBounds
+        Its enclosures over the box: the z-box's corners and the error budget.
+    check_points : int
+        The points of the search for counterexamples (:func:`polytope_residual`).
+
+    Returns
+    -------
+    Polytope
+        The :math:`2^p` vertices, their rounding bounds and the residual of the search.
+
+    Raises
+    ------
+    MembershipError
+        The search finds the polytope missing (10) by more than 1e-10 (relative), or memberships outside
+        [0, 1].
     """
     lo = np.array([b.lower for b in bounds.z], dtype=float)
     hi = np.array([b.upper for b in bounds.z], dtype=float)
@@ -169,6 +232,7 @@ def build_polytope(sector: SectorModel, bounds: SectorBounds, check_points: int 
 
 
 def _dense(vals: np.ndarray, sp_, shape: tuple[int, int]) -> np.ndarray:
+    """A dense matrix of ``shape`` from the structural nonzeros ``vals`` of sparsity ``sp_`` (column-major)."""
     out = np.zeros(shape[0] * shape[1])
     out[sp_.find()] = vals
     return out.reshape(shape, order="F")
@@ -176,7 +240,29 @@ def _dense(vals: np.ndarray, sp_, shape: tuple[int, int]) -> np.ndarray:
 
 def polytope_residual(poly: Polytope, k: int = 10_000, seed: int = 3) -> float:
     """Max relative error of :math:`\\sum_i h_i(A_i\\bar e + B_iu)` against (10) at random box points;
-    also raises if the memberships leave [0, 1] or do not sum to 1 inside the box."""
+    also raises if the memberships leave [0, 1] or do not sum to 1 inside the box.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope searched.
+    k : int
+        The number of points (:func:`lmict.symbolic.sector.sampling.check_points_for`); u uniform in
+        [-10, 10]^m.
+    seed : int
+        The seed of the points.
+
+    Returns
+    -------
+    float
+        The largest relative error :math:`\\|\\sum_i h_i(A_i\\bar e + B_iu) - \\dot{\\bar e}\\|_\\infty /
+        (1 + \\|\\dot{\\bar e}\\|_\\infty)` over the points.
+
+    Raises
+    ------
+    MembershipError
+        At a point of the box the memberships leave [0, 1] or do not sum to 1 (to 1e-12).
+    """
     sm = poly.sector
     inv = sm.inversion
     rng = np.random.default_rng(seed)

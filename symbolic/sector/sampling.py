@@ -16,7 +16,23 @@ __all__ = ["check_points_for", "evaluate_points"]
 
 
 def check_points_for(box: Box, rng: np.random.Generator, k: int) -> np.ndarray:
-    """Random points of the box plus points with coordinates exactly 0 and 1e-9 from 0."""
+    """Random points of the box plus points with coordinates exactly 0 and 1e-9 from 0.
+
+    Parameters
+    ----------
+    box : Box
+        Where the points lie (clipped to it).
+    rng : numpy.random.Generator
+        The random source.
+    k : int
+        The number of points.
+
+    Returns
+    -------
+    (k, len(box.names)) ndarray
+        Uniform points; in each column about k/8 entries set to 0 and k/8 to one of +-1e-9, +-1e-12, +-5e-5,
+        +-1e-4 (where removable singularities and their safe-form threshold sit).
+    """
     pts = box.sample(rng, k)
     k4 = max(1, k // 8)
     for j in range(pts.shape[1]):
@@ -32,6 +48,18 @@ def evaluate_points(f: ca.Function, *args: np.ndarray) -> np.ndarray:
 
     The vectorized numpy evaluator of ``f``'s own instruction list (a few numpy calls per operation, not a
     CasADi ``map`` of K copies); CasADi's ``map`` where an operation has no vectorized form.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX function of dense inputs.
+    *args : ndarray
+        One array per input of ``f``, shape (K, nnz_in(i)) (or (K, ...) reshaped to it).
+
+    Returns
+    -------
+    (K, total nnz_out) ndarray
+        The outputs, point by point.
     """
     X = np.hstack([np.asarray(a, float).reshape(a.shape[0], -1) for a in args])
     try:

@@ -72,6 +72,7 @@ class SectorModel:
 
     @property
     def p(self) -> int:
+        """Number of nonlinearities z_j (the polytope has 2^p vertices)."""
         return len(self.z)
 
     @cached_property
@@ -97,13 +98,35 @@ class SectorModel:
         return ca.vertcat(*[zj.expr for zj in self.z]) if self.z else ca.SX(0, 1)
 
     def z_values(self, ebar: np.ndarray) -> np.ndarray:
-        """z at points (k, 2n) -> (k, p)."""
+        """z at points (k, 2n) -> (k, p).
+
+        Parameters
+        ----------
+        ebar : array_like (k, 2n) or (2n,)
+            Points of the error state (and the reference, tracking), one per row.
+
+        Returns
+        -------
+        (k, p) ndarray
+            The safe forms z_j at each point.
+        """
         E = np.atleast_2d(np.asarray(ebar, float))
         f = self.functions["z"].map(E.shape[0])
         return np.array(f(E.T), dtype=float).T.reshape(E.shape[0], self.p)
 
     def A_B(self, z: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-        """A(z), B(z) at one z."""
+        """A(z), B(z) at one z.
+
+        Parameters
+        ----------
+        z : sequence of float
+            The p values of the scheduling variables.
+
+        Returns
+        -------
+        tuple of ndarray
+            A (2n, 2n) and B (2n, m) of :math:`\\dot{\\bar e} = A(z)\\bar e + B(z)u`.
+        """
         A, B = self.functions["AB_z"](np.asarray(z, float))
         return np.array(A, dtype=float), np.array(B, dtype=float)
 

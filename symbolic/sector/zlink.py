@@ -1,15 +1,17 @@
 """The link between what the law evaluates and what the proofs use, for each nonlinearity of a user factorization.
 
-A :class:`~lmict.symbolic.sector.factorization.Nonlinearity` carries ``expr`` (evaluated by the law, Python and C) and,
-for a quotient with a removable singularity, ``numerator`` and ``var``: :math:`z = \\mathrm{numerator}/\\bar
-e_{var}`.  The exactness proof (:mod:`lmict.symbolic.sector.exactness`) and the bounds (:mod:`lmict.symbolic.sector.bounds`)
-use the numerator; the law uses ``expr``.  Here the two are tied by a proof, or by a rigorous cover that
-enters the certificate's budget; samples only find a counterexample quickly, they never accept:
+A :class:`~lmict.symbolic.sector.nonlinearity.Nonlinearity` carries ``expr`` (evaluated by the law, Python and C)
+and, for a quotient with a removable singularity, ``numerator`` and ``var``: :math:`z = \\mathrm{numerator}/\\bar
+e_{var}`.  The exactness proof (:mod:`lmict.symbolic.sector.exactness`) and the bounds
+(:mod:`lmict.symbolic.sector.bounds`) use the numerator; the law uses ``expr``.  Here the two are tied by a
+proof, or by a rigorous cover that enters the certificate's budget; samples only find a counterexample
+quickly, they never accept:
 
-1. **structural**: ``expr`` is, operation for operation, the safe form :func:`~lmict.symbolic.sector.factorization.quotient`
-   builds from the same numerator, variable, order and series flag (an exact comparison of the two expression
-   graphs, constants bit for bit).  Its difference from the quotient is the Taylor remainder, bounded in
-   :mod:`lmict.symbolic.sector.errorbudget`; nothing is added;
+1. **structural**: ``expr`` is, operation for operation, the safe form
+   :func:`~lmict.symbolic.sector.nonlinearity.quotient` builds from the same numerator, variable, order and
+   series flag (an exact comparison of the two expression graphs, constants bit for bit).  Its difference
+   from the quotient is the Taylor remainder, bounded in :mod:`lmict.symbolic.sector.errorbudget`; nothing is
+   added;
 2. **symbolic**: ``expr`` is an elementary expression (no ``if_else``) with
    :math:`\\mathrm{expr}\\cdot\\bar e_{var} - \\mathrm{numerator} \\equiv 0` (:func:`~lmict.symbolic.expr.proofs.
    is_identically_zero`, exact rationals); nothing is added;
@@ -131,12 +133,14 @@ def _counterexample(nl, safe: ca.SX, e: ca.SX, box: Box) -> tuple[float, np.ndar
 
 
 def _advice(nl) -> str:
+    """What to do when a link fails: build the z with quotient(), or make expr equal num/e_var, or drop both."""
     return (f"build {nl.name} with lmict.quotient({nl.name!r}, numerator, inv.ebar, {nl.var}) (its safe form is "
             "proved to be the quotient), or give an expr equal to numerator / e_var (no if_else), or drop numerator "
             "and var so that the proofs and the bounds use expr itself")
 
 
 def _check_fields(nl, inv: Inversion, what: str) -> None:
+    """Refuse (ZLinkError) a numerator whose ``var`` is not the index of an error coordinate."""
     n2 = inv.ebar.numel()
     if nl.var is None or isinstance(nl.var, bool) or not isinstance(nl.var, (int, np.integer)) \
             or not 0 <= int(nl.var) < n2:
@@ -146,6 +150,23 @@ def _check_fields(nl, inv: Inversion, what: str) -> None:
 
 def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
     """The link of one nonlinearity's ``expr`` with its ``numerator`` / e_var (see the module docstring).
+
+    Parameters
+    ----------
+    nl : Nonlinearity
+        One nonlinearity of a user factorization.
+    inv : Inversion
+        The partial inversion (its error state is what ``expr`` and ``numerator`` depend on).
+    box : Box
+        Where the link must hold.
+    what : str
+        Which factorization, for the messages.
+
+    Returns
+    -------
+    ZLink
+        How the link was established (``definition``, ``structural``, ``symbolic`` or ``covered``) and, when
+        covered, the rigorous bound of :math:`|\\mathrm{expr} - S|` added to the budget.
 
     Raises
     ------
@@ -204,12 +225,46 @@ def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
 
 
 def prove_links(inv: Inversion, box: Box, z, what: str) -> tuple[ZLink, ...]:
-    """:func:`prove_link` for every nonlinearity of a user factorization."""
+    """:func:`prove_link` for every nonlinearity of a user factorization.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion.
+    box : Box
+        Where the links must hold.
+    z : sequence of Nonlinearity
+        The factorization's nonlinearities, in order.
+    what : str
+        Which factorization, for the messages.
+
+    Returns
+    -------
+    tuple of ZLink
+        One link per nonlinearity, in order.
+
+    Raises
+    ------
+    ZLinkError
+        From :func:`prove_link`, for the first nonlinearity whose link fails.
+    """
     return tuple(prove_link(nl, inv, box, what) for nl in z)
 
 
 def describe(links: tuple[ZLink, ...]) -> str:
-    """One clause for the sector model's proof text."""
+    """One clause for the sector model's proof text.
+
+    Parameters
+    ----------
+    links : tuple of ZLink
+        The links of a factorization's nonlinearities.
+
+    Returns
+    -------
+    str
+        ``"expr linked to numerator/e_var: z1 structural, z2 covered (deviation ...)"``; empty when every
+        nonlinearity is its own definition.
+    """
     parts = [f"{lk.name} {lk.how}" + (f" (deviation {lk.deviation:.2e}, covered)" if lk.how == "covered" else "")
              for lk in links if lk.how != "definition"]
     return ("expr linked to numerator/e_var: " + ", ".join(parts)) if parts else ""
