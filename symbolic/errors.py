@@ -25,7 +25,8 @@ class KineticEnergyError(LmictError, ValueError):
 
 
 class SplitError(LmictError, ValueError):
-    """The actuated / commanded split has wrong sizes, overlaps or unknown names."""
+    """The actuated / commanded split has wrong sizes, overlaps or unknown names; also raised for any list of
+    coordinates that names an unknown or repeated coordinate (actuated rows, damping, equilibrium)."""
 
 
 class CouplingSingularError(LmictError, ValueError):
@@ -33,7 +34,9 @@ class CouplingSingularError(LmictError, ValueError):
 
 
 class EquilibriumError(LmictError, ValueError):
-    """The origin of the error system is not an equilibrium for u = 0."""
+    """The origin of the error system is not an equilibrium for u = 0: raised by the partial inversion when
+    :math:`M_{22}^{-1}N_2` does not vanish exactly at the origin, and by the shift to an equilibrium when the
+    unactuated rows of :math:`N(q^*, 0)` are not exactly 0 (or q* cannot be handled exactly)."""
 
 
 class FactorizationError(LmictError, ValueError):
@@ -50,7 +53,8 @@ class UnboundedNonlinearityError(LmictError, ValueError):
 
 
 class BoxError(LmictError, ValueError):
-    """The user box is malformed (lower > upper, NaN, wrong coordinate names)."""
+    """The user box is malformed: lower > upper, NaN, an interval without 0 or of zero width, a bound that is
+    infinite or beyond the largest half-width, or a name that is not an error coordinate."""
 
 
 class DesignSpecError(LmictError, ValueError):
@@ -66,7 +70,8 @@ class InfeasibleDesignError(LmictError, ValueError):
 
 
 class ProblemSizeError(LmictError, ValueError):
-    """The LMI problem is too large to set up (too many polytope vertices)."""
+    """The problem is too large to set up: too many polytope vertices for the LMIs, or a robot description
+    with more movable joints than the symbolic derivation handles."""
 
 
 class DesignFileError(LmictError, ValueError):

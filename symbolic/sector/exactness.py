@@ -6,9 +6,10 @@ When it does not — typically because the model's float constants differ from t
 :math:`0.70632/0.072 \\ne 9.81` in double — it is split by columns against the exact telescoping
 entries of :func:`lmict.symbolic.sector.nonlinearity.telescope`,
 :math:`R_r = \\sum_j d_{rj}(\\bar e)\\bar e_j`, and each :math:`|d_{rj}|` is bounded
-rigorously over the box (:func:`~lmict.symbolic.expr.proofs.sup_abs`).  The bounds become per-entry deviations that the LMI shift covers; a deviation larger than :data:`MAX_DEVIATION`
-(relative) means the factorization is simply not exact, and it is refused.  The entries of B are
-compared with :math:`B_4 = -M_{22}^{-1}M_{21}` the same way.
+rigorously over the box (:func:`~lmict.symbolic.expr.proofs.sup_abs`).  The bounds become per-entry deviations
+that the LMI shift covers; a deviation larger than :data:`MAX_DEVIATION` (relative) means the factorization
+is simply not exact, and it is refused.  The entries of B are compared with :math:`B_4 = -M_{22}^{-1}M_{21}`
+the same way.
 """
 
 from __future__ import annotations
