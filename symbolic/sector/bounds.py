@@ -20,7 +20,9 @@ from ..errors import CouplingSingularError, IntervalDomainError, UnboundedNonlin
 from ..intervals.enclosure import Enclosure, enclose, enclose_quotient
 from ..problem.box import Box
 from ..text.matrices import format_matrix
-from .factorization import Nonlinearity, SectorModel
+from .errorbudget import entry_errors
+from .nonlinearity import Nonlinearity
+from .sectormodel import SectorModel
 
 log = logging.getLogger(__name__)
 
@@ -53,6 +55,22 @@ class ScalarBound:
 
     @classmethod
     def of(cls, name: str, expression: str, enc: Enclosure) -> ScalarBound:
+        """The bound of an enclosure.
+
+        Parameters
+        ----------
+        name : str
+            What is bounded (``z1``, ``det M22``).
+        expression : str
+            Its display text.
+        enc : Enclosure
+            The rigorous enclosure and its attained inner range.
+
+        Returns
+        -------
+        ScalarBound
+            The four numbers of ``enc`` with the name and text.
+        """
         return cls(name, expression, enc.lower, enc.upper, enc.inner_lower, enc.inner_upper)
 
     @property
@@ -62,6 +80,13 @@ class ScalarBound:
         return (self.upper - self.lower) / inner - 1.0 if inner > 0 else 0.0
 
     def to_dict(self) -> dict:
+        """The JSON form, as design files store it.
+
+        Returns
+        -------
+        dict
+            Every field by name.
+        """
         return {"name": self.name, "expression": self.expression, "lower": self.lower, "upper": self.upper,
                 "inner_lower": self.inner_lower, "inner_upper": self.inner_upper}
 
@@ -118,7 +143,31 @@ class SectorBounds:
         return "\n".join(out)
 
 
-def _enclose_nl(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
+def enclose_nonlinearity(nl: Nonlinearity, e: ca.SX, lower, upper) -> Enclosure:
+    """The rigorous enclosure of one z_j over a box, to :data:`REL_TOL` (:data:`MAX_BOXES` sub-boxes at most).
+
+    A quotient is enclosed as num / e_var (the exact z, its removable singularity bounded by the mean-value
+    theorem, :func:`~lmict.symbolic.intervals.enclosure.enclose_quotient`), anything else as ``expr``.
+
+    Parameters
+    ----------
+    nl : Nonlinearity
+        The nonlinearity.
+    e : casadi.SX
+        The variables it depends on (the error state, and the reference when tracking).
+    lower, upper : sequence of float
+        The box, one bound per entry of ``e``.
+
+    Returns
+    -------
+    Enclosure
+        [lower, upper] containing z over the box, and the attained inner range.
+
+    Raises
+    ------
+    IntervalDomainError
+        z is unbounded or undefined somewhere in the box (from the enclosure).
+    """
     if nl.numerator is not None and nl.var is not None:
         return enclose_quotient(nl.numerator, e, nl.var, lower, upper, rel_tol=REL_TOL, max_boxes=MAX_BOXES,
                                 mag_tol=MAG_TOL)
@@ -137,7 +186,7 @@ def _failing_faces(nl: Nonlinearity, e: ca.SX, box: Box) -> list[str]:
             flo, fhi = [0.0] * n, [0.0] * n
             flo[k], fhi[k] = a, b
             try:
-                _enclose_nl(nl, e, flo, fhi)
+                enclose_nonlinearity(nl, e, flo, fhi)
             except IntervalDomainError:
                 faces.append(f"{nm} = {a if side == 'lower' else b:g} ({side} face)")
     return faces
@@ -157,6 +206,16 @@ def _scalar(name: str, expr: ca.SX, e: ca.SX, box: Box) -> ScalarBound:
 
 def bound_sector(sector: SectorModel) -> SectorBounds:
     """Rigorous enclosures of every z_j, the gain and offset of (9) and det M22 over ``sector.box``.
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The exact sector model; its box is where the bounds hold.
+
+    Returns
+    -------
+    SectorBounds
+        The enclosures, and the error budget of :func:`lmict.symbolic.sector.errorbudget.entry_errors`.
 
     Raises
     ------
@@ -178,7 +237,7 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
     zb = []
     for j, nl in enumerate(sector.z):
         try:
-            enc = _enclose_nl(nl, e, box.lower, box.upper)
+            enc = enclose_nonlinearity(nl, e, box.lower, box.upper)
         except IntervalDomainError as err:
             faces = _failing_faces(nl, e, box)
             where = f" It blows up on the face(s) {', '.join(faces)}." if faces else ""
@@ -198,8 +257,6 @@ def bound_sector(sector: SectorModel) -> SectorBounds:
             f"the gain M12 M22^-1 M21 - M11 of (9) for {inv.plant.name!r} can be singular in the box {box} "
             f"(det in [{gdet.lower:.3g}, {gdet.upper:.3g}]): u cannot be recovered from tau there. "
             "Choose another split or a smaller box.")
-    from .errorbudget import entry_errors
-
     eA, eB, eps = entry_errors(sector, zb)
     return SectorBounds(tuple(zb), glo, ghi, olo, ohi, detb, eA, eB, eps)
 
@@ -208,6 +265,18 @@ def bound_input_map(sector: SectorModel, box: Box) -> tuple[np.ndarray, np.ndarr
     """Rigorous elementwise enclosures of the gain G and the offset o of (9), :math:`\\tau = G(\\bar e)u +
     o(\\bar e)`, over ``box`` (the sector model's box, or a sub-box of it such as a torque box): the lower and
     upper bounds of G (m x m) and of o (m).
+
+    Parameters
+    ----------
+    sector : SectorModel
+        The sector model whose inversion gives G and o.
+    box : Box
+        The box (in the inversion's variable order) the bounds hold on.
+
+    Returns
+    -------
+    tuple of ndarray
+        Lower and upper bounds of G, (m, m) each, then of o, (m,) each.
 
     Raises
     ------

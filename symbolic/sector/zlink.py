@@ -1,15 +1,17 @@
 """The link between what the law evaluates and what the proofs use, for each nonlinearity of a user factorization.
 
-A :class:`~lmict.symbolic.sector.factorization.Nonlinearity` carries ``expr`` (evaluated by the law, Python and C) and,
-for a quotient with a removable singularity, ``numerator`` and ``var``: :math:`z = \\mathrm{numerator}/\\bar
-e_{var}`.  The exactness proof (:mod:`lmict.symbolic.sector.exactness`) and the bounds (:mod:`lmict.symbolic.sector.bounds`)
-use the numerator; the law uses ``expr``.  Here the two are tied by a proof, or by a rigorous cover that
-enters the certificate's budget; samples only find a counterexample quickly, they never accept:
+A :class:`~lmict.symbolic.sector.nonlinearity.Nonlinearity` carries ``expr`` (evaluated by the law, Python and C)
+and, for a quotient with a removable singularity, ``numerator`` and ``var``: :math:`z = \\mathrm{numerator}/\\bar
+e_{var}`.  The exactness proof (:mod:`lmict.symbolic.sector.exactness`) and the bounds
+(:mod:`lmict.symbolic.sector.bounds`) use the numerator; the law uses ``expr``.  Here the two are tied by a
+proof, or by a rigorous cover that enters the certificate's budget; samples only find a counterexample
+quickly, they never accept:
 
-1. **structural**: ``expr`` is, operation for operation, the safe form :func:`~lmict.symbolic.sector.factorization.quotient`
-   builds from the same numerator, variable, order and series flag (an exact comparison of the two expression
-   graphs, constants bit for bit).  Its difference from the quotient is the Taylor remainder, bounded in
-   :mod:`lmict.symbolic.sector.errorbudget`; nothing is added;
+1. **structural**: ``expr`` is, operation for operation, the safe form
+   :func:`~lmict.symbolic.sector.nonlinearity.quotient` builds from the same numerator, variable, order and
+   series flag (an exact comparison of the two expression graphs, constants bit for bit).  Its difference
+   from the quotient is the Taylor remainder, bounded in :mod:`lmict.symbolic.sector.errorbudget`; nothing is
+   added;
 2. **symbolic**: ``expr`` is an elementary expression (no ``if_else``) with
    :math:`\\mathrm{expr}\\cdot\\bar e_{var} - \\mathrm{numerator} \\equiv 0` (:func:`~lmict.symbolic.expr.proofs.
    is_identically_zero`, exact rationals); nothing is added;
@@ -35,9 +37,14 @@ import sympy as sp
 
 from ..errors import IntervalDomainError, ZLinkError
 from ..expr.proofs import NotSymbolicError, fold_graph, is_identically_zero, to_sympy
+from ..intervals.enclosure import enclose
 from ..problem.box import Box
+from .bounds import enclose_nonlinearity
+from .errorbudget import taylor_remainder
 from .exactness import MAX_DEVIATION
 from .inversion import Inversion
+from .nonlinearity import quotient
+from .sampling import check_points_for, evaluate_points
 
 log = logging.getLogger(__name__)
 
@@ -114,8 +121,6 @@ def _replace_structural(expr: ca.SX, target: ca.SX, s: ca.SX) -> tuple[ca.SX, in
 
 def _counterexample(nl, safe: ca.SX, e: ca.SX, box: Box) -> tuple[float, np.ndarray, float]:
     """(largest |expr - S| at random box points, where, largest |S| there): a search, never a proof."""
-    from .factorization import check_points_for, evaluate_points
-
     rng = np.random.default_rng(20220)
     pts = check_points_for(box, rng, LINK_SAMPLES)
     vals = evaluate_points(ca.Function("zlink", [e], [ca.vertcat(nl.expr, safe)]), pts)
@@ -128,12 +133,14 @@ def _counterexample(nl, safe: ca.SX, e: ca.SX, box: Box) -> tuple[float, np.ndar
 
 
 def _advice(nl) -> str:
+    """What to do when a link fails: build the z with quotient(), or make expr equal num/e_var, or drop both."""
     return (f"build {nl.name} with lmict.quotient({nl.name!r}, numerator, inv.ebar, {nl.var}) (its safe form is "
             "proved to be the quotient), or give an expr equal to numerator / e_var (no if_else), or drop numerator "
             "and var so that the proofs and the bounds use expr itself")
 
 
 def _check_fields(nl, inv: Inversion, what: str) -> None:
+    """Refuse (ZLinkError) a numerator whose ``var`` is not the index of an error coordinate."""
     n2 = inv.ebar.numel()
     if nl.var is None or isinstance(nl.var, bool) or not isinstance(nl.var, (int, np.integer)) \
             or not 0 <= int(nl.var) < n2:
@@ -144,16 +151,29 @@ def _check_fields(nl, inv: Inversion, what: str) -> None:
 def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
     """The link of one nonlinearity's ``expr`` with its ``numerator`` / e_var (see the module docstring).
 
+    Parameters
+    ----------
+    nl : Nonlinearity
+        One nonlinearity of a user factorization.
+    inv : Inversion
+        The partial inversion (its error state is what ``expr`` and ``numerator`` depend on).
+    box : Box
+        Where the link must hold.
+    what : str
+        Which factorization, for the messages.
+
+    Returns
+    -------
+    ZLink
+        How the link was established (``definition``, ``structural``, ``symbolic`` or ``covered``) and, when
+        covered, the rigorous bound of :math:`|\\mathrm{expr} - S|` added to the budget.
+
     Raises
     ------
     ZLinkError
         ``var`` is missing or out of range, or ``expr`` differs from the quotient by more than
         ``MAX_LINK_DEVIATION`` of max |z| over the box, or by an amount that cannot be bounded.
     """
-    from .bounds import _enclose_nl
-    from .errorbudget import taylor_remainder
-    from .factorization import quotient
-
     if nl.numerator is None:
         if nl.var is not None:
             raise ZLinkError(f"{what}: {nl.name} has var = {nl.var!r} but no numerator; give both, or neither")
@@ -182,14 +202,12 @@ def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
                          f"{np.round(where, 6).tolist()} (max |{nl.name}| sampled {size:.3g}); {_advice(nl)}")
     # the cover: |expr(e, s) - s| over the box times the range of S (the exact z's, widened by the Taylor remainder)
     try:
-        zr = _enclose_nl(nl, e, box.lower, box.upper)
+        zr = enclose_nonlinearity(nl, e, box.lower, box.upper)
         tr = taylor_remainder(nl, e, box.lower, box.upper)
         zlo = math.nextafter(zr.lower - tr, -math.inf)
         zhi = math.nextafter(zr.upper + tr, math.inf)
         zmax = max(abs(zlo), abs(zhi))
         limit = MAX_LINK_DEVIATION * zmax
-        from ..intervals.enclosure import enclose
-
         enc = enclose(gap, ca.vertcat(e, s), [*box.lower, zlo], [*box.upper, zhi], rel_tol=0.5,
                       abs_tol=1e-3 * limit, max_boxes=LINK_MAX_BOXES)
         bound = max(abs(enc.lower), abs(enc.upper))
@@ -207,12 +225,46 @@ def prove_link(nl, inv: Inversion, box: Box, what: str) -> ZLink:
 
 
 def prove_links(inv: Inversion, box: Box, z, what: str) -> tuple[ZLink, ...]:
-    """:func:`prove_link` for every nonlinearity of a user factorization."""
+    """:func:`prove_link` for every nonlinearity of a user factorization.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion.
+    box : Box
+        Where the links must hold.
+    z : sequence of Nonlinearity
+        The factorization's nonlinearities, in order.
+    what : str
+        Which factorization, for the messages.
+
+    Returns
+    -------
+    tuple of ZLink
+        One link per nonlinearity, in order.
+
+    Raises
+    ------
+    ZLinkError
+        From :func:`prove_link`, for the first nonlinearity whose link fails.
+    """
     return tuple(prove_link(nl, inv, box, what) for nl in z)
 
 
 def describe(links: tuple[ZLink, ...]) -> str:
-    """One clause for the sector model's proof text."""
+    """One clause for the sector model's proof text.
+
+    Parameters
+    ----------
+    links : tuple of ZLink
+        The links of a factorization's nonlinearities.
+
+    Returns
+    -------
+    str
+        ``"expr linked to numerator/e_var: z1 structural, z2 covered (deviation ...)"``; empty when every
+        nonlinearity is its own definition.
+    """
     parts = [f"{lk.name} {lk.how}" + (f" (deviation {lk.deviation:.2e}, covered)" if lk.how == "covered" else "")
              for lk in links if lk.how != "definition"]
     return ("expr linked to numerator/e_var: " + ", ".join(parts)) if parts else ""
