@@ -38,11 +38,28 @@ class LQR:
     closed_loop_poles: np.ndarray
 
     def law(self, x: np.ndarray) -> np.ndarray:
-        """x (2n,) or (k, 2n) -> tau (m,) or (k, m); usable as ``simulate(law=...)``."""
+        """x (2n,) or (k, 2n) -> tau (m,) or (k, m); usable as ``simulate(law=...)``.
+
+        Parameters
+        ----------
+        x : (2n,) or (k, 2n) array_like
+            Plant state(s) :math:`x = [q; \\dot q]` in coordinate order, one per row.
+
+        Returns
+        -------
+        (m,) or (k, m) ndarray
+            The torques :math:`\\tau = -Kx`, no saturation.
+        """
         return -(np.asarray(x, float) @ self.K.T)
 
     def function(self) -> ca.Function:
-        """The same law as a CasADi function (for the batched integrator)."""
+        """The same law as a CasADi function (for the batched integrator).
+
+        Returns
+        -------
+        casadi.Function
+            ``lqr(x) -> tau``: ``x`` an SX (2n, 1), ``tau`` (m, 1) equal to :math:`-Kx`.
+        """
         x = ca.SX.sym("x", self.K.shape[1])
         return ca.Function("lqr", [x], [-ca.mtimes(ca.DM(self.K), x)], ["x"], ["tau"])
 
@@ -52,7 +69,20 @@ class LQR:
 
 
 def linearize(ctrl: Controller) -> tuple[np.ndarray, np.ndarray]:
-    """:math:`A = \\partial f/\\partial x`, :math:`B = \\partial f/\\partial\\tau` at x = 0, tau = 0."""
+    """:math:`A = \\partial f/\\partial x`, :math:`B = \\partial f/\\partial\\tau` at x = 0, tau = 0.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design; its ``dynamics`` :math:`f(x, \\tau)` is the TRUE plant (the user's model), not the polytope.
+
+    Returns
+    -------
+    A : (2n, 2n) ndarray
+        :math:`\\partial f/\\partial x` at the origin.
+    B : (2n, m) ndarray
+        :math:`\\partial f/\\partial\\tau` at the origin.
+    """
     f = ctrl.dynamics
     x = ca.SX.sym("x", ctrl.nx)
     t = ca.SX.sym("t", ctrl.nu)
@@ -69,6 +99,31 @@ def lqr(ctrl: Controller, *, Q: np.ndarray | None = None, R: float | np.ndarray 
     ``R`` given: used as is (scalar means :math:`\\rho I`).  Otherwise :math:`\\rho` is bisected (log
     scale, 1e-6..1e6) so that :math:`\\|Kx_0\\|_\\infty` = ``match_peak`` (default: peak |tau| of the PDC
     on ``scenario`` (default :func:`~lmict.symbolic.evaluate.simulation.default_scenario`), x0 its initial state).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose plant is linearized (:func:`linearize`) and whose inversion gives :math:`\\Pi`.
+    Q : (2n, 2n) array_like or None
+        State weight on the error state :math:`\\bar e = -\\Pi x`, mapped to :math:`\\Pi^TQ\\Pi` on x; None means I.
+    R : float or (m, m) array_like or None
+        Input weight; a scalar means :math:`\\rho I`.  None: bisect :math:`\\rho` to match ``match_peak``.
+    match_peak : float or None
+        The target :math:`\\|Kx_0\\|_\\infty` (torque units) when ``R`` is None; None: the PDC's peak |tau| on the
+        first second of ``scenario``.
+    scenario : Scenario or None
+        The run whose start :math:`x_0` (and PDC peak) sets :math:`\\rho`; None means :func:`default_scenario`.
+
+    Returns
+    -------
+    LQR
+        The gain K, the weights actually used (Q on x, R as a matrix), A, B and the closed-loop poles.
+
+    Raises
+    ------
+    BaselineError
+        When the CARE has no stabilizing solution for a tried R, or the closed loop A - BK has a pole with a
+        non-negative real part.
     """
     A, B = linearize(ctrl)
     Pi = ctrl.inversion.Pi
@@ -123,7 +178,26 @@ def _settle(t: np.ndarray, y: np.ndarray, band: float, t0: float, t1: float) -> 
 
 def scenario_metrics(traj: Trajectory, ctrl: Controller, *, band_fraction: float = 0.02) -> dict:
     """Settling time (2 % band of the first commanded coordinate's initial value), peak |tau|, and the
-    recovery time after the disturbance (measured from its end; nan without a disturbance)."""
+    recovery time after the disturbance (measured from its end; nan without a disturbance).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run of the scenario (its ``breakpoints`` are the disturbance's edges, empty without one).
+    ctrl : Controller
+        The design; its first commanded coordinate is the one measured.
+    band_fraction : float
+        Width of the settling band relative to that coordinate's initial value (its absolute width when the
+        initial value is 0).
+
+    Returns
+    -------
+    dict
+        ``settling_time_s`` (s, nan if it never settles before the disturbance), ``peak_tau`` and
+        ``peak_tau_applied`` (max |tau| commanded and applied, torque units), ``recovery_time_s`` (s after the
+        disturbance's end, nan if none), ``band``, ``coordinate`` (its name), ``disturbance_end`` (s or None) and
+        ``final_norm`` (:math:`\\|x(t_{final})\\|_2`).
+    """
     k = ctrl.inversion.cols_c[0]
     y = traj.x[:, k]
     band = band_fraction * abs(y[0]) if y[0] != 0 else band_fraction
@@ -142,7 +216,39 @@ def region_fraction(ctrl: Controller, law: ca.Function | None, *, n: int = 300, 
                     scale: float = 0.5, seed: int = 1, tol: float = 1e-3, dt: float = 1e-3,
                     what: str = "box sample") -> float:
     """Fraction of ``n`` error states uniform in ``scale`` x the box that reach
-    :math:`|x(T)|_\\infty \\le` ``tol`` (saturation on, same sample for every law)."""
+    :math:`|x(T)|_\\infty \\le` ``tol`` (saturation on, same sample for every law).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose box is sampled and whose true plant is integrated.
+    law : casadi.Function or None
+        The law x -> tau to apply (e.g. :meth:`LQR.function`); None means the design's own PDC law.
+    n : int
+        Number of starts.
+    t_final : float
+        Horizon T [s].
+    scale : float
+        Fraction of the box the starts are drawn in (0.5: the half-size box around the origin).
+    seed : int
+        Seed of the uniform draw (the same seed gives every law the same starts).
+    tol : float
+        Convergence threshold on :math:`|x(T)|_\\infty`.
+    dt : float
+        Fixed RK4 step [s].
+    what : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    float
+        The fraction in [0, 1] of starts that stayed finite and converged.
+
+    Raises
+    ------
+    BaselineError
+        When the box has an infinite bound (nothing to sample uniformly).
+    """
     box = ctrl.sector.box
     lo, hi = np.asarray(box.lower), np.asarray(box.upper)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
@@ -158,7 +264,34 @@ def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR
             n_region: int = 300, region_t: float = 10.0, region_scale: float = 0.5, pdc: Trajectory | None = None,
             **scenario_kw) -> dict:
     """PDC vs LQR on a scenario (default :func:`~lmict.symbolic.evaluate.simulation.default_scenario`) and on a box
-    sample.  ``pdc``: the PDC's run of the same scenario with the same options, if already simulated."""
+    sample.  ``pdc``: the PDC's run of the same scenario with the same options, if already simulated.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (the PDC).
+    scenario : Scenario or None
+        The run both laws are compared on; None means :func:`default_scenario`.
+    baseline : LQR or None
+        The LQR to compare with; None: :func:`lqr` with its peak matched to the PDC's on this scenario.
+    n_region : int
+        Starts of the box sample (:func:`region_fraction`); 0 skips it.
+    region_t : float
+        Horizon of the box sample [s].
+    region_scale : float
+        Fraction of the box the box sample is drawn in.
+    pdc : Trajectory or None
+        The PDC's run of ``scenario``, if already simulated with the same ``scenario_kw``; None simulates it.
+    **scenario_kw
+        Options passed to :func:`run_scenario` for both laws (e.g. ``actuator``, ``t_final``).
+
+    Returns
+    -------
+    dict
+        ``rows`` (``"PDC"`` and ``"LQR"`` -> :func:`scenario_metrics`, plus ``region_fraction``), ``lqr`` (R, K and
+        the poles as [re, im] lists), ``scenario`` (its label), ``n_region``, ``region_t``, ``region_scale`` and
+        ``tau_unit``: JSON-ready, what :func:`format_comparison` and the report print.
+    """
     scen = scenario or default_scenario(ctrl)
     base = baseline or lqr(ctrl, scenario=scen,
                            match_peak=float(np.max(np.abs(pdc.tau[pdc.t <= 1.0]))) if pdc is not None else None)
@@ -177,7 +310,19 @@ def compare(ctrl: Controller, scenario: Scenario | None = None, *, baseline: LQR
 
 
 def format_comparison(cmp: dict) -> str:
-    """A readable table of :func:`compare`'s result."""
+    """A readable table of :func:`compare`'s result.
+
+    Parameters
+    ----------
+    cmp : dict
+        The result of :func:`compare`.
+
+    Returns
+    -------
+    str
+        One row per law (settling, peak |tau|, recovery, box fraction; ``-`` for a missing or nan value),
+        followed by :func:`comparison_notes`.
+    """
     unit = f" [{cmp['tau_unit']}]" if cmp.get("tau_unit") else ""
     cols = [("settling_time_s", "settling [s]", "{:.3f}"), ("peak_tau", f"peak |tau|{unit}", "{:.3f}"),
             ("recovery_time_s", "recovery [s]", "{:.3f}"), ("region_fraction", "box converges", "{:.1%}")]
@@ -195,7 +340,19 @@ def format_comparison(cmp: dict) -> str:
 
 
 def comparison_notes(cmp: dict) -> str:
-    """What each column of :func:`format_comparison` measures."""
+    """What each column of :func:`format_comparison` measures.
+
+    Parameters
+    ----------
+    cmp : dict
+        The result of :func:`compare`.
+
+    Returns
+    -------
+    str
+        One paragraph: the scenario, the LQR's weights, how settling and recovery are measured and what the
+        box-sample fraction counts.
+    """
     pdc = cmp["rows"]["PDC"]
     rec = (f"recovery measured from the end of the disturbance (t = {pdc['disturbance_end']:g} s)"
            if pdc.get("disturbance_end") is not None else "no disturbance, so no recovery time")

@@ -59,11 +59,39 @@ def _plt():
 
 
 def slug(s: str) -> str:
-    """A file-name part: lower case letters, digits and underscores."""
+    """A file-name part: lower case letters, digits and underscores.
+
+    Parameters
+    ----------
+    s : str
+        Any text, e.g. a coordinate name (``"dtheta"``, ``"x_c"``).
+
+    Returns
+    -------
+    str
+        ``s`` lower-cased, each run of other characters replaced by one ``_``, none at the ends.
+    """
     return re.sub(r"[^a-z0-9]+", "_", s.lower()).strip("_")
 
 
 def check_format(fmt: str) -> str:
+    """The figure format, checked against :data:`FORMATS`.
+
+    Parameters
+    ----------
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"``.
+
+    Returns
+    -------
+    str
+        ``fmt`` unchanged.
+
+    Raises
+    ------
+    OutputPathError
+        When ``fmt`` is not one of :data:`FORMATS`.
+    """
     if fmt not in FORMATS:
         raise OutputPathError(f"figure format {fmt!r}: use one of {', '.join(FORMATS)}")
     return fmt
@@ -95,11 +123,18 @@ class Rendered:
 
     @property
     def mime(self) -> str:
+        """The MIME type of :attr:`data` (for a ``data:`` URI)."""
         return MIME[self.fmt]
 
 
 def style():
-    """The context every lmict figure is drawn and rendered in (:data:`RC`)."""
+    """The context every lmict figure is drawn and rendered in (:data:`RC`).
+
+    Returns
+    -------
+    contextlib.AbstractContextManager
+        ``matplotlib.rc_context(RC)``; the settings are restored on leaving it.
+    """
     import matplotlib
 
     return matplotlib.rc_context(RC)
@@ -107,12 +142,33 @@ def style():
 
 def new_figure(figsize: tuple[float, float]):
     """A figure with one axes and constrained layout (titles, labels and the legend never clipped);
-    draw inside :func:`style`."""
+    draw inside :func:`style`.
+
+    Parameters
+    ----------
+    figsize : (float, float)
+        Width and height [inch].
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure.
+    ax : matplotlib.axes.Axes
+        Its one axes.
+    """
     return _plt().subplots(figsize=figsize, layout="constrained")
 
 
 def tidy_axes(ax, *, log_y: bool = False) -> None:
-    """At most 6 ticks an axis, and short tick labels (scientific notation for tiny or huge values)."""
+    """At most 6 ticks an axis, and short tick labels (scientific notation for tiny or huge values).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to tidy.
+    log_y : bool
+        The y axis is logarithmic: its locator and labels are left to matplotlib.
+    """
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
@@ -124,7 +180,15 @@ def tidy_axes(ax, *, log_y: bool = False) -> None:
 
 
 def outside_legend(fig, ax) -> None:
-    """The legend below the axes (never on the data, the bounds or the box lines)."""
+    """The legend below the axes (never on the data, the bounds or the box lines).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure the legend is attached to (below its axes; nothing when the axes has no labelled mark).
+    ax : matplotlib.axes.Axes
+        The axes whose labelled marks are listed (one column when a label is longer than 60 characters).
+    """
     handles, labels = ax.get_legend_handles_labels()
     if handles:
         wide = max(len(lb) for lb in labels) > 60        # two such entries side by side would not fit
@@ -133,7 +197,22 @@ def outside_legend(fig, ax) -> None:
 
 
 def render(fig, fmt: str, dpi: int = DPI) -> bytes:
-    """The figure's file content in ``fmt`` (no date or software stamp in SVG and PDF)."""
+    """The figure's file content in ``fmt`` (no date or software stamp in SVG and PDF).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The drawn figure.
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"``.
+    dpi : int
+        Resolution of the raster (png) [dots per inch].
+
+    Returns
+    -------
+    bytes
+        The file content; byte-identical when the same figure is redrawn (SVG and PDF carry no date).
+    """
     check_format(fmt)
     meta = {"svg": {"Date": None}, "pdf": {"CreationDate": None, "Producer": None}}.get(fmt)
     buf = io.BytesIO()
@@ -143,12 +222,45 @@ def render(fig, fmt: str, dpi: int = DPI) -> bytes:
 
 
 def save_figure(fig, out: OutputDir, name: str, dpi: int = DPI) -> Path:
-    """Render a matplotlib figure in memory and write it through the output folder's checks."""
+    """Render a matplotlib figure in memory and write it through the output folder's checks.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The drawn figure.
+    out : OutputDir
+        The folder written into (its checks refuse paths outside it).
+    name : str
+        File name; its extension is the format.
+    dpi : int
+        Resolution of a png [dots per inch].
+
+    Returns
+    -------
+    pathlib.Path
+        The file written.
+    """
     return out.write(name, render(fig, name.rsplit(".", 1)[-1], dpi))
 
 
 def rendered(built: Built, fmt: str, dpi: int = DPI) -> Rendered:
-    """Render a built figure and read its title, labels and legend back from the drawing."""
+    """Render a built figure and read its title, labels and legend back from the drawing.
+
+    Parameters
+    ----------
+    built : Built
+        The drawn figure (left open: the caller closes it).
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"``.
+    dpi : int
+        Resolution of a png [dots per inch].
+
+    Returns
+    -------
+    Rendered
+        ``<stem>.<fmt>``, the bytes, the first axes' title and labels, the legend's texts, the caption and the
+        heading.
+    """
     fig = built.fig
     ax = fig.axes[0]
     legends = [t.get_text() for lg in fig.legends for t in lg.get_texts()]
@@ -158,6 +270,13 @@ def rendered(built: Built, fmt: str, dpi: int = DPI) -> Rendered:
 
 
 def close(built: Built) -> None:
+    """Close a built figure (matplotlib keeps every open figure in memory until it is closed).
+
+    Parameters
+    ----------
+    built : Built
+        The figure to close.
+    """
     _plt().close(built.fig)
 
 
@@ -169,6 +288,24 @@ def ellipse_points(P: np.ndarray, plane: tuple[int, int], level: float = 1.0,
     :math:`y = \\sqrt{level}\\,L[\\cos s, \\sin s]^T` with :math:`S = LL^T`.  ``slice_``: the slice by the plane
     (every other coordinate 0) instead, :math:`S = (P_{[i,j],[i,j]})^{-1}`: the states of the plane that are
     certified, much smaller than the projection when the ellipsoid is thin and oblique.
+
+    Parameters
+    ----------
+    P : (d, d) ndarray
+        Symmetric positive definite matrix of the ellipsoid.
+    plane : (int, int)
+        The coordinates (i, j) projected onto.
+    level : float
+        The level of :math:`e^TPe` (1: the certified ellipsoid).
+    k : int
+        Number of points on the closed curve (first and last equal).
+    slice_ : bool
+        The slice (other coordinates 0) instead of the projection.
+
+    Returns
+    -------
+    x, y : (k,) ndarray
+        Coordinates i and j of the boundary.
     """
     i, j = plane
     S = np.linalg.inv(P[np.ix_([i, j], [i, j])]) if slice_ else np.linalg.inv(P)[np.ix_([i, j], [i, j])]
@@ -203,7 +340,15 @@ def _run_words(traj: Trajectory) -> str:
 
 def fit_time_axis(ax, traj: Trajectory) -> None:
     """The time axis sized to the transient: up to 1.5 times the time V(t) first falls below 1e-6 V(0) (at least
-    the last disturbance switch plus as much again), the whole run when V never gets there."""
+    the last disturbance switch plus as much again), the whole run when V never gets there.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        A time plot; its x limits are set only when the transient ends before the run.
+    traj : Trajectory
+        The run plotted (its V and disturbance breakpoints).
+    """
     V = np.asarray(traj.V, float)
     t = np.asarray(traj.t, float)
     if len(t) < 2 or not np.isfinite(V[0]) or V[0] <= 0:
@@ -236,7 +381,26 @@ def figure_names(ctrl: Controller, fmt: str = "png", *, voltage: bool = False,
                  captions: Mapping | None = None) -> list[str]:
     """The file names :func:`paper_figures` writes, in order (known before the run, to check them first).
 
-    ``voltage``: the run's actuator is not the ideal one (the input figure shows the voltage)."""
+    ``voltage``: the run's actuator is not the ideal one (the input figure shows the voltage).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (its plant's state names and the error-state names of the ellipsoid planes).
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"`` (checked).
+    voltage : bool
+        The input figure is the voltage (``input_voltage``) instead of the torque.
+    captions : mapping or None
+        The paper's numbering and wording (:attr:`lmict.symbolic.library.paper.PaperCase.figure_captions`):
+        state name, ``"input_torque"`` or ``"input_voltage"`` -> (file stem, title words); None: the generic
+        names and titles.
+
+    Returns
+    -------
+    list of str
+        One name per state, then the input, ``lyapunov`` and the ellipsoid planes, each ``<stem>.<fmt>``.
+    """
     check_format(fmt)
     caps = captions or {}
     enames = ctrl.inversion.state_names
@@ -372,7 +536,22 @@ def _lyapunov_figure(traj: Trajectory, ctrl: Controller) -> Built:
 
 
 def box_edges(ax, ctrl: Controller, plane: tuple[int, int]) -> list[float]:
-    """Dashed box edges on both axes of an error-state plane; returns the finite edges drawn."""
+    """Dashed box edges on both axes of an error-state plane; returns the finite edges drawn.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes of an error-state plane.
+    ctrl : Controller
+        The design whose box is drawn.
+    plane : (int, int)
+        The error-state coordinates on the x and y axes.
+
+    Returns
+    -------
+    list of float
+        The finite edges drawn, x-axis ones first (infinite bounds are not drawn).
+    """
     box = ctrl.sector.box
     drawn, first = [], True
     for k, fn in ((plane[0], ax.axvline), (plane[1], ax.axhline)):
@@ -414,7 +593,24 @@ def _ellipsoid_figure(traj: Trajectory, ctrl: Controller, plane: tuple[int, int]
 
 
 def build_figures(traj: Trajectory, ctrl: Controller, *, captions: Mapping | None = None) -> list[Built]:
-    """Draw every figure of a run (see the module docstring); the caller renders and closes them."""
+    """Draw every figure of a run (see the module docstring); the caller renders and closes them.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulated run.
+    ctrl : Controller
+        The design it ran (bounds, P, box, certificate).
+    captions : mapping or None
+        The paper's numbering and wording (:attr:`lmict.symbolic.library.paper.PaperCase.figure_captions`):
+        state name, ``"input_torque"`` or ``"input_voltage"`` -> (file stem, title words); None: the generic
+        names and titles.
+
+    Returns
+    -------
+    list of Built
+        In the order of :func:`figure_names`, each with its stem, open figure, caption and title.
+    """
     caps = captions or {}
     names = figure_names(ctrl, "png", voltage=traj.v is not None, captions=caps)
     with style():
@@ -427,7 +623,26 @@ def build_figures(traj: Trajectory, ctrl: Controller, *, captions: Mapping | Non
 
 def render_figures(traj: Trajectory, ctrl: Controller, *, fmt: str = "svg",
                    captions: Mapping | None = None) -> list[Rendered]:
-    """The figures of a run rendered in memory (for a report page)."""
+    """The figures of a run rendered in memory (for a report page).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulated run.
+    ctrl : Controller
+        The design it ran.
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"`` (checked).
+    captions : mapping or None
+        The paper's numbering and wording (:attr:`lmict.symbolic.library.paper.PaperCase.figure_captions`):
+        state name, ``"input_torque"`` or ``"input_voltage"`` -> (file stem, title words); None: the generic
+        names and titles.
+
+    Returns
+    -------
+    list of Rendered
+        The figures of :func:`build_figures` as bytes with what they show; every figure is closed.
+    """
     check_format(fmt)
     out = []
     for b in build_figures(traj, ctrl, captions=captions):
@@ -440,7 +655,30 @@ def render_figures(traj: Trajectory, ctrl: Controller, *, fmt: str = "svg",
 
 def paper_figures(traj: Trajectory, ctrl: Controller, out_dir: str | Path | OutputDir, *, fmt: str = "png",
                   dpi: int = DPI, captions: Mapping | None = None) -> list[Path]:
-    """Write the figures of a run (one file each, in ``fmt``) into ``out_dir``; return the paths."""
+    """Write the figures of a run (one file each, in ``fmt``) into ``out_dir``; return the paths.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulated run.
+    ctrl : Controller
+        The design it ran.
+    out_dir : str or pathlib.Path or OutputDir
+        The folder written into (every name checked before the first file is written).
+    fmt : str
+        ``"png"``, ``"svg"`` or ``"pdf"`` (checked).
+    dpi : int
+        Resolution of a png [dots per inch].
+    captions : mapping or None
+        The paper's numbering and wording (:attr:`lmict.symbolic.library.paper.PaperCase.figure_captions`):
+        state name, ``"input_torque"`` or ``"input_voltage"`` -> (file stem, title words); None: the generic
+        names and titles.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written, in the order of :func:`figure_names`; every figure is closed.
+    """
     check_format(fmt)
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir)
     built = build_figures(traj, ctrl, captions=captions)

@@ -48,6 +48,22 @@ def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = N
     The law is evaluated at every RK4 stage (a continuous-time law); ``tau``, ``V`` and ``status``
     are those at the start of the step.  ``law`` is a CasADi function whose first output is tau
     (default: ``ctrl.function``); V and status always come from ``ctrl`` (the certificate).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design: the true plant ``ctrl.dynamics`` and the certificate's V and status expressions.
+    dt : float
+        RK4 step [s].
+    law : casadi.Function or None
+        The law x -> tau (first output tau, (m, 1)); None means the design's PDC law ``ctrl.function``.
+    saturate : bool
+        Clip tau to :math:`\\pm\\tau_{max}` at every stage (no effect when the design has no input bound).
+
+    Returns
+    -------
+    casadi.Function
+        ``cl_step(x) -> (x_next, tau, V, status)`` on one state SX (2n, 1); map it for a batch.
     """
     lawf = law if law is not None else ctrl.function
     f = ctrl.dynamics
@@ -97,6 +113,36 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
     With ``hold`` > 0 the loop is sampled: the law is evaluated every ``hold`` steps (at
     :math:`t_k = k\\,\\mathrm{hold}\\,dt`) and its torque held in between (zero-order hold; RK4 on the
     plant with constant tau).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (true plant, V and status, the law by default).
+    X0 : (k, 2n) array_like
+        Initial plant states :math:`x = [q; \\dot q]`, one per row.
+    t_final : float
+        Horizon [s]; ``round(t_final / dt)`` steps are taken.
+    dt : float
+        Fixed RK4 step [s].
+    law : casadi.Function or callable or None
+        The law: a CasADi function x -> tau, a batched numpy callable (k, 2n) -> (k, m), or None for the design's
+        own law (``ctrl.function``; ``ctrl.tau_function`` when sampled).
+    saturate : bool
+        Clip tau to :math:`\\pm\\tau_{max}` (the Monte Carlo of the certificate runs without).
+    observe : callable or None
+        ``observe(i, X, tau, V, status, alive)`` with the batch before step i (and after the last); None: nothing.
+    what : str
+        Label of the progress bar.
+    hold : int
+        0: continuous-time law, evaluated at every RK4 stage.  N > 0: zero-order hold, the law evaluated every N
+        steps (sample period N dt) and its torque held (non-finite torques replaced by 0).
+
+    Returns
+    -------
+    X : (k, 2n) ndarray
+        The final states (0 for the rows that diverged).
+    alive : (k,) bool ndarray
+        False for the trajectories that left :math:`|x|_\\infty < 10^6` or became non-finite.
     """
     X = np.array(X0, float, copy=True)
     k, nx = X.shape
@@ -104,41 +150,10 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
     alive = np.ones(k, bool)
     if hold:
         return _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what)
-    numpy_law = law is not None and not isinstance(law, ca.Function)
-    if numpy_law:
-        f = ctrl.dynamics.map(k)
-        aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"],
-                                                             ctrl.expressions["status"]]).map(k)
-        tmax = _tau_max(ctrl)
-
-        def tau_of(Y):
-            t = np.asarray(law(Y), float).reshape(k, -1)
-            return np.clip(t, -tmax, tmax) if (saturate and tmax is not None) else t
-
-        def fx(Y, T):
-            return np.asarray(f(Y.T, T.T), float).T
-    else:
-        step = closed_loop_step(ctrl, dt, law=law, saturate=saturate).map(k)
+    advance = _batch_step(ctrl, k, dt, law, saturate)
     with bar(n_steps, what, unit="step") as prog:
         for i in range(n_steps + 1):
-            if numpy_law:
-                T0 = tau_of(X)
-                Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
-                if i < n_steps:
-                    k1 = fx(X, T0)
-                    y = X + dt / 2 * k1
-                    k2 = fx(y, tau_of(y))
-                    y = X + dt / 2 * k2
-                    k3 = fx(y, tau_of(y))
-                    y = X + dt * k3
-                    k4 = fx(y, tau_of(y))
-                    Xn = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            else:
-                out = step(X.T)
-                Xn = np.asarray(out[0], float).T
-                T0 = np.asarray(out[1], float).T
-                Vs = np.asarray(out[2], float).ravel()
-                St = np.asarray(out[3], float).ravel()
+            Xn, T0, Vs, St = advance(X, i < n_steps)
             if observe is not None:
                 observe(i, X, T0, Vs, St.astype(int), alive)
             if i == n_steps:
@@ -155,6 +170,48 @@ def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float,
             X = Xn
             prog.update()
     return X, alive
+
+
+def _batch_step(ctrl: Controller, k: int, dt: float, law: ca.Function | BatchLaw | None,
+                saturate: bool) -> Callable[[np.ndarray, bool], tuple[np.ndarray | None, ...]]:
+    """``advance(X, step) -> (X_next, tau, V, status)`` of k loops at once, tau, V and status at X (X_next None
+    for a numpy law when ``step`` is False: the last observation needs no step)."""
+    if law is None or isinstance(law, ca.Function):
+        mapped = closed_loop_step(ctrl, dt, law=law, saturate=saturate).map(k)
+
+        def advance_casadi(X: np.ndarray, step: bool) -> tuple[np.ndarray | None, ...]:
+            out = mapped(X.T)
+            return (np.asarray(out[0], float).T, np.asarray(out[1], float).T, np.asarray(out[2], float).ravel(),
+                    np.asarray(out[3], float).ravel())
+
+        return advance_casadi
+    f = ctrl.dynamics.map(k)
+    aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"],
+                                                         ctrl.expressions["status"]]).map(k)
+    tmax = _tau_max(ctrl)
+
+    def tau_of(Y):
+        t = np.asarray(law(Y), float).reshape(k, -1)
+        return np.clip(t, -tmax, tmax) if (saturate and tmax is not None) else t
+
+    def fx(Y, T):
+        return np.asarray(f(Y.T, T.T), float).T
+
+    def advance_numpy(X: np.ndarray, step: bool) -> tuple[np.ndarray | None, ...]:
+        T0 = tau_of(X)
+        Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
+        if not step:
+            return None, T0, Vs, St
+        k1 = fx(X, T0)
+        y = X + dt / 2 * k1
+        k2 = fx(y, tau_of(y))
+        y = X + dt / 2 * k2
+        k3 = fx(y, tau_of(y))
+        y = X + dt * k3
+        k4 = fx(y, tau_of(y))
+        return X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), T0, Vs, St
+
+    return advance_numpy
 
 
 def _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what):
@@ -197,7 +254,18 @@ def _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what):
 
 
 def tau_unit(ctrl: Controller) -> str:
-    """The unit of tau when every actuator shares one (else empty)."""
+    """The unit of tau when every actuator shares one (else empty).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose actuated coordinates (``inversion.rows_a``) give the units (N or N m per coordinate).
+
+    Returns
+    -------
+    str
+        That shared unit, or ``""`` when the actuators' units differ.
+    """
     p = ctrl.plant
     us = {p.units.force(p.names[r]) for r in ctrl.inversion.rows_a}
     return us.pop() if len(us) == 1 else ""
@@ -209,7 +277,33 @@ def sample_ellipsoid(P: np.ndarray, n: int, rng: np.random.Generator, *, boundar
     """Points with :math:`e^TPe \\le 1`: :math:`e = L^{-T}y`, :math:`P = LL^T`, y uniform in the unit ball
     (radius :math:`U^{1/d}`) or, for the boundary fraction, on the sphere of radius :math:`\\sqrt{level}`.
 
-    Returns (points (n, d), on_boundary mask)."""
+    Returns (points (n, d), on_boundary mask).
+
+    Parameters
+    ----------
+    P : (d, d) ndarray
+        Symmetric positive definite matrix of the ellipsoid (Cholesky-factored).
+    n : int
+        Number of points.
+    rng : numpy.random.Generator
+        Source of the draws (the seed decides the sample).
+    boundary_fraction : float
+        Fraction in [0, 1] of the points put on the boundary (the first ``round(boundary_fraction * n)`` rows).
+    level : float
+        :math:`e^TPe` of the boundary points (just below 1, so rounding keeps them inside).
+
+    Returns
+    -------
+    points : (n, d) ndarray
+        The sample, boundary points first.
+    on_boundary : (n,) bool ndarray
+        True for the boundary points.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``boundary_fraction`` is outside [0, 1].
+    """
     if not 0.0 <= boundary_fraction <= 1.0:
         raise MonteCarloError(f"boundary_fraction = {boundary_fraction} must be in [0, 1]")
     d = P.shape[0]
@@ -276,9 +370,19 @@ class MCReport:
 
     @property
     def n_violations(self) -> int:
+        """The number of trajectories that broke at least one claim (or diverged)."""
         return len(self.violations)
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready data: every field, ``n_violations`` and each violation as a dict.
+
+        Returns
+        -------
+        dict
+            Keys ``n``, ``n_boundary``, ``t_final``, ``dt``, ``alpha``, ``tau_max`` (list or None), ``output_bounds``,
+            ``converge_tol``, ``certified``, ``mode``, ``counts``, ``worst``, ``n_violations``, ``violations``,
+            ``wall_time_s``, ``tau_unit``, ``sample_period`` (s or None) and ``engine``.
+        """
         return {"n": self.n, "n_boundary": self.n_boundary, "t_final": self.t_final, "dt": self.dt,
                 "alpha": self.alpha, "tau_max": list(self.tau_max) if self.tau_max else None,
                 "output_bounds": list(self.output_bounds), "converge_tol": self.converge_tol,
@@ -293,7 +397,15 @@ class MCReport:
                 "engine": self.engine}
 
     def rows(self) -> list[tuple[str, int, str]]:
-        """(check, trajectories that passed it, the worst value seen), one per claim checked."""
+        """(check, trajectories that passed it, the worst value seen), one per claim checked.
+
+        Returns
+        -------
+        list of (str, int, str)
+            The decay radius, monotone V and decay checks (in their sampled-data form when ``sample_period`` is
+            set), then |tau| <= tau_max and |Ce| <= lambda when claimed, then the status; the count is out of
+            :attr:`n`.
+        """
         c, w = self.counts, self.worst
         u = f" {self.tau_unit}" if self.tau_unit else ""
         rows = [
@@ -357,13 +469,60 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
       \\max(10^{-3}, 1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})`, the radius the decay guarantee gives at
       T for any start in the ellipsoid (a consequence of the certificate, not "convergence"; with a short T
       or a small alpha it can exceed the box).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose certificate is checked (P, alpha, the input and output bounds, the true plant).
+    n : int
+        Number of initial states (at least 1).
+    t_final : float
+        Horizon T [s].
+    seed : int
+        Seed of the sample (:func:`mc_starts`).
+    boundary_fraction : float
+        Fraction of the starts on the ellipsoid's boundary (:func:`sample_ellipsoid`).
+    dt : float
+        RK4 step [s]; with a sample period, the largest step allowed (h is split into an integer number of steps).
+    law : casadi.Function or callable or None
+        The law to run (e.g. the generated C wrapped as a batched callable); None means the design's own.
+    decay_tol : float
+        Relative slack of the decay and monotone checks (integration error).
+    v_floor : float
+        Absolute slack on V (below it V is rounding noise).
+    sample_period : float or None
+        Zero-order-hold period h [s]; None: continuous time.
+    gamma : float or None
+        The sampled-data certificate's per-sample factor :math:`\\gamma(h)` (decay :math:`\\gamma^{2k}`); None
+        with a sample period checks invariance only.
+
+    Returns
+    -------
+    MCReport
+        Counts, worst values and every violation; ``certified`` is the design's certificate, not this sample's.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``n`` < 1 (and, from :func:`mc_sampling` and :func:`sample_ellipsoid`, for a bad period or fraction).
     """
     if n < 1:
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
-    d = ctrl.design
     hold, dt, g2, alpha = mc_sampling(ctrl, dt, sample_period, gamma)
     E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
+    st, observe = _mc_checks(ctrl, n, dt, hold, g2, alpha, v_floor)
+    Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
+                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
+    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
+                     sample_period=sample_period, t_start=t_start)
+
+
+def _mc_checks(ctrl: Controller, n: int, dt: float, hold: int, g2: float, alpha: float,
+               v_floor: float) -> tuple[dict, Callable[..., None]]:
+    """The accumulators of :func:`monte_carlo`'s checks and the ``observe`` of :func:`integrate_batch` that
+    updates them at every step (decay and monotone ratios of V, max |tau|, max |Ce|/lambda, status count)."""
+    d = ctrl.design
     Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
     lams = [float(o.bound) for o in d.spec.outputs]
     st = {"V0": None, "Vprev": None, "decay": np.zeros(n), "mono": np.zeros(n), "tau": np.zeros(n),
@@ -396,16 +555,42 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
         if not hold or i % hold == 0:
             st["Vprev"] = V.copy()
 
-    Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
-                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
-    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
-                     sample_period=sample_period, t_start=t_start)
+    return st, observe
 
 
 def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
                 gamma: float | None = None) -> tuple[int, float, float, float]:
     """(hold, dt, gamma^2, alpha) of :func:`monte_carlo`: hold = 0, dt and the design's alpha in continuous time;
-    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims."""
+    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (its spec's alpha in continuous time).
+    dt : float
+        The largest RK4 step wanted [s].
+    sample_period : float or None
+        Zero-order-hold period h [s]; None: continuous time.
+    gamma : float or None
+        The certificate's factor :math:`\\gamma(h)` per sample; None means 1 (no decay claimed).
+
+    Returns
+    -------
+    hold : int
+        Steps per sample (0 in continuous time).
+    dt : float
+        The step actually used, h / hold (dt unchanged in continuous time).
+    gamma2 : float
+        :math:`\\gamma^2`, the claimed per-sample ratio of V (1 in continuous time).
+    alpha : float
+        The decay rate [1/s] the radius check uses: the design's alpha, or :math:`-\\ln\\gamma^2/(2h)` (0 when
+        :math:`\\gamma \\ge 1`).
+
+    Raises
+    ------
+    MonteCarloError
+        When ``sample_period`` is not a positive finite number.
+    """
     if sample_period is None:
         return 0, dt, 1.0, float(ctrl.design.spec.alpha)
     if not (math.isfinite(sample_period) and sample_period > 0):
@@ -417,7 +602,28 @@ def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
 
 def mc_starts(ctrl: Controller, n: int, seed: int, boundary_fraction: float) -> tuple[np.ndarray, ...]:
     """The initial error states of :func:`monte_carlo` (E0 (n, 2n), on-boundary mask, plant states X0), the
-    true plant spot-checked at the first 8 against 256-bit arithmetic."""
+    true plant spot-checked at the first 8 against 256-bit arithmetic.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (P of the ellipsoid, the inversion from error to plant states, the true plant).
+    n : int
+        Number of starts.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    boundary_fraction : float
+        Fraction of the starts on the boundary :math:`\\bar e^TP\\bar e = 1 - 10^{-9}`.
+
+    Returns
+    -------
+    E0 : (n, 2n) ndarray
+        Error states :math:`\\bar e(0)`, boundary ones first.
+    on : (n,) bool ndarray
+        True for the boundary starts.
+    X0 : (n, 2n) ndarray
+        The plant states :math:`x(0) = -\\Pi^T\\bar e(0)`.
+    """
     E0, on = sample_ellipsoid(np.asarray(ctrl.design.P, float), n, np.random.default_rng(seed),
                               boundary_fraction=boundary_fraction)
     X0 = ctrl.inversion.x_of_e(E0)
@@ -430,7 +636,43 @@ def mc_report(ctrl: Controller, E0: np.ndarray, on: np.ndarray, Xf: np.ndarray, 
               t_final: float, dt: float, alpha: float, decay_tol: float, sample_period: float | None,
               t_start: float, engine: str = "python") -> MCReport:
     """The :class:`MCReport` of runs from E0 that ended at Xf (alive: never diverged) with the per-run
-    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`)."""
+    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design checked.
+    E0 : (n, 2n) ndarray
+        The initial error states.
+    on : (n,) bool ndarray
+        Which starts are on the boundary.
+    Xf : (n, 2n) ndarray
+        The final plant states.
+    alive : (n,) bool ndarray
+        False for the runs that diverged.
+    st : dict
+        The accumulators: ``V0`` (n,), maxima ``decay``, ``mono``, ``tau``, ``out`` (n,) and the count ``status``.
+    t_final : float
+        Horizon T [s] (the decay radius is taken at T).
+    dt : float
+        The step used [s].
+    alpha : float
+        The decay rate claimed [1/s] (0: no radius is claimed).
+    decay_tol : float
+        Relative slack of the decay and monotone checks.
+    sample_period : float or None
+        The zero-order-hold period [s], None in continuous time.
+    t_start : float
+        ``time.perf_counter()`` at the start of the run (for the wall time).
+    engine : str
+        What integrated the runs (``"python"`` or the compiled kernel's description).
+
+    Returns
+    -------
+    MCReport
+        The report; a run violates the radius check when :math:`\\|\\bar e(T)\\|_\\infty > \\max(10^{-3},
+        1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})` (never when alpha = 0).
+    """
     d = ctrl.design
     n = len(E0)
     P = np.asarray(d.P, float)
@@ -496,7 +738,13 @@ class Region:
         return float(np.mean(self.converged))
 
     def measure(self) -> str:
-        """What :attr:`fraction` counts, in words."""
+        """What :attr:`fraction` counts, in words.
+
+        Returns
+        -------
+        str
+            The grid size, its extent relative to the box, the plane, the convergence threshold and the saturation.
+        """
         g = self.converged.shape
         ext = self.info.get("extent", 1.0)
         tol = self.info.get("tol", 1e-3)
@@ -526,7 +774,40 @@ def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] =
                       law: ca.Function | BatchLaw | None = None) -> Region:
     """Grid ``grid x grid`` over ``extent`` times the box in the error-state plane ``plane`` (other
     coordinates 0); a point converges when :math:`\\|\\bar e(T)\\|_\\infty \\le` ``tol``
-    (and never diverged)."""
+    (and never diverged).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (box, P, the true plant).
+    grid : int
+        Points per axis.
+    plane : (int, int)
+        The two error-state coordinates spanned, indices in the inversion's order.
+    t_final : float
+        Horizon T [s].
+    extent : float
+        Multiple of the box spanned on each axis (a coordinate without finite bounds spans the ellipsoid's
+        projection :math:`\\pm\\sqrt{(P^{-1})_{kk}}` instead).
+    dt : float
+        RK4 step [s].
+    saturate : bool
+        Clip tau to :math:`\\pm\\tau_{max}` (on: what the real actuator does).
+    tol : float
+        Convergence threshold on :math:`\\|\\bar e(T)\\|_\\infty`.
+    law : casadi.Function or callable or None
+        The law to run; None means the design's own.
+
+    Returns
+    -------
+    Region
+        The grid, which points converged and which lie in the certified ellipsoid.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``plane`` is not two different coordinate indices of the error state.
+    """
     i, j = plane
     nx = ctrl.nx
     if not (0 <= i < nx and 0 <= j < nx and i != j):
@@ -548,7 +829,22 @@ def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] =
 
 def region_figure(region: Region, ctrl: Controller, *, title: str | None = None):
     """Converged grid points beside the certified ellipsoid's projection onto the plane (a
-    :class:`~lmict.symbolic.evaluate.figures.Built`; render or save it, then close it)."""
+    :class:`~lmict.symbolic.evaluate.figures.Built`; render or save it, then close it).
+
+    Parameters
+    ----------
+    region : Region
+        The result of :func:`stabilized_region`.
+    ctrl : Controller
+        The design whose ellipsoid and box edges are drawn.
+    title : str or None
+        The axes title; None: the plane and the converging fraction.
+
+    Returns
+    -------
+    Built
+        Stem ``region_<i>_<j>``, the open figure, and a plain-text caption saying what every mark is.
+    """
     from ..text.names import axis_label, plain, tex
     from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
 
@@ -585,7 +881,22 @@ def region_figure(region: Region, ctrl: Controller, *, title: str | None = None)
 
 
 def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str = "png") -> str:
-    """The default file name of the region plot on ``plane`` (``region_<i>_<j>.<fmt>``)."""
+    """The default file name of the region plot on ``plane`` (``region_<i>_<j>.<fmt>``).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (its error-state names, slugged).
+    plane : (int, int)
+        The error-state coordinates of the plot.
+    fmt : str
+        One of :data:`~lmict.symbolic.evaluate.figures.FORMATS` (checked: OutputPathError otherwise).
+
+    Returns
+    -------
+    str
+        The file name, e.g. ``region_theta_dtheta.png``.
+    """
     from .figures import check_format, slug
 
     names = ctrl.inversion.state_names
@@ -594,7 +905,28 @@ def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str
 
 def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | None = None, *, fmt: str = "png",
                 title: str | None = None) -> Path:
-    """Write :func:`region_figure` as ``name`` (default ``region_<i>_<j>.<fmt>``) into ``out``."""
+    """Write :func:`region_figure` as ``name`` (default ``region_<i>_<j>.<fmt>``) into ``out``.
+
+    Parameters
+    ----------
+    region : Region
+        The result of :func:`stabilized_region`.
+    ctrl : Controller
+        The design drawn with it.
+    out : OutputDir
+        The folder written into (safe output).
+    name : str or None
+        File name; None means :func:`region_file_name`.
+    fmt : str
+        Figure format (png, svg or pdf).
+    title : str or None
+        Axes title; None: the default of :func:`region_figure`.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (the figure is closed either way).
+    """
     from .figures import check_format, close, save_figure
 
     check_format(fmt)

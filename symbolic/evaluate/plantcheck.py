@@ -31,11 +31,28 @@ RHS_REL_TOL = 1e-9
 def spot_check_dynamics(plant, rows: Sequence[int], X: np.ndarray, taus: np.ndarray) -> float:
     """The largest relative residual of (5) at the states ``X`` (k, 2n) and torques ``taus`` (k, m) on ``rows``.
 
+    Parameters
+    ----------
+    plant : Plant
+        The plant as the user wrote it (``M_user``, ``N_user``), which the simulations integrate.
+    rows : sequence of int
+        The plant rows the m torques act on (the actuated coordinates, in the law's order).
+    X : (k, 2n) array_like
+        Plant states :math:`[q; \\dot q]`; rows with a non-finite entry are skipped.
+    taus : (k, m) array_like
+        The torques at those states.
+
+    Returns
+    -------
+    float
+        The worst relative residual :math:`|M\\ddot q + N - E\\tau| / (|M||\\ddot q| + |N| + |\\tau|)` over the
+        states and rows, an upper bound from ball arithmetic (0 when every row was skipped).
+
     Raises
     ------
     SimulationError
         The residual exceeds :data:`RHS_REL_TOL` at some state: the plant's expressions evaluate inaccurately
-        in double there.
+        in double there; or the double acceleration is not finite.
     """
     import flint
 

@@ -64,6 +64,7 @@ class Pulse:
 
     @property
     def breakpoints(self) -> tuple[float, float]:
+        """The discontinuities (t_on, t_off) [s], where the continuous integration is split."""
         return (self.t_on, self.t_off)
 
     def __call__(self, t: float) -> float:
@@ -109,6 +110,7 @@ class MotorModel:
 
     @property
     def n_states(self) -> int:
+        """Motor states per actuator: 2 (speed, current) free-running, 1 (current) geared to the cart."""
         return 2 if self.coupling == "free" else 1
 
 
@@ -148,6 +150,17 @@ def motor_static_gain(motor: MotorModel | None = None) -> MotorGain:
     is 83x the free-running gain and 1/12 of the stall gain, so the printed ODE (with the printed
     parameters) does not produce the printed relation.  The electrical lag :math:`L_m/R` = 1 ms is
     fast; the free-running motor behaves as a band-pass (zero at :math:`-d_m/J`).
+
+    Parameters
+    ----------
+    motor : MotorModel or None
+        The motor's parameters; None means the paper's (:class:`MotorModel` defaults).
+
+    Returns
+    -------
+    MotorGain
+        The free-running and stall gains [N/V], the interface's :math:`-9.6`, :math:`L_m/R` [s] and the poles of
+        the free motor [1/s].
     """
     mt = motor or MotorModel()
     kt = mt.torque_gain * mt.K_t
@@ -161,7 +174,18 @@ def motor_static_gain(motor: MotorModel | None = None) -> MotorGain:
 
 # ----------------------------------------------------------------------------- CasADi pieces
 def dynamics_function(plant: Plant) -> ca.Function:
-    """``f(x, tau) -> xdot`` of the true plant: :math:`[\\dot q;\\ M^{-1}(B_a\\tau - N)]` (``ca.solve``)."""
+    """``f(x, tau) -> xdot`` of the true plant: :math:`[\\dot q;\\ M^{-1}(B_a\\tau - N)]` (``ca.solve``).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant, with the user's own M and N (not the normalized model the law is built from).
+
+    Returns
+    -------
+    casadi.Function
+        ``f(x, tau) -> xdot``, x (2n, 1), tau (m, 1) on the plant's actuated rows.
+    """
     return plant.dynamics_function()
 
 
@@ -278,13 +302,23 @@ class Trajectory:
 
     @property
     def q(self) -> np.ndarray:
+        """The positions q, (k, n): the first half of each state row."""
         return self.x[:, : self.x.shape[1] // 2]
 
     @property
     def dq(self) -> np.ndarray:
+        """The velocities dq/dt, (k, n): the second half of each state row."""
         return self.x[:, self.x.shape[1] // 2:]
 
     def to_dict(self) -> dict:
+        """The run as JSON-ready lists, with ``state_order`` naming the columns of ``x``.
+
+        Returns
+        -------
+        dict
+            ``t``, ``x``, ``tau``, ``tau_applied``, ``u``, ``V``, ``status``, ``names``, ``actuator``, ``mode``,
+            ``state_order``; ``v`` and ``motor`` when present; the scalar and list entries of ``info``.
+        """
         d = {"t": self.t.tolist(), "x": self.x.tolist(), "tau": self.tau.tolist(),
              "tau_applied": self.tau_applied.tolist(), "u": self.u.tolist(), "V": self.V.tolist(),
              "status": self.status.tolist(), "names": list(self.names), "actuator": self.actuator,
@@ -297,7 +331,14 @@ class Trajectory:
         return d
 
     def outside(self) -> str:
-        """Where the run left the certified set (the box or the ellipsoid), in words; empty if never."""
+        """Where the run left the certified set (the box or the ellipsoid), in words; empty if never.
+
+        Returns
+        -------
+        str
+            How many samples had a non-zero status, the first such time, and from when it stayed inside; ``""``
+            when the status was 0 at every sample.
+        """
         out = np.flatnonzero(self.status != 0)
         if out.size == 0:
             return ""
@@ -329,19 +370,43 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
 
     Parameters
     ----------
+    ctrl : Controller
+        The design: its true plant and, for the record, its V, status and PDC input u at every sample.
+    x0 : sequence of float
+        The initial plant state :math:`[q; \\dot q]` (2n numbers in the plant's coordinate order).
+    t_final : float
+        Horizon [s], positive and finite.
     law : callable x -> tau, optional
         The control law on one plant state (default: the reference ``ctrl.evaluate(x)["tau"]``).
     actuator : {"ideal", "voltage", "motor"}
         See the module docstring; saturation at :math:`\\tau_{max}` (or :math:`\\tau_{max}/9.6` V)
         when ``saturate``.
+    saturate : bool
+        Clip the commanded torque (or the voltage) to the design's limits, as the real actuator does; no
+        effect without ``tau_max``.
     disturbance : callable t -> w, optional
         Added to the torque (ideal) or to the voltage (voltage, motor).  Its ``breakpoints``
         attribute, if any, splits the continuous integration at the discontinuities.
     sample_rate : float, optional
         Sampled data (zero-order hold of tau at this rate [Hz], RK4 with ``substeps`` per period);
         continuous time when None (solve_ivp, ``method``, ``rtol``, ``atol``, ``max_step``).
+    substeps : int
+        RK4 substeps per sample period (sampled data only).
     dt_out : float
-        Output grid of the continuous simulation.
+        Output grid of the continuous simulation [s].
+    rtol, atol, max_step : float
+        Relative and absolute tolerances and the largest step [s] of ``solve_ivp`` (continuous time).
+    motor : MotorModel or None
+        The motor of ``actuator="motor"``; None means the paper's.
+    voltage_gain : float
+        :math:`k` of the voltage interface :math:`v = -\\tau/k` (the paper's 9.6).
+    method : str
+        The ``solve_ivp`` method.
+
+    Returns
+    -------
+    Trajectory
+        The run on the output grid (``dt_out``, or the samples): states, commanded and applied torques, voltages.
 
     Raises
     ------
@@ -494,7 +559,20 @@ def default_scenario(ctrl: Controller, t_final: float = 10.0) -> Scenario:
     """The design's x0 when it has one, else 90 % of the way to the certified ellipsoid's boundary along its
     longest axis (the eigenvector of P of the smallest eigenvalue, its largest entry positive): a start that
     the ellipse figures show far from their centre (along a coordinate axis, a thin oblique ellipsoid gives a
-    start that looks central); ideal actuator, no disturbance."""
+    start that looks central); ideal actuator, no disturbance.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (its spec's x0, else P).
+    t_final : float
+        Horizon [s].
+
+    Returns
+    -------
+    Scenario
+        The start :math:`\\bar e(0)` (in the inversion's order) with a label saying where it comes from.
+    """
     if ctrl.design.spec.x0 is not None:
         e0 = tuple(float(v) for v in ctrl.design.spec.x0)
         label = "from the design's x0"
@@ -510,7 +588,29 @@ def default_scenario(ctrl: Controller, t_final: float = 10.0) -> Scenario:
 
 
 def run_scenario(ctrl: Controller, scenario: Scenario, **kw) -> Trajectory:
-    """Simulate ``scenario``; keyword arguments go to :func:`simulate` (they override the scenario's)."""
+    """Simulate ``scenario``; keyword arguments go to :func:`simulate` (they override the scenario's).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design simulated.
+    scenario : Scenario
+        Start, horizon, actuator, disturbance and saturation.
+    **kw
+        Options of :func:`simulate` (``law``, ``sample_rate``, ``t_final``, ``actuator``, ...), overriding the
+        scenario's.
+
+    Returns
+    -------
+    Trajectory
+        The run from :math:`x(0) = -\\Pi^T\\bar e(0)`.
+
+    Raises
+    ------
+    SimulationError
+        When the scenario's e0 does not have one entry per error-state coordinate (and whatever
+        :func:`simulate` raises).
+    """
     e0 = np.asarray(scenario.e0, float)
     if e0.shape != (ctrl.nx,):
         raise SimulationError(f"the scenario's e0 has {e0.size} entries; the error state "
@@ -528,11 +628,26 @@ def dynamics_residual(plant: Plant, traj: Trajectory, *,
     :math:`(-\\dot q_{k+2} + 8\\dot q_{k+1} - 8\\dot q_{k-1} + \\dot q_{k-2})/(12h)`, an
     :math:`O(h^4)` formula; stencils within ``guard`` of a breakpoint are dropped.
 
+    Parameters
+    ----------
+    plant : Plant
+        The plant whose M and N are evaluated (in double).
+    traj : Trajectory
+        A run on a uniform output grid (its ``torque_rows`` place the applied torques; the plant's actuated
+        rows when empty).
+    guard : float
+        Half-width [s] around each disturbance edge where the difference stencil would straddle a jump.
+
     Returns
     -------
     t, r : times and
         :math:`\\|M\\ddot q + N - B_a\\tau\\|_\\infty /
         (\\|M\\ddot q\\|_\\infty + \\|N\\|_\\infty + \\|B_a\\tau\\|_\\infty)`.
+
+    Raises
+    ------
+    SimulationError
+        When the output grid is not uniform or has fewer than 5 samples.
     """
     t, dq, q = traj.t, traj.dq, traj.q
     h = np.diff(t)
