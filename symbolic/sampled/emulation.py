@@ -103,7 +103,19 @@ class SampledBounds:
     drift: float = 0.0
 
     def gamma_upper(self, h: float) -> float:
-        """An upper bound of :math:`\\gamma(h)` (ball arithmetic, 128 bits, upper end of the ball)."""
+        """An upper bound of :math:`\\gamma(h)` (ball arithmetic, 128 bits, upper end of the ball).
+
+        Parameters
+        ----------
+        h : float
+            The sample period [s], positive.
+
+        Returns
+        -------
+        float
+            A double at or above :math:`\\gamma(h)` (with the gains' rounding ``eps``); it may round to 1 for tiny h,
+            which is why the decision is :meth:`certifies`.
+        """
         import flint
 
         old = flint.ctx.prec
@@ -148,7 +160,18 @@ class SampledBounds:
             flint.ctx.prec = old
 
     def gamma_minus_one_upper(self, h: float) -> float:
-        r"""An upper bound of :math:`\gamma(h) - 1` in double (for display: the decision is :meth:`certifies`)."""
+        r"""An upper bound of :math:`\gamma(h) - 1` in double (for display: the decision is :meth:`certifies`).
+
+        Parameters
+        ----------
+        h : float
+            The sample period [s], positive.
+
+        Returns
+        -------
+        float
+            A double at or above :math:`\gamma(h) - 1` (negative when the period contracts, drift aside).
+        """
         def upper() -> float:
             g = self._gamma_minus_one(h)
             return _up(float(g.mid() + g.rad()))
@@ -157,14 +180,38 @@ class SampledBounds:
 
     def certifies(self, h: float) -> bool:
         r""":math:`\gamma(h) < 1`, proved on the ball of :math:`\gamma(h) - 1` (every point of it < 0); never
-        decided on :math:`\gamma(h)` or on a bound rounded to a double."""
+        decided on :math:`\gamma(h)` or on a bound rounded to a double.
+
+        The drift of the law's rounding is included: the test is :math:`\gamma(h) - 1 + d\,h < 0`.
+
+        Parameters
+        ----------
+        h : float
+            The sample period [s], positive.
+
+        Returns
+        -------
+        bool
+            True when the whole ball is negative (False for h <= 0).
+        """
         import flint
 
         return h > 0 and bool(self._at_128_bits(
             lambda: self._gamma_minus_one(h) + flint.arb(self.drift) * flint.arb(h) < 0))
 
     def decay_lower(self, h: float) -> float | None:
-        r"""A lower bound of the per-sample decay rate :math:`-\ln\gamma(h)/h` (None unless certified)."""
+        r"""A lower bound of the per-sample decay rate :math:`-\ln\gamma(h)/h` (None unless certified).
+
+        Parameters
+        ----------
+        h : float
+            The sample period [s], positive.
+
+        Returns
+        -------
+        float or None
+            :math:`-\mathrm{log1p}(\gamma(h) - 1)/h` rounded down [1/s]; None when :meth:`certifies` fails at h.
+        """
         if not self.certifies(h):
             return None
 
@@ -177,7 +224,15 @@ class SampledBounds:
         return self._at_128_bits(rate)
 
     def h_star(self) -> float:
-        """The largest certified period, to :data:`H_STAR_REL_TOL` (the lower end of the final bracket)."""
+        """The largest certified period, to :data:`H_STAR_REL_TOL` (the lower end of the final bracket).
+
+        Doubling from :math:`1/\\alpha` until a period fails, then bisection on :meth:`certifies`.
+
+        Returns
+        -------
+        float
+            h* [s]; 0 when alpha <= 0, and the last certified period when periods beyond 1e6 s still certify.
+        """
         if self.alpha <= 0:
             return 0.0
         lo, hi = 0.0, 1.0 / self.alpha
@@ -191,6 +246,12 @@ class SampledBounds:
         return lo
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            The constants ``nu``, ``beta``, ``a``, ``kappa``, ``alpha``, ``eps`` and ``drift`` (the design file's and
+            the report's record; ``seconds`` is left out).
+        """
         return {"nu": self.nu, "beta": self.beta, "a": self.a, "kappa": self.kappa, "alpha": self.alpha,
                 "eps": self.eps, "drift": self.drift}
 
@@ -213,6 +274,12 @@ class SampledCertificate:
         return self.bounds.decay_lower(self.h)          # from gamma - 1: right where gamma rounds to 1
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``sample_period`` (s or None), ``gamma``, ``certified``, ``h_star``, ``alpha_h``, the ``bounds``, and in
+            words the ``method`` and what it ``assumes``.
+        """
         return {"sample_period": self.h, "gamma": self.gamma, "certified": self.certified, "h_star": self.h_star,
                 "alpha_h": self.alpha_h, "bounds": self.bounds.to_dict(),
                 "method": "emulation of the continuous certificate: mean-value interval Jacobians of the law and "
@@ -439,7 +506,23 @@ def _rounding_drift(ctrl: Controller, S, K, c: float) -> float:
 
 
 def sampled_bounds(ctrl: Controller) -> SampledBounds:
-    """The rigorous constants of the sampled-data certificate of a certified continuous design."""
+    """The rigorous constants of the sampled-data certificate of a certified continuous design.
+
+    Computes the enclosures (:func:`jacobian_enclosures`), the metric S of P with its constant c, then
+    :math:`\\nu = c\\|[K][T][A]\\|`, :math:`\\beta = c\\|[K][T]\\|`, :math:`a = \\|[A]\\|` (grown by the gains'
+    rounding) and :math:`\\kappa = \\|[A] - [K][T]\\|` in that metric, the rounding ``eps`` of the multilinear gain
+    coefficients and the drift d of the law's proved rounding.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A certified continuous design with alpha > 0 and a proved rounding of its law.
+
+    Returns
+    -------
+    SampledBounds
+        The constants, with the seconds they took.
+    """
     t0 = time.perf_counter()
     enc = jacobian_enclosures(ctrl)
     T, A, K, G, g, r_gain = enc["T"], enc["A"], enc["K"], enc["G"], enc["g"], enc["r_gain"]
@@ -462,7 +545,26 @@ def sampled_bounds(ctrl: Controller) -> SampledBounds:
 
 def jacobian_enclosures(ctrl: Controller) -> dict:
     """Ball matrices over the box B around the certified ellipsoid: T of the law, A of the closed loop,
-    K = d(ebar dot)/d tau, G the gain of (9), g of (10); ``box`` = B and ``r_gain`` the rounding bound."""
+    K = d(ebar dot)/d tau, G the gain of (9), g of (10); ``box`` = B and ``r_gain`` the rounding bound.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A certified continuous design with alpha > 0.
+
+    Returns
+    -------
+    dict
+        ``T`` (m, 2n), ``A`` (2n, 2n), ``K`` (2n, m), ``G`` (m, m), ``g`` (2n, m) as ``flint.arb_mat``; ``box`` the
+        pair (lo, hi) of (2n,) ndarrays of B; ``r_gain`` (float) the norm bound of the gain coefficients'
+        rounding.
+
+    Raises
+    ------
+    SampledDataError
+        When the design is not certified or its alpha is not positive (and, from the enclosures, when an entry
+        depends on an unbounded coordinate or has no finite enclosure over B).
+    """
     d = ctrl.design
     if not d.certificate.certified:
         raise SampledDataError("the continuous design is not certified: there is nothing to emulate")
@@ -502,7 +604,22 @@ def jacobian_enclosures(ctrl: Controller) -> dict:
 
 def sampled_or_reason(ctrl: Controller, h: float | None = None) -> tuple[SampledCertificate | None, str]:
     """The sampled-data certificate at ``h`` (h* only when None), or None and why none can be formed: an
-    uncertified design, no decay rate, an unbounded Jacobian (logged)."""
+    uncertified design, no decay rate, an unbounded Jacobian (logged).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design.
+    h : float or None
+        The sample period [s]; None: only h*.
+
+    Returns
+    -------
+    certificate : SampledCertificate or None
+        The certificate, None when it cannot be formed.
+    reason : str
+        Why not (empty when a certificate is returned).
+    """
     d = ctrl.design
     if not d.certificate.certified:
         return None, "the continuous design is not certified, so no sampled-data certificate is formed"
@@ -517,7 +634,29 @@ def sampled_or_reason(ctrl: Controller, h: float | None = None) -> tuple[Sampled
 
 def certify_sampled(ctrl: Controller, h: float | None = None, bounds: SampledBounds | None = None
                     ) -> SampledCertificate:
-    """The sampled-data certificate at period ``h`` (seconds; None: h* only)."""
+    """The sampled-data certificate at period ``h`` (seconds; None: h* only).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A certified continuous design with alpha > 0.
+    h : float or None
+        The sample period [s], in (0, 10]; None: only h* is computed.
+    bounds : SampledBounds or None
+        Constants already computed for this design (:func:`sampled_bounds`); None computes them.
+
+    Returns
+    -------
+    SampledCertificate
+        ``certified`` when :math:`\\gamma(h) - 1 + d\\,h < 0` is proved (with h None: when h* > 0), h* and the
+        bounds.
+
+    Raises
+    ------
+    SampledDataError
+        When ``h`` is not a number of seconds in (0, 10] (and from :func:`sampled_bounds` when the constants
+        cannot be formed).
+    """
     if h is not None and not (isinstance(h, (int, float)) and math.isfinite(h) and 0 < h <= 10.0):
         raise SampledDataError(f"sample period {h!r}: give a period in seconds in (0, 10]")
     sb = bounds if bounds is not None else sampled_bounds(ctrl)

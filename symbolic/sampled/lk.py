@@ -124,6 +124,11 @@ class InputVariation:
     scheduled: bool
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            Every field as lists (``M0`` and ``a`` nested), with the Cauchy–Schwarz split ``rho`` (:data:`RHO`).
+        """
         return {"scale": self.scale, "lower": list(self.lower), "upper": list(self.upper),
                 "M0": np.asarray(self.M0).tolist(), "a": np.asarray(self.a).tolist(), "D": list(self.D),
                 "omega": list(self.omega), "tau_bar": list(self.tau_bar), "scheduled": self.scheduled, "rho": RHO}
@@ -141,6 +146,25 @@ def _enc(expr: ca.SX, syms: ca.SX, lo: np.ndarray, hi: np.ndarray, what: str) ->
 def input_variation(poly: Any, mu: tuple[float, ...], scale: float, scheduled: bool,
                     rounding_tau: tuple[float, ...] | None) -> InputVariation:
     """The rigorous constants of :math:`\\nu` (module docstring) over the box scaled by ``scale`` in (0, 1].
+
+    Parameters
+    ----------
+    poly : Polytope
+        The design's sector polytope (its sector model's inversion, box and nonlinearities z with their ranges).
+    mu : tuple of float
+        The bound :math:`|u_k| \\le \\mu` per actuator on the ellipsoid (the spec's input bound), length m.
+    scale : float
+        The region :math:`B_s`: the box scaled by s in (0, 1] (a Python float).
+    scheduled : bool
+        Scheduled gains (adds the memberships' variation :math:`\\mu\\eta` to ``a``); False: a common gain.
+    rounding_tau : tuple of float or None
+        The proved rounding :math:`\\Delta` of the law's torque per actuator (the held torque is the float one);
+        None: an exact law (:math:`\\omega = 0`).
+
+    Returns
+    -------
+    InputVariation
+        :math:`M_0`, ``a``, ``D`` (rounded up), :math:`\\omega` and :math:`\\bar\\tau` over :math:`B_s`.
 
     Raises
     ------
@@ -208,7 +232,20 @@ def _up_frac(q: Fraction) -> float:
 
 
 def r_lower(alpha: float, h: float) -> Fraction:
-    """A rational :math:`r \\le e^{-2\\alpha h}` (128-bit ball arithmetic, the lower end, as a float)."""
+    """A rational :math:`r \\le e^{-2\\alpha h}` (128-bit ball arithmetic, the lower end, as a float).
+
+    Parameters
+    ----------
+    alpha : float
+        The decay rate [1/s].
+    h : float
+        The sample period [s].
+
+    Returns
+    -------
+    fractions.Fraction
+        The double just below the lower end of the ball of :math:`e^{-2\\alpha h}`, exactly.
+    """
     import flint
 
     old = flint.ctx.prec
@@ -235,13 +272,32 @@ class LKMatrices:
     sigma: float | None = None
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``U``, ``P2``, ``P3`` (nested lists), ``lambda``, and ``Te`` and ``sigma`` when the congruence is given.
+        """
         return {"U": self.U.tolist(), "P2": self.P2.tolist(), "P3": self.P3.tolist(), "lambda": self.lam,
                 **({} if self.Te is None else {"Te": np.asarray(self.Te).tolist(), "sigma": self.sigma})}
 
 
 def pairs(r: int, common: bool) -> list[tuple[tuple[int, int], ...]]:
     """The terms of each relaxed LMI: Tuan's (2/(r-1)) Phi_ii + Phi_ij + Phi_ji, or Phi_i for a common gain
-    (given as ((i, j, weight) ...) lists below, here as index pairs)."""
+    (given as ((i, j, weight) ...) lists below, here as index pairs).
+
+    Parameters
+    ----------
+    r : int
+        The number of vertices of the polytope.
+    common : bool
+        One common gain (:math:`\\Phi_i` with j = 0) instead of gains scheduled on the vertices.
+
+    Returns
+    -------
+    list of tuple of (int, int)
+        One tuple per LMI: ``((i, 0),)`` for a common gain or r = 1, else ``((i, i), (i, j), (j, i))`` for every
+        ordered (i, j) (weights applied when the terms are combined).
+    """
     if common or r == 1:
         return [((i, 0),) for i in range(r)]
     return [((i, i), (i, j), (j, i)) for i in range(r) for j in range(r)]
@@ -269,7 +325,7 @@ def _phi(P, U, P2, P3, lam, A, B, F, M0, D, h, r, alpha, one_plus_rho):
     return np.block([[b11, b12, b13, b14], [b12.T, b22, b23, b24], [b13.T, b23.T, b33, Z], [b14.T, b24.T, Z.T, b44]])
 
 
-def region_scaling(var: InputVariation, mu: float) -> tuple[np.ndarray, float]:
+def _region_scaling(var: InputVariation, mu: float) -> tuple[np.ndarray, float]:
     """The diagonal S of the region's half-widths and mu: the check runs on :math:`T^T\\Phi T`,
     :math:`T = \\mathrm{diag}(S, S, S, \\mu I)` (a congruence by exact rationals: the same definiteness), where the
     LMIs are well conditioned and the perturbation shift is not inflated by the units."""
@@ -279,11 +335,12 @@ def region_scaling(var: InputVariation, mu: float) -> tuple[np.ndarray, float]:
     return bw, float(mu)
 
 
-def perturbation_shift(poly: Any, Te: np.ndarray, P2s: np.ndarray, P3s: np.ndarray, Fs: tuple[np.ndarray, ...],
+def _perturbation_shift(poly: Any, Te: np.ndarray, P2s: np.ndarray, P3s: np.ndarray, Fs: tuple[np.ndarray, ...],
                        M0s: np.ndarray, bw: np.ndarray, mu: float, h: float, sig: float, kappa: float) -> float:
-    """:math:`\\kappa\\,2\\|[\\tilde P_2T_e\\ \\tilde P_3T_e]\\|_F\\,\\|\\Delta\\tilde M\\,T\\|_F` (floats with room, as
-    :func:`~lmict.symbolic.design.certificate.perturbation_base`): how far the true loop's :math:`T^T\\tilde\\Phi T` may be
-    from the polytope's, :math:`T = \\mathrm{diag}(T_e, T_e, hT_e, \\sigma I)`.  The perturbed descriptor term is
+    """:math:`\\kappa\\,2\\|[\\tilde P_2T_e\\ \\tilde P_3T_e]\\|_F\\,\\|\\Delta\\tilde M\\,T\\|_F` (floats with room,
+    as :func:`~lmict.symbolic.design.certificate.perturbation_base`): how far the true loop's
+    :math:`T^T\\tilde\\Phi T` may be from the polytope's, :math:`T = \\mathrm{diag}(T_e, T_e, hT_e, \\sigma I)`.  The
+    perturbed descriptor term is
     :math:`2(\\tilde e^T\\tilde P_2^T + \\dot{\\tilde e}^T\\tilde P_3^T)\\Delta\\tilde M\\tilde\\xi` with
     :math:`\\Delta\\tilde M = [\\Delta\\tilde A + \\Delta\\tilde B\\tilde F + \\tilde BE,\\ 0,\\
     -(\\Delta\\tilde B\\tilde F + \\tilde BE - \\Delta\\tilde B\\tilde M_0),\\ \\Delta\\tilde B]` in the scaled
@@ -316,6 +373,7 @@ class LKCheck:
 
     @property
     def ok(self) -> bool:
+        """True when there is at least one LMI and every one holds in exact arithmetic."""
         return self.count > 0 and self.ok_count == self.count
 
 
@@ -350,14 +408,42 @@ def _scaled_data(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatr
 
 def check_exact(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatrices, var: InputVariation,
                 alpha: float, h: float, mu: float, *, exact: bool = True) -> LKCheck:
-    """Decide every relaxed LMI of the module docstring on :math:`T^T\\Phi T` (:func:`region_scaling`): float
+    """Decide every relaxed LMI of the module docstring on :math:`T^T\\Phi T` (:func:`_region_scaling`): float
     eigenvalues for the report, then :math:`U \\succ 0` and :math:`-T^T\\Phi T - \\mathrm{shift}\\,I \\succ 0` in
-    exact rationals (P the exact inverse of X, every other matrix the rational of its float; U > 0 fails all)."""
+    exact rationals (P the exact inverse of X, every other matrix the rational of its float; U > 0 fails all).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The sector polytope (vertices :math:`A_i, B_i` and their error budget).
+    X : (2n, 2n) ndarray
+        The design's X; :math:`P = X^{-1}` exactly.
+    F : tuple of (m, 2n) ndarray
+        The gains: one (common) or one per vertex.
+    lk : LKMatrices
+        The functional's multipliers U, P2, P3, lambda (and the congruence, if given).
+    var : InputVariation
+        The input variation over the period (:func:`input_variation`).
+    alpha : float
+        The decay rate [1/s].
+    h : float
+        The sample period [s].
+    mu : float
+        The input bound used to scale the input coordinates (positive).
+    exact : bool
+        False: the float eigenvalues only (``ok_count`` then counts the LMIs that hold in floats by the shift).
+
+    Returns
+    -------
+    LKCheck
+        The count, how many hold (0 when U is not positive definite or the congruence is not invertible), the
+        largest float eigenvalue of the worst LMI and the shift.
+    """
     common = len(F) == 1
     terms = pairs(poly.r, common)
     r_ = poly.r
     kappa = 1.0 if (common or r_ == 1) else 2.0 / (r_ - 1) + 2.0
-    bw, mu = region_scaling(var, mu)
+    bw, mu = _region_scaling(var, mu)
     rq = r_lower(alpha, h)
     Pf, Uf, P2f, P3f, lf, Af, Bf, Ff, M0f, Df = _scaled_data(poly, X, F, lk, var, bw, mu, False)
     Te = np.linalg.inv(P2f) if lk.Te is None else np.asarray(lk.Te, float)   # T = diag(Te, Te, h Te, sigma I)
@@ -365,7 +451,7 @@ def check_exact(poly: Any, X: np.ndarray, F: tuple[np.ndarray, ...], lk: LKMatri
     if not (np.all(np.isfinite(Te)) and math.isfinite(sig) and sig > 0 and abs(np.linalg.det(Te)) > 0):
         return LKCheck(len(terms), 0, math.inf, math.inf)
     Tf = _block_diag([Te, Te, h * Te, sig * np.eye(len(F[0]))])
-    shift = perturbation_shift(poly, Te, P2f, P3f, tuple(Ff), M0f, bw, mu, h, sig, kappa)
+    shift = _perturbation_shift(poly, Te, P2f, P3f, tuple(Ff), M0f, bw, mu, h, sig, kappa)
     fl = {(i, j): Tf.T @ _phi(Pf, Uf, P2f, P3f, lf, Af[i], Bf[i], Ff[j], M0f, Df, h, float(rq), alpha, 1 + RHO
                               ).astype(float) @ Tf for i in range(r_) for j in range(len(F))}
     eigs = []

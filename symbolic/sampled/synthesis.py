@@ -108,10 +108,12 @@ class LKCertificate:
 
     @property
     def alpha_h(self) -> float | None:
+        """The decay rate [1/s] the certificate proves per unit time (alpha), None when not certified."""
         return self.alpha if self.certified else None
 
     @property
     def method(self) -> str:
+        """The method in words (:data:`METHOD`)."""
         return METHOD
 
     def _contraction(self) -> str:
@@ -119,6 +121,13 @@ class LKCertificate:
             f" (+ {self.c * self.h:.3g} from the law's rounding)" if self.c > 0 else "")
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            The design file's ``sampled`` entry: period, ``gamma``, ``certified``, ``h_star``, ``alpha_h``,
+            ``method`` (``"lk-design"``), the description, ``alpha``, ``gains``, ``eps``, ``c``, the multipliers ``lk``,
+            the ``variation``, the exact ``check`` and what it ``assumes`` (what :func:`recheck_saved` re-proves).
+        """
         return {"sample_period": self.h, "gamma": self.gamma, "certified": self.certified, "h_star": self.h_star,
                 "alpha_h": self.alpha_h, "method": "lk-design", "description": METHOD, "alpha": self.alpha,
                 "gains": self.gains, "eps": self.eps, "c": self.c, "lk": self.lk.to_dict(),
@@ -128,7 +137,13 @@ class LKCertificate:
                 "assumes": "torque applied at the sampling instant (the law's rounding is covered: c)"}
 
     def verdict_lines(self) -> list[str]:
-        """The verdict's sampled-data lines (:func:`~lmict.symbolic.files.verdict.verdict`)."""
+        """The verdict's sampled-data lines (:func:`~lmict.symbolic.files.verdict.verdict`).
+
+        Returns
+        -------
+        list of str
+            Two indented lines: the method at h, then the claim (for every h <= h*) or why it is NOT certified.
+        """
         head = (f"  sampled data (zero-order hold, gains designed for h = {self.h * 1e3:.4g} ms: input-delay LK "
                 f"LMIs, {self.gains} gain{'s' if self.gains == 'scheduled' else ''}, {self.check.count} re-checked in "
                 "exact arithmetic)")
@@ -139,7 +154,13 @@ class LKCertificate:
                       f"LMIs pass the exact check, ellipsoid in the region: {self.in_region})"]
 
     def report_rows(self) -> list[tuple[str, str]]:
-        """The report's sampled-data rows (:func:`~lmict.symbolic.files.report.sampled_rows`)."""
+        """The report's sampled-data rows (:func:`~lmict.symbolic.files.report.sampled_rows`).
+
+        Returns
+        -------
+        list of (str, str)
+            (label, value) rows: the method, h* and the claim at h.
+        """
         v = self.variation
         return [("gains designed for the period", f"h = {self.h * 1e3:.4g} ms: input-delay LK LMIs, {self.gains} "
                                                   f"gain, region {v.scale:g} × box, {self.check.count} LMIs"),
@@ -283,8 +304,26 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
     """Gains designed for the loop sampled at ``h`` [s]: a :class:`~lmict.symbolic.design.synthesis.Design` whose
     continuous certificate is re-checked as always and whose ``sampled`` is the :class:`LKCertificate`.
 
-    Returns the first candidate (scale, gain structure, eps, in that order) whose every claim is proved; when
-    none is, the last one tried with its uncertified LK certificate (``sampled.certified`` False), or raises.
+    Parameters
+    ----------
+    problem : DesignProblem
+        The design problem (plant, split, box, spec); its spec needs ``tau_max``, alpha > 0 and certified mode.
+    h : float
+        The sample period [s], in (0, 10].
+    scales : tuple of float
+        The region scales s tried (the ellipsoid in s x box), largest first.
+    gains : tuple of str
+        The gain structures tried, in order: ``"common"`` and/or ``"scheduled"``.
+    eps_grid : tuple of float
+        The descriptor's :math:`P_3 = \\varepsilon P_2` values tried [s].
+    max_seconds : float
+        No new candidate is tried after this long [s].
+
+    Returns
+    -------
+    Design
+        The first candidate (scale, gain structure, eps, in that order) whose every claim is proved; when none
+        is, the last one tried with its uncertified LK certificate (``sampled.certified`` False), or raises.
 
     Raises
     ------
@@ -367,7 +406,39 @@ def certify_lk(d: Any, h: float, lk: LKMatrices, gains: str, eps: float, scale: 
     that region (exact), every relaxed LMI in exact rationals, c <= 2 alpha, and the continuous certificate.
 
     The LMIs are checked at ``proved_at`` >= h (default h), which is then h*: they are monotone in the period
-    (hU grows and -(r/h)U shrinks with it), so the same matrices prove every period up to h*."""
+    (hU grows and -(r/h)U shrinks with it), so the same matrices prove every period up to h*.
+
+    Parameters
+    ----------
+    d : Design
+        The design (X, F, mu, the polytope, its continuous certificate with the law's rounding).
+    h : float
+        The sample period [s].
+    lk : LKMatrices
+        The functional's multipliers.
+    gains : {"common", "scheduled"}
+        The gain structure (whether the memberships' variation enters).
+    eps : float
+        The descriptor's :math:`P_3 = \\varepsilon P_2` [s] the multipliers were found with (recorded).
+    scale : float
+        The region scale s in (0, 1].
+    seconds : float
+        Time spent so far [s] (recorded).
+    proved_at : float or None
+        The period >= h the LMIs are checked at, h* when certified; None means h.
+
+    Returns
+    -------
+    LKCertificate
+        ``certified`` when every LMI holds exactly, the ellipsoid lies in the region, c <= 2 alpha, the law's
+        rounding is bounded and the continuous certificate holds; ``h_star`` is ``proved_at`` then, else 0.
+
+    Raises
+    ------
+    SampledDesignError
+        When ``proved_at`` < h, or the design has no input bound mu (and, from :func:`input_variation`, when the
+        region's enclosures cannot be formed).
+    """
     at = float(h) if proved_at is None else float(proved_at)
     if not at >= h:
         raise SampledDesignError(f"h* = {at!r} below the period h = {h!r}")
@@ -387,7 +458,29 @@ def certify_lk(d: Any, h: float, lk: LKMatrices, gains: str, eps: float, scale: 
 
 def recheck_saved(saved: Any, design: Any, where: str) -> Any:
     """A saved ``sampled`` entry of method ``lk-design``, re-proved (never trusted): the design with the fresh
-    :class:`LKCertificate`, or :class:`~lmict.symbolic.errors.DesignFileError` naming what disagrees."""
+    :class:`LKCertificate`, or :class:`~lmict.symbolic.errors.DesignFileError` naming what disagrees.
+
+    Parameters
+    ----------
+    saved : mapping
+        The file's ``sampled`` object (what :meth:`LKCertificate.to_dict` wrote).
+    design : Design
+        The design re-derived from the file (X, F and the continuous certificate re-proved).
+    where : str
+        The file's name, to prefix every message.
+
+    Returns
+    -------
+    Design
+        ``design`` with ``sampled`` the fresh :class:`LKCertificate`.
+
+    Raises
+    ------
+    DesignFileError
+        When an entry is missing, not finite or out of range (period, multipliers, scale, h*), the gain structure
+        is not the design's, the re-check cannot be formed, its verdict differs from the saved ``certified``, or a
+        saved number (alpha, alpha_h, gamma, c) claims more than the re-check proves.
+    """
     from collections.abc import Mapping
 
     from ..errors import DesignFileError
@@ -478,10 +571,34 @@ def design_for_period(problem: Any, ctrl: Any, h: float, method: str = "auto", w
                       max_period: bool = False) -> tuple[Any, str]:
     """``lmict design --sample-period H``: the controller whose ``sampled`` claim is the one asked for.
 
-    ``emulation``: ``ctrl`` as given (its emulation check at H, :mod:`lmict.symbolic.sampled.emulation`); ``design``: gains
-    designed for H (:func:`design_sampled`); ``auto``: the emulation when it certifies H, else the design.  A design
-    that cannot be formed keeps ``ctrl`` and says why (the exit code then says NOT certified).  ``max_period``
-    (``--max-sample-period``): a design made here gets its h* searched (:func:`lk_h_star`)."""
+    ``emulation``: ``ctrl`` as given (its emulation check at H, :mod:`lmict.symbolic.sampled.emulation`);
+    ``design``: gains designed for H (:func:`design_sampled`); ``auto``: the emulation when it certifies H, else
+    the design.  A design that cannot be formed keeps ``ctrl`` and says why (the exit code then says NOT
+    certified).  ``max_period`` (``--max-sample-period``): a design made here gets its h* searched
+    (:func:`lk_h_star`).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The design problem, for a design made at H.
+    ctrl : Controller
+        The continuous design, with its emulation check at H in ``ctrl.design.sampled``.
+    h : float
+        The sample period H [s].
+    method : {"auto", "emulation", "design"}
+        How the sampled claim is made (above).
+    why : str
+        Why the emulation does not certify H (kept, and extended, in the reason returned).
+    max_period : bool
+        Search the largest period of a certified design made here.
+
+    Returns
+    -------
+    ctrl : Controller
+        ``ctrl`` itself, or the controller of the design made for H.
+    reason : str
+        Why the claim asked for is missing (empty when a design made for H is returned).
+    """
     from ..design.controller import Controller
 
     s = ctrl.design.sampled
@@ -565,7 +682,22 @@ def _analysis_solve(d: Any, var: InputVariation, h: float, common: bool, lk0: LK
 def lk_h_star(d: Any, factor: float = 16.0, steps: int = 5) -> Any:
     """``--max-sample-period`` for a design made for its period: the largest period in [h, factor h] (geometric
     bisection, ``steps`` solves) at which multipliers for the design's P and gains are found and proved
-    (:func:`certify_lk`); the design with that certificate (its h* proves every period up to it)."""
+    (:func:`certify_lk`); the design with that certificate (its h* proves every period up to it).
+
+    Parameters
+    ----------
+    d : Design
+        A design whose ``sampled`` is a certified :class:`LKCertificate` (any other is returned as it is).
+    factor : float
+        The search's upper end, ``factor`` x h.
+    steps : int
+        The number of analysis solves (geometric bisection steps).
+
+    Returns
+    -------
+    Design
+        ``d`` with the certificate of the largest period proved (the design's own when no larger one is).
+    """
     s = d.sampled
     if not (isinstance(s, LKCertificate) and s.certified):
         return d
