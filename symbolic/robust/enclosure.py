@@ -52,7 +52,7 @@ def _up(q: Fraction) -> float:
     return f if Fraction(f) >= q else math.nextafter(f, math.inf)
 
 
-def interval_matmul(al: np.ndarray, ah: np.ndarray, bl: np.ndarray, bh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _interval_matmul(al: np.ndarray, ah: np.ndarray, bl: np.ndarray, bh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """An enclosure of every product A B with al <= A <= ah, bl <= B <= bh entrywise (exact rationals, outward)."""
     n, k = al.shape
     m = bl.shape[1]
@@ -114,7 +114,30 @@ def _difference(F_true: ca.SX, th: ca.SX, nominal: np.ndarray, syms: ca.SX, lo: 
 def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.ndarray, phi: np.ndarray
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(J1 lower, J1 upper, J2 lower, J2 upper) by the factored form of the module docstring; ``true_of``
-    substitutes the certain parameters' values into an expression of the plant (the uncertain ones stay ``th``)."""
+    substitutes the certain parameters' values into an expression of the plant (the uncertain ones stay ``th``).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (vertices with their error budget, the inversion's permutation and drift).
+    th : casadi.SX (k, 1)
+        The symbols of the uncertain parameters.
+    true_of : callable
+        casadi.SX -> casadi.SX: the certain parameters replaced by their values.
+    rbox : Box
+        The robust box the enclosures hold over (:func:`~lmict.symbolic.robust.synthesis.robust_box`).
+    plo : (k,) ndarray
+        The parameters' lower ends.
+    phi : (k,) ndarray
+        Their upper ends.
+
+    Returns
+    -------
+    J1_lower, J1_upper : (2n, 2n) ndarray
+        The enclosure of :math:`J_1` (rows of the velocity slots; the others 0), outward rounded.
+    J2_lower, J2_upper : (2n, m) ndarray
+        The enclosure of :math:`J_2`.
+    """
     inv = poly.sector.inversion
     plant = inv.plant
     n, n2, m = plant.n, 2 * plant.n, inv.m
@@ -135,11 +158,11 @@ def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.nd
     nominal = np.array([plant.params[str(t)] for t in ca.vertsplit(th)])
     Mil, Mih = _enclose_matrix(Mi, syms, lo, hi, "M_true^-1", plant.name)
     dMl, dMh = _difference(Mt_e, th, nominal, syms, lo, hi, "M", plant.name)
-    Pl, Ph = interval_matmul(Mil, Mih, dMl, dMh)
+    Pl, Ph = _interval_matmul(Mil, Mih, dMl, dMh)
     El, Eh = np.maximum(El, Pl), np.minimum(Eh, Ph)
     Nt_e = inv.to_e(true_of(plant.N_expr))
     Dl, Dh = _difference(ca.jacobian(Nt_e, e), th, nominal, syms, lo, hi, "dN/de", plant.name)
-    Pl, Ph = interval_matmul(Mil, Mih, Dl, Dh)
+    Pl, Ph = _interval_matmul(Mil, Mih, Dl, Dh)
     Gl, Gh = np.maximum(Gl, Pl), np.minimum(Gh, Ph)
     # the hull of the vertices with their error budget, then -S (rows of the velocity slots, coordinate order)
     pA = [Polytope.perturbation(poly, i) for i in range(poly.r)]
@@ -160,12 +183,12 @@ def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.nd
             SAl[c], SAh[c] = Jal[c], Jah[c]
     SBl = np.array([-Bhi[slot[c]] for c in range(n)])
     SBh = np.array([-Blo[slot[c]] for c in range(n)])
-    P1l, P1h = interval_matmul(El, Eh, SAl, SAh)
+    P1l, P1h = _interval_matmul(El, Eh, SAl, SAh)
     D1l, D1h = np.zeros((n, n2)), np.zeros((n, n2))
     for c, b in itertools.product(range(n), range(n2)):       # + G, outward
         D1l[c, b] = _down(Fraction(float(P1l[c, b])) + Fraction(float(Gl[c, b])))
         D1h[c, b] = _up(Fraction(float(P1h[c, b])) + Fraction(float(Gh[c, b])))
-    D2l, D2h = interval_matmul(El, Eh, SBl, SBh)
+    D2l, D2h = _interval_matmul(El, Eh, SBl, SBh)
     J1l, J1h, J2l, J2h = np.zeros((n2, n2)), np.zeros((n2, n2)), np.zeros((n2, m)), np.zeros((n2, m))
     for k in range(n, n2):                 # w = -Delta in the velocity slots
         c = inv.perm[k] - n

@@ -1,7 +1,8 @@
 r"""The robust stability LMIs of (12) with diagonal multipliers, solved and re-checked in exact arithmetic.
 
-With the structured perturbation of :mod:`lmict.symbolic.robust.synthesis`, :math:`w = \sum_k \delta_k\rho_k e_{r_k}\xi_{b_k}`,
-:math:`|\delta_k| \le 1`, :math:`\xi = [\bar e; u]`, the same at every vertex, each vertex pair's
+With the structured perturbation of :mod:`lmict.symbolic.robust.synthesis`,
+:math:`w = \sum_k \delta_k\rho_k e_{r_k}\xi_{b_k}`, :math:`|\delta_k| \le 1`, :math:`\xi = [\bar e; u]`, the same
+at every vertex, each vertex pair's
 :math:`\Gamma_{il} = \mathrm{sym}(A_iX + B_iM_l) + 2\alpha X` of the true loop becomes
 :math:`\Gamma_{il} + \mathrm{sym}(D\Delta(E_1X + E_2M_l))`.  A stability LMI of the relaxation is
 :math:`S_n = -\frac1{s_n}\sum_t c_t\Gamma_t \succ 0` with :math:`\sum_t c_t = W_n` (the same weight on its A- and
@@ -47,7 +48,23 @@ Entry = tuple[int, int, float]          # (row r, column b of xi = [e; u], radiu
 
 def weights(st) -> np.ndarray:
     """:math:`W_n`: the total weight of the Gammas in each stability LMI (that of its B-terms; its A-terms and
-    its alpha-term carry the same)."""
+    its alpha-term carry the same).
+
+    Parameters
+    ----------
+    st : StabilityLMIs
+        The stability LMIs of the relaxation (their coefficient arrays ``ax_c``, ``bm_c``, ``x_c``).
+
+    Returns
+    -------
+    (N,) ndarray
+        :math:`W_n` per stability LMI (integers).
+
+    Raises
+    ------
+    DesignSpecError
+        When an LMI's A-, B- and alpha-terms do not carry the same total weight (the robust bound needs it).
+    """
     w = np.abs(st.bm_c).sum(axis=1)
     if not (np.array_equal(w, np.abs(st.ax_c).sum(axis=1)) and np.array_equal(2 * w, np.abs(st.x_c))):
         raise DesignSpecError("a stability LMI of this relaxation does not weigh its Gammas alike: the robust "
@@ -55,7 +72,7 @@ def weights(st) -> np.ndarray:
     return w
 
 
-def small_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray], rad2: np.ndarray) -> float:
+def _small_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray], rad2: np.ndarray) -> float:
     r""":func:`~lmict.symbolic.design.certificate.perturbation_base` of the polytope's own error budget (not the
     parameters'), with :math:`\|B\|_F` grown by :math:`\|J_2\|_F` (the gains' relative error acts on the true B),
     plus :math:`\rho_g\max_l\|M_l\|_F` (the same error in :math:`Q_n`)."""
@@ -89,6 +106,34 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
     r"""Solve the robust LMIs and (13) in scaled coordinates :math:`\bar e = D\tilde e`, :math:`u = S_u\tilde u`
     (a congruence: the radii become :math:`\rho_k s_{b_k}/d_{r_k}`) with cvxpy/Clarabel; returns
     (X, M_l, lambda (N, K)) mapped back (:math:`\lambda_k \to \tilde\lambda_ks_{b_k}^2`), or None when infeasible.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
+    entries : sequence of (int, int, float)
+        The structured perturbation's entries (row r, column b of :math:`\xi = [\bar e; u]`, radius :math:`\rho`),
+        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+    spec : DesignSpec
+        The specification (alpha, the outputs, x0, the objective, the solver).
+    mu : sequence of float or None
+        The input bound :math:`\mu` per actuator of (13); None: no input LMI.
+    hw : sequence of (int, float)
+        The box's bounded coordinates and half-widths (the ellipsoid-in-box rows).
+    f : Formulation
+        The relaxation (its stability LMIs' coefficients and the number of gains).
+    eps : float
+        The margin: every LMI :math:`\succeq \varepsilon I` (the input LMIs :math:`10^{-3}\varepsilon`).
+    d : (2n,) ndarray
+        The state scaling :math:`\bar e = D\tilde e`.
+    su : (m,) ndarray
+        The input scaling :math:`u = S_u\tilde u`.
+
+    Returns
+    -------
+    tuple or None
+        (X (2n, 2n) symmetric, the :math:`M_l` (m, 2n), :math:`\lambda` (N, K) non-negative) in the original
+        coordinates, or None when the solver reports no optimal solution.
 
     Raises
     ------
@@ -133,7 +178,30 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
         Q = cp.vstack(_q_rows(entries, n2, X, Ms, st, n, int(W[n])))
         R = cp.bmat([[TL, Q.T], [Q, cp.diag(lam[n])]])
         cons.append(0.5 * (R + R.T) >> eps * np.eye(n2 + K))
-    weak = eps * 1e-3
+    cons += _other_constraints(X, Ms, spec, mu, hw, d, su, eps * 1e-3)
+    prob = cp.Problem(_objective(X, spec, d), cons)
+    try:
+        prob.solve(solver=spec.solver if spec.solver in cp.installed_solvers() else "CLARABEL",
+                   **dict(spec.solver_options))
+    except cp.error.SolverError as err:
+        raise SolverFailedError(f"the SDP solver failed on the robust LMIs of {poly.sector.inversion.plant.name!r} "
+                                f"({err}); this is not a proof of infeasibility") from None
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        log.info("robust LMIs: solver status %s", prob.status)
+        return None
+    Xv = np.diag(d) @ np.asarray(X.value) @ np.diag(d)
+    Mv = [np.diag(su) @ np.asarray(Ml.value) @ np.diag(d) for Ml in Ms]
+    lv = np.zeros((st.count, 0)) if not K else np.maximum(np.asarray(lam.value), 0.0) * (sb ** 2)[None, :]
+    return 0.5 * (Xv + Xv.T), Mv, lv
+
+
+def _other_constraints(X, Ms, spec: DesignSpec, mu, hw, d: np.ndarray, su: np.ndarray, weak: float) -> list:
+    """The other LMIs of (13) in the scaled coordinates: the input bound, x0, the outputs and the ellipsoid in the
+    box (margin ``weak`` on the input and box rows), as cvxpy constraints."""
+    import cvxpy as cp
+
+    n2, m = X.shape[0], Ms[0].shape[0]
+    cons = []
     if mu is not None:
         for Ml in Ms:
             for k in range(m):
@@ -151,26 +219,18 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
             cons.append(0.5 * (B + B.T) >> 0)
     for k, b in hw:
         cons.append(X[k, k] <= (b / d[k]) ** 2 - weak)
+    return cons
+
+
+def _objective(X, spec: DesignSpec, d: np.ndarray):
+    """The spec's objective on the scaled X: max log det, max the trace in the original units, or none."""
+    import cvxpy as cp
+
     if spec.objective == "logdet":
-        obj = cp.Maximize(cp.log_det(X))
-    elif spec.objective == "trace":
-        obj = cp.Maximize(cp.sum(cp.multiply(d ** 2, cp.diag(X))))
-    else:
-        obj = cp.Minimize(0)
-    prob = cp.Problem(obj, cons)
-    try:
-        prob.solve(solver=spec.solver if spec.solver in cp.installed_solvers() else "CLARABEL",
-                   **dict(spec.solver_options))
-    except cp.error.SolverError as err:
-        raise SolverFailedError(f"the SDP solver failed on the robust LMIs of {poly.sector.inversion.plant.name!r} "
-                                f"({err}); this is not a proof of infeasibility") from None
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        log.info("robust LMIs: solver status %s", prob.status)
-        return None
-    Xv = np.diag(d) @ np.asarray(X.value) @ np.diag(d)
-    Mv = [np.diag(su) @ np.asarray(Ml.value) @ np.diag(d) for Ml in Ms]
-    lv = np.zeros((st.count, 0)) if not K else np.maximum(np.asarray(lam.value), 0.0) * (sb ** 2)[None, :]
-    return 0.5 * (Xv + Xv.T), Mv, lv
+        return cp.Maximize(cp.log_det(X))
+    if spec.objective == "trace":
+        return cp.Maximize(cp.sum(cp.multiply(d ** 2, cp.diag(X))))
+    return cp.Minimize(0)
 
 
 # ------------------------------------------------------------------------------------------ the exact check
@@ -178,7 +238,7 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
 _Stability = ExactStability
 
 
-def robust_matrix(poly: Polytope, entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray],
+def _robust_matrix(poly: Polytope, entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray],
                   lam: np.ndarray, n: int, st, W: int, sigma: float, ex: _Stability) -> list[list[Fraction]]:
     r""":math:`\mathcal R_n - \sigma_nI` in exact rationals (module docstring)."""
     n2 = X.shape[0]
@@ -229,14 +289,51 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
                  F: Sequence[np.ndarray], lam: np.ndarray, mu, hw, f: Formulation) -> list[LMICheck]:
     """Every LMI of a robust design re-checked in exact arithmetic with the gains and multipliers used: the robust
     stability LMIs :math:`\\mathcal R_n \\succ \\sigma_nI` and the others of (13) and the box (as
-    :func:`~lmict.symbolic.design.certificate.verify` does them)."""
+    :func:`~lmict.symbolic.design.certificate.verify` does them).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
+    entries : sequence of (int, int, float)
+        The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
+        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+    rad2 : (2n, m) ndarray
+        The radii of :math:`J_2` (they grow :math:`\\|B\\|` in the shift).
+    spec : DesignSpec
+        The specification (alpha, the outputs, x0, the objective, the solver).
+    X : (2n, 2n) ndarray
+        The design's X (symmetrized).
+    F : sequence of (m, 2n) ndarray
+        The gains :math:`F_l = M_lX^{-1}` as the law uses them.
+    lam : ndarray
+        The multipliers, reshaped to (N, K).
+    mu : sequence of float or None
+        The input bound :math:`\\mu` per actuator of (13); None: no input LMI.
+    hw : sequence of (int, float)
+        The box's bounded coordinates and half-widths (the ellipsoid-in-box rows).
+    f : Formulation
+        The relaxation (its stability LMIs' coefficients and the number of gains).
+
+    Returns
+    -------
+    list of LMICheck
+        The robust stability LMIs (named ``robust <name>``, with their shift :math:`\\sigma_n`), then the other
+        LMIs of (13) and the box, each decided exactly.
+
+    Raises
+    ------
+    DesignSpecError
+        When a multiplier is negative or not finite (and, from :func:`weights`, for a relaxation that does not
+        weigh its Gammas alike).
+    """
     from ..design.exactcheck import is_pd_fractions
 
     st = f.stability
     W = weights(st)
     Xs = 0.5 * (X + X.T)
     M = [Fj @ Xs for Fj in F]
-    base = small_base(poly, Xs, M, rad2)
+    base = _small_base(poly, Xs, M, rad2)
     ex = _Stability(poly.A, poly.B, Xs, F, spec.alpha)
     lam = np.asarray(lam, float).reshape(st.count, len(entries))
     if np.any(lam < 0) or not np.all(np.isfinite(lam)):
@@ -244,7 +341,7 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
     checks = []
     for n in range(st.count):
         sigma = float(W[n]) * base
-        R = robust_matrix(poly, entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
+        R = _robust_matrix(poly, entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
         Rf = np.array([[float(v) for v in row] for row in R])
         lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma
         ok = bool(lo > sigma) and _is_pd_exact(R)
@@ -258,7 +355,34 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
 def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spec: DesignSpec, mu, hw,
                   f: Formulation, margins: Sequence[float]):
     """Solve with each margin in turn until the exact re-check passes: (X, F, lambda, checks, seconds) of the last
-    solution, or None when the LMIs are infeasible."""
+    solution, or None when the LMIs are infeasible.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
+    entries : sequence of (int, int, float)
+        The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
+        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+    rad2 : (2n, m) ndarray
+        The radii of :math:`J_2`.
+    spec : DesignSpec
+        The specification (alpha, the outputs, x0, the objective, the solver).
+    mu : sequence of float or None
+        The input bound :math:`\\mu` per actuator of (13); None: no input LMI.
+    hw : sequence of (int, float)
+        The box's bounded coordinates and half-widths (the ellipsoid-in-box rows).
+    f : Formulation
+        The relaxation (its stability LMIs' coefficients and the number of gains).
+    margins : sequence of float
+        The margins tried, in turn (a failed exact re-check moves to the next).
+
+    Returns
+    -------
+    tuple or None
+        (X, the gains F, :math:`\\lambda`, the checks, seconds) of the last solution, None when the first solve
+        is already infeasible; a solver failure counts as infeasible (logged).
+    """
     from ..design.synthesis import scaling
 
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]

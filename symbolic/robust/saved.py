@@ -1,5 +1,5 @@
-"""Robust designs in design files (:mod:`lmict.symbolic.robust.synthesis`): what is saved (the exact model's vertices, the
-intervals, the robust box and the multipliers) and how loading re-proves it."""
+"""Robust designs in design files (:mod:`lmict.symbolic.robust.synthesis`): what is saved (the exact model's
+vertices, the intervals, the robust box and the multipliers) and how loading re-proves it."""
 
 from __future__ import annotations
 
@@ -15,7 +15,19 @@ from .synthesis import ParameterBox, RobustPolytope, enclose_perturbation, norma
 
 
 def nominal_polytope(poly: Polytope) -> Polytope:
-    """The exact model's polytope under a robust one (the vertices before the fold): what a design file saves."""
+    """The exact model's polytope under a robust one (the vertices before the fold): what a design file saves.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Any polytope; a :class:`~lmict.symbolic.robust.synthesis.RobustPolytope` is unfolded.
+
+    Returns
+    -------
+    Polytope
+        ``poly`` itself when it is not robust, else a plain polytope with the exact model's vertices (every other
+        field the same).
+    """
     if not isinstance(poly, RobustPolytope):
         return poly
     from dataclasses import fields
@@ -30,6 +42,32 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
     """A saved robust design re-proved: the intervals re-checked, the mismatch enclosed afresh over the saved
     robust box, and every LMI re-checked in exact arithmetic with the saved multipliers (a file whose intervals
     were widened by hand no longer passes).
+
+    Parameters
+    ----------
+    saved : mapping
+        The file's ``uncertain`` object: ``params`` (name -> [lo, hi]), ``scale`` and ``multipliers``.
+    poly : Polytope
+        The exact model's polytope, re-derived from the plant.
+    spec : DesignSpec
+        The saved specification.
+    X : (2n, 2n) ndarray
+        The saved X.
+    F : sequence of (m, 2n) ndarray
+        The saved gains.
+    mu : sequence of float or None
+        The input bound re-derived for the spec.
+    mu_text : str
+        How mu was obtained (for the certificate's notes).
+    P : (2n, 2n) ndarray
+        The saved P (the ellipsoid), as :func:`~lmict.symbolic.design.synthesis.assemble` takes it.
+    where : str
+        The file's name, to prefix every message.
+
+    Returns
+    -------
+    Design
+        The robust design with a certificate re-proved on the freshly enclosed mismatch.
 
     Raises
     ------

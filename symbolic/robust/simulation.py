@@ -4,8 +4,8 @@ robust design (:mod:`lmict.symbolic.robust.synthesis`).
 The law (and V, the status bits) is the design's, computed with the nominal parameters; the plant integrated is
 the user's own model with the true parameters substituted (:func:`true_plant`).  The parameter vectors are every
 corner of the parameter box and uniform draws inside it (:func:`parameter_draws`); each runs the Monte Carlo of
-:func:`~lmict.symbolic.evaluate.montecarlo.monte_carlo` (starts in the certified ellipsoid, every claim checked along the
-run).
+:func:`~lmict.symbolic.evaluate.montecarlo.monte_carlo` (starts in the certified ellipsoid, every claim checked
+along the run).
 """
 
 from __future__ import annotations
@@ -30,7 +30,25 @@ MAX_CORNERS = 64
 
 
 def true_plant(plant: Plant, values: Mapping[str, float]) -> Plant:
-    """The plant with some parameter values replaced (the true plant of a robust check); names checked."""
+    """The plant with some parameter values replaced (the true plant of a robust check); names checked.
+
+    Parameters
+    ----------
+    plant : Plant
+        The nominal plant.
+    values : mapping of str to float
+        The parameters' true values (a subset of ``plant.params``).
+
+    Returns
+    -------
+    Plant
+        A copy with those values; the expressions are the same.
+
+    Raises
+    ------
+    UncertaintyError
+        When a name is not a parameter of the plant.
+    """
     unknown = set(values) - set(plant.params)
     if unknown:
         raise UncertaintyError(f"{sorted(unknown)} are not parameters of {plant.name!r}; its parameters are "
@@ -54,7 +72,23 @@ class TrueLoop(Controller):
 
 def parameter_draws(pbox: ParameterBox, n_random: int, seed: int = 0) -> np.ndarray:
     """Every corner of the parameter box (at most :data:`MAX_CORNERS`, a random subset beyond) and ``n_random``
-    uniform draws inside it: (k, len(names))."""
+    uniform draws inside it: (k, len(names)).
+
+    Parameters
+    ----------
+    pbox : ParameterBox
+        The declared intervals.
+    n_random : int
+        Uniform draws inside the box (negative counts as 0).
+    seed : int
+        Seed of ``numpy.random.default_rng`` (the corner subset and the draws).
+
+    Returns
+    -------
+    (c + n_random, k) ndarray
+        The corners first (c <= :data:`MAX_CORNERS`), then the draws, one parameter vector per row in
+        ``pbox.names`` order.
+    """
     rng = np.random.default_rng(seed)
     corners = pbox.corners()
     if len(corners) > MAX_CORNERS:
@@ -77,9 +111,16 @@ class RobustMCReport:
 
     @property
     def n_violations(self) -> int:
+        """The violations summed over every parameter vector's report."""
         return sum(r.n_violations for r in self.reports)
 
     def to_dict(self) -> dict:
+        """Returns
+        -------
+        dict
+            ``parameters`` (names), ``intervals`` (name -> [lo, hi] or None), ``runs`` (values, corner flag and the
+            :meth:`~lmict.symbolic.evaluate.montecarlo.MCReport.to_dict` of each) and ``n_violations``.
+        """
         return {"parameters": list(self.names), "intervals": None if self.params is None else self.params.to_dict(),
                 "runs": [{"values": list(v), "corner": c, "report": r.to_dict()}
                          for v, c, r in zip(self.values, self.corner, self.reports, strict=True)],
@@ -106,6 +147,31 @@ def robust_monte_carlo(ctrl: Controller, n: int = 200, t_final: float = 5.0, see
     """The Monte Carlo of a robust design on the true plant at every corner of the parameter box and at
     ``n_random`` draws inside it, ``n`` starts each (``run`` the Monte Carlo to use, default
     :func:`~lmict.symbolic.evaluate.montecarlo.monte_carlo`; ``law`` as there: the design's law or the generated C's).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        A robust design's controller (the law computes with the nominal parameters).
+    n : int
+        Starts in the certified ellipsoid per parameter vector.
+    t_final : float
+        Horizon [s].
+    seed : int
+        Seed of the draws; parameter vector j runs with seed + j.
+    n_random : int
+        Parameter vectors drawn inside the box, besides the corners.
+    law : object
+        The law passed to ``run`` (None: the design's own; or the generated C's).
+    run : callable or None
+        The Monte Carlo ``run(ctrl, n=, t_final=, seed=, law=, **kw) -> MCReport``; None means
+        :func:`~lmict.symbolic.evaluate.montecarlo.monte_carlo` (codegen passes the compiled kernel's).
+    **kw
+        Further options of ``run`` (``dt``, ``boundary_fraction``, ...).
+
+    Returns
+    -------
+    RobustMCReport
+        One report per parameter vector, corners flagged.
 
     Raises
     ------

@@ -69,7 +69,25 @@ _REL = re.compile(r"^\s*(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%\s*$")
 # ------------------------------------------------------------------------------------------ the intervals
 def parse_uncertain_arg(text: str) -> tuple[str, Any]:
     """``NAME:LO:HI`` -> (NAME, (LO, HI)); ``NAME:±20%`` / ``NAME:+-20%`` -> (NAME, "±20%") (relative to the
-    nominal value, resolved by :func:`normalize_uncertain`)."""
+    nominal value, resolved by :func:`normalize_uncertain`).
+
+    Parameters
+    ----------
+    text : str
+        One ``--uncertain`` argument.
+
+    Returns
+    -------
+    name : str
+        The parameter's name (not yet checked against the plant).
+    interval : (float, float) or str
+        The absolute interval, or the relative text ``"±PCT%"`` as written.
+
+    Raises
+    ------
+    UncertaintyError
+        When the text has no ``:``, no second ``:`` and no percentage, or LO or HI is not a number.
+    """
     if not isinstance(text, str) or ":" not in text:
         raise UncertaintyError(f"--uncertain {text!r}: write NAME:LO:HI or NAME:±PCT% (e.g. m_p:0.16:0.24, "
                                "m_p:+-20%)")
@@ -91,6 +109,18 @@ def normalize_uncertain(uncertain: Mapping[str, Any] | Sequence[str], plant: Pla
 
     Every name must be a parameter of the plant, every interval finite with lo <= nominal <= hi and of positive
     width; a relative ``±p%`` means nominal (1 -+ p/100) (ordered).
+
+    Parameters
+    ----------
+    uncertain : mapping or sequence of str
+        ``{name: (lo, hi) or "±p%"}``, or ``--uncertain`` texts (:func:`parse_uncertain_arg`).
+    plant : Plant
+        The plant whose parameters (and nominal values) are named.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        Each parameter's checked interval (lo, hi), in the order given.
 
     Raises
     ------
@@ -148,25 +178,70 @@ class ParameterBox:
 
     @classmethod
     def of(cls, uncertain: Mapping[str, tuple[float, float]], plant: Plant) -> ParameterBox:
+        """The box of checked intervals, in the plant's parameter order.
+
+        Parameters
+        ----------
+        uncertain : mapping of str to (float, float)
+            The intervals (:func:`normalize_uncertain`).
+        plant : Plant
+            The plant (its parameter order and nominal values).
+
+        Returns
+        -------
+        ParameterBox
+            Names, lower and upper ends, and the nominal values.
+        """
         names = tuple(k for k in plant.params if k in uncertain)
         return cls(names, tuple(float(uncertain[k][0]) for k in names), tuple(float(uncertain[k][1]) for k in names),
                    tuple(float(plant.params[k]) for k in names))
 
     def to_dict(self) -> dict[str, list[float]]:
+        """The intervals as the design file stores them.
+
+        Returns
+        -------
+        dict of str to [float, float]
+            name -> [lo, hi].
+        """
         return {k: [lo, hi] for k, lo, hi in zip(self.names, self.lower, self.upper, strict=True)}
 
     def describe(self) -> str:
+        """The intervals in words, for messages and the verdict.
+
+        Returns
+        -------
+        str
+            ``name in [lo, hi] (nominal v)`` per parameter, comma-separated.
+        """
         return ", ".join(f"{k} in [{lo:g}, {hi:g}] (nominal {n:g})"
                          for k, lo, hi, n in zip(self.names, self.lower, self.upper, self.nominal, strict=True))
 
     def scaled(self, s: float) -> ParameterBox:
-        """The intervals shrunk (s < 1) or grown about the nominal values by the factor s."""
+        """The intervals shrunk (s < 1) or grown about the nominal values by the factor s.
+
+        Parameters
+        ----------
+        s : float
+            The factor; the interval of each parameter becomes :math:`[n - s(n - lo), n + s(hi - n)]`.
+
+        Returns
+        -------
+        ParameterBox
+            The scaled intervals (the same nominal values).
+        """
         return ParameterBox(self.names, tuple(n - s * (n - lo) for n, lo in zip(self.nominal, self.lower, strict=True)),
                             tuple(n + s * (hi - n) for n, hi in zip(self.nominal, self.upper, strict=True)),
                             self.nominal)
 
     def corners(self) -> np.ndarray:
-        """The 2^k corners, (2^k, k)."""
+        """The 2^k corners, (2^k, k).
+
+        Returns
+        -------
+        (2^k, k) ndarray
+            Every corner (lo or hi per parameter), in ``itertools.product`` order.
+        """
         return np.array(list(itertools.product(*zip(self.lower, self.upper, strict=True))), float).reshape(
             -1, len(self.names))
 
@@ -191,23 +266,38 @@ class Perturbation:
     radii: tuple[np.ndarray, np.ndarray] | None = None
 
     def half_widths(self) -> list[tuple[int, float]]:
-        """The in-box rows of the robust box."""
+        """The in-box rows of the robust box.
+
+        Returns
+        -------
+        list of (int, float)
+            (coordinate, half-width) of the robust box's bounded coordinates (:meth:`Box.half_widths`).
+        """
         return self.box.half_widths()
 
     @property
     def rad1(self) -> np.ndarray:
+        """The radii of J1 (2n, 2n): about the folded centres when folded (:func:`fold`), else about 0."""
         if self.radii is not None:
             return self.radii[0]
         return np.maximum(np.abs(self.J1_lower), np.abs(self.J1_upper))
 
     @property
     def rad2(self) -> np.ndarray:
+        """The radii of J2 (2n, m): about the folded centres when folded (:func:`fold`), else about 0."""
         if self.radii is not None:
             return self.radii[1]
         return np.maximum(np.abs(self.J2_lower), np.abs(self.J2_upper))
 
     def entries(self) -> list[tuple[int, int, float]]:
-        r"""The uncertain entries (row r, column b of :math:`\xi = [\bar e; u]`, radius) with radius > 0."""
+        r"""The uncertain entries (row r, column b of :math:`\xi = [\bar e; u]`, radius) with radius > 0.
+
+        Returns
+        -------
+        list of (int, int, float)
+            One (r, b, :math:`\rho_k`) per structured entry :math:`\delta_k\rho_k e_{r}\xi_{b}`: J1's columns first
+            (b < 2n), then J2's (b = 2n + j).
+        """
         n2 = self.J1_lower.shape[0]
         out = [(r, b, float(self.rad1[r, b])) for r in range(n2) for b in range(n2) if self.rad1[r, b] > 0]
         out += [(r, n2 + j, float(self.rad2[r, j])) for r in range(n2) for j in range(self.J2_lower.shape[1])
@@ -215,6 +305,13 @@ class Perturbation:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """The enclosures as the design file stores them (the radii and the timing are left out: they are recomputed).
+
+        Returns
+        -------
+        dict
+            ``params``, ``scale``, ``box``, and ``J1_lower``, ``J1_upper``, ``J2_lower``, ``J2_upper`` as nested lists.
+        """
         return {"params": self.params.to_dict(), "scale": self.scale, "box": self.box.to_dict(),
                 "J1_lower": self.J1_lower.tolist(), "J1_upper": self.J1_upper.tolist(),
                 "J2_lower": self.J2_lower.tolist(), "J2_upper": self.J2_upper.tolist()}
@@ -235,7 +332,25 @@ def mismatch(inv: Inversion, pbox: ParameterBox) -> tuple[ca.SX, ca.SX, ca.SX]:
     Written without cancellation: with :math:`B\tau = M_n\ddot q_n + N_n` (the nominal loop's accelerations
     :math:`\ddot q_n = a_0(\bar e) + a_1(\bar e)u` of (10)),
     :math:`\Delta = M_\theta^{-1}[(M_n - M_\theta)\ddot q_n + N_n - N_\theta]`, the same function as in the module
-    docstring, whose interval enclosure does not subtract two nearly equal accelerations."""
+    docstring, whose interval enclosure does not subtract two nearly equal accelerations.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The nominal inversion (its plant carries the parameters as symbols, replaced by their nominal values in
+        the law).
+    pbox : ParameterBox
+        Which parameters are uncertain (the others keep their nominal values).
+
+    Returns
+    -------
+    w0 : casadi.SX (2n, 1)
+        The mismatch at u = 0, in :math:`\bar e` and :math:`\theta`.
+    J2 : casadi.SX (2n, m)
+        Its coefficient of u.
+    theta : casadi.SX (k, 1)
+        The symbols of the uncertain parameters, in ``pbox`` order.
+    """
     plant = inv.plant
     th, rest, rest_val = _param_split(plant, pbox)
 
@@ -290,7 +405,24 @@ def fold(poly: Polytope, pert: Perturbation) -> tuple[tuple[np.ndarray, ...], tu
     r"""The midpoints of J1, J2 folded into the vertices: :math:`A_i' = \mathrm{fl}(A_i + c_1)`,
     :math:`B_i' = \mathrm{fl}(B_i + c_2)`, and the radii about what was actually added,
     :math:`\max_i\max(\overline J - (A_i' - A_i), (A_i' - A_i) - \underline J)` in exact rationals rounded up (the
-    true dynamics :math:`\sum_ih_i(A_i + J)` are :math:`\sum_ih_i(A_i' + (J - (A_i' - A_i)))`)."""
+    true dynamics :math:`\sum_ih_i(A_i + J)` are :math:`\sum_ih_i(A_i' + (J - (A_i' - A_i)))`).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m)).
+    pert : Perturbation
+        The enclosures of J1 and J2 (entries enclosed as [0, 0] are left out of the fold).
+
+    Returns
+    -------
+    A : tuple of (2n, 2n) ndarray
+        The folded vertices :math:`A_i'`.
+    B : tuple of (2n, m) ndarray
+        The folded :math:`B_i'`.
+    pert : Perturbation
+        ``pert`` with ``radii`` the rigorous radii about what was added.
+    """
     from dataclasses import replace
 
     out, radii = [], []
@@ -311,7 +443,20 @@ def fold(poly: Polytope, pert: Perturbation) -> tuple[tuple[np.ndarray, ...], tu
 
 
 def robust_box(poly: Polytope, s: float) -> Box:
-    """The polytope's box with the half-widths of the bounded velocity coordinates times s (0 < s <= 1)."""
+    """The polytope's box with the half-widths of the bounded velocity coordinates times s (0 < s <= 1).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its sector model's inversion and box).
+    s : float
+        The factor in (0, 1] on the velocities' half-widths (unbounded velocities stay unbounded).
+
+    Returns
+    -------
+    Box
+        The box the mismatch is enclosed over.
+    """
     box = poly.sector.box
     n = poly.sector.inversion.n
     lo, hi = list(box.lower), list(box.upper)
@@ -325,6 +470,21 @@ def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> 
     """The rigorous enclosures of J1, J2 over the robust box (:func:`robust_box`: the velocities' half-widths
     times s) x the parameter box (module docstring).  The mean-value form holds on the segment [0, e], inside
     the robust box when e is (it contains 0 and is convex): the ellipsoid must lie in it.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its sector model's inversion and box).
+    pbox : ParameterBox
+        The declared intervals of the uncertain parameters.
+    s : float
+        The factor in (0, 1] on the velocities' half-widths (:func:`robust_box`).
+
+    Returns
+    -------
+    Perturbation
+        J1, J2 enclosed (per row the tighter of the factored and the one-expression forms), the robust box, s and
+        the seconds it took.
 
     Raises
     ------
@@ -399,12 +559,27 @@ class RobustData:
 
     @property
     def params(self) -> ParameterBox:
+        """The declared parameter box (the perturbation's)."""
         return self.perturbation.params
 
     def entries(self) -> list[tuple[int, int, float]]:
+        r"""The uncertain entries of the perturbation (:meth:`Perturbation.entries`).
+
+        Returns
+        -------
+        list of (int, int, float)
+            (row, column of :math:`\xi = [\bar e; u]`, radius) per entry.
+        """
         return self.perturbation.entries()
 
     def to_dict(self) -> dict[str, Any]:
+        """The design file's ``robust`` entry.
+
+        Returns
+        -------
+        dict
+            :meth:`Perturbation.to_dict`, with the ``multipliers`` (one row per robust LMI) when solved.
+        """
         out = self.perturbation.to_dict()
         if self.multipliers is not None:
             out["multipliers"] = np.asarray(self.multipliers, float).tolist()
@@ -421,6 +596,20 @@ class RobustPolytope(Polytope):
     robust: RobustData | None = None
 
     def perturbation(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """The vertex's error budget grown by the mismatch's radii.
+
+        Parameters
+        ----------
+        i : int
+            The vertex.
+
+        Returns
+        -------
+        dA : (2n, 2n) ndarray
+            The polytope's elementwise bound on A's error, plus the radii of J1.
+        dB : (2n, m) ndarray
+            The same for B, plus the radii of J2.
+        """
         dA, dB = super().perturbation(i)
         if self.robust is None:
             return dA, dB
@@ -430,7 +619,22 @@ class RobustPolytope(Polytope):
 
 def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: np.ndarray | None = None) -> RobustPolytope:
     """The polytope with the perturbation's midpoints folded into its vertices (:func:`fold`; the vertices'
-    rounding errors stay those of the exact model's) and the radii about them attached."""
+    rounding errors stay those of the exact model's) and the radii about them attached.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its sector model's inversion and box).
+    pert : Perturbation
+        The enclosures (folded here unless they carry their radii already, as a loaded file's do).
+    multipliers : ndarray or None
+        The diagonal multipliers :math:`\\Lambda_n`, one row per robust LMI; None before the solve.
+
+    Returns
+    -------
+    RobustPolytope
+        The folded vertices, with the exact model's kept in ``robust.nominal_A`` and ``robust.nominal_B``.
+    """
     from dataclasses import fields
 
     kw = {f.name: getattr(poly, f.name) for f in fields(Polytope)}
@@ -440,7 +644,18 @@ def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: np.ndarray 
 
 
 def robust_of(design: Any) -> RobustData | None:
-    """The robust data of a design (None for a design of the exact model)."""
+    """The robust data of a design (None for a design of the exact model).
+
+    Parameters
+    ----------
+    design : Design
+        Any design.
+
+    Returns
+    -------
+    RobustData or None
+        ``design.polytope.robust`` when the polytope is a :class:`RobustPolytope`.
+    """
     return getattr(design.polytope, "robust", None)
 
 
@@ -453,11 +668,28 @@ def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scal
     """Solve and certify the robust design (module docstring; :mod:`lmict.symbolic.robust.lmis`), over the robust
     boxes of ``scales`` in turn until one certifies.
 
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its sector model's inversion and box).
+    spec : DesignSpec
+        The specification (certified mode; a torque box is not supported).
+    pbox : ParameterBox
+        The declared intervals of the uncertain parameters.
+    scales : sequence of float or None
+        The velocity factors of the robust boxes tried, in turn; None means :data:`ROBUST_SCALES`.
+
     Returns
     -------
     Design or None
         The first certified design; else the last solved one (``certificate.certified`` false), or None when the
         robust LMIs are infeasible on every robust box.
+
+    Raises
+    ------
+    UncertaintyError
+        When the spec is not in certified mode, or no input bound mu proves |tau| <= tau_max over the box (and,
+        from :func:`enclose_perturbation`, when the mismatch cannot be enclosed).
     """
     from dataclasses import replace
 
@@ -514,7 +746,26 @@ BISECT_STEPS = 5
 def largest_scale(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, steps: int | None = None
                   ) -> tuple[float, Any]:
     """The largest s in (0, 1) found by bisection for which the intervals scaled by s about the nominal values
-    certify (0 and None when none of the tried ones does), and that design."""
+    certify (0 and None when none of the tried ones does), and that design.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its sector model's inversion and box).
+    spec : DesignSpec
+        The specification.
+    pbox : ParameterBox
+        The declared intervals of the uncertain parameters.
+    steps : int or None
+        Bisection steps; None means :data:`BISECT_STEPS`.
+
+    Returns
+    -------
+    s : float
+        The largest certifying factor found (0 when none).
+    design : Design or None
+        Its certified design.
+    """
     lo, hi, best = 0.0, 1.0, None
     for _ in range(BISECT_STEPS if steps is None else steps):
         s = 0.5 * (lo + hi)
@@ -528,6 +779,16 @@ def largest_scale(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, steps: i
 
 def robust_solve(problem: Any):
     """:func:`lmict.symbolic.pipeline.solve` for a problem with uncertain parameters.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        A problem whose ``uncertain`` names the intervals (``{name: (lo, hi)}``).
+
+    Returns
+    -------
+    Design
+        The certified robust design.
 
     Raises
     ------
@@ -568,7 +829,19 @@ def robust_solve(problem: Any):
 
 
 def describe(design: Any) -> str:
-    """The robust certificate of a design in a few lines (empty for a design of the exact model)."""
+    """The robust certificate of a design in a few lines (empty for a design of the exact model).
+
+    Parameters
+    ----------
+    design : Design
+        Any design.
+
+    Returns
+    -------
+    str
+        Four indented lines (the intervals, the mismatch's enclosure, the robust LMIs, what is not covered), or
+        ``""``.
+    """
     rd = robust_of(design)
     if rd is None:
         return ""
