@@ -41,7 +41,23 @@ def _l(a: np.ndarray) -> list:
 
 
 def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, Any]:
-    """The sector report: nonlinearities with both bounds, vertices in h order, input-map bounds."""
+    """The sector report: nonlinearities with both bounds, vertices in h order, input-map bounds.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The sector polytope (its sector model, bounds and vertices).
+    plant_ref : str or None
+        How the plant was named on the command line (``PLANT``), recorded to say how to load the file; None means
+        the plant's name.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``format``, ``plant`` (name, ref, coordinates, units, params, actuated, ``model_sha256``, the
+        equilibrium if any), ``split``, ``factorization``, ``state_order``, ``box``, ``nonlinearities`` with their
+        bounds and expressions, ``vertices`` (A, B), ``input_map`` bounds, ``det_M22`` and ``exactness_residual``.
+    """
     sm = poly.sector
     inv = sm.inversion
     b = poly.bounds
@@ -68,7 +84,25 @@ def sector_to_dict(poly: Polytope, plant_ref: str | None = None) -> dict[str, An
 
 
 def design_to_dict(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> dict:
-    """The design report (extends :func:`sector_to_dict`)."""
+    """The design report (extends :func:`sector_to_dict`).
+
+    Parameters
+    ----------
+    design : Design
+        The design (a robust one is saved with the exact model's vertices and its ``uncertain`` entry).
+    plant_ref : str or None
+        How the plant was named on the command line (``PLANT``), recorded to say how to load the file; None means
+        the plant's name.
+    factorization_ref : str or None
+        The user factorization's ``FILE.py:FUNC`` recorded in place of the mode; None keeps the sector model's.
+
+    Returns
+    -------
+    dict
+        :func:`sector_to_dict` with the spec, mu, the formulation, P, F, X, the certificate with its checks and the
+        LMI counts; ``torque_claim``, ``certified_region``, ``sampled`` (gamma rounded up), ``uncertain`` and
+        ``tracking`` when they apply.
+    """
     from ..robust.saved import nominal_polytope
     from ..robust.synthesis import robust_of
 
@@ -107,25 +141,81 @@ def design_to_dict(design: Design, plant_ref: str | None = None, factorization_r
 
 
 def canonical_json(d: Mapping[str, Any]) -> str:
-    """Deterministic JSON text (sorted keys, repr floats); timing fields are dropped."""
+    """Deterministic JSON text (sorted keys, repr floats); timing fields are dropped.
+
+    Parameters
+    ----------
+    d : mapping
+        A design dict (:func:`design_to_dict`).
+
+    Returns
+    -------
+    str
+        Indented JSON (one space), keys sorted, ending in a newline; without ``lmis.solve_time_s``.
+    """
     clean = json.loads(json.dumps(d))
     clean.get("lmis", {}).pop("solve_time_s", None)
     return json.dumps(clean, sort_keys=True, indent=1) + "\n"
 
 
 def design_hash_of_text(text: str) -> str:
-    """sha256 of a design file's text (what generated C quotes)."""
+    """sha256 of a design file's text (what generated C quotes).
+
+    Parameters
+    ----------
+    text : str
+        The file's text, as written (UTF-8 encoded for the hash).
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits.
+    """
     return hashlib.sha256(text.encode()).hexdigest()
 
 
 def design_hash(design: Design, plant_ref: str | None = None, factorization_ref: str | None = None) -> str:
-    """sha256 of the canonical design JSON."""
+    """sha256 of the canonical design JSON.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    plant_ref : str or None
+        How the plant was named on the command line (``PLANT``), recorded to say how to load the file; None means
+        the plant's name.
+    factorization_ref : str or None
+        The user factorization's ``FILE.py:FUNC`` recorded in place of the mode; None keeps the sector model's.
+
+    Returns
+    -------
+    str
+        64 hexadecimal digits: the hash of the file :func:`save_design` writes with the same arguments.
+    """
     return design_hash_of_text(canonical_json(design_to_dict(design, plant_ref, factorization_ref)))
 
 
 def save_design(design: Design, path: str | Path, plant_ref: str | None = None,
                 factorization_ref: str | None = None) -> Path:
-    """Write the canonical JSON of a design (the caller validates the path)."""
+    """Write the canonical JSON of a design (the caller validates the path).
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+    path : str or pathlib.Path
+        The file written (overwritten).
+    plant_ref : str or None
+        How the plant was named on the command line (``PLANT``), recorded to say how to load the file; None means
+        the plant's name.
+    factorization_ref : str or None
+        The user factorization's ``FILE.py:FUNC`` recorded in place of the mode; None keeps the sector model's.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     path = Path(path)
     path.write_text(canonical_json(design_to_dict(design, plant_ref, factorization_ref)))
     return path
@@ -136,7 +226,26 @@ def _reject_constant(name: str) -> None:
 
 
 def read_design_text(source: str | Path) -> tuple[dict, str]:
-    """Parse a design file strictly: size limit, UTF-8, no NaN/Infinity, no deep nesting, an object."""
+    """Parse a design file strictly: size limit, UTF-8, no NaN/Infinity, no deep nesting, an object.
+
+    Parameters
+    ----------
+    source : str or pathlib.Path
+        The design file.
+
+    Returns
+    -------
+    d : dict
+        The JSON object (:func:`parse_design_text`).
+    text : str
+        The file's text (what :func:`design_hash_of_text` hashes).
+
+    Raises
+    ------
+    DesignFileError
+        When the file is larger than :data:`MAX_BYTES`, cannot be read or is not UTF-8 (and as
+        :func:`parse_design_text`).
+    """
     where = str(source)
     try:
         p = Path(source)
@@ -150,7 +259,26 @@ def read_design_text(source: str | Path) -> tuple[dict, str]:
 
 def parse_design_text(text: str, where: str = "design text") -> dict:
     """The JSON object of a design file; every number a finite double (an integer literal beyond the double
-    range, ``1e400``, NaN or Infinity is refused by name with its line)."""
+    range, ``1e400``, NaN or Infinity is refused by name with its line).
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    where : str
+        What the text is (a file name), to prefix the messages.
+
+    Returns
+    -------
+    dict
+        The parsed object.
+
+    Raises
+    ------
+    DesignFileError
+        When the text is not JSON, a number is not a finite double, the nesting is too deep, or the top level is
+        not an object.
+    """
     from ..base.jsonnum import strict_loads
 
     try:
@@ -189,7 +317,29 @@ def _matrix(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
 
 def problem_from_dict(d: Mapping[str, Any], plant: Plant,
                       factorization: Callable | None = None) -> DesignProblem:
-    """The design problem a saved design solved, for the plant the caller supplies."""
+    """The design problem a saved design solved, for the plant the caller supplies.
+
+    Parameters
+    ----------
+    d : mapping
+        The design file's object.
+    plant : Plant
+        The plant the caller supplies (about the file's equilibrium).
+    factorization : callable or None
+        The user factorization the design used, if it used one (lmict never runs code named in a data file).
+
+    Returns
+    -------
+    DesignProblem
+        The split, the box (without the reference ranges of a tracking design), the spec, the factorization and
+        the equilibrium as saved.
+
+    Raises
+    ------
+    DesignFileError
+        When the design used a user factorization and none is given, a number of the spec, the outputs or the box
+        is not a JSON number, or the equilibrium is not a mapping of joint names to texts.
+    """
     fact = d["factorization"]
     if fact not in ("auto", "paper"):
         if factorization is None:
@@ -226,7 +376,23 @@ def problem_from_dict(d: Mapping[str, Any], plant: Plant,
 def saved_equilibrium(source: str | Path) -> dict[str, str] | None:
     """The equilibrium a design file is about (``{joint: "pi", ...}``), None for q = 0: what a command that loads
     the file needs before it builds the problem (the inversion at q = 0 may not exist, e.g. an arm hanging
-    sideways).  Checked like every other entry of the file; nothing in it is evaluated."""
+    sideways).  Checked like every other entry of the file; nothing in it is evaluated.
+
+    Parameters
+    ----------
+    source : str or pathlib.Path
+        The design file.
+
+    Returns
+    -------
+    dict of str to str or None
+        ``{joint: value text}``, or None when the file is about q = 0.
+
+    Raises
+    ------
+    DesignFileError
+        When the entry is not a non-empty mapping of joint names to texts (and as :func:`read_design_text`).
+    """
     d, where = read_design_text(source)[0], str(source)
     saved = d.get("plant")
     eq = saved.get("equilibrium") if isinstance(saved, Mapping) else None
@@ -382,6 +548,23 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
     saved error box and reference class; wrap it in :class:`~lmict.symbolic.tracking.design.TrackingController`.
     ``kind`` (``"stabilizing"`` or ``"tracking"``) refuses the other kind before any work is done.
 
+    Parameters
+    ----------
+    source : str or pathlib.Path or mapping
+        The design file's path, or its parsed JSON object.
+    plant : Plant or DesignProblem
+        The plant the design is for (a problem stands for its plant); the file's model hash must match it.
+    factorization : callable or None
+        The user factorization the design used, if it used one (lmict never runs code named in a data file).
+    kind : {"stabilizing", "tracking"} or None
+        The kind expected; None accepts either.
+
+    Returns
+    -------
+    Design
+        The design, every claim re-certified from the plant (the robust, sampled-data and rounding claims
+        re-proved when saved).
+
     Raises
     ------
     DesignFileError
@@ -401,28 +584,8 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
     try:
         if d.get("format") != FORMAT:
             raise DesignFileError(f"{where}: format {d.get('format')!r} is not {FORMAT!r}; re-run the design")
-        saved_model = d["plant"].get("model_sha256")
         plant = _about_saved(d["plant"], plant, where)
-        if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
-            sp = d["plant"] if isinstance(d["plant"], Mapping) else {}
-            differ = ([f"coordinates {sp.get('coordinates')} in the file, {list(plant.names)} here"]
-                      if list(sp.get("coordinates") or []) != list(plant.names) else
-                      [f"{k} = {v!r} in the file, {plant.params.get(k)!r} here" for k, v in
-                       dict(sp.get("params") or {}).items() if plant.params.get(k) != v][:3])
-            eq = sp.get("equilibrium") if isinstance(sp.get("equilibrium"), Mapping) else {}
-            here = {nm: t for nm, t, v in zip(plant.names, plant.equilibrium_text, plant.equilibrium, strict=True)
-                    if v != 0} if plant.equilibrium else {}
-            if eq != here:
-                differ.append("the design is about the equilibrium " + (" ".join(
-                    f"--equilibrium {k}={v}" for k, v in eq.items()) or "q = 0") + ", the plant here about "
-                    + (" ".join(f"--equilibrium {k}={v}" for k, v in here.items()) or "q = 0"))
-            raise DesignFileError(
-                f"{where}: the design was made for another model than {plant.name!r}: for plant "
-                f"{sp.get('name')!r} (PLANT {sp.get('ref')!r}); its model hash differs ("
-                + ("; ".join(differ) if differ else "names, parameters, M or N changed") + "). Load it with "
-                f"that plant (e.g. lmict simulate {sp.get('ref')} --design "
-                f"{'FILE' if isinstance(source, Mapping) else where}), or re-run the design for "
-                f"{plant.name!r} (lmict design PLANT --json FILE).")
+        _check_model(d, plant, source, where)
         refs = _reference_names(d)
         if kind == "stabilizing" and refs:
             raise DesignFileError(f"{where} is a tracking design (its law reads a reference): use lmict track "
@@ -466,6 +629,32 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)
     return design
+
+
+def _check_model(d: Mapping[str, Any], plant: Plant, source: Any, where: str) -> None:
+    """The file's model hash against the plant's; else a DesignFileError naming what differs (coordinates,
+    parameters, the equilibrium) and how to load the file with its own plant."""
+    saved_model = d["plant"].get("model_sha256")
+    if saved_model != hashlib.sha256(plant.fingerprint().encode()).hexdigest():
+        sp = d["plant"] if isinstance(d["plant"], Mapping) else {}
+        differ = ([f"coordinates {sp.get('coordinates')} in the file, {list(plant.names)} here"]
+                  if list(sp.get("coordinates") or []) != list(plant.names) else
+                  [f"{k} = {v!r} in the file, {plant.params.get(k)!r} here" for k, v in
+                   dict(sp.get("params") or {}).items() if plant.params.get(k) != v][:3])
+        eq = sp.get("equilibrium") if isinstance(sp.get("equilibrium"), Mapping) else {}
+        here = {nm: t for nm, t, v in zip(plant.names, plant.equilibrium_text, plant.equilibrium, strict=True)
+                if v != 0} if plant.equilibrium else {}
+        if eq != here:
+            differ.append("the design is about the equilibrium " + (" ".join(
+                f"--equilibrium {k}={v}" for k, v in eq.items()) or "q = 0") + ", the plant here about "
+                + (" ".join(f"--equilibrium {k}={v}" for k, v in here.items()) or "q = 0"))
+        raise DesignFileError(
+            f"{where}: the design was made for another model than {plant.name!r}: for plant "
+            f"{sp.get('name')!r} (PLANT {sp.get('ref')!r}); its model hash differs ("
+            + ("; ".join(differ) if differ else "names, parameters, M or N changed") + "). Load it with "
+            f"that plant (e.g. lmict simulate {sp.get('ref')} --design "
+            f"{'FILE' if isinstance(source, Mapping) else where}), or re-run the design for "
+            f"{plant.name!r} (lmict design PLANT --json FILE).")
 
 
 def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
@@ -546,21 +735,63 @@ def _round_up(v: float, digits: int = 10) -> float:
 def load_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
                     factorization: Callable | None = None) -> Controller:
     """The stabilizing :class:`Controller` of a saved design (a tracking design is refused: it needs the
-    reference, see :func:`load_tracking_controller`)."""
+    reference, see :func:`load_tracking_controller`).
+
+    Parameters
+    ----------
+    source : str or pathlib.Path or mapping
+        The design file's path, or its parsed JSON object.
+    plant : Plant or DesignProblem
+        The plant the design is for (a problem stands for its plant); the file's model hash must match it.
+    factorization : callable or None
+        The user factorization the design used, if it used one (lmict never runs code named in a data file).
+
+    Returns
+    -------
+    Controller
+        The controller of :func:`load_design` (a DesignFileError for a tracking design).
+    """
     return Controller(load_design(source, plant, factorization, kind="stabilizing"))
 
 
 def load_tracking_controller(source: str | Path | Mapping[str, Any], plant: Plant | DesignProblem,
                              factorization: Callable | None = None):
     """The :class:`~lmict.symbolic.tracking.design.TrackingController` of a saved tracking design (re-derived on the
-    saved error box and reference class, and re-certified); a stabilizing design is refused."""
+    saved error box and reference class, and re-certified); a stabilizing design is refused.
+
+    Parameters
+    ----------
+    source : str or pathlib.Path or mapping
+        The design file's path, or its parsed JSON object.
+    plant : Plant or DesignProblem
+        The plant the design is for (a problem stands for its plant); the file's model hash must match it.
+    factorization : callable or None
+        The user factorization the design used, if it used one (lmict never runs code named in a data file).
+
+    Returns
+    -------
+    TrackingController
+        The controller of :func:`load_design` (a DesignFileError for a stabilizing design).
+    """
     from ..tracking.design import TrackingController
 
     return TrackingController(load_design(source, plant, factorization, kind="tracking"))
 
 
 def jsonable(x: Any) -> Any:
-    """Convert numpy scalars/arrays and non-finite floats for JSON output."""
+    """Convert numpy scalars/arrays and non-finite floats for JSON output.
+
+    Parameters
+    ----------
+    x : object
+        Nested dicts, lists and tuples of numbers, numpy scalars and arrays.
+
+    Returns
+    -------
+    object
+        The same structure with lists for tuples and arrays, Python numbers for numpy ones, and None for every
+        NaN or infinity.
+    """
     if isinstance(x, dict):
         return {k: jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):

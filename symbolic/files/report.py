@@ -75,7 +75,50 @@ def gather(ctrl: Controller, problem: DesignProblem, scenario: Scenario, *, plan
            mc_t_final: float = 3.0, seed: int = 0, grid: int = 15, lqr_n: int = 100, sim_options: dict | None = None,
            version: str = "") -> ReportData:
     """Run what the report shows: the scenario and its figures, the Monte-Carlo check (``mc_n`` > 0), the
-    region grid (``grid`` > 0), the LQR comparison (``lqr_n`` >= 0; its box sample has ``lqr_n`` states)."""
+    region grid (``grid`` > 0), the LQR comparison (``lqr_n`` >= 0; its box sample has ``lqr_n`` states).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design's controller.
+    problem : DesignProblem
+        The problem it solved (shown on the page).
+    scenario : Scenario
+        The run simulated and drawn.
+    plant_ref : str
+        How the plant was named (``PLANT`` on the command line).
+    design_source : str
+        Where the design came from, as the page says it ("loaded from FILE and re-certified", "made now ...").
+    start : str
+        The scenario's start in words.
+    start_warning : str or None
+        A warning about the start (e.g. outside the certified ellipsoid), shown as is; None: none.
+    fmt : str
+        Figure format, ``"svg"`` or ``"png"``.
+    captions : mapping or None
+        The paper's figure numbering and wording (:func:`~lmict.symbolic.evaluate.figures.build_figures`).
+    mc_n : int
+        Monte-Carlo starts (0 skips it).
+    mc_t_final : float
+        Monte-Carlo horizon [s].
+    seed : int
+        Monte-Carlo seed.
+    grid : int
+        Points per axis of the stabilized-region grid over twice the box (0 skips it).
+    lqr_n : int
+        States of the LQR comparison's box sample (0: the scenario only).
+    sim_options : dict or None
+        Options of :func:`~lmict.symbolic.evaluate.simulation.simulate` for the scenario and the comparison
+        (e.g. ``sample_rate``, ``actuator``).
+    version : str
+        The lmict version printed on the page.
+
+    Returns
+    -------
+    ReportData
+        The run, its rendered figures, the Monte Carlo, the region and its figure, the comparison (or why it
+        could not be formed), the sampled-data certificate, and the seconds each part took.
+    """
     opts = dict(sim_options or {})
     times: dict[str, float] = {}
     t0 = time.perf_counter()
@@ -123,10 +166,18 @@ def sampled_data(ctrl: Controller, sample_rate: float | None = None) -> tuple[An
 
     Parameters
     ----------
-    ctrl
+    ctrl : Controller
         The controller of the report.
-    sample_rate
-        The simulated run's zero-order-hold rate, if any.
+    sample_rate : float or None
+        The simulated run's zero-order-hold rate [Hz], if any.
+
+    Returns
+    -------
+    certificate : SampledCertificate or LKCertificate or None
+        The design's own claim when it is at the period asked, else the emulation certificate
+        (:func:`~lmict.symbolic.sampled.emulation.sampled_or_reason`).
+    reason : str
+        Why there is none (empty otherwise).
     """
     from ..sampled.emulation import sampled_or_reason
 
@@ -139,7 +190,19 @@ def sampled_data(ctrl: Controller, sample_rate: float | None = None) -> tuple[An
 
 
 def sampled_rows(data: ReportData) -> list[tuple[str, str]]:
-    """The rows of the sampled-data table (empty without a certificate)."""
+    """The rows of the sampled-data table (empty without a certificate).
+
+    Parameters
+    ----------
+    data : ReportData
+        The report's data (its ``sampled`` certificate).
+
+    Returns
+    -------
+    list of (str, str)
+        (label, value) rows: h* (with a warning below :data:`~lmict.symbolic.files.verdict.PRACTICAL_PERIOD`),
+        the enclosures and the claim at h; a design made for its period gives its own rows.
+    """
     from .verdict import PRACTICAL_PERIOD
 
     s = data.sampled
@@ -168,7 +231,7 @@ def _with_unit(v: float, unit: str, d: int = 4) -> str:
     return f"{_num(v, d)} {unit}".strip()
 
 
-def coordinates(ctrl: Controller) -> list[dict]:
+def _coordinates(ctrl: Controller) -> list[dict]:
     """One row per coordinate: name, symbol, unit, velocity unit, actuated (force unit)."""
     p = ctrl.plant
     u = p.units
@@ -182,7 +245,7 @@ def coordinates(ctrl: Controller) -> list[dict]:
     return rows
 
 
-def error_state(ctrl: Controller) -> list[dict]:
+def _error_state(ctrl: Controller) -> list[dict]:
     """One row per error coordinate: name, symbol, unit, the plant coordinate it is minus, box."""
     inv = ctrl.inversion
     p = ctrl.plant
@@ -196,14 +259,15 @@ def error_state(ctrl: Controller) -> list[dict]:
     return rows
 
 
-def nonlinearities(ctrl: Controller) -> list[dict]:
+def _nonlinearities(ctrl: Controller) -> list[dict]:
+    """One row per scheduling nonlinearity: name, expression, its rigorous enclosure and the range attained."""
     b = ctrl.polytope.bounds
     return [{"name": z.name, "expression": t, "enclosure": f"[{z.lower:.10g}, {z.upper:.10g}]",
              "attained": f"[{z.inner_lower:.10g}, {z.inner_upper:.10g}]"}
             for z, t in zip(b.z, ctrl.polytope.sector.z_texts, strict=True)]
 
 
-def input_map(ctrl: Controller) -> list[str]:
+def _input_map(ctrl: Controller) -> list[str]:
     """The enclosures of the gain and offset of (9), one entry each: ``G[0,0] in [a, b]``."""
     b = ctrl.polytope.bounds
     out = []
@@ -216,7 +280,19 @@ def input_map(ctrl: Controller) -> list[str]:
 
 
 def certificate_items(ctrl: Controller) -> list[dict]:
-    """Each check of the certificate: what, how it was done, its result (as the certificate says), margin."""
+    """Each check of the certificate: what, how it was done, its result (as the certificate says), margin.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design's controller.
+
+    Returns
+    -------
+    list of dict
+        One item per LMI group, then the ellipsoid in the box, the actuator limit and x(0) when given: keys
+        ``what``, ``how``, ``ok`` (True, False, or None when not asked) and ``margin``.
+    """
     d = ctrl.design
     c = d.certificate
     poly = d.polytope
@@ -277,7 +353,18 @@ def certificate_items(ctrl: Controller) -> list[dict]:
 
 
 def guarantee(ctrl: Controller) -> str | None:
-    """The sentence the certificate proves, with this design's numbers, or None when it is not certified."""
+    """The sentence the certificate proves, with this design's numbers, or None when it is not certified.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design's controller.
+
+    Returns
+    -------
+    str or None
+        The decay, the actuator limit when proved, each output bound and x(0), in one paragraph.
+    """
     d = ctrl.design
     c = d.certificate
     if not c.certified:
@@ -306,7 +393,7 @@ def guarantee(ctrl: Controller) -> str | None:
     return sent
 
 
-def matrices(ctrl: Controller) -> dict[str, str]:
+def _matrices(ctrl: Controller) -> dict[str, str]:
     """The printed matrices of the page (format_matrix text)."""
     p = ctrl.plant
     d = ctrl.design
@@ -323,12 +410,25 @@ def _h_warning(data: ReportData) -> str | None:
     return None if w is None else w.removeprefix("lmict: warning: ")
 
 
-def data_uri(fig: Rendered) -> str:
+def _data_uri(fig: Rendered) -> str:
+    """The figure as a ``data:`` URI (base64), so that the page needs no file beside it."""
     return f"data:{fig.mime};base64,{base64.b64encode(fig.data).decode('ascii')}"
 
 
 def bench_rows(res: dict) -> list[tuple[str, str]]:
-    """The latency table of a :func:`lmict.codegen.bench.run_bench` result."""
+    """The latency table of a :func:`lmict.codegen.bench.run_bench` result.
+
+    Parameters
+    ----------
+    res : dict
+        The benchmark's result (``c_step_ns`` and ``reference_c_step_ns`` statistics, per-state timings,
+        ``machine``).
+
+    Returns
+    -------
+    list of (str, str)
+        (what, timing) rows [ns], ``n/a`` for a timing not measured, and the machine last.
+    """
     rows = []
     for key, what in (("c_step_ns", "generated C, one step"), ("reference_c_step_ns", "hand-written C, one step")):
         s = res.get(key)
@@ -348,7 +448,18 @@ def bench_rows(res: dict) -> list[tuple[str, str]]:
 
 
 def render_html(data: ReportData) -> str:
-    """The report page (UTF-8 HTML, no scripts, no external resources)."""
+    """The report page (UTF-8 HTML, no scripts, no external resources).
+
+    Parameters
+    ----------
+    data : ReportData
+        What :func:`gather` computed (and the caller's benchmark).
+
+    Returns
+    -------
+    str
+        The page, rendered from ``report.html.j2`` with autoescaping; the figures embedded as ``data:`` URIs.
+    """
     import jinja2
 
     ctrl = data.ctrl
@@ -362,12 +473,12 @@ def render_html(data: ReportData) -> str:
     return env.from_string(text).render(
         d=data, ctrl=ctrl, plant=ctrl.plant, design=d, cert=d.certificate, spec=d.spec,
         certified=bool(d.certificate.certified), guarantee=guarantee(ctrl), items=certificate_items(ctrl),
-        notes=[*d.certificate.notes, *d.notes], coordinates=coordinates(ctrl), error_state=error_state(ctrl),
-        nonlinearities=nonlinearities(ctrl), input_map=input_map(ctrl), matrices=matrices(ctrl),
+        notes=[*d.certificate.notes, *d.notes], coordinates=_coordinates(ctrl), error_state=_error_state(ctrl),
+        nonlinearities=_nonlinearities(ctrl), input_map=_input_map(ctrl), matrices=_matrices(ctrl),
         inversion=str(ctrl.inversion), sector=str(ctrl.sector), bounds=ctrl.polytope.bounds, polytope=ctrl.polytope,
-        figures=[(f, data_uri(f)) for f in data.figures],
-        region_uri=data_uri(data.region_figure) if data.region_figure else None,
-        basins=list(zip(data.basins, map(data_uri, data.basin_figures), data.basin_figures, strict=True)),
+        figures=[(f, _data_uri(f)) for f in data.figures],
+        region_uri=_data_uri(data.region_figure) if data.region_figure else None,
+        basins=list(zip(data.basins, map(_data_uri, data.basin_figures), data.basin_figures, strict=True)),
         mc_rows=data.mc.rows() if data.mc else [], cmp_rows=cmp["rows"] if cmp else {},
         cmp_notes=comparison_notes(cmp) if cmp else "", tau_unit=tau_unit(ctrl),
         bench=bench_rows(data.bench) if data.bench else None, num=_num, with_unit=_with_unit,
