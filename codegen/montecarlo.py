@@ -2,7 +2,7 @@
 
 The reference implementation, :func:`lmict.symbolic.evaluate.montecarlo.monte_carlo`, calls a CasADi step mapped
 over the runs once per time step from Python and does the checks in numpy.  Here CasADi writes the C of
-that same step (RK4 at dt, the law at every stage: :func:`~lmict.symbolic.evaluate.montecarlo.closed_loop_step`, and
+that same step (RK4 at dt, the law at every stage: :func:`~lmict.symbolic.evaluate.batch.closed_loop_step`, and
 V, the status and :math:`\\max|C\\bar e|/\\lambda` of the certificate), and a small driver rendered from
 ``templates/mc_kernel.c.j2`` loops over runs (OpenMP threads when the compiler has them) and steps, with
 the checks in C; it is compiled by the machine's C compiler into a temporary folder and called through
@@ -36,11 +36,9 @@ import numpy as np
 from ..symbolic.base.progress import bar
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError, MonteCarloError
+from ..symbolic.evaluate.batch import DIVERGED, _zoh_step, closed_loop_step
 from ..symbolic.evaluate.montecarlo import (
-    DIVERGED,
     MCReport,
-    _zoh_step,
-    closed_loop_step,
     mc_report,
     mc_sampling,
     mc_starts,

@@ -105,7 +105,7 @@ def test_a_user_plant_from_model_to_report(user_file, tmp_path, capsys):
 def test_the_user_plants_figures_are_labelled_in_its_symbols_and_units(user_file, tmp_path):
     from lmict.symbolic import resolve
     from lmict.symbolic.evaluate import figures, simulation
-    from lmict.symbolic.evaluate.montecarlo import region_figure, stabilized_region
+    from lmict.symbolic.evaluate.region import region_figure, stabilized_region
     from lmict.symbolic.pipeline import controller_for
 
     problem = resolve(f"{user_file}:problem")

@@ -20,7 +20,8 @@ from scipy.linalg import solve_continuous_are
 
 from ..design.controller import Controller
 from ..errors import BaselineError  # noqa: F401  (re-exported)
-from .montecarlo import integrate_batch, tau_unit
+from .batch import integrate_batch
+from .montecarlo import tau_unit
 from .simulation import Scenario, Trajectory, default_scenario, run_scenario
 
 log = logging.getLogger(__name__)

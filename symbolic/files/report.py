@@ -28,7 +28,8 @@ from ..design.certificate import tau_bound_for
 from ..design.controller import Controller
 from ..errors import BaselineError
 from ..evaluate.figures import Rendered, close, render_figures, rendered
-from ..evaluate.montecarlo import MCReport, Region, monte_carlo, region_figure, stabilized_region, tau_unit
+from ..evaluate.montecarlo import MCReport, monte_carlo, tau_unit
+from ..evaluate.region import Region, region_figure, stabilized_region
 from ..evaluate.simulation import Scenario, Trajectory, run_scenario
 from ..problem.definition import DesignProblem
 from ..text.matrices import format_matrix

@@ -200,7 +200,8 @@ def test_compiler_errors_are_codegen_errors(tmp_path, ctrl):
 def test_zero_order_hold_loop_with_the_c_in_it_matches_python(lib, ctrl):
     """The sampled loop (torque held for h, RK4 between samples) closed around the compiled C follows the
     one closed around the Python law to 1e-12 (issue 13)."""
-    from lmict.symbolic.evaluate.montecarlo import integrate_batch, sample_ellipsoid
+    from lmict.symbolic.evaluate.batch import integrate_batch
+    from lmict.symbolic.evaluate.montecarlo import sample_ellipsoid
 
     E0, _ = sample_ellipsoid(ctrl.design.P, 40, np.random.default_rng(2), boundary_fraction=0.5)
     X0 = ctrl.inversion.x_of_e(E0)

@@ -10,7 +10,7 @@ import pytest
 from lmict.symbolic import PAPER, controller_for, plants
 from lmict.symbolic.base.units import UnitTable
 from lmict.symbolic.evaluate import figures, simulation
-from lmict.symbolic.evaluate.montecarlo import region_figure, stabilized_region
+from lmict.symbolic.evaluate.region import region_figure, stabilized_region
 from lmict.symbolic.text import names as notation
 
 

@@ -8,6 +8,7 @@ import pytest
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.base.output import OutputDir
 from lmict.symbolic.evaluate import montecarlo as mc
+from lmict.symbolic.evaluate import region
 
 
 @pytest.fixture(scope="module")
@@ -87,11 +88,11 @@ def test_numpy_batched_law_agrees_with_casadi_law(ctrl):
 
 
 def test_stabilized_region_contains_the_certified_ellipsoid(ctrl, tmp_path):
-    reg = mc.stabilized_region(ctrl, grid=9, plane=(0, 1), t_final=4.0)
+    reg = region.stabilized_region(ctrl, grid=9, plane=(0, 1), t_final=4.0)
     assert reg.converged.shape == (9, 9)
     assert np.all(reg.converged[reg.in_ellipsoid])
     assert reg.in_ellipsoid.any()
-    p = mc.plot_region(reg, ctrl, OutputDir(tmp_path))
+    p = region.plot_region(reg, ctrl, OutputDir(tmp_path))
     assert p.stat().st_size > 5000
     with pytest.raises(ValueError):
-        mc.stabilized_region(ctrl, grid=3, plane=(1, 1))
+        region.stabilized_region(ctrl, grid=3, plane=(1, 1))

@@ -345,7 +345,8 @@ def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: Desig
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from ..codegen.montecarlo import choose_engine, monte_carlo_compiled
-    from ..symbolic.evaluate.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
+    from ..symbolic.evaluate.montecarlo import monte_carlo
+    from ..symbolic.evaluate.region import plot_region, region_file_name, stabilized_region
 
     target = _json_target(args)
     plots = _plot_dir(args)

@@ -29,7 +29,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..symbolic.design.controller import Controller
     from ..symbolic.evaluate.baseline import compare, format_comparison
     from ..symbolic.evaluate.figures import figure_names, paper_figures
-    from ..symbolic.evaluate.montecarlo import plot_region, region_file_name, stabilized_region
+    from ..symbolic.evaluate.region import plot_region, region_file_name, stabilized_region
     from ..symbolic.evaluate.simulation import run_scenario
     from ..symbolic.sampled.emulation import certify_sampled
 
