@@ -1,4 +1,4 @@
-"""Monte-Carlo check of the certificate and the stabilized region, all trajectories at once.
+"""Monte-Carlo check of the certificate, all trajectories at once (:mod:`.batch`; the region: :mod:`.region`).
 
 The certificate of a design says: for every :math:`\\bar e(0)` with :math:`\\bar e(0)^TP\\bar e(0) \\le 1`,
 the closed loop of the TRUE plant satisfies, for all :math:`t \\ge 0`,
@@ -21,183 +21,32 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from ..base.output import OutputDir
-from ..base.progress import bar
 from ..design.controller import Controller
 from ..errors import MonteCarloError  # noqa: F401  (re-exported)
+from .batch import BatchLaw, integrate_batch
 from .plantcheck import spot_check_dynamics
 from .simulation import _tau_max
 
 log = logging.getLogger(__name__)
 
-BatchLaw = Callable[[np.ndarray], np.ndarray]
-DIVERGED = 1e6
-
-
-# ----------------------------------------------------------------------------- batched integration
-def closed_loop_step(ctrl: Controller, dt: float, *, law: ca.Function | None = None,
-                     saturate: bool = False) -> ca.Function:
-    """``step(x) -> (x_next, tau, V, status)``: one RK4 step of :math:`\\dot x = f(x, \\mathrm{law}(x))`.
-
-    The law is evaluated at every RK4 stage (a continuous-time law); ``tau``, ``V`` and ``status``
-    are those at the start of the step.  ``law`` is a CasADi function whose first output is tau
-    (default: ``ctrl.function``); V and status always come from ``ctrl`` (the certificate).
-    """
-    lawf = law if law is not None else ctrl.function
-    f = ctrl.dynamics
-    ex = ctrl.expressions
-    x = ex["x"]
-    tmax = _tau_max(ctrl)
-
-    def tau_of(y):
-        t = lawf(y)
-        t = t[0] if isinstance(t, (list, tuple)) else t
-        if saturate and tmax is not None:
-            t = ca.fmin(ca.fmax(t, -ca.DM(tmax)), ca.DM(tmax))
-        return t
-
-    t0 = tau_of(x)
-    k1 = f(x, t0)
-    k2 = f(x + dt / 2 * k1, tau_of(x + dt / 2 * k1))
-    k3 = f(x + dt / 2 * k2, tau_of(x + dt / 2 * k2))
-    k4 = f(x + dt * k3, tau_of(x + dt * k3))
-    xn = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("cl_step", [x], [xn, t0, ex["V"], ex["status"]], ["x"],
-                       ["x_next", "tau", "V", "status"])
-
-
-def _zoh_step(ctrl: Controller, dt: float) -> ca.Function:
-    """``step(x, tau) -> x_next``: one RK4 step of :math:`\\dot x = f(x, \\tau)` with tau held."""
-    f = ctrl.dynamics
-    x = ctrl.expressions["x"]
-    tau = ca.SX.sym("tau", ctrl.nu)
-    k1 = f(x, tau)
-    k2 = f(x + dt / 2 * k1, tau)
-    k3 = f(x + dt / 2 * k2, tau)
-    k4 = f(x + dt * k3, tau)
-    return ca.Function("zoh_step", [x, tau], [x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "tau"], ["x_next"])
-
-
-def integrate_batch(ctrl: Controller, X0: np.ndarray, t_final: float, dt: float, *,
-                    law: ca.Function | BatchLaw | None = None, saturate: bool = False,
-                    observe: Callable[[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], None]
-                    | None = None, what: str = "simulating", hold: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Integrate k closed loops at once by RK4 at ``dt``; returns (final states (k, 2n), alive mask).
-
-    ``law`` is a CasADi function (mapped with the plant into one step function) or a batched
-    numpy callable ``(k, 2n) -> (k, m)`` (RK4 in numpy around the mapped plant).  ``observe(i, X,
-    tau, V, status, alive)`` is called before step i (and once at the end) with the current
-    batch.  Trajectories that leave :math:`|x| < 10^6` or become non-finite are frozen (alive False).
-    With ``hold`` > 0 the loop is sampled: the law is evaluated every ``hold`` steps (at
-    :math:`t_k = k\\,\\mathrm{hold}\\,dt`) and its torque held in between (zero-order hold; RK4 on the
-    plant with constant tau).
-    """
-    X = np.array(X0, float, copy=True)
-    k, nx = X.shape
-    n_steps = int(round(t_final / dt))
-    alive = np.ones(k, bool)
-    if hold:
-        return _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what)
-    numpy_law = law is not None and not isinstance(law, ca.Function)
-    if numpy_law:
-        f = ctrl.dynamics.map(k)
-        aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"],
-                                                             ctrl.expressions["status"]]).map(k)
-        tmax = _tau_max(ctrl)
-
-        def tau_of(Y):
-            t = np.asarray(law(Y), float).reshape(k, -1)
-            return np.clip(t, -tmax, tmax) if (saturate and tmax is not None) else t
-
-        def fx(Y, T):
-            return np.asarray(f(Y.T, T.T), float).T
-    else:
-        step = closed_loop_step(ctrl, dt, law=law, saturate=saturate).map(k)
-    with bar(n_steps, what, unit="step") as prog:
-        for i in range(n_steps + 1):
-            if numpy_law:
-                T0 = tau_of(X)
-                Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
-                if i < n_steps:
-                    k1 = fx(X, T0)
-                    y = X + dt / 2 * k1
-                    k2 = fx(y, tau_of(y))
-                    y = X + dt / 2 * k2
-                    k3 = fx(y, tau_of(y))
-                    y = X + dt * k3
-                    k4 = fx(y, tau_of(y))
-                    Xn = X + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-            else:
-                out = step(X.T)
-                Xn = np.asarray(out[0], float).T
-                T0 = np.asarray(out[1], float).T
-                Vs = np.asarray(out[2], float).ravel()
-                St = np.asarray(out[3], float).ravel()
-            if observe is not None:
-                observe(i, X, T0, Vs, St.astype(int), alive)
-            if i == n_steps:
-                break
-            big = np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1) > DIVERGED
-            bad = ~np.all(np.isfinite(Xn), axis=1) | big
-            newly = bad & alive
-            if np.any(newly):
-                log.debug("step %d: %d trajectories diverged", i, int(newly.sum()))
-            alive &= ~bad
-            if np.any(newly):
-                prog.set_postfix_str(f"{int(np.sum(~alive))} diverged", refresh=False)
-            Xn[~alive] = 0.0
-            X = Xn
-            prog.update()
-    return X, alive
-
-
-def _integrate_zoh(ctrl, X, n_steps, dt, hold, law, saturate, observe, what):
-    k = X.shape[0]
-    alive = np.ones(k, bool)
-    tmax = _tau_max(ctrl)
-    step = _zoh_step(ctrl, dt).map(k)
-    aux = ca.Function("aux", [ctrl.expressions["x"]], [ctrl.expressions["V"], ctrl.expressions["status"]]).map(k)
-    if law is None or isinstance(law, ca.Function):
-        lawf = (law if law is not None else ctrl.tau_function).map(k)
-
-        def tau_of(Y):
-            t = lawf(Y.T)
-            t = t[0] if isinstance(t, (list, tuple)) else t
-            return np.asarray(t, float).T
-    else:
-        def tau_of(Y):
-            return np.asarray(law(Y), float).reshape(k, -1)
-    held = None
-    with bar(n_steps, what, unit="step") as prog:
-        for i in range(n_steps + 1):
-            if i % hold == 0:
-                held = tau_of(X)
-                if saturate and tmax is not None:
-                    held = np.clip(held, -tmax, tmax)
-                held = np.where(np.isfinite(held), held, 0.0)
-            Vs, St = (np.asarray(a, float).ravel() for a in aux(X.T))
-            if observe is not None:
-                observe(i, X, held, Vs, St.astype(int), alive)
-            if i == n_steps:
-                break
-            Xn = np.asarray(step(X.T, held.T), float).T
-            bad = ~np.all(np.isfinite(Xn), axis=1) | (np.max(np.abs(np.nan_to_num(Xn, nan=np.inf)), axis=1)
-                                                     > DIVERGED)
-            alive &= ~bad
-            Xn[~alive] = 0.0
-            X = Xn
-            prog.update()
-    return X, alive
-
-
 def tau_unit(ctrl: Controller) -> str:
-    """The unit of tau when every actuator shares one (else empty)."""
+    """The unit of tau when every actuator shares one (else empty).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose actuated coordinates (``inversion.rows_a``) give the units (N or N m per coordinate).
+
+    Returns
+    -------
+    str
+        That shared unit, or ``""`` when the actuators' units differ.
+    """
     p = ctrl.plant
     us = {p.units.force(p.names[r]) for r in ctrl.inversion.rows_a}
     return us.pop() if len(us) == 1 else ""
@@ -209,7 +58,33 @@ def sample_ellipsoid(P: np.ndarray, n: int, rng: np.random.Generator, *, boundar
     """Points with :math:`e^TPe \\le 1`: :math:`e = L^{-T}y`, :math:`P = LL^T`, y uniform in the unit ball
     (radius :math:`U^{1/d}`) or, for the boundary fraction, on the sphere of radius :math:`\\sqrt{level}`.
 
-    Returns (points (n, d), on_boundary mask)."""
+    Returns (points (n, d), on_boundary mask).
+
+    Parameters
+    ----------
+    P : (d, d) ndarray
+        Symmetric positive definite matrix of the ellipsoid (Cholesky-factored).
+    n : int
+        Number of points.
+    rng : numpy.random.Generator
+        Source of the draws (the seed decides the sample).
+    boundary_fraction : float
+        Fraction in [0, 1] of the points put on the boundary (the first ``round(boundary_fraction * n)`` rows).
+    level : float
+        :math:`e^TPe` of the boundary points (just below 1, so rounding keeps them inside).
+
+    Returns
+    -------
+    points : (n, d) ndarray
+        The sample, boundary points first.
+    on_boundary : (n,) bool ndarray
+        True for the boundary points.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``boundary_fraction`` is outside [0, 1].
+    """
     if not 0.0 <= boundary_fraction <= 1.0:
         raise MonteCarloError(f"boundary_fraction = {boundary_fraction} must be in [0, 1]")
     d = P.shape[0]
@@ -276,9 +151,19 @@ class MCReport:
 
     @property
     def n_violations(self) -> int:
+        """The number of trajectories that broke at least one claim (or diverged)."""
         return len(self.violations)
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready data: every field, ``n_violations`` and each violation as a dict.
+
+        Returns
+        -------
+        dict
+            Keys ``n``, ``n_boundary``, ``t_final``, ``dt``, ``alpha``, ``tau_max`` (list or None), ``output_bounds``,
+            ``converge_tol``, ``certified``, ``mode``, ``counts``, ``worst``, ``n_violations``, ``violations``,
+            ``wall_time_s``, ``tau_unit``, ``sample_period`` (s or None) and ``engine``.
+        """
         return {"n": self.n, "n_boundary": self.n_boundary, "t_final": self.t_final, "dt": self.dt,
                 "alpha": self.alpha, "tau_max": list(self.tau_max) if self.tau_max else None,
                 "output_bounds": list(self.output_bounds), "converge_tol": self.converge_tol,
@@ -293,7 +178,15 @@ class MCReport:
                 "engine": self.engine}
 
     def rows(self) -> list[tuple[str, int, str]]:
-        """(check, trajectories that passed it, the worst value seen), one per claim checked."""
+        """(check, trajectories that passed it, the worst value seen), one per claim checked.
+
+        Returns
+        -------
+        list of (str, int, str)
+            The decay radius, monotone V and decay checks (in their sampled-data form when ``sample_period`` is
+            set), then |tau| <= tau_max and |Ce| <= lambda when claimed, then the status; the count is out of
+            :attr:`n`.
+        """
         c, w = self.counts, self.worst
         u = f" {self.tau_unit}" if self.tau_unit else ""
         rows = [
@@ -357,13 +250,60 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
       \\max(10^{-3}, 1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})`, the radius the decay guarantee gives at
       T for any start in the ellipsoid (a consequence of the certificate, not "convergence"; with a short T
       or a small alpha it can exceed the box).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design whose certificate is checked (P, alpha, the input and output bounds, the true plant).
+    n : int
+        Number of initial states (at least 1).
+    t_final : float
+        Horizon T [s].
+    seed : int
+        Seed of the sample (:func:`mc_starts`).
+    boundary_fraction : float
+        Fraction of the starts on the ellipsoid's boundary (:func:`sample_ellipsoid`).
+    dt : float
+        RK4 step [s]; with a sample period, the largest step allowed (h is split into an integer number of steps).
+    law : casadi.Function or callable or None
+        The law to run (e.g. the generated C wrapped as a batched callable); None means the design's own.
+    decay_tol : float
+        Relative slack of the decay and monotone checks (integration error).
+    v_floor : float
+        Absolute slack on V (below it V is rounding noise).
+    sample_period : float or None
+        Zero-order-hold period h [s]; None: continuous time.
+    gamma : float or None
+        The sampled-data certificate's per-sample factor :math:`\\gamma(h)` (decay :math:`\\gamma^{2k}`); None
+        with a sample period checks invariance only.
+
+    Returns
+    -------
+    MCReport
+        Counts, worst values and every violation; ``certified`` is the design's certificate, not this sample's.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``n`` < 1 (and, from :func:`mc_sampling` and :func:`sample_ellipsoid`, for a bad period or fraction).
     """
     if n < 1:
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
-    d = ctrl.design
     hold, dt, g2, alpha = mc_sampling(ctrl, dt, sample_period, gamma)
     E0, on, X0 = mc_starts(ctrl, n, seed, boundary_fraction)
+    st, observe = _mc_checks(ctrl, n, dt, hold, g2, alpha, v_floor)
+    Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
+                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
+    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
+                     sample_period=sample_period, t_start=t_start)
+
+
+def _mc_checks(ctrl: Controller, n: int, dt: float, hold: int, g2: float, alpha: float,
+               v_floor: float) -> tuple[dict, Callable[..., None]]:
+    """The accumulators of :func:`monte_carlo`'s checks and the ``observe`` of :func:`integrate_batch` that
+    updates them at every step (decay and monotone ratios of V, max |tau|, max |Ce|/lambda, status count)."""
+    d = ctrl.design
     Cs = [np.atleast_2d(np.asarray(o.C, float)) for o in d.spec.outputs]
     lams = [float(o.bound) for o in d.spec.outputs]
     st = {"V0": None, "Vprev": None, "decay": np.zeros(n), "mono": np.zeros(n), "tau": np.zeros(n),
@@ -396,16 +336,42 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
         if not hold or i % hold == 0:
             st["Vprev"] = V.copy()
 
-    Xf, alive = integrate_batch(ctrl, X0, t_final, dt, law=law, saturate=False, observe=observe,
-                                what=f"Monte Carlo {n} x {t_final:g} s", hold=hold)
-    return mc_report(ctrl, E0, on, Xf, alive, st, t_final=t_final, dt=dt, alpha=alpha, decay_tol=decay_tol,
-                     sample_period=sample_period, t_start=t_start)
+    return st, observe
 
 
 def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
                 gamma: float | None = None) -> tuple[int, float, float, float]:
     """(hold, dt, gamma^2, alpha) of :func:`monte_carlo`: hold = 0, dt and the design's alpha in continuous time;
-    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims."""
+    at a sample period h, h / hold <= dt steps per sample and the decay rate gamma^2 per sample claims.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (its spec's alpha in continuous time).
+    dt : float
+        The largest RK4 step wanted [s].
+    sample_period : float or None
+        Zero-order-hold period h [s]; None: continuous time.
+    gamma : float or None
+        The certificate's factor :math:`\\gamma(h)` per sample; None means 1 (no decay claimed).
+
+    Returns
+    -------
+    hold : int
+        Steps per sample (0 in continuous time).
+    dt : float
+        The step actually used, h / hold (dt unchanged in continuous time).
+    gamma2 : float
+        :math:`\\gamma^2`, the claimed per-sample ratio of V (1 in continuous time).
+    alpha : float
+        The decay rate [1/s] the radius check uses: the design's alpha, or :math:`-\\ln\\gamma^2/(2h)` (0 when
+        :math:`\\gamma \\ge 1`).
+
+    Raises
+    ------
+    MonteCarloError
+        When ``sample_period`` is not a positive finite number.
+    """
     if sample_period is None:
         return 0, dt, 1.0, float(ctrl.design.spec.alpha)
     if not (math.isfinite(sample_period) and sample_period > 0):
@@ -417,7 +383,28 @@ def mc_sampling(ctrl: Controller, dt: float, sample_period: float | None = None,
 
 def mc_starts(ctrl: Controller, n: int, seed: int, boundary_fraction: float) -> tuple[np.ndarray, ...]:
     """The initial error states of :func:`monte_carlo` (E0 (n, 2n), on-boundary mask, plant states X0), the
-    true plant spot-checked at the first 8 against 256-bit arithmetic."""
+    true plant spot-checked at the first 8 against 256-bit arithmetic.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design (P of the ellipsoid, the inversion from error to plant states, the true plant).
+    n : int
+        Number of starts.
+    seed : int
+        Seed of ``numpy.random.default_rng``.
+    boundary_fraction : float
+        Fraction of the starts on the boundary :math:`\\bar e^TP\\bar e = 1 - 10^{-9}`.
+
+    Returns
+    -------
+    E0 : (n, 2n) ndarray
+        Error states :math:`\\bar e(0)`, boundary ones first.
+    on : (n,) bool ndarray
+        True for the boundary starts.
+    X0 : (n, 2n) ndarray
+        The plant states :math:`x(0) = -\\Pi^T\\bar e(0)`.
+    """
     E0, on = sample_ellipsoid(np.asarray(ctrl.design.P, float), n, np.random.default_rng(seed),
                               boundary_fraction=boundary_fraction)
     X0 = ctrl.inversion.x_of_e(E0)
@@ -430,7 +417,43 @@ def mc_report(ctrl: Controller, E0: np.ndarray, on: np.ndarray, Xf: np.ndarray, 
               t_final: float, dt: float, alpha: float, decay_tol: float, sample_period: float | None,
               t_start: float, engine: str = "python") -> MCReport:
     """The :class:`MCReport` of runs from E0 that ended at Xf (alive: never diverged) with the per-run
-    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`)."""
+    accumulators ``st`` (V0, decay, mono, tau, out, status: the maxima and counts of :func:`monte_carlo`).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The design checked.
+    E0 : (n, 2n) ndarray
+        The initial error states.
+    on : (n,) bool ndarray
+        Which starts are on the boundary.
+    Xf : (n, 2n) ndarray
+        The final plant states.
+    alive : (n,) bool ndarray
+        False for the runs that diverged.
+    st : dict
+        The accumulators: ``V0`` (n,), maxima ``decay``, ``mono``, ``tau``, ``out`` (n,) and the count ``status``.
+    t_final : float
+        Horizon T [s] (the decay radius is taken at T).
+    dt : float
+        The step used [s].
+    alpha : float
+        The decay rate claimed [1/s] (0: no radius is claimed).
+    decay_tol : float
+        Relative slack of the decay and monotone checks.
+    sample_period : float or None
+        The zero-order-hold period [s], None in continuous time.
+    t_start : float
+        ``time.perf_counter()`` at the start of the run (for the wall time).
+    engine : str
+        What integrated the runs (``"python"`` or the compiled kernel's description).
+
+    Returns
+    -------
+    MCReport
+        The report; a run violates the radius check when :math:`\\|\\bar e(T)\\|_\\infty > \\max(10^{-3},
+        1.01\\sqrt{e^{-2\\alpha T}/\\lambda_{min}(P)})` (never when alpha = 0).
+    """
     d = ctrl.design
     n = len(E0)
     P = np.asarray(d.P, float)
@@ -475,136 +498,5 @@ def mc_report(ctrl: Controller, E0: np.ndarray, on: np.ndarray, Xf: np.ndarray, 
     return rep
 
 
-# ----------------------------------------------------------------------------- region
-@dataclass(frozen=True, eq=False)
-class Region:
-    """Which initial states on a grid of a coordinate plane (other coordinates 0) converge."""
-
-    plane: tuple[int, int]
-    names: tuple[str, str]
-    a: np.ndarray
-    b: np.ndarray
-    converged: np.ndarray
-    in_ellipsoid: np.ndarray
-    t_final: float
-    saturate: bool
-    info: dict = field(default_factory=dict)
-
-    @property
-    def fraction(self) -> float:
-        """Fraction of the grid points that converge."""
-        return float(np.mean(self.converged))
-
-    def measure(self) -> str:
-        """What :attr:`fraction` counts, in words."""
-        g = self.converged.shape
-        ext = self.info.get("extent", 1.0)
-        tol = self.info.get("tol", 1e-3)
-        return (f"a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({self.names[0]}, {self.names[1]}) plane, "
-                f"other coordinates 0; a point converges when |ebar({self.t_final:g} s)|inf <= {tol:g} "
-                f"(saturation {'on' if self.saturate else 'off'})")
-
-    def __str__(self) -> str:
-        return (f"stabilized region: {self.fraction:.1%} of the points converge, on {self.measure()}; the certified "
-                f"ellipsoid covers {np.mean(self.in_ellipsoid):.1%} of them; converged outside it: "
-                f"{int(np.sum(self.converged & ~self.in_ellipsoid))}; not converged inside it: "
-                f"{int(np.sum(~self.converged & self.in_ellipsoid))}")
-
-
-def _box_limits(ctrl: Controller, k: int, extent: float) -> tuple[float, float]:
-    box = ctrl.sector.box
-    lo, hi = box.lower[k], box.upper[k]
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        Pinv = np.linalg.inv(ctrl.design.P)
-        r = math.sqrt(Pinv[k, k])
-        lo, hi = -r, r
-    return extent * lo, extent * hi
-
-
-def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] = (0, 1), t_final: float = 5.0,
-                      *, extent: float = 1.0, dt: float = 1e-3, saturate: bool = True, tol: float = 1e-3,
-                      law: ca.Function | BatchLaw | None = None) -> Region:
-    """Grid ``grid x grid`` over ``extent`` times the box in the error-state plane ``plane`` (other
-    coordinates 0); a point converges when :math:`\\|\\bar e(T)\\|_\\infty \\le` ``tol``
-    (and never diverged)."""
-    i, j = plane
-    nx = ctrl.nx
-    if not (0 <= i < nx and 0 <= j < nx and i != j):
-        raise MonteCarloError(f"plane {plane} must be two different indices in 0..{nx - 1}")
-    a = np.linspace(*_box_limits(ctrl, i, extent), grid)
-    b = np.linspace(*_box_limits(ctrl, j, extent), grid)
-    A, B = np.meshgrid(a, b, indexing="ij")
-    E0 = np.zeros((A.size, nx))
-    E0[:, i], E0[:, j] = A.ravel(), B.ravel()
-    Xf, alive = integrate_batch(ctrl, ctrl.inversion.x_of_e(E0), t_final, dt, law=law, saturate=saturate,
-                                what=f"region {grid}x{grid}")
-    fin = np.max(np.abs(ctrl.inversion.e_of_x(Xf)), axis=1)
-    conv = (alive & (fin <= tol)).reshape(A.shape)
-    V = np.einsum("ki,ij,kj->k", E0, ctrl.design.P, E0).reshape(A.shape)
-    names = ctrl.inversion.state_names
-    return Region(plane=(i, j), names=(names[i], names[j]), a=a, b=b, converged=conv, in_ellipsoid=V <= 1.0,
-                  t_final=t_final, saturate=saturate, info={"extent": extent, "tol": tol, "grid": grid})
-
-
-def region_figure(region: Region, ctrl: Controller, *, title: str | None = None):
-    """Converged grid points beside the certified ellipsoid's projection onto the plane (a
-    :class:`~lmict.symbolic.evaluate.figures.Built`; render or save it, then close it)."""
-    from ..text.names import axis_label, plain, tex
-    from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
-
-    plant = ctrl.plant
-    coords = plant.names
-    tol = region.info.get("tol", 1e-3)
-    ext = region.info.get("extent", 1.0)
-    n0, n1 = region.names
-    which = "certified" if ctrl.design.certificate.certified else "NOT certified"
-    with style():
-        fig, ax = new_figure((5.6, 5.4))
-        A, B = np.meshgrid(region.a, region.b, indexing="ij")
-        conv = f"converges: $\\|\\bar{{e}}({region.t_final:g}\\,\\mathrm{{s}})\\|_\\infty \\leq$ {tol:g}"
-        ax.scatter(A[region.converged], B[region.converged], s=7, c="tab:green", label=conv)
-        ax.scatter(A[~region.converged], B[~region.converged], s=9, c="tab:red", marker="x",
-                   label="does not converge (or diverges)")
-        ex, ey = ellipse_points(ctrl.design.P, region.plane)
-        ax.plot(ex, ey, "k-", lw=1.5, label=f"projection of $\\bar{{e}}^TP\\bar{{e}} \\leq 1$ ({which})")
-        box_edges(ax, ctrl, region.plane)
-        ax.set_xlabel(axis_label(n0, plant.units, coords))
-        ax.set_ylabel(axis_label(n1, plant.units, coords))
-        g = region.converged.shape
-        ax.set_title(title or f"stabilized region on ({tex(n0, coords)}, {tex(n1, coords)}):\n"
-                              f"{region.fraction:.0%} of a {g[0]}x{g[1]} grid over {ext:g}x the box converges")
-        tidy_axes(ax)
-        outside_legend(fig, ax)
-    cap = (f"Initial error states on a {g[0]} x {g[1]} grid over {ext:g} x the box in the ({plain(n0, coords)}, "
-           f"{plain(n1, coords)}) plane, the other coordinates 0, simulated for {region.t_final:g} s on the true "
-           f"plant (saturation {'on' if region.saturate else 'off'}). Green: |ē(T)|∞ ≤ {tol:g}; red crosses: not. "
-           f"{region.fraction:.1%} of the grid points converge. Black: the {which} ellipsoid projected onto the "
-           "plane (its slice, where the other coordinates are 0, lies inside it). Dashed: the box edges.")
-    return Built(f"region_{slug(n0)}_{slug(n1)}", fig, cap,
-                 f"stabilized region on ({plain(n0, coords)}, {plain(n1, coords)})")
-
-
-def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str = "png") -> str:
-    """The default file name of the region plot on ``plane`` (``region_<i>_<j>.<fmt>``)."""
-    from .figures import check_format, slug
-
-    names = ctrl.inversion.state_names
-    return f"region_{slug(names[plane[0]])}_{slug(names[plane[1]])}.{check_format(fmt)}"
-
-
-def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | None = None, *, fmt: str = "png",
-                title: str | None = None) -> Path:
-    """Write :func:`region_figure` as ``name`` (default ``region_<i>_<j>.<fmt>``) into ``out``."""
-    from .figures import check_format, close, save_figure
-
-    check_format(fmt)
-    built = region_figure(region, ctrl, title=title)
-    try:
-        return save_figure(built.fig, out, name or region_file_name(ctrl, region.plane, fmt))
-    finally:
-        close(built)
-
-
-__all__ = ["MCReport", "MonteCarloError", "Region", "Violation", "closed_loop_step", "integrate_batch",
-           "mc_report", "mc_sampling", "mc_starts", "monte_carlo", "plot_region", "region_figure", "region_file_name",
-           "sample_ellipsoid", "stabilized_region"]
+__all__ = ["MCReport", "MonteCarloError", "Violation", "mc_report", "mc_sampling", "mc_starts", "monte_carlo",
+           "sample_ellipsoid"]
