@@ -14,7 +14,7 @@ from pathlib import Path
 
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.evaluate.montecarlo import monte_carlo
-from lmict.symbolic.evaluate.simulation import motor_static_gain
+from lmict.symbolic.library.paper import motor_static_gain
 
 log = logging.getLogger("bench_verify")
 

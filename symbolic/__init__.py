@@ -14,10 +14,11 @@ The pipeline (each stage a pure function returning a frozen dataclass)::
 ``lmict.symbolic`` never imports ``lmict.codegen``.
 """
 
-from .design.analysis import analyze, compose
+from .design.assembly import analyze, compose
 from .design.certificate import Certificate, LMICheck, certify, verify
 from .design.controller import Controller
-from .design.synthesis import Design, synthesize
+from .design.result import Design
+from .design.synthesis import synthesize
 from .errors import *  # noqa: F403
 from .errors import __all__ as _errors_all
 from .evaluate.simulation import Scenario, Trajectory, run_scenario, simulate

@@ -9,6 +9,10 @@
     design = synthesize(poly, problem.spec)                 # LMIs (12)-(13), verified
     return Controller(design)
 
+The stages themselves are :mod:`lmict.symbolic.design.stages` (re-exported here: :func:`sector_model`,
+:func:`polytope_of`, ...); this module, on top of every variant, only dispatches a problem to the one it asks
+for (:func:`solve`: robust, volume search or nominal).
+
 Also here: :func:`resolve`, which turns what a user types (a library name or ``file.py:function``)
 into a :class:`~lmict.symbolic.problem.definition.DesignProblem`, and :func:`load_user_object`, the one place
 that runs a user's Python file — only when the user names it, never because a data file says so.
@@ -23,95 +27,45 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .design.certificate import certified_mu
 from .design.controller import Controller
-from .design.formulation import b_premises, formulation_for
-from .design.synthesis import Design, synthesize
-from .errors import (
-    DesignSpecError,
-    FactorizationError,
-    InfeasibleDesignError,
-    LmictError,
-    PlantDefinitionError,
-    RoundingBoundError,
-)
+from .design.regionsearch import largest_region
+from .design.result import Design
+from .design.stages import check_user_mu, polytope_of, rounding_refusal, sector_model, solve_nominal, user_factorization
+from .errors import DesignSpecError, LmictError, PlantDefinitionError
 from .library import plants as library
-from .library.paper import cartpole_paper_factorization
 from .model.plant import Plant
 from .problem.definition import DesignProblem, Split
 from .problem.spec import DesignSpec
-from .sector.bounds import bound_sector
-from .sector.factorization import SectorModel, UserFactorization, factorize
-from .sector.inversion import Inversion, partial_inversion
-from .sector.polytope import Polytope, build_polytope
+from .robust.synthesis import robust_solve
+from .sector.factorization import UserFactorization
+from .sector.inversion import Inversion
 
 log = logging.getLogger(__name__)
 
 
-def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorization | None:
-    """The problem's factorization evaluated on the inversion: None for ``auto``."""
-    f = problem.factorization
-    if f == "auto":
-        return None
-    fn = cartpole_paper_factorization if f == "paper" else f
-    try:
-        out = fn(inv)
-    except LmictError:
-        raise
-    except Exception as err:  # user code: any error is reported as the factorization's, with its cause
-        raise FactorizationError(f"the factorization {problem.factorization_ref} raised {type(err).__name__}: "
-                                 f"{err}") from err
-    if not isinstance(out, UserFactorization):
-        raise FactorizationError(f"the factorization {problem.factorization_ref} returned {type(out).__name__}, "
-                                 "not a UserFactorization")
-    return out
-
-
-def sector_model(problem: DesignProblem) -> SectorModel:
-    """Stages 2-3a: partial inversion (8)-(10) and the exact factorization over the box."""
-    inv = partial_inversion(problem.plant, problem.split)
-    return factorize(inv, problem.box_for(inv), user_factorization(problem, inv))
-
-
-def polytope_of(problem: DesignProblem) -> Polytope:
-    """Stages 2-3: inversion, factorization, rigorous bounds, the polytope.
-
-    The size of the design (the vertices and the LMIs of the relaxation asked for) is checked right after
-    the factorization, before the bounding, which is the expensive part.
-    """
-    sm = sector_model(problem)
-    formulation_for(problem.spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), problem.plant.name)
-    return build_polytope(sm, bound_sector(sm))
-
-
-def check_user_mu(poly: Polytope, spec: DesignSpec) -> None:
-    r"""In certified mode a given :math:`\mu` can only lower the one derived from tau_max (|u| <= mu must imply
-    |tau| <= tau_max over the box): one above it, or one without tau_max to derive from, would be replaced
-    without a word, so it is refused by name (paper mode uses the given mu as is)."""
-    if spec.mode != "certified" or spec.mu is None:
-        return
-    if spec.tau_max is None:
-        raise DesignSpecError(f"mu = {spec.mu:g} was given without tau_max: in certified mode mu is derived from "
-                              "the actuator limit and a given one can only lower it; give tau_max (--tau-max), "
-                              "or use mode 'paper' (--mode paper) to design with this mu as is")
-    try:
-        derived = certified_mu(poly, spec.tau_max)[0][0]
-    except InfeasibleDesignError:
-        return      # tau_max does not cover the offset over the box: a torque box's mu (which mu lowers) or nothing
-    if spec.mu > derived:
-        raise DesignSpecError(f"mu = {spec.mu:g} is above the mu = {derived:.6g} derived from tau_max = "
-                              f"{', '.join(f'{t:g}' for t in spec.tau_max)} over the box (certified mode: |u| <= mu "
-                              "must imply |tau| <= tau_max, so a given mu can only lower it); give mu <= "
-                              f"{derived:.6g}, drop it, or use mode 'paper' (--mode paper) to design with it as is")
-
-
 def solve(problem: DesignProblem) -> Design:
-    """Stages 1-4: the certified (or paper-mode) design of a problem.
+    """Stages 1-4: the certified (or paper-mode) design of a problem, by the variant the problem asks for.
+
+    The dispatch: uncertain parameters -> the robust certificate over their intervals
+    (:func:`~lmict.symbolic.robust.synthesis.robust_solve`); objective ``volume`` -> the largest certified box
+    (:func:`~lmict.symbolic.design.regionsearch.largest_region`); otherwise the nominal design
+    (:func:`~lmict.symbolic.design.stages.solve_nominal`).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The plant, split, box, factorization and specification (:func:`resolve` makes one from a name).
+
+    Returns
+    -------
+    Design
+        The design and its certificate, re-checked in exact arithmetic.
 
     Raises
     ------
     DesignSpecError
-        A mu above the derived one in certified mode (:func:`check_user_mu`).
+        Box limits without the volume objective; the volume objective with uncertain parameters; a mu above the
+        derived one in certified mode (:func:`~lmict.symbolic.design.stages.check_user_mu`).
     RoundingBoundError
         Certified mode, and the law's floating-point rounding, proved over the box, is too large for the
         claims (:mod:`lmict.symbolic.machine.floating`); the message names the terms whose rounding is largest.
@@ -124,39 +78,25 @@ def solve(problem: DesignProblem) -> Design:
         if problem.spec.objective == "volume":
             raise DesignSpecError("the volume objective (a box search) is not available with uncertain parameters; "
                                   "give the box (--box) and another objective, or drop --uncertain")
-        from .robust.synthesis import robust_solve
-
         return robust_solve(problem)
     if problem.spec.objective == "volume":          # the box is searched too (issue 27)
-        from .design.regionsearch import largest_region
-
         return largest_region(problem).design
-    poly = polytope_of(problem)
-    check_user_mu(poly, problem.spec)
-    design = synthesize(poly, problem.spec)
-    claim = design.certificate.rounding
-    if problem.spec.mode == "certified" and claim is not None and not claim.ok:
-        raise RoundingBoundError(rounding_refusal(Controller(design), claim.reason))
-    return design
-
-
-def rounding_refusal(ctrl: Controller, reason: str) -> str:
-    """The message of a law refused for its rounding: the reason and the terms whose error is largest."""
-    from .machine.floating import term_errors
-
-    try:
-        rows = term_errors(ctrl)[:3]
-        worst = "; ".join(f"{name}: error up to {err:.3g} where its value is at most {mag:.3g}"
-                          for name, err, mag in rows)
-    except (LmictError, ValueError, ArithmeticError) as err:
-        worst = f"(the terms could not be analysed: {err})"
-    return (f"the law of {ctrl.plant.name!r} is certified in exact arithmetic, but its floating-point evaluation, "
-            f"bounded over the box, is not within the certificate's budget: {reason}. The largest rounding: "
-            f"{worst}. Rewrite that term in a form that evaluates without cancellation, or shrink the box")
+    return solve_nominal(problem)
 
 
 def controller_for(problem: DesignProblem) -> Controller:
-    """The controller of a problem: memberships, PDC (11) and computed torque (9)."""
+    """The controller of a problem: memberships, PDC (11) and computed torque (9).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        As for :func:`solve`.
+
+    Returns
+    -------
+    Controller
+        The law of :func:`solve`'s design, as one CasADi function of the state.
+    """
     return Controller(solve(problem))
 
 
@@ -262,5 +202,5 @@ def load_factorization(ref: str):
     return call
 
 
-__all__ = ["controller_for", "load_factorization", "load_user_object", "polytope_of", "resolve", "sector_model",
-           "solve", "user_factorization"]
+__all__ = ["call_user_function", "check_user_mu", "controller_for", "load_factorization", "load_user_object",
+           "polytope_of", "resolve", "rounding_refusal", "sector_model", "solve", "user_factorization"]

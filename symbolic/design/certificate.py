@@ -11,7 +11,7 @@ Given X and the gains F_j actually used, every claim of a design is re-checked h
    the ellipsoid (:mod:`lmict.symbolic.design.torquebox`);
 4. x(0), when given, lies in the ellipsoid;
 5. the law as the machine computes it: its rounding, proved over the box, keeps the claims
-   (:mod:`lmict.symbolic.machine.floating`; attached by :func:`~lmict.symbolic.design.synthesis.assemble`).
+   (:mod:`lmict.symbolic.machine.floating`; attached by :func:`~lmict.symbolic.design.assembly.assemble`).
 
 The result is a :class:`Certificate` whose ``certified`` is true only when every claim asked for holds.
 """
@@ -66,7 +66,7 @@ class Certificate:
     checks: tuple[LMICheck, ...]
     notes: tuple[str, ...]
     #: the floating-point evaluation of the law (:class:`~lmict.symbolic.machine.floating.RoundingClaim`), attached by
-    #: :func:`~lmict.symbolic.design.synthesis.assemble` to every design (None only before that)
+    #: :func:`~lmict.symbolic.design.assembly.assemble` to every design (None only before that)
     rounding: Any = None
     #: the :class:`~lmict.symbolic.design.torquebox.TorqueBox` over which |tau| <= tau_max is proved, when the box-wide
     #: bound did not certify (None: proved over the whole box)
@@ -299,7 +299,7 @@ def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
             P: np.ndarray | None = None, torque_box: Any = None) -> Certificate:
     """Check every claim of a solution (X, F) independently of the solver (see the module docstring).
 
-    ``P`` is the law's Lyapunov matrix (:func:`~lmict.symbolic.design.synthesis.lyapunov_matrix`), used for the
+    ``P`` is the law's Lyapunov matrix (:func:`~lmict.symbolic.design.assembly.lyapunov_matrix`), used for the
     level of x0; the LMIs, hence every claim, are decided on X in exact arithmetic.  With a ``torque_box``
     (:class:`~lmict.symbolic.design.torquebox.TorqueBox`) the torque claim is proved over it, and the ellipsoid must
     lie in it (exactly, as in the box; its rows are the in-box LMIs)."""

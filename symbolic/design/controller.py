@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import ProblemSizeError
 from ..text.matrices import format_matrix
-from .synthesis import Design
+from .result import Design
 
 #: status of a state with a NaN or infinite entry (tau = 0)
 STATUS_NONFINITE_INPUT = -1

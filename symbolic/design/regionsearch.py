@@ -48,6 +48,9 @@ from ..errors import (
     SplitError,
     VerificationError,
 )
+from ..problem.definition import normalize_box
+from .stages import check_user_mu, polytope_of
+from .synthesis import synthesize
 
 log = logging.getLogger(__name__)
 
@@ -231,9 +234,6 @@ def evaluate(problem, box: Mapping[str, tuple[float, float]], *, start: bool = F
     makes it, and whether its certificate holds (rounding included).  A box where the model or the design
     fails is a candidate that did not certify, with the error as its reason; on the ``start`` box the errors
     of :data:`INPUT_ERRORS` (and a ProblemSizeError on any box) are raised instead."""
-    from ..pipeline import check_user_mu, polytope_of
-    from .synthesis import synthesize
-
     t0 = time.perf_counter()
     key = tuple((k, float(lo), float(hi)) for k, (lo, hi) in box.items())
     cand = problem.replace(box=dict(box))
@@ -280,8 +280,6 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     InfeasibleDesignError
         Neither the start box nor its halvings certify (the reason of the last one).
     """
-    from ..problem.definition import normalize_box
-
     t0 = time.perf_counter()
     if not problem.box:
         raise BoxError(f"{problem.plant.name!r}: the volume search starts from a box; give one (--box NAME:HALF, "

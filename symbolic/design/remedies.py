@@ -1,7 +1,9 @@
-"""Numbers for the refusal of an infeasible design: what to relax, and by how much, found on the certificate.
+"""Why a design is infeasible, and what to change: the constraint group to blame and numbers that certify.
 
-:func:`lmict.symbolic.design.synthesis.diagnose` names the constraint groups to blame; the searches here turn that
-into options that certify, each by a bisection of a scale factor :math:`s \\in (0, 1)` in which every
+:func:`diagnose` is the message of an infeasible (or numerically failed) design: it drops one
+:class:`~lmict.symbolic.design.lmis.ConstraintGroup` at a time to name the groups to blame, and then finds the
+remedy by designing again: the largest certified alpha (:func:`largest_alpha`), a less conservative relaxation
+of (12), or the searches below, which turn the blame into options that certify, each by a bisection of a scale factor :math:`s \\in (0, 1)` in which every
 step is one design as :func:`~lmict.symbolic.design.synthesis.synthesize` solves it (the margin loop and the exact
 re-check of the LMIs), at most :data:`STEPS` designs and none started after :data:`SECONDS`:
 
@@ -25,12 +27,20 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
+import numpy as np
 
-from ..errors import LmictError
+from ..errors import InfeasibleDesignError, LmictError, ProblemSizeError
 from ..problem.box import Box
 from ..problem.spec import DesignSpec
-from ..sector.polytope import Polytope
-from .lmis import ConstraintGroup
+from ..sector.bounds import bound_sector
+from ..sector.factorization import UserFactorization, factorize
+from ..sector.polytope import Polytope, build_polytope
+from . import torquebox
+from .certificate import formulation_of, half_widths_for
+from .formulation import Formulation, b_premises, formulation_for
+from .lmis import RELAXABLE, ConstraintGroup
+from .result import SolveStatus
+from .solve import input_bound, solve_lmis, solve_verified
 
 log = logging.getLogger(__name__)
 
@@ -95,11 +105,6 @@ def _verified(poly: Polytope, spec: DesignSpec) -> bool:
     """One design of ``spec`` on ``poly`` as synthesize solves it passes the exact re-check of its LMIs (where
     tau_max does not cover the offset of (9) over the box, as synthesize does: a torque box,
     :func:`lmict.symbolic.design.torquebox.search`, with :data:`TORQUE_STEPS` candidates)."""
-    from ..errors import InfeasibleDesignError
-    from . import torquebox
-    from .certificate import formulation_of, half_widths_for
-    from .synthesis import _solve_verified, input_bound
-
     f = formulation_of(poly, spec)
     try:
         mu, _ = input_bound(poly, spec)
@@ -107,7 +112,7 @@ def _verified(poly: Polytope, spec: DesignSpec) -> bool:
         if not torquebox.applies(poly, spec):
             raise
         return torquebox.search(poly, spec, f, steps=TORQUE_STEPS, seconds=SECONDS / 4).s is not None
-    return _solve_verified(poly, spec, mu, half_widths_for(poly, spec), f).verified
+    return solve_verified(poly, spec, mu, half_widths_for(poly, spec), f).verified
 
 
 # ------------------------------------------------------------------ several groups together
@@ -211,10 +216,6 @@ def _scaled_box(box: Box, coords: Sequence[int], s: float) -> Box:
 def _box_polytope(poly: Polytope, box: Box) -> Polytope:
     """The polytope the pipeline builds on ``box``: the factorization (the same user one, else automatic)
     over it, its rigorous bounds, the vertices."""
-    from ..sector.bounds import bound_sector
-    from ..sector.factorization import UserFactorization, factorize
-    from ..sector.polytope import build_polytope
-
     sm = poly.sector
     user = None if sm.mode == "auto" else UserFactorization(sm.z, sm.zsym, sm.A_of_z, sm.B_of_z, sm.mode)
     sm2 = factorize(sm.inversion, box, user)
@@ -249,4 +250,167 @@ def smaller_box(poly: Polytope, spec: DesignSpec, coords: Sequence[int]) -> str:
             f"(DesignProblem(box={{{fields}, ...}})); found by {found.how()}; {failed} failed.")
 
 
-__all__ = ["SECONDS", "STEPS", "Search", "bisect", "box_options", "joint_relaxation", "smaller_box", "widest"]
+
+# ------------------------------------------------------------------ the diagnosis
+def without_input(poly: Polytope, spec: DesignSpec, hw, f: Formulation) -> str:
+    """When the LMIs are infeasible even without the input bound (so no torque bound is to blame), their
+    diagnosis (:func:`diagnose`, mu left out)."""
+    res = solve_lmis(poly, spec, None, hw, formulation=f)
+    if res.status == SolveStatus.SOLVED:
+        return ""
+    return ". Without any input bound: " + diagnose(poly, spec, None, hw, res.solver_status, f)
+
+
+def relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> bool:
+    """A numerical failure of the solver is read as infeasibility when dropping every relaxable group makes
+    the problem solvable (interior-point solvers often stall instead of certifying infeasibility)."""
+    groups = frozenset(g for g in RELAXABLE)
+    return solve_lmis(poly, spec, mu, hw, off=groups, formulation=f).status == SolveStatus.SOLVED
+
+
+#: the bisection of an infeasible alpha in :func:`diagnose`: at most this many designs, and no new one started
+#: after this many seconds
+BISECT_STEPS = 8
+BISECT_SECONDS = 30.0
+
+#: for each relaxation, those that schedule the gains on more premises or relax (12) less (the ones to suggest
+#: when the stability LMIs alone are infeasible); tuan is the least conservative
+LESS_CONSERVATIVE = {"tuan": (), "wang": ("tuan",), "input": ("tuan", "wang"), "common": ("tuan", "wang", "input")}
+
+
+@dataclass(frozen=True)
+class AlphaSearch:
+    """The result of :func:`largest_alpha`: the largest certified alpha found (None: none), the smallest
+    failing one, the number of designs solved and the time taken."""
+
+    alpha: float | None
+    failed: float
+    solves: int
+    seconds: float
+
+
+def _round_down(x: float, digits: int = 3) -> float:
+    """``x`` rounded down to ``digits`` significant decimal digits (a value that prints exactly as it is tried)."""
+    if x <= 0:
+        return 0.0
+    k = digits - 1 - int(np.floor(np.log10(x)))
+    return float(np.floor(x * 10.0 ** k) / 10.0 ** k)
+
+
+def largest_alpha(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation, *, steps: int = BISECT_STEPS,
+                  seconds: float = BISECT_SECONDS) -> AlphaSearch:
+    """Bisect the decay rate on the certificate: the largest alpha in (0, spec.alpha) whose LMIs, solved as
+    :func:`~lmict.symbolic.design.synthesis.synthesize` solves them, pass the exact re-check.
+
+    Each step is one design (the margins of :func:`~lmict.symbolic.design.solve.margin_schedule`); the candidates are rounded down to 3
+    significant digits, so the alpha offered is one that was tried.  At most ``steps`` designs, and none
+    started after ``seconds``.
+
+    Returns
+    -------
+    AlphaSearch
+        The largest certified alpha (None when none was found), the smallest failing one, the count of
+        designs and the time.
+    """
+    t0 = time.perf_counter()
+    lo, hi, best, n = 0.0, float(spec.alpha), None, 0
+    while n < steps and time.perf_counter() - t0 < seconds:
+        mid = _round_down(0.5 * (lo + hi))
+        if not lo < mid < hi:
+            break
+        n += 1
+        if solve_verified(poly, replace(spec, alpha=mid), mu, hw, f).verified:
+            lo = best = mid
+        else:
+            hi = mid
+    return AlphaSearch(best, hi, n, time.perf_counter() - t0)
+
+
+def _alpha_remedy(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> str:
+    """The largest certified alpha below the asked one, said as a remedy (CLI and API spelling)."""
+    s = largest_alpha(poly, spec, mu, hw, f)
+    how = f"bisection on the certificate, {s.solves} solve{'s' if s.solves != 1 else ''}, {s.seconds:.1f} s"
+    if s.alpha is None:
+        return (f" alpha = {spec.alpha:g} is infeasible, and no alpha down to {s.failed:g} was certified ({how}): "
+                "relax the other constraint groups too.")
+    return (f" alpha = {spec.alpha:g} is infeasible; the largest certified alpha found is {s.alpha:g} ({how}; "
+            f"alpha = {s.failed:g} failed): design with --alpha {s.alpha:g} (DesignSpec(alpha={s.alpha:g})).")
+
+
+def _widest_nonlinearity(poly: Polytope, j: int, deps: list[int]) -> str:
+    """The z_j whose enclosure is widest relative to its size (:func:`lmict.symbolic.design.remedies.widest`), with
+    its range and the box of the coordinates it depends on (what to shrink)."""
+    sector, box, b = poly.sector, poly.sector.box, poly.bounds.z[j]
+    where = ", ".join(f"{box.names[k]} in [{box.lower[k]:g}, {box.upper[k]:g}]" for k in deps)
+    spell = " ".join(f"--box {box.names[k]}:HALF" for k in deps)
+    return (f" The widest nonlinearity is {b.name} = {sector.z_texts[j]}, in [{b.lower:.4g}, {b.upper:.4g}]"
+            + (f" over {where}: shrink {'that coordinate' if len(deps) == 1 else 'those coordinates'} "
+               f"({spell} with a smaller HALF, or DesignProblem(box=...))." if deps else "."))
+
+
+def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulation | None = None) -> str:
+    """The message of an infeasible design: which constraint group, dropped alone, makes the LMIs feasible,
+    and what to do, with numbers lmict finds.
+
+    When the decay rate is one such group, the largest certified alpha is found by bisection on the
+    certificate (:func:`largest_alpha`: a few designs, bounded in time); when only dropping several groups
+    does, the least joint relaxation of alpha, tau_max, x0 and the output bounds that certifies
+    (:func:`lmict.symbolic.design.remedies.joint_relaxation`).  When even the stability LMIs alone are infeasible,
+    only relaxations less conservative than the one in use are suggested, and the widest nonlinearity is
+    named with the coordinates to shrink and the ``--box`` that certifies
+    (:func:`lmict.symbolic.design.remedies.smaller_box`).
+    """
+    G = ConstraintGroup
+    f = f or formulation_of(poly, spec)
+    present = {G.DECAY: spec.alpha > 0, G.INPUT: mu is not None, G.INITIAL: spec.x0 is not None,
+               G.OUTPUT: bool(spec.outputs), G.IN_BOX: bool(hw)}
+    groups = [g for g in RELAXABLE if present[g]]
+    fixes = [g for g in groups
+             if solve_lmis(poly, spec, mu, hw, off=frozenset({g}), formulation=f).status == SolveStatus.SOLVED]
+    base = (f"the LMIs of {poly.sector.inversion.plant.name!r} "
+            + ("are infeasible (solver status 'infeasible'). " if status == "infeasible" else
+               f"could not be solved (solver status {status!r}: not a proof of infeasibility). "))
+    if fixes:
+        msg = base + ("Dropping any one of these constraint groups makes them feasible: "
+                      + ", ".join(map(str, fixes)) + ". Relax it: a smaller alpha, a larger tau_max or output "
+                      "bound, an x0 nearer 0, or a larger box.")
+        return msg + (_alpha_remedy(poly, spec, mu, hw, f) if G.DECAY in fixes else "")
+    alone = solve_lmis(poly, spec, mu, hw, off=frozenset(groups), formulation=f) if groups else None
+    if alone is not None and alone.status == SolveStatus.SOLVED:
+        return base + ("No single group is to blame; only dropping all of " + ", ".join(map(str, groups))
+                       + " gives a solution." + (joint_relaxation(poly, spec, groups) or " Relax several of them."))
+    # what the solver said of the stability LMIs alone: a certificate of infeasibility, or only a failure
+    proved = (alone.status if alone is not None else
+              SolveStatus.INFEASIBLE if status == "infeasible" else SolveStatus.SOLVER_ERROR) == SolveStatus.INFEASIBLE
+    verdict = ("are infeasible" if proved else
+               f"have no solution the solver could find either (status {alone.solver_status if alone else status!r}: "
+               "not a proof of infeasibility)")
+    fits = [k for k in LESS_CONSERVATIVE.get(f.kind, ()) if _fits(poly, k)]
+    least = "; tuan is the least" if "tuan" in fits else ""
+    other = ("" if not fits else " or try " + " or ".join(f"--relaxation {k}" for k in fits)
+             + f" (less conservative than the {f.kind} relaxation in use{least})")
+    return base + (f"Even the stability LMIs (12) alone {verdict} under the {f.kind} relaxation"
+                   + (" (the least conservative)" if f.kind == "tuan" else "")
+                   + (": the polytope is too wide for a common quadratic Lyapunov function" if proved else "")
+                   + ". Shrink the box"
+                   + other + "." + _box_remedy(poly, spec))
+
+
+def _box_remedy(poly: Polytope, spec: DesignSpec) -> str:
+    """The widest nonlinearity and a smaller box that certifies (:func:`lmict.symbolic.design.remedies.smaller_box`)."""
+    w = widest(poly)
+    return "" if w is None else _widest_nonlinearity(poly, *w) + smaller_box(poly, spec, w[1])
+
+
+def _fits(poly: Polytope, kind: str) -> bool:
+    """Whether the relaxation ``kind`` is within the size limits for this polytope."""
+    sm = poly.sector
+    try:
+        formulation_for(kind, sm.zsym.numel(), b_premises(sm.zsym, sm.B_of_z), sm.inversion.plant.name)
+    except ProblemSizeError:
+        return False
+    return True
+
+__all__ = ["BISECT_SECONDS", "BISECT_STEPS", "LESS_CONSERVATIVE", "SECONDS", "STEPS", "AlphaSearch", "Search", "bisect",
+           "box_options", "diagnose", "joint_relaxation", "largest_alpha", "relaxable_to_feasible", "smaller_box",
+           "widest", "without_input"]

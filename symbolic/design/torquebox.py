@@ -26,9 +26,8 @@ wheel's 1.2 times larger).
 from __future__ import annotations
 
 import logging
-import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -36,12 +35,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..errors import BoxError, DesignFileError, InfeasibleDesignError, LmictError
+from ..errors import BoxError, LmictError
 from ..problem.box import Box
 from ..problem.spec import DesignSpec
 from ..sector.bounds import bound_input_map
 from ..sector.polytope import Polytope
 from .certificate import mu_bound
+from .solve import solve_verified
 
 log = logging.getLogger(__name__)
 
@@ -201,8 +201,6 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
     candidates are dyadic (s = 1/2, 1/4 or 3/4, ...), so the search is deterministic; at most ``steps``
     candidates, none started after ``seconds``.
     """
-    from .synthesis import _solve_verified
-
     t0 = time.perf_counter()
     scaled = scaled_coordinates(poly, which)
     out = TorqueSearch()
@@ -215,7 +213,7 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
             tb = torque_box_at(poly, mid, scaled)
             mu, text = torque_mu(tb, spec)
             out.solves += 1
-            run = _solve_verified(poly, spec, mu, tb.half_widths(), f)
+            run = solve_verified(poly, spec, mu, tb.half_widths(), f)
             ok = run.verified
         except LmictError as err:        # the offset not covered, or a map not bounded over B_s
             log.info("torque box s = %g refused: %s", mid, err)
@@ -228,99 +226,5 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
     return out
 
 
-# ------------------------------------------------------------------------------------- the design file
-def _number(v: Any, what: str, where: str) -> float:
-    if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
-        raise DesignFileError(f"{where}: {what} = {v!r} is not a finite JSON number; write a number (or re-run "
-                              "the design)")
-    return float(v)
-
-
-def saved_part(d: Mapping[str, Any]) -> Any:
-    """The torque box a design file records (``certificate.torque_box``), None when there is none."""
-    cert = d.get("certificate")
-    return cert.get("torque_box") if isinstance(cert, Mapping) else None
-
-
-def from_dict(saved: Any, poly: Polytope, where: str) -> TorqueBox:
-    """The torque box a design file saves, re-proved: the box its scale s gives this plant's box
-    (:func:`torque_box_at`, the scaled coordinates those this plant's map (9) depends on) must be the saved box
-    exactly, and G and o are enclosed afresh over it; the saved enclosures must contain the fresh ones (they are
-    then rigorous too, and what the design uses) within :data:`~lmict.symbolic.files.designfile.BOUND_REL_TOL`.
-    Whether mu (:func:`mu_fits`) and the ellipsoid (the certificate) fit it is decided after.
-
-    Raises
-    ------
-    DesignFileError
-        Not an object, a number that is not a finite JSON number, other coordinates, a box that is not the one
-        s gives, a scale outside (0, 1), or saved enclosures that are not this plant's.
-    """
-    from ..files.designfile import BOUND_REL_TOL, _matrix
-
-    if not isinstance(saved, Mapping):
-        raise DesignFileError(f"{where}: certificate.torque_box must be an object (scale, scaled, box, gain, offset)")
-    s = _number(saved.get("scale"), "torque_box.scale", where)
-    if not 0.0 < s < 1.0:
-        raise DesignFileError(f"{where}: torque_box.scale = {s!r} is not in (0, 1); re-run the design")
-    box = poly.sector.box
-    names = saved.get("scaled")
-    own = [box.names[k] for k in scaled_coordinates(poly)]
-    if names != own:
-        raise DesignFileError(f"{where}: the torque box scales {names!r}, but this plant's map (9) depends on the "
-                              f"velocities {own}; re-run the design")
-    try:
-        tb = torque_box_at(poly, s)
-    except LmictError as err:
-        raise DesignFileError(f"{where}: the saved torque box is refused: {err}") from None
-    saved_box = saved.get("box")
-    if not isinstance(saved_box, Mapping) or set(saved_box) != set(tb.box.to_dict()):
-        raise DesignFileError(f"{where}: torque_box.box must give [lower, upper] for each of "
-                              f"{sorted(tb.box.to_dict())}")
-    for nm, (lo, hi) in tb.box.to_dict().items():
-        pair = saved_box[nm]
-        if not (isinstance(pair, list) and len(pair) == 2):
-            raise DesignFileError(f"{where}: torque_box.box[{nm!r}] = {pair!r} must be [lower, upper]")
-        slo, shi = (_number(v, f"torque_box.box[{nm!r}]", where) for v in pair)
-        if (slo, shi) != (lo, hi):
-            raise DesignFileError(f"{where}: the saved torque box gives {nm} in [{slo!r}, {shi!r}], but its scale "
-                                  f"s = {s!r} gives [{lo!r}, {hi!r}] inside the box {box}; the file was edited. "
-                                  "Re-run the design")
-    out = {}
-    for key, fresh in (("gain", (tb.gain_lower, tb.gain_upper)), ("offset", (tb.offset_lower, tb.offset_upper))):
-        part = saved.get(key)
-        if not isinstance(part, Mapping):
-            raise DesignFileError(f"{where}: torque_box.{key} must be an object (lower, upper)")
-        for side, f in zip(("lower", "upper"), fresh, strict=True):
-            a = _matrix(part.get(side), f.shape, f"{where}: torque_box.{key}.{side}")
-            tol = BOUND_REL_TOL * np.maximum(1.0, np.abs(f))
-            wide = a <= f if side == "lower" else a >= f
-            if not (np.all(wide) and np.all(np.abs(a - f) <= tol)):
-                raise DesignFileError(f"{where}: the saved torque_box.{key}.{side} {a.tolist()} is not the plant's "
-                                      f"enclosure {f.tolist()} over the torque box; the file was edited or the "
-                                      "plant changed. Re-run the design")
-            out[f"{key}_{side}"] = a
-    return TorqueBox(tb.scale, tb.box, tb.scaled, **out)
-
-
-def mu_fits(mu: Sequence[float], tb: TorqueBox, spec: DesignSpec, where: str) -> None:
-    """A saved mu must be at most :math:`\\mu(s)` recomputed over the saved torque box (exactly as designed).
-
-    Raises
-    ------
-    DesignFileError
-        The torque box is wider than the saved mu allows (tau_max then not proved over it).
-    """
-    try:
-        mu_c, _ = mu_bound(tb.gain_lower, tb.gain_upper, tb.offset_lower, tb.offset_upper, spec.tau_max,
-                           "the torque box")
-    except InfeasibleDesignError as err:
-        raise DesignFileError(f"{where}: the saved torque box ({tb.describe()}) does not prove |tau| <= tau_max: "
-                              f"{err}") from None
-    if any(a > b for a, b in zip(mu, mu_c, strict=True)):
-        raise DesignFileError(f"{where}: saved mu {tuple(mu)} exceeds the bound {mu_c} that the saved torque box "
-                              f"({tb.describe()}) proves: |tau| <= tau_max does not follow over it; re-run the "
-                              "design")
-
-
-__all__ = ["SCALED", "SECONDS", "STEPS", "TorqueBox", "TorqueSearch", "applies", "enclose", "from_dict", "mu_fits",
-           "saved_part", "scaled_coordinates", "search", "torque_box_at", "torque_mu"]
+__all__ = ["SCALED", "SECONDS", "STEPS", "TorqueBox", "TorqueSearch", "applies", "enclose", "scaled_coordinates",
+           "search", "torque_box_at", "torque_mu"]

@@ -16,7 +16,8 @@ LQR, ...).  Actuator models between the commanded :math:`\\tau` and the applied 
     the paper's interface :math:`v = \\mathrm{sat}(-\\tau/9.6)` (limits :math:`\\pm\\tau_{max}/9.6`),
     disturbance added to the voltage after the limiter: :math:`\\tau_{applied} = -9.6\\,(v + w(t))`.
 ``motor``
-    the paper's DC-motor ODE driven by :math:`v + w` (see :class:`MotorModel`, :func:`motor_static_gain`).
+    a DC-motor ODE driven by :math:`v + w`, its model given as data (``motor``: the paper's is
+    :class:`~lmict.symbolic.library.paper.MotorModel`, see :func:`~lmict.symbolic.library.paper.motor_static_gain`).
 
 Continuous time uses ``scipy.integrate.solve_ivp`` (DOP853, ``rtol = 1e-9``, ``atol = 1e-11`` by
 default) split at the disturbance edges; sampled data holds :math:`\\tau_k = \\mathrm{law}(x(t_k))`
@@ -30,6 +31,7 @@ import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -70,95 +72,6 @@ class Pulse:
         return self.amplitude if self.t_on <= t < self.t_off else 0.0
 
 
-# ----------------------------------------------------------------------------- motor
-@dataclass(frozen=True)
-class MotorModel:
-    """The DC motor printed in Section 4 of the paper.
-
-    .. math::
-
-        \\dot x_1 = -\\frac{d_m}{J}x_1 + \\frac{K_t}{J}x_2,\\qquad
-        \\dot x_2 = -\\frac{K_b}{L_m}x_1 - \\frac{R}{L_m}x_2 - \\frac{k_v}{L_m}v,\\qquad
-        \\tau = 600K_t\\,x_2,
-
-    with :math:`x_1` the motor speed, :math:`x_2` the armature current and :math:`k_v = 9.6` the
-    input gain.  Assumption on the coupling (the paper gives no gear ratio or pulley radius):
-
-    ``coupling="free"`` (default)
-        the printed ODE as it stands: :math:`x_1` is its own state, the rotor is unloaded (no
-        reaction of the cart force on the rotor, no link of :math:`x_1` to the cart speed).
-    ``coupling="cart"``
-        the rotor is rigidly geared to the cart, :math:`x_1 = k_s\\dot q_a` (``speed_ratio`` =
-        :math:`k_s` in rad/m); only :math:`x_2` is a state and the back-EMF sees the cart speed.
-    """
-
-    J: float = 1.4e-5
-    K_t: float = 0.05
-    K_b: float = 0.05
-    d_m: float = 1e-6
-    R: float = 2.5
-    L_m: float = 2.5e-3
-    input_gain: float = 9.6
-    torque_gain: float = 600.0
-    coupling: str = "free"
-    speed_ratio: float = 0.0
-
-    def __post_init__(self) -> None:
-        if self.coupling not in ("free", "cart"):
-            raise SimulationError(f"motor coupling {self.coupling!r}: use 'free' or 'cart'")
-
-    @property
-    def n_states(self) -> int:
-        return 2 if self.coupling == "free" else 1
-
-
-@dataclass(frozen=True)
-class MotorGain:
-    """Static (DC) gains :math:`\\tau/v` of :class:`MotorModel` against the paper's :math:`-9.6`."""
-
-    free_running: float
-    stall: float
-    interface: float
-    electrical_time_constant: float
-    poles: tuple[float, ...]
-
-    def __str__(self) -> str:
-        return (f"DC motor static gain tau/v: free-running (printed ODE, x1 unloaded) "
-                f"{self.free_running:.5g} N/V, "
-                f"stalled / cart at rest (x1 = 0) {self.stall:.5g} N/V; the interface v = -tau/9.6 assumes "
-                f"{self.interface:.5g} N/V (ratios {self.free_running / self.interface:.4g} and "
-                f"{self.stall / self.interface:.4g}); L/R = {self.electrical_time_constant:.3g} s, "
-                f"poles {', '.join(f'{p:.4g}' for p in self.poles)} 1/s")
-
-
-def motor_static_gain(motor: MotorModel | None = None) -> MotorGain:
-    """Static gains of the printed DC-motor ODE from :math:`v` to :math:`\\tau`.
-
-    Free-running (the printed ODE at steady state, :math:`\\dot x = 0`):
-    :math:`x_1 = K_t x_2/d_m` and :math:`(R + K_bK_t/d_m)x_2 = -k_v v`, so
-
-    .. math::
-
-        \\frac{\\tau}{v} = -\\frac{600K_t k_v}{R + K_bK_t/d_m} \\approx -0.1151\\ \\mathrm{N/V}.
-
-    Stalled, or geared to a cart at rest (:math:`x_1 = 0`):
-    :math:`\\tau/v = -600K_tk_v/R = -115.2\\ \\mathrm{N/V} = 12 \\times (-9.6)`.
-
-    Finding: neither equals the :math:`-9.6` N/V of :math:`v = -\\tau/9.6`; the algebraic interface
-    is 83x the free-running gain and 1/12 of the stall gain, so the printed ODE (with the printed
-    parameters) does not produce the printed relation.  The electrical lag :math:`L_m/R` = 1 ms is
-    fast; the free-running motor behaves as a band-pass (zero at :math:`-d_m/J`).
-    """
-    mt = motor or MotorModel()
-    kt = mt.torque_gain * mt.K_t
-    free = -kt * mt.input_gain / (mt.R + mt.K_b * mt.K_t / mt.d_m)
-    stall = -kt * mt.input_gain / mt.R
-    A = np.array([[-mt.d_m / mt.J, mt.K_t / mt.J], [-mt.K_b / mt.L_m, -mt.R / mt.L_m]])
-    poles = tuple(sorted(float(p) for p in np.real(np.linalg.eigvals(A))))
-    return MotorGain(free_running=float(free), stall=float(stall), interface=-VOLTAGE_GAIN,
-                     electrical_time_constant=mt.L_m / mt.R, poles=poles)
-
-
 # ----------------------------------------------------------------------------- CasADi pieces
 def dynamics_function(plant: Plant) -> ca.Function:
     """``f(x, tau) -> xdot`` of the true plant: :math:`[\\dot q;\\ M^{-1}(B_a\\tau - N)]` (``ca.solve``)."""
@@ -171,7 +84,7 @@ def _tau_max(ctrl: Controller) -> np.ndarray | None:
 
 
 @functools.lru_cache(maxsize=32)
-def _actuator_function(ctrl: Controller, actuator: str, saturate: bool, motor: MotorModel,
+def _actuator_function(ctrl: Controller, actuator: str, saturate: bool, motor: Any,
                        voltage_gain: float) -> ca.Function:
     """``act(xa, tau_cmd, w) -> (xa_dot, tau_applied, v)`` with xa = [x; motor states]."""
     plant = ctrl.plant
@@ -323,7 +236,7 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
              actuator: str = "ideal", saturate: bool = True,
              disturbance: Callable[[float], float] | None = None,
              sample_rate: float | None = None, substeps: int = 4, dt_out: float = 1e-3, rtol: float = 1e-9,
-             atol: float = 1e-11, max_step: float = 0.01, motor: MotorModel | None = None,
+             atol: float = 1e-11, max_step: float = 0.01, motor: Any = None,
              voltage_gain: float = VOLTAGE_GAIN, method: str = "DOP853") -> Trajectory:
     """Simulate the true plant in closed loop from ``x0`` (plant state [q; dq]) for ``t_final`` s.
 
@@ -342,11 +255,15 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
         continuous time when None (solve_ivp, ``method``, ``rtol``, ``atol``, ``max_step``).
     dt_out : float
         Output grid of the continuous simulation.
+    motor : MotorModel, optional
+        The DC motor of the ``motor`` actuator, as data: its parameters J, K_t, K_b, d_m, R, L_m, input_gain,
+        torque_gain, coupling, speed_ratio and n_states (the paper's:
+        :class:`~lmict.symbolic.library.paper.MotorModel`); required for that actuator, unused by the others.
 
     Raises
     ------
     SimulationError
-        Unknown actuator, inconsistent x0, or an integrator failure.
+        Unknown actuator, the motor actuator without a motor, inconsistent x0, or an integrator failure.
     """
     if actuator not in ACTUATORS:
         raise SimulationError(f"unknown actuator {actuator!r}; use one of {ACTUATORS}")
@@ -358,8 +275,10 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
                               f"got {x0}")
     if not (t_final > 0 and math.isfinite(t_final)):
         raise SimulationError(f"t_final = {t_final} must be positive")
-    mt = motor or MotorModel()
-    act = _actuator_function(ctrl, actuator, saturate, mt, voltage_gain)
+    if actuator == "motor" and motor is None:
+        raise SimulationError("the motor actuator simulates a given DC-motor model: pass motor=... (the paper's is "
+                              "lmict.symbolic.library.paper.MotorModel(), which --actuator motor uses)")
+    act = _actuator_function(ctrl, actuator, saturate, motor, voltage_gain)
     nm = act.size1_in(0) - nx
     xa0 = np.concatenate([x0, np.zeros(nm)])
     law_f = law if law is not None else _default_law(ctrl)
@@ -558,6 +477,6 @@ def dynamics_residual(plant: Plant, traj: Trajectory, *,
     return t[idx], res / np.maximum(scale, 1e-300)
 
 
-__all__ = ["ACTUATORS", "VOLTAGE_GAIN", "MotorGain", "MotorModel", "Pulse", "Scenario",
+__all__ = ["ACTUATORS", "VOLTAGE_GAIN", "Pulse", "Scenario",
            "SimulationError", "Trajectory", "default_scenario", "dynamics_function", "dynamics_residual",
-           "motor_static_gain", "run_scenario", "simulate"]
+           "run_scenario", "simulate"]

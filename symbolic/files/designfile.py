@@ -20,14 +20,19 @@ from typing import Any
 
 import numpy as np
 
-from ..design import torquebox
+from ..design.assembly import assemble, check_lyapunov_matrix
 from ..design.controller import Controller
-from ..design.synthesis import Design, assemble, check_lyapunov_matrix
+from ..design.result import Design
 from ..errors import DesignFileError, LmictError
 from ..model.plant import Plant
 from ..problem.definition import DesignProblem, Split
 from ..problem.spec import DesignSpec, OutputSpec
 from ..sector.polytope import Polytope
+from ..tracking.design import tracking_rounding
+from .numbers import BOUND_REL_TOL
+from .numbers import matrix as _matrix
+from .numbers import only_numbers as _only_numbers
+from .savedbox import mu_fits, saved_part, torque_box_from_dict
 
 log = logging.getLogger(__name__)
 
@@ -164,29 +169,6 @@ def parse_design_text(text: str, where: str = "design text") -> dict:
     return d
 
 
-def _only_numbers(v: Any) -> bool:
-    """Whether ``v`` is a number or nested lists of numbers (a string or a boolean is not a number)."""
-    if isinstance(v, list):
-        return all(_only_numbers(x) for x in v)
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _matrix(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
-    """``v`` as a finite float array of ``shape``: JSON numbers only (a string, boolean or null is refused)."""
-    if not _only_numbers(v):
-        raise DesignFileError(f"{what} holds something that is not a JSON number (a string, a boolean or null); "
-                              "write numbers")
-    try:
-        a = np.array(v, dtype=float)
-    except (TypeError, ValueError):
-        raise DesignFileError(f"{what} is not a numeric array") from None
-    if a.shape != shape:
-        raise DesignFileError(f"{what} has shape {a.shape}; expected {shape}")
-    if not np.all(np.isfinite(a)):
-        raise DesignFileError(f"{what} has non-finite entries")
-    return a
-
-
 def problem_from_dict(d: Mapping[str, Any], plant: Plant,
                       factorization: Callable | None = None) -> DesignProblem:
     """The design problem a saved design solved, for the plant the caller supplies."""
@@ -268,7 +250,7 @@ def _reference_names(d: Mapping[str, Any]) -> list[str]:
 def _polytope(d: Mapping[str, Any], problem: DesignProblem, where: str) -> Polytope:
     """The polytope the saved design was made on: of the problem, or of its tracking error system over the
     error box times the saved reference class."""
-    from ..pipeline import polytope_of
+    from ..design.stages import polytope_of
 
     refs = _reference_names(d)
     if not refs:
@@ -280,11 +262,6 @@ def _polytope(d: Mapping[str, Any], problem: DesignProblem, where: str) -> Polyt
         raise DesignFileError(f"{where}: the reference symbols {refs} are not this plant's {own}")
     ranges = {k: tuple(v) for k, v in d["box"].items() if k in refs}
     return tracking_polytope(TrackingProblem(problem, ranges))
-
-
-#: a saved enclosure may be wider than a fresh one by this much (relative): the few ulps by which another
-#: machine's libm, hence the outward-rounded enclosure, may differ
-BOUND_REL_TOL = 1e-9
 
 
 def _with_saved_bounds(d: Mapping[str, Any], poly: Polytope, where: str) -> Polytope:
@@ -356,11 +333,11 @@ def _solution(d: Mapping[str, Any], poly: Polytope, spec: DesignSpec, where: str
     if mu is not None and not all(v > 0 for v in mu):
         raise DesignFileError(f"{where}: saved mu {mu} must be positive")
     tb = None
-    if torquebox.saved_part(d) is not None:
+    if saved_part(d) is not None:
         if not (spec.mode == "certified" and spec.tau_max is not None and mu is not None):
             raise DesignFileError(f"{where}: a torque box is saved, but the design has no certified mu from tau_max")
-        tb = torquebox.from_dict(torquebox.saved_part(d), poly, where)
-        torquebox.mu_fits(mu, tb, spec, where)
+        tb = torque_box_from_dict(saved_part(d), poly, where)
+        mu_fits(mu, tb, spec, where)
         if not tb.holds(0.5 * (X + X.T)):
             raise DesignFileError(f"{where}: the ellipsoid of the saved X is not inside the saved torque box "
                                   f"({tb.describe()}; exact check X_kk <= b_k^2): |tau| <= tau_max is not proved "
@@ -461,7 +438,8 @@ def load_design(source: str | Path | Mapping[str, Any], plant: Plant | DesignPro
             raise DesignFileError(f"{where}: a robust design has no torque box; re-run the design")
         design = load_robust(d["uncertain"], poly, problem.spec, X, F, mu, mu_text[:2000], P, where)
     else:
-        design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P, torque_box=tbox)
+        design = assemble(poly, problem.spec, X, F, mu, mu_text[:2000], P=P, torque_box=tbox,
+                          rounding=tracking_rounding if refs else None)
     design = _recheck_rounding(d, design, where)
     if "sampled" in d:
         design = _recheck_sampled(d["sampled"], design, where)

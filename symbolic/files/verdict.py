@@ -134,7 +134,7 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
     Parameters
     ----------
     design
-        A :class:`~lmict.symbolic.design.synthesis.Design`.
+        A :class:`~lmict.symbolic.design.result.Design`.
     sampled
         Its :class:`~lmict.symbolic.sampled.emulation.SampledCertificate` (h* and, if a period was asked, the claim at
         it); None when there is none (then ``sampled_note`` says why).

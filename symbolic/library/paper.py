@@ -11,7 +11,9 @@ and (15):
 Section 4 also fixes :math:`\\mu = 21.6009` (derived in the wrong direction, see the README), the decay
 rate :math:`\\alpha = 1`, the output :math:`|e_2| \\le 0.4`, :math:`\\bar e(0) = [-0.1, 0.1, 0, 0]`, the
 voltage interface :math:`v = -\\tau/9.6`, the disturbance pulse and the printed P and F_j.  They live in
-:data:`PAPER`; nothing else in lmict refers to them.
+:data:`PAPER`; nothing else in lmict refers to them.  The DC motor printed in Section 4 is :class:`MotorModel`,
+the model the simulation's ``motor`` actuator takes (``--actuator motor``), with its static gains
+(:func:`motor_static_gain`).
 """
 
 from __future__ import annotations
@@ -21,8 +23,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import FactorizationError
-from ..evaluate.simulation import Pulse, Scenario
+from ..design.stages import NOT_SUPPLIED
+from ..errors import FactorizationError, SimulationError
+from ..evaluate.simulation import VOLTAGE_GAIN, Pulse, Scenario
 from ..problem.definition import DesignProblem, Split
 from ..problem.spec import DesignSpec, OutputSpec
 from ..sector.factorization import Nonlinearity, UserFactorization, quotient
@@ -40,9 +43,7 @@ def cartpole_paper_factorization(inv: Inversion) -> UserFactorization:
     p = inv.plant
     needed = {"g", "l", "m_p", "I", "d"}
     if not needed <= set(p.params) or inv.n != 2 or inv.cols_c != (0,) or inv.rows_a != (1,):
-        raise FactorizationError(
-            "the paper factorization (15) is defined for the paper's cart-pole split only (q = (theta, x) with "
-            "parameters g, l, m_p, I, d; x actuated, theta commanded); use factorization 'auto' for other plants")
+        raise FactorizationError(NOT_SUPPLIED["paper"])
     g, l, mp, I, d = (p.params[k] for k in ("g", "l", "m_p", "I", "d"))
     e1 = inv.ebar[0]
     z1 = Nonlinearity("z1", 1 / ca.cos(e1), f"1/cos({e1})")
@@ -146,3 +147,111 @@ class PaperCase:
 
 #: the paper's case (Section 4, Tables 1-2, eq. (15))
 PAPER = PaperCase()
+
+
+# ----------------------------------------------------------------------------- the paper's DC motor
+@dataclass(frozen=True)
+class MotorModel:
+    """The DC motor printed in Section 4 of the paper.
+
+    .. math::
+
+        \\dot x_1 = -\\frac{d_m}{J}x_1 + \\frac{K_t}{J}x_2,\\qquad
+        \\dot x_2 = -\\frac{K_b}{L_m}x_1 - \\frac{R}{L_m}x_2 - \\frac{k_v}{L_m}v,\\qquad
+        \\tau = 600K_t\\,x_2,
+
+    with :math:`x_1` the motor speed, :math:`x_2` the armature current and :math:`k_v = 9.6` the
+    input gain.  Assumption on the coupling (the paper gives no gear ratio or pulley radius):
+
+    ``coupling="free"`` (default)
+        the printed ODE as it stands: :math:`x_1` is its own state, the rotor is unloaded (no
+        reaction of the cart force on the rotor, no link of :math:`x_1` to the cart speed).
+    ``coupling="cart"``
+        the rotor is rigidly geared to the cart, :math:`x_1 = k_s\\dot q_a` (``speed_ratio`` =
+        :math:`k_s` in rad/m); only :math:`x_2` is a state and the back-EMF sees the cart speed.
+    """
+
+    J: float = 1.4e-5
+    K_t: float = 0.05
+    K_b: float = 0.05
+    d_m: float = 1e-6
+    R: float = 2.5
+    L_m: float = 2.5e-3
+    input_gain: float = 9.6
+    torque_gain: float = 600.0
+    coupling: str = "free"
+    speed_ratio: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.coupling not in ("free", "cart"):
+            raise SimulationError(f"motor coupling {self.coupling!r}: use 'free' or 'cart'")
+
+    @property
+    def n_states(self) -> int:
+        """States per actuator: 2 (x1, x2) when free-running, 1 (x2) when geared to the cart.
+
+        Returns
+        -------
+        int
+            The motor states :func:`~lmict.symbolic.evaluate.simulation.simulate` integrates per actuated row.
+        """
+        return 2 if self.coupling == "free" else 1
+
+
+@dataclass(frozen=True)
+class MotorGain:
+    """Static (DC) gains :math:`\\tau/v` of :class:`MotorModel` against the paper's :math:`-9.6`."""
+
+    free_running: float
+    stall: float
+    interface: float
+    electrical_time_constant: float
+    poles: tuple[float, ...]
+
+    def __str__(self) -> str:
+        return (f"DC motor static gain tau/v: free-running (printed ODE, x1 unloaded) "
+                f"{self.free_running:.5g} N/V, "
+                f"stalled / cart at rest (x1 = 0) {self.stall:.5g} N/V; the interface v = -tau/9.6 assumes "
+                f"{self.interface:.5g} N/V (ratios {self.free_running / self.interface:.4g} and "
+                f"{self.stall / self.interface:.4g}); L/R = {self.electrical_time_constant:.3g} s, "
+                f"poles {', '.join(f'{p:.4g}' for p in self.poles)} 1/s")
+
+
+def motor_static_gain(motor: MotorModel | None = None) -> MotorGain:
+    """Static gains of the printed DC-motor ODE from :math:`v` to :math:`\\tau`.
+
+    Free-running (the printed ODE at steady state, :math:`\\dot x = 0`):
+    :math:`x_1 = K_t x_2/d_m` and :math:`(R + K_bK_t/d_m)x_2 = -k_v v`, so
+
+    .. math::
+
+        \\frac{\\tau}{v} = -\\frac{600K_t k_v}{R + K_bK_t/d_m} \\approx -0.1151\\ \\mathrm{N/V}.
+
+    Stalled, or geared to a cart at rest (:math:`x_1 = 0`):
+    :math:`\\tau/v = -600K_tk_v/R = -115.2\\ \\mathrm{N/V} = 12 \\times (-9.6)`.
+
+    Finding: neither equals the :math:`-9.6` N/V of :math:`v = -\\tau/9.6`; the algebraic interface
+    is 83x the free-running gain and 1/12 of the stall gain, so the printed ODE (with the printed
+    parameters) does not produce the printed relation.  The electrical lag :math:`L_m/R` = 1 ms is
+    fast; the free-running motor behaves as a band-pass (zero at :math:`-d_m/J`).
+
+    Parameters
+    ----------
+    motor : MotorModel, optional
+        The motor (default: the printed one, ``MotorModel()``).
+
+    Returns
+    -------
+    MotorGain
+        Both static gains [N/V], the interface's -9.6 N/V, the electrical time constant :math:`L_m/R` [s] and the
+        real parts of the poles of the (x1, x2) ODE [1/s].
+    """
+    mt = motor or MotorModel()
+    kt = mt.torque_gain * mt.K_t
+    free = -kt * mt.input_gain / (mt.R + mt.K_b * mt.K_t / mt.d_m)
+    stall = -kt * mt.input_gain / mt.R
+    A = np.array([[-mt.d_m / mt.J, mt.K_t / mt.J], [-mt.K_b / mt.L_m, -mt.R / mt.L_m]])
+    poles = tuple(sorted(float(p) for p in np.real(np.linalg.eigvals(A))))
+    return MotorGain(free_running=float(free), stall=float(stall), interface=-VOLTAGE_GAIN,
+                     electrical_time_constant=mt.L_m / mt.R, poles=poles)
+

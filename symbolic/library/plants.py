@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -19,7 +19,7 @@ from ..errors import PlantDefinitionError
 from ..model.plant import Plant
 from ..problem.definition import DesignProblem, Split
 from ..problem.spec import DesignSpec
-from .paper import PAPER, PaperCase
+from .paper import PAPER, PaperCase, cartpole_paper_factorization
 
 __all__ = [
     "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "cartpole_chain",
@@ -43,7 +43,7 @@ def cartpole() -> Plant:
     The cart row carries the actuator.  The suggested problem is the paper's: the pole angle commanded
     (non-collocated), as in (14), on |e1| <= 0.2 (Table 2), |e2| <= 0.4 (rail), |de1|, |de2| <= 10.
     """
-    return SPECS["cartpole"].build()
+    return replace(SPECS["cartpole"].build(), factorizations={"paper": cartpole_paper_factorization})
 
 
 # ---------------------------------------------------------------------- Lagrangian specifications
@@ -433,7 +433,7 @@ def cartpole_chain(k: int = 6) -> Plant:
     with the cart-pole's T, V, D (Table 1) and :math:`\\kappa` = :data:`CHAIN_SPRING`.  The springs act on
     the actuated rows only, so the computed torque (9) cancels them: the error system (10) is k copies of
     the cart-pole's, with p = 2k nonlinearities (p = 12, 4,096 vertices, for k = 6), and a cart-pole
-    design placed block-diagonally is a candidate for the whole chain (:func:`lmict.symbolic.design.synthesis.analyze`).
+    design placed block-diagonally is a candidate for the whole chain (:func:`lmict.symbolic.design.assembly.analyze`).
     """
     if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 8:
         raise PlantDefinitionError(f"cartpole_chain: k = {k!r} must be an integer from 1 to 8")

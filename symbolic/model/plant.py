@@ -28,9 +28,10 @@ from __future__ import annotations
 import logging
 import math
 import numbers
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -90,6 +91,9 @@ class Plant:
         The energy (Jacobi integral) :math:`\\tfrac12\\dot q^TM\\dot q - c(q) + V` of such a plant.
     units : UnitTable
         Units of the coordinates, velocities and generalized forces (may be empty strings).
+    factorizations : mapping of str to callable
+        The factorizations the plant supplies by name, ``f(inversion) -> UserFactorization`` (empty: only
+        ``"auto"`` and the user's own; the library's cart-pole supplies ``"paper"``).
     """
 
     name: str
@@ -115,6 +119,9 @@ class Plant:
     equilibrium: tuple[float, ...] = ()
     #: q* as the user wrote it ("pi", "-pi/2", "0.25"), per coordinate
     equilibrium_text: tuple[str, ...] = ()
+    #: the factorizations this plant supplies by name (``DesignProblem(factorization="paper")``): name ->
+    #: ``f(inversion) -> UserFactorization``; the library's cart-pole supplies the paper's (Table 2, (15))
+    factorizations: Mapping[str, Callable[..., Any]] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -343,7 +350,8 @@ class Plant:
                       actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
                       param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
                       source=self.source, M_given=self.M_given, N_given=self.N_given,
-                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text,
+                      factorizations=self.factorizations)
         plant._check_inertia()
         return plant
 
@@ -384,7 +392,8 @@ class Plant:
                       D=None if self.T is None else (diss if self.D is None else self.D + diss), H=self.H,
                       units=self.units, source=self.source, M_given=self.M_given,
                       N_given=None if self.N_given is None else self.N_given + extra,
-                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text,
+                      factorizations=self.factorizations)
         plant._check_inertia()
         return plant
 

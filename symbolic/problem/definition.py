@@ -7,7 +7,7 @@ one design wants of it:
   the actuated rows used (by default every row of the plant that has an actuator);
 * the box on the error state :math:`\\bar e` over which the sector model and its bounds must hold,
   as ``{"e_theta": 0.2, "de_x": (-10, 10), ...}`` (a half-width or a pair; names ``e_<q>``, ``de_<q>``);
-* the :class:`~lmict.symbolic.design.synthesis.DesignSpec` (decay rate, actuator limit, outputs, relaxation ...);
+* the :class:`~lmict.symbolic.problem.spec.DesignSpec` (decay rate, actuator limit, outputs, relaxation ...);
 * the factorization: ``"auto"``, ``"paper"`` (Table 2 of the paper, for its cart-pole split) or a
   callable ``f(inversion) -> UserFactorization``.
 

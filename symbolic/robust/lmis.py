@@ -259,7 +259,7 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
                   f: Formulation, margins: Sequence[float]):
     """Solve with each margin in turn until the exact re-check passes: (X, F, lambda, checks, seconds) of the last
     solution, or None when the LMIs are infeasible."""
-    from ..design.synthesis import scaling
+    from ..design.solve import scaling
 
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
     d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))

@@ -38,8 +38,8 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
     """
     from dataclasses import replace
 
+    from ..design.assembly import assemble
     from ..design.certificate import formulation_of
-    from ..design.synthesis import assemble
     from ..errors import DesignFileError
     from .lmis import check_robust
 

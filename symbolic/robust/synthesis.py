@@ -461,8 +461,9 @@ def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scal
     """
     from dataclasses import replace
 
+    from ..design.assembly import assemble
     from ..design.certificate import formulation_of
-    from ..design.synthesis import assemble, input_bound, margin_schedule
+    from ..design.solve import input_bound, margin_schedule
     from ..errors import InfeasibleDesignError
     from .lmis import solve_checked
 
@@ -538,8 +539,8 @@ def robust_solve(problem: Any):
         As :func:`robust_synthesize`; the law's rounding (with the true input map) too large.
     """
     from ..design.controller import Controller
+    from ..design.stages import check_user_mu, polytope_of, rounding_refusal
     from ..errors import RoundingBoundError, UncertainCertificateError
-    from ..pipeline import check_user_mu, polytope_of, rounding_refusal
 
     plant = problem.plant
     pbox = ParameterBox.of(problem.uncertain, plant)

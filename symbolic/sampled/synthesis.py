@@ -3,7 +3,7 @@
 :mod:`lmict.symbolic.sampled.emulation` checks a continuous design afterwards (an emulation bound: fast, but h* is
 tiny for high-gain loops).  Here the gains are synthesized for the zero-order hold at h by the input-delay
 Lyapunov–Krasovskii conditions of :mod:`lmict.symbolic.sampled.lk`, then every claim is re-checked: the
-continuous certificate of (X, F) (:func:`~lmict.symbolic.design.synthesis.assemble`: (12)–(13), ellipsoid in the box,
+continuous certificate of (X, F) (:func:`~lmict.symbolic.design.assembly.assemble`: (12)–(13), ellipsoid in the box,
 |tau| <= tau_max, x0, the law's rounding) and every relaxed LK LMI in exact rationals.
 
 Synthesis (the congruence of Fridman's method): :math:`\\bar X = P_2^{-1}`, :math:`P_3 = \\varepsilon P_2`
@@ -280,7 +280,7 @@ def _recover(sc: _Scaled, sol, eps: float, h: float) -> tuple[np.ndarray, tuple[
 
 def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES, gains: tuple[str, ...] = GAINS,
                    eps_grid: tuple[float, ...] = EPS_GRID, max_seconds: float = MAX_SECONDS):
-    """Gains designed for the loop sampled at ``h`` [s]: a :class:`~lmict.symbolic.design.synthesis.Design` whose
+    """Gains designed for the loop sampled at ``h`` [s]: a :class:`~lmict.symbolic.design.result.Design` whose
     continuous certificate is re-checked as always and whose ``sampled`` is the :class:`LKCertificate`.
 
     Returns the first candidate (scale, gain structure, eps, in that order) whose every claim is proved; when
@@ -292,9 +292,9 @@ def design_sampled(problem: Any, h: float, *, scales: tuple[float, ...] = SCALES
         h not a period in (0, 10] s, no tau_max (the effective input's variation needs a torque bound), no
         decay rate, or no candidate could even be formed.
     """
+    from ..design.assembly import assemble
     from ..design.certificate import certified_mu
-    from ..design.synthesis import assemble
-    from ..pipeline import polytope_of
+    from ..design.stages import polytope_of
 
     if not (isinstance(h, (int, float)) and math.isfinite(h) and 0 < h <= 10.0):
         raise SampledDesignError(f"sample period {h!r}: give a period in seconds in (0, 10]")

@@ -49,9 +49,11 @@ import casadi as ca
 import numpy as np
 
 from ..design.controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, box_status, quadratic_form
-from ..design.synthesis import Design, synthesize
+from ..design.result import Design
+from ..design.synthesis import synthesize
 from ..errors import EquilibriumError, InfeasibleReferenceError
 from ..expr.atoms import Interner, linear_form
+from ..machine.floating import RoundingClaim, tracking_rounding_claim
 from ..problem.box import Box
 from ..problem.definition import DesignProblem, parse_range
 from ..sector.inversion import Inversion, partial_inversion, sym_inverse
@@ -141,11 +143,11 @@ def tracking_polytope(tp: TrackingProblem) -> Polytope:
 
 def design_tracking(tp: TrackingProblem) -> Design:
     """The certified tracking design: the LMIs (12)–(13) of the tracking polytope, checked exactly."""
-    from ..pipeline import check_user_mu
+    from ..design.stages import check_user_mu
 
     poly = tracking_polytope(tp)
     check_user_mu(poly, tp.problem.spec)
-    return synthesize(poly, tp.problem.spec)
+    return synthesize(poly, tp.problem.spec, rounding=tracking_rounding)
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,6 +279,24 @@ class TrackingController:
 
     def tau(self, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
         return self.evaluate(x, ref)["tau"]
+
+
+def tracking_rounding(design: Design) -> RoundingClaim:
+    """The proved rounding of the tracking law of ``design`` (its :class:`TrackingController`), over the error
+    box and the reference class (:func:`~lmict.symbolic.machine.floating.tracking_rounding_claim`): what
+    :func:`~lmict.symbolic.design.assembly.with_rounding` puts in a tracking design's certificate.
+
+    Parameters
+    ----------
+    design : Design
+        A design on a tracking polytope (:func:`tracking_polytope`).
+
+    Returns
+    -------
+    RoundingClaim
+        The bounds on the rounding of tau and V and whether they fit the certificate's budget.
+    """
+    return tracking_rounding_claim(TrackingController(design))
 
 
 # ------------------------------------------------------------------ the closed loop on the true plant

@@ -85,9 +85,9 @@ def test_poles_bounds_contain_the_values_of_the_lagrangian(poles) -> None:
 
 def test_poles_lmis_certify(monkeypatch) -> None:
     """The LMIs and their exact check certify the poles plant (the rounding claim is the next test's)."""
-    from lmict.symbolic.design import synthesis as design
+    from lmict.symbolic.design import assembly
 
-    monkeypatch.setattr(design, "with_rounding", lambda d: d)
+    monkeypatch.setattr(assembly, "with_rounding", lambda d, rounding=None: d)
     d = solve(resolve(POLES))
     assert d.certificate.certified
 

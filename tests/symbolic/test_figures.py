@@ -11,6 +11,7 @@ from lmict.symbolic import PAPER, controller_for, plants
 from lmict.symbolic.base.units import UnitTable
 from lmict.symbolic.evaluate import figures, simulation
 from lmict.symbolic.evaluate.montecarlo import region_figure, stabilized_region
+from lmict.symbolic.library.paper import MotorModel
 from lmict.symbolic.text import names as notation
 
 
@@ -190,7 +191,7 @@ def test_an_uncertified_design_never_calls_its_ellipsoid_certified(cartpole_pape
 
 
 @pytest.mark.parametrize("opts,why", [({"sample_rate": 200.0}, "this run is sampled"),
-                                      ({"actuator": "motor"}, "through the motor"),
+                                      ({"actuator": "motor", "motor": MotorModel()}, "through the motor"),
                                       ({"e0": (-0.3, 0.3, 0.0, 0.0)}, "the start lies outside")])
 def test_the_decay_bound_is_called_certified_only_for_runs_the_certificate_covers(cartpole_certified, opts, why):
     from dataclasses import replace

@@ -15,7 +15,8 @@ from lmict.symbolic.design.controller import Controller
 from lmict.symbolic.design.formulation import MAX_LMIS, formulation_for
 from lmict.symbolic.design.lmis import build_lmis, cvxpy_algebra
 from lmict.symbolic.design.sdp import solve_conic, unsvec_x
-from lmict.symbolic.design.synthesis import _scaled_problem, input_bound, scaling, synthesize
+from lmict.symbolic.design.solve import _scaled_problem, input_bound, scaling
+from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import ProblemSizeError
 from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import polytope_of

@@ -76,7 +76,8 @@ def test_a_too_large_box_never_suggests_the_relaxation_in_use(capsys):
 def test_the_stability_diagnosis_suggests_only_less_conservative_relaxations():
     from lmict.symbolic.design.certificate import half_widths_for
     from lmict.symbolic.design.formulation import Formulation
-    from lmict.symbolic.design.synthesis import diagnose, input_bound
+    from lmict.symbolic.design.remedies import diagnose
+    from lmict.symbolic.design.solve import input_bound
     from lmict.symbolic.pipeline import polytope_of
 
     problem = plants.problem("cartpole").replace(box={**plants.problem("cartpole").box, "e_theta": (-1.55, 1.55)},
@@ -90,7 +91,9 @@ def test_the_stability_diagnosis_suggests_only_less_conservative_relaxations():
         msg = diagnose(poly, problem.spec, mu, hw, "infeasible", Formulation(kind, prem, p))
         # what is claimed of the stability LMIs alone is what the solver said of them: infeasible only with the
         # solver's certificate of infeasibility, else named as a failure that proves nothing
-        from lmict.symbolic.design.synthesis import RELAXABLE, SolveStatus, solve_lmis
+        from lmict.symbolic.design.lmis import RELAXABLE
+        from lmict.symbolic.design.result import SolveStatus
+        from lmict.symbolic.design.solve import solve_lmis
 
         alone = solve_lmis(poly, problem.spec, mu, hw, off=frozenset(RELAXABLE), formulation=Formulation(kind, prem, p))
         if alone.status == SolveStatus.INFEASIBLE:

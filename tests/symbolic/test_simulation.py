@@ -9,6 +9,7 @@ import pytest
 
 from lmict.symbolic import PAPER, controller_for, plants
 from lmict.symbolic.evaluate import baseline, figures, simulation
+from lmict.symbolic.library.paper import MotorModel, motor_static_gain
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +87,7 @@ def test_pluggable_law_and_saturation(ctrl):
 
 
 def test_motor_static_gain():
-    g = simulation.motor_static_gain()
+    g = motor_static_gain()
     assert math.isfinite(g.free_running) and math.isfinite(g.stall)
     # documented: free-running -600 Kt 9.6 / (R + Kb Kt / d_m), stalled -600 Kt 9.6 / R = 12 x (-9.6)
     assert g.free_running == pytest.approx(-30 * 9.6 / (2.5 + 0.05 * 0.05 / 1e-6), rel=1e-12)
@@ -98,12 +99,19 @@ def test_motor_static_gain():
 
 def test_motor_actuator_runs(ctrl):
     x0 = ctrl.inversion.x_of_e(np.array([-0.01, 0.0, 0.0, 0.0]))
-    tr = simulation.simulate(ctrl, x0, 0.05, actuator="motor", sample_rate=10000.0, substeps=2)
+    tr = simulation.simulate(ctrl, x0, 0.05, actuator="motor", motor=MotorModel(), sample_rate=10000.0, substeps=2)
     assert tr.motor is not None and tr.motor.shape == (tr.t.size, 2)
     np.testing.assert_allclose(tr.tau_applied[:, 0], 30.0 * tr.motor[:, 1], rtol=1e-12)
-    cart = simulation.MotorModel(coupling="cart", speed_ratio=10.0)
+    cart = MotorModel(coupling="cart", speed_ratio=10.0)
     tc = simulation.simulate(ctrl, x0, 0.02, actuator="motor", motor=cart, sample_rate=10000.0, substeps=2)
     assert tc.motor.shape == (tc.t.size, 1) and np.all(np.isfinite(tc.x))
+
+
+def test_the_motor_actuator_needs_its_model_as_data(ctrl):
+    """The simulation holds no motor of its own: the motor actuator without one is refused by name."""
+    x0 = ctrl.inversion.x_of_e(np.array([-0.01, 0.0, 0.0, 0.0]))
+    with pytest.raises(simulation.SimulationError, match="motor=.*MotorModel"):
+        simulation.simulate(ctrl, x0, 0.01, actuator="motor", sample_rate=10000.0, substeps=2)
 
 
 def test_lqr_baseline_stabilizes_paper_scenario(ctrl, scenario):

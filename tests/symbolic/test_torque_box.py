@@ -21,7 +21,7 @@ import pytest
 from lmict.symbolic import Controller, plants
 from lmict.symbolic.design import torquebox
 from lmict.symbolic.design.certificate import certified_mu, formulation_of, mu_bound, tau_bound_for
-from lmict.symbolic.design.synthesis import _solve_verified
+from lmict.symbolic.design.solve import solve_verified
 from lmict.symbolic.errors import DesignFileError, InfeasibleDesignError
 from lmict.symbolic.evaluate import montecarlo as mc
 from lmict.symbolic.files.designfile import canonical_json, design_to_dict, load_design
@@ -157,7 +157,7 @@ def test_the_largest_s_is_found_and_the_next_one_fails(designs):
         mu, _ = torquebox.torque_mu(tb, spec)
     except InfeasibleDesignError:
         return
-    assert not _solve_verified(poly, spec, mu, tb.half_widths(), f).verified
+    assert not solve_verified(poly, spec, mu, tb.half_widths(), f).verified
 
 
 # ------------------------------------------------------------------------------------- the design file

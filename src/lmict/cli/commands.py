@@ -22,6 +22,7 @@ from ..symbolic.files.designfile import (
     read_design_text,
     sector_to_dict,
 )
+from ..symbolic.library.paper import MotorModel
 from ..symbolic.pipeline import controller_for, load_factorization, polytope_of, resolve
 from ..symbolic.problem.definition import DesignProblem
 from ..symbolic.sector.inversion import partial_inversion
@@ -262,6 +263,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     opts: dict = {"sample_rate": args.sample_rate}
     if args.actuator:
         opts["actuator"] = args.actuator
+    if args.actuator == "motor":        # the paper's DC motor, the one the option offers
+        opts["motor"] = MotorModel()
     if args.no_saturation:
         opts["saturate"] = False
     if plots is not None:

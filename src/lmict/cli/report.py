@@ -8,6 +8,7 @@ import time
 
 from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
+from ..symbolic.library.paper import MotorModel
 from .options import MAX_GRID, MAX_T_FINAL, MAX_TRAJECTORIES, add_problem_options, add_scenario_options, checked
 
 REPORT_DESCRIPTION = (
@@ -111,6 +112,8 @@ def cmd_report(args: argparse.Namespace) -> int:
     opts: dict = {"sample_rate": args.sample_rate}
     if args.actuator:
         opts["actuator"] = args.actuator
+    if args.actuator == "motor":        # the paper's DC motor, the one the option offers
+        opts["motor"] = MotorModel()
     if args.no_saturation:
         opts["saturate"] = False
     import numpy as np
