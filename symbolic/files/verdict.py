@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import LmictError
+from ..model.equilibrium import holding_torque
 
 log = logging.getLogger(__name__)
 
@@ -128,29 +129,16 @@ def _remedies(design: Any) -> str:
     return "; ".join(out)
 
 
-def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
-    """The short verdict of a design, the first block ``lmict design`` prints.
-
-    Parameters
-    ----------
-    design
-        A :class:`~lmict.symbolic.design.result.Design`.
-    sampled
-        Its :class:`~lmict.symbolic.sampled.emulation.SampledCertificate` (h* and, if a period was asked, the claim at
-        it); None when there is none (then ``sampled_note`` says why).
-    sampled_note
-        Why there is no sampled-data certificate (printed in its place).
-
-    Returns
-    -------
-    str
-        The verdict, one item per line.
-    """
-    c = design.certificate
-    s = design.spec
+def _torque_unit(design: Any) -> str:
+    """The unit of tau when every actuated row has the same one (else "")."""
     inv = design.polytope.sector.inversion
-    p = inv.plant
-    units = p.units
+    units = {inv.plant.units.force(inv.plant.names[r]) for r in inv.rows_a}
+    return units.pop() if len(units) == 1 else ""
+
+
+def _headline(design: Any) -> list[str]:
+    """Certified or not, in which mode, and (when not) which claims fail."""
+    c, s, p = design.certificate, design.spec, design.polytope.sector.inversion.plant
     ok = bool(c.certified)
     out = [f"Verdict for {p.name!r}: {'CERTIFIED' if ok else 'NOT CERTIFIED'} ({s.mode} mode"
            + (", every check re-done in exact arithmetic after the solver returned)" if ok else
@@ -164,8 +152,12 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
             ("the law's rounding", c.rounding is not None and not c.rounding.ok)) if bad]
         out.append(f"  fails: {', '.join(failed) or 'see the notes'}"
                    + "".join(f"; {t}" for t in c.notes))
-    tau_units = {units.force(p.names[r]) for r in inv.rows_a}
-    tu = tau_units.pop() if len(tau_units) == 1 else ""
+    return out
+
+
+def _input_lines(design: Any, tu: str) -> list[str]:
+    """alpha, mu and the actuator limit; the torque box when the torque claim is proved over one."""
+    c, s = design.certificate, design.spec
     mu = ("none: the torque is bounded by LMIs (torque_claim 'lmi')" if s.torque_claim == "lmi" else
           "none" if design.mu is None else ", ".join(f"{m:.6g}" for m in design.mu))
     if c.input_limit_asked:
@@ -175,50 +167,65 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
                  f"{' over the torque box below' if c.torque_box is not None else ''})")
     else:
         limit = " (no actuator limit asked for: tau is not bounded)"
-    out.append(f"  decay rate alpha = {s.alpha:g} 1/s; input bound mu = {mu}{limit}")
+    out = [f"  decay rate alpha = {s.alpha:g} 1/s; input bound mu = {mu}{limit}"]
     tb = c.torque_box
     if tb is not None:
         scaled = ", ".join(tb.box.names[k] for k in tb.scaled)
         out.append(f"  |tau| <= tau_max {'proved' if c.input_limit_guaranteed else 'NOT proved'} over the torque box "
-                   f"{tb.describe(units)} (the ellipsoid lies inside it; the box's half-widths of {scaled} times "
-                   f"s = {tb.scale:g}: over the whole box the offset of (9) alone exceeds tau_max)")
-    if p.equilibrium:
-        from ..model.equilibrium import holding_torque
+                   f"{tb.describe(design.polytope.sector.inversion.plant.units)} (the ellipsoid lies inside it; the "
+                   f"box's half-widths of {scaled} times s = {tb.scale:g}: over the whole box the offset of (9) alone "
+                   "exceeds tau_max)")
+    return out
 
-        at = ", ".join(f"{nm} = {t}" for nm, t in zip(p.names, p.equilibrium_text, strict=True))
-        hold = ", ".join(f"{t:.6g}" for t in holding_torque(p))
-        out.append(f"  about the equilibrium {at} (proved one: the unactuated rows of N(q*, 0) are exactly 0); "
-                   f"e = x* - x; holding torque tau* = {hold}{' ' + tu if tu else ''}, included in |tau| above")
+
+def _equilibrium_lines(design: Any, tu: str) -> list[str]:
+    """The equilibrium the design is about and its holding torque (none for q* = 0)."""
+    p = design.polytope.sector.inversion.plant
+    if not p.equilibrium:
+        return []
+    at = ", ".join(f"{nm} = {t}" for nm, t in zip(p.names, p.equilibrium_text, strict=True))
+    hold = ", ".join(f"{t:.6g}" for t in holding_torque(p))
+    return [f"  about the equilibrium {at} (proved one: the unactuated rows of N(q*, 0) are exactly 0); "
+            f"e = x* - x; holding torque tau* = {hold}{' ' + tu if tu else ''}, included in |tau| above"]
+
+
+def _region_lines(design: Any) -> list[str]:
+    """The ellipsoid's volume and, per coordinate, its slice and projection half-widths beside the box."""
+    inv, units = design.polytope.sector.inversion, design.polytope.sector.inversion.plant.units
     n = design.P.shape[0]
     names = tuple(inv.state_names[:n]) if len(inv.state_names) >= n else tuple(design.polytope.sector.box.names[:n])
     try:
         reg = region(design.P, names)
     except VerdictError as err:
-        out.append(f"  region: none ({err})")
-    else:
-        box = design.polytope.sector.box
-        out.append(f"  region e'Pe <= 1 ({n}-dimensional ellipsoid, volume {reg.volume:.4g}); half-widths:")
-        labels = [f"{nm} [{units.of(nm)}]" if units.of(nm) else nm for nm in names]
-        w = max(len("coordinate"), *(len(lb) for lb in labels))
-        out.append(f"    {'coordinate':{w}s}  {'slice 1/sqrt(P_kk)':>18s}  {'projection sqrt((P^-1)_kk)':>26s}  box")
-        for k, lb in enumerate(labels):
-            lo, hi = box.lower[k], box.upper[k]
-            bx = f"[{lo:g}, {hi:g}]" if (math.isfinite(lo) or math.isfinite(hi)) else "unbounded"
-            out.append(f"    {lb:{w}s}  {reg.slice[k]:>18.4g}  {reg.projection[k]:>26.4g}  {bx}")
-        out.append("    (a start on one axis is certified up to its slice; the projection is how far the certified "
-                   "set reaches,\n     what the ellipse figures draw)" if ok else
-                   "    (the sizes of the ellipsoid the solver found; as the design is NOT certified, no start in "
-                   "it is guaranteed)")
+        return [f"  region: none ({err})"]
+    box = design.polytope.sector.box
+    out = [f"  region e'Pe <= 1 ({n}-dimensional ellipsoid, volume {reg.volume:.4g}); half-widths:"]
+    labels = [f"{nm} [{units.of(nm)}]" if units.of(nm) else nm for nm in names]
+    w = max(len("coordinate"), *(len(lb) for lb in labels))
+    out.append(f"    {'coordinate':{w}s}  {'slice 1/sqrt(P_kk)':>18s}  {'projection sqrt((P^-1)_kk)':>26s}  box")
+    for k, lb in enumerate(labels):
+        lo, hi = box.lower[k], box.upper[k]
+        bx = f"[{lo:g}, {hi:g}]" if (math.isfinite(lo) or math.isfinite(hi)) else "unbounded"
+        out.append(f"    {lb:{w}s}  {reg.slice[k]:>18.4g}  {reg.projection[k]:>26.4g}  {bx}")
+    out.append("    (a start on one axis is certified up to its slice; the projection is how far the certified "
+               "set reaches,\n     what the ellipse figures draw)" if design.certificate.certified else
+               "    (the sizes of the ellipsoid the solver found; as the design is NOT certified, no start in "
+               "it is guaranteed)")
+    return out
+
+
+def _solution_lines(design: Any, tu: str) -> list[str]:
+    """The LMIs solved, the size of the gains and the proved floating-point bound of the law."""
     f = design.formulation
-    out.append(f"  LMIs: {design.n_lmis} of sizes {sorted(set(design.lmi_sizes))} over r = {design.polytope.r} vertices"
-               + (f" ({f.kind} relaxation)" if f is not None else "")
-               + (f", solved in {design.solve_time:.3g} s" if design.solve_time > 0 else ""))
+    out = [f"  LMIs: {design.n_lmis} of sizes {sorted(set(design.lmi_sizes))} over r = {design.polytope.r} vertices"
+           + (f" ({f.kind} relaxation)" if f is not None else "")
+           + (f", solved in {design.solve_time:.3g} s" if design.solve_time > 0 else "")]
     entry, norm = gain_size(design.F)
     out.append(f"  gains: {len(design.F)} of size {design.F[0].shape[0]}x{design.F[0].shape[1]}" if design.F
                else "  gains: none")
     if design.F:
         out[-1] += f", max |entry| = {entry:.4g}, max ||F_i||_2 = {norm:.4g}"
-    r = c.rounding
+    r = design.certificate.rounding
     if r is None:
         out.append("  floating point: not analysed")
     elif r.tau is None:
@@ -227,13 +234,17 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
         taus = ", ".join(f"{t:.3g}" for t in r.tau)
         out.append(f"  floating point (proved over the box): |tau - tau_exact| <= {taus}{' ' + tu if tu else ''}, "
                    f"|V - V_exact| <= {r.V:.3g}" + ("" if r.ok else f": NOT within budget ({r.reason})"))
+    return out
+
+
+def _sampled_lines(design: Any, sampled: Any, sampled_note: str) -> list[str]:
+    """h*, the claim at the asked period, and the warning with its remedies when h* is not practical."""
     if sampled is None:
-        out.append(f"  sampled data: no certificate{' (' + sampled_note + ')' if sampled_note else ''}")
-        return "\n".join(out)
+        return [f"  sampled data: no certificate{' (' + sampled_note + ')' if sampled_note else ''}"]
     if hasattr(sampled, "verdict_lines"):        # gains designed for the period (lmict.symbolic.sampled.synthesis)
-        return "\n".join([*out, *sampled.verdict_lines()])
-    out.append(f"  sampled data (zero-order hold, emulation bound): largest certified sample period "
-               f"h* = {_seconds(sampled.h_star)}")
+        return list(sampled.verdict_lines())
+    out = [f"  sampled data (zero-order hold, emulation bound): largest certified sample period "
+           f"h* = {_seconds(sampled.h_star)}"]
     if sampled.h is not None:
         at = f"at h = {sampled.h * 1e3:.4g} ms"
         if sampled.certified:
@@ -249,7 +260,36 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
             "the certificate holds only for a controller sampled at least that fast. For a larger h*: "
             f"{_remedies(design)}. h* is a lower bound (emulation); 'lmict verify --sample-period H' simulates "
             "the sampled loop (a sample, not a proof).", width=110, initial_indent="  ", subsequent_indent="    "))
-    return "\n".join(out)
+    return out
+
+
+def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
+    """The short verdict of a design, the first block ``lmict design`` prints.
+
+    In order: the headline (certified or not, the failing claims), alpha, mu and the actuator limit (and the
+    torque box), the equilibrium, the certified region, the LMIs, the gains and the proved rounding, then the
+    sampled-data certificate.
+
+    Parameters
+    ----------
+    design : Design
+        A :class:`~lmict.symbolic.design.result.Design`.
+    sampled : SampledCertificate, optional
+        Its :class:`~lmict.symbolic.sampled.emulation.SampledCertificate` (h* and, if a period was asked, the claim at
+        it), or the certificate of gains designed for the period; None when there is none (then ``sampled_note``
+        says why).
+    sampled_note : str
+        Why there is no sampled-data certificate (printed in its place).
+
+    Returns
+    -------
+    str
+        The verdict, one item per line.
+    """
+    tu = _torque_unit(design)
+    return "\n".join([*_headline(design), *_input_lines(design, tu), *_equilibrium_lines(design, tu),
+                      *_region_lines(design), *_solution_lines(design, tu),
+                      *_sampled_lines(design, sampled, sampled_note)])
 
 
 def sampled_warning(design: Any, sampled: Any) -> str | None:
