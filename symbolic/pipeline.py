@@ -106,6 +106,24 @@ def load_user_object(ref: str, what: str) -> Any:
 
     The user asked for this file by name (a command-line argument or an API call); data files never
     lead here.  Any error in the user's code, ``SystemExit`` included, is a named lmict error.
+
+    Parameters
+    ----------
+    ref : str
+        ``path/to/file.py:function``, the file run as a fresh module (removed from ``sys.modules`` after).
+    what : str
+        What the function is for (``"plant"``, ``"factorization"``), named in every message.
+
+    Returns
+    -------
+    callable
+        The function ``function`` of the file, not yet called.
+
+    Raises
+    ------
+    PlantDefinitionError
+        ``ref`` is not ``file.py:function``, the file does not exist or cannot be imported, importing it raised
+        (any error, ``SystemExit`` included, its type and message quoted), or it has no such function.
     """
     path_s, sep, func = ref.rpartition(":")
     if not sep or not path_s.endswith(".py") or not func.isidentifier():
@@ -141,7 +159,28 @@ def _call_user(fn, ref: str, *args) -> Any:
 
 
 def call_user_function(ref: str, what: str, *args) -> Any:
-    """``function(*args)`` of ``path/to/file.py:function`` (:func:`load_user_object`), its errors named."""
+    """``function(*args)`` of ``path/to/file.py:function`` (:func:`load_user_object`), its errors named.
+
+    Parameters
+    ----------
+    ref : str
+        ``path/to/file.py:function``.
+    what : str
+        What the function is for, named in the messages.
+    *args
+        The arguments the function is called with.
+
+    Returns
+    -------
+    Any
+        What the user's function returned (its type is the caller's to check).
+
+    Raises
+    ------
+    PlantDefinitionError
+        Loading the file failed (:func:`load_user_object`), or the call raised (any error other than an lmict one,
+        which passes through).
+    """
     return _call_user(load_user_object(ref, what), ref, *args)
 
 
@@ -158,6 +197,29 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
     * ``path/to/file.py:function`` returning a :class:`DesignProblem`, or a :class:`Plant` (then the
       collocated split, no box: give one on the command line with ``--box``);
     * a :class:`Plant`: the same generic defaults.
+
+    Parameters
+    ----------
+    ref : str, Plant or DesignProblem
+        A library name, ``path/to/robot.urdf``, ``path/to/file.py:function``, a plant or a problem.
+    mode : {"certified", "paper"}
+        The mode of the specification of a library or URDF problem (a problem or plant given keeps its own).
+    actuated : sequence of str, optional
+        The driven joints of a URDF robot (required for one, unused otherwise).
+    gravity : sequence of float, optional
+        The gravity vector of a URDF robot [m/s^2] in its base frame (default (0, 0, -9.81)); refused for any other
+        reference, whose gravity is a parameter.
+
+    Returns
+    -------
+    DesignProblem
+        The plant, the split, the box (empty for a URDF, file or Plant: give one with ``--box``) and the spec.
+
+    Raises
+    ------
+    PlantDefinitionError
+        ``gravity`` given for something other than a URDF; a URDF without ``actuated``; a file's function that
+        returned neither a Plant nor a DesignProblem; a name not in the library; a reference of another type.
     """
     if gravity is not None and not (isinstance(ref, str) and ref.lower().endswith(".urdf")):
         who = ref if isinstance(ref, str) else type(ref).__name__
@@ -192,7 +254,19 @@ def resolve(ref: str | Plant | DesignProblem, mode: str = "certified", *, actuat
 
 
 def load_factorization(ref: str):
-    """``path/to/file.py:function`` with ``function(inversion) -> UserFactorization`` (the user's own)."""
+    """``path/to/file.py:function`` with ``function(inversion) -> UserFactorization`` (the user's own).
+
+    Parameters
+    ----------
+    ref : str
+        ``path/to/file.py:function``; the file is run now, the function on each call.
+
+    Returns
+    -------
+    callable
+        ``call(inversion) -> UserFactorization`` named ``ref`` (its ``__qualname__``, the factorization's name in
+        reports and design files); the user's errors are PlantDefinitionError.
+    """
     fn = load_user_object(ref, "factorization")
 
     def call(inv: Inversion) -> UserFactorization:

@@ -8,8 +8,8 @@ re-checks every claim in exact arithmetic, and :func:`with_rounding` adds the pr
 law that will evaluate it.
 
 Analysis, :func:`analyze` and :func:`compose` below: certify a given Lyapunov matrix and given gains, with no
-solver.  A design does not have to come from :func:`~lmict.symbolic.design.synthesis.synthesize`.  Gains found by hand, by
-another tool, or by a decomposition of the plant are checked by :func:`analyze` with the same exact
+solver.  A design does not have to come from :func:`~lmict.symbolic.design.synthesis.synthesize`.  Gains found
+by hand, by another tool, or by a decomposition of the plant are checked by :func:`analyze` with the same exact
 certificate as a synthesized design: every LMI of (12)–(13) for :math:`X = P^{-1}` and
 :math:`M_l = F_lX` decided in exact arithmetic, the ellipsoid :math:`\\bar e^TP\\bar e \\le 1` in the box,
 :math:`|\\tau| \\le \\tau_{max}` through the certified :math:`\\mu`.  No SDP is solved, so the polytope may
@@ -191,6 +191,16 @@ def lyapunov_matrix(X: np.ndarray) -> np.ndarray:
     :math:`P \\succ X^{-1}` hold in exact arithmetic, so that every state with :math:`\\bar e^TP\\bar e
     \\le 1` (the law's ellipsoid bit) lies in the certified ellipsoid.
 
+    Parameters
+    ----------
+    X : (n, n) ndarray
+        The solution :math:`X \\succ 0` of the LMIs (symmetric), in the unscaled error coordinates.
+
+    Returns
+    -------
+    (n, n) ndarray
+        P, exactly symmetric, with :math:`P \\succ X^{-1}` proved in exact rational arithmetic.
+
     Raises
     ------
     InfeasibleDesignError
@@ -211,6 +221,18 @@ def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray) -> np.ndarray:
     """A saved P, accepted when it is exactly symmetric, near :math:`X^{-1}` (relative 1e-6) and
     :math:`P \\succ X^{-1}` holds in exact arithmetic (the decision: exact, the same on every machine).
 
+    Parameters
+    ----------
+    P : (n, n) ndarray
+        The Lyapunov matrix read from the design file.
+    X : (n, n) ndarray
+        The saved X (symmetrized), re-certified.
+
+    Returns
+    -------
+    (n, n) ndarray
+        ``P`` itself, once accepted.
+
     Raises
     ------
     DesignSpecError
@@ -226,7 +248,6 @@ def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray) -> np.ndarray:
         raise DesignSpecError("the ellipsoid of the saved P is not inside the certified one (P >= X^-1 fails "
                               "in exact arithmetic); re-run the design")
     return P
-
 
 
 # ------------------------------------------------------------------ gains found otherwise
@@ -291,6 +312,21 @@ def compose(poly: Polytope, parts: Sequence[tuple[Design, Mapping[str, str]]]) -
     whole plant's (``{"e_theta": "e_theta3", "de_x": "de_x3", "x": "x3", ...}``).  Every error coordinate
     and every torque of the plant must be covered exactly once.
 
+    Parameters
+    ----------
+    poly : Polytope
+        The whole plant's polytope (its error-state and torque names are what the maps name).
+    parts : sequence of (Design, mapping)
+        Each subsystem's design (one common gain) and its renaming ``{subsystem name: plant name}`` of every
+        error-state coordinate and torque.
+
+    Returns
+    -------
+    X : (n, n) ndarray
+        The subsystems' X placed block-diagonally (zero between blocks).
+    F : (m, n) ndarray
+        The common gain, each subsystem's gain in its torque rows and state columns.
+
     Raises
     ------
     DesignSpecError
@@ -323,5 +359,6 @@ def compose(poly: Polytope, parts: Sequence[tuple[Design, Mapping[str, str]]]) -
         raise DesignSpecError(f"compose: no part covers {', '.join(missing)}")
     return X, F
 
-__all__ = ["RoundingOf", "analyze", "assemble", "check_lyapunov_matrix", "compose", "lyapunov_matrix", "stabilizing_rounding",
-           "with_rounding"]
+
+__all__ = ["RoundingOf", "analyze", "assemble", "check_lyapunov_matrix", "compose", "lyapunov_matrix",
+           "stabilizing_rounding", "with_rounding"]

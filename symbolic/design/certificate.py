@@ -46,6 +46,13 @@ class LMICheck:
     ok: bool = False
 
     def to_dict(self) -> dict:
+        """The check as JSON: group, name, float eigenvalue, shift, size, verdict and how it was decided.
+
+        Returns
+        -------
+        dict
+            The design file's ``certificate.checks`` entry.
+        """
         return {"group": str(self.group), "name": self.name, "min_eig": self.min_eig, "shift": self.error_bound,
                 "size": self.size, "ok": self.ok,
                 "method": "exact integer fraction-free elimination (Sylvester), shift covering the error budget"
@@ -82,6 +89,13 @@ class Certificate:
                 and (self.rounding is None or bool(self.rounding.ok)))
 
     def to_dict(self) -> dict:
+        """The certificate as JSON, the claim ``certified`` included (never trusted on loading).
+
+        Returns
+        -------
+        dict
+            The design file's ``certificate`` object (with ``torque_box`` when there is one).
+        """
         return {"verified": self.verified, "lmi_max_eig": self.lmi_max_eig, "margin": self.margin,
                 "ellipsoid_in_box": self.ellipsoid_in_box, "input_limit_asked": self.input_limit_asked,
                 "input_limit_guaranteed": self.input_limit_guaranteed, "x0_level": self.x0_level,
@@ -103,6 +117,27 @@ def certified_mu(poly: Polytope, tau_max: Sequence[float]) -> tuple[tuple[float,
     :data:`~lmict.symbolic.machine.floating.TAU_RESERVE` :math:`\\tau_{max,k}` kept for the rounding of the law.
     (The paper instead solved (9) for u at the extreme torques, which gives the range of u that *some*
     state needs, not a bound that keeps every state within the actuator limit.)
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its bounds: the elementwise enclosures of the gain G and offset o of (9) over the box.
+    tau_max : sequence of float
+        The actuator limit, one for all or one per actuated row (N or N m).
+
+    Returns
+    -------
+    mu : tuple of float
+        The same bound for every input (m entries), rounded down from the exact rational.
+    text : str
+        The derivation, one term per actuated row (for the report).
+
+    Raises
+    ------
+    DesignSpecError
+        tau_max has neither 1 nor m entries (:func:`mu_bound`).
+    InfeasibleDesignError
+        The enclosures are not finite, or tau_max does not cover the offset over the box.
     """
     b = poly.bounds
     return mu_bound(b.gain_lower, b.gain_upper, b.offset_lower, b.offset_upper, tau_max)
@@ -112,6 +147,24 @@ def mu_bound(gain_lower: np.ndarray, gain_upper: np.ndarray, offset_lower: np.nd
              tau_max: Sequence[float], region: str = "the box") -> tuple[tuple[float, ...], str]:
     """:func:`certified_mu` from enclosures of the gain and offset of (9) over ``region`` (the box, or a torque
     box :mod:`lmict.symbolic.design.torquebox` encloses them over).
+
+    Parameters
+    ----------
+    gain_lower, gain_upper : (m, m) ndarray
+        Elementwise enclosure of G of (9) over ``region``.
+    offset_lower, offset_upper : (m,) ndarray
+        Elementwise enclosure of the offset o of (9) over ``region``.
+    tau_max : sequence of float
+        The actuator limit, one for all or one per actuated row (N or N m).
+    region : str
+        What the enclosures hold over, named in the messages.
+
+    Returns
+    -------
+    mu : tuple of float
+        :math:`\\mu` for every input (m entries), rounded down so that the float does not exceed the exact value.
+    text : str
+        The derivation, one term per actuated row.
 
     Raises
     ------
@@ -151,7 +204,22 @@ def mu_bound(gain_lower: np.ndarray, gain_upper: np.ndarray, offset_lower: np.nd
 def tau_bound_for(poly: Polytope, mu: Sequence[float], torque_box: Any = None) -> list[Fraction]:
     """Worst-case :math:`|\\tau_k|` over the box (over ``torque_box``, a
     :class:`~lmict.symbolic.design.torquebox.TorqueBox`, when given) when :math:`|u_j| \\le \\mu_j`, in exact
-    rational arithmetic from the (outward-rounded, hence rigorous) enclosures of the gain and offset of (9)."""
+    rational arithmetic from the (outward-rounded, hence rigorous) enclosures of the gain and offset of (9).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its bounds of G and o over the box (used when ``torque_box`` is None).
+    mu : sequence of float
+        The input bound :math:`\\mu_j`, one per input.
+    torque_box : TorqueBox, optional
+        A sub-box with its own enclosures of G and o; None: the box.
+
+    Returns
+    -------
+    list of Fraction
+        :math:`\\sum_j \\bar G_{kj}\\mu_j + \\bar o_k` for each actuated row k, exactly (N or N m).
+    """
     b = poly.bounds if torque_box is None else torque_box
     Gbar = np.maximum(np.abs(b.gain_lower), np.abs(b.gain_upper))
     obar = np.maximum(np.abs(b.offset_lower), np.abs(b.offset_upper))
@@ -160,13 +228,41 @@ def tau_bound_for(poly: Polytope, mu: Sequence[float], torque_box: Any = None) -
 
 
 def half_widths_for(poly: Polytope, spec: DesignSpec) -> list[tuple[int, float]]:
-    """The ellipsoid-in-box rows of a certified design (none in paper mode)."""
+    """The ellipsoid-in-box rows of a certified design (none in paper mode).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its box.
+    spec : DesignSpec
+        Its mode: the rows are asked for in certified mode only.
+
+    Returns
+    -------
+    list of (int, float)
+        The coordinate index k and half-width :math:`b_k` of each bounded coordinate (:math:`X_{kk} \\le b_k^2`).
+    """
     return poly.sector.box.half_widths() if spec.mode == "certified" else []
 
 
 def perturbation_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray]) -> float:
     """:math:`2(\\|\\Delta A\\|_F\\|X\\|_F + (\\|\\Delta B\\|_F + \\rho\\|B\\|_F)\\|M\\|_F)`: how far one
-    :math:`\\Gamma_{kl}` of the true closed loop may be from the polytope's (see :func:`stability_shift`)."""
+    :math:`\\Gamma_{kl}` of the true closed loop may be from the polytope's (see :func:`stability_shift`).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its vertices and their perturbation bounds :math:`\\Delta A_i, \\Delta B_i`.
+    X : (n, n) ndarray
+        The solution X.
+    M : sequence of (m, n) ndarray
+        :math:`M_j = F_jX`.
+
+    Returns
+    -------
+    float
+        The bound on the Frobenius norm of the change of one :math:`\\Gamma_{kl}` (rounded up by a relative 1e-6).
+    """
     from ..sector.errorbudget import IMPLEMENTATION_REL_ERROR
 
     r = poly.r
@@ -190,13 +286,49 @@ def stability_shift(poly: Polytope, spec: DesignSpec, X: np.ndarray, M: Sequence
     :func:`perturbation_base`, and LMI n combines :math:`\\kappa_n` of them (the sum of its coefficients:
     c + 2 for Tuan's, 1 or 2 for Wang's, 1 for a common gain), so :math:`\\delta_n = \\kappa_n\\,`base keeps
     every perturbed condition negative definite, pointwise in the state.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box and the bounds of (9).
+    spec : DesignSpec
+        The specification whose LMIs and claims are checked (alpha, tau_max, x0, outputs, mode, torque claim).
+    X : (n, n) ndarray
+        The solution X.
+    M : sequence of (m, n) ndarray
+        :math:`M_j = F_jX`.
+    formulation : Formulation, optional
+        The relaxation and premises (default: the spec's, :func:`formulation_of`).
+
+    Returns
+    -------
+    (N,) ndarray
+        :math:`\\delta_n` for each of the N stability LMIs of the formulation.
     """
     f = formulation or formulation_of(poly, spec)
     return f.stability.kappa * perturbation_base(poly, X, M)
 
 
 def formulation_of(poly: Polytope, spec: DesignSpec) -> Formulation:
-    """The formulation a spec asks for on this polytope (``auto`` chooses by size)."""
+    """The formulation a spec asks for on this polytope (``auto`` chooses by size).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its sector model: p and the premises of B(z) (the nonlinearities B depends on).
+    spec : DesignSpec
+        Its ``relaxation`` (``auto``, ``tuan``, ``wang``, ``input``, ``common``).
+
+    Returns
+    -------
+    Formulation
+        The relaxation of (12) and the premises the gains are scheduled on.
+
+    Raises
+    ------
+    ProblemSizeError
+        The relaxation's LMIs would be too many for p (:func:`~lmict.symbolic.design.formulation.formulation_for`).
+    """
     sm = poly.sector
     return formulation_for(spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), sm.inversion.plant.name)
 
@@ -270,6 +402,34 @@ def verify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarr
     :math:`S_n - \\delta_n I \\succ 0` is decided by fraction-free elimination (:func:`stability_shift`
     gives :math:`\\delta_n`); the other LMIs involve no vertex data, need no shift and are decided in
     exact rationals the same way.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box and the bounds of (9).
+    spec : DesignSpec
+        The specification whose LMIs and claims are checked (alpha, tau_max, x0, outputs, mode, torque claim).
+    X : (n, n) ndarray
+        The solution :math:`X \\succ 0` (symmetrized here); the LMIs are decided on it.
+    F : sequence of (m, n) ndarray
+        The PDC gains actually used; :math:`M_j = F_jX` is formed from them, not taken from the solver.
+    mu : tuple of float or None
+        The input bound of (13), one per input; None: no input-bound LMIs.
+    hw : sequence of (int, float)
+        The ellipsoid-in-box rows (coordinate index, half-width) of the box or of a torque box.
+    formulation : Formulation, optional
+        The relaxation and premises (default: the spec's, :func:`formulation_of`).
+
+    Returns
+    -------
+    list of LMICheck
+        One per LMI: the stability LMIs of (12) first, then X > 0, the input, torque, x0, output and in-box LMIs;
+        each with its float eigenvalue, its shift and the exact verdict.
+
+    Raises
+    ------
+    DesignSpecError
+        The number of gains is not the formulation's.
     """
     from .exactcheck import ExactStability, is_pd_fractions
 
@@ -302,7 +462,35 @@ def certify(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
     ``P`` is the law's Lyapunov matrix (:func:`~lmict.symbolic.design.assembly.lyapunov_matrix`), used for the
     level of x0; the LMIs, hence every claim, are decided on X in exact arithmetic.  With a ``torque_box``
     (:class:`~lmict.symbolic.design.torquebox.TorqueBox`) the torque claim is proved over it, and the ellipsoid must
-    lie in it (exactly, as in the box; its rows are the in-box LMIs)."""
+    lie in it (exactly, as in the box; its rows are the in-box LMIs).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box and the bounds of (9).
+    spec : DesignSpec
+        The specification whose LMIs and claims are checked (alpha, tau_max, x0, outputs, mode, torque claim).
+    X : (n, n) ndarray
+        The solution :math:`X \\succ 0` (symmetrized here); the LMIs are decided on it.
+    F : sequence of (m, n) ndarray
+        The PDC gains actually used; :math:`M_j = F_jX` is formed from them, not taken from the solver.
+    mu : tuple of float or None
+        The input bound of (13), one per input; None: no input-bound LMIs.
+    checks : sequence of LMICheck, optional
+        The LMI checks already made (:func:`verify`); None makes them.
+    formulation : Formulation, optional
+        The relaxation and premises (default: the spec's, :func:`formulation_of`).
+    P : (n, n) ndarray, optional
+        The law's Lyapunov matrix, for the level :math:`x_0^TPx_0`; None: :math:`X^{-1}` in floats.
+    torque_box : TorqueBox, optional
+        The sub-box the torque claim is proved over; None: the box.
+
+    Returns
+    -------
+    Certificate
+        Each claim decided (LMIs, ellipsoid in the box, the actuator limit, x0 level) with a note for each that fails;
+        the rounding of the law is added later (:func:`~lmict.symbolic.design.assembly.with_rounding`).
+    """
     m = poly.B[0].shape[1]
     Xs = 0.5 * (X + X.T)
     hw = half_widths_for(poly, spec) if torque_box is None else torque_box.half_widths()

@@ -44,7 +44,20 @@ MAX_STATUS_BIT = 62
 
 def quadratic_form(P: np.ndarray, e: ca.SX) -> ca.SX:
     """:math:`\\bar e^TP\\bar e` of a symmetric P as :math:`\\sum_i e_i (P_{ii} e_i + \\sum_{j>i} 2P_{ij} e_j)`:
-    n(n+1)/2 + n products instead of 2n², the form the generated C evaluates too."""
+    n(n+1)/2 + n products instead of 2n², the form the generated C evaluates too.
+
+    Parameters
+    ----------
+    P : (n, n) ndarray
+        Symmetric (only its upper triangle is read).
+    e : casadi.SX (n, 1)
+        The error state :math:`\\bar e`.
+
+    Returns
+    -------
+    casadi.SX (1, 1)
+        :math:`\\bar e^TP\\bar e`.
+    """
     n = P.shape[0]
     V = ca.SX(0)
     for i in range(n):
@@ -56,7 +69,22 @@ def quadratic_form(P: np.ndarray, e: ca.SX) -> ca.SX:
 
 
 def box_status(e: ca.SX, box, n: int) -> ca.SX:
-    """The status bits of the box in symbols: bit 2k (2k+1) when :math:`\\bar e_k` is below (above) it, k < n."""
+    """The status bits of the box in symbols: bit 2k (2k+1) when :math:`\\bar e_k` is below (above) it, k < n.
+
+    Parameters
+    ----------
+    e : casadi.SX (n, 1)
+        The error state :math:`\\bar e` (at least ``n`` entries).
+    box : Box
+        The box; an infinite bound sets no bit.
+    n : int
+        The number of error coordinates that have status bits (the law passes all 2n).
+
+    Returns
+    -------
+    casadi.SX (1, 1)
+        :math:`\\sum_k 2^{2k}[\\bar e_k < lo_k] + 2^{2k+1}[\\bar e_k > hi_k]`.
+    """
     status = ca.SX(0)
     for k in range(n):
         if np.isfinite(box.lower[k]):
@@ -74,30 +102,37 @@ class Controller:
 
     @property
     def polytope(self):
+        """The polytope the design was made on."""
         return self.design.polytope
 
     @property
     def sector(self):
+        """The sector model (the nonlinearities z, A(z), B(z) and the box)."""
         return self.design.polytope.sector
 
     @property
     def inversion(self):
+        """The partial inversion (8)-(10): the error state, :math:`\\Pi` and the computed torque (9)."""
         return self.design.polytope.sector.inversion
 
     @property
     def plant(self):
+        """The plant."""
         return self.inversion.plant
 
     @property
     def nx(self) -> int:
+        """The length 2n of the plant state :math:`x = [q; \\dot q]` (and of :math:`\\bar e`)."""
         return 2 * self.plant.n
 
     @property
     def nu(self) -> int:
+        """The number m of inputs u (the actuated rows)."""
         return self.inversion.m
 
     @property
     def ellipsoid_bit(self) -> int:
+        """The status bit set when :math:`\\bar e^TP\\bar e > 1`: bit 2 * 2n, above the 2 * 2n box bits."""
         return 2 * self.nx
 
     @cached_property
@@ -132,7 +167,20 @@ class Controller:
 
         evaluated by Horner in each v_j: the same 2^p products :math:`G_S\\bar e` as the vertex form, without
         the 2^p (p - 1) products that form the h_i.  Equal to the vertex form up to rounding (the G_S are
-        the exact integer combinations of the F_i, rounded once)."""
+        the exact integer combinations of the F_i, rounded once).
+
+        Parameters
+        ----------
+        e : casadi.SX (2n, 1)
+            The error state :math:`\\bar e`.
+        w : casadi.SX (p, 1)
+            The unclamped memberships :math:`w_0^j` of the premises (:meth:`memberships_unclamped`).
+
+        Returns
+        -------
+        casadi.SX (m, 1)
+            u of (11).
+        """
         p = len(self.premises)
         F = [np.asarray(Fi, float) for Fi in self.design.F]
         if p == 0:
@@ -159,7 +207,18 @@ class Controller:
 
     def memberships_unclamped(self, z: ca.SX) -> ca.SX:
         """:math:`w_0^j = (z_j^1 - z_j)/(z_j^1 - z_j^0)` of the premises before the clamp to [0, 1], in the
-        product form of :meth:`~lmict.symbolic.sector.polytope.Polytope.membership_expr` (the same nodes after CSE)."""
+        product form of :meth:`~lmict.symbolic.sector.polytope.Polytope.membership_expr` (the same nodes after CSE).
+
+        Parameters
+        ----------
+        z : casadi.SX (p, 1)
+            The nonlinearities :math:`z_j(\\bar e)`.
+
+        Returns
+        -------
+        casadi.SX (len(premises), 1)
+            :math:`w_0^j` of each premise (empty for a common gain).
+        """
         prem = self.premises
         if not prem:
             return ca.SX(0, 1)
@@ -190,6 +249,17 @@ class Controller:
 
         Returns tau, u, h, z, w, V and the integer status (module docstring).  Rows with a non-finite
         entry get status -1, rows where tau, V or a w_j is not finite status -2; both get tau = 0.
+
+        Parameters
+        ----------
+        X : (k, 2n) or (2n,) ndarray
+            Plant states :math:`[q; \\dot q]` in coordinate order.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``tau`` (k, m), ``u`` (k, m), ``h`` (k, r), ``z`` (k, p), ``w`` (k, len(premises)), ``V`` (k,) and
+            ``status`` (k,) int64; one row each (no leading axis) for one state.
         """
         X = np.asarray(X, float)
         single = X.ndim == 1
@@ -214,7 +284,25 @@ class Controller:
 
     def status_of(self, X: np.ndarray, V: np.ndarray) -> np.ndarray:
         """The status bits (int64) of finite states X (k, 2n) with :math:`V = \\bar e^TP\\bar e`: bit 2k (2k+1)
-        when :math:`\\bar e_k` is below (above) the box, bit 2·2n when V > 1."""
+        when :math:`\\bar e_k` is below (above) the box, bit 2·2n when V > 1.
+
+        Parameters
+        ----------
+        X : (k, 2n) ndarray
+            Finite plant states.
+        V : (k,) ndarray
+            :math:`\\bar e^TP\\bar e` at those states.
+
+        Returns
+        -------
+        (k,) ndarray of int64
+            The status word of each state (0 inside the certified region).
+
+        Raises
+        ------
+        ProblemSizeError
+            2n > 31: the ellipsoid bit would not fit in an int64.
+        """
         if self.ellipsoid_bit > MAX_STATUS_BIT:
             raise ProblemSizeError(f"{self.nx} states need status bit {self.ellipsoid_bit}; the status is an int64 "
                              f"(at most bit {MAX_STATUS_BIT}, 2n <= 31)")
@@ -228,14 +316,50 @@ class Controller:
         return st
 
     def tau(self, x: np.ndarray) -> np.ndarray:
-        """Computed torque (9) with the PDC u (11) at state(s) x."""
+        """Computed torque (9) with the PDC u (11) at state(s) x.
+
+        Parameters
+        ----------
+        x : (k, 2n) or (2n,) ndarray
+            Plant state(s).
+
+        Returns
+        -------
+        ndarray
+            tau (k, m), or (m,) for one state (N or N m per actuated row; 0 where the status is negative).
+        """
         return self.evaluate(x)["tau"]
 
     def u(self, x: np.ndarray) -> np.ndarray:
+        """The PDC input u of (11) at state(s) x.
+
+        Parameters
+        ----------
+        x : (k, 2n) or (2n,) ndarray
+            Plant state(s).
+
+        Returns
+        -------
+        ndarray
+            u (k, m), or (m,) for one state.
+        """
         return self.evaluate(x)["u"]
 
     def inside(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(in box, in certified ellipsoid) for state(s) x."""
+        """(in box, in certified ellipsoid) for state(s) x.
+
+        Parameters
+        ----------
+        x : (k, 2n) or (2n,) ndarray
+            Plant state(s).
+
+        Returns
+        -------
+        in_box : (k,) ndarray of bool
+            :math:`\\bar e` inside the box.
+        in_ellipsoid : (k,) ndarray of bool
+            :math:`\\bar e^TP\\bar e \\le 1`.
+        """
         e = self.inversion.e_of_x(np.atleast_2d(np.asarray(x, float)))
         in_box = self.sector.box.contains(e)
         V = np.einsum("ki,ij,kj->k", e, self.design.P, e)

@@ -20,7 +20,26 @@ from ..errors import VerificationError
 
 
 def dyadic(arrays: Sequence[np.ndarray]) -> tuple[list[list[list[int]]], int]:
-    """Integers K_i and one exponent e with arrays[i] == K_i * 2**e exactly (2-D float arrays)."""
+    """Integers K_i and one exponent e with arrays[i] == K_i * 2**e exactly (2-D float arrays).
+
+    Parameters
+    ----------
+    arrays : sequence of 2-D ndarray
+        Float matrices (any shapes), every entry finite.
+
+    Returns
+    -------
+    K : list of list of list of int
+        One integer matrix per array, as nested lists.
+    e : int
+        The common exponent: ``arrays[i] == K[i] * 2**e`` exactly (the smallest exponent of a nonzero entry's last
+        mantissa bit; 0 when every entry is 0).
+
+    Raises
+    ------
+    VerificationError
+        An entry is NaN or infinite.
+    """
     flat = [np.asarray(a, float) for a in arrays]
     finite = [a[np.isfinite(a) & (a != 0)] for a in flat]
     if any(not np.all(np.isfinite(a)) for a in flat):
@@ -40,7 +59,19 @@ def dyadic(arrays: Sequence[np.ndarray]) -> tuple[list[list[list[int]]], int]:
 
 
 def is_pd_int(S) -> bool:
-    """S (symmetric ``fmpz_mat``) is positive definite: fflu without a row swap, every pivot > 0."""
+    """S (symmetric ``fmpz_mat``) is positive definite: fflu without a row swap, every pivot > 0.
+
+    Parameters
+    ----------
+    S : flint.fmpz_mat
+        A square integer matrix.
+
+    Returns
+    -------
+    bool
+        True exactly when S is symmetric and positive definite (Sylvester's criterion on the fflu pivots); True for
+        the empty matrix.
+    """
     n = S.nrows()
     if n == 0:
         return True
@@ -54,7 +85,19 @@ def is_pd_int(S) -> bool:
 
 
 def is_pd_fractions(S: Sequence[Sequence[Fraction]]) -> bool:
-    """Exact positive definiteness of a symmetric rational matrix (cleared to integers, then fflu)."""
+    """Exact positive definiteness of a symmetric rational matrix (cleared to integers, then fflu).
+
+    Parameters
+    ----------
+    S : sequence of sequence of Fraction
+        A square rational matrix (ints and exactly representable floats are accepted as Fractions).
+
+    Returns
+    -------
+    bool
+        True exactly when S is symmetric positive definite (multiplied by the lcm of its denominators, which
+        changes neither, then :func:`is_pd_int`).
+    """
     import math
 
     import flint
@@ -68,6 +111,18 @@ def is_pd_fractions(S: Sequence[Sequence[Fraction]]) -> bool:
 
 
 def pow2(k: int) -> int:
+    """:math:`2^k` as an exact integer for k >= 0, 0 for k < 0.
+
+    Parameters
+    ----------
+    k : int
+        The exponent (the callers pass the difference of a term's exponent and the common one, never negative).
+
+    Returns
+    -------
+    int
+        ``1 << k``, or 0.
+    """
     return 1 << k if k >= 0 else 0
 
 
@@ -102,18 +157,60 @@ class ExactStability:
         return M + M.transpose()
 
     def ax(self, v: int):
+        """:math:`A_vX + XA_v^T` in integers (exponent ``e_ax``), cached per vertex.
+
+        Parameters
+        ----------
+        v : int
+            The vertex index.
+
+        Returns
+        -------
+        flint.fmpz_mat
+            The symmetric integer matrix, n x n.
+        """
         if v not in self._px:
             self._px[v] = self._sym(self._A[v] * self._X)
         return self._px[v]
 
     def bm(self, v: int, l: int):
+        """:math:`B_vM_l + M_l^TB_v^T` in integers (exponent ``e_bm``), cached per vertex and gain.
+
+        Parameters
+        ----------
+        v : int
+            The vertex index.
+        l : int
+            The gain index (:math:`M_l = F_lX`).
+
+        Returns
+        -------
+        flint.fmpz_mat
+            The symmetric integer matrix, n x n.
+        """
         key = (v, l)
         if key not in self._qm:
             self._qm[key] = self._sym(self._B[v] * self._M[l])
         return self._qm[key]
 
     def is_pd(self, st, n: int, shift: float) -> bool:
-        """Is the n-th stability LMI S_n - shift I positive definite (exactly)?"""
+        """Is the n-th stability LMI S_n - shift I positive definite (exactly)?
+
+        Parameters
+        ----------
+        st : StabilityLMIs
+            The formulation's stability LMIs (coefficients, vertices, gains and scale :math:`s_n` of each).
+        n : int
+            Which LMI.
+        shift : float
+            The shift :math:`\\delta_n` (:func:`~lmict.symbolic.design.certificate.stability_shift`), subtracted
+        exactly.
+
+        Returns
+        -------
+        bool
+            True exactly when :math:`s_n S_n - s_n\\delta_n I \\succ 0` in integer arithmetic.
+        """
         import flint
 
         ([[[dint]]], ed) = dyadic([np.array([[shift]])]) if shift else ([[[0]]], 0)
@@ -125,7 +222,24 @@ class ExactStability:
 
     def scaled(self, st, n: int, e_floor: int | None = None) -> tuple[object, int]:
         """(S, E): the n-th stability LMI as :math:`s_nS_n = 2^E S` with S an integer matrix (E at most
-        ``e_floor``, the exponent of a term to be added)."""
+        ``e_floor``, the exponent of a term to be added).
+
+        Parameters
+        ----------
+        st : StabilityLMIs
+            The formulation's stability LMIs.
+        n : int
+            Which LMI.
+        e_floor : int, optional
+            The exponent of a term to be added to the result (the shift's), so that E is at most it.
+
+        Returns
+        -------
+        S : flint.fmpz_mat
+            The integer matrix, n x n.
+        E : int
+            The exponent: :math:`s_nS_n = 2^E S`.
+        """
         import flint
 
         E = min(self.e_ax, self.e_bm, self.e_x, *(() if e_floor is None else (e_floor,)))

@@ -63,6 +63,7 @@ class StabilityLMIs:
 
     @property
     def count(self) -> int:
+        """The number N of stability LMIs."""
         return int(self.scale.shape[0])
 
 
@@ -83,6 +84,7 @@ class Formulation:
 
     @property
     def r(self) -> int:
+        """The number of vertices, :math:`r = 2^p`."""
         return 2 ** self.p
 
     @property
@@ -92,10 +94,24 @@ class Formulation:
 
     @property
     def others(self) -> tuple[int, ...]:
+        """The indices of z that are not gain premises, in order (the vertex corners a gain spans)."""
         return tuple(j for j in range(self.p) if j not in self.premises)
 
     def vertex(self, a: int, k: int) -> int:
-        """The vertex index (MSB = z_1, the paper's h order) of corner a outside S and k inside S."""
+        """The vertex index (MSB = z_1, the paper's h order) of corner a outside S and k inside S.
+
+        Parameters
+        ----------
+        a : int
+            The corner of the non-premise nonlinearities (:attr:`others`), in binary, MSB first.
+        k : int
+            The corner of the premises, in binary, MSB first (the gain index).
+
+        Returns
+        -------
+        int
+            The vertex index i in 0..r-1 (bit p-1-j of i is the corner of :math:`z_{j+1}`).
+        """
         bits = [0] * self.p
         for pos, j in enumerate(self.others):
             bits[j] = (a >> (len(self.others) - 1 - pos)) & 1
@@ -104,11 +120,29 @@ class Formulation:
         return int(sum(b << (self.p - 1 - j) for j, b in enumerate(bits)))
 
     def gain_of_vertex(self, i: int) -> int:
-        """k: the corner of the gain premises that vertex i sits at."""
+        """k: the corner of the gain premises that vertex i sits at.
+
+        Parameters
+        ----------
+        i : int
+            A vertex index in 0..r-1.
+
+        Returns
+        -------
+        int
+            The index of the gain :math:`F_k` scheduled at that vertex.
+        """
         bits = [(i >> (self.p - 1 - j)) & 1 for j in range(self.p)]
         return int(sum(bits[j] << (len(self.premises) - 1 - pos) for pos, j in enumerate(self.premises)))
 
     def n_stability(self) -> int:
+        """The number of stability LMIs of (12) under this relaxation.
+
+        Returns
+        -------
+        int
+            :math:`(r/r_s)\\,r_s(r_s+1)/2` for Wang's, :math:`(r/r_s)\\,r_s^2` otherwise (:math:`r_s` = ``r_gains``).
+        """
         rs = self.r_gains
         if self.kind == "wang":
             return (self.r // rs) * rs * (rs + 1) // 2
@@ -116,6 +150,7 @@ class Formulation:
 
     @cached_property
     def stability(self) -> StabilityLMIs:
+        """The stability LMIs of (12) under this relaxation, as integer coefficient tables (:class:`StabilityLMIs`)."""
         rows = []
         rs = self.r_gains
         for a in range(self.r // rs):
@@ -155,22 +190,73 @@ class Formulation:
         return StabilityLMIs(ax_v, ax_c, bm_v, bm_l, bm_c, x_c, scale, kappa, tuple(r[-1] for r in rows))
 
     def describe(self) -> str:
+        """One line: the relaxation, the gains and their premises, the number of LMIs and (for ``auto``) why.
+
+        Returns
+        -------
+        str
+            E.g. ``tuan relaxation, 4 gain(s) scheduled on z1, z2, 16 stability LMIs for r = 4 vertices``.
+        """
         prem = ", ".join(f"z{j + 1}" for j in self.premises) or "none"
         return (f"{self.kind} relaxation, {self.r_gains} gain(s) scheduled on {prem}, {self.n_stability()} stability "
                 f"LMIs for r = {self.r} vertices" + (f" ({self.reason})" if self.reason else ""))
 
     def to_dict(self) -> dict:
+        """The formulation as JSON (the design file's ``formulation``).
+
+        Returns
+        -------
+        dict
+            ``relaxation``, ``gain_premises``, ``reason`` and ``n_stability_lmis``.
+        """
         return {"relaxation": self.kind, "gain_premises": list(self.premises), "reason": self.reason,
                 "n_stability_lmis": self.n_stability()}
 
 
 def b_premises(zsym: ca.SX, B_of_z: ca.SX) -> tuple[int, ...]:
-    """The premises that B(z) depends on (structurally)."""
+    """The premises that B(z) depends on (structurally).
+
+    Parameters
+    ----------
+    zsym : casadi.SX (p, 1)
+        The symbols of the nonlinearities.
+    B_of_z : casadi.SX (n, m)
+        The input matrix B(z) of the sector model.
+
+    Returns
+    -------
+    tuple of int
+        The indices j with B depending on :math:`z_j` (the premises of the ``input`` relaxation).
+    """
     return tuple(j for j in range(zsym.numel()) if ca.depends_on(B_of_z, zsym[j]))
 
 
 def formulation_for(relaxation: str, p: int, input_premises: tuple[int, ...], name: str = "") -> Formulation:
-    """The formulation a spec's relaxation asks for; ``auto`` chooses by size and says why."""
+    """The formulation a spec's relaxation asks for; ``auto`` chooses by size and says why.
+
+    Parameters
+    ----------
+    relaxation : {"auto", "tuan", "wang", "input", "common"}
+        The spec's relaxation of (12).
+    p : int
+        The number of nonlinearities (:math:`r = 2^p` vertices).
+    input_premises : tuple of int
+        The premises B(z) depends on (:func:`b_premises`).
+    name : str
+        The plant's name, for the messages.
+
+    Returns
+    -------
+    Formulation
+        The relaxation asked for, or for ``auto`` the least conservative within :data:`AUTO_MAX_LMIS` (Tuan),
+        :data:`AUTO_INPUT_MAX` (input) or :data:`MAX_LMIS` (common), with the reason.
+
+    Raises
+    ------
+    ProblemSizeError
+        More than :data:`MAX_VERTICES` vertices, or more than :data:`MAX_LMIS` stability LMIs for the relaxation
+        asked for (the message names those that fit).
+    """
     r = 2 ** p
     if r > MAX_VERTICES:
         raise ProblemSizeError(

@@ -72,6 +72,13 @@ NUMPY = Algebra(bmat=np.block, num=float, const=lambda a: np.asarray(a, float))
 
 
 def cvxpy_algebra() -> Algebra:
+    """The :class:`Algebra` of cvxpy expressions (imported only when asked for: cvxpy is for the tests).
+
+    Returns
+    -------
+    Algebra
+        ``cp.bmat`` for blocks, floats for numbers, float arrays for constants.
+    """
     import cvxpy as cp
 
     return Algebra(bmat=cp.bmat, num=float, const=lambda a: np.asarray(a, float))
@@ -91,7 +98,43 @@ def build_lmis(
     outputs: Sequence[tuple[np.ndarray, float]],
     box_halfwidths: Sequence[tuple[int, float]],
 ) -> list[LMI]:
-    """All LMIs of the design as ``S >= 0`` blocks (see the module docstring for the maths)."""
+    """All LMIs of the design as ``S >= 0`` blocks (see the module docstring for the maths).
+
+    Parameters
+    ----------
+    alg : Algebra
+        How blocks, numbers and constants are formed (:data:`NUMPY`, :func:`cvxpy_algebra`).
+    A : sequence of (n, n) ndarray
+        The r vertex matrices :math:`A_i`.
+    B : sequence of (n, m) ndarray
+        The r vertex matrices :math:`B_i`.
+    X : (n, n) expression
+        The decision variable X (or a value of it).
+    M : sequence of (m, n) expression
+        The r variables :math:`M_j = F_jX` (one gain per vertex).
+    alpha : float
+        The decay rate of :math:`\\Gamma_{ij}` [1/s].
+    relaxation : {"tuan", "wang"}
+        The relaxation of (12).
+    mu : sequence of float or None
+        The input bound of (13) per actuator; None: no input LMIs.
+    x0 : (n,) ndarray or None
+        The initial error state of (13); None: no initial-condition LMI.
+    outputs : sequence of (C, lambda)
+        The output constraints :math:`|C\\bar e| \\le \\lambda` of (13), C of shape (rows, n).
+    box_halfwidths : sequence of (int, float)
+        The ellipsoid-in-box rows: coordinate k and its half-width :math:`b_k`.
+
+    Returns
+    -------
+    list of LMI
+        X > 0, the stability LMIs (strict), then the input, initial, output and in-box LMIs (non-strict).
+
+    Raises
+    ------
+    DesignSpecError
+        A relaxation other than ``tuan`` or ``wang``.
+    """
     r = len(A)
     nx = A[0].shape[0]
     m = B[0].shape[1]

@@ -86,6 +86,13 @@ class RegionVolume:
     how: str
 
     def to_dict(self) -> dict[str, Any]:
+        """The bounds as JSON (the design file's ``region_search.volume``).
+
+        Returns
+        -------
+        dict
+            The dimension, both lower bounds and how they were computed.
+        """
         return {"dimension": self.dimension, "inner_ellipsoid_volume_lower_bound": self.inner,
                 "certified_region_volume_lower_bound": self.region, "how": self.how}
 
@@ -136,6 +143,18 @@ def _float_low(v: Fraction) -> float:
 def region_volume(P: np.ndarray, X: np.ndarray) -> RegionVolume:
     """Rigorous lower bounds on the volumes of :math:`\\{\\bar e^TP\\bar e \\le 1\\}` and :math:`\\mathcal E_X`.
 
+    Parameters
+    ----------
+    P : (d, d) ndarray
+        The Lyapunov matrix the law evaluates.
+    X : (d, d) ndarray
+        The solution X (symmetrized here); :math:`\\mathcal E_X = \\{\\bar e^TX^{-1}\\bar e \\le 1\\}`.
+
+    Returns
+    -------
+    RegionVolume
+        ``inner`` :math:`\\le c_d/\\sqrt{\\det P}` and ``region`` :math:`\\le c_d\\sqrt{\\det X}`, both rounded down.
+
     Raises
     ------
     VerificationError
@@ -165,9 +184,23 @@ class Candidate:
     seconds: float = field(compare=False)
 
     def describe(self) -> str:
+        """The candidate's box in words.
+
+        Returns
+        -------
+        str
+            ``name in [lower, upper]`` for each coordinate, comma-separated.
+        """
         return ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, lo, hi in self.box)
 
     def to_dict(self) -> dict[str, Any]:
+        """The candidate as JSON (one entry of ``region_search.candidates``).
+
+        Returns
+        -------
+        dict
+            Its box, whether it certified, its volume bound and the reason.
+        """
         return {"box": {k: [lo, hi] for k, lo, hi in self.box}, "certified": self.certified,
                 "inner_volume_lower_bound": self.volume, "reason": self.reason}
 
@@ -190,9 +223,17 @@ class RegionSearch:
 
     @property
     def box(self) -> dict[str, tuple[float, float]]:
+        """The box of the best candidate: name -> (lower, upper) in the error coordinates."""
         return {k: (lo, hi) for k, lo, hi in self.best.box}
 
     def note(self) -> str:
+        """The search in one sentence: the best box, the candidates tried, why it stopped, the volumes.
+
+        Returns
+        -------
+        str
+            The note the design carries (and the report prints).
+        """
         n_ok = sum(c.certified for c in self.candidates)
         return (f"volume search: the box {', '.join(f'{k} in [{lo:g}, {hi:g}]' for k, (lo, hi) in self.box.items())} "
                 f"is the best of {len(self.candidates)} candidate boxes ({n_ok} certified, each decided by the "
@@ -200,6 +241,13 @@ class RegionSearch:
                 f"{self.volume.inner:.6g}, the certified region e'X^-1 e <= 1 >= {self.volume.region:.6g}{self.claim}")
 
     def to_dict(self) -> dict[str, Any]:
+        """The search as JSON (the design file's ``region_search``), with the rule it followed.
+
+        Returns
+        -------
+        dict
+            The volume, the best box, the torque claim and its choice, every candidate, the limits, why it stopped.
+        """
         return {"volume": self.volume.to_dict(), "box": {k: list(v) for k, v in self.box.items()},
                 "torque_claim": self.design.spec.torque_claim, "claim_choice": self.claim.lstrip("; "),
                 "candidates": [c.to_dict() for c in self.candidates],
@@ -233,7 +281,31 @@ def evaluate(problem, box: Mapping[str, tuple[float, float]], *, start: bool = F
     """One candidate: the design of ``problem`` on ``box`` (log det X) as :func:`~lmict.symbolic.pipeline.solve`
     makes it, and whether its certificate holds (rounding included).  A box where the model or the design
     fails is a candidate that did not certify, with the error as its reason; on the ``start`` box the errors
-    of :data:`INPUT_ERRORS` (and a ProblemSizeError on any box) are raised instead."""
+    of :data:`INPUT_ERRORS` (and a ProblemSizeError on any box) are raised instead.
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem whose box is replaced by ``box`` (its spec, objective log det X, kept).
+    box : mapping of str to (float, float)
+        The candidate box: error coordinate -> (lower, upper).
+    start : bool
+        Whether this is the start box (then the problem's own errors are raised, not recorded).
+
+    Returns
+    -------
+    candidate : Candidate
+        The box, whether it certified, its inner-volume lower bound (0 if not) and why not.
+    design : Design or None
+        Its design when it certified.
+
+    Raises
+    ------
+    ProblemSizeError
+        On any box (the design is too large whatever the box).
+    DesignSpecError, SplitError, FactorizationError, PlantDefinitionError
+        On the start box (:data:`INPUT_ERRORS`: the problem itself is wrong).
+    """
     t0 = time.perf_counter()
     key = tuple((k, float(lo), float(hi)) for k, (lo, hi) in box.items())
     cand = problem.replace(box=dict(box))
@@ -268,6 +340,12 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     limits : mapping, optional
         ``{name: half-width | (lower, upper)}``: no candidate box leaves these (default: the problem's
         ``box_limits``; coordinates not named are limited only by the model's validity).
+    candidates : int
+        At most this many candidate boxes, each one design (default :data:`CANDIDATES`).
+    seconds : float
+        No candidate is started after this many seconds (default :data:`SECONDS`).
+    steps : sequence of float
+        The exponent steps of the compass search, in turn: half-widths times :math:`2^{\\pm s}` (default :data:`STEPS`).
 
     Returns
     -------

@@ -3,9 +3,10 @@
 :func:`diagnose` is the message of an infeasible (or numerically failed) design: it drops one
 :class:`~lmict.symbolic.design.lmis.ConstraintGroup` at a time to name the groups to blame, and then finds the
 remedy by designing again: the largest certified alpha (:func:`largest_alpha`), a less conservative relaxation
-of (12), or the searches below, which turn the blame into options that certify, each by a bisection of a scale factor :math:`s \\in (0, 1)` in which every
-step is one design as :func:`~lmict.symbolic.design.synthesis.synthesize` solves it (the margin loop and the exact
-re-check of the LMIs), at most :data:`STEPS` designs and none started after :data:`SECONDS`:
+of (12), or the searches below, which turn the blame into options that certify, each by a bisection of a scale
+factor :math:`s \\in (0, 1)` in which every step is one design as
+:func:`~lmict.symbolic.design.synthesis.synthesize` solves it (the margin loop and the exact re-check of the LMIs),
+at most :data:`STEPS` designs and none started after :data:`SECONDS`:
 
 * :func:`joint_relaxation` (no single group is to blame): alpha times s, tau_max (or a given mu) and the
   output bounds divided by s, x0 times s, together;
@@ -75,13 +76,38 @@ class Search:
     seconds: float
 
     def how(self) -> str:
+        """How the search went, for the message.
+
+        Returns
+        -------
+        str
+            ``bisection on the certificate, N designs, T s``.
+        """
         return (f"bisection on the certificate, {self.solves} design{'s' if self.solves != 1 else ''}, "
                 f"{self.seconds:.1f} s")
 
 
 def bisect(candidate: Callable[[float], Any], certifies: Callable[[Any], bool], *, steps: int = STEPS,
            seconds: float = SECONDS) -> Search:
-    """The largest s in (0, 1) whose ``candidate(s)`` ``certifies``, by bisection (s = 1 is known to fail)."""
+    """The largest s in (0, 1) whose ``candidate(s)`` ``certifies``, by bisection (s = 1 is known to fail).
+
+    Parameters
+    ----------
+    candidate : callable
+        ``candidate(s)``: the relaxed spec, box, ... at scale s in (0, 1).
+    certifies : callable
+        ``certifies(c) -> bool``: whether one design of the candidate passes the exact re-check (an lmict error
+        counts as not certified).
+    steps : int
+        At most this many designs.
+    seconds : float
+        No design started after this many seconds.
+
+    Returns
+    -------
+    Search
+        The largest certified s (None: none) and its candidate, the smallest failing one, the designs and the time.
+    """
     t0 = time.perf_counter()
     lo, hi, best, hi_c, n = 0.0, 1.0, None, None, 0
     while n < steps and time.perf_counter() - t0 < seconds:
@@ -171,7 +197,23 @@ def _spell(spec: DesignSpec, new: DesignSpec, names: Sequence[str]) -> tuple[str
 def joint_relaxation(poly: Polytope, spec: DesignSpec, groups: Sequence[ConstraintGroup]) -> str:
     """The remedy when only dropping several groups together makes the LMIs feasible: the least joint
     relaxation of the scalable ones (alpha, tau_max or mu, x0, output bounds) by the same factor that
-    certifies, as options; the ellipsoid-in-box group is kept (its relaxation is a larger box)."""
+    certifies, as options; the ellipsoid-in-box group is kept (its relaxation is a larger box).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    groups : sequence of ConstraintGroup
+        The groups that only together make the LMIs feasible.
+
+    Returns
+    -------
+    str
+        The remedy as a sentence (the ``--alpha``, ``--tau-max``, ... options and the DesignSpec fields that
+        certify), or "" when none of the groups scales.
+    """
     G = ConstraintGroup
     scalable = [g for g in groups if g in (G.DECAY, G.INPUT, G.INITIAL, G.OUTPUT)]
     if not scalable:
@@ -191,7 +233,18 @@ def joint_relaxation(poly: Polytope, spec: DesignSpec, groups: Sequence[Constrai
 
 # ------------------------------------------------------------------ a smaller box
 def widest(poly: Polytope) -> tuple[int, list[int]] | None:
-    """The z_j whose enclosure is widest relative to its size, and the bounded state coordinates it depends on."""
+    """The z_j whose enclosure is widest relative to its size, and the bounded state coordinates it depends on.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its bounds of the :math:`z_j` over the box.
+
+    Returns
+    -------
+    tuple of (int, list of int) or None
+        j, and the coordinates of the box :math:`z_j` depends on; None without nonlinearities.
+    """
     zs = poly.bounds.z
     if not zs:
         return None
@@ -223,7 +276,20 @@ def _box_polytope(poly: Polytope, box: Box) -> Polytope:
 
 
 def box_options(box: Box, coords: Sequence[int]) -> str:
-    """``--box NAME:HALF`` (or ``NAME:LO:HI`` for an asymmetric range) for the given coordinates."""
+    """``--box NAME:HALF`` (or ``NAME:LO:HI`` for an asymmetric range) for the given coordinates.
+
+    Parameters
+    ----------
+    box : Box
+        The box to spell.
+    coords : sequence of int
+        The coordinates to spell.
+
+    Returns
+    -------
+    str
+        The command-line options, space-separated.
+    """
     out = []
     for k in coords:
         lo, hi = box.lower[k], box.upper[k]
@@ -233,7 +299,23 @@ def box_options(box: Box, coords: Sequence[int]) -> str:
 
 def smaller_box(poly: Polytope, spec: DesignSpec, coords: Sequence[int]) -> str:
     """The remedy when even (12) alone is infeasible: the largest scaling of the half-widths of ``coords``
-    (the coordinates the widest nonlinearity depends on) that certifies, as ``--box`` options."""
+    (the coordinates the widest nonlinearity depends on) that certifies, as ``--box`` options.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    coords : sequence of int
+        The coordinates to shrink (:func:`widest`); unbounded ones and the reference coordinates are left out.
+
+    Returns
+    -------
+    str
+        The remedy as a sentence (``--box`` options and the DesignProblem box that certify, or what failed); ""
+        when there is nothing to shrink or the design is a tracking one.
+    """
     box = poly.sector.box
     coords = [k for k in coords if math.isfinite(box.lower[k]) and k < (box.n_state or len(box.names))]
     if not coords or poly.sector.inversion.tracking:
@@ -250,11 +332,27 @@ def smaller_box(poly: Polytope, spec: DesignSpec, coords: Sequence[int]) -> str:
             f"(DesignProblem(box={{{fields}, ...}})); found by {found.how()}; {failed} failed.")
 
 
-
 # ------------------------------------------------------------------ the diagnosis
 def without_input(poly: Polytope, spec: DesignSpec, hw, f: Formulation) -> str:
     """When the LMIs are infeasible even without the input bound (so no torque bound is to blame), their
-    diagnosis (:func:`diagnose`, mu left out)."""
+    diagnosis (:func:`diagnose`, mu left out).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    hw : list of (int, float)
+        The ellipsoid-in-box rows (coordinate index, half-width).
+    f : Formulation
+        The relaxation and gain premises in use.
+
+    Returns
+    -------
+    str
+        "" when the LMIs without an input bound are feasible, else ``. Without any input bound: `` and their diagnosis.
+    """
     res = solve_lmis(poly, spec, None, hw, formulation=f)
     if res.status == SolveStatus.SOLVED:
         return ""
@@ -263,7 +361,26 @@ def without_input(poly: Polytope, spec: DesignSpec, hw, f: Formulation) -> str:
 
 def relaxable_to_feasible(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> bool:
     """A numerical failure of the solver is read as infeasibility when dropping every relaxable group makes
-    the problem solvable (interior-point solvers often stall instead of certifying infeasibility)."""
+    the problem solvable (interior-point solvers often stall instead of certifying infeasibility).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    mu : tuple of float or None
+        The input bound the LMIs were solved with (None: none).
+    hw : list of (int, float)
+        The ellipsoid-in-box rows (coordinate index, half-width).
+    f : Formulation
+        The relaxation and gain premises in use.
+
+    Returns
+    -------
+    bool
+        True when the LMIs without every :data:`~lmict.symbolic.design.lmis.RELAXABLE` group are solved.
+    """
     groups = frozenset(g for g in RELAXABLE)
     return solve_lmis(poly, spec, mu, hw, off=groups, formulation=f).status == SolveStatus.SOLVED
 
@@ -302,9 +419,26 @@ def largest_alpha(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation, *, s
     """Bisect the decay rate on the certificate: the largest alpha in (0, spec.alpha) whose LMIs, solved as
     :func:`~lmict.symbolic.design.synthesis.synthesize` solves them, pass the exact re-check.
 
-    Each step is one design (the margins of :func:`~lmict.symbolic.design.solve.margin_schedule`); the candidates are rounded down to 3
-    significant digits, so the alpha offered is one that was tried.  At most ``steps`` designs, and none
-    started after ``seconds``.
+    Each step is one design (the margins of :func:`~lmict.symbolic.design.solve.margin_schedule`); the candidates
+    are rounded down to 3 significant digits, so the alpha offered is one that was tried.  At most ``steps``
+    designs, and none started after ``seconds``.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    mu : tuple of float or None
+        The input bound the LMIs were solved with (None: none).
+    hw : list of (int, float)
+        The ellipsoid-in-box rows (coordinate index, half-width).
+    f : Formulation
+        The relaxation and gain premises in use.
+    steps : int
+        At most this many designs (default :data:`BISECT_STEPS`).
+    seconds : float
+        None started after this many seconds (default :data:`BISECT_SECONDS`).
 
     Returns
     -------
@@ -359,6 +493,26 @@ def diagnose(poly: Polytope, spec: DesignSpec, mu, hw, status: str, f: Formulati
     only relaxations less conservative than the one in use are suggested, and the widest nonlinearity is
     named with the coordinates to shrink and the ``--box`` that certifies
     (:func:`lmict.symbolic.design.remedies.smaller_box`).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope the design was tried on (vertices, box, bounds of the z_j).
+    spec : DesignSpec
+        The specification that was infeasible.
+    mu : tuple of float or None
+        The input bound the LMIs were solved with (None: none).
+    hw : list of (int, float)
+        The ellipsoid-in-box rows (coordinate index, half-width).
+    status : str
+        The solver's status of the failed solve (``infeasible`` is a proof; any other is not).
+    f : Formulation, optional
+        The relaxation in use (default: the spec's).
+
+    Returns
+    -------
+    str
+        The message of the InfeasibleDesignError: what failed, which group to blame and the remedy found.
     """
     G = ConstraintGroup
     f = f or formulation_of(poly, spec)

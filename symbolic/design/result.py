@@ -47,6 +47,7 @@ class SolveResult:
 
     @property
     def seconds(self) -> float:
+        """Construction plus solve time [s]."""
         return self.construct_s + self.solve_s
 
     @property
@@ -77,13 +78,16 @@ class Design:
     lmi_sizes: tuple[int, ...] = ()
     timings: dict = field(default_factory=dict)
     notes: tuple[str, ...] = field(default_factory=tuple)
-    #: the sampled-data certificate (:class:`~lmict.symbolic.sampled.emulation.SampledCertificate`) when one was asked for
+    #: the sampled-data certificate (:class:`~lmict.symbolic.sampled.emulation.SampledCertificate`) when one was
+    #: asked for
     sampled: Any = None
-    #: the box search of ``--objective volume`` (:class:`~lmict.symbolic.design.regionsearch.RegionSearch`) that found it
+    #: the box search of ``--objective volume`` (:class:`~lmict.symbolic.design.regionsearch.RegionSearch`) that
+    #: found it
     region_search: Any = None
 
     @property
     def plant(self):
+        """The plant the design is for (that of the polytope's inversion)."""
         return self.polytope.sector.inversion.plant
 
     @property

@@ -34,7 +34,20 @@ SQRT2 = float(np.sqrt(2.0))
 
 
 def svec_indices(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(rows, cols, scale) of the svec order: (0,0), (0,1), (1,1), (0,2), ... with sqrt(2) off the diagonal."""
+    """(rows, cols, scale) of the svec order: (0,0), (0,1), (1,1), (0,2), ... with sqrt(2) off the diagonal.
+
+    Parameters
+    ----------
+    n : int
+        The order of the symmetric matrices.
+
+    Returns
+    -------
+    rows, cols : (n(n+1)/2,) ndarray of int
+        The upper triangle, column by column.
+    scale : (n(n+1)/2,) ndarray
+        1 on the diagonal, :math:`\\sqrt 2` off it.
+    """
     rows, cols = [], []
     for j in range(n):
         for i in range(j + 1):
@@ -45,13 +58,35 @@ def svec_indices(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def svec(S: np.ndarray) -> np.ndarray:
-    """svec of (..., n, n) symmetric matrices -> (..., n(n+1)/2)."""
+    """svec of (..., n, n) symmetric matrices -> (..., n(n+1)/2).
+
+    Parameters
+    ----------
+    S : (..., n, n) ndarray
+        Symmetric matrices (only the upper triangle is read).
+
+    Returns
+    -------
+    (..., n(n+1)/2) ndarray
+        Their svec (clarabel's PSD-triangle order and scaling).
+    """
     r, c, s = svec_indices(S.shape[-1])
     return S[..., r, c] * s
 
 
 def sym_basis(n: int) -> np.ndarray:
-    """(n(n+1)/2, n, n): E_v with X = sum_v x_v E_v, x the upper triangle (svec order, unscaled)."""
+    """(n(n+1)/2, n, n): E_v with X = sum_v x_v E_v, x the upper triangle (svec order, unscaled).
+
+    Parameters
+    ----------
+    n : int
+        The order of X.
+
+    Returns
+    -------
+    (n(n+1)/2, n, n) ndarray
+        The basis matrices :math:`E_v` (1 at (i, j) and (j, i)).
+    """
     r, c, _ = svec_indices(n)
     E = np.zeros((r.size, n, n))
     E[np.arange(r.size), r, c] = 1.0
@@ -60,7 +95,20 @@ def sym_basis(n: int) -> np.ndarray:
 
 
 def unsvec_x(x: np.ndarray, n: int) -> np.ndarray:
-    """The symmetric matrix from its upper-triangle variables."""
+    """The symmetric matrix from its upper-triangle variables.
+
+    Parameters
+    ----------
+    x : (n(n+1)/2,) ndarray
+        The upper triangle of X, in svec order, unscaled (the solver's X variables).
+    n : int
+        The order of X.
+
+    Returns
+    -------
+    (n, n) ndarray
+        X, symmetric.
+    """
     r, c, _ = svec_indices(n)
     X = np.zeros((n, n))
     X[r, c] = x
@@ -80,7 +128,21 @@ class Assembler:
         self.cones: list = []
 
     def add(self, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, b: np.ndarray, cones: list) -> None:
-        """``rows`` are local (0-based within this group); ``b`` its right-hand side; ``cones`` in order."""
+        """``rows`` are local (0-based within this group); ``b`` its right-hand side; ``cones`` in order.
+
+        Parameters
+        ----------
+        rows : ndarray of int
+            Local row of each nonzero of A (0-based within this group).
+        cols : ndarray of int
+            Column (unknown) of each nonzero.
+        vals : ndarray
+            The nonzeros of A.
+        b : ndarray
+            The group's right-hand side, one entry per row (its size is the number of rows added).
+        cones : list
+            The clarabel cones of these rows, in order.
+        """
         self.r_parts.append(np.asarray(rows, int).ravel() + self.row)
         self.c_parts.append(np.asarray(cols, int).ravel())
         self.v_parts.append(np.asarray(vals, float).ravel())
@@ -89,6 +151,20 @@ class Assembler:
         self.row += int(np.asarray(b).size)
 
     def matrices(self, n_var: int) -> tuple[sp.csc_matrix, np.ndarray]:
+        """A and b of ``s = b - Ax`` over every group added, the zeros dropped.
+
+        Parameters
+        ----------
+        n_var : int
+            The number of unknowns (columns of A).
+
+        Returns
+        -------
+        A : scipy.sparse.csc_matrix
+            (rows, n_var).
+        b : ndarray
+            (rows,).
+        """
         rows = np.concatenate(self.r_parts) if self.r_parts else np.zeros(0, int)
         cols = np.concatenate(self.c_parts) if self.c_parts else np.zeros(0, int)
         vals = np.concatenate(self.v_parts) if self.v_parts else np.zeros(0)
@@ -115,23 +191,38 @@ class ScaledProblem:
 
     @property
     def n2(self) -> int:
+        """The length n of the (scaled) error state."""
         return self.A.shape[1]
 
     @property
     def m(self) -> int:
+        """The number m of inputs."""
         return self.B.shape[2]
 
     @property
     def nX(self) -> int:
+        """The number of X unknowns, :math:`n(n+1)/2` (its upper triangle)."""
         return self.n2 * (self.n2 + 1) // 2
 
     def gain_cols(self, l: int) -> np.ndarray:
-        """Columns of gain l's entries (row-major m x n2)."""
+        """Columns of gain l's entries (row-major m x n2).
+
+        Parameters
+        ----------
+        l : int
+            The gain index (0 .. r_gains - 1).
+
+        Returns
+        -------
+        (m n,) ndarray of int
+            The columns of :math:`M_l`'s entries, after X's and the earlier gains'.
+        """
         start = self.nX + l * self.m * self.n2
         return np.arange(start, start + self.m * self.n2)
 
     @property
     def n_base(self) -> int:
+        """The number of unknowns before any objective auxiliary: X's and every gain's."""
         return self.nX + self.formulation.r_gains * self.m * self.n2
 
 
@@ -141,7 +232,22 @@ MAX_CONSTRUCTION_BYTES = 2 * 2 ** 30
 
 def construction_bytes(f: Formulation, n2: int, m: int) -> int:
     """Peak bytes of the stability assembly (:func:`_maps`, :func:`_add_stability`): the dense images of
-    the X basis at every vertex (twice: products and svec), the stacked blocks and their triplets."""
+    the X basis at every vertex (twice: products and svec), the stacked blocks and their triplets.
+
+    Parameters
+    ----------
+    f : Formulation
+        Its r vertices and number of stability LMIs.
+    n2 : int
+        The length n of the error state.
+    m : int
+        The number of inputs.
+
+    Returns
+    -------
+    int
+        The estimated peak bytes (compared with :data:`MAX_CONSTRUCTION_BYTES` before anything is built).
+    """
     ns = n2 * (n2 + 1) // 2
     per_vertex = 2 * ns * n2 * n2 + 2 * m * n2 * n2 * n2
     stacked = f.n_stability() * ns * (ns + 3 * m * n2) * 3          # values, rows, cols
@@ -216,7 +322,41 @@ def _x_entries(n2: int, offset: int = 0) -> list:
 
 
 def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: np.ndarray, su: np.ndarray):
-    """(P, q, A, b, cones, n_var, extra) of the conic problem; ``extra`` locates objective variables."""
+    """(P, q, A, b, cones, n_var, extra) of the conic problem; ``extra`` locates objective variables.
+
+    Parameters
+    ----------
+    pr : ScaledProblem
+        The scaled vertices, bounds and the layout of the unknowns.
+    off : frozenset of ConstraintGroup
+        The constraint groups left out.
+    eps : float
+        The margin: each stability LMI :math:`\\succeq \\varepsilon I`, the others
+        :math:`\\succeq 10^{-3}\\varepsilon I`.
+    objective : {"feasibility", "logdet", "trace", "gains", "volume"}
+        What is optimized (volume: log det X, on each box the volume search tries).
+    d : (n,) ndarray
+        The state scaling (box half-widths), for the trace objective in unscaled coordinates.
+    su : (m,) ndarray
+        The input scaling, for the gains objective.
+
+    Returns
+    -------
+    P : scipy.sparse.csc_matrix
+        The (zero) quadratic cost.
+    q : ndarray
+        The linear cost.
+    A : scipy.sparse.csc_matrix
+        The constraint matrix of ``s = b - Ax``.
+    b : ndarray
+        Its right-hand side.
+    cones : list
+        The clarabel cones, in row order.
+    n_var : int
+        The number of unknowns.
+    extra : dict
+        Where the objective's auxiliary unknowns are (``t`` for log det, ``kappa`` for gains).
+    """
     import clarabel
 
     G = ConstraintGroup
@@ -332,6 +472,9 @@ def _add_logdet(asm: Assembler, pr: ScaledProblem, n_var: int, extra: dict) -> i
 
 @dataclass
 class ConicSolution:
+    """One clarabel solve: the status (``solved``, ``infeasible`` or ``error: ...``), the unknowns x (None unless
+    solved), the construction and solve times [s] and the iterations.
+    """
     status: str
     x: np.ndarray | None
     seconds_construct: float
@@ -345,7 +488,18 @@ def native_output_logged(who: str) -> Iterator[None]:
     runs goes to the log (INFO, ``who: line``) instead of the terminal: clarabel's Rust core prints lines such
     as ``Eigval error: Eigen(1)`` itself when an iterate breaks down, before lmict can report the failure in
     its one line.  Python's own streams are flushed first and are not affected otherwise.  (Process-wide
-    while the block runs: another thread writing to fd 1 or 2 meanwhile is logged too.)"""
+    while the block runs: another thread writing to fd 1 or 2 meanwhile is logged too.)
+
+    Parameters
+    ----------
+    who : str
+        The name the logged lines start with (``clarabel``).
+
+    Yields
+    ------
+    None
+        While the block runs, fds 1 and 2 go to a temporary file, logged when it ends.
+    """
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(Exception):
             stream.flush()
@@ -372,7 +526,31 @@ def native_output_logged(who: str) -> Iterator[None]:
 def solve_conic(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: np.ndarray, su: np.ndarray,
                 options: dict | None = None) -> ConicSolution:
     """Assemble and solve; status one of solved / infeasible / error.  A log-det (or volume) solve that stops
-    short of a solution is tried again with the settings :data:`EXP_CONE_RETRIES`, in turn."""
+    short of a solution is tried again with the settings :data:`EXP_CONE_RETRIES`, in turn.
+
+    Parameters
+    ----------
+    pr : ScaledProblem
+        The scaled vertices, bounds and the layout of the unknowns.
+    off : frozenset of ConstraintGroup
+        The constraint groups left out.
+    eps : float
+        The margin: each stability LMI :math:`\\succeq \\varepsilon I`, the others
+        :math:`\\succeq 10^{-3}\\varepsilon I`.
+    objective : {"feasibility", "logdet", "trace", "gains", "volume"}
+        What is optimized (volume: log det X, on each box the volume search tries).
+    d : (n,) ndarray
+        The state scaling (box half-widths), for the trace objective in unscaled coordinates.
+    su : (m,) ndarray
+        The input scaling, for the gains objective.
+    options : dict, optional
+        clarabel settings to set (the spec's ``solver_options``).
+
+    Returns
+    -------
+    ConicSolution
+        The last try's status and x, the construction time and the total solve time.
+    """
     t0 = time.perf_counter()
     P, q, A, b, cones, _, _ = assemble(pr, off, eps, objective, d, su)
     t1 = time.perf_counter()

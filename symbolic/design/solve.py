@@ -34,7 +34,22 @@ RETRIES = 4
 
 
 def scaling(poly: Polytope, mu: Sequence[float] | None) -> tuple[np.ndarray, np.ndarray]:
-    """Diagonal scalings :math:`\\bar e = D\\tilde e`, :math:`u = S_u\\tilde u` (box half-widths and mu)."""
+    """Diagonal scalings :math:`\\bar e = D\\tilde e`, :math:`u = S_u\\tilde u` (box half-widths and mu).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope whose box half-widths scale the error coordinates (1 for an unbounded coordinate).
+    mu : sequence of float or None
+        The input bound that scales u (None: 1 for every input).
+
+    Returns
+    -------
+    d : (n,) ndarray
+        The diagonal of D: the box's half-widths.
+    su : (m,) ndarray
+        The diagonal of :math:`S_u`: mu, or ones.
+    """
     d = np.ones(poly.A[0].shape[0])
     for k, b in poly.sector.box.half_widths():
         d[k] = b
@@ -44,7 +59,19 @@ def scaling(poly: Polytope, mu: Sequence[float] | None) -> tuple[np.ndarray, np.
 
 
 def margin_schedule(spec: DesignSpec) -> Iterator[float]:
-    """The LMI margins tried in turn: the spec's, then 10x larger each time (RETRIES in all)."""
+    """The LMI margins tried in turn: the spec's, then 10x larger each time (RETRIES in all).
+
+    Parameters
+    ----------
+    spec : DesignSpec
+        Its ``margin``, the strictness :math:`\\varepsilon` of the first solve (each stability LMI
+        :math:`S \\succeq \\varepsilon I`).
+
+    Yields
+    ------
+    float
+        :math:`\\varepsilon\\,10^k` for k = 0 .. RETRIES - 1.
+    """
     for attempt in range(RETRIES):
         yield spec.margin * 10 ** attempt
 
@@ -73,6 +100,30 @@ def solve_lmis(poly: Polytope, spec: DesignSpec, mu, hw, *, off: frozenset[Const
     .. math:: \\tilde A_i = D^{-1}A_iD,\\ \\tilde B_i = D^{-1}B_iS_u,\\ X = D\\tilde XD,\\ M_j = S_u\\tilde M_jD.
 
     ``off`` drops constraint groups (for the diagnosis of an infeasible problem).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of stage 3: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box.
+    spec : DesignSpec
+        The design's alpha, mode, objective, margin, scaling and solver options.
+    mu : tuple of float or None
+        The input bound :math:`|u_k| \\le \\mu_k` of (13), one per input; None: no input-bound LMIs.
+    hw : list of (int, float)
+        The ellipsoid-in-box rows: coordinate index k and half-width :math:`b_k` of the box (or torque box),
+        :math:`X_{kk} \\le b_k^2`; empty in paper mode.
+    off : frozenset of ConstraintGroup
+        The constraint groups left out (the diagnosis of an infeasible problem drops them one at a time).
+    margin : float, optional
+        The strictness :math:`\\varepsilon` of the LMIs (default: ``spec.margin``).
+    formulation : Formulation, optional
+        The relaxation and premises (default: the spec's, :func:`~lmict.symbolic.design.certificate.formulation_of`).
+
+    Returns
+    -------
+    SolveResult
+        The status, X (n, n) and the :math:`M_j` (m, n) in the unscaled coordinates when solved, the number and sizes
+        of the LMIs, clarabel's status and the construction and solve times [s].
     """
     f = formulation or formulation_of(poly, spec)
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
@@ -99,7 +150,28 @@ def solve_lmis(poly: Polytope, spec: DesignSpec, mu, hw, *, off: frozenset[Const
 
 
 def input_bound(poly: Polytope, spec: DesignSpec) -> tuple[tuple[float, ...] | None, str]:
-    """The :math:`\\mu` of the design and how it was obtained."""
+    """The :math:`\\mu` of the design and how it was obtained.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of stage 3: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box.
+    spec : DesignSpec
+        Its mode, tau_max (N or N m per actuated row), a given mu and the torque claim.
+
+    Returns
+    -------
+    mu : tuple of float or None
+        One bound per input; None when there is none (no tau_max, or the torque claimed by LMIs).
+    text : str
+        How it was obtained (for the report and the design file).
+
+    Raises
+    ------
+    InfeasibleDesignError
+        Certified mode, and the offset of (9) alone exceeds tau_max somewhere in the box
+        (:func:`~lmict.symbolic.design.certificate.certified_mu`; the caller may then try a torque box).
+    """
     m = poly.B[0].shape[1]
     if spec.mode == "certified":
         if spec.tau_max is None:
@@ -116,11 +188,31 @@ def input_bound(poly: Polytope, spec: DesignSpec) -> tuple[tuple[float, ...] | N
     return None, "no input bound"
 
 
-
 def solve_verified(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> Run:
     """Solve with the margins of :func:`margin_schedule` until the exact re-check passes (the loop of
     :func:`~lmict.symbolic.design.synthesis.synthesize`, also run by the bisection of an infeasible alpha in
-    :func:`~lmict.symbolic.design.remedies.diagnose`)."""
+    :func:`~lmict.symbolic.design.remedies.diagnose`).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of stage 3: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box.
+    spec : DesignSpec
+        The design's alpha, mode, objective, margin, scaling and solver options.
+    mu : tuple of float or None
+        The input bound :math:`|u_k| \\le \\mu_k` of (13), one per input; None: no input-bound LMIs.
+    hw : list of (int, float)
+        The ellipsoid-in-box rows: coordinate index k and half-width :math:`b_k` of the box (or torque box),
+        :math:`X_{kk} \\le b_k^2`; empty in paper mode.
+    f : Formulation
+        The relaxation of (12) and the premises the gains are scheduled on.
+
+    Returns
+    -------
+    Run
+        The last solution that was re-checked (``verified`` when every LMI held exactly), the last solve, notes on
+        objective fallbacks, and the construction, solve and verify times.
+    """
     out = Run()
     run_spec = spec
     for margin in margin_schedule(spec):
@@ -152,7 +244,6 @@ def solve_verified(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation) -> 
     return out
 
 
-
 #: the weights lambda tried, in turn, for the blend (1 - lambda) (X, M)_objective + lambda (X, M)_feasibility
 BLEND_WEIGHTS = (0.125, 0.25, 0.5)
 
@@ -163,7 +254,32 @@ def feasible_fallback(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation, 
     exact re-check allows.  Every LMI is affine in (X, M_j), so the blend
     :math:`(1-\lambda)(X_1, M_1) + \lambda(X_0, M_0)` satisfies each with smallest eigenvalue at least
     :math:`(1-\lambda)s_1 + \lambda s_0`; the weights :data:`BLEND_WEIGHTS` are tried in turn and each blend is
-    decided by :func:`~lmict.symbolic.design.certificate.verify` in exact arithmetic, like any solution."""
+    decided by :func:`~lmict.symbolic.design.certificate.verify` in exact arithmetic, like any solution.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of stage 3: vertices :math:`A_i` (n, n), :math:`B_i` (n, m), the box.
+    spec : DesignSpec
+        The design's alpha, mode, objective, margin, scaling and solver options.
+    mu : tuple of float or None
+        The input bound :math:`|u_k| \le \mu_k` of (13), one per input; None: no input-bound LMIs.
+    hw : list of (int, float)
+        The ellipsoid-in-box rows: coordinate index k and half-width :math:`b_k` of the box (or torque box),
+        :math:`X_{kk} \le b_k^2`; empty in paper mode.
+    f : Formulation
+        The relaxation of (12) and the premises the gains are scheduled on.
+    failed : Run
+        The objective's run, whose solutions failed the exact re-check at every margin.
+    alt : Run
+        The feasibility run of the same constraints (:func:`solve_verified` with objective ``feasibility``).
+
+    Returns
+    -------
+    Run
+        ``failed`` when the feasibility solution fails too; else ``alt`` with the best blend that passes the re-check
+        (or the feasibility solution itself), a note saying which, and the times of both runs.
+    """
     for k, v in failed.timings.items():
         alt.timings[k] += v
     if not alt.verified:
@@ -187,4 +303,5 @@ def feasible_fallback(poly: Polytope, spec: DesignSpec, mu, hw, f: Formulation, 
     return alt
 
 
-__all__ = ["BLEND_WEIGHTS", "RETRIES", "feasible_fallback", "input_bound", "margin_schedule", "scaling", "solve_lmis", "solve_verified"]
+__all__ = ["BLEND_WEIGHTS", "RETRIES", "feasible_fallback", "input_bound", "margin_schedule", "scaling", "solve_lmis",
+           "solve_verified"]

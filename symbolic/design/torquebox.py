@@ -1,7 +1,7 @@
 """The torque box: :math:`|\\tau| \\le \\tau_{max}` proved over a sub-box that holds the ellipsoid (issue 24).
 
-:func:`~lmict.symbolic.design.certificate.certified_mu` bounds the torque :math:`\\tau = G(\\bar e)u + o(\\bar e)` of (9)
-over the whole box.  With viscous damping the offset o grows with the box's largest velocities, which the
+:func:`~lmict.symbolic.design.certificate.certified_mu` bounds the torque :math:`\\tau = G(\\bar e)u + o(\\bar e)`
+of (9) over the whole box.  With viscous damping the offset o grows with the box's largest velocities, which the
 certified ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` reaches only a fraction of: the offset alone may
 exceed :math:`\\tau_{max}` over the box although it does not on the ellipsoid.
 
@@ -69,22 +69,61 @@ class TorqueBox:
     offset_upper: np.ndarray
 
     def half_widths(self) -> list[tuple[int, float]]:
-        """The ellipsoid-in-:math:`B_s` rows :math:`X_{kk} \\le b_k^2` (as :meth:`Box.half_widths`)."""
+        """The ellipsoid-in-:math:`B_s` rows :math:`X_{kk} \\le b_k^2` (as :meth:`Box.half_widths`).
+
+        Returns
+        -------
+        list of (int, float)
+            The coordinate index k and half-width :math:`b_k` of each bounded coordinate of :math:`B_s`.
+        """
         return self.box.half_widths()
 
     def within(self, outer: Box) -> bool:
-        """:math:`B_s \\subset` ``outer`` (exact comparisons of the doubles)."""
+        """:math:`B_s \\subset` ``outer`` (exact comparisons of the doubles).
+
+        Parameters
+        ----------
+        outer : Box
+            The box (the sector model's) that must contain :math:`B_s`, with the same coordinate names.
+
+        Returns
+        -------
+        bool
+            True when the names agree and every interval of :math:`B_s` lies in ``outer``'s.
+        """
         return (self.box.names == outer.names and all(
             lo >= olo and hi <= ohi for lo, hi, olo, ohi in zip(self.box.lower, self.box.upper, outer.lower,
                                                                 outer.upper, strict=True)))
 
     def holds(self, X: np.ndarray) -> bool:
         """The ellipsoid :math:`\\{\\bar e^TX^{-1}\\bar e \\le 1\\}` lies in :math:`B_s`: :math:`X_{kk} \\le b_k^2`
-        for every bounded coordinate, decided in exact rational arithmetic (as the ellipsoid in the box)."""
+        for every bounded coordinate, decided in exact rational arithmetic (as the ellipsoid in the box).
+
+        Parameters
+        ----------
+        X : (n, n) ndarray
+            The solution X of the design (its diagonal is read).
+
+        Returns
+        -------
+        bool
+            True when :math:`X_{kk} \\le b_k^2` holds exactly for every bounded coordinate of :math:`B_s`.
+        """
         return all(Fraction(float(X[k, k])) <= Fraction(b) ** 2 for k, b in self.half_widths())
 
     def describe(self, units: Any = None) -> str:
-        """``e_theta in [-0.2, 0.2], de_theta in [-3.75, 3.75], ...`` (every bounded state coordinate)."""
+        """``e_theta in [-0.2, 0.2], de_theta in [-3.75, 3.75], ...`` (every bounded state coordinate).
+
+        Parameters
+        ----------
+        units : UnitTable, optional
+            The plant's units, written after each interval (None: none).
+
+        Returns
+        -------
+        str
+            The intervals of the bounded coordinates, comma-separated.
+        """
         def unit(nm: str) -> str:
             u = units.of(nm) if units is not None else ""
             return f" {u}" if u else ""
@@ -92,7 +131,14 @@ class TorqueBox:
                          for k, b in self.half_widths())
 
     def to_dict(self) -> dict:
-        """The torque box as the design file saves it (loading re-proves it, :func:`from_dict`)."""
+        """The torque box as the design file saves it (loading re-proves it,
+        :func:`~lmict.symbolic.files.savedbox.torque_box_from_dict`).
+
+        Returns
+        -------
+        dict
+            ``scale``, ``scaled`` (coordinate names), ``box``, the ``gain`` and ``offset`` enclosures and the method.
+        """
         return {"scale": self.scale, "scaled": [self.box.names[k] for k in self.scaled], "box": self.box.to_dict(),
                 "gain": {"lower": self.gain_lower.tolist(), "upper": self.gain_upper.tolist()},
                 "offset": {"lower": self.offset_lower.tolist(), "upper": self.offset_upper.tolist()},
@@ -102,14 +148,40 @@ class TorqueBox:
 
 def applies(poly: Polytope, spec: DesignSpec) -> bool:
     """Whether a torque box may be searched: a certified, stabilizing design with an actuator limit and
-    velocities that the map (9) depends on."""
+    velocities that the map (9) depends on.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its inversion (not a tracking one) and the map (9) it encloses.
+    spec : DesignSpec
+        Its mode and tau_max.
+
+    Returns
+    -------
+    bool
+        True when a torque box may prove the torque claim where the box-wide bound cannot.
+    """
     return (spec.mode == "certified" and spec.tau_max is not None and not poly.sector.inversion.tracking
             and bool(scaled_coordinates(poly)))
 
 
 def scaled_coordinates(poly: Polytope, which: str | None = None) -> tuple[int, ...]:
     """The bounded state coordinates that the gain or the offset of (9) depends on (``"velocities"``: only
-    the velocities among them)."""
+    the velocities among them).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its box and the gain G and offset o of (9) in the error coordinates.
+    which : {"velocities", "all"}, optional
+        Which of the coordinates G or o depends on are scaled (default :data:`SCALED`).
+
+    Returns
+    -------
+    tuple of int
+        Their indices in the box, in order.
+    """
     sm = poly.sector
     inv, e = sm.inversion, sm.inversion.variables
     G, O = inv.to_e(inv.gain), inv.to_e(inv.offset)
@@ -120,7 +192,27 @@ def scaled_coordinates(poly: Polytope, which: str | None = None) -> tuple[int, .
 
 def torque_box_at(poly: Polytope, s: float, scaled: Sequence[int] | None = None) -> TorqueBox:
     """:math:`B_s`: the half-widths :math:`b_k = \\min(-lo_k, hi_k)` of ``scaled`` (default
-    :func:`scaled_coordinates`) times s, the other coordinates as in the box; G and o enclosed over it."""
+    :func:`scaled_coordinates`) times s, the other coordinates as in the box; G and o enclosed over it.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope whose box :math:`B_s` is taken in.
+    s : float
+        The scale, in (0, 1).
+    scaled : sequence of int, optional
+        The coordinates to scale (default :func:`scaled_coordinates`).
+
+    Returns
+    -------
+    TorqueBox
+        :math:`B_s` (symmetric intervals on the scaled coordinates) with G and o enclosed over it.
+
+    Raises
+    ------
+    BoxError
+        s is not in (0, 1), or :math:`B_s` is not inside the box (:func:`enclose`).
+    """
     if not 0.0 < s < 1.0:
         raise BoxError(f"torque box scale s = {s!r} must be in (0, 1)")
     box = poly.sector.box
@@ -134,6 +226,23 @@ def torque_box_at(poly: Polytope, s: float, scaled: Sequence[int] | None = None)
 
 def enclose(poly: Polytope, tbox: Box, s: float, scaled: Sequence[int]) -> TorqueBox:
     """The torque box ``tbox`` with the gain and offset of (9) enclosed over it.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its sector model, whose map (9) is enclosed.
+    tbox : Box
+        The torque box, inside the sector model's box.
+    s : float
+        The scale that gave it (recorded).
+    scaled : sequence of int
+        The coordinates that were scaled (recorded).
+
+    Returns
+    -------
+    TorqueBox
+        The box with the outward-rounded enclosures of G (m, m) and o (m,) over it
+        (:func:`~lmict.symbolic.sector.bounds.bound_input_map`).
 
     Raises
     ------
@@ -149,6 +258,20 @@ def enclose(poly: Polytope, tbox: Box, s: float, scaled: Sequence[int]) -> Torqu
 
 def torque_mu(tb: TorqueBox, spec: DesignSpec) -> tuple[tuple[float, ...], str]:
     """:math:`\\mu(s)` over the torque box (a user mu can only lower it), and how it was obtained.
+
+    Parameters
+    ----------
+    tb : TorqueBox
+        The torque box and its enclosures of G and o.
+    spec : DesignSpec
+        Its tau_max (N or N m per actuated row) and a given mu.
+
+    Returns
+    -------
+    mu : tuple of float
+        :math:`\\mu(s)` for every input, or the user's mu when it is lower.
+    text : str
+        How it was obtained, with the torque box.
 
     Raises
     ------
@@ -179,10 +302,24 @@ class TorqueSearch:
     seconds: float = 0.0
 
     def how(self) -> str:
+        """How the search went, for the notes.
+
+        Returns
+        -------
+        str
+            ``bisection of s on the certificate, N candidates (M solved), T s``.
+        """
         return (f"bisection of s on the certificate, {self.tried} candidate{'s' if self.tried != 1 else ''} "
                 f"({self.solves} solved), {self.seconds:.1f} s")
 
     def note(self) -> str:
+        """The outcome in one sentence (the design's note and the infeasibility message).
+
+        Returns
+        -------
+        str
+            The largest certified s and its torque box, or that none certified.
+        """
         if self.s is None:
             return (f"no torque box certifies either (the velocities' half-widths scaled by s down to "
                     f"{self.failed_s:g}; {self.how()})")
@@ -200,6 +337,27 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
     margin loop and the exact re-check of every LMI, the ellipsoid-in-box rows on :math:`B_s`).  The
     candidates are dyadic (s = 1/2, 1/4 or 3/4, ...), so the search is deterministic; at most ``steps``
     candidates, none started after ``seconds``.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of the design (its box leaves the offset of (9) uncovered).
+    spec : DesignSpec
+        The design's spec (tau_max, mode, margins).
+    f : Formulation
+        The relaxation and premises the designs are solved with.
+    steps : int
+        At most this many candidates (default :data:`STEPS`).
+    seconds : float
+        None started after this many seconds (default :data:`SECONDS`).
+    which : {"velocities", "all"}, optional
+        The coordinates to scale (default :data:`SCALED`).
+
+    Returns
+    -------
+    TorqueSearch
+        The largest certified s with its torque box, mu and verified run (s None: none certified), the smallest
+        failing s, the candidates tried and solved, and the time.
     """
     t0 = time.perf_counter()
     scaled = scaled_coordinates(poly, which)

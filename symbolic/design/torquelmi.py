@@ -1,8 +1,9 @@
 """The torque claim as LMIs that keep the correlation of u and the offset of (9) (issue 27).
 
-The default claim (:func:`~lmict.symbolic.design.certificate.certified_mu`) bounds :math:`|\\tau_k| \\le \\sum_j\\bar G_{kj}
-\\mu + \\bar o_k` with the worst gain and the worst offset over the box, attained at different states: the
-computed torque must hold gravity wherever the box reaches, and :math:`\\mu` pays for it everywhere.
+The default claim (:func:`~lmict.symbolic.design.certificate.certified_mu`) bounds
+:math:`|\\tau_k| \\le \\sum_j\\bar G_{kj}\\mu + \\bar o_k` with the worst gain and the worst offset over the
+box, attained at different states: the computed torque must hold gravity wherever the box reaches, and
+:math:`\\mu` pays for it everywhere.
 This claim (``DesignSpec(torque_claim="lmi")``, which ``--objective volume`` uses) bounds the torque itself.
 
 The offset is written exactly as :math:`o(\\bar e) = o(0) + O(\\bar e)\\bar e`, row k of O being
@@ -57,7 +58,14 @@ class TorqueLMI:
     tau_max: tuple[float, ...]
 
     def limits(self) -> list[Fraction]:
-        """:math:`t_k`, exactly (the reserve for the law's rounding and max|o_k(0)| taken off tau_max)."""
+        """:math:`t_k`, exactly (the reserve for the law's rounding and max|o_k(0)| taken off tau_max).
+
+        Returns
+        -------
+        list of Fraction
+            :math:`t_k = \\tau_{max,k}(1 - \\rho_\\tau) - \\max|o_k(0)|` for each actuated row (N or N m),
+            :math:`\\rho_\\tau` = :data:`~lmict.symbolic.machine.floating.TAU_RESERVE`.
+        """
         from ..machine.floating import TAU_RESERVE
 
         out = []
@@ -67,7 +75,24 @@ class TorqueLMI:
         return out
 
     def vertices(self, k: int) -> list[tuple[np.ndarray, np.ndarray]]:
-        """The vertices (G row, O row) of actuator k's enclosures (constant entries once)."""
+        """The vertices (G row, O row) of actuator k's enclosures (constant entries once).
+
+        Parameters
+        ----------
+        k : int
+            The actuated row.
+
+        Returns
+        -------
+        list of (ndarray, ndarray)
+            The vertices (G row (m,), :math:`\\partial o_k/\\partial\\bar e` row (n,)) of the box of enclosures, the
+            entries with equal bounds fixed: :math:`2^{\\#\\text{free}}` of them.
+
+        Raises
+        ------
+        ProblemSizeError
+            More than :data:`MAX_VERTICES` vertices.
+        """
         lo = np.concatenate([self.gain_lower[k], self.jac_lower[k]])
         hi = np.concatenate([self.gain_upper[k], self.jac_upper[k]])
         free = [i for i in range(lo.size) if lo[i] != hi[i]]
@@ -86,6 +111,17 @@ class TorqueLMI:
 
 def enclose(poly) -> TorqueLMI:
     """The enclosures of a polytope's model over its box (computed once per polytope).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its sector model and bounds (the gain G of (9) is taken from the bounds).
+
+    Returns
+    -------
+    TorqueLMI
+        The enclosures of G (m, m), :math:`\\partial o/\\partial\\bar e` (m, n) and o(0) (m,) over the box, without
+        limits yet (:func:`with_limits`).
 
     Raises
     ------
@@ -118,12 +154,42 @@ def enclose(poly) -> TorqueLMI:
 
 
 def for_spec(poly, spec) -> TorqueLMI:
-    """The torque LMIs of a design: :func:`enclose` with the spec's tau_max (:func:`with_limits`)."""
+    """The torque LMIs of a design: :func:`enclose` with the spec's tau_max (:func:`with_limits`).
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of the design.
+    spec : DesignSpec
+        Its tau_max (one for all or one per actuated row, N or N m).
+
+    Returns
+    -------
+    TorqueLMI
+        The enclosures with the spec's limits.
+
+    Raises
+    ------
+    InfeasibleDesignError
+        o(0) alone exceeds a limit (:func:`with_limits`).
+    """
     return with_limits(enclose(poly), spec.tau_limits(poly.B[0].shape[1]))
 
 
 def with_limits(tl: TorqueLMI, tau_max) -> TorqueLMI:
     """``tl`` for these actuator limits.
+
+    Parameters
+    ----------
+    tl : TorqueLMI
+        The enclosures (:func:`enclose`).
+    tau_max : sequence of float
+        One limit per actuated row (N or N m).
+
+    Returns
+    -------
+    TorqueLMI
+        The same enclosures with these limits.
 
     Raises
     ------
@@ -143,7 +209,23 @@ def scaled_rows(tl: TorqueLMI, d: np.ndarray, su: np.ndarray) -> list[tuple[np.n
     """For the conic assembly in the scaled coordinates (:math:`X = D\\tilde XD`, :math:`M = S_u\\tilde MD`):
     per actuator and vertex, (coefficients of the gain rows :math:`G^v_{k\\cdot}S_u/t_k`, of X's rows
     :math:`O^v_{k\\cdot}D/t_k`, 1): :math:`rD^{-1}/t_k = (G^vS_u\\tilde M_j + O^vD\\tilde X)/t_k`, the LMI
-    divided by :math:`t_k` in its last row and column (a congruence: the same set, conditioned)."""
+    divided by :math:`t_k` in its last row and column (a congruence: the same set, conditioned).
+
+    Parameters
+    ----------
+    tl : TorqueLMI
+        The enclosures with their limits.
+    d : (n,) ndarray
+        The state scaling D (box half-widths).
+    su : (m,) ndarray
+        The input scaling :math:`S_u`.
+
+    Returns
+    -------
+    list of (ndarray, ndarray, float)
+        Per actuator and vertex: the coefficients (m,) of the gain rows, (n,) of X's rows, and 1 (the scaled
+        :math:`t_k^2`).
+    """
     out = []
     for k, t in enumerate(tl.limits()):
         tk = float(t)
@@ -154,7 +236,20 @@ def scaled_rows(tl: TorqueLMI, d: np.ndarray, su: np.ndarray) -> list[tuple[np.n
 
 def nominal_u(poly, spec) -> tuple[float, ...]:
     """A scale for u in the solve (not a claim): :math:`\\tau_{max,k}/\\sum_j\\bar G_{kj}`, the mu of a
-    zero offset."""
+    zero offset.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its bounds of G over the box.
+    spec : DesignSpec
+        Its tau_max.
+
+    Returns
+    -------
+    tuple of float
+        The same scale for every input (m entries).
+    """
     b = poly.bounds
     Gbar = np.maximum(np.abs(b.gain_lower), np.abs(b.gain_upper))
     tau = spec.tau_limits(Gbar.shape[0])
@@ -164,7 +259,22 @@ def nominal_u(poly, spec) -> tuple[float, ...]:
 
 def exact_lmis(tl: TorqueLMI, Xs: np.ndarray, F) -> list[tuple[str, list[list[Fraction]], np.ndarray]]:
     """Every torque LMI :math:`[X, r^T; r, t_k^2]`, :math:`r = (G^v_{k\\cdot}F_j + O^v_{k\\cdot})X`, in exact
-    rationals (the doubles of X, F and the enclosures are exact rationals) and in floats."""
+    rationals (the doubles of X, F and the enclosures are exact rationals) and in floats.
+
+    Parameters
+    ----------
+    tl : TorqueLMI
+        The enclosures with their limits.
+    Xs : (n, n) ndarray
+        The symmetrized X of the design.
+    F : sequence of (m, n) ndarray
+        The PDC gains.
+
+    Returns
+    -------
+    list of (str, list of list of Fraction, ndarray)
+        Per actuator, vertex and gain: the LMI's name, its exact (n + 1, n + 1) matrix and its float value.
+    """
     n2 = Xs.shape[0]
     Xq = [[Fraction(float(v)) for v in row] for row in Xs]
     out = []

@@ -95,7 +95,20 @@ def region(P: np.ndarray, names: tuple[str, ...]) -> Region:
 
 def gain_size(F: tuple[np.ndarray, ...]) -> tuple[float, float]:
     """The gains' size: the largest :math:`|F_{i,jk}|` entry and the largest spectral norm
-    :math:`\\|F_i\\|_2` over the r gains."""
+    :math:`\\|F_i\\|_2` over the r gains.
+
+    Parameters
+    ----------
+    F : tuple of (m, n) ndarray
+        The r PDC gains :math:`F_i`.
+
+    Returns
+    -------
+    entry : float
+        :math:`\\max_{i,j,k} |F_{i,jk}|` (0 without gains).
+    norm : float
+        :math:`\\max_i \\|F_i\\|_2` (0 without gains).
+    """
     if not F:
         return 0.0, 0.0
     return (max(float(np.max(np.abs(Fi))) for Fi in F), max(float(np.linalg.norm(Fi, 2)) for Fi in F))
@@ -293,7 +306,20 @@ def verdict(design: Any, sampled: Any = None, *, sampled_note: str = "") -> str:
 
 
 def sampled_warning(design: Any, sampled: Any) -> str | None:
-    """The one-line h* warning of ``lmict generate`` (None when h* is practical or there is no certificate)."""
+    """The one-line h* warning of ``lmict generate`` (None when h* is practical or there is no certificate).
+
+    Parameters
+    ----------
+    design : Design
+        The design (its spec names the remedies that do not repeat an option in use).
+    sampled : SampledCertificate or None
+        Its sampled-data certificate (:mod:`lmict.symbolic.sampled.emulation`), None when there is none.
+
+    Returns
+    -------
+    str or None
+        One line for stderr: h*, the practical period, and what to change for a larger h*.
+    """
     if sampled is None or sampled.h_star >= PRACTICAL_PERIOD:
         return None
     return (f"lmict: warning: the sampled loop is certified only for periods h <= h* = {_seconds(sampled.h_star)} "

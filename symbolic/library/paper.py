@@ -39,6 +39,23 @@ def cartpole_paper_factorization(inv: Inversion) -> UserFactorization:
     The plant must have the parameters of Table 1 (g, l, m_p, I, d) and the split of (14): q = (theta, x),
     the x row actuated and theta commanded.  Whether A(z), B(z) reproduce the plant's error dynamics is
     then checked by :func:`~lmict.symbolic.sector.factorization.factorize`, like any user factorization.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The partial inversion (8)-(10) of a plant with Table 1's parameters and the split of (14).
+
+    Returns
+    -------
+    UserFactorization
+        :math:`z_1, z_2` with their expressions and labels, the symbols, A(z) (4, 4) and B(z) (4, 1) of (15),
+        mode ``"paper"``.
+
+    Raises
+    ------
+    FactorizationError
+        The plant lacks a parameter of Table 1 or the split is not (14) (the message of
+        :data:`~lmict.symbolic.design.stages.NOT_SUPPLIED`).
     """
     p = inv.plant
     needed = {"g", "l", "m_p", "I", "d"}
@@ -90,22 +107,58 @@ class PaperCase:
         return {"e_theta": (-0.2, 0.2), "e_x": (-0.4, 0.4), "de_theta": (-10.0, 10.0), "de_x": (-10.0, 10.0)}
 
     def output(self) -> OutputSpec:
-        """The rail constraint :math:`|e_2| \\le 0.4` with :math:`C_i = [0\\ 1\\ 0\\ 0]`."""
+        """The rail constraint :math:`|e_2| \\le 0.4` with :math:`C_i = [0\\ 1\\ 0\\ 0]`.
+
+        Returns
+        -------
+        OutputSpec
+            One row, bound 0.4 m.
+        """
         return OutputSpec(((0.0, 1.0, 0.0, 0.0),), self.output_bound)
 
     def spec(self, mode: str = "paper") -> DesignSpec:
-        """Paper mode: the printed mu, no ellipsoid-in-box; certified mode: mu derived from tau_max."""
+        """Paper mode: the printed mu, no ellipsoid-in-box; certified mode: mu derived from tau_max.
+
+        Parameters
+        ----------
+        mode : {"paper", "certified"}
+            Paper mode designs with the printed mu = 21.6009 and no ellipsoid-in-box rows; certified mode derives mu.
+
+        Returns
+        -------
+        DesignSpec
+            alpha = 1, tau_max = 20 N, x0, the rail output and the mode's mu and scaling.
+        """
         return DesignSpec(mode=mode, alpha=self.alpha, tau_max=(self.tau_max,),
                           mu=self.mu if mode == "paper" else None, x0=self.x0, outputs=(self.output(),),
                           scale=mode != "paper")
 
     def problem(self, plant, mode: str = "paper") -> DesignProblem:
-        """The paper's design problem for ``plant`` (the library cart-pole): Table 2 in paper mode."""
+        """The paper's design problem for ``plant`` (the library cart-pole): Table 2 in paper mode.
+
+        Parameters
+        ----------
+        plant : Plant
+            The library cart-pole (which supplies the paper factorization).
+        mode : {"paper", "certified"}
+            Paper mode uses Table 2's factorization, certified mode the automatic one.
+
+        Returns
+        -------
+        DesignProblem
+            The split (14), the box of Table 2 and the spec of ``mode``.
+        """
         return DesignProblem(plant, self.split, self.box, self.spec(mode),
                              factorization="paper" if mode == "paper" else "auto")
 
     def scenario(self) -> Scenario:
-        """Section 4's run: x0, 15 s, v = -tau/9.6 with saturation, the pulse at 8 s."""
+        """Section 4's run: x0, 15 s, v = -tau/9.6 with saturation, the pulse at 8 s.
+
+        Returns
+        -------
+        Scenario
+            The paper's run: its x0, 15 s, the voltage interface with saturation and the 5/6 V pulse from 8 to 8.3 s.
+        """
         return Scenario(e0=self.x0, t_final=self.t_final, actuator="voltage", disturbance=self.pulse,
                         saturate=True, label="the paper's scenario (Section 4)")
 
@@ -121,7 +174,21 @@ class PaperCase:
                 "input_torque": ("fig6_torque", "Fig. 6: torque")}
 
     def check_printed_design(self, poly: Polytope, spec: DesignSpec) -> str:
-        """Re-check the printed P and F_j against lmict's paper-mode LMIs and the box (a readable report)."""
+        """Re-check the printed P and F_j against lmict's paper-mode LMIs and the box (a readable report).
+
+        Parameters
+        ----------
+        poly : Polytope
+            The paper-mode polytope of the cart-pole (Table 2's factorization).
+        spec : DesignSpec
+            The paper-mode spec (:meth:`spec`).
+
+        Returns
+        -------
+        str
+            The report: whether the printed P and F_j satisfy the LMIs (12)-(13), how far the ellipsoid reaches per
+            coordinate against the box, x0'Px0, and the largest |tau| the printed mu allows over the box.
+        """
         from ..design.certificate import tau_bound_for, verify
 
         P = np.array(self.P)

@@ -42,6 +42,12 @@ def cartpole() -> Plant:
 
     The cart row carries the actuator.  The suggested problem is the paper's: the pole angle commanded
     (non-collocated), as in (14), on |e1| <= 0.2 (Table 2), |e2| <= 0.4 (rail), |de1|, |de2| <= 10.
+
+    Returns
+    -------
+    Plant
+        q = (theta, x) with Table 1's parameters, the cart row actuated; it supplies the paper's factorization
+        (``factorizations["paper"]``, :func:`~lmict.symbolic.library.paper.cartpole_paper_factorization`).
     """
     return replace(SPECS["cartpole"].build(), factorizations={"paper": cartpole_paper_factorization})
 
@@ -87,11 +93,23 @@ class LagrangianSpec:
     source: str
 
     def velocity_names(self) -> tuple[str, ...]:
-        """Names of the velocity symbols, ``d<coordinate>``."""
+        """Names of the velocity symbols, ``d<coordinate>``.
+
+        Returns
+        -------
+        tuple of str
+            ``d<coordinate>`` for each coordinate, in order.
+        """
         return tuple(f"d{c}" for c in self.coords)
 
     def build(self) -> Plant:
-        """Derive the plant with :meth:`Plant.from_lagrangian` (CasADi symbols, symbolic parameters)."""
+        """Derive the plant with :meth:`Plant.from_lagrangian` (CasADi symbols, symbolic parameters).
+
+        Returns
+        -------
+        Plant
+            The plant of (5) derived from the energies, with this entry's parameters, names, units and source.
+        """
         q = [ca.SX.sym(c) for c in self.coords]
         dq = [ca.SX.sym(v) for v in self.velocity_names()]
         p = {k: ca.SX.sym(k) for k in self.params}
@@ -289,6 +307,11 @@ def acrobot() -> Plant:
     linearization); M22 = d11 is a principal block of M.  (The non-collocated split, theta1 commanded,
     has :math:`M_{22} = d_{12} \\geq 0.33` but no common quadratic Lyapunov function on this box.)
     Box: |e_theta1| <= 0.2, |e_theta2| <= 0.3, |de_theta1| <= 5, |de_theta2| <= 10.
+
+    Returns
+    -------
+    Plant
+        The Acrobot, q = (theta1, theta2), the elbow actuated, with the parameters above.
     """
     return SPECS["acrobot"].build()
 
@@ -312,6 +335,11 @@ def pendubot() -> Plant:
     (The non-collocated split, theta2 commanded, has :math:`M_{22} = p_2 + p_3\\cos\\theta_2 \\geq 0.0011`
     but its LMIs are infeasible on this box with a decay rate.)
     Box: |e_theta1|, |e_theta2| <= 0.2, |de_theta1| <= 5, |de_theta2| <= 10.
+
+    Returns
+    -------
+    Plant
+        The Pendubot, q = (theta1, theta2), the shoulder actuated, with the parameters above.
     """
     return SPECS["pendubot"].build()
 
@@ -336,6 +364,11 @@ def furuta() -> Plant:
     Split: the arm row is actuated, alpha commanded (non-collocated, like the cart-pole);
     :math:`M_{22} = -m_2 L_1 l_2\\cos\\alpha`, singular only at |alpha| = pi/2, far outside the box.
     Box: |e_phi| <= 0.5, |e_alpha| <= 0.2, |de_phi|, |de_alpha| <= 3.
+
+    Returns
+    -------
+    Plant
+        The rotary (Furuta) pendulum, q = (phi, alpha), the arm actuated, with the parameters above.
     """
     return SPECS["furuta"].build()
 
@@ -360,6 +393,11 @@ def double_cartpole() -> Plant:
     (x, theta2)] has :math:`\\det = d_2 d_6\\cos\\theta_1 - d_3 d_5\\cos\\theta_2\\cos(\\theta_1-\\theta_2)`,
     0.031 at upright and bounded away from 0 on the box.
     Box: |e_x| <= 0.5, |e_theta1|, |e_theta2| <= 0.2, |de_x| <= 5, |de_theta1|, |de_theta2| <= 10.
+
+    Returns
+    -------
+    Plant
+        The double inverted pendulum on a cart, q = (x, theta1, theta2), the cart actuated, with the parameters above.
     """
     return SPECS["double_cartpole"].build()
 
@@ -386,6 +424,11 @@ def reaction_wheel() -> Plant:
     Split: the wheel row is actuated and phi commanded (collocated); M22 is the pendulum's inertia.
     (Commanding theta through the wheel makes M22 = I2 and the wheel accelerations of order 10^3.)
     Box: |e_theta| <= 0.2, |e_phi| <= pi, |de_theta| <= 5, |de_phi| <= 10.
+
+    Returns
+    -------
+    Plant
+        The reaction-wheel pendulum, q = (theta, phi), the wheel actuated, with the parameters above.
     """
     return SPECS["reaction_wheel"].build()
 
@@ -393,13 +436,25 @@ def reaction_wheel() -> Plant:
 def arm3_paa() -> Plant:
     """Planar 3-link arm in a vertical plane, the first joint passive (PAA), q = (q1, q2, q3) relative
     angles from the upright; uniform rods of 1 kg and 1 m (:data:`ARM3_PARAMS`).  The shoulder is free,
-    the elbow and the wrist are driven."""
+    the elbow and the wrist are driven.
+
+    Returns
+    -------
+    Plant
+        The three-link arm with a free shoulder (q1 passive, q2 and q3 actuated), with the parameters above.
+    """
     return SPECS["arm3_paa"].build()
 
 
 def arm3_aap() -> Plant:
     """Planar 3-link arm in a vertical plane, the last joint passive (AAP): shoulder and elbow driven,
-    the wrist free; otherwise as :func:`arm3_paa`."""
+    the wrist free; otherwise as :func:`arm3_paa`.
+
+    Returns
+    -------
+    Plant
+        The three-link arm with a free wrist (q1 and q2 actuated, q3 passive), with the parameters above.
+    """
     return SPECS["arm3_aap"].build()
 
 
@@ -434,6 +489,21 @@ def cartpole_chain(k: int = 6) -> Plant:
     the actuated rows only, so the computed torque (9) cancels them: the error system (10) is k copies of
     the cart-pole's, with p = 2k nonlinearities (p = 12, 4,096 vertices, for k = 6), and a cart-pole
     design placed block-diagonally is a candidate for the whole chain (:func:`lmict.symbolic.design.assembly.analyze`).
+
+    Parameters
+    ----------
+    k : int
+        The number of cart-poles, 1 to 8.
+
+    Returns
+    -------
+    Plant
+        q = (theta_1, x_1, ..., theta_k, x_k), every cart actuated, the springs' kappa among the parameters.
+
+    Raises
+    ------
+    PlantDefinitionError
+        k is not an integer from 1 to 8.
     """
     if not isinstance(k, int) or isinstance(k, bool) or not 1 <= k <= 8:
         raise PlantDefinitionError(f"cartpole_chain: k = {k!r} must be an integer from 1 to 8")
@@ -462,14 +532,45 @@ CHAIN_BOX = {"e_theta": 0.2, "e_x": 0.4, "de_theta": 1.0, "de_x": 1.0}
 
 def chain_problem(k: int = 6, alpha: float = 0.1, tau_max: float = 20.0) -> DesignProblem:
     """The design problem of :func:`cartpole_chain`: every pole commanded through its cart, the common
-    gain ('common' relaxation: one LMI per vertex), the box :data:`CHAIN_BOX` on every copy."""
+    gain ('common' relaxation: one LMI per vertex), the box :data:`CHAIN_BOX` on every copy.
+
+    Parameters
+    ----------
+    k : int
+        The number of cart-poles (:func:`cartpole_chain`).
+    alpha : float
+        The decay rate [1/s].
+    tau_max : float
+        The force limit of every cart [N].
+
+    Returns
+    -------
+    DesignProblem
+        Every pole commanded, the box :data:`CHAIN_BOX` on every copy, the common relaxation, feasibility objective.
+    """
     box = {f"{c}{i + 1}": (-h, h) for i in range(k) for c, h in CHAIN_BOX.items()}
     spec = DesignSpec(alpha=alpha, tau_max=(tau_max,) * k, objective="feasibility", relaxation="common")
     return DesignProblem(cartpole_chain(k), Split(tuple(f"theta{i + 1}" for i in range(k))), box, spec)
 
 
 def get(name: str) -> Plant:
-    """Build a library plant by name."""
+    """Build a library plant by name.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`LIBRARY`.
+
+    Returns
+    -------
+    Plant
+        A fresh plant (derived anew on each call).
+
+    Raises
+    ------
+    PlantDefinitionError
+        ``name`` is not in the library (the message lists the entries).
+    """
     if not isinstance(name, str) or name not in LIBRARY:
         raise PlantDefinitionError(f"no plant {name!r} in the library; available: {sorted(LIBRARY)}")
     return LIBRARY[name]()
@@ -486,6 +587,20 @@ class Suggestion:
     note: str = ""
 
     def problem(self, plant: Plant, mode: str = "certified") -> DesignProblem:
+        """The suggested problem for ``plant``: its split, box, alpha and tau_max, objective feasibility.
+
+        Parameters
+        ----------
+        plant : Plant
+            The library plant (its coordinate names are those of the split and the box).
+        mode : {"certified", "paper"}
+            The spec's mode.
+
+        Returns
+        -------
+        DesignProblem
+            The problem, automatic factorization.
+        """
         spec = DesignSpec(mode=mode, alpha=self.alpha, tau_max=self.tau_max, objective="feasibility")
         return DesignProblem(plant, Split(self.commanded), dict(self.box), spec)
 
@@ -522,5 +637,23 @@ SUGGESTED: dict[str, Suggestion | PaperCase] = {
 
 
 def problem(name: str, mode: str = "certified") -> DesignProblem:
-    """The suggested design problem of library entry ``name`` (see :data:`SUGGESTED`)."""
+    """The suggested design problem of library entry ``name`` (see :data:`SUGGESTED`).
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`SUGGESTED` (every library plant).
+    mode : {"certified", "paper"}
+        The spec's mode (for the cart-pole, paper mode is the paper's problem as printed).
+
+    Returns
+    -------
+    DesignProblem
+        The library plant with its suggested split, box and spec.
+
+    Raises
+    ------
+    KeyError
+        ``name`` is not a key of :data:`SUGGESTED` (every library plant is; :func:`get` names the entries).
+    """
     return SUGGESTED[name].problem(get(name), mode)
