@@ -11,6 +11,9 @@ The pipeline (each stage a pure function returning a frozen dataclass)::
     design = synthesize(poly, problem.spec)                  # LMIs (12)-(13), certified
     ctrl = Controller(design)                                # tau by (9) with u by (11)
 
+Tracking (a reference instead of the equilibrium) is the same stages on the tracking error system:
+``design_tracking(TrackingProblem(problem, ranges))`` and its :class:`TrackingController`.
+
 ``lmict.symbolic`` never imports ``lmict.codegen``.
 """
 
@@ -22,7 +25,7 @@ from .design.synthesis import synthesize
 from .errors import *  # noqa: F403
 from .errors import __all__ as _errors_all
 from .evaluate.simulation import Scenario, Trajectory, run_scenario, simulate
-from .files.designfile import load_controller, load_design, save_design
+from .files.designfile import load_controller, load_design, load_tracking_controller, save_design
 from .library import plants
 from .library.paper import PAPER, PaperCase
 from .model.plant import Plant
@@ -35,10 +38,12 @@ from .sector.factorization import Nonlinearity, SectorModel, UserFactorization, 
 from .sector.inversion import Inversion, partial_inversion
 from .sector.polytope import Polytope, build_polytope
 from .text.matrices import format_matrix
+from .tracking.design import TrackingController, TrackingProblem, design_tracking
 
 __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem", "DesignSpec", "Inversion",
            "LMICheck", "Nonlinearity", "OutputSpec", "PaperCase", "Plant", "Polytope", "ScalarBound", "Scenario",
-           "SectorBounds", "SectorModel", "Split", "Trajectory", "UserFactorization", "analyze", "bound_sector",
-           "build_polytope", "certify", "compose", "controller_for", "factorize", "format_matrix", "load_controller",
-           "load_design", "partial_inversion", "plants", "polytope_of", "quotient", "resolve", "run_scenario",
-           "save_design", "sector_model", "simulate", "solve", "synthesize", "verify", *_errors_all]
+           "SectorBounds", "SectorModel", "Split", "TrackingController", "TrackingProblem", "Trajectory",
+           "UserFactorization", "analyze", "bound_sector", "build_polytope", "certify", "compose", "controller_for",
+           "design_tracking", "factorize", "format_matrix", "load_controller", "load_design",
+           "load_tracking_controller", "partial_inversion", "plants", "polytope_of", "quotient", "resolve",
+           "run_scenario", "save_design", "sector_model", "simulate", "solve", "synthesize", "verify", *_errors_all]
