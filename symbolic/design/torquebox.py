@@ -1,7 +1,7 @@
 """The torque box: :math:`|\\tau| \\le \\tau_{max}` proved over a sub-box that holds the ellipsoid (issue 24).
 
-:func:`~lmict.symbolic.design.certificate.certified_mu` bounds the torque :math:`\\tau = G(\\bar e)u + o(\\bar e)` of (9)
-over the whole box.  With viscous damping the offset o grows with the box's largest velocities, which the
+:func:`~lmict.symbolic.design.certificate.certified_mu` bounds the torque :math:`\\tau = G(\\bar e)u + o(\\bar e)`
+of (9) over the whole box.  With viscous damping the offset o grows with the box's largest velocities, which the
 certified ellipsoid :math:`\\{\\bar e^TP\\bar e \\le 1\\}` reaches only a fraction of: the offset alone may
 exceed :math:`\\tau_{max}` over the box although it does not on the ellipsoid.
 
@@ -26,9 +26,8 @@ wheel's 1.2 times larger).
 from __future__ import annotations
 
 import logging
-import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any
@@ -36,12 +35,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..errors import BoxError, DesignFileError, InfeasibleDesignError, LmictError
+from ..errors import BoxError, LmictError
 from ..problem.box import Box
 from ..problem.spec import DesignSpec
 from ..sector.bounds import bound_input_map
 from ..sector.polytope import Polytope
 from .certificate import mu_bound
+from .solve import solve_verified
 
 log = logging.getLogger(__name__)
 
@@ -69,22 +69,61 @@ class TorqueBox:
     offset_upper: np.ndarray
 
     def half_widths(self) -> list[tuple[int, float]]:
-        """The ellipsoid-in-:math:`B_s` rows :math:`X_{kk} \\le b_k^2` (as :meth:`Box.half_widths`)."""
+        """The ellipsoid-in-:math:`B_s` rows :math:`X_{kk} \\le b_k^2` (as :meth:`Box.half_widths`).
+
+        Returns
+        -------
+        list of (int, float)
+            The coordinate index k and half-width :math:`b_k` of each bounded coordinate of :math:`B_s`.
+        """
         return self.box.half_widths()
 
     def within(self, outer: Box) -> bool:
-        """:math:`B_s \\subset` ``outer`` (exact comparisons of the doubles)."""
+        """:math:`B_s \\subset` ``outer`` (exact comparisons of the doubles).
+
+        Parameters
+        ----------
+        outer : Box
+            The box (the sector model's) that must contain :math:`B_s`, with the same coordinate names.
+
+        Returns
+        -------
+        bool
+            True when the names agree and every interval of :math:`B_s` lies in ``outer``'s.
+        """
         return (self.box.names == outer.names and all(
             lo >= olo and hi <= ohi for lo, hi, olo, ohi in zip(self.box.lower, self.box.upper, outer.lower,
                                                                 outer.upper, strict=True)))
 
     def holds(self, X: np.ndarray) -> bool:
         """The ellipsoid :math:`\\{\\bar e^TX^{-1}\\bar e \\le 1\\}` lies in :math:`B_s`: :math:`X_{kk} \\le b_k^2`
-        for every bounded coordinate, decided in exact rational arithmetic (as the ellipsoid in the box)."""
+        for every bounded coordinate, decided in exact rational arithmetic (as the ellipsoid in the box).
+
+        Parameters
+        ----------
+        X : (n, n) ndarray
+            The solution X of the design (its diagonal is read).
+
+        Returns
+        -------
+        bool
+            True when :math:`X_{kk} \\le b_k^2` holds exactly for every bounded coordinate of :math:`B_s`.
+        """
         return all(Fraction(float(X[k, k])) <= Fraction(b) ** 2 for k, b in self.half_widths())
 
     def describe(self, units: Any = None) -> str:
-        """``e_theta in [-0.2, 0.2], de_theta in [-3.75, 3.75], ...`` (every bounded state coordinate)."""
+        """``e_theta in [-0.2, 0.2], de_theta in [-3.75, 3.75], ...`` (every bounded state coordinate).
+
+        Parameters
+        ----------
+        units : UnitTable, optional
+            The plant's units, written after each interval (None: none).
+
+        Returns
+        -------
+        str
+            The intervals of the bounded coordinates, comma-separated.
+        """
         def unit(nm: str) -> str:
             u = units.of(nm) if units is not None else ""
             return f" {u}" if u else ""
@@ -92,7 +131,14 @@ class TorqueBox:
                          for k, b in self.half_widths())
 
     def to_dict(self) -> dict:
-        """The torque box as the design file saves it (loading re-proves it, :func:`from_dict`)."""
+        """The torque box as the design file saves it (loading re-proves it,
+        :func:`~lmict.symbolic.files.savedbox.torque_box_from_dict`).
+
+        Returns
+        -------
+        dict
+            ``scale``, ``scaled`` (coordinate names), ``box``, the ``gain`` and ``offset`` enclosures and the method.
+        """
         return {"scale": self.scale, "scaled": [self.box.names[k] for k in self.scaled], "box": self.box.to_dict(),
                 "gain": {"lower": self.gain_lower.tolist(), "upper": self.gain_upper.tolist()},
                 "offset": {"lower": self.offset_lower.tolist(), "upper": self.offset_upper.tolist()},
@@ -102,14 +148,40 @@ class TorqueBox:
 
 def applies(poly: Polytope, spec: DesignSpec) -> bool:
     """Whether a torque box may be searched: a certified, stabilizing design with an actuator limit and
-    velocities that the map (9) depends on."""
+    velocities that the map (9) depends on.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its inversion (not a tracking one) and the map (9) it encloses.
+    spec : DesignSpec
+        Its mode and tau_max.
+
+    Returns
+    -------
+    bool
+        True when a torque box may prove the torque claim where the box-wide bound cannot.
+    """
     return (spec.mode == "certified" and spec.tau_max is not None and not poly.sector.inversion.tracking
             and bool(scaled_coordinates(poly)))
 
 
 def scaled_coordinates(poly: Polytope, which: str | None = None) -> tuple[int, ...]:
     """The bounded state coordinates that the gain or the offset of (9) depends on (``"velocities"``: only
-    the velocities among them)."""
+    the velocities among them).
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its box and the gain G and offset o of (9) in the error coordinates.
+    which : {"velocities", "all"}, optional
+        Which of the coordinates G or o depends on are scaled (default :data:`SCALED`).
+
+    Returns
+    -------
+    tuple of int
+        Their indices in the box, in order.
+    """
     sm = poly.sector
     inv, e = sm.inversion, sm.inversion.variables
     G, O = inv.to_e(inv.gain), inv.to_e(inv.offset)
@@ -120,7 +192,27 @@ def scaled_coordinates(poly: Polytope, which: str | None = None) -> tuple[int, .
 
 def torque_box_at(poly: Polytope, s: float, scaled: Sequence[int] | None = None) -> TorqueBox:
     """:math:`B_s`: the half-widths :math:`b_k = \\min(-lo_k, hi_k)` of ``scaled`` (default
-    :func:`scaled_coordinates`) times s, the other coordinates as in the box; G and o enclosed over it."""
+    :func:`scaled_coordinates`) times s, the other coordinates as in the box; G and o enclosed over it.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope whose box :math:`B_s` is taken in.
+    s : float
+        The scale, in (0, 1).
+    scaled : sequence of int, optional
+        The coordinates to scale (default :func:`scaled_coordinates`).
+
+    Returns
+    -------
+    TorqueBox
+        :math:`B_s` (symmetric intervals on the scaled coordinates) with G and o enclosed over it.
+
+    Raises
+    ------
+    BoxError
+        s is not in (0, 1), or :math:`B_s` is not inside the box (:func:`enclose`).
+    """
     if not 0.0 < s < 1.0:
         raise BoxError(f"torque box scale s = {s!r} must be in (0, 1)")
     box = poly.sector.box
@@ -134,6 +226,23 @@ def torque_box_at(poly: Polytope, s: float, scaled: Sequence[int] | None = None)
 
 def enclose(poly: Polytope, tbox: Box, s: float, scaled: Sequence[int]) -> TorqueBox:
     """The torque box ``tbox`` with the gain and offset of (9) enclosed over it.
+
+    Parameters
+    ----------
+    poly : Polytope
+        Its sector model, whose map (9) is enclosed.
+    tbox : Box
+        The torque box, inside the sector model's box.
+    s : float
+        The scale that gave it (recorded).
+    scaled : sequence of int
+        The coordinates that were scaled (recorded).
+
+    Returns
+    -------
+    TorqueBox
+        The box with the outward-rounded enclosures of G (m, m) and o (m,) over it
+        (:func:`~lmict.symbolic.sector.bounds.bound_input_map`).
 
     Raises
     ------
@@ -149,6 +258,20 @@ def enclose(poly: Polytope, tbox: Box, s: float, scaled: Sequence[int]) -> Torqu
 
 def torque_mu(tb: TorqueBox, spec: DesignSpec) -> tuple[tuple[float, ...], str]:
     """:math:`\\mu(s)` over the torque box (a user mu can only lower it), and how it was obtained.
+
+    Parameters
+    ----------
+    tb : TorqueBox
+        The torque box and its enclosures of G and o.
+    spec : DesignSpec
+        Its tau_max (N or N m per actuated row) and a given mu.
+
+    Returns
+    -------
+    mu : tuple of float
+        :math:`\\mu(s)` for every input, or the user's mu when it is lower.
+    text : str
+        How it was obtained, with the torque box.
 
     Raises
     ------
@@ -179,10 +302,24 @@ class TorqueSearch:
     seconds: float = 0.0
 
     def how(self) -> str:
+        """How the search went, for the notes.
+
+        Returns
+        -------
+        str
+            ``bisection of s on the certificate, N candidates (M solved), T s``.
+        """
         return (f"bisection of s on the certificate, {self.tried} candidate{'s' if self.tried != 1 else ''} "
                 f"({self.solves} solved), {self.seconds:.1f} s")
 
     def note(self) -> str:
+        """The outcome in one sentence (the design's note and the infeasibility message).
+
+        Returns
+        -------
+        str
+            The largest certified s and its torque box, or that none certified.
+        """
         if self.s is None:
             return (f"no torque box certifies either (the velocities' half-widths scaled by s down to "
                     f"{self.failed_s:g}; {self.how()})")
@@ -200,9 +337,28 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
     margin loop and the exact re-check of every LMI, the ellipsoid-in-box rows on :math:`B_s`).  The
     candidates are dyadic (s = 1/2, 1/4 or 3/4, ...), so the search is deterministic; at most ``steps``
     candidates, none started after ``seconds``.
-    """
-    from .synthesis import _solve_verified
 
+    Parameters
+    ----------
+    poly : Polytope
+        The polytope of the design (its box leaves the offset of (9) uncovered).
+    spec : DesignSpec
+        The design's spec (tau_max, mode, margins).
+    f : Formulation
+        The relaxation and premises the designs are solved with.
+    steps : int
+        At most this many candidates (default :data:`STEPS`).
+    seconds : float
+        None started after this many seconds (default :data:`SECONDS`).
+    which : {"velocities", "all"}, optional
+        The coordinates to scale (default :data:`SCALED`).
+
+    Returns
+    -------
+    TorqueSearch
+        The largest certified s with its torque box, mu and verified run (s None: none certified), the smallest
+        failing s, the candidates tried and solved, and the time.
+    """
     t0 = time.perf_counter()
     scaled = scaled_coordinates(poly, which)
     out = TorqueSearch()
@@ -215,7 +371,7 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
             tb = torque_box_at(poly, mid, scaled)
             mu, text = torque_mu(tb, spec)
             out.solves += 1
-            run = _solve_verified(poly, spec, mu, tb.half_widths(), f)
+            run = solve_verified(poly, spec, mu, tb.half_widths(), f)
             ok = run.verified
         except LmictError as err:        # the offset not covered, or a map not bounded over B_s
             log.info("torque box s = %g refused: %s", mid, err)
@@ -228,99 +384,5 @@ def search(poly: Polytope, spec: DesignSpec, f: Any, *, steps: int = STEPS, seco
     return out
 
 
-# ------------------------------------------------------------------------------------- the design file
-def _number(v: Any, what: str, where: str) -> float:
-    if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)):
-        raise DesignFileError(f"{where}: {what} = {v!r} is not a finite JSON number; write a number (or re-run "
-                              "the design)")
-    return float(v)
-
-
-def saved_part(d: Mapping[str, Any]) -> Any:
-    """The torque box a design file records (``certificate.torque_box``), None when there is none."""
-    cert = d.get("certificate")
-    return cert.get("torque_box") if isinstance(cert, Mapping) else None
-
-
-def from_dict(saved: Any, poly: Polytope, where: str) -> TorqueBox:
-    """The torque box a design file saves, re-proved: the box its scale s gives this plant's box
-    (:func:`torque_box_at`, the scaled coordinates those this plant's map (9) depends on) must be the saved box
-    exactly, and G and o are enclosed afresh over it; the saved enclosures must contain the fresh ones (they are
-    then rigorous too, and what the design uses) within :data:`~lmict.symbolic.files.designfile.BOUND_REL_TOL`.
-    Whether mu (:func:`mu_fits`) and the ellipsoid (the certificate) fit it is decided after.
-
-    Raises
-    ------
-    DesignFileError
-        Not an object, a number that is not a finite JSON number, other coordinates, a box that is not the one
-        s gives, a scale outside (0, 1), or saved enclosures that are not this plant's.
-    """
-    from ..files.designfile import BOUND_REL_TOL, _matrix
-
-    if not isinstance(saved, Mapping):
-        raise DesignFileError(f"{where}: certificate.torque_box must be an object (scale, scaled, box, gain, offset)")
-    s = _number(saved.get("scale"), "torque_box.scale", where)
-    if not 0.0 < s < 1.0:
-        raise DesignFileError(f"{where}: torque_box.scale = {s!r} is not in (0, 1); re-run the design")
-    box = poly.sector.box
-    names = saved.get("scaled")
-    own = [box.names[k] for k in scaled_coordinates(poly)]
-    if names != own:
-        raise DesignFileError(f"{where}: the torque box scales {names!r}, but this plant's map (9) depends on the "
-                              f"velocities {own}; re-run the design")
-    try:
-        tb = torque_box_at(poly, s)
-    except LmictError as err:
-        raise DesignFileError(f"{where}: the saved torque box is refused: {err}") from None
-    saved_box = saved.get("box")
-    if not isinstance(saved_box, Mapping) or set(saved_box) != set(tb.box.to_dict()):
-        raise DesignFileError(f"{where}: torque_box.box must give [lower, upper] for each of "
-                              f"{sorted(tb.box.to_dict())}")
-    for nm, (lo, hi) in tb.box.to_dict().items():
-        pair = saved_box[nm]
-        if not (isinstance(pair, list) and len(pair) == 2):
-            raise DesignFileError(f"{where}: torque_box.box[{nm!r}] = {pair!r} must be [lower, upper]")
-        slo, shi = (_number(v, f"torque_box.box[{nm!r}]", where) for v in pair)
-        if (slo, shi) != (lo, hi):
-            raise DesignFileError(f"{where}: the saved torque box gives {nm} in [{slo!r}, {shi!r}], but its scale "
-                                  f"s = {s!r} gives [{lo!r}, {hi!r}] inside the box {box}; the file was edited. "
-                                  "Re-run the design")
-    out = {}
-    for key, fresh in (("gain", (tb.gain_lower, tb.gain_upper)), ("offset", (tb.offset_lower, tb.offset_upper))):
-        part = saved.get(key)
-        if not isinstance(part, Mapping):
-            raise DesignFileError(f"{where}: torque_box.{key} must be an object (lower, upper)")
-        for side, f in zip(("lower", "upper"), fresh, strict=True):
-            a = _matrix(part.get(side), f.shape, f"{where}: torque_box.{key}.{side}")
-            tol = BOUND_REL_TOL * np.maximum(1.0, np.abs(f))
-            wide = a <= f if side == "lower" else a >= f
-            if not (np.all(wide) and np.all(np.abs(a - f) <= tol)):
-                raise DesignFileError(f"{where}: the saved torque_box.{key}.{side} {a.tolist()} is not the plant's "
-                                      f"enclosure {f.tolist()} over the torque box; the file was edited or the "
-                                      "plant changed. Re-run the design")
-            out[f"{key}_{side}"] = a
-    return TorqueBox(tb.scale, tb.box, tb.scaled, **out)
-
-
-def mu_fits(mu: Sequence[float], tb: TorqueBox, spec: DesignSpec, where: str) -> None:
-    """A saved mu must be at most :math:`\\mu(s)` recomputed over the saved torque box (exactly as designed).
-
-    Raises
-    ------
-    DesignFileError
-        The torque box is wider than the saved mu allows (tau_max then not proved over it).
-    """
-    try:
-        mu_c, _ = mu_bound(tb.gain_lower, tb.gain_upper, tb.offset_lower, tb.offset_upper, spec.tau_max,
-                           "the torque box")
-    except InfeasibleDesignError as err:
-        raise DesignFileError(f"{where}: the saved torque box ({tb.describe()}) does not prove |tau| <= tau_max: "
-                              f"{err}") from None
-    if any(a > b for a, b in zip(mu, mu_c, strict=True)):
-        raise DesignFileError(f"{where}: saved mu {tuple(mu)} exceeds the bound {mu_c} that the saved torque box "
-                              f"({tb.describe()}) proves: |tau| <= tau_max does not follow over it; re-run the "
-                              "design")
-
-
-__all__ = ["SCALED", "SECONDS", "STEPS", "TorqueBox", "TorqueSearch", "applies", "enclose", "from_dict", "mu_fits",
-           "saved_part", "scaled_coordinates", "search", "torque_box_at", "torque_mu"]
+__all__ = ["SCALED", "SECONDS", "STEPS", "TorqueBox", "TorqueSearch", "applies", "enclose", "scaled_coordinates",
+           "search", "torque_box_at", "torque_mu"]

@@ -383,7 +383,7 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
         (X, the gains F, :math:`\\lambda`, the checks, seconds) of the last solution, None when the first solve
         is already infeasible; a solver failure counts as infeasible (logged).
     """
-    from ..design.synthesis import scaling
+    from ..design.solve import scaling
 
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
     d, su = scaling(poly, mu) if spec.scale else (np.ones(n2), np.ones(m))
