@@ -19,22 +19,42 @@ import numpy as np
 
 from ..symbolic.errors import CodegenError
 from .build import CFLAGS, build_executable, build_shared, compiler, compiler_version, load
-from .sources import BENCH_FILE, REFERENCE_FILE, make_spec, render, write_tree
+from .handwritten import REFERENCE_FILE, render_reference
+from .sources import BENCH_FILE, ENV, CSpec, make_spec, render, template_context, write_tree
+from .states import box_states
 
 GOALS = {"c_vs_reference_max": 1.0, "p999_over_median_max": 3.0, "ctypes_single_ns_max": 1000.0,
          "ctypes_batch_ns_per_state_max": 40.0}
 
 
-def box_states(ctrl, k: int, seed: int = 0) -> np.ndarray:
-    """k inputs of the law, x = -Pi^T ebar with ebar uniform in the box ([-1, 1] where unbounded); about an
-    equilibrium the state as the robot reports it, x* - Pi^T ebar (what the generated C takes)."""
-    box = ctrl.sector.box
-    lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
-    hi = np.where(np.isfinite(box.hi), box.hi, 1.0)
-    E = np.random.default_rng(seed).uniform(lo, hi, size=(k, ctrl.nx))
-    X = ctrl.inversion.x_of_e(E)
-    eq = ctrl.plant.equilibrium
-    return X + np.array([*eq, *([0.0] * (ctrl.nx - len(eq)))]) if eq else X
+def bench_files(spec: CSpec, *, harness: bool = True, reference: bool = False) -> dict[str, str]:
+    """The benchmark's files beside the generated folder: the hand-written baseline, then the harness.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The generated law's spec (:func:`lmict.codegen.sources.make_spec`).
+    harness : bool, optional
+        Add :data:`~lmict.codegen.sources.BENCH_FILE`, the host timing harness (``templates/bench.c.j2``).
+    reference : bool, optional
+        Add :data:`~lmict.codegen.handwritten.REFERENCE_FILE`, the hand-written cart-pole law, and make the
+        harness time it beside the generated law and check that both compute the same torques.
+
+    Returns
+    -------
+    dict of str to str
+        File name -> text; empty when neither is asked for.
+
+    Raises
+    ------
+    CodegenError
+        From :func:`lmict.codegen.handwritten.reference_context`, when ``reference`` is asked for a plant
+        that is not the cart-pole's shape.
+    """
+    out = render_reference(spec) if reference else {}
+    if harness:
+        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(template_context(spec, with_reference=reference))
+    return out
 
 
 def _repeats_ns(fn, number: int, repeat: int = 5) -> list[float]:
@@ -78,7 +98,7 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
         root = Path(build_dir) if build_dir is not None else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
         src = root / "src"
-        files = render(spec, bench=True, reference=with_ref)
+        files = render(spec) | bench_files(spec, harness=True, reference=with_ref)
         write_tree(files, src)
         sources = [src / BENCH_FILE, src / f"{spec.name}.c"]
         if with_ref:

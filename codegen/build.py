@@ -12,7 +12,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from ..symbolic.errors import CodegenError
-from .sources import BENCH_FILE, ENV, GENERATOR_VERSION, REFERENCE_FILE, STRICT_WARNINGS, api_table
+from .handwritten import REFERENCE_FILE
+from .sources import BENCH_FILE, ENV, GENERATOR_VERSION, STRICT_WARNINGS, api_table
 
 #: lmict's own builds: C99, -O2, IEEE (no contraction into fused multiply-adds), strict warnings
 CFLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-ffp-contract=off", *STRICT_WARNINGS)

@@ -33,7 +33,8 @@ import numpy as np
 
 from ..symbolic.errors import CodegenError
 from .build import run_cc
-from .sources import ENV, GENERATOR_VERSION, REFERENCE_FILE, STRICT_WARNINGS, make_spec, reference_context, render
+from .handwritten import REFERENCE_FILE, reference_context, render_reference
+from .sources import ENV, GENERATOR_VERSION, STRICT_WARNINGS, make_spec, render
 
 
 @dataclass(frozen=True)
@@ -255,7 +256,7 @@ class LawBuild:
 
 def _write_sources(spec, folder: Path, states: np.ndarray, which: str) -> LawBuild:
     folder.mkdir(parents=True, exist_ok=True)
-    files = render(spec, reference=which == "reference")
+    files = render(spec) | (render_reference(spec) if which == "reference" else {})
     keep = {f"{spec.name}.c", f"{spec.name}.h"} | ({REFERENCE_FILE} if which == "reference" else set())
     for fname, text in files.items():
         if fname in keep:

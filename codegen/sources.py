@@ -35,16 +35,16 @@ from ..symbolic.files.designfile import design_hash
 from ..symbolic.machine.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
 from ..symbolic.machine.program import Program, single_program
-from ..symbolic.machine.rounding import trig_error
+from ..symbolic.machine.rounding import measured_difference, single_precision_bound, trig_error
 from ..symbolic.model.equilibrium import shifted_threshold
 from .ctext import CText, c_real, emit_c
+from .states import box_states
 
 GENERATOR_VERSION = "lmict-codegen 0.2.0"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
 PRECISIONS = {"double": "double", "single": "float"}
 #: harness files carry a '-', which no plant prefix (a C identifier) contains: no name collides with them
 BENCH_FILE = "lmict-bench.c"
-REFERENCE_FILE = "lmict-reference.c"
 #: the status type by the highest status bit it must hold (2 * NX): int up to bit 30, long long up to 62
 STATUS_TYPES = ((30, "int", 4), (62, "long long", 8))
 #: the warnings the generated Makefile and lmict's own builds use
@@ -255,9 +255,6 @@ def _double_claim(ctrl) -> dict | None:
 def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
     """The rigorous bound of :func:`lmict.symbolic.machine.rounding.single_precision_bound` and, beside it, the
     largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
-    from ..symbolic.machine.rounding import measured_difference, single_precision_bound
-    from .bench import box_states
-
     return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
 
@@ -383,7 +380,8 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
 
 
 def _uncertain_text(design) -> str:
-    """The parameter intervals a robust certificate covers (lmict.symbolic.robust.synthesis), "" for an exact-model design."""
+    """The parameter intervals a robust certificate covers (:mod:`lmict.symbolic.robust.synthesis`), "" for an
+    exact-model design."""
     from ..symbolic.robust.synthesis import robust_of
 
     rd = robust_of(design)
@@ -431,7 +429,7 @@ def template_context(spec: CSpec, **extra: Any) -> dict[str, Any]:
     """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``."""
     ctx = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
     ctx.update(macro=spec.macro, api=API, api_table=api_table(), fn={f.name: f for f in API}, nz=len(spec.z),
-               bench_file=BENCH_FILE, reference_file=REFERENCE_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
+               bench_file=BENCH_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
                bits_type="uint64_t" if spec.precision == "double" else "uint32_t",
                sign_shift=63 if spec.precision == "double" else 31,
                uses_math_h=bool(spec.body.libm)
@@ -456,12 +454,23 @@ def file_names(spec: CSpec) -> dict[str, str]:
             "wrapper.py.j2": f"{spec.name}.py", "Makefile.j2": "Makefile", "README.md.j2": "README.md"}
 
 
-def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict[str, str]:
+def render(spec: CSpec) -> dict[str, str]:
     """Render the generated folder ``{name: text}`` (pure function of the spec).
 
-    ``bench=True`` adds :data:`BENCH_FILE` (the host timing harness) and ``reference=True``
-    :data:`REFERENCE_FILE`, the hand-written cart-pole law that is the benchmarks' baseline (the
-    harness checks that it computes the same torques, so a plant it does not describe is caught).
+    The benchmark's harness and its hand-written baseline are not part of the folder: they are rendered
+    by :func:`lmict.codegen.bench.bench_files` (and :func:`lmict.codegen.render` puts the three together).
+    An embedded timing in the spec is quoted in the header only when it was measured on this very code:
+    its ``c_sha256`` is the sha256 of the rendered ``<name>.c`` and its ``design_sha256`` the spec's.
+
+    Parameters
+    ----------
+    spec : CSpec
+        Everything the templates need (:func:`make_spec`).
+
+    Returns
+    -------
+    dict of str to str
+        File name -> text, the five files of :func:`file_names` in that order.
     """
     c_text = ENV.get_template("controller.c.j2").render(template_context(spec))
     timing = spec.timing
@@ -472,30 +481,7 @@ def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict
     out = {}
     for t, fname in file_names(spec).items():
         out[fname] = c_text if t == "controller.c.j2" else ENV.get_template(t).render(ctx)
-    if reference:
-        out[REFERENCE_FILE] = ENV.get_template("reference.c.j2").render(reference_context(spec))
-    if bench:
-        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(template_context(spec, with_reference=reference))
     return out
-
-
-#: parameters of the hand-written reference: the paper's cart-pole (Table 1)
-REFERENCE_PARAMS = ("I", "b", "d", "g", "l", "m_c", "m_p")
-
-
-def reference_context(spec: CSpec) -> dict[str, Any]:
-    """The template context of the hand-written cart-pole law (refused for another shape of plant)."""
-    params = dict(spec.params)
-    missing = [p for p in REFERENCE_PARAMS if p not in params]
-    if spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or missing or spec.perm != (0, 1, 2, 3):
-        raise CodegenError("the hand-written reference law is the paper's cart-pole law (4 states, 1 input, 2 "
-                           f"nonlinearities, parameters {', '.join(REFERENCE_PARAMS)}); {spec.plant!r} does not "
-                           "have that shape")
-    lit = (lambda v: c_real(float(np.float32(v)), "single")) if spec.precision == "single" else c_float
-    ctx = template_context(spec)
-    ctx.update(p={k: lit(params[k]) for k in REFERENCE_PARAMS}, lit=lit,
-               fn_suffix="f" if spec.precision == "single" else "")
-    return ctx
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:

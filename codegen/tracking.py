@@ -206,7 +206,8 @@ def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
 
 
 def _reference_context(spec: CSpec, ctx: dict) -> dict:
-    from .sources import REFERENCE_PARAMS, c_float
+    from .handwritten import REFERENCE_PARAMS
+    from .sources import c_float
 
     params = dict(spec.params)
     ranges = {nm: (lo, hi) for nm, lo, hi in spec.extra["classes"]}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from lmict import codegen
-from lmict.codegen.bench import box_states
+from lmict.codegen.states import box_states
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
 from lmict.symbolic.machine.floating import law_program

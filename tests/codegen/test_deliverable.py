@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from lmict import codegen
-from lmict.codegen.bench import box_states
 from lmict.codegen.build import ENV, api_table
+from lmict.codegen.states import box_states
 from lmict.codegen.tree import generate_tree
 
 pytestmark = pytest.mark.needs_cc

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from lmict import DesignProblem, DesignSpec, Split
-from lmict.codegen.bench import box_states
+from lmict.codegen.states import box_states
 from lmict.symbolic.machine.program import build_program
 from lmict.symbolic.model.urdf import plant_from_urdf
 from lmict.symbolic.pipeline import controller_for

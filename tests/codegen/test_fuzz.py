@@ -99,7 +99,7 @@ def test_fuzzed_law_keeps_its_contract(library_controllers, tmp_path, plant, pre
 def test_every_library_plant_compiled_matches_the_python_law(library_controllers, tmp_path, plant):
     """Each library plant's certified design, compiled at -O2, equals the Python law to 1e-12 max(1, |tau|)
     at box states (issue 11: every new design's C checked against the Python reference)."""
-    from lmict.codegen.bench import box_states
+    from lmict.codegen.states import box_states
 
     ctrl = library_controllers[plant]
     codegen.generate(ctrl, tmp_path / "src")

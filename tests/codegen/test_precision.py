@@ -65,7 +65,7 @@ GROUPED = [pytest.param(p, marks=pytest.mark.xdist_group(p)) for p in sorted(pla
 def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controllers):
     """|tau_C - tau_exact| <= the proved bound at states of the box, tau_C from the program as the C computes it
     (bit for bit: test_sources) and tau_exact from mpmath; the bound is a claim rounded up (3 digits)."""
-    from lmict.codegen.bench import box_states
+    from lmict.codegen.states import box_states
     from lmict.symbolic.machine.floating import law_program
     from lmict.symbolic.machine.rounding import double_precision_bound
 
@@ -85,7 +85,7 @@ def test_the_double_bound_holds_against_a_60_digit_replay(name, library_controll
 @pytest.mark.needs_cc
 def test_the_compiled_c_is_the_replayed_program(lib, ctrl):
     """The replay that the bound is checked on is what the compiled C returns (so the bound covers the C)."""
-    from lmict.codegen.bench import box_states
+    from lmict.codegen.states import box_states
     from lmict.symbolic.machine.floating import law_program
 
     X = box_states(ctrl, 2000, seed=3)

@@ -7,7 +7,7 @@ import threading
 import numpy as np
 import pytest
 
-from lmict.codegen.bench import box_states
+from lmict.codegen.states import box_states
 
 
 @pytest.mark.needs_cc

@@ -12,7 +12,8 @@ from objcode import branches_and_calls, disassembly  # tests/objcode.py (on the 
 
 from lmict import codegen
 from lmict.codegen.build import build_executable
-from lmict.codegen.sources import BENCH_FILE, REFERENCE_FILE, STRICT_WARNINGS
+from lmict.codegen.handwritten import REFERENCE_FILE
+from lmict.codegen.sources import BENCH_FILE, STRICT_WARNINGS
 from lmict.symbolic.library import plants
 
 BASE_FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")

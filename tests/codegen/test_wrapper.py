@@ -8,8 +8,8 @@ import mmap
 import numpy as np
 import pytest
 
-from lmict.codegen.bench import box_states
 from lmict.codegen.build import runtime
+from lmict.codegen.states import box_states
 from lmict.symbolic.errors import InputArrayError, LmictError
 
 pytestmark = pytest.mark.needs_cc

@@ -148,7 +148,7 @@ def test_the_python_law_is_within_the_bound_of_a_60_digit_replay():
     ctrl = lmict.controller_for(plants.problem("cartpole"))
     claim = ctrl.design.certificate.rounding
     prog = law_program(ctrl)
-    from lmict.codegen.bench import box_states
+    from lmict.codegen.states import box_states
 
     X = box_states(ctrl, 30, seed=int.from_bytes(os.urandom(4), "little"))
     got = ctrl.evaluate(X)["tau"]

@@ -1,5 +1,6 @@
-"""The command-line side of robust certificates (``--uncertain``, :mod:`lmict.symbolic.robust.synthesis`): what ``design``
-prints for them and what ``verify`` runs (the true plant at the corners of the parameter box and inside it)."""
+"""The command-line side of robust certificates (``--uncertain``, :mod:`lmict.symbolic.robust.synthesis`): what
+``design`` prints for them and what ``verify`` runs (the true plant at the corners of the parameter box and
+inside it)."""
 
 from __future__ import annotations
 
