@@ -22,6 +22,7 @@ import math
 import re
 import sys
 from dataclasses import dataclass, field
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,8 @@ from ..symbolic.model.equilibrium import shifted_threshold
 from .ctext import CText, c_real, emit_c
 from .states import box_states
 
-GENERATOR_VERSION = "lmict-codegen 0.2.0"
+#: quoted in every generated file: lmict's version (pyproject.toml's, through the installed metadata)
+GENERATOR_VERSION = f"lmict-codegen {version('lmict')}"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
 PRECISIONS = {"double": "double", "single": "float"}
 #: harness files carry a '-', which no plant prefix (a C identifier) contains: no name collides with them

@@ -26,6 +26,24 @@ def test_the_distribution_installs_one_top_level_name():
     assert out.stdout.split() == ["None", "None", "lmict.codegen"]
 
 
+def test_every_package_folder_is_listed_for_the_wheel():
+    """pyproject's ``packages`` are exactly the package folders (``__init__.py``) and the template folder: an
+    editable install imports an unlisted sub-package, a wheel would leave it out (``lmict.cli`` once was)."""
+    import tomllib
+
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    folders = {"lmict": ROOT / "src" / "lmict", "lmict.symbolic": ROOT / "symbolic", "lmict.codegen": ROOT / "codegen"}
+    found = {"lmict.codegen.templates"}
+    for pkg, folder in folders.items():
+        for init in folder.rglob("__init__.py"):
+            rel = init.parent.relative_to(folder).parts
+            if pkg == "lmict" and rel[:1] in (("symbolic",), ("codegen",)):
+                continue
+            found.add(".".join([pkg, *rel]))
+    assert set(meta["tool"]["setuptools"]["packages"]) == found
+    assert meta["tool"]["setuptools"]["package-dir"] == {k: str(v.relative_to(ROOT)) for k, v in folders.items()}
+
+
 def test_python_dash_m_lmict_runs_the_cli():
     out = subprocess.run([sys.executable, "-m", "lmict", "plants"], cwd="/", capture_output=True, text=True)
     assert out.returncode == 0 and "cartpole" in out.stdout and "double_cartpole" in out.stdout

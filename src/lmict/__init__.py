@@ -8,10 +8,16 @@ model, inversion, sector model, bounds, polytope, LMIs, certificate, controller,
     from lmict import plants, solve, Controller
     problem = plants.problem("cartpole")          # the paper's design problem
     ctrl = Controller(solve(problem))             # certified, or a named error says why not
+
+Every named error is exported too, under :class:`LmictError` (``except lmict.LmictError``).
 """
+
+from importlib.metadata import version as _version
 
 from .symbolic import *  # noqa: F403
 from .symbolic import __all__ as _symbolic_all
 
-__version__ = "0.2.0"
+#: the one version number is pyproject.toml's ``[project] version``, read from the installed metadata (an
+#: editable install records it when it is made: reinstall after changing it; the Makefile's targets do)
+__version__ = _version("lmict")
 __all__ = [*_symbolic_all, "__version__"]
