@@ -17,6 +17,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from .build import CFLAGS, build_executable, build_shared, compiler, compiler_version, load
 from .handwritten import REFERENCE_FILE, render_reference
@@ -81,7 +82,7 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = None, cc: str | None = None,
+def run_bench(ctrl: Controller, n_calls: int = 1_000_000, json_path: str | Path | None = None, cc: str | None = None,
               build_dir: str | Path | None = None, python_batch: int = 4096, large_batch: int = 100_000,
               reference: bool = False) -> dict:
     """Build the harness, run it once, time the Python-side paths; returns (and optionally writes) JSON.
@@ -89,6 +90,39 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
     ``reference=True`` times the hand-written C of the paper's cart-pole law beside the generated one
     (the harness refuses the comparison when the two laws disagree).  Without it, goals that need that
     baseline report ``None`` (n/a), not a pass.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller; its double-precision C is generated (:func:`make_spec`) and timed.
+    n_calls : int, optional
+        Calls of the C harness, 1000 .. 1e9 (timed in groups of 16 on different box states).
+    json_path : str or Path, optional
+        Where to write the result as JSON (folders created); None writes nothing.
+    cc : str, optional
+        The C compiler; None means ``$CC``, else ``cc``.
+    build_dir : str or Path, optional
+        Where the sources and binaries are kept; None uses a temporary folder, removed afterwards.
+    python_batch : int, optional
+        States per ``control_batch`` call of the ctypes and CasADi-map timings (the harness's batch size).
+    large_batch : int, optional
+        States of the large-batch ctypes timing.
+    reference : bool, optional
+        Time the hand-written cart-pole law (:mod:`lmict.codegen.handwritten`) too.
+
+    Returns
+    -------
+    dict
+        The harness's statistics (``c_step_ns``: min, median, p90, p99, p999, max in ns per call;
+        ``c_batch_ns_per_state``; ``reference_c_step_ns`` or None), the Python-side times in ns
+        (``ctypes_single_ns``, ``ctypes_batch_ns_per_state``, ``casadi_call_ns``, ...), ``ratios``, ``goals``
+        (True / False, None when not measured), the method, the plant, the design hash and the machine.
+
+    Raises
+    ------
+    CodegenError
+        When ``n_calls`` is out of range, the build or the harness fails, or the hand-written law's torques
+        differ from the generated law's by more than 1e-9 relative (it is not this plant's law).
     """
     if not (isinstance(n_calls, int) and 1000 <= n_calls <= 10**9):
         raise CodegenError(f"the benchmark needs 1000 <= calls <= 1e9, got {n_calls!r}")
@@ -170,7 +204,19 @@ def run_bench(ctrl, n_calls: int = 1_000_000, json_path: str | Path | None = Non
 
 
 def format_bench(res: dict) -> str:
-    """The benchmark result as a readable table (latencies in ns, ratios, goals, machine)."""
+    """The benchmark result as a readable table (latencies in ns, ratios, goals, machine).
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_bench` (or its JSON read back).
+
+    Returns
+    -------
+    str
+        One line per latency (``n/a`` when not measured), then the ratios, the goals (ok / MISSED / n/a)
+        and the machine; no trailing newline.
+    """
     rows = []
     for key in ("c_step_ns", "reference_c_step_ns"):
         s = res.get(key)

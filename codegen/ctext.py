@@ -46,7 +46,27 @@ class CText:
 
 
 def c_real(v: float, precision: str) -> str:
-    """A literal of the floating type that is exactly ``v`` rounded to it (``f`` suffix in single)."""
+    """A literal of the floating type that is exactly ``v`` rounded to it (``f`` suffix in single).
+
+    Parameters
+    ----------
+    v : float
+        The value; in single precision it must already be a float32 (round it first, e.g. with
+        ``np.float32``), so that the literal is exact.
+    precision : {"double", "single"}
+        The C floating type of the literal.
+
+    Returns
+    -------
+    str
+        The shortest decimal that reads back as ``v`` (``repr`` in double, numpy's float32 text plus ``f``
+        in single), parenthesized when negative; ``HUGE_VAL``/``HUGE_VALF`` for an infinity.
+
+    Raises
+    ------
+    CodegenError
+        In single precision, when ``v`` is not exactly a float32.
+    """
     v = float(v)
     if math.isinf(v):
         return ("HUGE_VALF" if precision == "single" else "HUGE_VAL") if v > 0 else (
@@ -72,7 +92,34 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x",
     an array over the lanes filled by its own loop ``for (j = 0; j < L; ++j)`` (a loop of a constant count,
     no branch on the data), the inputs are ``input_name[k][j]`` and the outputs' names carry ``[j]``.
     Lane j computes exactly what the scalar statements compute for its state (same operations, same
-    order), while the compiler may interleave or vectorize the lanes."""
+    order), while the compiler may interleave or vectorize the lanes.
+
+    Parameters
+    ----------
+    prog : Program
+        The straight-line kernel (:mod:`lmict.symbolic.machine.program`), in the precision to emit
+        (:func:`~lmict.symbolic.machine.program.single_program` for single).
+    prefix : str
+        The C identifier prefix of the plant (:func:`lmict.codegen.sources.c_identifier`): the helpers are
+        ``<prefix>_sincos``, ``<prefix>_sel``, ``<prefix>_signmask``, ... and the mask type ``<prefix>_bits``.
+    precision : {"double", "single"}
+        The floating type of every local and literal.
+    input_name : str, optional
+        The C name of the input array (``x``; ``y`` for the tracking kernel).
+    lanes : str, optional
+        The C constant L of the lane count; None emits the scalar statements for one state.
+
+    Returns
+    -------
+    CText
+        The statements, the C names of each output's entries (``outputs["tau"]``, ``["V"]``, ``["w"]``), the
+        helpers the statements call and the libm functions they use.
+
+    Raises
+    ------
+    CodegenError
+        When the program holds an operation that has no C form.
+    """
     real = "float" if precision == "single" else "double"
     bits = f"{prefix}_bits"
     V = prog.values

@@ -31,6 +31,7 @@ import jinja2
 import numpy as np
 
 from ..symbolic.base.output import OutputDir
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from ..symbolic.files.designfile import design_hash
 from ..symbolic.machine.floating import law_program
@@ -101,7 +102,24 @@ API: tuple[ApiFunction, ...] = (
 
 
 def c_declaration(fn: ApiFunction, prefix: str, real: str) -> str:
-    """``cartpole_status cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])``."""
+    """``cartpole_status cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])``.
+
+    Parameters
+    ----------
+    fn : ApiFunction
+        One entry of :data:`API`.
+    prefix : str
+        The plant's C prefix (:func:`c_identifier`); the array extents are the header's macros
+        ``<PREFIX>_NX``, ``<PREFIX>_NU``.
+    real : {"double", "float"}
+        The C floating type of the API.
+
+    Returns
+    -------
+    str
+        The C declaration without its ``;`` (rendered into the header, the wrapper's documentation and the
+        README).
+    """
     macro = prefix.upper()
     status = f"{prefix}_status"
     parts = []
@@ -117,14 +135,39 @@ def c_declaration(fn: ApiFunction, prefix: str, real: str) -> str:
 
 
 def api_table() -> list[dict]:
-    """The API as plain data (the ctypes wrapper binds from this rendering of :data:`API`)."""
+    """The API as plain data (the ctypes wrapper binds from this rendering of :data:`API`).
+
+    Returns
+    -------
+    list of dict
+        Per function of :data:`API`, in order: ``{"name": name without the prefix, "ret": "status" |
+        "void" | "int" | "const char *", "args": [(arg name, kind), ...]}``.
+    """
     return [{"name": f.name, "ret": f.ret, "args": [(a.name, a.kind) for a in f.args]} for f in API]
 
 
 # ------------------------------------------------------------------------------------------ identifiers
 def c_identifier(name: str) -> str:
     """The plant name as a C identifier prefix: ``-``, ``.`` and spaces become ``_``; anything else
-    that is not a valid, unreserved C identifier is a :class:`CodegenError`."""
+    that is not a valid, unreserved C identifier is a :class:`CodegenError`.
+
+    Parameters
+    ----------
+    name : str
+        The plant's name (or the ``--name`` the user gave).
+
+    Returns
+    -------
+    str
+        The prefix of every C name and of the generated files (``<prefix>.c``, ``<prefix>.py``).
+
+    Raises
+    ------
+    CodegenError
+        When the name is empty; is not letters, digits and ``_`` not starting with a digit (after the
+        replacements); is a C keyword; starts with ``_``, ``casadi`` or ``lmict``; is longer than 40
+        characters; or is a Python keyword or the name of a module the wrapper would shadow.
+    """
     if not isinstance(name, str) or not name:
         raise CodegenError(f"plant name {name!r} cannot be a C identifier: it is empty")
     s = re.sub(r"[-. ]", "_", name)
@@ -146,7 +189,23 @@ def c_identifier(name: str) -> str:
 
 
 def c_float(v: float) -> str:
-    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities)."""
+    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities).
+
+    Parameters
+    ----------
+    v : float
+        A constant of the design (an entry of P, F, a bound, a parameter).
+
+    Returns
+    -------
+    str
+        ``repr(v)``, with ``.0`` added to an integral value; ``HUGE_VAL`` / ``(-HUGE_VAL)`` for +-inf.
+
+    Raises
+    ------
+    CodegenError
+        When ``v`` is NaN (a design never holds one: C generation is refused rather than emit ``NAN``).
+    """
     v = float(v)
     if math.isnan(v):
         raise CodegenError("NaN constant in the design; refusing to generate C")
@@ -157,7 +216,19 @@ def c_float(v: float) -> str:
 
 
 def c_comment(text: str) -> str:
-    """Text safe inside a C block comment."""
+    """Text safe inside a C block comment.
+
+    Parameters
+    ----------
+    text : object
+        Anything the templates quote in a comment (a plant name, a note, a source); converted with ``str``.
+
+    Returns
+    -------
+    str
+        The text with ``*/`` and ``/*`` broken apart (``* /``, ``/ *``), so that it cannot close or nest the
+        comment.
+    """
     return str(text).replace("*/", "* /").replace("/*", "/ *")
 
 
@@ -237,11 +308,23 @@ class CSpec:
 
     @property
     def macro(self) -> str:
+        """The upper-case prefix of the header's macros (``CARTPOLE_NX``, ``CARTPOLE_STATUS_ELLIPSOID_BIT``)."""
         return self.name.upper()
 
 
-def design_sha256(ctrl) -> str:
-    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`)."""
+def design_sha256(ctrl: Controller) -> str:
+    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller; its ``design`` is hashed.
+
+    Returns
+    -------
+    str
+        64 lower-case hexadecimal digits, the hash the generated code quotes by default.
+    """
     return design_hash(ctrl.design)
 
 
@@ -254,14 +337,50 @@ def _double_claim(ctrl) -> dict | None:
             "ok": claim.ok, "reason": claim.reason, "method": claim.method}
 
 
-def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
+def single_precision_report(ctrl: Controller, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
     """The rigorous bound of :func:`lmict.symbolic.machine.rounding.single_precision_bound` and, beside it, the
-    largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
+    largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller: its box bounds the law's inputs.
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program`); the single-precision
+        one is derived from it.
+    n : int, optional
+        Number of states of the measurement (:func:`lmict.codegen.states.box_states`).
+    seed : int, optional
+        Seed of those states.
+
+    Returns
+    -------
+    dict
+        The bound's keys (``"tau"``: bound per actuator of |tau_single - tau_double| in the actuators' force
+        units, or None when not bounded; ``"V"``; ``"boxes"``; ``"method"``) and the measurement's
+        (``"measured_tau"``, ``"measured_V"``, ``"measured_n"``).
+    """
     return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
 
 def status_type_for(ellipsoid_bit: int) -> tuple[str, int]:
-    """The C status type (and its size) that holds bits up to ``ellipsoid_bit``."""
+    """The C status type (and its size) that holds bits up to ``ellipsoid_bit``.
+
+    Parameters
+    ----------
+    ellipsoid_bit : int
+        The highest status bit, 2 NX (bits 0 .. 2 NX - 1 are the box faces, 2 NX is ebar' P ebar > 1).
+
+    Returns
+    -------
+    tuple of (str, int)
+        ``("int", 4)`` up to bit 30, ``("long long", 8)`` up to bit 62 (:data:`STATUS_TYPES`).
+
+    Raises
+    ------
+    CodegenError
+        When the bit does not fit a ``long long`` (more than 31 states).
+    """
     for top, ctype, size in STATUS_TYPES:
         if ellipsoid_bit <= top:
             return ctype, size
@@ -306,7 +425,7 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
     return tuple(out)
 
 
-def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
+def make_spec(ctrl: Controller, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
               timing: dict | None = None, precision_bound: dict | None = None) -> CSpec:
     """Collect the controller's data and the law's C (the only step that calls CasADi).
 
@@ -315,6 +434,38 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     embedded benchmark of this very code (:mod:`lmict.codegen.embedded`), quoted in the header when
     its design and source hashes match; ``precision_bound`` the single-precision error bound
     (:func:`lmict.symbolic.machine.rounding.single_precision_bound`).
+
+    The single-precision law is certified only when its difference from the double law (which the
+    certificate covers) is bounded; otherwise the spec is marked uncertified with a note saying why.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller (the law x -> (tau, V, w), its box, P, the vertex gains F_i, the plant).
+    precision : {"double", "single"}, optional
+        The floating type of the C law.
+    name : str, optional
+        The C prefix; None means the plant's name.  Checked by :func:`c_identifier`.
+    sha256 : str, optional
+        The design hash to quote; None means :func:`design_sha256` of ``ctrl``.
+    timing : dict, optional
+        An embedded result's header part (:func:`lmict.codegen.embedded.header_timing`); None quotes no
+        timing.
+    precision_bound : dict, optional
+        In single precision, the bound to quote (saves recomputing it); None computes
+        :func:`single_precision_report`.  In double precision None quotes the certificate's proved
+        rounding of the double law.
+
+    Returns
+    -------
+    CSpec
+        Everything :func:`render` needs, as plain data.
+
+    Raises
+    ------
+    CodegenError
+        For an unknown precision, a name :func:`c_identifier` refuses, a status that needs more than a
+        ``long long`` (:func:`status_type_for`) or an operation with no C form (:func:`~lmict.codegen.ctext.emit_c`).
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
@@ -428,7 +579,22 @@ ENV = _env()
 
 
 def template_context(spec: CSpec, **extra: Any) -> dict[str, Any]:
-    """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``."""
+    """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The spec whose fields become the template variables.
+    **extra : Any
+        More variables (``timing``, ``with_reference``, ...), overriding any of the same name.
+
+    Returns
+    -------
+    dict of str to Any
+        The spec's fields and ``macro``, ``api``, ``api_table``, ``fn`` (API by name), ``nz``, the harness file
+        name, the strict warnings, the mask type and its sign shift (63 in double, 31 in single), whether
+        ``<math.h>`` is needed, ``rl`` (literal of the spec's type) and the sin/cos polynomials.
+    """
     ctx = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
     ctx.update(macro=spec.macro, api=API, api_table=api_table(), fn={f.name: f for f in API}, nz=len(spec.z),
                bench_file=BENCH_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
@@ -451,7 +617,19 @@ def _trig_text(precision: str) -> dict:
 
 
 def file_names(spec: CSpec) -> dict[str, str]:
-    """Template -> output file name."""
+    """Template -> output file name.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The spec; its ``name`` is the C prefix.
+
+    Returns
+    -------
+    dict of str to str
+        ``controller.c.j2`` -> ``<name>.c``, ``controller.h.j2`` -> ``<name>.h``, ``wrapper.py.j2`` ->
+        ``<name>.py``, ``Makefile.j2`` -> ``Makefile``, ``README.md.j2`` -> ``README.md``.
+    """
     return {"controller.c.j2": f"{spec.name}.c", "controller.h.j2": f"{spec.name}.h",
             "wrapper.py.j2": f"{spec.name}.py", "Makefile.j2": "Makefile", "README.md.j2": "README.md"}
 
@@ -489,7 +667,22 @@ def render(spec: CSpec) -> dict[str, str]:
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:
     """Write ``{name: text}`` under ``out_dir`` byte for byte, through :class:`~lmict.symbolic.base.output.OutputDir`
     (created if missing; never through a link; only over files lmict wrote, unless ``force``).  Every
-    target is checked before the first byte is written."""
+    target is checked before the first byte is written.
+
+    Parameters
+    ----------
+    files : dict of str to str
+        File name (no folder part) -> text, as :func:`render` returns.
+    out_dir : str, Path or OutputDir
+        The folder; a path is opened as an :class:`~lmict.symbolic.base.output.OutputDir`.
+    force : bool, optional
+        Overwrite files that lmict did not write (ignored when ``out_dir`` is already an ``OutputDir``).
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of ``files``.
+    """
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, force=force)
     out.check_all(list(files))
     return [out.write(fname, text) for fname, text in files.items()]
