@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from .build import run_cc
 from .handwritten import REFERENCE_FILE, reference_context, render_reference
@@ -66,7 +67,19 @@ QEMU_TIMEOUT_S = 120
 
 
 def missing_tools(cc: str | None = None) -> list[str]:
-    """The tools an embedded benchmark needs that are not on the PATH (empty: all there)."""
+    """The tools an embedded benchmark needs that are not on the PATH (empty: all there).
+
+    Parameters
+    ----------
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    list of str
+        Among ``arm-none-eabi-gcc``, ``qemu-system-arm``, ``arm-none-eabi-nm``, the host compiler (for the
+        QEMU plugin) and newlib (its ``libm.a`` for the M4F's hard-float ABI), those that are missing.
+    """
     need = [CROSS_CC, QEMU, "arm-none-eabi-nm"]
     out = [t for t in need if shutil.which(t) is None]
     if shutil.which(cc or "cc") is None and shutil.which("gcc") is None:
@@ -80,6 +93,13 @@ def missing_tools(cc: str | None = None) -> list[str]:
 
 
 def require_tools() -> None:
+    """Refuse to start an embedded benchmark without its tools.
+
+    Raises
+    ------
+    CodegenError
+        When :func:`missing_tools` names any tool, with the Debian packages that provide them.
+    """
     miss = missing_tools()
     if miss:
         raise CodegenError(f"the embedded benchmark needs {', '.join(miss)}; on Debian: apt-get install "
@@ -87,11 +107,27 @@ def require_tools() -> None:
 
 
 # --------------------------------------------------------------------------------------------- states
-def embedded_states(ctrl, n_box: int = 1000, seed: int = 0) -> tuple[np.ndarray, list[str]]:
+def embedded_states(ctrl: Controller, n_box: int = 1000, seed: int = 0) -> tuple[np.ndarray, list[str]]:
     """States x (k, nx) and a label per state: ``box`` (uniform in the box), ``edge`` (faces, zeros,
     subnormals, the Taylor switch at 1e-4, just outside the faces), ``outside`` (1.5x the faces up to
     +-1e308) and ``nonfinite`` (NaN, +-inf in each slot).  Whether a state is in the box is decided
-    afterwards from its status."""
+    afterwards from its status.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller: its box (in error coordinates, [-1, 1] where unbounded) and its
+        permutation, x[perm[k]] = -ebar[k].
+    n_box : int, optional
+        Number of states drawn uniformly in the box.
+    seed : int, optional
+        Seed of :func:`numpy.random.default_rng`.
+
+    Returns
+    -------
+    tuple of ((k, nx) ndarray, list of str)
+        The states (rows, in the plant's units; may hold NaN, +-inf, subnormals) and one label per row.
+    """
     rng = np.random.default_rng(seed)
     box = ctrl.sector.box
     lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
@@ -212,7 +248,20 @@ def _symbol(elf: Path, name: str) -> int:
 
 
 def build_plugin(build_dir: Path, cc: str | None = None) -> Path:
-    """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``."""
+    """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``.
+
+    Parameters
+    ----------
+    build_dir : Path
+        Where the plugin's source and library are written (created if missing).
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    Path
+        ``build_dir/lmict-insncount.so``, to pass to ``qemu-system-arm -plugin``.
+    """
     build_dir.mkdir(parents=True, exist_ok=True)
     src = build_dir / "lmict-insncount.c"
     src.write_text(ENV.get_template("insncount.c.j2").render(generator=GENERATOR_VERSION))
@@ -347,7 +396,42 @@ def _run_counted(lb: LawBuild, target: Target, plugin: Path, n: int, nu: int, pr
 def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, plugin: Path,
             cc: str | None = None, in_box: np.ndarray | None = None) -> dict:
     """Build and run one law on one target; compare with the host build; return its figures.  ``in_box``
-    (default: from this law's host statuses) says which states count as in the box."""
+    (default: from this law's host statuses) says which states count as in the box.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The generated law's spec (:func:`lmict.codegen.sources.make_spec`) in the target's precision.
+    which : {"generated", "reference"}
+        The generated law, or the hand-written cart-pole law (:mod:`lmict.codegen.handwritten`).
+    target : Target
+        One of :data:`TARGETS`.
+    states : (k, nx) ndarray
+        The inputs (:func:`embedded_states`), already float32 in single precision.
+    work : Path
+        The work folder; this law's sources and firmware go to ``<target>-<precision>-<which>`` in it.
+    plugin : Path
+        The counting plugin (:func:`build_plugin`).
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+    in_box : (k,) ndarray of bool, optional
+        Which states count as in the box; None derives it from this law's host statuses (>= 0, no box bit).
+
+    Returns
+    -------
+    dict
+        ``law``, the instruction count per call (``counts``), their statistics over the box, outside and all
+        states (``n``, ``min``, ``median``, ``max``, ``distinct``), the stack high-water mark in bytes, the code
+        sizes in bytes (the law; libm, libgcc, libc and their sum ``support``; the members pulled in), how the
+        host build matched and the host statuses.
+
+    Raises
+    ------
+    CodegenError
+        When a build or run fails, when the generated law on the target is not bit-identical to its host
+        build (statuses and tau), or when the reference law's tau differs from its host build by more than
+        1e-9 (double) / 1e-4 (single) relative or a status differs.
+    """
     lb = _write_sources(spec, work / f"{target.name}-{spec.precision}-{which}", states, which)
     n = len(states)
     S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, n, spec.nu, spec.precision,
@@ -389,11 +473,48 @@ def _toolchain() -> dict:
     return {"compiler": first([CROSS_CC, "--version"]), "qemu": first([QEMU, "--version"])}
 
 
-def run_embedded(ctrl, targets=("cortex-m4f", "cortex-m7"), precisions: dict | None = None, *,
+def run_embedded(ctrl: Controller, targets=("cortex-m4f", "cortex-m7"), precisions: dict | None = None, *,
                  reference: bool = False, n_box: int = 1000, seed: int = 0, build_dir: str | Path | None = None,
                  sha256: str | None = None, cc: str | None = None) -> dict:
     """The embedded benchmark of ``ctrl`` on ``targets`` (precision per target: :data:`DEFAULT_PRECISION`
-    unless given); ``reference`` adds the hand-written cart-pole law.  Returns the JSON-ready result."""
+    unless given); ``reference`` adds the hand-written cart-pole law.  Returns the JSON-ready result.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller.
+    targets : sequence of str, optional
+        Keys of :data:`TARGETS`.
+    precisions : dict, optional
+        Target -> ``"double"`` or ``"single"``; a target not in it (or None) gets :data:`DEFAULT_PRECISION`.
+    reference : bool, optional
+        Also run the hand-written cart-pole law and report the generated / reference ratios in the box.
+    n_box : int, optional
+        States drawn in the box (:func:`embedded_states`).
+    seed : int, optional
+        Seed of the states.
+    build_dir : str or Path, optional
+        The work folder (kept); None uses a temporary one.
+    sha256 : str, optional
+        The design hash quoted by the generated code (:func:`lmict.codegen.sources.make_spec`); None hashes
+        ``ctrl``'s design.
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    dict
+        ``plant``, ``design_sha256``, ``generator``, the states' counts by label and seed, the ARM flags, the
+        toolchain's versions, the method, and per target its board, FPU, precision, the sha256 of the
+        generated C, the :func:`run_law` figures of the generated law and of the reference (None without
+        ``reference``) and the max / median ratios in the box.
+
+    Raises
+    ------
+    CodegenError
+        When a tool is missing, a target is unknown, the plant is not the cart-pole's shape while
+        ``reference`` is asked for, or a law fails its comparison with the host (:func:`run_law`).
+    """
     require_tools()
     for t in targets:
         if t not in TARGETS:
@@ -435,7 +556,22 @@ def run_embedded(ctrl, targets=("cortex-m4f", "cortex-m7"), precisions: dict | N
 
 
 def header_timing(result: dict, precision: str) -> dict:
-    """The part of an embedded result the header quotes: per target of this precision, the worst case."""
+    """The part of an embedded result the header quotes: per target of this precision, the worst case.
+
+    Parameters
+    ----------
+    result : dict
+        A result of :func:`run_embedded` (or its saved JSON).
+    precision : {"double", "single"}
+        The precision of the header being generated; targets run in the other precision are left out.
+
+    Returns
+    -------
+    dict
+        The design hash, the sha256 of the C measured (None when the targets ran different code), the
+        compiler, the flags and per target the generated law's box and outside statistics, stack and code
+        sizes: :func:`lmict.codegen.sources.render` quotes it only when both hashes match the code.
+    """
     rows = []
     for e in result["targets"]:
         if e["precision"] != precision:
@@ -452,7 +588,19 @@ def header_timing(result: dict, precision: str) -> dict:
 
 
 def format_embedded(res: dict) -> str:
-    """The result as a table: instructions per call (box and outside), code, stack."""
+    """The result as a table: instructions per call (box and outside), code, stack.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded`.
+
+    Returns
+    -------
+    str
+        A heading line, a column line, one line per target and law (``n/a`` for a missing reference) and the
+        generated / reference ratios; no trailing newline.
+    """
     out = [f"{res['plant']}: {res['states']['n']} states ({res['states'].get('box', 0)} drawn in the box); "
            f"{res['compiler']}; {res['qemu']}"]
     head = (f"{'target':11s} {'prec':6s} {'law':9s} {'box min':>7s} {'median':>7s} {'max':>6s} {'distinct':>8s}  "
@@ -476,7 +624,21 @@ def format_embedded(res: dict) -> str:
 
 
 def save_text(res: dict, *, counts: bool = False) -> str:
-    """The result as deterministic JSON text; without the per-state counts and statuses unless ``counts``."""
+    """The result as deterministic JSON text; without the per-state counts and statuses unless ``counts``.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded` (not modified).
+    counts : bool, optional
+        Keep the instruction count of every state (the statuses are always dropped).
+
+    Returns
+    -------
+    str
+        JSON with ``"format": "lmict-embedded/1"``, sorted keys, one-space indent and a final newline (the
+        bytes of ``generated/<plant>/embedded.json``).
+    """
     slim = json.loads(json.dumps(res))
     for e in slim["targets"]:
         for which in ("generated", "reference"):
@@ -488,7 +650,22 @@ def save_text(res: dict, *, counts: bool = False) -> str:
 
 
 def save(res: dict, path: str | Path, *, counts: bool = True) -> Path:
-    """Write the result (with the per-state instruction counts) to ``path``."""
+    """Write the result (with the per-state instruction counts) to ``path``.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded`.
+    path : str or Path
+        The file (its folder is created).
+    counts : bool, optional
+        Keep the per-state instruction counts (:func:`save_text`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(save_text(res, counts=counts))
