@@ -208,7 +208,23 @@ class MCKernel:
             raise CodegenError("the compiled Monte-Carlo kernel does not have this controller's sizes")
 
     def threads(self, threads: int | None = None) -> int:
-        """The threads a run uses (``threads``, else OpenMP's default; 1 without OpenMP)."""
+        """The threads a run uses (``threads``, else OpenMP's default; 1 without OpenMP).
+
+        Parameters
+        ----------
+        threads : int, optional
+            The threads asked for, 1 .. :data:`MAX_THREADS`; None takes OpenMP's default.
+
+        Returns
+        -------
+        int
+            The threads the kernel will run (1 when it was built without OpenMP, whatever was asked).
+
+        Raises
+        ------
+        MonteCarloError
+            When ``threads`` is not an integer in [1, :data:`MAX_THREADS`].
+        """
         if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool)
                                     or not 1 <= threads <= MAX_THREADS):
             raise MonteCarloError(f"threads = {threads!r} must be an integer in [1, {MAX_THREADS}]")
@@ -217,6 +233,18 @@ class MCKernel:
         return threads or max(1, self._lib.lmict_mc_max_threads())
 
     def describe(self, threads: int | None = None) -> str:
+        """The engine as the Monte-Carlo report names it: threads, build time and the law in the loop.
+
+        Parameters
+        ----------
+        threads : int, optional
+            As :meth:`threads`.
+
+        Returns
+        -------
+        str
+            E.g. ``"compiled C kernel, 2 threads, built in 1.20 s; law: the design's law as CasADi C"``.
+        """
         nt = self.threads(threads)
         return (f"compiled C kernel, {nt} thread{'s' if nt > 1 else ''}, built in {self.build_time:.2f} s; "
                 f"law: {self.law}")
@@ -225,7 +253,39 @@ class MCKernel:
             threads: int | None = None, what: str = "Monte Carlo") -> tuple[np.ndarray, np.ndarray, dict]:
         """Integrate the runs from X0 (k, 2n) for ``t_final``: (final states, alive mask, the accumulators of
         :func:`~lmict.symbolic.evaluate.montecarlo.mc_report`).  The decay claimed: alpha in continuous time, the factor
-        ``g2`` on V per sample with a hold."""
+        ``g2`` on V per sample with a hold.
+
+        Parameters
+        ----------
+        X0 : (k, nx) ndarray
+            Initial plant states (k >= 1, finite), robot states about an equilibrium with ``law_c``.
+        t_final : float
+            Simulated time [s] (>= 0), run in round(t_final / dt) steps.
+        alpha : float
+            The claimed decay rate [1/s] of the decay check :math:`V_k \\le V_0e^{-2\\alpha t_k}`.
+        v_floor : float, optional
+            Absolute slack on V of the decay and monotonicity checks.
+        g2 : float, optional
+            :math:`\\gamma^2`, the claimed factor on V per sample with a hold (1: invariance only).
+        threads : int, optional
+            As :meth:`threads`.
+        what : str, optional
+            The progress bar's label.
+
+        Returns
+        -------
+        tuple of ((k, nx) ndarray, (k,) ndarray of bool, dict)
+            The final states, which runs stayed finite, and the accumulators per run (``V0``, ``decay``,
+            ``mono``, ``tau``, ``out``: the worst ratio of each check; ``status``: the OR of the statuses).
+
+        Raises
+        ------
+        MonteCarloError
+            When X0 is not (k >= 1, nx) or not finite, t_final is not finite and >= 0 or needs more than
+            :data:`MAX_STEPS` steps, alpha, v_floor or g2 is not finite, or ``threads`` is out of range.
+        CodegenError
+            When the kernel cannot allocate its work vectors.
+        """
         X0 = np.ascontiguousarray(X0, dtype=np.float64)
         if X0.ndim != 2 or X0.shape[1] != self.nx or X0.shape[0] < 1:
             raise MonteCarloError(f"initial states of shape {X0.shape}; expected (k >= 1, {self.nx})")
@@ -266,7 +326,57 @@ def monte_carlo_compiled(ctrl: Controller, n: int = 1000, t_final: float = 5.0, 
                          kernel: MCKernel | None = None, cc: str | None = None) -> MCReport:
     """:func:`lmict.symbolic.evaluate.montecarlo.monte_carlo` through the compiled kernel: the same starts, checks and
     report, in continuous time or sampled at ``sample_period``.  ``kernel``: one built before for this
-    controller, dt and hold (its law is used; its build time is then not in the report's wall time)."""
+    controller, dt and hold (its law is used; its build time is then not in the report's wall time).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller (its P, alpha, outputs and torque limits are the claims checked).
+    n : int, optional
+        Number of runs (>= 1).
+    t_final : float, optional
+        Simulated time of each run [s].
+    seed : int, optional
+        Seed of the initial states (the same seed, the same starts in either engine).
+    boundary_fraction : float, optional
+        Fraction of the starts on the ellipsoid's boundary :math:`\\bar e^TP\\bar e = 1`, the rest inside
+        (:func:`lmict.symbolic.evaluate.montecarlo.mc_starts`).
+    dt : float, optional
+        RK4 step [s]; with a sample period the largest step <= dt that divides it.
+    law : casadi.Function, optional
+        A law x -> tau (first output, (nu, 1)) in the loop instead of the design's (e.g. its double-precision
+        program); None uses the design's law.
+    decay_tol : float, optional
+        Relative slack of the decay and monotonicity checks.
+    v_floor : float, optional
+        Absolute slack on V of those checks (rounding near V = 0).
+    sample_period : float, optional
+        h [s]: tau held for h (zero-order hold) and the sampled-data checks; None: continuous time.
+    gamma : float, optional
+        With a sample period, the claimed decay factor per sample (V(t_k) <= gamma^(2k) V_0); None means 1,
+        the ellipsoid's invariance only.
+    law_c : str or Path, optional
+        A folder of generated double-precision C whose ``<name>_control`` closes the loop (robot states
+        about an equilibrium); exclusive with ``law``.
+    threads : int, optional
+        OpenMP threads, 1 .. 1024; None uses OpenMP's default (1 without OpenMP).
+    kernel : MCKernel, optional
+        A kernel built before for this controller, dt and hold; None builds one (``law``, ``law_c``, ``cc``).
+    cc : str, optional
+        The C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    MCReport
+        The report of :func:`lmict.symbolic.evaluate.montecarlo.mc_report`: how many runs passed each check,
+        the worst ratios, the wall time and the engine.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``n < 1``, the sample period is not positive, the kernel was built for another controller, dt
+        or sample period, or an argument of :class:`MCKernel` or :meth:`MCKernel.run` is refused.
+    """
     if n < 1:
         raise MonteCarloError(f"n = {n} must be >= 1")
     t_start = time.perf_counter()
@@ -283,9 +393,29 @@ def monte_carlo_compiled(ctrl: Controller, n: int = 1000, t_final: float = 5.0, 
                      engine=kernel.describe(threads))
 
 
-def choose_engine(engine: str = "auto", *, law=None, cc: str | None = None) -> str:
+def choose_engine(engine: str = "auto", *, law: ca.Function | Callable | None = None, cc: str | None = None) -> str:
     """``compiled`` or ``python``: ``auto`` takes the kernel when a C compiler exists and the law is one it
-    compiles (the design's, a CasADi law or generated C); ``compiled`` refuses what it cannot do."""
+    compiles (the design's, a CasADi law or generated C); ``compiled`` refuses what it cannot do.
+
+    Parameters
+    ----------
+    engine : {"auto", "compiled", "python"}, optional
+        The engine asked for.
+    law : casadi.Function or callable, optional
+        The law in the loop; a numpy callable (e.g. a ctypes library's batch law) runs only in Python.
+    cc : str, optional
+        The C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    str
+        ``"compiled"`` or ``"python"``.
+
+    Raises
+    ------
+    MonteCarloError
+        When ``engine`` is unknown, or is ``compiled`` with a numpy law or without a C compiler.
+    """
     if engine not in ENGINES:
         raise MonteCarloError(f"engine {engine!r}: expected one of {', '.join(ENGINES)}")
     if engine == "python":
@@ -302,7 +432,56 @@ def monte_carlo(ctrl: Controller, n: int = 1000, t_final: float = 5.0, seed: int
                 engine: str = "auto", decay_tol: float = 1e-6, v_floor: float = 1e-13,
                 sample_period: float | None = None, gamma: float | None = None, law_c: str | Path | None = None,
                 threads: int | None = None, cc: str | None = None) -> MCReport:
-    """The Monte Carlo of a design by the engine :func:`choose_engine` picks (the report says which)."""
+    """The Monte Carlo of a design by the engine :func:`choose_engine` picks (the report says which).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller (its P, alpha, outputs and torque limits are the claims checked).
+    n : int, optional
+        Number of runs (>= 1).
+    t_final : float, optional
+        Simulated time of each run [s].
+    seed : int, optional
+        Seed of the initial states (the same seed, the same starts in either engine).
+    boundary_fraction : float, optional
+        Fraction of the starts on the ellipsoid's boundary :math:`\\bar e^TP\\bar e = 1`, the rest inside
+        (:func:`lmict.symbolic.evaluate.montecarlo.mc_starts`).
+    dt : float, optional
+        RK4 step [s]; with a sample period the largest step <= dt that divides it.
+    law : casadi.Function or callable, optional
+        A law x -> tau (first output, (nu, 1)) in the loop instead of the design's; a numpy callable runs in
+        the python engine only.  None uses the design's law.
+    decay_tol : float, optional
+        Relative slack of the decay and monotonicity checks.
+    v_floor : float, optional
+        Absolute slack on V of those checks (rounding near V = 0).
+    sample_period : float, optional
+        h [s]: tau held for h (zero-order hold) and the sampled-data checks; None: continuous time.
+    gamma : float, optional
+        With a sample period, the claimed decay factor per sample (V(t_k) <= gamma^(2k) V_0); None means 1,
+        the ellipsoid's invariance only.
+    law_c : str or Path, optional
+        A folder of generated double-precision C whose ``<name>_control`` closes the loop (robot states
+        about an equilibrium); exclusive with ``law``.
+    threads : int, optional
+        OpenMP threads, 1 .. 1024; None uses OpenMP's default (1 without OpenMP).
+    engine : {"auto", "compiled", "python"}, optional
+        :func:`choose_engine`.
+    cc : str, optional
+        The C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    MCReport
+        The report of either engine (same starts, same checks).
+
+    Raises
+    ------
+    MonteCarloError
+        When the engine cannot run this check (:func:`choose_engine`), ``law_c`` is given to the python
+        engine, or an argument is refused (:func:`monte_carlo_compiled`).
+    """
     if choose_engine(engine, law=law, cc=cc) == "compiled":
         return monte_carlo_compiled(ctrl, n, t_final, seed, boundary_fraction, dt, law, decay_tol=decay_tol,
                                     v_floor=v_floor, sample_period=sample_period, gamma=gamma, law_c=law_c,
