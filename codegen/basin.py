@@ -22,11 +22,18 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..symbolic.base.output import OutputDir
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import MonteCarloError
+from .montecarlo import MCKernel, choose_engine
+
+if TYPE_CHECKING:                       # annotations only: the figures module loads matplotlib
+    from ..symbolic.evaluate.figures import Built
 
 log = logging.getLogger(__name__)
 
@@ -70,6 +77,15 @@ class Basin:
                    if self.contradictions else "") + f" ({self.engine}, {self.seconds:.1f} s)")
 
     def to_dict(self) -> dict:
+        """The basin's figures as JSON-ready data (the report's and ``simulate --basin``'s record).
+
+        Returns
+        -------
+        dict
+            The plane's names, the grid shape, extent, horizon [s] and tolerance, the number of kept and of
+            certified grid points, the certified fraction (None when no point is kept), the contradictions
+            and the engine.
+        """
         return {"plane": list(self.names), "grid": list(self.kept.shape), "extent": self.extent,
                 "t_final": self.t_final, "tol": self.tol, "kept": int(self.kept.sum()),
                 "certified": int(self.certified.sum()),
@@ -79,6 +95,18 @@ class Basin:
 
 def plane_of(ctrl: Controller, names: str | Sequence[str]) -> tuple[int, int]:
     """``"e_theta,de_theta"`` or a pair of error-state names -> their indices.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller; its inversion names the error-state coordinates.
+    names : str or sequence of str
+        Two different error-state names, comma-separated or as a pair.
+
+    Returns
+    -------
+    tuple of (int, int)
+        Their indices in the error state :math:`\\bar e`.
 
     Raises
     ------
@@ -95,16 +123,40 @@ def plane_of(ctrl: Controller, names: str | Sequence[str]) -> tuple[int, int]:
 
 def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str] = (0, 1), *, grid: int = 41,
                    extent: float = 2.0, t_final: float = 10.0, tol: float = 1e-3, dt: float = 1e-3,
-                   kernel=None) -> Basin:
+                   kernel: MCKernel | None = None) -> Basin:
     """Simulate a ``grid x grid`` of starts over ``extent`` times the box in ``plane`` (module docstring).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller; the runs are on the true plant, without saturation.
+    plane : tuple of (int, int), str or sequence of str, optional
+        The two error-state coordinates of the plane (indices, or names for :func:`plane_of`); the other
+        coordinates start at 0.
+    grid : int, optional
+        Points per axis, 2 .. 401.
+    extent : float, optional
+        The grid spans ``extent`` times the box's bounds on each axis, (0, 100].
+    t_final : float, optional
+        Simulated time of each run [s], (0, 1000].
+    tol : float, optional
+        A run converges when :math:`\\|\\bar e(T)\\|_\\infty \\le` ``tol`` (in the error state's units).
+    dt : float, optional
+        RK4 step [s] of a kernel built here.
+    kernel : MCKernel, optional
+        A compiled kernel of this controller at its dt; None builds one.
+
+    Returns
+    -------
+    Basin
+        The kept (converged with |tau| <= tau_max throughout), certified (:math:`\\bar e^TP\\bar e \\le 1`)
+        and broken grid points, with the run's settings and wall time.
 
     Raises
     ------
     MonteCarloError
         A bad plane, grid, extent or horizon, or no C compiler for the kernel.
     """
-    from .montecarlo import MCKernel, choose_engine
-
     i, j = plane_of(ctrl, plane) if not (isinstance(plane, tuple) and all(isinstance(v, int) for v in plane)) \
         else plane
     nx = ctrl.nx
@@ -138,9 +190,22 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
     return out
 
 
-def basin_figure(basin: Basin, ctrl: Controller):
+def basin_figure(basin: Basin, ctrl: Controller) -> Built:
     """The kept grid points, the certified slice and projection, the box (a
-    :class:`~lmict.symbolic.evaluate.figures.Built`)."""
+    :class:`~lmict.symbolic.evaluate.figures.Built`).
+
+    Parameters
+    ----------
+    basin : Basin
+        The estimate to draw (:func:`estimate_basin`).
+    ctrl : Controller
+        The controller it was estimated for (P, the box, the plant's names and units).
+
+    Returns
+    -------
+    Built
+        The figure, its file stem ``basin_<i>_<j>``, its caption and its title.
+    """
     from ..symbolic.evaluate.figures import (
         Built,
         box_edges,
@@ -179,8 +244,25 @@ def basin_figure(basin: Basin, ctrl: Controller):
     return Built(f"basin_{slug(n0)}_{slug(n1)}", fig, cap, f"basin on ({plain(n0, coords)}, {plain(n1, coords)})")
 
 
-def plot_basin(basin: Basin, ctrl: Controller, out, *, fmt: str = "png"):
-    """Write :func:`basin_figure` as ``basin_<i>_<j>.<fmt>`` into ``out`` (an OutputDir); returns the path."""
+def plot_basin(basin: Basin, ctrl: Controller, out: OutputDir, *, fmt: str = "png") -> Path:
+    """Write :func:`basin_figure` as ``basin_<i>_<j>.<fmt>`` into ``out`` (an OutputDir); returns the path.
+
+    Parameters
+    ----------
+    basin : Basin
+        The estimate to draw.
+    ctrl : Controller
+        The controller it was estimated for.
+    out : OutputDir
+        The figures' folder.
+    fmt : str, optional
+        A format of :data:`lmict.symbolic.evaluate.figures.FORMATS`.
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
     from ..symbolic.evaluate.figures import check_format, close, save_figure, slug
 
     built = basin_figure(basin, ctrl)
