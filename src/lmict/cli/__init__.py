@@ -94,6 +94,14 @@ def _command(sub, name: str, help: str, description: str | None = None) -> argpa
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``lmict`` parser: the global options and one subcommand per entry of :data:`HANDLERS`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        A parser whose usage errors are one line and exit code 2 and which refuses abbreviated options;
+        ``args.command`` names the subcommand.
+    """
     parser = _Parser(prog="lmict", formatter_class=argparse.RawDescriptionHelpFormatter,
                      description="LMI computed-torque control of underactuated manipulators: model, certified "
                                  "design, simulation, C code.", epilog=CONVENTIONS)
@@ -275,7 +283,19 @@ def _warning_to_log(message: Warning | str, category: type[Warning], filename: s
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse and dispatch; lmict errors become one readable line and exit code 2."""
+    """Parse and dispatch; lmict errors become one readable line and exit code 2.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name; None reads ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit code: 0 done, 2 a usage or lmict error (one line on stderr), 3 a design not certified, 4
+        Monte-Carlo violations, 5 a simulated run that left the box, 130 interrupted (:data:`CONVENTIONS`).
+    """
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as done:           # --help, or a usage error already printed as one line

@@ -8,6 +8,7 @@ import logging
 import sys
 import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,18 +28,47 @@ from ..symbolic.problem.definition import DesignProblem
 from ..symbolic.sector.inversion import partial_inversion
 from .options import apply_problem_options, parse_vector
 
+if TYPE_CHECKING:                       # an annotation; the simulation module loads when a command needs it
+    from ..symbolic.evaluate.simulation import Trajectory
+
 log = logging.getLogger(__name__)
 
 
 def problem_of(args: argparse.Namespace) -> DesignProblem:
-    """The design problem named on the command line, with its options applied."""
+    """The design problem named on the command line, with its options applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``plant`` (a library name, ``file.py:function`` or a URDF), and where the
+        subcommand has them ``mode``, ``actuated``, ``gravity`` and the problem options
+        (:func:`~lmict.cli.options.apply_problem_options`).
+
+    Returns
+    -------
+    DesignProblem
+        The problem to design (:func:`lmict.symbolic.pipeline.resolve`), in ``certified`` mode unless
+        ``--mode`` says otherwise.
+    """
     problem = resolve(args.plant, getattr(args, "mode", "certified") or "certified",
                       actuated=getattr(args, "actuated", None), gravity=getattr(args, "gravity", None))
     return apply_problem_options(problem, args)
 
 
 def controller_of(args: argparse.Namespace) -> tuple[Controller, DesignProblem]:
-    """Load ``--design FILE`` for the named plant, or design now."""
+    """Load ``--design FILE`` for the named plant, or design now.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`problem_of`), with ``design`` (a saved design file or None) and
+        ``factorization`` (a ``file.py:function`` to load, or ``auto`` / ``paper`` / None for the plant's own).
+
+    Returns
+    -------
+    tuple of (Controller, DesignProblem)
+        The controller (re-certified from the file, or designed now) and the problem it is for.
+    """
     problem = problem_of(args)
     if getattr(args, "design", None):
         fact = None
@@ -67,6 +97,18 @@ def _plot_dir(args: argparse.Namespace) -> OutputDir | None:
 
 # ------------------------------------------------------------------------------------------ commands
 def cmd_plants(args: argparse.Namespace) -> int:
+    """``lmict plants``: one line per library plant (n, m, actuated and commanded coordinates, source).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict plants`` (``lmict plants --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     from ..symbolic.library import plants
 
     print(f"{'name':16s} {'n':>2s} {'m':>2s}  {'actuated':18s} {'commanded (suggested)':22s} source")
@@ -79,6 +121,18 @@ def cmd_plants(args: argparse.Namespace) -> int:
 
 
 def cmd_model(args: argparse.Namespace) -> int:
+    """``lmict model``: the plant (M, N) and its partial inversion, the blocks of (8) and the maps (9)-(10).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict model`` (``lmict model --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     problem = problem_of(args)
     print(problem.plant)
     print()
@@ -87,6 +141,18 @@ def cmd_model(args: argparse.Namespace) -> int:
 
 
 def cmd_sector(args: argparse.Namespace) -> int:
+    """``lmict sector``: the sector model, its bounds and the polytope's vertices; ``--json`` saves them.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict sector`` (``lmict sector --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     target = _json_target(args)
     problem = problem_of(args)
     poly = polytope_of(problem)
@@ -111,7 +177,19 @@ def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
-    """Design, print the short verdict (region, gains, rounding, h*), the details only with -v."""
+    """Design, print the short verdict (region, gains, rounding, h*), the details only with -v.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict design`` (``lmict design --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0 when certified (and, with ``--sample-period``, its sampled loop too); :data:`EXIT_NOT_CERTIFIED`
+        otherwise, after the files asked for are written.
+    """
     from ..symbolic.files.verdict import verdict
 
     target = _json_target(args)
@@ -207,7 +285,21 @@ def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem
 
 def inside_start(ctrl: Controller, e0: np.ndarray) -> str:
     """``e.g. ... --x0 ...``: the start on the ray of ``e0`` at 90 % of the way to the certified ellipsoid's boundary,
-    as a remedy to print; empty when ``e0`` is already inside (or is 0, or not finite)."""
+    as a remedy to print; empty when ``e0`` is already inside (or is 0, or not finite).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller; its P defines the ellipsoid :math:`\\bar e^TP\\bar e \\le 1`.
+    e0 : (nx,) ndarray
+        The start in error coordinates.
+
+    Returns
+    -------
+    str
+        ``"e.g. ... --x0 v1,v2,..."`` with :math:`0.9\\,\\bar e_0/\\sqrt{V_0}` when :math:`V_0 > 0.81`,
+        else ``""``.
+    """
     e0 = np.asarray(e0, float)
     V0 = float(e0 @ ctrl.design.P @ e0)
     if not (np.all(np.isfinite(e0)) and V0 > 0.81):
@@ -217,7 +309,24 @@ def inside_start(ctrl: Controller, e0: np.ndarray) -> str:
 
 
 def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str | None]:
-    """The start of a run in both coordinates, and a warning when it lies outside the certified set."""
+    """The start of a run in both coordinates, and a warning when it lies outside the certified set.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller of the run.
+    e0 : (nx,) ndarray
+        The start in error coordinates :math:`\\bar e(0)`.
+    label : str
+        Where the start comes from (``from --x0``, the scenario's name), quoted in the line.
+
+    Returns
+    -------
+    tuple of (str, str or None)
+        The line to print (:math:`\\bar e(0)`, the plant or robot state x(0) in its units, V(0)) and a warning
+        for stderr: the start is outside the ellipsoid or the box, or the design is not certified; None when
+        the run is certified.
+    """
     inv = ctrl.inversion
     x0 = inv.x_of_e(e0)
     V0 = float(e0 @ ctrl.design.P @ e0)
@@ -253,6 +362,18 @@ def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``lmict simulate``: one run of the scenario on the true plant, its figures and its JSON.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict simulate`` (``lmict simulate --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0, or :data:`EXIT_LEFT_BOX` when the run leaves the box where the sector model holds.
+    """
     from ..symbolic.evaluate.simulation import run_scenario
 
     target = _json_target(args)
@@ -295,12 +416,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 EXIT_LEFT_BOX = 5
 
 
-def left_box(traj, ctrl: Controller) -> str:
+def left_box(traj: Trajectory, ctrl: Controller) -> str:
     """Where a simulated run first lies outside the box (or its law is not finite), with the largest torque and a
     start to try instead (inside the certified ellipsoid, on the same ray); empty when the run stays in the box.
 
     The status word of the law has bit 2k (2k+1) set when :math:`\\bar e_k` is below (above) the box, k < n;
-    a negative status is a non-finite state or law."""
+    a negative status is a non-finite state or law.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulated run (:func:`lmict.symbolic.evaluate.simulation.run_scenario`): its times, states,
+        torques and law statuses.
+    ctrl : Controller
+        The controller of the run (its box and P).
+
+    Returns
+    -------
+    str
+        The message for stderr (time, faces crossed, samples outside, max |tau|, V(0), a start to try), or
+        ``""``.
+    """
     st = np.asarray(traj.status, dtype=np.int64)
     nbox = 2 * ctrl.nx
     out = np.flatnonzero((st < 0) | ((st & ((1 << nbox) - 1)) != 0))
@@ -344,6 +480,18 @@ def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: Desig
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
+    """``lmict verify``: the Monte Carlo of the certificate's claims (with ``--c`` on the generated C).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict verify`` (``lmict verify --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0 when no run violates a claim, 4 otherwise.
+    """
     from ..codegen.montecarlo import choose_engine, monte_carlo_compiled
     from ..symbolic.evaluate.montecarlo import monte_carlo, plot_region, region_file_name, stabilized_region
 
@@ -421,7 +569,23 @@ def _basins(ctrl: Controller, planes: list, args: argparse.Namespace, plots: Out
 
 def cmd_generate(args: argparse.Namespace) -> int:
     """Design (or load) a controller, save its JSON and write the C files (certified designs only, unless
-    --allow-uncertified)."""
+    --allow-uncertified).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict generate`` (``lmict generate --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    UncertifiedDesignError
+        When the design is not certified and ``--allow-uncertified`` is not given.
+    """
     from ..codegen.tree import generate_tree
 
     out = OutputDir(args.out, force=args.force, what="--out")
@@ -450,6 +614,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``lmict bench``: the host benchmark of the generated C, or with ``--target`` the embedded one (QEMU).
+
+    The hand-written cart-pole law is timed beside it when the plant is the paper's cart-pole.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict bench`` (``lmict bench --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    CommandLineError
+        When ``--precision`` is given without ``--target`` (the host benchmark runs the double law).
+    """
     from ..codegen.bench import format_bench, run_bench
     from ..symbolic.library import plants
 
