@@ -22,7 +22,20 @@ def _section(title: str) -> None:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     """Model, sector model, the paper's problem vs the certified one, simulation and figures, Monte-Carlo
-    check, LQR baseline, C code generated, compiled and closed in the loop, latency."""
+    check, LQR baseline, C code generated, compiled and closed in the loop, latency.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict demo``: ``out`` (the folder, everything is written there),
+        ``mc`` (Monte-Carlo runs per design), ``calls`` (timed C calls), ``grid``, ``lqr_n``, ``format`` and
+        ``force``.
+
+    Returns
+    -------
+    int
+        0 (a failed step raises its named error, which :func:`lmict.cli.main` turns into exit code 2).
+    """
     from ..codegen import build_shared, generate, load
     from ..codegen.bench import format_bench, run_bench
     from ..codegen.montecarlo import monte_carlo  # the compiled kernel where a C compiler exists (the same report)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 
 from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
@@ -20,7 +21,23 @@ REPORT_DESCRIPTION = (
 MAX_REPORT_CALLS = 10_000_000
 
 
-def add_report_command(p: argparse.ArgumentParser, plant_arg, design_arg, force) -> None:
+def add_report_command(p: argparse.ArgumentParser, plant_arg: Callable[[argparse.ArgumentParser], None],
+                       design_arg: Callable[[argparse.ArgumentParser], None],
+                       force: Callable[[argparse.ArgumentParser], None]) -> None:
+    """The options of ``lmict report``: the plant, ``--design``, the problem options, the output folder, the
+    figures' format, the scenario and the sizes of the runs.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The ``report`` subcommand's parser, filled in place.
+    plant_arg : callable
+        Adds the ``PLANT`` positional argument (shared with the other subcommands).
+    design_arg : callable
+        Adds ``--design FILE``.
+    force : callable
+        Adds ``--force``.
+    """
     plant_arg(p)
     design_arg(p)
     add_problem_options(p)
@@ -84,6 +101,20 @@ def _basins(ctrl, args: argparse.Namespace) -> dict:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    """``lmict report``: design (or load) the controller, run the scenario, the Monte Carlo, the LQR
+    comparison and the C benchmark, and write one self-contained ``report.html`` (and ``design.json`` when
+    designing now).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict report`` (``lmict report --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     from .. import __version__
     from ..symbolic.files.designfile import canonical_json, design_to_dict
     from ..symbolic.files.report import gather, render_html
