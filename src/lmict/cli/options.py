@@ -63,6 +63,27 @@ def _gravity(text: str) -> tuple[float, float, float]:
 
 def checked(kind: Callable, what: str, lo: float | None = None, hi: float | None = None,
             lo_open: bool = False) -> _Checked:
+    """An argparse ``type=`` that converts with ``kind`` and refuses a value out of range, naming the option.
+
+    Parameters
+    ----------
+    kind : callable
+        ``int`` or ``float``: the conversion of the option's text.
+    what : str
+        The option's name as the user typed it (``--t-final``), quoted in the message.
+    lo : float, optional
+        The smallest value accepted; None: no lower bound.
+    hi : float, optional
+        The largest value accepted; None: no upper bound.
+    lo_open : bool, optional
+        Refuse ``lo`` itself (a positive quantity: ``--tau-max``, ``--t-final``).
+
+    Returns
+    -------
+    _Checked
+        The checker; a bad value is an :class:`argparse.ArgumentTypeError` (one line, exit code 2): not a
+        number, not finite, or out of [lo, hi].
+    """
     return _Checked(kind, what, lo, hi, lo_open)
 
 
@@ -71,7 +92,21 @@ PAPER_BLOCKS = ("e1", "e2", "de1", "de2")
 
 
 def state_name(name: str, names: Sequence[str]) -> str:
-    """Accept the paper's block names e1, e2, de1, de2 for a 2-DOF plant's error coordinates."""
+    """Accept the paper's block names e1, e2, de1, de2 for a 2-DOF plant's error coordinates.
+
+    Parameters
+    ----------
+    name : str
+        A name the user typed.
+    names : sequence of str
+        The error-state names of the problem, in order (:func:`state_names_of`).
+
+    Returns
+    -------
+    str
+        The error-state name the paper's block name stands for (4 states only), else ``name`` unchanged
+        (the caller checks that it is known).
+    """
     if name not in names and len(names) == 4 and name in PAPER_BLOCKS:
         return names[PAPER_BLOCKS.index(name)]
     return name
@@ -79,7 +114,31 @@ def state_name(name: str, names: Sequence[str]) -> str:
 
 def parse_box(specs: Sequence[str], names: Sequence[str], what: str = "box spec",
               kind: str = "an error-state coordinate") -> dict[str, tuple[float, float]]:
-    """``NAME:HALF`` (half-width > 0) or ``NAME:LO:HI`` -> {name: (lo, hi)}; names checked."""
+    """``NAME:HALF`` (half-width > 0) or ``NAME:LO:HI`` -> {name: (lo, hi)}; names checked.
+
+    Parameters
+    ----------
+    specs : sequence of str
+        The option's values, one entry each.
+    names : sequence of str
+        The names an entry may use (error-state names, or a reference's symbols for ``track --range``).
+    what : str, optional
+        The option, quoted in a message (``--box-limit``).
+    kind : str, optional
+        What a name must be, quoted in a message.
+
+    Returns
+    -------
+    dict of str to (float, float)
+        Name -> (lower, upper) in the coordinate's units; a later entry for the same name replaces an
+        earlier one.
+
+    Raises
+    ------
+    BoxError
+        When an entry is not ``NAME:HALF`` or ``NAME:LO:HI`` with numbers, a half-width is not positive,
+        or a name is unknown.
+    """
     out: dict[str, tuple[float, float]] = {}
     for s in specs:
         parts = s.split(":")
@@ -104,6 +163,25 @@ def parse_box(specs: Sequence[str], names: Sequence[str], what: str = "box spec"
 
 
 def parse_outputs(specs: Sequence[str], names: Sequence[str]) -> tuple[OutputSpec, ...]:
+    """``--output NAME:BOUND`` -> the constrained outputs :math:`|\\bar e_{NAME}| \\le` BOUND of the design.
+
+    Parameters
+    ----------
+    specs : sequence of str
+        The option's values.
+    names : sequence of str
+        The error-state names of the problem, in order (:func:`state_names_of`).
+
+    Returns
+    -------
+    tuple of OutputSpec
+        One per entry: C the unit row of that coordinate, the bound in its units.
+
+    Raises
+    ------
+    CommandLineError
+        When an entry is not ``NAME:BOUND`` with a number, or the name is not an error-state coordinate.
+    """
     outs = []
     for s in specs:
         try:
@@ -119,7 +197,27 @@ def parse_outputs(specs: Sequence[str], names: Sequence[str]) -> tuple[OutputSpe
 
 
 def parse_vector(text: str, names: Sequence[str], option: str) -> tuple[float, ...]:
-    """``a,b,c,d`` -> finite floats, one per name."""
+    """``a,b,c,d`` -> finite floats, one per name.
+
+    Parameters
+    ----------
+    text : str
+        The option's value, comma-separated.
+    names : sequence of str
+        The coordinates in order (their count is the length required).
+    option : str
+        The option, quoted in a message (``--x0``, ``--x0-plant``).
+
+    Returns
+    -------
+    tuple of float
+        The numbers, in the order of ``names``.
+
+    Raises
+    ------
+    CommandLineError
+        When an entry is not a number, the count differs from ``len(names)``, or an entry is not finite.
+    """
     try:
         v = tuple(float(s) for s in text.split(","))
     except ValueError:
@@ -141,12 +239,24 @@ NEGATIVE_VALUES = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,[-+]?(\d+\.?\
 def accept_negative_values(p: argparse.ArgumentParser) -> None:
     """Let ``--x0 -0.01,0,0,0`` (and any option value that is a negative number or a list starting with one) be
     read as the option's value instead of an unknown option: argparse's test for a negative number, widened to
-    comma-separated lists and exponents.  No option of lmict looks like a negative number, so none is shadowed."""
+    comma-separated lists and exponents.  No option of lmict looks like a negative number, so none is shadowed.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser, changed in place.
+    """
     p._negative_number_matcher = NEGATIVE_VALUES
 
 
 def add_problem_options(p: argparse.ArgumentParser) -> None:
-    """Options that change the design problem (shared by every command that designs)."""
+    """Options that change the design problem (shared by every command that designs).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser, changed in place.
+    """
     accept_negative_values(p)
     g = p.add_argument_group("design problem")
     g.add_argument("--mode", choices=MODES, default="certified",
@@ -192,7 +302,13 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_scenario_options(p: argparse.ArgumentParser) -> None:
-    """The simulated run: its start, horizon, sampling and actuator (simulate, report)."""
+    """The simulated run: its start, horizon, sampling and actuator (simulate, report).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser, changed in place.
+    """
     accept_negative_values(p)
     p.add_argument("--scenario", choices=["suggested", "default"], default="suggested",
                    help="suggested: the library's run (the paper's Section 4 for the cart-pole); default: from "
@@ -215,7 +331,25 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
 
 def parse_equilibrium(items: Sequence[str], joints: Sequence[str]) -> dict[str, str]:
     """``["shoulder=pi", ...]`` -> ``{"shoulder": "pi"}`` (each joint once, known; the values are read by
-    :func:`lmict.symbolic.model.equilibrium.parse_value`, a grammar, never evaluated)."""
+    :func:`lmict.symbolic.model.equilibrium.parse_value`, a grammar, never evaluated).
+
+    Parameters
+    ----------
+    items : sequence of str
+        The ``--equilibrium`` values, ``JOINT=VALUE`` each.
+    joints : sequence of str
+        The plant's joint (coordinate) names.
+
+    Returns
+    -------
+    dict of str to str
+        Joint -> the value's text (``"pi"``, ``"-pi/2"``, ``"0.3"``), unparsed.
+
+    Raises
+    ------
+    CommandLineError
+        When an item is not ``JOINT=VALUE``, names an unknown joint, or names a joint twice.
+    """
     out: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
@@ -231,16 +365,55 @@ def parse_equilibrium(items: Sequence[str], joints: Sequence[str]) -> dict[str, 
 
 
 def state_names_of(problem: DesignProblem) -> tuple[str, ...]:
-    """The error-state names of a problem, in order (commanded coordinates first)."""
+    """The error-state names of a problem, in order (commanded coordinates first).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem; its plant and split fix the order.
+
+    Returns
+    -------
+    tuple of str
+        ``e_<q>`` for the commanded, then the other coordinates, then ``de_<q>`` in the same order.
+    """
     return inversion_of(problem).state_names
 
 
 def inversion_of(problem: DesignProblem) -> Inversion:
+    """The partial inversion of the problem's plant for its split
+    (:func:`lmict.symbolic.sector.inversion.partial_inversion`).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem.
+
+    Returns
+    -------
+    Inversion
+        The inversion; its permutation :math:`\\Pi` orders the error state :math:`\\bar e = -\\Pi x`.
+    """
     return partial_inversion(problem.plant, problem.split)
 
 
 def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> DesignProblem:
-    """The problem with the command-line changes applied (split first: it fixes the state order)."""
+    """The problem with the command-line changes applied (split first: it fixes the state order).
+
+    Parameters
+    ----------
+    problem : DesignProblem
+        The problem the plant argument names (:func:`lmict.symbolic.pipeline.resolve`).
+    args : argparse.Namespace
+        The parsed command line; an option absent from it (another subcommand's) or None is not applied.
+
+    Returns
+    -------
+    DesignProblem
+        ``problem`` itself when nothing changes, else a new problem with the equilibrium (given, or that of
+        the ``--design`` file), the split, the box and its limits, the factorization, the spec entries
+        (mode, alpha, mu, objective, relaxation, tau_max, x0, outputs) and the parameter intervals.
+    """
     from ..symbolic.pipeline import load_factorization
 
     if getattr(args, "equilibrium", None):
