@@ -13,6 +13,7 @@ import subprocess
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -82,6 +83,83 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+def _run_harness(spec: CSpec, root: Path, n_calls: int, cc: str | None, with_ref: bool) -> dict:
+    """The C harness's own timings: the folder and harness written to ``root/src``, built, run once, and the
+    hand-written law (when timed) checked to compute the generated law's torques."""
+    src = root / "src"
+    files = render(spec) | bench_files(spec, harness=True, reference=with_ref)
+    write_tree(files, src)
+    sources = [src / BENCH_FILE, src / f"{spec.name}.c"]
+    if with_ref:
+        sources.append(src / REFERENCE_FILE)
+    exe = build_executable(sources, root / "bench", cc)
+    proc = subprocess.run([str(exe), str(int(n_calls))], check=False, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise CodegenError(f"benchmark harness failed ({proc.returncode}): {proc.stderr.strip()}")
+    res = json.loads(proc.stdout)
+    if with_ref and not res.get("reference_max_rel_diff", 1.0) <= 1e-9:
+        raise CodegenError(f"the hand-written reference law disagrees with the generated one (max relative "
+                           f"difference {res.get('reference_max_rel_diff')}): it is not this plant's law")
+    return res
+
+
+def _ctypes_timings(lib: Any, ctrl: Controller, x: np.ndarray, X: np.ndarray, XL: np.ndarray) -> dict:
+    """The ctypes wrapper's times [ns]: one call at x, a batch X (output buffers reused, then allocated) and
+    the large batch XL."""
+    res: dict[str, Any] = {}
+    lib.control(x)
+    control = lib.control
+    reps = _repeats_ns(lambda: control(x), 100_000, 7)
+    res["ctypes_single_ns"] = float(np.median(reps))  # includes ~40 ns of the timing lambda
+    res["ctypes_single_ns_best"] = float(min(reps))
+    lib.control_batch(X)
+    # same batch size as the C harness's batch (apples to apples), output buffers reused
+    out = (np.empty((len(X), ctrl.nu), lib.dtype), np.empty(len(X), lib.status_dtype))
+    res["ctypes_batch_ns_per_state"] = _median_ns(lambda: lib.control_batch(X, out=out), 50) / len(X)
+    res["ctypes_batch_alloc_ns_per_state"] = _median_ns(lambda: lib.control_batch(X), 50) / len(X)
+    res["ctypes_batch_large_ns_per_state"] = _median_ns(lambda: lib.control_batch(XL), 3) / len(XL)
+    res["ctypes_batch_sizes"] = {"batch": len(X), "large": len(XL)}
+    return res
+
+
+def _casadi_timings(ctrl: Controller, x: np.ndarray, X: np.ndarray) -> dict:
+    """CasADi's times [ns] for the same law: one call at x, and its ``map`` over the batch X per state."""
+    f = ctrl.function
+    xd = ca.DM(x)
+    f(xd)
+    res = {"casadi_call_ns": _median_ns(lambda: f(xd), 2000)}
+    fm = f.map(len(X))
+    XT = ca.DM(X.T)
+    fm(XT)
+    res["casadi_map_ns_per_state"] = _median_ns(lambda: fm(XT), 1, repeat=3) / len(X)
+    return res
+
+
+def _ratios(res: dict) -> dict:
+    """The ratios the goals are about: tail over median, CasADi over ctypes, ctypes over C, C over the
+    hand-written law (when it was timed)."""
+    med = res["c_step_ns"]["median"]
+    ratios = {"p999_over_median": res["c_step_ns"]["p999"] / med,
+              "casadi_call_over_ctypes_single": res["casadi_call_ns"] / res["ctypes_single_ns"],
+              "casadi_map_over_ctypes_batch":
+                  res["casadi_map_ns_per_state"] / res["ctypes_batch_ns_per_state"],
+              "ctypes_batch_over_c_batch": res["ctypes_batch_ns_per_state"] / res["c_batch_ns_per_state"]}
+    if res.get("reference_c_step_ns"):
+        ratios["c_over_reference"] = med / res["reference_c_step_ns"]["median"]
+    return ratios
+
+
+def _goals(res: dict, ratios: dict) -> dict:
+    """Each goal of :data:`GOALS` met (True), missed (False) or not measured (None: no hand-written law)."""
+    return {
+        "c_le_1.0x_reference": (ratios["c_over_reference"] <= GOALS["c_vs_reference_max"]
+                                    if "c_over_reference" in ratios else None),
+        "p999_le_3x_median": ratios["p999_over_median"] <= GOALS["p999_over_median_max"],
+        "ctypes_single_le_1us": res["ctypes_single_ns"] <= GOALS["ctypes_single_ns_max"],
+        "ctypes_batch_le_40ns": res["ctypes_batch_ns_per_state"] <= GOALS["ctypes_batch_ns_per_state_max"],
+    }
+
+
 def run_bench(ctrl: Controller, n_calls: int = 1_000_000, json_path: str | Path | None = None, cc: str | None = None,
               build_dir: str | Path | None = None, python_batch: int = 4096, large_batch: int = 100_000,
               reference: bool = False) -> dict:
@@ -127,67 +205,17 @@ def run_bench(ctrl: Controller, n_calls: int = 1_000_000, json_path: str | Path 
     if not (isinstance(n_calls, int) and 1000 <= n_calls <= 10**9):
         raise CodegenError(f"the benchmark needs 1000 <= calls <= 1e9, got {n_calls!r}")
     spec = make_spec(ctrl)
-    with_ref = bool(reference)
     with tempfile.TemporaryDirectory(prefix="lmict-bench-") as tmp:
         root = Path(build_dir) if build_dir is not None else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        src = root / "src"
-        files = render(spec) | bench_files(spec, harness=True, reference=with_ref)
-        write_tree(files, src)
-        sources = [src / BENCH_FILE, src / f"{spec.name}.c"]
-        if with_ref:
-            sources.append(src / REFERENCE_FILE)
-        exe = build_executable(sources, root / "bench", cc)
-        proc = subprocess.run([str(exe), str(int(n_calls))], check=False, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise CodegenError(f"benchmark harness failed ({proc.returncode}): {proc.stderr.strip()}")
-        res = json.loads(proc.stdout)
-        if with_ref and not res.get("reference_max_rel_diff", 1.0) <= 1e-9:
-            raise CodegenError(f"the hand-written reference law disagrees with the generated one (max relative "
-                               f"difference {res.get('reference_max_rel_diff')}): it is not this plant's law")
-        so = build_shared([src / f"{spec.name}.c"], root / "lib", cc)
-        lib = load(so, spec.name)
-
+        res = _run_harness(spec, root, n_calls, cc, bool(reference))
+        lib = load(build_shared([root / "src" / f"{spec.name}.c"], root / "lib", cc), spec.name)
         x = box_states(ctrl, 1, seed=1)[0]
         X = box_states(ctrl, python_batch, seed=2)
-        lib.control(x)
-        control = lib.control
-        reps = _repeats_ns(lambda: control(x), 100_000, 7)
-        res["ctypes_single_ns"] = float(np.median(reps))  # includes ~40 ns of the timing lambda
-        res["ctypes_single_ns_best"] = float(min(reps))
-        lib.control_batch(X)
-        # same batch size as the C harness's batch (apples to apples), output buffers reused
-        out = (np.empty((len(X), ctrl.nu), lib.dtype), np.empty(len(X), lib.status_dtype))
-        res["ctypes_batch_ns_per_state"] = _median_ns(lambda: lib.control_batch(X, out=out), 50) / len(X)
-        res["ctypes_batch_alloc_ns_per_state"] = _median_ns(lambda: lib.control_batch(X), 50) / len(X)
-        XL = box_states(ctrl, large_batch, seed=3)
-        res["ctypes_batch_large_ns_per_state"] = _median_ns(lambda: lib.control_batch(XL), 3) / len(XL)
-        res["ctypes_batch_sizes"] = {"batch": len(X), "large": len(XL)}
-
-        f = ctrl.function
-        xd = ca.DM(x)
-        f(xd)
-        res["casadi_call_ns"] = _median_ns(lambda: f(xd), 2000)
-        fm = f.map(len(X))
-        XT = ca.DM(X.T)
-        fm(XT)
-        res["casadi_map_ns_per_state"] = _median_ns(lambda: fm(XT), 1, repeat=3) / len(X)
-    med = res["c_step_ns"]["median"]
-    ratios = {"p999_over_median": res["c_step_ns"]["p999"] / med,
-              "casadi_call_over_ctypes_single": res["casadi_call_ns"] / res["ctypes_single_ns"],
-              "casadi_map_over_ctypes_batch":
-                  res["casadi_map_ns_per_state"] / res["ctypes_batch_ns_per_state"],
-              "ctypes_batch_over_c_batch": res["ctypes_batch_ns_per_state"] / res["c_batch_ns_per_state"]}
-    if res.get("reference_c_step_ns"):
-        ratios["c_over_reference"] = med / res["reference_c_step_ns"]["median"]
-    res["ratios"] = ratios
-    res["goals"] = {
-        "c_le_1.0x_reference": (ratios["c_over_reference"] <= GOALS["c_vs_reference_max"]
-                                    if "c_over_reference" in ratios else None),
-        "p999_le_3x_median": ratios["p999_over_median"] <= GOALS["p999_over_median_max"],
-        "ctypes_single_le_1us": res["ctypes_single_ns"] <= GOALS["ctypes_single_ns_max"],
-        "ctypes_batch_le_40ns": res["ctypes_batch_ns_per_state"] <= GOALS["ctypes_batch_ns_per_state_max"],
-    }
+        res |= _ctypes_timings(lib, ctrl, x, X, box_states(ctrl, large_batch, seed=3))
+        res |= _casadi_timings(ctrl, x, X)
+    res["ratios"] = _ratios(res)
+    res["goals"] = _goals(res, res["ratios"])
     res["timing"] = ("C: clock_gettime(CLOCK_MONOTONIC) around groups of 16 calls / 16, percentiles over "
                      "groups after warm-up; Python: median of 5-7 repeats of perf_counter_ns loops (_best: "
                      "the fastest repeat)")

@@ -2,17 +2,28 @@
 
 :func:`emit_c` writes ``const`` locals ``t<i>`` (masks ``m<i>``) for one state, or, with ``lanes``, the same
 statements over a block of states (each local an array over the lanes, filled by a loop of constant count).
+The pieces of C text every template needs are here too: the plant's name as a C identifier prefix
+(:func:`c_identifier`), exact double literals (:func:`c_float`) and text safe in a comment (:func:`c_comment`).
 """
 
 from __future__ import annotations
 
+import keyword
 import math
+import re
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..symbolic.errors import CodegenError
 from ..symbolic.machine.program import _LIBM, Program
+
+C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float
+for goto if inline int long register restrict return short signed sizeof static struct switch typedef union
+unsigned void volatile while _Bool _Complex _Imaginary""".split())
+#: names a generated ``<name>.py`` may not have: it would shadow a module that it (or numpy) imports
+PY_RESERVED = frozenset(sys.stdlib_module_names) | {"numpy", "lmict", "casadi"}
 
 
 def _c_expr(op: str, a: list[str], precision: str, prefix: str) -> str | None:
@@ -33,6 +44,25 @@ def _c_expr(op: str, a: list[str], precision: str, prefix: str) -> str | None:
             "inv": f"{one} / {a[0]}", "sqrt": f"sqrt{f}({a[0]})", "copy": a[0],
             "clamp01": f"{prefix}_clamp01({a[0]})"}.get(op)
 
+
+
+def _mask_expr(op: str, a: list[str], zero_fix: bool, precision: str, prefix: str) -> tuple[str, tuple[str, ...]]:
+    """C expression of a mask operation on the operand names ``a`` (all bits set for true, none for false),
+    and the helper it calls; ``zero_fix`` adds +0 to a difference whose sign could be that of -0."""
+    if op == "lt":
+        d = f"{a[0]} - {a[1]}"
+        if zero_fix:
+            d = f"({d}) + {c_real(0.0, precision)}"
+        return f"{prefix}_signmask({d})", ("signmask",)
+    if op == "ne":
+        return f"{prefix}_nonzero_mask({a[0]} - {a[1]})", ("nonzero_mask",)
+    if op == "tomask":
+        return f"{prefix}_nonzero_mask({a[0]})", ("nonzero_mask",)
+    logic = {"not": f"~{a[0]}", "and": f"{a[0]} & {a[1]}" if len(a) > 1 else None,
+             "or": f"{a[0]} | {a[1]}" if len(a) > 1 else None}.get(op)
+    if logic is None:  # pragma: no cover
+        raise CodegenError(f"no C form of mask operation {op}")
+    return logic, ()
 
 
 @dataclass(frozen=True)
@@ -164,26 +194,8 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x",
             names[i] = f"{trig[key]}_{'s' if op == 'sin' else 'c'}{lane}"
             continue
         if v.kind == "mask":
-            if op == "lt":
-                d = f"{a[0]} - {a[1]}"
-                if prog._zero_fix(v):
-                    d = f"({d}) + {c_real(0.0, precision)}"
-                expr = f"{prefix}_signmask({d})"
-                helpers.add("signmask")
-            elif op == "ne":
-                expr = f"{prefix}_nonzero_mask({a[0]} - {a[1]})"
-                helpers.add("nonzero_mask")
-            elif op == "tomask":
-                expr = f"{prefix}_nonzero_mask({a[0]})"
-                helpers.add("nonzero_mask")
-            elif op == "not":
-                expr = f"~{a[0]}"
-            elif op == "and":
-                expr = f"{a[0]} & {a[1]}"
-            elif op == "or":
-                expr = f"{a[0]} | {a[1]}"
-            else:  # pragma: no cover
-                raise CodegenError(f"no C form of mask operation {op}")
+            expr, helper = _mask_expr(op, a, prog._zero_fix(v) if op == "lt" else False, precision, prefix)
+            helpers.update(helper)
             define(bits, nm, expr)
             continue
         expr = _c_expr(op, a, precision, prefix)
@@ -202,3 +214,89 @@ def emit_c(prog: Program, prefix: str, precision: str, *, input_name: str = "x",
     if helpers & {"sel", "signmask", "nonzero_mask", "clamp01", "sincos"}:
         helpers.add("bits")
     return CText(tuple(lines), outs, frozenset(helpers), prog.libm)
+
+
+# ------------------------------------------------------------------------ identifiers, literals, comments
+def c_identifier(name: str) -> str:
+    """The plant name as a C identifier prefix: ``-``, ``.`` and spaces become ``_``; anything else
+    that is not a valid, unreserved C identifier is a :class:`CodegenError`.
+
+    Parameters
+    ----------
+    name : str
+        The plant's name (or the ``--name`` the user gave).
+
+    Returns
+    -------
+    str
+        The prefix of every C name and of the generated files (``<prefix>.c``, ``<prefix>.py``).
+
+    Raises
+    ------
+    CodegenError
+        When the name is empty; is not letters, digits and ``_`` not starting with a digit (after the
+        replacements); is a C keyword; starts with ``_``, ``casadi`` or ``lmict``; is longer than 40
+        characters; or is a Python keyword or the name of a module the wrapper would shadow.
+    """
+    if not isinstance(name, str) or not name:
+        raise CodegenError(f"plant name {name!r} cannot be a C identifier: it is empty")
+    s = re.sub(r"[-. ]", "_", name)
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", s):
+        hint = re.sub(r"[^A-Za-z0-9_]", "_", s).lstrip("0123456789_") or "plant"
+        raise CodegenError(f"plant name {name!r} cannot be a C identifier prefix: use letters, digits and _ "
+                           f"only, not starting with a digit (e.g. {hint!r})")
+    if s in C_KEYWORDS or s.upper() in C_KEYWORDS:
+        raise CodegenError(f"plant name {name!r} is a C keyword; rename the plant")
+    if s.startswith("_") or s.lower().startswith("casadi") or s.lower().startswith("lmict"):
+        raise CodegenError(f"plant name {name!r}: identifiers starting with '_', 'casadi' or 'lmict' are reserved; "
+                           "rename the plant")
+    if len(s) > 40:
+        raise CodegenError(f"plant name {name!r} is longer than 40 characters; use a shorter name")
+    if keyword.iskeyword(s) or s in PY_RESERVED:
+        raise CodegenError(f"plant name {name!r}: the generated wrapper {s}.py would shadow the Python module "
+                           f"{s!r} (or be a keyword); rename the plant (e.g. {s + '_plant'!r})")
+    return s
+
+
+def c_float(v: float) -> str:
+    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities).
+
+    Parameters
+    ----------
+    v : float
+        A constant of the design (an entry of P, F, a bound, a parameter).
+
+    Returns
+    -------
+    str
+        ``repr(v)``, with ``.0`` added to an integral value; ``HUGE_VAL`` / ``(-HUGE_VAL)`` for +-inf.
+
+    Raises
+    ------
+    CodegenError
+        When ``v`` is NaN (a design never holds one: C generation is refused rather than emit ``NAN``).
+    """
+    v = float(v)
+    if math.isnan(v):
+        raise CodegenError("NaN constant in the design; refusing to generate C")
+    if math.isinf(v):
+        return "HUGE_VAL" if v > 0 else "(-HUGE_VAL)"
+    r = repr(v)
+    return r + ".0" if "e" not in r and "." not in r else r
+
+
+def c_comment(text: str) -> str:
+    """Text safe inside a C block comment.
+
+    Parameters
+    ----------
+    text : object
+        Anything the templates quote in a comment (a plant name, a note, a source); converted with ``str``.
+
+    Returns
+    -------
+    str
+        The text with ``*/`` and ``/*`` broken apart (``* /``, ``/ *``), so that it cannot close or nest the
+        comment.
+    """
+    return str(text).replace("*/", "* /").replace("/*", "/ *")

@@ -5,8 +5,8 @@ and the hand-written reference, when the plant is the paper's cart-pole) with ``
 newlib, runs each on ``qemu-system-arm`` (``mps2-an386`` for the M4F, ``mps2-an500`` for the M7) with
 semihosting, and counts the instructions of every call with a small TCG plugin
 (``templates/insncount.c.j2``, built here with the host compiler).  The states are
-:func:`embedded_states`: >= 1000 in the box, the faces and just outside them, zeros, subnormals, far
-outside (up to 1e308) and NaN / infinity in each slot.  Every status and tau is compared with the same
+:func:`~lmict.codegen.states.embedded_states`: >= 1000 in the box, the faces and just outside them, zeros,
+subnormals, far outside (up to 1e308) and NaN / infinity in each slot.  Every status and tau is compared with the same
 harness built for the host: bit for bit for the generated law (it is IEEE arithmetic and integer
 operations only), to a tolerance for the reference (newlib's and glibc's sin/cos may differ in the last
 place).  Reported per law: min / median / max instructions and the number of distinct counts (in the
@@ -22,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 import shutil
 import subprocess
 import tempfile
@@ -35,7 +34,9 @@ from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from .build import run_cc
 from .handwritten import REFERENCE_FILE, reference_context, render_reference
+from .linkmap import map_sizes, symbol_address
 from .sources import ENV, GENERATOR_VERSION, STRICT_WARNINGS, make_spec, render
+from .states import embedded_states
 
 
 @dataclass(frozen=True)
@@ -106,62 +107,6 @@ def require_tools() -> None:
                            "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")
 
 
-# --------------------------------------------------------------------------------------------- states
-def embedded_states(ctrl: Controller, n_box: int = 1000, seed: int = 0) -> tuple[np.ndarray, list[str]]:
-    """States x (k, nx) and a label per state: ``box`` (uniform in the box), ``edge`` (faces, zeros,
-    subnormals, the Taylor switch at 1e-4, just outside the faces), ``outside`` (1.5x the faces up to
-    +-1e308) and ``nonfinite`` (NaN, +-inf in each slot).  Whether a state is in the box is decided
-    afterwards from its status.
-
-    Parameters
-    ----------
-    ctrl : Controller
-        The designed controller: its box (in error coordinates, [-1, 1] where unbounded) and its
-        permutation, x[perm[k]] = -ebar[k].
-    n_box : int, optional
-        Number of states drawn uniformly in the box.
-    seed : int, optional
-        Seed of :func:`numpy.random.default_rng`.
-
-    Returns
-    -------
-    tuple of ((k, nx) ndarray, list of str)
-        The states (rows, in the plant's units; may hold NaN, +-inf, subnormals) and one label per row.
-    """
-    rng = np.random.default_rng(seed)
-    box = ctrl.sector.box
-    lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
-    hi = np.where(np.isfinite(box.hi), box.hi, 1.0)
-    nx = ctrl.nx
-    perm = list(ctrl.inversion.perm)
-    rows, labels = [], []
-
-    def add(E, label):  # x[perm[k]] = -ebar[k], by indexing (a matrix product would spread an inf as NaN)
-        E = np.atleast_2d(E)
-        X = np.empty_like(E)
-        X[:, perm] = -E
-        rows.append(X)
-        labels.extend([label] * len(E))
-
-    add(rng.uniform(lo, hi, size=(n_box, nx)), "box")
-    add(np.zeros(nx), "edge")
-    for k in range(nx):
-        for v in (lo[k], hi[k], 0.0, -0.0, 1e-9, -1e-9, 1e-4, -1e-4, 5e-324, 1e-300, lo[k] * (1 - 1e-12),
-                  hi[k] * (1 - 1e-12), lo[k] * (1 + 1e-9), hi[k] * (1 + 1e-9)):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "edge")
-        for v in (1.5 * lo[k], 1.5 * hi[k], 1e3, -1e3, 1e22, -1e22, 1e308, -1e308):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "outside")
-        for v in (np.nan, np.inf, -np.inf):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "nonfinite")
-    return np.vstack(rows), labels
-
-
 def _c_literal(v: float, precision: str) -> str:
     if math.isnan(v):
         return "NAN" if precision == "single" else "(double)NAN"
@@ -172,81 +117,6 @@ def _c_literal(v: float, precision: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- build
-def _law_members(map_text: str, law_objects: tuple[str, ...]) -> set[str]:
-    """Archive members the linker pulled in for the law (directly or through other such members), from the
-    map's "Archive member included to satisfy reference by file (symbol)" section."""
-    head = map_text.split("Discarded input sections", 1)[0]
-    pairs = [(_member_key(m), _member_key(by) or by)
-             for m, by in re.findall(r"^(\S+\.a\([^)]+\))\s+(\S+) \(", head, re.M)]
-    law: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        for member, by in pairs:
-            if member not in law and (any(by.endswith("/" + o) or by == o for o in law_objects) or by in law):
-                law.add(member)
-                changed = True
-    return law
-
-
-def _member_key(path: str) -> str | None:
-    """``libm.a(lib_a-sf_sin.o)`` of an archive member's path (None for a plain object)."""
-    m = re.search(r"(lib[\w+-]+\.a\([^)]+\))", path)
-    return m.group(1) if m else None
-
-
-def _map_sizes(map_text: str, law_objects: tuple[str, ...]) -> dict:
-    """Bytes of the kept input sections of the linker map, by origin: the law, the libm / libgcc / libc
-    members pulled in for the law, and the rest (harness, start-up and what they pull in)."""
-    pulled = _law_members(map_text, law_objects)
-    body = map_text.split("Linker script and memory map", 1)[-1]
-    sizes = {"law": 0, "libm": 0, "libgcc": 0, "libc": 0, "harness": 0}
-    members: dict[str, int] = {}
-    pending = None
-    for line in body.splitlines():
-        m = re.match(r"^ (\.[\w.$-]+)\s*$", line)
-        if m:
-            pending = m.group(1)
-            continue
-        m = re.match(r"^ (\.[\w.$-]+)\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line)
-        m2 = None if m else re.match(r"^\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line) if pending else None
-        if m:
-            sec, size, origin = m.group(1), int(m.group(3), 16), m.group(4)
-        elif m2:
-            sec, size, origin = pending, int(m2.group(2), 16), m2.group(3)
-        else:
-            pending = None
-            continue
-        pending = None
-        if not sec.startswith((".text", ".rodata", ".data")) or size == 0:
-            continue
-        origin = origin.strip()
-        if any(origin.endswith(o) for o in law_objects):
-            sizes["law"] += size
-            continue
-        arch = re.search(r"lib(m|gcc|c|c_nano|m_nano)\.a\(([^)]+)\)", origin)
-        if arch and _member_key(origin) in pulled:
-            lib = {"m": "libm", "m_nano": "libm", "gcc": "libgcc", "c": "libc", "c_nano": "libc"}[arch.group(1)]
-            sizes[lib] += size
-            key = f"{lib}:{arch.group(2)}"
-            members[key] = members.get(key, 0) + size
-        else:
-            sizes["harness"] += size
-    sizes["members"] = dict(sorted(members.items()))
-    return sizes
-
-
-def _symbol(elf: Path, name: str) -> int:
-    proc = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=False)
-    for line in proc.stdout.splitlines():
-        parts = line.split()
-        if len(parts) == 3 and parts[2] == name:
-            return int(parts[0], 16) & ~1
-    raise CodegenError(f"symbol {name} not found in {elf}")
-
-
-
-
 def build_plugin(build_dir: Path, cc: str | None = None) -> Path:
     """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``.
 
@@ -349,7 +219,7 @@ def _firmware(lb: LawBuild, target: Target) -> tuple[Path, dict]:
     mp = f / "firmware.map"
     _run([CROSS_CC, *target.flags, "-nostartfiles", "-T", str(f / "lmict-mps2.ld"), "-Wl,--gc-sections",
           f"-Wl,-Map={mp}", *objs, "-lm", "-lc", "-lgcc", "-o", str(elf)], f"{CROSS_CC} link")
-    return elf, _map_sizes(mp.read_text(), lb.objects)
+    return elf, map_sizes(mp.read_text(), lb.objects)
 
 
 def _host(lb: LawBuild, cc: str | None) -> str:
@@ -361,7 +231,7 @@ def _host(lb: LawBuild, cc: str | None) -> str:
 
 
 def _qemu(elf: Path, target: Target, plugin: Path, counts: Path) -> str:
-    call, ret = _symbol(elf, "lmict_call_site"), _symbol(elf, "lmict_call_return")
+    call, ret = symbol_address(elf, "lmict_call_site"), symbol_address(elf, "lmict_call_return")
     cmd = [QEMU, "-M", target.machine, "-cpu", target.cpu, "-nographic", "-monitor", "none", "-serial", "none",
            "-semihosting-config", "enable=on,target=native",
            "-plugin", f"{plugin},call={call:#x},ret={ret:#x},out={counts}", "-kernel", str(elf)]
@@ -407,7 +277,7 @@ def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, pl
     target : Target
         One of :data:`TARGETS`.
     states : (k, nx) ndarray
-        The inputs (:func:`embedded_states`), already float32 in single precision.
+        The inputs (:func:`~lmict.codegen.states.embedded_states`), already float32 in single precision.
     work : Path
         The work folder; this law's sources and firmware go to ``<target>-<precision>-<which>`` in it.
     plugin : Path
@@ -490,7 +360,7 @@ def run_embedded(ctrl: Controller, targets=("cortex-m4f", "cortex-m7"), precisio
     reference : bool, optional
         Also run the hand-written cart-pole law and report the generated / reference ratios in the box.
     n_box : int, optional
-        States drawn in the box (:func:`embedded_states`).
+        States drawn in the box (:func:`~lmict.codegen.states.embedded_states`).
     seed : int, optional
         Seed of the states.
     build_dir : str or Path, optional

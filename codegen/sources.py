@@ -17,10 +17,8 @@ The files, for a plant ``<name>``:
 from __future__ import annotations
 
 import hashlib
-import keyword
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from importlib.metadata import version
 from pathlib import Path
@@ -31,6 +29,7 @@ import jinja2
 import numpy as np
 
 from ..symbolic.base.output import OutputDir
+from ..symbolic.design.certificate import Certificate
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from ..symbolic.files.designfile import design_hash
@@ -39,7 +38,7 @@ from ..symbolic.machine.libtrig import CONSTANTS, horner_c
 from ..symbolic.machine.program import Program, single_program
 from ..symbolic.machine.rounding import measured_difference, single_precision_bound, trig_error
 from ..symbolic.model.equilibrium import shifted_threshold
-from .ctext import CText, c_real, emit_c
+from .ctext import CText, c_comment, c_float, c_identifier, c_real, emit_c
 from .states import box_states
 
 #: quoted in every generated file: lmict's version (pyproject.toml's, through the installed metadata)
@@ -54,11 +53,6 @@ STATUS_TYPES = ((30, "int", 4), (62, "long long", 8))
 STRICT_WARNINGS = ("-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wstrict-prototypes",
                    "-Wmissing-prototypes", "-Wundef", "-Wdouble-promotion", "-Wfloat-conversion")
 
-C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float
-for goto if inline int long register restrict return short signed sizeof static struct switch typedef union
-unsigned void volatile while _Bool _Complex _Imaginary""".split())
-#: names a generated ``<name>.py`` may not have: it would shadow a module that it (or numpy) imports
-PY_RESERVED = frozenset(sys.stdlib_module_names) | {"numpy", "lmict", "casadi"}
 
 
 # --------------------------------------------------------------------------------------- the API table
@@ -144,92 +138,6 @@ def api_table() -> list[dict]:
         "void" | "int" | "const char *", "args": [(arg name, kind), ...]}``.
     """
     return [{"name": f.name, "ret": f.ret, "args": [(a.name, a.kind) for a in f.args]} for f in API]
-
-
-# ------------------------------------------------------------------------------------------ identifiers
-def c_identifier(name: str) -> str:
-    """The plant name as a C identifier prefix: ``-``, ``.`` and spaces become ``_``; anything else
-    that is not a valid, unreserved C identifier is a :class:`CodegenError`.
-
-    Parameters
-    ----------
-    name : str
-        The plant's name (or the ``--name`` the user gave).
-
-    Returns
-    -------
-    str
-        The prefix of every C name and of the generated files (``<prefix>.c``, ``<prefix>.py``).
-
-    Raises
-    ------
-    CodegenError
-        When the name is empty; is not letters, digits and ``_`` not starting with a digit (after the
-        replacements); is a C keyword; starts with ``_``, ``casadi`` or ``lmict``; is longer than 40
-        characters; or is a Python keyword or the name of a module the wrapper would shadow.
-    """
-    if not isinstance(name, str) or not name:
-        raise CodegenError(f"plant name {name!r} cannot be a C identifier: it is empty")
-    s = re.sub(r"[-. ]", "_", name)
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", s):
-        hint = re.sub(r"[^A-Za-z0-9_]", "_", s).lstrip("0123456789_") or "plant"
-        raise CodegenError(f"plant name {name!r} cannot be a C identifier prefix: use letters, digits and _ "
-                           f"only, not starting with a digit (e.g. {hint!r})")
-    if s in C_KEYWORDS or s.upper() in C_KEYWORDS:
-        raise CodegenError(f"plant name {name!r} is a C keyword; rename the plant")
-    if s.startswith("_") or s.lower().startswith("casadi") or s.lower().startswith("lmict"):
-        raise CodegenError(f"plant name {name!r}: identifiers starting with '_', 'casadi' or 'lmict' are reserved; "
-                           "rename the plant")
-    if len(s) > 40:
-        raise CodegenError(f"plant name {name!r} is longer than 40 characters; use a shorter name")
-    if keyword.iskeyword(s) or s in PY_RESERVED:
-        raise CodegenError(f"plant name {name!r}: the generated wrapper {s}.py would shadow the Python module "
-                           f"{s!r} (or be a keyword); rename the plant (e.g. {s + '_plant'!r})")
-    return s
-
-
-def c_float(v: float) -> str:
-    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities).
-
-    Parameters
-    ----------
-    v : float
-        A constant of the design (an entry of P, F, a bound, a parameter).
-
-    Returns
-    -------
-    str
-        ``repr(v)``, with ``.0`` added to an integral value; ``HUGE_VAL`` / ``(-HUGE_VAL)`` for +-inf.
-
-    Raises
-    ------
-    CodegenError
-        When ``v`` is NaN (a design never holds one: C generation is refused rather than emit ``NAN``).
-    """
-    v = float(v)
-    if math.isnan(v):
-        raise CodegenError("NaN constant in the design; refusing to generate C")
-    if math.isinf(v):
-        return "HUGE_VAL" if v > 0 else "(-HUGE_VAL)"
-    r = repr(v)
-    return r + ".0" if "e" not in r and "." not in r else r
-
-
-def c_comment(text: str) -> str:
-    """Text safe inside a C block comment.
-
-    Parameters
-    ----------
-    text : object
-        Anything the templates quote in a comment (a plant name, a note, a source); converted with ``str``.
-
-    Returns
-    -------
-    str
-        The text with ``*/`` and ``/*`` broken apart (``* /``, ``/ *``), so that it cannot close or nest the
-        comment.
-    """
-    return str(text).replace("*/", "* /").replace("/*", "/ *")
 
 
 def _round_dir(v: float, up: bool) -> float:
@@ -479,13 +387,7 @@ def make_spec(ctrl: Controller, precision: str = "double", name: str | None = No
     x_names = tuple(plant.state_names)
     tau_names = tuple(plant.names[i] for i in inv.rows_a)
     ebar_names = tuple(inv.state_names)
-    prog = law_program(ctrl)
-    if precision == "single":
-        if precision_bound is None:
-            precision_bound = single_precision_report(ctrl, prog)
-        prog = single_program(prog)
-    elif precision_bound is None:
-        precision_bound = _double_claim(ctrl)
+    prog, precision_bound = _law_and_bound(ctrl, precision, precision_bound)
     body = emit_c(prog, prefix, precision)
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w")
                                   for j in range(len(body.outputs[nm]))))
@@ -493,13 +395,7 @@ def make_spec(ctrl: Controller, precision: str = "double", name: str | None = No
     ebit = ctrl.ellipsoid_bit
     stype, ssize = status_type_for(ebit)
     cert = d.certificate
-    # the single-precision law is covered by the certificate only through its proved distance from the double law
-    unbounded = precision == "single" and not (precision_bound or {}).get("tau")
-    certified = bool(cert.certified) and not unbounded
-    notes = tuple(str(n) for n in cert.notes) + ((
-        "the single-precision law's difference from the double-precision law the certificate covers is not "
-        f"bounded ({(precision_bound or {}).get('method', 'no bound')}): generate in double precision "
-        "(--precision double) for a certified controller",) if cert.certified and unbounded else ())
+    certified, notes = _claims(cert, precision, precision_bound)
     tau_ok = bool(certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
     tk = CONSTANTS[precision]
     return CSpec(
@@ -530,6 +426,29 @@ def make_spec(ctrl: Controller, precision: str = "double", name: str | None = No
         torque_box="" if cert.torque_box is None else cert.torque_box.describe(units),
         uncertain=_uncertain_text(d),
     )
+
+
+def _law_and_bound(ctrl: Controller, precision: str, precision_bound: dict | None) -> tuple[Program, dict | None]:
+    """The law's program in the C's precision, and the bound quoted beside it: in single precision the proved
+    distance from the double law (computed unless given), in double the certificate's proved rounding."""
+    prog = law_program(ctrl)
+    if precision == "single":
+        if precision_bound is None:
+            precision_bound = single_precision_report(ctrl, prog)
+        return single_program(prog), precision_bound
+    return prog, _double_claim(ctrl) if precision_bound is None else precision_bound
+
+
+def _claims(cert: Certificate, precision: str, precision_bound: dict | None) -> tuple[bool, tuple[str, ...]]:
+    """Whether the C law is certified and the notes it carries: the single-precision law is covered by the
+    certificate only through its proved distance from the double law, so an unbounded one is not."""
+    unbounded = precision == "single" and not (precision_bound or {}).get("tau")
+    certified = bool(cert.certified) and not unbounded
+    notes = tuple(str(n) for n in cert.notes) + ((
+        "the single-precision law's difference from the double-precision law the certificate covers is not "
+        f"bounded ({(precision_bound or {}).get('method', 'no bound')}): generate in double precision "
+        "(--precision double) for a certified controller",) if cert.certified and unbounded else ())
+    return certified, notes
 
 
 def _uncertain_text(design) -> str:

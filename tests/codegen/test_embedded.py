@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from lmict.codegen import embedded
+from lmict.codegen.states import embedded_states
 from lmict.codegen.tree import EMBEDDED_FILE, generate_tree
 
 pytestmark = [pytest.mark.needs_cc, pytest.mark.skipif(
@@ -24,7 +25,7 @@ def result(ctrl):
 
 
 def test_states_cover_box_edges_and_nonfinite(ctrl):
-    X, labels = embedded.embedded_states(ctrl, 1000)
+    X, labels = embedded_states(ctrl, 1000)
     assert labels.count("box") == 1000 and len(X) == len(labels)
     assert {"edge", "outside", "nonfinite"} <= set(labels)
     nf = np.array([lab == "nonfinite" for lab in labels])

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from lmict import codegen
+from lmict.codegen.ctext import c_float, c_identifier
 from lmict.codegen.handwritten import REFERENCE_FILE
-from lmict.codegen.sources import BENCH_FILE, ENV, c_float, c_identifier
+from lmict.codegen.sources import BENCH_FILE, ENV
 from lmict.symbolic import controller_for, plants
 from lmict.symbolic.errors import CodegenError
 from lmict.symbolic.machine.floating import law_program

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from ..symbolic.base import progress
 from ..symbolic.errors import LmictError
 from ..symbolic.evaluate.figures import FORMATS
-from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate, cmd_verify
+from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate
 from .demo import cmd_demo
 from .options import (
     MAX_CALLS,
@@ -36,6 +36,7 @@ from .options import (
 )
 from .report import REPORT_DESCRIPTION, add_report_command, cmd_report
 from .track import TRACK_DESCRIPTION, add_track_command, cmd_track
+from .verify import cmd_verify
 
 log = logging.getLogger("lmict.cli")
 

@@ -5,15 +5,21 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..symbolic.base.output import OutputDir
+from ..symbolic.design.controller import Controller
 from ..symbolic.files.designfile import canonical_json, design_to_dict, jsonable
 from ..symbolic.library import plants
 from ..symbolic.library.paper import PAPER
 from ..symbolic.pipeline import controller_for
 from ..symbolic.sector.inversion import partial_inversion
+
+if TYPE_CHECKING:                       # annotations; the simulation module loads when the demo runs
+    from ..symbolic.evaluate.simulation import Scenario, Trajectory
 
 
 def _section(title: str) -> None:
@@ -36,13 +42,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     int
         0 (a failed step raises its named error, which :func:`lmict.cli.main` turns into exit code 2).
     """
-    from ..codegen import build_shared, generate, load
-    from ..codegen.bench import format_bench, run_bench
-    from ..codegen.montecarlo import monte_carlo  # the compiled kernel where a C compiler exists (the same report)
-    from ..symbolic.design.controller import Controller
     from ..symbolic.evaluate.baseline import compare, format_comparison
     from ..symbolic.evaluate.figures import figure_names, paper_figures
-    from ..symbolic.evaluate.montecarlo import plot_region, region_file_name, stabilized_region
+    from ..symbolic.evaluate.montecarlo import region_file_name
     from ..symbolic.evaluate.simulation import run_scenario
     from ..symbolic.sampled.emulation import certify_sampled
 
@@ -92,6 +94,24 @@ def cmd_demo(args: argparse.Namespace) -> int:
           f"paper-mode design to {paper_dir.root}")
 
     _section("5. Monte-Carlo check of the certificate")
+    figs.append(_monte_carlo_checks(ctrl, paper, args, figs_dir))
+
+    _section("6. Baseline: LQR on the linearization")
+    print(format_comparison(compare(ctrl, scen, n_region=args.lqr_n, pdc=traj)))
+
+    _c_code_and_latency(ctrl, scen, traj, out, c_dir, args.calls)
+    print(f"\nEverything is in {out.root.resolve()}: {len(figs)} {args.format.upper()} figures of the certified "
+          f"design in {figs_dir.root.resolve()}, {len(paper_figs)} of the paper-mode design in "
+          f"{paper_dir.root.resolve()}")
+    return 0
+
+
+def _monte_carlo_checks(ctrl: Controller, paper: Controller, args: argparse.Namespace, figs_dir: OutputDir) -> Path:
+    """Section 5: the Monte Carlo of both designs and of the certified one sampled at 1 kHz, and the
+    stabilized region's figure (its path)."""
+    from ..codegen.montecarlo import monte_carlo  # the compiled kernel where a C compiler exists (the same report)
+    from ..symbolic.evaluate.montecarlo import plot_region, stabilized_region
+
     for name, c in (("certified", ctrl), ("paper mode", paper)):
         rep = monte_carlo(c, n=args.mc, t_final=5.0, seed=0)
         print(f"--- {name} design")
@@ -102,11 +122,18 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(rep)
     region = stabilized_region(ctrl, grid=args.grid, plane=(0, 1), extent=2.0)
     print(region)
-    figs.append(plot_region(region, ctrl, figs_dir, fmt=args.format))
-    print(f"wrote {figs[-1]} (initial states that converge, beside the certified ellipsoid)")
+    path = plot_region(region, ctrl, figs_dir, fmt=args.format)
+    print(f"wrote {path} (initial states that converge, beside the certified ellipsoid)")
+    return path
 
-    _section("6. Baseline: LQR on the linearization")
-    print(format_comparison(compare(ctrl, scen, n_region=args.lqr_n, pdc=traj)))
+
+def _c_code_and_latency(ctrl: Controller, scen: Scenario, traj: Trajectory, out: OutputDir, c_dir: OutputDir,
+                        calls: int) -> None:
+    """Sections 7 and 8: the C generated, compiled and closed in the loop (its distance from the Python run),
+    then its latency beside the hand-written law (``bench.json``)."""
+    from ..codegen import build_shared, generate, load
+    from ..codegen.bench import format_bench, run_bench
+    from ..symbolic.evaluate.simulation import run_scenario
 
     _section("7. C code: generate, compile, close the loop with it")
     for p in generate(ctrl, c_dir):
@@ -117,11 +144,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"C controller in the loop vs Python reference, paper scenario: max |x_C - x_py| = {dx:.3e}")
 
     _section("8. Latency")
-    res = run_bench(ctrl, n_calls=args.calls, reference=True)
+    res = run_bench(ctrl, n_calls=calls, reference=True)
     print(format_bench(res))
     out.write("bench.json", json.dumps({"format": "lmict-bench/1", **res}, indent=1, sort_keys=True) + "\n")
     print(f"(all numbers in {out.root / 'bench.json'})")
-    print(f"\nEverything is in {out.root.resolve()}: {len(figs)} {args.format.upper()} figures of the certified "
-          f"design in {figs_dir.root.resolve()}, {len(paper_figs)} of the paper-mode design in "
-          f"{paper_dir.root.resolve()}")
-    return 0
