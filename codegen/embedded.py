@@ -5,8 +5,8 @@ and the hand-written reference, when the plant is the paper's cart-pole) with ``
 newlib, runs each on ``qemu-system-arm`` (``mps2-an386`` for the M4F, ``mps2-an500`` for the M7) with
 semihosting, and counts the instructions of every call with a small TCG plugin
 (``templates/insncount.c.j2``, built here with the host compiler).  The states are
-:func:`embedded_states`: >= 1000 in the box, the faces and just outside them, zeros, subnormals, far
-outside (up to 1e308) and NaN / infinity in each slot.  Every status and tau is compared with the same
+:func:`~lmict.codegen.states.embedded_states`: >= 1000 in the box, the faces and just outside them, zeros,
+subnormals, far outside (up to 1e308) and NaN / infinity in each slot.  Every status and tau is compared with the same
 harness built for the host: bit for bit for the generated law (it is IEEE arithmetic and integer
 operations only), to a tolerance for the reference (newlib's and glibc's sin/cos may differ in the last
 place).  Reported per law: min / median / max instructions and the number of distinct counts (in the
@@ -22,7 +22,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
 import shutil
 import subprocess
 import tempfile
@@ -31,9 +30,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from .build import run_cc
-from .sources import ENV, GENERATOR_VERSION, REFERENCE_FILE, STRICT_WARNINGS, make_spec, reference_context, render
+from .handwritten import REFERENCE_FILE, reference_context, render_reference
+from .linkmap import map_sizes, symbol_address
+from .sources import ENV, GENERATOR_VERSION, STRICT_WARNINGS, make_spec, render
+from .states import embedded_states
 
 
 @dataclass(frozen=True)
@@ -65,7 +68,19 @@ QEMU_TIMEOUT_S = 120
 
 
 def missing_tools(cc: str | None = None) -> list[str]:
-    """The tools an embedded benchmark needs that are not on the PATH (empty: all there)."""
+    """The tools an embedded benchmark needs that are not on the PATH (empty: all there).
+
+    Parameters
+    ----------
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    list of str
+        Among ``arm-none-eabi-gcc``, ``qemu-system-arm``, ``arm-none-eabi-nm``, the host compiler (for the
+        QEMU plugin) and newlib (its ``libm.a`` for the M4F's hard-float ABI), those that are missing.
+    """
     need = [CROSS_CC, QEMU, "arm-none-eabi-nm"]
     out = [t for t in need if shutil.which(t) is None]
     if shutil.which(cc or "cc") is None and shutil.which("gcc") is None:
@@ -79,50 +94,17 @@ def missing_tools(cc: str | None = None) -> list[str]:
 
 
 def require_tools() -> None:
+    """Refuse to start an embedded benchmark without its tools.
+
+    Raises
+    ------
+    CodegenError
+        When :func:`missing_tools` names any tool, with the Debian packages that provide them.
+    """
     miss = missing_tools()
     if miss:
         raise CodegenError(f"the embedded benchmark needs {', '.join(miss)}; on Debian: apt-get install "
                            "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm")
-
-
-# --------------------------------------------------------------------------------------------- states
-def embedded_states(ctrl, n_box: int = 1000, seed: int = 0) -> tuple[np.ndarray, list[str]]:
-    """States x (k, nx) and a label per state: ``box`` (uniform in the box), ``edge`` (faces, zeros,
-    subnormals, the Taylor switch at 1e-4, just outside the faces), ``outside`` (1.5x the faces up to
-    +-1e308) and ``nonfinite`` (NaN, +-inf in each slot).  Whether a state is in the box is decided
-    afterwards from its status."""
-    rng = np.random.default_rng(seed)
-    box = ctrl.sector.box
-    lo = np.where(np.isfinite(box.lo), box.lo, -1.0)
-    hi = np.where(np.isfinite(box.hi), box.hi, 1.0)
-    nx = ctrl.nx
-    perm = list(ctrl.inversion.perm)
-    rows, labels = [], []
-
-    def add(E, label):  # x[perm[k]] = -ebar[k], by indexing (a matrix product would spread an inf as NaN)
-        E = np.atleast_2d(E)
-        X = np.empty_like(E)
-        X[:, perm] = -E
-        rows.append(X)
-        labels.extend([label] * len(E))
-
-    add(rng.uniform(lo, hi, size=(n_box, nx)), "box")
-    add(np.zeros(nx), "edge")
-    for k in range(nx):
-        for v in (lo[k], hi[k], 0.0, -0.0, 1e-9, -1e-9, 1e-4, -1e-4, 5e-324, 1e-300, lo[k] * (1 - 1e-12),
-                  hi[k] * (1 - 1e-12), lo[k] * (1 + 1e-9), hi[k] * (1 + 1e-9)):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "edge")
-        for v in (1.5 * lo[k], 1.5 * hi[k], 1e3, -1e3, 1e22, -1e22, 1e308, -1e308):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "outside")
-        for v in (np.nan, np.inf, -np.inf):
-            E = rng.uniform(lo, hi, size=nx)
-            E[k] = v
-            add(E, "nonfinite")
-    return np.vstack(rows), labels
 
 
 def _c_literal(v: float, precision: str) -> str:
@@ -135,83 +117,21 @@ def _c_literal(v: float, precision: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- build
-def _law_members(map_text: str, law_objects: tuple[str, ...]) -> set[str]:
-    """Archive members the linker pulled in for the law (directly or through other such members), from the
-    map's "Archive member included to satisfy reference by file (symbol)" section."""
-    head = map_text.split("Discarded input sections", 1)[0]
-    pairs = [(_member_key(m), _member_key(by) or by)
-             for m, by in re.findall(r"^(\S+\.a\([^)]+\))\s+(\S+) \(", head, re.M)]
-    law: set[str] = set()
-    changed = True
-    while changed:
-        changed = False
-        for member, by in pairs:
-            if member not in law and (any(by.endswith("/" + o) or by == o for o in law_objects) or by in law):
-                law.add(member)
-                changed = True
-    return law
-
-
-def _member_key(path: str) -> str | None:
-    """``libm.a(lib_a-sf_sin.o)`` of an archive member's path (None for a plain object)."""
-    m = re.search(r"(lib[\w+-]+\.a\([^)]+\))", path)
-    return m.group(1) if m else None
-
-
-def _map_sizes(map_text: str, law_objects: tuple[str, ...]) -> dict:
-    """Bytes of the kept input sections of the linker map, by origin: the law, the libm / libgcc / libc
-    members pulled in for the law, and the rest (harness, start-up and what they pull in)."""
-    pulled = _law_members(map_text, law_objects)
-    body = map_text.split("Linker script and memory map", 1)[-1]
-    sizes = {"law": 0, "libm": 0, "libgcc": 0, "libc": 0, "harness": 0}
-    members: dict[str, int] = {}
-    pending = None
-    for line in body.splitlines():
-        m = re.match(r"^ (\.[\w.$-]+)\s*$", line)
-        if m:
-            pending = m.group(1)
-            continue
-        m = re.match(r"^ (\.[\w.$-]+)\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line)
-        m2 = None if m else re.match(r"^\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S.*)$", line) if pending else None
-        if m:
-            sec, size, origin = m.group(1), int(m.group(3), 16), m.group(4)
-        elif m2:
-            sec, size, origin = pending, int(m2.group(2), 16), m2.group(3)
-        else:
-            pending = None
-            continue
-        pending = None
-        if not sec.startswith((".text", ".rodata", ".data")) or size == 0:
-            continue
-        origin = origin.strip()
-        if any(origin.endswith(o) for o in law_objects):
-            sizes["law"] += size
-            continue
-        arch = re.search(r"lib(m|gcc|c|c_nano|m_nano)\.a\(([^)]+)\)", origin)
-        if arch and _member_key(origin) in pulled:
-            lib = {"m": "libm", "m_nano": "libm", "gcc": "libgcc", "c": "libc", "c_nano": "libc"}[arch.group(1)]
-            sizes[lib] += size
-            key = f"{lib}:{arch.group(2)}"
-            members[key] = members.get(key, 0) + size
-        else:
-            sizes["harness"] += size
-    sizes["members"] = dict(sorted(members.items()))
-    return sizes
-
-
-def _symbol(elf: Path, name: str) -> int:
-    proc = subprocess.run(["arm-none-eabi-nm", str(elf)], capture_output=True, text=True, check=False)
-    for line in proc.stdout.splitlines():
-        parts = line.split()
-        if len(parts) == 3 and parts[2] == name:
-            return int(parts[0], 16) & ~1
-    raise CodegenError(f"symbol {name} not found in {elf}")
-
-
-
-
 def build_plugin(build_dir: Path, cc: str | None = None) -> Path:
-    """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``."""
+    """Compile the instruction-counting QEMU plugin (host compiler) into ``build_dir``.
+
+    Parameters
+    ----------
+    build_dir : Path
+        Where the plugin's source and library are written (created if missing).
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    Path
+        ``build_dir/lmict-insncount.so``, to pass to ``qemu-system-arm -plugin``.
+    """
     build_dir.mkdir(parents=True, exist_ok=True)
     src = build_dir / "lmict-insncount.c"
     src.write_text(ENV.get_template("insncount.c.j2").render(generator=GENERATOR_VERSION))
@@ -255,7 +175,7 @@ class LawBuild:
 
 def _write_sources(spec, folder: Path, states: np.ndarray, which: str) -> LawBuild:
     folder.mkdir(parents=True, exist_ok=True)
-    files = render(spec, reference=which == "reference")
+    files = render(spec) | (render_reference(spec) if which == "reference" else {})
     keep = {f"{spec.name}.c", f"{spec.name}.h"} | ({REFERENCE_FILE} if which == "reference" else set())
     for fname, text in files.items():
         if fname in keep:
@@ -299,7 +219,7 @@ def _firmware(lb: LawBuild, target: Target) -> tuple[Path, dict]:
     mp = f / "firmware.map"
     _run([CROSS_CC, *target.flags, "-nostartfiles", "-T", str(f / "lmict-mps2.ld"), "-Wl,--gc-sections",
           f"-Wl,-Map={mp}", *objs, "-lm", "-lc", "-lgcc", "-o", str(elf)], f"{CROSS_CC} link")
-    return elf, _map_sizes(mp.read_text(), lb.objects)
+    return elf, map_sizes(mp.read_text(), lb.objects)
 
 
 def _host(lb: LawBuild, cc: str | None) -> str:
@@ -311,7 +231,7 @@ def _host(lb: LawBuild, cc: str | None) -> str:
 
 
 def _qemu(elf: Path, target: Target, plugin: Path, counts: Path) -> str:
-    call, ret = _symbol(elf, "lmict_call_site"), _symbol(elf, "lmict_call_return")
+    call, ret = symbol_address(elf, "lmict_call_site"), symbol_address(elf, "lmict_call_return")
     cmd = [QEMU, "-M", target.machine, "-cpu", target.cpu, "-nographic", "-monitor", "none", "-serial", "none",
            "-semihosting-config", "enable=on,target=native",
            "-plugin", f"{plugin},call={call:#x},ret={ret:#x},out={counts}", "-kernel", str(elf)]
@@ -346,7 +266,42 @@ def _run_counted(lb: LawBuild, target: Target, plugin: Path, n: int, nu: int, pr
 def run_law(spec, which: str, target: Target, states: np.ndarray, work: Path, plugin: Path,
             cc: str | None = None, in_box: np.ndarray | None = None) -> dict:
     """Build and run one law on one target; compare with the host build; return its figures.  ``in_box``
-    (default: from this law's host statuses) says which states count as in the box."""
+    (default: from this law's host statuses) says which states count as in the box.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The generated law's spec (:func:`lmict.codegen.sources.make_spec`) in the target's precision.
+    which : {"generated", "reference"}
+        The generated law, or the hand-written cart-pole law (:mod:`lmict.codegen.handwritten`).
+    target : Target
+        One of :data:`TARGETS`.
+    states : (k, nx) ndarray
+        The inputs (:func:`~lmict.codegen.states.embedded_states`), already float32 in single precision.
+    work : Path
+        The work folder; this law's sources and firmware go to ``<target>-<precision>-<which>`` in it.
+    plugin : Path
+        The counting plugin (:func:`build_plugin`).
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+    in_box : (k,) ndarray of bool, optional
+        Which states count as in the box; None derives it from this law's host statuses (>= 0, no box bit).
+
+    Returns
+    -------
+    dict
+        ``law``, the instruction count per call (``counts``), their statistics over the box, outside and all
+        states (``n``, ``min``, ``median``, ``max``, ``distinct``), the stack high-water mark in bytes, the code
+        sizes in bytes (the law; libm, libgcc, libc and their sum ``support``; the members pulled in), how the
+        host build matched and the host statuses.
+
+    Raises
+    ------
+    CodegenError
+        When a build or run fails, when the generated law on the target is not bit-identical to its host
+        build (statuses and tau), or when the reference law's tau differs from its host build by more than
+        1e-9 (double) / 1e-4 (single) relative or a status differs.
+    """
     lb = _write_sources(spec, work / f"{target.name}-{spec.precision}-{which}", states, which)
     n = len(states)
     S_t, T_t, S_h, T_h, counts, stack, sizes = _run_counted(lb, target, plugin, n, spec.nu, spec.precision,
@@ -388,11 +343,48 @@ def _toolchain() -> dict:
     return {"compiler": first([CROSS_CC, "--version"]), "qemu": first([QEMU, "--version"])}
 
 
-def run_embedded(ctrl, targets=("cortex-m4f", "cortex-m7"), precisions: dict | None = None, *,
+def run_embedded(ctrl: Controller, targets=("cortex-m4f", "cortex-m7"), precisions: dict | None = None, *,
                  reference: bool = False, n_box: int = 1000, seed: int = 0, build_dir: str | Path | None = None,
                  sha256: str | None = None, cc: str | None = None) -> dict:
     """The embedded benchmark of ``ctrl`` on ``targets`` (precision per target: :data:`DEFAULT_PRECISION`
-    unless given); ``reference`` adds the hand-written cart-pole law.  Returns the JSON-ready result."""
+    unless given); ``reference`` adds the hand-written cart-pole law.  Returns the JSON-ready result.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller.
+    targets : sequence of str, optional
+        Keys of :data:`TARGETS`.
+    precisions : dict, optional
+        Target -> ``"double"`` or ``"single"``; a target not in it (or None) gets :data:`DEFAULT_PRECISION`.
+    reference : bool, optional
+        Also run the hand-written cart-pole law and report the generated / reference ratios in the box.
+    n_box : int, optional
+        States drawn in the box (:func:`~lmict.codegen.states.embedded_states`).
+    seed : int, optional
+        Seed of the states.
+    build_dir : str or Path, optional
+        The work folder (kept); None uses a temporary one.
+    sha256 : str, optional
+        The design hash quoted by the generated code (:func:`lmict.codegen.sources.make_spec`); None hashes
+        ``ctrl``'s design.
+    cc : str, optional
+        The host C compiler; None means ``$CC``, else ``cc``.
+
+    Returns
+    -------
+    dict
+        ``plant``, ``design_sha256``, ``generator``, the states' counts by label and seed, the ARM flags, the
+        toolchain's versions, the method, and per target its board, FPU, precision, the sha256 of the
+        generated C, the :func:`run_law` figures of the generated law and of the reference (None without
+        ``reference``) and the max / median ratios in the box.
+
+    Raises
+    ------
+    CodegenError
+        When a tool is missing, a target is unknown, the plant is not the cart-pole's shape while
+        ``reference`` is asked for, or a law fails its comparison with the host (:func:`run_law`).
+    """
     require_tools()
     for t in targets:
         if t not in TARGETS:
@@ -434,7 +426,22 @@ def run_embedded(ctrl, targets=("cortex-m4f", "cortex-m7"), precisions: dict | N
 
 
 def header_timing(result: dict, precision: str) -> dict:
-    """The part of an embedded result the header quotes: per target of this precision, the worst case."""
+    """The part of an embedded result the header quotes: per target of this precision, the worst case.
+
+    Parameters
+    ----------
+    result : dict
+        A result of :func:`run_embedded` (or its saved JSON).
+    precision : {"double", "single"}
+        The precision of the header being generated; targets run in the other precision are left out.
+
+    Returns
+    -------
+    dict
+        The design hash, the sha256 of the C measured (None when the targets ran different code), the
+        compiler, the flags and per target the generated law's box and outside statistics, stack and code
+        sizes: :func:`lmict.codegen.sources.render` quotes it only when both hashes match the code.
+    """
     rows = []
     for e in result["targets"]:
         if e["precision"] != precision:
@@ -451,7 +458,19 @@ def header_timing(result: dict, precision: str) -> dict:
 
 
 def format_embedded(res: dict) -> str:
-    """The result as a table: instructions per call (box and outside), code, stack."""
+    """The result as a table: instructions per call (box and outside), code, stack.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded`.
+
+    Returns
+    -------
+    str
+        A heading line, a column line, one line per target and law (``n/a`` for a missing reference) and the
+        generated / reference ratios; no trailing newline.
+    """
     out = [f"{res['plant']}: {res['states']['n']} states ({res['states'].get('box', 0)} drawn in the box); "
            f"{res['compiler']}; {res['qemu']}"]
     head = (f"{'target':11s} {'prec':6s} {'law':9s} {'box min':>7s} {'median':>7s} {'max':>6s} {'distinct':>8s}  "
@@ -475,7 +494,21 @@ def format_embedded(res: dict) -> str:
 
 
 def save_text(res: dict, *, counts: bool = False) -> str:
-    """The result as deterministic JSON text; without the per-state counts and statuses unless ``counts``."""
+    """The result as deterministic JSON text; without the per-state counts and statuses unless ``counts``.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded` (not modified).
+    counts : bool, optional
+        Keep the instruction count of every state (the statuses are always dropped).
+
+    Returns
+    -------
+    str
+        JSON with ``"format": "lmict-embedded/1"``, sorted keys, one-space indent and a final newline (the
+        bytes of ``generated/<plant>/embedded.json``).
+    """
     slim = json.loads(json.dumps(res))
     for e in slim["targets"]:
         for which in ("generated", "reference"):
@@ -487,7 +520,22 @@ def save_text(res: dict, *, counts: bool = False) -> str:
 
 
 def save(res: dict, path: str | Path, *, counts: bool = True) -> Path:
-    """Write the result (with the per-state instruction counts) to ``path``."""
+    """Write the result (with the per-state instruction counts) to ``path``.
+
+    Parameters
+    ----------
+    res : dict
+        A result of :func:`run_embedded`.
+    path : str or Path
+        The file (its folder is created).
+    counts : bool, optional
+        Keep the per-state instruction counts (:func:`save_text`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     p.write_text(save_text(res, counts=counts))

@@ -17,11 +17,10 @@ The files, for a plant ``<name>``:
 from __future__ import annotations
 
 import hashlib
-import keyword
 import math
 import re
-import sys
 from dataclasses import dataclass, field
+from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -30,32 +29,31 @@ import jinja2
 import numpy as np
 
 from ..symbolic.base.output import OutputDir
+from ..symbolic.design.certificate import Certificate
+from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from ..symbolic.files.designfile import design_hash
 from ..symbolic.machine.errorrules import trig_error
 from ..symbolic.machine.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
 from ..symbolic.machine.program import Program, single_program
+from ..symbolic.machine.rounding import measured_difference, single_precision_bound
 from ..symbolic.model.equilibrium import shifted_threshold
-from .ctext import CText, c_real, emit_c
+from .ctext import CText, c_comment, c_float, c_identifier, c_real, emit_c
+from .states import box_states
 
-GENERATOR_VERSION = "lmict-codegen 0.2.0"
+#: quoted in every generated file: lmict's version (pyproject.toml's, through the installed metadata)
+GENERATOR_VERSION = f"lmict-codegen {version('lmict')}"
 TEMPLATE_DIR = Path(__file__).parent / "templates"
 PRECISIONS = {"double": "double", "single": "float"}
 #: harness files carry a '-', which no plant prefix (a C identifier) contains: no name collides with them
 BENCH_FILE = "lmict-bench.c"
-REFERENCE_FILE = "lmict-reference.c"
 #: the status type by the highest status bit it must hold (2 * NX): int up to bit 30, long long up to 62
 STATUS_TYPES = ((30, "int", 4), (62, "long long", 8))
 #: the warnings the generated Makefile and lmict's own builds use
 STRICT_WARNINGS = ("-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wstrict-prototypes",
                    "-Wmissing-prototypes", "-Wundef", "-Wdouble-promotion", "-Wfloat-conversion")
 
-C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float
-for goto if inline int long register restrict return short signed sizeof static struct switch typedef union
-unsigned void volatile while _Bool _Complex _Imaginary""".split())
-#: names a generated ``<name>.py`` may not have: it would shadow a module that it (or numpy) imports
-PY_RESERVED = frozenset(sys.stdlib_module_names) | {"numpy", "lmict", "casadi"}
 
 
 # --------------------------------------------------------------------------------------- the API table
@@ -99,7 +97,24 @@ API: tuple[ApiFunction, ...] = (
 
 
 def c_declaration(fn: ApiFunction, prefix: str, real: str) -> str:
-    """``cartpole_status cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])``."""
+    """``cartpole_status cartpole_control(const double x[CARTPOLE_NX], double tau[CARTPOLE_NU])``.
+
+    Parameters
+    ----------
+    fn : ApiFunction
+        One entry of :data:`API`.
+    prefix : str
+        The plant's C prefix (:func:`c_identifier`); the array extents are the header's macros
+        ``<PREFIX>_NX``, ``<PREFIX>_NU``.
+    real : {"double", "float"}
+        The C floating type of the API.
+
+    Returns
+    -------
+    str
+        The C declaration without its ``;`` (rendered into the header, the wrapper's documentation and the
+        README).
+    """
     macro = prefix.upper()
     status = f"{prefix}_status"
     parts = []
@@ -115,48 +130,15 @@ def c_declaration(fn: ApiFunction, prefix: str, real: str) -> str:
 
 
 def api_table() -> list[dict]:
-    """The API as plain data (the ctypes wrapper binds from this rendering of :data:`API`)."""
+    """The API as plain data (the ctypes wrapper binds from this rendering of :data:`API`).
+
+    Returns
+    -------
+    list of dict
+        Per function of :data:`API`, in order: ``{"name": name without the prefix, "ret": "status" |
+        "void" | "int" | "const char *", "args": [(arg name, kind), ...]}``.
+    """
     return [{"name": f.name, "ret": f.ret, "args": [(a.name, a.kind) for a in f.args]} for f in API]
-
-
-# ------------------------------------------------------------------------------------------ identifiers
-def c_identifier(name: str) -> str:
-    """The plant name as a C identifier prefix: ``-``, ``.`` and spaces become ``_``; anything else
-    that is not a valid, unreserved C identifier is a :class:`CodegenError`."""
-    if not isinstance(name, str) or not name:
-        raise CodegenError(f"plant name {name!r} cannot be a C identifier: it is empty")
-    s = re.sub(r"[-. ]", "_", name)
-    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", s):
-        hint = re.sub(r"[^A-Za-z0-9_]", "_", s).lstrip("0123456789_") or "plant"
-        raise CodegenError(f"plant name {name!r} cannot be a C identifier prefix: use letters, digits and _ "
-                           f"only, not starting with a digit (e.g. {hint!r})")
-    if s in C_KEYWORDS or s.upper() in C_KEYWORDS:
-        raise CodegenError(f"plant name {name!r} is a C keyword; rename the plant")
-    if s.startswith("_") or s.lower().startswith("casadi") or s.lower().startswith("lmict"):
-        raise CodegenError(f"plant name {name!r}: identifiers starting with '_', 'casadi' or 'lmict' are reserved; "
-                           "rename the plant")
-    if len(s) > 40:
-        raise CodegenError(f"plant name {name!r} is longer than 40 characters; use a shorter name")
-    if keyword.iskeyword(s) or s in PY_RESERVED:
-        raise CodegenError(f"plant name {name!r}: the generated wrapper {s}.py would shadow the Python module "
-                           f"{s!r} (or be a keyword); rename the plant (e.g. {s + '_plant'!r})")
-    return s
-
-
-def c_float(v: float) -> str:
-    """A double literal that round-trips exactly (``repr``; ``HUGE_VAL`` for infinities)."""
-    v = float(v)
-    if math.isnan(v):
-        raise CodegenError("NaN constant in the design; refusing to generate C")
-    if math.isinf(v):
-        return "HUGE_VAL" if v > 0 else "(-HUGE_VAL)"
-    r = repr(v)
-    return r + ".0" if "e" not in r and "." not in r else r
-
-
-def c_comment(text: str) -> str:
-    """Text safe inside a C block comment."""
-    return str(text).replace("*/", "* /").replace("/*", "/ *")
 
 
 def _round_dir(v: float, up: bool) -> float:
@@ -235,11 +217,23 @@ class CSpec:
 
     @property
     def macro(self) -> str:
+        """The upper-case prefix of the header's macros (``CARTPOLE_NX``, ``CARTPOLE_STATUS_ELLIPSOID_BIT``)."""
         return self.name.upper()
 
 
-def design_sha256(ctrl) -> str:
-    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`)."""
+def design_sha256(ctrl: Controller) -> str:
+    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller; its ``design`` is hashed.
+
+    Returns
+    -------
+    str
+        64 lower-case hexadecimal digits, the hash the generated code quotes by default.
+    """
     return design_hash(ctrl.design)
 
 
@@ -252,17 +246,50 @@ def _double_claim(ctrl) -> dict | None:
             "ok": claim.ok, "reason": claim.reason, "method": claim.method}
 
 
-def single_precision_report(ctrl, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
+def single_precision_report(ctrl: Controller, prog: Program, n: int = 100_000, seed: int = 0) -> dict:
     """The rigorous bound of :func:`lmict.symbolic.machine.rounding.single_precision_bound` and, beside it, the
-    largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text."""
-    from ..symbolic.machine.rounding import measured_difference, single_precision_bound
-    from .bench import box_states
+    largest difference measured at ``n`` states drawn uniformly from the box (fixed seed), for the text.
 
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller: its box bounds the law's inputs.
+    prog : Program
+        The double-precision law (:func:`lmict.symbolic.machine.floating.law_program`); the single-precision
+        one is derived from it.
+    n : int, optional
+        Number of states of the measurement (:func:`lmict.codegen.states.box_states`).
+    seed : int, optional
+        Seed of those states.
+
+    Returns
+    -------
+    dict
+        The bound's keys (``"tau"``: bound per actuator of |tau_single - tau_double| in the actuators' force
+        units, or None when not bounded; ``"V"``; ``"boxes"``; ``"method"``) and the measurement's
+        (``"measured_tau"``, ``"measured_V"``, ``"measured_n"``).
+    """
     return single_precision_bound(prog, ctrl) | measured_difference(prog, box_states(ctrl, n, seed=seed))
 
 
 def status_type_for(ellipsoid_bit: int) -> tuple[str, int]:
-    """The C status type (and its size) that holds bits up to ``ellipsoid_bit``."""
+    """The C status type (and its size) that holds bits up to ``ellipsoid_bit``.
+
+    Parameters
+    ----------
+    ellipsoid_bit : int
+        The highest status bit, 2 NX (bits 0 .. 2 NX - 1 are the box faces, 2 NX is ebar' P ebar > 1).
+
+    Returns
+    -------
+    tuple of (str, int)
+        ``("int", 4)`` up to bit 30, ``("long long", 8)`` up to bit 62 (:data:`STATUS_TYPES`).
+
+    Raises
+    ------
+    CodegenError
+        When the bit does not fit a ``long long`` (more than 31 states).
+    """
     for top, ctype, size in STATUS_TYPES:
         if ellipsoid_bit <= top:
             return ctype, size
@@ -307,7 +334,7 @@ def _status_bits(prefix: str, precision: str, perm, lower, upper, ebit: int, V: 
     return tuple(out)
 
 
-def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
+def make_spec(ctrl: Controller, precision: str = "double", name: str | None = None, sha256: str | None = None, *,
               timing: dict | None = None, precision_bound: dict | None = None) -> CSpec:
     """Collect the controller's data and the law's C (the only step that calls CasADi).
 
@@ -316,6 +343,38 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     embedded benchmark of this very code (:mod:`lmict.codegen.embedded`), quoted in the header when
     its design and source hashes match; ``precision_bound`` the single-precision error bound
     (:func:`lmict.symbolic.machine.rounding.single_precision_bound`).
+
+    The single-precision law is certified only when its difference from the double law (which the
+    certificate covers) is bounded; otherwise the spec is marked uncertified with a note saying why.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The designed controller (the law x -> (tau, V, w), its box, P, the vertex gains F_i, the plant).
+    precision : {"double", "single"}, optional
+        The floating type of the C law.
+    name : str, optional
+        The C prefix; None means the plant's name.  Checked by :func:`c_identifier`.
+    sha256 : str, optional
+        The design hash to quote; None means :func:`design_sha256` of ``ctrl``.
+    timing : dict, optional
+        An embedded result's header part (:func:`lmict.codegen.embedded.header_timing`); None quotes no
+        timing.
+    precision_bound : dict, optional
+        In single precision, the bound to quote (saves recomputing it); None computes
+        :func:`single_precision_report`.  In double precision None quotes the certificate's proved
+        rounding of the double law.
+
+    Returns
+    -------
+    CSpec
+        Everything :func:`render` needs, as plain data.
+
+    Raises
+    ------
+    CodegenError
+        For an unknown precision, a name :func:`c_identifier` refuses, a status that needs more than a
+        ``long long`` (:func:`status_type_for`) or an operation with no C form (:func:`~lmict.codegen.ctext.emit_c`).
     """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
@@ -329,13 +388,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     x_names = tuple(plant.state_names)
     tau_names = tuple(plant.names[i] for i in inv.rows_a)
     ebar_names = tuple(inv.state_names)
-    prog = law_program(ctrl)
-    if precision == "single":
-        if precision_bound is None:
-            precision_bound = single_precision_report(ctrl, prog)
-        prog = single_program(prog)
-    elif precision_bound is None:
-        precision_bound = _double_claim(ctrl)
+    prog, precision_bound = _law_and_bound(ctrl, precision, precision_bound)
     body = emit_c(prog, prefix, precision)
     watched = tuple(dict.fromkeys(body.outputs[nm][j] for nm in ("V", "w")
                                   for j in range(len(body.outputs[nm]))))
@@ -343,13 +396,7 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     ebit = ctrl.ellipsoid_bit
     stype, ssize = status_type_for(ebit)
     cert = d.certificate
-    # the single-precision law is covered by the certificate only through its proved distance from the double law
-    unbounded = precision == "single" and not (precision_bound or {}).get("tau")
-    certified = bool(cert.certified) and not unbounded
-    notes = tuple(str(n) for n in cert.notes) + ((
-        "the single-precision law's difference from the double-precision law the certificate covers is not "
-        f"bounded ({(precision_bound or {}).get('method', 'no bound')}): generate in double precision "
-        "(--precision double) for a certified controller",) if cert.certified and unbounded else ())
+    certified, notes = _claims(cert, precision, precision_bound)
     tau_ok = bool(certified and d.spec.tau_max is not None and cert.input_limit_guaranteed)
     tk = CONSTANTS[precision]
     return CSpec(
@@ -382,8 +429,32 @@ def make_spec(ctrl, precision: str = "double", name: str | None = None, sha256: 
     )
 
 
+def _law_and_bound(ctrl: Controller, precision: str, precision_bound: dict | None) -> tuple[Program, dict | None]:
+    """The law's program in the C's precision, and the bound quoted beside it: in single precision the proved
+    distance from the double law (computed unless given), in double the certificate's proved rounding."""
+    prog = law_program(ctrl)
+    if precision == "single":
+        if precision_bound is None:
+            precision_bound = single_precision_report(ctrl, prog)
+        return single_program(prog), precision_bound
+    return prog, _double_claim(ctrl) if precision_bound is None else precision_bound
+
+
+def _claims(cert: Certificate, precision: str, precision_bound: dict | None) -> tuple[bool, tuple[str, ...]]:
+    """Whether the C law is certified and the notes it carries: the single-precision law is covered by the
+    certificate only through its proved distance from the double law, so an unbounded one is not."""
+    unbounded = precision == "single" and not (precision_bound or {}).get("tau")
+    certified = bool(cert.certified) and not unbounded
+    notes = tuple(str(n) for n in cert.notes) + ((
+        "the single-precision law's difference from the double-precision law the certificate covers is not "
+        f"bounded ({(precision_bound or {}).get('method', 'no bound')}): generate in double precision "
+        "(--precision double) for a certified controller",) if cert.certified and unbounded else ())
+    return certified, notes
+
+
 def _uncertain_text(design) -> str:
-    """The parameter intervals a robust certificate covers (lmict.symbolic.robust.synthesis), "" for an exact-model design."""
+    """The parameter intervals a robust certificate covers (:mod:`lmict.symbolic.robust.synthesis`), "" for an
+    exact-model design."""
     from ..symbolic.robust.synthesis import robust_of
 
     rd = robust_of(design)
@@ -428,10 +499,25 @@ ENV = _env()
 
 
 def template_context(spec: CSpec, **extra: Any) -> dict[str, Any]:
-    """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``."""
+    """The jinja2 context of a spec: its fields, the API table, the type helpers, and ``extra``.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The spec whose fields become the template variables.
+    **extra : Any
+        More variables (``timing``, ``with_reference``, ...), overriding any of the same name.
+
+    Returns
+    -------
+    dict of str to Any
+        The spec's fields and ``macro``, ``api``, ``api_table``, ``fn`` (API by name), ``nz``, the harness file
+        name, the strict warnings, the mask type and its sign shift (63 in double, 31 in single), whether
+        ``<math.h>`` is needed, ``rl`` (literal of the spec's type) and the sin/cos polynomials.
+    """
     ctx = {k: getattr(spec, k) for k in spec.__dataclass_fields__}
     ctx.update(macro=spec.macro, api=API, api_table=api_table(), fn={f.name: f for f in API}, nz=len(spec.z),
-               bench_file=BENCH_FILE, reference_file=REFERENCE_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
+               bench_file=BENCH_FILE, strict_warnings=" ".join(STRICT_WARNINGS),
                bits_type="uint64_t" if spec.precision == "double" else "uint32_t",
                sign_shift=63 if spec.precision == "double" else 31,
                uses_math_h=bool(spec.body.libm)
@@ -451,17 +537,40 @@ def _trig_text(precision: str) -> dict:
 
 
 def file_names(spec: CSpec) -> dict[str, str]:
-    """Template -> output file name."""
+    """Template -> output file name.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The spec; its ``name`` is the C prefix.
+
+    Returns
+    -------
+    dict of str to str
+        ``controller.c.j2`` -> ``<name>.c``, ``controller.h.j2`` -> ``<name>.h``, ``wrapper.py.j2`` ->
+        ``<name>.py``, ``Makefile.j2`` -> ``Makefile``, ``README.md.j2`` -> ``README.md``.
+    """
     return {"controller.c.j2": f"{spec.name}.c", "controller.h.j2": f"{spec.name}.h",
             "wrapper.py.j2": f"{spec.name}.py", "Makefile.j2": "Makefile", "README.md.j2": "README.md"}
 
 
-def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict[str, str]:
+def render(spec: CSpec) -> dict[str, str]:
     """Render the generated folder ``{name: text}`` (pure function of the spec).
 
-    ``bench=True`` adds :data:`BENCH_FILE` (the host timing harness) and ``reference=True``
-    :data:`REFERENCE_FILE`, the hand-written cart-pole law that is the benchmarks' baseline (the
-    harness checks that it computes the same torques, so a plant it does not describe is caught).
+    The benchmark's harness and its hand-written baseline are not part of the folder: they are rendered
+    by :func:`lmict.codegen.bench.bench_files` (and :func:`lmict.codegen.render` puts the three together).
+    An embedded timing in the spec is quoted in the header only when it was measured on this very code:
+    its ``c_sha256`` is the sha256 of the rendered ``<name>.c`` and its ``design_sha256`` the spec's.
+
+    Parameters
+    ----------
+    spec : CSpec
+        Everything the templates need (:func:`make_spec`).
+
+    Returns
+    -------
+    dict of str to str
+        File name -> text, the five files of :func:`file_names` in that order.
     """
     c_text = ENV.get_template("controller.c.j2").render(template_context(spec))
     timing = spec.timing
@@ -472,36 +581,28 @@ def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict
     out = {}
     for t, fname in file_names(spec).items():
         out[fname] = c_text if t == "controller.c.j2" else ENV.get_template(t).render(ctx)
-    if reference:
-        out[REFERENCE_FILE] = ENV.get_template("reference.c.j2").render(reference_context(spec))
-    if bench:
-        out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(template_context(spec, with_reference=reference))
     return out
-
-
-#: parameters of the hand-written reference: the paper's cart-pole (Table 1)
-REFERENCE_PARAMS = ("I", "b", "d", "g", "l", "m_c", "m_p")
-
-
-def reference_context(spec: CSpec) -> dict[str, Any]:
-    """The template context of the hand-written cart-pole law (refused for another shape of plant)."""
-    params = dict(spec.params)
-    missing = [p for p in REFERENCE_PARAMS if p not in params]
-    if spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or missing or spec.perm != (0, 1, 2, 3):
-        raise CodegenError("the hand-written reference law is the paper's cart-pole law (4 states, 1 input, 2 "
-                           f"nonlinearities, parameters {', '.join(REFERENCE_PARAMS)}); {spec.plant!r} does not "
-                           "have that shape")
-    lit = (lambda v: c_real(float(np.float32(v)), "single")) if spec.precision == "single" else c_float
-    ctx = template_context(spec)
-    ctx.update(p={k: lit(params[k]) for k in REFERENCE_PARAMS}, lit=lit,
-               fn_suffix="f" if spec.precision == "single" else "")
-    return ctx
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:
     """Write ``{name: text}`` under ``out_dir`` byte for byte, through :class:`~lmict.symbolic.base.output.OutputDir`
     (created if missing; never through a link; only over files lmict wrote, unless ``force``).  Every
-    target is checked before the first byte is written."""
+    target is checked before the first byte is written.
+
+    Parameters
+    ----------
+    files : dict of str to str
+        File name (no folder part) -> text, as :func:`render` returns.
+    out_dir : str, Path or OutputDir
+        The folder; a path is opened as an :class:`~lmict.symbolic.base.output.OutputDir`.
+    force : bool, optional
+        Overwrite files that lmict did not write (ignored when ``out_dir`` is already an ``OutputDir``).
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of ``files``.
+    """
     out = out_dir if isinstance(out_dir, OutputDir) else OutputDir(out_dir, force=force)
     out.check_all(list(files))
     return [out.write(fname, text) for fname, text in files.items()]

@@ -6,8 +6,8 @@ import argparse
 import json
 import logging
 import sys
-import tempfile
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -28,18 +28,47 @@ from ..symbolic.problem.definition import DesignProblem
 from ..symbolic.sector.inversion import partial_inversion
 from .options import apply_problem_options, parse_vector
 
+if TYPE_CHECKING:                       # an annotation; the simulation module loads when a command needs it
+    from ..symbolic.evaluate.simulation import Trajectory
+
 log = logging.getLogger(__name__)
 
 
 def problem_of(args: argparse.Namespace) -> DesignProblem:
-    """The design problem named on the command line, with its options applied."""
+    """The design problem named on the command line, with its options applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``plant`` (a library name, ``file.py:function`` or a URDF), and where the
+        subcommand has them ``mode``, ``actuated``, ``gravity`` and the problem options
+        (:func:`~lmict.cli.options.apply_problem_options`).
+
+    Returns
+    -------
+    DesignProblem
+        The problem to design (:func:`lmict.symbolic.pipeline.resolve`), in ``certified`` mode unless
+        ``--mode`` says otherwise.
+    """
     problem = resolve(args.plant, getattr(args, "mode", "certified") or "certified",
                       actuated=getattr(args, "actuated", None), gravity=getattr(args, "gravity", None))
     return apply_problem_options(problem, args)
 
 
 def controller_of(args: argparse.Namespace) -> tuple[Controller, DesignProblem]:
-    """Load ``--design FILE`` for the named plant, or design now."""
+    """Load ``--design FILE`` for the named plant, or design now.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (:func:`problem_of`), with ``design`` (a saved design file or None) and
+        ``factorization`` (a ``file.py:function`` to load, or ``auto`` / ``paper`` / None for the plant's own).
+
+    Returns
+    -------
+    tuple of (Controller, DesignProblem)
+        The controller (re-certified from the file, or designed now) and the problem it is for.
+    """
     problem = problem_of(args)
     if getattr(args, "design", None):
         fact = None
@@ -68,6 +97,18 @@ def _plot_dir(args: argparse.Namespace) -> OutputDir | None:
 
 # ------------------------------------------------------------------------------------------ commands
 def cmd_plants(args: argparse.Namespace) -> int:
+    """``lmict plants``: one line per library plant (n, m, actuated and commanded coordinates, source).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict plants`` (``lmict plants --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     from ..symbolic.library import plants
 
     print(f"{'name':16s} {'n':>2s} {'m':>2s}  {'actuated':18s} {'commanded (suggested)':22s} source")
@@ -80,6 +121,18 @@ def cmd_plants(args: argparse.Namespace) -> int:
 
 
 def cmd_model(args: argparse.Namespace) -> int:
+    """``lmict model``: the plant (M, N) and its partial inversion, the blocks of (8) and the maps (9)-(10).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict model`` (``lmict model --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     problem = problem_of(args)
     print(problem.plant)
     print()
@@ -88,6 +141,18 @@ def cmd_model(args: argparse.Namespace) -> int:
 
 
 def cmd_sector(args: argparse.Namespace) -> int:
+    """``lmict sector``: the sector model, its bounds and the polytope's vertices; ``--json`` saves them.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict sector`` (``lmict sector --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+    """
     target = _json_target(args)
     problem = problem_of(args)
     poly = polytope_of(problem)
@@ -112,7 +177,19 @@ def _sampled_of(ctrl: Controller, h: float | None) -> tuple[Controller, str]:
 
 
 def cmd_design(args: argparse.Namespace) -> int:
-    """Design, print the short verdict (region, gains, rounding, h*), the details only with -v."""
+    """Design, print the short verdict (region, gains, rounding, h*), the details only with -v.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict design`` (``lmict design --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0 when certified (and, with ``--sample-period``, its sampled loop too); :data:`EXIT_NOT_CERTIFIED`
+        otherwise, after the files asked for are written.
+    """
     from ..symbolic.files.verdict import verdict
 
     target = _json_target(args)
@@ -208,7 +285,21 @@ def _scenario(args: argparse.Namespace, ctrl: Controller, problem: DesignProblem
 
 def inside_start(ctrl: Controller, e0: np.ndarray) -> str:
     """``e.g. ... --x0 ...``: the start on the ray of ``e0`` at 90 % of the way to the certified ellipsoid's boundary,
-    as a remedy to print; empty when ``e0`` is already inside (or is 0, or not finite)."""
+    as a remedy to print; empty when ``e0`` is already inside (or is 0, or not finite).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller; its P defines the ellipsoid :math:`\\bar e^TP\\bar e \\le 1`.
+    e0 : (nx,) ndarray
+        The start in error coordinates.
+
+    Returns
+    -------
+    str
+        ``"e.g. ... --x0 v1,v2,..."`` with :math:`0.9\\,\\bar e_0/\\sqrt{V_0}` when :math:`V_0 > 0.81`,
+        else ``""``.
+    """
     e0 = np.asarray(e0, float)
     V0 = float(e0 @ ctrl.design.P @ e0)
     if not (np.all(np.isfinite(e0)) and V0 > 0.81):
@@ -218,7 +309,24 @@ def inside_start(ctrl: Controller, e0: np.ndarray) -> str:
 
 
 def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str | None]:
-    """The start of a run in both coordinates, and a warning when it lies outside the certified set."""
+    """The start of a run in both coordinates, and a warning when it lies outside the certified set.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller of the run.
+    e0 : (nx,) ndarray
+        The start in error coordinates :math:`\\bar e(0)`.
+    label : str
+        Where the start comes from (``from --x0``, the scenario's name), quoted in the line.
+
+    Returns
+    -------
+    tuple of (str, str or None)
+        The line to print (:math:`\\bar e(0)`, the plant or robot state x(0) in its units, V(0)) and a warning
+        for stderr: the start is outside the ellipsoid or the box, or the design is not certified; None when
+        the run is certified.
+    """
     inv = ctrl.inversion
     x0 = inv.x_of_e(e0)
     V0 = float(e0 @ ctrl.design.P @ e0)
@@ -254,6 +362,18 @@ def start_report(ctrl: Controller, e0: np.ndarray, label: str) -> tuple[str, str
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    """``lmict simulate``: one run of the scenario on the true plant, its figures and its JSON.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict simulate`` (``lmict simulate --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0, or :data:`EXIT_LEFT_BOX` when the run leaves the box where the sector model holds.
+    """
     from ..symbolic.evaluate.simulation import run_scenario
 
     target = _json_target(args)
@@ -298,12 +418,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 EXIT_LEFT_BOX = 5
 
 
-def left_box(traj, ctrl: Controller) -> str:
+def left_box(traj: Trajectory, ctrl: Controller) -> str:
     """Where a simulated run first lies outside the box (or its law is not finite), with the largest torque and a
     start to try instead (inside the certified ellipsoid, on the same ray); empty when the run stays in the box.
 
     The status word of the law has bit 2k (2k+1) set when :math:`\\bar e_k` is below (above) the box, k < n;
-    a negative status is a non-finite state or law."""
+    a negative status is a non-finite state or law.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The simulated run (:func:`lmict.symbolic.evaluate.simulation.run_scenario`): its times, states,
+        torques and law statuses.
+    ctrl : Controller
+        The controller of the run (its box and P).
+
+    Returns
+    -------
+    str
+        The message for stderr (time, faces crossed, samples outside, max |tau|, V(0), a start to try), or
+        ``""``.
+    """
     st = np.asarray(traj.status, dtype=np.int64)
     nbox = 2 * ctrl.nx
     out = np.flatnonzero((st < 0) | ((st & ((1 << nbox) - 1)) != 0))
@@ -325,107 +460,25 @@ def left_box(traj, ctrl: Controller) -> str:
             f"exit code {EXIT_LEFT_BOX}")
 
 
-def _c_law(ctrl: Controller, tmp: Path, args: argparse.Namespace, problem: DesignProblem):
-    """The C law generated exactly as ``lmict generate`` would (same design text, same sha256) into
-    ``tmp/src``, compiled: a batched numpy law through ctypes."""
-    from ..codegen import build_shared, load, write_tree
-    from ..codegen.tree import design_text, load_saved, render_saved, saved_design_text
-
-    if getattr(args, "design", None):
-        text = saved_design_text(read_design_text(args.design)[1], ctrl)
-    else:
-        text = design_text(ctrl, args.plant, problem.factorization_ref)
-    fact = problem.factorization if callable(problem.factorization) else None
-    write_tree(render_saved(load_saved(text, ctrl.plant, factorization=fact)), tmp / "src")
-    lib = load(build_shared(tmp / "src", tmp / "build"))
-    print(f"Monte Carlo on the compiled C controller ({lib.name}, design sha256 {lib.sha256})")
-    eq = ctrl.plant.equilibrium
-    if eq:   # the simulation runs on the deviations; the C takes the state as the robot reports it
-        star = np.array([*eq, *([0.0] * (ctrl.nx - len(eq)))])
-        return lambda X: lib.control_batch(np.ascontiguousarray(np.asarray(X, float) + star))[0]
-    return lambda X: lib.control_batch(np.ascontiguousarray(X))[0]
-
-
-def cmd_verify(args: argparse.Namespace) -> int:
-    from ..codegen.montecarlo import choose_engine, monte_carlo_compiled
-    from ..symbolic.evaluate.montecarlo import monte_carlo
-    from ..symbolic.evaluate.region import plot_region, region_file_name, stabilized_region
-
-    target = _json_target(args)
-    plots = _plot_dir(args)
-    engine = choose_engine(args.engine)
-    ctrl, problem = controller_of(args)
-    if plots is not None:
-        plots.check(region_file_name(ctrl, fmt=args.format))
-    planes = _basin_planes(ctrl, args)
-    gamma = None
-    if args.sample_period is not None:
-        if not ctrl.design.certificate.certified:
-            print("lmict: warning: the design is not certified; the sampled loop is checked against the "
-                  "invariance of its ellipsoid only", file=sys.stderr)
-        else:
-            from dataclasses import replace
-
-            from ..symbolic.sampled.emulation import certify_sampled
-
-            own = ctrl.design.sampled          # a design made for its period (issue 25) keeps its claim up to h*
-            if not (hasattr(own, "verdict_lines") and own.certified and args.sample_period <= own.h_star):
-                ctrl = Controller(replace(ctrl.design, sampled=certify_sampled(ctrl, args.sample_period)))
-            print(ctrl.design.sampled)
-            if ctrl.design.sampled.certified:
-                gamma = ctrl.design.sampled.gamma
-            else:
-                print(f"lmict: warning: h = {args.sample_period:g} s is above the certified h*; the run checks the "
-                      "ellipsoid's invariance (what a certificate would claim)", file=sys.stderr)
-    with tempfile.TemporaryDirectory(prefix="lmict_c_") as tmpdir:
-        law = _c_law(ctrl, Path(tmpdir), args, problem) if args.c else None
-        dt = 1e-3 if args.sample_period is None else min(1e-3, args.sample_period / 2)
-        from .robust import is_robust, verify_robust
-
-        if is_robust(ctrl):      # --uncertain: the true plant at the corners of the parameter box and inside it
-            rep = verify_robust(args, ctrl, engine, law, Path(tmpdir) if args.c else None)
-        elif engine == "compiled":      # the generated C (--c) or the design's law compiled with the loop
-            rep = monte_carlo_compiled(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, dt=dt,
-                                       sample_period=args.sample_period, gamma=gamma,
-                                       law_c=Path(tmpdir) / "src" if args.c else None)
-        else:
-            rep = monte_carlo(ctrl, n=args.n, t_final=args.t_final, seed=args.seed, law=law, dt=dt,
-                              sample_period=args.sample_period, gamma=gamma)
-    print(rep)
-    if plots is not None:
-        region = stabilized_region(ctrl, grid=args.grid, extent=2.0)
-        print(region)
-        print(f"wrote {plot_region(region, ctrl, plots, fmt=args.format)}")
-    basins = _basins(ctrl, planes, args, plots)          # issue 27: the certified slice beside the true basin
-    _write_json(target, {**rep.to_dict(), **({"basins": basins} if basins else {})}, "lmict-montecarlo/1",
-                args.force)
-    return 0 if rep.n_violations == 0 else 4
-
-
-def _basin_planes(ctrl: Controller, args: argparse.Namespace) -> list[tuple[int, int]]:
-    """verify --basin NAME,NAME: the planes, checked before anything runs."""
-    from ..codegen.basin import plane_of
-
-    return [plane_of(ctrl, b) for b in getattr(args, "basin", None) or []]
-
-
-def _basins(ctrl: Controller, planes: list, args: argparse.Namespace, plots: OutputDir | None) -> list[dict]:
-    """verify --basin: each plane's basin estimate (:mod:`lmict.codegen.basin`) printed, drawn with --plot."""
-    from ..codegen.basin import estimate_basin, plot_basin
-
-    out = []
-    for plane in planes:
-        basin = estimate_basin(ctrl, plane, grid=args.grid)
-        print(basin)
-        if plots is not None:
-            print(f"wrote {plot_basin(basin, ctrl, plots, fmt=args.format)}")
-        out.append(basin.to_dict())
-    return out
-
-
 def cmd_generate(args: argparse.Namespace) -> int:
     """Design (or load) a controller, save its JSON and write the C files (certified designs only, unless
-    --allow-uncertified)."""
+    --allow-uncertified).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict generate`` (``lmict generate --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    UncertifiedDesignError
+        When the design is not certified and ``--allow-uncertified`` is not given.
+    """
     from ..codegen.tree import generate_tree
 
     out = OutputDir(args.out, force=args.force, what="--out")
@@ -454,6 +507,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
+    """``lmict bench``: the host benchmark of the generated C, or with ``--target`` the embedded one (QEMU).
+
+    The hand-written cart-pole law is timed beside it when the plant is the paper's cart-pole.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line of ``lmict bench`` (``lmict bench --help`` lists the options).
+
+    Returns
+    -------
+    int
+        0.
+
+    Raises
+    ------
+    CommandLineError
+        When ``--precision`` is given without ``--target`` (the host benchmark runs the double law).
+    """
     from ..codegen.bench import format_bench, run_bench
     from ..symbolic.library import plants
 
