@@ -84,6 +84,41 @@ def cvxpy_algebra() -> Algebra:
     return Algebra(bmat=cp.bmat, num=float, const=lambda a: np.asarray(a, float))
 
 
+def _stability_lmis(alg: Algebra, A: Sequence[np.ndarray], B: Sequence[np.ndarray], X: Any, M: Sequence[Any],
+                    alpha: float, relaxation: str) -> list[LMI]:
+    """The stability LMIs (12) of the relaxation on the :math:`\\Gamma_{ij}` (Tuan's as printed, or Wang's)."""
+    r = len(A)
+    A = [alg.const(a) for a in A]
+    B = [alg.const(b) for b in B]
+    two_alpha = 2 * alg.num(alpha)
+    out: list[LMI] = []
+
+    def gamma(i: int, j: int):
+        G = A[i] @ X + B[i] @ M[j]
+        return G + G.T + two_alpha * X
+
+    if relaxation == "tuan":
+        if r == 1:
+            out.append(LMI(ConstraintGroup.STABILITY, "-Gamma_11", -gamma(0, 0), True))
+        else:
+            c = alg.num(2.0) / (r - 1)
+            for i in range(r):
+                gii = gamma(i, i)
+                for j in range(r):
+                    S = c * gii + gamma(i, j) + gamma(j, i)
+                    name = f"-(2/(r-1) G{i + 1}{i + 1} + G{i + 1}{j + 1} + G{j + 1}{i + 1})"
+                    out.append(LMI(ConstraintGroup.STABILITY, name, -S, True))
+    elif relaxation == "wang":
+        for i in range(r):
+            out.append(LMI(ConstraintGroup.STABILITY, f"-G{i + 1}{i + 1}", -gamma(i, i), True))
+            for j in range(i + 1, r):
+                out.append(LMI(ConstraintGroup.STABILITY, f"-(G{i + 1}{j + 1} + G{j + 1}{i + 1})",
+                               -(gamma(i, j) + gamma(j, i)), True))
+    else:
+        raise DesignSpecError(f"unknown relaxation {relaxation!r}; use 'tuan' or 'wang'")
+    return out
+
+
 def build_lmis(
     alg: Algebra,
     A: Sequence[np.ndarray],
@@ -138,34 +173,7 @@ def build_lmis(
     r = len(A)
     nx = A[0].shape[0]
     m = B[0].shape[1]
-    out = [LMI(ConstraintGroup.POSITIVITY, "X", X, True)]
-    A = [alg.const(a) for a in A]
-    B = [alg.const(b) for b in B]
-    two_alpha = 2 * alg.num(alpha)
-
-    def gamma(i: int, j: int):
-        G = A[i] @ X + B[i] @ M[j]
-        return G + G.T + two_alpha * X
-
-    if relaxation == "tuan":
-        if r == 1:
-            out.append(LMI(ConstraintGroup.STABILITY, "-Gamma_11", -gamma(0, 0), True))
-        else:
-            c = alg.num(2.0) / (r - 1)
-            for i in range(r):
-                gii = gamma(i, i)
-                for j in range(r):
-                    S = c * gii + gamma(i, j) + gamma(j, i)
-                    name = f"-(2/(r-1) G{i + 1}{i + 1} + G{i + 1}{j + 1} + G{j + 1}{i + 1})"
-                    out.append(LMI(ConstraintGroup.STABILITY, name, -S, True))
-    elif relaxation == "wang":
-        for i in range(r):
-            out.append(LMI(ConstraintGroup.STABILITY, f"-G{i + 1}{i + 1}", -gamma(i, i), True))
-            for j in range(i + 1, r):
-                out.append(LMI(ConstraintGroup.STABILITY, f"-(G{i + 1}{j + 1} + G{j + 1}{i + 1})",
-                               -(gamma(i, j) + gamma(j, i)), True))
-    else:
-        raise DesignSpecError(f"unknown relaxation {relaxation!r}; use 'tuan' or 'wang'")
+    out = [LMI(ConstraintGroup.POSITIVITY, "X", X, True), *_stability_lmis(alg, A, B, X, M, alpha, relaxation)]
     if mu is not None:
         for j in range(r):
             for k in range(m):

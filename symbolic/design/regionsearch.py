@@ -328,6 +328,20 @@ def evaluate(problem, box: Mapping[str, tuple[float, float]], *, start: bool = F
     return Candidate(key, True, vol.inner, "certified", time.perf_counter() - t0), design
 
 
+def _start_box(problem, limits: Mapping[str, Any] | None) -> tuple[dict, dict]:
+    """The limits (normalized) and the start box: the problem's box within them, each interval around 0."""
+    if not problem.box:
+        raise BoxError(f"{problem.plant.name!r}: the volume search starts from a box; give one (--box NAME:HALF, "
+                       "DesignProblem(box=...))")
+    lim = normalize_box(getattr(problem, "box_limits", None) if limits is None else limits, problem.plant)
+    start = {k: _limited(k, lo, hi, lim) for k, (lo, hi) in problem.box.items()}
+    for k, (lo, hi) in start.items():
+        if not lo < 0 < hi:
+            raise BoxError(f"the limit {k} in [{lim[k][0]:g}, {lim[k][1]:g}] leaves no interval around 0 of the "
+                           f"start box [{problem.box[k][0]:g}, {problem.box[k][1]:g}]")
+    return lim, start
+
+
 def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidates: int = CANDIDATES,
                    seconds: float = SECONDS, steps: Sequence[float] = STEPS) -> RegionSearch:
     """The certified design of largest volume over the boxes the compass search tries (module docstring).
@@ -350,6 +364,8 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
     Returns
     -------
     RegionSearch
+        The best certified design (its notes and ``region_search`` say how it was found), its volume bounds and
+        every candidate tried.
 
     Raises
     ------
@@ -359,15 +375,7 @@ def largest_region(problem, limits: Mapping[str, Any] | None = None, *, candidat
         Neither the start box nor its halvings certify (the reason of the last one).
     """
     t0 = time.perf_counter()
-    if not problem.box:
-        raise BoxError(f"{problem.plant.name!r}: the volume search starts from a box; give one (--box NAME:HALF, "
-                       "DesignProblem(box=...))")
-    lim = normalize_box(getattr(problem, "box_limits", None) if limits is None else limits, problem.plant)
-    start = {k: _limited(k, lo, hi, lim) for k, (lo, hi) in problem.box.items()}
-    for k, (lo, hi) in start.items():
-        if not lo < 0 < hi:
-            raise BoxError(f"the limit {k} in [{lim[k][0]:g}, {lim[k][1]:g}] leaves no interval around 0 of the "
-                           f"start box [{problem.box[k][0]:g}, {problem.box[k][1]:g}]")
+    lim, start = _start_box(problem, limits)
     vproblem = problem.replace(spec={"objective": "volume"})
     tried: dict[tuple, Candidate] = {}
     designs: dict[tuple, Any] = {}

@@ -399,6 +399,16 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
         ks = [k for k, _ in pr.in_box]
         asm.add(np.arange(len(ks)), np.array([diag[k] for k in ks]), np.ones(len(ks)),
                 np.array([b * b - weak for _, b in pr.in_box]), [clarabel.NonnegativeConeT(len(ks))])
+    q, n_var, extra = _add_objective(asm, pr, objective, d, su)
+    A, b = asm.matrices(n_var)
+    P = sp.csc_matrix((n_var, n_var))
+    return P, q, A, b, asm.cones, n_var, extra
+
+
+def _add_objective(asm: Assembler, pr: ScaledProblem, objective: str, d: np.ndarray, su: np.ndarray
+                   ) -> tuple[np.ndarray, int, dict]:
+    """The linear cost q of ``objective``, with its auxiliary unknowns and cones (the number of unknowns after)."""
+    n2, m = pr.n2, pr.m
     n_var = pr.n_base
     q = np.zeros(n_var)
     extra: dict = {}
@@ -421,9 +431,7 @@ def assemble(pr: ScaledProblem, off: frozenset, eps: float, objective: str, d: n
         n_var = _add_logdet(asm, pr, n_var, extra)
         q = np.zeros(n_var)
         q[extra["t"]] = -1.0
-    A, b = asm.matrices(n_var)
-    P = sp.csc_matrix((n_var, n_var))
-    return P, q, A, b, asm.cones, n_var, extra
+    return q, n_var, extra
 
 
 def _add_torque(asm: Assembler, pr: ScaledProblem, eps: float) -> None:
