@@ -51,14 +51,14 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
 
     from lmict import codegen
     from lmict.codegen.build import build_shared, load
-    from lmict.codegen.sources import write_tree
-    from lmict.codegen.tracking import TRACK_REFERENCE_FILE, make_track_spec, render_track
+    from lmict.codegen.sources import render, write_tree
+    from lmict.codegen.tracking import TRACK_REFERENCE_FILE, make_track_spec
     from lmict.symbolic.tracking.design import ellipsoid_starts
 
     write_tree(codegen.render(codegen.make_spec(ctrl)), tmp / "stab")
     stab = load(build_shared(tmp / "stab", tmp / "stab" / "build"))
     name = f"{tctrl.plant.name}_track"
-    write_tree(render_track(make_track_spec(tctrl), reference=True), tmp / "trk")
+    write_tree(render(make_track_spec(tctrl), reference=True), tmp / "trk")
     lib = ctypes.CDLL(str(build_shared([tmp / "trk" / f"{name}.c", tmp / "trk" / TRACK_REFERENCE_FILE],
                                        tmp / "trk" / "build")))
     dp = ctypes.POINTER(ctypes.c_double)
@@ -137,25 +137,19 @@ def _wrapper_single_call(folder: Path, name: str, X, XD, DDQ) -> dict:
 
 
 def _one(name: str) -> dict:
+    """One plant's row: :func:`lmict.codegen.trackrun.run_tracking` (what ``lmict track NAME`` does, with 8
+    random references and seed 1) with its timings, and for the cart-pole its C against the Python law, its
+    latencies and its instruction counts."""
     import tempfile
 
     import numpy as np
 
-    from lmict.cli.track import _pad, _plan
-    from lmict.codegen.tracking import make_track_spec, render_track  # noqa: F401 (import cost outside timing)
+    from lmict.codegen.sources import render
+    from lmict.codegen.tracking import make_track_spec  # noqa: F401 (import cost outside timing)
+    from lmict.codegen.trackrun import run_tracking
     from lmict.symbolic.library import plants
+    from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
     from lmict.symbolic.pipeline import controller_for
-    from lmict.symbolic.tracking.design import (
-        SUGGESTED_TRACKING,
-        TrackingController,
-        TrackingProblem,
-        design_tracking,
-        ellipsoid_starts,
-        reference_step_for,
-        simulate_tracking,
-    )
-    from lmict.symbolic.tracking.refcheck import reference_claim
-    from lmict.symbolic.tracking.reference import check_reference
 
     ranges, moves, n, *box = CASES[name]
     sugg = SUGGESTED_TRACKING.get(name)
@@ -163,61 +157,38 @@ def _one(name: str) -> dict:
     if moves is None:
         moves = list(sugg.moves)
     problem = plants.problem(name)
-    box = box[0] if box else (dict(sugg.box) if sugg else {})
     if box:
-        problem = problem.replace(box={**problem.box, **box})
-    tp = TrackingProblem(problem, ranges)
+        problem = problem.replace(box={**problem.box, **box[0]})
+    elif sugg:
+        problem = sugg.with_box(problem)
+    res = run_tracking(problem, ranges, moves=moves, n=n, n_refs=8, seed=1, hold=1.0, plan_tau=0.5)
+    tp, d = res.problem, res.design
     row: dict = {"plant": name, "ranges": {k: list(v) for k, v in tp.ranges.items()},
                  "moves": [[g, s] for g, s in moves]}
-    t0 = time.perf_counter()
-    d = design_tracking(tp)
-    row.update(design_s=time.perf_counter() - t0, p=d.polytope.sector.p, vertices=d.polytope.r,
+    row.update(design_s=res.design_s, p=d.polytope.sector.p, vertices=d.polytope.r,
                certified=d.certificate.certified, mu=list(d.mu or ()), n_lmis=d.n_lmis)
-    if not d.certificate.certified:
+    if not res.certified:
         row["notes"] = list(d.certificate.notes)
         return row
-    ctrl = TrackingController(d)
-    inv = tp.inversion
-    tau = [0.5 * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
-    dt = reference_step_for(ctrl)
+    ctrl, inv, refs = res.controller, tp.inversion, res.references
+    ref, chk, claim = refs[0], res.check, res.claim
+    dt = ref.dt
     row["reference_step_s"] = dt
-    t0 = time.perf_counter()
-    ref = _plan(inv, moves, tp.ranges, tau, dt)
-    row["plan_s"] = time.perf_counter() - t0
+    row["plan_s"] = res.timings["plan_s"]
+    if res.skipped:
+        row["skipped_references"] = list(res.skipped)
     k1 = int(round(moves[0][1] / dt))                       # the first move's end: at its goal, at rest?
     goal1 = np.zeros(2 * inv.n)
     for c, v in moves[0][0].items():
         goal1[inv.plant.names.index(c)] = v
-    rng = np.random.default_rng(1)
-    refs = [ref]
-    for _ in range(8):
-        try:
-            refs.append(_plan(inv, [({k: v * s for k, v in g.items()}, sec) for (g, sec), s in
-                                    zip(moves, [float(rng.uniform(-1, 1))] * len(moves), strict=True)],
-                              tp.ranges, tau, dt, slow=float(rng.uniform(1.0, 1.5))))
-        except Exception as err:  # noqa: BLE001 (recorded: a scaled goal that is no equilibrium)
-            row.setdefault("skipped_references", []).append(str(err)[:120])
-    refs = _pad(refs, 1.0)
-    t0 = time.perf_counter()
-    chk = check_reference(inv, refs[0], tp.ranges)          # the move held at its end: proved between samples too
-    row["reference_check_s"] = time.perf_counter() - t0
-    claim = reference_claim(ctrl, chk.enclosure)
     row["reference"] = {"feasibility": chk.feasibility, "consistency": chk.consistency, "ranges": chk.ranges,
                         "between_samples": chk.enclosure.to_dict(), "claim": claim.to_dict(),
                         "duration_s": float(ref.t[-1]), "first_goal_error": float(np.abs(
                             np.concatenate([ref.q[k1], ref.dq[k1]]) - goal1).max())}
-    t0 = time.perf_counter()
-    ratios = np.array([claim.ratio] + [reference_claim(ctrl, check_reference(inv, r, tp.ranges).enclosure).ratio
-                                       for r in refs[1:]])
-    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": float(ratios.max()),
-                                "wall_s": time.perf_counter() - t0 + row["reference_check_s"]}
-    E0 = ellipsoid_starts(d.P, n, rng)
-    which = np.zeros(n, int)
-    which[n // 2:] = rng.integers(0, len(refs), n - n // 2)
-    t0 = time.perf_counter()
-    run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratios)
-    row["monte_carlo"] = {"n": n, "references": len(refs), "t_final_s": float(refs[0].t[-1]),
-                          "violations": run.n_violations, "wall_s": time.perf_counter() - t0, **run.worst}
+    row["references_proved"] = {"n": len(refs), "max_W_over_alpha": float(res.ratios.max()),
+                                "wall_s": res.timings["check_s"]}
+    row["monte_carlo"] = {"n": n, "references": len(refs), "t_final_s": float(ref.t[-1]),
+                          "violations": res.n_violations, "wall_s": res.mc_s, **res.run.worst}
     if name == "cartpole":
         from lmict.codegen.build import build_shared
 
@@ -225,7 +196,7 @@ def _one(name: str) -> dict:
             tmpd = Path(tmp)
             from lmict.codegen.sources import write_tree
 
-            write_tree(render_track(make_track_spec(ctrl)), tmpd / "c")
+            write_tree(render(make_track_spec(ctrl)), tmpd / "c")
             build_shared([tmpd / "c" / "cartpole_track.c"], tmpd / "c" / "build")
             row["c"] = _c_agreement(ctrl, tmpd / "c" / "build" / "libcartpole_track.so")
             row["latency"] = _latency(controller_for(problem), ctrl, tmpd)

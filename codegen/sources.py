@@ -232,6 +232,10 @@ class CSpec:
     #: the parameter intervals of a robust certificate ("" for an exact-model design: lmict.symbolic.robust.synthesis)
     uncertain: str = ""
     extra: dict = field(default_factory=dict)
+    #: what the law does: "regulation" (``<plant>_control(x)``, :func:`make_spec`) or "tracking"
+    #: (``<plant>_track(x, xd, ddqd)``, :func:`lmict.codegen.tracking.make_track_spec`, its reference data in
+    #: ``extra``); :func:`render` renders either
+    kind: str = "regulation"
 
     @property
     def macro(self) -> str:
@@ -462,7 +466,37 @@ def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict
     ``bench=True`` adds :data:`BENCH_FILE` (the host timing harness) and ``reference=True``
     :data:`REFERENCE_FILE`, the hand-written cart-pole law that is the benchmarks' baseline (the
     harness checks that it computes the same torques, so a plant it does not describe is caught).
+    A tracking spec (``spec.kind == "tracking"``) renders ``<plant>_track.c``, ``.h`` and ``.py`` (a ctypes
+    wrapper that needs only numpy and a C compiler), and with ``reference`` :data:`TRACK_REFERENCE_FILE`.
+
+    Parameters
+    ----------
+    spec : CSpec
+        The law's data, of either kind.
+    bench : bool
+        Add the host timing harness (regulation only: the tracking law's is
+        :func:`lmict.codegen.tracking.run_track_bench`'s).
+    reference : bool
+        Add the hand-written cart-pole law of the spec's kind (refused for another plant).
+
+    Returns
+    -------
+    dict of str to str
+        File name -> text, written byte for byte by :func:`write_tree`.
+
+    Raises
+    ------
+    CodegenError
+        An unknown kind, ``bench`` with a tracking spec, or ``reference`` for a plant that is not the paper's
+        cart-pole.
     """
+    if spec.kind == "tracking":
+        if bench:
+            raise CodegenError("render(bench=True) is the regulation law's harness; time a tracking law with "
+                               "lmict.codegen.tracking.run_track_bench")
+        return _render_tracking(spec, reference=reference)
+    if spec.kind != "regulation":
+        raise CodegenError(f"CSpec.kind {spec.kind!r}: use 'regulation' or 'tracking'")
     c_text = ENV.get_template("controller.c.j2").render(template_context(spec))
     timing = spec.timing
     if timing is not None and (timing.get("c_sha256") != hashlib.sha256(c_text.encode()).hexdigest()
@@ -496,6 +530,77 @@ def reference_context(spec: CSpec) -> dict[str, Any]:
     ctx.update(p={k: lit(params[k]) for k in REFERENCE_PARAMS}, lit=lit,
                fn_suffix="f" if spec.precision == "single" else "")
     return ctx
+
+
+#: the hand-written tracking law of the paper's cart-pole (the tracking benchmarks' baseline)
+TRACK_REFERENCE_FILE = "lmict-track-reference.c"
+#: its reference class, in the order the hand-written file tests it
+_TRACK_REFERENCE_CLASS = ("qd_theta", "dqd_theta", "dqd_x", "ddqd_theta")
+
+
+def status_bound(v: float, up: bool, precision: str) -> float:
+    """A bound of a status test as a constant of the precision: in single precision the float on the side
+    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down)."""
+    return _round_dir(v, up) if precision == "single" else v
+
+
+def _render_tracking(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
+    """The tracking law's files ``{<plant>_track.c, .h, .py: text}`` (and the hand-written law with ``reference``)."""
+    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
+                                    "inline_sincos": True, "fp_clamp": True}
+    out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
+           f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
+           f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
+    if reference:
+        out[TRACK_REFERENCE_FILE] = ENV.get_template("track-reference.c.j2").render(
+            track_reference_context(spec, ctx))
+    return out
+
+
+def track_reference_context(spec: CSpec, ctx: dict) -> dict:
+    """The template context of the cart-pole's hand-written tracking law (refused for another shape of plant).
+
+    Parameters
+    ----------
+    spec : CSpec
+        A tracking spec (its ``extra["classes"]`` holds the reference class).
+    ctx : dict
+        The spec's template context (:func:`template_context`).
+
+    Returns
+    -------
+    dict
+        ``ctx`` with the law's constants as C literals of the precision (parameters, gains, P, box and class
+        bounds rounded to the side that keeps the status tests exact, the z bounds and scales).
+
+    Raises
+    ------
+    CodegenError
+        The spec is not the paper's cart-pole tracking law (4 states, 1 input, 2 nonlinearities, its class).
+    """
+    params = dict(spec.params)
+    ranges = {nm: (lo, hi) for nm, lo, hi in spec.extra["classes"]}
+    if (spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or spec.perm != (0, 1, 2, 3)
+            or any(p not in params for p in REFERENCE_PARAMS) or set(ranges) != set(_TRACK_REFERENCE_CLASS)):
+        raise CodegenError("the hand-written tracking law is the paper's cart-pole law (4 states, 1 input, 2 "
+                           f"nonlinearities, class {', '.join(_TRACK_REFERENCE_CLASS)}); {spec.plant!r} does not "
+                           "have that shape")
+    prec = spec.precision
+
+    def lit(v):  # a constant of the precision (the nearest float in single)
+        return c_float(v) if prec == "double" else c_real(float(np.float32(v)), "single")
+
+    def bound(v, up):  # a status bound: in single the float on the side that keeps the test exact
+        return c_float(v) if prec == "double" else c_real(status_bound(v, up, prec), "single")
+
+    zs = spec.z
+    class_lo = [ranges[k][0] for k in _TRACK_REFERENCE_CLASS]
+    class_hi = [ranges[k][1] for k in _TRACK_REFERENCE_CLASS]
+    return {**ctx, "p": {k: lit(params[k]) for k in REFERENCE_PARAMS},
+            "F_lit": [[lit(v) for v in Fi[0]] for Fi in spec.F], "P_lit": [[lit(v) for v in row] for row in spec.P],
+            "lower_lit": [bound(v, True) for v in spec.lower], "upper_lit": [bound(v, False) for v in spec.upper],
+            "class_lo_lit": [bound(v, True) for v in class_lo], "class_hi_lit": [bound(v, False) for v in class_hi],
+            "z_upper": [lit(z["upper"]) for z in zs], "z_scale": [lit(1.0 / (z["upper"] - z["lower"])) for z in zs]}
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:

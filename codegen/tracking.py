@@ -14,8 +14,10 @@ The status has the stabilizing controller's contract: bits 2k / 2k+1 for :math:`
 below / above the box, bit 2·NX for :math:`V > 1`, bit 2·NX + 1 for a reference outside its class, and a
 negative value (tau = 0) for a non-finite input (any entry of x, xd or ddqd, used or not) or law.
 In double or single precision (every operation in float, with a proved bound on the difference from the
-double law over the error box and the reference class: :func:`track_precision_report`).  ``render_track``
-is a pure function of the spec; writing is :func:`~lmict.codegen.sources.write_tree`.
+double law over the error box and the reference class: :func:`track_precision_report`).  The spec is a
+:class:`~lmict.codegen.sources.CSpec` of kind ``"tracking"``, rendered by the one
+:func:`~lmict.codegen.sources.render` (a pure function of the spec); writing is
+:func:`~lmict.codegen.sources.write_tree`.
 """
 
 from __future__ import annotations
@@ -37,22 +39,19 @@ from .sources import (
     ENV,
     GENERATOR_VERSION,
     PRECISIONS,
+    TRACK_REFERENCE_FILE,
     CSpec,
     StatusBit,
-    _round_dir,
     c_identifier,
+    render,
+    status_bound,
     status_type_for,
     template_context,
+    track_reference_context,
 )
 
 #: states per block of the batch function (a C macro <PLANT>_TRACK_LANES, overridable at compile time)
 TRACK_LANES = 4
-
-
-def _bound(v: float, up: bool, precision: str) -> float:
-    """A bound of a status test as a constant of the precision: in single precision the float on the side
-    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down)."""
-    return _round_dir(v, up) if precision == "single" else v
 
 
 def _track_bits(tctrl, V: str, prefix: str, lane: str = "", precision: str = "double") -> tuple[StatusBit, ...]:
@@ -64,17 +63,17 @@ def _track_bits(tctrl, V: str, prefix: str, lane: str = "", precision: str = "do
     shift = 63 if precision == "double" else 31
 
     def c(v, up):
-        return c_real(_bound(v, up, precision), precision)
+        return c_real(status_bound(v, up, precision), precision)
 
     z = c_real(0.0, precision)
 
     def below(a, v):  # the sign of a - v: a < v exactly (a - v is -0 only for v = 0: then + 0 makes it +0)
-        cv = _bound(v, True, precision)
+        cv = status_bound(v, True, precision)
         d = f"({a} - {c_real(cv, precision)})"
         return f"{bits_of}({d} + {z})" if cv == 0 else f"{bits_of}{d}"
 
     def above(a, v):  # the sign of v - a: a > v exactly
-        cv = _bound(v, False, precision)
+        cv = status_bound(v, False, precision)
         d = f"({c_real(cv, precision)} - {a})"
         return f"{bits_of}({d} + {z})" if cv == 0 else f"{bits_of}{d}"
 
@@ -153,7 +152,8 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
                "classes": tuple((nm, lo, hi) for nm, (lo, hi) in zip(inv.ref_names, tctrl.ranges, strict=True)
                                 if math.isfinite(lo)),
                "class_bit": tctrl.class_bit, "alpha": float(d.spec.alpha), "lanes": lanes_info,
-               "mu": tuple(float(v) for v in d.mu) if d.mu else ()})
+               "mu": tuple(float(v) for v in d.mu) if d.mu else ()},
+        kind="tracking")
 
 
 def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) -> dict:
@@ -183,54 +183,6 @@ def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) ->
             t = rng.choice(sorted(ts), n // 3)
             W[near, j] = np.clip(t * rng.uniform(1.0, 3.0, n // 3), flo[j], fhi[j])
     return out | measured_difference(prog, np.hstack([W[:, nx:2 * nx] - W[:, :nx], W[:, nx:]]))
-
-
-#: the hand-written tracking law of the paper's cart-pole (the benchmarks' baseline)
-TRACK_REFERENCE_FILE = "lmict-track-reference.c"
-#: its reference class, in the order the hand-written file tests it
-_REFERENCE_CLASS = ("qd_theta", "dqd_theta", "dqd_x", "ddqd_theta")
-
-
-def render_track(spec: CSpec, *, reference: bool = False) -> dict[str, str]:
-    """``{<plant>_track.c, .h, .py: text}`` (pure function of the spec; the .py is a ctypes wrapper that needs
-    only numpy and a C compiler); ``reference=True`` adds
-    :data:`TRACK_REFERENCE_FILE`, the cart-pole's tracking law written by hand (refused for another plant)."""
-    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
-                                    "inline_sincos": True, "fp_clamp": True}
-    out = {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
-           f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
-           f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
-    if reference:
-        out[TRACK_REFERENCE_FILE] = ENV.get_template("track-reference.c.j2").render(_reference_context(spec, ctx))
-    return out
-
-
-def _reference_context(spec: CSpec, ctx: dict) -> dict:
-    from .sources import REFERENCE_PARAMS, c_float
-
-    params = dict(spec.params)
-    ranges = {nm: (lo, hi) for nm, lo, hi in spec.extra["classes"]}
-    if (spec.nx != 4 or spec.nu != 1 or spec.r != 4 or len(spec.z) != 2 or spec.perm != (0, 1, 2, 3)
-            or any(p not in params for p in REFERENCE_PARAMS) or set(ranges) != set(_REFERENCE_CLASS)):
-        raise CodegenError("the hand-written tracking law is the paper's cart-pole law (4 states, 1 input, 2 "
-                           f"nonlinearities, class {', '.join(_REFERENCE_CLASS)}); {spec.plant!r} does not have that "
-                           "shape")
-    prec = spec.precision
-
-    def lit(v):  # a constant of the precision (the nearest float in single)
-        return c_float(v) if prec == "double" else c_real(float(np.float32(v)), "single")
-
-    def bound(v, up):  # a status bound: in single the float on the side that keeps the test exact
-        return c_float(v) if prec == "double" else c_real(_bound(v, up, prec), "single")
-
-    zs = spec.z
-    class_lo = [ranges[k][0] for k in _REFERENCE_CLASS]
-    class_hi = [ranges[k][1] for k in _REFERENCE_CLASS]
-    return {**ctx, "p": {k: lit(params[k]) for k in REFERENCE_PARAMS},
-            "F_lit": [[lit(v) for v in Fi[0]] for Fi in spec.F], "P_lit": [[lit(v) for v in row] for row in spec.P],
-            "lower_lit": [bound(v, True) for v in spec.lower], "upper_lit": [bound(v, False) for v in spec.upper],
-            "class_lo_lit": [bound(v, True) for v in class_lo], "class_hi_lit": [bound(v, False) for v in class_hi],
-            "z_upper": [lit(z["upper"]) for z in zs], "z_scale": [lit(1.0 / (z["upper"] - z["lower"])) for z in zs]}
 
 
 def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -273,7 +225,7 @@ def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000
     precisions = {t: (precisions or {}).get(t, DEFAULT_PRECISION[t]) for t in targets}
     specs = {p: make_track_spec(tctrl, precision=p) for p in sorted(set(precisions.values()))}
     reference = reference and _has_reference(next(iter(specs.values())))
-    files = {p: render_track(sp, reference=reference) for p, sp in specs.items()}
+    files = {p: render(sp, reference=reference) for p, sp in specs.items()}
     Y, in_box = tracking_states(tctrl, n, seed)
     out = {"plant": tctrl.plant.name, "states": {"n": int(len(Y)), "certified_set": int(in_box.sum())},
            "targets": []}
@@ -301,7 +253,7 @@ def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000
 def _has_reference(spec: CSpec) -> bool:
     """Whether the hand-written tracking law exists for this spec (the paper's cart-pole only)."""
     try:
-        _reference_context(spec, template_context(spec))
+        track_reference_context(spec, template_context(spec))
     except CodegenError:
         return False
     return True
@@ -338,7 +290,7 @@ def run_track_bench(tctrl, n_calls: int = 1_000_000, n_states: int = 1024, seed:
                            f"paper's cart-pole only, not {spec.plant!r}")
     Y, in_set = tracking_states(tctrl, n_states, seed)
     states = [[c_float(float(v)) for v in row] for row in Y[in_set]]
-    files = render_track(spec, reference=True)
+    files = render(spec, reference=True)
     files[TRACK_BENCH_FILE] = ENV.get_template("track-bench.c.j2").render(
         template_context(spec) | {"states": states})
     with tempfile.TemporaryDirectory(prefix="lmict-track-bench-") as tmp:

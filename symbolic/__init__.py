@@ -11,6 +11,12 @@ The pipeline (each stage a pure function returning a frozen dataclass)::
     design = synthesize(poly, problem.spec)                  # LMIs (12)-(13), certified
     ctrl = Controller(design)                                # tau by (9) with u by (11)
 
+Tracking is the same stages on the tracking inversion (the reference as parameters) over the error box times
+a reference class::
+
+    tp = TrackingProblem(problem, SUGGESTED_TRACKING["cartpole"].ranges)
+    tctrl = TrackingController(design_tracking(tp))          # tau(x, x_d, ddq1_d), certified over the class
+
 ``lmict.symbolic`` never imports ``lmict.codegen``.
 """
 
@@ -21,11 +27,12 @@ from .design.synthesis import Design, synthesize
 from .errors import *  # noqa: F403
 from .errors import __all__ as _errors_all
 from .evaluate.simulation import Scenario, Trajectory, run_scenario, simulate
-from .files.designfile import load_controller, load_design, save_design
+from .files.designfile import load_controller, load_design, load_tracking_controller, save_design
 from .library import plants
 from .library.paper import PAPER, PaperCase
+from .library.tracking import SUGGESTED_TRACKING, TrackingSuggestion
 from .model.plant import Plant
-from .pipeline import controller_for, polytope_of, resolve, sector_model, solve
+from .pipeline import controller_for, design_tracking, polytope_of, resolve, sector_model, solve
 from .problem.box import Box
 from .problem.definition import DesignProblem, Split
 from .problem.spec import DesignSpec, OutputSpec
@@ -34,10 +41,18 @@ from .sector.factorization import Nonlinearity, SectorModel, UserFactorization, 
 from .sector.inversion import Inversion, partial_inversion
 from .sector.polytope import Polytope, build_polytope
 from .text.matrices import format_matrix
+from .tracking.design import TrackingController, TrackingProblem, TrackingRun, simulate_tracking, tracking_inversion
+from .tracking.refcheck import ReferenceClaim, enclose_reference, reference_claim
+from .tracking.reference import ReferenceCheck, check_reference, plan_move
+from .tracking.trajectory import ExpressionReference, Reference
 
 __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem", "DesignSpec", "Inversion",
            "LMICheck", "Nonlinearity", "OutputSpec", "PaperCase", "Plant", "Polytope", "ScalarBound", "Scenario",
            "SectorBounds", "SectorModel", "Split", "Trajectory", "UserFactorization", "analyze", "bound_sector",
            "build_polytope", "certify", "compose", "controller_for", "factorize", "format_matrix", "load_controller",
            "load_design", "partial_inversion", "plants", "polytope_of", "quotient", "resolve", "run_scenario",
-           "save_design", "sector_model", "simulate", "solve", "synthesize", "verify", *_errors_all]
+           "save_design", "sector_model", "simulate", "solve", "synthesize", "verify",
+           "SUGGESTED_TRACKING", "ExpressionReference", "Reference", "ReferenceCheck", "ReferenceClaim",
+           "TrackingController", "TrackingProblem", "TrackingRun", "TrackingSuggestion", "check_reference",
+           "design_tracking", "enclose_reference", "load_tracking_controller", "plan_move", "reference_claim",
+           "simulate_tracking", "tracking_inversion", *_errors_all]

@@ -131,6 +131,10 @@ class InfeasibleReferenceError(LmictError, ValueError):
     or that no planner found."""
 
 
+class ReferenceClassError(InfeasibleReferenceError):
+    """The reference leaves (or cannot be proved to stay in) its declared class."""
+
+
 class RoundingBoundError(LmictError, ArithmeticError):
     """The law's floating-point rounding, proved over the box, is too large for the certificate's claims."""
 
@@ -141,7 +145,8 @@ __all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyE
            "ProblemSizeError", "DesignFileError", "CodegenError", "SimulationError", "MonteCarloError", "BaselineError",
            "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
            "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
-           "InfeasibleReferenceError", "RoundingBoundError", "UncertaintyError", "UncertainCertificateError"]
+           "InfeasibleReferenceError", "ReferenceClassError", "RoundingBoundError", "UncertaintyError",
+           "UncertainCertificateError"]
 
 
 class UncertaintyError(LmictError, ValueError):

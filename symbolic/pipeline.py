@@ -44,6 +44,7 @@ from .sector.bounds import bound_sector
 from .sector.factorization import SectorModel, UserFactorization, factorize
 from .sector.inversion import Inversion, partial_inversion
 from .sector.polytope import Polytope, build_polytope
+from .tracking.design import TrackingProblem
 
 log = logging.getLogger(__name__)
 
@@ -67,19 +68,24 @@ def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorizat
     return out
 
 
-def sector_model(problem: DesignProblem) -> SectorModel:
-    """Stages 2-3a: partial inversion (8)-(10) and the exact factorization over the box."""
-    inv = partial_inversion(problem.plant, problem.split)
+def sector_model(problem: DesignProblem | TrackingProblem, inv: Inversion | None = None) -> SectorModel:
+    """Stages 2-3a: partial inversion (8)-(10) and the exact factorization over the box.
+
+    ``inv`` is the inversion to factorize (None: :func:`partial_inversion` of the problem's plant and split,
+    regulation); tracking passes its own (:attr:`TrackingProblem.inversion`, the reference as parameters), and
+    its ``problem.box_for`` adds the reference class to the error box.
+    """
+    inv = partial_inversion(problem.plant, problem.split) if inv is None else inv
     return factorize(inv, problem.box_for(inv), user_factorization(problem, inv))
 
 
-def polytope_of(problem: DesignProblem) -> Polytope:
+def polytope_of(problem: DesignProblem | TrackingProblem, inv: Inversion | None = None) -> Polytope:
     """Stages 2-3: inversion, factorization, rigorous bounds, the polytope.
 
     The size of the design (the vertices and the LMIs of the relaxation asked for) is checked right after
-    the factorization, before the bounding, which is the expensive part.
+    the factorization, before the bounding, which is the expensive part.  ``inv`` as :func:`sector_model`.
     """
-    sm = sector_model(problem)
+    sm = sector_model(problem, inv)
     formulation_for(problem.spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), problem.plant.name)
     return build_polytope(sm, bound_sector(sm))
 
@@ -153,6 +159,39 @@ def rounding_refusal(ctrl: Controller, reason: str) -> str:
     return (f"the law of {ctrl.plant.name!r} is certified in exact arithmetic, but its floating-point evaluation, "
             f"bounded over the box, is not within the certificate's budget: {reason}. The largest rounding: "
             f"{worst}. Rewrite that term in a form that evaluates without cancellation, or shrink the box")
+
+
+def design_tracking(tp: TrackingProblem) -> Design:
+    """The certified tracking design: the LMIs (12)-(13) of the tracking polytope, checked exactly.
+
+    The same stages as :func:`solve`'s regulation path, on the tracking inversion (the reference as
+    parameters, :func:`~lmict.symbolic.tracking.design.tracking_inversion`) over the error box times the
+    reference class: the problem's factorization (the user's included), the size pre-check, the bounds, the
+    given mu checked against the derived one, the synthesis and its exact certificate.
+
+    Parameters
+    ----------
+    tp : TrackingProblem
+        The design problem and its reference class.
+
+    Returns
+    -------
+    Design
+        Certified or not (its certificate's notes say why not); wrap it in
+        :class:`~lmict.symbolic.tracking.design.TrackingController` for the law.
+
+    Raises
+    ------
+    DesignSpecError
+        A mu above the derived one in certified mode (:func:`check_user_mu`).
+    ProblemSizeError
+        The relaxation asked for is too large for the tracking polytope's p (before the bounding).
+    FactorizationError, UnboundedNonlinearityError
+        As the factorization and bounding stages (a reference symbol the model uses has no range, ...).
+    """
+    poly = polytope_of(tp, tp.inversion)
+    check_user_mu(poly, tp.spec)
+    return synthesize(poly, tp.spec)
 
 
 def controller_for(problem: DesignProblem) -> Controller:
@@ -262,5 +301,5 @@ def load_factorization(ref: str):
     return call
 
 
-__all__ = ["controller_for", "load_factorization", "load_user_object", "polytope_of", "resolve", "sector_model",
-           "solve", "user_factorization"]
+__all__ = ["controller_for", "design_tracking", "load_factorization", "load_user_object", "polytope_of", "resolve",
+           "sector_model", "solve", "user_factorization"]

@@ -273,13 +273,13 @@ def _polytope(d: Mapping[str, Any], problem: DesignProblem, where: str) -> Polyt
     refs = _reference_names(d)
     if not refs:
         return polytope_of(problem)
-    from ..tracking.design import TrackingProblem, reference_names, tracking_polytope
+    from ..tracking.design import TrackingProblem, reference_names
 
     own = list(reference_names(problem.plant, problem.split.rows(problem.plant)[1]))
     if refs != own:
         raise DesignFileError(f"{where}: the reference symbols {refs} are not this plant's {own}")
-    ranges = {k: tuple(v) for k, v in d["box"].items() if k in refs}
-    return tracking_polytope(TrackingProblem(problem, ranges))
+    tp = TrackingProblem(problem, {k: tuple(v) for k, v in d["box"].items() if k in refs})
+    return polytope_of(tp, tp.inversion)
 
 
 #: a saved enclosure may be wider than a fresh one by this much (relative): the few ulps by which another

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -49,25 +49,59 @@ import casadi as ca
 import numpy as np
 
 from ..design.controller import STATUS_NONFINITE_INPUT, STATUS_NONFINITE_LAW, Controller, box_status, quadratic_form
-from ..design.synthesis import Design, synthesize
-from ..errors import EquilibriumError, InfeasibleReferenceError
+from ..design.synthesis import Design
+from ..errors import BoxError, DesignSpecError, EquilibriumError, SimulationError
 from ..expr.atoms import Interner, linear_form
+from ..model.plant import Plant
 from ..problem.box import Box
-from ..problem.definition import DesignProblem, parse_range
+from ..problem.definition import DesignProblem, Split, parse_range
+from ..problem.spec import DesignSpec
 from ..sector.inversion import Inversion, partial_inversion, sym_inverse
-from ..sector.polytope import Polytope
+from .reference import reference_dynamics
 
 log = logging.getLogger(__name__)
 
 
 def reference_names(plant, cols_c) -> tuple[str, ...]:
-    """Names of the reference symbols: ``qd_<q>``, ``dqd_<q>`` (plant order), then ``ddqd_<q1>``."""
+    """Names of the reference symbols: ``qd_<q>``, ``dqd_<q>`` (plant order), then ``ddqd_<q1>``.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (its coordinate names).
+    cols_c : sequence of int
+        The commanded coordinates q1 (indices into the plant's coordinates, the split's order).
+
+    Returns
+    -------
+    tuple of str
+        2n + m names, in the order of :math:`\\rho = [q_d; \\dot q_d; \\ddot q_{1d}]`.
+    """
     return (tuple(f"qd_{nm}" for nm in plant.names) + tuple(f"dqd_{nm}" for nm in plant.names)
             + tuple(f"ddqd_{plant.names[j]}" for j in cols_c))
 
 
 def tracking_inversion(plant, split) -> Inversion:
     """The partial inversion for tracking (module docstring): (9) and (10) with the reference as parameters.
+
+    From the regulation inversion (:func:`~lmict.symbolic.sector.inversion.partial_inversion`):
+    :math:`\\phi(\\bar e, \\rho) = G(x, \\ddot q_{1d}) - G(x_d, \\ddot q_{1d})` with
+    :math:`x = x_d - \\Pi^T\\bar e`, :math:`B_4 = -M_{22}^{-1}M_{21}(x)` and the offset of (9) with the
+    feed-forward :math:`-\\mathrm{gain}(x)\\,\\ddot q_{1d}`; :math:`\\phi(0, \\rho) = 0` is proved for every
+    :math:`\\rho` (constant folding of its linear form).
+
+    Parameters
+    ----------
+    plant : Plant
+        The model (5).
+    split : Split
+        Actuated rows and commanded coordinates, as for regulation.
+
+    Returns
+    -------
+    Inversion
+        With :attr:`~lmict.symbolic.sector.inversion.Inversion.ref` the 2n + m reference symbols
+        (``casadi.SX (2n + m, 1)``, named by :func:`reference_names`) and ``tracking`` True.
 
     Raises
     ------
@@ -105,6 +139,24 @@ class TrackingProblem:
     to (lower, upper); a symbol the model does not use needs none (an unbounded symbol the sector model
     or (9) uses is refused by the enclosures, naming it).  Each range must contain 0, so that the
     stabilization problem (:math:`q_d \\equiv 0`) is a member of the class.
+
+    It is the tracking *kind* of a design problem: it reads as the problem it wraps where the stages of
+    :mod:`lmict.symbolic.pipeline` read one (:attr:`plant`, :attr:`split`, :attr:`spec`, :attr:`factorization`,
+    :attr:`factorization_ref`, :meth:`box_for`), and brings its own :attr:`inversion`, so that the design goes
+    through the same factorization (the user's included), size pre-check, bounds and synthesis as regulation.
+
+    Attributes
+    ----------
+    problem : DesignProblem
+        The error box, the specification, the split and the factorization.
+    ranges : Mapping of str to (float, float)
+        The reference class, normalized to (lower, upper) pairs at construction.
+
+    Raises
+    ------
+    BoxError
+        A name in ``ranges`` is not a reference symbol of the plant and split, or a range is malformed (as
+        :func:`~lmict.symbolic.problem.definition.parse_range`).
     """
 
     problem: DesignProblem
@@ -114,38 +166,64 @@ class TrackingProblem:
         inv_names = reference_names(self.problem.plant, self.problem.split.rows(self.problem.plant)[1])
         unknown = sorted(set(self.ranges) - set(inv_names))
         if unknown:
-            from ..errors import BoxError
-
             raise BoxError(f"reference ranges {unknown} are not reference symbols; use {list(inv_names)}")
         object.__setattr__(self, "ranges", {k: parse_range(k, v, "reference range") for k, v in self.ranges.items()})
 
     @cached_property
     def inversion(self) -> Inversion:
+        """The tracking inversion of the problem's plant and split (:func:`tracking_inversion`)."""
         return tracking_inversion(self.problem.plant, self.problem.split)
 
+    @property
+    def plant(self) -> Plant:
+        """The plant of the wrapped problem."""
+        return self.problem.plant
+
+    @property
+    def split(self) -> Split:
+        """The split of (8) of the wrapped problem."""
+        return self.problem.split
+
+    @property
+    def spec(self) -> DesignSpec:
+        """The design specification (alpha, tau_max, mode, relaxation...) of the wrapped problem."""
+        return self.problem.spec
+
+    @property
+    def factorization(self) -> str | Callable:
+        """The wrapped problem's factorization (``"auto"``, ``"paper"`` or the user's function)."""
+        return self.problem.factorization
+
+    @property
+    def factorization_ref(self) -> str:
+        """How that factorization is named in reports and files."""
+        return self.problem.factorization_ref
+
     def box(self) -> Box:
-        """The error box times the reference ranges (the sector model holds on it)."""
-        inv = self.inversion
+        """The error box times the reference ranges (the sector model holds on it).
+
+        Returns
+        -------
+        Box
+            Over :attr:`Inversion.variable_names` (2n error coordinates, then the reference symbols), with
+            ``n_state = 2n``; a reference symbol without a range is unbounded.
+        """
+        return self.box_for(self.inversion)
+
+    def box_for(self, inv: Inversion) -> Box:
+        """The box the factorization stage bounds over, as :meth:`DesignProblem.box_for` for regulation.
+
+        Parameters
+        ----------
+        inv : Inversion
+            The tracking inversion of this problem (its variable names order the box).
+
+        Returns
+        -------
+        Box
+            The error box times the reference class (:meth:`box`), in ``inv``'s variable order.
+        """
         return Box.from_mapping(inv.variable_names, {**self.problem.box, **self.ranges}, n_state=2 * inv.n)
-
-
-def tracking_polytope(tp: TrackingProblem) -> Polytope:
-    """Factorize, bound and build the polytope of the tracking error system over error box x class."""
-    from ..sector.bounds import bound_sector
-    from ..sector.factorization import factorize
-    from ..sector.polytope import build_polytope
-
-    sm = factorize(tp.inversion, tp.box())
-    return build_polytope(sm, bound_sector(sm))
-
-
-def design_tracking(tp: TrackingProblem) -> Design:
-    """The certified tracking design: the LMIs (12)–(13) of the tracking polytope, checked exactly."""
-    from ..pipeline import check_user_mu
-
-    poly = tracking_polytope(tp)
-    check_user_mu(poly, tp.problem.spec)
-    return synthesize(poly, tp.problem.spec)
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,18 +244,22 @@ class TrackingController:
 
     @property
     def inversion(self) -> Inversion:
+        """The tracking inversion the design was made on."""
         return self.design.polytope.sector.inversion
 
     @property
-    def plant(self):
+    def plant(self) -> Plant:
+        """The plant the law drives."""
         return self.inversion.plant
 
     @property
     def nx(self) -> int:
+        """The state dimension 2n (of x, of x_d and of the error)."""
         return 2 * self.plant.n
 
     @property
     def nref(self) -> int:
+        """The number 2n + m of reference symbols :math:`\\rho = [x_d; \\ddot q_{1d}]`."""
         return self.inversion.ref.numel()
 
     @cached_property
@@ -227,6 +309,7 @@ class TrackingController:
 
     @property
     def ellipsoid_bit(self) -> int:
+        """The status bit of :math:`V = \\bar e^TP\\bar e > 1` (2 x 2n, after the box bits)."""
         return 2 * self.nx
 
     @property
@@ -249,13 +332,31 @@ class TrackingController:
                            ["x", "ref"], ["tau", "u", "V", "status", "w"])
 
     def evaluate(self, X: np.ndarray, R: np.ndarray) -> dict[str, np.ndarray]:
-        """The law at states X (k, 2n) with references R (k, nref); one row each, or one state."""
+        """The law at states X (k, 2n) with references R (k, nref); one row each, or one state.
+
+        Parameters
+        ----------
+        X : (k, 2n) or (2n,) ndarray
+            Plant states :math:`x = [q; \\dot q]` (plant units).
+        R : (k, nref) or (nref,) ndarray
+            The reference symbols :math:`\\rho = [x_d; \\ddot q_{1d}]` at the same instants.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``tau`` (k, m) torques, ``u`` (k, m) commanded error accelerations, ``V`` (k,), ``status`` (k,)
+            int64 (the class docstring; negative for a non-finite input or law, whose ``tau`` is 0) and ``w``
+            (k, p) unclamped memberships; one row each without the k axis for one state.
+
+        Raises
+        ------
+        DesignSpecError
+            X and R do not have 2n and nref columns and the same number of rows.
+        """
         X, R = np.asarray(X, float), np.asarray(R, float)
         single = X.ndim == 1
         X2, R2 = np.atleast_2d(X), np.atleast_2d(R)
         if X2.shape[1] != self.nx or R2.shape[1] != self.nref or X2.shape[0] != R2.shape[0]:
-            from ..errors import DesignSpecError
-
             raise DesignSpecError(f"tracking law: x must be (k, {self.nx}) and ref (k, {self.nref}) with the same k; "
                                   f"got {X2.shape} and {R2.shape}")
         k = X2.shape[0]
@@ -276,6 +377,20 @@ class TrackingController:
         return res
 
     def tau(self, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        """The torques of :meth:`evaluate`.
+
+        Parameters
+        ----------
+        x : (k, 2n) or (2n,) ndarray
+            Plant states.
+        ref : (k, nref) or (nref,) ndarray
+            Reference symbols :math:`[x_d; \\ddot q_{1d}]`.
+
+        Returns
+        -------
+        (k, m) or (m,) ndarray
+            Torques on the actuated rows (0 where the status is negative).
+        """
         return self.evaluate(x, ref)["tau"]
 
 
@@ -296,10 +411,12 @@ class TrackingRun:
 
     @property
     def n_violations(self) -> int:
+        """How many runs violated a claim."""
         return int(self.violations.sum())
 
 
 def _closed_loop(ctrl: TrackingController) -> ca.Function:
+    """``cl(x, ref) -> (xdot, tau, V, status)``: the true plant driven by the law."""
     inv = ctrl.inversion
     law = ctrl.function
     tau, _u, V, status, _w = law(inv.x, inv.ref)
@@ -314,7 +431,20 @@ KEPT_POINTS = 2000
 
 
 def fastest_mode(ctrl: TrackingController, rho: np.ndarray | None = None) -> float:
-    """The spectral radius (1/s) of the true closed loop's Jacobian at zero error for the reference ``rho``."""
+    """The spectral radius (1/s) of the true closed loop's Jacobian at zero error for the reference ``rho``.
+
+    Parameters
+    ----------
+    ctrl : TrackingController
+        The law.
+    rho : (nref,) ndarray, optional
+        The reference sample :math:`[x_d; \\ddot q_{1d}]`; None: zero (the regulation point).
+
+    Returns
+    -------
+    float
+        :math:`\\max|\\lambda|` of :math:`\\partial f(x, \\tau(x, \\rho))/\\partial x` at :math:`x = x_d`.
+    """
     inv = ctrl.inversion
     rho = np.zeros(ctrl.nref) if rho is None else np.asarray(rho, float)
     tau = ctrl.expressions["tau"]
@@ -325,7 +455,20 @@ def fastest_mode(ctrl: TrackingController, rho: np.ndarray | None = None) -> flo
 
 def reference_step_for(ctrl: TrackingController, dt_max: float = 1e-3) -> float:
     """The largest reference step dt <= dt_max (a power-of-two fraction of it) that
-    :func:`simulate_tracking` accepts: 2 dt x :func:`fastest_mode` <= :data:`MAX_STEP_STIFFNESS`."""
+    :func:`simulate_tracking` accepts: 2 dt x :func:`fastest_mode` <= :data:`MAX_STEP_STIFFNESS`.
+
+    Parameters
+    ----------
+    ctrl : TrackingController
+        The law (its closed loop's fastest mode at zero reference).
+    dt_max : float
+        The coarsest step (s) wanted.
+
+    Returns
+    -------
+    float
+        dt_max / 2^k (s), not below 1e-7 s.
+    """
     dt = dt_max
     fast = fastest_mode(ctrl)
     while 2 * dt * fast > MAX_STEP_STIFFNESS and dt > 1e-7:
@@ -347,14 +490,32 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
     :math:`|\\tau| > \\tau_{max}` — checked at
     every step; at most :data:`KEPT_POINTS` time points of each run are kept.
 
+    Parameters
+    ----------
+    ctrl : TrackingController
+        The law.
+    refs : list of Reference
+        The references (one step, one odd number of samples).
+    e0 : (B, 2n) ndarray
+        Initial errors :math:`\\bar e(0)`; the plant starts at :math:`x = x_d(0) - \\Pi^T\\bar e(0)`.
+    which : (B,) int ndarray, optional
+        The reference each run follows (None: all the first).
+    tol : float
+        Relative (and, squared, absolute) slack of the decay check.
+    w_over_alpha : float or (len(refs),) ndarray
+        Each reference's :math:`W/\\alpha` in [0, 1].
+
+    Returns
+    -------
+    TrackingRun
+        The kept samples of every run, and the runs that violated a claim with the worst values.
+
     Raises
     ------
     SimulationError
         The step is too coarse for the closed loop (h x its fastest mode > :data:`MAX_STEP_STIFFNESS`):
         RK4 would blow up and report violations that are the integrator's, not the controller's.
     """
-    from ..errors import SimulationError
-
     inv, d = ctrl.inversion, ctrl.design
     e0 = np.atleast_2d(np.asarray(e0, float))
     B = e0.shape[0]
@@ -425,7 +586,26 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
 
 
 def ellipsoid_starts(P: np.ndarray, n: int, rng: np.random.Generator, boundary: float = 0.5) -> np.ndarray:
-    """n points of :math:`\\bar e^TP\\bar e \\le 1`, a fraction ``boundary`` on its surface (scaled by 1 - 1e-9)."""
+    """n points of :math:`\\bar e^TP\\bar e \\le 1`, a fraction ``boundary`` on its surface (scaled by 1 - 1e-9).
+
+    Uniform in the ellipsoid's volume (radius :math:`r^{1/2n}` of a uniform r) apart from the boundary fraction.
+
+    Parameters
+    ----------
+    P : (2n, 2n) ndarray
+        The Lyapunov matrix (positive definite).
+    n : int
+        How many points.
+    rng : numpy.random.Generator
+        The random source.
+    boundary : float
+        The fraction of points on the surface (the first ``int(boundary * n)``).
+
+    Returns
+    -------
+    (n, 2n) ndarray
+        Error states :math:`\\bar e`.
+    """
     n2 = P.shape[0]
     L = np.linalg.cholesky(P)
     v = rng.standard_normal((n, n2))
@@ -439,9 +619,22 @@ def claims_at(ctrl: TrackingController, E: np.ndarray, Rho: np.ndarray) -> dict[
     """An independent check of the tracking certificate on the TRUE dynamics at error states E (k, 2n) and
     reference symbols Rho (k, nref): with :math:`\\dot x_d = [\\dot q_d; \\ddot q_d]`, the non-commanded
     reference acceleration from the unactuated rows, and :math:`\\dot x = f(x, \\tau)` of the plant,
-    :math:`\\dot V = 2\\bar e^TP\\,\\Pi(\\dot x_d - \\dot x)`.  Returns max(dV/dt + 2αV) and max |τ|."""
-    from .reference import reference_dynamics
+    :math:`\\dot V = 2\\bar e^TP\\,\\Pi(\\dot x_d - \\dot x)`.  Returns max(dV/dt + 2αV) and max |τ|.
 
+    Parameters
+    ----------
+    ctrl : TrackingController
+        The law.
+    E : (k, 2n) ndarray
+        Error states.
+    Rho : (k, nref) ndarray
+        Reference symbols at the same points.
+
+    Returns
+    -------
+    dict
+        ``max_dV_plus_2alphaV`` (<= 0 where the decay claim holds), ``max_abs_tau`` and ``max_status``.
+    """
     inv, d = ctrl.inversion, ctrl.design
     k = E.shape[0]
     Xd = Rho[:, :ctrl.nx]
@@ -454,87 +647,3 @@ def claims_at(ctrl: TrackingController, E: np.ndarray, Rho: np.ndarray) -> dict[
     Vdot = 2 * np.einsum("ki,ij,kj->k", E, d.P, Edot)
     return {"max_dV_plus_2alphaV": float(np.max(Vdot + 2 * d.spec.alpha * V)),
             "max_abs_tau": float(np.abs(out["tau"]).max()), "max_status": int(out["status"].max())}
-
-
-@dataclass(frozen=True)
-class TrackingSuggestion:
-    """A library plant's reference class and the moves that exercise it (``lmict track NAME``)."""
-
-    ranges: Mapping[str, float | tuple[float, float]]
-    moves: tuple[tuple[Mapping[str, float], float], ...]
-    note: str = ""
-    #: entries of the error box that replace the stabilization problem's (a smaller one leaves room for the
-    #: feed-forward within tau_max)
-    box: Mapping[str, float] = field(default_factory=dict)
-
-
-def arm3_paa_equilibrium(q1: float) -> dict[str, float]:
-    r"""The equilibrium of the 3-link arm with a passive shoulder (:func:`~lmict.symbolic.library.plants.arm3_paa`) at
-    shoulder angle q1 with the last link upright: zero gravity torque about the shoulder,
-    :math:`(m_1 l_{c1} + (m_2 + m_3) l_1)\sin q_1 + (m_2 l_{c2} + m_3 l_2)\sin(q_1 + q_2) = 0`,
-    :math:`q_1 + q_2 + q_3 = 0`."""
-    from ..library.plants import ARM3_PARAMS
-
-    p = ARM3_PARAMS
-    k = (p["m_1"] * p["l_c1"] + (p["m_2"] + p["m_3"]) * p["l_1"]) / (p["m_2"] * p["l_c2"] + p["m_3"] * p["l_2"])
-    q2 = math.asin(_equilibrium_sine(-k * math.sin(q1), "arm3_paa", "q1", q1)) - q1
-    return {"q1": q1, "q2": q2, "q3": -(q1 + q2)}
-
-
-def acrobot_equilibrium(theta1: float) -> dict[str, float]:
-    r"""The acrobot's equilibrium (:func:`~lmict.symbolic.library.plants.acrobot`) with the passive shoulder at theta1: zero
-    gravity torque about it, :math:`(m_1 l_{c1} + m_2 l_1)\sin\theta_1 + m_2 l_{c2}\sin(\theta_1 + \theta_2) = 0`."""
-    from ..library.plants import SPECS
-
-    p = SPECS["acrobot"].params
-    k = (p["m_1"] * p["l_c1"] + p["m_2"] * p["l_1"]) / (p["m_2"] * p["l_c2"])
-    return {"theta1": theta1,
-            "theta2": math.asin(_equilibrium_sine(-k * math.sin(theta1), "acrobot", "theta1", theta1)) - theta1}
-
-
-def _equilibrium_sine(v: float, plant: str, name: str, value: float) -> float:
-    """``v`` if it is a sine (the equilibrium exists), else a named error."""
-    if not (math.isfinite(v) and -1.0 <= v <= 1.0):
-        raise InfeasibleReferenceError(f"{plant} has no equilibrium with {name} = {value!r} (the rest of the arm "
-                                       "cannot bring the centre of mass above the free joint)")
-    return v
-
-
-#: the reference classes and moves the library suggests (the cart-pole's is the issue's: 0.3 m in 2 s and back)
-SUGGESTED_TRACKING: dict[str, TrackingSuggestion] = {
-    "cartpole": TrackingSuggestion(
-        {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5},
-        (({"x": 0.3}, 2.0), ({"x": 0.0}, 2.0)),
-        "the cart 0.3 m in 2 s and back while the pole balances"),
-    "pendubot": TrackingSuggestion(
-        {"qd_theta1": 0.05, "qd_theta2": 0.05, "dqd_theta1": 0.3, "dqd_theta2": 0.3, "ddqd_theta1": 1.0},
-        (({"theta1": 0.04, "theta2": -0.04}, 2.0), ({"theta1": 0.0, "theta2": 0.0}, 2.0)),
-        "a swing of the actuated shoulder along the equilibria (theta1, -theta1), the elbow link upright"),
-    "furuta": TrackingSuggestion(
-        {"qd_alpha": 0.03, "dqd_alpha": 0.2, "ddqd_alpha": 0.5, "dqd_phi": 0.3},
-        (({"phi": 0.2}, 2.0), ({"phi": 0.0}, 2.0)),
-        "the arm turned 0.2 rad and back while the pendulum balances", {"de_phi": 1.5, "de_alpha": 1.5}),
-    "reaction_wheel": TrackingSuggestion(
-        {"qd_theta": 0.05, "dqd_theta": 0.3, "dqd_phi": 2.0, "ddqd_phi": 3.0},
-        (({"phi": 1.0}, 2.0), ({"phi": 0.0}, 2.0)), "the wheel turned 1 rad and back, the pendulum upright"),
-    "double_cartpole": TrackingSuggestion(
-        {"qd_theta1": 0.02, "qd_theta2": 0.02, "dqd_theta1": 0.1, "dqd_theta2": 0.1, "ddqd_theta1": 0.5},
-        (({"x": 0.1}, 3.0), ({"x": 0.0}, 3.0)), "the cart moved 0.1 m and back, both poles balanced"),
-    "arm3_aap": TrackingSuggestion(
-        {**{f"qd_q{k}": 0.02 for k in (1, 2, 3)}, **{f"dqd_q{k}": 0.1 for k in (1, 2, 3)},
-         "ddqd_q1": 0.3, "ddqd_q2": 0.3},
-        (({"q1": 0.015, "q2": -0.005, "q3": -0.01}, 2.0), ({"q1": 0.0, "q2": 0.0, "q3": 0.0}, 2.0)),
-        "shoulder and elbow moved along the equilibria q1 + q2 + q3 = 0, the free wrist's link upright"),
-    "acrobot": TrackingSuggestion(
-        {"qd_theta1": 0.02, "qd_theta2": 0.04, "dqd_theta1": 0.1, "dqd_theta2": 0.2, "ddqd_theta2": 0.5},
-        ((acrobot_equilibrium(0.01), 3.0), ({"theta1": 0.0, "theta2": 0.0}, 3.0)),
-        "the free shoulder moved to 0.01 rad and back along its equilibria (the centre of mass above it); on a "
-        "smaller error box than stabilization's (on that one even the stability LMIs are infeasible over the class)",
-        {"e_theta1": 0.05, "e_theta2": 0.1, "de_theta1": 1.0, "de_theta2": 2.0}),
-    "arm3_paa": TrackingSuggestion(
-        {**{f"qd_q{k}": 0.02 for k in (1, 2, 3)}, **{f"dqd_q{k}": 0.1 for k in (1, 2, 3)},
-         "ddqd_q2": 0.3, "ddqd_q3": 0.3},
-        ((arm3_paa_equilibrium(0.006), 2.0), ({"q1": 0.0, "q2": 0.0, "q3": 0.0}, 2.0)),
-        "the free shoulder moved to 0.006 rad and back along its equilibria (the arm's centre of mass above it), "
-        "the last link upright"),
-}

@@ -21,7 +21,27 @@ DRAWN = 40
 
 def tracking_figure(run: TrackingRun, ref: Reference, ctrl: TrackingController, bold: int = 0,
                     title: str = "") -> Built:
-    """The figure of runs along ONE reference ``ref`` (every run of ``run`` follows it)."""
+    """The figure of runs along ONE reference ``ref`` (every run of ``run`` follows it).
+
+    Parameters
+    ----------
+    run : TrackingRun
+        Runs along ``ref`` (at most :data:`DRAWN` are drawn).
+    ref : Reference
+        The reference they follow (drawn dashed, sampled at the runs' kept times).
+    ctrl : TrackingController
+        The law (plant names and units, tau_max, alpha).
+    bold : int
+        The run drawn bold (by the callers: the one that starts exactly on the reference).
+    title : str
+        The figure's title ("" for one naming the plant, the runs and the violations).
+
+    Returns
+    -------
+    Built
+        The figure ``tracking``: a panel per coordinate, the torque with its limits, and
+        :math:`V/V(0)e^{-2\\alpha t}` (at most 1 where certified), with its caption.
+    """
     plant, inv, d = ctrl.plant, ctrl.inversion, ctrl.design
     n, m = plant.n, inv.m
     coords = plant.names

@@ -1,6 +1,6 @@
 """Rigorous reference checks: feasibility and class at every instant, not only at the samples.
 
-A sampled :class:`~lmict.symbolic.tracking.reference.Reference` stands for its **quintic Hermite interpolant**: on
+A sampled :class:`~lmict.symbolic.tracking.trajectory.Reference` stands for its **quintic Hermite interpolant**: on
 :math:`[t_k, t_k + h]`, with :math:`s = (t - t_k)/h \\in [0, 1]` and :math:`D = q_{k+1} - q_k`,
 
 .. math::
@@ -15,7 +15,8 @@ A sampled :class:`~lmict.symbolic.tracking.reference.Reference` stands for its *
 
 the C² trajectory through every sample's :math:`(q, \\dot q, \\ddot q)`, with :math:`\\dot q_d = q_d'(s)/h` and
 :math:`\\ddot q_d = q_d''(s)/h^2` exactly (so it is one trajectory by construction).  An
-:class:`ExpressionReference` is :math:`q_d(t)` given as CasADi expressions, differentiated exactly.
+:class:`~lmict.symbolic.tracking.trajectory.ExpressionReference` is :math:`q_d(t)` given as CasADi
+expressions, differentiated exactly.
 
 For either, on every piece :math:`[a, b]` of s, the function
 :math:`G(s) = (r, \\delta, \\rho)` — the unactuated residual :math:`r = M_{u}(q_d)\\ddot q_d + N_u(q_d, \\dot q_d)`
@@ -62,10 +63,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import InfeasibleReferenceError, IntervalDomainError
-from ..intervals.ops import SMOOTH_OPS, op_name
+from ..errors import InfeasibleReferenceError, IntervalDomainError, ReferenceClassError
 from ..intervals.program import IntervalProgram
 from ..sector.inversion import Inversion, sym_inverse
+from .trajectory import MAX_SAMPLES, ExpressionReference, Reference
 
 log = logging.getLogger(__name__)
 
@@ -77,9 +78,6 @@ MAX_SPLITS = 3
 MAX_PIECES = 100_000
 #: pieces of the first round enclosed together (so that splitting stays within MAX_PIECES)
 CHUNK = MAX_PIECES // PIECE_SPLIT
-#: an expression reference lasts at most this long (s), and has at most this many samples
-MAX_DURATION = 1e4
-MAX_SAMPLES = 10_000_000
 #: the spacing of doubles at the reference's magnitude must be at most this fraction of each error box half-width
 RESOLUTION = 1e-9
 #: the largest factors by which a change of D = q1 - q0 moves the interpolant's dq h and ddq h^2:
@@ -87,77 +85,6 @@ RESOLUTION = 1e-9
 DQ_OF_D, DDQ_OF_D = 15 / 8, 10 / math.sqrt(3)
 #: a refusal between samples names the samples' rounding when it alone can move an acceleration this much
 ROUNDING_HINT = 1e-6
-
-
-class ReferenceClassError(InfeasibleReferenceError):
-    """The reference leaves (or cannot be proved to stay in) its declared class."""
-
-
-@dataclass(frozen=True, eq=False)
-class ExpressionReference:
-    """A reference given exactly: :math:`q_d(t)` as CasADi SX expressions of the scalar symbol ``t`` on
-    :math:`[0, duration]` (its velocity and acceleration are their exact derivatives)."""
-
-    t: ca.SX
-    q: ca.SX
-    duration: float
-
-    def __post_init__(self) -> None:
-        t, q = self.t, self.q
-        if not (isinstance(t, ca.SX) and t.numel() == 1 and t.is_symbolic()):
-            raise InfeasibleReferenceError("an expression reference needs t, one scalar CasADi SX symbol")
-        if not isinstance(q, ca.SX) or q.numel() < 1:
-            raise InfeasibleReferenceError("an expression reference needs q, a column of CasADi SX expressions of t")
-        others = [s for s in ca.symvar(q) if not ca.is_equal(s, t)]
-        if others:
-            raise InfeasibleReferenceError(f"the reference expressions depend on {[str(s) for s in others]}, not "
-                                           f"only on {t}: substitute the values of every other symbol")
-        d = self.duration
-        if isinstance(d, bool) or not (isinstance(d, (int, float)) and math.isfinite(d) and 0 < d <= MAX_DURATION):
-            raise InfeasibleReferenceError(f"duration must be a number in (0, {MAX_DURATION:g}] s, got {d!r}")
-        q = ca.densify(ca.reshape(q, q.numel(), 1))
-        try:
-            prog = IntervalProgram.from_function(ca.Function("q_of_t", [t], [q]))
-        except IntervalDomainError as err:
-            raise InfeasibleReferenceError(f"the reference expressions use an operation lmict cannot enclose "
-                                           f"({err})") from None
-        rough = sorted(op_name(o).removeprefix("OP_").lower() for o in prog.ops() - SMOOTH_OPS)
-        if rough:
-            # fabs, floor, sign, if_else, fmin, atan2 ...: their CasADi derivatives ignore kinks and jumps,
-            # so the velocity and acceleration taken from them would not be the reference's
-            raise InfeasibleReferenceError(
-                f"the reference expressions use {', '.join(rough)}: a reference must be twice continuously "
-                "differentiable, and the derivatives of these operations miss their kinks and jumps; write it "
-                "with smooth operations only (or give samples)")
-        object.__setattr__(self, "q", q)
-        object.__setattr__(self, "duration", float(d))
-
-    @property
-    def n(self) -> int:
-        return int(self.q.numel())
-
-    def derivatives(self) -> tuple[ca.SX, ca.SX, ca.SX]:
-        """:math:`q_d, \\dot q_d, \\ddot q_d` as expressions of t."""
-        dq = ca.densify(ca.jacobian(self.q, self.t))
-        return self.q, dq, ca.densify(ca.jacobian(dq, self.t))
-
-    def samples(self, dt: float):
-        """The :class:`~lmict.symbolic.tracking.reference.Reference` of its samples :math:`t_k = k\\,dt` in [0, duration]
-        (the last one at or before the end, so the samples stay inside what :func:`enclose_reference` proves).
-        """
-        from .reference import Reference
-
-        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-            raise InfeasibleReferenceError(f"dt must be a positive number of seconds, got {dt!r}")
-        k = int(math.floor(self.duration / dt * (1 + 1e-12)))
-        if not 1 <= k <= MAX_SAMPLES:
-            raise InfeasibleReferenceError(f"dt = {dt:g} s gives {k + 1} samples of the {self.duration:g} s reference: "
-                                           f"2 to {MAX_SAMPLES + 1} allowed")
-        q, dq, ddq = self.derivatives()
-        f = ca.Function("ref", [self.t], [q, dq, ddq]).map(k + 1)
-        t = np.minimum(dt * np.arange(k + 1), self.duration)
-        Q, V, A = (np.array(o, dtype=float).T for o in f(t[None, :]))
-        return Reference(t, Q, V, A)
 
 
 @dataclass(frozen=True)
@@ -196,6 +123,7 @@ class ReferenceEnclosure:
                 f"{max(self.accel, default=0.0):.2e}")
 
     def to_dict(self) -> dict:
+        """The enclosure as JSON data (the attributes above by name)."""
         return {"residual": self.residual, "residual_rel": self.residual_rel, "residual_at": self.residual_at,
                 "accel": list(self.accel), "ranges": {k: list(v) for k, v in self.ranges.items()},
                 "pieces": self.pieces, "kind": self.kind}
@@ -258,7 +186,19 @@ def _hermite_parts(n: int):
 
 
 def hermite_function(n: int) -> ca.Function:
-    """``(s, h, q0, v0, a0, q1, v1, a1) -> (q, dq, ddq)``: the interpolant of one piece (for tests and plots)."""
+    """``(s, h, q0, v0, a0, q1, v1, a1) -> (q, dq, ddq)``: the interpolant of one piece (for tests and plots).
+
+    Parameters
+    ----------
+    n : int
+        The number of coordinates.
+
+    Returns
+    -------
+    casadi.Function
+        Of s in [0, 1], the piece's length h (s) and the end samples (each ``(n,)``); the quintic Hermite
+        interpolant (module docstring) and its first two time derivatives, each ``(n, 1)``.
+    """
     s, h, ends, q, dq, ddq = _hermite_parts(n)
     return ca.Function("hermite", [s, h, *ends], [q, dq, ddq])
 
@@ -305,18 +245,23 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
 
     Parameters
     ----------
-    inv
+    inv : Inversion
         The tracking inversion (its rows and columns split the plant).
-    ref
+    ref : Reference or ExpressionReference
         A :class:`~lmict.symbolic.tracking.reference.Reference` (its quintic Hermite interpolant is enclosed) or an
         :class:`ExpressionReference`.
-    ranges
+    ranges : Mapping of str to (float, float), optional
         The declared class (reference symbol -> (lo, hi)); symbols left out are enclosed, not checked.
-    feasibility_tol
+    feasibility_tol : float
         The largest relative residual accepted (as :func:`~lmict.symbolic.tracking.reference.check_reference`;
         ``inf`` checks the class only).
-    pieces
+    pieces : int, optional
         Initial pieces of an expression reference (default: one per 10 ms, at least 64).
+
+    Returns
+    -------
+    ReferenceEnclosure
+        Bounds, valid at every instant, of the residual, the acceleration defect and every reference symbol.
 
     Raises
     ------
@@ -324,8 +269,6 @@ def enclose_reference(inv: Inversion, ref, ranges: Mapping[str, tuple[float, flo
         A piece misses feasibility (proved at its midpoint), or cannot be proved feasible after splitting;
         :class:`ReferenceClassError` the same for the class; both name the time interval and the amounts.
     """
-    from .reference import Reference
-
     names = list(inv.ref_names)
     checks = _checked_ranges(ranges, names)
     tol = feasibility_tol
@@ -530,6 +473,7 @@ class ReferenceClaim:
 
     @property
     def ratio(self) -> float:
+        """:math:`W/\\alpha`: the radius in :math:`\\sqrt V` the error decays to (at most 1)."""
         return self.w / self.alpha
 
     def __str__(self) -> str:
@@ -538,6 +482,7 @@ class ReferenceClaim:
                 f"perturbs the certified dynamics by W <= {self.w:.2e}, W / alpha = {self.ratio:.2e} <= 1)")
 
     def to_dict(self) -> dict:
+        """The claim as JSON data: ``W``, ``alpha`` and ``W_over_alpha``."""
         return {"W": self.w, "alpha": self.alpha, "W_over_alpha": self.ratio}
 
 
@@ -550,6 +495,18 @@ def reference_claim(ctrl, enc: ReferenceEnclosure) -> ReferenceClaim:
     accelerations and :math:`|\\delta|` the enclosure's bounds; the float sum is raised by a relative
     :math:`10^{-12}` (more than its rounding error for any size here) and the square root by one ulp; the law's
     proved floating-point rounding adds its :math:`\\omega` (:mod:`lmict.symbolic.machine.floating`).
+
+    Parameters
+    ----------
+    ctrl : TrackingController
+        The certified law (its P, alpha, class and rounding claim).
+    enc : ReferenceEnclosure
+        What :func:`enclose_reference` proved along the reference.
+
+    Returns
+    -------
+    ReferenceClaim
+        W (an upper bound) and alpha, with :math:`W \\le \\alpha`.
 
     Raises
     ------

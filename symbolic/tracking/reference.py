@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import InfeasibleReferenceError
+from ..errors import InfeasibleReferenceError, ReferenceClassError
 from ..sector.inversion import Inversion, sym_inverse
-from .refcheck import ReferenceClassError, ReferenceEnclosure, enclose_reference
+from .refcheck import ReferenceEnclosure, enclose_reference
+from .trajectory import Reference
 
 log = logging.getLogger(__name__)
 
@@ -46,72 +47,6 @@ BETWEEN_TOL = 1e-4
 CONSISTENCY_TOL = 1e-7
 #: the planner's integration step (the samples are finer when the closed loop needs it)
 PLAN_STEP = 1e-3
-
-
-@dataclass(frozen=True)
-class Reference:
-    """Samples of a reference: ``t`` (K,), uniform; ``q``, ``dq``, ``ddq`` (K, n) in the plant's order."""
-
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-
-    def __post_init__(self) -> None:
-        for name in ("t", "q", "dq", "ddq"):       # numbers only: "0.1" or True would convert without a word
-            try:
-                kind = np.asarray(getattr(self, name)).dtype.kind
-            except (ValueError, TypeError) as err:
-                raise InfeasibleReferenceError(f"reference {name} is not a numeric array ({err})") from None
-            if kind not in "iuf":
-                raise InfeasibleReferenceError(f"reference {name} holds {np.asarray(getattr(self, name)).dtype} "
-                                               "entries (strings, booleans, objects); give real numbers")
-        t = np.asarray(self.t, float)
-        arrs = [np.asarray(a, float) for a in (self.q, self.dq, self.ddq)]
-        if t.ndim != 1 or t.size < 2 or any(a.ndim != 2 or a.shape[0] != t.size for a in arrs) or \
-                len({a.shape[1] for a in arrs}) != 1:
-            raise InfeasibleReferenceError(f"a reference needs t (K,) with K >= 2 and q, dq, ddq (K, n); got "
-                                           f"{t.shape}, {[a.shape for a in arrs]}")
-        if not (np.all(np.isfinite(t)) and all(np.all(np.isfinite(a)) for a in arrs)):
-            raise InfeasibleReferenceError("a reference has NaN or infinite samples")
-        dt = np.diff(t)
-        if not (dt[0] > 0 and np.all(np.abs(dt - dt[0]) <= 1e-9 * max(1.0, abs(t[-1])))):
-            raise InfeasibleReferenceError("reference times must be increasing and uniformly spaced")
-        for name, a in zip(("t", "q", "dq", "ddq"), (t, *arrs), strict=True):
-            a.setflags(write=False)
-            object.__setattr__(self, name, a)
-
-    @property
-    def dt(self) -> float:
-        return float(self.t[1] - self.t[0])
-
-    @property
-    def n(self) -> int:
-        return int(self.q.shape[1])
-
-    def rho(self, inv: Inversion) -> np.ndarray:
-        """The reference symbols :math:`[x_d; \\ddot q_{1d}]` at every sample (K, 2n + m)."""
-        return np.hstack([self.q, self.dq, self.ddq[:, list(inv.cols_c)]])
-
-    def then(self, other: Reference) -> Reference:
-        """This reference followed by ``other`` (which must start where this one ends, same step)."""
-        if abs(other.dt - self.dt) > 1e-12 * max(1.0, self.dt) or not (
-                np.allclose(other.q[0], self.q[-1], atol=1e-9) and np.allclose(other.dq[0], self.dq[-1], atol=1e-9)):
-            raise InfeasibleReferenceError("the references do not join: same step, and the second must start at "
-                                           "the first one's final position and velocity")
-        t = np.concatenate([self.t, self.t[-1] + other.t[1:] - other.t[0]])
-        return Reference(t, np.vstack([self.q, other.q[1:]]), np.vstack([self.dq, other.dq[1:]]),
-                         np.vstack([self.ddq[:-1], other.ddq]))
-
-    def hold(self, seconds: float) -> Reference:
-        """Followed by ``seconds`` at rest at the final position (an equilibrium only if it is one: checked
-        by :func:`check_reference` like everything else)."""
-        k = max(1, int(round(seconds / self.dt)))
-        t = self.t[-1] + self.dt * np.arange(1, k + 1)
-        q = np.repeat(self.q[-1:], k, axis=0)
-        z = np.zeros_like(q)
-        return Reference(np.concatenate([self.t, t]), np.vstack([self.q, q]), np.vstack([self.dq, z]),
-                         np.vstack([self.ddq[:-1], z[:1], z]))
 
 
 def _unactuated_residual(inv: Inversion) -> ca.Function:
@@ -144,6 +79,7 @@ class ReferenceCheck:
         return out if self.enclosure is None else f"{out}\n  between them, {self.enclosure}"
 
     def to_dict(self) -> dict:
+        """The check as JSON data (``enclosure`` None when only the samples were checked)."""
         return {"feasibility": self.feasibility, "feasibility_at": self.feasibility_at,
                 "consistency": self.consistency, "consistency_at": self.consistency_at,
                 "ranges": {k: list(v) for k, v in self.ranges.items()},
@@ -160,6 +96,29 @@ def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[f
     by interval arithmetic, that the residual stays below ``between_tol`` and the reference inside
     ``ranges`` between the samples too; the residual's bound is what
     :func:`~lmict.symbolic.tracking.refcheck.reference_claim` turns into the certificate's perturbation W).
+
+    Parameters
+    ----------
+    inv : Inversion
+        The tracking inversion (its unactuated rows, commanded columns and reference names).
+    ref : Reference
+        The samples.
+    ranges : Mapping of str to (float, float), optional
+        The class (reference symbol -> (lo, hi)); None: not checked.
+    feasibility_tol : float
+        The largest relative residual :math:`|r_k| / (1 + |M_u\\ddot q| + |N_u|)` accepted at the samples.
+    consistency_tol : float
+        The largest relative defect of the Hermite and trapezoid rules between consecutive samples.
+    rigorous : bool
+        Also prove feasibility and class between the samples (:func:`enclose_reference`).
+    between_tol : float
+        The relative residual accepted between the samples.
+
+    Returns
+    -------
+    ReferenceCheck
+        The worst residual and defect with their times, the range of every reference symbol over the samples,
+        and (``rigorous``) the enclosure between them.
 
     Raises
     ------
@@ -212,7 +171,18 @@ def check_reference(inv: Inversion, ref: Reference, ranges: Mapping[str, tuple[f
 
 def reference_dynamics(inv: Inversion) -> ca.Function:
     """``f(x, a) -> xdot`` of a feasible reference: :math:`\\ddot q_1 = a`,
-    :math:`\\ddot q_2 = -M_{22}^{-1}(M_{21}a + N_2)(x)`, and the torque it takes, ``tau_d = -gain a + offset``."""
+    :math:`\\ddot q_2 = -M_{22}^{-1}(M_{21}a + N_2)(x)`, and the torque it takes, ``tau_d = -gain a + offset``.
+
+    Parameters
+    ----------
+    inv : Inversion
+        A partial inversion (regulation or tracking: a tracking offset already holds the feed-forward).
+
+    Returns
+    -------
+    casadi.Function
+        ``f(x (2n,), a (m,)) -> (xdot (2n,), ddq (n,), tau (m,))``.
+    """
     n = inv.n
     a = ca.SX.sym("a", inv.m)
     ddq = ca.SX.zeros(n, 1)
@@ -256,6 +226,32 @@ def plan_move(inv: Inversion, start: Sequence[float], goal: Sequence[float], dur
     (:func:`check_reference`) against the full ranges; when it leaves them between the nodes, the move is
     planned again with a smaller margin (0.8 x, at most three times); ``rigorous=False`` checks the samples
     only (for a caller that checks the whole reference it builds from the moves, between the samples too).
+
+    Parameters
+    ----------
+    inv : Inversion
+        The tracking inversion (reference names, dynamics of the unactuated rows).
+    start, goal : (2n,) array_like
+        Plant states :math:`[q; \\dot q]` at both ends (the goal should be an equilibrium to be held).
+    duration : float
+        Seconds, in (0, 1000], a multiple of ``intervals`` x ``dt``.
+    ranges : Mapping of str to (float, float), optional
+        The class the nodes are kept in (times ``margin``) and the samples checked against.
+    tau_max : sequence of float, optional
+        The torque limit of the feed-forward at the nodes (times ``margin``).
+    intervals : int
+        Pieces of the commanded acceleration, in [2, 2000].
+    dt : float
+        The sample step (s) of the result.
+    margin : float
+        The fraction of the ranges and of tau_max the nodes may use.
+    rigorous : bool
+        Check the result between its samples too.
+
+    Returns
+    -------
+    Reference
+        Feasible at every sample by construction, consistent to the integration's accuracy.
 
     Raises
     ------
@@ -380,3 +376,80 @@ def _integrate(f: ca.Function, nodes: np.ndarray, a: np.ndarray, dt: float, step
         X[k0 + steps] = nodes[:, i + 1]
     ddq = np.array(f.map(K)(X.T, a_s)[1], dtype=float).T
     return Reference(dt * np.arange(K), X[:, :n], X[:, n:], ddq)
+
+
+def plan_moves(inv: Inversion, moves: Sequence[tuple[Mapping[str, float], float]],
+               ranges: Mapping[str, tuple[float, float]] | None, tau_max: Sequence[float] | None, dt: float,
+               scale: float = 1.0, slow: float = 1.0) -> Reference:
+    """Moves planned one after the other from rest at x = 0 (:func:`plan_move` each), joined (:meth:`Reference.then`).
+
+    Each move's duration is ``slow`` x its seconds rounded to a multiple of 40 dt (at least 40 dt: the planner's
+    40 intervals of whole samples); its goal is the previous goal with the coordinates it names set to
+    ``scale`` x their values (plant units), at rest.  Each segment is checked at its samples only: the caller
+    proves the whole reference between the samples (:func:`check_reference`), once.
+
+    Parameters
+    ----------
+    inv : Inversion
+        The tracking inversion (its reference symbols name the ranges).
+    moves : sequence of (Mapping of str to float, float)
+        ({coordinate: goal}, seconds), e.g. ``[({"x": 0.3}, 2.0), ({"x": 0.0}, 2.0)]``.
+    ranges : Mapping of str to (float, float) or None
+        The reference class the planned samples must stay in (None: no range).
+    tau_max : sequence of float or None
+        The torque limit of the planned feed-forward, one per actuated row (None: none).
+    dt : float
+        The sample step (s) of the reference.
+    scale : float
+        The factor applied to every goal value (1: the moves as given; a random one in [-1, 1] draws another
+        reference of the class).
+    slow : float
+        The factor applied to every duration (>= 1 slows the moves down).
+
+    Returns
+    -------
+    Reference
+        The samples of the whole chain of moves, ending at rest at the last goal.
+
+    Raises
+    ------
+    InfeasibleReferenceError
+        As :func:`plan_move`: a goal that is no equilibrium, or no feasible move within the ranges and torques.
+    """
+    names = inv.plant.names
+    x = np.zeros(2 * inv.n)
+    ref = None
+    for goal, secs in moves:
+        target = x.copy()
+        for k, v in goal.items():
+            target[names.index(k)] = scale * v
+        T = max(dt * 40, round(secs * slow / (40 * dt)) * 40 * dt)
+        seg = plan_move(inv, x, target, T, ranges=ranges, tau_max=tau_max, dt=dt, rigorous=False)
+        ref = seg if ref is None else ref.then(seg)
+        x = target
+    if ref is None:
+        raise InfeasibleReferenceError("no move to plan: give at least one ({coordinate: goal}, seconds)")
+    return ref
+
+
+def pad_references(refs: Sequence[Reference], seconds: float) -> list[Reference]:
+    """Every reference held at rest (:meth:`Reference.hold`) so that all have the same number of samples.
+
+    The common count is the longest one's, made odd (the simulation's RK4 steps over two samples), plus
+    ``seconds`` rounded to an even number of samples.
+
+    Parameters
+    ----------
+    refs : sequence of Reference
+        References of one step dt, each ending at rest.
+    seconds : float
+        At least this long (s) at rest after the longest one.
+
+    Returns
+    -------
+    list of Reference
+        The references, in order, each of the common length.
+    """
+    k = max(r.t.size for r in refs)
+    k = k + (1 - k % 2) + int(round(seconds / refs[0].dt)) // 2 * 2
+    return [r.hold((k - r.t.size) * r.dt) if k > r.t.size else r for r in refs]

@@ -14,11 +14,12 @@ import pytest
 
 from lmict.cli import main
 from lmict.codegen.build import CFLAGS, build_shared
-from lmict.codegen.sources import write_tree
-from lmict.codegen.tracking import make_track_spec, render_track
+from lmict.codegen.sources import render, write_tree
+from lmict.codegen.tracking import make_track_spec
 from lmict.symbolic import controller_for
 from lmict.symbolic.errors import InputArrayError
-from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, design_tracking, ellipsoid_starts
+from lmict.symbolic.pipeline import design_tracking
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, ellipsoid_starts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import linear_plant as lp  # noqa: E402
@@ -77,7 +78,7 @@ def test_generated_c_builds_with_its_makefile_and_is_the_python_law(tmp_path, ca
 def test_tracking_c_is_strict_clean_and_its_wrapper_is_the_python_law(tmp_path):
     tc = TrackingController(design_tracking(TrackingProblem(lp.problem(), lp.TRACKING_RANGES)))
     assert tc.design.polytope.r == 1
-    write_tree(render_track(make_track_spec(tc)), tmp_path)
+    write_tree(render(make_track_spec(tc)), tmp_path)
     so = build_shared([tmp_path / "linpole_track.c"], tmp_path / "lib", flags=CFLAGS)   # -Werror -pedantic ...
     assert "-Werror" in CFLAGS and "-pedantic" in CFLAGS
     m = _load(tmp_path / "linpole_track.py")

@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from lmict.codegen.build import CFLAGS, build_executable, build_shared
-from lmict.codegen.sources import write_tree
-from lmict.codegen.tracking import make_track_spec, render_track
+from lmict.codegen.sources import render, write_tree
+from lmict.codegen.tracking import make_track_spec
 from lmict.symbolic.library import plants
+from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
+from lmict.symbolic.pipeline import design_tracking
 from lmict.symbolic.tracking.design import (
-    SUGGESTED_TRACKING,
     TrackingController,
     TrackingProblem,
-    design_tracking,
     ellipsoid_starts,
 )
 
@@ -27,7 +27,7 @@ pytestmark = pytest.mark.needs_cc
 def tracking(tmp_path_factory):
     tp = TrackingProblem(plants.problem("cartpole"), SUGGESTED_TRACKING["cartpole"].ranges)
     ctrl = TrackingController(design_tracking(tp))
-    files = render_track(make_track_spec(ctrl))
+    files = render(make_track_spec(ctrl))
     d = tmp_path_factory.mktemp("track")
     write_tree(files, d)
     lib = ctypes.CDLL(str(build_shared([d / "cartpole_track.c"], d / "build")))
@@ -139,7 +139,7 @@ def test_the_batch_in_blocks_of_lanes_is_the_single_call_bit_for_bit(tracking, t
 
 def test_tracking_c_is_strict_clean_regenerated_byte_for_byte_and_branch_free(tracking, tmp_path):
     tp, ctrl, files, d, call = tracking
-    assert render_track(make_track_spec(ctrl)) == files
+    assert render(make_track_spec(ctrl)) == files
     assert "Design sha256" in files["cartpole_track.h"] and "malloc" not in files["cartpole_track.c"]
     obj = tmp_path / "cartpole_track.o"
     build_executable([d / "cartpole_track.c"], obj, flags=CFLAGS, extra=("-c",))
@@ -179,7 +179,7 @@ def test_the_hand_written_baseline_is_the_same_law(tracking, tmp_path):
     from lmict.codegen.tracking import TRACK_REFERENCE_FILE
 
     tp, ctrl, _, _, call = tracking
-    files = render_track(make_track_spec(ctrl), reference=True)
+    files = render(make_track_spec(ctrl), reference=True)
     write_tree(files, tmp_path)
     lib = ctypes.CDLL(str(build_shared([tmp_path / "cartpole_track.c", tmp_path / TRACK_REFERENCE_FILE],
                                        tmp_path / "build")))
@@ -307,7 +307,7 @@ def single(tracking, tmp_path_factory):
     """The single-precision tracking law: its spec, files, and batch through ctypes (float32 arrays)."""
     ctrl = tracking[1]
     spec = make_track_spec(ctrl, precision="single")
-    files = render_track(spec, reference=True)
+    files = render(spec, reference=True)
     d = tmp_path_factory.mktemp("track_single")
     write_tree(files, d)
     from lmict.codegen.tracking import TRACK_REFERENCE_FILE
@@ -346,7 +346,7 @@ def test_single_precision_tracking_c_has_no_double(tracking, single):
         assert (lits or name.endswith(".h")) and all(s == "f" for _, s in lits), [x for x in lits if x[1] != "f"][:5]
     b = spec.precision_bound
     assert b["tau"] and 0 < b["measured_tau"][0] <= b["tau"][0] and "a proof" in files["cartpole_track.h"]
-    assert render_track(make_track_spec(tracking[1], precision="single"), reference=True) == files  # regenerated
+    assert render(make_track_spec(tracking[1], precision="single"), reference=True) == files  # regenerated
 
 
 def test_single_precision_tracking_c_is_its_replay_and_within_its_proved_bound(tracking, single):

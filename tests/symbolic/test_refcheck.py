@@ -9,7 +9,8 @@ import pytest
 
 from lmict.symbolic.errors import InfeasibleReferenceError, SimulationError
 from lmict.symbolic.library import plants
-from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, design_tracking, simulate_tracking
+from lmict.symbolic.pipeline import design_tracking
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, simulate_tracking
 from lmict.symbolic.tracking.refcheck import (
     ExpressionReference,
     ReferenceClassError,

@@ -9,13 +9,13 @@ import pytest
 
 from lmict.symbolic.errors import BoxError, InfeasibleReferenceError
 from lmict.symbolic.library import plants
+from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
+from lmict.symbolic.pipeline import design_tracking
 from lmict.symbolic.sector.inversion import partial_inversion
 from lmict.symbolic.tracking.design import (
-    SUGGESTED_TRACKING,
     TrackingController,
     TrackingProblem,
     claims_at,
-    design_tracking,
     ellipsoid_starts,
     simulate_tracking,
 )
@@ -366,7 +366,7 @@ def test_the_acrobot_tracks_along_its_equilibria_with_a_certificate_that_holds()
 
 
 def test_an_equilibrium_that_does_not_exist_is_a_named_error():
-    from lmict.symbolic.tracking.design import acrobot_equilibrium, arm3_paa_equilibrium
+    from lmict.symbolic.library.tracking import acrobot_equilibrium, arm3_paa_equilibrium
 
     for f, v in ((acrobot_equilibrium, 1.2), (arm3_paa_equilibrium, 1.0), (acrobot_equilibrium, float("nan"))):
         with pytest.raises(InfeasibleReferenceError, match="has no equilibrium"):

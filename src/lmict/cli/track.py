@@ -6,15 +6,11 @@ import argparse
 import json
 import math
 import sys
-import time
-from dataclasses import replace
 from pathlib import Path
-
-import numpy as np
 
 from ..symbolic.base.jsonnum import number_array, strict_loads
 from ..symbolic.base.output import OutputDir, check_output_file, write_file
-from ..symbolic.errors import CommandLineError, InfeasibleReferenceError, LmictError
+from ..symbolic.errors import CommandLineError, InfeasibleReferenceError
 from .options import MAX_TRAJECTORIES, add_problem_options, checked
 
 TRACK_DESCRIPTION = (
@@ -106,11 +102,11 @@ def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str
 def read_reference(path: str):
     """A reference from JSON (data only: parsed, never executed), shapes and values checked; or, for
     ``FILE.py:FUNC`` (code the user named, as a plant file), the ExpressionReference ``FUNC()`` returns."""
-    from ..symbolic.tracking.reference import Reference
+    from ..symbolic.tracking.trajectory import Reference
 
     if path.rpartition(":")[0].endswith(".py"):
         from ..symbolic.pipeline import call_user_function
-        from ..symbolic.tracking.refcheck import ExpressionReference
+        from ..symbolic.tracking.trajectory import ExpressionReference
 
         got = call_user_function(path, "--reference")
         if not isinstance(got, ExpressionReference):
@@ -139,42 +135,30 @@ def read_reference(path: str):
     return Reference(arrs["t"], arrs["q"], arrs["dq"], arrs["ddq"])
 
 
-def _plan(inv, moves, ranges, tau, dt, scale: float = 1.0, slow: float = 1.0):
-    from ..symbolic.tracking.reference import plan_move
-
-    names = inv.plant.names
-    x = np.zeros(2 * inv.n)
-    ref = None
-    for goal, secs in moves:
-        target = x.copy()
-        for k, v in goal.items():
-            target[names.index(k)] = scale * v
-        T = max(dt * 40, round(secs * slow / (40 * dt)) * 40 * dt)
-        seg = plan_move(inv, x, target, T, ranges=ranges, tau_max=tau, dt=dt, rigorous=False)  # proved whole, later
-        ref = seg if ref is None else ref.then(seg)
-        x = target
-    return ref
-
-
-def _pad(refs, seconds: float):
-    """Every reference held at rest so that all have the same number of samples (an odd count)."""
-    k = max(r.t.size for r in refs)
-    k = k + (1 - k % 2) + int(round(seconds / refs[0].dt)) // 2 * 2
-    return [r.hold((k - r.t.size) * r.dt) if k > r.t.size else r for r in refs]
-
-
 def cmd_track(args: argparse.Namespace) -> int:
-    from ..symbolic.tracking.design import (
-        SUGGESTED_TRACKING,
-        TrackingController,
-        TrackingProblem,
-        design_tracking,
-        ellipsoid_starts,
-        reference_step_for,
-        simulate_tracking,
-    )
-    from ..symbolic.tracking.refcheck import ExpressionReference, enclose_reference, reference_claim
-    from ..symbolic.tracking.reference import Reference, check_reference
+    """``lmict track``: the arguments checked, :func:`~lmict.codegen.trackrun.run_tracking`, the result printed
+    and written.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``track`` command line (:func:`add_track_command`).
+
+    Returns
+    -------
+    int
+        0; 3 when the design is not certified; 4 on a Monte-Carlo violation.
+
+    Raises
+    ------
+    CommandLineError
+        Contradictory options (``--move`` with ``--reference``, ``--design`` with ``--range`` or ``--box``,
+        ``--c-precision`` without ``--c-out``), or output paths that cannot be written.
+    """
+    from ..codegen.trackrun import run_tracking
+    from ..symbolic.library.tracking import SUGGESTED_TRACKING
+    from ..symbolic.tracking.design import TrackingProblem
+    from ..symbolic.tracking.trajectory import ExpressionReference
     from .commands import problem_of
     from .options import parse_box
 
@@ -193,126 +177,78 @@ def cmd_track(args: argparse.Namespace) -> int:
         raise CommandLineError("--design brings its own error box and reference class: drop --range and --box")
     problem = problem_of(args)
     sugg = SUGGESTED_TRACKING.get(args.plant) if isinstance(args.plant, str) else None
-    if sugg and sugg.box and not args.box:       # the suggestion's error box, unless the user gave one
-        problem = problem.replace(box={**problem.box, **sugg.box})
-    inv_names = TrackingProblem(problem).inversion.ref_names
-    loaded, t0 = None, time.perf_counter()
-    if args.design:
-        from ..symbolic.files.designfile import load_tracking_controller
-
-        fact = None
-        if getattr(args, "factorization", None) not in (None, "auto", "paper"):
-            from ..symbolic.pipeline import load_factorization
-
-            fact = load_factorization(args.factorization)
-        loaded = load_tracking_controller(args.design, problem.plant, fact)
-        box = loaded.design.polytope.sector.box
-        ranges = {k: r for k, r in zip(inv_names, loaded.ranges, strict=True) if math.isfinite(r[0])}
-        k_state = box.n_state if box.n_state is not None else len(box.names)
-        problem = problem.replace(box={k: (lo, hi) for k, lo, hi in zip(box.names[:k_state], box.lower, box.upper,
-                                                                        strict=False) if math.isfinite(lo)})
-    else:
-        ranges = dict(sugg.ranges) if sugg else {}
-        if args.ranges:
-            ranges |= parse_box(args.ranges, inv_names, "--range", "a reference symbol")
-    if not ranges:
-        raise CommandLineError(f"no reference class: give --range for the reference symbols the model uses "
-                               f"({', '.join(inv_names)})")
-    tp = TrackingProblem(problem, ranges)
-    inv = tp.inversion
+    if sugg and not args.box:                   # the suggestion's error box, unless the user gave one
+        problem = sugg.with_box(problem)
+    ranges = dict(sugg.ranges) if sugg and not args.design else {}
+    if args.ranges and not args.design:
+        ranges |= parse_box(args.ranges, TrackingProblem(problem).inversion.ref_names, "--range", "a reference symbol")
     if c_dir is not None:
         from ..codegen.sources import c_identifier
 
         stem = c_identifier(f"{problem.plant.name}_track")
         c_dir.check_all([f"{stem}.c", f"{stem}.h", f"{stem}.py"])
-    moves, ref = None, None
-    expr = None
-    if args.reference:                           # every input is checked before the design's long work
-        ref = read_reference(args.reference)
-        if isinstance(ref, ExpressionReference):
-            expr, ref = ref, None
-            proved = enclose_reference(inv, expr, tp.ranges)
-            print(f"reference {args.reference}: {proved}")
-        else:
-            chk = check_reference(inv, ref, tp.ranges)
-    else:
-        moves = parse_moves(args.moves, inv.plant.names) if args.moves else (list(sugg.moves) if sugg else None)
+    reference = read_reference(args.reference) if args.reference else None
+    moves = None
+    if reference is None:
+        moves = parse_moves(args.moves, problem.plant.names) if args.moves else (list(sugg.moves) if sugg else None)
         if not moves:
             raise CommandLineError("no reference: give --move Q=V:SECONDS (repeatable) or --reference FILE.json")
-    if loaded is None:
-        t0 = time.perf_counter()
-    d = design_tracking(tp) if loaded is None else loaded.design
+    res = run_tracking(problem, ranges, moves=moves, reference=reference, design=args.design,
+                       factorization=_design_factorization(args), n=args.n, n_refs=args.refs, seed=args.seed,
+                       hold=args.hold, plan_tau=args.plan_tau, figure=plots is not None,
+                       c_precision=None if c_dir is None else args.c_precision)
+    if isinstance(reference, ExpressionReference):
+        print(f"reference {args.reference}: {res.proved}")
+    d = res.design
     print(d)
-    print("Reference class: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in tp.ranges.items())
-          + f"  ({'designed' if loaded is None else 'loaded from ' + args.design} and certified in "
-            f"{time.perf_counter() - t0:.2f} s)")
-    if not d.certificate.certified:
+    print("Reference class: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in res.problem.ranges.items())
+          + f"  ({'loaded from ' + args.design if res.loaded else 'designed'} and certified in {res.design_s:.2f} s)")
+    if not res.certified:
         print("lmict: the tracking design is NOT certified (see the notes above)", file=sys.stderr)
         return 3
-    ctrl = TrackingController(d) if loaded is None else loaded
     if save is not None:
         from ..symbolic.files.designfile import canonical_json, design_to_dict
 
         write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
         print(f"wrote {save}")
-    tau = [args.plan_tau * t for t in d.spec.tau_limits(inv.m)] if d.spec.tau_max is not None else None
-    dt = reference_step_for(ctrl)              # fine enough for RK4 on this closed loop (1 ms or less)
-    if expr is not None:                       # its samples drive the simulation; the claim is the expression's
-        ref = expr.samples(dt)
-    elif ref is None:
-        ref = _plan(inv, moves, tp.ranges, tau, dt)
-    rng = np.random.default_rng(args.seed)
-    refs = [ref]
-    if moves is not None:
-        for _ in range(args.refs):
-            try:
-                refs.append(_plan(inv, moves, tp.ranges, tau, dt, scale=float(rng.uniform(-1, 1)),
-                                  slow=float(rng.uniform(1.0, 1.5))))
-            except LmictError as err:       # a scaled goal that is no equilibrium, or no plan: say so, go on
-                print(f"lmict: note: a random reference was skipped ({str(err)[:100]})", file=sys.stderr)
-    if expr is None or not (np.any(ref.dq[-1]) or np.any(ref.ddq[-1])):
-        refs = _pad(refs, args.hold)
-    elif ref.t.size % 2 == 0:                  # an expression that ends in motion is not held at rest
-        refs = [Reference(ref.t[:-1], ref.q[:-1], ref.dq[:-1], ref.ddq[:-1])]
-    checks = [check_reference(inv, r, tp.ranges) for r in refs]      # each proved once, between samples too
-    claims = [reference_claim(ctrl, c.enclosure) for c in checks]
-    chk, claim = checks[0], claims[0]
-    if expr is not None:
-        chk, claim = replace(chk, enclosure=proved), reference_claim(ctrl, proved)
-    ratios = np.array([c.ratio for c in claims])           # per reference, for the Monte Carlo's decay check
-    ratios[0] = max(ratios[0], claim.ratio)
-    ratio = float(ratios.max())
-    print(chk)
-    print(claim)
-    out: dict = {"format": "lmict-tracking/1", "certified": True, "alpha": d.spec.alpha, "mu": list(d.mu or ()),
-                 "ranges": {k: list(v) for k, v in tp.ranges.items()}, "reference_check": chk.to_dict(),
-                 "reference_claim": claim.to_dict(), "references_proved": len(refs), "max_W_over_alpha": ratio}
-    if args.n:
-        E0 = ellipsoid_starts(d.P, args.n, rng)
-        E0[0] = 0.0                                         # one run starts exactly on the reference
-        which = np.zeros(args.n, int)
-        which[args.n // 2:] = rng.integers(0, len(refs), args.n - args.n // 2)
-        t1 = time.perf_counter()
-        run = simulate_tracking(ctrl, refs, E0, which, w_over_alpha=ratios)
-        print(f"Monte Carlo: {args.n} runs of {refs[0].t[-1]:g} s on the true plant ({len(refs)} references of the "
-              f"class, errors from the ellipsoid, half on its boundary): {run.n_violations} violations "
-              f"({time.perf_counter() - t1:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
-              f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
-        out["monte_carlo"] = {"n": args.n, "references": len(refs), **run.worst, "violations": run.n_violations}
-        if plots is not None:
-            from ..symbolic.evaluate.figures import close, render
-            from ..symbolic.tracking.figures import tracking_figure
+    _print_result(res, plots, args.format, c_dir)
+    if target is not None:
+        write_file(target, json.dumps(res.summary(), indent=1, sort_keys=True, default=float) + "\n",
+                   force=args.force, what="--json")
+        print(f"wrote {target}")
+    return 0 if res.n_violations == 0 else 4
 
-            main = np.flatnonzero(which == 0)
-            sub = simulate_tracking(ctrl, [refs[0]], E0[main[:40]], w_over_alpha=ratios[0]) if main.size else run
-            built = tracking_figure(sub, refs[0], ctrl)
-            print(f"wrote {plots.write(f'tracking.{args.format}', render(built.fig, args.format))}")
-            close(built)
+
+def _design_factorization(args: argparse.Namespace):
+    """The user factorization a ``--design`` file is re-derived with (None: the file's own, auto or paper)."""
+    if not args.design or getattr(args, "factorization", None) in (None, "auto", "paper"):
+        return None
+    from ..symbolic.pipeline import load_factorization
+
+    return load_factorization(args.factorization)
+
+
+def _print_result(res, plots: OutputDir | None, fmt: str, c_dir: OutputDir | None) -> None:
+    """The skipped references, the main reference's check and claim, the Monte Carlo, the figure and the C."""
+    for note in res.skipped:
+        print(f"lmict: note: a random reference was skipped ({note})", file=sys.stderr)
+    print(res.check)
+    print(res.claim)
+    run, refs = res.run, res.references
+    if run is not None:
+        print(f"Monte Carlo: {run.x.shape[0]} runs of {refs[0].t[-1]:g} s on the true plant ({len(refs)} references "
+              f"of the class, errors from the ellipsoid, half on its boundary): {run.n_violations} violations "
+              f"({res.mc_s:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
+              f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
+    if res.figure is not None and plots is not None:
+        from ..symbolic.evaluate.figures import close, render
+
+        print(f"wrote {plots.write(f'tracking.{fmt}', render(res.figure.fig, fmt))}")
+        close(res.figure)
     if c_dir is not None:
         from ..codegen.sources import write_tree
-        from ..codegen.tracking import make_track_spec, render_track
 
-        spec = make_track_spec(ctrl, precision=args.c_precision)
+        spec = res.c_spec
         if spec.precision == "single":
             b = spec.precision_bound
             if b and b["tau"]:
@@ -320,10 +256,5 @@ def cmd_track(args: argparse.Namespace) -> int:
                       f"over the error box and the class; measured {', '.join(f'{v:.3g}' for v in b['measured_tau'])})")
             else:
                 print(f"single precision: the difference from the double law is {b['method']}")
-        for path in write_tree(render_track(spec), c_dir):
+        for path in write_tree(res.c_files, c_dir):
             print(f"wrote {path}")
-    if target is not None:
-        write_file(target, json.dumps(out, indent=1, sort_keys=True, default=float) + "\n", force=args.force,
-                   what="--json")
-        print(f"wrote {target}")
-    return 0 if not args.n or run.n_violations == 0 else 4
