@@ -540,7 +540,22 @@ _TRACK_REFERENCE_CLASS = ("qd_theta", "dqd_theta", "dqd_x", "ddqd_theta")
 
 def status_bound(v: float, up: bool, precision: str) -> float:
     """A bound of a status test as a constant of the precision: in single precision the float on the side
-    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down)."""
+    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down).
+
+    Parameters
+    ----------
+    v : float
+        The bound in double (a box face, a class bound).
+    up : bool
+        Round up (the bound of a "below" test) or down (of an "above" test).
+    precision : {"double", "single"}
+        The precision of the C.
+
+    Returns
+    -------
+    float
+        v in double; in single the float next to v on the side ``up`` (v itself when it is a float).
+    """
     return _round_dir(v, up) if precision == "single" else v
 
 

@@ -101,7 +101,30 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
                     precision: str = "double") -> CSpec:
     """The spec of the tracking law's C (prefix ``<plant>_track``) in ``precision`` (double or single; in
     single with the bound of :func:`track_precision_report`, always computed here: the header calls it a
-    proof, so no caller supplies it)."""
+    proof, so no caller supplies it).
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        The law (its instruction list is :func:`~lmict.symbolic.machine.floating.track_program`'s).
+    name : str, optional
+        The C prefix's stem (None: the plant's name); ``_track`` is appended and the result made an identifier.
+    sha256 : str, optional
+        The design hash the files quote (None: :func:`~lmict.symbolic.files.designfile.design_hash`).
+    precision : {"double", "single"}
+        The precision every operation of the C is computed in.
+
+    Returns
+    -------
+    CSpec
+        Of kind ``"tracking"``: the status bits on y = [x; x_d; ddq_d], the straight-line body and its lanes,
+        the reference class and names in ``extra``; rendered by :func:`~lmict.codegen.sources.render`.
+
+    Raises
+    ------
+    CodegenError
+        An unknown precision.
+    """
     if precision not in PRECISIONS:
         raise CodegenError(f"precision {precision!r}: use one of {sorted(PRECISIONS)}")
     inv, d, plant = tctrl.inversion, tctrl.design, tctrl.plant
@@ -163,7 +186,26 @@ def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) ->
     d is widened by a relative 2^-20 on every face: the single law's status compares d rounded once with
     the faces, so a state it calls inside may lie that much outside.  Beside it, the largest difference
     measured at ``n`` float inputs (fixed seed): two thirds drawn uniformly from that set, one third with
-    each compared difference just past its switch (|d| in [t, 3t]), where the float quotient cancels most."""
+    each compared difference just past its switch (|d| in [t, 3t]), where the float quotient cancels most.
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        The law.
+    prog : Program, optional
+        Its double instruction list (None: :func:`~lmict.symbolic.machine.floating.track_program`).
+    n : int
+        Float inputs of the measured difference.
+    seed : int
+        Their random seed.
+
+    Returns
+    -------
+    dict
+        The proved bound (``tau``: one per torque, ``method``...) of
+        :func:`~lmict.symbolic.machine.rounding.single_precision_bound` with the measured differences
+        (``measured_tau``...) merged in.
+    """
     from ..symbolic.machine.rounding import THICK, measured_difference, thresholds
 
     prog = track_program(tctrl) if prog is None else prog
@@ -187,7 +229,24 @@ def track_precision_report(tctrl, prog=None, n: int = 100_000, seed: int = 0) ->
 
 def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """States y = [x; xd; ddqd] for the embedded timing: n in the certified set (errors in the ellipsoid,
-    references in the class) and n / 4 outside it; with the mask of those whose Python status is 0."""
+    references in the class) and n / 4 outside it; with the mask of those whose Python status is 0.
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        The law (its P, class and inversion).
+    n : int
+        States in the certified set (n // 4 more, scaled by 1.5, mostly outside it).
+    seed : int
+        The random seed.
+
+    Returns
+    -------
+    Y : (n + n // 4, 2 x 2n + n) ndarray
+        Inputs ``[x; x_d; ddq_d]`` (ddq_d zero on the non-commanded coordinates).
+    in_set : (n + n // 4,) bool ndarray
+        Where the Python law's status is 0.
+    """
     from ..symbolic.tracking.design import ellipsoid_starts
 
     inv = tctrl.inversion
@@ -212,7 +271,36 @@ def run_track_embedded(tctrl, targets=("cortex-m7", "cortex-m4f"), n: int = 1000
     """Instructions per call of the C tracking law on QEMU's Cortex-M boards, in each target's precision
     (:data:`lmict.codegen.embedded.DEFAULT_PRECISION`: double on the M7's FPU, single on the M4F's, or
     ``precisions``), bit-identical to the host build; with ``reference`` (and a plant that has one: the
-    cart-pole) the hand-written law of the same precision beside it, with the same statuses."""
+    cart-pole) the hand-written law of the same precision beside it, with the same statuses.
+
+    Parameters
+    ----------
+    tctrl : TrackingController
+        The law.
+    targets : sequence of str
+        Names in :data:`lmict.codegen.embedded.TARGETS`.
+    n : int
+        States in the certified set (:func:`tracking_states`).
+    seed : int
+        Their random seed.
+    cc : str, optional
+        The host C compiler of the bit-identity check (None: the default).
+    reference : bool
+        Also count the hand-written law (when the plant has one).
+    precisions : dict of str to str, optional
+        Target -> precision, over the defaults.
+
+    Returns
+    -------
+    dict
+        ``plant``, ``states`` (n, certified_set) and per target its instruction counts (``box``...), with the
+        hand-written law's and their ratio when counted, and the single precision's bound.
+
+    Raises
+    ------
+    CodegenError
+        An unknown target, or a law whose target build differs from its host build (statuses or torques).
+    """
     import tempfile
     from pathlib import Path
 
@@ -269,8 +357,29 @@ def run_track_bench(tctrl, n_calls: int = 1_000_000, n_states: int = 1024, seed:
     (``track-bench.c.j2``: groups of 16 calls timed together, the three laws alternating in blocks) on
     states of the certified set; the cart-pole only (the plant with a hand-written law).
 
-    Returns the harness's JSON (min / median / p90 / p99 / p999 / max per law, in ns per call) with the
-    ratios of the medians.
+    Parameters
+    ----------
+    tctrl : TrackingController
+        The cart-pole's tracking law.
+    n_calls : int
+        Calls timed per law, in [1000, 1e9].
+    n_states : int
+        States drawn (:func:`tracking_states`; those of the certified set are used), in [16, 100000].
+    seed : int
+        Their random seed.
+    cc : str, optional
+        The C compiler (None: the default).
+
+    Returns
+    -------
+    dict
+        The harness's JSON (min / median / p90 / p99 / p999 / max per law, in ns per call) with the ratios of
+        the medians (``ratios``) and the number of states.
+
+    Raises
+    ------
+    CodegenError
+        Arguments out of range, a plant without a hand-written law, or a harness that failed.
     """
     import json
     import subprocess

@@ -74,6 +74,18 @@ def sector_model(problem: DesignProblem | TrackingProblem, inv: Inversion | None
     ``inv`` is the inversion to factorize (None: :func:`partial_inversion` of the problem's plant and split,
     regulation); tracking passes its own (:attr:`TrackingProblem.inversion`, the reference as parameters), and
     its ``problem.box_for`` adds the reference class to the error box.
+
+    Parameters
+    ----------
+    problem : DesignProblem or TrackingProblem
+        The box, the split and the factorization (``"auto"``, ``"paper"`` or the user's).
+    inv : Inversion, optional
+        The inversion to factorize (None: the regulation one).
+
+    Returns
+    -------
+    SectorModel
+        :math:`\\dot{\\bar e} = A(z)\\bar e + B(z)u` over the problem's box, proved exact.
     """
     inv = partial_inversion(problem.plant, problem.split) if inv is None else inv
     return factorize(inv, problem.box_for(inv), user_factorization(problem, inv))
@@ -83,7 +95,19 @@ def polytope_of(problem: DesignProblem | TrackingProblem, inv: Inversion | None 
     """Stages 2-3: inversion, factorization, rigorous bounds, the polytope.
 
     The size of the design (the vertices and the LMIs of the relaxation asked for) is checked right after
-    the factorization, before the bounding, which is the expensive part.  ``inv`` as :func:`sector_model`.
+    the factorization, before the bounding, which is the expensive part.
+
+    Parameters
+    ----------
+    problem : DesignProblem or TrackingProblem
+        As :func:`sector_model`; its spec's relaxation sizes the pre-check.
+    inv : Inversion, optional
+        As :func:`sector_model`.
+
+    Returns
+    -------
+    Polytope
+        The :math:`2^p` vertices and memberships (11) over rigorous bounds of the z_j.
     """
     sm = sector_model(problem, inv)
     formulation_for(problem.spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), problem.plant.name)

@@ -480,15 +480,14 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
                       *, tol: float = 1e-6, w_over_alpha: float | np.ndarray = 0.0) -> TrackingRun:
     """RK4 on the true plant, the law evaluated at every stage with the reference at the stage's time.
 
-    ``refs`` are :class:`~lmict.symbolic.tracking.reference.Reference` s of one step dt and one length; the integration
-    step is h = 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
+    ``refs`` are :class:`~lmict.symbolic.tracking.trajectory.Reference` s of one step dt and one length; the
+    integration step is h = 2 dt (stage times on the samples).  ``e0`` (B, 2n) initial errors, ``which`` (B,) the
     reference of each run (default 0).  A run violates the certificate when its status is ever nonzero
     (error outside the box or the ellipsoid, reference outside the class, non-finite), when
     :math:`V(t) > (\\sqrt{V(0)}e^{-\\alpha t} + c)^2(1 + tol) + tol^2` with ``c`` the run's reference's
-    ``w_over_alpha`` (one, or one per reference: its :class:`~lmict.symbolic.tracking.refcheck.ReferenceClaim` ratio,
-    0 for an exactly feasible one), or when
-    :math:`|\\tau| > \\tau_{max}` — checked at
-    every step; at most :data:`KEPT_POINTS` time points of each run are kept.
+    ``w_over_alpha`` (one, or one per reference: its :class:`~lmict.symbolic.tracking.refcheck.ReferenceClaim`
+    ratio, 0 for an exactly feasible one), or when :math:`|\\tau| > \\tau_{max}` — checked at every step; at
+    most :data:`KEPT_POINTS` time points of each run are kept.
 
     Parameters
     ----------
@@ -514,32 +513,16 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
     ------
     SimulationError
         The step is too coarse for the closed loop (h x its fastest mode > :data:`MAX_STEP_STIFFNESS`):
-        RK4 would blow up and report violations that are the integrator's, not the controller's.
+        RK4 would blow up and report violations that are the integrator's, not the controller's; the
+        references differ in step or length; or a ratio is outside [0, 1].
     """
     inv, d = ctrl.inversion, ctrl.design
     e0 = np.atleast_2d(np.asarray(e0, float))
     B = e0.shape[0]
     which = np.zeros(B, int) if which is None else np.asarray(which, int)
-    try:
-        ratio = np.broadcast_to(np.asarray(w_over_alpha, dtype=float), (len(refs),))
-    except (TypeError, ValueError):
-        ratio = np.array([np.nan])
-    if not (ratio.size == len(refs) and np.all((ratio >= 0) & (ratio <= 1))):
-        raise SimulationError(f"w_over_alpha must be in [0, 1] (a ReferenceClaim's ratio), one or one per "
-                              f"reference, got {w_over_alpha!r}")
-    c = ratio[which]
-    if len({r.t.size for r in refs}) != 1 or len({round(r.dt, 15) for r in refs}) != 1:
-        raise SimulationError("simulate_tracking: the references must share their step and length (use hold)")
-    R = np.stack([r.rho(inv) for r in refs])                            # (n_ref, K, nref)
-    K = R.shape[1]
-    steps = (K - 1) // 2
-    h = 2 * refs[0].dt
-    fast = fastest_mode(ctrl, R[0, 0])
-    if h * fast > MAX_STEP_STIFFNESS:
-        raise SimulationError(
-            f"the references' step dt = {refs[0].dt:g} s is too coarse for this closed loop (fastest mode "
-            f"{fast:.4g} 1/s; RK4 at h = 2 dt needs h x {fast:.4g} <= {MAX_STEP_STIFFNESS}): sample the reference at "
-            f"dt <= {MAX_STEP_STIFFNESS / (2 * fast):.3g} s (reference_step_for gives one)")
+    c = _decay_slack(w_over_alpha, len(refs))[which]
+    R, h, fast = _reference_samples(ctrl, refs)
+    steps = (R.shape[1] - 1) // 2
     keep = max(1, -(-steps // KEPT_POINTS))
     kept = np.arange(0, steps + 1, keep)
     f = _closed_loop(ctrl).map(B)
@@ -583,6 +566,34 @@ def simulate_tracking(ctrl: TrackingController, refs: list, e0: np.ndarray, whic
              "status_nonzero_runs": int(status_bad.sum()), "decay_violations": int(decay_bad.sum()),
              "tau_violations": int(tau_bad.sum()), "step_s": h, "fastest_mode_per_s": fast}
     return TrackingRun(t, X, E, Vs, taus, sts, decay_bad | status_bad | tau_bad, worst)
+
+
+def _decay_slack(w_over_alpha: float | np.ndarray, n_refs: int) -> np.ndarray:
+    """The ratio :math:`W/\\alpha` of each of ``n_refs`` references, checked to lie in [0, 1]."""
+    try:
+        ratio = np.broadcast_to(np.asarray(w_over_alpha, dtype=float), (n_refs,))
+    except (TypeError, ValueError):
+        ratio = np.array([np.nan])
+    if not (ratio.size == n_refs and np.all((ratio >= 0) & (ratio <= 1))):
+        raise SimulationError(f"w_over_alpha must be in [0, 1] (a ReferenceClaim's ratio), one or one per "
+                              f"reference, got {w_over_alpha!r}")
+    return ratio
+
+
+def _reference_samples(ctrl: TrackingController, refs: list) -> tuple[np.ndarray, float, float]:
+    """The references' symbols (n_ref, K, nref), the RK4 step h = 2 dt and the closed loop's fastest mode,
+    with the step checked fine enough for it (:data:`MAX_STEP_STIFFNESS`)."""
+    if len({r.t.size for r in refs}) != 1 or len({round(r.dt, 15) for r in refs}) != 1:
+        raise SimulationError("simulate_tracking: the references must share their step and length (use hold)")
+    R = np.stack([r.rho(ctrl.inversion) for r in refs])
+    h = 2 * refs[0].dt
+    fast = fastest_mode(ctrl, R[0, 0])
+    if h * fast > MAX_STEP_STIFFNESS:
+        raise SimulationError(
+            f"the references' step dt = {refs[0].dt:g} s is too coarse for this closed loop (fastest mode "
+            f"{fast:.4g} 1/s; RK4 at h = 2 dt needs h x {fast:.4g} <= {MAX_STEP_STIFFNESS}): sample the reference at "
+            f"dt <= {MAX_STEP_STIFFNESS / (2 * fast):.3g} s (reference_step_for gives one)")
+    return R, h, fast
 
 
 def ellipsoid_starts(P: np.ndarray, n: int, rng: np.random.Generator, boundary: float = 0.5) -> np.ndarray:

@@ -123,7 +123,13 @@ class ReferenceEnclosure:
                 f"{max(self.accel, default=0.0):.2e}")
 
     def to_dict(self) -> dict:
-        """The enclosure as JSON data (the attributes above by name)."""
+        """The enclosure as JSON data.
+
+        Returns
+        -------
+        dict
+            The attributes above by name (tuples as lists).
+        """
         return {"residual": self.residual, "residual_rel": self.residual_rel, "residual_at": self.residual_at,
                 "accel": list(self.accel), "ranges": {k: list(v) for k, v in self.ranges.items()},
                 "pieces": self.pieces, "kind": self.kind}
@@ -482,7 +488,13 @@ class ReferenceClaim:
                 f"perturbs the certified dynamics by W <= {self.w:.2e}, W / alpha = {self.ratio:.2e} <= 1)")
 
     def to_dict(self) -> dict:
-        """The claim as JSON data: ``W``, ``alpha`` and ``W_over_alpha``."""
+        """The claim as JSON data.
+
+        Returns
+        -------
+        dict
+            ``W``, ``alpha`` and ``W_over_alpha``.
+        """
         return {"W": self.w, "alpha": self.alpha, "W_over_alpha": self.ratio}
 
 

@@ -79,7 +79,14 @@ class ReferenceCheck:
         return out if self.enclosure is None else f"{out}\n  between them, {self.enclosure}"
 
     def to_dict(self) -> dict:
-        """The check as JSON data (``enclosure`` None when only the samples were checked)."""
+        """The check as JSON data.
+
+        Returns
+        -------
+        dict
+            The attributes by name, ``enclosure`` as :meth:`ReferenceEnclosure.to_dict` (None when only the
+            samples were checked).
+        """
         return {"feasibility": self.feasibility, "feasibility_at": self.feasibility_at,
                 "consistency": self.consistency, "consistency_at": self.consistency_at,
                 "ranges": {k: list(v) for k, v in self.ranges.items()},

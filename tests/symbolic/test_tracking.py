@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from lmict.symbolic.errors import BoxError, InfeasibleReferenceError
+from lmict.symbolic.errors import BoxError, FactorizationError, InfeasibleReferenceError, ProblemSizeError
 from lmict.symbolic.library import plants
 from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
 from lmict.symbolic.pipeline import design_tracking
@@ -389,3 +389,42 @@ def test_track_command_writes_the_single_precision_c_with_its_bound(tmp_path, ca
     assert "const float x[CARTPOLE_TRACK_NX]" in h and "Precision: single." in h and "a proof:" in h
     assert main(["track", "cartpole", "-n", "0", "--c-precision", "single"]) == 2
     assert "--c-precision applies to the C of --c-out" in capsys.readouterr().err
+
+
+def test_tracking_goes_through_the_problems_factorization_and_the_size_pre_check(monkeypatch):
+    """Tracking is the regulation stages on the tracking inversion: the problem's own factorization is called
+    with it (the reference as parameters), and the size of the design is checked before the bounding."""
+    import lmict.symbolic.pipeline as pipeline
+
+    seen = []
+
+    def probe(inv):
+        seen.append((inv.tracking, inv.ref_names))
+        raise RuntimeError("probe factorization")
+
+    tp = TrackingProblem(plants.problem("cartpole").replace(factorization=probe), RANGES)
+    with pytest.raises(FactorizationError, match="probe factorization"):
+        design_tracking(tp)
+    assert seen == [(True, tp.inversion.ref_names)]
+
+    def too_big(relaxation, p, premises, name=""):
+        raise ProblemSizeError(f"pre-check on p = {p}")
+
+    def never(sm):
+        raise AssertionError("the bounding ran before the size pre-check")
+
+    monkeypatch.setattr(pipeline, "formulation_for", too_big)
+    monkeypatch.setattr(pipeline, "bound_sector", never)
+    with pytest.raises(ProblemSizeError, match="pre-check on p = "):
+        design_tracking(TrackingProblem(plants.problem("cartpole"), RANGES))
+
+
+def test_lmict_exports_the_tracking_api():
+    import lmict
+    from lmict.symbolic.library import tracking as library_tracking
+    from lmict.symbolic.tracking import design
+
+    assert lmict.design_tracking is design_tracking
+    assert lmict.TrackingController is design.TrackingController and lmict.TrackingProblem is TrackingProblem
+    assert lmict.SUGGESTED_TRACKING is library_tracking.SUGGESTED_TRACKING
+    assert lmict.simulate_tracking is simulate_tracking

@@ -25,6 +25,18 @@ MAX_REFERENCE_SAMPLES = 2_000_000
 
 
 def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
+    """The ``track`` subcommand's options: the problem's, the reference class and reference, the Monte Carlo,
+    the figure, the JSON, the design file and the C.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The ``track`` subparser, filled in place.
+    plant_arg : callable
+        Adds the PLANT positional argument to a parser (the command line's shared one).
+    force : callable
+        Adds ``--force`` (overwrite files lmict did not write) to a parser.
+    """
     plant_arg(p)
     add_problem_options(p)
     g = p.add_argument_group("reference class and reference")
@@ -73,7 +85,25 @@ def add_track_command(p: argparse.ArgumentParser, plant_arg, force) -> None:
 
 
 def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str, float], float]]:
-    """``Q=V[,Q=V...]:SECONDS`` -> [({coordinate: value}, seconds)], every part checked."""
+    """``Q=V[,Q=V...]:SECONDS`` -> [({coordinate: value}, seconds)], every part checked.
+
+    Parameters
+    ----------
+    specs : list of str
+        The ``--move`` arguments, in order.
+    names : tuple of str
+        The plant's coordinate names.
+
+    Returns
+    -------
+    list of (dict of str to float, float)
+        Per move its goals (plant units, |value| <= 1e6) and its duration in (0, 1000] s.
+
+    Raises
+    ------
+    CommandLineError
+        A move that is not of that form, names an unknown or repeated coordinate, or has a non-finite value.
+    """
     out = []
     for s in specs:
         body, sep, secs = s.rpartition(":")
@@ -101,7 +131,27 @@ def parse_moves(specs: list[str], names: tuple[str, ...]) -> list[tuple[dict[str
 
 def read_reference(path: str):
     """A reference from JSON (data only: parsed, never executed), shapes and values checked; or, for
-    ``FILE.py:FUNC`` (code the user named, as a plant file), the ExpressionReference ``FUNC()`` returns."""
+    ``FILE.py:FUNC`` (code the user named, as a plant file), the ExpressionReference ``FUNC()`` returns.
+
+    Parameters
+    ----------
+    path : str
+        ``FILE.json`` (``{"t": [...], "q": [[...]], "dq": [[...]], "ddq": [[...]]}``, plant order) or
+        ``FILE.py:FUNC``.
+
+    Returns
+    -------
+    Reference or ExpressionReference
+        The samples (their shapes and values checked, not yet their feasibility), or the expressions.
+
+    Raises
+    ------
+    InfeasibleReferenceError
+        A missing, too large (> 200 MB, > 2,000,000 samples) or malformed file, entries that are not finite
+        numbers, or a function that does not return an ExpressionReference.
+    PlantDefinitionError
+        The Python file cannot be run, or its function raised.
+    """
     from ..symbolic.tracking.trajectory import Reference
 
     if path.rpartition(":")[0].endswith(".py"):
