@@ -1,7 +1,7 @@
 """Benchmark of robust certificates (issue 26): per library plant, the largest relative uncertainty
 :math:`\\pm r` of each physical parameter alone, and of all masses together, that the robust certificate
-(lmict.symbolic.robust.synthesis) covers at the plant's suggested problem; the design time of each attempt; and the issue's
-own cart-pole intervals and acrobot masses at +-10 %.
+(lmict.symbolic.robust.synthesis) covers at the plant's suggested problem; the design time of each attempt;
+and the issue's own cart-pole intervals and acrobot masses at +-10 %.
 
 r is searched over a fixed ladder (:data:`LADDER`) by bisection on the ladder's index (a larger r that certifies
 after a smaller one failed is possible in principle: the search reports the ladder value it ends on, each

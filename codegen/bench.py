@@ -50,9 +50,12 @@ def bench_files(spec: CSpec, *, harness: bool = True, reference: bool = False) -
     Raises
     ------
     CodegenError
-        From :func:`lmict.codegen.handwritten.reference_context`, when ``reference`` is asked for a plant
-        that is not the cart-pole's shape.
+        The harness asked for a tracking spec; or, from :func:`lmict.codegen.handwritten.render_reference`,
+        ``reference`` asked for a plant that is not the cart-pole's shape.
     """
+    if harness and spec.kind != "regulation":
+        raise CodegenError("the host timing harness times the regulation law; time a tracking law with "
+                           "lmict.codegen.tracking.run_track_bench")
     out = render_reference(spec) if reference else {}
     if harness:
         out[BENCH_FILE] = ENV.get_template("bench.c.j2").render(template_context(spec, with_reference=reference))

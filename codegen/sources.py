@@ -214,6 +214,10 @@ class CSpec:
     #: the parameter intervals of a robust certificate ("" for an exact-model design: lmict.symbolic.robust.synthesis)
     uncertain: str = ""
     extra: dict = field(default_factory=dict)
+    #: what the law does: "regulation" (``<plant>_control(x)``, :func:`make_spec`) or "tracking"
+    #: (``<plant>_track(x, xd, ddqd)``, :func:`lmict.codegen.tracking.make_track_spec`, its reference data in
+    #: ``extra``); :func:`render` renders either
+    kind: str = "regulation"
 
     @property
     def macro(self) -> str:
@@ -561,17 +565,29 @@ def render(spec: CSpec) -> dict[str, str]:
     by :func:`lmict.codegen.bench.bench_files` (and :func:`lmict.codegen.render` puts the three together).
     An embedded timing in the spec is quoted in the header only when it was measured on this very code:
     its ``c_sha256`` is the sha256 of the rendered ``<name>.c`` and its ``design_sha256`` the spec's.
+    A tracking spec (``spec.kind == "tracking"``) renders ``<plant>_track.c``, ``.h`` and ``.py`` instead (a
+    ctypes wrapper that needs only numpy and a C compiler).
 
     Parameters
     ----------
     spec : CSpec
-        Everything the templates need (:func:`make_spec`).
+        Everything the templates need, of either kind (:func:`make_spec`,
+        :func:`lmict.codegen.tracking.make_track_spec`).
 
     Returns
     -------
     dict of str to str
-        File name -> text, the five files of :func:`file_names` in that order.
+        File name -> text: the five files of :func:`file_names` in that order, or the tracking law's three.
+
+    Raises
+    ------
+    CodegenError
+        An unknown kind.
     """
+    if spec.kind == "tracking":
+        return _render_tracking(spec)
+    if spec.kind != "regulation":
+        raise CodegenError(f"CSpec.kind {spec.kind!r}: use 'regulation' or 'tracking'")
     c_text = ENV.get_template("controller.c.j2").render(template_context(spec))
     timing = spec.timing
     if timing is not None and (timing.get("c_sha256") != hashlib.sha256(c_text.encode()).hexdigest()
@@ -582,6 +598,36 @@ def render(spec: CSpec) -> dict[str, str]:
     for t, fname in file_names(spec).items():
         out[fname] = c_text if t == "controller.c.j2" else ENV.get_template(t).render(ctx)
     return out
+
+
+def status_bound(v: float, up: bool, precision: str) -> float:
+    """A bound of a status test as a constant of the precision: in single precision the float on the side
+    ``up`` of v, so that for a float operand r, r < v <=> r < c (up) and r > v <=> r > c (down).
+
+    Parameters
+    ----------
+    v : float
+        The bound in double (a box face, a class bound).
+    up : bool
+        Round up (the bound of a "below" test) or down (of an "above" test).
+    precision : {"double", "single"}
+        The precision of the C.
+
+    Returns
+    -------
+    float
+        v in double; in single the float next to v on the side ``up`` (v itself when it is a float).
+    """
+    return _round_dir(v, up) if precision == "single" else v
+
+
+def _render_tracking(spec: CSpec) -> dict[str, str]:
+    """The tracking law's files ``{<plant>_track.c, .h, .py: text}``."""
+    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
+                                    "inline_sincos": True, "fp_clamp": True}
+    return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
+            f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
+            f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}
 
 
 def write_tree(files: dict[str, str], out_dir: str | Path | OutputDir, *, force: bool = False) -> list[Path]:

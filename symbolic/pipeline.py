@@ -39,6 +39,7 @@ from .problem.spec import DesignSpec
 from .robust.synthesis import robust_solve
 from .sector.factorization import UserFactorization
 from .sector.inversion import Inversion
+from .tracking.design import design_tracking
 
 log = logging.getLogger(__name__)
 
@@ -274,5 +275,6 @@ def load_factorization(ref: str):
     return call
 
 
-__all__ = ["call_user_function", "check_user_mu", "controller_for", "load_factorization", "load_user_object",
-           "polytope_of", "resolve", "rounding_refusal", "sector_model", "solve", "user_factorization"]
+__all__ = ["call_user_function", "check_user_mu", "controller_for", "design_tracking", "load_factorization",
+           "load_user_object", "polytope_of", "resolve", "rounding_refusal", "sector_model", "solve",
+           "user_factorization"]

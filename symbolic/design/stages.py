@@ -87,13 +87,19 @@ def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorizat
     return out
 
 
-def sector_model(problem: DesignProblem) -> SectorModel:
+def sector_model(problem: DesignProblem, inv: Inversion | None = None) -> SectorModel:
     """Stages 2-3a: partial inversion (8)-(10) and the exact factorization over the box.
+
+    ``inv`` is the inversion to factorize (None: :func:`partial_inversion` of the problem's plant and split,
+    regulation); tracking passes its own (the reference as parameters), and its ``problem.box_for`` adds the
+    reference class to the error box.
 
     Parameters
     ----------
-    problem : DesignProblem
+    problem : DesignProblem or TrackingProblem
         The plant, the split of (8), the box and the factorization.
+    inv : Inversion, optional
+        The inversion to factorize (None: the regulation one).
 
     Returns
     -------
@@ -101,11 +107,11 @@ def sector_model(problem: DesignProblem) -> SectorModel:
         :math:`\\dot{\\bar e} = A(z(\\bar e))\\bar e + B(z(\\bar e))u`, proved equal to the error dynamics (10)
         over the box, with its p nonlinearities :math:`z_j`.
     """
-    inv = partial_inversion(problem.plant, problem.split)
+    inv = partial_inversion(problem.plant, problem.split) if inv is None else inv
     return factorize(inv, problem.box_for(inv), user_factorization(problem, inv))
 
 
-def polytope_of(problem: DesignProblem) -> Polytope:
+def polytope_of(problem: DesignProblem, inv: Inversion | None = None) -> Polytope:
     """Stages 2-3: inversion, factorization, rigorous bounds, the polytope.
 
     The size of the design (the vertices and the LMIs of the relaxation asked for) is checked right after
@@ -113,8 +119,10 @@ def polytope_of(problem: DesignProblem) -> Polytope:
 
     Parameters
     ----------
-    problem : DesignProblem
+    problem : DesignProblem or TrackingProblem
         The plant, split, box, factorization and (for the size pre-check) the relaxation of its spec.
+    inv : Inversion, optional
+        As :func:`sector_model`: None for regulation, the tracking inversion for tracking.
 
     Returns
     -------
@@ -127,7 +135,7 @@ def polytope_of(problem: DesignProblem) -> Polytope:
     ProblemSizeError
         The relaxation's LMIs would be too many for the polytope's p (raised before any bounding).
     """
-    sm = sector_model(problem)
+    sm = sector_model(problem, inv)
     formulation_for(problem.spec.relaxation, sm.p, b_premises(sm.zsym, sm.B_of_z), problem.plant.name)
     return build_polytope(sm, bound_sector(sm))
 
