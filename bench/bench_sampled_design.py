@@ -1,6 +1,7 @@
 """Benchmark of gains designed for the sampled loop (issue 25): per library plant, h* of the continuous design by
 the emulation check (lmict.symbolic.sampled.emulation) against the sampled-data design
-(lmict.symbolic.sampled.synthesis), the design's wall time at 1 ms (goal <= 60 s), and a zero-order-hold Monte Carlo of the generated C at 1 ms.
+(lmict.symbolic.sampled.synthesis), the design's wall time at 1 ms (goal <= 60 s), and a zero-order-hold Monte
+Carlo of the generated C at 1 ms.
 
 Writes ``OUT/sampled_design.json``.  At 1 ms it runs the commands of the issue's "Done when" in-process:
 ``lmict design NAME --sample-period 1e-3 --sampled-method design --json d.json`` (exit 0 = CERTIFIED) and

@@ -548,7 +548,43 @@ def run_tracking_law(tspec, files: dict[str, str], target: Target, states: np.nd
     (``track-adapter.c.j2``: y = [x; xd; ddqd], a few instructions more than the law itself), compared bit
     for bit with the host build, its instructions counted per call.  ``reference`` names the file of the
     hand-written law (in ``files``) to run instead; it calls the target's libm, so it is compared with its
-    host build to 1e-9 and equal statuses."""
+    host build to 1e-9 (1e-4 in single precision) and equal statuses.
+
+    Parameters
+    ----------
+    tspec : CSpec
+        The tracking law's spec (``kind == "tracking"``, :func:`lmict.codegen.tracking.make_track_spec`): its
+        name, precision, C type, number of inputs and status width.
+    files : dict of str to str
+        The rendered tracking files (``<plant>_track.c``, ``.h``, and the hand-written law's with ``reference``).
+    target : Target
+        The board (:data:`TARGETS`): its CPU flags and QEMU machine.
+    states : (N, 2 x 2n + n) ndarray
+        The inputs ``y = [x; x_d; ddq_d]`` of the calls, one per row (cast to float in single precision).
+    in_box : (N,) bool ndarray
+        Which rows are in the certified set (their counts are the ``box`` statistics).
+    work : Path
+        A scratch folder; the build goes in ``work/<target>-track[-reference]``.
+    plugin : Path
+        The QEMU instruction-counting plugin (:func:`build_plugin`).
+    cc : str, optional
+        The host C compiler for the host build (None: the default).
+    reference : str, optional
+        The file name of the hand-written law to run instead of the generated one.
+
+    Returns
+    -------
+    dict
+        ``law``, the instruction statistics ``box`` / ``outside`` / ``all`` (min, median, max per call),
+        ``stack_bytes``, ``code_law_bytes``, ``host_match`` (``"bit-identical"`` or the relative tau gap) and
+        ``statuses`` (the host build's, one per row).
+
+    Raises
+    ------
+    CodegenError
+        The target's results differ from the host build's (bit for bit for the generated law; beyond the
+        libm tolerance or in a status for the hand-written one), or the plugin's call count is wrong.
+    """
     name = "lmict_track_adapter"
     folder = work / f"{target.name}-track{'-reference' if reference else ''}"
     folder.mkdir(parents=True, exist_ok=True)

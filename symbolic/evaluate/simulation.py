@@ -261,6 +261,24 @@ class Trajectory:
 
 
 # ----------------------------------------------------------------------------- simulation
+def _checked_start(ctrl: Controller, x0: Sequence[float], t_final: float, actuator: str, motor: Any) -> np.ndarray:
+    """The arguments of :func:`simulate` checked: x0 as a (2n,) array of finite numbers (SimulationError if not)."""
+    if actuator not in ACTUATORS:
+        raise SimulationError(f"unknown actuator {actuator!r}; use one of {ACTUATORS}")
+    plant = ctrl.plant
+    nx = 2 * plant.n
+    x0 = np.asarray(x0, float).ravel()
+    if x0.shape != (nx,) or not np.all(np.isfinite(x0)):
+        raise SimulationError(f"x0 must be {nx} finite numbers [q; dq] in order {list(plant.names)}; "
+                              f"got {x0}")
+    if not (t_final > 0 and math.isfinite(t_final)):
+        raise SimulationError(f"t_final = {t_final} must be positive")
+    if actuator == "motor" and motor is None:
+        raise SimulationError("the motor actuator simulates a given DC-motor model: pass motor=... (the paper's is "
+                              "lmict.symbolic.library.paper.MotorModel(), which --actuator motor uses)")
+    return x0
+
+
 def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law | None = None,
              actuator: str = "ideal", saturate: bool = True,
              disturbance: Callable[[float], float] | None = None,
@@ -316,19 +334,9 @@ def simulate(ctrl: Controller, x0: Sequence[float], t_final: float, *, law: Law 
     SimulationError
         Unknown actuator, the motor actuator without a motor, inconsistent x0, or an integrator failure.
     """
-    if actuator not in ACTUATORS:
-        raise SimulationError(f"unknown actuator {actuator!r}; use one of {ACTUATORS}")
+    x0 = _checked_start(ctrl, x0, t_final, actuator, motor)
     plant = ctrl.plant
     nx, m = 2 * plant.n, ctrl.nu
-    x0 = np.asarray(x0, float).ravel()
-    if x0.shape != (nx,) or not np.all(np.isfinite(x0)):
-        raise SimulationError(f"x0 must be {nx} finite numbers [q; dq] in order {list(plant.names)}; "
-                              f"got {x0}")
-    if not (t_final > 0 and math.isfinite(t_final)):
-        raise SimulationError(f"t_final = {t_final} must be positive")
-    if actuator == "motor" and motor is None:
-        raise SimulationError("the motor actuator simulates a given DC-motor model: pass motor=... (the paper's is "
-                              "lmict.symbolic.library.paper.MotorModel(), which --actuator motor uses)")
     act = _actuator_function(ctrl, actuator, saturate, motor, voltage_gain)
     nm = act.size1_in(0) - nx
     xa0 = np.concatenate([x0, np.zeros(nm)])
