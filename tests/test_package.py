@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = sorted([*ROOT.glob("src/lmict/**/*.py"), *ROOT.glob("symbolic/*.py"), *ROOT.glob("codegen/*.py")])
+SOURCES = sorted([*ROOT.glob("src/lmict/**/*.py"), *ROOT.glob("symbolic/**/*.py"), *ROOT.glob("codegen/**/*.py")])
 
 
 def test_the_distribution_installs_one_top_level_name():
@@ -50,7 +50,7 @@ def test_python_dash_m_lmict_runs_the_cli():
 
 
 def test_symbolic_never_imports_codegen_or_the_cli():
-    for f in ROOT.glob("symbolic/*.py"):
+    for f in ROOT.glob("symbolic/**/*.py"):
         tree = ast.parse(f.read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
@@ -61,7 +61,7 @@ def test_symbolic_never_imports_codegen_or_the_cli():
 
 
 def test_no_code_outside_the_library_and_the_paper_compares_a_plant_name():
-    allowed = {ROOT / "symbolic" / "plants.py", ROOT / "symbolic" / "paper.py"}
+    allowed = set((ROOT / "symbolic" / "library").glob("*.py"))
     library = "|".join(["cartpole", "acrobot", "pendubot", "furuta", "double_cartpole", "reaction_wheel"])
     patterns = [re.compile(r"\b(plant|p|\w+\.plant)\.name\s*(==|!=|\bin\b)"),
                 re.compile(r"(==|!=)\s*\w*\.?plant\.name\b"), re.compile(r"\bspec\.plant\s*(==|!=)"),
@@ -74,6 +74,13 @@ def test_no_code_outside_the_library_and_the_paper_compares_a_plant_name():
             code = line.split("#", 1)[0]
             if any(pt.search(code) for pt in patterns):
                 pytest.fail(f"{f.relative_to(ROOT)}:{k} compares a plant name: {line.strip()}")
+
+
+def test_the_rules_below_see_every_module():
+    """The sources walked are every module of the sub-packages (a flat glob once missed them all)."""
+    names = {f.relative_to(ROOT).as_posix() for f in SOURCES}
+    assert {"symbolic/design/synthesis.py", "symbolic/library/plants.py", "codegen/sources.py",
+            "src/lmict/cli/commands.py"} <= names
 
 
 def test_modules_stay_small():
