@@ -151,7 +151,7 @@ __all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyE
            "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
            "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
            "InfeasibleReferenceError", "ReferenceClassError", "RoundingBoundError", "UncertaintyError",
-           "UncertainCertificateError"]
+           "UncertainCertificateError", "VerdictError"]
 
 
 class UncertaintyError(LmictError, ValueError):
@@ -162,3 +162,7 @@ class UncertaintyError(LmictError, ValueError):
 class UncertainCertificateError(LmictError, ValueError):
     """The robust certificate does not hold over the declared parameter box (the message names the largest
     interval around the nominal value that does certify)."""
+
+
+class VerdictError(LmictError, ValueError):
+    """The verdict cannot be formed (no positive-definite P)."""

@@ -24,17 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import LmictError
+from ..errors import VerdictError
 from ..model.equilibrium import holding_torque
 
 log = logging.getLogger(__name__)
 
 #: a sample period below this [s] is not practical for a controller on a microcontroller (the warning's threshold)
 PRACTICAL_PERIOD = 100e-6
-
-
-class VerdictError(LmictError, ValueError):
-    """The verdict cannot be formed (no positive-definite P)."""
 
 
 @dataclass(frozen=True)
@@ -327,4 +323,4 @@ def sampled_warning(design: Any, sampled: Any) -> str | None:
             f"({_remedies(design)}); 'lmict design' prints the verdict")
 
 
-__all__ = ["PRACTICAL_PERIOD", "Region", "VerdictError", "gain_size", "region", "sampled_warning", "verdict"]
+__all__ = ["PRACTICAL_PERIOD", "Region", "gain_size", "region", "sampled_warning", "verdict"]

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from lmict.cli import main
-from lmict.symbolic.files.verdict import PRACTICAL_PERIOD, VerdictError, region
+from lmict.symbolic.errors import VerdictError
+from lmict.symbolic.files.verdict import PRACTICAL_PERIOD, region
 
 NUM = r"([-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?|inf)"
 
