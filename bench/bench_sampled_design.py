@@ -73,7 +73,8 @@ def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
                                     "wall_s": time.perf_counter() - t, "worst": rep.get("worst")}
     if rc == 0:                    # --max-sample-period of the 1 ms design: its own P and gains at longer periods
         from lmict.symbolic.files.designfile import load_design
-        from lmict.symbolic.sampled.synthesis import LKCertificate, lk_h_star
+        from lmict.symbolic.sampled.period import lk_h_star
+        from lmict.symbolic.sampled.synthesis import LKCertificate
 
         d = load_design(path, plants.problem(name))
         t = time.perf_counter()

@@ -151,7 +151,7 @@ __all__ = ["LmictError", "PlantDefinitionError", "InertiaError", "KineticEnergyE
            "MembershipError", "OutputPathError", "CommandLineError", "UncertifiedDesignError", "InputArrayError",
            "UnsupportedOperationError", "NonSmoothPlantError", "ZLinkError", "VerificationError",
            "InfeasibleReferenceError", "ReferenceClassError", "RoundingBoundError", "UncertaintyError",
-           "UncertainCertificateError", "VerdictError"]
+           "UncertainCertificateError", "SampledDataError", "SampledDesignError", "VerdictError"]
 
 
 class UncertaintyError(LmictError, ValueError):
@@ -162,6 +162,15 @@ class UncertaintyError(LmictError, ValueError):
 class UncertainCertificateError(LmictError, ValueError):
     """The robust certificate does not hold over the declared parameter box (the message names the largest
     interval around the nominal value that does certify)."""
+
+
+class SampledDataError(LmictError, ValueError):
+    """The sampled-data certificate cannot be formed (an unbounded Jacobian, a non-positive decay rate)."""
+
+
+class SampledDesignError(LmictError, ValueError):
+    """The sampled-data design cannot be formed or certified (no tau_max or mu, an unbounded Jacobian, a
+    region the ellipsoid does not fit, LMIs infeasible at this period)."""
 
 
 class VerdictError(LmictError, ValueError):

@@ -644,7 +644,7 @@ def _recheck_sampled(saved: Any, design: Design, where: str) -> Design:
     if not isinstance(saved, Mapping):
         raise DesignFileError(f"{where}: 'sampled' must be an object")
     if saved.get("method") == "lk-design":      # gains designed for the period (issue 25): re-proved there
-        from ..sampled.synthesis import recheck_saved
+        from ..sampled.period import recheck_saved
 
         return recheck_saved(saved, design, where)
     h = saved.get("sample_period")

@@ -80,17 +80,12 @@ import casadi as ca
 import numpy as np
 
 from ..design.exactcheck import is_pd_fractions
-from ..errors import LmictError
+from ..errors import SampledDataError, SampledDesignError
 
 log = logging.getLogger(__name__)
 
 #: the Cauchy–Schwarz split of the rounding term: nu'nu <= (1 + RHO) delta'D delta + (1 + 1/RHO) |omega|^2
 RHO = 1e-3
-
-
-class SampledDesignError(LmictError, ValueError):
-    """The sampled-data design cannot be formed or certified (no tau_max or mu, an unbounded Jacobian, a
-    region the ellipsoid does not fit, LMIs infeasible at this period)."""
 
 
 def _up(v: float) -> float:
@@ -135,7 +130,7 @@ class InputVariation:
 
 
 def _enc(expr: ca.SX, syms: ca.SX, lo: np.ndarray, hi: np.ndarray, what: str) -> tuple[np.ndarray, np.ndarray]:
-    from .emulation import SampledDataError, _enclosure
+    from .enclosures import _enclosure
 
     try:
         return _enclosure(expr, syms, lo, hi, what)
@@ -172,7 +167,7 @@ def input_variation(poly: Any, mu: tuple[float, ...], scale: float, scheduled: b
         The scale is not in (0, 1], the box is unbounded where the Jacobians depend on it, or an enclosure
         is not finite.
     """
-    from .emulation import _z_jacobian
+    from .enclosures import _z_jacobian
 
     if not (isinstance(scale, float) and 0 < scale <= 1):
         raise SampledDesignError(f"region scale {scale!r}: give a number in (0, 1]")

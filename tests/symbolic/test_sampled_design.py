@@ -18,10 +18,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from lmict.cli import main
-from lmict.symbolic.errors import DesignFileError
+from lmict.symbolic.errors import DesignFileError, SampledDesignError
 from lmict.symbolic.files.designfile import design_to_dict, load_design
 from lmict.symbolic.library import plants
-from lmict.symbolic.sampled.lk import LKMatrices, SampledDesignError, check_exact, input_variation, r_lower
+from lmict.symbolic.sampled.lk import LKMatrices, check_exact, input_variation, r_lower
 from lmict.symbolic.sampled.synthesis import LKCertificate, certify_lk, design_sampled
 
 H = 1e-3
@@ -186,7 +186,7 @@ def test_the_command_line_designs_for_the_period(tmp_path, capsys):
 def test_max_sample_period_searches_h_star_and_the_file_rechecks_it(rw):
     """lk_h_star proves the design's own P and gains at a longer period h* (fresh multipliers, exact check);
     the file keeps them and loading re-proves h*; a saved h* beyond what they prove is refused."""
-    from lmict.symbolic.sampled.synthesis import lk_h_star
+    from lmict.symbolic.sampled.period import lk_h_star
 
     d = lk_h_star(rw, factor=4.0, steps=2)
     s = d.sampled

@@ -201,7 +201,7 @@ def cmd_design(args: argparse.Namespace) -> int:
     ctrl = controller_for(problem)
     ctrl, why = _sampled_of(ctrl, args.sample_period)
     if args.sample_period is not None:          # issue 25: gains designed for the period (sampled_design)
-        from ..symbolic.sampled.synthesis import design_for_period
+        from ..symbolic.sampled.period import design_for_period
 
         ctrl, why = design_for_period(problem, ctrl, args.sample_period, getattr(args, "sampled_method", "auto"), why,
                                       max_period=bool(getattr(args, "max_sample_period", False)))
