@@ -27,7 +27,8 @@ QUICK = ("pendubot", "acrobot")
 def _attempt(problem, unc: dict) -> dict:
     from lmict.symbolic.errors import LmictError
     from lmict.symbolic.pipeline import polytope_of
-    from lmict.symbolic.robust.synthesis import ParameterBox, robust_synthesize
+    from lmict.symbolic.robust.perturbation import ParameterBox
+    from lmict.symbolic.robust.synthesis import robust_synthesize
 
     t0 = time.perf_counter()
     try:

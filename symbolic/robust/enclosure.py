@@ -125,7 +125,7 @@ def factored_enclosure(poly: Polytope, th: ca.SX, true_of, rbox: Box, plo: np.nd
     true_of : callable
         casadi.SX -> casadi.SX: the certain parameters replaced by their values.
     rbox : Box
-        The robust box the enclosures hold over (:func:`~lmict.symbolic.robust.synthesis.robust_box`).
+        The robust box the enclosures hold over (:func:`~lmict.symbolic.robust.perturbation.robust_box`).
     plo : (k,) ndarray
         The parameters' lower ends.
     phi : (k,) ndarray

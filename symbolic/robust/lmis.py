@@ -1,6 +1,6 @@
 r"""The robust stability LMIs of (12) with diagonal multipliers, solved and re-checked in exact arithmetic.
 
-With the structured perturbation of :mod:`lmict.symbolic.robust.synthesis`,
+With the structured perturbation of :mod:`lmict.symbolic.robust.perturbation`,
 :math:`w = \sum_k \delta_k\rho_k e_{r_k}\xi_{b_k}`, :math:`|\delta_k| \le 1`, :math:`\xi = [\bar e; u]`, the same
 at every vertex, each vertex pair's
 :math:`\Gamma_{il} = \mathrm{sym}(A_iX + B_iM_l) + 2\alpha X` of the true loop becomes
@@ -113,7 +113,7 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
         The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
     entries : sequence of (int, int, float)
         The structured perturbation's entries (row r, column b of :math:`\xi = [\bar e; u]`, radius :math:`\rho`),
-        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
     spec : DesignSpec
         The specification (alpha, the outputs, x0, the objective, the solver).
     mu : sequence of float or None
@@ -297,7 +297,7 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
         The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
     entries : sequence of (int, int, float)
         The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
-        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
     rad2 : (2n, m) ndarray
         The radii of :math:`J_2` (they grow :math:`\\|B\\|` in the shift).
     spec : DesignSpec
@@ -363,7 +363,7 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
         The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
     entries : sequence of (int, int, float)
         The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
-        :meth:`~lmict.symbolic.robust.synthesis.Perturbation.entries`.
+        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
     rad2 : (2n, m) ndarray
         The radii of :math:`J_2`.
     spec : DesignSpec

@@ -10,8 +10,10 @@ import numpy as np
 
 from ..errors import UncertaintyError
 from ..problem.spec import DesignSpec
+from ..problem.uncertain import normalize_uncertain
 from ..sector.polytope import Polytope
-from .synthesis import ParameterBox, RobustPolytope, enclose_perturbation, normalize_uncertain, robust_polytope
+from .perturbation import ParameterBox, enclose_perturbation
+from .synthesis import RobustPolytope, robust_polytope
 
 
 def nominal_polytope(poly: Polytope) -> Polytope:

@@ -21,7 +21,8 @@ import numpy as np
 from ..design.controller import Controller
 from ..errors import MonteCarloError, UncertaintyError
 from ..model.plant import Plant
-from .synthesis import ParameterBox, robust_of
+from .perturbation import ParameterBox
+from .synthesis import robust_of
 
 log = logging.getLogger(__name__)
 

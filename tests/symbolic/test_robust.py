@@ -1,4 +1,4 @@
-"""Robust certificates over parameter intervals (lmict.symbolic.robust.synthesis, issue 26).
+"""Robust certificates over parameter intervals (lmict.symbolic.robust.perturbation and .synthesis, issue 26).
 
 The references are independent of the code under test: the true plant is re-derived from its Lagrangian with
 the true parameter values (plants.SPECS, not the robust module's substitution), its dynamics evaluated by CasADi
@@ -14,6 +14,8 @@ import pytest
 
 from lmict.symbolic.errors import DesignFileError, UncertainCertificateError, UncertaintyError
 from lmict.symbolic.library import plants
+from lmict.symbolic.problem.uncertain import normalize_uncertain
+from lmict.symbolic.robust import perturbation as pt
 from lmict.symbolic.robust import synthesis as rb
 
 #: the issue's cart-pole intervals; a quarter of them certifies at the default alpha on the robust box s = 0.25
@@ -46,13 +48,13 @@ def robust_design():
 
 def test_intervals_parsed_and_refused_by_name():
     p = plants.cartpole()
-    assert rb.normalize_uncertain(["m_p:0.16:0.24", "l:+-5%", "m_c:±10%"], p) == {
+    assert normalize_uncertain(["m_p:0.16:0.24", "l:+-5%", "m_c:±10%"], p) == {
         "m_p": (0.16, 0.24), "l": pytest.approx((0.342, 0.378)), "m_c": pytest.approx((2.07, 2.53))}
     for bad, what in ((["x:0:1"], "not a parameter"), (["m_p:0.21:0.3"], "does not contain the nominal"),
                       (["m_p:0.3:0.1"], "lo < hi"), (["m_p"], "NAME:LO:HI"), (["m_p:1:2:3"], "numbers"),
                       (["m_p:+-150%"], "percentage"), (["m_p:+-5%", "m_p:+-6%"], "twice")):
         with pytest.raises(UncertaintyError, match=what):
-            rb.normalize_uncertain(bad, p)
+            normalize_uncertain(bad, p)
     with pytest.raises(UncertaintyError):
         plants.problem("cartpole").replace(uncertain={"nope": (0, 1)})
 
@@ -64,8 +66,8 @@ def test_mismatch_is_the_true_plant_minus_the_nominal():
 
     problem = plants.problem("cartpole")
     inv = polytope_of(problem).sector.inversion
-    pbox = rb.ParameterBox.of(rb.normalize_uncertain(ISSUE, problem.plant), problem.plant)
-    w0, J2, th = rb.mismatch(inv, pbox)
+    pbox = pt.ParameterBox.of(normalize_uncertain(ISSUE, problem.plant), problem.plant)
+    w0, J2, th = pt.mismatch(inv, pbox)
     f = ca.Function("w", [inv.ebar, th, inv.u], [w0 + ca.mtimes(J2, inv.u)])
     rng = np.random.default_rng(4)
     for _ in range(5):
@@ -91,8 +93,8 @@ def test_enclosure_holds_the_true_mismatch_over_box_and_corners():
     problem = plants.problem("cartpole")
     poly = polytope_of(problem)
     inv = poly.sector.inversion
-    pbox = rb.ParameterBox.of(rb.normalize_uncertain(ISSUE, problem.plant), problem.plant)
-    pert = rb.robust_polytope(poly, rb.enclose_perturbation(poly, pbox, 0.25)).robust.perturbation
+    pbox = pt.ParameterBox.of(normalize_uncertain(ISSUE, problem.plant), problem.plant)
+    pert = rb.robust_polytope(poly, pt.enclose_perturbation(poly, pbox, 0.25)).robust.perturbation
     rbox = pert.box
     rng = np.random.default_rng(5)
     corners = pbox.corners()

@@ -457,7 +457,7 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
     if spec:
         changes["spec"] = spec
     if getattr(args, "uncertain", None):        # robust certificate (lmict.symbolic.robust.synthesis)
-        from ..symbolic.robust.synthesis import normalize_uncertain
+        from ..symbolic.problem.uncertain import normalize_uncertain
 
         changes["uncertain"] = {**(problem.uncertain or {}), **normalize_uncertain(args.uncertain, problem.plant)}
     return problem.replace(**changes) if changes else problem
