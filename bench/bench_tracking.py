@@ -54,7 +54,7 @@ def _latency(ctrl, tctrl, tmp: Path) -> dict:
     from lmict.codegen.build import build_shared, load
     from lmict.codegen.sources import write_tree
     from lmict.codegen.tracking import TRACK_REFERENCE_FILE, make_track_spec
-    from lmict.symbolic.tracking.design import ellipsoid_starts
+    from lmict.symbolic.tracking.simulation import ellipsoid_starts
 
     write_tree(codegen.render(codegen.make_spec(ctrl)), tmp / "stab")
     stab = load(build_shared(tmp / "stab", tmp / "stab" / "build"))
@@ -232,7 +232,7 @@ def _c_agreement(ctrl, so: Path) -> dict:
 
     import numpy as np
 
-    from lmict.symbolic.tracking.design import ellipsoid_starts
+    from lmict.symbolic.tracking.simulation import ellipsoid_starts
 
     lib = ctypes.CDLL(str(so))
     fn = lib.cartpole_track_batch

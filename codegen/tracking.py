@@ -247,7 +247,7 @@ def tracking_states(tctrl, n: int = 1000, seed: int = 0) -> tuple[np.ndarray, np
     in_set : (n + n // 4,) bool ndarray
         Where the Python law's status is 0.
     """
-    from ..symbolic.tracking.design import ellipsoid_starts
+    from ..symbolic.tracking.simulation import ellipsoid_starts
 
     inv = tctrl.inversion
     rng = np.random.default_rng(seed)

@@ -16,7 +16,7 @@ both call it, so that the benchmark measures the command.  Its steps, in order:
 5. each reference proved between its samples and its claim :math:`W/\\alpha`
    (:func:`~lmict.symbolic.tracking.refcheck.reference_claim`);
 6. the Monte Carlo on the true plant from the certified ellipsoid
-   (:func:`~lmict.symbolic.tracking.design.simulate_tracking`), the figure, and the C
+   (:func:`~lmict.symbolic.tracking.simulation.simulate_tracking`), the figure, and the C
    (:func:`~lmict.codegen.tracking.make_track_spec`, rendered).
 
 Nothing is written or printed here: the caller writes the files and prints the result.
@@ -39,16 +39,10 @@ from ..symbolic.errors import DesignSpecError, InfeasibleReferenceError, LmictEr
 from ..symbolic.evaluate.figures import Built
 from ..symbolic.pipeline import design_tracking
 from ..symbolic.problem.definition import DesignProblem
-from ..symbolic.tracking.design import (
-    TrackingController,
-    TrackingProblem,
-    TrackingRun,
-    ellipsoid_starts,
-    reference_step_for,
-    simulate_tracking,
-)
+from ..symbolic.tracking.design import TrackingController, TrackingProblem
 from ..symbolic.tracking.refcheck import ReferenceClaim, ReferenceEnclosure, enclose_reference, reference_claim
 from ..symbolic.tracking.reference import ReferenceCheck, check_reference, pad_references, plan_moves
+from ..symbolic.tracking.simulation import TrackingRun, ellipsoid_starts, reference_step_for, simulate_tracking
 from ..symbolic.tracking.trajectory import ExpressionReference, Reference
 from .sources import CSpec, render
 from .tracking import make_track_spec

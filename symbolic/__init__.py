@@ -42,9 +42,10 @@ from .sector.factorization import Nonlinearity, SectorModel, UserFactorization, 
 from .sector.inversion import Inversion, partial_inversion
 from .sector.polytope import Polytope, build_polytope
 from .text.matrices import format_matrix
-from .tracking.design import TrackingController, TrackingProblem, TrackingRun, simulate_tracking, tracking_inversion
+from .tracking.design import TrackingController, TrackingProblem, tracking_inversion
 from .tracking.refcheck import ReferenceClaim, enclose_reference, reference_claim
 from .tracking.reference import ReferenceCheck, check_reference, plan_move
+from .tracking.simulation import TrackingRun, simulate_tracking
 from .tracking.trajectory import ExpressionReference, Reference
 
 __all__ = ["PAPER", "Box", "Certificate", "Controller", "Design", "DesignProblem", "DesignSpec", "Inversion",

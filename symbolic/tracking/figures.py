@@ -12,8 +12,9 @@ import numpy as np
 
 from ..evaluate.figures import Built, _plt, style
 from ..text.names import tex, tex_force
-from .design import TrackingController, TrackingRun
+from .design import TrackingController
 from .reference import Reference
+from .simulation import TrackingRun
 
 #: at most this many runs are drawn (all are checked)
 DRAWN = 40

@@ -19,7 +19,8 @@ from lmict.codegen.tracking import make_track_spec
 from lmict.symbolic import controller_for
 from lmict.symbolic.errors import InputArrayError
 from lmict.symbolic.pipeline import design_tracking
-from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, ellipsoid_starts
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem
+from lmict.symbolic.tracking.simulation import ellipsoid_starts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import linear_plant as lp  # noqa: E402

@@ -15,11 +15,8 @@ from lmict.codegen.tracking import make_track_spec
 from lmict.symbolic.library import plants
 from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
 from lmict.symbolic.pipeline import design_tracking
-from lmict.symbolic.tracking.design import (
-    TrackingController,
-    TrackingProblem,
-    ellipsoid_starts,
-)
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem
+from lmict.symbolic.tracking.simulation import ellipsoid_starts
 
 pytestmark = pytest.mark.needs_cc
 

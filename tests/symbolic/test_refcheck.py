@@ -10,7 +10,7 @@ import pytest
 from lmict.symbolic.errors import InfeasibleReferenceError, SimulationError
 from lmict.symbolic.library import plants
 from lmict.symbolic.pipeline import design_tracking
-from lmict.symbolic.tracking.design import TrackingController, TrackingProblem, simulate_tracking
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem
 from lmict.symbolic.tracking.refcheck import (
     ExpressionReference,
     ReferenceClassError,
@@ -21,6 +21,7 @@ from lmict.symbolic.tracking.refcheck import (
     reference_claim,
 )
 from lmict.symbolic.tracking.reference import Reference, check_reference, plan_move
+from lmict.symbolic.tracking.simulation import simulate_tracking
 
 RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
 

@@ -12,14 +12,9 @@ from lmict.symbolic.library import plants
 from lmict.symbolic.library.tracking import SUGGESTED_TRACKING
 from lmict.symbolic.pipeline import design_tracking
 from lmict.symbolic.sector.inversion import partial_inversion
-from lmict.symbolic.tracking.design import (
-    TrackingController,
-    TrackingProblem,
-    claims_at,
-    ellipsoid_starts,
-    simulate_tracking,
-)
+from lmict.symbolic.tracking.design import TrackingController, TrackingProblem
 from lmict.symbolic.tracking.reference import Reference, check_reference, plan_move
+from lmict.symbolic.tracking.simulation import claims_at, ellipsoid_starts, simulate_tracking
 
 #: the cart-pole's reference class: pole angle, its rate and acceleration, the cart's speed (friction)
 RANGES = {"qd_theta": 0.1, "dqd_theta": 0.5, "ddqd_theta": 2.0, "dqd_x": 0.5}
@@ -214,7 +209,7 @@ def test_track_refuses_a_reference_file_that_is_not_feasible(tmp_path, capsys, m
 
 def test_a_step_too_coarse_for_the_closed_loop_is_refused_not_reported_as_violations(cartpole, move):
     from lmict.symbolic.errors import SimulationError
-    from lmict.symbolic.tracking.design import fastest_mode, reference_step_for
+    from lmict.symbolic.tracking.simulation import fastest_mode, reference_step_for
 
     tp, d, ctrl = cartpole
     fast = fastest_mode(ctrl)
