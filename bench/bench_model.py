@@ -5,7 +5,7 @@ For every library plant, times
 * lmict: the library function (``Plant.from_lagrangian`` on CasADi symbols, including its input
   checks), median of ``--lmict-runs`` runs;
 * sympy: ``sympy.physics.mechanics.LagrangesMethod`` on the same Lagrangian (the plant's
-  :class:`~symbolic.library.plants.LagrangianSpec` evaluated with sympy symbols; Rayleigh dissipation as
+  :class:`~lmict.symbolic.library.lagrangians.LagrangianSpec` evaluated with sympy symbols; Rayleigh dissipation as
   generalized forces), ``form_lagranges_equations()`` plus ``mass_matrix`` and ``forcing``, median
   of ``--sympy-runs`` runs.
 
@@ -38,7 +38,7 @@ import numpy as np
 import sympy as sp
 from sympy.physics import mechanics as me
 
-from lmict.symbolic.library import plants
+from lmict.symbolic.library import lagrangians, plants
 from lmict.symbolic.model.lagrange import coriolis
 from lmict.symbolic.model.plant import Plant
 
@@ -52,7 +52,7 @@ def _median_time(fn: Callable[[], Any], runs: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
-def sympy_derivation(spec: plants.LagrangianSpec) -> tuple[sp.Matrix, sp.Matrix, list, list, dict]:
+def sympy_derivation(spec: lagrangians.LagrangianSpec) -> tuple[sp.Matrix, sp.Matrix, list, list, dict]:
     """Mass matrix and forcing of ``spec`` by ``LagrangesMethod``.
 
     Returns
@@ -84,7 +84,7 @@ def sympy_derivation(spec: plants.LagrangianSpec) -> tuple[sp.Matrix, sp.Matrix,
     return lm.mass_matrix, lm.forcing, q, dq, psyms
 
 
-def lmict_core(spec: plants.LagrangianSpec) -> tuple[ca.SX, ca.SX]:
+def lmict_core(spec: lagrangians.LagrangianSpec) -> tuple[ca.SX, ca.SX]:
     """Only the symbolic part of ``Plant.from_lagrangian``: M = d2T/ddq2, N by Christoffel symbols.
 
     No input validation, no positive-definiteness sampling; used to show where the time of the
@@ -99,7 +99,7 @@ def lmict_core(spec: plants.LagrangianSpec) -> tuple[ca.SX, ca.SX]:
     return M, N
 
 
-def _compare(plant: Plant, spec: plants.LagrangianSpec, M_s, F_s, q, dq, psyms, k: int = 8) -> float:
+def _compare(plant: Plant, spec: lagrangians.LagrangianSpec, M_s, F_s, q, dq, psyms, k: int = 8) -> float:
     qs = sp.symbols(f"qq0:{len(q)}")
     dqs = sp.symbols(f"dd0:{len(q)}")
     sub = dict(zip(dq, dqs, strict=True))
@@ -136,7 +136,7 @@ def run(lmict_runs: int = 7, sympy_runs: int = 3, names: list[str] | None = None
     out: dict[str, Any] = {}
     for name in names or list(plants.LIBRARY):
         factory = plants.LIBRARY[name]
-        spec = plants.SPECS[name]
+        spec = lagrangians.SPECS[name]
         factory()  # warm-up (imports, CasADi JIT-free first call)
         t_l, plant = _median_time(factory, lmict_runs)
         t_c, _ = _median_time(lambda spec=spec: lmict_core(spec), lmict_runs)

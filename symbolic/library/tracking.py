@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from ..errors import InfeasibleReferenceError
 from ..problem.definition import DesignProblem
-from .plants import ARM3_PARAMS, SPECS
+from .lagrangians import ARM3_PARAMS, SPECS
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ def arm3_paa_equilibrium(q1: float) -> dict[str, float]:
     Parameters
     ----------
     q1 : float
-        The free shoulder's angle (rad), with :data:`~lmict.symbolic.library.plants.ARM3_PARAMS`.
+        The free shoulder's angle (rad), with :data:`~lmict.symbolic.library.lagrangians.ARM3_PARAMS`.
 
     Returns
     -------

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from lmict.symbolic import partial_inversion, plants
+from lmict.symbolic.library import lagrangians
 from lmict.symbolic.model.plant import Plant
 
 N_POINTS = 64
@@ -257,7 +258,7 @@ def test_cartpole_blocks_are_paper_eq14() -> None:
 
 def test_cartpole_spec_matches_cartpole_function() -> None:
     """The backend-neutral spec (used by the benchmark) derives the same model as ``cartpole()``."""
-    a, b = plants.cartpole(), plants.SPECS["cartpole"].build()
+    a, b = plants.cartpole(), lagrangians.SPECS["cartpole"].build()
     assert (a.names, a.actuated, dict(a.params), a.units) == (b.names, b.actuated, dict(b.params), b.units)
     Q, DQ = _points(2, 16, seed=3)
     for q, dq in zip(Q, DQ, strict=True):

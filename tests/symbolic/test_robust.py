@@ -1,7 +1,7 @@
 """Robust certificates over parameter intervals (lmict.symbolic.robust.synthesis, issue 26).
 
 The references are independent of the code under test: the true plant is re-derived from its Lagrangian with
-the true parameter values (plants.SPECS, not the robust module's substitution), its dynamics evaluated by CasADi
+the true parameter values (lagrangians.SPECS, not the robust module's substitution), its dynamics evaluated by CasADi
 from the user's expressions, and the generated C law (compiled) is closed around it."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from lmict.symbolic.errors import DesignFileError, UncertainCertificateError, UncertaintyError
-from lmict.symbolic.library import plants
+from lmict.symbolic.library import lagrangians, plants
 from lmict.symbolic.robust import synthesis as rb
 
 #: the issue's cart-pole intervals; a quarter of them certifies at the default alpha on the robust box s = 0.25
@@ -27,7 +27,7 @@ def _quarter() -> dict:
 
 def _true_cartpole(values: dict):
     """The cart-pole derived afresh from its Lagrangian with other parameter values (independent reference)."""
-    spec = plants.SPECS["cartpole"]
+    spec = lagrangians.SPECS["cartpole"]
     return replace(spec, params={**spec.params, **values}).build()
 
 
