@@ -10,10 +10,11 @@ from pathlib import Path
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
 from . import sources
+from .api import API
 from .bench import bench_files, run_bench
 from .build import CFLAGS, ControllerLib, build_shared, load
 from .montecarlo import MCKernel, monte_carlo, monte_carlo_compiled
-from .sources import API, GENERATOR_VERSION, CSpec, c_identifier, make_spec, write_tree
+from .sources import GENERATOR_VERSION, CSpec, c_identifier, make_spec, write_tree
 
 
 def render(spec: CSpec, *, bench: bool = False, reference: bool = False) -> dict[str, str]:

@@ -1,4 +1,4 @@
-"""Compile the generated C and load it through ctypes (signatures from :data:`codegen.sources.API`)."""
+"""Compile the generated C and load it through ctypes (signatures from :data:`lmict.codegen.api.API`)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import Any
 
 from ..symbolic.errors import CodegenError
+from .api import api_table
 from .handwritten import REFERENCE_FILE
-from .sources import BENCH_FILE, ENV, GENERATOR_VERSION, STRICT_WARNINGS, api_table
+from .sources import BENCH_FILE, ENV, GENERATOR_VERSION, STRICT_WARNINGS
 
 #: lmict's own builds: C99, -O2, IEEE (no contraction into fused multiply-adds), strict warnings
 CFLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-ffp-contract=off", *STRICT_WARNINGS)
@@ -192,7 +193,7 @@ def compiler_version(cc: str | None = None) -> str:
 @functools.cache
 def runtime() -> types.ModuleType:
     """The ctypes runtime of the generated ``<plant>.py`` (``templates/runtime.py.j2`` rendered from
-    :data:`~lmict.codegen.sources.API`), loaded as a module: lmict and the generated wrapper run the same
+    :data:`~lmict.codegen.api.API`), loaded as a module: lmict and the generated wrapper run the same
     code.
 
     Returns

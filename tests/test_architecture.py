@@ -27,8 +27,8 @@ SOURCES = {"lmict.symbolic": ROOT / "symbolic", "lmict.codegen": ROOT / "codegen
 # bottom first; "errors", "pipeline" and "__init__" are modules at symbolic/'s root, the others sub-packages
 SYMBOLIC_LAYERS = ["errors", "base", "expr", "text", "intervals", "model", "machine", "problem", "sector", "design",
                    "evaluate", "sampled", "robust", "tracking", "files", "library", "pipeline", "__init__"]
-CODEGEN_LAYERS = ["ctext", "states", "sources", "handwritten", "build", "bench", "linkmap", "embedded", "montecarlo",
-                  "basin", "tracking", "trackrun", "tree", "__init__"]
+CODEGEN_LAYERS = ["ctext", "states", "api", "sources", "handwritten", "build", "bench", "linkmap", "embedded",
+                  "montecarlo", "basin", "tracking", "trackrun", "tree", "__init__"]
 MAX_MODULES_PER_FOLDER = 15
 MAX_FUNCTION_LINES = 100
 

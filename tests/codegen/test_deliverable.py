@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from lmict import codegen
-from lmict.codegen.build import ENV, api_table
+from lmict.codegen.api import api_table
+from lmict.codegen.build import ENV
 from lmict.codegen.states import box_states
 from lmict.codegen.tree import generate_tree
 
