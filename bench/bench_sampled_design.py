@@ -96,7 +96,7 @@ def _per_plant(name: str, n_mc: int, tmp: Path, scan: bool) -> dict:
             best, best_design = h, dh
     row["design_h_star_s"] = best
     if best_design is not None:              # the ZOH Monte Carlo of the C at that period, with its design
-        from lmict.symbolic.files.designfile import save_design
+        from lmict.symbolic.files.savefile import save_design
 
         p = save_design(best_design, tmp / f"{name}_best.json", name)
         mc = tmp / f"{name}_best_mc.json"

@@ -32,7 +32,7 @@ from ..symbolic.base.output import OutputDir
 from ..symbolic.design.certificate import Certificate
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
-from ..symbolic.files.designfile import design_hash
+from ..symbolic.files.savefile import design_hash
 from ..symbolic.machine.errorrules import trig_error
 from ..symbolic.machine.floating import law_program
 from ..symbolic.machine.libtrig import CONSTANTS, horner_c
@@ -226,7 +226,7 @@ class CSpec:
 
 
 def design_sha256(ctrl: Controller) -> str:
-    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.designfile.design_hash`).
+    """sha256 of the canonical JSON of the controller's design (:func:`lmict.symbolic.files.savefile.design_hash`).
 
     Parameters
     ----------

@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 
 from ..symbolic.errors import CodegenError
-from ..symbolic.files.designfile import design_hash
+from ..symbolic.files.savefile import design_hash
 from ..symbolic.machine.errorrules import trig_error
 from ..symbolic.machine.floating import track_bounds, track_program
 from ..symbolic.machine.libtrig import CONSTANTS
@@ -110,7 +110,7 @@ def make_track_spec(tctrl, name: str | None = None, sha256: str | None = None,
     name : str, optional
         The C prefix's stem (None: the plant's name); ``_track`` is appended and the result made an identifier.
     sha256 : str, optional
-        The design hash the files quote (None: :func:`~lmict.symbolic.files.designfile.design_hash`).
+        The design hash the files quote (None: :func:`~lmict.symbolic.files.savefile.design_hash`).
     precision : {"double", "single"}
         The precision every operation of the C is computed in.
 

@@ -18,13 +18,8 @@ from pathlib import Path
 from ..symbolic.base.output import OutputDir
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CodegenError
-from ..symbolic.files.designfile import (
-    canonical_json,
-    design_hash_of_text,
-    design_to_dict,
-    load_controller,
-    parse_design_text,
-)
+from ..symbolic.files.designfile import load_controller, parse_design_text
+from ..symbolic.files.savefile import canonical_json, design_hash_of_text, design_to_dict
 from ..symbolic.model.plant import Plant
 from .sources import make_spec, render, write_tree
 
@@ -50,7 +45,7 @@ def design_text(ctrl: Controller, plant_ref: str | None = None, factorization_re
     Returns
     -------
     str
-        The canonical JSON (:func:`lmict.symbolic.files.designfile.canonical_json`) of the design.
+        The canonical JSON (:func:`lmict.symbolic.files.savefile.canonical_json`) of the design.
     """
     return canonical_json(design_to_dict(with_sample_period(ctrl).design, plant_ref, factorization_ref))
 

@@ -28,7 +28,8 @@ from .design.synthesis import synthesize
 from .errors import *  # noqa: F403
 from .errors import __all__ as _errors_all
 from .evaluate.simulation import Scenario, Trajectory, run_scenario, simulate
-from .files.designfile import load_controller, load_design, load_tracking_controller, save_design
+from .files.designfile import load_controller, load_design, load_tracking_controller
+from .files.savefile import save_design
 from .library import plants
 from .library.paper import PAPER, PaperCase
 from .library.tracking import SUGGESTED_TRACKING, TrackingSuggestion

@@ -132,7 +132,8 @@ def test_law_is_straight_line_and_prefixed(files):
 
 def test_generated_code_claims_what_the_design_has(ctrl, tmp_path):
     """An uncertified design: no file says certified, guaranteed or promises |tau| <= tau_max."""
-    from lmict.symbolic.files.designfile import design_to_dict, load_controller
+    from lmict.symbolic.files.designfile import load_controller
+    from lmict.symbolic.files.savefile import design_to_dict
 
     d = design_to_dict(ctrl.design)
     d["X"] = (2 * np.asarray(d["X"])).tolist()  # tampered: the ellipsoid of 2X leaves the box

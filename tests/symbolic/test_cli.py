@@ -127,7 +127,7 @@ def test_user_plant_from_a_file(tmp_path, capsys):
 
 def test_simulate_and_verify_commands(tmp_path, capsys):
     from lmict.symbolic import controller_for, plants
-    from lmict.symbolic.files.designfile import save_design
+    from lmict.symbolic.files.savefile import save_design
 
     d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     sim = tmp_path / "sim.json"
@@ -218,7 +218,7 @@ def test_simulate_states_its_default_start(capsys):
 @pytest.fixture(scope="module")
 def saved_design(tmp_path_factory):
     from lmict.symbolic import controller_for, plants
-    from lmict.symbolic.files.designfile import save_design
+    from lmict.symbolic.files.savefile import save_design
 
     return save_design(controller_for(plants.problem("cartpole")).design,
                        tmp_path_factory.mktemp("design") / "d.json")

@@ -13,7 +13,8 @@ from lmict.symbolic.design.certificate import certified_mu, verify
 from lmict.symbolic.design.lmis import ConstraintGroup
 from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import DesignFileError, InfeasibleDesignError
-from lmict.symbolic.files.designfile import design_to_dict, load_controller, load_design
+from lmict.symbolic.files.designfile import load_controller, load_design
+from lmict.symbolic.files.savefile import design_to_dict
 from lmict.symbolic.library.paper import PAPER
 from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem.spec import DesignSpec, OutputSpec
@@ -171,7 +172,7 @@ def test_lyapunov_decrease_on_the_true_error_dynamics(cartpole_certified):
 
 
 def test_design_json_round_trip(tmp_path, cartpole_certified):
-    from lmict.symbolic.files.designfile import save_design
+    from lmict.symbolic.files.savefile import save_design
 
     path = save_design(cartpole_certified.design, tmp_path / "d.json")
     c2 = load_controller(path, plants.cartpole())

@@ -17,7 +17,8 @@ import pytest
 
 from lmict import DesignProblem, DesignSpec, Split
 from lmict.symbolic.errors import EquilibriumError, PlantDefinitionError, SplitError
-from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import design_to_dict
 from lmict.symbolic.library import plants
 from lmict.symbolic.model.equilibrium import about, holding_torque, parse_value
 from lmict.symbolic.pipeline import controller_for, load_user_object, solve

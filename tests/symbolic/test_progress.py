@@ -69,7 +69,7 @@ def test_monte_carlo_shows_its_bar_on_a_terminal(cartpole_certified, monkeypatch
 def test_the_cli_quiet_flag_silences_the_bars(monkeypatch, tmp_path, capsys):
     from lmict.cli import main
     from lmict.symbolic import controller_for, plants
-    from lmict.symbolic.files.designfile import save_design
+    from lmict.symbolic.files.savefile import save_design
 
     d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     tty = FakeTerminal()

@@ -23,7 +23,8 @@ from lmict.symbolic.design import regionsearch as rs
 from lmict.symbolic.design.lmis import ConstraintGroup
 from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import BoxError, DesignSpecError, VerificationError
-from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import design_to_dict
 from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem.definition import DesignProblem
 

@@ -135,7 +135,7 @@ def test_a_negative_box_bound_and_an_unknown_dash_option(capsys):
 
 def test_a_run_that_leaves_the_box_exits_5_with_a_start_inside(tmp_path, capsys):
     from lmict.symbolic import controller_for
-    from lmict.symbolic.files.designfile import save_design
+    from lmict.symbolic.files.savefile import save_design
 
     d = save_design(controller_for(plants.problem("cartpole")).design, tmp_path / "d.json")
     sim = tmp_path / "sim.json"

@@ -159,7 +159,7 @@ def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_de
 
 def test_design_file_records_and_rechecks_the_intervals(robust_design):
     """The saved file records the intervals and multipliers; loading re-proves them; widened by hand: refused."""
-    from lmict.symbolic.files.designfile import design_to_dict, jsonable
+    from lmict.symbolic.files.savefile import design_to_dict, jsonable
 
     problem, design = robust_design
     d = json.loads(json.dumps(jsonable(design_to_dict(design, "cartpole"))))

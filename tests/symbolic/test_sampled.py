@@ -13,7 +13,8 @@ import pytest
 from lmict.cli import main
 from lmict.symbolic.errors import DesignFileError
 from lmict.symbolic.evaluate.montecarlo import monte_carlo
-from lmict.symbolic.files.designfile import load_design, save_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import save_design
 from lmict.symbolic.library import plants
 from lmict.symbolic.sampled.emulation import H_STAR_REL_TOL, certify_sampled, jacobian_enclosures
 

@@ -19,7 +19,8 @@ from scipy.integrate import solve_ivp
 
 from lmict.cli import main
 from lmict.symbolic.errors import DesignFileError
-from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import design_to_dict
 from lmict.symbolic.library import plants
 from lmict.symbolic.sampled.lk import LKMatrices, SampledDesignError, check_exact, input_variation, r_lower
 from lmict.symbolic.sampled.synthesis import LKCertificate, certify_lk, design_sampled

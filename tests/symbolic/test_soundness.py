@@ -171,7 +171,8 @@ def test_unsupported_operations_are_named():
 
 def test_a_design_file_never_runs_code(tmp_path, cartpole_certified):
     """A design file naming a Python file as its plant: loading it for the library plant imports nothing."""
-    from lmict.symbolic.files.designfile import design_to_dict, load_design
+    from lmict.symbolic.files.designfile import load_design
+    from lmict.symbolic.files.savefile import design_to_dict
 
     marker = tmp_path / "ran"
     evil = tmp_path / "evil.py"
@@ -187,7 +188,8 @@ def test_a_design_file_never_runs_code(tmp_path, cartpole_certified):
 
 
 def test_a_tampered_certified_flag_is_not_trusted(cartpole_certified):
-    from lmict.symbolic.files.designfile import design_to_dict, load_design
+    from lmict.symbolic.files.designfile import load_design
+    from lmict.symbolic.files.savefile import design_to_dict
 
     d = design_to_dict(cartpole_certified.design)
     d["X"] = (2 * np.array(d["X"])).tolist()

@@ -24,7 +24,8 @@ from lmict.symbolic.design.certificate import certified_mu, formulation_of, mu_b
 from lmict.symbolic.design.solve import solve_verified
 from lmict.symbolic.errors import DesignFileError, InfeasibleDesignError
 from lmict.symbolic.evaluate import montecarlo as mc
-from lmict.symbolic.files.designfile import canonical_json, design_to_dict, load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import canonical_json, design_to_dict
 from lmict.symbolic.files.verdict import verdict
 from lmict.symbolic.machine.floating import TAU_RESERVE
 from lmict.symbolic.pipeline import solve

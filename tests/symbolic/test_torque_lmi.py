@@ -23,7 +23,8 @@ from lmict.symbolic.design.regionsearch import region_volume
 from lmict.symbolic.design.synthesis import synthesize
 from lmict.symbolic.errors import DesignSpecError
 from lmict.symbolic.evaluate.montecarlo import sample_ellipsoid
-from lmict.symbolic.files.designfile import design_to_dict, load_design
+from lmict.symbolic.files.designfile import load_design
+from lmict.symbolic.files.savefile import design_to_dict
 from lmict.symbolic.pipeline import polytope_of
 from lmict.symbolic.problem.spec import DesignSpec
 

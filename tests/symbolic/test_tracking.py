@@ -238,7 +238,8 @@ def test_every_tracking_suggestion_names_real_symbols_and_ends_at_rest_at_the_st
 
 # ------------------------------------------------------------------ the design file
 def test_a_saved_tracking_design_loads_recertified_with_the_same_hash_and_law(cartpole, tmp_path):
-    from lmict.symbolic.files.designfile import design_hash, load_tracking_controller, save_design
+    from lmict.symbolic.files.designfile import load_tracking_controller
+    from lmict.symbolic.files.savefile import design_hash, save_design
 
     tp, d, ctrl = cartpole
     path = save_design(d, tmp_path / "track.json")
@@ -259,7 +260,8 @@ def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole,
     import json
 
     from lmict.symbolic.errors import DesignFileError
-    from lmict.symbolic.files.designfile import load_controller, load_tracking_controller, save_design
+    from lmict.symbolic.files.designfile import load_controller, load_tracking_controller
+    from lmict.symbolic.files.savefile import save_design
     from lmict.symbolic.pipeline import controller_for
 
     tp, d, _ = cartpole
@@ -267,7 +269,7 @@ def test_design_files_are_not_interchangeable_and_tampering_is_refused(cartpole,
     trk = save_design(d, tmp_path / "track.json")
     stab_design = controller_for(tp.problem).design
     stab = save_design(stab_design, tmp_path / "stab.json")
-    from lmict.symbolic.files.designfile import design_hash
+    from lmict.symbolic.files.savefile import design_hash
 
     assert design_hash(load_controller(stab, plant).design) == design_hash(stab_design)
     with pytest.raises(DesignFileError, match="is a tracking design"):

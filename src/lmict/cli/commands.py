@@ -14,14 +14,8 @@ import numpy as np
 from ..symbolic.base.output import OutputDir, check_output_file, write_file
 from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CommandLineError, UncertifiedDesignError
-from ..symbolic.files.designfile import (
-    canonical_json,
-    design_to_dict,
-    jsonable,
-    load_controller,
-    read_design_text,
-    sector_to_dict,
-)
+from ..symbolic.files.designfile import load_controller, read_design_text
+from ..symbolic.files.savefile import canonical_json, design_to_dict, jsonable, sector_to_dict
 from ..symbolic.library.paper import MotorModel
 from ..symbolic.pipeline import controller_for, load_factorization, polytope_of, resolve
 from ..symbolic.problem.definition import DesignProblem

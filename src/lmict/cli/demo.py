@@ -12,7 +12,7 @@ import numpy as np
 
 from ..symbolic.base.output import OutputDir
 from ..symbolic.design.controller import Controller
-from ..symbolic.files.designfile import canonical_json, design_to_dict, jsonable
+from ..symbolic.files.savefile import canonical_json, design_to_dict, jsonable
 from ..symbolic.library import plants
 from ..symbolic.library.paper import PAPER
 from ..symbolic.pipeline import controller_for

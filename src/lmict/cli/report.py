@@ -117,8 +117,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         0.
     """
     from .. import __version__
-    from ..symbolic.files.designfile import canonical_json, design_to_dict
     from ..symbolic.files.report import gather, render_html
+    from ..symbolic.files.savefile import canonical_json, design_to_dict
     from .commands import _scenario, controller_of, problem_of, start_report
     from .options import parse_vector
 

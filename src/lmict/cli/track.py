@@ -257,7 +257,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         print("lmict: the tracking design is NOT certified (see the notes above)", file=sys.stderr)
         return 3
     if save is not None:
-        from ..symbolic.files.designfile import canonical_json, design_to_dict
+        from ..symbolic.files.savefile import canonical_json, design_to_dict
 
         write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
         print(f"wrote {save}")
