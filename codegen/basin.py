@@ -33,7 +33,7 @@ from ..symbolic.errors import MonteCarloError
 from .montecarlo import MCKernel, choose_engine
 
 if TYPE_CHECKING:                       # annotations only: the figures module loads matplotlib
-    from ..symbolic.evaluate.figures import Built
+    from ..symbolic.evaluate.plotting import Built
 
 log = logging.getLogger(__name__)
 
@@ -192,7 +192,7 @@ def estimate_basin(ctrl: Controller, plane: tuple[int, int] | str | Sequence[str
 
 def basin_figure(basin: Basin, ctrl: Controller) -> Built:
     """The kept grid points, the certified slice and projection, the box (a
-    :class:`~lmict.symbolic.evaluate.figures.Built`).
+    :class:`~lmict.symbolic.evaluate.plotting.Built`).
 
     Parameters
     ----------
@@ -206,16 +206,8 @@ def basin_figure(basin: Basin, ctrl: Controller) -> Built:
     Built
         The figure, its file stem ``basin_<i>_<j>``, its caption and its title.
     """
-    from ..symbolic.evaluate.figures import (
-        Built,
-        box_edges,
-        ellipse_points,
-        new_figure,
-        outside_legend,
-        slug,
-        style,
-        tidy_axes,
-    )
+    from ..symbolic.evaluate.figures import box_edges, ellipse_points
+    from ..symbolic.evaluate.plotting import Built, new_figure, outside_legend, slug, style, tidy_axes
     from ..symbolic.text.names import axis_label, plain, tex
 
     coords = ctrl.plant.names
@@ -256,14 +248,14 @@ def plot_basin(basin: Basin, ctrl: Controller, out: OutputDir, *, fmt: str = "pn
     out : OutputDir
         The figures' folder.
     fmt : str, optional
-        A format of :data:`lmict.symbolic.evaluate.figures.FORMATS`.
+        A format of :data:`lmict.symbolic.evaluate.plotting.FORMATS`.
 
     Returns
     -------
     Path
         The file written.
     """
-    from ..symbolic.evaluate.figures import check_format, close, save_figure, slug
+    from ..symbolic.evaluate.plotting import check_format, close, save_figure, slug
 
     built = basin_figure(basin, ctrl)
     try:

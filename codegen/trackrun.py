@@ -36,7 +36,7 @@ import numpy as np
 
 from ..symbolic.design.synthesis import Design
 from ..symbolic.errors import DesignSpecError, InfeasibleReferenceError, LmictError
-from ..symbolic.evaluate.figures import Built
+from ..symbolic.evaluate.plotting import Built
 from ..symbolic.pipeline import design_tracking
 from ..symbolic.problem.definition import DesignProblem
 from ..symbolic.tracking.design import (

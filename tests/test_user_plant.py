@@ -104,7 +104,7 @@ def test_a_user_plant_from_model_to_report(user_file, tmp_path, capsys):
 
 def test_the_user_plants_figures_are_labelled_in_its_symbols_and_units(user_file, tmp_path):
     from lmict.symbolic import resolve
-    from lmict.symbolic.evaluate import figures, simulation
+    from lmict.symbolic.evaluate import figures, plotting, simulation
     from lmict.symbolic.evaluate.region import region_figure, stabilized_region
     from lmict.symbolic.pipeline import controller_for
 
@@ -125,10 +125,10 @@ def test_the_user_plants_figures_are_labelled_in_its_symbols_and_units(user_file
             _clean(b.fig.axes[0].get_title() + b.caption + legend)
     finally:
         for b in built:
-            figures.close(b)
+            plotting.close(b)
     reg = region_figure(stabilized_region(ctrl, grid=3, t_final=0.5), ctrl)
     try:
         ax = reg.fig.axes[0]
         assert (ax.get_xlabel(), ax.get_ylabel()) == (r"$\bar{e}_{\alpha}$ [rad]", r"$\bar{e}_{y}$ [m]")
     finally:
-        figures.close(reg)
+        plotting.close(reg)

@@ -132,7 +132,7 @@ def stabilized_region(ctrl: Controller, grid: int = 41, plane: tuple[int, int] =
 
 def region_figure(region: Region, ctrl: Controller, *, title: str | None = None):
     """Converged grid points beside the certified ellipsoid's projection onto the plane (a
-    :class:`~lmict.symbolic.evaluate.figures.Built`; render or save it, then close it).
+    :class:`~lmict.symbolic.evaluate.plotting.Built`; render or save it, then close it).
 
     Parameters
     ----------
@@ -149,7 +149,8 @@ def region_figure(region: Region, ctrl: Controller, *, title: str | None = None)
         Stem ``region_<i>_<j>``, the open figure, and a plain-text caption saying what every mark is.
     """
     from ..text.names import axis_label, plain, tex
-    from .figures import Built, box_edges, ellipse_points, new_figure, outside_legend, slug, style, tidy_axes
+    from .figures import box_edges, ellipse_points
+    from .plotting import Built, new_figure, outside_legend, slug, style, tidy_axes
 
     plant = ctrl.plant
     coords = plant.names
@@ -193,14 +194,14 @@ def region_file_name(ctrl: Controller, plane: tuple[int, int] = (0, 1), fmt: str
     plane : (int, int)
         The error-state coordinates of the plot.
     fmt : str
-        One of :data:`~lmict.symbolic.evaluate.figures.FORMATS` (checked: OutputPathError otherwise).
+        One of :data:`~lmict.symbolic.evaluate.plotting.FORMATS` (checked: OutputPathError otherwise).
 
     Returns
     -------
     str
         The file name, e.g. ``region_theta_dtheta.png``.
     """
-    from .figures import check_format, slug
+    from .plotting import check_format, slug
 
     names = ctrl.inversion.state_names
     return f"region_{slug(names[plane[0]])}_{slug(names[plane[1]])}.{check_format(fmt)}"
@@ -230,7 +231,7 @@ def plot_region(region: Region, ctrl: Controller, out: OutputDir, name: str | No
     pathlib.Path
         The file written (the figure is closed either way).
     """
-    from .figures import check_format, close, save_figure
+    from .plotting import check_format, close, save_figure
 
     check_format(fmt)
     built = region_figure(region, ctrl, title=title)

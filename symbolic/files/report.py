@@ -27,8 +27,9 @@ import numpy as np
 from ..design.certificate import tau_bound_for
 from ..design.controller import Controller
 from ..errors import BaselineError
-from ..evaluate.figures import Rendered, close, render_figures, rendered
+from ..evaluate.figures import render_figures
 from ..evaluate.montecarlo import MCReport, monte_carlo, tau_unit
+from ..evaluate.plotting import Rendered, close, rendered
 from ..evaluate.region import Region, region_figure, stabilized_region
 from ..evaluate.simulation import Scenario, Trajectory, run_scenario
 from ..problem.definition import DesignProblem

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluate.figures import Built, _plt, style
+from ..evaluate.plotting import Built, _plt, style
 from ..text.names import tex, tex_force
 from .design import TrackingController, TrackingRun
 from .reference import Reference

@@ -68,7 +68,7 @@ def test_bad_planes_are_refused_by_name(ctrl):
 
 
 def test_figure_draws_the_fraction(ctrl, basin):
-    from lmict.symbolic.evaluate.figures import close
+    from lmict.symbolic.evaluate.plotting import close
 
     built = basin_figure(basin, ctrl)
     try:

@@ -9,7 +9,7 @@ import pytest
 
 from lmict.symbolic import PAPER, controller_for, plants
 from lmict.symbolic.base.units import UnitTable
-from lmict.symbolic.evaluate import figures, simulation
+from lmict.symbolic.evaluate import figures, plotting, simulation
 from lmict.symbolic.evaluate.region import region_figure, stabilized_region
 from lmict.symbolic.library.paper import MotorModel
 from lmict.symbolic.text import names as notation
@@ -119,7 +119,7 @@ def test_paper_run_figures_are_clean_and_explain_every_mark(cartpole_certified, 
             assert labelled <= set(t.get_text() for lg in b.fig.legends for t in lg.get_texts())
     finally:
         for b in built:
-            figures.close(b)
+            plotting.close(b)
 
 
 def test_figures_use_the_plants_symbols_units_and_no_paper_wording(paper_run, cartpole_certified):
@@ -137,13 +137,13 @@ def test_figures_use_the_plants_symbols_units_and_no_paper_wording(paper_run, ca
             assert "pole" not in words and "cart" not in words and "Fig." not in words
     finally:
         for b in by.values():
-            figures.close(b)
+            plotting.close(b)
     paper = _built(paper_run, cartpole_certified, captions=PAPER.figure_captions)
     try:
         assert paper[0].stem == "fig2_pole_angle" and paper[0].fig.axes[0].get_title().startswith("Fig. 2: pole angle")
     finally:
         for b in paper:
-            figures.close(b)
+            plotting.close(b)
 
 
 def test_a_torque_plant_gets_force_units_per_actuator():
@@ -160,7 +160,7 @@ def test_a_torque_plant_gets_force_units_per_actuator():
             assert_clean_layout(b.fig)
     finally:
         for b in by.values():
-            figures.close(b)
+            plotting.close(b)
 
 
 def test_tiny_boxes_keep_ticks_apart():
@@ -175,7 +175,7 @@ def test_tiny_boxes_keep_ticks_apart():
             assert_clean_layout(b.fig)
     finally:
         for b in built:
-            figures.close(b)
+            plotting.close(b)
 
 
 def test_an_uncertified_design_never_calls_its_ellipsoid_certified(cartpole_paper):
@@ -187,7 +187,7 @@ def test_an_uncertified_design_never_calls_its_ellipsoid_certified(cartpole_pape
             assert "NOT certified" in legend and "(certified)" not in legend
     finally:
         for b in by.values():
-            figures.close(b)
+            plotting.close(b)
 
 
 @pytest.mark.parametrize("opts,why", [({"sample_rate": 200.0}, "this run is sampled"),
@@ -207,7 +207,7 @@ def test_the_decay_bound_is_called_certified_only_for_runs_the_certificate_cover
         assert_clean_layout(b.fig)
     finally:
         for x in built:
-            figures.close(x)
+            plotting.close(x)
 
 
 def test_region_plot_states_its_measure(cartpole_certified):
@@ -221,25 +221,25 @@ def test_region_plot_states_its_measure(cartpole_certified):
         assert "5 x 5 grid over 2 x the box" in reg.measure()
         assert b.stem == "region_e_theta_e_x"
     finally:
-        figures.close(b)
+        plotting.close(b)
 
 
 @pytest.mark.parametrize("fmt,magic", [("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")])
 def test_three_formats_render_and_svg_is_reproducible(paper_run, cartpole_certified, fmt, magic):
     built = _built(paper_run, cartpole_certified)
     for other in built[:5] + built[6:]:
-        figures.close(other)
+        plotting.close(other)
     b = built[5]
     try:
-        one = figures.render(b.fig, fmt)
+        one = plotting.render(b.fig, fmt)
         assert one.startswith(magic)
         if fmt == "svg":
-            assert figures.render(b.fig, fmt) == one and b"<dc:date>" not in one
+            assert plotting.render(b.fig, fmt) == one and b"<dc:date>" not in one
             assert b"<text" not in one          # text drawn as paths: no fonts needed to view it
     finally:
-        figures.close(b)
+        plotting.close(b)
     with pytest.raises(ValueError, match="use one of png, svg, pdf"):
-        figures.check_format("jpg")
+        plotting.check_format("jpg")
 
 
 def test_figure_names_are_known_before_the_run(paper_run, cartpole_certified, tmp_path):
@@ -286,10 +286,10 @@ def test_the_default_start_is_far_out_on_the_longest_axis():
 def test_the_time_axis_is_sized_to_the_transient():
     ctrl = controller_for(plants.problem("cartpole"))
     traj = simulation.run_scenario(ctrl, simulation.Scenario(e0=(0.05, 0, 0, 0), t_final=12.0))
-    fig, ax = figures.new_figure((4, 3))
+    fig, ax = plotting.new_figure((4, 3))
     ax.plot(traj.t, traj.V)
     figures.fit_time_axis(ax, traj)
     lo, hi = ax.get_xlim()
     k = int(np.flatnonzero(traj.V <= 1e-6 * traj.V[0])[0])
     assert lo == traj.t[0] and hi == pytest.approx(1.5 * traj.t[k]) and hi < 12.0
-    figures.close(figures.Built("", fig, "", ""))
+    plotting.close(plotting.Built("", fig, "", ""))

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 from ..symbolic.base import progress
 from ..symbolic.errors import LmictError
-from ..symbolic.evaluate.figures import FORMATS
+from ..symbolic.evaluate.plotting import FORMATS
 from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate
 from .demo import cmd_demo
 from .options import (

@@ -87,7 +87,7 @@ def _basins(ctrl, args: argparse.Namespace) -> dict:
     if not getattr(args, "basin", None):
         return {}
     from ..codegen.basin import basin_figure, estimate_basin, plane_of
-    from ..symbolic.evaluate.figures import close, rendered
+    from ..symbolic.evaluate.plotting import close, rendered
 
     basins, figs = [], []
     for plane in [plane_of(ctrl, b) for b in args.basin]:

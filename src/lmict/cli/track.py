@@ -291,7 +291,7 @@ def _print_result(res, plots: OutputDir | None, fmt: str, c_dir: OutputDir | Non
               f"({res.mc_s:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
               f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
     if res.figure is not None and plots is not None:
-        from ..symbolic.evaluate.figures import close, render
+        from ..symbolic.evaluate.plotting import close, render
 
         print(f"wrote {plots.write(f'tracking.{fmt}', render(res.figure.fig, fmt))}")
         close(res.figure)
