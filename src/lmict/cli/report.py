@@ -87,7 +87,7 @@ def _basins(ctrl, args: argparse.Namespace) -> dict:
     if not getattr(args, "basin", None):
         return {}
     from ..codegen.basin import basin_figure, estimate_basin, plane_of
-    from ..symbolic.evaluate.figures import close, rendered
+    from ..symbolic.evaluate.plotting import close, rendered
 
     basins, figs = [], []
     for plane in [plane_of(ctrl, b) for b in args.basin]:
@@ -117,8 +117,8 @@ def cmd_report(args: argparse.Namespace) -> int:
         0.
     """
     from .. import __version__
-    from ..symbolic.files.designfile import canonical_json, design_to_dict
     from ..symbolic.files.report import gather, render_html
+    from ..symbolic.files.savefile import canonical_json, design_to_dict
     from .commands import _scenario, controller_of, problem_of, start_report
     from .options import parse_vector
 

@@ -257,7 +257,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         print("lmict: the tracking design is NOT certified (see the notes above)", file=sys.stderr)
         return 3
     if save is not None:
-        from ..symbolic.files.designfile import canonical_json, design_to_dict
+        from ..symbolic.files.savefile import canonical_json, design_to_dict
 
         write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
         print(f"wrote {save}")
@@ -291,7 +291,7 @@ def _print_result(res, plots: OutputDir | None, fmt: str, c_dir: OutputDir | Non
               f"({res.mc_s:.1f} s); max V / bound {run.worst['max_V_over_bound']:.4f}, max |tau| "
               f"{', '.join(f'{v:.3g}' for v in run.worst['max_abs_tau'])}")
     if res.figure is not None and plots is not None:
-        from ..symbolic.evaluate.figures import close, render
+        from ..symbolic.evaluate.plotting import close, render
 
         print(f"wrote {plots.write(f'tracking.{fmt}', render(res.figure.fig, fmt))}")
         close(res.figure)
