@@ -391,7 +391,7 @@ def test_track_command_writes_the_single_precision_c_with_its_bound(tmp_path, ca
 def test_tracking_goes_through_the_problems_factorization_and_the_size_pre_check(monkeypatch):
     """Tracking is the regulation stages on the tracking inversion: the problem's own factorization is called
     with it (the reference as parameters), and the size of the design is checked before the bounding."""
-    import lmict.symbolic.pipeline as pipeline
+    from lmict.symbolic.design import stages
 
     seen = []
 
@@ -410,8 +410,8 @@ def test_tracking_goes_through_the_problems_factorization_and_the_size_pre_check
     def never(sm):
         raise AssertionError("the bounding ran before the size pre-check")
 
-    monkeypatch.setattr(pipeline, "formulation_for", too_big)
-    monkeypatch.setattr(pipeline, "bound_sector", never)
+    monkeypatch.setattr(stages, "formulation_for", too_big)
+    monkeypatch.setattr(stages, "bound_sector", never)
     with pytest.raises(ProblemSizeError, match="pre-check on p = "):
         design_tracking(TrackingProblem(plants.problem("cartpole"), RANGES))
 
