@@ -192,13 +192,16 @@ class TrackingProblem:
 
     @property
     def factorization(self) -> str | Callable:
-        """The wrapped problem's factorization (``"auto"``, ``"paper"`` or the user's function)."""
-        return self.problem.factorization
+        """The factorization of the tracking error system: the user's function, called with the tracking
+        inversion; a name the plant supplies (the cart-pole's ``"paper"``) writes the regulation error system
+        (10) only (it knows no reference symbol), so tracking factorizes automatically (``"auto"``) then."""
+        f = self.problem.factorization
+        return "auto" if isinstance(f, str) else f
 
     @property
     def factorization_ref(self) -> str:
-        """How that factorization is named in reports and files."""
-        return self.problem.factorization_ref
+        """How that factorization is named in reports and files (``"auto"`` when a named one is set aside)."""
+        return "auto" if isinstance(self.problem.factorization, str) else self.problem.factorization_ref
 
     def box(self) -> Box:
         """The error box times the reference ranges (the sector model holds on it).

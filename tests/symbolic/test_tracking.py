@@ -425,3 +425,19 @@ def test_lmict_exports_the_tracking_api():
     assert lmict.TrackingController is design.TrackingController and lmict.TrackingProblem is TrackingProblem
     assert lmict.SUGGESTED_TRACKING is library_tracking.SUGGESTED_TRACKING
     assert lmict.simulate_tracking is simulate_tracking
+
+
+def test_a_named_plant_factorization_is_the_regulation_ones_and_tracking_factorizes_automatically():
+    """The cart-pole's "paper" factorization writes the regulation error system (10), which has no reference
+    symbol: a tracking problem made from the paper's problem (``lmict track --mode paper``) factorizes
+    automatically, as it always did, and says so in its files; the user's own function is passed through."""
+    paper = plants.problem("cartpole", mode="paper")
+    assert paper.factorization == "paper"
+    tp = TrackingProblem(paper, RANGES)
+    assert tp.factorization == "auto" and tp.factorization_ref == "auto"
+
+    def mine(inv):
+        raise RuntimeError("mine")
+
+    tp = TrackingProblem(plants.problem("cartpole").replace(factorization=mine), RANGES)
+    assert tp.factorization is mine and tp.factorization_ref == tp.problem.factorization_ref
