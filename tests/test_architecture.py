@@ -51,11 +51,21 @@ def _modules() -> dict[str, tuple[Path, bool]]:
 def _type_checking_nodes(tree: ast.Module) -> set[int]:
     """ids of the import nodes under ``if TYPE_CHECKING:``."""
     skip: set[int] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+    for node in ast.walk(tree):      # exactly `if TYPE_CHECKING:` (or typing.TYPE_CHECKING), its body only
+        if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING"):
             for sub in node.body:
                 skip.update(id(n) for n in ast.walk(sub))
     return skip
+
+
+def _dynamic_import(node: ast.AST) -> str | None:
+    """The module a call ``importlib.import_module("...")`` / ``__import__("...")`` names by a constant, if any."""
+    if isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant) \
+            and isinstance(node.args[0].value, str):
+        fn = ast.unparse(node.func)
+        if fn in ("import_module", "importlib.import_module", "__import__"):
+            return node.args[0].value
+    return None
 
 
 def _imports(name: str, path: Path, ispkg: bool, modules: dict) -> dict[str, int]:
@@ -68,7 +78,10 @@ def _imports(name: str, path: Path, ispkg: bool, modules: dict) -> dict[str, int
         if id(node) in skip:
             continue
         targets: list[str] = []
-        if isinstance(node, ast.Import):
+        dynamic = _dynamic_import(node)
+        if dynamic is not None:
+            targets = [dynamic]
+        elif isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
         elif isinstance(node, ast.ImportFrom):
             if node.level:
@@ -159,10 +172,14 @@ def test_the_walker_sees_function_level_imports_and_cycles(tmp_path):
     """The checks below can fail: a cycle and an upward import hidden in a function are found."""
     f = tmp_path / "probe.py"
     f.write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from ..library import plants\n"
-                 "def f():\n    from ..design.synthesis import synthesize\n")
+                 "def f():\n    from ..design.synthesis import synthesize\n"
+                 "if not TYPE_CHECKING:\n    from ..evaluate import figures\n"
+                 "import importlib\nm = importlib.import_module('lmict.symbolic.files.report')\n")
     mods = {"lmict.symbolic.sector.probe": (f, False), "lmict.symbolic.design.synthesis": (f, False),
-            "lmict.symbolic.library.plants": (f, False)}
-    assert _imports("lmict.symbolic.sector.probe", f, False, mods) == {"lmict.symbolic.design.synthesis": 5}
+            "lmict.symbolic.library.plants": (f, False), "lmict.symbolic.evaluate.figures": (f, False),
+            "lmict.symbolic.files.report": (f, False)}
+    assert _imports("lmict.symbolic.sector.probe", f, False, mods) == {
+        "lmict.symbolic.design.synthesis": 5, "lmict.symbolic.evaluate.figures": 7, "lmict.symbolic.files.report": 9}
     assert _cycles({"a": {"b": 1}, "b": {"c": 1}, "c": {"a": 1}, "d": {"a": 1}}) == [["a", "b", "c"]]
 
     assert _layer("lmict.symbolic.design.synthesis")[1] > _layer("lmict.symbolic.sector.inversion")[1]
