@@ -21,6 +21,7 @@ from ..problem.spec import DesignSpec
 from ..sector.bounds import bound_sector
 from ..sector.factorization import SectorModel, UserFactorization, factorize
 from ..sector.inversion import Inversion, partial_inversion
+from ..sector.paperform import cartpole_paper_factorization
 from ..sector.polytope import Polytope, build_polytope
 from .certificate import certified_mu
 from .controller import Controller
@@ -30,24 +31,19 @@ from .synthesis import synthesize
 
 log = logging.getLogger(__name__)
 
-#: what a plant that does not supply a named factorization is told (the names ``DesignProblem`` accepts)
-NOT_SUPPLIED = {
-    "paper": "the paper factorization (15) is defined for the paper's cart-pole split only (q = (theta, x) with "
-             "parameters g, l, m_p, I, d; x actuated, theta commanded); use factorization 'auto' for other plants",
-}
 
 
 def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorization | None:
     """The problem's factorization evaluated on the inversion: None for ``auto``.
 
-    A name (``"paper"``) is the factorization the plant supplies under it (:attr:`Plant.factorizations
-    <lmict.symbolic.model.plant.Plant.factorizations>`: the library's cart-pole supplies the paper's); a callable
-    is the user's own, run here and its errors reported as the factorization's.
+    ``"paper"`` is the paper's sector model (15) for any plant of the structure of (14)
+    (:func:`~lmict.symbolic.sector.paperform.cartpole_paper_factorization`); a callable is the user's own, run
+    here and its errors reported as the factorization's.
 
     Parameters
     ----------
     problem : DesignProblem
-        Its ``factorization``: ``"auto"``, a name the plant supplies, or ``f(inversion) -> UserFactorization``.
+        Its ``factorization``: ``"auto"``, ``"paper"``, or ``f(inversion) -> UserFactorization``.
     inv : Inversion
         The partial inversion (8)-(10) of the problem's plant and split, which the factorization writes
         :math:`A(z)\\bar e + B(z)u` for.
@@ -61,19 +57,13 @@ def user_factorization(problem: DesignProblem, inv: Inversion) -> UserFactorizat
     Raises
     ------
     FactorizationError
-        The plant does not supply the named factorization; the user's function raised (the cause chained) or
+        ``"paper"`` on a plant without the structure of (14); the user's function raised (the cause chained) or
         returned something other than a UserFactorization.
     """
     f = problem.factorization
     if f == "auto":
         return None
-    if isinstance(f, str):
-        fn = problem.plant.factorizations.get(f)
-        if fn is None:
-            raise FactorizationError(NOT_SUPPLIED.get(f, f"the plant {problem.plant.name!r} supplies no "
-                                                         f"factorization {f!r}; use factorization 'auto'"))
-    else:
-        fn = f
+    fn = cartpole_paper_factorization if f == "paper" else f
     try:
         out = fn(inv)
     except LmictError:
@@ -233,5 +223,5 @@ def solve_nominal(problem: DesignProblem) -> Design:
     return design
 
 
-__all__ = ["NOT_SUPPLIED", "check_user_mu", "polytope_of", "rounding_refusal", "sector_model", "solve_nominal",
+__all__ = ["check_user_mu", "polytope_of", "rounding_refusal", "sector_model", "solve_nominal",
            "user_factorization"]

@@ -20,61 +20,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
-from ..design.stages import NOT_SUPPLIED
-from ..errors import FactorizationError, SimulationError
+from ..errors import SimulationError
 from ..evaluate.simulation import VOLTAGE_GAIN, Pulse, Scenario
 from ..problem.definition import DesignProblem, Split
 from ..problem.spec import DesignSpec, OutputSpec
-from ..sector.factorization import Nonlinearity, UserFactorization, quotient
-from ..sector.inversion import Inversion
 from ..sector.polytope import Polytope
-
-
-def cartpole_paper_factorization(inv: Inversion) -> UserFactorization:
-    """The paper's sector model (15) with Table 2's nonlinearities, for the cart-pole split of (14).
-
-    The plant must have the parameters of Table 1 (g, l, m_p, I, d) and the split of (14): q = (theta, x),
-    the x row actuated and theta commanded.  Whether A(z), B(z) reproduce the plant's error dynamics is
-    then checked by :func:`~lmict.symbolic.sector.factorization.factorize`, like any user factorization.
-
-    Parameters
-    ----------
-    inv : Inversion
-        The partial inversion (8)-(10) of a plant with Table 1's parameters and the split of (14).
-
-    Returns
-    -------
-    UserFactorization
-        :math:`z_1, z_2` with their expressions and labels, the symbols, A(z) (4, 4) and B(z) (4, 1) of (15),
-        mode ``"paper"``.
-
-    Raises
-    ------
-    FactorizationError
-        The plant lacks a parameter of Table 1 or the split is not (14) (the message of
-        :data:`~lmict.symbolic.design.stages.NOT_SUPPLIED`).
-    """
-    p = inv.plant
-    needed = {"g", "l", "m_p", "I", "d"}
-    if not needed <= set(p.params) or inv.n != 2 or inv.cols_c != (0,) or inv.rows_a != (1,):
-        raise FactorizationError(NOT_SUPPLIED["paper"])
-    g, l, mp, I, d = (p.params[k] for k in ("g", "l", "m_p", "I", "d"))
-    e1 = inv.ebar[0]
-    z1 = Nonlinearity("z1", 1 / ca.cos(e1), f"1/cos({e1})")
-    z2 = quotient("z2", ca.sin(e1), inv.ebar, 0, label=f"sin({e1})/{e1}")
-    zs = ca.vertcat(ca.SX.sym("z1"), ca.SX.sym("z2"))
-    A = ca.SX.zeros(4, 4)
-    A[0, 2] = 1
-    A[1, 3] = 1
-    A[3, 0] = g * zs[0] * zs[1]
-    A[3, 2] = -d / (mp * l) * zs[0]
-    B = ca.SX.zeros(4, 1)
-    B[2, 0] = 1
-    B[3, 0] = -(I + mp * l**2) / (mp * l) * zs[0]
-    return UserFactorization((z1, z2), zs, A, B, mode="paper")
 
 
 @dataclass(frozen=True)
@@ -139,7 +91,7 @@ class PaperCase:
         Parameters
         ----------
         plant : Plant
-            The library cart-pole (which supplies the paper factorization).
+            The library cart-pole (the paper factorization (15) applies to its split).
         mode : {"paper", "certified"}
             Paper mode uses Table 2's factorization, certified mode the automatic one.
 

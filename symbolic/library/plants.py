@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 
@@ -19,7 +19,7 @@ from ..model.plant import Plant
 from ..problem.definition import DesignProblem, Split
 from ..problem.spec import DesignSpec
 from .lagrangians import SPECS, LagrangianSpec, _cartpole_energies
-from .paper import PAPER, PaperCase, cartpole_paper_factorization
+from .paper import PAPER, PaperCase
 
 __all__ = [
     "LIBRARY", "SPECS", "SUGGESTED", "LagrangianSpec", "Suggestion", "acrobot", "cartpole", "cartpole_chain",
@@ -46,10 +46,10 @@ def cartpole() -> Plant:
     Returns
     -------
     Plant
-        q = (theta, x) with Table 1's parameters, the cart row actuated; it supplies the paper's factorization
-        (``factorizations["paper"]``, :func:`~lmict.symbolic.library.paper.cartpole_paper_factorization`).
+        q = (theta, x) with Table 1's parameters, the cart row actuated (the structure the paper's factorization
+        (15), :func:`~lmict.symbolic.sector.paperform.cartpole_paper_factorization`, is written for).
     """
-    return replace(SPECS["cartpole"].build(), factorizations={"paper": cartpole_paper_factorization})
+    return SPECS["cartpole"].build()
 
 
 def acrobot() -> Plant:

@@ -29,10 +29,9 @@ import logging
 import math
 import numbers
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -73,9 +72,6 @@ class Plant:
         The energy (Jacobi integral) :math:`\\tfrac12\\dot q^TM\\dot q - c(q) + V` of such a plant.
     units : UnitTable
         Units of the coordinates, velocities and generalized forces (may be empty strings).
-    factorizations : mapping of str to callable
-        The factorizations the plant supplies by name, ``f(inversion) -> UserFactorization`` (empty: only
-        ``"auto"`` and the user's own; the library's cart-pole supplies ``"paper"``).
     """
 
     name: str
@@ -101,9 +97,6 @@ class Plant:
     equilibrium: tuple[float, ...] = ()
     #: q* as the user wrote it ("pi", "-pi/2", "0.25"), per coordinate
     equilibrium_text: tuple[str, ...] = ()
-    #: the factorizations this plant supplies by name (``DesignProblem(factorization="paper")``): name ->
-    #: ``f(inversion) -> UserFactorization``; the library's cart-pole supplies the paper's (Table 2, (15))
-    factorizations: Mapping[str, Callable[..., Any]] = field(default_factory=dict)
 
     # ------------------------------------------------------------------ constructors
     @classmethod
@@ -512,8 +505,7 @@ class Plant:
                       actuated=self.actuated, names=self.names, params={k: float(v) for k, v in new.items()},
                       param_syms=self.param_syms, T=self.T, V=self.V, D=self.D, H=self.H, units=self.units,
                       source=self.source, M_given=self.M_given, N_given=self.N_given,
-                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text,
-                      factorizations=self.factorizations)
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
         plant._check_inertia()
         return plant
 
@@ -590,8 +582,7 @@ class Plant:
                       D=None if self.T is None else (diss if self.D is None else self.D + diss), H=self.H,
                       units=self.units, source=self.source, M_given=self.M_given,
                       N_given=None if self.N_given is None else self.N_given + extra,
-                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text,
-                      factorizations=self.factorizations)
+                      equilibrium=self.equilibrium, equilibrium_text=self.equilibrium_text)
         plant._check_inertia()
         return plant
 

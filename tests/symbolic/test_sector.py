@@ -8,10 +8,10 @@ import pytest
 
 from lmict.symbolic.errors import FactorizationError
 from lmict.symbolic.library import plants
-from lmict.symbolic.library.paper import cartpole_paper_factorization
 from lmict.symbolic.pipeline import polytope_of, sector_model
 from lmict.symbolic.sector.factorization import SAFE_DELTA, UserFactorization, exactness_residual, factorize, quotient
 from lmict.symbolic.sector.inversion import partial_inversion
+from lmict.symbolic.sector.paperform import cartpole_paper_factorization
 
 
 @pytest.mark.parametrize("name", sorted(plants.LIBRARY))
@@ -99,3 +99,17 @@ def test_a_plant_named_cartpole_gets_no_special_treatment():
     assert pr.factorization == "auto" and pr.spec.tau_max is None
     lib = resolve("cartpole")
     assert lib.split.commanded == ("theta",) and lib.spec.x0 == (-0.1, 0.1, 0.0, 0.0)
+
+
+def test_the_paper_factorization_is_by_structure_not_by_the_library_object():
+    """A cart-pole the user builds with Table 1's parameters and the split of (14) gets the paper's (15), as
+    the library's does: the factorization reads the structure of the inversion, never which object it came
+    from (a refactor once tied it to the library's cart-pole and refused an identical model)."""
+    from lmict import sector_model
+    from lmict.symbolic.library.lagrangians import SPECS
+
+    paper = plants.problem("cartpole", mode="paper")
+    own = paper.replace(plant=SPECS["cartpole"].build())
+    assert own.plant is not paper.plant
+    a, b = sector_model(paper), sector_model(own)
+    assert a.mode == b.mode == "paper" and [z.name for z in a.z] == [z.name for z in b.z] == ["z1", "z2"]

@@ -28,8 +28,8 @@ from lmict.symbolic.errors import (
     NonSmoothPlantError,
     UnsupportedOperationError,
 )
-from lmict.symbolic.library.paper import cartpole_paper_factorization
 from lmict.symbolic.sector.factorization import exactness_residual
+from lmict.symbolic.sector.paperform import cartpole_paper_factorization
 
 BOX = {"e_theta": 0.2, "e_x": 0.4, "de_theta": 3.0, "de_x": 3.0}
 

@@ -12,11 +12,11 @@ import pytest
 
 from lmict.symbolic.errors import FactorizationError, ZLinkError
 from lmict.symbolic.library import plants
-from lmict.symbolic.library.paper import cartpole_paper_factorization
 from lmict.symbolic.pipeline import solve
 from lmict.symbolic.sector import zlink
 from lmict.symbolic.sector.factorization import Nonlinearity, UserFactorization, factorize
 from lmict.symbolic.sector.inversion import Inversion, partial_inversion
+from lmict.symbolic.sector.paperform import cartpole_paper_factorization
 from lmict.symbolic.sector.zlink import prove_link
 
 
