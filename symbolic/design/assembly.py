@@ -251,7 +251,8 @@ def check_lyapunov_matrix(P: np.ndarray, X: np.ndarray) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ gains found otherwise
-def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray]) -> Design:
+def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndarray], *,
+            rounding: RoundingOf | None = None) -> Design:
     """Certify :math:`P = X^{-1}` and the PDC gains :math:`F_l` on the polytope, exactly as after a design.
 
     Parameters
@@ -265,6 +266,10 @@ def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
         :math:`P^{-1}`, symmetric positive definite, in the error-state order of the inversion.
     F : sequence of ndarray
         The gains, :math:`u = \\sum_l g_l F_l\\bar e`, each m x 2n.
+    rounding : callable, optional
+        As for :func:`assemble`: the proved rounding of the law that evaluates the design; None: the
+        stabilizing law's. A tracking polytope needs its tracking law's
+        (:func:`lmict.symbolic.tracking.design.tracking_rounding`), and is refused by name without it.
 
     Returns
     -------
@@ -276,7 +281,7 @@ def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
     ------
     DesignSpecError
         X is not a finite symmetric positive definite matrix of the right size, or the gains have the
-        wrong number, shape or non-finite entries.
+        wrong number, shape or non-finite entries; or a tracking polytope without ``rounding``.
     """
     n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
     f = formulation_of(poly, spec)
@@ -299,7 +304,7 @@ def analyze(poly: Polytope, spec: DesignSpec, X: np.ndarray, F: Sequence[np.ndar
                               f"got {[Fj.shape for Fj in gains]}")
     mu, mu_text = input_bound(poly, spec)
     t0 = time.perf_counter()
-    d = assemble(poly, spec, X, gains, mu, mu_text, formulation=f)
+    d = assemble(poly, spec, X, gains, mu, mu_text, formulation=f, rounding=rounding)
     log.info("analysis of %d vertices: certified %s", poly.r, d.certificate.certified)
     return replace(d, notes=("analysis of a given X and gains (no solver)",),
                    timings={"construct_s": 0.0, "solve_s": 0.0, "verify_s": time.perf_counter() - t0})

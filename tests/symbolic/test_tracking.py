@@ -441,3 +441,18 @@ def test_a_named_plant_factorization_is_the_regulation_ones_and_tracking_factori
 
     tp = TrackingProblem(plants.problem("cartpole").replace(factorization=mine), RANGES)
     assert tp.factorization is mine and tp.factorization_ref == tp.problem.factorization_ref
+
+
+def test_analysis_of_a_tracking_design_takes_the_tracking_laws_rounding(cartpole):
+    """``lmict.analyze`` re-certifies a tracking design's X and gains with the tracking law's proved rounding
+    (passed in: the design layer does not know the tracking law), and refuses by name without it."""
+    from lmict import analyze
+    from lmict.symbolic.errors import DesignSpecError
+    from lmict.symbolic.tracking.design import tracking_rounding
+
+    _, d, _ = cartpole
+    again = analyze(d.polytope, d.spec, d.X, d.F, rounding=tracking_rounding)
+    assert d.certificate.certified and again.certificate.certified
+    assert again.certificate.rounding.ok and again.certificate.rounding.reason == d.certificate.rounding.reason
+    with pytest.raises(DesignSpecError, match="tracking_rounding"):
+        analyze(d.polytope, d.spec, d.X, d.F)
