@@ -282,3 +282,18 @@ def test_demo_counts_the_figures_it_writes(tmp_path, capsys):
     assert not [p for p in (out / "figures").iterdir() if not p.name.startswith(".") and p.suffix != ".svg"]
     assert f"{len(figs)} SVG figures of the certified design" in text and f"{len(paper)} of the paper-mode" in text
     assert len(figs) == len(paper) + 1 == 9          # the region plot is the certified design's only
+
+
+def test_a_scenario_whose_own_actuator_is_the_motor_gets_the_papers_motor():
+    """The paper's DC motor is passed whenever the run's actuator is the motor: the option's or, without
+    --actuator, the scenario's own (simulate refuses the motor actuator without a motor model)."""
+    import argparse
+
+    from lmict.cli.options import run_options
+    from lmict.symbolic.library.paper import MotorModel
+
+    args = argparse.Namespace(sample_rate=None, actuator=None, no_saturation=False)
+    assert run_options(args, "motor")["motor"] == MotorModel()
+    assert "motor" not in run_options(args, "ideal") and "actuator" not in run_options(args, "ideal")
+    args.actuator, args.no_saturation = "voltage", True
+    assert run_options(args, "motor") == {"sample_rate": None, "actuator": "voltage", "saturate": False}

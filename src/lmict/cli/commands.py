@@ -16,11 +16,10 @@ from ..symbolic.design.controller import Controller
 from ..symbolic.errors import CommandLineError, UncertifiedDesignError
 from ..symbolic.files.designfile import load_controller, read_design_text
 from ..symbolic.files.savefile import canonical_json, design_to_dict, jsonable, sector_to_dict
-from ..symbolic.library.paper import MotorModel
 from ..symbolic.pipeline import controller_for, load_factorization, polytope_of, resolve
 from ..symbolic.problem.definition import DesignProblem
 from ..symbolic.sector.inversion import partial_inversion
-from .options import apply_problem_options, parse_vector
+from .options import apply_problem_options, parse_vector, run_options
 
 if TYPE_CHECKING:                       # an annotation; the simulation module loads when a command needs it
     from ..symbolic.evaluate.simulation import Trajectory
@@ -374,13 +373,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     plots = _plot_dir(args)
     ctrl, problem = controller_of(args)
     scen, captions = _scenario(args, ctrl, problem)
-    opts: dict = {"sample_rate": args.sample_rate}
-    if args.actuator:
-        opts["actuator"] = args.actuator
-    if args.actuator == "motor":        # the paper's DC motor, the one the option offers
-        opts["motor"] = MotorModel()
-    if args.no_saturation:
-        opts["saturate"] = False
+    opts = run_options(args, scen.actuator)
     if plots is not None:
         from ..symbolic.evaluate.figures import figure_names
 

@@ -12,6 +12,7 @@ import re
 from collections.abc import Callable, Sequence
 
 from ..symbolic.errors import BoxError, CommandLineError
+from ..symbolic.library.paper import MotorModel
 from ..symbolic.problem.definition import DesignProblem, Split
 from ..symbolic.problem.spec import MODES, OBJECTIVES, RELAXATIONS, OutputSpec
 from ..symbolic.sector.inversion import Inversion, partial_inversion
@@ -461,3 +462,32 @@ def apply_problem_options(problem: DesignProblem, args: argparse.Namespace) -> D
 
         changes["uncertain"] = {**(problem.uncertain or {}), **normalize_uncertain(args.uncertain, problem.plant)}
     return problem.replace(**changes) if changes else problem
+
+
+def run_options(args: argparse.Namespace, scenario_actuator: str) -> dict:
+    """The options of :func:`~lmict.symbolic.evaluate.simulation.run_scenario` that ``simulate`` and ``report``
+    take from the command line: the sample rate, the actuator, saturation, and the paper's DC motor
+    (:class:`~lmict.symbolic.library.paper.MotorModel`) whenever the run's actuator is the motor, the option's
+    or the scenario's own.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``sample_rate``, ``actuator`` (None: the scenario's) and ``no_saturation``.
+    scenario_actuator : str
+        The scenario's actuator, used when ``--actuator`` is not given.
+
+    Returns
+    -------
+    dict
+        Keyword options for ``run_scenario``.
+    """
+    opts: dict = {"sample_rate": args.sample_rate}
+    if args.actuator:
+        opts["actuator"] = args.actuator
+    if (args.actuator or scenario_actuator) == "motor":
+        opts["motor"] = MotorModel()
+    if args.no_saturation:
+        opts["saturate"] = False
+    return opts
+

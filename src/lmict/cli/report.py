@@ -9,8 +9,15 @@ from collections.abc import Callable
 
 from ..symbolic.base.output import OutputDir
 from ..symbolic.errors import CodegenError
-from ..symbolic.library.paper import MotorModel
-from .options import MAX_GRID, MAX_T_FINAL, MAX_TRAJECTORIES, add_problem_options, add_scenario_options, checked
+from .options import (
+    MAX_GRID,
+    MAX_T_FINAL,
+    MAX_TRAJECTORIES,
+    add_problem_options,
+    add_scenario_options,
+    checked,
+    run_options,
+)
 
 REPORT_DESCRIPTION = (
     "Write DIR/report.html: one self-contained page (figures embedded, no scripts, no external resources) with "
@@ -140,13 +147,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     else:
         out.write("design.json", canonical_json(design_to_dict(ctrl.design, args.plant, problem.factorization_ref)))
         source = f"made now in {t_design:.1f} s (saved as {out.root / 'design.json'})"
-    opts: dict = {"sample_rate": args.sample_rate}
-    if args.actuator:
-        opts["actuator"] = args.actuator
-    if args.actuator == "motor":        # the paper's DC motor, the one the option offers
-        opts["motor"] = MotorModel()
-    if args.no_saturation:
-        opts["saturate"] = False
+    opts = run_options(args, scen.actuator)
     import numpy as np
 
     start, warn = start_report(ctrl, np.asarray(scen.e0, float), scen.label)
