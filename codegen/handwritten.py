@@ -19,7 +19,7 @@ import numpy as np
 
 from ..symbolic.errors import CodegenError
 from .ctext import c_real
-from .sources import ENV, CSpec, c_float, status_bound, template_context
+from .sources import ENV, CSpec, c_float, status_bound, template_context, track_template_context
 
 #: the hand-written law's file; like the harness files it carries a '-', which no plant prefix contains
 REFERENCE_FILE = "lmict-reference.c"
@@ -139,8 +139,7 @@ def render_reference(spec: CSpec) -> dict[str, str]:
         cart-pole's shape.
     """
     if spec.kind == "tracking":
-        ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
-                                        "inline_sincos": True, "fp_clamp": True}
+        ctx = track_template_context(spec)
         return {TRACK_REFERENCE_FILE: ENV.get_template("track-reference.c.j2").render(
             track_reference_context(spec, ctx))}
     return {REFERENCE_FILE: ENV.get_template("reference.c.j2").render(reference_context(spec))}

@@ -536,10 +536,26 @@ def status_bound(v: float, up: bool, precision: str) -> float:
     return _round_dir(v, up) if precision == "single" else v
 
 
+def track_template_context(spec: CSpec) -> dict[str, Any]:
+    """The template context of a tracking spec: :func:`template_context` and the tracking templates' switches.
+
+    Parameters
+    ----------
+    spec : CSpec
+        A spec of kind ``"tracking"``.
+
+    Returns
+    -------
+    dict
+        The context, with ``np_real`` (the wrapper's numpy type), ``inline_sincos`` and ``fp_clamp``.
+    """
+    return template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
+                                     "inline_sincos": True, "fp_clamp": True}
+
+
 def _render_tracking(spec: CSpec) -> dict[str, str]:
     """The tracking law's files ``{<plant>_track.c, .h, .py: text}``."""
-    ctx = template_context(spec) | {"np_real": "np.float64" if spec.precision == "double" else "np.float32",
-                                    "inline_sincos": True, "fp_clamp": True}
+    ctx = track_template_context(spec)
     return {f"{spec.name}.c": ENV.get_template("track.c.j2").render(ctx),
             f"{spec.name}.h": ENV.get_template("track.h.j2").render(ctx),
             f"{spec.name}.py": ENV.get_template("track-wrapper.py.j2").render(ctx)}

@@ -259,7 +259,8 @@ def cmd_track(args: argparse.Namespace) -> int:
     if save is not None:
         from ..symbolic.files.savefile import canonical_json, design_to_dict
 
-        write_file(save, canonical_json(design_to_dict(d)), force=args.force, what="--save-design")
+        write_file(save, canonical_json(design_to_dict(d, None, res.problem.factorization_ref)), force=args.force,
+                   what="--save-design")
         print(f"wrote {save}")
     _print_result(res, plots, args.format, c_dir)
     if target is not None:
