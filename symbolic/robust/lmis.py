@@ -14,7 +14,11 @@ B-terms), so the true one is :math:`S_n - \frac1{s_n}\mathrm{sym}(D\Delta Q_n)` 
 
     \mathcal{R}_n = \begin{bmatrix} s_nS_n - D\Lambda_nD^T & Q_n^T \\ Q_n & \Lambda_n \end{bmatrix} \succ \sigma_n I
 
-implies the true LMI for every parameter vector in the box and every state of the box.
+implies the true LMI for every parameter vector in the box and every state of the box.  In the corner form of
+:mod:`lmict.symbolic.robust.corners` the true loop is a convex combination (weights :math:`\lambda_c(\theta)`) of
+one loop per corner of the parameter box, each a :class:`Scenario` with its own folded vertices, entries and
+multipliers: the LMIs of every scenario, with a common X and common :math:`M_l`, imply those of the combination
+(they are affine in the vertices).
 :math:`D\Lambda D^T = \sum_k\lambda_k\rho_k^2e_{r_k}e_{r_k}^T` and every other entry is a product of the floats
 actually used, so :math:`\mathcal R_n - \sigma_nI` is decided in exact integers (Sylvester, fraction-free).  The
 shift :math:`\sigma_n = W_n(\mathrm{base} + \rho_g\max_l\|M_l\|_F)` covers the polytope's own error budget (the
@@ -28,6 +32,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -44,6 +49,18 @@ from ..sector.polytope import Polytope
 log = logging.getLogger(__name__)
 
 Entry = tuple[int, int, float]          # (row r, column b of xi = [e; u], radius rho)
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """One loop the robust LMIs must hold for: a corner of the parameter box (:mod:`lmict.symbolic.robust.corners`)
+    with its folded vertices and the structured perturbation about them; every scenario shares X and the gains."""
+
+    A: tuple[np.ndarray, ...]
+    B: tuple[np.ndarray, ...]
+    entries: tuple[Entry, ...]
+    #: the radii of J2 about the folded centres (they grow the norm of B in the shift)
+    rad2: np.ndarray
 
 
 def weights(st) -> np.ndarray:
@@ -72,14 +89,15 @@ def weights(st) -> np.ndarray:
     return w
 
 
-def _small_base(poly: Polytope, X: np.ndarray, M: Sequence[np.ndarray], rad2: np.ndarray) -> float:
+def _small_base(poly: Polytope, B: Sequence[np.ndarray], X: np.ndarray, M: Sequence[np.ndarray], rad2: np.ndarray
+                ) -> float:
     r""":func:`~lmict.symbolic.design.certificate.perturbation_base` of the polytope's own error budget (not the
     parameters'), with :math:`\|B\|_F` grown by :math:`\|J_2\|_F` (the gains' relative error acts on the true B),
     plus :math:`\rho_g\max_l\|M_l\|_F` (the same error in :math:`Q_n`)."""
     r = poly.r
     dA = max(float(np.linalg.norm(Polytope.perturbation(poly, i)[0])) for i in range(r))
     dB = max(float(np.linalg.norm(Polytope.perturbation(poly, i)[1])) for i in range(r))
-    nB = max(float(np.linalg.norm(B)) for B in poly.B) + float(np.linalg.norm(rad2))
+    nB = max(float(np.linalg.norm(Bi)) for Bi in B) + float(np.linalg.norm(rad2))
     nX = float(np.linalg.norm(X))
     nM = max(float(np.linalg.norm(Mj)) for Mj in M)
     base = 2.0 * (dA * nX + (dB + IMPLEMENTATION_REL_ERROR * nB) * nM) + IMPLEMENTATION_REL_ERROR * nM
@@ -101,19 +119,21 @@ def _q_rows(entries: Sequence[Entry], n2: int, Xm, Ms, st, n: int, w: int):
 
 
 # ------------------------------------------------------------------------------------------ the SDP (scaled)
-def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu, hw, f: Formulation, eps: float,
-                 d: np.ndarray, su: np.ndarray):
-    r"""Solve the robust LMIs and (13) in scaled coordinates :math:`\bar e = D\tilde e`, :math:`u = S_u\tilde u`
-    (a congruence: the radii become :math:`\rho_k s_{b_k}/d_{r_k}`) with cvxpy/Clarabel; returns
-    (X, M_l, lambda (N, K)) mapped back (:math:`\lambda_k \to \tilde\lambda_ks_{b_k}^2`), or None when infeasible.
+def solve_robust(poly: Polytope, scenarios: Sequence[Scenario], spec: DesignSpec, mu, hw, f: Formulation,
+                 eps: float, d: np.ndarray, su: np.ndarray):
+    r"""Solve the robust LMIs of every scenario and (13) in scaled coordinates :math:`\bar e = D\tilde e`,
+    :math:`u = S_u\tilde u` (a congruence: the radii become :math:`\rho_k s_{b_k}/d_{r_k}`) with cvxpy/Clarabel;
+    returns (X, M_l, one lambda (N, K_c) per scenario) mapped back (:math:`\lambda_k \to \tilde\lambda_ks_{b_k}^2`),
+    or None when infeasible.
 
     Parameters
     ----------
     poly : Polytope
-        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
-    entries : sequence of (int, int, float)
-        The structured perturbation's entries (row r, column b of :math:`\xi = [\bar e; u]`, radius :math:`\rho`),
-        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
+        The exact model's polytope (or its robust fold): its plant's name, for messages.
+    scenarios : sequence of Scenario
+        The loops the LMIs must hold for (one per corner of the parameter box): folded vertices :math:`A_i`
+        (2n, 2n), :math:`B_i` (2n, m) and the structured entries (row r, column b of :math:`\xi = [\bar e; u]`,
+        radius :math:`\rho`) about them.
     spec : DesignSpec
         The specification (alpha, the outputs, x0, the objective, the solver).
     mu : sequence of float or None
@@ -132,8 +152,8 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
     Returns
     -------
     tuple or None
-        (X (2n, 2n) symmetric, the :math:`M_l` (m, 2n), :math:`\lambda` (N, K) non-negative) in the original
-        coordinates, or None when the solver reports no optimal solution.
+        (X (2n, 2n) symmetric, the :math:`M_l` (m, 2n), per scenario :math:`\lambda` (N, K_c) non-negative) in the
+        original coordinates, or None when the solver reports no optimal solution.
 
     Raises
     ------
@@ -142,23 +162,55 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
     """
     import cvxpy as cp
 
-    n2, m = poly.A[0].shape[0], poly.B[0].shape[1]
+    n2, m = scenarios[0].A[0].shape[0], scenarios[0].B[0].shape[1]
     st = f.stability
     W = weights(st)
     Di = np.diag(1.0 / d)
-    As = [Di @ A @ np.diag(d) for A in poly.A]
-    Bs = [Di @ B @ np.diag(su) for B in poly.B]
+    X = cp.Variable((n2, n2), symmetric=True)
+    Ms = [cp.Variable((m, n2)) for _ in range(f.r_gains)]
+    cons = [X >> eps * np.eye(n2)]
+    lams, sbs = [], []
+    for sc in scenarios:
+        lam, sb, more = _scenario_constraints(sc, X, Ms, st, W, float(spec.alpha), Di, d, su, eps)
+        lams.append(lam)
+        sbs.append(sb)
+        cons += more
+    cons += _other_constraints(X, Ms, spec, mu, hw, d, su, eps * 1e-3)
+    prob = cp.Problem(_objective(X, spec, d), cons)
+    try:
+        prob.solve(solver=spec.solver if spec.solver in cp.installed_solvers() else "CLARABEL",
+                   **dict(spec.solver_options))
+    except cp.error.SolverError as err:
+        raise SolverFailedError(f"the SDP solver failed on the robust LMIs of {poly.sector.inversion.plant.name!r} "
+                                f"({err}); this is not a proof of infeasibility") from None
+    if prob.status not in ("optimal", "optimal_inaccurate"):
+        log.info("robust LMIs: solver status %s", prob.status)
+        return None
+    Xv = np.diag(d) @ np.asarray(X.value) @ np.diag(d)
+    Mv = [np.diag(su) @ np.asarray(Ml.value) @ np.diag(d) for Ml in Ms]
+    lv = [np.zeros((st.count, 0)) if lam is None else np.maximum(np.asarray(lam.value), 0.0) * (sb ** 2)[None, :]
+          for lam, sb in zip(lams, sbs, strict=True)]
+    return 0.5 * (Xv + Xv.T), Mv, lv
+
+
+def _scenario_constraints(sc: Scenario, X, Ms, st, W: np.ndarray, alpha: float, Di: np.ndarray, d: np.ndarray,
+                          su: np.ndarray, eps: float):
+    """The scaled robust stability LMIs of one scenario: (its multiplier variable or None, the entries' column
+    scalings, the cvxpy constraints)."""
+    import cvxpy as cp
+
+    n2 = X.shape[0]
+    entries = sc.entries
+    As = [Di @ A @ np.diag(d) for A in sc.A]
+    Bs = [Di @ B @ np.diag(su) for B in sc.B]
     sb = np.array([d[b] if b < n2 else su[b - n2] for _, b, _ in entries])
     rad_s = np.array([rho * sb[k] / d[r] for k, (r, _, rho) in enumerate(entries)])
     K = len(entries)
     G = np.zeros((n2, K))
     for k, (r, _, _) in enumerate(entries):
         G[r, k] = rad_s[k] ** 2
-    X = cp.Variable((n2, n2), symmetric=True)
-    Ms = [cp.Variable((m, n2)) for _ in range(f.r_gains)]
     lam = cp.Variable((st.count, K), nonneg=True) if K else None
-    cons = [X >> eps * np.eye(n2)]
-    alpha = float(spec.alpha)
+    cons = []
 
     def sym(Z):
         return Z + Z.T
@@ -178,21 +230,7 @@ def solve_robust(poly: Polytope, entries: Sequence[Entry], spec: DesignSpec, mu,
         Q = cp.vstack(_q_rows(entries, n2, X, Ms, st, n, int(W[n])))
         R = cp.bmat([[TL, Q.T], [Q, cp.diag(lam[n])]])
         cons.append(0.5 * (R + R.T) >> eps * np.eye(n2 + K))
-    cons += _other_constraints(X, Ms, spec, mu, hw, d, su, eps * 1e-3)
-    prob = cp.Problem(_objective(X, spec, d), cons)
-    try:
-        prob.solve(solver=spec.solver if spec.solver in cp.installed_solvers() else "CLARABEL",
-                   **dict(spec.solver_options))
-    except cp.error.SolverError as err:
-        raise SolverFailedError(f"the SDP solver failed on the robust LMIs of {poly.sector.inversion.plant.name!r} "
-                                f"({err}); this is not a proof of infeasibility") from None
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        log.info("robust LMIs: solver status %s", prob.status)
-        return None
-    Xv = np.diag(d) @ np.asarray(X.value) @ np.diag(d)
-    Mv = [np.diag(su) @ np.asarray(Ml.value) @ np.diag(d) for Ml in Ms]
-    lv = np.zeros((st.count, 0)) if not K else np.maximum(np.asarray(lam.value), 0.0) * (sb ** 2)[None, :]
-    return 0.5 * (Xv + Xv.T), Mv, lv
+    return lam, sb, cons
 
 
 def _other_constraints(X, Ms, spec: DesignSpec, mu, hw, d: np.ndarray, su: np.ndarray, weak: float) -> list:
@@ -238,8 +276,8 @@ def _objective(X, spec: DesignSpec, d: np.ndarray):
 _Stability = ExactStability
 
 
-def _robust_matrix(poly: Polytope, entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray],
-                  lam: np.ndarray, n: int, st, W: int, sigma: float, ex: _Stability) -> list[list[Fraction]]:
+def _robust_matrix(entries: Sequence[Entry], X: np.ndarray, F: Sequence[np.ndarray], lam: np.ndarray, n: int, st,
+                   W: int, sigma: float, ex: _Stability) -> list[list[Fraction]]:
     r""":math:`\mathcal R_n - \sigma_nI` in exact rationals (module docstring)."""
     n2 = X.shape[0]
     S, E = ex.scaled(st, n)
@@ -285,29 +323,26 @@ def _is_pd_exact(R: list[list[Fraction]]) -> bool:
     return is_pd_int(flint.fmpz_mat([[int(v * den) for v in row] for row in R]))
 
 
-def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spec: DesignSpec, X: np.ndarray,
-                 F: Sequence[np.ndarray], lam: np.ndarray, mu, hw, f: Formulation) -> list[LMICheck]:
+def check_robust(poly: Polytope, scenarios: Sequence[Scenario], spec: DesignSpec, X: np.ndarray,
+                 F: Sequence[np.ndarray], lams: Sequence[np.ndarray], mu, hw, f: Formulation) -> list[LMICheck]:
     """Every LMI of a robust design re-checked in exact arithmetic with the gains and multipliers used: the robust
-    stability LMIs :math:`\\mathcal R_n \\succ \\sigma_nI` and the others of (13) and the box (as
+    stability LMIs :math:`\\mathcal R_n \\succ \\sigma_nI` of every scenario and the others of (13) and the box (as
     :func:`~lmict.symbolic.design.certificate.verify` does them).
 
     Parameters
     ----------
     poly : Polytope
-        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
-    entries : sequence of (int, int, float)
-        The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
-        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
-    rad2 : (2n, m) ndarray
-        The radii of :math:`J_2` (they grow :math:`\\|B\\|` in the shift).
+        The exact model's polytope or its robust fold (its vertices' own error budget).
+    scenarios : sequence of Scenario
+        The loops the LMIs hold for (:func:`solve_robust`).
     spec : DesignSpec
         The specification (alpha, the outputs, x0, the objective, the solver).
     X : (2n, 2n) ndarray
         The design's X (symmetrized).
     F : sequence of (m, 2n) ndarray
         The gains :math:`F_l = M_lX^{-1}` as the law uses them.
-    lam : ndarray
-        The multipliers, reshaped to (N, K).
+    lams : sequence of ndarray
+        The multipliers per scenario, each reshaped to (N, K_c).
     mu : sequence of float or None
         The input bound :math:`\\mu` per actuator of (13); None: no input LMI.
     hw : sequence of (int, float)
@@ -318,14 +353,14 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
     Returns
     -------
     list of LMICheck
-        The robust stability LMIs (named ``robust <name>``, with their shift :math:`\\sigma_n`), then the other
-        LMIs of (13) and the box, each decided exactly.
+        The robust stability LMIs (named ``robust <name>``, with ``@c`` the scenario when there are several, and
+        their shift :math:`\\sigma_n`), then the other LMIs of (13) and the box, each decided exactly.
 
     Raises
     ------
     DesignSpecError
-        When a multiplier is negative or not finite (and, from :func:`weights`, for a relaxation that does not
-        weigh its Gammas alike).
+        When the multipliers do not match the scenarios, or one is negative or not finite (and, from
+        :func:`weights`, for a relaxation that does not weigh its Gammas alike).
     """
     from ..design.exactcheck import is_pd_fractions
 
@@ -333,39 +368,44 @@ def check_robust(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spe
     W = weights(st)
     Xs = 0.5 * (X + X.T)
     M = [Fj @ Xs for Fj in F]
-    base = _small_base(poly, Xs, M, rad2)
-    ex = _Stability(poly.A, poly.B, Xs, F, spec.alpha)
-    lam = np.asarray(lam, float).reshape(st.count, len(entries))
-    if np.any(lam < 0) or not np.all(np.isfinite(lam)):
-        raise DesignSpecError("the robust multipliers must be finite and non-negative")
+    if len(lams) != len(scenarios):
+        raise DesignSpecError(f"{len(lams)} sets of robust multipliers for {len(scenarios)} scenarios")
     checks = []
-    for n in range(st.count):
-        sigma = float(W[n]) * base
-        R = _robust_matrix(poly, entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
-        Rf = np.array([[float(v) for v in row] for row in R])
-        lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma
-        ok = bool(lo > sigma) and _is_pd_exact(R)
-        checks.append(LMICheck(ConstraintGroup.STABILITY, f"robust {st.names[n]}", lo, sigma, len(R), ok))
+    for c, (sc, lam) in enumerate(zip(scenarios, lams, strict=True)):
+        base = _small_base(poly, sc.B, Xs, M, sc.rad2)
+        ex = _Stability(sc.A, sc.B, Xs, F, spec.alpha)
+        lam = np.asarray(lam, float)
+        if lam.size != st.count * len(sc.entries):
+            raise DesignSpecError(f"scenario {c}: {lam.size} robust multipliers for {st.count} LMIs x "
+                                  f"{len(sc.entries)} entries")
+        lam = lam.reshape(st.count, len(sc.entries))
+        if np.any(lam < 0) or not np.all(np.isfinite(lam)):
+            raise DesignSpecError("the robust multipliers must be finite and non-negative")
+        tag = f" @{c}" if len(scenarios) > 1 else ""
+        for n in range(st.count):
+            sigma = float(W[n]) * base
+            R = _robust_matrix(sc.entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
+            Rf = np.array([[float(v) for v in row] for row in R])
+            lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma
+            ok = bool(lo > sigma) and _is_pd_exact(R)
+            checks.append(LMICheck(ConstraintGroup.STABILITY, f"robust {st.names[n]}{tag}", lo, sigma, len(R), ok))
     for group, name, Sq, Sf in _exact_other_lmis(poly, spec, Xs, F, mu, hw):
         lam_o = float(np.linalg.eigvalsh(0.5 * (Sf + Sf.T))[0])
         checks.append(LMICheck(group, name, lam_o, 0.0, len(Sq), bool(lam_o > 0) and is_pd_fractions(Sq)))
     return checks
 
 
-def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, spec: DesignSpec, mu, hw,
-                  f: Formulation, margins: Sequence[float]):
-    """Solve with each margin in turn until the exact re-check passes: (X, F, lambda, checks, seconds) of the last
+def solve_checked(poly: Polytope, scenarios: Sequence[Scenario], spec: DesignSpec, mu, hw, f: Formulation,
+                  margins: Sequence[float]):
+    """Solve with each margin in turn until the exact re-check passes: (X, F, lambdas, checks, seconds) of the last
     solution, or None when the LMIs are infeasible.
 
     Parameters
     ----------
     poly : Polytope
-        The (folded) polytope of the robust design: vertices :math:`A_i` (2n, 2n), :math:`B_i` (2n, m).
-    entries : sequence of (int, int, float)
-        The structured perturbation's entries (row r, column b of :math:`\\xi = [\\bar e; u]`, radius :math:`\\rho`),
-        :meth:`~lmict.symbolic.robust.perturbation.Perturbation.entries`.
-    rad2 : (2n, m) ndarray
-        The radii of :math:`J_2`.
+        The exact model's polytope or its robust fold (the scaling, the vertices' own error budget).
+    scenarios : sequence of Scenario
+        The loops the LMIs must hold for (:func:`solve_robust`).
     spec : DesignSpec
         The specification (alpha, the outputs, x0, the objective, the solver).
     mu : sequence of float or None
@@ -380,8 +420,8 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
     Returns
     -------
     tuple or None
-        (X, the gains F, :math:`\\lambda`, the checks, seconds) of the last solution, None when the first solve
-        is already infeasible; a solver failure counts as infeasible (logged).
+        (X, the gains F, the :math:`\\lambda` per scenario, the checks, seconds) of the last solution, None when the
+        first solve is already infeasible; a solver failure counts as infeasible (logged).
     """
     from ..design.solve import scaling
 
@@ -391,17 +431,17 @@ def solve_checked(poly: Polytope, entries: Sequence[Entry], rad2: np.ndarray, sp
     t0 = time.perf_counter()
     for eps in margins:
         try:
-            sol = solve_robust(poly, entries, spec, mu, hw, f, eps, d, su)
+            sol = solve_robust(poly, scenarios, spec, mu, hw, f, eps, d, su)
         except SolverFailedError as err:       # numerical failure: no solution at this margin (not a proof)
             log.warning("%s", err)
             sol = None
         if sol is None:
             break
-        X, Ms, lam = sol
+        X, Ms, lams = sol
         P = np.linalg.inv(X)
         F = [Mj @ P for Mj in Ms]
-        checks = check_robust(poly, entries, rad2, spec, X, F, lam, mu, hw, f)
-        best = (X, F, lam, checks, time.perf_counter() - t0)
+        checks = check_robust(poly, scenarios, spec, X, F, lams, mu, hw, f)
+        best = (X, F, lams, checks, time.perf_counter() - t0)
         if all(c.ok for c in checks):
             break
         log.info("robust LMIs: exact re-check failed with margin %g; retrying with a larger one", eps)

@@ -1,9 +1,8 @@
 r"""The parameter box and the perturbation: the declared intervals, the mismatch between the nominal and the true
 inversion, its rigorous enclosure over the robust box and its fold into the polytope.
 
-It sits below :mod:`lmict.symbolic.robust.synthesis` (the robust design, which imports it) and above
-:mod:`lmict.symbolic.robust.enclosure` (the factored enclosures it intersects); it imports neither the design
-nor the LMIs.
+It sits below :mod:`lmict.symbolic.robust.corners` (the enclosure of the mismatch in the corner form) and
+:mod:`lmict.symbolic.robust.synthesis` (the robust design); it imports neither the design nor the LMIs.
 
 Robust certificates: every claim holds for every true parameter vector in declared intervals.
 
@@ -30,7 +29,8 @@ holding torque that moves with :math:`\theta` is refused by name), the mean-valu
     w = J_1\bar e + J_2u, \qquad J_1 \in [\underline J_1, \overline J_1], \ J_2 \in [\underline J_2, \overline J_2],
 
 with :math:`J_1 = \partial w/\partial\bar e` and :math:`J_2 = \partial w/\partial u` enclosed rigorously over
-box :math:`\times\ \Theta` (:func:`~lmict.symbolic.intervals.enclosure.enclose`, outward rounded).  Every entry is then
+box :math:`\times\ \Theta` (:func:`~lmict.symbolic.intervals.enclosure.enclose`, outward rounded; in the corner
+form of :mod:`lmict.symbolic.robust.corners`, per corner of :math:`\Theta`).  Every entry is then
 :math:`\delta_k\rho_k` with :math:`|\delta_k| \le 1`, :math:`\rho_k = \max(|\underline J|, |\overline J|)`: a
 structured perturbation :math:`D\Delta E\xi`, :math:`\xi = [\bar e; u]`, :math:`D = [\rho_ke_{r_k}]`,
 :math:`E = [e_{b_k}^T]`, the same at every vertex, pointwise in the state.  :mod:`lmict.symbolic.robust.lmis`
@@ -51,19 +51,15 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..errors import IntervalDomainError, UncertaintyError
+from ..errors import UncertaintyError
 from ..intervals.enclosure import enclose
 from ..model.plant import Plant
 from ..problem.box import Box
 from ..sector.inversion import Inversion, sym_inverse
 from ..sector.polytope import Polytope
-from .enclosure import factored_enclosure
 
-#: the relative tolerance of the branch and bound of the one-expression Jacobian's enclosures (intersected with
-#: the factored ones of :mod:`lmict.symbolic.robust.enclosure`)
+#: the relative tolerance of the branch and bound of the equilibrium check
 ENCLOSE_REL_TOL = 0.02
-#: and its budget of sub-boxes per entry
-ENCLOSE_MAX_BOXES = 2_000
 
 @dataclass(frozen=True)
 class ParameterBox:
@@ -162,6 +158,9 @@ class Perturbation:
     seconds: float = 0.0
     #: the radii about the centres folded into the vertices (:func:`fold`); None: about 0
     radii: tuple[np.ndarray, np.ndarray] | None = None
+    #: the corner form (:mod:`lmict.symbolic.robust.corners`): one enclosure per corner of the parameter box, each
+    #: a scenario of the robust LMIs; this one is their hull
+    corners: tuple[Perturbation, ...] = ()
 
     def half_widths(self) -> list[tuple[int, float]]:
         """The in-box rows of the robust box.
@@ -277,9 +276,28 @@ def mismatch(inv: Inversion, pbox: ParameterBox) -> tuple[ca.SX, ca.SX, ca.SX]:
     return w0, J2, th
 
 
-def _check_equilibrium(w0: ca.SX, e: ca.SX, th: ca.SX, pbox: ParameterBox, name: str) -> None:
+def check_equilibrium(w0: ca.SX, e: ca.SX, th: ca.SX, pbox: ParameterBox, name: str) -> None:
     """:math:`w_0(0, \\theta) = 0` for every theta in the box (the origin stays an equilibrium): structurally
-    zero after substituting e = 0, or enclosed as exactly [0, 0]; else :class:`UncertaintyError`."""
+    zero after substituting e = 0, or enclosed as exactly [0, 0].
+
+    Parameters
+    ----------
+    w0 : casadi.SX
+        The mismatch at u = 0 (:func:`mismatch`).
+    e : casadi.SX
+        The error state's symbols.
+    th : casadi.SX
+        The uncertain parameters' symbols.
+    pbox : ParameterBox
+        Their intervals.
+    name : str
+        The plant's name, for the message.
+
+    Raises
+    ------
+    UncertaintyError
+        A row of the mismatch is not zero at the origin for some parameter vector.
+    """
     at0 = ca.substitute(w0, e, ca.DM.zeros(e.numel()))
     for r in range(at0.numel()):
         x = at0[r]
@@ -362,82 +380,3 @@ def robust_box(poly: Polytope, s: float) -> Box:
         if math.isfinite(lo[k]):
             lo[k], hi[k] = s * lo[k], s * hi[k]
     return Box(box.names, tuple(lo), tuple(hi), box.n_state)
-
-
-def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> Perturbation:
-    """The rigorous enclosures of J1, J2 over the robust box (:func:`robust_box`: the velocities' half-widths
-    times s) x the parameter box (module docstring).  The mean-value form holds on the segment [0, e], inside
-    the robust box when e is (it contains 0 and is convex): the ellipsoid must lie in it.
-
-    Parameters
-    ----------
-    poly : Polytope
-        The exact model's polytope (its sector model's inversion and box).
-    pbox : ParameterBox
-        The declared intervals of the uncertain parameters.
-    s : float
-        The factor in (0, 1] on the velocities' half-widths (:func:`robust_box`).
-
-    Returns
-    -------
-    Perturbation
-        J1, J2 enclosed (per row the tighter of the factored and the one-expression forms), the robust box, s and
-        the seconds it took.
-
-    Raises
-    ------
-    UncertaintyError
-        The equilibrium moves with the parameters, the box leaves out a coordinate the mismatch depends on, or
-        an entry cannot be bounded (M singular for some parameters).
-    """
-    import time
-
-    t0 = time.perf_counter()
-    sm = poly.sector
-    inv = sm.inversion
-    if inv.tracking:
-        raise UncertaintyError("robust certificates are for stabilization designs; tracking with uncertain "
-                               "parameters is not supported")
-    e = inv.ebar
-    w0, J2e, th = mismatch(inv, pbox)
-    _check_equilibrium(w0, e, th, pbox, inv.plant.name)
-    rbox = robust_box(poly, s)
-    plo, phi = np.array(pbox.lower), np.array(pbox.upper)
-    rest, rest_val = _param_split(inv.plant, pbox)[1:]
-
-    def true_of(x: ca.SX) -> ca.SX:
-        return ca.substitute(x, rest, rest_val) if rest.numel() else x
-
-    J1l, J1u, J2l, J2u = factored_enclosure(poly, th, true_of, rbox, plo, phi)
-    # and the one-expression forms, on a small budget: J2 (the exact coefficient of u) entrywise intersected;
-    # J1 is one of two different mean-value representations of w0 = J1 e, so per row the tighter one is kept
-    syms = ca.vertcat(e, th)
-    lo, hi = np.concatenate([rbox.lo, plo]), np.concatenate([rbox.hi, phi])
-    n2 = e.numel()
-    hw = np.maximum(-rbox.lo, rbox.hi)
-    D1l, D1u = _direct(ca.jacobian(w0, e), syms, lo, hi, J1l, J1u)
-    D2l, D2u = _direct(J2e, syms, lo, hi, J2l, J2u)
-    J2l, J2u = np.maximum(J2l, D2l), np.minimum(J2u, D2u)
-    for r in range(n2):
-        if np.sum(np.maximum(np.abs(D1l[r]), np.abs(D1u[r])) * hw) < np.sum(
-                np.maximum(np.abs(J1l[r]), np.abs(J1u[r])) * hw):
-            J1l[r], J1u[r] = D1l[r], D1u[r]
-    return Perturbation(pbox, J1l, J1u, J2l, J2u, rbox, float(s), time.perf_counter() - t0)
-
-
-def _direct(mat: ca.SX, syms: ca.SX, lo: np.ndarray, hi: np.ndarray, fl: np.ndarray, fh: np.ndarray
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """Each entry of ``mat`` enclosed as one expression (on a small budget); where it cannot be, the fallback
-    enclosure (fl, fh) of the same entry."""
-    L, H = fl.copy(), fh.copy()
-    for r, b in itertools.product(range(mat.shape[0]), range(mat.shape[1])):
-        x = mat[r, b]
-        if x.is_zero():
-            L[r, b] = H[r, b] = 0.0
-            continue
-        try:
-            enc = enclose(x, syms, lo, hi, rel_tol=ENCLOSE_REL_TOL, max_boxes=ENCLOSE_MAX_BOXES)
-        except IntervalDomainError:
-            continue
-        L[r, b], H[r, b] = enc.lower, enc.upper
-    return L, H

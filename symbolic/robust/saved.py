@@ -12,8 +12,9 @@ from ..errors import UncertaintyError
 from ..problem.spec import DesignSpec
 from ..problem.uncertain import normalize_uncertain
 from ..sector.polytope import Polytope
-from .perturbation import ParameterBox, enclose_perturbation
-from .synthesis import RobustPolytope, robust_polytope
+from .corners import enclose_perturbation
+from .perturbation import ParameterBox
+from .synthesis import RobustPolytope, robust_polytope, scenarios_of
 
 
 def nominal_polytope(poly: Polytope) -> Polytope:
@@ -89,24 +90,31 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
     try:
         pbox = ParameterBox.of(normalize_uncertain({k: tuple(v) for k, v in saved["params"].items()}, plant), plant)
         s = float(saved.get("scale"))
-        lam = np.array(saved.get("multipliers"), dtype=float)
+        raw = saved.get("multipliers")
+        if not isinstance(raw, list):
+            raise ValueError("'multipliers' must be a list (one array per corner loop)")
+        lams = [np.array(m, dtype=float) for m in raw]
     except (UncertaintyError, TypeError, ValueError) as err:
         raise DesignFileError(f"{where}: the saved parameter intervals are not valid: {err}") from None
     if not (0 < s <= 1):
         raise DesignFileError(f"{where}: uncertain.scale {s!r} must be in (0, 1]")
     f = formulation_of(poly, spec)
-    rp = robust_polytope(poly, enclose_perturbation(poly, pbox, s))
+    pert = enclose_perturbation(poly, pbox, s)
+    scen = scenarios_of(poly, pert)
+    rp = robust_polytope(poly, pert)
     pert = rp.robust.perturbation
-    if lam.shape != (f.stability.count, len(pert.entries())):
-        raise DesignFileError(f"{where}: {lam.shape} saved multipliers for {f.stability.count} LMIs x "
-                              f"{len(pert.entries())} uncertain entries (the intervals or the plant changed); re-run")
-    checks = check_robust(rp, pert.entries(), pert.rad2, spec, X, F, lam, mu, pert.half_widths(), f)
+    shapes = [(f.stability.count, len(sc.entries)) for sc in scen]
+    if [m.shape for m in lams] != shapes:
+        raise DesignFileError(f"{where}: saved multipliers of shapes {[m.shape for m in lams]} for the corner loops' "
+                              f"{shapes} (LMIs x uncertain entries; the intervals, the plant or the file format "
+                              "changed); re-run the design")
+    checks = check_robust(rp, scen, spec, X, F, lams, mu, pert.half_widths(), f)
     bad = [c.name for c in checks if not c.ok]
     if bad:
         raise DesignFileError(f"{where}: the robust certificate does not hold for the saved intervals "
                               f"({pbox.describe()}): {len(bad)} LMIs fail the exact re-check (first: {bad[0]}); the "
                               "file was changed, or made for other intervals. Re-run the design")
-    rp = replace(rp, robust=replace(rp.robust, multipliers=lam))
+    rp = replace(rp, robust=replace(rp.robust, multipliers=tuple(lams)))
     d = assemble(rp, spec, X, F, mu, mu_text, checks=checks, formulation=f, P=P)
     note = f"robust certificate (re-proved on load): every claim for every parameter vector in {pbox.describe()}"
     return replace(d, notes=(*d.notes, note))

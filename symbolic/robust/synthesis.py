@@ -18,7 +18,9 @@ import numpy as np
 from ..errors import UncertaintyError
 from ..problem.spec import DesignSpec
 from ..sector.polytope import Polytope
-from .perturbation import ParameterBox, Perturbation, enclose_perturbation, fold
+from .corners import enclose_perturbation
+from .lmis import Scenario
+from .perturbation import ParameterBox, Perturbation, fold
 
 log = logging.getLogger(__name__)
 
@@ -26,11 +28,12 @@ log = logging.getLogger(__name__)
 # ------------------------------------------------------------------------------------------ the robust design
 @dataclass(frozen=True)
 class RobustData:
-    """What a robust certificate adds to a polytope: the perturbation's enclosure, its entries and the diagonal
-    multipliers :math:`\\Lambda_n` of the robust stability LMIs (one row per LMI, one column per entry)."""
+    """What a robust certificate adds to a polytope: the perturbation's enclosure (its hull, and one per corner of
+    the parameter box), its entries and the diagonal multipliers :math:`\\Lambda_n` of the robust stability LMIs
+    (per scenario: one row per LMI, one column per entry)."""
 
     perturbation: Perturbation
-    multipliers: np.ndarray | None = None
+    multipliers: tuple[np.ndarray, ...] | None = None
     #: the exact model's vertices (before the fold)
     nominal_A: tuple[np.ndarray, ...] = ()
     nominal_B: tuple[np.ndarray, ...] = ()
@@ -60,7 +63,7 @@ class RobustData:
         """
         out = self.perturbation.to_dict()
         if self.multipliers is not None:
-            out["multipliers"] = np.asarray(self.multipliers, float).tolist()
+            out["multipliers"] = [np.asarray(m, float).tolist() for m in self.multipliers]
         return out
 
 
@@ -95,7 +98,33 @@ class RobustPolytope(Polytope):
         return dA + p.rad1, dB + p.rad2
 
 
-def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: np.ndarray | None = None) -> RobustPolytope:
+def scenarios_of(poly: Polytope, pert: Perturbation) -> list[Scenario]:
+    """The loops the robust LMIs must hold for: per corner of the parameter box (:mod:`.corners`) its enclosure
+    folded into the exact model's vertices (:func:`~.perturbation.fold`), or the one enclosure when it has no
+    corners.
+
+    Parameters
+    ----------
+    poly : Polytope
+        The exact model's polytope (its vertices and their error budget).
+    pert : Perturbation
+        The enclosure, with its ``corners``.
+
+    Returns
+    -------
+    list of Scenario
+        One per corner (in :meth:`~.perturbation.ParameterBox.corners`'s sign order), each with the folded vertices
+        and the entries about them.
+    """
+    out = []
+    for pc in (pert.corners or (pert,)):
+        A, B, folded = fold(poly, pc)
+        out.append(Scenario(A, B, tuple(folded.entries()), folded.rad2))
+    return out
+
+
+def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: tuple[np.ndarray, ...] | None = None
+                    ) -> RobustPolytope:
     """The polytope with the perturbation's midpoints folded into its vertices (:func:`fold`; the vertices'
     rounding errors stay those of the exact model's) and the radii about them attached.
 
@@ -105,8 +134,8 @@ def robust_polytope(poly: Polytope, pert: Perturbation, multipliers: np.ndarray 
         The exact model's polytope (its sector model's inversion and box).
     pert : Perturbation
         The enclosures (folded here unless they carry their radii already, as a loaded file's do).
-    multipliers : ndarray or None
-        The diagonal multipliers :math:`\\Lambda_n`, one row per robust LMI; None before the solve.
+    multipliers : tuple of ndarray or None
+        The diagonal multipliers :math:`\\Lambda_n` per scenario, one row per robust LMI; None before the solve.
 
     Returns
     -------
@@ -189,21 +218,22 @@ def robust_synthesize(poly: Polytope, spec: DesignSpec, pbox: ParameterBox, scal
     last = None
     for s in (ROBUST_SCALES if scales is None else scales):
         pert = enclose_perturbation(poly, pbox, s)
+        scen = scenarios_of(poly, pert)
         rp = robust_polytope(poly, pert)
         pert = rp.robust.perturbation
-        sol = solve_checked(rp, pert.entries(), pert.rad2, spec, mu, pert.half_widths(), f,
-                            list(margin_schedule(spec)))
+        sol = solve_checked(rp, scen, spec, mu, pert.half_widths(), f, list(margin_schedule(spec)))
         log.info("robust box s = %g: %s", s, "infeasible" if sol is None else
                  f"exact re-check {'passed' if all(c.ok for c in sol[3]) else 'failed'}")
         if sol is None:
             continue
         X, F, lam, checks, seconds = sol
-        rp = replace(rp, robust=replace(rp.robust, multipliers=lam))
+        rp = replace(rp, robust=replace(rp.robust, multipliers=tuple(lam)))
         d = assemble(rp, spec, X, F, mu, mu_text, checks=checks, solve_time=seconds, formulation=f)
         note = (f"robust certificate: every claim holds for every true parameter vector in {pbox.describe()} (the "
                 f"law computes with the nominal values; mismatch enclosed over the box with the velocities' "
-                f"half-widths times {s:g} x the parameter box, {len(pert.entries())} uncertain entries, diagonal "
-                "multipliers; the ellipsoid lies in that box); the sampled-data certificate does not cover them")
+                f"half-widths times {s:g} x the parameter box, as {len(scen)} corner loop(s) with "
+                f"{max(len(c.entries) for c in scen)} uncertain residual entries each, diagonal multipliers; the "
+                "ellipsoid lies in that box); the sampled-data certificate does not cover them")
         last = replace(d, notes=(*d.notes, note))
         if last.certificate.certified:
             return last
@@ -325,12 +355,15 @@ def describe(design: Any) -> str:
     if rd is None:
         return ""
     p = rd.perturbation
+    corners = p.corners or (p,)
+    radius = max(max(float(np.max(0.5 * (c.J1_upper - c.J1_lower), initial=0.0)),
+                     float(np.max(0.5 * (c.J2_upper - c.J2_lower), initial=0.0))) for c in corners)
+    n_lmis = sum(np.asarray(m).shape[0] for m in rd.multipliers) if rd.multipliers is not None else 0
     return (f"  robust: every claim above holds for every true parameter vector in {rd.params.describe()}; the law "
             "computes with the nominal values\n"
             f"    mismatch w = J1 e + J2 u enclosed over the box with the velocities' half-widths x {p.scale:g} (the "
-            f"ellipsoid lies in it) x the parameter box: {len(p.entries())} uncertain entries, largest radius "
-            f"{max((r for _, _, r in p.entries()), default=0.0):.4g}; "
-            f"{rd.multipliers.shape[0] if rd.multipliers is not None else 0} robust LMIs with diagonal "
-            "multipliers, exact re-check\n"
+            f"ellipsoid lies in it) x the parameter box: a polytope over {len(corners)} corner(s) of the parameter "
+            f"box plus a residual enclosure (largest radius {radius:.4g}); "
+            f"{n_lmis} robust LMIs with diagonal multipliers, exact re-check\n"
             "    not covered: the sampled-data certificate (h*) is for the nominal parameters")
 

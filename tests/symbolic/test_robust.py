@@ -1,4 +1,5 @@
-"""Robust certificates over parameter intervals (lmict.symbolic.robust.perturbation and .synthesis, issue 26).
+"""Robust certificates over parameter intervals (lmict.symbolic.robust.perturbation, .corners and .synthesis,
+issue 26).
 
 The references are independent of the code under test: the true plant is re-derived from its Lagrangian with
 the true parameter values (lagrangians.SPECS, not the robust module's substitution), its dynamics evaluated by
@@ -15,16 +16,17 @@ import pytest
 from lmict.symbolic.errors import DesignFileError, UncertainCertificateError, UncertaintyError
 from lmict.symbolic.library import lagrangians, plants
 from lmict.symbolic.problem.uncertain import normalize_uncertain
+from lmict.symbolic.robust import corners as cn
 from lmict.symbolic.robust import perturbation as pt
 from lmict.symbolic.robust import synthesis as rb
 
-#: the issue's cart-pole intervals; a quarter of them certifies at the default alpha on the robust box s = 0.25
+#: the issue's cart-pole intervals: they certify at the default alpha and tau_max on the robust box s = 0.25
 ISSUE = {"m_p": (0.16, 0.24), "m_c": (2.07, 2.53), "l": (0.34, 0.38), "d": (0.0, 0.01)}
 
 
-def _quarter() -> dict:
+def _scaled(s: float) -> dict:
     p = plants.cartpole().params
-    return {k: (p[k] - 0.25 * (p[k] - lo), p[k] + 0.25 * (hi - p[k])) for k, (lo, hi) in ISSUE.items()}
+    return {k: (p[k] - s * (p[k] - lo), p[k] + s * (hi - p[k])) for k, (lo, hi) in ISSUE.items()}
 
 
 def _true_cartpole(values: dict):
@@ -38,7 +40,7 @@ def robust_design():
     old = rb.ROBUST_SCALES
     rb.ROBUST_SCALES = (0.25,)
     try:
-        problem = plants.problem("cartpole").replace(uncertain=_quarter())
+        problem = plants.problem("cartpole").replace(uncertain=ISSUE)
         from lmict.symbolic.pipeline import solve
 
         yield problem, solve(problem)
@@ -85,19 +87,35 @@ def test_mismatch_is_the_true_plant_minus_the_nominal():
         assert np.max(np.abs(want)) > 1e-6          # the parameters do change the loop
 
 
+def _lambda(pbox, theta) -> np.ndarray:
+    """The corner weights prod_j (1 + s_j t_j) / 2 of a parameter vector (written here from the definition)."""
+    import itertools
+
+    lo, hi = np.array(pbox.lower), np.array(pbox.upper)
+    t = (2 * np.asarray(theta) - (lo + hi)) / (hi - lo)
+    return np.array([np.prod([(1 + sj * tj) / 2 for sj, tj in zip(sg, t, strict=True)])
+                     for sg in itertools.product((-1, 1), repeat=len(t))])
+
+
 def test_enclosure_holds_the_true_mismatch_over_box_and_corners():
-    """w(e, u) = J1 e + J2 u with J1, J2 in their enclosures: the interval product contains the true plant's
-    mismatch at random states of the robust box, parameters inside and at corners."""
+    """w(e, u) = J1 e + J2 u with J in the corners' convex combination sum_c lambda_c(theta) [V_c + R] (the corner
+    form): the interval product contains the true plant's mismatch, computed from the Lagrangian re-derived with
+    the true values, at random states of the robust box and parameters inside and at the corners; and the hull
+    holds it too."""
     from lmict.symbolic.pipeline import polytope_of
 
     problem = plants.problem("cartpole")
     poly = polytope_of(problem)
     inv = poly.sector.inversion
     pbox = pt.ParameterBox.of(normalize_uncertain(ISSUE, problem.plant), problem.plant)
-    pert = rb.robust_polytope(poly, pt.enclose_perturbation(poly, pbox, 0.25)).robust.perturbation
-    rbox = pert.box
+    hull = cn.enclose_perturbation(poly, pbox, 0.25)
+    assert len(hull.corners) == 2 ** 4
+    rbox = hull.box
     rng = np.random.default_rng(5)
     corners = pbox.corners()
+    width_hull = np.max(hull.J1_upper - hull.J1_lower)
+    width_corner = max(np.max(c.J1_upper - c.J1_lower) for c in hull.corners)
+    assert width_corner < 0.7 * width_hull          # the corner form keeps the parameters' correlation
     for j in range(24):
         e = rbox.lo + (rbox.hi - rbox.lo) * rng.random(4)
         vals = corners[j % len(corners)] if j % 2 else np.array(pbox.lower) + (
@@ -111,13 +129,37 @@ def test_enclosure_holds_the_true_mismatch_over_box_and_corners():
             dx_n = np.array(problem.plant.dynamics_function(inv.rows_a)(x, tau)).ravel()
             w.append(-(inv.Pi @ dx_t) + inv.Pi @ dx_n)
         w0, j2 = w[0], w[1] - w[0]
-        lo = np.where(e >= 0, pert.J1_lower * e, pert.J1_upper * e).sum(axis=1)
-        hi = np.where(e >= 0, pert.J1_upper * e, pert.J1_lower * e).sum(axis=1)
-        slack = 1e-9 * (1 + np.abs(w0))
-        assert np.all(lo - slack <= w0) and np.all(w0 <= hi + slack)
-        assert np.all(pert.J2_lower[:, 0] - 1e-9 <= j2) and np.all(j2 <= pert.J2_upper[:, 0] + 1e-9)
-    # and the folded radii cover the enclosure about the vertices' shifted centres
-    assert np.all(pert.rad1 >= 0.5 * (pert.J1_upper - pert.J1_lower) * (1 - 1e-12))
+        lam = _lambda(pbox, vals)
+        assert np.all(lam >= -1e-15) and abs(lam.sum() - 1) < 1e-12
+        for J1l, J1u, J2l, J2u in ((sum(lc * c.J1_lower for lc, c in zip(lam, hull.corners, strict=True)),
+                                    sum(lc * c.J1_upper for lc, c in zip(lam, hull.corners, strict=True)),
+                                    sum(lc * c.J2_lower for lc, c in zip(lam, hull.corners, strict=True)),
+                                    sum(lc * c.J2_upper for lc, c in zip(lam, hull.corners, strict=True))),
+                                   (hull.J1_lower, hull.J1_upper, hull.J2_lower, hull.J2_upper)):
+            lo = np.where(e >= 0, J1l * e, J1u * e).sum(axis=1)
+            hi = np.where(e >= 0, J1u * e, J1l * e).sum(axis=1)
+            slack = 1e-9 * (1 + np.abs(w0))
+            assert np.all(lo - slack <= w0) and np.all(w0 <= hi + slack)
+            assert np.all(J2l[:, 0] - 1e-9 <= j2) and np.all(j2 <= J2u[:, 0] + 1e-9)
+    # and the folded radii of every scenario cover its enclosure about the vertices' shifted centres
+    for sc, c in zip(rb.scenarios_of(poly, hull), hull.corners, strict=True):
+        rad = {(r, b): rho for r, b, rho in sc.entries}
+        for (r, b), rho in rad.items():
+            if b < 4:
+                assert rho >= 0.5 * (c.J1_upper[r, b] - c.J1_lower[r, b]) * (1 - 1e-12)
+
+
+def test_corner_interval_of_the_walsh_form_covers_the_box():
+    """The corner form's t = (theta - c) / r lies in [-1, 1] over the interval in exact rationals (so every
+    corner weight is >= 0), whatever the rounding of the centre and radius."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        lo = float(rng.uniform(-10, 10))
+        hi = float(np.nextafter(lo, np.inf)) if rng.random() < 0.2 else lo + float(rng.uniform(1e-12, 5))
+        c, r = cn._centre_radius(lo, hi)
+        assert Fraction(c) - Fraction(r) <= Fraction(lo) and Fraction(c) + Fraction(r) >= Fraction(hi)
 
 
 def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_design, tmp_path):
@@ -140,7 +182,7 @@ def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_de
     rendered = render_saved(load_saved(text, ctrl.plant))
     write_tree(rendered, tmp_path / "src")
     header = (tmp_path / "src" / "cartpole.h").read_text()
-    assert "Robust certificate" in header and "m_p in [0.19, 0.21]" in header
+    assert "Robust certificate" in header and "m_p in [0.16, 0.24]" in header
     lib = load(build_shared(tmp_path / "src", tmp_path / "build"))
 
     def law(X):
@@ -165,9 +207,10 @@ def test_design_file_records_and_rechecks_the_intervals(robust_design):
 
     problem, design = robust_design
     d = json.loads(json.dumps(jsonable(design_to_dict(design, "cartpole"))))
-    assert d["uncertain"]["params"]["m_p"] == pytest.approx([0.19, 0.21], rel=1e-15)
-    assert np.array(d["uncertain"]["multipliers"]).shape == (16, len(rb.robust_of(design).entries()))
-    d["uncertain"]["params"]["m_p"] = [0.12, 0.28]            # widened by hand
+    assert d["uncertain"]["params"]["m_p"] == pytest.approx([0.16, 0.24], rel=1e-15)
+    lams = d["uncertain"]["multipliers"]
+    assert len(lams) == 16 and all(np.array(m).shape[0] == design.formulation.stability.count for m in lams)
+    d["uncertain"]["params"]["m_c"] = [1.8, 2.8]            # widened by hand
     from lmict.symbolic.files.designfile import load_design
 
     with pytest.raises(DesignFileError, match="does not hold for the saved intervals"):
@@ -179,8 +222,9 @@ def test_uncertifiable_intervals_refused_with_the_largest_that_certify(monkeypat
     monkeypatch.setattr(rb, "BISECT_STEPS", 1)
     from lmict.symbolic.pipeline import solve
 
-    with pytest.raises(UncertainCertificateError, match=r"scaled by 0\.5.*--uncertain m_p:0\.18:0\.22"):
-        solve(plants.problem("cartpole").replace(uncertain=ISSUE))
+    wide = {**ISSUE, "m_c": (1.725, 2.875)}                   # the cart's mass +-25 %
+    with pytest.raises(UncertainCertificateError, match=r"scaled by 0\.5.*--uncertain m_c:2\.0125:2\.5875"):
+        solve(plants.problem("cartpole").replace(uncertain=wide))
 
 
 def test_cli_uncertain_option(capsys):
