@@ -91,11 +91,11 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
         pbox = ParameterBox.of(normalize_uncertain({k: tuple(v) for k, v in saved["params"].items()}, plant), plant)
         s = float(saved.get("scale"))
         raw = saved.get("multipliers")
-        if not isinstance(raw, list):
-            raise ValueError("'multipliers' must be a list (one array per corner loop)")
-        lams = [np.array(m, dtype=float) for m in raw]
+        lams = [np.array(m, dtype=float) for m in raw] if isinstance(raw, list) else None
     except (UncertaintyError, TypeError, ValueError) as err:
         raise DesignFileError(f"{where}: the saved parameter intervals are not valid: {err}") from None
+    if lams is None:
+        raise DesignFileError(f"{where}: uncertain.multipliers must be a list (one array per corner loop)")
     if not (0 < s <= 1):
         raise DesignFileError(f"{where}: uncertain.scale {s!r} must be in (0, 1]")
     f = formulation_of(poly, spec)

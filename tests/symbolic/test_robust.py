@@ -163,9 +163,9 @@ def test_corner_interval_of_the_walsh_form_covers_the_box():
 
 
 def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_design, tmp_path):
-    """The certified robust design; its generated C (the nominal law, rendered from the saved design file, whose
+    """The issue's intervals certify; the generated C (the nominal law, rendered from the saved design file, whose
     loading re-proves the certificate: the file round trip) closed around the true plant at every corner of the
-    intervals and inside them."""
+    intervals and inside them; and the design file records the intervals and refuses them widened by hand."""
     from lmict.codegen import build_shared, load, write_tree
     from lmict.codegen.tree import design_text, load_saved, render_saved
     from lmict.symbolic.design.controller import Controller
@@ -199,13 +199,14 @@ def test_robust_design_generated_c_keeps_every_claim_on_the_true_plant(robust_de
         rep = monte_carlo(loop, n=4, t_final=0.5, dt=2e-3, seed=j, law=law)
         assert rep.n_violations == 0, (vals, rep)
         assert rep.worst["max_tau"] <= 20.0 and rep.worst["monotone_ratio"] <= 1.0 + 1e-6
+    # the same design's file (one test: the robust design is the expensive part, and xdist would make it twice)
+    _design_file_records_and_rechecks_the_intervals(problem, design)
 
 
-def test_design_file_records_and_rechecks_the_intervals(robust_design):
+def _design_file_records_and_rechecks_the_intervals(problem, design):
     """The saved file records the intervals and multipliers; loading re-proves them; widened by hand: refused."""
     from lmict.symbolic.files.savefile import design_to_dict, jsonable
 
-    problem, design = robust_design
     d = json.loads(json.dumps(jsonable(design_to_dict(design, "cartpole"))))
     assert d["uncertain"]["params"]["m_p"] == pytest.approx([0.16, 0.24], rel=1e-15)
     lams = d["uncertain"]["multipliers"]
@@ -222,9 +223,8 @@ def test_uncertifiable_intervals_refused_with_the_largest_that_certify(monkeypat
     monkeypatch.setattr(rb, "BISECT_STEPS", 1)
     from lmict.symbolic.pipeline import solve
 
-    wide = {**ISSUE, "m_c": (1.725, 2.875)}                   # the cart's mass +-25 %
-    with pytest.raises(UncertainCertificateError, match=r"scaled by 0\.5.*--uncertain m_c:2\.0125:2\.5875"):
-        solve(plants.problem("cartpole").replace(uncertain=wide))
+    with pytest.raises(UncertainCertificateError, match=r"scaled by 0\.5.*--uncertain m_c:1\.725:2\.875"):
+        solve(plants.problem("cartpole").replace(uncertain={"m_c": (1.15, 3.45)}))      # the cart's mass +-50 %
 
 
 def test_cli_uncertain_option(capsys):
