@@ -19,7 +19,8 @@ from pathlib import Path
 PLANTS = ("cartpole", "reaction_wheel", "furuta", "pendubot", "acrobot")
 LADDER = (0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
 GRAVITY = {"g"}
-#: plants whose every attempt takes minutes (277 robust LMIs of size 14): the masses (or all lumped parameters)
+#: plants whose every attempt takes a minute or more (1024 robust LMIs of size 14 in the corner form): the masses
+#: (or all lumped parameters)
 #: together only
 QUICK = ("pendubot", "acrobot")
 
