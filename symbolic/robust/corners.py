@@ -145,6 +145,10 @@ def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> 
         at0 = ca.Function("J0", [th], [ca.substitute(J1e, e, ca.DM.zeros(n2)),
                                        ca.substitute(J2e, e, ca.DM.zeros(n2))])
         vals = [tuple(np.array(v, float) for v in at0(tc)) for tc in theta_c]
+        if not all(np.all(np.isfinite(v)) for pair in vals for v in pair):
+            raise UncertaintyError(f"{inv.plant.name!r}: the mismatch's Jacobian at the origin is not finite at a "
+                                   f"corner of the parameter box ({pbox.describe()}): M singular there? narrow the "
+                                   "intervals")
     nc = len(signs)
     out = []
     for which, Je in enumerate((J1e, J2e)):

@@ -30,6 +30,7 @@ relative error :math:`\rho_g`, with :math:`\|B_i\|` grown by :math:`\|J_2\|`) an
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -386,7 +387,10 @@ def check_robust(poly: Polytope, scenarios: Sequence[Scenario], spec: DesignSpec
             sigma = float(W[n]) * base
             R = _robust_matrix(sc.entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
             Rf = np.array([[float(v) for v in row] for row in R])
-            lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma
+            try:                            # a float image to report (the decision is the exact test)
+                lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma if np.all(np.isfinite(Rf)) else -math.inf
+            except np.linalg.LinAlgError:   # e.g. a multiplier of 1e308: its square overflows
+                lo = -math.inf
             ok = bool(lo > sigma) and _is_pd_exact(R)
             checks.append(LMICheck(ConstraintGroup.STABILITY, f"robust {st.names[n]}{tag}", lo, sigma, len(R), ok))
     for group, name, Sq, Sf in _exact_other_lmis(poly, spec, Xs, F, mu, hw):

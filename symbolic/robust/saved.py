@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import UncertaintyError
+from ..errors import DesignSpecError, UncertaintyError
 from ..problem.spec import DesignSpec
 from ..problem.uncertain import normalize_uncertain
 from ..sector.polytope import Polytope
@@ -84,8 +84,9 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
     from ..errors import DesignFileError
     from .lmis import check_robust
 
-    if not isinstance(saved, Mapping) or not isinstance(saved.get("params"), Mapping):
-        raise DesignFileError(f"{where}: 'uncertain' must be an object with the parameter intervals 'params'")
+    if not isinstance(saved, Mapping) or not isinstance(saved.get("params"), Mapping) or not saved["params"]:
+        raise DesignFileError(f"{where}: 'uncertain' must be an object with the parameter intervals 'params' "
+                              "(at least one)")
     plant = poly.sector.inversion.plant
     try:
         pbox = ParameterBox.of(normalize_uncertain({k: tuple(v) for k, v in saved["params"].items()}, plant), plant)
@@ -99,7 +100,10 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
     if not (0 < s <= 1):
         raise DesignFileError(f"{where}: uncertain.scale {s!r} must be in (0, 1]")
     f = formulation_of(poly, spec)
-    pert = enclose_perturbation(poly, pbox, s)
+    try:
+        pert = enclose_perturbation(poly, pbox, s)
+    except UncertaintyError as err:
+        raise DesignFileError(f"{where}: the saved intervals cannot be re-proved: {err}") from None
     scen = scenarios_of(poly, pert)
     rp = robust_polytope(poly, pert)
     pert = rp.robust.perturbation
@@ -108,7 +112,10 @@ def load_robust(saved: Any, poly: Polytope, spec: DesignSpec, X: np.ndarray, F: 
         raise DesignFileError(f"{where}: saved multipliers of shapes {[m.shape for m in lams]} for the corner loops' "
                               f"{shapes} (LMIs x uncertain entries; the intervals, the plant or the file format "
                               "changed); re-run the design")
-    checks = check_robust(rp, scen, spec, X, F, lams, mu, pert.half_widths(), f)
+    try:
+        checks = check_robust(rp, scen, spec, X, F, lams, mu, pert.half_widths(), f)
+    except DesignSpecError as err:
+        raise DesignFileError(f"{where}: the saved robust multipliers are not valid: {err}") from None
     bad = [c.name for c in checks if not c.ok]
     if bad:
         raise DesignFileError(f"{where}: the robust certificate does not hold for the saved intervals "

@@ -233,3 +233,40 @@ def test_cli_uncertain_option(capsys):
     assert main(["design", "cartpole", "--uncertain", "m_q:0:1"]) == 2
     assert "not a parameter of 'cartpole'" in capsys.readouterr().err
     assert main(["design", "cartpole", "--uncertain", "m_p:+-10%", "--sample-period", "0.001"]) == 2
+
+
+def test_hostile_robust_design_files_are_refused_by_name(monkeypatch):
+    """A robust design file edited by hand: a negative, an overflowing or a missing set of multipliers, no
+    intervals at all, or an interval on which the inertia matrix turns singular: each a DesignFileError (never a
+    traceback, never a certificate)."""
+    import copy
+
+    from lmict.symbolic.files.designfile import load_design
+    from lmict.symbolic.files.savefile import design_to_dict, jsonable
+    from lmict.symbolic.pipeline import solve
+
+    monkeypatch.setattr(rb, "ROBUST_SCALES", (0.25,))
+    problem = plants.problem("cartpole").replace(uncertain={"m_c": (2.185, 2.415)})
+    good = json.loads(json.dumps(jsonable(design_to_dict(solve(problem), "cartpole"))))
+    assert load_design(copy.deepcopy(good), problem.plant).certificate.certified
+
+    def edited(fn):
+        d = copy.deepcopy(good)
+        fn(d["uncertain"])
+        return d
+
+    def first(u, v):
+        u["multipliers"][0][0][0] = v
+
+    cases = {
+        "negative multiplier": (edited(lambda u: first(u, -1.0)), "finite and non-negative"),
+        "overflowing multiplier": (edited(lambda u: first(u, 1e308)), "does not hold for the saved intervals"),
+        "one corner missing": (edited(lambda u: u["multipliers"].pop()), "shapes"),
+        "multipliers not a list": (edited(lambda u: u.__setitem__("multipliers", 3.0)), "must be a list"),
+        "no intervals": (edited(lambda u: u.__setitem__("params", {})), "at least one"),
+        "a singular inertia": (edited(lambda u: u["params"].__setitem__("m_c", [-2.3, 2.415])), "cannot be re-proved"),
+    }
+    for what, (d, match) in cases.items():
+        with pytest.raises(DesignFileError, match=match):
+            load_design(d, problem.plant)
+        assert what
