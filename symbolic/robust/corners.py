@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from fractions import Fraction
 
 import casadi as ca
@@ -92,6 +92,124 @@ def _corner_value(a: list[float], s: tuple[int, ...], subsets: list[tuple[int, .
     return acc
 
 
+@dataclass(frozen=True)
+class CornerSetup:
+    """What every corner-form enclosure of one problem shares: the symbols, the box, t and the corners."""
+
+    name: str
+    syms: ca.SX
+    lo: np.ndarray
+    hi: np.ndarray
+    e: ca.SX
+    th: ca.SX
+    signs: tuple[tuple[int, ...], ...]
+    subsets: tuple[tuple[int, ...], ...]
+    t: tuple[ca.SX, ...]
+    theta_c: tuple[tuple[float, ...], ...]
+
+
+def corner_setup(name: str, e: ca.SX, th: ca.SX, rbox, pbox: ParameterBox) -> CornerSetup:
+    """The shared set-up of :func:`corner_enclose` (the corner form beyond :data:`MAX_CORNER_PARAMS` parameters:
+    one corner, P = 0).
+
+    Parameters
+    ----------
+    name : str
+        The plant's name, for messages.
+    e : casadi.SX
+        The error state's symbols.
+    th : casadi.SX
+        The uncertain parameters' symbols (``pbox`` order).
+    rbox : Box
+        The robust box.
+    pbox : ParameterBox
+        The intervals.
+
+    Returns
+    -------
+    CornerSetup
+        Symbols, the box x parameter box, and the corners (sign order of ``itertools.product((-1, 1))``).
+    """
+    plo, phi = np.array(pbox.lower), np.array(pbox.upper)
+    k = th.numel()
+    corner_form = 0 < k <= MAX_CORNER_PARAMS
+    signs = tuple(itertools.product((-1, 1), repeat=k)) if corner_form else ((),)
+    subsets = tuple(itertools.product((0, 1), repeat=k)) if corner_form else ()
+    t, theta_c = (), ((),)
+    if corner_form:
+        cr = [_centre_radius(float(a), float(b)) for a, b in zip(plo, phi, strict=True)]
+        t = tuple((th[j] - cr[j][0]) / cr[j][1] for j in range(k))
+        theta_c = tuple(tuple(cr[j][0] + sg[j] * cr[j][1] for j in range(k)) for sg in signs)
+    return CornerSetup(name, ca.vertcat(e, th), np.concatenate([rbox.lo, plo]), np.concatenate([rbox.hi, phi]),
+                       e, th, signs, subsets, t, theta_c)
+
+
+def corner_enclose(cs: CornerSetup, mat: ca.SX, what: str) -> tuple[list[list[list[Fraction]]], np.ndarray,
+                                                                        np.ndarray]:
+    """The corner form of a matrix expression in (e, theta): per corner c the exact values :math:`V_c` of the
+    interpolant at the origin, and the residual's enclosure over box x parameter box (module docstring).
+
+    Parameters
+    ----------
+    cs : CornerSetup
+        The shared set-up (:func:`corner_setup`).
+    mat : casadi.SX
+        The matrix expression.
+    what : str
+        What it is, for messages.
+
+    Returns
+    -------
+    V : list of nested lists of Fraction
+        Per corner, the matrix :math:`V_c` in exact rationals (zeros without the corner form).
+    R_lower, R_upper : ndarray
+        The residual :math:`mat - P` enclosed over box x parameter box, outward rounded (structural zeros 0).
+
+    Raises
+    ------
+    UncertaintyError
+        An entry cannot be bounded, or is not finite at a corner.
+    """
+    nr, nb = mat.shape
+    nc = len(cs.signs)
+    V = [[[Fraction(0)] * nb for _ in range(nr)] for _ in range(nc)]
+    Rl, Rh = np.zeros((nr, nb)), np.zeros((nr, nb))
+    at0 = None
+    if cs.subsets:
+        f0 = ca.Function("at0", [cs.th], [ca.substitute(mat, cs.e, ca.DM.zeros(cs.e.numel()))])
+        at0 = [np.array(f0(list(tc)), float).reshape(nr, nb) for tc in cs.theta_c]
+        if not all(np.all(np.isfinite(v)) for v in at0):
+            raise UncertaintyError(f"{cs.name!r}: {what} at the origin is not finite at a corner of the parameter "
+                                   "box (M singular there?); narrow the intervals")
+    for r, b in itertools.product(range(nr), range(nb)):
+        x = mat[r, b]
+        if x.is_zero():
+            continue
+        P = ca.SX(0)
+        if cs.subsets:
+            a = _walsh(np.array([v[r, b] for v in at0]), list(cs.signs), list(cs.subsets))
+            for aS, S in zip(a, cs.subsets, strict=True):
+                if aS == 0.0:
+                    continue
+                mon = ca.SX(aS)
+                for j, inS in enumerate(S):
+                    if inS:
+                        mon = mon * cs.t[j]
+                P = P + mon
+            for c, sg in enumerate(cs.signs):
+                V[c][r][b] = _corner_value(a, sg, list(cs.subsets))
+        try:
+            enc = enclose(x - P, cs.syms, cs.lo, cs.hi, rel_tol=REL_TOL, max_boxes=MAX_BOXES)
+        except IntervalDomainError as err:
+            raise UncertaintyError(f"{cs.name!r}: entry ({r}, {b}) of {what} cannot be bounded over the box x "
+                                   f"parameter box: {err}") from None
+        if not (math.isfinite(enc.lower) and math.isfinite(enc.upper)):
+            raise UncertaintyError(f"{cs.name!r}: entry ({r}, {b}) of {what} is unbounded over the box x "
+                                   "parameter box; shrink the intervals or the box")
+        Rl[r, b], Rh[r, b] = enc.lower, enc.upper
+    return V, Rl, Rh
+
+
 def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> Perturbation:
     """The mismatch over the robust box x the parameter box in the corner form (module docstring): the hull
     enclosure of J1, J2 with one :class:`Perturbation` per corner in ``corners``.
@@ -129,60 +247,15 @@ def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> 
     w0, J2e, th = mismatch(inv, pbox)
     check_equilibrium(w0, e, th, pbox, inv.plant.name)
     rbox = robust_box(poly, s)
-    plo, phi = np.array(pbox.lower), np.array(pbox.upper)
-    k = th.numel()
-    n2 = e.numel()
-    syms = ca.vertcat(e, th)
-    lo, hi = np.concatenate([rbox.lo, plo]), np.concatenate([rbox.hi, phi])
-    J1e = ca.jacobian(w0, e)
-    corner_form = 0 < k <= MAX_CORNER_PARAMS
-    signs = list(itertools.product((-1, 1), repeat=k)) if corner_form else [()]
-    subsets = list(itertools.product((0, 1), repeat=k)) if corner_form else []
-    if corner_form:
-        cr = [_centre_radius(float(a), float(b)) for a, b in zip(plo, phi, strict=True)]
-        t = [(th[j] - cr[j][0]) / cr[j][1] for j in range(k)]
-        theta_c = [[cr[j][0] + sg[j] * cr[j][1] for j in range(k)] for sg in signs]
-        at0 = ca.Function("J0", [th], [ca.substitute(J1e, e, ca.DM.zeros(n2)),
-                                       ca.substitute(J2e, e, ca.DM.zeros(n2))])
-        vals = [tuple(np.array(v, float) for v in at0(tc)) for tc in theta_c]
-        if not all(np.all(np.isfinite(v)) for pair in vals for v in pair):
-            raise UncertaintyError(f"{inv.plant.name!r}: the mismatch's Jacobian at the origin is not finite at a "
-                                   f"corner of the parameter box ({pbox.describe()}): M singular there? narrow the "
-                                   "intervals")
-    nc = len(signs)
+    cs = corner_setup(inv.plant.name, e, th, rbox, pbox)
+    nc = len(cs.signs)
     out = []
-    for which, Je in enumerate((J1e, J2e)):
-        shape = Je.shape
-        Vl = [np.zeros(shape) for _ in range(nc)]
-        Vh = [np.zeros(shape) for _ in range(nc)]
-        for r, b in itertools.product(range(shape[0]), range(shape[1])):
-            x = Je[r, b]
-            if x.is_zero():
-                continue
-            Vq = [Fraction(0)] * nc
-            P = ca.SX(0)
-            if corner_form:
-                a = _walsh(np.array([v[which][r, b] for v in vals]), signs, subsets)
-                for aS, S in zip(a, subsets, strict=True):
-                    if aS == 0.0:
-                        continue
-                    mon = ca.SX(aS)
-                    for j, inS in enumerate(S):
-                        if inS:
-                            mon = mon * t[j]
-                    P = P + mon
-                Vq = [_corner_value(a, sg, subsets) for sg in signs]
-            try:
-                enc = enclose(x - P, syms, lo, hi, rel_tol=REL_TOL, max_boxes=MAX_BOXES)
-            except IntervalDomainError as err:
-                raise UncertaintyError(f"{inv.plant.name!r}: entry ({r}, {b}) of the mismatch's Jacobian cannot be "
-                                       f"bounded over the box x parameter box: {err}") from None
-            if not (math.isfinite(enc.lower) and math.isfinite(enc.upper)):
-                raise UncertaintyError(f"{inv.plant.name!r}: entry ({r}, {b}) of the mismatch's Jacobian is "
-                                       "unbounded over the box x parameter box; shrink the intervals or the box")
-            for c in range(nc):
-                Vl[c][r, b] = _down(Vq[c] + Fraction(enc.lower))
-                Vh[c][r, b] = _up(Vq[c] + Fraction(enc.upper))
+    for Je in (ca.jacobian(w0, e), J2e):
+        V, Rl, Rh = corner_enclose(cs, Je, "the mismatch's Jacobian")
+        Vl = [np.array([[_down(v + Fraction(float(lo))) for v, lo in zip(Vr, Rr, strict=True)]
+                        for Vr, Rr in zip(V[c], Rl, strict=True)]).reshape(Rl.shape) for c in range(nc)]
+        Vh = [np.array([[_up(v + Fraction(float(hi))) for v, hi in zip(Vr, Rr, strict=True)]
+                        for Vr, Rr in zip(V[c], Rh, strict=True)]).reshape(Rh.shape) for c in range(nc)]
         out.append((Vl, Vh))
     (L1, H1), (L2, H2) = out
     seconds = time.perf_counter() - t0
