@@ -227,6 +227,20 @@ def test_uncertifiable_intervals_refused_with_the_largest_that_certify(monkeypat
         solve(plants.problem("cartpole").replace(uncertain={"m_c": (1.15, 3.45)}))      # the cart's mass +-50 %
 
 
+def test_cli_refused_intervals_exit_3_not_certified(monkeypatch, capsys, tmp_path):
+    """A robust certificate refused is 'not certified' (exit 3, as the exit-code table says), not a usage error,
+    and writes no design file."""
+    from lmict.cli import main
+
+    monkeypatch.setattr(rb, "ROBUST_SCALES", (0.25,))
+    monkeypatch.setattr(rb, "BISECT_STEPS", 1)
+    out = tmp_path / "d.json"
+    assert main(["design", "cartpole", "--uncertain", "m_c:+-50%", "--json", str(out)]) == 3
+    err = capsys.readouterr().err
+    assert "NOT CERTIFIED" in err and "UncertainCertificateError" in err and "--uncertain m_c:" in err
+    assert not out.exists()
+
+
 def test_cli_uncertain_option(capsys):
     from lmict.cli import main
 

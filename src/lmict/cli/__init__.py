@@ -21,7 +21,7 @@ import warnings
 from collections.abc import Sequence
 
 from ..symbolic.base import progress
-from ..symbolic.errors import LmictError
+from ..symbolic.errors import LmictError, UncertainCertificateError
 from ..symbolic.evaluate.plotting import FORMATS
 from .commands import cmd_bench, cmd_design, cmd_generate, cmd_model, cmd_plants, cmd_sector, cmd_simulate
 from .demo import cmd_demo
@@ -54,8 +54,9 @@ CONVENTIONS = """conventions:
                rational arithmetic, rigorous enclosures); a sample (verify, report) only finds
                counterexamples
 exit codes: 0 done, 2 an lmict error (one line on stderr), 3 design not certified (in every mode:
-  --mode paper is the paper's problem, not a certificate), 4 Monte-Carlo violations, 5 a simulated run left
-  the box (simulate), 130 interrupted"""
+  --mode paper is the paper's problem, not a certificate), also --uncertain intervals that the robust
+  certificate does not cover (with the largest that it does), 4 Monte-Carlo violations, 5 a simulated run
+  left the box (simulate), 130 interrupted"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -294,7 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code: 0 done, 2 a usage or lmict error (one line on stderr), 3 a design not certified, 4
+        The exit code: 0 done, 2 a usage or lmict error (one line on stderr), 3 a design not certified (a
+        refused robust certificate too), 4
         Monte-Carlo violations, 5 a simulated run that left the box, 130 interrupted (:data:`CONVENTIONS`).
     """
     try:
@@ -309,6 +311,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings():     # numpy's "overflow encountered in dot" and the like: to the log (-v)
             warnings.showwarning = _warning_to_log
             return HANDLERS[args.command](args)
+    except UncertainCertificateError as err:     # a robust certificate refused: not certified, as exit 3 says
+        print(f"lmict: NOT CERTIFIED: {type(err).__name__}: {err}", file=sys.stderr)
+        return 3
     except LmictError as err:
         print(f"lmict: error: {type(err).__name__}: {err}", file=sys.stderr)
         return 2
