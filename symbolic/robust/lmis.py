@@ -387,10 +387,12 @@ def check_robust(poly: Polytope, scenarios: Sequence[Scenario], spec: DesignSpec
             sigma = float(W[n]) * base
             R = _robust_matrix(sc.entries, Xs, F, lam[n], n, st, int(W[n]), sigma, ex)
             Rf = np.array([[float(v) for v in row] for row in R])
-            try:                            # a float image to report (the decision is the exact test)
-                lo = float(np.linalg.eigvalsh(0.5 * (Rf + Rf.T))[0]) + sigma if np.all(np.isfinite(Rf)) else -math.inf
-            except np.linalg.LinAlgError:   # e.g. a multiplier of 1e308: its square overflows
-                lo = -math.inf
+            lo = -math.inf                  # a float image to report (the decision is the exact test)
+            if np.all(np.isfinite(Rf)):     # not for a multiplier of 1e308: its square overflows
+                try:
+                    lo = float(np.linalg.eigvalsh(0.5 * Rf + 0.5 * Rf.T)[0]) + sigma
+                except np.linalg.LinAlgError:
+                    lo = -math.inf
             ok = bool(lo > sigma) and _is_pd_exact(R)
             checks.append(LMICheck(ConstraintGroup.STABILITY, f"robust {st.names[n]}{tag}", lo, sigma, len(R), ok))
     for group, name, Sq, Sf in _exact_other_lmis(poly, spec, Xs, F, mu, hw):
