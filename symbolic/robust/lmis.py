@@ -81,12 +81,18 @@ def weights(st) -> np.ndarray:
     Raises
     ------
     DesignSpecError
-        When an LMI's A-, B- and alpha-terms do not carry the same total weight (the robust bound needs it).
+        When an LMI's A-, B- and alpha-terms do not carry the same total weight, or its weights are not all of
+        one sign (the robust bound needs both).
     """
     w = np.abs(st.bm_c).sum(axis=1)
     if not (np.array_equal(w, np.abs(st.ax_c).sum(axis=1)) and np.array_equal(2 * w, np.abs(st.x_c))):
         raise DesignSpecError("a stability LMI of this relaxation does not weigh its Gammas alike: the robust "
                               "certificate does not apply to it")
+    # S_n = -(1/s_n) sum_t c_t Gamma_t with every c_t of one sign (negative): then the Gammas' perturbations add
+    # up to -sym(D Delta Q_n) with Q_n built from |c_t|; a relaxation with mixed signs would not
+    if any(np.any(np.asarray(a) > 0) for a in (st.bm_c, st.ax_c, st.x_c)):
+        raise DesignSpecError("a stability LMI of this relaxation weighs its Gammas with both signs: the robust "
+                              "certificate's bound assumes one sign and does not apply to it")
     return w
 
 

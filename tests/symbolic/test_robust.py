@@ -284,3 +284,23 @@ def test_hostile_robust_design_files_are_refused_by_name(monkeypatch):
         with pytest.raises(DesignFileError, match=match):
             load_design(d, problem.plant)
         assert what
+
+
+def test_robust_bound_refuses_a_relaxation_with_mixed_signs():
+    """The robust LMIs bound the Gammas' perturbations with |c_t|: that holds when every weight of an LMI has one
+    sign (every relaxation today: -1); one with both signs is refused, not bounded wrongly."""
+    from types import SimpleNamespace
+
+    from lmict.symbolic.design.certificate import formulation_of
+    from lmict.symbolic.errors import DesignSpecError
+    from lmict.symbolic.pipeline import polytope_of
+    from lmict.symbolic.robust.lmis import weights
+
+    problem = plants.problem("cartpole")
+    st = formulation_of(polytope_of(problem), problem.spec).stability
+    assert np.all(weights(st) > 0)
+    bm, ax, x = np.array(st.bm_c, copy=True), np.array(st.ax_c, copy=True), np.array(st.x_c, copy=True)
+    t = int(np.flatnonzero(bm[0])[0])
+    bm[0, t] = -bm[0, t]                 # same absolute weights, one sign flipped
+    with pytest.raises(DesignSpecError, match="both signs"):
+        weights(SimpleNamespace(bm_c=bm, ax_c=ax, x_c=x))
