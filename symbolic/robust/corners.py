@@ -36,6 +36,7 @@ from fractions import Fraction
 import casadi as ca
 import numpy as np
 
+from ..base.exact import float_down, float_up
 from ..errors import IntervalDomainError, UncertaintyError
 from ..intervals.enclosure import enclose
 from ..sector.polytope import Polytope
@@ -48,20 +49,10 @@ REL_TOL = 0.05
 MAX_BOXES = 20_000
 
 
-def _down(q: Fraction) -> float:
-    f = float(q)
-    return f if Fraction(f) <= q else math.nextafter(f, -math.inf)
-
-
-def _up(q: Fraction) -> float:
-    f = float(q)
-    return f if Fraction(f) >= q else math.nextafter(f, math.inf)
-
-
 def _centre_radius(lo: float, hi: float) -> tuple[float, float]:
     """Floats c, r > 0 with c - r <= lo and c + r >= hi in exact rationals (so t = (theta - c)/r is in [-1, 1])."""
     c = 0.5 * (lo + hi)
-    return c, _up(max(Fraction(c) - Fraction(lo), Fraction(hi) - Fraction(c)))
+    return c, float_up(max(Fraction(c) - Fraction(lo), Fraction(hi) - Fraction(c)))
 
 
 def _walsh(values: np.ndarray, signs: list[tuple[int, ...]], subsets: list[tuple[int, ...]]) -> list[float]:
@@ -252,9 +243,9 @@ def enclose_perturbation(poly: Polytope, pbox: ParameterBox, s: float = 1.0) -> 
     out = []
     for Je in (ca.jacobian(w0, e), J2e):
         V, Rl, Rh = corner_enclose(cs, Je, "the mismatch's Jacobian")
-        Vl = [np.array([[_down(v + Fraction(float(lo))) for v, lo in zip(Vr, Rr, strict=True)]
+        Vl = [np.array([[float_down(v + Fraction(float(lo))) for v, lo in zip(Vr, Rr, strict=True)]
                         for Vr, Rr in zip(V[c], Rl, strict=True)]).reshape(Rl.shape) for c in range(nc)]
-        Vh = [np.array([[_up(v + Fraction(float(hi))) for v, hi in zip(Vr, Rr, strict=True)]
+        Vh = [np.array([[float_up(v + Fraction(float(hi))) for v, hi in zip(Vr, Rr, strict=True)]
                         for Vr, Rr in zip(V[c], Rh, strict=True)]).reshape(Rh.shape) for c in range(nc)]
         out.append((Vl, Vh))
     (L1, H1), (L2, H2) = out

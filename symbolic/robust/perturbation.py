@@ -51,6 +51,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from ..base.exact import float_up
 from ..errors import UncertaintyError
 from ..intervals.enclosure import enclose
 from ..model.plant import Plant
@@ -312,11 +313,6 @@ def check_equilibrium(w0: ca.SX, e: ca.SX, th: ca.SX, pbox: ParameterBox, name: 
                 "narrow or drop the intervals of the parameters the equilibrium depends on")
 
 
-def _up(q: Fraction) -> float:
-    f = float(q)
-    return f if Fraction(f) >= q else math.nextafter(f, math.inf)
-
-
 def fold(poly: Polytope, pert: Perturbation) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...], Perturbation]:
     r"""The midpoints of J1, J2 folded into the vertices: :math:`A_i' = \mathrm{fl}(A_i + c_1)`,
     :math:`B_i' = \mathrm{fl}(B_i + c_2)`, and the radii about what was actually added,
@@ -352,7 +348,7 @@ def fold(poly: Polytope, pert: Perturbation) -> tuple[tuple[np.ndarray, ...], tu
             for Vi, Wi in zip(V, Vs, strict=True):
                 eff = Fraction(float(Wi[idx])) - Fraction(float(Vi[idx]))
                 worst = max(worst, Fraction(float(hi[idx])) - eff, eff - Fraction(float(lo[idx])))
-            rad[idx] = _up(worst)
+            rad[idx] = float_up(worst)
         out.append(Vs)
         radii.append(rad)
     return out[0], out[1], replace(pert, radii=(radii[0], radii[1]))

@@ -149,6 +149,23 @@ def test_enclosure_holds_the_true_mismatch_over_box_and_corners():
                 assert rho >= 0.5 * (c.J1_upper[r, b] - c.J1_lower[r, b]) * (1 - 1e-12)
 
 
+def test_outward_rounding_of_exact_rationals():
+    """float_down(q) <= q <= float_up(q), each the nearest float on its side (no float strictly between)."""
+    import math
+    from fractions import Fraction
+
+    from lmict.symbolic.base.exact import float_down, float_up
+
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        q = Fraction(int(rng.integers(-10**18, 10**18)), int(rng.integers(1, 10**18))) * Fraction(10) ** int(
+            rng.integers(-30, 30))
+        lo, hi = float_down(q), float_up(q)
+        assert Fraction(lo) <= q <= Fraction(hi)
+        assert hi == lo or hi == math.nextafter(lo, math.inf)
+        assert (lo == hi) == (Fraction(lo) == q)
+
+
 def test_corner_interval_of_the_walsh_form_covers_the_box():
     """The corner form's t = (theta - c) / r lies in [-1, 1] over the interval in exact rationals (so every
     corner weight is >= 0), whatever the rounding of the centre and radius."""
