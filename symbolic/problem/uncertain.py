@@ -20,6 +20,11 @@ __all__ = ["normalize_uncertain", "parse_uncertain_arg"]
 _REL = re.compile(r"^\s*(?:±|\+-|\+/-)\s*([0-9.eE+-]+)\s*%\s*$")
 
 
+#: an interval end beyond this multiple of max(1, |nominal|) is refused (the float evaluation of the mismatch
+#: would overflow long before a certificate could hold)
+MAX_RELATIVE_SPAN = 1e6
+
+
 def parse_uncertain_arg(text: str) -> tuple[str, Any]:
     """``NAME:LO:HI`` -> (NAME, (LO, HI)); ``NAME:±20%`` / ``NAME:+-20%`` -> (NAME, "±20%") (relative to the
     nominal value, resolved by :func:`normalize_uncertain`).
@@ -111,6 +116,10 @@ def normalize_uncertain(uncertain: Mapping[str, Any] | Sequence[str], plant: Pla
                 raise UncertaintyError(f"uncertain {name!r} = {v!r}: give a pair (lo, hi)") from None
         if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
             raise UncertaintyError(f"uncertain {name!r} = ({lo:g}, {hi:g}): give a finite interval lo < hi")
+        if max(abs(lo), abs(hi)) > MAX_RELATIVE_SPAN * max(1.0, abs(nom)):
+            raise UncertaintyError(f"uncertain {name!r} = [{lo:g}, {hi:g}] reaches beyond {MAX_RELATIVE_SPAN:g} x "
+                                   f"max(1, |nominal {nom:g}|): no certificate covers that; give the interval the "
+                                   "parameter can really take")
         if not lo <= nom <= hi:
             raise UncertaintyError(f"uncertain {name!r} = [{lo:g}, {hi:g}] does not contain the nominal value "
                                    f"{nom:g} the law computes with; give an interval around it (or change the "

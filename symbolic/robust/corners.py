@@ -171,7 +171,8 @@ def corner_enclose(cs: CornerSetup, mat: ca.SX, what: str) -> tuple[list[list[li
         at0 = [np.array(f0(list(tc)), float).reshape(nr, nb) for tc in cs.theta_c]
         if not all(np.all(np.isfinite(v)) for v in at0):
             raise UncertaintyError(f"{cs.name!r}: {what} at the origin is not finite at a corner of the parameter "
-                                   "box (M singular there?); narrow the intervals")
+                                   "box (the inertia matrix singular there, or the values too large for floating "
+                                   "point); narrow the intervals")
     for r, b in itertools.product(range(nr), range(nb)):
         x = mat[r, b]
         if x.is_zero():

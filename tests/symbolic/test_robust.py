@@ -54,7 +54,9 @@ def test_intervals_parsed_and_refused_by_name():
         "m_p": (0.16, 0.24), "l": pytest.approx((0.342, 0.378)), "m_c": pytest.approx((2.07, 2.53))}
     for bad, what in ((["x:0:1"], "not a parameter"), (["m_p:0.21:0.3"], "does not contain the nominal"),
                       (["m_p:0.3:0.1"], "lo < hi"), (["m_p"], "NAME:LO:HI"), (["m_p:1:2:3"], "numbers"),
-                      (["m_p:+-150%"], "percentage"), (["m_p:+-5%", "m_p:+-6%"], "twice")):
+                      (["m_p:+-150%"], "percentage"), (["m_p:+-5%", "m_p:+-6%"], "twice"),
+                      (["m_p:0.1:1e308"], "reaches beyond"), (["m_p:-1e308:0.3"], "reaches beyond"),
+                      (["m_p:nan:0.3"], "finite interval")):
         with pytest.raises(UncertaintyError, match=what):
             normalize_uncertain(bad, p)
     with pytest.raises(UncertaintyError):
@@ -297,10 +299,9 @@ def test_hostile_robust_design_files_are_refused_by_name(monkeypatch):
         "no intervals": (edited(lambda u: u.__setitem__("params", {})), "at least one"),
         "a singular inertia": (edited(lambda u: u["params"].__setitem__("m_c", [-2.3, 2.415])), "cannot be re-proved"),
     }
-    for what, (d, match) in cases.items():
+    for d, match in cases.values():
         with pytest.raises(DesignFileError, match=match):
             load_design(d, problem.plant)
-        assert what
 
 
 def test_robust_bound_refuses_a_relaxation_with_mixed_signs():
